@@ -1,0 +1,968 @@
+//! Aerodynamic coefficients of the winged-cone hypersonic vehicle (MODEL.md §2, §3.1, §3.2, §9).
+//!
+//! Implements the Keshmiri–Colgren–Mirmirani polynomial fits of MODEL.md §3.2, which take
+//! a = α in degrees, d = surface deflection in degrees, M = Mach (β in rad, rates in rad/s), and
+//! their assembly into the six total coefficients of MODEL.md §3.1, evaluated with M clamped to
+//! [4, 24] and α clamped to [−4°, 12°]:
+//!
+//! ```text
+//! CL = CLa + CL_δ(δR) + CL_δ(δL)
+//! CD = CDa + CD_δ(δR) + CD_δ(δL) + CD_δr(δr)
+//! CY = CYβ β + CY_δ(δR) − CY_δ(δL) + CY_δr(δr)
+//! Cl = Clβ β + Cl_δ(δR) − Cl_δ(δL) + Cl_δr(δr) + Clp p b/(2V) + Clr r b/(2V)
+//! Cm = Cma + Cm_δ(δR) + Cm_δ(δL) + Cm_δr(δr) + Cmq q c̄/(2V)
+//! Cn = Cnβ β + Cn_δ(δR) − Cn_δ(δL) + Cn_δr(δr) + Cnp p b/(2V) + Cnr r b/(2V)
+//! ```
+//!
+//! The left elevon uses the right-elevon fit evaluated at δL, with a minus sign in the lateral
+//! coefficients (CY, Cl, Cn). The reference geometry b, c̄, S is that of MODEL.md §2.
+//! [`control_derivatives`] gives the analytic partial derivatives of the six totals with respect
+//! to [δR, δL, δr] (per rad, by the chain rule d/dδ = 180/π · d/dd). The individual fits are
+//! public (`cl_alpha`, `cd_delta`, …); they do **not** clamp their arguments, only the assembly
+//! does. The test vectors are those of MODEL.md §9.
+//!
+//! Hot path: [`coefficients`] is called several times per control step. It computes the powers
+//! of a and M once per call (private `Pw`), performs no allocation and no `powi`.
+
+/// Reference span b [m], chord c̄ [m], area S [m²] (MODEL.md §2)
+pub const SPAN_M: f64 = 18.288;
+/// Mean aerodynamic chord c̄ [m] (MODEL.md §2).
+pub const CHORD_M: f64 = 24.384;
+/// Reference area S [m²] (MODEL.md §2).
+pub const AREA_M2: f64 = 334.73;
+
+/// Validity range of the fits in Mach (MODEL.md §3.1).
+pub const MACH_MIN: f64 = 4.0;
+/// Validity range of the fits in Mach (MODEL.md §3.1).
+pub const MACH_MAX: f64 = 24.0;
+/// Validity range of the fits in α [deg] (MODEL.md §3.1).
+pub const ALPHA_MIN_DEG: f64 = -4.0;
+/// Validity range of the fits in α [deg] (MODEL.md §3.1).
+pub const ALPHA_MAX_DEG: f64 = 12.0;
+
+/// d(deg)/d(rad): the chain-rule factor turning a per-degree slope into a per-radian one.
+const DEG_PER_RAD: f64 = 180.0 / std::f64::consts::PI;
+
+/// Inputs of the fits, SI (rad, rad/s, m/s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AeroInput {
+    /// Mach number M (clamped to [4, 24] by the assembly).
+    pub mach: f64,
+    /// Angle of attack α [rad] (clamped to [−4°, 12°] by the assembly).
+    pub alpha_rad: f64,
+    /// Sideslip β [rad].
+    pub beta_rad: f64,
+    /// Body roll rate [rad/s].
+    pub p: f64,
+    /// Body pitch rate [rad/s].
+    pub q: f64,
+    /// Body yaw rate [rad/s].
+    pub r: f64,
+    /// Airspeed V [m/s] (used only in the damping terms b/(2V), c̄/(2V)).
+    pub airspeed: f64,
+    /// δR right elevon [rad].
+    pub delta_right: f64,
+    /// δL left elevon [rad].
+    pub delta_left: f64,
+    /// δr rudder [rad].
+    pub delta_rudder: f64,
+}
+
+/// Total coefficients (MODEL.md §3.1), dimensionless.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AeroCoefficients {
+    /// Lift coefficient CL (wind axes).
+    pub c_lift: f64,
+    /// Drag coefficient CD (wind axes).
+    pub c_drag: f64,
+    /// Side-force coefficient CY (wind axes).
+    pub c_side: f64,
+    /// Rolling-moment coefficient Cl (body axes, reference length b).
+    pub c_roll: f64,
+    /// Pitching-moment coefficient Cm (body axes, reference length c̄).
+    pub c_pitch: f64,
+    /// Yawing-moment coefficient Cn (body axes, reference length b).
+    pub c_yaw: f64,
+}
+
+/// Partial derivatives of each total coefficient with respect to the three surface
+/// deflections [δR, δL, δr] in rad (per rad), at the same clamped (M, α) as `coefficients`.
+/// Row order of the returned arrays: [∂/∂δR, ∂/∂δL, ∂/∂δr].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AeroControlDerivatives {
+    /// ∂CL/∂[δR, δL, δr] [1/rad].
+    pub c_lift: [f64; 3],
+    /// ∂CD/∂[δR, δL, δr] [1/rad].
+    pub c_drag: [f64; 3],
+    /// ∂CY/∂[δR, δL, δr] [1/rad].
+    pub c_side: [f64; 3],
+    /// ∂Cl/∂[δR, δL, δr] [1/rad].
+    pub c_roll: [f64; 3],
+    /// ∂Cm/∂[δR, δL, δr] [1/rad].
+    pub c_pitch: [f64; 3],
+    /// ∂Cn/∂[δR, δL, δr] [1/rad].
+    pub c_yaw: [f64; 3],
+}
+
+// ---------------------------------------------------------------------------------------------
+// Precomputed powers (computed once per call of the assembly).
+// ---------------------------------------------------------------------------------------------
+
+/// Powers of a (deg) and M used by the fits of MODEL.md §3.2.
+#[derive(Clone, Copy, Debug)]
+struct Pw {
+    a: f64,
+    a2: f64,
+    a3: f64,
+    a4: f64,
+    a5: f64,
+    a6: f64,
+    a7: f64,
+    m: f64,
+    m2: f64,
+    m3: f64,
+    m4: f64,
+    m5: f64,
+    m6: f64,
+    m7: f64,
+    /// aM
+    am: f64,
+    /// (aM)²
+    am2: f64,
+    /// (aM)³
+    am3: f64,
+    /// (aM)⁴
+    am4: f64,
+    /// (aM)⁵
+    am5: f64,
+}
+
+impl Pw {
+    #[inline]
+    fn new(a: f64, m: f64) -> Self {
+        let a2 = a * a;
+        let a3 = a2 * a;
+        let a4 = a2 * a2;
+        let a5 = a4 * a;
+        let a6 = a3 * a3;
+        let a7 = a6 * a;
+        let m2 = m * m;
+        let m3 = m2 * m;
+        let m4 = m2 * m2;
+        let m5 = m4 * m;
+        let m6 = m3 * m3;
+        let m7 = m6 * m;
+        let am = a * m;
+        let am2 = am * am;
+        let am3 = am2 * am;
+        let am4 = am2 * am2;
+        let am5 = am4 * am;
+        Pw {
+            a,
+            a2,
+            a3,
+            a4,
+            a5,
+            a6,
+            a7,
+            m,
+            m2,
+            m3,
+            m4,
+            m5,
+            m6,
+            m7,
+            am,
+            am2,
+            am3,
+            am4,
+            am5,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// MODEL.md §3.2: the fits, on precomputed powers. Terms are written in the order of §3.2.
+// ---------------------------------------------------------------------------------------------
+
+// MODEL.md §3.2 CLa
+#[inline]
+fn cl_alpha_pw(p: &Pw) -> f64 {
+    -8.19e-2 + 4.70e-2 * p.m + 1.86e-2 * p.a - 4.73e-4 * p.am - 9.19e-3 * p.m2 - 1.52e-4 * p.a2
+        + 5.99e-7 * p.am2
+        + 7.74e-4 * p.m3
+        + 4.08e-6 * p.a3
+        - 2.93e-5 * p.m4
+        - 3.91e-7 * p.a4
+        + 4.12e-7 * p.m5
+        + 1.30e-8 * p.a5
+}
+
+// MODEL.md §3.2 CL_δ
+#[inline]
+fn cl_delta_pw(p: &Pw, d: f64) -> f64 {
+    -1.45e-5 + 1.01e-4 * p.a + 7.10e-6 * p.m - 4.14e-4 * d - 3.51e-6 * p.a * d
+        + 4.70e-6 * p.am
+        + 8.72e-6 * p.m * d
+        - 1.70e-7 * p.am * d
+}
+
+/// ∂CL_δ/∂d [1/deg] (analytic, MODEL.md §3.2).
+#[inline]
+fn cl_delta_dd(p: &Pw, _d: f64) -> f64 {
+    -4.14e-4 - 3.51e-6 * p.a + 8.72e-6 * p.m - 1.70e-7 * p.am
+}
+
+// MODEL.md §3.2 CDa
+#[inline]
+fn cd_alpha_pw(p: &Pw) -> f64 {
+    8.717e-2 - 3.307e-2 * p.m + 3.179e-3 * p.a - 1.250e-4 * p.am + 5.036e-3 * p.m2 - 1.100e-3 * p.a2
+        + 1.405e-7 * p.am2
+        - 3.658e-4 * p.m3
+        + 3.175e-4 * p.a3
+        + 1.274e-5 * p.m4
+        - 2.985e-5 * p.a4
+        - 1.705e-7 * p.m5
+        + 9.766e-7 * p.a5
+}
+
+// MODEL.md §3.2 CD_δ
+#[inline]
+fn cd_delta_pw(p: &Pw, d: f64) -> f64 {
+    let amd = p.am * d;
+    4.5548e-4 + 2.5411e-5 * p.a - 1.1436e-4 * p.m + 3.2187e-6 * p.a2 + 3.0140e-6 * p.m2
+        - 3.6417e-5 * d
+        - 5.3015e-7 * amd
+        + 6.9629e-6 * d * d
+        + 2.1026e-12 * amd * amd
+}
+
+/// ∂CD_δ/∂d [1/deg].
+#[inline]
+fn cd_delta_dd(p: &Pw, d: f64) -> f64 {
+    -3.6417e-5 - 5.3015e-7 * p.am + 2.0 * 6.9629e-6 * d + 2.0 * 2.1026e-12 * p.am2 * d
+}
+
+// MODEL.md §3.2 CD_δr
+#[inline]
+fn cd_rudder_pw(p: &Pw, d: f64) -> f64 {
+    let amd = p.am * d;
+    7.50e-4 - 2.29e-5 * p.a - 9.69e-5 * p.m + 8.76e-7 * p.a2 + 2.70e-6 * p.m2 - 1.83e-6 * d
+        + 9.13e-9 * amd
+        + 1.97e-6 * d * d
+        - 1.77e-11 * amd * amd
+}
+
+/// ∂CD_δr/∂d [1/deg].
+#[inline]
+fn cd_rudder_dd(p: &Pw, d: f64) -> f64 {
+    -1.83e-6 + 9.13e-9 * p.am + 2.0 * 1.97e-6 * d - 2.0 * 1.77e-11 * p.am2 * d
+}
+
+// MODEL.md §3.2 CYβ (per rad)
+#[inline]
+fn cy_beta_pw(p: &Pw) -> f64 {
+    let a_m2_sq = p.a2 * p.m4; // (aM²)²
+    let a2_m_sq = p.a4 * p.m2; // (a²M)²
+    let a2_m2_sq = p.a4 * p.m4; // (a²M²)²
+    -2.9253e-1 * p.m + 2.8803e-3 * p.a - 2.8943e-4 * p.am + 5.4822e-2 * p.m2 + 7.3535e-4 * p.a2
+        - 4.6490e-9 * a_m2_sq
+        - 2.0675e-8 * a2_m_sq
+        + 4.6205e-6 * p.am2
+        + 2.6144e-11 * a2_m2_sq
+        - 4.3203e-3 * p.m3
+        - 3.7405e-4 * p.a3
+        + 1.5495e-4 * p.m4
+        + 2.8183e-5 * p.a4
+        - 2.0829e-6 * p.m5
+        - 5.2083e-7 * p.a5
+}
+
+// MODEL.md §3.2 CY_δ
+#[inline]
+fn cy_delta_pw(p: &Pw, d: f64) -> f64 {
+    let amd = p.am * d;
+    -1.02e-6 - 1.12e-7 * p.a + 4.48e-7 * p.m + 2.27e-7 * d + 4.11e-9 * amd + 2.82e-9 * p.a2
+        - 2.36e-8 * p.m2
+        - 5.04e-8 * d * d
+        + 4.50e-14 * amd * amd
+}
+
+/// ∂CY_δ/∂d [1/deg].
+#[inline]
+fn cy_delta_dd(p: &Pw, d: f64) -> f64 {
+    2.27e-7 + 4.11e-9 * p.am - 2.0 * 5.04e-8 * d + 2.0 * 4.50e-14 * p.am2 * d
+}
+
+// MODEL.md §3.2 CY_δr
+#[inline]
+fn cy_rudder_pw(p: &Pw, d: f64) -> f64 {
+    -1.43e-18 + 4.86e-20 * p.a + 1.86e-19 * p.m + 3.84e-4 * d
+        - 1.17e-5 * p.a * d
+        - 1.07e-5 * p.m * d
+        + 2.60e-7 * p.am * d
+}
+
+/// ∂CY_δr/∂d [1/deg].
+#[inline]
+fn cy_rudder_dd(p: &Pw, _d: f64) -> f64 {
+    3.84e-4 - 1.17e-5 * p.a - 1.07e-5 * p.m + 2.60e-7 * p.am
+}
+
+// MODEL.md §3.2 Clβ (per rad)
+#[inline]
+fn croll_beta_pw(p: &Pw) -> f64 {
+    -1.402e-1 + 3.326e-2 * p.m - 7.590e-4 * p.a + 8.596e-6 * p.am - 3.794e-3 * p.m2
+        + 2.354e-6 * p.a2
+        - 1.044e-8 * p.am2
+        + 2.219e-4 * p.m3
+        - 8.964e-18 * p.a3
+        - 6.462e-6 * p.m4
+        + 3.803e-19 * p.a4
+        + 7.419e-8 * p.m5
+        - 3.353e-21 * p.a5
+}
+
+// MODEL.md §3.2 Cl_δ
+#[inline]
+fn croll_delta_pw(p: &Pw, d: f64) -> f64 {
+    let amd = p.am * d;
+    3.570e-4 - 9.569e-5 * p.a - 3.598e-5 * p.m
+        + 1.170e-4 * d
+        + 2.794e-8 * amd
+        + 4.950e-6 * p.a2
+        + 1.411e-6 * p.m2
+        - 1.160e-6 * d * d
+        - 4.641e-11 * amd * amd
+}
+
+/// ∂Cl_δ/∂d [1/deg].
+#[inline]
+fn croll_delta_dd(p: &Pw, d: f64) -> f64 {
+    1.170e-4 + 2.794e-8 * p.am - 2.0 * 1.160e-6 * d - 2.0 * 4.641e-11 * p.am2 * d
+}
+
+// MODEL.md §3.2 Cl_δr
+#[inline]
+fn croll_rudder_pw(p: &Pw, d: f64) -> f64 {
+    -5.0103e-19 + 6.2723e-20 * p.a + 2.3418e-20 * p.m + 1.1441e-4 * d
+        - 2.6824e-6 * p.a * d
+        - 3.4201e-21 * p.am
+        - 3.5496e-6 * p.m * d
+        + 5.5547e-8 * p.am * d
+}
+
+/// ∂Cl_δr/∂d [1/deg].
+#[inline]
+fn croll_rudder_dd(p: &Pw, _d: f64) -> f64 {
+    1.1441e-4 - 2.6824e-6 * p.a - 3.5496e-6 * p.m + 5.5547e-8 * p.am
+}
+
+// MODEL.md §3.2 Clp
+#[inline]
+fn croll_p_pw(p: &Pw) -> f64 {
+    -2.99e-1 + 7.47e-2 * p.m + 1.38e-3 * p.a
+        - 8.78e-5 * p.am
+        - 9.13e-3 * p.m2
+        - 2.04e-4 * p.a2
+        - 1.52e-7 * p.am2
+        + 5.73e-4 * p.m3
+        - 3.86e-5 * p.a3
+        - 1.79e-5 * p.m4
+        + 4.21e-6 * p.a4
+        + 2.20e-7 * p.m5
+        - 1.15e-7 * p.a5
+}
+
+// MODEL.md §3.2 Clr
+#[inline]
+fn croll_r_pw(p: &Pw) -> f64 {
+    3.82e-1 - 1.06e-1 * p.m + 1.94e-3 * p.a - 8.15e-5 * p.am + 1.45e-2 * p.m2 - 9.76e-6 * p.a2
+        + 4.49e-8 * p.am2
+        - 1.02e-3 * p.m3
+        - 2.70e-7 * p.a3
+        + 3.56e-5 * p.m4
+        + 3.19e-8 * p.a4
+        - 4.81e-7 * p.m5
+        - 1.06e-9 * p.a5
+}
+
+// MODEL.md §3.2 Cma
+#[inline]
+fn cm_alpha_pw(p: &Pw) -> f64 {
+    -2.192e-2 + 7.739e-3 * p.m - 2.260e-3 * p.a + 1.808e-4 * p.am - 8.849e-4 * p.m2
+        + 2.616e-4 * p.a2
+        - 2.880e-7 * p.am2
+        + 4.617e-5 * p.m3
+        - 7.887e-5 * p.a3
+        - 1.143e-6 * p.m4
+        + 8.288e-6 * p.a4
+        + 1.082e-8 * p.m5
+        - 2.789e-7 * p.a5
+}
+
+// MODEL.md §3.2 Cm_δ
+#[inline]
+fn cm_delta_pw(p: &Pw, d: f64) -> f64 {
+    -5.67e-5 - 6.59e-5 * p.a - 1.51e-6 * p.m + 2.89e-4 * d + 4.48e-6 * p.a * d
+        - 4.46e-6 * p.am
+        - 5.87e-6 * p.m * d
+        + 9.72e-8 * p.am * d
+}
+
+/// ∂Cm_δ/∂d [1/deg].
+#[inline]
+fn cm_delta_dd(p: &Pw, _d: f64) -> f64 {
+    2.89e-4 + 4.48e-6 * p.a - 5.87e-6 * p.m + 9.72e-8 * p.am
+}
+
+// MODEL.md §3.2 Cm_δr. Every term of §3.2 is kept; they are grouped as a-terms, M-terms and
+// d-terms (same terms, reordered) so that the O(1) Mach terms, which cancel to O(1e-3), do not
+// swamp the small d-terms in the partial sums (keeps the d-dependence accurate to round-off).
+#[inline]
+fn cm_rudder_pw(p: &Pw, d: f64) -> f64 {
+    let a_terms = -2.79e-5 * p.a - 5.89e-8 * p.a2 + 6.42e-8 * p.a3 - 2.10e-8 * p.a4
+        + 3.14e-9 * p.a5
+        - 2.18e-10 * p.a6
+        + 5.74e-12 * p.a7;
+    let m_terms = 1.58e-3 * p.m2 - 6.69e-4 * p.m3 + 1.05e-4 * p.m4 - 7.74e-6 * p.m5
+        + 2.70e-7 * p.m6
+        - 3.58e-9 * p.m7;
+    let d2 = d * d;
+    let d4 = d2 * d2;
+    let d5 = d4 * d;
+    let d6 = d4 * d2;
+    let d7 = d6 * d;
+    let d_terms = 1.43e-7 * d4 - 4.77e-22 * d5 - 3.38e-10 * d6 + 2.63e-24 * d7;
+    a_terms + m_terms + d_terms
+}
+
+/// ∂Cm_δr/∂d [1/deg].
+#[inline]
+fn cm_rudder_dd(_p: &Pw, d: f64) -> f64 {
+    let d2 = d * d;
+    let d3 = d2 * d;
+    let d4 = d2 * d2;
+    let d5 = d4 * d;
+    let d6 = d3 * d3;
+    4.0 * 1.43e-7 * d3 - 5.0 * 4.77e-22 * d4 - 6.0 * 3.38e-10 * d5 + 7.0 * 2.63e-24 * d6
+}
+
+// MODEL.md §3.2 Cmq
+#[inline]
+fn cm_q_pw(p: &Pw) -> f64 {
+    -1.36 + 3.86e-1 * p.m + 7.85e-4 * p.a + 1.40e-4 * p.am - 5.42e-2 * p.m2 + 2.36e-3 * p.a2
+        - 1.95e-6 * p.am2
+        + 3.80e-3 * p.m3
+        - 1.48e-3 * p.a3
+        - 1.30e-4 * p.m4
+        + 1.69e-4 * p.a4
+        + 1.71e-6 * p.m5
+        - 5.93e-6 * p.a5
+}
+
+// MODEL.md §3.2 Cnβ (per rad)
+#[inline]
+fn cn_beta_pw(p: &Pw) -> f64 {
+    6.998e-4 * p.a + 5.9115e-2 * p.m - 7.525e-5 * p.am + 2.516e-4 * p.a2
+        - 1.4824e-2 * p.m2
+        - 2.1924e-7 * p.am2
+        - 1.0777e-4 * p.a3
+        + 1.2692e-3 * p.m3
+        + 1.0707e-8 * p.am3
+        + 9.4989e-6 * p.a4
+        - 4.7098e-5 * p.m4
+        - 5.5472e-11 * p.am4
+        - 2.5953e-7 * p.a5
+        + 6.4284e-7 * p.m5
+        + 8.5863e-14 * p.am5
+}
+
+// MODEL.md §3.2 Cn_δ
+#[inline]
+fn cn_delta_pw(p: &Pw, d: f64) -> f64 {
+    let amd = p.am * d;
+    2.10e-4 + 1.83e-5 * p.a - 3.56e-5 * p.m - 1.30e-5 * d - 8.93e-8 * amd - 6.39e-7 * p.a2
+        + 8.16e-7 * p.m2
+        + 1.97e-6 * d * d
+        + 1.41e-11 * amd * amd
+}
+
+/// ∂Cn_δ/∂d [1/deg].
+#[inline]
+fn cn_delta_dd(p: &Pw, d: f64) -> f64 {
+    -1.30e-5 - 8.93e-8 * p.am + 2.0 * 1.97e-6 * d + 2.0 * 1.41e-11 * p.am2 * d
+}
+
+// MODEL.md §3.2 Cn_δr
+#[inline]
+fn cn_rudder_pw(p: &Pw, d: f64) -> f64 {
+    2.85e-18 - 3.59e-19 * p.a - 1.26e-19 * p.m - 5.28e-4 * d
+        + 1.39e-5 * p.a * d
+        + 1.57e-20 * p.am
+        + 1.65e-5 * p.m * d
+        - 3.13e-7 * p.am * d
+}
+
+/// ∂Cn_δr/∂d [1/deg].
+#[inline]
+fn cn_rudder_dd(p: &Pw, _d: f64) -> f64 {
+    -5.28e-4 + 1.39e-5 * p.a + 1.65e-5 * p.m - 3.13e-7 * p.am
+}
+
+// MODEL.md §3.2 Cnp
+#[inline]
+fn cn_p_pw(p: &Pw) -> f64 {
+    3.68e-1 - 9.79e-2 * p.m + 7.61e-16 * p.a + 1.24e-2 * p.m2 - 4.64e-16 * p.a2 - 8.05e-4 * p.m3
+        + 1.01e-16 * p.a3
+        + 2.57e-5 * p.m4
+        - 9.18e-18 * p.a4
+        - 3.20e-7 * p.m5
+        + 2.96e-19 * p.a5
+}
+
+// MODEL.md §3.2 Cnr
+#[inline]
+fn cn_r_pw(p: &Pw) -> f64 {
+    -2.41 + 5.96e-1 * p.m - 2.74e-3 * p.a + 2.09e-4 * p.am - 7.57e-2 * p.m2 + 1.15e-3 * p.a2
+        - 6.53e-8 * p.am2
+        + 4.90e-3 * p.m3
+        - 3.87e-4 * p.a3
+        - 1.57e-4 * p.m4
+        + 3.60e-5 * p.a4
+        + 1.96e-6 * p.m5
+        - 1.18e-6 * p.a5
+}
+
+// ---------------------------------------------------------------------------------------------
+// Public individual fits (MODEL.md §3.2): a = α [deg], m = Mach, d = deflection [deg].
+// No clamping here; the assembly clamps (MODEL.md §3.1).
+// ---------------------------------------------------------------------------------------------
+
+macro_rules! pub_fit_am {
+    ($(#[$doc:meta] $name:ident => $inner:ident;)*) => {$(
+        #[$doc]
+        #[inline]
+        pub fn $name(a: f64, m: f64) -> f64 {
+            $inner(&Pw::new(a, m))
+        }
+    )*};
+}
+
+macro_rules! pub_fit_amd {
+    ($(#[$doc:meta] $name:ident => $inner:ident;)*) => {$(
+        #[$doc]
+        #[inline]
+        pub fn $name(a: f64, m: f64, d: f64) -> f64 {
+            $inner(&Pw::new(a, m), d)
+        }
+    )*};
+}
+
+pub_fit_am! {
+    /// CLa(a°, M), MODEL.md §3.2.
+    cl_alpha => cl_alpha_pw;
+    /// CDa(a°, M), MODEL.md §3.2.
+    cd_alpha => cd_alpha_pw;
+    /// CYβ(a°, M) [per rad of β], MODEL.md §3.2.
+    cy_beta => cy_beta_pw;
+    /// Clβ(a°, M) [per rad of β], MODEL.md §3.2.
+    croll_beta => croll_beta_pw;
+    /// Clp(a°, M) (multiplies p b/(2V)), MODEL.md §3.2.
+    croll_p => croll_p_pw;
+    /// Clr(a°, M) (multiplies r b/(2V)), MODEL.md §3.2.
+    croll_r => croll_r_pw;
+    /// Cma(a°, M), MODEL.md §3.2.
+    cm_alpha => cm_alpha_pw;
+    /// Cmq(a°, M) (multiplies q c̄/(2V)), MODEL.md §3.2.
+    cm_q => cm_q_pw;
+    /// Cnβ(a°, M) [per rad of β], MODEL.md §3.2.
+    cn_beta => cn_beta_pw;
+    /// Cnp(a°, M) (multiplies p b/(2V)), MODEL.md §3.2.
+    cn_p => cn_p_pw;
+    /// Cnr(a°, M) (multiplies r b/(2V)), MODEL.md §3.2.
+    cn_r => cn_r_pw;
+}
+
+pub_fit_amd! {
+    /// CL_δ(a°, M, d°) (elevon), MODEL.md §3.2.
+    cl_delta => cl_delta_pw;
+    /// CD_δ(a°, M, d°) (elevon), MODEL.md §3.2.
+    cd_delta => cd_delta_pw;
+    /// CD_δr(a°, M, d°) (rudder), MODEL.md §3.2.
+    cd_rudder => cd_rudder_pw;
+    /// CY_δ(a°, M, d°) (elevon), MODEL.md §3.2.
+    cy_delta => cy_delta_pw;
+    /// CY_δr(a°, M, d°) (rudder), MODEL.md §3.2.
+    cy_rudder => cy_rudder_pw;
+    /// Cl_δ(a°, M, d°) (elevon), MODEL.md §3.2.
+    croll_delta => croll_delta_pw;
+    /// Cl_δr(a°, M, d°) (rudder), MODEL.md §3.2.
+    croll_rudder => croll_rudder_pw;
+    /// Cm_δ(a°, M, d°) (elevon), MODEL.md §3.2.
+    cm_delta => cm_delta_pw;
+    /// Cm_δr(a°, M, d°) (rudder), MODEL.md §3.2.
+    cm_rudder => cm_rudder_pw;
+    /// Cn_δ(a°, M, d°) (elevon), MODEL.md §3.2.
+    cn_delta => cn_delta_pw;
+    /// Cn_δr(a°, M, d°) (rudder), MODEL.md §3.2.
+    cn_rudder => cn_rudder_pw;
+}
+
+// ---------------------------------------------------------------------------------------------
+// MODEL.md §3.1: assembly.
+// ---------------------------------------------------------------------------------------------
+
+/// Clamped fit arguments (MODEL.md §3.1): powers of a = α[deg] ∈ [−4, 12] and M ∈ [4, 24].
+#[inline]
+fn clamped_powers(inp: &AeroInput) -> Pw {
+    let m = inp.mach.clamp(MACH_MIN, MACH_MAX);
+    let a = inp
+        .alpha_rad
+        .to_degrees()
+        .clamp(ALPHA_MIN_DEG, ALPHA_MAX_DEG);
+    Pw::new(a, m)
+}
+
+/// Total aerodynamic coefficients (MODEL.md §3.1) from the fits of MODEL.md §3.2.
+///
+/// M is clamped to [4, 24] and α to [−4°, 12°]; deflections are used as given (converted to
+/// degrees). The damping factors are b/(2V) and c̄/(2V); at exactly V = 0 they are taken as 0
+/// (the formula is undefined there; the envelope of MODEL.md §8 ends an episode long before).
+pub fn coefficients(inp: &AeroInput) -> AeroCoefficients {
+    let p = clamped_powers(inp);
+    let d_r = inp.delta_right.to_degrees();
+    let d_l = inp.delta_left.to_degrees();
+    let d_rud = inp.delta_rudder.to_degrees();
+    let beta = inp.beta_rad;
+
+    let half_inv_v = if inp.airspeed == 0.0 {
+        0.0
+    } else {
+        0.5 / inp.airspeed
+    };
+    let kb = SPAN_M * half_inv_v; // b/(2V)
+    let kc = CHORD_M * half_inv_v; // c̄/(2V)
+
+    // MODEL.md §3.1: left-elevon increments are the right-elevon fits at δL, with a minus sign
+    // in the lateral coefficients CY, Cl, Cn.
+    let c_lift = cl_alpha_pw(&p) + cl_delta_pw(&p, d_r) + cl_delta_pw(&p, d_l);
+    let c_drag =
+        cd_alpha_pw(&p) + cd_delta_pw(&p, d_r) + cd_delta_pw(&p, d_l) + cd_rudder_pw(&p, d_rud);
+    let c_side = cy_beta_pw(&p) * beta + cy_delta_pw(&p, d_r) - cy_delta_pw(&p, d_l)
+        + cy_rudder_pw(&p, d_rud);
+    let c_roll = croll_beta_pw(&p) * beta + croll_delta_pw(&p, d_r) - croll_delta_pw(&p, d_l)
+        + croll_rudder_pw(&p, d_rud)
+        + croll_p_pw(&p) * inp.p * kb
+        + croll_r_pw(&p) * inp.r * kb;
+    let c_pitch = cm_alpha_pw(&p)
+        + cm_delta_pw(&p, d_r)
+        + cm_delta_pw(&p, d_l)
+        + cm_rudder_pw(&p, d_rud)
+        + cm_q_pw(&p) * inp.q * kc;
+    let c_yaw = cn_beta_pw(&p) * beta + cn_delta_pw(&p, d_r) - cn_delta_pw(&p, d_l)
+        + cn_rudder_pw(&p, d_rud)
+        + cn_p_pw(&p) * inp.p * kb
+        + cn_r_pw(&p) * inp.r * kb;
+
+    AeroCoefficients {
+        c_lift,
+        c_drag,
+        c_side,
+        c_roll,
+        c_pitch,
+        c_yaw,
+    }
+}
+
+/// Analytic ∂(total coefficient)/∂[δR, δL, δr] in 1/rad (MODEL.md §3.1, §3.2), at the same
+/// clamped (M, α) as [`coefficients`]. Each fit is differentiated in d by hand and multiplied by
+/// 180/π (d = δ in degrees). The left-elevon column carries the minus sign of the lateral
+/// coefficients.
+pub fn control_derivatives(inp: &AeroInput) -> AeroControlDerivatives {
+    let p = clamped_powers(inp);
+    let d_r = inp.delta_right.to_degrees();
+    let d_l = inp.delta_left.to_degrees();
+    let d_rud = inp.delta_rudder.to_degrees();
+    let k = DEG_PER_RAD;
+
+    AeroControlDerivatives {
+        c_lift: [k * cl_delta_dd(&p, d_r), k * cl_delta_dd(&p, d_l), 0.0],
+        c_drag: [
+            k * cd_delta_dd(&p, d_r),
+            k * cd_delta_dd(&p, d_l),
+            k * cd_rudder_dd(&p, d_rud),
+        ],
+        c_side: [
+            k * cy_delta_dd(&p, d_r),
+            -k * cy_delta_dd(&p, d_l),
+            k * cy_rudder_dd(&p, d_rud),
+        ],
+        c_roll: [
+            k * croll_delta_dd(&p, d_r),
+            -k * croll_delta_dd(&p, d_l),
+            k * croll_rudder_dd(&p, d_rud),
+        ],
+        c_pitch: [
+            k * cm_delta_dd(&p, d_r),
+            k * cm_delta_dd(&p, d_l),
+            k * cm_rudder_dd(&p, d_rud),
+        ],
+        c_yaw: [
+            k * cn_delta_dd(&p, d_r),
+            -k * cn_delta_dd(&p, d_l),
+            k * cn_rudder_dd(&p, d_rud),
+        ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn as_array(c: &AeroCoefficients) -> [f64; 6] {
+        [c.c_lift, c.c_drag, c.c_side, c.c_roll, c.c_pitch, c.c_yaw]
+    }
+
+    fn deriv_rows(d: &AeroControlDerivatives) -> [[f64; 3]; 6] {
+        [d.c_lift, d.c_drag, d.c_side, d.c_roll, d.c_pitch, d.c_yaw]
+    }
+
+    /// The §9 full point (MODEL.md §9).
+    fn full_point() -> AeroInput {
+        AeroInput {
+            mach: 15.0,
+            alpha_rad: 2.0_f64.to_radians(),
+            beta_rad: 0.01,
+            p: 0.01,
+            q: 0.01,
+            r: 0.01,
+            airspeed: 4590.0,
+            delta_right: 1.0_f64.to_radians(),
+            delta_left: (-1.0_f64).to_radians(),
+            delta_rudder: 0.5_f64.to_radians(),
+        }
+    }
+
+    /// MODEL.md §9, first paragraph: tolerance is half a unit of the last quoted digit.
+    #[test]
+    fn section9_coefficient_vector() {
+        let (a, m) = (2.0, 15.0);
+        // (name, computed, quoted, half unit of the last quoted digit)
+        let cases = [
+            ("CLa", cl_alpha(a, m), 0.020118, 0.5e-6),
+            ("CDa", cd_alpha(a, m), 0.005562, 0.5e-6),
+            ("Cma", cm_alpha(a, m), 0.002422, 0.5e-6),
+            ("Cmq", cm_q(a, m), -0.2186, 0.5e-4),
+            ("CYb", cy_beta(a, m), -0.37075, 0.5e-5),
+            ("Clb", croll_beta(a, m), -0.018098, 0.5e-6),
+            ("Cnb", cn_beta(a, m), -0.061826, 0.5e-6),
+            ("Clp", croll_p(a, m), -0.0391, 0.5e-4),
+            ("Clr", croll_r(a, m), 0.0504, 0.5e-4),
+            ("Cnp", cn_p(a, m), 0.0307, 0.5e-4),
+            ("Cnr", cn_r(a, m), -0.4220, 0.5e-4),
+        ];
+        for (name, got, want, tol) in cases {
+            assert!(
+                (got - want).abs() <= tol,
+                "{name}: got {got:e}, want {want:e} ± {tol:e}"
+            );
+        }
+    }
+
+    /// MODEL.md §9, second paragraph: relative tolerance 1e-6.
+    #[test]
+    fn section9_full_point() {
+        let got = as_array(&coefficients(&full_point()));
+        let want = [
+            0.02098790,
+            0.00440136,
+            -3.60281142e-3,
+            8.36531949e-5,
+            1.15045520e-3,
+            -7.88454895e-4,
+        ];
+        let names = ["CL", "CD", "CY", "Cl", "Cm", "Cn"];
+        for i in 0..6 {
+            let rel = ((got[i] - want[i]) / want[i]).abs();
+            assert!(
+                rel <= 1e-6,
+                "{}: got {:e}, want {:e}, rel {rel:e}",
+                names[i],
+                got[i],
+                want[i]
+            );
+        }
+    }
+
+    /// MODEL.md §3.1: M clamped to [4, 24], α to [−4°, 12°].
+    #[test]
+    fn clamping() {
+        let base = full_point();
+        let with = |mach: f64, alpha_deg: f64| {
+            coefficients(&AeroInput {
+                mach,
+                alpha_rad: alpha_deg.to_radians(),
+                ..base
+            })
+        };
+        let with_d = |mach: f64, alpha_deg: f64| {
+            control_derivatives(&AeroInput {
+                mach,
+                alpha_rad: alpha_deg.to_radians(),
+                ..base
+            })
+        };
+        assert_eq!(with(30.0, 2.0), with(24.0, 2.0));
+        assert_eq!(with(15.0, 20.0), with(15.0, 12.0));
+        assert_eq!(with(1.0, 2.0), with(4.0, 2.0));
+        assert_eq!(with(15.0, -10.0), with(15.0, -4.0));
+        assert_eq!(with(30.0, 20.0), with(24.0, 12.0));
+        assert_eq!(with_d(30.0, 2.0), with_d(24.0, 2.0));
+        assert_eq!(with_d(15.0, 20.0), with_d(15.0, 12.0));
+        assert_eq!(with_d(1.0, -10.0), with_d(4.0, -4.0));
+        // Inside the range the clamp is inactive.
+        assert_ne!(with(23.0, 2.0), with(24.0, 2.0));
+        assert_ne!(with(15.0, 11.0), with(15.0, 12.0));
+    }
+
+    /// Analytic control derivatives equal central differences (step 1e-6 rad).
+    #[test]
+    fn control_derivatives_match_central_differences() {
+        let h = 1e-6;
+        let machs: [f64; 5] = [4.0, 8.0, 15.0, 24.0, 30.0];
+        let alphas: [f64; 6] = [-6.0, -4.0, 0.0, 2.0, 7.5, 12.0];
+        let defl: [f64; 7] = [-20.0, -7.0, -1.0, 0.0, 0.5, 3.0, 20.0];
+        for &mach in &machs {
+            for &alpha_deg in &alphas {
+                for (i, &dr) in defl.iter().enumerate() {
+                    let inp = AeroInput {
+                        mach,
+                        alpha_rad: alpha_deg.to_radians(),
+                        delta_right: dr.to_radians(),
+                        delta_left: defl[(i + 2) % defl.len()].to_radians(),
+                        delta_rudder: defl[(i + 5) % defl.len()].to_radians(),
+                        ..full_point()
+                    };
+                    let an = deriv_rows(&control_derivatives(&inp));
+                    let bumps = [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, h]];
+                    for (j, bump) in bumps.iter().enumerate() {
+                        let shifted = |s: f64| AeroInput {
+                            delta_right: inp.delta_right + s * bump[0],
+                            delta_left: inp.delta_left + s * bump[1],
+                            delta_rudder: inp.delta_rudder + s * bump[2],
+                            ..inp
+                        };
+                        let cp = as_array(&coefficients(&shifted(1.0)));
+                        let cm = as_array(&coefficients(&shifted(-1.0)));
+                        for (k, row) in an.iter().enumerate() {
+                            let num = (cp[k] - cm[k]) / (2.0 * h);
+                            let ana = row[j];
+                            let err = (ana - num).abs();
+                            assert!(
+                                err <= 1e-10 || err <= 1e-6 * ana.abs(),
+                                "M={mach} a={alpha_deg} coef {k} surface {j}: \
+                                 analytic {ana:e} numeric {num:e}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// MODEL.md §2 sign conventions, over a grid of the validity range.
+    #[test]
+    fn control_sign_conventions() {
+        for mach in [4.0_f64, 10.0, 15.0, 24.0] {
+            for alpha_deg in [-4.0_f64, 0.0, 2.0, 12.0] {
+                let base = AeroInput {
+                    mach,
+                    alpha_rad: alpha_deg.to_radians(),
+                    airspeed: 4590.0,
+                    ..Default::default()
+                };
+                let c0 = coefficients(&base);
+                for x_deg in [1.0_f64, 5.0] {
+                    let x = x_deg.to_radians();
+                    // Positive δe (δR = δL = +x) increases Cm.
+                    let ce = coefficients(&AeroInput {
+                        delta_right: x,
+                        delta_left: x,
+                        ..base
+                    });
+                    assert!(ce.c_pitch > c0.c_pitch, "δe sign at M={mach} a={alpha_deg}");
+                    // Positive δa (δR = +x, δL = −x) increases Cl.
+                    let ca = coefficients(&AeroInput {
+                        delta_right: x,
+                        delta_left: -x,
+                        ..base
+                    });
+                    assert!(ca.c_roll > c0.c_roll, "δa sign at M={mach} a={alpha_deg}");
+                    // Positive δr decreases Cn.
+                    let cr = coefficients(&AeroInput {
+                        delta_rudder: x,
+                        ..base
+                    });
+                    assert!(cr.c_yaw < c0.c_yaw, "δr sign at M={mach} a={alpha_deg}");
+                }
+                // The same signs hold for the analytic slopes at zero deflection.
+                let d = control_derivatives(&base);
+                assert!(d.c_pitch[0] + d.c_pitch[1] > 0.0);
+                assert!(d.c_roll[0] - d.c_roll[1] > 0.0);
+                assert!(d.c_yaw[2] < 0.0);
+            }
+        }
+    }
+
+    /// Left-elevon increments are the right-elevon fits at δL, minus in CY, Cl, Cn
+    /// (MODEL.md §3.1); the public fits are the ones the assembly uses.
+    #[test]
+    fn assembly_matches_individual_fits() {
+        let inp = full_point();
+        let (a, m) = (2.0, 15.0);
+        let (dr, dl, drud) = (1.0, -1.0, 0.5);
+        let kb = SPAN_M / (2.0 * inp.airspeed);
+        let kc = CHORD_M / (2.0 * inp.airspeed);
+        let (b, p, q, r) = (inp.beta_rad, inp.p, inp.q, inp.r);
+        let want = [
+            cl_alpha(a, m) + cl_delta(a, m, dr) + cl_delta(a, m, dl),
+            cd_alpha(a, m) + cd_delta(a, m, dr) + cd_delta(a, m, dl) + cd_rudder(a, m, drud),
+            cy_beta(a, m) * b + cy_delta(a, m, dr) - cy_delta(a, m, dl) + cy_rudder(a, m, drud),
+            croll_beta(a, m) * b + croll_delta(a, m, dr) - croll_delta(a, m, dl)
+                + croll_rudder(a, m, drud)
+                + croll_p(a, m) * p * kb
+                + croll_r(a, m) * r * kb,
+            cm_alpha(a, m)
+                + cm_delta(a, m, dr)
+                + cm_delta(a, m, dl)
+                + cm_rudder(a, m, drud)
+                + cm_q(a, m) * q * kc,
+            cn_beta(a, m) * b + cn_delta(a, m, dr) - cn_delta(a, m, dl)
+                + cn_rudder(a, m, drud)
+                + cn_p(a, m) * p * kb
+                + cn_r(a, m) * r * kb,
+        ];
+        let got = as_array(&coefficients(&inp));
+        for k in 0..6 {
+            assert!(
+                (got[k] - want[k]).abs() <= 1e-12 * want[k].abs().max(1e-6),
+                "coef {k}: {:e} vs {:e}",
+                got[k],
+                want[k]
+            );
+        }
+        // MODEL.md §3.1 remark: CD_δ(0) ≈ −5e-4 at M15 (increments kept as fitted).
+        let cd0 = cd_delta(2.0, 15.0, 0.0);
+        assert!((cd0 + 5e-4).abs() < 1e-4, "CD_δ(0) = {cd0:e}");
+    }
+
+    #[test]
+    fn zero_airspeed_is_finite() {
+        let c = coefficients(&AeroInput {
+            mach: 15.0,
+            ..Default::default()
+        });
+        assert!(as_array(&c).iter().all(|x| x.is_finite()));
+    }
+}

@@ -1,0 +1,28 @@
+//! # hsv_env
+//!
+//! A 6-DOF simulation of the NASA winged-cone hypersonic vehicle whose centre of mass shifts while
+//! it flies, after *"Modeling and control of hypersonic vehicle with centroid shift"* (Adv. Mech.
+//! Eng. 2018) rebuilt from Bacon & Gregory (AIAA 2007-6306), the Keshmiri–Colgren–Mirmirani
+//! coefficient fits and USSA-76. `MODEL.md` in the project's shared folder is the specification;
+//! every module cites its sections.
+//!
+//! The physics modules are named after what they model: [`atmosphere`] (§4), [`aero`] (§3),
+//! [`vehicle`] (§2, §5.2), [`shift`] (§5.1), [`dynamics`] (§1, §6), [`actuator`] (§7),
+//! [`integrator`] (§7), [`trim`] (§7), [`envelope`] (§8); [`simulator`] owns a configured state and
+//! advances it one control period at a time, alone or in a parallel batch.
+
+pub mod actuator;
+pub mod aero;
+pub mod atmosphere;
+pub mod dynamics;
+pub mod envelope;
+pub mod error;
+pub mod integrator;
+pub mod parallel;
+pub mod shift;
+pub mod simulator;
+pub mod trim;
+pub mod vehicle;
+
+pub use error::SimError;
+pub use simulator::{InitialCondition, SimConfig, Simulator, SimulatorBatch};

@@ -1,0 +1,39 @@
+//! Data-parallel helpers over the machine's cores (rayon's global pool). Small batches run inline
+//! on the calling thread, where dispatch would cost more than it saves.
+
+use rayon::prelude::*;
+
+/// Below this many items a batch runs on the calling thread.
+pub const SERIAL_BELOW: usize = 8;
+/// Items per parallel task.
+pub const MIN_CHUNK: usize = 4;
+
+/// Applies `f` to each (a_i, b_i) pair, in parallel for large batches.
+pub fn for_each_zip<A: Send, B: Sync, F>(a: &mut [A], b: &[B], f: F)
+where
+    F: Fn(&mut A, &B) + Sync + Send,
+{
+    if a.len() < SERIAL_BELOW {
+        a.iter_mut().zip(b).for_each(|(x, y)| f(x, y));
+    } else {
+        a.par_iter_mut()
+            .zip(b.par_iter())
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(x, y)| f(x, y));
+    }
+}
+
+/// Applies `f(i, a_i)` to each item, in parallel for large batches.
+pub fn for_each_indexed<A: Send, F>(a: &mut [A], f: F)
+where
+    F: Fn(usize, &mut A) + Sync + Send,
+{
+    if a.len() < SERIAL_BELOW {
+        a.iter_mut().enumerate().for_each(|(i, x)| f(i, x));
+    } else {
+        a.par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, x)| f(i, x));
+    }
+}

@@ -1,0 +1,483 @@
+//! The simulator: one vehicle, its configuration, its state, advanced one control period per call
+//! (MODEL.md §5.3, §7), and a batch of simulators stepped in parallel.
+//!
+//! A control step k starts at t_k = k Δt (by multiplication). The command and the shift r(t_k)
+//! are sampled there and held over `substeps` RK4 sub-steps (zero-order hold); I_C and I_C⁻¹ are
+//! computed once per step. The quaternion is renormalised after every sub-step (MODEL.md §1).
+//! Invalid input is rejected with a `SimError` and leaves the simulator unchanged.
+
+use nalgebra::{Matrix3, Vector3};
+use rand_xoshiro::rand_core::SeedableRng;
+
+use crate::actuator;
+use crate::dynamics::{self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty};
+use crate::envelope::{self, TerminationReason};
+use crate::error::SimError;
+use crate::integrator::rk4_step;
+use crate::shift::{ShiftProcess, ShiftSpec};
+use crate::trim;
+use crate::vehicle::Vehicle;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// Control period Δt [s] (MODEL.md §7).
+pub const CONTROL_PERIOD_S: f64 = 0.01;
+
+/// Typed, validated configuration of one simulator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Shift mass fraction κ ∈ (0, 1] (MODEL.md §5.2).
+    pub kappa: f64,
+    /// RK4 sub-steps per control step (≥ 1; MODEL.md §7 default 2).
+    pub substeps: u32,
+    /// Product of inertia Ixz [kg·m²] (MODEL.md §2).
+    pub ixz_kg_m2: f64,
+    /// Constant thrust along body x [N] (MODEL.md §2).
+    pub thrust_n: f64,
+    /// The centroid-shift scenario (MODEL.md §5.1).
+    pub shift: ShiftSpec,
+    /// Model errors of the episode.
+    pub uncertainty: Uncertainty,
+    /// Seed of the shift's random process (`random` profile).
+    pub seed: u64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            kappa: 0.05,
+            substeps: 2,
+            ixz_kg_m2: 0.0,
+            thrust_n: 0.0,
+            shift: ShiftSpec::none(),
+            uncertainty: Uncertainty::default(),
+            seed: 0,
+        }
+    }
+}
+
+impl SimConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.kappa.is_finite() && self.kappa > 0.0 && self.kappa <= 1.0) {
+            return Err(SimError::invalid(
+                "kappa",
+                format!("must be in (0, 1], got {}", self.kappa),
+            ));
+        }
+        if self.substeps == 0 || self.substeps > 1000 {
+            return Err(SimError::invalid(
+                "substeps",
+                format!("must be in 1..=1000, got {}", self.substeps),
+            ));
+        }
+        if !self.ixz_kg_m2.is_finite() || self.ixz_kg_m2.abs() >= 0.5 * 637_234.0 {
+            return Err(SimError::invalid(
+                "ixz",
+                "must be finite with |Ixz| < 318 617 kg·m² (J0 positive definite)",
+            ));
+        }
+        if !self.thrust_n.is_finite() || self.thrust_n.abs() > 5.0e6 {
+            return Err(SimError::invalid("thrust", "must be finite, |T| ≤ 5e6 N"));
+        }
+        self.shift.validate()?;
+        let u = &self.uncertainty;
+        if !u
+            .aero_scale
+            .iter()
+            .all(|k| k.is_finite() && (0.0..=2.0).contains(k))
+        {
+            return Err(SimError::invalid(
+                "aero_uncertainty",
+                "factors must be in [0, 2]",
+            ));
+        }
+        if !(u.density_scale.is_finite() && u.density_scale > 0.0 && u.density_scale <= 2.0) {
+            return Err(SimError::invalid(
+                "density_uncertainty",
+                "factor must be in (0, 2]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Initial flight condition (MODEL.md §7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InitialCondition {
+    /// Altitude h [m].
+    pub altitude_m: f64,
+    /// Airspeed V [m/s].
+    pub airspeed_m_s: f64,
+    /// α [rad].
+    pub alpha_rad: f64,
+    /// β [rad].
+    pub beta_rad: f64,
+    /// Bank μ [rad].
+    pub mu_rad: f64,
+    /// Flight-path angle γ [rad].
+    pub gamma_rad: f64,
+    /// Heading χ [rad].
+    pub chi_rad: f64,
+    /// Body rates [rad/s].
+    pub omega_b: Vector3<f64>,
+}
+
+impl Default for InitialCondition {
+    fn default() -> Self {
+        Self {
+            altitude_m: 33_000.0,
+            airspeed_m_s: 4590.0,
+            alpha_rad: 2.0 * DEG,
+            beta_rad: 0.0,
+            mu_rad: 0.0,
+            gamma_rad: 0.0,
+            chi_rad: 0.0,
+            omega_b: Vector3::zeros(),
+        }
+    }
+}
+
+impl InitialCondition {
+    /// Checks that the condition is finite and physically meaningful (inside the fits' domain).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let vals = [
+            self.altitude_m,
+            self.airspeed_m_s,
+            self.alpha_rad,
+            self.beta_rad,
+            self.mu_rad,
+            self.gamma_rad,
+            self.chi_rad,
+        ];
+        if !vals
+            .iter()
+            .chain(self.omega_b.iter())
+            .all(|v| v.is_finite())
+        {
+            return Err(SimError::invalid("initial", "every value must be finite"));
+        }
+        if !(0.0..=86_000.0).contains(&self.altitude_m) {
+            return Err(SimError::invalid(
+                "initial.altitude",
+                "must be in [0, 86 000] m",
+            ));
+        }
+        if !(100.0..=10_000.0).contains(&self.airspeed_m_s) {
+            return Err(SimError::invalid(
+                "initial.velocity",
+                "must be in [100, 10 000] m/s",
+            ));
+        }
+        if self.alpha_rad.abs() >= 0.5 * std::f64::consts::PI
+            || self.beta_rad.abs() >= 0.5 * std::f64::consts::PI
+            || self.gamma_rad.abs() >= 0.5 * std::f64::consts::PI
+        {
+            return Err(SimError::invalid(
+                "initial",
+                "|alpha|, |beta|, |gamma| must be below 90°",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The state vector of this condition with the surfaces at `surfaces` [rad] (MODEL.md §7):
+    /// C_bn = C_wbᵀ(α, β) R1(μ) R2(γ) R3(χ), V_b = C_wbᵀ [V, 0, 0], position [0, 0, −h].
+    pub fn state(&self, surfaces: &Vector3<f64>) -> StateVector {
+        let c_bw = dynamics::dcm_wb(self.alpha_rad, self.beta_rad).transpose();
+        let c_bn = c_bw
+            * dynamics::rot1(self.mu_rad)
+            * dynamics::rot2(self.gamma_rad)
+            * dynamics::rot3(self.chi_rad);
+        let q = dynamics::quaternion_from_dcm(&c_bn.transpose());
+        let vel_b = c_bw * Vector3::new(self.airspeed_m_s, 0.0, 0.0);
+        let mut x = StateVector::zeros();
+        x[idx::POS + 2] = -self.altitude_m;
+        x.fixed_rows_mut::<3>(idx::VEL).copy_from(&vel_b);
+        for i in 0..4 {
+            x[idx::QUAT + i] = q[i];
+        }
+        x.fixed_rows_mut::<3>(idx::OMEGA).copy_from(&self.omega_b);
+        x.fixed_rows_mut::<3>(idx::DELTA).copy_from(surfaces);
+        x
+    }
+}
+
+/// One simulated vehicle.
+#[derive(Clone, Debug)]
+pub struct Simulator {
+    config: SimConfig,
+    vehicle: Vehicle,
+    j0_inv: Matrix3<f64>,
+    shift: ShiftProcess,
+    x: StateVector,
+    step_index: u64,
+    /// Inputs held over the coming step: r(t_k) and the last command.
+    held: HeldInputs,
+    /// Last virtual command [δa, δe, δr] [rad].
+    command_rad: Vector3<f64>,
+    trim_elevator_rad: f64,
+}
+
+impl Simulator {
+    /// A simulator at the trimmed default initial condition.
+    pub fn new(config: SimConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        let vehicle = Vehicle::new(config.ixz_kg_m2, config.thrust_n);
+        let j0_inv = vehicle
+            .j0
+            .try_inverse()
+            .ok_or_else(|| SimError::invalid("ixz", "J0 is singular"))?;
+        let mut sim = Self {
+            config,
+            vehicle,
+            j0_inv,
+            shift: ShiftProcess::new(config.shift, config.seed),
+            x: StateVector::zeros(),
+            step_index: 0,
+            held: HeldInputs::new(&vehicle, Vector3::zeros(), config.kappa, Vector3::zeros()),
+            command_rad: Vector3::zeros(),
+            trim_elevator_rad: 0.0,
+        };
+        sim.reset(&InitialCondition::default(), true)?;
+        Ok(sim)
+    }
+
+    /// Replaces the configuration (validated first) and resets to `initial`.
+    pub fn reconfigure(
+        &mut self,
+        config: SimConfig,
+        initial: &InitialCondition,
+        trim: bool,
+    ) -> Result<(), SimError> {
+        config.validate()?;
+        initial.validate()?;
+        let mut next = Simulator::new(config)?;
+        next.reset(initial, trim)?;
+        *self = next;
+        Ok(())
+    }
+
+    /// Resets time to 0 and the state to `initial`; with `trim`, the surfaces start at the trim of
+    /// the unshifted vehicle (MODEL.md §7), otherwise at zero. The command is held there.
+    pub fn reset(&mut self, initial: &InitialCondition, trim: bool) -> Result<(), SimError> {
+        initial.validate()?;
+        let x0 = initial.state(&Vector3::zeros());
+        let de = if trim {
+            trim::trim_elevator(&x0, &self.vehicle, &self.config.uncertainty)?
+        } else {
+            0.0
+        };
+        let surfaces = Vector3::new(de, de, 0.0);
+        self.x = initial.state(&surfaces);
+        self.trim_elevator_rad = de;
+        self.step_index = 0;
+        self.shift = ShiftProcess::new(self.config.shift, self.config.seed);
+        self.command_rad = Vector3::new(0.0, de, 0.0);
+        self.resample_held();
+        Ok(())
+    }
+
+    fn resample_held(&mut self) {
+        let r = self.shift.sample(self.time());
+        self.held = HeldInputs::new(
+            &self.vehicle,
+            r,
+            self.config.kappa,
+            actuator::surface_commands(&self.command_rad),
+        );
+    }
+
+    /// Advances one control period Δt with the virtual command [δa, δe, δr] [rad] held.
+    pub fn step(&mut self, command_rad: &Vector3<f64>) -> Result<(), SimError> {
+        if !command_rad.iter().all(|v| v.is_finite()) {
+            return Err(SimError::invalid("command", "deflections must be finite"));
+        }
+        self.command_rad = *command_rad;
+        self.held.surface_cmd = actuator::surface_commands(command_rad);
+        let h = CONTROL_PERIOD_S / self.config.substeps as f64;
+        let (vehicle, unc, held) = (&self.vehicle, &self.config.uncertainty, &self.held);
+        for _ in 0..self.config.substeps {
+            let next = rk4_step(&self.x, h, |s| {
+                dynamics::derivative(s, vehicle, unc, held).0
+            });
+            self.x = next;
+            let qn = self.x.fixed_rows::<4>(idx::QUAT).norm();
+            self.x.fixed_rows_mut::<4>(idx::QUAT).unscale_mut(qn);
+        }
+        self.step_index += 1;
+        self.resample_held();
+        Ok(())
+    }
+
+    /// Time t = k Δt [s].
+    pub fn time(&self) -> f64 {
+        self.step_index as f64 * CONTROL_PERIOD_S
+    }
+
+    /// Control steps taken since reset.
+    pub fn step_index(&self) -> u64 {
+        self.step_index
+    }
+
+    /// The state vector (MODEL.md §1).
+    pub fn state(&self) -> &StateVector {
+        &self.x
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// The nominal vehicle.
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.vehicle
+    }
+
+    /// The shift r(t) currently held [m].
+    pub fn shift_b(&self) -> Vector3<f64> {
+        self.held.shift_b
+    }
+
+    /// Inertia about the actual centre of mass at the current shift [kg·m²].
+    pub fn inertia_c(&self) -> Matrix3<f64> {
+        self.held.inertia_c
+    }
+
+    /// Last virtual command [rad].
+    pub fn command_rad(&self) -> Vector3<f64> {
+        self.command_rad
+    }
+
+    /// Trim elevon found at the last reset [rad].
+    pub fn trim_elevator_rad(&self) -> f64 {
+        self.trim_elevator_rad
+    }
+
+    /// Air data of the current state.
+    pub fn air_data(&self) -> AirData {
+        dynamics::air_data(
+            -self.x[idx::POS + 2],
+            &dynamics::block3(&self.x, idx::VEL),
+            self.config.uncertainty.density_scale,
+        )
+    }
+
+    /// ẋ at the current state with the held command and shift r(t).
+    pub fn derivative(&self) -> StateVector {
+        dynamics::derivative(&self.x, &self.vehicle, &self.config.uncertainty, &self.held).0
+    }
+
+    /// The first envelope violation of the current state (MODEL.md §8).
+    pub fn envelope_violation(&self) -> Option<TerminationReason> {
+        envelope::check(&self.x, &self.air_data())
+    }
+
+    /// The flight condition of the current state, as a controller would reconstruct it.
+    pub fn flight_condition(&self) -> FlightCondition {
+        let air = self.air_data();
+        FlightCondition {
+            altitude_m: air.altitude_m,
+            airspeed_m_s: air.airspeed_m_s,
+            alpha_rad: air.alpha_rad,
+            beta_rad: air.beta_rad,
+            omega_b: dynamics::block3(&self.x, idx::OMEGA),
+            delta: dynamics::block3(&self.x, idx::DELTA),
+        }
+    }
+
+    /// (f, G) of the nominal affine rate model at the current state (MODEL.md §6.4).
+    pub fn nominal_model(&self) -> (Vector3<f64>, Matrix3<f64>) {
+        dynamics::nominal_rate_model(&self.vehicle, &self.j0_inv, &self.flight_condition())
+    }
+
+    /// Overwrites the state (e.g. for tests); the quaternion is renormalised.
+    pub fn set_state(&mut self, x: StateVector) -> Result<(), SimError> {
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(SimError::invalid("state", "must be finite"));
+        }
+        let qn = x.fixed_rows::<4>(idx::QUAT).norm();
+        if qn < 1e-6 {
+            return Err(SimError::invalid("state", "quaternion must be non-zero"));
+        }
+        self.x = x;
+        self.x.fixed_rows_mut::<4>(idx::QUAT).unscale_mut(qn);
+        Ok(())
+    }
+}
+
+/// A seed for simulator `i` of a batch seeded with `seed` (documented derivation: seed + i).
+pub fn batch_seed(seed: u64, i: usize) -> u64 {
+    seed.wrapping_add(i as u64)
+}
+
+/// N simulators stepped in parallel on the machine's cores; no allocation per step.
+#[derive(Clone, Debug)]
+pub struct SimulatorBatch {
+    sims: Vec<Simulator>,
+}
+
+impl SimulatorBatch {
+    /// `n` simulators with `config`, simulator i seeded with `batch_seed(config.seed, i)`.
+    pub fn new(config: SimConfig, n: usize) -> Result<Self, SimError> {
+        if n == 0 {
+            return Err(SimError::invalid("num_envs", "must be at least 1"));
+        }
+        let sims = (0..n)
+            .map(|i| {
+                Simulator::new(SimConfig {
+                    seed: batch_seed(config.seed, i),
+                    ..config
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self { sims })
+    }
+
+    /// Number of simulators.
+    pub fn len(&self) -> usize {
+        self.sims.len()
+    }
+
+    /// Whether the batch is empty (never, by construction).
+    pub fn is_empty(&self) -> bool {
+        self.sims.is_empty()
+    }
+
+    /// The simulators.
+    pub fn simulators(&self) -> &[Simulator] {
+        &self.sims
+    }
+
+    /// Mutable access to the simulators.
+    pub fn simulators_mut(&mut self) -> &mut [Simulator] {
+        &mut self.sims
+    }
+
+    /// Steps every simulator with its command; all commands are checked before any is applied.
+    pub fn step(&mut self, commands_rad: &[Vector3<f64>]) -> Result<(), SimError> {
+        if commands_rad.len() != self.sims.len() {
+            return Err(SimError::invalid(
+                "commands",
+                format!(
+                    "expected {} commands, got {}",
+                    self.sims.len(),
+                    commands_rad.len()
+                ),
+            ));
+        }
+        if !commands_rad.iter().all(|c| c.iter().all(|v| v.is_finite())) {
+            return Err(SimError::invalid("commands", "deflections must be finite"));
+        }
+        crate::parallel::for_each_zip(&mut self.sims, commands_rad, |s, c| {
+            s.step(c).expect("commands were validated");
+        });
+        Ok(())
+    }
+}
+
+/// A named portable generator for callers that need one seeded like the simulators.
+pub fn rng_from_seed(seed: u64) -> rand_xoshiro::Xoshiro256PlusPlus {
+    rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed)
+}
