@@ -18,6 +18,7 @@ pub mod dynamics;
 pub mod envelope;
 pub mod error;
 pub mod integrator;
+pub mod observation;
 pub mod parallel;
 pub mod shift;
 pub mod simulator;

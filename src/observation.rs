@@ -1,0 +1,227 @@
+//! The observation of HSVCentroid-v0: its layout, scaling and decoding (BENCHMARK.md §1).
+//!
+//! Every entry is a physical value divided by a fixed scale (no offsets), stored as float32 and
+//! clipped to ±[`OBS_BOUND`] — a bound that nothing inside the envelope of MODEL.md §8 comes near
+//! (the largest in-envelope magnitude is 1.0). Entries 25–27 exist only with `observe_shift`.
+//!
+//! | index | name | physical unit | scale (unit per 1.0) |
+//! |---|---|---|---|
+//! | 0–2 | p, q, r | rad/s | 30°/s |
+//! | 3–5 | p_ref, q_ref, r_ref | rad/s | 30°/s |
+//! | 6–8 | p_ref_dot, q_ref_dot, r_ref_dot | rad/s² | 30°/s² |
+//! | 9–11 | e_p, e_q, e_r (ω − ω_ref) | rad/s | 10°/s |
+//! | 12 | α | rad | 12° |
+//! | 13 | β | rad | 5° |
+//! | 14 | μ | rad | 180° |
+//! | 15 | V | m/s | 5000 m/s |
+//! | 16 | h | m | 50 000 m |
+//! | 17 | Mach | - | 24 |
+//! | 18 | q̄ | Pa | 200 000 Pa |
+//! | 19–21 | δR, δL, δr (actual) | rad | 20° |
+//! | 22–24 | previous action [δa, δe, δr]/20° | - | 1 |
+//! | 25–27 | Δx, Δy, Δz (privileged) | m | 2, 0.5, 0.5 m |
+
+use nalgebra::Vector3;
+
+use crate::dynamics::FlightCondition;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// Length of the observation without the privileged shift.
+pub const OBS_DIM: usize = 25;
+/// Length of the observation with `observe_shift`.
+pub const OBS_DIM_PRIVILEGED: usize = 28;
+/// Symmetric bound of every scaled entry.
+pub const OBS_BOUND: f32 = 10.0;
+
+/// Names of the entries, in order.
+pub const OBS_NAMES: [&str; OBS_DIM_PRIVILEGED] = [
+    "p", "q", "r", "p_ref", "q_ref", "r_ref", "p_ref_dot", "q_ref_dot", "r_ref_dot", "e_p", "e_q",
+    "e_r", "alpha", "beta", "mu", "V", "h", "mach", "qbar", "delta_R", "delta_L", "delta_r",
+    "prev_action_a", "prev_action_e", "prev_action_r", "shift_x", "shift_y", "shift_z",
+];
+
+/// Physical value of one scaled unit of each entry (SI: rad, rad/s, rad/s², m/s, m, Pa).
+pub const OBS_SCALES: [f64; OBS_DIM_PRIVILEGED] = [
+    30.0 * DEG,
+    30.0 * DEG,
+    30.0 * DEG,
+    30.0 * DEG,
+    30.0 * DEG,
+    30.0 * DEG,
+    30.0 * DEG,
+    30.0 * DEG,
+    30.0 * DEG,
+    10.0 * DEG,
+    10.0 * DEG,
+    10.0 * DEG,
+    12.0 * DEG,
+    5.0 * DEG,
+    180.0 * DEG,
+    5000.0,
+    50_000.0,
+    24.0,
+    200_000.0,
+    20.0 * DEG,
+    20.0 * DEG,
+    20.0 * DEG,
+    1.0,
+    1.0,
+    1.0,
+    2.0,
+    0.5,
+    0.5,
+];
+
+/// The observation in physical units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Observation {
+    /// Body rates ω [rad/s].
+    pub omega_b: Vector3<f64>,
+    /// Reference rates ω_ref [rad/s].
+    pub omega_ref: Vector3<f64>,
+    /// Reference rate derivatives ω̇_ref [rad/s²].
+    pub omega_ref_dot: Vector3<f64>,
+    /// Rate errors e = ω − ω_ref [rad/s].
+    pub rate_error: Vector3<f64>,
+    /// α [rad].
+    pub alpha_rad: f64,
+    /// β [rad].
+    pub beta_rad: f64,
+    /// Bank μ [rad].
+    pub mu_rad: f64,
+    /// Airspeed V [m/s].
+    pub airspeed_m_s: f64,
+    /// Altitude h [m].
+    pub altitude_m: f64,
+    /// Mach number.
+    pub mach: f64,
+    /// Dynamic pressure q̄ [Pa].
+    pub qbar_pa: f64,
+    /// Actual surface deflections [δR, δL, δr] [rad].
+    pub delta: Vector3<f64>,
+    /// Previous normalised action [δa, δe, δr]/20°.
+    pub previous_action: Vector3<f64>,
+    /// True shift r [m] (privileged observation only).
+    pub shift_b: Option<Vector3<f64>>,
+}
+
+impl Observation {
+    /// Length of the encoded vector.
+    pub fn dim(&self) -> usize {
+        if self.shift_b.is_some() {
+            OBS_DIM_PRIVILEGED
+        } else {
+            OBS_DIM
+        }
+    }
+
+    /// Writes the scaled, clipped float32 encoding into `out` (length `dim()`).
+    pub fn encode(&self, out: &mut [f32]) {
+        let mut raw = [0.0f64; OBS_DIM_PRIVILEGED];
+        raw[0..3].copy_from_slice(self.omega_b.as_slice());
+        raw[3..6].copy_from_slice(self.omega_ref.as_slice());
+        raw[6..9].copy_from_slice(self.omega_ref_dot.as_slice());
+        raw[9..12].copy_from_slice(self.rate_error.as_slice());
+        raw[12] = self.alpha_rad;
+        raw[13] = self.beta_rad;
+        raw[14] = self.mu_rad;
+        raw[15] = self.airspeed_m_s;
+        raw[16] = self.altitude_m;
+        raw[17] = self.mach;
+        raw[18] = self.qbar_pa;
+        raw[19..22].copy_from_slice(self.delta.as_slice());
+        raw[22..25].copy_from_slice(self.previous_action.as_slice());
+        if let Some(s) = self.shift_b {
+            raw[25..28].copy_from_slice(s.as_slice());
+        }
+        for (i, o) in out.iter_mut().enumerate().take(self.dim()) {
+            let v = (raw[i] / OBS_SCALES[i]) as f32;
+            // NaN maps to 0 so that the observation is always inside its space; the envelope
+            // check ends such an episode with `non_finite_state`.
+            *o = if v.is_nan() {
+                0.0
+            } else {
+                v.clamp(-OBS_BOUND, OBS_BOUND)
+            };
+        }
+    }
+
+    /// Decodes a scaled vector of length 25 or 28.
+    pub fn decode(obs: &[f32]) -> Self {
+        let v = |i: usize| obs[i] as f64 * OBS_SCALES[i];
+        let v3 = |i: usize| Vector3::new(v(i), v(i + 1), v(i + 2));
+        Self {
+            omega_b: v3(0),
+            omega_ref: v3(3),
+            omega_ref_dot: v3(6),
+            rate_error: v3(9),
+            alpha_rad: v(12),
+            beta_rad: v(13),
+            mu_rad: v(14),
+            airspeed_m_s: v(15),
+            altitude_m: v(16),
+            mach: v(17),
+            qbar_pa: v(18),
+            delta: v3(19),
+            previous_action: v3(22),
+            shift_b: (obs.len() >= OBS_DIM_PRIVILEGED).then(|| v3(25)),
+        }
+    }
+
+    /// The flight condition a model-based controller rebuilds from this observation.
+    pub fn flight_condition(&self) -> FlightCondition {
+        FlightCondition {
+            altitude_m: self.altitude_m,
+            airspeed_m_s: self.airspeed_m_s,
+            alpha_rad: self.alpha_rad,
+            beta_rad: self.beta_rad,
+            omega_b: self.omega_b,
+            delta: self.delta,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip() {
+        let o = Observation {
+            omega_b: Vector3::new(0.01, -0.02, 0.003),
+            omega_ref: Vector3::new(0.02, 0.0, -0.01),
+            omega_ref_dot: Vector3::new(0.1, -0.1, 0.0),
+            rate_error: Vector3::new(-0.01, -0.02, 0.013),
+            alpha_rad: 0.03,
+            beta_rad: -0.01,
+            mu_rad: 0.2,
+            airspeed_m_s: 4590.0,
+            altitude_m: 33_000.0,
+            mach: 15.07,
+            qbar_pa: 121_900.0,
+            delta: Vector3::new(-0.04, -0.05, 0.01),
+            previous_action: Vector3::new(0.1, -0.2, 0.0),
+            shift_b: Some(Vector3::new(0.3, 0.1, -0.05)),
+        };
+        let mut buf = [0f32; OBS_DIM_PRIVILEGED];
+        o.encode(&mut buf);
+        let back = Observation::decode(&buf);
+        assert!((back.altitude_m - 33_000.0).abs() < 0.01);
+        assert!((back.omega_b - o.omega_b).norm() < 1e-8);
+        assert!((back.shift_b.unwrap() - o.shift_b.unwrap()).norm() < 1e-7);
+        assert!(buf.iter().all(|x| x.abs() <= 1.0));
+    }
+
+    #[test]
+    fn clipping_and_nan() {
+        let o = Observation {
+            omega_b: Vector3::new(100.0, f64::NAN, 0.0),
+            ..Default::default()
+        };
+        let mut buf = [0f32; OBS_DIM];
+        o.encode(&mut buf);
+        assert_eq!(buf[0], OBS_BOUND);
+        assert_eq!(buf[1], 0.0);
+    }
+}
