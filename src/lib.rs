@@ -14,6 +14,7 @@
 pub mod actuator;
 pub mod aero;
 pub mod atmosphere;
+pub mod controllers;
 pub mod dynamics;
 pub mod envelope;
 pub mod error;

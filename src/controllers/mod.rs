@@ -1,0 +1,1 @@
+//! Sliding-mode rate controllers (placeholder, being written).
