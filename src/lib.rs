@@ -16,6 +16,7 @@ pub mod aero;
 pub mod atmosphere;
 pub mod controllers;
 pub mod dynamics;
+pub mod env;
 pub mod envelope;
 pub mod error;
 pub mod integrator;

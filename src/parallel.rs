@@ -37,3 +37,22 @@ where
             .for_each(|(i, x)| f(i, x));
     }
 }
+
+/// Applies `f(a_i, row_i)` where row i is `rows[i*width..(i+1)*width]`, in parallel for large
+/// batches; `rows.len()` must be `a.len() * width`.
+pub fn for_each_row<A: Send, F>(a: &mut [A], rows: &[f64], width: usize, f: F)
+where
+    F: Fn(&mut A, &[f64]) + Sync + Send,
+{
+    debug_assert_eq!(rows.len(), a.len() * width);
+    if a.len() < SERIAL_BELOW {
+        a.iter_mut()
+            .zip(rows.chunks_exact(width))
+            .for_each(|(x, y)| f(x, y));
+    } else {
+        a.par_iter_mut()
+            .zip(rows.par_chunks_exact(width))
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(x, y)| f(x, y));
+    }
+}

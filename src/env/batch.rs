@@ -1,0 +1,207 @@
+//! A batch of [`HsvEnv`]s stepped in parallel, with Gymnasium's autoreset modes, for the native
+//! vector env and the SB3 adapter. Sub-env i is an ordinary `HsvEnv` seeded with `seed + i`
+//! (see [`crate::simulator::batch_seed`]); an autoreset draws its next scenario from that env's
+//! own generator exactly as a single env's `reset()` without a seed does. Outputs live in
+//! per-env slots (no allocation per step).
+
+use super::scenario::{Scenario, ScenarioOptions};
+use super::{EnvConfig, HsvEnv, StepRecord};
+use crate::error::SimError;
+use crate::observation::OBS_DIM_PRIVILEGED;
+use crate::simulator::batch_seed;
+
+/// When a finished sub-env is reset (Gymnasium `AutoresetMode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AutoresetMode {
+    /// The step after the last one resets (its action is ignored, reward 0).
+    NextStep,
+    /// The last step resets at once; its final observation is kept aside.
+    SameStep,
+}
+
+/// One sub-env and its outputs of the last batch step.
+#[derive(Clone, Debug)]
+pub struct Slot {
+    pub env: HsvEnv,
+    pub needs_reset: bool,
+    pub obs: [f32; OBS_DIM_PRIVILEGED],
+    pub final_obs: [f32; OBS_DIM_PRIVILEGED],
+    pub has_final: bool,
+    pub was_reset: bool,
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// The step's record (for SAME_STEP: of the final step, before the reset).
+    pub record: StepRecord,
+    error: Option<SimError>,
+}
+
+/// N environments stepped together.
+#[derive(Clone, Debug)]
+pub struct HsvEnvBatch {
+    slots: Vec<Slot>,
+    mode: AutoresetMode,
+    obs_dim: usize,
+}
+
+impl HsvEnvBatch {
+    /// `n` sub-envs; sub-env i seeded with `seed + i`, truncating at `max_episode_steps`.
+    pub fn new(
+        config: EnvConfig,
+        n: usize,
+        seed: u64,
+        max_episode_steps: u32,
+        mode: AutoresetMode,
+    ) -> Result<Self, SimError> {
+        if n == 0 || n > 1 << 20 {
+            return Err(SimError::invalid("num_envs", "must be in 1..=1048576"));
+        }
+        let config = EnvConfig {
+            max_episode_steps: Some(max_episode_steps),
+            ..config
+        };
+        config.validate()?;
+        let slots = (0..n)
+            .map(|i| {
+                HsvEnv::new(config, batch_seed(seed, i)).map(|env| Slot {
+                    env,
+                    needs_reset: false,
+                    obs: [0.0; OBS_DIM_PRIVILEGED],
+                    final_obs: [0.0; OBS_DIM_PRIVILEGED],
+                    has_final: false,
+                    was_reset: true,
+                    reward: 0.0,
+                    terminated: false,
+                    truncated: false,
+                    record: StepRecord::default(),
+                    error: None,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut b = Self {
+            slots,
+            mode,
+            obs_dim: config.obs_dim(),
+        };
+        for s in b.slots.iter_mut() {
+            s.env.write_observation(&mut s.obs);
+            s.record = s.env.record();
+        }
+        Ok(b)
+    }
+
+    /// Number of sub-envs.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+    /// Never true.
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    /// Autoreset mode.
+    pub fn mode(&self) -> AutoresetMode {
+        self.mode
+    }
+    /// The slots (outputs of the last call).
+    pub fn slots(&self) -> &[Slot] {
+        &self.slots
+    }
+    /// The scenario of sub-env `i`.
+    pub fn scenario(&self, i: usize) -> Option<&Scenario> {
+        self.slots.get(i).map(|s| s.env.scenario())
+    }
+
+    /// Resets every sub-env (sub-env i re-seeded with `seed + i` if a seed is given) with the
+    /// same options. On error nothing changes.
+    pub fn reset(&mut self, seed: Option<u64>, opts: &ScenarioOptions) -> Result<(), SimError> {
+        let mut next = self.slots.clone();
+        for (i, s) in next.iter_mut().enumerate() {
+            if let Some(seed) = seed {
+                s.env.seed(batch_seed(seed, i));
+            }
+            s.env.reset(opts)?;
+            s.env.write_observation(&mut s.obs);
+            s.record = s.env.record();
+            s.needs_reset = false;
+            s.has_final = false;
+            s.was_reset = true;
+            s.reward = 0.0;
+            s.terminated = false;
+            s.truncated = false;
+        }
+        self.slots = next;
+        Ok(())
+    }
+
+    /// Steps every sub-env with its row of `actions` (n×3, row-major). All actions are checked
+    /// before any is applied.
+    pub fn step(&mut self, actions: &[f64]) -> Result<(), SimError> {
+        if actions.len() != 3 * self.slots.len() {
+            return Err(SimError::invalid(
+                "actions",
+                format!(
+                    "expected shape ({}, 3), got {} values",
+                    self.slots.len(),
+                    actions.len()
+                ),
+            ));
+        }
+        if let Some(k) = actions.iter().position(|a| !a.is_finite()) {
+            return Err(SimError::invalid(
+                "actions",
+                format!("must be finite; sub-env {} has {}", k / 3, actions[k]),
+            ));
+        }
+        let mode = self.mode;
+        crate::parallel::for_each_row(&mut self.slots, actions, 3, |s, a| {
+            s.error = None;
+            s.has_final = false;
+            s.was_reset = false;
+            if s.needs_reset && mode == AutoresetMode::NextStep {
+                if let Err(e) = s.env.reset(&ScenarioOptions::default()) {
+                    s.error = Some(e);
+                    return;
+                }
+                s.env.write_observation(&mut s.obs);
+                s.record = s.env.record();
+                s.needs_reset = false;
+                s.was_reset = true;
+                s.reward = 0.0;
+                s.terminated = false;
+                s.truncated = false;
+                return;
+            }
+            let action = [a[0], a[1], a[2]];
+            if let Err(e) = s.env.step(&action) {
+                s.error = Some(e);
+                return;
+            }
+            s.env.write_observation(&mut s.obs);
+            s.record = s.env.record();
+            s.reward = s.env.reward();
+            s.terminated = s.env.termination().is_some();
+            s.truncated = s.env.truncated();
+            let done = s.terminated || s.truncated;
+            if done && mode == AutoresetMode::SameStep {
+                s.final_obs = s.obs;
+                s.has_final = true;
+                if let Err(e) = s.env.reset(&ScenarioOptions::default()) {
+                    s.error = Some(e);
+                    return;
+                }
+                s.env.write_observation(&mut s.obs);
+                s.was_reset = true;
+            } else {
+                s.needs_reset = done;
+            }
+        });
+        if let Some(e) = self.slots.iter_mut().find_map(|s| s.error.take()) {
+            return Err(e);
+        }
+        Ok(())
+    }
+}

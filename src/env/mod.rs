@@ -1,0 +1,486 @@
+//! The task of HSVCentroid-v0 (BENCHMARK.md §1): track commanded body rates for 10 s at 100 Hz
+//! while the centre of mass moves unseen. [`HsvEnv`] owns a [`Simulator`], the episode's reference
+//! and scenario, and computes the observation (see [`crate::observation`]) and the reward; the
+//! batch of [`batch::HsvEnvBatch`] steps many of them in parallel for the native vector env.
+//!
+//! Reward (bounded in [1 − w_t − w_e − w_v − w_x, 1]) with e_i in °/s and a the applied action:
+//! r = 1 − w_t·mean_i[½ min(|e_i|/E, 1) + ½ (1 − exp(−(e_i/E_f)²))] − w_e·mean_i a_i²
+//!       − w_v·mean_i |a_i − a_prev,i|/2 − w_x·[left the envelope],
+//! with (w_t, w_e, w_v, w_x) = (1, 0.05, 0.2, 50), E = 5 °/s, E_f = 0.5 °/s by default.
+//!
+//! Randomness: the env generator (seeded by `seed`) draws every scenario value not given in the
+//! options, then a 64-bit episode seed; the episode seed drives the `random` shift profile and
+//! the observation noise, so a resolved scenario replays bit for bit.
+
+pub mod batch;
+pub mod reference;
+pub mod scenario;
+
+use nalgebra::Vector3;
+use rand::Rng;
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::dynamics::{self, idx};
+use crate::envelope::TerminationReason;
+use crate::error::SimError;
+use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
+use crate::simulator::{SimConfig, Simulator, CONTROL_PERIOD_S};
+use crate::vehicle::SURFACE_LIMIT_RAD;
+use reference::Reference;
+use scenario::{Scenario, ScenarioDistribution, ScenarioOptions};
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+/// Default episode length in control steps (10 s).
+pub const MAX_EPISODE_STEPS: u32 = 1000;
+/// Names of the reward terms, in the order of [`RewardTerms::as_array`].
+pub const REWARD_TERM_NAMES: [&str; 5] =
+    ["alive", "tracking", "effort", "variation", "termination"];
+
+/// Weights and scales of the reward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RewardWeights {
+    /// w_t
+    pub tracking: f64,
+    /// w_e
+    pub effort: f64,
+    /// w_v
+    pub variation: f64,
+    /// w_x, paid once when the episode leaves the envelope.
+    pub termination: f64,
+    /// E [deg/s]
+    pub error_scale_deg_s: f64,
+    /// E_f [deg/s]
+    pub fine_error_scale_deg_s: f64,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        Self {
+            tracking: 1.0,
+            effort: 0.05,
+            variation: 0.2,
+            termination: 50.0,
+            error_scale_deg_s: 5.0,
+            fine_error_scale_deg_s: 0.5,
+        }
+    }
+}
+
+impl RewardWeights {
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let w = [self.tracking, self.effort, self.variation, self.termination];
+        if !w
+            .iter()
+            .all(|x| x.is_finite() && (0.0..=1000.0).contains(x))
+        {
+            return Err(SimError::invalid(
+                "reward_weights",
+                "weights must be in [0, 1000]",
+            ));
+        }
+        let scales = [self.error_scale_deg_s, self.fine_error_scale_deg_s];
+        if !scales.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return Err(SimError::invalid(
+                "reward_weights",
+                "error scales must be finite and > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The signed contributions to one step's reward; their sum is the reward.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RewardTerms {
+    pub alive: f64,
+    pub tracking: f64,
+    pub effort: f64,
+    pub variation: f64,
+    pub termination: f64,
+}
+
+impl RewardTerms {
+    /// The terms in the order of [`REWARD_TERM_NAMES`].
+    pub fn as_array(&self) -> [f64; 5] {
+        [
+            self.alive,
+            self.tracking,
+            self.effort,
+            self.variation,
+            self.termination,
+        ]
+    }
+    /// The reward.
+    pub fn total(&self) -> f64 {
+        self.as_array().iter().sum()
+    }
+}
+
+/// Configuration of one environment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvConfig {
+    pub distribution: ScenarioDistribution,
+    /// κ (MODEL.md §5.2).
+    pub kappa: f64,
+    /// RK4 sub-steps per control step.
+    pub substeps: u32,
+    /// Gaussian noise std per observation entry, in scaled observation units.
+    pub obs_noise: [f64; OBS_DIM_PRIVILEGED],
+    /// Append the true shift to the observation (privileged).
+    pub observe_shift: bool,
+    pub reward: RewardWeights,
+    /// Truncate after this many steps (`None`: never; the Gymnasium TimeLimit does it instead).
+    pub max_episode_steps: Option<u32>,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            distribution: ScenarioDistribution::default(),
+            kappa: 0.05,
+            substeps: 2,
+            obs_noise: [0.0; OBS_DIM_PRIVILEGED],
+            observe_shift: false,
+            reward: RewardWeights::default(),
+            max_episode_steps: None,
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.distribution.validate()?;
+        self.reward.validate()?;
+        SimConfig {
+            kappa: self.kappa,
+            substeps: self.substeps,
+            ..SimConfig::default()
+        }
+        .validate()?;
+        if !self
+            .obs_noise
+            .iter()
+            .all(|x| x.is_finite() && (0.0..=10.0).contains(x))
+        {
+            return Err(SimError::invalid(
+                "obs_noise",
+                "each std must be in [0, 10] (scaled units)",
+            ));
+        }
+        if self.max_episode_steps == Some(0) {
+            return Err(SimError::invalid("max_episode_steps", "must be >= 1"));
+        }
+        Ok(())
+    }
+
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        if self.observe_shift {
+            OBS_DIM_PRIVILEGED
+        } else {
+            OBS_DIM
+        }
+    }
+}
+
+/// One HSVCentroid-v0 environment.
+#[derive(Clone, Debug)]
+pub struct HsvEnv {
+    config: EnvConfig,
+    rng: Xoshiro256PlusPlus,
+    noise_rng: Xoshiro256PlusPlus,
+    sim: Simulator,
+    scenario: Scenario,
+    reference: Reference,
+    action: Vector3<f64>,
+    prev_action: Vector3<f64>,
+    steps: u32,
+    terms: RewardTerms,
+    termination: Option<TerminationReason>,
+    truncated: bool,
+}
+
+fn normal<R: Rng>(rng: &mut R) -> f64 {
+    // Box–Muller; 1 − U ∈ (0, 1] keeps the log finite.
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+impl HsvEnv {
+    /// A new environment whose generator is seeded with `seed`; it is reset once with no options.
+    pub fn new(config: EnvConfig, seed: u64) -> Result<Self, SimError> {
+        config.validate()?;
+        let sim = Simulator::new(SimConfig {
+            kappa: config.kappa,
+            substeps: config.substeps,
+            ..SimConfig::default()
+        })?;
+        let mut env = Self {
+            config,
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            noise_rng: Xoshiro256PlusPlus::seed_from_u64(0),
+            sim,
+            scenario: Scenario::default(),
+            reference: Reference::new(Default::default()),
+            action: Vector3::zeros(),
+            prev_action: Vector3::zeros(),
+            steps: 0,
+            terms: RewardTerms::default(),
+            termination: None,
+            truncated: false,
+        };
+        env.reset(&ScenarioOptions::default())?;
+        Ok(env)
+    }
+
+    /// Re-seeds the env generator (the next reset draws from the new stream).
+    pub fn seed(&mut self, seed: u64) {
+        self.rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    }
+
+    /// Starts an episode; values absent from `opts` are drawn. On error nothing changes.
+    pub fn reset(&mut self, opts: &ScenarioOptions) -> Result<(), SimError> {
+        let mut rng = self.rng.clone();
+        let scenario = scenario::resolve(opts, &self.config.distribution, &mut rng)?;
+        self.start(scenario)?;
+        self.rng = rng;
+        Ok(())
+    }
+
+    /// Starts the episode `scenario` without touching the env generator.
+    pub fn start(&mut self, scenario: Scenario) -> Result<(), SimError> {
+        let cfg = SimConfig {
+            kappa: self.config.kappa,
+            substeps: self.config.substeps,
+            shift: scenario.shift,
+            uncertainty: scenario.uncertainty,
+            seed: scenario.episode_seed,
+            ..SimConfig::default()
+        };
+        scenario.reference.validate()?;
+        self.sim.reconfigure(cfg, &scenario.initial, true)?;
+        self.scenario = scenario;
+        self.noise_rng =
+            Xoshiro256PlusPlus::seed_from_u64(scenario.episode_seed ^ 0x9E37_79B9_7F4A_7C15);
+        self.reference = Reference::new(scenario.reference);
+        self.action = self.sim.command_rad() / SURFACE_LIMIT_RAD;
+        self.prev_action = self.action;
+        self.steps = 0;
+        self.terms = RewardTerms::default();
+        self.termination = None;
+        self.truncated = false;
+        Ok(())
+    }
+
+    /// Checks an action without applying it.
+    pub fn check_action(action: &[f64; 3]) -> Result<(), SimError> {
+        if !action.iter().all(|a| a.is_finite()) {
+            return Err(SimError::invalid(
+                "action",
+                format!("must be finite, got {action:?}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// One control step with the normalised action [δa, δe, δr]/20° (finite values outside
+    /// [-1, 1] are clipped). On error nothing changes.
+    pub fn step(&mut self, action: &[f64; 3]) -> Result<(), SimError> {
+        Self::check_action(action)?;
+        let a = Vector3::from(*action).map(|x| x.clamp(-1.0, 1.0));
+        let t_prev = self.sim.time();
+        self.sim.step(&(a * SURFACE_LIMIT_RAD))?;
+        self.steps += 1;
+        self.reference.advance(t_prev, self.sim.time());
+        self.prev_action = self.action;
+        self.action = a;
+        self.termination = self.sim.envelope_violation();
+        self.truncated = self.termination.is_none()
+            && self
+                .config
+                .max_episode_steps
+                .is_some_and(|m| self.steps >= m);
+        self.terms = self.reward_terms();
+        Ok(())
+    }
+
+    fn reward_terms(&self) -> RewardTerms {
+        let w = &self.config.reward;
+        let e = self.rate_error() / DEG;
+        let mut track = 0.0;
+        for i in 0..3 {
+            let coarse = (e[i].abs() / w.error_scale_deg_s).min(1.0);
+            let fine = 1.0 - (-(e[i] / w.fine_error_scale_deg_s).powi(2)).exp();
+            track += 0.5 * coarse + 0.5 * fine;
+        }
+        let effort = self.action.norm_squared() / 3.0;
+        let variation = (self.action - self.prev_action).abs().sum() / 6.0;
+        RewardTerms {
+            alive: 1.0,
+            tracking: -w.tracking * track / 3.0,
+            effort: -w.effort * effort,
+            variation: -w.variation * variation,
+            termination: if self.termination.is_some() {
+                -w.termination
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// The observation (physical units, without noise).
+    pub fn observation(&self) -> Observation {
+        let x = self.sim.state();
+        let air = self.sim.air_data();
+        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(x);
+        let omega = dynamics::block3(x, idx::OMEGA);
+        let r = self.reference.value();
+        Observation {
+            omega_b: omega,
+            omega_ref: r,
+            omega_ref_dot: self.reference.rate(),
+            rate_error: omega - r,
+            alpha_rad: air.alpha_rad,
+            beta_rad: air.beta_rad,
+            mu_rad: mu,
+            airspeed_m_s: air.airspeed_m_s,
+            altitude_m: air.altitude_m,
+            mach: air.mach,
+            qbar_pa: air.qbar_pa,
+            delta: dynamics::block3(x, idx::DELTA),
+            previous_action: self.action,
+            shift_b: self.config.observe_shift.then(|| self.sim.shift_b()),
+        }
+    }
+
+    /// Writes the float32 observation (with noise, if configured) into `out` (length obs_dim).
+    /// Draws noise from the episode generator: call once per step.
+    pub fn write_observation(&mut self, out: &mut [f32]) {
+        self.observation().encode(out);
+        let n = self.config.obs_dim();
+        if self.config.obs_noise.iter().take(n).any(|s| *s > 0.0) {
+            for (i, o) in out.iter_mut().enumerate().take(n) {
+                let s = self.config.obs_noise[i];
+                if s > 0.0 {
+                    let v = *o as f64 + s * normal(&mut self.noise_rng);
+                    let b = crate::observation::OBS_BOUND as f64;
+                    *o = v.clamp(-b, b) as f32;
+                }
+            }
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+    /// The simulator.
+    pub fn simulator(&self) -> &Simulator {
+        &self.sim
+    }
+    /// The resolved scenario of the current episode.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    /// Steps since reset.
+    pub fn elapsed_steps(&self) -> u32 {
+        self.steps
+    }
+    /// t [s].
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * CONTROL_PERIOD_S
+    }
+    /// The last step's reward terms.
+    pub fn terms(&self) -> &RewardTerms {
+        &self.terms
+    }
+    /// The last step's reward.
+    pub fn reward(&self) -> f64 {
+        self.terms.total()
+    }
+    /// Why the episode ended, if it left the envelope.
+    pub fn termination(&self) -> Option<TerminationReason> {
+        self.termination
+    }
+    /// Whether the episode hit `max_episode_steps`.
+    pub fn truncated(&self) -> bool {
+        self.truncated
+    }
+    /// ω [rad/s].
+    pub fn rate(&self) -> Vector3<f64> {
+        dynamics::block3(self.sim.state(), idx::OMEGA)
+    }
+    /// ω_ref [rad/s].
+    pub fn rate_ref(&self) -> Vector3<f64> {
+        self.reference.value()
+    }
+    /// ω − ω_ref [rad/s].
+    pub fn rate_error(&self) -> Vector3<f64> {
+        self.rate() - self.reference.value()
+    }
+    /// Applied (clipped) action of the last step, or the trim at reset.
+    pub fn action(&self) -> Vector3<f64> {
+        self.action
+    }
+}
+
+/// What `info` reports after a step (or at reset), in SI units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepRecord {
+    /// t [s].
+    pub t: f64,
+    /// ω [rad/s].
+    pub rate: [f64; 3],
+    /// ω_ref [rad/s].
+    pub rate_ref: [f64; 3],
+    /// ω − ω_ref [rad/s].
+    pub rate_error: [f64; 3],
+    /// True current shift r [m].
+    pub shift: [f64; 3],
+    /// α [rad].
+    pub alpha: f64,
+    /// β [rad].
+    pub beta: f64,
+    /// μ [rad].
+    pub mu: f64,
+    /// Mach.
+    pub mach: f64,
+    /// h [m].
+    pub altitude: f64,
+    /// [δR, δL, δr] [rad].
+    pub deflection: [f64; 3],
+    /// Reward terms in [`REWARD_TERM_NAMES`] order.
+    pub reward_terms: [f64; 5],
+    /// Termination reason, if any.
+    pub termination: Option<TerminationReason>,
+}
+
+impl HsvEnv {
+    /// The record of the current state for `info`.
+    pub fn record(&self) -> StepRecord {
+        let x = self.sim.state();
+        let air = self.sim.air_data();
+        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(x);
+        let rate = dynamics::block3(x, idx::OMEGA);
+        let r = self.reference.value();
+        StepRecord {
+            t: self.time(),
+            rate: rate.into(),
+            rate_ref: r.into(),
+            rate_error: (rate - r).into(),
+            shift: self.sim.shift_b().into(),
+            alpha: air.alpha_rad,
+            beta: air.beta_rad,
+            mu,
+            mach: air.mach,
+            altitude: air.altitude_m,
+            deflection: dynamics::block3(x, idx::DELTA).into(),
+            reward_terms: self.terms.as_array(),
+            termination: self.termination,
+        }
+    }
+}
