@@ -36,9 +36,34 @@ pub const OBS_BOUND: f32 = 10.0;
 
 /// Names of the entries, in order.
 pub const OBS_NAMES: [&str; OBS_DIM_PRIVILEGED] = [
-    "p", "q", "r", "p_ref", "q_ref", "r_ref", "p_ref_dot", "q_ref_dot", "r_ref_dot", "e_p", "e_q",
-    "e_r", "alpha", "beta", "mu", "V", "h", "mach", "qbar", "delta_R", "delta_L", "delta_r",
-    "prev_action_a", "prev_action_e", "prev_action_r", "shift_x", "shift_y", "shift_z",
+    "p",
+    "q",
+    "r",
+    "p_ref",
+    "q_ref",
+    "r_ref",
+    "p_ref_dot",
+    "q_ref_dot",
+    "r_ref_dot",
+    "e_p",
+    "e_q",
+    "e_r",
+    "alpha",
+    "beta",
+    "mu",
+    "V",
+    "h",
+    "mach",
+    "qbar",
+    "delta_R",
+    "delta_L",
+    "delta_r",
+    "prev_action_a",
+    "prev_action_e",
+    "prev_action_r",
+    "shift_x",
+    "shift_y",
+    "shift_z",
 ];
 
 /// Physical value of one scaled unit of each entry (SI: rad, rad/s, rad/s², m/s, m, Pa).
