@@ -22,6 +22,8 @@ pub mod error;
 pub mod integrator;
 pub mod observation;
 pub mod parallel;
+#[cfg(feature = "python")]
+mod python;
 pub mod shift;
 pub mod simulator;
 pub mod trim;

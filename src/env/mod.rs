@@ -191,6 +191,10 @@ impl EnvConfig {
 pub struct HsvEnv {
     config: EnvConfig,
     rng: Xoshiro256PlusPlus,
+    /// Seed of `rng` and the number of scenarios drawn from it since (each draw consumes a fixed
+    /// number of values), which together pin down the generator's position.
+    rng_seed: u64,
+    rng_resets: u64,
     noise_rng: Xoshiro256PlusPlus,
     sim: Simulator,
     scenario: Scenario,
@@ -222,6 +226,8 @@ impl HsvEnv {
         let mut env = Self {
             config,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            rng_seed: seed,
+            rng_resets: 0,
             noise_rng: Xoshiro256PlusPlus::seed_from_u64(0),
             sim,
             scenario: Scenario::default(),
@@ -240,6 +246,29 @@ impl HsvEnv {
     /// Re-seeds the env generator (the next reset draws from the new stream).
     pub fn seed(&mut self, seed: u64) {
         self.rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        self.rng_seed = seed;
+        self.rng_resets = 0;
+    }
+
+    /// (seed, scenarios drawn since seeding): the position of the env generator.
+    pub fn rng_position(&self) -> (u64, u64) {
+        (self.rng_seed, self.rng_resets)
+    }
+
+    /// Moves the env generator to a position returned by [`Self::rng_position`].
+    pub fn set_rng_position(&mut self, seed: u64, resets: u64) -> Result<(), SimError> {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        for _ in 0..resets {
+            scenario::resolve(
+                &ScenarioOptions::default(),
+                &self.config.distribution,
+                &mut rng,
+            )?;
+        }
+        self.rng = rng;
+        self.rng_seed = seed;
+        self.rng_resets = resets;
+        Ok(())
     }
 
     /// Starts an episode; values absent from `opts` are drawn. On error nothing changes.
@@ -248,6 +277,7 @@ impl HsvEnv {
         let scenario = scenario::resolve(opts, &self.config.distribution, &mut rng)?;
         self.start(scenario)?;
         self.rng = rng;
+        self.rng_resets += 1;
         Ok(())
     }
 

@@ -1,0 +1,59 @@
+# hsv_env: the two commands of the README.
+#   make test   sets everything up from nothing and runs every test (Rust and Python) and lint.
+#   make bench  sets everything up and runs the main job (controllers on the public suite).
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+PIP := $(VPY) -m pip
+STAMP := $(VENV)/.installed
+
+.PHONY: test bench venv install lint rust-test py-test perf zero-input clean
+
+$(VPY):
+	$(PY) -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+
+$(STAMP): $(VPY) pyproject.toml Cargo.toml
+	$(PIP) install -q "maturin>=1.9.4,<2"
+	$(PIP) install -q -e ".[test]"
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+# Rebuild the extension in place (after Rust changes).
+install: $(STAMP)
+	$(PIP) install -q --no-deps --no-build-isolation -e .
+
+lint: $(STAMP)
+	cargo fmt --all -- --check
+	cargo clippy --all-targets -- -D warnings
+	cargo clippy --lib --features python -- -D warnings
+	$(VENV)/bin/ruff check .
+
+rust-test:
+	cargo test --release
+
+py-test: install
+	$(VENV)/bin/pytest -q
+
+test: $(STAMP)
+	cargo fmt --all -- --check
+	cargo clippy --all-targets -- -D warnings
+	cargo clippy --lib --features python -- -D warnings
+	cargo test --release
+	$(VENV)/bin/ruff check .
+	$(MAKE) install
+	$(VENV)/bin/pytest -q
+
+bench: install
+	$(VPY) -m hsv_env.bench --out bench_out
+
+zero-input: install
+	$(VPY) -m hsv_env.zero_input --paper --plot docs/zero_input.png --csv bench_out/zero_input.csv
+
+perf: install
+	$(VPY) -m hsv_env.perf
+
+clean:
+	rm -rf target $(VENV) hsv_env/_core*.so

@@ -1,0 +1,55 @@
+"""hsv_env: a hypersonic vehicle with centroid shift, as a Gymnasium environment.
+
+``import hsv_env`` registers ``HSVCentroid-v0``::
+
+    import gymnasium as gym
+    import hsv_env
+
+    env = gym.make("HSVCentroid-v0", severity="severe")
+    obs, info = env.reset(seed=0)
+"""
+
+from __future__ import annotations
+
+from . import _core
+from .errors import HSVError, InternalError, InvalidInputError, NumericalError
+from .observation import OBS_DIM, OBS_DIM_PRIVILEGED, decode_observation, encode_observation
+from .registration import ENV_ID, register
+from .simulator import Simulator
+
+__version__: str = _core.__version__
+
+register()
+
+
+def __getattr__(name: str):  # lazy imports of the heavier parts
+    if name == "HSVCentroidEnv":
+        from .envs import HSVCentroidEnv
+
+        return HSVCentroidEnv
+    if name == "HSVCentroidVectorEnv":
+        from .vector import HSVCentroidVectorEnv
+
+        return HSVCentroidVectorEnv
+    if name == "zero_input_response":
+        from .zero_input import zero_input_response
+
+        return zero_input_response
+    raise AttributeError(f"module 'hsv_env' has no attribute {name!r}")
+
+
+__all__ = [
+    "ENV_ID",
+    "HSVError",
+    "InternalError",
+    "InvalidInputError",
+    "NumericalError",
+    "OBS_DIM",
+    "OBS_DIM_PRIVILEGED",
+    "Simulator",
+    "decode_observation",
+    "encode_observation",
+    "zero_input_response",
+    "HSVCentroidEnv",
+    "HSVCentroidVectorEnv",
+]

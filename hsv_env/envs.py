@@ -1,0 +1,191 @@
+"""The single Gymnasium environment ``HSVCentroid-v0``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import _core
+from .config import core_config
+from .errors import InvalidInputError
+from .observation import OBS_BOUND
+from .options import check_int, flatten_reset_options, nest_scenario
+
+
+class HSVCentroidEnv(gym.Env):
+    """Body-rate tracking of a hypersonic vehicle whose centre of mass shifts unseen.
+
+    ## Description
+    The NASA winged-cone vehicle glides at Mach 15 and 33 km (MODEL.md). During the episode its
+    centre of mass moves away from the design point by up to 1 m (severity-dependent) with a
+    step, ramp, sine or random profile the agent never observes. The agent must track commanded
+    body rates [p, q, r] for 10 s at 100 Hz (BENCHMARK.md §1). The physics (6-DOF rigid body about
+    a point that is not the centre of mass, USSA-76, hypersonic coefficient fits, first-order
+    actuators, RK4) runs in Rust.
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``: virtual deflections [δa, δe, δr] / 20°, mixed into right and
+    left elevons δR = δe + δa, δL = δe − δa and rudder δr, each limited to ±20° and driven through
+    τ = 0.02 s actuators with a 100 °/s rate limit. Finite values outside [-1, 1] are clipped; a
+    NaN, an inf or a wrong shape raises :class:`~hsv_env.errors.InvalidInputError` and changes
+    nothing.
+
+    ## Observation Space
+    ``Box(-10, 10, (25,), float32)`` (28 with ``observe_shift=True``): rates, references and their
+    derivatives, rate errors, α, β, μ, V, h, Mach, q̄, actual deflections and the previous action,
+    each divided by a fixed scale (see :mod:`hsv_env.observation` for the table and
+    :func:`hsv_env.decode_observation` for the inverse). In the envelope every entry is within ±1.
+
+    ## Rewards
+    Dense, in [1 − w_t − w_e − w_v − w_x, 1]: ``1 − w_t·tracking − w_e·effort − w_v·variation
+    − w_x·[left the envelope]`` with tracking = mean over axes of ½ min(|e|/5, 1) + ½ (1 −
+    exp(−(e/0.5)²)) (e in °/s), effort = mean a², variation = mean |a − a_prev| / 2. Defaults
+    (w_t, w_e, w_v, w_x) = (1, 0.05, 0.2, 50); override with ``reward_weights``. The signed terms
+    are in ``info["reward_terms"]``.
+
+    ## Starting State
+    h = 33 km, V = 4590 m/s, α = 2°, β = μ = γ = χ = 0, ω = 0, surfaces at the trim of the
+    unshifted vehicle (δe ≈ −2.54°). The scenario (shift, reference, initial condition,
+    uncertainty) is drawn from the severity's distribution unless given in ``reset(options=...)``;
+    ``info["scenario"]`` holds the fully resolved options, and ``reset(options=info["scenario"])``
+    replays the episode exactly.
+
+    ## Episode End
+    ``terminated`` when the vehicle leaves the envelope of MODEL.md §8 (α ∉ [−4°, 12°], |β| > 5°,
+    a rate > 30 °/s, h ∉ [20, 60] km, M ∉ [4, 24], non-finite state); ``info["termination_reason"]``
+    says which. ``truncated`` at 1000 steps (10 s) through ``gym.make``'s TimeLimit, or at
+    ``max_episode_steps`` when given to the class directly.
+
+    ## Arguments
+    ``severity`` ("nominal", "mild", "moderate" (default), "severe"); ``profile_weights`` (dict over
+    step, ramp, sine, random); ``reference_weights`` (dict over sine, square, zero; default 0.5,
+    0.3, 0.2); ``reference_amplitude`` (max deg/s per axis, default (3, 3, 1.5)),
+    ``reference_frequency`` ((low, high) Hz, default (0.1, 0.5)); ``obs_noise`` (Gaussian std in
+    scaled observation units, scalar or per entry; default 0); ``aero_uncertainty`` and
+    ``density_uncertainty`` (relative half-widths of uniform per-episode factors; default 0);
+    ``kappa`` (shift mass fraction, default 0.05); ``substeps`` (RK4 sub-steps, default 2);
+    ``observe_shift`` (privileged observation, default False); ``randomize_initial`` (default
+    False); ``reward_weights``; ``max_episode_steps``; ``render_mode`` ("rgb_array", "human").
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InvalidInputError(
+                f"render_mode: {render_mode!r} is not one of human, rgb_array, None"
+            )
+        self._kwargs = dict(kwargs)
+        self._max_episode_steps = max_episode_steps
+        cfg = core_config(kwargs)
+        if max_episode_steps is not None:
+            cfg["max_episode_steps"] = check_int("max_episode_steps", max_episode_steps, 1)
+        self._cfg = cfg
+        self._core = _core.Env(cfg, 0)
+        self.render_mode = render_mode
+        dim = self._core.obs_dim
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (dim,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self._history: list[dict[str, Any]] = []
+        self._actions: list[np.ndarray] = []
+        self._reset_done = False
+        self._figure: Any = None
+
+    # -- Gymnasium API ------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        flat = flatten_reset_options(options)
+        if seed is not None:
+            seed = check_int("seed", seed)
+        obs, info = self._core.reset(seed, flat)
+        super().reset(seed=seed)
+        info["scenario"] = nest_scenario(info["scenario"])
+        self._actions = []
+        self._reset_done = True
+        if self.render_mode is not None:
+            self._history = [info]
+        return obs, info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (3,):
+            raise InvalidInputError(f"action: expected shape (3,), got {a.shape}")
+        obs, reward, terminated, truncated, info = self._core.step(a)
+        self._actions.append(a)
+        if self.render_mode is not None:
+            self._history.append(info)
+            if self.render_mode == "human":
+                self.render()
+        return obs, reward, terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode")
+            return None
+        from .render import render_history
+
+        if self.render_mode == "rgb_array":
+            return render_history(self._history)
+        self._figure = render_history(self._history, figure=self._figure, show=True)
+        return None
+
+    def close(self) -> None:
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
+
+    # -- extras ---------------------------------------------------------------------------
+    @property
+    def scenario(self) -> dict[str, Any]:
+        """The resolved scenario of the current episode (nested options)."""
+        return nest_scenario(self._core.scenario())
+
+    def nominal_model(self) -> tuple[np.ndarray, np.ndarray]:
+        """(f, G) of MODEL.md §6.4 at the true current state (for analysis, not for policies)."""
+        return self._core.nominal_model()
+
+    # -- pickling: configuration + generator position + scenario + actions, replayed --------
+    def __getstate__(self) -> dict[str, Any]:
+        seed, resets = self._core.rng_position()
+        return {
+            "kwargs": self._kwargs,
+            "render_mode": self.render_mode,
+            "max_episode_steps": self._max_episode_steps,
+            "rng": (seed, resets),
+            "scenario": self._core.scenario() if self._reset_done else None,
+            "actions": [a.tolist() for a in self._actions],
+            "np_random_state": None if self._np_random is None else self._np_random.bit_generator.state,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(
+            render_mode=state["render_mode"],
+            max_episode_steps=state["max_episode_steps"],
+            **state["kwargs"],
+        )
+        seed, resets = state["rng"]
+        if state["scenario"] is not None:
+            self._core.set_rng_position(seed, max(resets - 1, 0))
+            self._core.reset(None, state["scenario"])
+            self._reset_done = True
+            for a in state["actions"]:
+                self._core.step(np.asarray(a, dtype=np.float64))
+                self._actions.append(np.asarray(a, dtype=np.float64))
+        self._core.set_rng_position(seed, resets)
+        if state["np_random_state"] is not None:
+            self._np_random = np.random.Generator(np.random.PCG64())
+            self._np_random.bit_generator.state = state["np_random_state"]

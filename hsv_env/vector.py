@@ -1,0 +1,135 @@
+"""``HSVCentroidVectorEnv``: the native vector env of HSVCentroid-v0 on the Rust batch.
+
+Sub-env i is an ordinary HSVCentroid-v0 env whose generator is seeded with ``seed + i`` at
+``reset(seed=seed)`` (and with ``i`` if no seed was ever given); an autoreset draws the next
+scenario from that sub-env's generator exactly as ``env.reset()`` without a seed does on a single
+env. Hence sub-env i flies exactly what ``gym.make("HSVCentroid-v0").reset(seed=seed + i)``
+flies. The batch steps in Rust on all cores with the GIL released; ``info`` is a dict of arrays.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from . import _core
+from .config import core_config
+from .errors import InvalidInputError
+from .observation import OBS_BOUND
+from .options import check_int, flatten_reset_options, nest_scenario
+
+TERMINATION_REASONS: tuple[str, ...] = tuple(_core.TERMINATION_REASONS)
+
+
+def _seed_arg(seed: int | list[int] | None, n: int) -> int | None:
+    if seed is None:
+        return None
+    if isinstance(seed, (list, tuple)):
+        if len(seed) != n:
+            raise InvalidInputError(f"seed: expected {n} seeds, got {len(seed)}")
+        first = check_int("seed[0]", seed[0])
+        if list(seed) != [first + i for i in range(n)]:
+            raise InvalidInputError(
+                "seed: a list must be consecutive (seed + i for sub-env i), "
+                "which is the documented derivation; pass an int instead"
+            )
+        return first
+    return check_int("seed", seed)
+
+
+class HSVCentroidVectorEnv(VectorEnv):
+    """``num_envs`` HSVCentroid-v0 envs stepped together in Rust.
+
+    Arguments are those of :class:`~hsv_env.envs.HSVCentroidEnv` plus ``num_envs``,
+    ``max_episode_steps`` (default 1000: the vector env truncates itself) and ``autoreset_mode``
+    (``AutoresetMode.NEXT_STEP`` (default) or ``AutoresetMode.SAME_STEP``; in SAME_STEP the final
+    observation is ``info["final_obs"]`` with mask ``info["_final_obs"]``).
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int = 1000,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        num_envs = check_int("num_envs", num_envs, 1)
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise InvalidInputError("autoreset_mode: NEXT_STEP or SAME_STEP")
+        if render_mode is not None:
+            raise InvalidInputError("render_mode: the vector env does not render; use a single env")
+        self._kwargs = dict(kwargs)
+        self._cfg = core_config(kwargs)
+        self._max_steps = check_int("max_episode_steps", max_episode_steps, 1)
+        self._core = _core.EnvBatch(
+            self._cfg, num_envs, 0, self._max_steps, mode == AutoresetMode.SAME_STEP
+        )
+        self.num_envs = num_envs
+        self.render_mode = None
+        self.metadata = {"autoreset_mode": mode, "render_modes": []}
+        dim = self._core.obs_dim
+        self.single_observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (dim,), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._mask = np.ones(num_envs, dtype=bool)
+        self._mode = mode
+
+    def reset(
+        self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        flat = flatten_reset_options(options)
+        s = _seed_arg(seed, self.num_envs)
+        obs = self._core.reset(s, flat)
+        if s is not None:
+            self._np_random_seed = s
+            self._np_random = np.random.default_rng(s)
+        info = self._infos()
+        scen = np.empty(self.num_envs, dtype=object)
+        for i in range(self.num_envs):
+            scen[i] = nest_scenario(self._core.scenario(i))
+        info["scenario"] = scen
+        info["_scenario"] = self._mask
+        return obs, info
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        a = np.ascontiguousarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 3):
+            raise InvalidInputError(f"actions: expected shape ({self.num_envs}, 3), got {a.shape}")
+        obs, rewards, terminated, truncated = self._core.step(a)
+        info = self._infos()
+        if terminated.any():
+            codes = info["termination_code"]
+            reasons = np.empty(self.num_envs, dtype=object)
+            mask = codes >= 0
+            for i in np.flatnonzero(mask):
+                reasons[i] = TERMINATION_REASONS[codes[i]]
+            info["termination_reason"] = reasons
+            info["_termination_reason"] = mask & terminated
+        if self._mode == AutoresetMode.SAME_STEP and (terminated.any() or truncated.any()):
+            final_obs, has_final = self._core.final_observations()
+            info["final_obs"] = final_obs
+            info["_final_obs"] = has_final
+        return obs, rewards, terminated, truncated, info
+
+    def _infos(self) -> dict[str, Any]:
+        info = self._core.infos()
+        m = self._mask
+        for k in list(info):
+            info["_" + k] = m
+        return info
+
+    def scenario(self, i: int) -> dict[str, Any]:
+        """The resolved scenario of sub-env ``i`` (nested options)."""
+        return nest_scenario(self._core.scenario(check_int("i", i)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        raise TypeError("HSVCentroidVectorEnv cannot be pickled; pickle its arguments instead")
