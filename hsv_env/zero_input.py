@@ -1,0 +1,213 @@
+"""The zero-input response to a centroid shift (the paper's Figures 4–6).
+
+The surfaces are held at the trim of the *unshifted* vehicle at t = 0 (MODEL.md §7), the vehicle
+starts at the default initial condition, the shift r(t) follows the chosen profile from the onset
+on, and the run is open loop with no envelope stop (the rates leave the §8 envelope).
+
+Command line::
+
+    python -m hsv_env.zero_input --shift 0.5 0 0 --profile step --onset 1 --duration 5 \
+        --csv out.csv --plot out.png
+    python -m hsv_env.zero_input --paper            # Δx = 0.5, Δy = 0.1, Δz = 0.1 m, one figure each
+
+The CSV has a header and one row per control step from t = 0 to t = T inclusive, with the columns
+``t,p,q,r,p_dot,q_dot,r_dot,alpha,beta,mu,gamma,chi,V,h,dR,dL,dr`` in SI units (s, rad/s, rad/s²,
+rad, m/s, m, rad).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._core import CONTROL_PERIOD_S
+from .errors import InvalidInputError
+from .options import check_float, check_int, check_vector
+from .simulator import Simulator
+
+COLUMNS: tuple[str, ...] = (
+    "t", "p", "q", "r", "p_dot", "q_dot", "r_dot", "alpha", "beta", "mu", "gamma", "chi",
+    "V", "h", "dR", "dL", "dr",
+)  # fmt: skip
+PROFILES = ("step", "ramp", "sine")
+#: The three single-axis cases of the paper's Figures 4–6 [m].
+PAPER_CASES: dict[str, tuple[float, float, float]] = {
+    "x": (0.5, 0.0, 0.0),
+    "y": (0.0, 0.1, 0.0),
+    "z": (0.0, 0.0, 0.1),
+}
+
+
+def zero_input_response(
+    shift: Sequence[float] = (0.5, 0.0, 0.0),
+    profile: str = "step",
+    onset: float = 1.0,
+    duration: float = 5.0,
+    ramp_time: float = 1.0,
+    frequency: float = 0.5,
+    kappa: float = 0.05,
+    substeps: int = 2,
+) -> dict[str, np.ndarray]:
+    """Runs the zero-input experiment and returns one array per CSV column (SI units).
+
+    ``shift`` is r̄ = [Δx, Δy, Δz] in m, ``onset`` t0 and ``duration`` T in s, ``ramp_time`` in s
+    (ramp profile), ``frequency`` in Hz (sine profile).
+    """
+    vec = check_vector("shift", shift, 3)
+    if profile not in PROFILES:
+        raise InvalidInputError(f"profile: {profile!r} is not one of {', '.join(PROFILES)}")
+    duration = check_float("duration", duration)
+    if not (math.isfinite(duration) and 0 < duration <= 600):
+        raise InvalidInputError(f"duration: must be in (0, 600] s, got {duration}")
+    n_steps = round(duration / CONTROL_PERIOD_S)
+    if abs(n_steps * CONTROL_PERIOD_S - duration) > 1e-9:
+        raise InvalidInputError(f"duration: must be a multiple of {CONTROL_PERIOD_S} s")
+    sim = Simulator(
+        shift_profile=profile,
+        shift_vector=vec,
+        shift_onset=check_float("onset", onset),
+        shift_ramp_time=check_float("ramp_time", ramp_time),
+        shift_frequency=check_float("frequency", frequency),
+        kappa=check_float("kappa", kappa),
+        substeps=check_int("substeps", substeps),
+    )
+    hold = sim.command  # the trim of the unshifted vehicle, held open loop
+    rows = np.empty((n_steps + 1, len(COLUMNS)))
+    for k in range(n_steps + 1):
+        if k > 0:
+            sim.step(hold)
+        s = sim.state
+        rows[k] = (
+            k * CONTROL_PERIOD_S, s["p"], s["q"], s["r"], s["p_dot"], s["q_dot"], s["r_dot"],
+            s["alpha"], s["beta"], s["mu"], s["gamma"], s["chi"], s["V"], s["h"],
+            s["delta_R"], s["delta_L"], s["delta_r"],
+        )  # fmt: skip
+    return {c: rows[:, i].copy() for i, c in enumerate(COLUMNS)}
+
+
+def write_csv(result: dict[str, np.ndarray], path: str | Path) -> None:
+    """Writes the result with the header ``t,p,q,...,dr``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(COLUMNS)
+        n = len(result["t"])
+        for k in range(n):
+            w.writerow([repr(float(result[c][k])) for c in COLUMNS])
+
+
+def plot(result: dict[str, np.ndarray], path: str | Path, onset: float, title: str) -> None:
+    """Rates, angular accelerations and α, β, μ against time, with the onset marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result["t"]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    groups = [
+        (("p", "q", "r"), "body rate [deg/s]"),
+        (("p_dot", "q_dot", "r_dot"), "angular acceleration [deg/s²]"),
+        (("alpha", "beta", "mu"), "angle [deg]"),
+    ]
+    for ax, (names, label) in zip(axes, groups, strict=True):
+        for n in names:
+            ax.plot(t, np.degrees(result[n]), label=n)
+        ax.axvline(onset, color="k", ls="--", lw=0.8, label="onset")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m hsv_env.zero_input",
+        description="Zero-input response of the HSV to a centroid shift (surfaces held at trim).",
+    )
+    p.add_argument("--shift", nargs=3, type=float, metavar=("DX", "DY", "DZ"),
+                   default=[0.5, 0.0, 0.0], help="shift vector r̄ [m] (default 0.5 0 0)")  # fmt: skip
+    p.add_argument("--profile", choices=PROFILES, default="step")
+    p.add_argument("--onset", type=float, default=1.0, metavar="T0", help="onset t0 [s]")
+    p.add_argument("--duration", type=float, default=5.0, metavar="T", help="length T [s]")
+    p.add_argument("--ramp-time", type=float, default=1.0, help="ramp duration [s]")
+    p.add_argument("--frequency", type=float, default=0.5, help="sine frequency [Hz]")
+    p.add_argument("--kappa", type=float, default=0.05, help="shift mass fraction κ")
+    p.add_argument("--substeps", type=int, default=2, help="RK4 sub-steps per 10 ms")
+    p.add_argument("--csv", type=Path, help="write the time history here")
+    p.add_argument("--plot", type=Path, help="write the figure here (PNG)")
+    p.add_argument("--paper", action="store_true",
+                   help="the three single-axis cases of Figures 4-6 (dx=0.5, dy=0.1, dz=0.1 m)")  # fmt: skip
+    p.add_argument("--out-dir", type=Path, default=Path("zero_input_out"),
+                   help="with --paper and no --csv/--plot: where the files go")  # fmt: skip
+    return p
+
+
+def _summary(axis: str, res: dict[str, np.ndarray], onset: float) -> str:
+    after = res["t"] >= onset
+    t_after = res["t"][after]
+    parts = []
+    for n in ("p", "q", "r"):
+        acc = np.abs(np.degrees(res[n + "_dot"][after]))
+        first = t_after[np.argmax(acc > 0.01)] if (acc > 0.01).any() else float("nan")
+        parts.append(f"{n}: final {np.degrees(res[n][-1]):+9.3f} deg/s, |acc|>0.01 at {first:.2f} s")
+    return f"[{axis}] " + "; ".join(parts)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    a = _parser().parse_args(argv)
+    common: dict[str, Any] = dict(
+        profile=a.profile, onset=a.onset, duration=a.duration, ramp_time=a.ramp_time,
+        frequency=a.frequency, kappa=a.kappa, substeps=a.substeps,
+    )  # fmt: skip
+    try:
+        if a.paper:
+            for axis, vec in PAPER_CASES.items():
+                res = zero_input_response(shift=vec, **common)
+                stem = f"zero_input_d{axis}"
+                csv_path = (
+                    a.csv.with_name(f"{a.csv.stem}_d{axis}{a.csv.suffix}")
+                    if a.csv
+                    else a.out_dir / f"{stem}.csv"
+                )
+                png = (
+                    a.plot.with_name(f"{a.plot.stem}_d{axis}{a.plot.suffix}")
+                    if a.plot
+                    else a.out_dir / f"{stem}.png"
+                )
+                write_csv(res, csv_path)
+                plot(res, png, a.onset, f"Zero-input response, {a.profile} shift Δ{axis} = "
+                     f"{max(vec, key=abs)} m at t0 = {a.onset} s")  # fmt: skip
+                print(_summary(axis, res, a.onset))
+                print(f"  wrote {csv_path} and {png}")
+        else:
+            res = zero_input_response(shift=a.shift, **common)
+            if a.csv:
+                write_csv(res, a.csv)
+                print(f"wrote {a.csv}")
+            if a.plot:
+                plot(res, a.plot, a.onset, f"Zero-input response, {a.profile} shift {a.shift} m")
+                print(f"wrote {a.plot}")
+            print(_summary("custom", res, a.onset))
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
