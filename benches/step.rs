@@ -1,1 +1,115 @@
-fn main() {}
+//! Raw Rust speed (BENCHMARK.md §4): one RHS evaluation, one control step (2 RK4 sub-steps =
+//! 8 RHS evaluations), the aerodynamic coefficients, the atmosphere, and a 64-wide batch step.
+//!
+//! `cargo bench --bench step`. The simulator benches start every iteration from the same cloned
+//! simulator (`iter_batched`, clone excluded from the timing) so that the open-loop, unstable
+//! airframe never drifts away from the typical flight condition.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use hsv_env::dynamics::{self, idx, HeldInputs, Uncertainty};
+use hsv_env::shift::ShiftSpec;
+use hsv_env::{aero, atmosphere, SimConfig, Simulator, SimulatorBatch};
+use nalgebra::Vector3;
+
+/// The MODEL.md §9 configuration: default state, trimmed, r = [0.3, 0.1, 0.05] from t = 0.
+fn typical_config() -> SimConfig {
+    SimConfig {
+        shift: ShiftSpec::step(Vector3::new(0.3, 0.1, 0.05), 0.0),
+        ..SimConfig::default()
+    }
+}
+
+/// A typical command: trim plus small lateral deflections (so no term is trivially zero).
+fn typical_command(sim: &Simulator) -> Vector3<f64> {
+    sim.command_rad()
+        + Vector3::new(
+            0.3_f64.to_radians(),
+            0.2_f64.to_radians(),
+            -0.1_f64.to_radians(),
+        )
+}
+
+fn benches(c: &mut Criterion) {
+    let sim = Simulator::new(typical_config()).expect("valid config");
+    let cmd = typical_command(&sim);
+    let veh = *sim.vehicle();
+    let unc = Uncertainty::default();
+    // A typical state: a few control steps into the run, with non-zero rates and sideslip.
+    let mut warm = sim.clone();
+    for _ in 0..20 {
+        warm.step(&cmd).expect("finite command");
+    }
+    let x = *warm.state();
+    let held = HeldInputs::new(
+        &veh,
+        warm.shift_b(),
+        warm.config().kappa,
+        hsv_env::actuator::surface_commands(&cmd),
+    );
+
+    c.bench_function("rhs/dynamics::derivative", |b| {
+        b.iter(|| dynamics::derivative(black_box(&x), &veh, &unc, black_box(&held)).0)
+    });
+
+    let air = warm.air_data();
+    let inp = dynamics::aero_input(
+        &air,
+        &dynamics::block3(&x, idx::OMEGA),
+        &dynamics::block3(&x, idx::DELTA),
+    );
+    c.bench_function("aero::coefficients", |b| {
+        b.iter(|| aero::coefficients(black_box(&inp)))
+    });
+
+    c.bench_function("atmosphere::ussa76", |b| {
+        b.iter(|| atmosphere::ussa76(black_box(33_000.0)))
+    });
+
+    // Recomputed once per control step by the simulator (r(t_k), I_C, I_C⁻¹, surface commands).
+    let r = warm.shift_b();
+    let kappa = warm.config().kappa;
+    c.bench_function("held/HeldInputs::new", |b| {
+        b.iter(|| HeldInputs::new(&veh, black_box(r), kappa, black_box(cmd)))
+    });
+
+    c.bench_function("simulator/step (2 substeps)", |b| {
+        b.iter_batched(
+            || warm.clone(),
+            |mut s| {
+                s.step(black_box(&cmd)).expect("finite command");
+                s
+            },
+            BatchSize::SmallInput,
+        )
+    });
+
+    const N: usize = 64;
+    let batch = SimulatorBatch::new(typical_config(), N).expect("valid config");
+    let cmds = vec![cmd; N];
+    let mut group = c.benchmark_group("batch");
+    group.throughput(Throughput::Elements(N as u64));
+    group.bench_function("SimulatorBatch::step (64)", |b| {
+        b.iter_batched(
+            || batch.clone(),
+            |mut bt| {
+                bt.step(black_box(&cmds)).expect("finite commands");
+                bt
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group! {
+    name = step;
+    config = Criterion::default()
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_secs(1))
+        .sample_size(30);
+    targets = benches
+}
+criterion_main!(step);
