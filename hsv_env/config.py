@@ -33,6 +33,7 @@ REWARD_DEFAULTS: dict[str, float] = {
 #: Every constructor keyword with its default.
 ENV_DEFAULTS: dict[str, Any] = {
     "severity": "moderate",
+    "severity_weights": None,
     "profile_weights": None,
     "reference_weights": None,
     "reference_amplitude": (3.0, 3.0, 1.5),
@@ -74,6 +75,8 @@ def core_config(kwargs: Mapping[str, Any]) -> dict[str, Any]:
         "observe_shift": observe_shift,
         "randomize_initial": a["randomize_initial"],
     }
+    if a["severity_weights"] is not None:
+        cfg["severity_weights"] = weights("severity_weights", a["severity_weights"], SEVERITIES)
     if a["profile_weights"] is not None:
         cfg["profile_weights"] = weights("profile_weights", a["profile_weights"], PROFILE_ORDER)
     if a["reference_weights"] is not None:

@@ -137,6 +137,34 @@ impl HsvEnvBatch {
         Ok(())
     }
 
+    /// Resets sub-env i with `opts[i]` (one entry per sub-env). On error nothing changes.
+    pub fn reset_each(&mut self, opts: &[ScenarioOptions]) -> Result<(), SimError> {
+        if opts.len() != self.slots.len() {
+            return Err(SimError::invalid(
+                "options",
+                format!(
+                    "expected {} option sets, got {}",
+                    self.slots.len(),
+                    opts.len()
+                ),
+            ));
+        }
+        let mut next = self.slots.clone();
+        for (s, o) in next.iter_mut().zip(opts) {
+            s.env.reset(o)?;
+            s.env.write_observation(&mut s.obs);
+            s.record = s.env.record();
+            s.needs_reset = false;
+            s.has_final = false;
+            s.was_reset = true;
+            s.reward = 0.0;
+            s.terminated = false;
+            s.truncated = false;
+        }
+        self.slots = next;
+        Ok(())
+    }
+
     /// Steps every sub-env with its row of `actions` (n×3, row-major). All actions are checked
     /// before any is applied.
     pub fn step(&mut self, actions: &[f64]) -> Result<(), SimError> {

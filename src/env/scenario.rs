@@ -81,6 +81,9 @@ impl Severity {
 pub struct ScenarioDistribution {
     /// Severity when the options name none.
     pub severity: Severity,
+    /// If set, the severity of each episode is drawn with these weights over
+    /// [nominal, mild, moderate, severe] instead (options still take precedence).
+    pub severity_weights: Option<[f64; 4]>,
     /// Weights of the profiles [step, ramp, sine, random] for non-nominal severities.
     pub profile_weights: [f64; 4],
     /// Weights of the reference kinds [sine, square, zero].
@@ -101,6 +104,7 @@ impl Default for ScenarioDistribution {
     fn default() -> Self {
         Self {
             severity: Severity::Moderate,
+            severity_weights: None,
             profile_weights: [1.0; 4],
             reference_weights: [0.5, 0.3, 0.2],
             reference_amplitude_deg_s: [3.0, 3.0, 1.5],
@@ -126,6 +130,9 @@ impl ScenarioDistribution {
     /// Checks the ranges.
     pub fn validate(&self) -> Result<(), SimError> {
         check_weights("profile_weights", &self.profile_weights)?;
+        if let Some(w) = &self.severity_weights {
+            check_weights("severity_weights", w)?;
+        }
         check_weights("reference_weights", &self.reference_weights)?;
         let a = &self.reference_amplitude_deg_s;
         if !a.iter().all(|x| x.is_finite() && *x >= 0.0 && *x <= 30.0) {
@@ -275,7 +282,13 @@ pub fn resolve<R: Rng + RngCore>(
     dist: &ScenarioDistribution,
     rng: &mut R,
 ) -> Result<Scenario, SimError> {
-    let severity = opts.severity.unwrap_or(dist.severity);
+    let drawn_severity = Severity::ALL[pick(rng, &dist.severity_weights.unwrap_or([1.0; 4]))];
+    let default_severity = if dist.severity_weights.is_some() {
+        drawn_severity
+    } else {
+        dist.severity
+    };
+    let severity = opts.severity.unwrap_or(default_severity);
     // --- shift (BENCHMARK.md §2)
     let kinds = [
         ShiftProfileKind::Step,

@@ -28,6 +28,7 @@ fn env_config(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
     if let Some(s) = k.string("severity")? {
         c.distribution.severity = Severity::parse(&s).map_err(|e| py_invalid(py, e))?;
     }
+    c.distribution.severity_weights = k.array::<4>("severity_weights")?;
     if let Some(w) = k.array::<4>("profile_weights")? {
         c.distribution.profile_weights = w;
     }
@@ -357,6 +358,20 @@ impl PyEnvBatch {
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let opts = scenario_options(options)?;
         guard(py, || self.batch.reset(seed, &opts))?;
+        self.observations(py)
+    }
+
+    /// Resets sub-env i with the flat options `options[i]` (one dict per sub-env).
+    fn reset_each<'py>(
+        &mut self,
+        py: Python<'py>,
+        options: Vec<Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let opts = options
+            .iter()
+            .map(|d| scenario_options(Some(d)))
+            .collect::<PyResult<Vec<_>>>()?;
+        guard(py, || self.batch.reset_each(&opts))?;
         self.observations(py)
     }
 

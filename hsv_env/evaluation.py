@@ -1,0 +1,326 @@
+"""Metrics of BENCHMARK.md §3 and suite runs for any policy.
+
+A *policy* is a callable ``obs -> action`` (normalised [δa, δe, δr]/20°) with an optional
+``reset()`` called at the start of every episode. For the batched runner a policy may offer
+``batched(n)``, returning an object with ``reset()`` and ``__call__(obs[n, dim]) -> actions[n, 3]``;
+otherwise a policy marked ``stateless = True`` is called on the whole batch, and any other policy
+is deep-copied once per sub-env.
+
+Per episode, with e_i(t) = ω_i − ω_ref,i in °/s over the steps flown (k = 1..N):
+
+- ``rms_p``, ``rms_q``, ``rms_r``: RMS of e_i; ``rms``: RMS of |e| (the vector norm);
+- ``iae_p``, ``iae_q``, ``iae_r``: Σ |e_i| Δt [deg];
+- ``peak_p``, ``peak_q``, ``peak_r``: max |e_i| from the shift onset t0 to the end
+  (whole episode when there is no shift);
+- ``control_variation``: mean over steps of Σ_i |u_k − u_{k−1}| in degrees, u the applied
+  (clipped) virtual deflection, u_0 the trim at reset;
+- ``saturation``: fraction of steps in which a commanded surface (δe ± δa, δr) is at ±20°;
+- ``success``: the episode ran its full length without leaving the envelope.
+
+A suite result gives, per severity, the success rate and the mean and 95th percentile of every
+metric (failed episodes keep their metrics over the steps flown).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .config import core_config
+from .envs import HSVCentroidEnv
+from .options import flatten_reset_options
+
+DT = _core.CONTROL_PERIOD_S
+SEVERITIES = ("nominal", "mild", "moderate", "severe")
+METRICS = (
+    "rms", "rms_p", "rms_q", "rms_r", "iae_p", "iae_q", "iae_r",
+    "peak_p", "peak_q", "peak_r", "control_variation", "saturation",
+)  # fmt: skip
+TERMINATION_REASONS = tuple(_core.TERMINATION_REASONS)
+
+
+# --------------------------------------------------------------------------- suites
+def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
+    """A suite by packaged name (``"public"``), by path to a JSON file, or as a dict."""
+    if isinstance(suite, dict):
+        return suite
+    p = Path(suite)
+    if p.suffix == ".json" and p.exists():
+        return json.loads(p.read_text())
+    text = resources.files("hsv_env.suites").joinpath(f"{suite}.json").read_text()
+    return json.loads(text)
+
+
+def select(
+    suite: dict[str, Any],
+    severities: Iterable[str] | None = None,
+    per_severity: int | None = None,
+) -> dict[str, Any]:
+    """A sub-suite: the given severities and at most ``per_severity`` episodes of each."""
+    sev = set(severities) if severities is not None else set(SEVERITIES)
+    counts: dict[str, int] = {}
+    eps = []
+    for ep in suite["episodes"]:
+        s = ep["severity"]
+        if s not in sev:
+            continue
+        if per_severity is not None and counts.get(s, 0) >= per_severity:
+            continue
+        counts[s] = counts.get(s, 0) + 1
+        eps.append(ep)
+    return {**suite, "episodes": eps}
+
+
+# --------------------------------------------------------------------------- metrics
+@dataclass
+class EpisodeResult:
+    """Metrics of one episode plus, optionally, its time history."""
+
+    id: str
+    severity: str
+    success: bool
+    steps: int
+    termination_reason: str | None
+    metrics: dict[str, float]
+    trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
+
+
+def episode_metrics(
+    rate_error_rad: np.ndarray,
+    actions: np.ndarray,
+    action0: np.ndarray,
+    t: np.ndarray,
+    onset: float | None,
+) -> dict[str, float]:
+    """BENCHMARK.md §3 metrics from per-step rate errors [rad/s] and applied actions."""
+    e = np.degrees(np.asarray(rate_error_rad, dtype=np.float64))
+    n = len(e)
+    if n == 0:
+        return {m: float("nan") for m in METRICS}
+    out: dict[str, float] = {"rms": float(np.sqrt(np.mean(np.sum(e**2, axis=1))))}
+    after = t >= (onset if onset is not None else -math.inf)
+    if not after.any():
+        after = np.ones(n, dtype=bool)
+    for i, ax in enumerate("pqr"):
+        out[f"rms_{ax}"] = float(np.sqrt(np.mean(e[:, i] ** 2)))
+        out[f"iae_{ax}"] = float(np.sum(np.abs(e[:, i])) * DT)
+        out[f"peak_{ax}"] = float(np.max(np.abs(e[after, i])))
+    u = np.clip(np.asarray(actions, dtype=np.float64), -1, 1) * 20.0
+    prev = np.vstack([np.asarray(action0, dtype=np.float64)[None, :] * 20.0, u[:-1]])
+    out["control_variation"] = float(np.mean(np.sum(np.abs(u - prev), axis=1)))
+    a = u / 20.0
+    surf = np.stack([a[:, 1] + a[:, 0], a[:, 1] - a[:, 0], a[:, 2]], axis=1)
+    out["saturation"] = float(np.mean(np.any(np.abs(surf) >= 1.0 - 1e-9, axis=1)))
+    return out
+
+
+def _onset(options: dict[str, Any]) -> float | None:
+    sh = options.get("shift", {})
+    return None if sh.get("profile", "none") == "none" else float(sh["onset"])
+
+
+# --------------------------------------------------------------------------- runners
+def _reset(policy: Any) -> None:
+    r = getattr(policy, "reset", None)
+    if callable(r):
+        r()
+
+
+def run_episode(
+    policy: Callable[[np.ndarray], Any],
+    episode: dict[str, Any],
+    env_kwargs: dict[str, Any] | None = None,
+    record: bool = False,
+    steps: int = 1000,
+) -> EpisodeResult:
+    """Runs one suite episode single-threaded through :class:`HSVCentroidEnv`."""
+    env = HSVCentroidEnv(max_episode_steps=steps, **(env_kwargs or {}))
+    obs, info = env.reset(options=episode["options"])
+    _reset(policy)
+    action0 = obs[22:25].astype(np.float64)
+    errs, acts, ts = [], [], []
+    hist: dict[str, list] = {k: [] for k in ("t", "rate", "rate_ref", "deflection", "shift", "action")}
+    reason = None
+    if record:
+        for k in ("t", "rate", "rate_ref", "deflection", "shift"):
+            hist[k].append(info[k])
+        hist["action"].append(action0)
+    for _ in range(steps):
+        a = np.clip(np.asarray(policy(obs), dtype=np.float64).reshape(3), -1, 1)
+        obs, _, term, trunc, info = env.step(a)
+        errs.append(info["rate_error"])
+        acts.append(a)
+        ts.append(info["t"])
+        if record:
+            for k in ("t", "rate", "rate_ref", "deflection", "shift"):
+                hist[k].append(info[k])
+            hist["action"].append(a)
+        if term:
+            reason = info["termination_reason"]
+            break
+        if trunc:
+            break
+    m = episode_metrics(np.array(errs), np.array(acts), action0, np.array(ts), _onset(episode["options"]))
+    traj = {k: np.asarray(v) for k, v in hist.items()} if record else None
+    return EpisodeResult(
+        episode["id"], episode["severity"], reason is None and len(errs) == steps, len(errs),
+        reason, m, traj,
+    )  # fmt: skip
+
+
+def _batched_policy(policy: Any, n: int) -> Any:
+    if hasattr(policy, "batched"):
+        return policy.batched(n)
+    if getattr(policy, "stateless", False):
+        return policy
+    copies = [copy.deepcopy(policy) for _ in range(n)]
+
+    class _Rows:
+        def reset(self) -> None:
+            for c in copies:
+                _reset(c)
+
+        def __call__(self, obs: np.ndarray) -> np.ndarray:
+            return np.stack([np.asarray(c(o), dtype=np.float64).reshape(3) for c, o in zip(copies, obs, strict=True)])
+
+    return _Rows()
+
+
+def run_batched(
+    policy: Any,
+    episodes: Sequence[dict[str, Any]],
+    env_kwargs: dict[str, Any] | None = None,
+    num_envs: int = 64,
+    steps: int = 1000,
+) -> list[EpisodeResult]:
+    """Runs the episodes on the Rust batch, ``num_envs`` at a time, in lockstep."""
+    cfg = core_config(env_kwargs or {})
+    results: list[EpisodeResult] = []
+    for start in range(0, len(episodes), num_envs):
+        chunk = list(episodes[start : start + num_envs])
+        n = len(chunk)
+        batch = _core.EnvBatch(cfg, n, 0, steps, False)
+        obs = batch.reset_each([flatten_reset_options(ep["options"]) for ep in chunk])
+        pol = _batched_policy(policy, n)
+        _reset(pol)
+        action0 = obs[:, 22:25].astype(np.float64)
+        errs = np.zeros((steps, n, 3))
+        acts = np.zeros((steps, n, 3))
+        ts = np.arange(1, steps + 1) * DT
+        flown = np.full(n, steps)
+        reasons: list[str | None] = [None] * n
+        alive = np.ones(n, dtype=bool)
+        for k in range(steps):
+            a = np.clip(np.asarray(pol(obs), dtype=np.float64).reshape(n, 3), -1, 1)
+            obs, _, term, trunc, = batch.step(np.ascontiguousarray(a))
+            info = batch.infos()
+            errs[k] = info["rate_error"]
+            acts[k] = a
+            newly = alive & term
+            for i in np.flatnonzero(newly):
+                flown[i] = k + 1
+                reasons[i] = TERMINATION_REASONS[int(info["termination_code"][i])]
+            alive &= ~(term | trunc)
+            if not alive.any():
+                break
+        for i, ep in enumerate(chunk):
+            f = flown[i]
+            m = episode_metrics(errs[:f, i], acts[:f, i], action0[i], ts[:f], _onset(ep["options"]))
+            results.append(
+                EpisodeResult(ep["id"], ep["severity"], reasons[i] is None, int(f), reasons[i], m)
+            )
+    return results
+
+
+def run_suite(
+    policy: Any,
+    suite: str | Path | dict = "public",
+    batched: bool = True,
+    env_kwargs: dict[str, Any] | None = None,
+    num_envs: int = 64,
+) -> list[EpisodeResult]:
+    """Every episode of a suite, on the vector batch (default) or one by one."""
+    s = load_suite(suite)
+    if batched:
+        return run_batched(policy, s["episodes"], env_kwargs, num_envs)
+    return [run_episode(policy, ep, env_kwargs) for ep in s["episodes"]]
+
+
+# --------------------------------------------------------------------------- tables
+def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> list[dict[str, Any]]:
+    """One row per severity: success rate, mean and p95 of every metric."""
+    rows = []
+    for sev in SEVERITIES:
+        rs = [r for r in results if r.severity == sev]
+        if not rs:
+            continue
+        row: dict[str, Any] = {
+            "controller": controller,
+            "severity": sev,
+            "episodes": len(rs),
+            "success_rate": float(np.mean([r.success for r in rs])),
+        }
+        for m in METRICS:
+            v = np.array([r.metrics[m] for r in rs], dtype=np.float64)
+            row[f"{m}_mean"] = float(np.nanmean(v))
+            row[f"{m}_p95"] = float(np.nanpercentile(v, 95))
+        rows.append(row)
+    return rows
+
+
+def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """A markdown table per severity (rates in °/s, variation in °/step)."""
+    out = []
+    for sev in SEVERITIES:
+        rs = [r for r in rows if r["severity"] == sev]
+        if not rs:
+            continue
+        out.append(f"\n**{sev}** ({rs[0]['episodes']} episodes)\n")
+        out.append(
+            "| controller | success % | RMS mean | RMS p95 | RMS p mean / p95 | RMS q mean / p95 "
+            "| RMS r mean / p95 | control variation [°/step] | saturation |"
+        )
+        out.append("|---|---|---|---|---|---|---|---|---|")
+        for r in rs:
+            out.append(
+                f"| {r['controller']} | {100 * r['success_rate']:.0f} | {r['rms_mean']:.3f} | "
+                f"{r['rms_p95']:.3f} | {r['rms_p_mean']:.3f} / {r['rms_p_p95']:.3f} | "
+                f"{r['rms_q_mean']:.3f} / {r['rms_q_p95']:.3f} | "
+                f"{r['rms_r_mean']:.3f} / {r['rms_r_p95']:.3f} | "
+                f"{r['control_variation_mean']:.3f} | {r['saturation_mean']:.3f} |"
+            )
+    return "\n".join(out) + "\n"
+
+
+class TrimHold:
+    """The zero-input reference: holds the trim deflection of the reset observation."""
+
+    stateless = False
+
+    def __init__(self) -> None:
+        self._a: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._a = None
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs)
+        if self._a is None:
+            self._a = o[..., 22:25].astype(np.float64).copy()
+        return self._a
+
+
+def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0

@@ -1,0 +1,126 @@
+"""Speed and memory of HSVCentroid-v0 (BENCHMARK.md §4): ``python -m hsv_env.perf``.
+
+- single env through ``gym.make`` (default wrappers) against ``Pendulum-v1`` through
+  ``gym.make``, both stepping a fixed precomputed action array, as a ratio (≥ 1 means faster);
+- the native vector env at 1, 8, 64 and 256 sub-envs, in env-steps/s;
+- the RSS added by a 256-sub-env vector env.
+Each figure is the median of ``--repeats`` runs, measured in this process on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+
+import gymnasium as gym
+import numpy as np
+
+import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def _median_rate(fn: Callable[[], float], repeats: int) -> float:
+    return statistics.median(fn() for _ in range(repeats))
+
+
+def single_env_rate(env_id: str, steps: int, **kwargs) -> float:
+    """Steps/s of ``gym.make(env_id)`` with a fixed precomputed action array (resets included)."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    lo, hi = env.action_space.low, env.action_space.high
+    actions = rng.uniform(lo, hi, size=(steps,) + env.action_space.shape).astype(np.float32)
+    if env_id.startswith("HSVCentroid"):
+        actions *= 0.05  # small actions: long episodes, as a controller flies them
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    dt = time.perf_counter() - t0
+    env.close()
+    return steps / dt
+
+
+def vector_env_rate(num_envs: int, steps: int) -> float:
+    env = gym.make_vec("HSVCentroid-v0", num_envs=num_envs)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = (0.05 * rng.uniform(-1, 1, size=(16, num_envs, 3))).astype(np.float32)
+    n = max(steps // num_envs, 20)
+    t0 = time.perf_counter()
+    for k in range(n):
+        env.step(actions[k % 16])
+    dt = time.perf_counter() - t0
+    env.close()
+    return n * num_envs / dt
+
+
+def vector_env_rss_mb(num_envs: int = 256) -> float:
+    before = _rss_mb()
+    env = gym.make_vec("HSVCentroid-v0", num_envs=num_envs)
+    env.reset(seed=0)
+    a = np.zeros((num_envs, 3), np.float32)
+    for _ in range(50):
+        env.step(a)
+    after = _rss_mb()
+    env.close()
+    return after - before
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m hsv_env.perf", description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--single-steps", type=int, default=20_000)
+    p.add_argument("--vector-steps", type=int, default=2_000_000)
+    p.add_argument("--sizes", type=int, nargs="+", default=[1, 8, 64, 256])
+    p.add_argument("--json", type=str, help="also write the figures here")
+    a = p.parse_args(argv)
+    rss = vector_env_rss_mb(256)  # first, on a fresh heap
+    ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
+    pend = _median_rate(lambda: single_env_rate("Pendulum-v1", a.single_steps), a.repeats)
+    vec = {}
+    for n in a.sizes:
+        steps = a.vector_steps if n >= 8 else a.vector_steps // 20
+        vec[n] = _median_rate(lambda n=n, s=steps: vector_env_rate(n, s), a.repeats)
+    res = {
+        "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} "
+        f"{platform.python_version()}",
+        "date": time.strftime("%Y-%m-%d"),
+        "repeats": a.repeats,
+        "single_env_steps_per_s": ours,
+        "pendulum_steps_per_s": pend,
+        "single_over_pendulum": ours / pend,
+        "vector_env_steps_per_s": vec,
+        "vector_256_rss_mb": rss,
+    }
+    print(f"machine: {res['machine']}, {res['date']}, median of {a.repeats} runs")
+    print("| measurement | value |")
+    print("|---|---|")
+    print(f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s |")
+    print(f"| Pendulum-v1 via gym.make | {pend:,.0f} steps/s |")
+    print(f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} |")
+    for n, v in vec.items():
+        print(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s |")
+    print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

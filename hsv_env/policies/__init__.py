@@ -1,0 +1,88 @@
+"""The shipped PPO policy of HSVCentroid-v0.
+
+``hsv_env.policies.load()`` returns a deterministic callable with the controllers' interface:
+``reset()`` and ``__call__(obs) -> action`` (normalised, shape (3,) or (n, 3) for a batch). The
+weights (``ppo_hsvcentroid_v0.zip``), the observation normalisation of training
+(``ppo_hsvcentroid_v0_obs_norm.json``) and the training metadata (``ppo_hsvcentroid_v0.json``:
+config, seed, versions, wall time) are package data written by ``train/train_ppo.py --export``.
+Loading needs the ``train`` (or ``test``) extra: stable-baselines3 and torch.
+"""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+POLICY_NAME = "ppo_hsvcentroid_v0"
+
+
+class PPOPolicy:
+    """A trained SB3 PPO model as a deterministic policy on raw observations."""
+
+    stateless = True
+
+    def __init__(
+        self,
+        model: Any,
+        obs_rms: Any = None,
+        clip_obs: float = 10.0,
+        epsilon: float = 1e-8,
+        mean: np.ndarray | None = None,
+        var: np.ndarray | None = None,
+    ) -> None:
+        self.model = model
+        if obs_rms is not None:
+            mean, var = obs_rms.mean, obs_rms.var
+        self.mean = None if mean is None else np.asarray(mean, dtype=np.float32)
+        self.std = None if var is None else np.sqrt(np.asarray(var, dtype=np.float32) + epsilon)
+        self.clip_obs = float(clip_obs)
+
+    def reset(self) -> None:
+        """No internal state: nothing to do."""
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float32)
+        if self.mean is None:
+            return o
+        return np.clip((o - self.mean) / self.std, -self.clip_obs, self.clip_obs)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        return np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+
+
+def _files() -> Path:
+    return Path(str(resources.files("hsv_env.policies")))
+
+
+def metadata() -> dict[str, Any]:
+    """The training metadata of the shipped policy."""
+    return json.loads((_files() / f"{POLICY_NAME}.json").read_text())
+
+
+def load(path: str | Path | None = None) -> PPOPolicy:
+    """Loads the shipped policy (or a ``.zip`` saved by ``train/train_ppo.py``; its observation
+    normalisation is read from ``<stem>_obs_norm.json`` or ``best_vecnormalize.pkl`` beside it)."""
+    from stable_baselines3 import PPO
+
+    zpath = Path(path) if path is not None else _files() / f"{POLICY_NAME}.zip"
+    if not zpath.exists():
+        raise FileNotFoundError(f"no policy at {zpath}")
+    model = PPO.load(str(zpath), device="cpu")
+    norm = zpath.with_name(f"{zpath.stem}_obs_norm.json")
+    if norm.exists():
+        s = json.loads(norm.read_text())
+        return PPOPolicy(model, mean=np.array(s["mean"]), var=np.array(s["var"]),
+                         clip_obs=s["clip_obs"], epsilon=s["epsilon"])  # fmt: skip
+    pkl = zpath.with_name(zpath.stem.replace("model", "vecnormalize") + ".pkl")
+    if pkl.exists():
+        import pickle
+
+        with open(pkl, "rb") as f:
+            vn = pickle.load(f)
+        return PPOPolicy(model, obs_rms=vn.obs_rms, clip_obs=vn.clip_obs, epsilon=vn.epsilon)
+    return PPOPolicy(model)
