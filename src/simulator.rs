@@ -280,6 +280,12 @@ impl Simulator {
 
     fn resample_held(&mut self) {
         let r = self.shift.sample(self.time());
+        let surface_cmd = actuator::surface_commands(&self.command_rad);
+        if r == self.held.shift_b && self.step_index > 0 {
+            // Same shift: I_C and I_C⁻¹ are unchanged (identical inputs give identical bits).
+            self.held.surface_cmd = surface_cmd;
+            return;
+        }
         self.held = HeldInputs::new(
             &self.vehicle,
             r,

@@ -205,6 +205,16 @@ pub struct HsvEnv {
     terms: RewardTerms,
     termination: Option<TerminationReason>,
     truncated: bool,
+    /// Air data and bank angle of the current state, computed once per step.
+    snapshot: Snapshot,
+}
+
+/// Quantities of the current state that the envelope check, the observation and the record
+/// share (computed once per step).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Snapshot {
+    air: crate::dynamics::AirData,
+    mu_rad: f64,
 }
 
 fn normal<R: Rng>(rng: &mut R) -> f64 {
@@ -238,6 +248,7 @@ impl HsvEnv {
             terms: RewardTerms::default(),
             termination: None,
             truncated: false,
+            snapshot: Snapshot::default(),
         };
         env.reset(&ScenarioOptions::default())?;
         Ok(env)
@@ -303,6 +314,7 @@ impl HsvEnv {
         self.terms = RewardTerms::default();
         self.termination = None;
         self.truncated = false;
+        self.snapshot = self.take_snapshot();
         Ok(())
     }
 
@@ -328,7 +340,8 @@ impl HsvEnv {
         self.reference.advance(t_prev, self.sim.time());
         self.prev_action = self.action;
         self.action = a;
-        self.termination = self.sim.envelope_violation();
+        self.snapshot = self.take_snapshot();
+        self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
         self.truncated = self.termination.is_none()
             && self
                 .config
@@ -362,11 +375,19 @@ impl HsvEnv {
         }
     }
 
+    fn take_snapshot(&self) -> Snapshot {
+        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(self.sim.state());
+        Snapshot {
+            air: self.sim.air_data(),
+            mu_rad: mu,
+        }
+    }
+
     /// The observation (physical units, without noise).
     pub fn observation(&self) -> Observation {
         let x = self.sim.state();
-        let air = self.sim.air_data();
-        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(x);
+        let air = self.snapshot.air;
+        let mu = self.snapshot.mu_rad;
         let omega = dynamics::block3(x, idx::OMEGA);
         let r = self.reference.value();
         Observation {
@@ -493,8 +514,8 @@ impl HsvEnv {
     /// The record of the current state for `info`.
     pub fn record(&self) -> StepRecord {
         let x = self.sim.state();
-        let air = self.sim.air_data();
-        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(x);
+        let air = self.snapshot.air;
+        let mu = self.snapshot.mu_rad;
         let rate = dynamics::block3(x, idx::OMEGA);
         let r = self.reference.value();
         StepRecord {
