@@ -119,7 +119,10 @@ class HSVCentroidEnv(gym.Env):
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64)
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise InvalidInputError(f"action: expected 3 numbers, got {action!r}") from e
         if a.shape != (3,):
             raise InvalidInputError(f"action: expected shape (3,), got {a.shape}")
         obs, reward, terminated, truncated, info = self._core.step(a)

@@ -101,7 +101,10 @@ class HSVCentroidVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        a = np.ascontiguousarray(actions, dtype=np.float64)
+        try:
+            a = np.ascontiguousarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise InvalidInputError(f"actions: expected numbers, got {actions!r}") from e
         if a.shape != (self.num_envs, 3):
             raise InvalidInputError(f"actions: expected shape ({self.num_envs}, 3), got {a.shape}")
         obs, rewards, terminated, truncated = self._core.step(a)

@@ -1,0 +1,74 @@
+"""Shared helpers of the Python tests (headless: matplotlib uses Agg)."""
+
+from __future__ import annotations
+
+import os
+
+os.environ["MPLBACKEND"] = "Agg"  # headless, whatever the caller set
+
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+#: Keys of a step's info that hold per-step physics (the single env's record).
+RECORD_KEYS = (
+    "t",
+    "rate",
+    "rate_ref",
+    "rate_error",
+    "shift",
+    "alpha",
+    "beta",
+    "mu",
+    "mach",
+    "altitude",
+    "deflection",
+)
+
+
+def assert_same(a: Any, b: Any, path: str = "") -> None:
+    """Bitwise equality of nested dicts / lists / arrays / scalars (NaN equal to NaN)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict), f"{path}: {type(b)} is not a dict"
+        assert a.keys() == b.keys(), f"{path}: keys {sorted(a)} != {sorted(b)}"
+        for k in a:
+            assert_same(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, (list, tuple)) and not isinstance(b, np.ndarray):
+        assert len(a) == len(b), f"{path}: length {len(a)} != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{path}[{i}]")
+    elif isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        x, y = np.asarray(a), np.asarray(b)
+        assert x.shape == y.shape, f"{path}: shape {x.shape} != {y.shape}"
+        assert x.dtype == y.dtype, f"{path}: dtype {x.dtype} != {y.dtype}"
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"{path}: {x} != {y}"
+    else:
+        assert type(a) is type(b) or (np.isscalar(a) and np.isscalar(b)), (
+            f"{path}: {type(a)} != {type(b)}"
+        )
+        assert a == b or (a != a and b != b), f"{path}: {a!r} != {b!r}"
+
+
+def rollout(env: Any, actions: np.ndarray, reset_on_done: bool = True) -> list[tuple]:
+    """Steps ``env`` (already reset) with ``actions``; an ending episode is followed by
+    ``env.reset()`` (no seed) when ``reset_on_done``. Returns every output."""
+    out = []
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append(("step", obs, reward, terminated, truncated, info))
+        if (terminated or truncated) and reset_on_done:
+            obs, info = env.reset()
+            out.append(("reset", obs, info))
+    return out
+
+
+def random_actions(seed: int, n: int, shape: tuple[int, ...] = (3,), scale: float = 1.0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-scale, scale, (n, *shape)).astype(np.float32)
+
+
+@pytest.fixture
+def actions() -> np.ndarray:
+    """300 random actions in [-1, 1]^3 (float32)."""
+    return random_actions(12345, 300)
