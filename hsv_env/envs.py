@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -9,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _core
-from .config import core_config
+from .config import ENV_DEFAULTS, core_config
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
 from .options import check_int, flatten_reset_options, nest_scenario
@@ -78,15 +79,44 @@ class HSVCentroidEnv(gym.Env):
 
     def __init__(
         self,
-        render_mode: str | None = None,
+        severity: str = "moderate",
+        *,
+        severity_weights: Mapping[str, float] | Sequence[float] | None = None,
+        profile_weights: Mapping[str, float] | Sequence[float] | None = None,
+        reference_weights: Mapping[str, float] | Sequence[float] | None = None,
+        reference_amplitude: Sequence[float] = (3.0, 3.0, 1.5),
+        reference_frequency: Sequence[float] = (0.1, 0.5),
+        obs_noise: float | Sequence[float] = 0.0,
+        aero_uncertainty: float = 0.0,
+        density_uncertainty: float = 0.0,
+        kappa: float = 0.05,
+        substeps: int = 2,
+        observe_shift: bool = False,
+        randomize_initial: bool = False,
+        reward_weights: Mapping[str, float] | None = None,
         max_episode_steps: int | None = None,
-        **kwargs: Any,
+        render_mode: str | None = None,
+        **unknown: Any,
     ) -> None:
+        if unknown:
+            raise InvalidInputError(
+                f"unknown argument {next(iter(unknown))!r}; valid: {', '.join(sorted(ENV_DEFAULTS))}, "
+                "max_episode_steps, render_mode"
+            )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InvalidInputError(
                 f"render_mode: {render_mode!r} is not one of human, rgb_array, None"
             )
-        self._kwargs = dict(kwargs)
+        kwargs = {
+            "severity": severity, "severity_weights": severity_weights,
+            "profile_weights": profile_weights, "reference_weights": reference_weights,
+            "reference_amplitude": reference_amplitude, "reference_frequency": reference_frequency,
+            "obs_noise": obs_noise, "aero_uncertainty": aero_uncertainty,
+            "density_uncertainty": density_uncertainty, "kappa": kappa, "substeps": substeps,
+            "observe_shift": observe_shift, "randomize_initial": randomize_initial,
+            "reward_weights": reward_weights,
+        }  # fmt: skip
+        self._kwargs = {k: v for k, v in kwargs.items() if v is not ENV_DEFAULTS.get(k)}
         self._max_episode_steps = max_episode_steps
         cfg = core_config(kwargs)
         if max_episode_steps is not None:
@@ -175,7 +205,8 @@ class HSVCentroidEnv(gym.Env):
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(
+        HSVCentroidEnv.__init__(
+            self,
             render_mode=state["render_mode"],
             max_episode_steps=state["max_episode_steps"],
             **state["kwargs"],

@@ -87,7 +87,7 @@ def run(
     """Trains PPO and returns the metadata dict (also written to ``<out>/metadata.json``)."""
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, CallbackList
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     import hsv_env
@@ -110,6 +110,10 @@ def run(
     timer = _TimedEnv(venv)
     vn_cfg = cfg.get("vec_normalize") or None
     env = VecNormalize(venv, **vn_cfg) if vn_cfg else venv
+    ppo_kwargs = dict(cfg.get("ppo", {}))
+    if ppo_kwargs.pop("learning_rate_schedule", "constant") == "linear":
+        lr0 = float(ppo_kwargs["learning_rate"])
+        ppo_kwargs["learning_rate"] = lambda progress_remaining: lr0 * progress_remaining
     pol = cfg.get("policy", {})
     act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[pol.get("activation", "tanh")]
     model = PPO(
@@ -124,7 +128,7 @@ def run(
             "activation_fn": act,
         },
         verbose=0,
-        **cfg.get("ppo", {}),
+        **ppo_kwargs,
     )
     curve: list[dict[str, Any]] = []
     ev_cfg = cfg.get("eval", {})
@@ -208,8 +212,9 @@ def export_policy(run_dir: str | Path) -> Path:
     dest = ROOT / "hsv_env" / "policies"
     shutil.copy(run_dir / "best_model.zip", dest / "ppo_hsvcentroid_v0.zip")
     if (run_dir / "best_vecnormalize.pkl").exists():
-        from stable_baselines3.common.vec_env import VecNormalize  # noqa: F401
         import pickle
+
+        from stable_baselines3.common.vec_env import VecNormalize  # noqa: F401
 
         with open(run_dir / "best_vecnormalize.pkl", "rb") as f:
             vn = pickle.load(f)

@@ -342,11 +342,12 @@ impl HsvEnv {
         self.action = a;
         self.snapshot = self.take_snapshot();
         self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
-        self.truncated = self.termination.is_none()
-            && self
-                .config
-                .max_episode_steps
-                .is_some_and(|m| self.steps >= m);
+        // Like Gymnasium's TimeLimit: the step that reaches the limit is truncated, whether or
+        // not it also left the envelope.
+        self.truncated = self
+            .config
+            .max_episode_steps
+            .is_some_and(|m| self.steps >= m);
         self.terms = self.reward_terms();
         Ok(())
     }
@@ -457,7 +458,7 @@ impl HsvEnv {
     pub fn termination(&self) -> Option<TerminationReason> {
         self.termination
     }
-    /// Whether the episode hit `max_episode_steps`.
+    /// Whether the episode hit `max_episode_steps` (also when it terminated on that step).
     pub fn truncated(&self) -> bool {
         self.truncated
     }

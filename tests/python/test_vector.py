@@ -67,9 +67,9 @@ def _check_equivalence(n, seed, kwargs, max_steps, steps, scale, mode):
             obs, reward, terminated, truncated, info = env.step(acts[t, i])
             assert vrew[i] == reward, where
             assert vterm[i] == terminated, where
-            # The batch truncates only episodes that did not terminate; gym's TimeLimit flags
-            # both when the envelope is left exactly at the last step.
-            assert vtrunc[i] == (truncated and not terminated), where
+            # Both follow Gymnasium's TimeLimit: the limit step is truncated even if it also
+            # left the envelope.
+            assert vtrunc[i] == truncated, where
             _assert_record(vinfo, i, info, where)
             if terminated:
                 terminations += 1
@@ -362,7 +362,8 @@ def test_fuzz_vector_100k_steps_all_severities():
             assert obs.dtype == np.float32 and np.isfinite(obs).all()
             assert np.all(np.abs(obs) <= OBS_BOUND) and space.contains(obs)
             assert np.isfinite(rew).all()
-            assert not (term & trunc).any()
+            # term & trunc together only on the limit step (Gymnasium TimeLimit semantics)
+            assert not (term & trunc & (info["t"] < 250 * 0.01 - 1e-9)).any()
             for key in ("rate", "alpha", "mach", "altitude", "deflection", "shift"):
                 assert np.isfinite(info[key]).all()
             if term.any():

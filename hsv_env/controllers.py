@@ -1,0 +1,121 @@
+"""The sliding-mode baselines: TSMC, TSMC + RBF neural network, TSMC + sliding-mode disturbance
+observer, written in Rust (``src/controllers``).
+
+Each is a policy with the interface of a trained one: ``reset()`` and ``__call__(obs) -> action``
+(normalised [δa, δe, δr]/20° in [-1, 1]), plus ``batched(n)`` for the vector env. They decode the
+observation (:func:`hsv_env.decode_observation`) and use only it and the nominal affine model
+f(x), G(x) of MODEL.md §6.4 computed from the observed state; they never see the true shift or
+inertia (a privileged observation's shift entries are ignored). Gains are keyword arguments;
+``gains()`` lists them with their values; see the module docs of ``src/controllers/*.rs`` for
+the laws and the derivation of the defaults.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .errors import InvalidInputError
+
+NAMES = ("tsmc", "tsmc_rbf", "tsmc_smdo")
+
+
+def _obs32(obs: Any, ndim: int) -> np.ndarray:
+    o = np.ascontiguousarray(obs, dtype=np.float32)
+    if o.ndim != ndim:
+        raise InvalidInputError(f"obs: expected {ndim}-D observations, got shape {o.shape}")
+    return o
+
+
+class SlidingModeController:
+    """A Rust sliding-mode controller by name (one of ``tsmc``, ``tsmc_rbf``, ``tsmc_smdo``)."""
+
+    kind: str = ""
+
+    def __init__(self, name: str | None = None, **gains: float) -> None:
+        name = name or self.kind
+        if name not in NAMES:
+            raise InvalidInputError(f"controller: {name!r} is not one of {', '.join(NAMES)}")
+        self.name = name
+        self._gains = dict(gains)
+        self._core = _core.Controller(name, gains)
+
+    def reset(self) -> None:
+        """Clears integrals, adaptive weights and observer states."""
+        self._core.reset()
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        """Action (3,) for one observation."""
+        return self._core.act(_obs32(obs, 1))
+
+    def gains(self) -> dict[str, float]:
+        return self._core.gains()
+
+    def diagnostics(self) -> dict[str, float]:
+        return self._core.diagnostics()
+
+    def batched(self, n: int) -> BatchController:
+        """``n`` independent copies with the same gains, acting on (n, dim) observations."""
+        return BatchController(self.name, n, **self._gains)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({', '.join(f'{k}={v}' for k, v in self._gains.items())})"
+
+
+class BatchController:
+    """``n`` controllers of one kind, one per sub-env; the step releases the GIL."""
+
+    def __init__(self, name: str, n: int, **gains: float) -> None:
+        self.name = name
+        self._core = _core.ControllerBatch(name, n, gains)
+
+    def reset(self) -> None:
+        self._core.reset()
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        return self._core.act(_obs32(obs, 2))
+
+    def __len__(self) -> int:
+        return len(self._core)
+
+
+class TSMC(SlidingModeController):
+    """Integral terminal sliding-mode control on the nominal model."""
+
+    kind = "tsmc"
+
+    def __init__(self, **gains: float) -> None:
+        super().__init__(None, **gains)
+
+
+class TSMCRBF(SlidingModeController):
+    """TSMC with an adaptive RBF-network estimate of the lumped disturbance."""
+
+    kind = "tsmc_rbf"
+
+    def __init__(self, **gains: float) -> None:
+        super().__init__(None, **gains)
+
+
+class TSMCSMDO(SlidingModeController):
+    """TSMC with a super-twisting sliding-mode disturbance observer per channel."""
+
+    kind = "tsmc_smdo"
+
+    def __init__(self, **gains: float) -> None:
+        super().__init__(None, **gains)
+
+
+_CLASSES = {"tsmc": TSMC, "tsmc_rbf": TSMCRBF, "tsmc_smdo": TSMCSMDO}
+
+
+def make(name: str, **gains: float) -> SlidingModeController:
+    """A controller by name with gain overrides, e.g. ``make("tsmc_smdo", L=50.0)``."""
+    if name not in _CLASSES:
+        raise InvalidInputError(f"controller: {name!r} is not one of {', '.join(NAMES)}")
+    return _CLASSES[name](**gains)
+
+
+__all__ = ["NAMES", "TSMC", "TSMCRBF", "TSMCSMDO", "BatchController", "SlidingModeController", "make"]
