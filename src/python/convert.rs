@@ -4,7 +4,14 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyType};
 
+use numpy::{PyArray1, PyArray2};
+
 use crate::error::SimError;
+
+/// (f, G) of the nominal affine rate model as numpy arrays.
+pub type AffineModel<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+/// A boolean numpy vector.
+pub type BoolArray<'py> = Bound<'py, PyArray1<bool>>;
 
 fn error_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyType>> {
     let module = py.import("hsv_env.errors")?;

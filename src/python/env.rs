@@ -276,10 +276,7 @@ impl PyEnv {
     }
 
     /// (f, G) of the nominal rate model at the true current state (MODEL.md §6.4).
-    fn nominal_model<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn nominal_model<'py>(&self, py: Python<'py>) -> PyResult<super::convert::AffineModel<'py>> {
         let (f, g) = self.env.simulator().nominal_model();
         let rows: Vec<Vec<f64>> = (0..3)
             .map(|i| (0..3).map(|j| g[(i, j)]).collect())
@@ -308,7 +305,7 @@ fn matrix<'py, T: numpy::Element + Copy>(
     for (i, row) in v.chunks_exact_mut(width).enumerate() {
         fill(i, row);
     }
-    Ok(PyArray1::from_vec(py, v).reshape([n, width])?)
+    PyArray1::from_vec(py, v).reshape([n, width])
 }
 
 #[pymethods]
@@ -437,7 +434,7 @@ impl PyEnvBatch {
     fn final_observations<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<bool>>)> {
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, super::convert::BoolArray<'py>)> {
         let d = self.batch.obs_dim();
         let slots = self.batch.slots();
         Ok((

@@ -179,10 +179,7 @@ impl PySimulator {
     }
 
     /// (f [3], G [3×3]) of the nominal affine rate model (MODEL.md §6.4).
-    fn nominal_model<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn nominal_model<'py>(&self, py: Python<'py>) -> PyResult<super::convert::AffineModel<'py>> {
         let (f, g) = self.sim.nominal_model();
         let rows: Vec<Vec<f64>> = (0..3)
             .map(|i| (0..3).map(|j| g[(i, j)]).collect())
