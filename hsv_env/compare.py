@@ -1,0 +1,75 @@
+"""The paper's Figure 8/9-style comparison: ``python -m hsv_env.compare --scenario paper``.
+
+Runs one fixed moderate scenario — a step shift r̄ = [0.5, 0.1, 0.1] m at t0 = 3 s while
+tracking sine references (2, 1, 0.5 °/s at 0.2 Hz) — with TSMC, TSMC + RBF and TSMC + SMDO (and,
+with ``--with-ppo``, the shipped PPO policy), and writes p, q, r tracking and δa, δe, δr to a PNG,
+the time histories to a CSV and the metrics to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import evaluation as ev
+
+#: The fixed scenario of the comparison (a moderate-severity episode).
+PAPER_SCENARIO: dict[str, Any] = {
+    "id": "paper",
+    "severity": "moderate",
+    "options": {
+        "severity": "moderate",
+        "shift": {"profile": "step", "vector": [0.5, 0.1, 0.1], "onset": 3.0},
+        "reference": {"kind": "sine", "amplitude": [2.0, 1.0, 0.5],
+                      "frequency": [0.2, 0.2, 0.2], "phase": [0.0, 0.0, 0.0]},  # fmt: skip
+        "episode_seed": 0,
+    },
+}
+SCENARIOS = {"paper": PAPER_SCENARIO}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from . import controllers
+    from .bench import LABELS, tracking_plot
+
+    p = argparse.ArgumentParser(prog="python -m hsv_env.compare", description=__doc__.splitlines()[0])
+    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="paper")
+    p.add_argument("--out", type=Path, default=Path("compare_paper.png"))
+    p.add_argument("--csv", type=Path, help="time histories (default: beside the PNG)")
+    p.add_argument("--with-ppo", action="store_true", help="also fly the shipped PPO policy")
+    a = p.parse_args(argv)
+    ep = SCENARIOS[a.scenario]
+    policies: dict[str, Any] = {n: controllers.make(n) for n in controllers.NAMES}
+    if a.with_ppo:
+        from .policies import load
+
+        policies["ppo"] = load()
+    hist = {n: ev.run_episode(pol, ep, record=True) for n, pol in policies.items()}
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    tracking_plot(hist, a.out, "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s")
+    csv_path = a.csv or a.out.with_suffix(".csv")
+    with csv_path.open("w", newline="") as f:
+        w = csv.writer(f)
+        cols = ["controller", "t", "p", "q", "r", "p_ref", "q_ref", "r_ref", "da", "de", "dr"]
+        w.writerow(cols)
+        for n, res in hist.items():
+            tr = res.trajectory
+            for k in range(len(tr["t"])):
+                w.writerow([n, tr["t"][k], *tr["rate"][k], *tr["rate_ref"][k], *(tr["action"][k] * np.radians(20.0))])
+    print("| controller | success | RMS [deg/s] | RMS p / q / r | control variation [deg/step] |")
+    print("|---|---|---|---|---|")
+    for n, res in hist.items():
+        m = res.metrics
+        print(f"| {LABELS.get(n, n)} | {res.success} | {m['rms']:.3f} | {m['rms_p']:.3f} / "
+              f"{m['rms_q']:.3f} / {m['rms_r']:.3f} | {m['control_variation']:.3f} |")  # fmt: skip
+    print(f"wrote {a.out} and {csv_path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
