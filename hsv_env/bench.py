@@ -9,7 +9,8 @@ reference on a suite (BENCHMARK.md §2–§3) and writes to ``--out``:
   ``episodes.csv``: every episode's metrics;
 - ``rms_boxplot.png``: RMS rate error per severity and controller;
 - ``tracking.png``: p, q, r tracking and δa, δe, δr of one scenario for every controller;
-- ``learning_curve.png`` when ``--run-dir`` names a training run (its metadata.json);
+- ``learning_curve.png``: the validation curve of ``--run-dir`` (a training run), or of the
+  shipped policy's training metadata;
 - ``timing.json``: suite sweep speed (episodes/s) per controller.
 """
 
@@ -107,8 +108,10 @@ def tracking_plot(histories: dict[str, ev.EpisodeResult], path: Path, title: str
     plt.close(fig)
 
 
-def learning_curve(run_dir: Path, path: Path) -> bool:
-    meta_path = run_dir / "metadata.json"
+def learning_curve(meta_path: Path, path: Path) -> bool:
+    """Plots the validation curve of a training run's metadata.json."""
+    if meta_path.is_dir():
+        meta_path = meta_path / "metadata.json"
     if not meta_path.exists():
         return False
     curve = json.loads(meta_path.read_text()).get("learning_curve", [])
@@ -187,6 +190,10 @@ def main(argv: list[str] | None = None) -> int:
     tracking_plot(hist, a.out / "tracking.png", f"Tracking, episode {track['id']}")
     if a.run_dir is not None:
         learning_curve(a.run_dir, a.out / "learning_curve.png")
+    elif "ppo" in a.controllers and a.policy is None:
+        from .policies import POLICY_NAME, _files
+
+        learning_curve(_files() / f"{POLICY_NAME}.json", a.out / "learning_curve.png")
     print(f"wrote {a.out}/results.md, results.csv, results.json, episodes.csv, rms_boxplot.png, "
           f"tracking.png", file=sys.stderr)  # fmt: skip
     return 0

@@ -59,12 +59,14 @@ class _TimedEnv:
         venv.reset = reset
 
 
-def evaluate_policy_on_slice(model: Any, vecnorm: Any, per_severity: int) -> dict[str, Any]:
+def evaluate_policy_on_slice(
+    model: Any, vecnorm: Any, per_severity: int, frame_stack: int = 1
+) -> dict[str, Any]:
     from hsv_env import evaluation as ev
     from hsv_env.policies import PPOPolicy
 
     policy = PPOPolicy(model, obs_rms=vecnorm.obs_rms if vecnorm is not None else None,
-                       clip_obs=getattr(vecnorm, "clip_obs", 10.0))  # fmt: skip
+                       clip_obs=getattr(vecnorm, "clip_obs", 10.0), frame_stack=frame_stack)  # fmt: skip
     suite = ev.select(ev.load_suite("public"), per_severity=per_severity)
     res = ev.run_suite(policy, suite, batched=True)
     rows = ev.summarize(res, "ppo")
@@ -88,7 +90,7 @@ def run(
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
     import hsv_env
     from hsv_env.sb3 import HSVVecEnv
@@ -108,8 +110,10 @@ def run(
     env_kwargs = dict(cfg.get("env", {}))
     venv = HSVVecEnv(int(cfg["num_envs"]), seed=int(cfg["seed"]), **env_kwargs)
     timer = _TimedEnv(venv)
+    stack = int(cfg.get("frame_stack", 1))
+    stacked = VecFrameStack(venv, stack) if stack > 1 else venv
     vn_cfg = cfg.get("vec_normalize") or None
-    env = VecNormalize(venv, **vn_cfg) if vn_cfg else venv
+    env = VecNormalize(stacked, **vn_cfg) if vn_cfg else stacked
     ppo_kwargs = dict(cfg.get("ppo", {}))
     if ppo_kwargs.pop("learning_rate_schedule", "constant") == "linear":
         lr0 = float(ppo_kwargs["learning_rate"])
@@ -147,7 +151,7 @@ def run(
 
         def _evaluate(self) -> None:
             r = evaluate_policy_on_slice(self.model, env if vn_cfg else None,
-                                         int(ev_cfg.get("per_severity", 4)))  # fmt: skip
+                                         int(ev_cfg.get("per_severity", 4)), stack)  # fmt: skip
             score = r["success_rate"] * 100.0 - r["rms_mean"]
             entry = {"timesteps": int(self.num_timesteps), "wall_s": time.perf_counter() - t_start,
                      "success_rate": r["success_rate"], "rms_mean": r["rms_mean"]}  # fmt: skip
@@ -218,8 +222,10 @@ def export_policy(run_dir: str | Path) -> Path:
 
         with open(run_dir / "best_vecnormalize.pkl", "rb") as f:
             vn = pickle.load(f)
+        meta = json.loads((run_dir / "metadata.json").read_text())
         stats = {"mean": vn.obs_rms.mean.tolist(), "var": vn.obs_rms.var.tolist(),
-                 "clip_obs": float(vn.clip_obs), "epsilon": float(vn.epsilon)}  # fmt: skip
+                 "clip_obs": float(vn.clip_obs), "epsilon": float(vn.epsilon),
+                 "frame_stack": int(meta["config"].get("frame_stack", 1))}  # fmt: skip
         (dest / "ppo_hsvcentroid_v0_obs_norm.json").write_text(json.dumps(stats))
     shutil.copy(run_dir / "metadata.json", dest / "ppo_hsvcentroid_v0.json")
     return dest / "ppo_hsvcentroid_v0.zip"

@@ -21,9 +21,12 @@ POLICY_NAME = "ppo_hsvcentroid_v0"
 
 
 class PPOPolicy:
-    """A trained SB3 PPO model as a deterministic policy on raw observations."""
+    """A trained SB3 PPO model as a deterministic policy on raw observations.
 
-    stateless = True
+    With ``frame_stack = k > 1`` the policy sees the last k observations (oldest first, zeros
+    before the first, as SB3's ``VecFrameStack``) and is stateful: ``reset()`` clears the history,
+    and ``batched(n)`` gives an independent history per sub-env.
+    """
 
     def __init__(
         self,
@@ -33,8 +36,12 @@ class PPOPolicy:
         epsilon: float = 1e-8,
         mean: np.ndarray | None = None,
         var: np.ndarray | None = None,
+        frame_stack: int = 1,
     ) -> None:
         self.model = model
+        self.frame_stack = int(frame_stack)
+        self.stateless = self.frame_stack == 1
+        self._history: np.ndarray | None = None
         if obs_rms is not None:
             mean, var = obs_rms.mean, obs_rms.var
         self.mean = None if mean is None else np.asarray(mean, dtype=np.float32)
@@ -42,7 +49,24 @@ class PPOPolicy:
         self.clip_obs = float(clip_obs)
 
     def reset(self) -> None:
-        """No internal state: nothing to do."""
+        """Clears the observation history (frame stacking)."""
+        self._history = None
+
+    def batched(self, n: int) -> PPOPolicy:
+        """A copy for n sub-envs with its own history (same model)."""
+        p = PPOPolicy(self.model, clip_obs=self.clip_obs, frame_stack=self.frame_stack)
+        p.mean, p.std = self.mean, self.std
+        return p
+
+    def _stack(self, obs: np.ndarray) -> np.ndarray:
+        if self.frame_stack == 1:
+            return obs
+        d = obs.shape[-1]
+        if self._history is None or self._history.shape[:-1] != obs.shape[:-1]:
+            self._history = np.zeros(obs.shape[:-1] + (d * self.frame_stack,), np.float32)
+        self._history = np.roll(self._history, -d, axis=-1)
+        self._history[..., -d:] = obs
+        return self._history
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float32)
@@ -51,7 +75,8 @@ class PPOPolicy:
         return np.clip((o - self.mean) / self.std, -self.clip_obs, self.clip_obs)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        o = self._stack(np.asarray(obs, dtype=np.float32))
+        action, _ = self.model.predict(self.normalize(o), deterministic=True)
         return np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
 
 
@@ -77,7 +102,8 @@ def load(path: str | Path | None = None) -> PPOPolicy:
     if norm.exists():
         s = json.loads(norm.read_text())
         return PPOPolicy(model, mean=np.array(s["mean"]), var=np.array(s["var"]),
-                         clip_obs=s["clip_obs"], epsilon=s["epsilon"])  # fmt: skip
+                         clip_obs=s["clip_obs"], epsilon=s["epsilon"],
+                         frame_stack=s.get("frame_stack", 1))  # fmt: skip
     pkl = zpath.with_name(zpath.stem.replace("model", "vecnormalize") + ".pkl")
     if pkl.exists():
         import pickle
