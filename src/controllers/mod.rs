@@ -1,1 +1,347 @@
-//! Sliding-mode rate controllers (placeholder, being written).
+//! Sliding-mode body-rate controllers, the baselines of HSVCentroid-v0 (BENCHMARK.md §1).
+//!
+//! Every controller sees only an [`Observation`] (physical units, decoded from the float32
+//! observation) and the **nominal** affine rate model of MODEL.md §6.4,
+//! ω̇ = f(x) + G(x) u + d, u = [δa, δe, δr] [rad], (f, G) = `dynamics::nominal_rate_model` of the
+//! default vehicle (r = 0, I = J0). It never reads the true shift (`obs.shift_b` is ignored) nor the
+//! true inertia; d lumps everything the shift adds. The control period is
+//! `simulator::CONTROL_PERIOD_S` = 0.01 s. Each law returns the normalised virtual deflection
+//! a = clip(u / 20°, −1, 1).
+//!
+//! - [`Tsmc`] (`"tsmc"`): integral terminal sliding mode, s = e + λ ∫ sig^γ(e) dt,
+//!   u = G⁻¹ [ω̇_ref − f − λ sig^γ(e) − k1 s − k2 |s|^ρ sat(s/φ)] (see `tsmc.rs`);
+//! - [`TsmcRbf`] (`"tsmc_rbf"`): the same law minus an adaptive Gaussian-RBF estimate Ŵᵀh of d
+//!   (σ-modification and norm projection, see `rbf.rs`);
+//! - [`TsmcSmdo`] (`"tsmc_smdo"`): the same law minus the estimate d̂ of a super-twisting
+//!   sliding-mode disturbance observer per channel (see `smdo.rs`).
+//!
+//! Shared here: the [`RateController`] trait, [`make`], [`act_batch`], sig/sat helpers and the
+//! nominal-model evaluation ([`NominalModel`]). Hot path: `act` allocates nothing.
+//!
+//! Robustness of `act` (any finite or non-finite observation): the flight condition is clamped
+//! to a physically meaningful box before the model is evaluated (h ∈ [0, 86 km],
+//! V ∈ [100, 10 000] m/s, |α|, |β| ≤ 60°, |ω| ≤ 10 rad/s, surfaces within ±20°; values inside the
+//! envelope of MODEL.md §8 are never altered); if the model, its inverse or the command is still
+//! not finite, the controller returns a zero action and leaves its internal state unchanged.
+//!
+//! Gain keys of `set_gain` (per axis p, q, r where suffixed; ranges checked, an invalid value
+//! changes nothing): all three — `lambda_*` (0, 100], `gamma` (0, 1), `k1_*` [0, 200],
+//! `k2_*` [0, 100], `rho` (0, 1), `phi` (0, 1] rad/s; `tsmc_rbf` adds `gamma_w_*` [0, 1000],
+//! `sigma` [0, 100], `w_max` (0, 100]; `tsmc_smdo` adds `l_*` [0, 1000] rad/s³ and
+//! `eps0` [0, 1] rad/s. Defaults and their derivation: `tsmc.rs`, `rbf.rs`, `smdo.rs`.
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+use crate::actuator;
+use crate::dynamics::{self, FlightCondition};
+use crate::error::SimError;
+use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
+use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
+
+mod rbf;
+mod smdo;
+mod tsmc;
+
+pub use rbf::{RbfGains, TsmcRbf, RBF_SIZE};
+pub use smdo::{TsmcSmdo, D_HAT_MAX};
+pub use tsmc::{Tsmc, TsmcCore, TsmcGains, TsmcStep, INTEGRAL_TERM_MAX};
+
+/// Control period Δt [s] the controllers integrate their states with.
+pub const DT_S: f64 = crate::simulator::CONTROL_PERIOD_S;
+
+/// Scale of the normalised action: one unit is 20° of virtual deflection [rad].
+pub const ACTION_SCALE_RAD: f64 = SURFACE_LIMIT_RAD;
+
+/// Names accepted by [`make`], in a fixed order.
+pub const CONTROLLER_NAMES: [&str; 3] = ["tsmc", "tsmc_rbf", "tsmc_smdo"];
+
+/// A body-rate controller: observation in, normalised action out.
+pub trait RateController: Send {
+    /// The controller's name (one of [`CONTROLLER_NAMES`]).
+    fn name(&self) -> &'static str;
+    /// Clears every internal state (integrals, adaptive weights, observer states).
+    fn reset(&mut self);
+    /// Normalised action [δa, δe, δr]/20° in [-1, 1] for this observation; advances internal state by dt.
+    fn act(&mut self, obs: &Observation) -> Vector3<f64>;
+    /// Set a gain by name (unknown name or out-of-range value → Err(SimError::invalid(...)) and nothing changes).
+    fn set_gain(&mut self, key: &str, value: f64) -> Result<(), SimError>;
+    /// Every gain, by name, in a fixed order.
+    fn gains(&self) -> Vec<(&'static str, f64)>;
+    /// Bounded internal states for diagnostics (integrals, RBF weight norm, observer estimates).
+    fn diagnostics(&self) -> Vec<(&'static str, f64)>;
+}
+
+/// A controller by name, with its tuned default gains.
+pub fn make(name: &str) -> Result<Box<dyn RateController>, SimError> {
+    match name {
+        "tsmc" => Ok(Box::new(Tsmc::new())),
+        "tsmc_rbf" => Ok(Box::new(TsmcRbf::new())),
+        "tsmc_smdo" => Ok(Box::new(TsmcSmdo::new())),
+        _ => Err(SimError::invalid(
+            "controller",
+            format!(
+                "unknown controller {name:?}; valid: {}",
+                CONTROLLER_NAMES.join(", ")
+            ),
+        )),
+    }
+}
+
+/// Batched: obs is n×dim row-major float32 (dim 25 or 28), out is n×3 float32.
+///
+/// Row i of `obs` is decoded with [`Observation::decode`] and fed to `ctrls[i]`; its action is
+/// written to row i of `out`. Sizes are checked before anything runs. Large batches run on
+/// rayon's pool (same threshold as `parallel::for_each_zip`).
+pub fn act_batch(
+    ctrls: &mut [Box<dyn RateController>],
+    obs: &[f32],
+    dim: usize,
+    out: &mut [f32],
+) -> Result<(), SimError> {
+    if dim != OBS_DIM && dim != OBS_DIM_PRIVILEGED {
+        return Err(SimError::invalid(
+            "dim",
+            format!("must be {OBS_DIM} or {OBS_DIM_PRIVILEGED}, got {dim}"),
+        ));
+    }
+    let n = ctrls.len();
+    if obs.len() != n * dim {
+        return Err(SimError::invalid(
+            "obs",
+            format!("expected {n}×{dim} = {} values, got {}", n * dim, obs.len()),
+        ));
+    }
+    if out.len() != n * 3 {
+        return Err(SimError::invalid(
+            "out",
+            format!("expected {n}×3 = {} values, got {}", n * 3, out.len()),
+        ));
+    }
+    let run = |c: &mut Box<dyn RateController>, o: &[f32], a: &mut [f32]| {
+        let u = c.act(&Observation::decode(o));
+        for k in 0..3 {
+            a[k] = u[k] as f32;
+        }
+    };
+    if n < crate::parallel::SERIAL_BELOW {
+        for ((c, o), a) in ctrls.iter_mut().zip(obs.chunks(dim)).zip(out.chunks_mut(3)) {
+            run(c, o, a);
+        }
+    } else {
+        ctrls
+            .par_iter_mut()
+            .zip(obs.par_chunks(dim))
+            .zip(out.par_chunks_mut(3))
+            .with_min_len(crate::parallel::MIN_CHUNK)
+            .for_each(|((c, o), a)| run(c, o, a));
+    }
+    Ok(())
+}
+
+/// sig^γ(x) = |x|^γ sign(x) (0 at x = 0).
+#[inline]
+pub fn sig(x: f64, gamma: f64) -> f64 {
+    if x == 0.0 {
+        0.0
+    } else {
+        x.abs().powf(gamma).copysign(x)
+    }
+}
+
+/// sat(x) = clamp(x, −1, 1), the boundary-layer replacement of sign(x).
+#[inline]
+pub fn sat(x: f64) -> f64 {
+    x.clamp(-1.0, 1.0)
+}
+
+/// sign(x) with sign(0) = 0.
+#[inline]
+pub fn sign0(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// The nominal affine rate model of MODEL.md §6.4 as the controllers evaluate it.
+#[derive(Clone, Copy, Debug)]
+pub struct NominalModel {
+    vehicle: Vehicle,
+    j0_inv: Matrix3<f64>,
+}
+
+impl Default for NominalModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// One evaluation of the nominal model at an observation.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelPoint {
+    /// f(x) [rad/s²] (drift about the current deflection, so that f + G u0 = ω̇_nominal).
+    pub f: Vector3<f64>,
+    /// G(x) [rad/s² per rad of virtual deflection].
+    pub g: Matrix3<f64>,
+    /// G⁻¹.
+    pub g_inv: Matrix3<f64>,
+    /// Actual virtual deflection u0 = [δa, δe, δr] [rad] (from the observed surfaces).
+    pub u_actual: Vector3<f64>,
+}
+
+impl ModelPoint {
+    /// Nominal ω̇ at the observed state with the actual deflection: f + G u0.
+    #[inline]
+    pub fn omega_dot_nominal(&self) -> Vector3<f64> {
+        self.f + self.g * self.u_actual
+    }
+}
+
+impl NominalModel {
+    /// The model of the default vehicle (Ixz = 0, no thrust): J0 and its inverse.
+    pub fn new() -> Self {
+        let vehicle = Vehicle::default();
+        let j0_inv = vehicle
+            .j0
+            .try_inverse()
+            .expect("J0 of the default vehicle is diagonal and positive");
+        Self { vehicle, j0_inv }
+    }
+
+    /// The flight condition of `obs`, clamped to a physically meaningful box (identity inside the
+    /// envelope of MODEL.md §8).
+    #[inline]
+    pub fn condition(obs: &Observation) -> FlightCondition {
+        let lim = 60.0_f64.to_radians();
+        let c = |x: f64, lo: f64, hi: f64| if x.is_nan() { x } else { x.clamp(lo, hi) };
+        FlightCondition {
+            altitude_m: c(obs.altitude_m, 0.0, 86_000.0),
+            airspeed_m_s: c(obs.airspeed_m_s, 100.0, 10_000.0),
+            alpha_rad: c(obs.alpha_rad, -lim, lim),
+            beta_rad: c(obs.beta_rad, -lim, lim),
+            omega_b: obs.omega_b.map(|w| c(w, -10.0, 10.0)),
+            delta: obs
+                .delta
+                .map(|d| c(d, -SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD)),
+        }
+    }
+
+    /// (f, G, G⁻¹, u0) at `obs`, or `None` when anything is not finite or G is singular.
+    #[inline]
+    pub fn eval(&self, obs: &Observation) -> Option<ModelPoint> {
+        let cond = Self::condition(obs);
+        let (f, g) = dynamics::nominal_rate_model(&self.vehicle, &self.j0_inv, &cond);
+        if !(f.iter().all(|v| v.is_finite()) && g.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let g_inv = g.try_inverse()?;
+        if !g_inv.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        Some(ModelPoint {
+            f,
+            g,
+            g_inv,
+            u_actual: actuator::virtual_from_surfaces(&cond.delta),
+        })
+    }
+}
+
+/// Saturation flags of a virtual command (rad) per channel [δa, δe, δr]: a channel is saturated
+/// when its own normalised value leaves [-1, 1] or a surface it drives (elevons for δa and δe,
+/// rudder for δr) is commanded beyond ±20°.
+#[inline]
+pub fn saturation_flags(u_rad: &Vector3<f64>) -> [bool; 3] {
+    let lim = SURFACE_LIMIT_RAD;
+    let elevon = (u_rad.y + u_rad.x).abs() > lim || (u_rad.y - u_rad.x).abs() > lim;
+    [
+        u_rad.x.abs() > lim || elevon,
+        u_rad.y.abs() > lim || elevon,
+        u_rad.z.abs() > lim,
+    ]
+}
+
+/// Normalised, clipped action from a virtual command [rad]; non-finite entries become 0.
+#[inline]
+pub fn normalise_action(u_rad: &Vector3<f64>) -> Vector3<f64> {
+    u_rad.map(|u| {
+        let a = u / ACTION_SCALE_RAD;
+        if a.is_nan() {
+            0.0
+        } else {
+            a.clamp(-1.0, 1.0)
+        }
+    })
+}
+
+/// Checks that `value` is finite and inside [lo, hi] (strict bounds where `open_lo`/`open_hi`).
+pub(crate) fn check_range(
+    key: &str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    open_lo: bool,
+    open_hi: bool,
+) -> Result<(), SimError> {
+    let ok = value.is_finite()
+        && if open_lo { value > lo } else { value >= lo }
+        && if open_hi { value < hi } else { value <= hi };
+    if ok {
+        Ok(())
+    } else {
+        let l = if open_lo { "(" } else { "[" };
+        let r = if open_hi { ")" } else { "]" };
+        Err(SimError::invalid(
+            format!("gain.{key}"),
+            format!("must be finite and in {l}{lo}, {hi}{r}, got {value}"),
+        ))
+    }
+}
+
+/// The error of an unknown gain key.
+pub(crate) fn unknown_gain(controller: &str, key: &str, valid: &[(&'static str, f64)]) -> SimError {
+    let names: Vec<&str> = valid.iter().map(|(k, _)| *k).collect();
+    SimError::invalid(
+        "gain",
+        format!(
+            "unknown gain {key:?} for {controller}; valid: {}",
+            names.join(", ")
+        ),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn helpers() {
+        assert_eq!(sig(0.0, 0.5), 0.0);
+        assert!((sig(-4.0, 0.5) + 2.0).abs() < 1e-15);
+        assert_eq!(sat(3.0), 1.0);
+        assert_eq!(sat(-0.25), -0.25);
+        assert_eq!(sign0(0.0), 0.0);
+        let f = saturation_flags(&Vector3::new(0.2, 0.2, 0.0));
+        assert_eq!(f, [true, true, false]);
+        let a = normalise_action(&Vector3::new(f64::NAN, 1.0, -0.1));
+        assert_eq!(a.x, 0.0);
+        assert_eq!(a.y, 1.0);
+    }
+
+    #[test]
+    fn rbf_basis_norm() {
+        // rbf.rs: ‖h‖² = 4.07 at α = 2°, β = 0 and within [2.6, 4.08] inside the envelope.
+        let d = 1f64.to_radians();
+        let n2 = |a: f64, b: f64| rbf::basis(a * d, b * d).norm_squared();
+        assert!((n2(2.0, 0.0) - 4.07).abs() < 0.01, "{}", n2(2.0, 0.0));
+        for a in [-4.0, 0.0, 2.0, 7.0, 12.0] {
+            for b in [-5.0, 0.0, 5.0] {
+                assert!((2.6..=4.08).contains(&n2(a, b)), "{a} {b}: {}", n2(a, b));
+            }
+        }
+    }
+}

@@ -1,0 +1,687 @@
+//! Sliding-mode baselines (`hsv_env::controllers`) in closed loop with the simulator, plus their
+//! API contracts. The harness builds the observation from the simulator exactly as the env does
+//! (ω, ω_ref, ω̇_ref, e, α, β, μ, V, h, M, q̄, δ, previous action), passes it through the float32
+//! encoding and back, and steps the simulator with the action × 20° (virtual deflection).
+//!
+//! Run with `cargo test --release --test controllers` (the long-episode test flies 3 × 60 000
+//! steps).
+
+use hsv_env::controllers::{self, act_batch, make, RateController, Tsmc, TsmcRbf, TsmcSmdo};
+use hsv_env::dynamics::{self, idx};
+use hsv_env::observation::{Observation, OBS_BOUND, OBS_DIM, OBS_DIM_PRIVILEGED};
+use hsv_env::shift::{ShiftProfileKind, ShiftSpec};
+use hsv_env::{InitialCondition, SimConfig, SimError, Simulator};
+use nalgebra::Vector3;
+use rand::Rng;
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+const DT: f64 = hsv_env::simulator::CONTROL_PERIOD_S;
+
+// ---------------------------------------------------------------- harness
+
+/// Reference of BENCHMARK.md §1 (sine, filtered square or zero), per axis.
+#[derive(Clone, Copy, Debug)]
+enum Reference {
+    Zero,
+    /// Amplitudes [°/s], frequencies [Hz], phases [rad].
+    Sine([f64; 3], [f64; 3], [f64; 3]),
+    /// Amplitudes [°/s], frequencies [Hz]; filtered by a 0.3 s first-order lag starting at 0.
+    Square([f64; 3], [f64; 3]),
+}
+
+struct RefState {
+    filter: Vector3<f64>,
+}
+
+impl Reference {
+    /// (ω_ref, ω̇_ref) at t = k Δt, then advances the square-wave filter to t + Δt.
+    fn eval(&self, st: &mut RefState, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let tp = std::f64::consts::TAU;
+        match *self {
+            Reference::Zero => (Vector3::zeros(), Vector3::zeros()),
+            Reference::Sine(a, f, ph) => (
+                Vector3::from_fn(|i, _| a[i] * DEG * (tp * f[i] * t + ph[i]).sin()),
+                Vector3::from_fn(|i, _| a[i] * DEG * tp * f[i] * (tp * f[i] * t + ph[i]).cos()),
+            ),
+            Reference::Square(a, f) => {
+                let target = Vector3::from_fn(|i, _| {
+                    let x = (tp * f[i] * t).sin();
+                    a[i] * DEG
+                        * if x > 0.0 {
+                            1.0
+                        } else if x < 0.0 {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                });
+                let y = st.filter;
+                let ydot = (target - y) / 0.3;
+                st.filter = target + (y - target) * (-DT / 0.3f64).exp();
+                (y, ydot)
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Episode {
+    shift: ShiftSpec,
+    reference: Reference,
+    seed: u64,
+    steps: usize,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Metrics {
+    success: bool,
+    steps: usize,
+    /// RMS rate error per axis [°/s].
+    rms: [f64; 3],
+    /// RMS of |e| [°/s].
+    rms_combined: f64,
+    /// Mean over steps of Σ|u_k − u_{k−1}| [deg].
+    control_variation: f64,
+}
+
+/// The observation the env would emit for the simulator's current state.
+fn observe(
+    sim: &Simulator,
+    w_ref: &Vector3<f64>,
+    w_ref_dot: &Vector3<f64>,
+    prev: &Vector3<f64>,
+) -> Observation {
+    let x = sim.state();
+    let air = sim.air_data();
+    let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(x);
+    let omega = dynamics::block3(x, idx::OMEGA);
+    Observation {
+        omega_b: omega,
+        omega_ref: *w_ref,
+        omega_ref_dot: *w_ref_dot,
+        rate_error: omega - w_ref,
+        alpha_rad: air.alpha_rad,
+        beta_rad: air.beta_rad,
+        mu_rad: mu,
+        airspeed_m_s: air.airspeed_m_s,
+        altitude_m: air.altitude_m,
+        mach: air.mach,
+        qbar_pa: air.qbar_pa,
+        delta: dynamics::block3(x, idx::DELTA),
+        previous_action: *prev,
+        shift_b: Some(sim.shift_b()),
+    }
+}
+
+/// Flies one episode; `each_step` sees the controller after every action.
+fn run_with(
+    ctrl: &mut dyn RateController,
+    ep: &Episode,
+    mut each_step: impl FnMut(usize, &dyn RateController, &Simulator),
+) -> Metrics {
+    let cfg = SimConfig {
+        shift: ep.shift,
+        seed: ep.seed,
+        ..SimConfig::default()
+    };
+    let mut sim = Simulator::new(cfg).expect("valid config");
+    sim.reset(&InitialCondition::default(), true)
+        .expect("reset");
+    ctrl.reset();
+    let mut rs = RefState {
+        filter: Vector3::zeros(),
+    };
+    let mut prev = Vector3::new(0.0, sim.trim_elevator_rad() / (20.0 * DEG), 0.0);
+    let mut buf = [0f32; OBS_DIM_PRIVILEGED];
+    let (mut se, mut cv) = ([0.0f64; 3], 0.0);
+    let mut m = Metrics {
+        success: true,
+        ..Default::default()
+    };
+    for k in 0..ep.steps {
+        let t = sim.time();
+        let (wr, wrd) = ep.reference.eval(&mut rs, t);
+        let obs = observe(&sim, &wr, &wrd, &prev);
+        obs.encode(&mut buf);
+        let decoded = Observation::decode(&buf);
+        let e = (dynamics::block3(sim.state(), idx::OMEGA) - wr) / DEG;
+        for i in 0..3 {
+            se[i] += e[i] * e[i];
+        }
+        m.steps += 1;
+        let a = ctrl.act(&decoded);
+        assert!(
+            a.iter().all(|v| v.is_finite() && v.abs() <= 1.0),
+            "action {a:?} out of [-1, 1] at step {k}"
+        );
+        if k > 0 {
+            cv += (a - prev).abs().sum() * 20.0;
+        }
+        prev = a;
+        sim.step(&(a * 20.0 * DEG)).expect("finite command");
+        each_step(k, ctrl, &sim);
+        if sim.envelope_violation().is_some() {
+            m.success = false;
+            break;
+        }
+    }
+    let n = m.steps as f64;
+    m.rms = se.map(|s| (s / n).sqrt());
+    m.rms_combined = ((se[0] + se[1] + se[2]) / n).sqrt();
+    m.control_variation = cv / (n - 1.0).max(1.0);
+    m
+}
+
+fn run(ctrl: &mut dyn RateController, ep: &Episode) -> Metrics {
+    run_with(ctrl, ep, |_, _, _| {})
+}
+
+fn spec(kind: ShiftProfileKind, r: [f64; 3], onset: f64) -> ShiftSpec {
+    ShiftSpec {
+        kind,
+        vector_m: Vector3::from(r),
+        onset_s: onset,
+        ..ShiftSpec::none()
+    }
+}
+
+/// The fixed regression episodes (10 s each). References respect the excursion caps of
+/// BENCHMARK.md §1 (A/(π f) ≤ 10°, 3°, 2°; A/(2 f) for the square wave).
+fn regression_episodes() -> Vec<(&'static str, Episode)> {
+    let sine = Reference::Sine([3.0, 2.5, 1.2], [0.3, 0.35, 0.25], [0.0, 0.0, 0.0]);
+    vec![
+        (
+            "nominal sine (phase ≠ 0: initial step of the reference)",
+            Episode {
+                shift: ShiftSpec::none(),
+                reference: Reference::Sine([3.0, 2.5, 1.2], [0.3, 0.35, 0.25], [0.7, 2.0, -1.0]),
+                seed: 1,
+                steps: 1000,
+            },
+        ),
+        (
+            "moderate step dx = 0.6 m at 2 s, sine",
+            Episode {
+                shift: spec(ShiftProfileKind::Step, [0.6, 0.0, 0.0], 2.0),
+                reference: sine,
+                seed: 2,
+                steps: 1000,
+            },
+        ),
+        (
+            "moderate ramp [-0.6, 0.15, -0.15] from 1.5 s over 2 s, square",
+            Episode {
+                shift: ShiftSpec {
+                    ramp_time_s: 2.0,
+                    ..spec(ShiftProfileKind::Ramp, [-0.6, 0.15, -0.15], 1.5)
+                },
+                reference: Reference::Square([2.0, 1.0, 0.6], [0.3, 0.4, 0.3]),
+                seed: 3,
+                steps: 1000,
+            },
+        ),
+        (
+            "severe sine [1.0, -0.3, 0.3] at 0.8 Hz from 2 s, zero reference",
+            Episode {
+                shift: ShiftSpec {
+                    frequency_hz: 0.8,
+                    ..spec(ShiftProfileKind::Sine, [1.0, -0.3, 0.3], 2.0)
+                },
+                reference: Reference::Zero,
+                seed: 4,
+                steps: 1000,
+            },
+        ),
+        (
+            "moderate random [0.6, 0.15, 0.15] at 1 Hz from 1 s, sine",
+            Episode {
+                shift: ShiftSpec {
+                    frequency_hz: 1.0,
+                    ..spec(ShiftProfileKind::Random, [0.6, 0.15, 0.15], 1.0)
+                },
+                reference: sine,
+                seed: 7,
+                steps: 1000,
+            },
+        ),
+    ]
+}
+
+// ---------------------------------------------------------------- 1. closed-loop regression
+
+/// Upper bounds per (controller, episode): combined RMS [°/s], worst-axis RMS [°/s], control
+/// variation [deg/step]: the values measured with the default gains (quoted per row; the test
+/// prints them) plus a 30 % margin. Any regression of the laws or their tuning beyond that fails.
+const BOUNDS: [[(f64, f64, f64); 5]; 3] = [
+    // tsmc: measured 0.2921/0.2350/0.108, 0.0459/0.0396/0.084, 0.0403/0.0302/0.138,
+    //       0.1422/0.1156/0.091, 0.1695/0.1493/0.179
+    [
+        (0.38, 0.31, 0.15),
+        (0.060, 0.052, 0.11),
+        (0.053, 0.040, 0.18),
+        (0.185, 0.150, 0.12),
+        (0.22, 0.195, 0.235),
+    ],
+    // tsmc_rbf: measured 0.2920/0.2350/0.109, 0.0372/0.0343/0.085, 0.0391/0.0309/0.140,
+    //           0.1304/0.1045/0.091, 0.1622/0.1390/0.183
+    [
+        (0.38, 0.31, 0.15),
+        (0.049, 0.045, 0.11),
+        (0.051, 0.040, 0.18),
+        (0.17, 0.136, 0.12),
+        (0.21, 0.18, 0.24),
+    ],
+    // tsmc_smdo: measured 0.2511/0.2013/0.113, 0.0166/0.0146/0.093, 0.0332/0.0230/0.139,
+    //            0.0136/0.0128/0.082, 0.1313/0.0953/0.254
+    [
+        (0.33, 0.26, 0.15),
+        (0.022, 0.019, 0.12),
+        (0.043, 0.030, 0.18),
+        (0.018, 0.017, 0.11),
+        (0.171, 0.124, 0.33),
+    ],
+];
+
+#[test]
+fn closed_loop_regression() {
+    let episodes = regression_episodes();
+    let mut failures = Vec::new();
+    let mut table = Vec::new();
+    for (ci, name) in controllers::CONTROLLER_NAMES.iter().enumerate() {
+        for (ei, (label, ep)) in episodes.iter().enumerate() {
+            let mut c = make(name).unwrap();
+            let m = run(c.as_mut(), ep);
+            let (b_comb, b_axis, b_cv) = BOUNDS[ci][ei];
+            let worst = m.rms.iter().cloned().fold(0.0, f64::max);
+            table.push(format!(
+                "{name:10} | {label:64} | ok {} | rms {:.4} [{:.4} {:.4} {:.4}] | cv {:.3}",
+                m.success, m.rms_combined, m.rms[0], m.rms[1], m.rms[2], m.control_variation
+            ));
+            if !m.success {
+                failures.push(format!(
+                    "{name} / {label}: left the envelope at step {}",
+                    m.steps
+                ));
+            }
+            if m.rms_combined > b_comb || worst > b_axis || m.control_variation > b_cv {
+                failures.push(format!(
+                    "{name} / {label}: rms {:.4} (≤ {b_comb}), worst axis {worst:.4} (≤ {b_axis}), \
+                     cv {:.3} (≤ {b_cv})",
+                    m.rms_combined, m.control_variation
+                ));
+            }
+        }
+    }
+    println!("{}", table.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The disturbance compensation must pay where the disturbance dominates: on the moderate step
+/// (sine reference) and the zero-reference severe-sine episodes. Measured: step tsmc 0.0459,
+/// rbf 0.0372, smdo 0.0166; sine tsmc 0.1422, rbf 0.1304, smdo 0.0136 °/s.
+#[test]
+fn compensation_beats_plain_tsmc_on_disturbance_dominated_episodes() {
+    let episodes = regression_episodes();
+    for ei in [1usize, 3] {
+        let (label, ep) = &episodes[ei];
+        let base = run(&mut Tsmc::new(), ep).rms_combined;
+        let rbf = run(&mut TsmcRbf::new(), ep).rms_combined;
+        let smdo = run(&mut TsmcSmdo::new(), ep).rms_combined;
+        println!("{label}: tsmc {base:.4}, tsmc_rbf {rbf:.4}, tsmc_smdo {smdo:.4}");
+        assert!(smdo < 0.5 * base, "{label}: smdo {smdo} vs tsmc {base}");
+        assert!(rbf < 0.95 * base, "{label}: rbf {rbf} vs tsmc {base}");
+    }
+}
+
+// ---------------------------------------------------------------- 2. random observations
+
+fn random_obs_vector(rng: &mut Xoshiro256PlusPlus, dim: usize, mode: u32) -> Vec<f32> {
+    (0..dim)
+        .map(|_| match mode {
+            // plausible: inside the envelope's range of scaled values
+            0 => rng.random_range(-1.0f32..1.0),
+            // anywhere in the observation space
+            1 => rng.random_range(-OBS_BOUND..OBS_BOUND),
+            // corners of the space
+            2 => {
+                if rng.random::<bool>() {
+                    OBS_BOUND
+                } else {
+                    -OBS_BOUND
+                }
+            }
+            // zeros and tiny values (V = 0, q̄ = 0, …)
+            3 => {
+                if rng.random::<bool>() {
+                    0.0
+                } else {
+                    rng.random_range(-1e-30f32..1e-30)
+                }
+            }
+            // non-finite entries mixed in (a batched caller may hand anything over)
+            _ => match rng.random_range(0..6) {
+                0 => f32::NAN,
+                1 => f32::INFINITY,
+                2 => f32::NEG_INFINITY,
+                _ => rng.random_range(-OBS_BOUND..OBS_BOUND),
+            },
+        })
+        .collect()
+}
+
+#[test]
+fn outputs_finite_and_bounded_for_random_observations() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(99);
+    for name in controllers::CONTROLLER_NAMES {
+        let mut c = make(name).unwrap();
+        for k in 0..20_000u32 {
+            let dim = if k % 2 == 0 {
+                OBS_DIM
+            } else {
+                OBS_DIM_PRIVILEGED
+            };
+            let mode = (k / 500) % 5;
+            let v = random_obs_vector(&mut rng, dim, mode);
+            let a = c.act(&Observation::decode(&v));
+            assert!(
+                a.iter().all(|x| x.is_finite() && (-1.0..=1.0).contains(x)),
+                "{name}: action {a:?} for obs {v:?}"
+            );
+            for (key, val) in c.diagnostics() {
+                assert!(val.is_finite(), "{name}: diagnostic {key} = {val}");
+            }
+            if k % 3000 == 2999 {
+                c.reset();
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------- 3. long episode, bounded states
+
+/// Bounds on the diagnostics that every law guarantees by construction.
+fn check_bounded(name: &str, diag: &[(&'static str, f64)]) -> Result<(), String> {
+    for (k, v) in diag {
+        let bound = if k.starts_with("integral_term") {
+            controllers::INTEGRAL_TERM_MAX
+        } else if k.starts_with("w_norm") {
+            TsmcRbf::new()
+                .gains()
+                .iter()
+                .find(|(g, _)| *g == "w_max")
+                .unwrap()
+                .1
+        } else if k.starts_with("d_hat") || k.starts_with("nu_") {
+            controllers::D_HAT_MAX
+        } else {
+            f64::INFINITY
+        };
+        if !(v.is_finite() && v.abs() <= bound * (1.0 + 1e-12)) {
+            return Err(format!("{name}: {k} = {v} (bound {bound})"));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn internal_states_bounded_over_ten_minutes() {
+    // A moderate random shift jumping every 2 s on average for 600 s, with a slow small sine
+    // reference (excursions ≤ 3°, 1.4°, 1.1°) so that the glide stays inside its altitude band.
+    let ep = Episode {
+        shift: ShiftSpec {
+            frequency_hz: 0.5,
+            ..spec(ShiftProfileKind::Random, [0.6, 0.15, 0.15], 1.0)
+        },
+        reference: Reference::Sine([0.5, 0.3, 0.1], [0.05, 0.07, 0.03], [0.0; 3]),
+        seed: 3,
+        steps: 60_000,
+    };
+    for name in controllers::CONTROLLER_NAMES {
+        let mut c = make(name).unwrap();
+        let mut peak: Vec<(&'static str, f64)> = Vec::new();
+        let mut err = None;
+        let m = run_with(c.as_mut(), &ep, |k, c, _| {
+            let d = c.diagnostics();
+            if err.is_none() {
+                if let Err(e) = check_bounded(name, &d) {
+                    err = Some(format!("step {k}: {e}"));
+                }
+            }
+            for (key, v) in d {
+                match peak.iter_mut().find(|(p, _)| *p == key) {
+                    Some(p) => p.1 = p.1.max(v.abs()),
+                    None => peak.push((key, v.abs())),
+                }
+            }
+        });
+        println!(
+            "{name}: {} steps, success {}, rms {:.4} °/s, peak |diagnostics| {:?}",
+            m.steps, m.success, m.rms_combined, peak
+        );
+        assert!(err.is_none(), "{}", err.unwrap());
+        assert!(m.success, "{name}: left the envelope at step {}", m.steps);
+        assert_eq!(m.steps, 60_000);
+        // The estimates settle to the size of the shift disturbance, far below their clamps.
+        for (key, v) in &peak {
+            if key.starts_with("w_norm") || key.starts_with("d_hat") {
+                assert!(*v < 2.0, "{name}: peak {key} = {v}");
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------- 4. blind to the true shift
+
+#[test]
+fn actions_ignore_the_true_shift() {
+    // An observation sequence from a shifted closed-loop flight.
+    let ep = Episode {
+        shift: spec(ShiftProfileKind::Step, [0.8, -0.2, 0.25], 1.0),
+        reference: Reference::Sine([2.0, 1.5, 0.8], [0.3, 0.4, 0.25], [0.3, 0.0, 1.0]),
+        seed: 5,
+        steps: 400,
+    };
+    let mut sequence: Vec<Observation> = Vec::new();
+    {
+        let cfg = SimConfig {
+            shift: ep.shift,
+            ..SimConfig::default()
+        };
+        let mut sim = Simulator::new(cfg).unwrap();
+        let mut c = Tsmc::new();
+        let mut rs = RefState {
+            filter: Vector3::zeros(),
+        };
+        let mut prev = Vector3::zeros();
+        let mut buf = [0f32; OBS_DIM_PRIVILEGED];
+        for _ in 0..ep.steps {
+            let (wr, wrd) = ep.reference.eval(&mut rs, sim.time());
+            let o = observe(&sim, &wr, &wrd, &prev);
+            o.encode(&mut buf);
+            let o = Observation::decode(&buf);
+            prev = c.act(&o);
+            sequence.push(o);
+            sim.step(&(prev * 20.0 * DEG)).unwrap();
+        }
+    }
+    assert!(sequence.iter().any(|o| o.shift_b.unwrap().norm() > 0.5));
+    for name in controllers::CONTROLLER_NAMES {
+        let mut blind = make(name).unwrap();
+        let mut a = make(name).unwrap();
+        let mut b = make(name).unwrap();
+        for (k, o) in sequence.iter().enumerate() {
+            let o_none = Observation {
+                shift_b: None,
+                ..*o
+            };
+            let o_a = Observation {
+                shift_b: Some(Vector3::new(1.9, -0.45, 0.3)),
+                ..*o
+            };
+            let o_b = Observation {
+                shift_b: Some(Vector3::new(-0.7 * k as f64 / 400.0, 0.1, -0.5)),
+                ..*o
+            };
+            let (u0, ua, ub) = (blind.act(&o_none), a.act(&o_a), b.act(&o_b));
+            for i in 0..3 {
+                assert_eq!(u0[i].to_bits(), ua[i].to_bits(), "{name} step {k}");
+                assert_eq!(u0[i].to_bits(), ub[i].to_bits(), "{name} step {k}");
+            }
+        }
+        // The same through the batched call: rows of dim 28 with different shifts vs dim 25.
+        let mut ctrls28: Vec<Box<dyn RateController>> =
+            (0..3).map(|_| make(name).unwrap()).collect();
+        let mut ctrls25: Vec<Box<dyn RateController>> =
+            (0..3).map(|_| make(name).unwrap()).collect();
+        let mut rows28 = vec![0f32; 3 * OBS_DIM_PRIVILEGED];
+        let mut rows25 = vec![0f32; 3 * OBS_DIM];
+        let (mut out28, mut out25) = (vec![0f32; 9], vec![0f32; 9]);
+        for o in &sequence {
+            for j in 0..3 {
+                let oj = Observation {
+                    shift_b: Some(Vector3::new(0.5 * j as f64, -0.2, 0.1 * j as f64)),
+                    ..*o
+                };
+                oj.encode(&mut rows28[j * OBS_DIM_PRIVILEGED..(j + 1) * OBS_DIM_PRIVILEGED]);
+                Observation {
+                    shift_b: None,
+                    ..*o
+                }
+                .encode(&mut rows25[j * OBS_DIM..(j + 1) * OBS_DIM]);
+            }
+            act_batch(&mut ctrls28, &rows28, OBS_DIM_PRIVILEGED, &mut out28).unwrap();
+            act_batch(&mut ctrls25, &rows25, OBS_DIM, &mut out25).unwrap();
+            for k in 0..9 {
+                assert_eq!(out28[k].to_bits(), out25[k].to_bits(), "{name} batched");
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------- 5. gains and names
+
+#[test]
+fn set_gain_validates_and_make_rejects_unknown_names() {
+    for name in controllers::CONTROLLER_NAMES {
+        let mut c = make(name).unwrap();
+        assert_eq!(c.name(), name);
+        let before = c.gains();
+        assert!(!before.is_empty());
+        // Every listed gain accepts its own value back.
+        for (k, v) in &before {
+            c.set_gain(k, *v)
+                .unwrap_or_else(|e| panic!("{name}.{k}: {e}"));
+        }
+        assert_eq!(c.gains(), before);
+        let bad: [(&str, f64); 12] = [
+            ("no_such_gain", 1.0),
+            ("", 1.0),
+            ("k1_x", 1.0),
+            ("k1_p", f64::NAN),
+            ("k1_p", f64::INFINITY),
+            ("k1_p", -1.0),
+            ("lambda_q", 0.0),
+            ("gamma", 1.0),
+            ("gamma", 0.0),
+            ("rho", 1.5),
+            ("phi", 0.0),
+            ("k2_r", -0.1),
+        ];
+        for (k, v) in bad {
+            match c.set_gain(k, v) {
+                Err(SimError::InvalidInput { .. }) => {}
+                other => panic!("{name}: set_gain({k:?}, {v}) gave {other:?}"),
+            }
+            assert_eq!(
+                c.gains(),
+                before,
+                "{name}: a rejected set_gain changed the gains"
+            );
+        }
+        let specific: &[(&str, f64)] = match name {
+            "tsmc_rbf" => &[("gamma_w_p", -1.0), ("sigma", f64::NAN), ("w_max", 0.0)],
+            "tsmc_smdo" => &[("l_q", -2.0), ("l_r", f64::INFINITY), ("eps0", -1e-3)],
+            _ => &[("gamma_w_p", 1.0), ("l_p", 1.0)],
+        };
+        for (k, v) in specific {
+            assert!(c.set_gain(k, *v).is_err(), "{name}: {k} = {v} accepted");
+            assert_eq!(c.gains(), before);
+        }
+        // A valid change is applied and reported.
+        c.set_gain("k1_q", 3.25).unwrap();
+        assert_eq!(
+            c.gains().iter().find(|(k, _)| *k == "k1_q").unwrap().1,
+            3.25
+        );
+    }
+    for bad in ["", "TSMC", "tsmc ", "pid", "tsmc_rbf2"] {
+        match make(bad) {
+            Err(SimError::InvalidInput { .. }) => {}
+            Err(e) => panic!("make({bad:?}) gave {e:?}"),
+            Ok(_) => panic!("make({bad:?}) accepted"),
+        }
+    }
+}
+
+#[test]
+fn rejected_set_gain_leaves_behaviour_unchanged() {
+    let ep = regression_episodes()[1].1;
+    for name in controllers::CONTROLLER_NAMES {
+        let mut a = make(name).unwrap();
+        let mut b = make(name).unwrap();
+        assert!(b.set_gain("lambda_p", -3.0).is_err());
+        assert!(b.set_gain("bogus", 3.0).is_err());
+        let (ma, mb) = (run(a.as_mut(), &ep), run(b.as_mut(), &ep));
+        assert_eq!(
+            ma.rms_combined.to_bits(),
+            mb.rms_combined.to_bits(),
+            "{name}"
+        );
+        // reset() really clears the state: a second identical run is bitwise identical.
+        let mc = run(a.as_mut(), &ep);
+        assert_eq!(
+            ma.rms_combined.to_bits(),
+            mc.rms_combined.to_bits(),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn act_batch_checks_sizes_and_matches_single_calls() {
+    let mut ctrls: Vec<Box<dyn RateController>> = controllers::CONTROLLER_NAMES
+        .iter()
+        .cycle()
+        .take(10)
+        .map(|n| make(n).unwrap())
+        .collect();
+    let mut single: Vec<Box<dyn RateController>> = controllers::CONTROLLER_NAMES
+        .iter()
+        .cycle()
+        .take(10)
+        .map(|n| make(n).unwrap())
+        .collect();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let mut out = vec![0f32; 30];
+    assert!(act_batch(&mut ctrls, &vec![0f32; 10 * 24], 24, &mut out).is_err());
+    assert!(act_batch(&mut ctrls, &vec![0f32; 9 * OBS_DIM], OBS_DIM, &mut out).is_err());
+    assert!(act_batch(
+        &mut ctrls,
+        &vec![0f32; 10 * OBS_DIM],
+        OBS_DIM,
+        &mut out[..29]
+    )
+    .is_err());
+    for _ in 0..50 {
+        let obs = random_obs_vector(&mut rng, 10 * OBS_DIM, 0);
+        act_batch(&mut ctrls, &obs, OBS_DIM, &mut out).unwrap();
+        for (i, c) in single.iter_mut().enumerate() {
+            let a = c.act(&Observation::decode(&obs[i * OBS_DIM..(i + 1) * OBS_DIM]));
+            for k in 0..3 {
+                assert_eq!(out[3 * i + k].to_bits(), (a[k] as f32).to_bits());
+            }
+        }
+    }
+}
