@@ -537,7 +537,7 @@ fn actions_ignore_the_true_shift() {
             (0..3).map(|_| make(name).unwrap()).collect();
         let mut rows28 = vec![0f32; 3 * OBS_DIM_PRIVILEGED];
         let mut rows25 = vec![0f32; 3 * OBS_DIM];
-        let (mut out28, mut out25) = (vec![0f32; 9], vec![0f32; 9]);
+        let (mut out28, mut out25) = (vec![0f64; 9], vec![0f64; 9]);
         for o in &sequence {
             for j in 0..3 {
                 let oj = Observation {
@@ -664,7 +664,7 @@ fn act_batch_checks_sizes_and_matches_single_calls() {
         .map(|n| make(n).unwrap())
         .collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
-    let mut out = vec![0f32; 30];
+    let mut out = vec![0f64; 30];
     assert!(act_batch(&mut ctrls, &vec![0f32; 10 * 24], 24, &mut out).is_err());
     assert!(act_batch(&mut ctrls, &vec![0f32; 9 * OBS_DIM], OBS_DIM, &mut out).is_err());
     assert!(act_batch(
@@ -680,7 +680,7 @@ fn act_batch_checks_sizes_and_matches_single_calls() {
         for (i, c) in single.iter_mut().enumerate() {
             let a = c.act(&Observation::decode(&obs[i * OBS_DIM..(i + 1) * OBS_DIM]));
             for k in 0..3 {
-                assert_eq!(out[3 * i + k].to_bits(), (a[k] as f32).to_bits());
+                assert_eq!(out[3 * i + k].to_bits(), a[k].to_bits());
             }
         }
     }

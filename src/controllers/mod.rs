@@ -57,7 +57,7 @@ pub const ACTION_SCALE_RAD: f64 = SURFACE_LIMIT_RAD;
 pub const CONTROLLER_NAMES: [&str; 3] = ["tsmc", "tsmc_rbf", "tsmc_smdo"];
 
 /// A body-rate controller: observation in, normalised action out.
-pub trait RateController: Send {
+pub trait RateController: Send + Sync {
     /// The controller's name (one of [`CONTROLLER_NAMES`]).
     fn name(&self) -> &'static str;
     /// Clears every internal state (integrals, adaptive weights, observer states).
@@ -88,7 +88,8 @@ pub fn make(name: &str) -> Result<Box<dyn RateController>, SimError> {
     }
 }
 
-/// Batched: obs is n×dim row-major float32 (dim 25 or 28), out is n×3 float32.
+/// Batched: obs is n×dim row-major float32 (dim 25 or 28), out is n×3 float64 (the same
+/// values the single `act` returns).
 ///
 /// Row i of `obs` is decoded with [`Observation::decode`] and fed to `ctrls[i]`; its action is
 /// written to row i of `out`. Sizes are checked before anything runs. Large batches run on
@@ -97,7 +98,7 @@ pub fn act_batch(
     ctrls: &mut [Box<dyn RateController>],
     obs: &[f32],
     dim: usize,
-    out: &mut [f32],
+    out: &mut [f64],
 ) -> Result<(), SimError> {
     if dim != OBS_DIM && dim != OBS_DIM_PRIVILEGED {
         return Err(SimError::invalid(
@@ -118,10 +119,10 @@ pub fn act_batch(
             format!("expected {n}×3 = {} values, got {}", n * 3, out.len()),
         ));
     }
-    let run = |c: &mut Box<dyn RateController>, o: &[f32], a: &mut [f32]| {
+    let run = |c: &mut Box<dyn RateController>, o: &[f32], a: &mut [f64]| {
         let u = c.act(&Observation::decode(o));
         for k in 0..3 {
-            a[k] = u[k] as f32;
+            a[k] = u[k];
         }
     };
     if n < crate::parallel::SERIAL_BELOW {

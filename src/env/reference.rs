@@ -5,6 +5,7 @@
 //! over each control period with the sign held (zero-order hold at t_k), so ω_ref is continuous and
 //! ω̇_ref = (A_i sign(·) − ω_ref,i)/τ; `zero`: ω_ref = 0. Caps on the integrated excursion
 //! (bank, α, β) = (10°, 3°, 2°): A/(π f) for `sine`, A/(2 f) for `square`.
+//! Drawn sines start at zero (phase 0 or π, see `scenario::resolve`); explicit phases are free.
 
 use nalgebra::Vector3;
 

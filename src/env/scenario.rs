@@ -329,8 +329,21 @@ pub fn resolve<R: Rng + RngCore>(
     let drawn_f: [f64; 3] = std::array::from_fn(|_| uniform(rng, f_lo, f_hi));
     let frequency = opts.reference_frequency_hz.unwrap_or(drawn_f);
     let fraction: [f64; 3] = std::array::from_fn(|_| uniform(rng, 0.3, 1.0));
-    let drawn_phase: [f64; 3] =
-        std::array::from_fn(|_| uniform(rng, 0.0, 2.0 * std::f64::consts::PI));
+    // **choice**: a drawn sine starts at ω_ref(0) = 0 (phase 0 or π, i.e. a random initial
+    // direction), so that the reference is continuous with the trimmed initial state ω = 0 and
+    // the tracking error measures the shift's effect rather than an initial reference step.
+    // A square wave starts continuous through its filter, so its phase is uniform.
+    let phase_u: [f64; 3] = std::array::from_fn(|_| rng.random::<f64>());
+    let drawn_phase: [f64; 3] = std::array::from_fn(|i| match rkind {
+        ReferenceKind::Sine => {
+            if phase_u[i] < 0.5 {
+                0.0
+            } else {
+                std::f64::consts::PI
+            }
+        }
+        _ => 2.0 * std::f64::consts::PI * phase_u[i],
+    });
     let drawn_amp: [f64; 3] = std::array::from_fn(|i| {
         let cap = reference::max_amplitude_deg_s(rkind, i, frequency[i].max(1e-9));
         fraction[i] * dist.reference_amplitude_deg_s[i].min(cap)

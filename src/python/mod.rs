@@ -5,6 +5,7 @@
 //! under `HSVError`); a Rust panic is caught and raised as `hsv_env.errors.InternalError`.
 //! Batch steps release the GIL (`Python::detach`); a single step does not.
 
+mod controllers;
 mod convert;
 mod env;
 mod simulator;
@@ -18,6 +19,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulator::PySimulator>()?;
     m.add_class::<env::PyEnv>()?;
     m.add_class::<env::PyEnvBatch>()?;
+    m.add_class::<controllers::PyController>()?;
+    m.add_class::<controllers::PyControllerBatch>()?;
+    m.add(
+        "CONTROLLER_NAMES",
+        crate::controllers::CONTROLLER_NAMES.to_vec(),
+    )?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("OBS_DIM_PRIVILEGED", OBS_DIM_PRIVILEGED)?;
     m.add("OBS_BOUND", OBS_BOUND)?;
