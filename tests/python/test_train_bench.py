@@ -100,7 +100,7 @@ def test_metrics_definitions():
     assert m["rms_p"] == pytest.approx(np.sqrt(2 / 4))
     assert m["iae_q"] == pytest.approx(2.0 * 0.01)
     assert m["peak_r"] == pytest.approx(2.0) and m["peak_q"] == pytest.approx(0.0)
-    # Σ|Δu| in degrees: 0, 10, 10, 10 + 20 → mean 12.5
-    assert m["control_variation"] == pytest.approx((0 + 10 + 10 + 30) / 4)
+    # Σ|Δu| in degrees: 0, 10, 10, 10 + 10 + 20 → mean 15
+    assert m["control_variation"] == pytest.approx((0 + 10 + 10 + 40) / 4)
     # surfaces: step 3 has δe + δa = 1 (limit), step 4 δa = 1 and δr = 1
     assert m["saturation"] == pytest.approx(2 / 4)
