@@ -101,7 +101,42 @@ fn benches(c: &mut Criterion) {
             BatchSize::LargeInput,
         )
     });
+    // The env layer on top: reference, envelope, observation, reward, record (what the native
+    // vector env runs per sub-env), with the trim command so episodes stay long.
+    let env_batch = hsv_env::env::batch::HsvEnvBatch::new(
+        hsv_env::env::EnvConfig::default(),
+        N,
+        0,
+        1000,
+        hsv_env::env::batch::AutoresetMode::NextStep,
+    )
+    .expect("valid config");
+    let trim = env_batch.slots()[0].env.action();
+    let actions: Vec<f64> = (0..N).flat_map(|_| trim.iter().copied()).collect();
+    group.bench_function("HsvEnvBatch::step (64)", |b| {
+        b.iter_batched(
+            || env_batch.clone(),
+            |mut bt| {
+                bt.step(black_box(&actions)).expect("finite actions");
+                bt
+            },
+            BatchSize::LargeInput,
+        )
+    });
     group.finish();
+    let mut env = hsv_env::env::HsvEnv::new(hsv_env::env::EnvConfig::default(), 0).expect("env");
+    let a = [trim.x, trim.y, trim.z];
+    let mut obs = [0f32; 28];
+    c.bench_function("env/HsvEnv::step + observation + record", |b| {
+        b.iter(|| {
+            if env.elapsed_steps() >= 900 {
+                env.reset(&Default::default()).expect("reset");
+            }
+            env.step(black_box(&a)).expect("finite");
+            env.write_observation(&mut obs);
+            black_box(env.record())
+        })
+    });
 }
 
 criterion_group! {
