@@ -36,6 +36,20 @@ pub struct Slot {
     error: Option<SimError>,
 }
 
+impl Slot {
+    /// Outputs of a freshly reset sub-env: its first observation and record, no reward.
+    fn after_reset(&mut self) {
+        self.env.write_observation(&mut self.obs);
+        self.record = self.env.record();
+        self.needs_reset = false;
+        self.has_final = false;
+        self.was_reset = true;
+        self.reward = 0.0;
+        self.terminated = false;
+        self.truncated = false;
+    }
+}
+
 /// N environments stepped together.
 #[derive(Clone, Debug)]
 pub struct HsvEnvBatch {
@@ -124,14 +138,7 @@ impl HsvEnvBatch {
                 s.env.seed(batch_seed(seed, i));
             }
             s.env.reset(opts)?;
-            s.env.write_observation(&mut s.obs);
-            s.record = s.env.record();
-            s.needs_reset = false;
-            s.has_final = false;
-            s.was_reset = true;
-            s.reward = 0.0;
-            s.terminated = false;
-            s.truncated = false;
+            s.after_reset();
         }
         self.slots = next;
         Ok(())
@@ -152,14 +159,7 @@ impl HsvEnvBatch {
         let mut next = self.slots.clone();
         for (s, o) in next.iter_mut().zip(opts) {
             s.env.reset(o)?;
-            s.env.write_observation(&mut s.obs);
-            s.record = s.env.record();
-            s.needs_reset = false;
-            s.has_final = false;
-            s.was_reset = true;
-            s.reward = 0.0;
-            s.terminated = false;
-            s.truncated = false;
+            s.after_reset();
         }
         self.slots = next;
         Ok(())
@@ -194,13 +194,7 @@ impl HsvEnvBatch {
                     s.error = Some(e);
                     return;
                 }
-                s.env.write_observation(&mut s.obs);
-                s.record = s.env.record();
-                s.needs_reset = false;
-                s.was_reset = true;
-                s.reward = 0.0;
-                s.terminated = false;
-                s.truncated = false;
+                s.after_reset();
                 return;
             }
             let action = [a[0], a[1], a[2]];

@@ -144,3 +144,18 @@ impl<'a, 'py> Keys<'a, 'py> {
         Ok(())
     }
 }
+
+/// (f, G) as numpy arrays.
+pub fn affine_model<'py>(
+    py: Python<'py>,
+    f: &nalgebra::Vector3<f64>,
+    g: &nalgebra::Matrix3<f64>,
+) -> PyResult<AffineModel<'py>> {
+    let rows: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| g[(i, j)]).collect())
+        .collect();
+    Ok((
+        PyArray1::from_slice(py, f.as_slice()),
+        PyArray2::from_vec2(py, &rows)?,
+    ))
+}

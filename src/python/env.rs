@@ -278,13 +278,7 @@ impl PyEnv {
     /// (f, G) of the nominal rate model at the true current state (MODEL.md §6.4).
     fn nominal_model<'py>(&self, py: Python<'py>) -> PyResult<super::convert::AffineModel<'py>> {
         let (f, g) = self.env.simulator().nominal_model();
-        let rows: Vec<Vec<f64>> = (0..3)
-            .map(|i| (0..3).map(|j| g[(i, j)]).collect())
-            .collect();
-        Ok((
-            PyArray1::from_slice(py, f.as_slice()),
-            PyArray2::from_vec2(py, &rows)?,
-        ))
+        super::convert::affine_model(py, &f, &g)
     }
 }
 

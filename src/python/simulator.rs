@@ -1,7 +1,7 @@
 //! `_core.Simulator`: one vehicle (MODEL.md §1–§8) for open-loop studies.
 
 use nalgebra::Vector3;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -181,13 +181,7 @@ impl PySimulator {
     /// (f [3], G [3×3]) of the nominal affine rate model (MODEL.md §6.4).
     fn nominal_model<'py>(&self, py: Python<'py>) -> PyResult<super::convert::AffineModel<'py>> {
         let (f, g) = self.sim.nominal_model();
-        let rows: Vec<Vec<f64>> = (0..3)
-            .map(|i| (0..3).map(|j| g[(i, j)]).collect())
-            .collect();
-        Ok((
-            PyArray1::from_slice(py, f.as_slice()),
-            PyArray2::from_vec2(py, &rows)?,
-        ))
+        super::convert::affine_model(py, &f, &g)
     }
 
     /// Named physical quantities of the current state (SI, rad).
