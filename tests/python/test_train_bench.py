@@ -53,11 +53,17 @@ def test_shipped_policy_loads_and_is_deterministic():
     pol = load()
     meta = metadata()
     assert meta["algorithm"] == "PPO" and "seed" in meta["config"]
-    obs = np.zeros(25, np.float32)
-    a1, a2 = pol(obs), pol(obs)
-    assert a1.shape == (3,) and np.array_equal(a1, a2)
-    batch = pol(np.zeros((4, 25), np.float32))
-    assert batch.shape == (4, 3)
+    obs = np.random.default_rng(0).uniform(-0.1, 0.1, (20, 25)).astype(np.float32)
+    pol.reset()
+    a1 = np.array([pol(o) for o in obs])
+    pol.reset()
+    a2 = np.array([pol(o) for o in obs])
+    assert a1.shape == (20, 3) and np.array_equal(a1, a2)
+    assert np.all(np.abs(a1) <= 1.0)
+    batch = pol.batched(4)
+    batch.reset()
+    out = batch(np.repeat(obs[:1], 4, axis=0))
+    assert out.shape == (4, 3) and np.allclose(out, a1[0], atol=1e-6)
 
 
 def test_shipped_policy_succeeds_on_fixed_moderate_episodes():
