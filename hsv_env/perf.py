@@ -81,6 +81,27 @@ def vector_env_rss_mb(num_envs: int = 256) -> float:
     return after - before
 
 
+def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
+    """Episodes/s of the public suite for each sliding-mode controller, one by one and batched."""
+    from . import controllers
+    from . import evaluation as ev
+
+    suite = ev.load_suite("public")
+    out: dict[str, dict[str, float]] = {}
+    for name in controllers.NAMES:
+        rates = {}
+        for mode, batched in (("single", False), ("batched", True)):
+
+            def once(batched: bool = batched, name: str = name) -> float:
+                t0 = time.perf_counter()
+                res = ev.run_suite(controllers.make(name), suite, batched=batched)
+                return len(res) / (time.perf_counter() - t0)
+
+            rates[mode] = _median_rate(once, repeats)
+        out[name] = rates
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m hsv_env.perf", description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=5)
@@ -88,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--vector-steps", type=int, default=2_000_000)
     p.add_argument("--sizes", type=int, nargs="+", default=[1, 8, 64, 256])
     p.add_argument("--json", type=str, help="also write the figures here")
+    p.add_argument("--sweeps", action="store_true",
+                   help="also time sliding-mode sweeps of the public suite (episodes/s)")
     a = p.parse_args(argv)
     rss = vector_env_rss_mb(256)  # first, on a fresh heap
     ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
@@ -116,6 +139,11 @@ def main(argv: list[str] | None = None) -> int:
     for n, v in vec.items():
         print(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s |")
     print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB |")
+    if a.sweeps:
+        res["sweeps_episodes_per_s"] = sweeps = sweep_rates(max(1, a.repeats // 2))
+        for name, r in sweeps.items():
+            print(f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
+                  f"{r['batched']:.1f} batched |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(res, f, indent=2)
