@@ -74,7 +74,8 @@ impl SimConfig {
         if !self.ixz_kg_m2.is_finite() || self.ixz_kg_m2.abs() >= 0.5 * 637_234.0 {
             return Err(SimError::invalid(
                 "ixz",
-                "must be finite with |Ixz| < 318 617 kg·m² (J0 positive definite)",
+                "must be finite with |Ixz| < 318 617 kg·m² (half of Ixx: a conservative bound, J0 \
+                 itself stays positive definite up to sqrt(Ixx Izz))",
             ));
         }
         if !self.thrust_n.is_finite() || self.thrust_n.abs() > 5.0e6 {
