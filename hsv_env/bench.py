@@ -150,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--run-dir", type=Path, help="a training run directory: plot its learning curve")
     p.add_argument("--single", action="store_true", help="run episodes one by one (not batched)")
     p.add_argument("--track-episode", help="episode id for the tracking plot (default: first moderate)")
+    p.add_argument("--update-readme", type=Path, metavar="README",
+                   help="replace the table between <!-- bench:start --> and <!-- bench:end -->")  # fmt: skip
     a = p.parse_args(argv)
 
     suite = ev.load_suite(a.suite)
@@ -194,6 +196,11 @@ def main(argv: list[str] | None = None) -> int:
         from .policies import POLICY_NAME, _files
 
         learning_curve(_files() / f"{POLICY_NAME}.json", a.out / "learning_curve.png")
+    if a.update_readme is not None:
+        text = a.update_readme.read_text()
+        start, end = "<!-- bench:start -->", "<!-- bench:end -->"
+        i, j = text.index(start) + len(start), text.index(end)
+        a.update_readme.write_text(text[:i] + "\n" + md + "\n" + text[j:])
     print(f"wrote {a.out}/results.md, results.csv, results.json, episodes.csv, rms_boxplot.png, "
           f"tracking.png", file=sys.stderr)  # fmt: skip
     return 0
