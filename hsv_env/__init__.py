@@ -22,7 +22,14 @@ __version__: str = _core.__version__
 register()
 
 
+_SUBMODULES = ("controllers", "evaluation", "policies", "sb3", "envs", "vector", "compare", "bench")
+
+
 def __getattr__(name: str):  # lazy imports of the heavier parts
+    if name in _SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
     if name == "HSVCentroidEnv":
         from .envs import HSVCentroidEnv
 
