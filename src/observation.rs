@@ -23,7 +23,7 @@
 
 use nalgebra::Vector3;
 
-use crate::dynamics::FlightCondition;
+use crate::dynamics::{self, idx, AirData, FlightCondition, StateVector};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -191,6 +191,36 @@ impl Observation {
             delta: v3(19),
             previous_action: v3(22),
             shift_b: (obs.len() >= OBS_DIM_PRIVILEGED).then(|| v3(25)),
+        }
+    }
+
+    /// The observation of a simulated state: rates, air data, bank μ [rad] and deflections from
+    /// `x` and `air`, with the reference, the previous action and (privileged) the shift.
+    pub fn of_state(
+        x: &StateVector,
+        air: &AirData,
+        mu_rad: f64,
+        omega_ref: Vector3<f64>,
+        omega_ref_dot: Vector3<f64>,
+        previous_action: Vector3<f64>,
+        shift_b: Option<Vector3<f64>>,
+    ) -> Self {
+        let omega = dynamics::block3(x, idx::OMEGA);
+        Self {
+            omega_b: omega,
+            omega_ref,
+            omega_ref_dot,
+            rate_error: omega - omega_ref,
+            alpha_rad: air.alpha_rad,
+            beta_rad: air.beta_rad,
+            mu_rad,
+            airspeed_m_s: air.airspeed_m_s,
+            altitude_m: air.altitude_m,
+            mach: air.mach,
+            qbar_pa: air.qbar_pa,
+            delta: dynamics::block3(x, idx::DELTA),
+            previous_action,
+            shift_b,
         }
     }
 

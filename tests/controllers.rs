@@ -94,25 +94,16 @@ fn observe(
     prev: &Vector3<f64>,
 ) -> Observation {
     let x = sim.state();
-    let air = sim.air_data();
     let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(x);
-    let omega = dynamics::block3(x, idx::OMEGA);
-    Observation {
-        omega_b: omega,
-        omega_ref: *w_ref,
-        omega_ref_dot: *w_ref_dot,
-        rate_error: omega - w_ref,
-        alpha_rad: air.alpha_rad,
-        beta_rad: air.beta_rad,
-        mu_rad: mu,
-        airspeed_m_s: air.airspeed_m_s,
-        altitude_m: air.altitude_m,
-        mach: air.mach,
-        qbar_pa: air.qbar_pa,
-        delta: dynamics::block3(x, idx::DELTA),
-        previous_action: *prev,
-        shift_b: Some(sim.shift_b()),
-    }
+    Observation::of_state(
+        x,
+        &sim.air_data(),
+        mu,
+        *w_ref,
+        *w_ref_dot,
+        *prev,
+        Some(sim.shift_b()),
+    )
 }
 
 /// Flies one episode; `each_step` sees the controller after every action.

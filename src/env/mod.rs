@@ -386,27 +386,15 @@ impl HsvEnv {
 
     /// The observation (physical units, without noise).
     pub fn observation(&self) -> Observation {
-        let x = self.sim.state();
-        let air = self.snapshot.air;
-        let mu = self.snapshot.mu_rad;
-        let omega = dynamics::block3(x, idx::OMEGA);
-        let r = self.reference.value();
-        Observation {
-            omega_b: omega,
-            omega_ref: r,
-            omega_ref_dot: self.reference.rate(),
-            rate_error: omega - r,
-            alpha_rad: air.alpha_rad,
-            beta_rad: air.beta_rad,
-            mu_rad: mu,
-            airspeed_m_s: air.airspeed_m_s,
-            altitude_m: air.altitude_m,
-            mach: air.mach,
-            qbar_pa: air.qbar_pa,
-            delta: dynamics::block3(x, idx::DELTA),
-            previous_action: self.action,
-            shift_b: self.config.observe_shift.then(|| self.sim.shift_b()),
-        }
+        Observation::of_state(
+            self.sim.state(),
+            &self.snapshot.air,
+            self.snapshot.mu_rad,
+            self.reference.value(),
+            self.reference.rate(),
+            self.action,
+            self.config.observe_shift.then(|| self.sim.shift_b()),
+        )
     }
 
     /// Writes the float32 observation (with noise, if configured) into `out` (length obs_dim).
