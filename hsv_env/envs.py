@@ -13,7 +13,7 @@ from . import _core
 from .config import ENV_DEFAULTS, core_config
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
-from .options import check_int, flatten_reset_options, nest_scenario
+from .options import check_int, flatten_reset_options, float_array, nest_scenario
 
 
 class HSVCentroidEnv(gym.Env):
@@ -116,7 +116,7 @@ class HSVCentroidEnv(gym.Env):
             "observe_shift": observe_shift, "randomize_initial": randomize_initial,
             "reward_weights": reward_weights,
         }  # fmt: skip
-        self._kwargs = {k: v for k, v in kwargs.items() if v is not ENV_DEFAULTS.get(k)}
+        self._kwargs = kwargs
         self._max_episode_steps = max_episode_steps
         cfg = core_config(kwargs)
         if max_episode_steps is not None:
@@ -149,12 +149,7 @@ class HSVCentroidEnv(gym.Env):
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise InvalidInputError(f"action: expected 3 numbers, got {action!r}") from e
-        if a.shape != (3,):
-            raise InvalidInputError(f"action: expected shape (3,), got {a.shape}")
+        a = float_array("action", action, (3,))
         obs, reward, terminated, truncated, info = self._core.step(a)
         self._actions.append(a)
         if self.render_mode is not None:

@@ -85,6 +85,17 @@ def check_vector(name: str, v: Any, n: int) -> list[float]:
     return [check_float(f"{name}[{i}]", x) for i, x in enumerate(arr)]
 
 
+def float_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a contiguous float64 array of exactly ``shape`` (actions, commands)."""
+    try:
+        a = np.ascontiguousarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise InvalidInputError(f"{name}: expected numbers, got {value!r}") from e
+    if a.shape != shape:
+        raise InvalidInputError(f"{name}: expected shape {shape}, got {a.shape}")
+    return a
+
+
 def check_choice(name: str, v: Any, choices: Sequence[str]) -> str:
     if not isinstance(v, str) or v not in choices:
         raise InvalidInputError(f"{name}: {v!r} is not one of {', '.join(choices)}")

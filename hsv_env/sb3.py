@@ -46,7 +46,7 @@ from . import _core
 from .config import ENV_DEFAULTS, core_config
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
-from .options import check_int, flatten_reset_options, nest_scenario
+from .options import check_int, flatten_reset_options, float_array, nest_scenario
 
 TERMINATION_REASONS: tuple[str, ...] = tuple(_core.TERMINATION_REASONS)
 
@@ -188,12 +188,7 @@ class HSVVecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        try:
-            a = np.ascontiguousarray(actions, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise InvalidInputError(f"actions: expected numbers, got {actions!r}") from e
-        if a.shape != (self.num_envs, 3):
-            raise InvalidInputError(f"actions: expected shape ({self.num_envs}, 3), got {a.shape}")
+        a = float_array("actions", actions, (self.num_envs, 3))
         self._actions = a
 
     def step_wait(self) -> VecEnvStepReturn:

@@ -20,7 +20,7 @@ from . import _core
 from .config import core_config
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
-from .options import check_int, flatten_reset_options, nest_scenario
+from .options import check_int, flatten_reset_options, float_array, nest_scenario
 
 TERMINATION_REASONS: tuple[str, ...] = tuple(_core.TERMINATION_REASONS)
 
@@ -101,12 +101,7 @@ class HSVCentroidVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        try:
-            a = np.ascontiguousarray(actions, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise InvalidInputError(f"actions: expected numbers, got {actions!r}") from e
-        if a.shape != (self.num_envs, 3):
-            raise InvalidInputError(f"actions: expected shape ({self.num_envs}, 3), got {a.shape}")
+        a = float_array("actions", actions, (self.num_envs, 3))
         obs, rewards, terminated, truncated = self._core.step(a)
         info = self._infos()
         if terminated.any():

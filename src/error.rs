@@ -32,3 +32,24 @@ impl SimError {
         }
     }
 }
+
+/// The item of `all` named `value`, or an `InvalidInput` error for `field` ("unknown {what}
+/// {value:?}; valid: …" with every name of `all`).
+pub fn parse_named<T: Copy>(
+    field: &str,
+    what: &str,
+    value: &str,
+    all: &[T],
+    name: impl Fn(T) -> &'static str,
+) -> Result<T, SimError> {
+    all.iter()
+        .copied()
+        .find(|k| name(*k) == value)
+        .ok_or_else(|| {
+            let valid: Vec<&str> = all.iter().map(|k| name(*k)).collect();
+            SimError::invalid(
+                field,
+                format!("unknown {what} {value:?}; valid: {}", valid.join(", ")),
+            )
+        })
+}

@@ -55,16 +55,7 @@ impl ShiftProfileKind {
 
     /// Parses a profile name.
     pub fn parse(name: &str) -> Result<Self, SimError> {
-        Self::ALL
-            .iter()
-            .copied()
-            .find(|k| k.name() == name)
-            .ok_or_else(|| {
-                SimError::invalid(
-                    "shift.profile",
-                    format!("unknown profile {name:?}; valid: none, step, ramp, sine, random"),
-                )
-            })
+        crate::error::parse_named("shift.profile", "profile", name, &Self::ALL, Self::name)
     }
 }
 

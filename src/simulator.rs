@@ -7,7 +7,6 @@
 //! Invalid input is rejected with a `SimError` and leaves the simulator unchanged.
 
 use nalgebra::{Matrix3, Vector3};
-use rand_xoshiro::rand_core::SeedableRng;
 
 use crate::actuator;
 use crate::dynamics::{self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty};
@@ -223,13 +222,20 @@ pub struct Simulator {
 impl Simulator {
     /// A simulator at the trimmed default initial condition.
     pub fn new(config: SimConfig) -> Result<Self, SimError> {
+        let mut sim = Self::unreset(config)?;
+        sim.reset(&InitialCondition::default(), true)?;
+        Ok(sim)
+    }
+
+    /// A validated simulator whose state is not yet set: callers reset it before use.
+    fn unreset(config: SimConfig) -> Result<Self, SimError> {
         config.validate()?;
         let vehicle = Vehicle::new(config.ixz_kg_m2, config.thrust_n);
         let j0_inv = vehicle
             .j0
             .try_inverse()
             .ok_or_else(|| SimError::invalid("ixz", "J0 is singular"))?;
-        let mut sim = Self {
+        Ok(Self {
             config,
             vehicle,
             j0_inv,
@@ -239,9 +245,7 @@ impl Simulator {
             held: HeldInputs::new(&vehicle, Vector3::zeros(), config.kappa, Vector3::zeros()),
             command_rad: Vector3::zeros(),
             trim_elevator_rad: 0.0,
-        };
-        sim.reset(&InitialCondition::default(), true)?;
-        Ok(sim)
+        })
     }
 
     /// Replaces the configuration (validated first) and resets to `initial`.
@@ -251,9 +255,9 @@ impl Simulator {
         initial: &InitialCondition,
         trim: bool,
     ) -> Result<(), SimError> {
-        config.validate()?;
         initial.validate()?;
-        let mut next = Simulator::new(config)?;
+        // One trim, at `initial` (not first at the default condition as `new` would).
+        let mut next = Simulator::unreset(config)?;
         next.reset(initial, trim)?;
         *self = next;
         Ok(())
@@ -482,9 +486,4 @@ impl SimulatorBatch {
         });
         Ok(())
     }
-}
-
-/// A named portable generator for callers that need one seeded like the simulators.
-pub fn rng_from_seed(seed: u64) -> rand_xoshiro::Xoshiro256PlusPlus {
-    rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed)
 }

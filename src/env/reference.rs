@@ -46,16 +46,7 @@ impl ReferenceKind {
 
     /// Parses a name.
     pub fn parse(name: &str) -> Result<Self, SimError> {
-        Self::ALL
-            .iter()
-            .copied()
-            .find(|k| k.name() == name)
-            .ok_or_else(|| {
-                SimError::invalid(
-                    "reference.kind",
-                    format!("unknown kind {name:?}; valid: sine, square, zero"),
-                )
-            })
+        crate::error::parse_named("reference.kind", "kind", name, &Self::ALL, Self::name)
     }
 }
 

@@ -53,16 +53,7 @@ impl Severity {
 
     /// Parses a name.
     pub fn parse(name: &str) -> Result<Self, SimError> {
-        Self::ALL
-            .iter()
-            .copied()
-            .find(|s| s.name() == name)
-            .ok_or_else(|| {
-                SimError::invalid(
-                    "severity",
-                    format!("unknown severity {name:?}; valid: nominal, mild, moderate, severe"),
-                )
-            })
+        crate::error::parse_named("severity", "severity", name, &Self::ALL, Self::name)
     }
 
     /// Bounds [|Δx|, |Δy|, |Δz|] of the shift [m].
