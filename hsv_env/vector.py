@@ -114,13 +114,9 @@ class HSVCentroidVectorEnv(VectorEnv):
         return obs, rewards, terminated, truncated, info
 
     def _infos(self) -> dict[str, Any]:
-        info = self._core.infos()
-        for k in list(info):
-            info["_" + k] = np.ones(self.num_envs, dtype=bool)  # one array per key and step
-        measured = info["measured"]  # a nested dict of arrays, masked as Gymnasium nests them
-        for k in list(measured):
-            measured["_" + k] = np.ones(self.num_envs, dtype=bool)
-        return info
+        # Built in one call by the core, with Gymnasium's masks (``_k`` beside every key ``k``,
+        # nested dicts included), each a fresh array.
+        return self._core.infos(True)
 
     def scenario(self, i: int) -> dict[str, Any]:
         """The resolved scenario of sub-env ``i`` (nested options)."""

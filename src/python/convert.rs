@@ -409,10 +409,18 @@ fn check_real_dtype(name: &str, arr: &Bound<'_, PyUntypedArray>) -> PyResult<()>
 
 /// A command or action: a flat sequence of exactly 3 reals, copied (never kept).
 pub fn vector3(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
+    // Fast paths: a contiguous float64 or float32 (the action space's dtype) array of 3.
     if let Ok(a) = v.cast::<PyArray1<f64>>() {
         if let Ok(ro) = a.try_readonly() {
             if let Ok(&[x, y, z]) = ro.as_slice() {
                 return Ok([x, y, z]);
+            }
+        }
+    }
+    if let Ok(a) = v.cast::<PyArray1<f32>>() {
+        if let Ok(ro) = a.try_readonly() {
+            if let Ok(&[x, y, z]) = ro.as_slice() {
+                return Ok([x as f64, y as f64, z as f64]);
             }
         }
     }
@@ -437,11 +445,21 @@ pub fn vector3(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
 
 /// A batch of actions (n, 3) of reals, copied into a flat row-major vector (never kept).
 pub fn matrix3(name: &str, v: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
+    // Fast paths: a C-contiguous (n, 3) float64 or float32 (the action space's dtype) array.
     if let Ok(a) = v.cast::<PyArray2<f64>>() {
         if let Ok(ro) = a.try_readonly() {
             if ro.shape() == [n, 3] {
                 if let Ok(s) = ro.as_slice() {
                     return Ok(s.to_vec());
+                }
+            }
+        }
+    }
+    if let Ok(a) = v.cast::<PyArray2<f32>>() {
+        if let Ok(ro) = a.try_readonly() {
+            if ro.shape() == [n, 3] {
+                if let Ok(s) = ro.as_slice() {
+                    return Ok(s.iter().map(|&x| x as f64).collect());
                 }
             }
         }

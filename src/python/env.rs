@@ -5,7 +5,8 @@ use std::sync::Mutex;
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyBytes, PyDict, PyString};
 
 use super::convert::{
     dict_arg, from_value, guard, guard_detached, integer, invalid, key_str, lock, matrix3,
@@ -113,45 +114,87 @@ fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
+/// Sets `d[key] = value` with an interned key (no string is built per step) and, when `ones`
+/// is given, Gymnasium's vector-env mask `d["_" + key]`: a fresh all-true array per key.
+macro_rules! put {
+    ($py:expr, $d:expr, $ones:expr, $key:literal, $value:expr) => {{
+        $d.set_item(pyo3::intern!($py, $key), $value)?;
+        if let Some(ones) = $ones {
+            $d.set_item(
+                pyo3::intern!($py, concat!("_", $key)),
+                PyArray1::<bool>::from_slice($py, ones),
+            )?;
+        }
+    }};
+}
+
+/// The reward-term names of [`REWARD_TERM_NAMES`] and their masks as Python strings, made once.
+fn reward_term_keys(py: Python<'_>) -> &[(Py<PyString>, Py<PyString>); 5] {
+    static KEYS: PyOnceLock<[(Py<PyString>, Py<PyString>); 5]> = PyOnceLock::new();
+    KEYS.get_or_init(py, || {
+        REWARD_TERM_NAMES.map(|n| {
+            (
+                PyString::intern(py, n).unbind(),
+                PyString::intern(py, &format!("_{n}")).unbind(),
+            )
+        })
+    })
+}
+
 /// The per-step `info` dict of a single env.
 fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("t", r.t)?;
-    d.set_item("rate", PyArray1::from_slice(py, &r.rate))?;
-    d.set_item("rate_ref", PyArray1::from_slice(py, &r.rate_ref))?;
-    d.set_item("rate_error", PyArray1::from_slice(py, &r.rate_error))?;
-    d.set_item("shift", PyArray1::from_slice(py, &r.shift))?;
-    d.set_item("alpha", r.alpha)?;
-    d.set_item("beta", r.beta)?;
-    d.set_item("mu", r.mu)?;
-    d.set_item("mach", r.mach)?;
-    d.set_item("altitude", r.altitude)?;
-    d.set_item("airspeed", r.airspeed)?;
-    d.set_item("qbar", r.qbar)?;
-    d.set_item("deflection", PyArray1::from_slice(py, &r.deflection))?;
+    let no: Option<&[bool]> = None;
+    put!(py, d, no, "t", r.t);
+    put!(py, d, no, "rate", PyArray1::from_slice(py, &r.rate));
+    put!(py, d, no, "rate_ref", PyArray1::from_slice(py, &r.rate_ref));
+    put!(
+        py,
+        d,
+        no,
+        "rate_error",
+        PyArray1::from_slice(py, &r.rate_error)
+    );
+    put!(py, d, no, "shift", PyArray1::from_slice(py, &r.shift));
+    put!(py, d, no, "alpha", r.alpha);
+    put!(py, d, no, "beta", r.beta);
+    put!(py, d, no, "mu", r.mu);
+    put!(py, d, no, "mach", r.mach);
+    put!(py, d, no, "altitude", r.altitude);
+    put!(py, d, no, "airspeed", r.airspeed);
+    put!(py, d, no, "qbar", r.qbar);
+    put!(
+        py,
+        d,
+        no,
+        "deflection",
+        PyArray1::from_slice(py, &r.deflection)
+    );
     let m = &r.measured;
     let measured = PyDict::new(py);
-    measured.set_item("rate", PyArray1::from_slice(py, &m.rate))?;
-    measured.set_item("rate_error", PyArray1::from_slice(py, &m.rate_error))?;
-    for (name, x) in [
-        ("alpha", m.alpha),
-        ("beta", m.beta),
-        ("mu", m.mu),
-        ("mach", m.mach),
-        ("altitude", m.altitude),
-        ("airspeed", m.airspeed),
-        ("qbar", m.qbar),
-    ] {
-        measured.set_item(name, x)?;
-    }
-    d.set_item("measured", measured)?;
+    put!(py, measured, no, "rate", PyArray1::from_slice(py, &m.rate));
+    put!(
+        py,
+        measured,
+        no,
+        "rate_error",
+        PyArray1::from_slice(py, &m.rate_error)
+    );
+    put!(py, measured, no, "alpha", m.alpha);
+    put!(py, measured, no, "beta", m.beta);
+    put!(py, measured, no, "mu", m.mu);
+    put!(py, measured, no, "mach", m.mach);
+    put!(py, measured, no, "altitude", m.altitude);
+    put!(py, measured, no, "airspeed", m.airspeed);
+    put!(py, measured, no, "qbar", m.qbar);
+    put!(py, d, no, "measured", measured);
     let terms = PyDict::new(py);
-    for (n, v) in REWARD_TERM_NAMES.iter().zip(r.reward_terms.iter()) {
-        terms.set_item(*n, *v)?;
+    for ((k, _), v) in reward_term_keys(py).iter().zip(r.reward_terms.iter()) {
+        terms.set_item(k.bind(py), *v)?;
     }
-    d.set_item("reward_terms", terms)?;
+    put!(py, d, no, "reward_terms", terms);
     if let Some(reason) = r.termination {
-        d.set_item("termination_reason", reason.as_str())?;
+        put!(py, d, no, "termination_reason", reason.as_str());
     }
     Ok(d)
 }
@@ -503,103 +546,82 @@ impl PyEnvBatch {
     }
 
     /// The step records as a dict of arrays (first axis = sub-env); `termination_code` is the
-    /// index into `TERMINATION_REASONS` or −1.
-    fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// index into `TERMINATION_REASONS` or −1. With `masks`, every key `k` (nested ones
+    /// included) has Gymnasium's vector-env mask `_k`, a fresh all-true array.
+    #[pyo3(signature = (masks=false))]
+    fn infos<'py>(&self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let b = self.lock()?;
         let slots = b.slots();
         let n = slots.len();
+        let ones_buf = if masks { vec![true; n] } else { Vec::new() };
+        let ones = masks.then_some(&ones_buf[..]);
+        let col = |get: fn(&StepRecord) -> f64| {
+            PyArray1::from_iter(py, slots.iter().map(|s| get(&s.record)))
+        };
+        let rows = |get: fn(&StepRecord) -> [f64; 3]| {
+            let a = PyArray2::<f64>::zeros(py, [n, 3], false);
+            // SAFETY: `a` was just created here and no other reference to it exists.
+            let v = unsafe { a.as_slice_mut() }.expect("a fresh array is contiguous");
+            for (row, s) in v.chunks_exact_mut(3).zip(slots) {
+                row.copy_from_slice(&get(&s.record));
+            }
+            a
+        };
         let d = PyDict::new(py);
-        d.set_item(
-            "t",
-            PyArray1::from_iter(py, slots.iter().map(|s| s.record.t)),
-        )?;
-        type Get3 = fn(&StepRecord) -> [f64; 3];
-        let vecs: [(&str, Get3); 5] = [
-            ("rate", |r| r.rate),
-            ("rate_ref", |r| r.rate_ref),
-            ("rate_error", |r| r.rate_error),
-            ("shift", |r| r.shift),
-            ("deflection", |r| r.deflection),
-        ];
-        for (name, get) in vecs {
-            d.set_item(
-                name,
-                matrix(
-                    py,
-                    n,
-                    3,
-                    |i, row| row.copy_from_slice(&get(&slots[i].record)),
-                    0.0,
-                )?,
-            )?;
-        }
-        type Get1 = fn(&StepRecord) -> f64;
-        let scalars: [(&str, Get1); 7] = [
-            ("alpha", |r| r.alpha),
-            ("beta", |r| r.beta),
-            ("mu", |r| r.mu),
-            ("mach", |r| r.mach),
-            ("altitude", |r| r.altitude),
-            ("airspeed", |r| r.airspeed),
-            ("qbar", |r| r.qbar),
-        ];
-        for (name, get) in scalars {
-            d.set_item(
-                name,
-                PyArray1::from_iter(py, slots.iter().map(|s| get(&s.record))),
-            )?;
-        }
+        put!(py, d, ones, "t", col(|r| r.t));
+        put!(py, d, ones, "rate", rows(|r| r.rate));
+        put!(py, d, ones, "rate_ref", rows(|r| r.rate_ref));
+        put!(py, d, ones, "rate_error", rows(|r| r.rate_error));
+        put!(py, d, ones, "shift", rows(|r| r.shift));
+        put!(py, d, ones, "deflection", rows(|r| r.deflection));
+        put!(py, d, ones, "alpha", col(|r| r.alpha));
+        put!(py, d, ones, "beta", col(|r| r.beta));
+        put!(py, d, ones, "mu", col(|r| r.mu));
+        put!(py, d, ones, "mach", col(|r| r.mach));
+        put!(py, d, ones, "altitude", col(|r| r.altitude));
+        put!(py, d, ones, "airspeed", col(|r| r.airspeed));
+        put!(py, d, ones, "qbar", col(|r| r.qbar));
         // the measured state (what the observation is built from), as a dict of arrays
         let measured = PyDict::new(py);
-        let mvecs: [(&str, Get3); 2] = [
-            ("rate", |r| r.measured.rate),
-            ("rate_error", |r| r.measured.rate_error),
-        ];
-        for (name, get) in mvecs {
-            measured.set_item(
-                name,
-                matrix(
-                    py,
-                    n,
-                    3,
-                    |i, row| row.copy_from_slice(&get(&slots[i].record)),
-                    0.0,
-                )?,
-            )?;
-        }
-        let mscalars: [(&str, Get1); 7] = [
-            ("alpha", |r| r.measured.alpha),
-            ("beta", |r| r.measured.beta),
-            ("mu", |r| r.measured.mu),
-            ("mach", |r| r.measured.mach),
-            ("altitude", |r| r.measured.altitude),
-            ("airspeed", |r| r.measured.airspeed),
-            ("qbar", |r| r.measured.qbar),
-        ];
-        for (name, get) in mscalars {
-            measured.set_item(
-                name,
-                PyArray1::from_iter(py, slots.iter().map(|s| get(&s.record))),
-            )?;
-        }
-        d.set_item("measured", measured)?;
+        put!(py, measured, ones, "rate", rows(|r| r.measured.rate));
+        put!(
+            py,
+            measured,
+            ones,
+            "rate_error",
+            rows(|r| r.measured.rate_error)
+        );
+        put!(py, measured, ones, "alpha", col(|r| r.measured.alpha));
+        put!(py, measured, ones, "beta", col(|r| r.measured.beta));
+        put!(py, measured, ones, "mu", col(|r| r.measured.mu));
+        put!(py, measured, ones, "mach", col(|r| r.measured.mach));
+        put!(py, measured, ones, "altitude", col(|r| r.measured.altitude));
+        put!(py, measured, ones, "airspeed", col(|r| r.measured.airspeed));
+        put!(py, measured, ones, "qbar", col(|r| r.measured.qbar));
+        put!(py, d, ones, "measured", measured);
         let terms = PyDict::new(py);
-        for (k, name) in REWARD_TERM_NAMES.iter().enumerate() {
+        for (k, (key, mask)) in reward_term_keys(py).iter().enumerate() {
             terms.set_item(
-                *name,
+                key.bind(py),
                 PyArray1::from_iter(py, slots.iter().map(|s| s.record.reward_terms[k])),
             )?;
+            if let Some(ones) = ones {
+                terms.set_item(mask.bind(py), PyArray1::<bool>::from_slice(py, ones))?;
+            }
         }
-        d.set_item("reward_terms", terms)?;
-        d.set_item(
+        put!(py, d, ones, "reward_terms", terms);
+        put!(
+            py,
+            d,
+            ones,
             "termination_code",
             PyArray1::from_iter(
                 py,
                 slots
                     .iter()
                     .map(|s| s.record.termination.map_or(-1i8, |r| r.code() as i8)),
-            ),
-        )?;
+            )
+        );
         Ok(d)
     }
 
