@@ -262,3 +262,30 @@ fn lockstep_episode_against_the_scalar_reference() {
     );
     eprintln!("lockstep worst relative state difference over 10 s: {worst:e}");
 }
+
+#[test]
+fn sensor_normals_give_the_same_bits_on_every_path() {
+    use hsv_env::lanes::{normals8_with, SimdPath};
+    let mut u1 = [0.0; 8];
+    let mut u2 = [0.0; 8];
+    for trial in 0..2000 {
+        for k in 0..8 {
+            let a = ((trial * 8 + k) as f64 * 0.754_877_666_2).fract();
+            u1[k] = 1.0 - a;
+            u2[k] = (a * 7.0 + 0.123).fract();
+        }
+        let reference = normals8_with(SimdPath::Scalar, u1, u2);
+        for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
+            let got = normals8_with(path, u1, u2);
+            for k in 0..8 {
+                assert_eq!(
+                    got[k].to_bits(),
+                    reference[k].to_bits(),
+                    "{path:?} lane {k}"
+                );
+                let want = (-2.0 * u1[k].ln()).sqrt() * (std::f64::consts::TAU * u2[k]).cos();
+                assert!((got[k] - want).abs() <= 16.0 * f64::EPSILON * want.abs().max(1.0));
+            }
+        }
+    }
+}

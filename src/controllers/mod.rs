@@ -42,7 +42,6 @@
 //! [`Preset::gains`]), and `make_preset(name, Preset::Ideal)` reproduces version 1 exactly.
 
 use nalgebra::{Matrix3, Vector3};
-use rayon::prelude::*;
 
 use crate::actuator;
 use crate::dynamics::{self, FlightCondition};
@@ -197,8 +196,8 @@ pub fn make_preset(name: &str, preset: Preset) -> Result<Box<dyn RateController>
 /// values the single `act` returns).
 ///
 /// Row i of `obs` is decoded with [`Observation::decode`] and fed to `ctrls[i]`; its action is
-/// written to row i of `out`. Sizes are checked before anything runs. Large batches run on
-/// rayon's pool (same threshold as `parallel::for_each_zip`).
+/// written to row i of `out`. Sizes are checked before anything runs. Large batches are split
+/// across the cores by [`crate::parallel::for_each_chunk2`].
 pub fn act_batch(
     ctrls: &mut [Box<dyn RateController>],
     obs: &[f32],
@@ -230,18 +229,11 @@ pub fn act_batch(
             a[k] = u[k];
         }
     };
-    if n < crate::parallel::SERIAL_BELOW {
-        for ((c, o), a) in ctrls.iter_mut().zip(obs.chunks(dim)).zip(out.chunks_mut(3)) {
+    crate::parallel::for_each_chunk2(ctrls, out, 3, obs, dim, 1, |cs, outs, os| {
+        for ((c, o), a) in cs.iter_mut().zip(os.chunks(dim)).zip(outs.chunks_mut(3)) {
             run(c, o, a);
         }
-    } else {
-        ctrls
-            .par_iter_mut()
-            .zip(obs.par_chunks(dim))
-            .zip(out.par_chunks_mut(3))
-            .with_min_len(crate::parallel::MIN_CHUNK)
-            .for_each(|((c, o), a)| run(c, o, a));
-    }
+    });
     Ok(())
 }
 

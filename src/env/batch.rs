@@ -20,34 +20,61 @@ pub enum AutoresetMode {
     SameStep,
 }
 
-/// One sub-env and its outputs of the last batch step.
+/// One sub-env and what it keeps between batch steps.
 #[derive(Clone, Debug)]
 pub struct Slot {
     pub env: HsvEnv,
     pub needs_reset: bool,
-    pub obs: [f32; OBS_DIM_PRIVILEGED],
+    /// SAME_STEP: the final observation of an episode that ended in the last call.
     pub final_obs: [f32; OBS_DIM_PRIVILEGED],
-    pub has_final: bool,
-    pub was_reset: bool,
-    pub reward: f64,
-    pub terminated: bool,
-    pub truncated: bool,
     /// The step's record (for SAME_STEP: of the final step, before the reset).
     pub record: StepRecord,
     error: Option<SimError>,
 }
 
+/// A sub-env's outputs of the last call. The batch keeps them in one contiguous array (one
+/// 128-byte entry per sub-env), apart from the large per-env state, so that what the Python layer
+/// copies every step is read in one sequential pass, whichever thread wrote it.
+#[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
+pub struct StepOutput {
+    /// The observation (the first `obs_dim` entries are used).
+    pub obs: [f32; OBS_DIM_PRIVILEGED],
+    /// The reward of the step.
+    pub reward: f64,
+    /// The step left the envelope.
+    pub terminated: bool,
+    /// The step reached `max_episode_steps`.
+    pub truncated: bool,
+    /// The sub-env was reset in this call.
+    pub was_reset: bool,
+    /// SAME_STEP: the episode ended in this call and [`Slot::final_obs`] holds its last observation.
+    pub has_final: bool,
+}
+
+impl Default for StepOutput {
+    fn default() -> Self {
+        Self {
+            obs: [0.0; OBS_DIM_PRIVILEGED],
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            was_reset: true,
+            has_final: false,
+        }
+    }
+}
+
 impl Slot {
     /// Outputs of a freshly reset sub-env: its first observation and record, no reward.
-    fn after_reset(&mut self) {
-        self.env.write_observation(&mut self.obs);
+    fn after_reset(&mut self, out: &mut StepOutput) {
+        self.env.write_observation(&mut out.obs);
         self.record = self.env.record();
         self.needs_reset = false;
-        self.has_final = false;
-        self.was_reset = true;
-        self.reward = 0.0;
-        self.terminated = false;
-        self.truncated = false;
+        *out = StepOutput {
+            obs: out.obs,
+            ..StepOutput::default()
+        };
     }
 }
 
@@ -55,6 +82,7 @@ impl Slot {
 #[derive(Clone, Debug)]
 pub struct HsvEnvBatch {
     slots: Vec<Slot>,
+    outputs: Vec<StepOutput>,
     mode: AutoresetMode,
     obs_dim: usize,
 }
@@ -85,25 +113,20 @@ impl HsvEnvBatch {
                 HsvEnv::new(config, batch_seed(seed, i)).map(|env| Slot {
                     env,
                     needs_reset: false,
-                    obs: [0.0; OBS_DIM_PRIVILEGED],
                     final_obs: [0.0; OBS_DIM_PRIVILEGED],
-                    has_final: false,
-                    was_reset: true,
-                    reward: 0.0,
-                    terminated: false,
-                    truncated: false,
                     record: StepRecord::default(),
                     error: None,
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
         let mut b = Self {
+            outputs: vec![StepOutput::default(); slots.len()],
             slots,
             mode,
             obs_dim: config.obs_dim(),
         };
-        for s in b.slots.iter_mut() {
-            s.env.write_observation(&mut s.obs);
+        for (s, o) in b.slots.iter_mut().zip(b.outputs.iter_mut()) {
+            s.env.write_observation(&mut o.obs);
             s.record = s.env.record();
         }
         Ok(b)
@@ -125,9 +148,13 @@ impl HsvEnvBatch {
     pub fn mode(&self) -> AutoresetMode {
         self.mode
     }
-    /// The slots (outputs of the last call).
+    /// The sub-envs (with each one's record of the last call).
     pub fn slots(&self) -> &[Slot] {
         &self.slots
+    }
+    /// The outputs of the last call, one per sub-env.
+    pub fn outputs(&self) -> &[StepOutput] {
+        &self.outputs
     }
     /// The scenario of sub-env `i`.
     pub fn scenario(&self, i: usize) -> Option<&Scenario> {
@@ -138,14 +165,16 @@ impl HsvEnvBatch {
     /// same options. On error nothing changes.
     pub fn reset(&mut self, seed: Option<u64>, opts: &ScenarioOptions) -> Result<(), SimError> {
         let mut next = self.slots.clone();
-        for (i, s) in next.iter_mut().enumerate() {
+        let mut outs = self.outputs.clone();
+        for (i, (s, o)) in next.iter_mut().zip(outs.iter_mut()).enumerate() {
             if let Some(seed) = seed {
                 s.env.seed(batch_seed(seed, i));
             }
             s.env.reset(opts)?;
-            s.after_reset();
+            s.after_reset(o);
         }
         self.slots = next;
+        self.outputs = outs;
         Ok(())
     }
 
@@ -162,11 +191,13 @@ impl HsvEnvBatch {
             ));
         }
         let mut next = self.slots.clone();
-        for (s, o) in next.iter_mut().zip(opts) {
+        let mut outs = self.outputs.clone();
+        for ((s, out), o) in next.iter_mut().zip(outs.iter_mut()).zip(opts) {
             s.env.reset(o)?;
-            s.after_reset();
+            s.after_reset(out);
         }
         self.slots = next;
+        self.outputs = outs;
         Ok(())
     }
 
@@ -190,14 +221,23 @@ impl HsvEnvBatch {
             ));
         }
         let mode = self.mode;
-        crate::parallel::for_each_chunk(&mut self.slots, actions, 3, LANE_GROUP, |slots, acts| {
-            for (g, a) in slots
-                .chunks_mut(LANE_GROUP)
-                .zip(acts.chunks(3 * LANE_GROUP))
-            {
-                step_group(g, a, mode);
-            }
-        });
+        crate::parallel::for_each_chunk2(
+            &mut self.slots,
+            &mut self.outputs,
+            1,
+            actions,
+            3,
+            LANE_GROUP,
+            |slots, outs, acts| {
+                for ((g, o), a) in slots
+                    .chunks_mut(LANE_GROUP)
+                    .zip(outs.chunks_mut(LANE_GROUP))
+                    .zip(acts.chunks(3 * LANE_GROUP))
+                {
+                    step_group(g, o, a, mode);
+                }
+            },
+        );
         if let Some(e) = self.slots.iter_mut().find_map(|s| s.error.take()) {
             return Err(e);
         }
@@ -211,20 +251,20 @@ const LANE_GROUP: usize = 8;
 
 /// One batch step of up to [`LANE_GROUP`] sub-envs: resets and checks first, then the physics of
 /// every stepping sub-env in one lane call, then each sub-env's outputs and autoreset.
-fn step_group(slots: &mut [Slot], actions: &[f64], mode: AutoresetMode) {
+fn step_group(slots: &mut [Slot], outs: &mut [StepOutput], actions: &[f64], mode: AutoresetMode) {
     let mut jobs = [LaneJob::default(); LANE_GROUP];
     let mut which = [0usize; LANE_GROUP];
     let mut n = 0;
-    for (i, s) in slots.iter_mut().enumerate() {
+    for (i, (s, o)) in slots.iter_mut().zip(outs.iter_mut()).enumerate() {
         s.error = None;
-        s.has_final = false;
-        s.was_reset = false;
+        o.has_final = false;
+        o.was_reset = false;
         if s.needs_reset && mode == AutoresetMode::NextStep {
             if let Err(e) = s.env.reset(&ScenarioOptions::default()) {
                 s.error = Some(e);
                 continue;
             }
-            s.after_reset();
+            s.after_reset(o);
             continue;
         }
         let action = [actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]];
@@ -237,27 +277,28 @@ fn step_group(slots: &mut [Slot], actions: &[f64], mode: AutoresetMode) {
             Err(e) => s.error = Some(e),
         }
     }
-    let mut out = [LaneResult::default(); LANE_GROUP];
-    lanes::step(&jobs[..n], &mut out[..n]);
-    for (&i, lane) in which[..n].iter().zip(&out[..n]) {
+    let mut lane_out = [LaneResult::default(); LANE_GROUP];
+    lanes::step(&jobs[..n], &mut lane_out[..n]);
+    for (&i, lane) in which[..n].iter().zip(&lane_out[..n]) {
         let s = &mut slots[i];
+        let o = &mut outs[i];
         let action = [actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]];
         s.env.finish_step(&action, lane);
-        s.env.write_observation(&mut s.obs);
+        s.env.write_observation(&mut o.obs);
         s.record = s.env.record();
-        s.reward = s.env.reward();
-        s.terminated = s.env.termination().is_some();
-        s.truncated = s.env.truncated();
-        let done = s.terminated || s.truncated;
+        o.reward = s.env.reward();
+        o.terminated = s.env.termination().is_some();
+        o.truncated = s.env.truncated();
+        let done = o.terminated || o.truncated;
         if done && mode == AutoresetMode::SameStep {
-            s.final_obs = s.obs;
-            s.has_final = true;
+            s.final_obs = o.obs;
+            o.has_final = true;
             if let Err(e) = s.env.reset(&ScenarioOptions::default()) {
                 s.error = Some(e);
                 continue;
             }
-            s.env.write_observation(&mut s.obs);
-            s.was_reset = true;
+            s.env.write_observation(&mut o.obs);
+            o.was_reset = true;
         } else {
             s.needs_reset = done;
         }

@@ -10,7 +10,10 @@
 //! M_m = V_m / a(h_m),  q̄_m = ½ ρ(h_m) V_m²      (nominal USSA-76: no density error)
 //! ```
 //! Eight normals are drawn per step in the order p, q, r, α, β, μ, V, h, whatever the σ (so the
-//! stream does not depend on the values); a zero σ or bias leaves its value exactly true. The
+//! stream does not depend on the values); a zero σ or bias leaves its value exactly true. They
+//! are Box–Muller draws, √(−2 ln u₁) cos(2π u₂) with u₁ = 1 − U, u₂ = U from the generator,
+//! computed as one 8-lane vector by [`crate::lanes::normals8`] (the same bits on every SIMD path;
+//! within a few ulps of [`normal`]). The
 //! rate errors of the observation are ω_m − ω_ref; the surface positions are measured exactly.
 //! So every entry of the observation agrees with every other, as a flight computer's would.
 //! The true state is kept for everything that judges a controller (metrics, envelope,
@@ -150,7 +153,14 @@ impl Sensors {
         mu_rad: f64,
         rng: &mut R,
     ) -> Measured {
-        let n: [f64; 8] = std::array::from_fn(|_| normal(rng));
+        // The same uniforms as eight calls of [`normal`], transformed in one 8-lane vector.
+        let mut u1 = [0.0; 8];
+        let mut u2 = [0.0; 8];
+        for k in 0..8 {
+            u1[k] = 1.0 - rng.random::<f64>();
+            u2[k] = rng.random::<f64>();
+        }
+        let n = crate::lanes::normals8(u1, u2);
         let noisy = |x: f64, sigma: f64, k: usize| if sigma > 0.0 { x + sigma * n[k] } else { x };
         let omega = Vector3::from_fn(|i, _| {
             let b = self.rate_bias_deg_s[i] * DEG;

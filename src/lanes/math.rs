@@ -168,6 +168,56 @@ pub fn ln<const W: usize>(x: V<W>) -> V<W> {
     e.mul_add(V::splat(LN2_HI), r)
 }
 
+/// cos(2π u) for u ∈ [0, 1) (a fraction of a turn, as Box–Muller's angle), to about one unit
+/// in the last place. Reduction by octants is exact: t = 8u, j = the even integer nearest
+/// below or above t, r = t − j ∈ [−1, 1) (Sterbenz), x = r π/4 ∈ [−π/4, π/4); then the Cephes
+/// sin/cos polynomials of x and the quadrant j/2 mod 4 pick ±sin x or ±cos x.
+#[inline(always)]
+pub fn cos_turns<const W: usize>(u: V<W>) -> V<W> {
+    const SIN: [f64; 6] = [
+        -1.66666666666666307295E-1,
+        8.33333333332211858878E-3,
+        -1.98412698295895385996E-4,
+        2.75573136213857245213E-6,
+        -2.50507477628578072866E-8,
+        1.58962301576546568060E-10,
+    ];
+    const COS: [f64; 6] = [
+        4.16666666666665929218E-2,
+        -1.38888888888730564116E-3,
+        2.48015872888517045348E-5,
+        -2.75573141792967388112E-7,
+        2.08757008419747316778E-9,
+        -1.13585365213876817300E-11,
+    ];
+    let t = u * 8.0;
+    let j = t.map(f64::floor);
+    let odd = (j * 0.5)
+        .map(f64::floor)
+        .mul_add(V::splat(-2.0), j)
+        .eq(V::splat(1.0));
+    let j = odd.select(j + 1.0, j);
+    let r = t - j;
+    let x = r * std::f64::consts::FRAC_PI_4;
+    let xx = x * x;
+    let sin = (xx * x).mul_add(horner(xx, SIN), x);
+    let cos = (xx * xx).mul_add(horner(xx, COS), xx.mul_add(V::splat(-0.5), V::splat(1.0)));
+    // quadrant q = j/2 mod 4
+    let half = j * 0.5;
+    let q = (half * 0.25).map(f64::floor).mul_add(V::splat(-4.0), half);
+    let use_sin = q.eq(V::splat(1.0)).or(q.eq(V::splat(3.0)));
+    let negate = q.eq(V::splat(1.0)).or(q.eq(V::splat(2.0)));
+    let v = use_sin.select(sin, cos);
+    negate.select(-v, v)
+}
+
+/// Standard normal draws by Box–Muller, one per lane: √(−2 ln u₁) · cos(2π u₂), for
+/// u₁ ∈ (0, 1] and u₂ ∈ [0, 1).
+#[inline(always)]
+pub fn box_muller<const W: usize>(u1: V<W>, u2: V<W>) -> V<W> {
+    (ln(u1) * -2.0).sqrt() * cos_turns(u2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,5 +255,36 @@ mod tests {
         }
         assert!(we <= 2.0, "exp worst {we} ulp");
         assert!(wl <= 2.0, "ln worst {wl} ulp");
+    }
+    #[test]
+    fn cos_turns_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..100_000 {
+            let u = i as f64 / 100_000.0 + 3.3e-7;
+            let got = cos_turns(V([u])).0[0];
+            let want = (2.0 * std::f64::consts::PI * u).cos();
+            // absolute: near the zeros of cos the reference itself carries the rounding of 2πu
+            worst = worst.max((got - want).abs() / f64::EPSILON);
+        }
+        assert!(worst <= 4.0, "worst {worst} eps");
+        for (u, want) in [(0.0, 1.0), (0.25, 0.0), (0.5, -1.0), (0.75, 0.0)] {
+            assert!(
+                (cos_turns(V([u])).0[0] - want).abs() <= f64::EPSILON,
+                "u = {u}"
+            );
+        }
+    }
+
+    #[test]
+    fn box_muller_matches_the_scalar_formula() {
+        let mut worst: f64 = 0.0;
+        for i in 1..20_000 {
+            let (u1, u2) = (i as f64 / 20_000.0, (i as f64 * 0.618_033_988_75).fract());
+            let got = box_muller(V([u1]), V([u2])).0[0];
+            let want = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+            worst = worst.max((got - want).abs() / (f64::EPSILON * want.abs().max(1.0)));
+        }
+        // the radius (up to ≈ 4.4 here) multiplies the absolute error of the cosine
+        assert!(worst <= 16.0, "worst {worst}");
     }
 }

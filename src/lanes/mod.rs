@@ -171,10 +171,46 @@ pub fn step_with(path: SimdPath, jobs: &[LaneJob], out: &mut [LaneResult]) {
     }
 }
 
+/// Eight standard normal draws from eight pairs (u₁ ∈ (0, 1], u₂ ∈ [0, 1)): [`math::box_muller`]
+/// in one 8-lane vector on [`simd_path`] (the sensor noise of a control step). The same bits on
+/// every path.
+pub fn normals8(u1: [f64; 8], u2: [f64; 8]) -> [f64; 8] {
+    normals8_with(simd_path(), u1, u2)
+}
+
+/// [`normals8`] on a given path (the best available one at or below it).
+pub fn normals8_with(path: SimdPath, u1: [f64; 8], u2: [f64; 8]) -> [f64; 8] {
+    match path {
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx512 if SimdPath::Avx512.available() => {
+            // SAFETY: the CPU has every feature of x86-64-v4 (checked by pulp just above).
+            unsafe { isa::normals8_v4(u1, u2) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx512 | SimdPath::Avx2 if SimdPath::Avx2.available() => {
+            // SAFETY: the CPU has every feature of x86-64-v3 (checked by pulp just above).
+            unsafe { isa::normals8_v3(u1, u2) }
+        }
+        _ => math::box_muller(V(u1), V(u2)).0,
+    }
+}
+
 /// The kernels compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets).
 #[cfg(target_arch = "x86_64")]
 mod isa {
-    use super::{physics, run, Held, LaneJob, LaneResult, V};
+    use super::{math, physics, run, Held, LaneJob, LaneResult, V};
+
+    #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
+    pub(super) fn normals8_v3(u1: [f64; 8], u2: [f64; 8]) -> [f64; 8] {
+        math::box_muller(V(u1), V(u2)).0
+    }
+
+    #[target_feature(
+        enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
+    )]
+    pub(super) fn normals8_v4(u1: [f64; 8], u2: [f64; 8]) -> [f64; 8] {
+        math::box_muller(V(u1), V(u2)).0
+    }
 
     #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
     fn derivative4(x: &[V<4>; 16], hd: &Held<4>) -> [V<4>; 16] {

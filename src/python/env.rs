@@ -377,13 +377,16 @@ fn matrix<'py, T: numpy::Element + Copy>(
     n: usize,
     width: usize,
     mut fill: impl FnMut(usize, &mut [T]),
-    zero: T,
 ) -> PyResult<Bound<'py, PyArray2<T>>> {
-    let mut v = vec![zero; n * width];
-    for (i, row) in v.chunks_exact_mut(width).enumerate() {
-        fill(i, row);
+    let a = PyArray2::<T>::zeros(py, [n, width], false);
+    // SAFETY: `a` was just created here and no other reference to it exists.
+    let v = unsafe { a.as_slice_mut() }?;
+    if width > 0 {
+        for (i, row) in v.chunks_exact_mut(width).enumerate() {
+            fill(i, row);
+        }
     }
-    PyArray1::from_vec(py, v).reshape([n, width])
+    Ok(a)
 }
 
 /// Names of the autoreset modes the batch supports (Gymnasium `AutoresetMode` values).
@@ -399,14 +402,10 @@ impl PyEnvBatch {
         batch: &HsvEnvBatch,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let d = batch.obs_dim();
-        let slots = batch.slots();
-        matrix(
-            py,
-            slots.len(),
-            d,
-            |i, row| row.copy_from_slice(&slots[i].obs[..d]),
-            0.0f32,
-        )
+        let outs = batch.outputs();
+        matrix(py, outs.len(), d, |i, row| {
+            row.copy_from_slice(&outs[i].obs[..d])
+        })
     }
 }
 
@@ -503,12 +502,12 @@ impl PyEnvBatch {
         let a = matrix3("actions", actions, b.len())?;
         let batch = &mut *b;
         guard_detached(py, || batch.step(&a))?;
-        let slots = b.slots();
+        let outs = b.outputs();
         Ok((
             Self::observations_of(py, &b)?,
-            PyArray1::from_iter(py, slots.iter().map(|s| s.reward)),
-            PyArray1::from_iter(py, slots.iter().map(|s| s.terminated)),
-            PyArray1::from_iter(py, slots.iter().map(|s| s.truncated)),
+            PyArray1::from_iter(py, outs.iter().map(|o| o.reward)),
+            PyArray1::from_iter(py, outs.iter().map(|o| o.terminated)),
+            PyArray1::from_iter(py, outs.iter().map(|o| o.truncated)),
         ))
     }
 
@@ -526,14 +525,10 @@ impl PyEnvBatch {
         let d = b.obs_dim();
         let slots = b.slots();
         Ok((
-            matrix(
-                py,
-                slots.len(),
-                d,
-                |i, row| row.copy_from_slice(&slots[i].final_obs[..d]),
-                0.0f32,
-            )?,
-            PyArray1::from_iter(py, slots.iter().map(|s| s.has_final)),
+            matrix(py, slots.len(), d, |i, row| {
+                row.copy_from_slice(&slots[i].final_obs[..d])
+            })?,
+            PyArray1::from_iter(py, b.outputs().iter().map(|o| o.has_final)),
         ))
     }
 
@@ -541,7 +536,7 @@ impl PyEnvBatch {
     fn reset_mask<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         Ok(PyArray1::from_iter(
             py,
-            self.lock()?.slots().iter().map(|s| s.was_reset),
+            self.lock()?.outputs().iter().map(|o| o.was_reset),
         ))
     }
 
