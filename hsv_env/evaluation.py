@@ -242,7 +242,7 @@ def run_batched(
     policy: Any,
     episodes: Sequence[dict[str, Any]],
     env_kwargs: dict[str, Any] | None = None,
-    num_envs: int = 64,
+    num_envs: int = 256,
     steps: int = _core.MAX_EPISODE_STEPS,
 ) -> list[EpisodeResult]:
     """Runs the episodes on the Rust batch, ``num_envs`` at a time, in lockstep."""
@@ -265,13 +265,14 @@ def run_batched(
         for k in range(steps):
             a = np.clip(np.asarray(pol(obs), dtype=np.float64).reshape(n, 3), -1, 1)
             obs, _, term, trunc, = batch.step(np.ascontiguousarray(a))
-            info = batch.infos()
-            errs[k] = info["rate_error"]
+            errs[k] = batch.rate_errors()
             acts[k] = a
             newly = alive & term
-            for i in np.flatnonzero(newly):
-                flown[i] = k + 1
-                reasons[i] = TERMINATION_REASONS[int(info["termination_code"][i])]
+            if newly.any():
+                codes = batch.termination_codes()
+                for i in np.flatnonzero(newly):
+                    flown[i] = k + 1
+                    reasons[i] = TERMINATION_REASONS[int(codes[i])]
             alive &= ~(term | trunc)
             if not alive.any():
                 break
@@ -289,7 +290,7 @@ def run_suite(
     suite: str | Path | dict = "public",
     batched: bool = True,
     env_kwargs: dict[str, Any] | None = None,
-    num_envs: int = 64,
+    num_envs: int = 256,
 ) -> list[EpisodeResult]:
     """Every episode of a suite, on the vector batch (default) or one by one."""
     s = load_suite(suite)

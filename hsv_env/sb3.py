@@ -214,7 +214,7 @@ class HSVVecEnv(VecEnv):
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         if dones.any():
             final_obs, _ = self._core.final_observations()
-            codes = self._core.infos()["termination_code"] if terminated.any() else None
+            codes = self._core.termination_codes() if terminated.any() else None
             elapsed = round(time.time() - self._t_start, 6)
             for i in np.flatnonzero(dones):
                 info: dict[str, Any] = {

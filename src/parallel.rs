@@ -1,5 +1,6 @@
-//! Data-parallel helpers over the machine's cores (rayon's global pool). Small batches run inline
-//! on the calling thread, where dispatch would cost more than it saves.
+//! Data-parallel helpers over the machine's cores. The batch steps (env batch, controller batch)
+//! run on [`SpinPool`], a polling fork–join pool; the simulator batch on rayon's global pool.
+//! Small batches run inline on the calling thread, where dispatch would cost more than it saves.
 
 use rayon::prelude::*;
 
@@ -7,11 +8,10 @@ use rayon::prelude::*;
 pub const SERIAL_BELOW: usize = 8;
 /// Items per parallel task.
 pub const MIN_CHUNK: usize = 4;
-/// Smallest batch that [`for_each_chunk`] splits across threads. A batch env-step costs
-/// ≈ 1.6 µs per item, while waking a pool thread cost ≈ 60–100 µs on the 2-vCPU VMs this project
-/// is measured on (README, Speed): there, 64 and 128 items ran faster on the calling thread alone
-/// (622 k and 795 k env-steps/s against 400 k and 644 k on two threads) and 256 items broke even
-/// (872 k alone, 893 k on two). Set `RAYON_NUM_THREADS=1` to never split.
+/// Smallest batch that [`for_each_chunk`] splits across threads: 32 env-steps are ≈ 20 µs of
+/// work, against well under a microsecond to hand a task to a polling [`SpinPool`] worker (with
+/// rayon's sleeping workers the break-even was 256 on the 2-vCPU VMs this project is measured
+/// on; README, Speed). `HSV_ENV_THREADS=1` never splits.
 pub const CHUNK_PARALLEL_FROM: usize = 32;
 
 /// Applies `f` to each (a_i, b_i) pair, in parallel for large batches.
@@ -64,9 +64,10 @@ where
 }
 
 /// Applies `f(chunk, rows)` to contiguous chunks of `a` with their rows of `rows` (`width` values
-/// per item), one chunk per core of the [`SpinPool`]: each chunk is a multiple of `align` items
-/// (the last one excepted), so that no lane group straddles two threads. The calling thread works
-/// the first chunk. Batches below [`CHUNK_PARALLEL_FROM`] run on the calling thread.
+/// per item), [`TASKS_PER_THREAD`] chunks per thread of the [`SpinPool`], claimed by the calling
+/// thread and the workers: each chunk is a multiple of `align` items (the last one excepted), so
+/// that no lane group straddles two threads. Batches below [`CHUNK_PARALLEL_FROM`] run on the
+/// calling thread.
 pub fn for_each_chunk<A: Send, R: Sync, F>(
     a: &mut [A],
     rows: &[R],
@@ -103,7 +104,10 @@ pub fn for_each_chunk2<A: Send, B: Send, R: Sync, F>(
         f(a, b, rows);
         return;
     }
-    let per = n.div_ceil(threads).div_ceil(align.max(1)) * align.max(1);
+    let per = n
+        .div_ceil(threads * TASKS_PER_THREAD)
+        .div_ceil(align.max(1))
+        * align.max(1);
     let tasks = n.div_ceil(per);
     // Task t owns items [t·per, (t+1)·per): disjoint ranges of `a` and `b`, shared by pointer.
     let (pa, pb) = (SendPtr(a.as_mut_ptr()), SendPtr(b.as_mut_ptr()));
@@ -140,14 +144,20 @@ unsafe impl<A: Send> Sync for SendPtr<A> {}
 /// the next one comes; an idle process parks its workers after this long.
 pub const SPIN_WINDOW: std::time::Duration = std::time::Duration::from_micros(2_000);
 
-/// A fork–join pool for the batch steps: one worker per extra core, each polling an epoch
-/// counter for [`SPIN_WINDOW`] after its last task before it parks.
+/// Tasks per thread a batch is cut into: the threads claim tasks, so a thread that lost its core
+/// (a loaded machine) holds up at most one small task, never half the batch.
+pub const TASKS_PER_THREAD: usize = 2;
+
+/// A fork–join pool for the batch steps: one worker per extra core, each polling for
+/// [`SPIN_WINDOW`] after its last task before it parks. The caller and the workers claim the
+/// tasks of a batch from one atomic word, so the caller does whatever no worker has started
+/// (nothing waits on a thread that is not running) and every task runs exactly once.
 ///
 /// Why not rayon's pool for this: on the 2-vCPU VMs this project is measured on, waking a
 /// sleeping rayon worker cost ≈ 60–100 µs (the vCPU halts when its thread sleeps), more than a
-/// 64-env batch step (≈ 60 µs of work) saves by splitting; two threads were slower than one
+/// 64-env batch step (≈ 50 µs of work) saves by splitting; two threads were slower than one
 /// (README, Speed). A polling worker picks the next batch up in well under a microsecond.
-/// `RAYON_NUM_THREADS` (or `HSV_ENV_THREADS`) sets the number of threads, as for rayon.
+/// `HSV_ENV_THREADS` (or `RAYON_NUM_THREADS`) sets the number of threads.
 pub struct SpinPool {
     shared: std::sync::Arc<Shared>,
     workers: Vec<std::thread::Thread>,
@@ -157,21 +167,43 @@ pub struct SpinPool {
 
 type Task<'a> = dyn Fn(usize) + Sync + 'a;
 
-/// Bits of [`Shared::batch`] that hold the number of workers a batch uses.
-const WORKER_BITS: u32 = 16;
+/// The claim word: `batch << 32 | tasks << 16 | next`. A thread claims task `next` by one
+/// compare-and-swap of the whole word, which fails if a new batch has started.
+const TASK_BITS: u32 = 16;
+
+fn word(batch: u64, tasks: usize, next: usize) -> u64 {
+    (batch << 32) | ((tasks as u64) << TASK_BITS) | next as u64
+}
 
 struct Shared {
-    /// `(counter << WORKER_BITS) | workers`: a new value for every batch, with the number of
-    /// workers it uses; worker `w < workers` runs task `w + 1`.
-    batch: std::sync::atomic::AtomicU64,
-    /// Workers still running the current batch.
-    pending: std::sync::atomic::AtomicUsize,
-    /// The current batch's task: a pointer to the caller's `&Task`, valid while `pending > 0`.
+    claim: std::sync::atomic::AtomicU64,
+    /// Tasks of the current batch finished.
+    done: std::sync::atomic::AtomicUsize,
+    /// The current batch's task: a pointer to the caller's `&Task`, valid until `done` reaches
+    /// the batch's task count.
     job: std::sync::atomic::AtomicPtr<()>,
     /// Set when a task of the current batch panicked on a worker.
     panicked: std::sync::atomic::AtomicBool,
     /// Per worker: whether it is parked (so the caller unparks only sleepers).
     sleeping: Vec<std::sync::atomic::AtomicBool>,
+}
+
+impl Shared {
+    /// Claims the next task of batch `batch`, if any is left.
+    fn claim(&self, batch: u64) -> Option<usize> {
+        use std::sync::atomic::Ordering::{Acquire, Relaxed};
+        let mut w = self.claim.load(Acquire);
+        loop {
+            let (b, tasks, next) = (w >> 32, (w >> TASK_BITS) & 0xFFFF, w & 0xFFFF);
+            if b != batch || next >= tasks {
+                return None;
+            }
+            match self.claim.compare_exchange_weak(w, w + 1, Acquire, Relaxed) {
+                Ok(_) => return Some(next as usize),
+                Err(v) => w = v,
+            }
+        }
+    }
 }
 
 impl SpinPool {
@@ -184,17 +216,17 @@ impl SpinPool {
                 .or_else(|| from_env("RAYON_NUM_THREADS"))
                 .filter(|&t| t > 0)
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            SpinPool::new(threads.min(256))
+            SpinPool::new(threads)
         })
     }
 
-    /// A pool of `threads` threads: the caller and `threads − 1` workers.
+    /// A pool of `threads` threads (at most 256): the caller and `threads − 1` workers.
     pub fn new(threads: usize) -> SpinPool {
         use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize};
         let extra = threads.clamp(1, 256) - 1;
         let shared = std::sync::Arc::new(Shared {
-            batch: AtomicU64::new(0),
-            pending: AtomicUsize::new(0),
+            claim: AtomicU64::new(0),
+            done: AtomicUsize::new(0),
             job: AtomicPtr::new(std::ptr::null_mut()),
             panicked: AtomicBool::new(false),
             sleeping: (0..extra).map(|_| AtomicBool::new(false)).collect(),
@@ -222,41 +254,45 @@ impl SpinPool {
         self.workers.len() + 1
     }
 
-    /// Runs `task(0)`, …, `task(tasks − 1)` and returns when all have finished: task 0 (and any
-    /// task beyond one per thread) on the calling thread, task `w + 1` on worker `w`. A panic in
-    /// any task is re-raised here.
+    /// Runs `task(0)`, …, `task(tasks − 1)` (at most 65 535) on the calling thread and the
+    /// workers, each exactly once, and returns when all have finished. A panic in any task is
+    /// re-raised here.
     pub fn run(&self, tasks: usize, task: &Task<'_>) {
         use std::sync::atomic::Ordering::{Acquire, Relaxed, SeqCst};
-        let remote = tasks.saturating_sub(1).min(self.workers.len());
         let guard = match self.busy.try_lock() {
-            Ok(g) if remote > 0 => g,
+            Ok(g) if tasks > 1 && !self.workers.is_empty() && tasks < 1 << TASK_BITS => g,
             _ => {
                 (0..tasks).for_each(task);
                 return;
             }
         };
         let sh = &*self.shared;
-        // Workers read the task through this pointer only while `pending > 0`, and this function
-        // does not return (so `task` outlives every use) before `pending` is back to 0.
+        // Workers read the task through this pointer only for a task they claimed in this
+        // batch, and this function does not return (so `task` outlives every use) before every
+        // task is done.
         let handle: &&Task<'_> = &task;
         sh.job.store(handle as *const &Task<'_> as *mut (), Relaxed);
-        sh.pending.store(remote, Relaxed);
+        sh.done.store(0, Relaxed);
         sh.panicked.store(false, Relaxed);
-        let counter = (sh.batch.load(Relaxed) >> WORKER_BITS) + 1;
-        sh.batch
-            .store((counter << WORKER_BITS) | remote as u64, SeqCst);
-        for (w, t) in self.workers.iter().enumerate().take(remote) {
+        let batch = (sh.claim.load(Relaxed) >> 32).wrapping_add(1) & 0xFFFF_FFFF;
+        sh.claim.store(word(batch, tasks, 0), SeqCst);
+        for (w, t) in self.workers.iter().enumerate().take(tasks - 1) {
             if sh.sleeping[w].load(SeqCst) {
                 t.unpark();
             }
         }
-        let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            task(0);
-            (remote + 1..tasks).for_each(task);
-        }));
+        let mut mine = Ok(());
+        let mut ran = 0;
+        while let Some(t) = sh.claim(batch) {
+            ran += 1;
+            if mine.is_ok() {
+                mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| task(t)));
+            }
+        }
+        let target = tasks - ran;
         let mut spins = 0u32;
-        while sh.pending.load(Acquire) > 0 {
-            // A worker that lost its core (a loaded machine) gets it back sooner if we yield.
+        while sh.done.load(Acquire) < target {
+            // A worker that lost its core mid-task gets it back sooner if we yield.
             spins += 1;
             if spins < 4096 {
                 std::hint::spin_loop();
@@ -280,7 +316,7 @@ fn worker(sh: &Shared, w: usize) {
         // Poll for the next batch for SPIN_WINDOW, then park until unparked.
         let mut since = std::time::Instant::now();
         let batch = loop {
-            let b = sh.batch.load(Acquire);
+            let b = sh.claim.load(Acquire) >> 32;
             if b != seen {
                 break b;
             }
@@ -291,22 +327,22 @@ fn worker(sh: &Shared, w: usize) {
                 continue;
             }
             sh.sleeping[w].store(true, SeqCst);
-            if sh.batch.load(SeqCst) == seen {
+            if sh.claim.load(SeqCst) >> 32 == seen {
                 std::thread::park_timeout(std::time::Duration::from_millis(100));
             }
             sh.sleeping[w].store(false, SeqCst);
             since = std::time::Instant::now();
         };
         seen = batch;
-        if (w as u64) < (batch & ((1 << WORKER_BITS) - 1)) {
+        while let Some(t) = sh.claim(batch) {
             let job = sh.job.load(Relaxed) as *const &Task<'_>;
-            // SAFETY: `run` stored a pointer to its live `&Task` for this batch and waits for
-            // this worker's decrement of `pending` before returning.
+            // SAFETY: `run` stored a pointer to its live `&Task` for this batch (the claim
+            // succeeded, so the batch is still running) and waits for `done` before returning.
             let task: &Task<'_> = unsafe { *job };
-            if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| task(w + 1))).is_err() {
+            if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| task(t))).is_err() {
                 sh.panicked.store(true, Relaxed);
             }
-            sh.pending.fetch_sub(1, Release);
+            sh.done.fetch_add(1, Release);
         }
     }
 }

@@ -540,6 +540,27 @@ impl PyEnvBatch {
         ))
     }
 
+    /// ω − ω_ref of every sub-env (n, 3), rad/s: the one `info` entry a metric needs every
+    /// step, without building the whole dict.
+    fn rate_errors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let b = self.lock()?;
+        let slots = b.slots();
+        matrix(py, slots.len(), 3, |i, row| {
+            row.copy_from_slice(&slots[i].record.rate_error)
+        })
+    }
+
+    /// `info["termination_code"]` alone: the index into `TERMINATION_REASONS`, or −1 (n,).
+    fn termination_codes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i8>>> {
+        let b = self.lock()?;
+        Ok(PyArray1::from_iter(
+            py,
+            b.slots()
+                .iter()
+                .map(|s| s.record.termination.map_or(-1i8, |r| r.code() as i8)),
+        ))
+    }
+
     /// The step records as a dict of arrays (first axis = sub-env); `termination_code` is the
     /// index into `TERMINATION_REASONS` or −1. With `masks`, every key `k` (nested ones
     /// included) has Gymnasium's vector-env mask `_k`, a fresh all-true array.
