@@ -1,12 +1,12 @@
-# Residual PPO over TSMC+SMDO: action = clip(SMC(obs) + k·π(obs)), π's head starts at zero.
-# The shipped ppo_residual was trained before benchmark-v2 `realistic` landed, on its closest
-# approximation then: randomize_initial (h0 33±3 km, V0 4590±300 m/s, α0 1–3°), aero and density
-# ±10 %, per-entry observation noise of the v2 sensor σ (no gyro bias); its metadata records
-# those env arguments exactly. This file now trains under `conditions: realistic` itself.
+# Residual PPO over TSMC+SMDO (realistic gain preset): action = clip(SMC(obs) + k·π(obs)), π's
+# head starts at zero. This is the shipped `ppo_residual`: trained under `conditions: realistic`
+# (benchmark v2 §2), 10 M steps, seeds 0, 1, 2 (≈ 15–18 min each on 2 cores, two at a time), the
+# best validation checkpoint of each; the median seed (0) is shipped.
+#   python train/train_ppo.py --config train/configs/residual_smdo.yaml --seed S --out runs/residual_smdo_sS
 # Every key is read by train/train_ppo.py.
 algorithm: ppo
 seed: 0
-total_timesteps: 1000000
+total_timesteps: 10000000
 num_envs: 16
 torch_threads: 1
 frame_stack: 1
@@ -35,6 +35,6 @@ policy:
   activation: tanh
   zero_init_head: true
 eval:
-  freq_steps: 250000
+  freq_steps: 500000
   per_severity: 4       # validation: 4 episodes per severity drawn from the training distribution (seeds 900000+)
-checkpoint_freq_steps: 500000
+checkpoint_freq_steps: 1000000
