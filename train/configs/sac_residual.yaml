@@ -1,13 +1,14 @@
-# SAC (SB3) as the second algorithm, residual over TSMC with the same pipeline, env and
-# validation as train/configs/residual_tsmc.yaml (off-policy: one gradient step per 16 env steps).
+# SAC (SB3) as the second algorithm: residual over TSMC+SMDO with the same pipeline, env and
+# validation as train/configs/residual_smdo.yaml (off-policy: one gradient step per 16 env
+# steps). 1.5 M steps, seeds 0, 1, 2, each within 30 minutes on 2 cores.
 algorithm: sac
 seed: 0
-total_timesteps: 200000
+total_timesteps: 1500000
 num_envs: 16
 torch_threads: 1
 frame_stack: 1
 features: {fine_error: true, fine_error_scale: 0.1, integral: true, integral_tau: 2.0, integral_scale: 0.1, base_action: true}
-residual: {base: tsmc, k: 0.15, filter: 0.3}
+residual: {base: tsmc_smdo, k: 0.15, filter: 0.3}
 penalty: {size: 0.05, rate: 0.5}
 env: &env
   severity_weights: {nominal: 0.1, mild: 0.3, moderate: 0.3, severe: 0.3}
@@ -30,6 +31,6 @@ policy:
   activation: relu
   zero_init_head: true
 eval:
-  freq_steps: 50000
+  freq_steps: 250000
   per_severity: 4
-checkpoint_freq_steps: 100000
+checkpoint_freq_steps: 500000
