@@ -44,6 +44,7 @@ TERMINATION_REASONS: tuple[str, ...]
 CONTROL_PERIOD_S: float
 SIMD_PATH: str  # the lane kernel's instruction set: "avx512", "avx2" or "scalar"
 SIMD_LANES: int  # vehicles per SIMD group (8, 4 or 1)
+BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THREADS or the cores)
 __version__: str
 
 class Simulator:

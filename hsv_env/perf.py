@@ -5,7 +5,10 @@
 - the native vector env at 1, 8, 64 and 256 sub-envs, in env-steps/s;
 - Gymnasium's own numpy ``CartPoleVectorEnv`` at 64 sub-envs, as a vectorised reference anchor
   (the ratio of our vector env at 64 to it);
-- the RSS added by a 256-sub-env vector env.
+- the RSS added by a 256-sub-env vector env;
+- the speed-up from one to all of the batch pool's threads at 64 and 256 sub-envs (the one-thread
+  figures come from a child process with ``HSV_ENV_THREADS=1``);
+- with ``--sweeps``, sliding-mode sweeps of the public suite in episodes/s.
 The CPU model and the SIMD path of the lane kernel (``hsv_env._core.SIMD_PATH``) are printed with
 the figures. Each figure is the median of ``--repeats`` runs, measured in this process on this machine.
 """
@@ -96,6 +99,20 @@ def cartpole_vector_rate(num_envs: int, steps: int) -> float:
     return _vector_rate(env, actions, num_envs, steps)
 
 
+def one_thread_rates(sizes: list[int], steps: int, repeats: int) -> dict[int, float]:
+    """The vector-env figures of ``sizes`` in a child process whose batch pool has one thread."""
+    import subprocess
+
+    code = (
+        "import json, hsv_env.perf as p; "
+        f"print(json.dumps({{n: p._median_rate(lambda n=n: p.vector_env_rate(n, {steps}), {repeats}) "
+        f"for n in {list(sizes)!r}}}))"
+    )
+    env = {**os.environ, "HSV_ENV_THREADS": "1"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
+    return {int(k): float(v) for k, v in json.loads(out.stdout.strip().splitlines()[-1]).items()}
+
+
 def vector_env_rss_mb(num_envs: int = 256) -> float:
     before = _rss_mb()
     env = gym.make_vec("HSVCentroid-v0", num_envs=num_envs)
@@ -166,6 +183,8 @@ def _main(argv: list[str] | None = None) -> int:
         vec[n] = _median_rate(lambda n=n, s=steps: vector_env_rate(n, s), a.repeats)
     anchor_n = 64
     cartpole = _median_rate(lambda: cartpole_vector_rate(anchor_n, a.vector_steps), a.repeats)
+    scale_sizes = [n for n in a.sizes if n >= 64]
+    one = one_thread_rates(scale_sizes, a.vector_steps, a.repeats) if scale_sizes else {}
     from . import _core
 
     res = {
@@ -182,6 +201,8 @@ def _main(argv: list[str] | None = None) -> int:
         "vector_env_steps_per_s": vec,
         "vector_256_rss_mb": rss,
         "cartpole_vector_64_steps_per_s": cartpole,
+        "batch_threads": _core.BATCH_THREADS,
+        "vector_env_one_thread_steps_per_s": one,
     }
     print(f"CPU: {res['cpu']}; lane kernel: {res['simd_path']} ({res['simd_lanes']} lanes)")
     print(f"machine: {res['machine']}, {res['date']}, median of {a.repeats} runs")
@@ -198,8 +219,11 @@ def _main(argv: list[str] | None = None) -> int:
         print(f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
               f"{vec[anchor_n] / cartpole:.2f} |")
     print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB |")
+    for n, v in one.items():
+        print(f"| vector env, {n} sub-envs, 1 thread / {_core.BATCH_THREADS} threads | {v:,.0f} / "
+              f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) |")
     if a.sweeps:
-        res["sweeps_episodes_per_s"] = sweeps = sweep_rates(max(1, a.repeats // 2))
+        res["sweeps_episodes_per_s"] = sweeps = sweep_rates(a.repeats)
         for name, r in sweeps.items():
             print(f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
                   f"{r['batched']:.1f} batched |")

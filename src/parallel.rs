@@ -210,14 +210,18 @@ impl SpinPool {
     /// The process-wide pool, started on first use.
     pub fn global() -> &'static SpinPool {
         static POOL: std::sync::OnceLock<SpinPool> = std::sync::OnceLock::new();
-        POOL.get_or_init(|| {
-            let from_env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
-            let threads = from_env("HSV_ENV_THREADS")
-                .or_else(|| from_env("RAYON_NUM_THREADS"))
-                .filter(|&t| t > 0)
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            SpinPool::new(threads)
-        })
+        POOL.get_or_init(|| SpinPool::new(Self::configured_threads()))
+    }
+
+    /// The threads [`SpinPool::global`] has (or will have): `HSV_ENV_THREADS`, else
+    /// `RAYON_NUM_THREADS`, else the available parallelism; at most 256.
+    pub fn configured_threads() -> usize {
+        let from_env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
+        from_env("HSV_ENV_THREADS")
+            .or_else(|| from_env("RAYON_NUM_THREADS"))
+            .filter(|&t| t > 0)
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .min(256)
     }
 
     /// A pool of `threads` threads (at most 256): the caller and `threads − 1` workers.

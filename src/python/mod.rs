@@ -226,6 +226,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
     m.add("SIMD_PATH", crate::lanes::simd_path().name())?;
     m.add("SIMD_LANES", crate::lanes::simd_path().lanes())?;
+    m.add(
+        "BATCH_THREADS",
+        crate::parallel::SpinPool::configured_threads(),
+    )?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
