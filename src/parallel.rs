@@ -319,14 +319,21 @@ fn worker(sh: &Shared, w: usize) {
     loop {
         // Poll for the next batch for SPIN_WINDOW, then park until unparked.
         let mut since = std::time::Instant::now();
+        let mut polls = 0u32;
         let batch = loop {
             let b = sh.claim.load(Acquire) >> 32;
             if b != seen {
                 break b;
             }
             if since.elapsed() < SPIN_WINDOW {
-                for _ in 0..64 {
+                for _ in 0..16 {
                     std::hint::spin_loop();
+                }
+                // Let a runnable thread of another process have this core now and then (a
+                // loaded machine); when nothing else runs this returns at once.
+                polls += 1;
+                if polls % 8 == 0 {
+                    std::thread::yield_now();
                 }
                 continue;
             }

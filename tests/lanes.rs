@@ -289,3 +289,59 @@ fn sensor_normals_give_the_same_bits_on_every_path() {
         }
     }
 }
+
+/// A batch big enough to be split across the pool's threads (and its tasks claimed in any
+/// order) flies bit for bit what the same sub-envs fly alone, autoresets included.
+#[test]
+fn a_split_batch_flies_the_single_envs_bit_for_bit() {
+    use hsv_env::env::batch::{AutoresetMode, HsvEnvBatch};
+    use hsv_env::env::scenario::ScenarioOptions;
+    use hsv_env::env::{EnvConfig, HsvEnv};
+    use hsv_env::simulator::batch_seed;
+    const N: usize = 72; // above CHUNK_PARALLEL_FROM, not a multiple of the lane group
+    let steps = 60;
+    let cfg = EnvConfig {
+        max_episode_steps: Some(25),
+        ..EnvConfig::default()
+    };
+    assert!(N >= hsv_env::parallel::CHUNK_PARALLEL_FROM);
+    let mut batch = HsvEnvBatch::new(cfg, N, 11, 25, AutoresetMode::NextStep).unwrap();
+    let mut singles: Vec<HsvEnv> = (0..N)
+        .map(|i| HsvEnv::new(cfg, batch_seed(11, i)).unwrap())
+        .collect();
+    let mut needs_reset = vec![false; N];
+    let mut obs = vec![0f32; 32];
+    for k in 0..steps {
+        let actions: Vec<f64> = (0..3 * N)
+            .map(|j| 0.05 * ((j * 7 + k * 13) % 17) as f64 / 17.0 - 0.025)
+            .collect();
+        batch.step(&actions).unwrap();
+        for (i, e) in singles.iter_mut().enumerate() {
+            if needs_reset[i] {
+                e.reset(&ScenarioOptions::default()).unwrap();
+                needs_reset[i] = false;
+            } else {
+                e.step(&[actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]])
+                    .unwrap();
+                needs_reset[i] = e.termination().is_some() || e.truncated();
+            }
+            let d = cfg.obs_dim();
+            e.write_observation(&mut obs[..d]);
+            let out = &batch.outputs()[i];
+            for j in 0..d {
+                assert_eq!(
+                    out.obs[j].to_bits(),
+                    obs[j].to_bits(),
+                    "step {k} env {i} obs {j}"
+                );
+            }
+            if !out.was_reset {
+                assert_eq!(
+                    out.reward.to_bits(),
+                    e.reward().to_bits(),
+                    "step {k} env {i}"
+                );
+            }
+        }
+    }
+}
