@@ -304,7 +304,7 @@ fn a_split_batch_flies_the_single_envs_bit_for_bit() {
         max_episode_steps: Some(25),
         ..EnvConfig::default()
     };
-    assert!(N >= hsv_env::parallel::CHUNK_PARALLEL_FROM);
+    const { assert!(N >= hsv_env::parallel::CHUNK_PARALLEL_FROM) };
     let mut batch = HsvEnvBatch::new(cfg, N, 11, 25, AutoresetMode::NextStep).unwrap();
     let mut singles: Vec<HsvEnv> = (0..N)
         .map(|i| HsvEnv::new(cfg, batch_seed(11, i)).unwrap())
