@@ -328,12 +328,8 @@ fn a_split_batch_flies_the_single_envs_bit_for_bit() {
             let d = cfg.obs_dim();
             e.write_observation(&mut obs[..d]);
             let out = &batch.outputs()[i];
-            for j in 0..d {
-                assert_eq!(
-                    out.obs[j].to_bits(),
-                    obs[j].to_bits(),
-                    "step {k} env {i} obs {j}"
-                );
+            for (j, (a, b)) in out.obs[..d].iter().zip(&obs[..d]).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "step {k} env {i} obs {j}");
             }
             if !out.was_reset {
                 assert_eq!(
