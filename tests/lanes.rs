@@ -309,8 +309,8 @@ fn a_split_batch_flies_the_single_envs_bit_for_bit() {
     let mut singles: Vec<HsvEnv> = (0..N)
         .map(|i| HsvEnv::new(cfg, batch_seed(11, i)).unwrap())
         .collect();
-    let mut needs_reset = vec![false; N];
-    let mut obs = vec![0f32; 32];
+    let mut needs_reset = [false; N];
+    let mut obs = [0f32; 32];
     for k in 0..steps {
         let actions: Vec<f64> = (0..3 * N)
             .map(|j| 0.05 * ((j * 7 + k * 13) % 17) as f64 / 17.0 - 0.025)
