@@ -85,6 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, help="at most N episodes per severity")
     p.add_argument("--out", type=Path, default=Path("docs/results_learned"))
     p.add_argument("--curves", type=Path, help="learning-curve figure of every seed")
+    p.add_argument("--preset", choices=controllers.PRESETS,
+                   help="gain preset of the sliding-mode rows (default: the suite's conditions, as the bench)")  # fmt: skip
     a = p.parse_args(argv)
     groups = _groups(a.group)
     kw: dict[str, Any] = {}
@@ -104,13 +106,15 @@ def main(argv: list[str] | None = None) -> int:
         res = [ev.run_suite(load(r), suite, batched=True, env_kwargs=kw) for r in runs]
         rows += pooled_rows(res, label)
         print(f"{label}: {len(runs)} runs", file=sys.stderr)
+    conditions = kw.get("conditions", suite.get("conditions", "realistic"))
+    preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
     for name in a.smc:
-        res = ev.run_suite(controllers.make(name), suite, batched=True, env_kwargs=kw)
+        res = ev.run_suite(controllers.make(name, preset=preset), suite, batched=True, env_kwargs=kw)
         rows += pooled_rows([res], name)
     rows.sort(key=lambda r: ev.SEVERITIES.index(r["severity"]))
     md = to_markdown(rows)
     where = f"unseen ({a.unseen} per severity, seeds {UNSEEN_SEED_BASE}+)" if a.unseen else a.suite
-    head = f"Suite: {where}; env arguments: `{json.dumps(kw)}`\n\n"
+    head = f"Suite: {where}; env arguments: `{json.dumps(kw)}`; sliding-mode preset `{preset}`\n\n"
     print(head + md)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.with_suffix(".md").write_text(head + md)

@@ -154,32 +154,39 @@ def test_shipped_policy_loads_and_is_deterministic():
 
 
 def test_shipped_policy_succeeds_on_fixed_moderate_episodes():
-    """The shipped ppo was trained under ideal conditions: it is held to the ideal suite here
-    (under the realistic ones it fails most episodes, which the bench reports)."""
-    from hsv_env.policies import load
+    """The shipped ppo (no base controller) was trained under the realistic conditions: it flies
+    public (realistic) moderate episodes and the same episodes under ideal conditions."""
+    from hsv_env.policies import load, metadata
 
+    assert metadata()["policy"]["policy_config"]["env_kwargs"]["conditions"] == "realistic"
     pol = load()
-    suite = ev.select(ev.load_suite("ideal"), ["moderate"], per_severity=4)
-    results = ev.run_suite(pol, suite, batched=False)
-    assert all(r.success for r in results), [(r.id, r.termination_reason) for r in results]
-    assert max(r.metrics["rms"] for r in results) < 1.5  # deg/s
+    for name in ("public", "ideal"):
+        suite = ev.select(ev.load_suite(name), ["moderate"], per_severity=4)
+        results = ev.run_suite(pol, suite, batched=False)
+        assert all(r.success for r in results), [(name, r.id, r.termination_reason) for r in results]
+        assert max(r.metrics["rms"] for r in results) < 1.5  # deg/s
 
 
 def test_shipped_residual_policy_flies_its_base_better_on_fixed_episodes():
     """ppo_residual (median of 3 seeds) on public moderate/severe episodes: it succeeds, and it does
-    not track worse than its own base controller (TSMC) on the same episodes."""
+    not track worse than its own base controller (TSMC+SMDO, gains as trained) on the same
+    episodes."""
     from hsv_env import controllers
     from hsv_env.policies import load, metadata
 
     pol = load("ppo_residual")
-    assert metadata("ppo_residual")["policy"]["policy_config"]["residual"]["base"] == "tsmc"
+    meta = metadata("ppo_residual")["policy"]["policy_config"]
+    assert meta["residual"]["base"] == "tsmc_smdo"
+    assert meta["env_kwargs"]["conditions"] == "realistic"
     suite = ev.select(ev.load_suite("public"), ["moderate", "severe"], per_severity=3)
     res = ev.run_suite(pol, suite, batched=True)
     own = pol.residual  # its base exactly as trained (preset and gains pinned)
-    base = ev.run_suite(controllers.make("tsmc", preset=own["preset"], **own["gains"]), suite, batched=True)
+    base = ev.run_suite(
+        controllers.make(own["base"], preset=own["preset"], **own["gains"]), suite, batched=True
+    )
     assert all(r.success for r in res), [(r.id, r.termination_reason) for r in res]
-    mean = np.mean([r.metrics["rms"] for r in res])
-    assert mean <= 1.05 * np.mean([r.metrics["rms"] for r in base])
+    mean = np.mean([r.metrics["rms_after_onset"] for r in res])
+    assert mean <= 1.05 * np.mean([r.metrics["rms_after_onset"] for r in base])
     single = ev.run_episode(load("ppo_residual"), suite["episodes"][0])
     assert single.metrics["rms"] == pytest.approx(res[0].metrics["rms"], rel=1e-5)
 
@@ -241,6 +248,6 @@ def test_sac_residual_smoke_run(tmp_path):
     meta = run(cfg, out_dir=tmp_path, progress_bar=False)
     assert meta["algorithm"] == "SAC" and meta["timesteps"] >= 256
     pol = load(tmp_path / "final_model.zip")
-    assert pol.algorithm == "SAC" and pol.residual["base"] == "tsmc"
+    assert pol.algorithm == "SAC" and pol.residual["base"] == cfg["residual"]["base"] == "tsmc_smdo"
     # the zero-initialised head: before learning the residual policy flew its base controller
     assert meta["learning_curve"][0]["timesteps"] == 0
