@@ -1,10 +1,12 @@
 # PPO (no base controller) with the levers of issue 11: fine-resolution rate errors and leaky
 # integrals of the error (features computed from the observation), a 4-frame history, a sharper
-# fine-error reward (0.05 deg/s) and an action-rate penalty on π. Same env approximation of
-# benchmark-v2 `realistic` as train/configs/residual_tsmc.yaml.
+# fine-error reward (0.05 deg/s) and an action-rate penalty on π, trained under benchmark-v2
+# `conditions: realistic`. This is the shipped `ppo`: 10 M steps, seeds 0, 1, 2 (≈ 14–18 min each
+# on 2 cores, two at a time), the best validation checkpoint of each; the median seed (0) ships.
+#   python train/train_ppo.py --config train/configs/ppo_features.yaml --seed S --out runs/ppo_features_sS
 algorithm: ppo
 seed: 0
-total_timesteps: 1000000
+total_timesteps: 10000000
 num_envs: 16
 torch_threads: 1
 frame_stack: 4
@@ -31,6 +33,6 @@ policy:
   log_std_init: -2.0
   activation: tanh
 eval:
-  freq_steps: 250000
+  freq_steps: 500000
   per_severity: 4
-checkpoint_freq_steps: 500000
+checkpoint_freq_steps: 1000000
