@@ -12,6 +12,9 @@ fn cpu_ns() -> u64 {
 }
 
 fn main() {
+    // The batch figure is one core's: keep the batch pool on the calling thread (read once, at
+    // the pool's first use).
+    std::env::set_var("HSV_ENV_THREADS", "1");
     const N: usize = 64;
     let batch =
         HsvEnvBatch::new(EnvConfig::default(), N, 0, 1000, AutoresetMode::NextStep).unwrap();
@@ -40,24 +43,16 @@ fn main() {
             med[2] / 1e3
         );
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
     let actions: Vec<f64> = (0..N).flat_map(|_| a).collect();
     let mut med = vec![];
     for _ in 0..5 {
         let mut b = batch.clone();
         let iters = 900;
-        let t0 = cpu_ns();
-        pool.install(|| {
-            let t = cpu_ns();
-            for _ in 0..iters {
-                b.step(black_box(&actions)).unwrap();
-            }
-            med.push((cpu_ns() - t) as f64 / (iters * N) as f64);
-        });
-        let _ = t0;
+        let t = cpu_ns();
+        for _ in 0..iters {
+            b.step(black_box(&actions)).unwrap();
+        }
+        med.push((cpu_ns() - t) as f64 / (iters * N) as f64);
     }
     med.sort_by(f64::total_cmp);
     println!(
@@ -69,10 +64,13 @@ fn main() {
     let mut med = vec![];
     for _ in 0..5 {
         let t0 = cpu_ns();
-        for _ in 0..900 {
+        for _ in 0..50_000 {
             env.step(black_box(&a)).unwrap();
+            if env.termination().is_some() || env.truncated() {
+                env.reset(&Default::default()).unwrap();
+            }
         }
-        med.push((cpu_ns() - t0) as f64 / 900.0);
+        med.push((cpu_ns() - t0) as f64 / 50_000.0);
         env.reset(&Default::default()).unwrap();
     }
     med.sort_by(f64::total_cmp);

@@ -45,7 +45,8 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
     for gi, (label, runs) in enumerate(groups.items()):
         for si, run in enumerate(runs):
-            meta = json.loads((Path(run) / "metadata.json").read_text())
+            run_dir = Path(run) if Path(run).is_dir() else Path(run).parent  # a run or one of its models
+            meta = json.loads((run_dir / "metadata.json").read_text())
             c = meta["learning_curve"]
             st = [e["timesteps"] for e in c]
             kw = {"color": f"C{gi}", "alpha": 0.8, "label": label if si == 0 else None, "marker": "o", "ms": 3}
@@ -53,6 +54,7 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
             a2.plot(st, [e.get("score_rms", e["rms_mean"]) for e in c], **kw)
     a1.set_ylabel("validation success [%]")
     a2.set_ylabel("validation mean RMS error [deg/s]")
+    a2.set_yscale("log")
     for a in (a1, a2):
         a.set_xlabel("environment steps")
         a.grid(alpha=0.3)
