@@ -128,6 +128,21 @@ macro_rules! put {
     }};
 }
 
+/// Puts the air-data scalars that the true record and the measured record share (`alpha`,
+/// `beta`, `mu`, `mach`, `altitude`, `airspeed`, `qbar`), listed once: `$value!(name)` gives the
+/// value of field `name`.
+macro_rules! put_air_scalars {
+    ($py:expr, $d:expr, $ones:expr, $value:ident) => {{
+        put!($py, $d, $ones, "alpha", $value!(alpha));
+        put!($py, $d, $ones, "beta", $value!(beta));
+        put!($py, $d, $ones, "mu", $value!(mu));
+        put!($py, $d, $ones, "mach", $value!(mach));
+        put!($py, $d, $ones, "altitude", $value!(altitude));
+        put!($py, $d, $ones, "airspeed", $value!(airspeed));
+        put!($py, $d, $ones, "qbar", $value!(qbar));
+    }};
+}
+
 /// The reward-term names of [`REWARD_TERM_NAMES`] and their masks as Python strings, made once.
 fn reward_term_keys(py: Python<'_>) -> &[(Py<PyString>, Py<PyString>); 5] {
     static KEYS: PyOnceLock<[(Py<PyString>, Py<PyString>); 5]> = PyOnceLock::new();
@@ -156,13 +171,12 @@ fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDi
         PyArray1::from_slice(py, &r.rate_error)
     );
     put!(py, d, no, "shift", PyArray1::from_slice(py, &r.shift));
-    put!(py, d, no, "alpha", r.alpha);
-    put!(py, d, no, "beta", r.beta);
-    put!(py, d, no, "mu", r.mu);
-    put!(py, d, no, "mach", r.mach);
-    put!(py, d, no, "altitude", r.altitude);
-    put!(py, d, no, "airspeed", r.airspeed);
-    put!(py, d, no, "qbar", r.qbar);
+    macro_rules! true_value {
+        ($f:ident) => {
+            r.$f
+        };
+    }
+    put_air_scalars!(py, d, no, true_value);
     put!(
         py,
         d,
@@ -180,13 +194,12 @@ fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDi
         "rate_error",
         PyArray1::from_slice(py, &m.rate_error)
     );
-    put!(py, measured, no, "alpha", m.alpha);
-    put!(py, measured, no, "beta", m.beta);
-    put!(py, measured, no, "mu", m.mu);
-    put!(py, measured, no, "mach", m.mach);
-    put!(py, measured, no, "altitude", m.altitude);
-    put!(py, measured, no, "airspeed", m.airspeed);
-    put!(py, measured, no, "qbar", m.qbar);
+    macro_rules! measured_value {
+        ($f:ident) => {
+            m.$f
+        };
+    }
+    put_air_scalars!(py, measured, no, measured_value);
     put!(py, d, no, "measured", measured);
     let terms = PyDict::new(py);
     for ((k, _), v) in reward_term_keys(py).iter().zip(r.reward_terms.iter()) {
@@ -590,13 +603,12 @@ impl PyEnvBatch {
         put!(py, d, ones, "rate_error", rows(|r| r.rate_error));
         put!(py, d, ones, "shift", rows(|r| r.shift));
         put!(py, d, ones, "deflection", rows(|r| r.deflection));
-        put!(py, d, ones, "alpha", col(|r| r.alpha));
-        put!(py, d, ones, "beta", col(|r| r.beta));
-        put!(py, d, ones, "mu", col(|r| r.mu));
-        put!(py, d, ones, "mach", col(|r| r.mach));
-        put!(py, d, ones, "altitude", col(|r| r.altitude));
-        put!(py, d, ones, "airspeed", col(|r| r.airspeed));
-        put!(py, d, ones, "qbar", col(|r| r.qbar));
+        macro_rules! true_column {
+            ($f:ident) => {
+                col(|r| r.$f)
+            };
+        }
+        put_air_scalars!(py, d, ones, true_column);
         // the measured state (what the observation is built from), as a dict of arrays
         let measured = PyDict::new(py);
         put!(py, measured, ones, "rate", rows(|r| r.measured.rate));
@@ -607,13 +619,12 @@ impl PyEnvBatch {
             "rate_error",
             rows(|r| r.measured.rate_error)
         );
-        put!(py, measured, ones, "alpha", col(|r| r.measured.alpha));
-        put!(py, measured, ones, "beta", col(|r| r.measured.beta));
-        put!(py, measured, ones, "mu", col(|r| r.measured.mu));
-        put!(py, measured, ones, "mach", col(|r| r.measured.mach));
-        put!(py, measured, ones, "altitude", col(|r| r.measured.altitude));
-        put!(py, measured, ones, "airspeed", col(|r| r.measured.airspeed));
-        put!(py, measured, ones, "qbar", col(|r| r.measured.qbar));
+        macro_rules! measured_column {
+            ($f:ident) => {
+                col(|r| r.measured.$f)
+            };
+        }
+        put_air_scalars!(py, measured, ones, measured_column);
         put!(py, d, ones, "measured", measured);
         let terms = PyDict::new(py);
         for (k, (key, mask)) in reward_term_keys(py).iter().enumerate() {
