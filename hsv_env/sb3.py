@@ -344,6 +344,11 @@ class HSVVecEnv(VecEnv):
         """The resolved scenario of sub-env ``i`` (nested options)."""
         return self._scenarios(self._indices(i))[0]
 
+    def true_rate_errors(self) -> np.ndarray:
+        """The TRUE rate errors ω − ω_ref (rad/s, (n, 3)) of each sub-env's last step (of the
+        final step for a sub-env whose episode ended in it), privileged: for a critic only."""
+        return self._core.rate_errors()
+
     @property
     def env_kwargs(self) -> Mapping[str, Any]:
         """The constructor keywords in effect (after ``set_attr``)."""

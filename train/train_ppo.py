@@ -131,6 +131,8 @@ def _make_model(cfg: dict[str, Any], env: Any, out: Path) -> Any:
     import torch
     from stable_baselines3 import PPO, SAC
 
+    from hsv_env.policies.pipeline import feature_config
+
     algo = str(cfg.get("algorithm", "ppo")).lower()
     pol = cfg.get("policy", {})
     act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[pol.get("activation", "tanh")]
@@ -143,8 +145,18 @@ def _make_model(cfg: dict[str, Any], env: Any, out: Path) -> Any:
         if kw.pop("learning_rate_schedule", "constant") == "linear":
             lr0 = float(kw["learning_rate"])
             kw["learning_rate"] = lambda progress_remaining: lr0 * progress_remaining
-        model = PPO("MlpPolicy", env, policy_kwargs=policy_kwargs, **common, **kw)
+        policy: Any = "MlpPolicy"
+        feats = feature_config(cfg.get("features"))
+        if feats["privileged"]:
+            # asymmetric actor-critic: the critic-only block is masked out of the actor's input
+            from hsv_env.policies.asymmetric import AsymmetricActorCriticPolicy
+
+            policy = AsymmetricActorCriticPolicy
+            policy_kwargs["actor_mask"] = _actor_mask(cfg, env)
+        model = PPO(policy, env, policy_kwargs=policy_kwargs, **common, **kw)
     elif algo == "sac":
+        if feature_config(cfg.get("features"))["privileged"]:
+            raise ValueError("features.privileged (an asymmetric critic) is implemented for PPO only")
         kw = dict(cfg.get("sac", {}))
         model = SAC("MlpPolicy", env, policy_kwargs=policy_kwargs, **common, **kw)
     else:
@@ -152,6 +164,18 @@ def _make_model(cfg: dict[str, Any], env: Any, out: Path) -> Any:
     if pol.get("zero_init_head", False):
         _zero_action_head(model)
     return model
+
+
+def _actor_mask(cfg: dict[str, Any], env: Any) -> list[float]:
+    """The actor's 0/1 input mask: the pipeline's features, stacked, less the privileged block."""
+    from hsv_env.policies.pipeline import ObsFeatures, residual_config
+
+    res = residual_config(cfg.get("residual"))
+    feats = ObsFeatures(cfg.get("features"), 1, res is not None and res["filter"] < 1.0)
+    mask = feats.actor_mask(int(cfg.get("frame_stack", 1)))
+    if mask.shape != env.observation_space.shape:
+        raise ValueError(f"actor mask of {mask.shape} for an observation of {env.observation_space.shape}")
+    return mask.tolist()
 
 
 def _zero_action_head(model: Any) -> None:

@@ -17,6 +17,12 @@ A learned controller of HSVCentroid-v0 is a pipeline, used identically in traini
      bounds it (|z| ≤ τ max|e|).
    - ``base_action``: for a residual policy, the base controller's action (normalised), so π sees
      what it corrects.
+   - ``privileged`` (**the critic's only**, an asymmetric actor-critic): the true shift (the
+     privileged observation's entries 25–27, so the training env needs ``observe_shift=True``)
+     and tanh(e_true / s) of the TRUE rate error (the env's record, not the gyros), s as
+     ``fine_error_scale``. Training fills them; :class:`~hsv_env.policies.LearnedPolicy` fills
+     zeros, and the actor of :class:`~hsv_env.policies.asymmetric.AsymmetricActorCriticPolicy`
+     multiplies them by zero, so the acting policy never sees them.
 
 2. **frame history** (``frame_stack`` k: the last k feature vectors, oldest first, zeros before
    the first, as SB3's ``VecFrameStack``),
@@ -55,7 +61,12 @@ FEATURE_DEFAULTS: dict[str, Any] = {
     "integral_tau": 2.0,
     "integral_scale": 0.1,
     "base_action": False,
+    "privileged": False,
 }
+#: width of the critic-only ``privileged`` block (true shift, true fine rate error); it is the
+#: last block of a feature vector
+PRIVILEGED_DIM = 6
+SHIFT = slice(OBS_DIM, OBS_DIM + 3)
 RESIDUAL_BASES = ("tsmc", "tsmc_smdo")
 
 
@@ -102,7 +113,8 @@ class ObsFeatures:
         self.cfg = feature_config(cfg)
         self.n = int(n)
         self.z = np.zeros((self.n, 3))
-        width = {"fine_error": 3, "integral": 3, "base_action": 6 if filtered else 3}
+        width = {"fine_error": 3, "integral": 3, "base_action": 6 if filtered else 3,
+                 "privileged": PRIVILEGED_DIM}  # fmt: skip
         self.dim = OBS_DIM + sum(w for k, w in width.items() if self.cfg[k])
 
     def reset(self, mask: np.ndarray | None = None) -> None:
@@ -111,8 +123,33 @@ class ObsFeatures:
         else:
             self.z[mask] = 0.0
 
-    def __call__(self, obs: np.ndarray, base_action: np.ndarray | None = None, advance: bool = True) -> np.ndarray:
-        """Features of obs (n, ≥25); ``advance=False`` computes without updating the integrals."""
+    def actor_mask(self, frame_stack: int = 1) -> np.ndarray:
+        """1 for every entry of a (stacked) feature vector the actor may see, 0 for the
+        critic-only ``privileged`` block of each frame."""
+        keep = np.ones(self.dim, np.float32)
+        if self.cfg["privileged"]:
+            keep[-PRIVILEGED_DIM:] = 0.0
+        return np.tile(keep, int(frame_stack))
+
+    def privileged_block(self, obs: np.ndarray, true_rate_error: np.ndarray) -> np.ndarray:
+        """The critic-only block of privileged observations ``obs`` (n, 28) and true rate errors
+        (n, 3, rad/s)."""
+        o = np.asarray(obs, dtype=np.float32)
+        if o.shape[1] < OBS_DIM + 3:
+            raise ValueError("features.privileged needs the privileged observation (env observe_shift=True)")
+        e = np.degrees(np.asarray(true_rate_error, dtype=np.float64))
+        fine = np.tanh(e / float(self.cfg["fine_error_scale"]))
+        return np.concatenate([o[:, SHIFT], fine.astype(np.float32)], axis=1)
+
+    def __call__(
+        self,
+        obs: np.ndarray,
+        base_action: np.ndarray | None = None,
+        advance: bool = True,
+        privileged: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Features of obs (n, ≥25); ``advance=False`` computes without updating the integrals.
+        ``privileged`` is the critic-only block (:meth:`privileged_block`); zeros when absent."""
         o = np.asarray(obs, dtype=np.float32)[:, :OBS_DIM]
         parts = [o]
         e = o[:, RATE_ERROR].astype(np.float64) * RATE_ERROR_SCALE_DEG
@@ -128,6 +165,12 @@ class ObsFeatures:
             if base_action is None:
                 raise ValueError("features.base_action needs a residual base controller")
             parts.append(np.asarray(base_action, dtype=np.float32))
+        if c["privileged"]:
+            parts.append(
+                np.zeros((o.shape[0], PRIVILEGED_DIM), np.float32)
+                if privileged is None
+                else np.asarray(privileged, dtype=np.float32)
+            )
         return np.concatenate(parts, axis=1)
 
     def space(self) -> spaces.Box:
@@ -236,9 +279,18 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         self._base_a: np.ndarray | None = None
         self._prev_pi = np.zeros((n, 3))
 
-    def _feat(self, raw: np.ndarray) -> np.ndarray:
+    def _feat(self, raw: np.ndarray, true_err: np.ndarray | None = None) -> np.ndarray:
         b = self.base.features(self._base_a) if self.base is not None else None
-        return self.features(raw, b)
+        return self.features(raw, b, privileged=self._privileged(raw, true_err))
+
+    def _privileged(self, raw: np.ndarray, true_err: np.ndarray | None) -> np.ndarray | None:
+        """The critic-only block, from the privileged observation and the env's true rate
+        errors (``true_err``; ``None``: those of the env's current record)."""
+        if not self.features.cfg["privileged"]:
+            return None
+        if true_err is None:
+            true_err = self.venv.true_rate_errors()
+        return self.features.privileged_block(raw, true_err)
 
     def reset(self) -> np.ndarray:
         raw = self.venv.reset()
@@ -264,6 +316,8 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         self._prev_pi = pi.copy()
         if self.base is not None:
             base_next = self.base(raw)  # advances every base; done rows are recomputed below
+        # the true rate errors of the step's record: for a done row, of its final step
+        true_err = self.venv.true_rate_errors() if self.features.cfg["privileged"] else None
         for i in np.flatnonzero(done):
             term = infos[i].get("terminal_observation")
             if term is not None:
@@ -274,7 +328,10 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
                     b = base_next[i : i + 1]
                     if self.base.filtered:
                         b = np.concatenate([b, self.base.r[i : i + 1]], axis=1)
-                infos[i]["terminal_observation"] = one(term[None, :], b)[0]
+                priv = None
+                if true_err is not None:
+                    priv = one.privileged_block(term[None, :], true_err[i : i + 1])
+                infos[i]["terminal_observation"] = one(term[None, :], b, privileged=priv)[0]
         if done.any():
             self.features.reset(done)
             self._prev_pi[done] = 0.0
@@ -285,4 +342,9 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         if self.base is not None:
             self._base_a = base_next
         self._raw = raw
-        return self._feat(raw), rew, done, infos
+        if true_err is not None and done.any():
+            # a row just reset starts a new episode, whose true error the record (of the final
+            # step) does not hold: its measured error stands in for this one step
+            true_err = true_err.copy()
+            true_err[done] = np.radians(raw[done][:, RATE_ERROR].astype(np.float64) * RATE_ERROR_SCALE_DEG)
+        return self._feat(raw, true_err), rew, done, infos

@@ -156,3 +156,91 @@ def test_evaluate_help_states_every_default(capsys):
         evaluate.main(["--help"])
     assert e.value.code == 0
     check(capsys.readouterr().out)
+
+
+# -- asymmetric actor-critic (features.privileged) ------------------------------------------------
+PRIV_FEATS = {"fine_error": True, "integral": True, "privileged": True}
+
+
+def _asymmetric(n: int = 3, frame_stack: int = 2):
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    from hsv_env.policies.asymmetric import AsymmetricActorCriticPolicy
+    from hsv_env.sb3 import HSVVecEnv
+
+    venv = HSVVecEnv(n, seed=4, severity="severe", observe_shift=True)
+    piped = PolicyInputVecEnv(venv, PRIV_FEATS)
+    env = VecFrameStack(piped, frame_stack)
+    mask = piped.features.actor_mask(frame_stack)
+    torch.manual_seed(0)
+    model = PPO(AsymmetricActorCriticPolicy, env, n_steps=8, batch_size=8, seed=0, device="cpu",
+                policy_kwargs={"actor_mask": mask.tolist()})  # fmt: skip
+    with torch.no_grad():  # every weight random, so any leak of the block would show
+        for p in model.policy.parameters():
+            p.normal_(0.0, 0.5)
+    return venv, piped, env, model, mask
+
+
+def test_privileged_block_is_the_true_shift_and_true_error():
+    venv, piped, env, _, mask = _asymmetric(n=3, frame_stack=1)
+    from hsv_env.policies.pipeline import PRIVILEGED_DIM
+
+    obs = env.reset()
+    assert obs.shape == (3, OBS_DIM + 6 + PRIVILEGED_DIM)
+    assert mask.shape == (obs.shape[1],) and mask[-PRIVILEGED_DIM:].sum() == 0 and mask[:-PRIVILEGED_DIM].all()
+    for _ in range(120):  # past the drawn onsets of some sub-envs
+        obs, *_ = env.step(np.zeros((3, 3), np.float32))
+    raw = piped._raw
+    assert np.abs(raw[:, 25:28]).max() > 0  # a shift is there to be seen
+    np.testing.assert_array_equal(obs[:, -PRIVILEGED_DIM:-3], raw[:, 25:28])
+    true_e = np.degrees(venv.true_rate_errors())
+    np.testing.assert_allclose(obs[:, -3:], np.tanh(true_e / 0.1), rtol=1e-6, atol=1e-6)
+    measured_e = raw[:, 9:12] * 10.0
+    assert not np.allclose(true_e, measured_e, atol=1e-4)  # the gyros' error is not the truth
+
+
+def test_asymmetric_actor_is_blind_to_the_privileged_block_and_the_critic_is_not():
+    import torch
+
+    _, _, env, model, mask = _asymmetric()
+    rng = np.random.default_rng(2)
+    obs = rng.normal(0.0, 1.0, (16, mask.size)).astype(np.float32)
+    other = obs.copy()
+    other[:, mask == 0] = rng.normal(0.0, 3.0, (16, int((mask == 0).sum())))
+    a1, _ = model.predict(obs, deterministic=True)
+    a2, _ = model.predict(other, deterministic=True)
+    np.testing.assert_array_equal(a1, a2)
+    with torch.no_grad():
+        v1 = model.policy.predict_values(torch.as_tensor(obs))
+        v2 = model.policy.predict_values(torch.as_tensor(other))
+    assert not torch.allclose(v1, v2)
+    # a changed seen entry does change the action (the test can fail)
+    seen = obs.copy()
+    seen[:, 0] += 1.0
+    assert not np.array_equal(model.predict(seen, deterministic=True)[0], a1)
+
+
+def test_asymmetric_model_round_trips_and_acts_with_zeros(tmp_path):
+    from stable_baselines3 import PPO
+
+    _, _, env, model, mask = _asymmetric()
+    model.save(tmp_path / "m.zip")
+    back = PPO.load(tmp_path / "m.zip", device="cpu")
+    assert type(back.policy).__name__ == "AsymmetricActorCriticPolicy"
+    np.testing.assert_array_equal(back.policy.pi_features_extractor.mask.numpy(), mask)
+    pol = LearnedPolicy(back, {"features": PRIV_FEATS, "frame_stack": 2}).batched(2)
+    o = np.random.default_rng(3).uniform(-0.2, 0.2, (2, 28)).astype(np.float32)
+    pol.reset()
+    act = pol(o)
+    # what the evaluation pipeline feeds: features with a zero privileged block, stacked after zeros
+    f = ObsFeatures(PRIV_FEATS, 2)(o)
+    assert np.all(f[:, -6:] == 0)
+    x = np.concatenate([np.zeros_like(f), f], axis=1)
+    want, _ = back.predict(x, deterministic=True)
+    np.testing.assert_allclose(act, np.clip(want, -1, 1), rtol=1e-6)
+    with pytest.raises(ValueError, match="observe_shift"):
+        from hsv_env.sb3 import HSVVecEnv
+
+        PolicyInputVecEnv(HSVVecEnv(1, seed=0), PRIV_FEATS).reset()

@@ -251,3 +251,24 @@ def test_sac_residual_smoke_run(tmp_path):
     assert pol.algorithm == "SAC" and pol.residual["base"] == cfg["residual"]["base"] == "tsmc_smdo"
     # the zero-initialised head: before learning the residual policy flew its base controller
     assert meta["learning_curve"][0]["timesteps"] == 0
+
+
+def test_asymmetric_critic_config_trains_saves_and_evaluates(tmp_path):
+    """ppo_asymmetric.yaml, shrunk: the asymmetric policy is built, saved with its actor mask,
+    and the run evaluates itself with the privileged block at zero."""
+    from hsv_env.policies import load
+    from train.train_ppo import load_config, run
+
+    cfg = load_config(ROOT / "train" / "configs" / "ppo_asymmetric.yaml")
+    assert cfg["features"]["privileged"] and cfg["env"]["observe_shift"]
+    cfg.update(total_timesteps=512, num_envs=4, checkpoint_freq_steps=0)
+    cfg["ppo"] = {**cfg["ppo"], "n_steps": 128, "batch_size": 256, "n_epochs": 1}
+    cfg["eval"] = {"freq_steps": 0, "per_severity": 1}
+    meta = run(cfg, out_dir=tmp_path, progress_bar=False)
+    assert meta["timesteps"] >= 512
+    pol = load(tmp_path / "final_model.zip")
+    assert type(pol.model.policy).__name__ == "AsymmetricActorCriticPolicy"
+    mask = pol.model.policy.pi_features_extractor.mask.numpy()
+    assert mask.size == pol.model.observation_space.shape[0] and mask.sum() == mask.size - 4 * 6
+    res = ev.run_episode(pol, ev.load_suite("public")["episodes"][80], steps=40)
+    assert res.steps == 40 and np.isfinite(res.metrics["rms"])
