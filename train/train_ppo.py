@@ -5,7 +5,8 @@
 SB3 PPO (or SAC: ``algorithm: sac``) over :class:`hsv_env.sb3.HSVVecEnv` (the Rust batch),
 ``torch.set_num_threads(1)``, the policy pipeline of :mod:`hsv_env.policies.pipeline` (features,
 residual base controller, penalties on the residual) inside the VecEnv, frame history,
-VecNormalize, a progress bar, TensorBoard logs in ``<out>/tb``, periodic validation on episodes
+VecNormalize (with an ``oversample`` section, SB3's ``DummyVecEnv`` of ``gym.make`` envs whose
+resets start a fraction of the episodes in an altitude band: :func:`make_training_venv`), a progress bar, TensorBoard logs in ``<out>/tb``, periodic validation on episodes
 drawn from the training distribution (seeds disjoint from every shipped suite) with the best model
 kept, checkpoints and ``<out>/metadata.json`` (package versions, config, steps, wall time,
 env-steps/s, share of time in the environment).
@@ -64,6 +65,80 @@ class _TimedEnv:
 
         venv.step_wait = step_wait
         venv.reset = reset
+
+
+OVERSAMPLE_KEYS = ("altitude", "fraction")
+#: mixed into a sub-env's seed for the generator of its oversampling draws
+OVERSAMPLE_SEED_MIX = 0x0A17_17DE
+
+
+def _oversampling_wrapper() -> type:
+    import gymnasium as gym
+
+    class CornerOversampling(gym.Wrapper):
+        """Starts a ``fraction`` of the episodes at an initial altitude drawn uniformly from
+        ``altitude`` = (lo, hi) m (the explicit reset option ``initial.altitude``; every other
+        quantity is drawn by the env as usual, Mach at that altitude included), the others from
+        the env's own distribution. Its draws come from its own PCG64 generator, seeded from the
+        sub-env's seed at a seeded reset, so a run is reproducible. Training only: validation
+        and evaluation episodes are drawn from the unmodified distribution."""
+
+        def __init__(self, env: Any, altitude: tuple[float, float], fraction: float) -> None:
+            super().__init__(env)
+            self.lo, self.hi = float(altitude[0]), float(altitude[1])
+            self.fraction = float(fraction)
+            self._rng = np.random.Generator(np.random.PCG64([0, OVERSAMPLE_SEED_MIX]))
+
+        def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+            if seed is not None:
+                self._rng = np.random.Generator(np.random.PCG64([int(seed), OVERSAMPLE_SEED_MIX]))
+            opts = dict(options or {})
+            u, h = self._rng.random(), self._rng.uniform(self.lo, self.hi)  # two draws every reset
+            if u < self.fraction and "initial" not in opts:
+                opts["initial"] = {"altitude": float(h)}
+            return self.env.reset(seed=seed, options=opts or None)
+
+    return CornerOversampling
+
+
+def oversample_config(cfg: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The checked ``oversample`` section: ``{"altitude": [lo, hi] (m), "fraction": f}``."""
+    if not cfg:
+        return None
+    unknown = set(cfg) - set(OVERSAMPLE_KEYS)
+    if unknown:
+        raise ValueError(f"oversample: unknown keys {sorted(unknown)} (known: {', '.join(OVERSAMPLE_KEYS)})")
+    lo, hi = (float(x) for x in cfg["altitude"])
+    if not 20_000.0 <= lo < hi <= 60_000.0:
+        raise ValueError(f"oversample.altitude: need 20000 <= lo < hi <= 60000 m, got {[lo, hi]}")
+    f = float(cfg["fraction"])
+    if not 0.0 < f <= 1.0:
+        raise ValueError(f"oversample.fraction: must be in (0, 1], got {f}")
+    return {"altitude": [lo, hi], "fraction": f}
+
+
+def make_training_venv(cfg: dict[str, Any]) -> Any:
+    """The training VecEnv: the Rust batch (``HSVVecEnv``), or, with an ``oversample`` section,
+    SB3's ``DummyVecEnv`` of ``gym.make`` envs (same env, same 1000-step limit, same seeds
+    seed + i) whose resets oversample an altitude band of the corridor."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from hsv_env.sb3 import HSVVecEnv
+
+    env_kwargs = dict(cfg.get("env", {}))
+    n, seed = int(cfg["num_envs"]), int(cfg["seed"])
+    over = oversample_config(cfg.get("oversample"))
+    if over is None:
+        return HSVVecEnv(n, seed=seed, **env_kwargs)
+    wrapper = _oversampling_wrapper()
+
+    def make() -> Any:
+        return wrapper(gym.make("HSVCentroid-v0", **env_kwargs), over["altitude"], over["fraction"])
+
+    venv = DummyVecEnv([make] * n)
+    venv.seed(seed)
+    return venv
 
 
 VALIDATION_SEED_BASE = 900_000  # validation episodes: seeds 900000 + 1000·severity_index + k
@@ -206,7 +281,6 @@ def run(
 
     import hsv_env
     from hsv_env.policies.pipeline import PolicyInputVecEnv
-    from hsv_env.sb3 import HSVVecEnv
 
     cfg = load_config(config) if not isinstance(config, dict) else dict(config)
     if total_timesteps is not None:
@@ -221,7 +295,7 @@ def run(
     torch.manual_seed(int(cfg["seed"]))
 
     env_kwargs = dict(cfg.get("env", {}))
-    venv = HSVVecEnv(int(cfg["num_envs"]), seed=int(cfg["seed"]), **env_kwargs)
+    venv = make_training_venv(cfg)
     physics = _TimedEnv(venv)
     piped = PolicyInputVecEnv(venv, cfg.get("features"), cfg.get("residual"), cfg.get("penalty"))
     pipeline = _TimedEnv(piped)

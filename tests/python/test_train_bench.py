@@ -272,3 +272,67 @@ def test_asymmetric_critic_config_trains_saves_and_evaluates(tmp_path):
     assert mask.size == pol.model.observation_space.shape[0] and mask.sum() == mask.size - 4 * 6
     res = ev.run_episode(pol, ev.load_suite("public")["episodes"][80], steps=40)
     assert res.steps == 40 and np.isfinite(res.metrics["rms"])
+
+
+def _thin_air_cfg(fraction: float, n: int = 4) -> dict:
+    from train.train_ppo import load_config
+
+    cfg = load_config(ROOT / "train" / "configs" / "ppo_thin_air.yaml")
+    cfg.update(num_envs=n, seed=7)
+    cfg["oversample"] = {"altitude": [39_000.0, 41_000.0], "fraction": fraction}
+    return cfg
+
+
+def _start_altitudes(venv) -> list[float]:
+    return [s["scenario"]["initial"]["altitude"] for s in venv.reset_infos]
+
+
+def test_oversampling_starts_the_chosen_fraction_in_the_band():
+    from train.train_ppo import make_training_venv, oversample_config
+
+    venv = make_training_venv(_thin_air_cfg(1.0))
+    venv.reset()
+    hs = _start_altitudes(venv)
+    assert all(39_000.0 <= h <= 41_000.0 for h in hs) and len(set(hs)) == 4
+    # the rest of the start is drawn as usual: Mach 11-18 of the realistic corridor at that altitude
+    for info in venv.reset_infos:
+        assert 11.0 - 1e-9 <= info["mach"] <= 18.0 + 1e-9
+        assert info["altitude"] == info["scenario"]["initial"]["altitude"]
+    # a fraction of the resets over many episodes, reproducibly
+    def draws(seed: int) -> list[float]:
+        v = make_training_venv({**_thin_air_cfg(0.5, n=1), "seed": seed})
+        out = []
+        for _ in range(200):
+            v.reset()
+            out.append(_start_altitudes(v)[0])
+        return out
+
+    a, b = draws(3), draws(3)
+    assert a == b
+    inside = np.mean([39_000.0 <= h <= 41_000.0 for h in a])
+    # half forced into the band, plus the band's share (2 of 16 km) of the others
+    assert 0.45 < inside < 0.65, inside
+    with pytest.raises(ValueError, match="unknown keys"):
+        oversample_config({"altitude": [39_000.0, 41_000.0], "fraction": 0.5, "mach": 1})
+    with pytest.raises(ValueError, match="fraction"):
+        oversample_config({"altitude": [39_000.0, 41_000.0], "fraction": 0.0})
+    with pytest.raises(ValueError, match="altitude"):
+        oversample_config({"altitude": [41_000.0, 39_000.0], "fraction": 0.5})
+
+
+def test_thin_air_config_trains_and_evaluates_on_the_unmodified_corridor(tmp_path):
+    from hsv_env.policies import load
+    from train.train_ppo import run
+
+    cfg = _thin_air_cfg(0.3333333333)
+    cfg.update(total_timesteps=512, checkpoint_freq_steps=0)
+    cfg["ppo"] = {**cfg["ppo"], "n_steps": 128, "batch_size": 256, "n_epochs": 1}
+    cfg["eval"] = {"freq_steps": 0, "per_severity": 1}
+    meta = run(cfg, out_dir=tmp_path, progress_bar=False)
+    assert meta["timesteps"] >= 512 and 0 < meta["env_time_share"] < 1
+    saved = json.loads((tmp_path / "metadata.json").read_text())
+    assert saved["config"]["oversample"]["fraction"] == pytest.approx(1 / 3)
+    pol = load(tmp_path / "final_model.zip")
+    assert "oversample" not in pol.config and "oversample" not in pol.env_kwargs
+    res = ev.run_episode(pol, ev.load_suite("public")["episodes"][10], steps=40)
+    assert res.steps == 40 and np.isfinite(res.metrics["rms"])
