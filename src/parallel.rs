@@ -8,7 +8,7 @@ use rayon::prelude::*;
 pub const SERIAL_BELOW: usize = 8;
 /// Items per parallel task.
 pub const MIN_CHUNK: usize = 4;
-/// Smallest batch that [`for_each_chunk`] splits across threads: 32 env-steps are ≈ 20 µs of
+/// Smallest batch that [`for_each_chunk2`] splits across threads: 32 env-steps are ≈ 20 µs of
 /// work, against well under a microsecond to hand a task to a polling [`SpinPool`] worker (with
 /// rayon's sleeping workers the break-even was 256 on the 2-vCPU VMs this project is measured
 /// on; README, Speed). `HSV_ENV_THREADS=1` never splits.
@@ -63,27 +63,12 @@ where
     }
 }
 
-/// Applies `f(chunk, rows)` to contiguous chunks of `a` with their rows of `rows` (`width` values
-/// per item), [`TASKS_PER_THREAD`] chunks per thread of the [`SpinPool`], claimed by the calling
-/// thread and the workers: each chunk is a multiple of `align` items (the last one excepted), so
-/// that no lane group straddles two threads. Batches below [`CHUNK_PARALLEL_FROM`] run on the
-/// calling thread.
-pub fn for_each_chunk<A: Send, R: Sync, F>(
-    a: &mut [A],
-    rows: &[R],
-    width: usize,
-    align: usize,
-    f: F,
-) where
-    F: Fn(&mut [A], &[R]) + Sync + Send,
-{
-    debug_assert_eq!(rows.len(), a.len() * width);
-    let mut none: [(); 0] = [];
-    for_each_chunk2(a, &mut none, 0, rows, width, align, |x, _, r| f(x, r));
-}
-
-/// [`for_each_chunk`] over two mutable slices: item i is `a[i]`, `b[i·bw .. (i+1)·bw]` and
-/// `rows[i·rw .. (i+1)·rw]` (with `bw = 0`, `b` may be empty).
+/// Applies `f(a_chunk, b_chunk, rows)` to contiguous chunks of the batch, item i being `a[i]`,
+/// `b[i·bw .. (i+1)·bw]` (with `bw = 0`, `b` may be empty) and `rows[i·rw .. (i+1)·rw]`:
+/// [`TASKS_PER_THREAD`] chunks per thread of the [`SpinPool`], claimed by the calling thread and
+/// the workers. Each chunk is a multiple of `align` items (the last one excepted), so that no
+/// lane group straddles two threads. Batches below [`CHUNK_PARALLEL_FROM`] run on the calling
+/// thread.
 pub fn for_each_chunk2<A: Send, B: Send, R: Sync, F>(
     a: &mut [A],
     b: &mut [B],
@@ -398,7 +383,8 @@ mod tests {
     fn chunks_cover_the_batch_in_order() {
         let mut a: Vec<usize> = vec![0; 1000];
         let rows: Vec<f64> = (0..2000).map(|i| i as f64).collect();
-        for_each_chunk(&mut a, &rows, 2, 8, |chunk, r| {
+        let mut none: [(); 0] = [];
+        for_each_chunk2(&mut a, &mut none, 0, &rows, 2, 8, |chunk, _, r| {
             for (x, row) in chunk.iter_mut().zip(r.chunks(2)) {
                 *x = row[0] as usize / 2 + 1;
             }

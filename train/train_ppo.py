@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import yaml
 
@@ -72,33 +73,28 @@ OVERSAMPLE_KEYS = ("altitude", "fraction")
 OVERSAMPLE_SEED_MIX = 0x0A17_17DE
 
 
-def _oversampling_wrapper() -> type:
-    import gymnasium as gym
+class CornerOversampling(gym.Wrapper):
+    """Starts a ``fraction`` of the episodes at an initial altitude drawn uniformly from
+    ``altitude`` = (lo, hi) m (the explicit reset option ``initial.altitude``, which the core
+    checks; every other quantity is drawn by the env as usual, Mach at that altitude included),
+    the others from the env's own distribution. Its draws come from its own PCG64 generator,
+    seeded from the sub-env's seed at a seeded reset, so a run is reproducible. Training only:
+    validation and evaluation episodes are drawn from the unmodified distribution."""
 
-    class CornerOversampling(gym.Wrapper):
-        """Starts a ``fraction`` of the episodes at an initial altitude drawn uniformly from
-        ``altitude`` = (lo, hi) m (the explicit reset option ``initial.altitude``; every other
-        quantity is drawn by the env as usual, Mach at that altitude included), the others from
-        the env's own distribution. Its draws come from its own PCG64 generator, seeded from the
-        sub-env's seed at a seeded reset, so a run is reproducible. Training only: validation
-        and evaluation episodes are drawn from the unmodified distribution."""
+    def __init__(self, env: Any, altitude: tuple[float, float], fraction: float) -> None:
+        super().__init__(env)
+        self.lo, self.hi = float(altitude[0]), float(altitude[1])
+        self.fraction = float(fraction)
+        self._rng = np.random.Generator(np.random.PCG64([0, OVERSAMPLE_SEED_MIX]))
 
-        def __init__(self, env: Any, altitude: tuple[float, float], fraction: float) -> None:
-            super().__init__(env)
-            self.lo, self.hi = float(altitude[0]), float(altitude[1])
-            self.fraction = float(fraction)
-            self._rng = np.random.Generator(np.random.PCG64([0, OVERSAMPLE_SEED_MIX]))
-
-        def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
-            if seed is not None:
-                self._rng = np.random.Generator(np.random.PCG64([int(seed), OVERSAMPLE_SEED_MIX]))
-            opts = dict(options or {})
-            u, h = self._rng.random(), self._rng.uniform(self.lo, self.hi)  # two draws every reset
-            if u < self.fraction and "initial" not in opts:
-                opts["initial"] = {"altitude": float(h)}
-            return self.env.reset(seed=seed, options=opts or None)
-
-    return CornerOversampling
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        if seed is not None:
+            self._rng = np.random.Generator(np.random.PCG64([int(seed), OVERSAMPLE_SEED_MIX]))
+        opts = dict(options or {})
+        u, h = self._rng.random(), self._rng.uniform(self.lo, self.hi)  # two draws every reset
+        if u < self.fraction and "initial" not in opts:
+            opts["initial"] = {"altitude": float(h)}
+        return self.env.reset(seed=seed, options=opts or None)
 
 
 def oversample_config(cfg: dict[str, Any] | None) -> dict[str, Any] | None:
@@ -109,8 +105,8 @@ def oversample_config(cfg: dict[str, Any] | None) -> dict[str, Any] | None:
     if unknown:
         raise ValueError(f"oversample: unknown keys {sorted(unknown)} (known: {', '.join(OVERSAMPLE_KEYS)})")
     lo, hi = (float(x) for x in cfg["altitude"])
-    if not 20_000.0 <= lo < hi <= 60_000.0:
-        raise ValueError(f"oversample.altitude: need 20000 <= lo < hi <= 60000 m, got {[lo, hi]}")
+    if not lo < hi:  # the bounds of an initial altitude are the core's: it checks each draw
+        raise ValueError(f"oversample.altitude: need lo < hi (m), got {[lo, hi]}")
     f = float(cfg["fraction"])
     if not 0.0 < f <= 1.0:
         raise ValueError(f"oversample.fraction: must be in (0, 1], got {f}")
@@ -121,7 +117,6 @@ def make_training_venv(cfg: dict[str, Any]) -> Any:
     """The training VecEnv: the Rust batch (``HSVVecEnv``), or, with an ``oversample`` section,
     SB3's ``DummyVecEnv`` of ``gym.make`` envs (same env, same 1000-step limit, same seeds
     seed + i) whose resets oversample an altitude band of the corridor."""
-    import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from hsv_env.sb3 import HSVVecEnv
@@ -131,10 +126,8 @@ def make_training_venv(cfg: dict[str, Any]) -> Any:
     over = oversample_config(cfg.get("oversample"))
     if over is None:
         return HSVVecEnv(n, seed=seed, **env_kwargs)
-    wrapper = _oversampling_wrapper()
-
     def make() -> Any:
-        return wrapper(gym.make("HSVCentroid-v0", **env_kwargs), over["altitude"], over["fraction"])
+        return CornerOversampling(gym.make("HSVCentroid-v0", **env_kwargs), over["altitude"], over["fraction"])
 
     venv = DummyVecEnv([make] * n)
     venv.seed(seed)
@@ -202,7 +195,9 @@ def _eval_env_kwargs(cfg: dict[str, Any]) -> dict[str, Any]:
     return evaluation_env_kwargs(cfg.get("env", {}))
 
 
-def _make_model(cfg: dict[str, Any], env: Any, out: Path) -> Any:
+def _make_model(cfg: dict[str, Any], env: Any, out: Path, actor_mask: np.ndarray | None = None) -> Any:
+    """The SB3 model; ``actor_mask`` (the pipeline's :meth:`ObsFeatures.actor_mask`, stacked) is
+    required with ``features.privileged``."""
     import torch
     from stable_baselines3 import PPO, SAC
 
@@ -227,7 +222,9 @@ def _make_model(cfg: dict[str, Any], env: Any, out: Path) -> Any:
             from hsv_env.policies.asymmetric import AsymmetricActorCriticPolicy
 
             policy = AsymmetricActorCriticPolicy
-            policy_kwargs["actor_mask"] = _actor_mask(cfg, env)
+            if actor_mask is None or actor_mask.shape != env.observation_space.shape:
+                raise ValueError("features.privileged: the actor mask must match the observation")
+            policy_kwargs["actor_mask"] = actor_mask.tolist()
         model = PPO(policy, env, policy_kwargs=policy_kwargs, **common, **kw)
     elif algo == "sac":
         if feature_config(cfg.get("features"))["privileged"]:
@@ -239,18 +236,6 @@ def _make_model(cfg: dict[str, Any], env: Any, out: Path) -> Any:
     if pol.get("zero_init_head", False):
         _zero_action_head(model)
     return model
-
-
-def _actor_mask(cfg: dict[str, Any], env: Any) -> list[float]:
-    """The actor's 0/1 input mask: the pipeline's features, stacked, less the privileged block."""
-    from hsv_env.policies.pipeline import ObsFeatures, residual_config
-
-    res = residual_config(cfg.get("residual"))
-    feats = ObsFeatures(cfg.get("features"), 1, res is not None and res["filter"] < 1.0)
-    mask = feats.actor_mask(int(cfg.get("frame_stack", 1)))
-    if mask.shape != env.observation_space.shape:
-        raise ValueError(f"actor mask of {mask.shape} for an observation of {env.observation_space.shape}")
-    return mask.tolist()
 
 
 def _zero_action_head(model: Any) -> None:
@@ -304,7 +289,7 @@ def run(
     vn_cfg = cfg.get("vec_normalize") or None
     env = VecNormalize(stacked, **vn_cfg) if vn_cfg else stacked
     vecnorm = env if vn_cfg else None
-    model = _make_model(cfg, env, out)
+    model = _make_model(cfg, env, out, piped.features.actor_mask(stack))
     curve: list[dict[str, Any]] = []
     ev_cfg = cfg.get("eval", {})
     val_suite = validation_suite(env_kwargs, int(ev_cfg.get("per_severity", 4)))

@@ -47,12 +47,15 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import _core
-from ..observation import OBS_BOUND, OBS_DIM
+from ..observation import OBS_BOUND, OBS_DIM, OBSERVATION_LAYOUT, SLICES
 
 DT = float(_core.CONTROL_PERIOD_S)
-#: obs entries 9–11 are the rate errors in units of 10 °/s (hsv_env.observation)
-RATE_ERROR = slice(9, 12)
-RATE_ERROR_SCALE_DEG = 10.0
+#: the rate errors inside an observation and their scale (10 °/s per unit), from the core's layout
+RATE_ERROR = SLICES["rate_error"]
+RATE_ERROR_SCALE_RAD = float(next(g for g in OBSERVATION_LAYOUT if g["name"] == "rate_error")["scale"][0])
+RATE_ERROR_SCALE_DEG = float(np.degrees(RATE_ERROR_SCALE_RAD))
+#: the true shift inside a privileged observation (entries 25–27)
+SHIFT = SLICES["shift"]
 
 FEATURE_DEFAULTS: dict[str, Any] = {
     "fine_error": False,
@@ -66,7 +69,6 @@ FEATURE_DEFAULTS: dict[str, Any] = {
 #: width of the critic-only ``privileged`` block (true shift, true fine rate error); it is the
 #: last block of a feature vector
 PRIVILEGED_DIM = 6
-SHIFT = slice(OBS_DIM, OBS_DIM + 3)
 RESIDUAL_BASES = ("tsmc", "tsmc_smdo")
 
 
@@ -135,7 +137,7 @@ class ObsFeatures:
         """The critic-only block of privileged observations ``obs`` (n, 28) and true rate errors
         (n, 3, rad/s)."""
         o = np.asarray(obs, dtype=np.float32)
-        if o.shape[1] < OBS_DIM + 3:
+        if o.shape[1] < SHIFT.stop:
             raise ValueError("features.privileged needs the privileged observation (env observe_shift=True)")
         e = np.degrees(np.asarray(true_rate_error, dtype=np.float64))
         fine = np.tanh(e / float(self.cfg["fine_error_scale"]))
@@ -346,5 +348,5 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
             # a row just reset starts a new episode, whose true error the record (of the final
             # step) does not hold: its measured error stands in for this one step
             true_err = true_err.copy()
-            true_err[done] = np.radians(raw[done][:, RATE_ERROR].astype(np.float64) * RATE_ERROR_SCALE_DEG)
+            true_err[done] = raw[done][:, RATE_ERROR].astype(np.float64) * RATE_ERROR_SCALE_RAD
         return self._feat(raw, true_err), rew, done, infos

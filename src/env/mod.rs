@@ -204,6 +204,11 @@ impl EnvConfig {
     }
 }
 
+/// A normalised action clipped to [−1, 1] per axis (finite values outside it are clipped).
+fn clipped(action: &[f64; 3]) -> Vector3<f64> {
+    Vector3::from(*action).map(|x| x.clamp(-1.0, 1.0))
+}
+
 /// One HSVCentroid-v0 environment.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct HsvEnv {
@@ -372,14 +377,13 @@ impl HsvEnv {
     /// The physics of the step with `action` as a lane job (checked, nothing changes).
     pub fn lane_job(&self, action: &[f64; 3]) -> Result<LaneJob, SimError> {
         Self::check_action(action)?;
-        let a = Vector3::from(*action).map(|x| x.clamp(-1.0, 1.0));
-        self.sim.lane_job(&(a * SURFACE_LIMIT_RAD))
+        self.sim.lane_job(&(clipped(action) * SURFACE_LIMIT_RAD))
     }
 
     /// Completes the step with `action` whose physics the lane kernel ran from
     /// [`Self::lane_job`]: time, reference, envelope, reward.
     pub fn finish_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
-        let a = Vector3::from(*action).map(|x| x.clamp(-1.0, 1.0));
+        let a = clipped(action);
         let t_prev = self.sim.time();
         self.sim.finish_lane_step(&(a * SURFACE_LIMIT_RAD), &lane.x);
         self.steps += 1;

@@ -78,6 +78,16 @@ impl SimdPath {
             _ => false,
         }
     }
+
+    /// The best path this CPU can run at or below this one (what a kernel asked for this path
+    /// runs on).
+    pub fn at_most(self) -> SimdPath {
+        SimdPath::ALL
+            .into_iter()
+            .rev()
+            .find(|p| *p <= self && p.available())
+            .unwrap_or(SimdPath::Scalar)
+    }
 }
 
 /// The path every lane step of this process takes: the best available, or the one named by
@@ -86,11 +96,7 @@ impl SimdPath {
 pub fn simd_path() -> SimdPath {
     static PATH: OnceLock<SimdPath> = OnceLock::new();
     *PATH.get_or_init(|| {
-        let best = SimdPath::ALL
-            .into_iter()
-            .rev()
-            .find(|p| p.available())
-            .unwrap_or(SimdPath::Scalar);
+        let best = SimdPath::Avx512.at_most();
         match std::env::var("HSV_ENV_SIMD") {
             Ok(name) => SimdPath::ALL
                 .into_iter()
@@ -156,17 +162,12 @@ pub fn step(jobs: &[LaneJob], out: &mut [LaneResult]) {
 /// [`step`] on a given path (the best available one at or below it).
 pub fn step_with(path: SimdPath, jobs: &[LaneJob], out: &mut [LaneResult]) {
     assert_eq!(jobs.len(), out.len(), "one result per job");
-    match path {
+    match path.at_most() {
+        // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
         #[cfg(target_arch = "x86_64")]
-        SimdPath::Avx512 if SimdPath::Avx512.available() => {
-            // SAFETY: the CPU has every feature of x86-64-v4 (checked by pulp just above).
-            unsafe { isa::run8(jobs, out) }
-        }
+        SimdPath::Avx512 => unsafe { isa::run8(jobs, out) },
         #[cfg(target_arch = "x86_64")]
-        SimdPath::Avx512 | SimdPath::Avx2 if SimdPath::Avx2.available() => {
-            // SAFETY: the CPU has every feature of x86-64-v3 (checked by pulp just above).
-            unsafe { isa::run4(jobs, out) }
-        }
+        SimdPath::Avx2 => unsafe { isa::run4(jobs, out) },
         _ => run::<1>(jobs, out, &|x, h| physics::derivative(x, h)),
     }
 }
@@ -180,17 +181,12 @@ pub fn normals8(u1: [f64; 8], u2: [f64; 8]) -> [f64; 8] {
 
 /// [`normals8`] on a given path (the best available one at or below it).
 pub fn normals8_with(path: SimdPath, u1: [f64; 8], u2: [f64; 8]) -> [f64; 8] {
-    match path {
+    match path.at_most() {
+        // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
         #[cfg(target_arch = "x86_64")]
-        SimdPath::Avx512 if SimdPath::Avx512.available() => {
-            // SAFETY: the CPU has every feature of x86-64-v4 (checked by pulp just above).
-            unsafe { isa::normals8_v4(u1, u2) }
-        }
+        SimdPath::Avx512 => unsafe { isa::normals8_v4(u1, u2) },
         #[cfg(target_arch = "x86_64")]
-        SimdPath::Avx512 | SimdPath::Avx2 if SimdPath::Avx2.available() => {
-            // SAFETY: the CPU has every feature of x86-64-v3 (checked by pulp just above).
-            unsafe { isa::normals8_v3(u1, u2) }
-        }
+        SimdPath::Avx2 => unsafe { isa::normals8_v3(u1, u2) },
         _ => math::box_muller(V(u1), V(u2)).0,
     }
 }

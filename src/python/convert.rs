@@ -407,22 +407,37 @@ fn check_real_dtype(name: &str, arr: &Bound<'_, PyUntypedArray>) -> PyResult<()>
     Ok(())
 }
 
+/// `v` read-only if it is a numpy array of element type `T` and exactly this `shape` (the fast
+/// paths of [`vector3`] and [`matrix3`]; `None` sends the caller to the general conversion).
+fn typed<'py, T: numpy::Element>(
+    v: &Bound<'py, PyAny>,
+    shape: &[usize],
+) -> Option<numpy::PyReadonlyArrayDyn<'py, T>> {
+    let ro = v.cast::<numpy::PyArrayDyn<T>>().ok()?.try_readonly().ok()?;
+    (ro.shape() == shape).then_some(ro)
+}
+
+/// A contiguous array of 3 `T` as f64.
+fn fast3<T: numpy::Element + Copy + Into<f64>>(v: &Bound<'_, PyAny>) -> Option<[f64; 3]> {
+    let ro = typed::<T>(v, &[3])?;
+    let x = ro.as_slice().ok()?;
+    Some([x[0].into(), x[1].into(), x[2].into()])
+}
+
+/// A C-contiguous (n, 3) array of `T` as a flat row-major f64 vector.
+fn fast_rows<T: numpy::Element + Copy + Into<f64>>(
+    v: &Bound<'_, PyAny>,
+    n: usize,
+) -> Option<Vec<f64>> {
+    let ro = typed::<T>(v, &[n, 3])?;
+    Some(ro.as_slice().ok()?.iter().map(|&x| x.into()).collect())
+}
+
 /// A command or action: a flat sequence of exactly 3 reals, copied (never kept).
 pub fn vector3(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
     // Fast paths: a contiguous float64 or float32 (the action space's dtype) array of 3.
-    if let Ok(a) = v.cast::<PyArray1<f64>>() {
-        if let Ok(ro) = a.try_readonly() {
-            if let Ok(&[x, y, z]) = ro.as_slice() {
-                return Ok([x, y, z]);
-            }
-        }
-    }
-    if let Ok(a) = v.cast::<PyArray1<f32>>() {
-        if let Ok(ro) = a.try_readonly() {
-            if let Ok(&[x, y, z]) = ro.as_slice() {
-                return Ok([x as f64, y as f64, z as f64]);
-            }
-        }
+    if let Some(x) = fast3::<f64>(v).or_else(|| fast3::<f32>(v)) {
+        return Ok(x);
     }
     if v.is_none() {
         return Err(invalid(
@@ -446,23 +461,8 @@ pub fn vector3(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
 /// A batch of actions (n, 3) of reals, copied into a flat row-major vector (never kept).
 pub fn matrix3(name: &str, v: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
     // Fast paths: a C-contiguous (n, 3) float64 or float32 (the action space's dtype) array.
-    if let Ok(a) = v.cast::<PyArray2<f64>>() {
-        if let Ok(ro) = a.try_readonly() {
-            if ro.shape() == [n, 3] {
-                if let Ok(s) = ro.as_slice() {
-                    return Ok(s.to_vec());
-                }
-            }
-        }
-    }
-    if let Ok(a) = v.cast::<PyArray2<f32>>() {
-        if let Ok(ro) = a.try_readonly() {
-            if ro.shape() == [n, 3] {
-                if let Ok(s) = ro.as_slice() {
-                    return Ok(s.iter().map(|&x| x as f64).collect());
-                }
-            }
-        }
+    if let Some(x) = fast_rows::<f64>(v, n).or_else(|| fast_rows::<f32>(v, n)) {
+        return Ok(x);
     }
     let np = v.py().import("numpy")?;
     let not_real = || invalid(name, format!("expected an ({n}, 3) array of real numbers"));

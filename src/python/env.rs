@@ -402,6 +402,11 @@ fn matrix<'py, T: numpy::Element + Copy>(
     Ok(a)
 }
 
+/// `info["termination_code"]` of a record: the index into `TERMINATION_REASONS`, or −1.
+fn termination_code(r: &StepRecord) -> i8 {
+    r.termination.map_or(-1, |t| t.code() as i8)
+}
+
 /// Names of the autoreset modes the batch supports (Gymnasium `AutoresetMode` values).
 pub const AUTORESET_MODES: [&str; 2] = ["NextStep", "SameStep"];
 
@@ -568,9 +573,7 @@ impl PyEnvBatch {
         let b = self.lock()?;
         Ok(PyArray1::from_iter(
             py,
-            b.slots()
-                .iter()
-                .map(|s| s.record.termination.map_or(-1i8, |r| r.code() as i8)),
+            b.slots().iter().map(|s| termination_code(&s.record)),
         ))
     }
 
@@ -588,21 +591,17 @@ impl PyEnvBatch {
             PyArray1::from_iter(py, slots.iter().map(|s| get(&s.record)))
         };
         let rows = |get: fn(&StepRecord) -> [f64; 3]| {
-            let a = PyArray2::<f64>::zeros(py, [n, 3], false);
-            // SAFETY: `a` was just created here and no other reference to it exists.
-            let v = unsafe { a.as_slice_mut() }.expect("a fresh array is contiguous");
-            for (row, s) in v.chunks_exact_mut(3).zip(slots) {
-                row.copy_from_slice(&get(&s.record));
-            }
-            a
+            matrix(py, n, 3, |i, row| {
+                row.copy_from_slice(&get(&slots[i].record))
+            })
         };
         let d = PyDict::new(py);
         put!(py, d, ones, "t", col(|r| r.t));
-        put!(py, d, ones, "rate", rows(|r| r.rate));
-        put!(py, d, ones, "rate_ref", rows(|r| r.rate_ref));
-        put!(py, d, ones, "rate_error", rows(|r| r.rate_error));
-        put!(py, d, ones, "shift", rows(|r| r.shift));
-        put!(py, d, ones, "deflection", rows(|r| r.deflection));
+        put!(py, d, ones, "rate", rows(|r| r.rate)?);
+        put!(py, d, ones, "rate_ref", rows(|r| r.rate_ref)?);
+        put!(py, d, ones, "rate_error", rows(|r| r.rate_error)?);
+        put!(py, d, ones, "shift", rows(|r| r.shift)?);
+        put!(py, d, ones, "deflection", rows(|r| r.deflection)?);
         macro_rules! true_column {
             ($f:ident) => {
                 col(|r| r.$f)
@@ -611,13 +610,13 @@ impl PyEnvBatch {
         put_air_scalars!(py, d, ones, true_column);
         // the measured state (what the observation is built from), as a dict of arrays
         let measured = PyDict::new(py);
-        put!(py, measured, ones, "rate", rows(|r| r.measured.rate));
+        put!(py, measured, ones, "rate", rows(|r| r.measured.rate)?);
         put!(
             py,
             measured,
             ones,
             "rate_error",
-            rows(|r| r.measured.rate_error)
+            rows(|r| r.measured.rate_error)?
         );
         macro_rules! measured_column {
             ($f:ident) => {
@@ -642,12 +641,7 @@ impl PyEnvBatch {
             d,
             ones,
             "termination_code",
-            PyArray1::from_iter(
-                py,
-                slots
-                    .iter()
-                    .map(|s| s.record.termination.map_or(-1i8, |r| r.code() as i8)),
-            )
+            PyArray1::from_iter(py, slots.iter().map(|s| termination_code(&s.record)),)
         );
         Ok(d)
     }
