@@ -77,4 +77,4 @@ perf: install
 	$(VPY) -m hsv_env.perf
 
 clean:
-	rm -rf target $(VENV) hsv_env/_core*.so dist
+	rm -rf target $(VENV) python/hsv_env/_core*.so dist

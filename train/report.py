@@ -7,7 +7,7 @@
 Every controller runs on the same episodes with the same env arguments (``--env-kwargs``, or the
 ``env`` section of ``--config`` without its distribution-only keys), so the rows compare. A group
 is the seeds of one configuration, pooled with stratified bootstrap intervals over seeds ×
-episodes (:func:`hsv_env.evaluate.pooled_rows`); a sliding-mode controller is one run. ``--unseen N``
+episodes (:func:`hsv_env.evaluation.pooled_rows`); a sliding-mode controller is one run. ``--unseen N``
 draws N episodes per severity from that env's distribution (seeds 700000+, never used in training
 or validation). Writes ``<out>.md`` and ``<out>.json``; ``--curves`` plots the validation curves of
 every seed of every group in one figure.
@@ -68,12 +68,12 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     from hsv_env import controllers
     from hsv_env import evaluation as ev
-    from hsv_env.evaluate import (
+    from hsv_env.evaluation import (
         UNSEEN_SEED_BASE,
         draw_suite,
         evaluation_env_kwargs,
+        pooled_markdown,
         pooled_rows,
-        to_markdown,
     )
     from hsv_env.policies import load
 
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         res = ev.run_suite(controllers.make(name, preset=preset), suite, batched=True, env_kwargs=kw)
         rows += pooled_rows([res], name)
     rows.sort(key=lambda r: ev.SEVERITIES.index(r["severity"]))
-    md = to_markdown(rows)
+    md = pooled_markdown(rows)
     where = f"unseen ({a.unseen} per severity, seeds {UNSEEN_SEED_BASE}+)" if a.unseen else a.suite
     head = f"Suite: {where}; env arguments: `{json.dumps(kw)}`; sliding-mode preset `{preset}`\n\n"
     print(head + md)

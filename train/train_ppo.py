@@ -163,7 +163,7 @@ def save_model(model: Any, vecnorm: Any, cfg: dict[str, Any], path: Path) -> Non
 
 
 def validation_suite(env_kwargs: dict[str, Any], per_severity: int) -> dict[str, Any]:
-    from hsv_env.evaluate import draw_suite
+    from hsv_env.evaluation import draw_suite
 
     return draw_suite(env_kwargs, per_severity, VALIDATION_SEED_BASE, name="validation")
 
@@ -190,7 +190,7 @@ def evaluate_model(model: Any, vecnorm: Any, cfg: dict[str, Any], suite: dict[st
 
 
 def _eval_env_kwargs(cfg: dict[str, Any]) -> dict[str, Any]:
-    from hsv_env.evaluate import evaluation_env_kwargs
+    from hsv_env.evaluation import evaluation_env_kwargs
 
     return evaluation_env_kwargs(cfg.get("env", {}))
 
@@ -367,7 +367,7 @@ def run(
 
 
 def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_model.zip") -> Path:
-    """Copies a run's model into hsv_env/policies/ as the packaged policy ``name``: the zip and
+    """Copies a run's model into python/hsv_env/policies/ as the packaged policy ``name``: the zip and
     ``<stem>.json`` (the run's metadata plus its ``"policy"`` entry)."""
     from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX
 
@@ -375,7 +375,7 @@ def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_mod
         raise ValueError(f"export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
     run_dir = Path(run_dir)
     src = run_dir / model
-    dest = ROOT / "hsv_env" / "policies"
+    dest = ROOT / "python" / "hsv_env" / "policies"
     stem = PACKAGED[name]
     shutil.copy(src, dest / f"{stem}.zip")
     meta = json.loads((run_dir / "metadata.json").read_text())
@@ -387,7 +387,7 @@ def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_mod
 
 
 def main(argv: list[str] | None = None) -> int:
-    from hsv_env._cli import HelpFormatter
+    from hsv_env.cli._common import HelpFormatter
 
     p = argparse.ArgumentParser(
         prog="train/train_ppo.py", description="Train PPO on HSVCentroid-v0",

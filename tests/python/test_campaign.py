@@ -1,4 +1,4 @@
-"""Monte-Carlo campaigns (hsv_env.campaign): determinism, Ray ≡ local, resume, faults, PPO cache.
+"""Monte-Carlo campaigns (hsv_env.monte_carlo, python -m hsv_env.campaign): determinism, Ray ≡ local, resume, faults, PPO cache.
 
 One local Ray with 2 CPUs for the whole module; episodes are few (a sliding-mode episode is a few
 ms on the batch).
@@ -18,10 +18,11 @@ import pytest
 ray = pytest.importorskip("ray")
 pytest.importorskip("pyarrow")
 
-from hsv_env import campaign as cp  # noqa: E402
-from hsv_env.bench import LABELS  # noqa: E402
+from hsv_env import monte_carlo as cp  # noqa: E402
+from hsv_env.cli.campaign import main as campaign_main  # noqa: E402
 from hsv_env.envs import HSVCentroidEnv  # noqa: E402
 from hsv_env.errors import InvalidInputError  # noqa: E402
+from hsv_env.figures import LABELS  # noqa: E402
 
 COND = "realistic"
 BASE = dict(controllers="tsmc,tsmc_smdo", episodes=24, severities="moderate,severe",
@@ -225,7 +226,7 @@ def test_tables_and_worst_cases_replay(clean, tmp_path):
 
 def test_cli_writes_tables(tmp_path, capsys):
     out = tmp_path / "cli"
-    assert cp.main(["--controllers", "tsmc", "--episodes", "4", "--severity", "mild", "severe",
+    assert campaign_main(["--controllers", "tsmc", "--episodes", "4", "--severity", "mild", "severe",
                     "--conditions", COND, "--seed", "2", "--out", str(out), "--chunk", "3", "--batch", "1",
                     "--backend", "local", "--no-progress"]) == 0  # fmt: skip
     for name in ("campaign.json", "summary.md", "summary.csv", "summary.json", "worst_cases.json",
@@ -234,7 +235,7 @@ def test_cli_writes_tables(tmp_path, capsys):
     assert len(list((out / "chunks").glob("*.parquet"))) == 2
     assert "**severe**" in capsys.readouterr().out
     with pytest.raises(SystemExit):
-        cp.main(["--controllers", "tsmc", "--episodes", "0", "--out", str(tmp_path / "bad"),
+        campaign_main(["--controllers", "tsmc", "--episodes", "0", "--out", str(tmp_path / "bad"),
                  "--backend", "local", "--conditions", COND])  # fmt: skip
     assert not (tmp_path / "bad").exists()
 

@@ -11,7 +11,7 @@ SOURCES = [
     *ROOT.glob("src/**/*.rs"),
     *ROOT.glob("tests/**/*.rs"),
     *ROOT.glob("benches/*.rs"),
-    *ROOT.glob("hsv_env/**/*.py"),
+    *ROOT.glob("python/hsv_env/**/*.py"),
     *ROOT.glob("tests/**/*.py"),
     *ROOT.glob("train/**/*.py"),
     ROOT / "README.md",

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from hsv_env import evaluation as ev
-from hsv_env import figures, scenario, zero_input
+from hsv_env import figures, open_loop
+from hsv_env.cli import scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 OPTIONS = {
@@ -43,7 +44,7 @@ def test_cli_writes_si_csv_and_figure(tmp_path: Path) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with out.open() as f:
         rows = list(csv.reader(f))
-    assert rows[0] == COLUMNS == list(scenario.CSV_COLUMNS)
+    assert rows[0] == COLUMNS == list(ev.TRACKING_COLUMNS)
     data = rows[1:]
     assert {row[0] for row in data} == {"tsmc", "trim_hold"}
     tsmc = np.array([[float(v) for v in row[1:]] for row in data if row[0] == "tsmc"])
@@ -149,16 +150,16 @@ def test_boxplot_shows_success_percent() -> None:
 
 
 def test_zero_input_figure_zooms_on_the_onset_and_marks_the_envelope_exit(tmp_path: Path) -> None:
-    res = zero_input.zero_input_response(shift=(0.0, 0.1, 0.0), onset=1.0, duration=5.0)
+    res = open_loop.zero_input_response(shift=(0.0, 0.1, 0.0), onset=1.0, duration=5.0)
     assert res.envelope_exit is not None
     t_exit, reason = res.envelope_exit
     assert reason == "beta_out_of_range" and 2.0 < t_exit < 4.0
     k = round(t_exit / 0.01)
     assert abs(np.degrees(res["beta"][k])) > 5.0 >= abs(np.degrees(res["beta"][k - 1]))
-    inside = zero_input.zero_input_response(shift=(0.0, 0.0, 0.1), onset=1.0, duration=2.0)
+    inside = open_loop.zero_input_response(shift=(0.0, 0.0, 0.1), onset=1.0, duration=2.0)
     assert inside.envelope_exit is None
     png = tmp_path / "dy.png"
-    zero_input.plot(res, png, 1.0, "dy")
+    open_loop.plot(res, png, 1.0, "dy")
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 

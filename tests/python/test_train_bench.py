@@ -109,9 +109,7 @@ def test_evaluate_cli_scores_a_run_and_a_checkpoint(tiny_run, tmp_path):
     assert [row["severity"] for row in rows] == list(ev.SEVERITIES)
     assert all(row["runs"] == 2 and 0 <= row["success_rate"] <= 1 for row in rows)
     # --unseen draws episodes from the training distribution, disjoint from the shipped suite
-    from hsv_env.evaluate import evaluate
-
-    rows, results = evaluate([run_dir], unseen=1)
+    rows, results = ev.evaluate_policies([run_dir], unseen=1)
     public_seeds = {e["seed"] for e in ev.load_suite("public")["episodes"]}
     assert len(results[0]) == 4 and not public_seeds & {e for e in range(700_000, 704_000)}
     bad = subprocess.run([sys.executable, "-m", "hsv_env.evaluate", str(run_dir), "--env-kwargs", "[1]"],
@@ -207,9 +205,10 @@ def test_bench_cli_two_episode_suite(tmp_path):
         assert (out / f).exists(), f
     rows = json.loads((out / "results.json").read_text())
     names = {row["controller"] for row in rows}
-    from hsv_env import bench
+    from hsv_env.figures import LABELS
+    from hsv_env.policies import CONTROLLERS
 
-    assert names == {bench.LABELS[c] for c in bench.ALL_CONTROLLERS}
+    assert names == {LABELS[c] for c in CONTROLLERS}
     assert {"PPO", "PPO residual", "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "trim hold"} == names
     assert {row["severity"] for row in rows} == {"moderate", "severe"}
     assert all(0.0 <= row["success_rate"] <= 1.0 for row in rows)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hsv_env import zero_input_response
-from hsv_env.zero_input import COLUMNS
+from hsv_env.open_loop import COLUMNS
 
 EXPECTED = "t,p,q,r,p_dot,q_dot,r_dot,alpha,beta,mu,gamma,chi,V,h,dR,dL,dr".split(",")
 

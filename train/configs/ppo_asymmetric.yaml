@@ -1,7 +1,7 @@
 # The shipped `ppo` configuration (ppo_features.yaml) with an asymmetric actor-critic (issue 11's
 # lever): the critic also sees the true shift and the true rate error (features.privileged, the
 # env's privileged observation, observe_shift: true), the actor sees exactly what the shipped
-# policy sees (hsv_env/policies/asymmetric.py masks the privileged block out of its input).
+# policy sees (python/hsv_env/policies/asymmetric.py masks the privileged block out of its input).
 # Everything else, the budget included, is ppo_features.yaml's, so the comparison is the lever's.
 #   python train/train_ppo.py --config train/configs/ppo_asymmetric.yaml --seed S --out runs/ppo_asym_sS
 algorithm: ppo

@@ -1,4 +1,4 @@
-"""The error contract of every ``python -m hsv_env.*`` command.
+"""Shared pieces of every command (``python -m hsv_env.*``): the error contract and the help format.
 
 A user error (a bad argument, a missing or corrupt file, a bad path, an input the core rejects,
 a missing optional dependency) prints one line ``<prog>: error: <what>`` on stderr and exits
@@ -9,6 +9,7 @@ succeeded, so a failed command leaves no partial output.
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import tempfile
@@ -16,10 +17,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
 
-from .errors import HSVError, InternalError
+from ..errors import HSVError, InternalError
 
 
-class UsageError(Exception):
+class UsageError(ValueError):
     """A user error of a command: reported in one line, exit status 2."""
 
 
@@ -95,3 +96,25 @@ class Outputs:
             for tmp, _ in self._pending:
                 tmp.unlink(missing_ok=True)
         self._pending = []
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Appends each option's default to its help, unless the help already states it.
+
+    Flags read "(default: off)"; list defaults are shown space-separated, as typed.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "(default" in text or action.default is argparse.SUPPRESS or not action.option_strings:
+            return text
+        if isinstance(action, argparse._StoreTrueAction):
+            return f"{text} (default: off)"
+        if isinstance(action, argparse._HelpAction | argparse._VersionAction):
+            return text
+        d = action.default
+        if d is None:
+            return text
+        if isinstance(d, list | tuple):
+            d = " ".join(str(x) for x in d)
+        return f"{text} (default: {d})"

@@ -1,15 +1,5 @@
-"""Rebuilds the scenario suites: ``python -m hsv_env.suites.generate [--suite public|ideal|all]
-[--per-severity 25] [--out DIR] [--force]``.
-
-Two suites ship (docs/benchmark.md §3): ``public`` (``realistic`` conditions, the benchmark) and
-``ideal`` (``ideal`` conditions, the paper's setting and the version-1 results). Episode k of
-severity s uses seed ``base[s] + k`` (base = 1000, 2000, 3000, 4000 for nominal, mild, moderate,
-severe) in both; the env draws its scenario from that seed under the suite's condition set, and
-the fully resolved options (``info["scenario"]``: shift, reference, conditions, initial
-condition, uncertainty, sensors, episode seed: every drawn quantity) are stored. Replaying an
-entry is ``env.reset(options=entry["options"])``; the seed is kept for provenance. The ideal
-draws sit at the version-1 stream positions, so ``ideal`` regenerates the version-1 public suite
-value for value (plus its ``conditions`` and perfect ``sensors``).
+"""Rebuilds the scenario suites (:func:`hsv_env.suites.build`): ``python -m hsv_env.suites.generate
+[--suite public|ideal|all] [--per-severity 25] [--out DIR] [--force]``.
 
 The suites are written to ``--out`` (default ``./suites``, a directory outside the package, one
 ``<name>.json`` per suite). Writing into the packaged directory (``hsv_env/suites``) overwrites
@@ -23,50 +13,18 @@ import json
 import sys
 from pathlib import Path
 
-from .. import _core
-from ..envs import HSVCentroidEnv
+from ..suites import PACKAGE_DIR, SUITES, build
+from ._common import HelpFormatter, run
 
-SEVERITY_BASE = {"nominal": 1000, "mild": 2000, "moderate": 3000, "severe": 4000}
-#: Suite name -> condition set.
-SUITES = {"public": "realistic", "ideal": "ideal"}
-PACKAGE_DIR = Path(__file__).resolve().parent
 DEFAULT_OUT = Path("suites")
-
-
-def build(per_severity: int = 25, name: str = "public", conditions: str | None = None) -> dict:
-    """The suite ``name`` (its condition set unless ``conditions`` is given)."""
-    cond = SUITES.get(name, "realistic") if conditions is None else conditions
-    episodes = []
-    for severity, base in SEVERITY_BASE.items():
-        env = HSVCentroidEnv(severity=severity, conditions=cond)
-        for k in range(per_severity):
-            seed = base + k
-            _, info = env.reset(seed=seed)
-            episodes.append(
-                {"id": f"{severity}-{k:03d}", "severity": severity, "seed": seed,
-                 "options": info["scenario"]}
-            )  # fmt: skip
-    return {
-        "name": name,
-        "version": 2,
-        "conditions": cond,
-        "env_id": "HSVCentroid-v0",
-        "generator": "python -m hsv_env.suites.generate",
-        "episode_steps": _core.MAX_EPISODE_STEPS,
-        "episodes": episodes,
-    }
 
 
 def main(argv: list[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
-    from ..cli import run
-
     return run("python -m hsv_env.suites.generate", _main, argv)
 
 
 def _main(argv: list[str] | None = None) -> int:
-    from .._cli import HelpFormatter
-
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.suites.generate",
         description="Rebuild the packaged scenario suites (public: realistic, ideal: ideal).",

@@ -30,6 +30,8 @@ import numpy as np
 
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
+from ._common import HelpFormatter, run
+
 
 def _rss_mb() -> float:
     with open("/proc/self/status") as f:
@@ -104,7 +106,7 @@ def one_thread_rates(sizes: list[int], steps: int, repeats: int) -> dict[int, fl
     import subprocess
 
     code = (
-        "import json, hsv_env.perf as p; "
+        "import json, hsv_env.cli.perf as p; "
         f"print(json.dumps({{n: p._median_rate(lambda n=n: p.vector_env_rate(n, {steps}), {repeats}) "
         f"for n in {list(sizes)!r}}}))"
     )
@@ -127,8 +129,8 @@ def vector_env_rss_mb(num_envs: int = 256) -> float:
 
 def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
     """Episodes/s of the public suite for each sliding-mode controller, one by one and batched."""
-    from . import controllers
-    from . import evaluation as ev
+    from .. import controllers
+    from .. import evaluation as ev
 
     suite = ev.load_suite("public")
     out: dict[str, dict[str, float]] = {}
@@ -148,14 +150,10 @@ def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
 
 def main(argv: list[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
-    from .cli import run
-
     return run("python -m hsv_env.perf", _main, argv)
 
 
 def _main(argv: list[str] | None = None) -> int:
-    from ._cli import HelpFormatter
-
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.perf", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
@@ -185,7 +183,7 @@ def _main(argv: list[str] | None = None) -> int:
     cartpole = _median_rate(lambda: cartpole_vector_rate(anchor_n, a.vector_steps), a.repeats)
     scale_sizes = [n for n in a.sizes if n >= 64]
     one = one_thread_rates(scale_sizes, a.vector_steps, a.repeats) if scale_sizes else {}
-    from . import _core
+    from .. import _core
 
     res = {
         "cpu": cpu_model(),
@@ -234,4 +232,4 @@ def _main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

@@ -15,14 +15,7 @@ from . import _core
 ENV_DEFAULTS: Mapping[str, Any] = MappingProxyType(dict(_core.ENV_DEFAULTS))
 #: Keyword -> (kind, unit, doc).
 ENV_PARAMS: Mapping[str, tuple[str, str, str]] = MappingProxyType(dict(_core.ENV_PARAMS))
-#: Keys of ``reward_weights`` and their defaults.
-REWARD_DEFAULTS: Mapping[str, float] = MappingProxyType(dict(_core.ENV_DEFAULTS["reward_weights"]))
 MAX_EPISODE_STEPS: int = _core.MAX_EPISODE_STEPS
-
-
-def core_config(kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    """The core's configuration dict: the keywords themselves (the core checks them)."""
-    return dict(kwargs)
 
 
 def arguments_doc() -> str:

@@ -23,7 +23,6 @@ before anything is written.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import sys
@@ -34,20 +33,13 @@ from typing import Any
 
 import numpy as np
 
-from ._cli import HelpFormatter
-from .errors import HSVError
+from .. import evaluation as ev
+from ..errors import HSVError
+from ..policies import CONTROLLERS, LEARNED, make_policy
+from ._common import HelpFormatter, UsageError, run
 
-#: Columns of ``--csv`` (and of ``python -m hsv_env.compare``'s CSV), SI units.
-CSV_COLUMNS: tuple[str, ...] = (
-    "controller", "t", "p", "q", "r", "p_ref", "q_ref", "r_ref", "da", "de", "dr",
-    "e_p", "e_q", "e_r", "dx", "dy", "dz",
-)  # fmt: skip
 DEFAULT_CONTROLLERS = ("tsmc", "tsmc_rbf", "tsmc_smdo")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
-
-
-class UsageError(ValueError):
-    """A user error of the command line: reported in one line, exit status 2."""
 
 
 def load_options(text: str) -> dict[str, Any]:
@@ -85,7 +77,7 @@ def _check_output(flag: str, path: Path | None, suffixes: Sequence[str] | None =
 
 def resolve(options: Mapping[str, Any], seed: int) -> dict[str, Any]:
     """The fully resolved scenario (``info["scenario"]``) of ``options`` drawn with ``seed``."""
-    from .envs import HSVCentroidEnv
+    from ..envs import HSVCentroidEnv
 
     try:
         _, info = HSVCentroidEnv().reset(seed=seed, options=dict(options))
@@ -98,9 +90,6 @@ def fly(
     scenario: Mapping[str, Any], controllers: Sequence[str], policy: str | None = None
 ) -> dict[str, Any]:
     """Each controller's recorded :class:`~hsv_env.evaluation.EpisodeResult` on ``scenario``."""
-    from . import evaluation as ev
-    from .bench import make_policy
-
     episode = {"id": "scenario", "severity": scenario.get("severity", "custom"), "options": scenario}
     out = {}
     for name in controllers:
@@ -116,32 +105,9 @@ def fly(
     return out
 
 
-def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
-    """Rows of :data:`CSV_COLUMNS` for recorded episode results (SI units)."""
-    rows: list[list[Any]] = []
-    for name, res in histories.items():
-        tr = res.trajectory
-        cmd = tr["action"] * np.radians(20.0)
-        err = tr["rate"] - tr["rate_ref"]
-        for k in range(len(tr["t"])):
-            rows.append([
-                name, float(tr["t"][k]), *tr["rate"][k].tolist(), *tr["rate_ref"][k].tolist(),
-                *cmd[k].tolist(), *err[k].tolist(), *tr["shift"][k].tolist(),
-            ])  # fmt: skip
-    return rows
-
-
-def write_csv(histories: Mapping[str, Any], path: str | Path) -> None:
-    """Writes :func:`tracking_rows` with a header of :data:`CSV_COLUMNS`."""
-    with Path(path).open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(CSV_COLUMNS)
-        w.writerows(tracking_rows(histories))
-
-
 def metrics_table(histories: Mapping[str, Any], onset: float | None) -> str:
     """A markdown table: success, RMS |e|, RMS per axis (deg/s), peak |e| after the onset."""
-    from .figures import LABELS
+    from ..figures import LABELS
 
     lines = [
         "| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | peak after onset p / q / r (deg/s) |",
@@ -184,9 +150,6 @@ def _atomic_write(path: Path, write: Any) -> Path:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .bench import CHOICES as CONTROLLERS
-    from .bench import LEARNED
-
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.scenario",
         description="Fly one custom HSVCentroid-v0 scenario with several controllers and plot "
@@ -216,8 +179,6 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
-    from .cli import run
-
     return run("python -m hsv_env.scenario", _main, argv)
 
 
@@ -234,7 +195,7 @@ def _main(argv: Sequence[str] | None = None) -> int:
     except UsageError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    from .figures import onset_of, tracking_figure
+    from ..figures import onset_of, tracking_figure
 
     onset = onset_of(scenario)
     pending: list[tuple[Path, Path]] = []
@@ -244,7 +205,7 @@ def _main(argv: Sequence[str] | None = None) -> int:
             tmp = _atomic_write(a.plot, lambda p: tracking_figure(histories, p, title, onset))
             pending.append((tmp, a.plot))
         if a.csv is not None:
-            pending.append((_atomic_write(a.csv, lambda p: write_csv(histories, p)), a.csv))
+            pending.append((_atomic_write(a.csv, lambda p: ev.write_tracking_csv(histories, p)), a.csv))
     except OSError as e:
         for tmp, _ in pending:
             tmp.unlink(missing_ok=True)

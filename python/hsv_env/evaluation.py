@@ -31,10 +31,10 @@ steps flown.
 from __future__ import annotations
 
 import copy
+import csv
 import json
 import math
-import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -344,6 +344,170 @@ def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(out) + "\n"
 
 
+# --------------------------------------------------------------------------- scoring trained models
+#: Seeds of ``--unseen`` episodes: ``UNSEEN_SEED_BASE + 1000·severity_index + k``, disjoint from
+#: every shipped suite and from training validation.
+UNSEEN_SEED_BASE = 700_000
+#: training env arguments a model is evaluated under by default: those that change what the
+#: policy observes or how the vehicle is simulated, and that a suite's episode options cannot
+#: express. Everything else (severity and reward weights, model-error ranges, the retired
+#: ``randomize_initial``, ``obs_noise`` used as training-time noise augmentation) shaped the
+#: training distribution only; the suite's options fix every drawn quantity.
+STRUCTURAL_KEYS = ("observe_shift", "substeps", "kappa")
+
+
+def evaluation_env_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The env arguments to evaluate a model under: the structural part of its training ones."""
+    return {k: v for k, v in (train_kwargs or {}).items() if k in STRUCTURAL_KEYS}
+
+
+def distribution_env_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The env arguments that draw episodes like training did (for ``--unseen``), less the
+    severity mix (each severity is drawn separately) and retired arguments."""
+    drop = ("severity", "severity_weights", "reward_weights", "randomize_initial")
+    return {k: v for k, v in (train_kwargs or {}).items() if k not in drop}
+
+
+def draw_suite(
+    env_kwargs: dict[str, Any] | None, per_severity: int, seed_base: int, name: str = "drawn"
+) -> dict[str, Any]:
+    """A suite of ``per_severity`` episodes per severity drawn from the env with these arguments;
+    episode k of severity j uses seed ``seed_base + 1000·j + k`` (fully resolved options stored)."""
+    kw = distribution_env_kwargs(env_kwargs)
+    episodes = []
+    for j, sev in enumerate(SEVERITIES):
+        env = HSVCentroidEnv(severity=sev, **kw)
+        for k in range(int(per_severity)):
+            seed = int(seed_base) + 1000 * j + k
+            _, info = env.reset(seed=seed)
+            episodes.append({"id": f"{sev}-{k:03d}", "severity": sev, "seed": seed, "options": info["scenario"]})
+    return {"name": name, "version": 1, "env_id": "HSVCentroid-v0", "episode_steps": _core.MAX_EPISODE_STEPS,
+            "generator": f"hsv_env.evaluation.draw_suite(seed_base={seed_base})", "episodes": episodes}  # fmt: skip
+
+
+def _describe(matrix: np.ndarray) -> dict[str, Any]:
+    """mean/IQM/p95 and 95 % intervals (stratified over runs when there are several)."""
+    from . import statistics
+
+    return statistics.describe(matrix if matrix.shape[0] > 1 else matrix[0])
+
+
+def pooled_rows(runs: Sequence[Sequence[EpisodeResult]], label: str) -> list[dict[str, Any]]:
+    """One row per severity over runs × episodes: success, and every metric's statistics."""
+    rows = []
+    metrics = list(runs[0][0].metrics)
+    for sev in SEVERITIES:
+        per_run = [[r for r in rs if r.severity == sev] for rs in runs]
+        if not per_run[0]:
+            continue
+        ids = [r.id for r in per_run[0]]
+        if any([r.id for r in rs] != ids for rs in per_run):
+            raise ValueError("runs were evaluated on different episodes")
+        succ = np.array([[float(r.success) for r in rs] for rs in per_run])
+        row: dict[str, Any] = {"controller": label, "severity": sev, "runs": len(runs),
+                               "episodes": len(ids)}  # fmt: skip
+        d = _describe(succ)
+        row["success_rate"] = d["mean"]
+        row["success_rate_ci"] = list(d["mean_ci"])
+        for m in metrics:
+            mat = np.array([[r.metrics[m] for r in rs] for rs in per_run], dtype=np.float64)
+            nan = np.isnan(mat)
+            if nan.all():  # undefined for every episode (rms_after_onset without an onset)
+                d = {"mean": float("nan"), "iqm": float("nan"), "p95": float("nan"),
+                     "mean_ci": (float("nan"),) * 2, "iqm_ci": (float("nan"),) * 2}  # fmt: skip
+            elif nan.any():  # defined for some episodes: one pooled sample of those
+                d = _describe(mat[~nan][None, :])
+            else:
+                d = _describe(mat)
+            row[f"{m}_mean"] = d["mean"]
+            row[f"{m}_mean_ci"] = list(d["mean_ci"])
+            row[f"{m}_iqm"] = d["iqm"]
+            row[f"{m}_iqm_ci"] = list(d["iqm_ci"])
+            row[f"{m}_p95"] = d["p95"]
+        rows.append(row)
+    return rows
+
+
+def pooled_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """A markdown table of :func:`pooled_rows`: success, the RMS after the onset (mean and IQM with
+    95 % intervals, p95) and the control variation."""
+    key = "rms_after_onset" if rows and "rms_after_onset_mean" in rows[0] else "rms"
+    out = [f"| controller | severity | runs × episodes | success % | {key} mean [95 % CI] (°/s) "
+           f"| IQM [95 % CI] | p95 | control variation (°/step) |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        lo, hi = r[f"{key}_mean_ci"]
+        ilo, ihi = r[f"{key}_iqm_ci"]
+        out.append(
+            f"| {r['controller']} | {r['severity']} | {r['runs']} × {r['episodes']} | {100 * r['success_rate']:.0f} "
+            f"| {r[f'{key}_mean']:.4f} [{lo:.4f}, {hi:.4f}] | {r[f'{key}_iqm']:.4f} [{ilo:.4f}, {ihi:.4f}] "
+            f"| {r[f'{key}_p95']:.4f} | {r['control_variation_mean']:.3f} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def evaluate_policies(
+    targets: Sequence[str | Path],
+    suite: str | Path | dict = "public",
+    env_kwargs: dict[str, Any] | None = None,
+    episodes: int | None = None,
+    unseen: int | None = None,
+    label: str | None = None,
+) -> tuple[list[dict[str, Any]], list[list[EpisodeResult]]]:
+    """Scores each target on the same episodes; returns pooled rows and per-target results."""
+    from .policies import load
+
+    if not targets:
+        raise ValueError("targets: give at least one run directory, model zip or policy name")
+    policies = [load(t) for t in targets]
+    kw = evaluation_env_kwargs(policies[0].env_kwargs) if env_kwargs is None else dict(env_kwargs)
+    if unseen is not None:
+        if unseen < 1:
+            raise ValueError(f"unseen: must be >= 1, got {unseen}")
+        s = draw_suite(policies[0].env_kwargs if env_kwargs is None else env_kwargs, unseen,
+                       UNSEEN_SEED_BASE, name="unseen")  # fmt: skip
+    else:
+        s = load_suite(suite)
+    if episodes is not None:
+        if episodes < 1:
+            raise ValueError(f"episodes: must be >= 1, got {episodes}")
+        s = select(s, per_severity=episodes)
+    results = [run_suite(p, s, batched=True, env_kwargs=kw) for p in policies]
+    name = label or (Path(str(targets[0])).name if len(targets) == 1 else "pooled")
+    return pooled_rows(results, name), results
+
+
+# --------------------------------------------------------------------------- tracking CSV
+#: Columns of a recorded episode's tracking CSV (``python -m hsv_env.scenario --csv``,
+#: ``python -m hsv_env.compare``'s CSV), SI units.
+TRACKING_COLUMNS: tuple[str, ...] = (
+    "controller", "t", "p", "q", "r", "p_ref", "q_ref", "r_ref", "da", "de", "dr",
+    "e_p", "e_q", "e_r", "dx", "dy", "dz",
+)  # fmt: skip
+
+def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
+    """Rows of :data:`TRACKING_COLUMNS` for recorded episode results (SI units)."""
+    rows: list[list[Any]] = []
+    for name, res in histories.items():
+        tr = res.trajectory
+        cmd = tr["action"] * np.radians(20.0)
+        err = tr["rate"] - tr["rate_ref"]
+        for k in range(len(tr["t"])):
+            rows.append([
+                name, float(tr["t"][k]), *tr["rate"][k].tolist(), *tr["rate_ref"][k].tolist(),
+                *cmd[k].tolist(), *err[k].tolist(), *tr["shift"][k].tolist(),
+            ])  # fmt: skip
+    return rows
+
+
+def write_tracking_csv(histories: Mapping[str, Any], path: str | Path) -> None:
+    """Writes :func:`tracking_rows` with a header of :data:`TRACKING_COLUMNS`."""
+    with Path(path).open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(TRACKING_COLUMNS)
+        w.writerows(tracking_rows(histories))
+
+
+
 class TrimHold:
     """The zero-input reference: holds the trim deflection of the reset observation."""
 
@@ -360,9 +524,3 @@ class TrimHold:
         if self._a is None:
             self._a = o[..., PREVIOUS_ACTION].astype(np.float64).copy()
         return self._a
-
-
-def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
-    t0 = time.perf_counter()
-    out = fn()
-    return out, time.perf_counter() - t0

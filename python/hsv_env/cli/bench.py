@@ -30,28 +30,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import _core, figures
-from . import evaluation as ev
-from ._cli import HelpFormatter
-from .cli import Outputs, UsageError, run
-from .figures import LABELS
-
-ALL_CONTROLLERS = ("ppo", "ppo_residual", "tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "trim_hold")
-CHOICES = ALL_CONTROLLERS
-LEARNED = ("ppo", "ppo_residual")
-
-
-def make_policy(name: str, policy_path: str | None = None, preset: str = "realistic") -> Any:
-    """The policy of a bench entry (sliding-mode controllers with the gain ``preset``)."""
-    if name in LEARNED:
-        from .policies import load
-
-        return load(policy_path if name == "ppo" and policy_path is not None else name)
-    if name == "trim_hold":
-        return ev.TrimHold()
-    from . import controllers
-
-    return controllers.make(name, preset=preset)
+from .. import _core, figures
+from .. import evaluation as ev
+from ..figures import LABELS
+from ..policies import CONTROLLERS, LEARNED, make_policy
+from ._common import HelpFormatter, Outputs, UsageError, run
 
 
 def _env_kwargs(text: str | None) -> dict[str, Any]:
@@ -136,9 +119,9 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="HSVCentroid-v0 keywords as a JSON object, e.g. '{\"observe_shift\": true}' (default: none)")  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=None,
-                   choices=CHOICES, metavar="NAME",
-                   help=f"controllers to evaluate, any of {', '.join(CHOICES)} (default: "
-                        f"{', '.join(ALL_CONTROLLERS)}; PPO is skipped with a note when the "
+                   choices=CONTROLLERS, metavar="NAME",
+                   help=f"controllers to evaluate, any of {', '.join(CONTROLLERS)} (default: "
+                        f"{', '.join(CONTROLLERS)}; PPO is skipped with a note when the "
                         "train extra is missing)")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
                    help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
@@ -184,7 +167,7 @@ def _main(argv: list[str] | None = None) -> int:
         start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
         if start not in text or end not in text:
             raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
-    controllers = list(a.controllers or ALL_CONTROLLERS)
+    controllers = list(a.controllers or CONTROLLERS)
     policies: dict[str, Any] = {}
     for name in controllers:
         try:
@@ -239,7 +222,7 @@ def _main(argv: list[str] | None = None) -> int:
         if a.run_dir is not None:
             learning_curve(a.run_dir, out.path(o / "learning_curve.png"))
         elif "ppo" in controllers and a.policy is None:
-            from .policies import POLICY_NAME, _files
+            from ..policies import POLICY_NAME, _files
 
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
         if a.update_readme is not None:

@@ -57,7 +57,7 @@ class LearnedPolicy:
     ``policy_config`` keys: ``frame_stack`` (int, default 1), ``features`` (see
     :data:`hsv_env.policies.pipeline.FEATURE_DEFAULTS`), ``residual`` (``None`` or
     ``{"base", "k"}``), ``env_kwargs`` (the training env's, for the record and for
-    ``hsv_env.evaluate``). Stateful per episode (history, integrals, residual base): ``reset()``
+    ``hsv_env.evaluation``). Stateful per episode (history, integrals, residual base): ``reset()``
     starts an episode; ``batched(n)`` gives n independent episodes on (n, dim) observations.
     """
 
@@ -239,4 +239,39 @@ def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
     return LearnedPolicy(model, entry.get("policy_config"), entry.get("obs_norm"), algorithm=algo)
 
 
-__all__ = ["PACKAGED", "LearnedPolicy", "PPOPolicy", "load", "metadata", "policy_entry", "resolve"]
+#: Every controller the benchmark flies by name: the packaged learned policies, the sliding-mode
+#: controllers (:data:`hsv_env.controllers.NAMES`) and the trim hold (zero input).
+CONTROLLERS: tuple[str, ...] = (
+    "ppo", "ppo_residual", "tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "trim_hold",
+)  # fmt: skip
+#: The entries of :data:`CONTROLLERS` that need the ``train`` extra.
+LEARNED: tuple[str, ...] = tuple(PACKAGED)
+
+
+def make_policy(name: str, policy_path: str | Path | None = None, preset: str = "realistic") -> Any:
+    """The controller ``name`` of :data:`CONTROLLERS`: a packaged learned policy (the ``"ppo"``
+    entry is ``policy_path`` when given: a run dir, model .zip or packaged name), a sliding-mode
+    controller with the gain ``preset``, or the trim hold."""
+    if name in LEARNED:
+        return load(policy_path if name == "ppo" and policy_path is not None else name)
+    if name == "trim_hold":
+        from ..evaluation import TrimHold
+
+        return TrimHold()
+    from .. import controllers
+
+    return controllers.make(name, preset=preset)
+
+
+__all__ = [
+    "CONTROLLERS",
+    "LEARNED",
+    "PACKAGED",
+    "LearnedPolicy",
+    "PPOPolicy",
+    "load",
+    "make_policy",
+    "metadata",
+    "policy_entry",
+    "resolve",
+]

@@ -23,7 +23,7 @@ __version__: str = _core.__version__
 register()
 
 
-_SUBMODULES = ("controllers", "evaluation", "policies", "sb3", "envs", "vector", "compare", "bench")
+_SUBMODULES = ("controllers", "evaluation", "policies", "sb3", "envs", "vector", "open_loop")
 
 
 def __getattr__(name: str):  # lazy imports of the heavier parts
@@ -40,7 +40,7 @@ def __getattr__(name: str):  # lazy imports of the heavier parts
 
         return HSVCentroidVectorEnv
     if name == "zero_input_response":
-        from .zero_input import zero_input_response
+        from .open_loop import zero_input_response
 
         return zero_input_response
     raise AttributeError(f"module 'hsv_env' has no attribute {name!r}")

@@ -5,7 +5,7 @@ tracking sine references (2, 1, 0.5 °/s at 0.2 Hz) — with TSMC, TSMC + RBF an
 with ``--with-ppo``, the shipped PPO policy), under the ``ideal`` conditions of the paper unless
 ``--conditions realistic`` is given, and writes p, q, r tracking, the rate errors, δa, δe,
 δr and the shift to a PNG, the time histories to a CSV (the columns of
-:data:`hsv_env.scenario.CSV_COLUMNS`, SI units) and the metrics to stdout.
+:data:`hsv_env.evaluation.TRACKING_COLUMNS`, SI units) and the metrics to stdout.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import evaluation as ev
-from .cli import run
+from .. import evaluation as ev
+from ._common import HelpFormatter, run
 
 #: The fixed scenario of the comparison (a moderate-severity episode).
 PAPER_SCENARIO: dict[str, Any] = {
@@ -39,10 +39,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    from . import controllers
-    from ._cli import HelpFormatter
-    from .figures import LABELS, onset_of, tracking_figure
-    from .scenario import write_csv
+    from .. import controllers
+    from ..figures import LABELS, onset_of, tracking_figure
 
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.compare", description=__doc__.splitlines()[0],
@@ -64,7 +62,7 @@ def _main(argv: list[str] | None = None) -> int:
     ep = {**base, "options": {**base["options"], "conditions": a.conditions}}
     policies: dict[str, Any] = {n: controllers.make(n) for n in controllers.NAMES}
     if a.with_ppo:
-        from .policies import load
+        from ..policies import load
 
         policies["ppo"] = load()
     hist = {n: ev.run_episode(pol, ep, record=True) for n, pol in policies.items()}
@@ -74,7 +72,7 @@ def _main(argv: list[str] | None = None) -> int:
         onset_of(ep["options"]),
     )  # fmt: skip
     csv_path = a.csv or a.out.with_suffix(".csv")
-    write_csv(hist, csv_path)
+    ev.write_tracking_csv(hist, csv_path)
     print("| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | control variation (deg/step) |")
     print("|---|---|---|---|---|")
     for n, res in hist.items():

@@ -34,7 +34,6 @@ from scipy import stats
 CONFIDENCE = 0.95
 N_RESAMPLES = 2000
 SEED = 0
-STATISTICS = ("mean", "iqm", "p95")
 
 
 def iqm(x: Any, axis: int | None = None) -> Any:

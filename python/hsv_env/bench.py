@@ -1,0 +1,6 @@
+"""``python -m hsv_env.bench``: the command :mod:`hsv_env.cli.bench`."""
+
+from .cli.bench import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,6 @@
+"""``python -m hsv_env.campaign``: the command :mod:`hsv_env.cli.campaign`."""
+
+from .cli.campaign import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,54 @@
+"""The command-line tools, apart from the library: one module per command, each with a
+``main(argv) -> int``, sharing :mod:`hsv_env.cli._common` (one error contract, one help format).
+
+A command imports the library only, never another command. Each one runs as
+``python -m hsv_env.<command>`` (a two-line module beside the library, :data:`ENTRY_MODULES`) or as
+``hsv-env <command>`` / ``python -m hsv_env <command>``; ``hsv-env`` alone lists them.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Sequence
+
+#: Command name -> what it does, in one line.
+COMMANDS: dict[str, str] = {
+    "bench": "the benchmark: shipped policies and baselines on a suite, tables and figures (make bench)",
+    "evaluate": "score training runs or saved models on a suite (several runs = seeds, pooled)",
+    "scenario": "fly one custom scenario with several controllers: figure, CSV and metrics",
+    "compare": "the paper's Figure 8/9 comparison on its fixed scenario",
+    "campaign": "Monte-Carlo campaigns on Ray or locally: summaries, worst cases, throughput",
+    "zero_input": "the open-loop response to a centroid shift (the paper's Figures 4-6)",
+    "perf": "speed and memory of the single and vector envs",
+    "suites": "rebuild the packaged scenario suites",
+}
+#: Command name -> the module ``python -m`` runs it as.
+ENTRY_MODULES: dict[str, str] = {
+    **{name: f"hsv_env.{name}" for name in COMMANDS},
+    "suites": "hsv_env.suites.generate",
+}
+PROG = "hsv-env"
+
+
+def usage() -> str:
+    """The list of commands, one line each."""
+    width = max(map(len, COMMANDS))
+    lines = [f"usage: {PROG} COMMAND [ARGS ...]   (or python -m hsv_env COMMAND ...)", "", "commands:"]
+    lines += [f"  {name:<{width}}  {text}" for name, text in COMMANDS.items()]
+    lines += ["", f"{PROG} COMMAND --help documents each; python -m hsv_env.<module> runs the same "
+              f"({', '.join(sorted(set(ENTRY_MODULES.values())))})."]  # fmt: skip
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``hsv-env COMMAND ARGS``: runs the command's ``main(ARGS)``; no command lists them."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help"):
+        print(usage())
+        return 0
+    name = args[0].replace("-", "_")
+    if name not in COMMANDS:
+        print(f"{PROG}: error: unknown command {args[0]!r} (one of {', '.join(COMMANDS)})", file=sys.stderr)
+        return 2
+    return int(importlib.import_module(f"{__name__}.{name}").main(args[1:]))

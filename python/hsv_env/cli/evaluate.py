@@ -1,0 +1,84 @@
+"""Scores training runs or saved models with the bench's metrics: ``python -m hsv_env.evaluate``.
+
+    python -m hsv_env.evaluate RUN_DIR_OR_ZIP [RUN2 ...] [--suite public] [--env-kwargs JSON]
+                               [--episodes N] [--unseen N] [--name LABEL] [--out DIR]
+
+Each argument is anything :func:`hsv_env.policies.load` takes: a training run directory (its
+``best_model.zip``), a saved model ``.zip`` (final, best or a checkpoint, with its sidecar) or a
+packaged policy name. The model acts with its own frame history, features, residual base and
+normalisation. Episodes run on the Rust batch (:func:`hsv_env.evaluation.evaluate_policies`).
+
+Several arguments are several seeds of one configuration: their results are pooled, and the
+intervals are stratified bootstrap intervals over seeds × episodes (docs/benchmark.md §4, through
+:mod:`hsv_env.statistics`).
+
+- ``--suite``: a packaged suite name or a suite JSON (default ``public``);
+- ``--unseen N``: instead of a shipped suite, N episodes per severity drawn from the policy's
+  training distribution (its env kwargs, or ``--env-kwargs``) with seeds
+  ``UNSEEN_SEED_BASE + 1000·severity_index + k``, disjoint from every shipped suite and from
+  training validation;
+- ``--env-kwargs``: JSON of env arguments for the evaluation env (default: the structural part of
+  the training env's arguments stored with the model, :data:`hsv_env.evaluation.STRUCTURAL_KEYS`, so a run trained
+  with ``observe_shift`` or ``substeps`` is evaluated under them; a suite's episode options fix
+  every drawn quantity);
+- ``--episodes N``: at most N episodes per severity;
+- ``--out DIR``: write ``results.json`` (rows) and ``episodes.csv`` there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+from .. import evaluation as ev
+from ._common import HelpFormatter, run
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    return run("python -m hsv_env.evaluate", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m hsv_env.evaluate", description=__doc__,
+                                formatter_class=HelpFormatter)  # fmt: skip
+    p.add_argument("targets", nargs="+", help="run directories, model .zip files or packaged policy names; "
+                   "several = seeds of one configuration, pooled")  # fmt: skip
+    p.add_argument("--suite", default="public", metavar="NAME|JSON",
+                   help="packaged suite name or suite JSON file")  # fmt: skip
+    p.add_argument("--env-kwargs", type=json.loads, default=None, metavar="JSON",
+                   help="env arguments as a JSON object (default: the structural part of the model's "
+                   "training env arguments)")  # fmt: skip
+    p.add_argument("--episodes", type=int, metavar="N",
+                   help="at most N episodes per severity (default: all)")  # fmt: skip
+    p.add_argument("--unseen", type=int, metavar="N",
+                   help="N episodes per severity drawn from the training distribution (seeds "
+                   f"{ev.UNSEEN_SEED_BASE}+) instead of --suite (default: off)")  # fmt: skip
+    p.add_argument("--name", help="label of the rows (default: the target's name, or 'pooled')")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="directory for results.json and episodes.csv (default: print only)")  # fmt: skip
+    a = p.parse_args(argv)
+    if a.env_kwargs is not None and not isinstance(a.env_kwargs, dict):
+        p.error("--env-kwargs: expected a JSON object")
+    rows, results = ev.evaluate_policies(a.targets, a.suite, a.env_kwargs, a.episodes, a.unseen, a.name)
+    print(ev.pooled_markdown(rows))
+    if a.out is not None:
+        a.out.mkdir(parents=True, exist_ok=True)
+        (a.out / "results.json").write_text(json.dumps(rows, indent=1))
+        with (a.out / "episodes.csv").open("w", newline="") as f:
+            w = csv.writer(f)
+            keys = list(results[0][0].metrics)
+            w.writerow(["target", "id", "severity", "success", "steps", "termination_reason", *keys])
+            for t, rs in zip(a.targets, results, strict=True):
+                for r in rs:
+                    w.writerow([t, r.id, r.severity, r.success, r.steps, r.termination_reason or "",
+                                *[r.metrics[k] for k in keys]])  # fmt: skip
+        print(f"wrote {a.out}/results.json, episodes.csv", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

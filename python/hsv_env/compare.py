@@ -1,0 +1,6 @@
+"""``python -m hsv_env.compare``: the command :mod:`hsv_env.cli.compare`."""
+
+from .cli.compare import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

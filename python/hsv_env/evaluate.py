@@ -1,0 +1,6 @@
+"""``python -m hsv_env.evaluate``: the command :mod:`hsv_env.cli.evaluate`."""
+
+from .cli.evaluate import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

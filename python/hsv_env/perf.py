@@ -1,0 +1,6 @@
+"""``python -m hsv_env.perf``: the command :mod:`hsv_env.cli.perf`."""
+
+from .cli.perf import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,6 @@
+"""``python -m hsv_env.suites.generate``: the command :mod:`hsv_env.cli.suites`."""
+
+from ..cli.suites import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())
