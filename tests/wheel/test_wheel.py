@@ -8,6 +8,7 @@ installed into the fresh venv.
 
 from __future__ import annotations
 
+import configparser
 import os
 import re
 import subprocess
@@ -68,10 +69,20 @@ def test_wheel_is_portable(wheel: Path) -> None:
         names = z.namelist()
         wheel_meta = z.read(next(n for n in names if n.endswith(".dist-info/WHEEL"))).decode()
         license_files = [n for n in names if n.endswith("LICENSE")]
+        entry_points = z.read(next(n for n in names if n.endswith(".dist-info/entry_points.txt"))).decode()
     assert names.count("hsv_env/_core.abi3.so") == 1
     assert "hsv_env/suites/public.json" in names
+    # the package comes from python/ (pydantic-core's layout): data, policies and commands inside
+    assert {"hsv_env/suites/ideal.json", "hsv_env/policies/ppo_hsvcentroid_v0.zip",
+            "hsv_env/policies/ppo_hsvcentroid_v0.json", "hsv_env/policies/ppo_residual.zip",
+            "hsv_env/policies/ppo_residual.json", "hsv_env/cli/__init__.py", "hsv_env/cli/_common.py",
+            "hsv_env/__main__.py", "hsv_env/bench.py", "hsv_env/cli/bench.py"} <= set(names)  # fmt: skip
+    assert not [n for n in names if n.startswith(("python/", "tests/", "train/"))], names
     assert "Tag: cp310-abi3-manylinux2014_x86_64" in wheel_meta
     assert license_files, names
+    scripts = configparser.ConfigParser()
+    scripts.read_string(entry_points)
+    assert dict(scripts["console_scripts"]) == {"hsv-env": "hsv_env.cli:main"}, entry_points
 
 
 def test_fresh_venv_without_torch_flies_an_episode(wheel: Path, tmp_path: Path) -> None:
