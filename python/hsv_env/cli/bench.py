@@ -102,7 +102,7 @@ def learning_curve(meta_path: Path, path: Path) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.bench", _main, argv)
 
 

@@ -30,7 +30,7 @@ from ._common import run
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.campaign", _main, argv)
 
 

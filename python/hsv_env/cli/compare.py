@@ -34,7 +34,7 @@ SCENARIOS = {"paper": PAPER_SCENARIO}
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.compare", _main, argv)
 
 

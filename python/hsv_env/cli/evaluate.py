@@ -38,7 +38,7 @@ from ._common import HelpFormatter, run
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.evaluate", _main, argv)
 
 

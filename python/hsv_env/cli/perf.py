@@ -149,7 +149,7 @@ def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.perf", _main, argv)
 
 

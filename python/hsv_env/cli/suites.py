@@ -20,7 +20,7 @@ DEFAULT_OUT = Path("suites")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.suites.generate", _main, argv)
 
 

@@ -62,7 +62,7 @@ def _summary(axis: str, res: dict[str, np.ndarray], onset: float) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.zero_input", _main, argv)
 
 
