@@ -36,8 +36,8 @@ def usage() -> str:
     width = max(map(len, COMMANDS))
     lines = [f"usage: {PROG} COMMAND [ARGS ...]   (or python -m hsv_env COMMAND ...)", "", "commands:"]
     lines += [f"  {name:<{width}}  {text}" for name, text in COMMANDS.items()]
-    lines += ["", f"{PROG} COMMAND --help documents each; python -m hsv_env.<module> runs the same "
-              f"({', '.join(sorted(set(ENTRY_MODULES.values())))})."]  # fmt: skip
+    lines += ["", f"{PROG} COMMAND --help documents each. python -m MODULE runs the same command:"]
+    lines += [f"  {name:<{width}}  python -m {module}" for name, module in ENTRY_MODULES.items()]
     return "\n".join(lines)
 
 
