@@ -12,7 +12,8 @@ import pytest
 
 import hsv_env
 from hsv_env import evaluation as ev
-from hsv_env.suites import generate
+from hsv_env import suites
+from hsv_env.cli import suites as suites_cmd
 
 
 def test_packaged_suites_write_out_every_drawn_quantity():
@@ -39,17 +40,17 @@ def test_packaged_suites_write_out_every_drawn_quantity():
 
 
 def test_generator_rebuilds_the_packaged_suites_and_guards_them(tmp_path):
-    assert generate.build(2, "public") == {
+    assert suites.build(2, "public") == {
         **ev.load_suite("public"),
         "episodes": [e for e in ev.load_suite("public")["episodes"] if int(e["id"][-3:]) < 2],
     }
-    ideal = generate.build(1, "ideal")
+    ideal = suites.build(1, "ideal")
     assert ideal["episodes"][0] == ev.load_suite("ideal")["episodes"][0]
     # the default --out is outside the package; writing into it needs --force
     r = subprocess.run([sys.executable, "-m", "hsv_env.suites.generate", "--per-severity", "1",
-                        "--out", str(generate.PACKAGE_DIR)], capture_output=True, text=True)  # fmt: skip
+                        "--out", str(suites.PACKAGE_DIR)], capture_output=True, text=True)  # fmt: skip
     assert r.returncode == 2 and "--force" in r.stderr
-    assert generate.DEFAULT_OUT.resolve().parent != generate.PACKAGE_DIR
+    assert suites_cmd.DEFAULT_OUT.resolve().parent != suites.PACKAGE_DIR
     out = tmp_path / "s"
     r = subprocess.run([sys.executable, "-m", "hsv_env.suites.generate", "--suite", "ideal",
                         "--per-severity", "1", "--out", str(out)], capture_output=True, text=True)  # fmt: skip
