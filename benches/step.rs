@@ -52,7 +52,7 @@ fn benches(c: &mut Criterion) {
     );
 
     c.bench_function("rhs/dynamics::derivative", |b| {
-        b.iter(|| dynamics::derivative(black_box(&x), &veh, &unc, black_box(&held)).0)
+        b.iter(|| dynamics::state_derivative(black_box(&x), &unc, black_box(&held)))
     });
 
     let air = warm.air_data();
@@ -139,7 +139,7 @@ fn benches(c: &mut Criterion) {
     group.bench_function(
         format!(
             "lanes::step (64, one core, {})",
-            hsv_env::lanes::simd_path().name()
+            hsv_env::num::simd_path().name()
         ),
         |b| b.iter(|| hsv_env::lanes::step(black_box(&jobs), &mut out)),
     );

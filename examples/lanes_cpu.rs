@@ -3,7 +3,8 @@
 //! `cargo run --release --example lanes_cpu`.
 use hsv_env::env::batch::{AutoresetMode, HsvEnvBatch};
 use hsv_env::env::EnvConfig;
-use hsv_env::lanes::{self, LaneResult, SimdPath};
+use hsv_env::lanes::{self, LaneResult};
+use hsv_env::num::SimdPath;
 use std::hint::black_box;
 
 fn cpu_ns() -> u64 {
@@ -57,7 +58,7 @@ fn main() {
     med.sort_by(f64::total_cmp);
     println!(
         "HsvEnvBatch::step 64, one core ({}): {:.3} µs CPU per env-step (median of 5)",
-        lanes::simd_path().name(),
+        hsv_env::num::simd_path().name(),
         med[2] / 1e3
     );
     let mut env = hsv_env::env::HsvEnv::new(EnvConfig::default(), 0).unwrap();

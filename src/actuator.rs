@@ -3,9 +3,20 @@
 //! Virtual controls u = [δa, δe, δr] mix into surfaces δ_R = δe + δa, δ_L = δe − δa, rudder δr,
 //! each clamped to ±20°. Each surface follows δ̇ = clamp((clamp(δ_cmd, ±20°) − δ)/τ, ±δ̇_max) with
 //! τ = 0.02 s and δ̇_max = 100°/s.
+//!
+//! This is the one place of the actuator model, written over [`Real`] for `f64` and the lane
+//! vectors alike. What a control step holds for the three physical surfaces [δR, δL, δr] is an
+//! [`ActuatorHold`]: the command, 1/τ and δ̇_max of each surface, and the aerodynamic
+//! effectiveness λ of each (docs/model.md §7.1: a factor on that surface's increments in every
+//! coefficient of §3.1, applied in [`crate::aero`]). The nominal hold is λ = 1, 1/τ, δ̇_max; the
+//! faults of docs/model.md §7.1 are other values of the same fields, held lane by lane: a
+//! `rate_limit` fault scales 1/τ and δ̇_max by ρ, an `effectiveness` fault sets λ, a `stuck`
+//! surface holds a frozen command. The transport delay acts on the virtual command before
+//! [`surface_commands`].
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::num::Real;
 use crate::vehicle::SURFACE_LIMIT_RAD;
 
 /// Actuator time constant τ (s) (docs/model.md §7).
@@ -36,12 +47,56 @@ pub fn virtual_from_surfaces(surfaces_rad: &Vector3<f64>) -> Vector3<f64> {
     )
 }
 
-/// Deflection rates δ̇ (rad/s) of the three surfaces (docs/model.md §7).
-#[inline]
-pub fn deflection_rates(command_rad: &Vector3<f64>, delta_rad: &Vector3<f64>) -> Vector3<f64> {
-    Vector3::from_fn(|i, _| {
-        let target = command_rad[i].clamp(-SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD);
-        ((target - delta_rad[i]) / TAU_S).clamp(-RATE_LIMIT_RAD_S, RATE_LIMIT_RAD_S)
+/// What the actuators of the three surfaces [δR, δL, δr] hold over one control step
+/// (docs/model.md §5.3, §7, §7.1), for one vehicle (`f64`) or one per lane.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ActuatorHold<T = f64> {
+    /// Surface commands [δR, δL, δr] (rad); clamped to ±20° by [`deflection_rates`].
+    pub command_rad: [T; 3],
+    /// 1/τ of each surface (1/s).
+    pub inv_tau_per_s: [T; 3],
+    /// Rate limit δ̇_max of each surface (rad/s).
+    pub rate_limit_rad_s: [T; 3],
+    /// Aerodynamic effectiveness λ of each surface (1 = intact; docs/model.md §7.1).
+    pub effectiveness: [T; 3],
+}
+
+impl ActuatorHold {
+    /// The nominal actuators (docs/model.md §7) holding the surface commands `command_rad` (rad).
+    pub fn nominal(command_rad: [f64; 3]) -> Self {
+        Self {
+            command_rad,
+            inv_tau_per_s: [1.0 / TAU_S; 3],
+            rate_limit_rad_s: [RATE_LIMIT_RAD_S; 3],
+            effectiveness: [1.0; 3],
+        }
+    }
+}
+
+impl<T: Real> ActuatorHold<T> {
+    /// Lane l holds `lane(l)`.
+    #[inline(always)]
+    pub fn gather<'a>(lane: impl Fn(usize) -> &'a ActuatorHold) -> Self {
+        let f = |field: fn(&ActuatorHold) -> &[f64; 3]| -> [T; 3] {
+            std::array::from_fn(|i| T::from_lanes(|l| field(lane(l))[i]))
+        };
+        Self {
+            command_rad: f(|a| &a.command_rad),
+            inv_tau_per_s: f(|a| &a.inv_tau_per_s),
+            rate_limit_rad_s: f(|a| &a.rate_limit_rad_s),
+            effectiveness: f(|a| &a.effectiveness),
+        }
+    }
+}
+
+/// Deflection rates δ̇ (rad/s) of the three surfaces at deflections `delta_rad` (rad)
+/// (docs/model.md §7): δ̇ = clamp((clamp(δ_cmd, ±20°) − δ)/τ, ±δ̇_max), per surface.
+#[inline(always)]
+pub fn deflection_rates<T: Real>(hold: &ActuatorHold<T>, delta_rad: [T; 3]) -> [T; 3] {
+    std::array::from_fn(|i| {
+        let target = hold.command_rad[i].clamp(-SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD);
+        let limit = hold.rate_limit_rad_s[i];
+        ((target - delta_rad[i]) * hold.inv_tau_per_s[i]).clamp_lanes(-limit, limit)
     })
 }
 
@@ -66,11 +121,29 @@ mod tests {
 
     #[test]
     fn lag_and_rate_limit() {
-        let small = deflection_rates(&Vector3::new(0.01, 0.0, 0.0), &Vector3::zeros());
-        assert!((small.x - 0.5).abs() < 1e-12); // 0.01 rad / 0.02 s, below 1.745 rad/s
-        let big = deflection_rates(&Vector3::new(1.0, -1.0, 0.0), &Vector3::zeros());
-        assert_eq!(big.x, RATE_LIMIT_RAD_S);
-        assert_eq!(big.y, -RATE_LIMIT_RAD_S);
-        assert_eq!(big.z, 0.0);
+        let rates = |cmd: [f64; 3]| deflection_rates(&ActuatorHold::nominal(cmd), [0.0; 3]);
+        let small = rates([0.01, 0.0, 0.0]);
+        assert!((small[0] - 0.5).abs() < 1e-12); // 0.01 rad / 0.02 s, below 1.745 rad/s
+        let big = rates([1.0, -1.0, 0.0]);
+        assert_eq!(big, [RATE_LIMIT_RAD_S, -RATE_LIMIT_RAD_S, 0.0]);
+        // A command beyond ±20° moves the surface only to the limit.
+        let held = deflection_rates(&ActuatorHold::nominal([1.0; 3]), [SURFACE_LIMIT_RAD; 3]);
+        assert_eq!(held, [0.0; 3]);
+    }
+
+    #[test]
+    fn a_slower_surface_is_one_held_value() {
+        // The rate-limit fault of docs/model.md §7.1 for the rudder: ρ = 0.25 scales 1/τ and
+        // δ̇_max of that surface only.
+        let rho = 0.25;
+        let mut hold = ActuatorHold::nominal([1.0, 0.001, 0.001]);
+        hold.inv_tau_per_s[2] *= rho;
+        hold.rate_limit_rad_s[2] *= rho;
+        let r = deflection_rates(&hold, [0.0; 3]);
+        assert_eq!(r[0], RATE_LIMIT_RAD_S);
+        assert!((r[1] - 0.001 / TAU_S).abs() < 1e-15);
+        assert!((r[2] - rho * 0.001 / TAU_S).abs() < 1e-15);
+        hold.command_rad[2] = 1.0;
+        assert_eq!(deflection_rates(&hold, [0.0; 3])[2], rho * RATE_LIMIT_RAD_S);
     }
 }

@@ -21,10 +21,13 @@
 //! public (`cl_alpha`, `cd_delta`, …); they do **not** clamp their arguments, only the assembly
 //! does. The test vectors are those of docs/model.md §9.
 //!
-//! Hot path: [`coefficients`] is called several times per control step. It computes the powers
-//! of a and M once per call (private `Pw`), performs no allocation and no `powi`.
+//! Written once over [`Real`]: the fits and their assembly serve `f64` ([`coefficients`], the
+//! nominal model) and the lane vectors of the batch alike. Each surface's increments (its CL,
+//! CD, CY, Cl, Cm and Cn terms) are multiplied by that surface's effectiveness λ (1 = intact,
+//! exact; docs/model.md §7.1, held in [`crate::actuator::ActuatorHold`]). The powers of a and M
+//! are computed once per evaluation (private `Pw`), with no allocation and no `powi`.
 
-use crate::lanes::{Lhs, Real};
+use crate::num::{Lhs, Real};
 
 /// Reference span b (m), chord c̄ (m), area S (m²) (docs/model.md §2)
 pub const SPAN_M: f64 = 18.288;
@@ -112,7 +115,7 @@ pub struct AeroControlDerivatives {
 
 /// Powers of a (deg) and M used by the fits of docs/model.md §3.2.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Pw<T> {
+struct Pw<T> {
     a: T,
     a2: T,
     a3: T,
@@ -141,7 +144,7 @@ pub(crate) struct Pw<T> {
 
 impl<T: Real> Pw<T> {
     #[inline(always)]
-    pub(crate) fn new(a: T, m: T) -> Self {
+    fn new(a: T, m: T) -> Self {
         let a2 = a * a;
         let a3 = a2 * a;
         let a4 = a2 * a2;
@@ -697,24 +700,18 @@ fn clamped_powers(inp: &AeroInput) -> Pw<f64> {
 /// M is clamped to [4, 24] and α to [−4°, 12°]; deflections are used as given (converted to
 /// degrees). The damping factors are b/(2V) and c̄/(2V); at exactly V = 0 they are taken as 0
 /// (the formula is undefined there; the envelope of docs/model.md §8 ends an episode long before).
+/// Every surface at full effectiveness.
 pub fn coefficients(inp: &AeroInput) -> AeroCoefficients {
-    let p = clamped_powers(inp);
-    let d_r = inp.delta_right.to_degrees();
-    let d_l = inp.delta_left.to_degrees();
-    let d_rud = inp.delta_rudder.to_degrees();
-    let beta = inp.beta_rad;
-
-    let half_inv_v = if inp.airspeed == 0.0 {
-        0.0
-    } else {
-        0.5 / inp.airspeed
-    };
-    let kb = SPAN_M * half_inv_v; // b/(2V)
-    let kc = CHORD_M * half_inv_v; // c̄/(2V)
-
-    let [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw] =
-        totals(&p, [d_r, d_l, d_rud], beta, [inp.p, inp.q, inp.r], kb, kc);
-
+    let [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw] = assemble(
+        inp.mach,
+        inp.alpha_rad,
+        inp.beta_rad,
+        [inp.p, inp.q, inp.r],
+        inp.airspeed,
+        1.0 / inp.airspeed,
+        [inp.delta_right, inp.delta_left, inp.delta_rudder],
+        [1.0; 3],
+    );
     AeroCoefficients {
         c_lift,
         c_drag,
@@ -725,33 +722,82 @@ pub fn coefficients(inp: &AeroInput) -> AeroCoefficients {
     }
 }
 
-/// The six totals of docs/model.md §3.1 [CL, CD, CY, Cl, Cm, Cn] from the clamped powers, the
-/// deflections [δR, δL, δr] (deg), β (rad), the rates [p, q, r] (rad/s) and the damping factors
-/// b/(2V), c̄/(2V) (s); shared by [`coefficients`] and the lane physics of [`crate::lanes`].
+/// The six totals [CL, CD, CY, Cl, Cm, Cn] of docs/model.md §3.1 at Mach `mach`, α and β (rad),
+/// body rates `omega_b` (rad/s), airspeed V (m/s) and its reciprocal (s/m), the deflections
+/// [δR, δL, δr] (rad) and the surfaces' effectiveness λ: M and α clamped, α and the deflections
+/// converted to degrees, the damping factors b/(2V), c̄/(2V) (0 at V = 0).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn totals<T: Real>(p: &Pw<T>, d: [T; 3], beta: T, w: [T; 3], kb: T, kc: T) -> [T; 6]
+pub fn assemble<T: Real>(
+    mach: T,
+    alpha_rad: T,
+    beta_rad: T,
+    omega_b: [T; 3],
+    airspeed_m_s: T,
+    inv_airspeed_s_m: T,
+    delta_rad: [T; 3],
+    effectiveness: [T; 3],
+) -> [T; 6]
+where
+    f64: Lhs<T>,
+{
+    let m = mach.clamp(MACH_MIN, MACH_MAX);
+    let a = (alpha_rad * DEG_PER_RAD).clamp(ALPHA_MIN_DEG, ALPHA_MAX_DEG);
+    let pw = Pw::new(a, m);
+    let zero = airspeed_m_s.eq(T::splat(0.0));
+    let half_inv_v = T::select(zero, T::splat(0.0), 0.5 * inv_airspeed_s_m);
+    let kb = SPAN_M * half_inv_v; // b/(2V)
+    let kc = CHORD_M * half_inv_v; // c̄/(2V)
+    totals(
+        &pw,
+        delta_rad.map(|d| d * DEG_PER_RAD),
+        beta_rad,
+        omega_b,
+        kb,
+        kc,
+        effectiveness,
+    )
+}
+
+/// The six totals of docs/model.md §3.1 [CL, CD, CY, Cl, Cm, Cn] from the clamped powers, the
+/// deflections [δR, δL, δr] (deg), β (rad), the rates [p, q, r] (rad/s), the damping factors
+/// b/(2V), c̄/(2V) (s) and the effectiveness λ of each surface.
+#[inline(always)]
+fn totals<T: Real>(
+    p: &Pw<T>,
+    d: [T; 3],
+    beta: T,
+    w: [T; 3],
+    kb: T,
+    kc: T,
+    effectiveness: [T; 3],
+) -> [T; 6]
 where
     f64: Lhs<T>,
 {
     let [d_r, d_l, d_rud] = d;
+    let [k_r, k_l, k_rud] = effectiveness;
     // docs/model.md §3.1: left-elevon increments are the right-elevon fits at δL, with a minus sign
-    // in the lateral coefficients CY, Cl, Cn.
-    let c_lift = cl_alpha_pw(p) + cl_delta_pw(p, d_r) + cl_delta_pw(p, d_l);
-    let c_drag =
-        cd_alpha_pw(p) + cd_delta_pw(p, d_r) + cd_delta_pw(p, d_l) + cd_rudder_pw(p, d_rud);
-    let c_side =
-        cy_beta_pw(p) * beta + cy_delta_pw(p, d_r) - cy_delta_pw(p, d_l) + cy_rudder_pw(p, d_rud);
-    let c_roll = croll_beta_pw(p) * beta + croll_delta_pw(p, d_r) - croll_delta_pw(p, d_l)
-        + croll_rudder_pw(p, d_rud)
+    // in the lateral coefficients CY, Cl, Cn; §7.1: each surface's increments times its λ.
+    let c_lift = cl_alpha_pw(p) + k_r * cl_delta_pw(p, d_r) + k_l * cl_delta_pw(p, d_l);
+    let c_drag = cd_alpha_pw(p)
+        + k_r * cd_delta_pw(p, d_r)
+        + k_l * cd_delta_pw(p, d_l)
+        + k_rud * cd_rudder_pw(p, d_rud);
+    let c_side = cy_beta_pw(p) * beta + k_r * cy_delta_pw(p, d_r) - k_l * cy_delta_pw(p, d_l)
+        + k_rud * cy_rudder_pw(p, d_rud);
+    let c_roll = croll_beta_pw(p) * beta + k_r * croll_delta_pw(p, d_r)
+        - k_l * croll_delta_pw(p, d_l)
+        + k_rud * croll_rudder_pw(p, d_rud)
         + croll_p_pw(p) * w[0] * kb
         + croll_r_pw(p) * w[2] * kb;
     let c_pitch = cm_alpha_pw(p)
-        + cm_delta_pw(p, d_r)
-        + cm_delta_pw(p, d_l)
-        + cm_rudder_pw(p, d_rud)
+        + k_r * cm_delta_pw(p, d_r)
+        + k_l * cm_delta_pw(p, d_l)
+        + k_rud * cm_rudder_pw(p, d_rud)
         + cm_q_pw(p) * w[1] * kc;
-    let c_yaw = cn_beta_pw(p) * beta + cn_delta_pw(p, d_r) - cn_delta_pw(p, d_l)
-        + cn_rudder_pw(p, d_rud)
+    let c_yaw = cn_beta_pw(p) * beta + k_r * cn_delta_pw(p, d_r) - k_l * cn_delta_pw(p, d_l)
+        + k_rud * cn_rudder_pw(p, d_rud)
         + cn_p_pw(p) * w[0] * kb
         + cn_r_pw(p) * w[2] * kb;
     [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw]

@@ -1,28 +1,42 @@
 //! Equations of motion of a rigid body referenced to a point O that is not its centre of mass
-//! (docs/model.md §1, §6).
+//! (docs/model.md §1, §6), written once over [`Real`]: run as `f64` by the `Simulator`, trim and
+//! the nominal model, and in lane vectors by the batch (see [`crate::lanes`]), with the same bits.
 //!
+//! - §1, frames and air data: C_nb(q); V = |V_b|, α = atan2(w, u), β = atan2(v, √(u² + w²))
+//!   (= asin(v/V)), M = V/a(h), q̄ = ½ ρ V²; the sines and cosines of C_wb(α, β) from the velocity
+//!   itself (cos α = u/√(u² + w²), sin β = v/V, …); the bank μ = atan2(C_wn[1,2], C_wn[2,2]) and
+//!   χ, γ of C_wn = C_wb C_nbᵀ.
+//! - §3.1, loads: F_aero,b = C_wbᵀ [−D, Y, −L], M_O = q̄ S [b Cl, c̄ Cm, b Cn] (times the episode's
+//!   coefficient factors), F = F_aero,b + [T, 0, 0] applied at O; g_b = C_nbᵀ [0, 0, g(h)] at C.
 //! - §6.2, the form that is integrated (Newton about C + Varignon):
 //!   M_C = M_O − r × F; ω̇ = I_C⁻¹ (M_C − ω × (I_C ω));
-//!   V̇ = F/m + g_b − ω×V − ω̇×r − ω×(ω×r); ṗ_n = C_nb V; q̇ = ½ q ⊗ [0, ω].
+//!   V̇ = F/m + g_b − ω×V − ω̇×r − ω×(ω×r); ṗ_n = C_nb V; q̇ = ½ q ⊗ [0, ω]; the actuators of §7.
+//! - §7, one control step: `substeps` RK4 sub-steps with the inputs held (§5.3), the quaternion
+//!   renormalised after each.
 //! - §6.1, the Bacon–Gregory 6×6 system about O, kept as a cross-check
 //!   ([m E, −m r̃; m r̃, I_O] [V̇; ω̇] = [F + m g_b − m ω×V − m ω×(ω×r); M_O + r×m g_b − ω×(I_O ω) − m r×(ω×V)]).
 //! - §6.3, the wind-axis rates V̇, α̇, β̇, μ̇, γ̇, χ̇.
 //! - §6.4, the nominal affine rate model ω̇ = f(x) + G(x) u of the controllers (r = 0, I = J0).
 //!
-//! State (16): [x, y, z]_n, [u, v, w]_b, [q0, q1, q2, q3], [p, q, r]_b, [δR, δL, δr]. Forces are
-//! F = F_aero,b + [T, 0, 0] applied at O; gravity g_b = C_nbᵀ [0, 0, g(h)] acts at C.
+//! State (16): [x, y, z]_n, [u, v, w]_b, [q0, q1, q2, q3], [p, q, r]_b, [δR, δL, δr]. The generic
+//! functions take a state as `[T; 16]` and 3×3 matrices row-major as `[T; 9]`; nalgebra is used at
+//! the edges (initial-condition rotations, §6.1, §6.3, §6.4).
 
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 
-use crate::actuator;
+use crate::actuator::{self, ActuatorHold};
 use crate::aero::{self, AeroInput, AREA_M2, CHORD_M, SPAN_M};
-use crate::atmosphere;
+use crate::atmosphere::{self, G0};
+use crate::integrator::{rk4_step, CONTROL_PERIOD_S};
+use crate::num::{Lhs, Real};
 use crate::vehicle::Vehicle;
 
 /// Dimension of the state vector.
 pub const STATE_DIM: usize = 16;
 /// The state vector (docs/model.md §1).
 pub type StateVector = SVector<f64, STATE_DIM>;
+/// A state of the generic physics: one vehicle (`f64`) or one per lane.
+pub type State<T> = [T; STATE_DIM];
 
 /// Offsets of the state's blocks.
 pub mod idx {
@@ -57,7 +71,8 @@ impl Default for Uncertainty {
 }
 
 /// What is held constant over one control step (docs/model.md §5.3): the shift, the inertia about C and
-/// its inverse, and the surface commands.
+/// its inverse, the actuators (commands and, for the faults of §7.1, their parameters) and the
+/// vehicle's mass and thrust.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeldInputs {
     /// Shift r of C from O, body axes (m).
@@ -66,12 +81,18 @@ pub struct HeldInputs {
     pub inertia_c: Matrix3<f64>,
     /// I_C⁻¹ (1/(kg·m²)).
     pub inertia_c_inv: Matrix3<f64>,
-    /// Surface commands [δR, δL, δr] (rad), already clamped to ±20°.
-    pub surface_cmd: Vector3<f64>,
+    /// The actuators of [δR, δL, δr]: commands (rad, already clamped to ±20°), 1/τ, δ̇_max and
+    /// effectiveness.
+    pub actuators: ActuatorHold,
+    /// Mass m (kg).
+    pub mass_kg: f64,
+    /// Thrust along body x (N).
+    pub thrust_n: f64,
 }
 
 impl HeldInputs {
-    /// Held inputs for the shift `shift_b` with mass fraction `kappa`.
+    /// Held inputs for the shift `shift_b` with mass fraction `kappa` and nominal actuators
+    /// commanded to `surface_cmd` (rad).
     pub fn new(
         vehicle: &Vehicle,
         shift_b: Vector3<f64>,
@@ -86,55 +107,166 @@ impl HeldInputs {
             shift_b,
             inertia_c,
             inertia_c_inv,
-            surface_cmd,
+            actuators: ActuatorHold::nominal(surface_cmd.into()),
+            mass_kg: vehicle.mass_kg,
+            thrust_n: vehicle.thrust_n,
         }
     }
 }
 
-/// Air data of a state (docs/model.md §1, §4).
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct AirData {
-    /// Altitude h = −z (m).
-    pub altitude_m: f64,
-    /// Airspeed V = |V_b| (m/s).
-    pub airspeed_m_s: f64,
-    /// α = atan2(w, u) (rad).
-    pub alpha_rad: f64,
-    /// β = asin(v/V) (rad).
-    pub beta_rad: f64,
-    /// Mach number (-).
-    pub mach: f64,
-    /// Dynamic pressure q̄ (Pa).
-    pub qbar_pa: f64,
-    /// Density ρ (kg/m³).
-    pub density_kg_m3: f64,
-    /// Gravity g(h) (m/s²).
-    pub gravity_m_s2: f64,
+/// The held inputs of the generic physics (docs/model.md §5.3): one vehicle's (`f64`) or one per
+/// lane.
+#[derive(Clone, Copy, Debug)]
+pub struct Held<T> {
+    /// Shift r (m).
+    pub shift_b: [T; 3],
+    /// I_C, row-major (kg·m²).
+    pub inertia_c: [T; 9],
+    /// I_C⁻¹, row-major (1/(kg·m²)).
+    pub inertia_c_inv: [T; 9],
+    /// The actuators (docs/model.md §7, §7.1).
+    pub actuators: ActuatorHold<T>,
+    /// Factors on [CL, CD, CY, Cl, Cm, Cn].
+    pub aero_scale: [T; 6],
+    /// Density factor.
+    pub density_scale: T,
+    /// 1/m (1/kg).
+    pub inv_mass: T,
+    /// Thrust (N).
+    pub thrust_n: T,
 }
 
-/// Air data from altitude and body velocity, with a density factor.
-#[inline]
-pub fn air_data(altitude_m: f64, vel_b: &Vector3<f64>, density_scale: f64) -> AirData {
-    let atm = atmosphere::ussa76(altitude_m);
-    let v = vel_b.norm();
-    let rho = atm.density_kg_m3 * density_scale;
-    AirData {
-        altitude_m,
-        airspeed_m_s: v,
-        alpha_rad: vel_b.z.atan2(vel_b.x),
-        beta_rad: (vel_b.y / v).clamp(-1.0, 1.0).asin(),
-        mach: v / atm.speed_of_sound_m_s,
-        qbar_pa: 0.5 * rho * v * v,
-        density_kg_m3: rho,
-        gravity_m_s2: atmosphere::gravity(altitude_m),
+impl<T: Real> Held<T> {
+    /// Lane l holds the held inputs and model errors `lane(l)`.
+    #[inline(always)]
+    pub fn gather<'a>(lane: impl Fn(usize) -> (&'a HeldInputs, &'a Uncertainty)) -> Self {
+        let mat = |m: fn(&HeldInputs) -> &Matrix3<f64>| -> [T; 9] {
+            std::array::from_fn(|i| T::from_lanes(|l| m(lane(l).0)[(i / 3, i % 3)]))
+        };
+        Self {
+            shift_b: std::array::from_fn(|i| T::from_lanes(|l| lane(l).0.shift_b[i])),
+            inertia_c: mat(|h| &h.inertia_c),
+            inertia_c_inv: mat(|h| &h.inertia_c_inv),
+            actuators: ActuatorHold::gather(|l| &lane(l).0.actuators),
+            aero_scale: std::array::from_fn(|i| T::from_lanes(|l| lane(l).1.aero_scale[i])),
+            density_scale: T::from_lanes(|l| lane(l).1.density_scale),
+            inv_mass: T::from_lanes(|l| 1.0 / lane(l).0.mass_kg),
+            thrust_n: T::from_lanes(|l| lane(l).0.thrust_n),
+        }
     }
 }
 
-/// C_nb(q): body → NED (docs/model.md §1).
-#[inline]
-pub fn dcm_nb(q: &[f64; 4]) -> Matrix3<f64> {
+/// Air data of a state (docs/model.md §1, §4): `f64`, or one per lane.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AirData<T = f64> {
+    /// Altitude h = −z (m).
+    pub altitude_m: T,
+    /// Airspeed V = |V_b| (m/s).
+    pub airspeed_m_s: T,
+    /// α = atan2(w, u) (rad).
+    pub alpha_rad: T,
+    /// β = asin(v/V) (rad).
+    pub beta_rad: T,
+    /// Mach number (-).
+    pub mach: T,
+    /// Dynamic pressure q̄ (Pa).
+    pub qbar_pa: T,
+    /// Density ρ (kg/m³).
+    pub density_kg_m3: T,
+    /// Gravity g(h) (m/s²).
+    pub gravity_m_s2: T,
+}
+
+impl<T: Real> AirData<T> {
+    /// Lane `l` of the air data of several vehicles.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> AirData {
+        AirData {
+            altitude_m: self.altitude_m.lane(l),
+            airspeed_m_s: self.airspeed_m_s.lane(l),
+            alpha_rad: self.alpha_rad.lane(l),
+            beta_rad: self.beta_rad.lane(l),
+            mach: self.mach.lane(l),
+            qbar_pa: self.qbar_pa.lane(l),
+            density_kg_m3: self.density_kg_m3.lane(l),
+            gravity_m_s2: self.gravity_m_s2.lane(l),
+        }
+    }
+}
+
+/// The wind frame of a velocity: the sines and cosines of C_wb(α, β) and 1/V.
+#[derive(Clone, Copy, Debug)]
+pub struct WindFrame<T> {
+    /// cos α = u/√(u² + w²).
+    pub cos_alpha: T,
+    /// sin α = w/√(u² + w²).
+    pub sin_alpha: T,
+    /// cos β = √(u² + w²)/V.
+    pub cos_beta: T,
+    /// sin β = v/V.
+    pub sin_beta: T,
+    /// 1/V (s/m).
+    pub inv_airspeed_s_m: T,
+}
+
+/// Air data and wind frame at altitude `altitude_m` (m) and body velocity `vel_b` (m/s), with a
+/// density factor (docs/model.md §1, §4).
+#[inline(always)]
+pub fn air<T: Real>(altitude_m: T, vel_b: [T; 3], density_scale: T) -> (AirData<T>, WindFrame<T>)
+where
+    f64: Lhs<T>,
+{
+    let [u, v, w] = vel_b;
+    let atm = atmosphere::ussa76(altitude_m);
+    let vv = (u * u + v * v + w * w).sqrt();
+    let rxz = (u * u + w * w).sqrt();
+    let inv_rxz = 1.0 / rxz;
+    let inv_v = 1.0 / vv;
+    let rho = atm.density_kg_m3 * density_scale;
+    let k = atmosphere::RE_GRAVITY_M / (atmosphere::RE_GRAVITY_M + altitude_m);
+    (
+        AirData {
+            altitude_m,
+            airspeed_m_s: vv,
+            alpha_rad: w.atan2(u),
+            beta_rad: v.atan2(rxz),
+            mach: vv / atm.speed_of_sound_m_s,
+            qbar_pa: 0.5 * rho * vv * vv,
+            density_kg_m3: rho,
+            gravity_m_s2: G0 * k * k,
+        },
+        WindFrame {
+            cos_alpha: u * inv_rxz,
+            sin_alpha: w * inv_rxz,
+            cos_beta: rxz * inv_v,
+            sin_beta: v * inv_v,
+            inv_airspeed_s_m: inv_v,
+        },
+    )
+}
+
+/// Air data and wind frame of a state (density factor `density_scale`).
+#[inline(always)]
+pub fn air_of_state<T: Real>(x: &State<T>, density_scale: T) -> (AirData<T>, WindFrame<T>)
+where
+    f64: Lhs<T>,
+{
+    air(-x[idx::POS + 2], [x[3], x[4], x[5]], density_scale)
+}
+
+/// Air data (`f64`) from altitude (m) and body velocity (m/s), with a density factor.
+pub fn air_data(altitude_m: f64, vel_b: &Vector3<f64>, density_scale: f64) -> AirData {
+    air(altitude_m, (*vel_b).into(), density_scale).0
+}
+
+/// C_nb(q), row-major: body → NED (docs/model.md §1).
+#[inline(always)]
+pub fn dcm_nb<T: Real>(q: &[T; 4]) -> [T; 9]
+where
+    f64: Lhs<T>,
+{
     let [q0, q1, q2, q3] = *q;
-    Matrix3::new(
+    [
         q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3,
         2.0 * (q1 * q2 - q0 * q3),
         2.0 * (q1 * q3 + q0 * q2),
@@ -144,10 +276,20 @@ pub fn dcm_nb(q: &[f64; 4]) -> Matrix3<f64> {
         2.0 * (q1 * q3 - q0 * q2),
         2.0 * (q2 * q3 + q0 * q1),
         q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
-    )
+    ]
 }
 
-/// C_wb(α, β): body → wind (docs/model.md §1).
+/// A row-major 3×3 as a matrix.
+pub fn matrix(rows: &[f64; 9]) -> Matrix3<f64> {
+    Matrix3::from_row_slice(rows)
+}
+
+/// A matrix row-major.
+pub fn rows(m: &Matrix3<f64>) -> [f64; 9] {
+    std::array::from_fn(|i| m[(i / 3, i % 3)])
+}
+
+/// C_wb(α, β): body → wind (docs/model.md §1), from the angles (initial conditions, checks).
 #[inline]
 pub fn dcm_wb(alpha: f64, beta: f64) -> Matrix3<f64> {
     let (sa, ca) = alpha.sin_cos();
@@ -212,13 +354,42 @@ pub fn quaternion_from_dcm(c: &Matrix3<f64>) -> [f64; 4] {
     q.map(|x| sign * x / n)
 }
 
-/// Heading χ, flight-path angle γ and bank μ (rad) from C_wn = C_wb C_nbᵀ (docs/model.md §1).
-#[inline]
-pub fn flight_angles(c_wn: &Matrix3<f64>) -> (f64, f64, f64) {
-    let chi = c_wn[(0, 1)].atan2(c_wn[(0, 0)]);
-    let gamma = -c_wn[(0, 2)].clamp(-1.0, 1.0).asin();
-    let mu = c_wn[(1, 2)].atan2(c_wn[(2, 2)]);
-    (chi, gamma, mu)
+/// The bank angle μ = atan2(C_wn[1,2], C_wn[2,2]) (rad) of a state whose wind frame is `wf`
+/// (docs/model.md §1).
+#[inline(always)]
+pub fn bank<T: Real>(x: &State<T>, wf: &WindFrame<T>) -> T
+where
+    f64: Lhs<T>,
+{
+    let cnb = dcm_nb(&[x[6], x[7], x[8], x[9]]);
+    let (ca, sa, cb, sb) = (wf.cos_alpha, wf.sin_alpha, wf.cos_beta, wf.sin_beta);
+    // C_wn = C_wb C_nbᵀ: [1,2] = row 1 of C_wb · row 2 of C_nb, [2,2] = row 2 · row 2.
+    let c12 = -ca * sb * cnb[6] + cb * cnb[7] + -sa * sb * cnb[8];
+    let c22 = -sa * cnb[6] + ca * cnb[8];
+    c12.atan2(c22)
+}
+
+/// Heading χ, flight-path angle γ and bank μ (rad) of a state whose wind frame is `wf`, from
+/// C_wn = C_wb C_nbᵀ (docs/model.md §1): χ = atan2(C_wn[0,1], C_wn[0,0]),
+/// γ = −asin(C_wn[0,2]) = −atan2(C_wn[0,2], √(C_wn[0,0]² + C_wn[0,1]²)), μ as [`bank`].
+#[inline(always)]
+pub fn flight_angles<T: Real>(x: &State<T>, wf: &WindFrame<T>) -> [T; 3]
+where
+    f64: Lhs<T>,
+{
+    let cnb = dcm_nb(&[x[6], x[7], x[8], x[9]]);
+    let row0 = [
+        wf.cos_alpha * wf.cos_beta,
+        wf.sin_beta,
+        wf.sin_alpha * wf.cos_beta,
+    ];
+    let c0 = |j: usize| row0[0] * cnb[3 * j] + row0[1] * cnb[3 * j + 1] + row0[2] * cnb[3 * j + 2];
+    let (c00, c01, c02) = (c0(0), c0(1), c0(2));
+    [
+        c01.atan2(c00),
+        -(c02.atan2((c00 * c00 + c01 * c01).sqrt())),
+        bank(x, wf),
+    ]
 }
 
 /// Quaternion of a state.
@@ -238,19 +409,41 @@ pub fn block3(x: &StateVector, at: usize) -> Vector3<f64> {
     Vector3::new(x[at], x[at + 1], x[at + 2])
 }
 
-/// Non-gravity loads at a state (docs/model.md §3.1, §6).
+/// A state as the generic physics takes it.
+#[inline]
+pub fn state_array(x: &StateVector) -> State<f64> {
+    std::array::from_fn(|i| x[i])
+}
+
+#[inline(always)]
+fn cross<T: Real>(a: &[T; 3], b: &[T; 3]) -> [T; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline(always)]
+fn matvec<T: Real>(m: &[T; 9], v: &[T; 3]) -> [T; 3] {
+    [
+        m[0] * v[0] + m[1] * v[1] + m[2] * v[2],
+        m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
+        m[6] * v[0] + m[7] * v[1] + m[8] * v[2],
+    ]
+}
+
+/// Non-gravity loads and gravity at a state (docs/model.md §3.1, §6).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Loads {
-    /// Air data used.
-    pub air: AirData,
+pub struct Loads<T = f64> {
     /// F = F_aero,b + [T, 0, 0], body axes, applied at O (N).
-    pub force_b: Vector3<f64>,
+    pub force_b: [T; 3],
     /// Aerodynamic moment about O, body axes (N·m).
-    pub moment_o_b: Vector3<f64>,
+    pub moment_o_b: [T; 3],
     /// Gravity acceleration in body axes g_b (m/s²).
-    pub gravity_b: Vector3<f64>,
-    /// C_nb of the state.
-    pub c_nb: Matrix3<f64>,
+    pub gravity_b: [T; 3],
+    /// C_nb of the state, row-major.
+    pub c_nb: [T; 9],
 }
 
 /// Aerodynamic input of the fits for an air-data point, rates and deflections.
@@ -270,61 +463,205 @@ pub fn aero_input(air: &AirData, omega_b: &Vector3<f64>, delta: &Vector3<f64>) -
     }
 }
 
-/// Forces and moments at a state (docs/model.md §3.1, §4, §6).
-#[inline]
-pub fn loads(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty) -> Loads {
-    let vel_b = block3(x, idx::VEL);
-    let omega_b = block3(x, idx::OMEGA);
-    let delta = block3(x, idx::DELTA);
-    let air = air_data(-x[idx::POS + 2], &vel_b, unc.density_scale);
-    let c = aero::coefficients(&aero_input(&air, &omega_b, &delta));
-    let k = &unc.aero_scale;
+/// The six total coefficients [CL, CD, CY, Cl, Cm, Cn] at a state with air data `air` and wind
+/// frame `wf`, the surfaces at effectiveness `effectiveness` (docs/model.md §3.1, §7.1).
+#[inline(always)]
+pub fn coefficients<T: Real>(
+    x: &State<T>,
+    air: &AirData<T>,
+    wf: &WindFrame<T>,
+    effectiveness: [T; 3],
+) -> [T; 6]
+where
+    f64: Lhs<T>,
+{
+    aero::assemble(
+        air.mach,
+        air.alpha_rad,
+        air.beta_rad,
+        [x[10], x[11], x[12]],
+        air.airspeed_m_s,
+        wf.inv_airspeed_s_m,
+        [x[13], x[14], x[15]],
+        effectiveness,
+    )
+}
+
+/// The aerodynamic force plus thrust, F (N), and the aerodynamic moment about O, M_O (N·m), body
+/// axes, from the total coefficients `c` at air data `air` and wind frame `wf`
+/// (docs/model.md §3.1): the coefficients times the factors `aero_scale`, thrust `thrust_n` (N)
+/// along body x.
+#[inline(always)]
+pub fn aero_loads<T: Real>(
+    air: &AirData<T>,
+    wf: &WindFrame<T>,
+    c: [T; 6],
+    aero_scale: &[T; 6],
+    thrust_n: T,
+) -> ([T; 3], [T; 3])
+where
+    f64: Lhs<T>,
+{
+    let k = aero_scale;
     let qs = air.qbar_pa * AREA_M2;
-    let (drag, side, lift) = (
-        qs * c.c_drag * k[1],
-        qs * c.c_side * k[2],
-        qs * c.c_lift * k[0],
-    );
-    // F_aero,b = C_wbᵀ [−D, Y, −L] (docs/model.md §3.1)
-    let f_aero = dcm_wb(air.alpha_rad, air.beta_rad).transpose() * Vector3::new(-drag, side, -lift);
-    let force_b = f_aero + Vector3::new(vehicle.thrust_n, 0.0, 0.0);
-    let moment_o_b = Vector3::new(
-        qs * SPAN_M * c.c_roll * k[3],
-        qs * CHORD_M * c.c_pitch * k[4],
-        qs * SPAN_M * c.c_yaw * k[5],
-    );
-    let c_nb = dcm_nb(&quaternion(x));
-    let gravity_b = c_nb.transpose() * Vector3::new(0.0, 0.0, air.gravity_m_s2);
+    let (drag, side, lift) = (qs * c[1] * k[1], qs * c[2] * k[2], qs * c[0] * k[0]);
+    let (ca, sa, cb, sb) = (wf.cos_alpha, wf.sin_alpha, wf.cos_beta, wf.sin_beta);
+    // F_aero,b = C_wbᵀ [−D, Y, −L] (docs/model.md §3.1); C_wb rows [ca cb, sb, sa cb],
+    // [−ca sb, cb, −sa sb], [−sa, 0, ca].
+    let (fd, fy, fl) = (-drag, side, -lift);
+    let force_b = [
+        ca * cb * fd + -ca * sb * fy + -sa * fl + thrust_n,
+        sb * fd + cb * fy,
+        sa * cb * fd + -sa * sb * fy + ca * fl,
+    ];
+    let moment_o_b = [
+        qs * SPAN_M * c[3] * k[3],
+        qs * CHORD_M * c[4] * k[4],
+        qs * SPAN_M * c[5] * k[5],
+    ];
+    (force_b, moment_o_b)
+}
+
+/// Forces, moment about O and gravity at a state from its total coefficients `c`
+/// (docs/model.md §3.1, §4, §6): [`aero_loads`] and g_b = C_nbᵀ [0, 0, g(h)].
+#[inline(always)]
+pub fn loads<T: Real>(
+    x: &State<T>,
+    air: &AirData<T>,
+    wf: &WindFrame<T>,
+    c: [T; 6],
+    aero_scale: &[T; 6],
+    thrust_n: T,
+) -> Loads<T>
+where
+    f64: Lhs<T>,
+{
+    let (force_b, moment_o_b) = aero_loads(air, wf, c, aero_scale, thrust_n);
+    let c_nb = dcm_nb(&[x[6], x[7], x[8], x[9]]);
+    let g = air.gravity_m_s2;
     Loads {
-        air,
         force_b,
         moment_o_b,
-        gravity_b,
+        gravity_b: [c_nb[6] * g, c_nb[7] * g, c_nb[8] * g],
         c_nb,
     }
 }
 
-/// Rigid-body accelerations (V̇, ω̇) by the centre-of-mass form (docs/model.md §6.2).
+/// Air data and loads (`f64`) at a state of `vehicle` with model errors `unc`, every surface at
+/// full effectiveness.
+pub fn loads_at(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty) -> (AirData, Loads) {
+    let xa = state_array(x);
+    let (air, wf) = air_of_state(&xa, unc.density_scale);
+    let c = coefficients(&xa, &air, &wf, [1.0; 3]);
+    (
+        air,
+        loads(&xa, &air, &wf, c, &unc.aero_scale, vehicle.thrust_n),
+    )
+}
+
+/// Rigid-body accelerations (V̇, ω̇) by the centre-of-mass form (docs/model.md §6.2), with 1/m
+/// (1/kg), I_C and I_C⁻¹ row-major.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn rigid_body_cm(
-    mass_kg: f64,
-    inertia_c: &Matrix3<f64>,
-    inertia_c_inv: &Matrix3<f64>,
-    shift_b: &Vector3<f64>,
-    vel_b: &Vector3<f64>,
-    omega_b: &Vector3<f64>,
-    force_b: &Vector3<f64>,
-    moment_o_b: &Vector3<f64>,
-    gravity_b: &Vector3<f64>,
-) -> (Vector3<f64>, Vector3<f64>) {
-    let r = shift_b;
-    let w = omega_b;
-    let moment_c = moment_o_b - r.cross(force_b);
-    let omega_dot = inertia_c_inv * (moment_c - w.cross(&(inertia_c * w)));
-    let vel_dot =
-        force_b / mass_kg + gravity_b - w.cross(vel_b) - omega_dot.cross(r) - w.cross(&w.cross(r));
-    (vel_dot, omega_dot)
+#[inline(always)]
+pub fn rigid_body_cm<T: Real>(
+    inv_mass: T,
+    inertia_c: &[T; 9],
+    inertia_c_inv: &[T; 9],
+    shift_b: &[T; 3],
+    vel_b: &[T; 3],
+    omega_b: &[T; 3],
+    force_b: &[T; 3],
+    moment_o_b: &[T; 3],
+    gravity_b: &[T; 3],
+) -> ([T; 3], [T; 3]) {
+    let (r, om) = (shift_b, omega_b);
+    // M_C = M_O − r × F; ω̇ = I_C⁻¹ (M_C − ω × (I_C ω)); V̇ = F/m + g_b − ω×V − ω̇×r − ω×(ω×r).
+    let rxf = cross(r, force_b);
+    let mc: [T; 3] = std::array::from_fn(|i| moment_o_b[i] - rxf[i]);
+    let iw = matvec(inertia_c, om);
+    let wiw = cross(om, &iw);
+    let od = matvec(inertia_c_inv, &std::array::from_fn(|i| mc[i] - wiw[i]));
+    let wv = cross(om, vel_b);
+    let odr = cross(&od, r);
+    let wr = cross(om, r);
+    let wwr = cross(om, &wr);
+    let vd =
+        std::array::from_fn(|i| force_b[i] * inv_mass + gravity_b[i] - wv[i] - odr[i] - wwr[i]);
+    (vd, od)
+}
+
+/// q̇ = ½ q ⊗ [0, ω] (docs/model.md §1).
+#[inline(always)]
+pub fn quaternion_rate<T: Real>(q: &[T; 4], w: &[T; 3]) -> [T; 4]
+where
+    f64: Lhs<T>,
+{
+    let [q0, q1, q2, q3] = *q;
+    let [wx, wy, wz] = *w;
+    [
+        0.5 * (-q1 * wx - q2 * wy - q3 * wz),
+        0.5 * (q0 * wx + q2 * wz - q3 * wy),
+        0.5 * (q0 * wy + q3 * wx - q1 * wz),
+        0.5 * (q0 * wz + q1 * wy - q2 * wx),
+    ]
+}
+
+/// ẋ: the §6.2 form with the loads of §3.1 and the actuators of §7 (docs/model.md), the inputs
+/// `held` held.
+#[inline(always)]
+pub fn derivative<T: Real>(x: &State<T>, held: &Held<T>) -> State<T>
+where
+    f64: Lhs<T>,
+{
+    let vel = [x[3], x[4], x[5]];
+    let om = [x[10], x[11], x[12]];
+    let (air, wf) = air_of_state(x, held.density_scale);
+    let c = coefficients(x, &air, &wf, held.actuators.effectiveness);
+    let ld = loads(x, &air, &wf, c, &held.aero_scale, held.thrust_n);
+    let (vd, od) = rigid_body_cm(
+        held.inv_mass,
+        &held.inertia_c,
+        &held.inertia_c_inv,
+        &held.shift_b,
+        &vel,
+        &om,
+        &ld.force_b,
+        &ld.moment_o_b,
+        &ld.gravity_b,
+    );
+    let pd = matvec(&ld.c_nb, &vel);
+    let qd = quaternion_rate(&[x[6], x[7], x[8], x[9]], &om);
+    let dd = actuator::deflection_rates(&held.actuators, [x[13], x[14], x[15]]);
+    [
+        pd[0], pd[1], pd[2], vd[0], vd[1], vd[2], qd[0], qd[1], qd[2], qd[3], od[0], od[1], od[2],
+        dd[0], dd[1], dd[2],
+    ]
+}
+
+/// ẋ (`f64`) at a state with the held inputs `held` and model errors `unc`.
+pub fn state_derivative(x: &StateVector, unc: &Uncertainty, held: &HeldInputs) -> StateVector {
+    let d = derivative(&state_array(x), &Held::gather(|_| (held, unc)));
+    StateVector::from(d)
+}
+
+/// One control period Δt of docs/model.md §7 with the inputs `held` held (§5.3): `substeps`
+/// RK4 sub-steps of ẋ = `f`(x, held), the quaternion renormalised after each. `f` is
+/// [`derivative`], compiled for the instruction set of the caller's lanes.
+#[inline(always)]
+pub fn control_step<T: Real>(
+    x: &mut State<T>,
+    held: &Held<T>,
+    substeps: u32,
+    f: &dyn Fn(&State<T>, &Held<T>) -> State<T>,
+) {
+    let h = CONTROL_PERIOD_S / substeps as f64;
+    for _ in 0..substeps {
+        *x = rk4_step(x, h, |s| f(s, held));
+        let qn = (x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
+        for i in 6..10 {
+            x[i] = x[i] / qn;
+        }
+    }
 }
 
 /// Rigid-body accelerations (V̇, ω̇) by the Bacon–Gregory 6×6 system about O (docs/model.md §6.1).
@@ -361,54 +698,6 @@ pub fn rigid_body_bacon_gregory(
     )
 }
 
-/// q̇ = ½ q ⊗ [0, ω] (docs/model.md §1).
-#[inline]
-pub fn quaternion_rate(q: &[f64; 4], w: &Vector3<f64>) -> [f64; 4] {
-    let [q0, q1, q2, q3] = *q;
-    [
-        0.5 * (-q1 * w.x - q2 * w.y - q3 * w.z),
-        0.5 * (q0 * w.x + q2 * w.z - q3 * w.y),
-        0.5 * (q0 * w.y + q3 * w.x - q1 * w.z),
-        0.5 * (q0 * w.z + q1 * w.y - q2 * w.x),
-    ]
-}
-
-/// Full state derivative by the §6.2 form with the actuators of §7; also returns the loads used.
-#[inline]
-pub fn derivative(
-    x: &StateVector,
-    vehicle: &Vehicle,
-    unc: &Uncertainty,
-    held: &HeldInputs,
-) -> (StateVector, Loads) {
-    let ld = loads(x, vehicle, unc);
-    let vel_b = block3(x, idx::VEL);
-    let omega_b = block3(x, idx::OMEGA);
-    let (vel_dot, omega_dot) = rigid_body_cm(
-        vehicle.mass_kg,
-        &held.inertia_c,
-        &held.inertia_c_inv,
-        &held.shift_b,
-        &vel_b,
-        &omega_b,
-        &ld.force_b,
-        &ld.moment_o_b,
-        &ld.gravity_b,
-    );
-    let pos_dot = ld.c_nb * vel_b;
-    let q_dot = quaternion_rate(&quaternion(x), &omega_b);
-    let delta_dot = actuator::deflection_rates(&held.surface_cmd, &block3(x, idx::DELTA));
-    let mut dx = StateVector::zeros();
-    dx.fixed_rows_mut::<3>(idx::POS).copy_from(&pos_dot);
-    dx.fixed_rows_mut::<3>(idx::VEL).copy_from(&vel_dot);
-    for i in 0..4 {
-        dx[idx::QUAT + i] = q_dot[i];
-    }
-    dx.fixed_rows_mut::<3>(idx::OMEGA).copy_from(&omega_dot);
-    dx.fixed_rows_mut::<3>(idx::DELTA).copy_from(&delta_dot);
-    (dx, ld)
-}
-
 /// Rates of the wind-axis variables.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WindAxisRates {
@@ -426,15 +715,20 @@ pub struct WindAxisRates {
     pub chi_dot: f64,
 }
 
-/// Wind-axis angles of a state: (V, α, β, μ, γ, χ).
+/// Wind-axis angles of a state: (V, α, β, μ, γ, χ) (m/s, rad), from the air data and
+/// [`flight_angles`].
 pub fn wind_axis_angles(x: &StateVector) -> (f64, f64, f64, f64, f64, f64) {
-    let vel_b = block3(x, idx::VEL);
-    let v = vel_b.norm();
-    let alpha = vel_b.z.atan2(vel_b.x);
-    let beta = (vel_b.y / v).clamp(-1.0, 1.0).asin();
-    let c_wn = dcm_wb(alpha, beta) * dcm_nb(&quaternion(x)).transpose();
-    let (chi, gamma, mu) = flight_angles(&c_wn);
-    (v, alpha, beta, mu, gamma, chi)
+    let xa = state_array(x);
+    let (air, wf) = air_of_state(&xa, 1.0);
+    let [chi, gamma, mu] = flight_angles(&xa, &wf);
+    (
+        air.airspeed_m_s,
+        air.alpha_rad,
+        air.beta_rad,
+        mu,
+        gamma,
+        chi,
+    )
 }
 
 /// The wind-axis form of docs/model.md §6.3. `force_w` holds every non-gravity force in wind axes
@@ -506,7 +800,7 @@ pub fn wind_axis_rates_chain_rule(x: &StateVector, dx: &StateVector) -> WindAxis
         0.0,
         0.0,
     );
-    let c_nb = dcm_nb(&quaternion(x));
+    let c_nb = matrix(&dcm_nb(&quaternion(x)));
     let omega = block3(x, idx::OMEGA);
     let c_wb = dcm_wb(alpha, beta);
     // Ċ_nb = C_nb ω̃ ⇒ d(C_nbᵀ)/dt = −ω̃ C_nbᵀ
@@ -556,17 +850,14 @@ pub fn nominal_rate_model(
     let (sb, cb) = cond.beta_rad.sin_cos();
     let v = cond.airspeed_m_s;
     let vel_b = Vector3::new(v * ca * cb, v * sb, v * sa * cb);
-    let air = air_data(cond.altitude_m, &vel_b, 1.0);
+    let (air, wf) = air(cond.altitude_m, vel_b.into(), 1.0);
     let inp = aero_input(&air, &cond.omega_b, &cond.delta);
     let c = aero::coefficients(&inp);
     let d = aero::control_derivatives(&inp);
     let qs = air.qbar_pa * AREA_M2;
     let w = &cond.omega_b;
-    let moment = Vector3::new(
-        qs * SPAN_M * c.c_roll,
-        qs * CHORD_M * c.c_pitch,
-        qs * SPAN_M * c.c_yaw,
-    );
+    let coefficients = [c.c_lift, c.c_drag, c.c_side, c.c_roll, c.c_pitch, c.c_yaw];
+    let moment = Vector3::from(aero_loads(&air, &wf, coefficients, &[1.0; 6], 0.0).1);
     let omega_dot = j0_inv * (moment - w.cross(&(vehicle.j0 * w)));
     // ∂M/∂[δR, δL, δr], rows = moment axes
     let dm = Matrix3::from_rows(&[
@@ -587,7 +878,7 @@ mod tests {
     fn quaternion_dcm_round_trip() {
         let c = rot1(0.3) * rot2(-0.2) * rot3(1.1);
         let q = quaternion_from_dcm(&c.transpose());
-        let back = dcm_nb(&q);
+        let back = matrix(&dcm_nb(&q));
         assert!((back - c.transpose()).norm() < 1e-14);
     }
 
@@ -604,7 +895,18 @@ mod tests {
         let mo = Vector3::new(1e5, 3e5, -2e5);
         let w = Vector3::new(0.1, -0.2, 0.3);
         let g = Vector3::zeros();
-        let (vd, wd) = rigid_body_cm(m, &ic, &ic.try_inverse().unwrap(), &r, &v, &w, &f, &mo, &g);
+        let (vd, wd) = rigid_body_cm(
+            1.0 / m,
+            &rows(&ic),
+            &rows(&ic.try_inverse().unwrap()),
+            &r.into(),
+            &v.into(),
+            &w.into(),
+            &f.into(),
+            &mo.into(),
+            &g.into(),
+        );
+        let (vd, wd) = (Vector3::from(vd), Vector3::from(wd));
         let wd_ref = Vector3::new(0.12753038, 0.01932935, 0.00453994);
         let vd_ref = Vector3::new(11.50251672, -1344.70481542, -913.62051356);
         for i in 0..3 {

@@ -22,10 +22,12 @@ pub mod envelope;
 pub mod error;
 pub mod integrator;
 pub mod lanes;
+pub mod num;
 pub mod observation;
 pub mod parallel;
 #[cfg(feature = "python")]
 mod python;
+pub mod sensors;
 pub mod shift;
 pub mod simulator;
 pub mod snapshot;

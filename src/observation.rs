@@ -24,6 +24,7 @@
 use nalgebra::Vector3;
 
 use crate::dynamics::{self, idx, AirData, FlightCondition, StateVector};
+use crate::sensors::Measured;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -283,7 +284,7 @@ impl Observation {
     /// `delta` (rad, measured exactly), the reference, the previous action and (privileged) the
     /// true shift.
     pub fn from_measured(
-        m: &crate::env::sensors::Measured,
+        m: &Measured,
         delta: Vector3<f64>,
         omega_ref: Vector3<f64>,
         omega_ref_dot: Vector3<f64>,

@@ -4,7 +4,10 @@
 //! A control step k starts at t_k = k Δt (by multiplication). The command and the shift r(t_k)
 //! are sampled there and held over `substeps` RK4 sub-steps (zero-order hold); I_C and I_C⁻¹ are
 //! computed once per step. The quaternion is renormalised after every sub-step (docs/model.md §1).
-//! Invalid input is rejected with a `SimError` and leaves the simulator unchanged.
+//! The physics of a step is the one source of [`crate::dynamics`], run in one lane of
+//! [`crate::lanes`] exactly as every env step runs it, so a `Simulator` and an env given the same
+//! start, shift and commands fly bit-identical states. Invalid input is rejected with a
+//! `SimError` and leaves the simulator unchanged.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -12,15 +15,14 @@ use crate::actuator;
 use crate::dynamics::{self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty};
 use crate::envelope::{self, TerminationReason};
 use crate::error::SimError;
-use crate::integrator::rk4_step;
+use crate::lanes::{self, LaneJob, LaneResult};
 use crate::shift::{ShiftProcess, ShiftSpec};
 use crate::trim;
 use crate::vehicle::Vehicle;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-/// Control period Δt (s) (docs/model.md §7).
-pub const CONTROL_PERIOD_S: f64 = 0.01;
+pub use crate::integrator::CONTROL_PERIOD_S;
 
 /// Smallest shift mass fraction κ accepted (a smaller κ makes the shifted inertia singular in
 /// floating point; docs/model.md §5.2 asks κ ∈ (0, 1]).
@@ -310,7 +312,7 @@ impl Simulator {
         let surface_cmd = actuator::surface_commands(&self.command_rad);
         if r == self.held.shift_b && self.step_index > 0 {
             // Same shift: I_C and I_C⁻¹ are unchanged (identical inputs give identical bits).
-            self.held.surface_cmd = surface_cmd;
+            self.held.actuators.command_rad = surface_cmd.into();
             return;
         }
         self.held = HeldInputs::new(
@@ -321,44 +323,30 @@ impl Simulator {
         );
     }
 
-    /// Advances one control period Δt with the virtual command [δa, δe, δr] (rad) held.
+    /// Advances one control period Δt with the virtual command [δa, δe, δr] (rad) held: the
+    /// lane step of [`crate::lanes::step`] with one vehicle.
     pub fn step(&mut self, command_rad: &Vector3<f64>) -> Result<(), SimError> {
-        if !command_rad.iter().all(|v| v.is_finite()) {
-            return Err(SimError::invalid("command", "deflections must be finite"));
-        }
-        self.command_rad = *command_rad;
-        self.held.surface_cmd = actuator::surface_commands(command_rad);
-        let h = CONTROL_PERIOD_S / self.config.substeps as f64;
-        let (vehicle, unc, held) = (&self.vehicle, &self.config.uncertainty, &self.held);
-        for _ in 0..self.config.substeps {
-            let next = rk4_step(&self.x, h, |s| {
-                dynamics::derivative(s, vehicle, unc, held).0
-            });
-            self.x = next;
-            let qn = self.x.fixed_rows::<4>(idx::QUAT).norm();
-            self.x.fixed_rows_mut::<4>(idx::QUAT).unscale_mut(qn);
-        }
-        self.step_index += 1;
-        self.resample_held();
+        let job = self.lane_job(command_rad)?;
+        let mut out = [LaneResult::default()];
+        lanes::step(std::slice::from_ref(&job), &mut out);
+        self.finish_lane_step(command_rad, &out[0].x);
         Ok(())
     }
 
     /// The lane job of a step with the virtual command `command_rad` (rad), for
-    /// [`crate::lanes::step`]: the state, the held inputs with the command's surface commands,
-    /// the model errors and the vehicle. Checks the command as [`Self::step`] does and changes
-    /// nothing; [`Self::finish_lane_step`] completes the step.
-    pub fn lane_job(&self, command_rad: &Vector3<f64>) -> Result<crate::lanes::LaneJob, SimError> {
+    /// [`crate::lanes::step`]: the state, the held inputs with the command's surface commands
+    /// and the model errors. Checks the command as [`Self::step`] does and changes nothing;
+    /// [`Self::finish_lane_step`] completes the step.
+    pub fn lane_job(&self, command_rad: &Vector3<f64>) -> Result<LaneJob, SimError> {
         if !command_rad.iter().all(|v| v.is_finite()) {
             return Err(SimError::invalid("command", "deflections must be finite"));
         }
         let mut held = self.held;
-        held.surface_cmd = actuator::surface_commands(command_rad);
-        Ok(crate::lanes::LaneJob {
+        held.actuators.command_rad = actuator::surface_commands(command_rad).into();
+        Ok(LaneJob {
             x: self.x,
             held,
             unc: self.config.uncertainty,
-            mass_kg: self.vehicle.mass_kg,
-            thrust_n: self.vehicle.thrust_n,
             substeps: self.config.substeps,
         })
     }
@@ -368,7 +356,7 @@ impl Simulator {
     /// in [`Self::step`].
     pub fn finish_lane_step(&mut self, command_rad: &Vector3<f64>, x: &StateVector) {
         self.command_rad = *command_rad;
-        self.held.surface_cmd = actuator::surface_commands(command_rad);
+        self.held.actuators.command_rad = actuator::surface_commands(command_rad).into();
         self.x = *x;
         self.step_index += 1;
         self.resample_held();
@@ -421,16 +409,19 @@ impl Simulator {
 
     /// Air data of the current state.
     pub fn air_data(&self) -> AirData {
-        dynamics::air_data(
-            -self.x[idx::POS + 2],
-            &dynamics::block3(&self.x, idx::VEL),
-            self.config.uncertainty.density_scale,
-        )
+        self.air_data_and_bank().0
+    }
+
+    /// Air data and bank angle μ (rad) of the current state, as a lane step reports them.
+    pub fn air_data_and_bank(&self) -> (AirData, f64) {
+        let x = dynamics::state_array(&self.x);
+        let (air, wf) = dynamics::air_of_state(&x, self.config.uncertainty.density_scale);
+        (air, dynamics::bank(&x, &wf))
     }
 
     /// ẋ at the current state with the held command and shift r(t).
     pub fn derivative(&self) -> StateVector {
-        dynamics::derivative(&self.x, &self.vehicle, &self.config.uncertainty, &self.held).0
+        dynamics::state_derivative(&self.x, &self.config.uncertainty, &self.held)
     }
 
     /// The first envelope violation of the current state (docs/model.md §8).

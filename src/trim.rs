@@ -1,6 +1,7 @@
 //! Longitudinal trim at reset (docs/model.md §7): the symmetric elevon δe (δ_R = δ_L = δe,
 //! δa = δr = 0) that makes q̇ = 0 at the initial state of the **unshifted** vehicle (r = 0,
-//! I_C = J0), found by a bracketed root search (Illinois regula falsi) on [−20°, 20°].
+//! I_C = J0), found by a bracketed root search (Illinois regula falsi) on [−20°, 20°]. q̇ is the
+//! one right-hand side of [`crate::dynamics`], run as `f64`.
 
 use nalgebra::Vector3;
 
@@ -14,7 +15,7 @@ pub fn pitch_acceleration(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty,
     let mut xs = *x;
     xs.fixed_rows_mut::<3>(idx::DELTA).copy_from(&surfaces);
     let held = HeldInputs::new(vehicle, Vector3::zeros(), 1.0, surfaces);
-    dynamics::derivative(&xs, vehicle, unc, &held).0[idx::OMEGA + 1]
+    dynamics::state_derivative(&xs, unc, &held)[idx::OMEGA + 1]
 }
 
 /// The trim elevon δe (rad) at state `x` (its deflections are ignored).

@@ -126,6 +126,47 @@ fn quat_norm(x: &StateVector) -> f64 {
     x.fixed_rows::<4>(idx::QUAT).norm()
 }
 
+/// [`dynamics::rigid_body_cm`] in nalgebra types (m in kg, matrices as matrices).
+#[allow(clippy::too_many_arguments)]
+fn rigid_body_cm(
+    m: f64,
+    i_c: &Matrix3<f64>,
+    i_c_inv: &Matrix3<f64>,
+    r: &Vector3<f64>,
+    vel: &Vector3<f64>,
+    omega: &Vector3<f64>,
+    force: &Vector3<f64>,
+    moment: &Vector3<f64>,
+    g_b: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (vd, wd) = dynamics::rigid_body_cm(
+        1.0 / m,
+        &dynamics::rows(i_c),
+        &dynamics::rows(i_c_inv),
+        &(*r).into(),
+        &(*vel).into(),
+        &(*omega).into(),
+        &(*force).into(),
+        &(*moment).into(),
+        &(*g_b).into(),
+    );
+    (vd.into(), wd.into())
+}
+
+/// [`rk4_step`] on an nalgebra vector.
+fn rk4_vector<const N: usize>(
+    x: &SVector<f64, N>,
+    h: f64,
+    mut f: impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
+) -> SVector<f64, N> {
+    let a: [f64; N] = std::array::from_fn(|i| x[i]);
+    let next = rk4_step(&a, h, |s: &[f64; N]| {
+        let y = f(&SVector::from(*s));
+        std::array::from_fn(|i| y[i])
+    });
+    SVector::from(next)
+}
+
 // ---------------------------------------------------------------------------------------------
 // 1. docs/model.md §6.1 (Bacon–Gregory about O) = §6.2 (centre of mass + Varignon)
 // ---------------------------------------------------------------------------------------------
@@ -164,8 +205,7 @@ fn bacon_gregory_equals_centre_of_mass_form() {
         let g_b = rand_vec(&mut rng, 1.0).normalize() * uniform(&mut rng, 9.6, 9.81);
         let (vd1, wd1) =
             dynamics::rigid_body_bacon_gregory(m, &i_o, &r, &vel, &omega, &force, &moment, &g_b);
-        let (vd2, wd2) =
-            dynamics::rigid_body_cm(m, &i_c, &i_c_inv, &r, &vel, &omega, &force, &moment, &g_b);
+        let (vd2, wd2) = rigid_body_cm(m, &i_c, &i_c_inv, &r, &vel, &omega, &force, &moment, &g_b);
         let ev = rel_vec(&vd1, &vd2, 1e-6);
         let ew = rel_vec(&wd1, &wd2, 1e-9);
         worst_v = worst_v.max(ev);
@@ -188,7 +228,12 @@ fn bacon_gregory_equals_centre_of_mass_form() {
             aero_scale: std::array::from_fn(|_| uniform(&mut rng, 0.7, 1.3)),
             density_scale: uniform(&mut rng, 0.8, 1.2),
         };
-        let ld = dynamics::loads(&x, &veh, &unc);
+        let (_, ld) = dynamics::loads_at(&x, &veh, &unc);
+        let (force_b, moment_o_b, gravity_b) = (
+            Vector3::from(ld.force_b),
+            Vector3::from(ld.moment_o_b),
+            Vector3::from(ld.gravity_b),
+        );
         let r = rand_shift(&mut rng);
         let kappa = rand_kappa(&mut rng);
         let i_o = veh.inertia_about_o(&r, kappa);
@@ -196,7 +241,7 @@ fn bacon_gregory_equals_centre_of_mass_form() {
         let i_c_inv = i_c.try_inverse().expect("I_C regular");
         let vel = dynamics::block3(&x, idx::VEL);
         let omega = dynamics::block3(&x, idx::OMEGA);
-        let args = (&r, &vel, &omega, &ld.force_b, &ld.moment_o_b, &ld.gravity_b);
+        let args = (&r, &vel, &omega, &force_b, &moment_o_b, &gravity_b);
         let (vd1, wd1) = dynamics::rigid_body_bacon_gregory(
             veh.mass_kg,
             &i_o,
@@ -207,7 +252,7 @@ fn bacon_gregory_equals_centre_of_mass_form() {
             args.4,
             args.5,
         );
-        let (vd2, wd2) = dynamics::rigid_body_cm(
+        let (vd2, wd2) = rigid_body_cm(
             veh.mass_kg,
             &i_c,
             &i_c_inv,
@@ -264,7 +309,8 @@ fn wind_case(rng: &mut Xoshiro256PlusPlus, fd_step_s: f64) -> WindCase {
     let x = ic.state(&rand_surfaces(rng));
     let held = HeldInputs::new(&veh, rand_shift(rng), rand_kappa(rng), rand_surfaces(rng));
     let unc = Uncertainty::default();
-    let (dx, ld) = dynamics::derivative(&x, &veh, &unc, &held);
+    let dx = dynamics::state_derivative(&x, &unc, &held);
+    let force_b = Vector3::from(dynamics::loads_at(&x, &veh, &unc).1.force_b);
     let omega = dynamics::block3(&x, idx::OMEGA);
     let omega_dot = dynamics::block3(&dx, idx::OMEGA);
     let r = held.shift_b;
@@ -273,8 +319,8 @@ fn wind_case(rng: &mut Xoshiro256PlusPlus, fd_step_s: f64) -> WindCase {
     let (v, alpha, beta, mu, gamma, chi) = dynamics::wind_axis_angles(&x);
     let c_wb = dynamics::dcm_wb(alpha, beta);
     let g = atmosphere::gravity(-x[idx::POS + 2]);
-    let f_w = c_wb * (ld.force_b + coupling);
-    let f_w_nc = c_wb * ld.force_b;
+    let f_w = c_wb * (force_b + coupling);
+    let f_w_nc = c_wb * force_b;
     let formula = rates_array(&dynamics::wind_axis_rates(
         m, g, v, alpha, beta, mu, gamma, &omega, &f_w,
     ));
@@ -406,9 +452,8 @@ fn free_body_conserves_angular_momentum_and_energy() {
     let rhs = |y: &FreeState| -> FreeState {
         let w = Vector3::new(y[0], y[1], y[2]);
         let q = [y[3], y[4], y[5], y[6]];
-        let (_, wd) =
-            dynamics::rigid_body_cm(m, &i_c, &i_c_inv, &r, &zero, &w, &zero, &zero, &zero);
-        let qd = dynamics::quaternion_rate(&q, &w);
+        let (_, wd) = rigid_body_cm(m, &i_c, &i_c_inv, &r, &zero, &w, &zero, &zero, &zero);
+        let qd = dynamics::quaternion_rate(&q, &w.into());
         FreeState::from_column_slice(&[wd.x, wd.y, wd.z, qd[0], qd[1], qd[2], qd[3]])
     };
     let q0 = dynamics::quaternion_from_dcm(
@@ -418,7 +463,7 @@ fn free_body_conserves_angular_momentum_and_energy() {
     let mut y = FreeState::from_column_slice(&[w0.x, w0.y, w0.z, q0[0], q0[1], q0[2], q0[3]]);
     let momentum = |y: &FreeState| {
         let w = Vector3::new(y[0], y[1], y[2]);
-        dynamics::dcm_nb(&[y[3], y[4], y[5], y[6]]) * (i_c * w)
+        dynamics::matrix(&dynamics::dcm_nb(&[y[3], y[4], y[5], y[6]])) * (i_c * w)
     };
     let energy = |y: &FreeState| {
         let w = Vector3::new(y[0], y[1], y[2]);
@@ -429,7 +474,7 @@ fn free_body_conserves_angular_momentum_and_energy() {
     let h = 2e-3;
     for _ in 0..50_000 {
         // 100 s
-        y = rk4_step(&y, h, rhs);
+        y = rk4_vector(&y, h, rhs);
         let n = y.fixed_rows::<4>(3).norm();
         y.fixed_rows_mut::<4>(3).unscale_mut(n);
         worst_h = worst_h.max((momentum(&y) - h0).norm() / h0.norm());
@@ -667,10 +712,11 @@ fn derivative_rebuilt(
     drop_rudder_constants: bool,
 ) -> StateVector {
     let unc = Uncertainty::default();
+    let xa = dynamics::state_array(x);
     let vel_b = dynamics::block3(x, idx::VEL);
     let omega_b = dynamics::block3(x, idx::OMEGA);
     let delta = dynamics::block3(x, idx::DELTA);
-    let air = dynamics::air_data(-x[idx::POS + 2], &vel_b, unc.density_scale);
+    let (air, wf) = dynamics::air_of_state(&xa, unc.density_scale);
     let mut c = aero::coefficients(&dynamics::aero_input(&air, &omega_b, &delta));
     if drop_rudder_constants {
         assert_eq!(delta.z, 0.0);
@@ -683,44 +729,35 @@ fn derivative_rebuilt(
         c.c_roll -= aero::croll_rudder(a, m, 0.0);
         c.c_yaw -= aero::cn_rudder(a, m, 0.0);
     }
-    let k = unc.aero_scale;
-    let qs = air.qbar_pa * aero::AREA_M2;
-    let (drag, side, lift) = (
-        qs * c.c_drag * k[1],
-        qs * c.c_side * k[2],
-        qs * c.c_lift * k[0],
-    );
-    let f_aero = dynamics::dcm_wb(air.alpha_rad, air.beta_rad).transpose()
-        * Vector3::new(-drag, side, -lift);
-    let force_b = f_aero + Vector3::new(veh.thrust_n, 0.0, 0.0);
-    let moment_o_b = Vector3::new(
-        qs * aero::SPAN_M * c.c_roll * k[3],
-        qs * aero::CHORD_M * c.c_pitch * k[4],
-        qs * aero::SPAN_M * c.c_yaw * k[5],
-    );
-    let c_nb = dynamics::dcm_nb(&dynamics::quaternion(x));
-    let gravity_b = c_nb.transpose() * Vector3::new(0.0, 0.0, air.gravity_m_s2);
+    let coefficients = [c.c_lift, c.c_drag, c.c_side, c.c_roll, c.c_pitch, c.c_yaw];
+    let ld = dynamics::loads(&xa, &air, &wf, coefficients, &unc.aero_scale, veh.thrust_n);
     let (vel_dot, omega_dot) = dynamics::rigid_body_cm(
-        veh.mass_kg,
-        &held.inertia_c,
-        &held.inertia_c_inv,
-        &held.shift_b,
-        &vel_b,
-        &omega_b,
-        &force_b,
-        &moment_o_b,
-        &gravity_b,
+        1.0 / veh.mass_kg,
+        &dynamics::rows(&held.inertia_c),
+        &dynamics::rows(&held.inertia_c_inv),
+        &held.shift_b.into(),
+        &vel_b.into(),
+        &omega_b.into(),
+        &ld.force_b,
+        &ld.moment_o_b,
+        &ld.gravity_b,
     );
-    let q_dot = dynamics::quaternion_rate(&dynamics::quaternion(x), &omega_b);
-    let delta_dot = actuator::deflection_rates(&held.surface_cmd, &delta);
+    let q_dot = dynamics::quaternion_rate(&dynamics::quaternion(x), &omega_b.into());
+    let delta_dot = actuator::deflection_rates(&held.actuators, delta.into());
+    let c_nb = ld.c_nb;
+    let pos_dot = std::array::from_fn::<f64, 3, _>(|i| {
+        c_nb[3 * i] * vel_b.x + c_nb[3 * i + 1] * vel_b.y + c_nb[3 * i + 2] * vel_b.z
+    });
     let mut dx = StateVector::zeros();
-    dx.fixed_rows_mut::<3>(idx::POS).copy_from(&(c_nb * vel_b));
-    dx.fixed_rows_mut::<3>(idx::VEL).copy_from(&vel_dot);
+    for i in 0..3 {
+        dx[idx::POS + i] = pos_dot[i];
+        dx[idx::VEL + i] = vel_dot[i];
+        dx[idx::OMEGA + i] = omega_dot[i];
+        dx[idx::DELTA + i] = delta_dot[i];
+    }
     for i in 0..4 {
         dx[idx::QUAT + i] = q_dot[i];
     }
-    dx.fixed_rows_mut::<3>(idx::OMEGA).copy_from(&omega_dot);
-    dx.fixed_rows_mut::<3>(idx::DELTA).copy_from(&delta_dot);
     dx
 }
 
@@ -817,7 +854,7 @@ fn symmetric_flight_stays_symmetric() {
             );
             for _ in 0..config.substeps {
                 for (x, drop) in [(&mut x_same, false), (&mut x_clean, true)] {
-                    *x = rk4_step(x, h, |s| derivative_rebuilt(s, &veh, &held, drop));
+                    *x = rk4_vector(x, h, |s| derivative_rebuilt(s, &veh, &held, drop));
                     let n = quat_norm(x);
                     x.fixed_rows_mut::<4>(idx::QUAT).unscale_mut(n);
                 }

@@ -1,20 +1,21 @@
-//! The structure-of-arrays lane kernel (`hsv_env::lanes`) against the scalar reference physics
-//! (`Simulator`, docs/model.md §6.2, §7):
-//! - one control step from varied states agrees to ~1e-15 relative;
+//! One physics source (docs/model.md §6.2, §7), run as `f64` and in lanes (`hsv_env::lanes`):
+//! - one control step of a batch in lanes is, bit for bit, each `Simulator`'s own step and the
+//!   `f64` control step of `dynamics::control_step`, air data and bank included;
 //! - every SIMD path, every lane and every group size give the same bits;
-//! - a lockstep align check (as EnvPool does it): the env, whose physics runs in lanes, and a
-//!   scalar `Simulator` twin, each flown in closed loop by a smooth nominal-inversion law on a
-//!   severe scenario with model errors (ideal sensors), stay within 1e-12 relative over a 10 s
-//!   episode.
+//! - a lockstep align check (as EnvPool does it), now an equality: the env and a `Simulator`
+//!   twin, each flown in closed loop by a smooth nominal-inversion law on a severe scenario with
+//!   model errors (ideal sensors), fly bit-identical states at every step of a 10 s episode, and
+//!   so do an env and a `Simulator` given the same open-loop commands.
 
 use hsv_env::controllers::{normalise_action, NominalModel};
 use hsv_env::dynamics::{self, idx, StateVector, Uncertainty};
 use hsv_env::env::conditions::ConditionSet;
 use hsv_env::env::scenario::{ScenarioOptions, Severity};
-use hsv_env::env::sensors::Sensors;
 use hsv_env::env::{EnvConfig, HsvEnv};
-use hsv_env::lanes::{self, LaneJob, LaneResult, SimdPath};
+use hsv_env::lanes::{self, LaneJob, LaneResult};
+use hsv_env::num::SimdPath;
 use hsv_env::observation::Observation;
+use hsv_env::sensors::Sensors;
 use hsv_env::shift::ShiftSpec;
 use hsv_env::vehicle::SURFACE_LIMIT_RAD;
 use hsv_env::{InitialCondition, SimConfig, Simulator};
@@ -98,32 +99,41 @@ fn varied(n: usize, seed: u64) -> Vec<(Simulator, Vector3<f64>)> {
         .collect()
 }
 
+fn state_bits(x: &StateVector) -> Vec<u64> {
+    x.iter().map(|v| v.to_bits()).collect()
+}
+
 #[test]
-fn one_step_matches_the_scalar_reference() {
+fn one_step_in_lanes_is_the_f64_step_bit_for_bit() {
     let cases = varied(40, 1);
     let jobs: Vec<LaneJob> = cases.iter().map(|(s, c)| s.lane_job(c).unwrap()).collect();
     let mut out = vec![LaneResult::default(); jobs.len()];
     lanes::step(&jobs, &mut out);
-    let mut worst: f64 = 0.0;
-    for ((sim, cmd), lane) in cases.iter().zip(&out) {
+    for (i, ((sim, cmd), lane)) in cases.iter().zip(&out).enumerate() {
+        // The Simulator's own step.
         let mut s = sim.clone();
         s.step(cmd).unwrap();
-        worst = worst.max(state_rel(&lane.x, s.state()));
-        let air = s.air_data();
-        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(s.state());
-        for (a, b, floor) in [
-            (lane.air.alpha_rad, air.alpha_rad, 1e-3),
-            (lane.air.beta_rad, air.beta_rad, 1e-3),
-            (lane.air.mach, air.mach, 1.0),
-            (lane.air.qbar_pa, air.qbar_pa, 1.0),
-            (lane.air.altitude_m, air.altitude_m, 1.0),
-            (lane.air.airspeed_m_s, air.airspeed_m_s, 1.0),
-            (lane.mu_rad, mu, 1e-3),
-        ] {
-            worst = worst.max((a - b).abs() / b.abs().max(floor));
-        }
+        assert_eq!(state_bits(&lane.x), state_bits(s.state()), "case {i}");
+        // The air data and bank of the end state, computed as f64.
+        let (air, mu) = s.air_data_and_bank();
+        assert_eq!(lane.air, air, "case {i}");
+        assert_eq!(lane.mu_rad.to_bits(), mu.to_bits(), "case {i}");
+        // The control step written over Real, run as f64 (no lanes, no target features).
+        let job = &jobs[i];
+        let mut x = dynamics::state_array(&job.x);
+        let held = dynamics::Held::<f64>::gather(|_| (&job.held, &job.unc));
+        dynamics::control_step(&mut x, &held, job.substeps, &|x, h| {
+            dynamics::derivative(x, h)
+        });
+        let lane_x: Vec<u64> = lane.x.iter().map(|v| v.to_bits()).collect();
+        assert_eq!(lane_x, x.map(f64::to_bits).to_vec(), "case {i}");
     }
-    assert!(worst < 1e-14, "worst relative difference {worst:e}");
+    // The steps are not trivial: the states moved.
+    let moved = cases
+        .iter()
+        .zip(&out)
+        .all(|((sim, _), lane)| state_rel(&lane.x, sim.state()) > 1e-9);
+    assert!(moved);
 }
 
 #[test]
@@ -180,7 +190,7 @@ fn every_path_lane_and_group_gives_the_same_bits() {
             );
         }
     }
-    assert!(paths.contains(&lanes::simd_path()));
+    assert!(paths.contains(&hsv_env::num::simd_path()));
 }
 
 /// The observation a controller sees of the scalar twin (f64, no encoding), built as the env
@@ -191,10 +201,10 @@ fn twin_observation(
     env_obs: &Observation,
     prev: Vector3<f64>,
 ) -> Observation {
-    let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(sim.state());
+    let (air, mu) = sim.air_data_and_bank();
     let omega = dynamics::block3(sim.state(), idx::OMEGA);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
-    let measured = sensors.measure(&omega, &sim.air_data(), mu, &mut rng);
+    let measured = sensors.measure(&omega, &air, mu, &mut rng);
     Observation::from_measured(
         &measured,
         dynamics::block3(sim.state(), idx::DELTA),
@@ -245,27 +255,91 @@ fn lockstep_episode_against_the_scalar_reference() {
         normalise_action(&u).map(|x| x.clamp(-1.0, 1.0))
     };
     let mut prev = env.action();
-    let mut worst: f64 = 0.0;
+    let start = *twin.state();
     for k in 0..1000 {
         let obs = env.observation();
+        let twin_obs = twin_observation(&twin, &scenario.sensors, &obs, prev);
+        assert_eq!(obs, twin_obs, "observation at step {k}");
         let a_env = law(&obs);
-        let a_twin = law(&twin_observation(&twin, &scenario.sensors, &obs, prev));
+        let a_twin = law(&twin_obs);
         env.step(&a_env.into()).unwrap();
         twin.step(&(a_twin * SURFACE_LIMIT_RAD)).unwrap();
         prev = a_twin;
         assert!(env.termination().is_none(), "left the envelope at step {k}");
-        worst = worst.max(state_rel(env.simulator().state(), twin.state()));
+        assert_eq!(
+            state_bits(env.simulator().state()),
+            state_bits(twin.state()),
+            "state at step {k}"
+        );
     }
-    assert!(
-        worst <= 1e-12,
-        "worst relative difference over 10 s: {worst:e}"
-    );
-    eprintln!("lockstep worst relative state difference over 10 s: {worst:e}");
+    // The episode flew somewhere: the check compares real trajectories.
+    assert!(state_rel(twin.state(), &start) > 1e-3);
+}
+
+/// A `Simulator` and an `HSVCentroid-v0` env under ideal conditions, from the same trimmed start
+/// with the same shift and surface commands, fly bit-identical states at every step (and the
+/// env's observation is the simulator's state).
+#[test]
+fn a_simulator_and_an_env_fly_bit_identical_trajectories() {
+    let mut env = HsvEnv::new(EnvConfig::default(), 3).unwrap();
+    env.reset(&ScenarioOptions {
+        conditions: Some(ConditionSet::Ideal),
+        severity: Some(Severity::Severe),
+        ..ScenarioOptions::default()
+    })
+    .unwrap();
+    let scenario = *env.scenario();
+    let mut sim = Simulator::new(SimConfig {
+        kappa: env.config().kappa,
+        substeps: env.config().substeps,
+        shift: scenario.shift,
+        uncertainty: scenario.uncertainty,
+        seed: scenario.episode_seed,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    sim.reset(&scenario.initial, true).unwrap();
+    assert_eq!(state_bits(sim.state()), state_bits(env.simulator().state()));
+    let trim = env.action();
+    for k in 0..600 {
+        let t = k as f64 * 0.01;
+        let a = trim
+            + Vector3::new(
+                0.02 * (2.1 * t).sin(),
+                0.03 * (1.3 * t).cos() - 0.03,
+                -0.01 * (0.7 * t).sin(),
+            );
+        env.step(&a.into()).unwrap();
+        sim.step(&(a * SURFACE_LIMIT_RAD)).unwrap();
+        assert_eq!(
+            state_bits(env.simulator().state()),
+            state_bits(sim.state()),
+            "step {k}"
+        );
+        let (air, mu) = sim.air_data_and_bank();
+        let obs = env.observation();
+        assert_eq!(
+            (
+                obs.alpha_rad,
+                obs.beta_rad,
+                obs.mu_rad,
+                obs.mach,
+                obs.qbar_pa
+            ),
+            (air.alpha_rad, air.beta_rad, mu, air.mach, air.qbar_pa),
+            "step {k}"
+        );
+        if env.termination().is_some() {
+            assert!(k > 100, "left the envelope early, at step {k}");
+            break;
+        }
+    }
+    assert_eq!(sim.shift_b(), env.simulator().shift_b());
 }
 
 #[test]
 fn sensor_normals_give_the_same_bits_on_every_path() {
-    use hsv_env::lanes::{normals8_with, SimdPath};
+    use hsv_env::num::{normals8_with, SimdPath};
     let mut u1 = [0.0; 8];
     let mut u2 = [0.0; 8];
     for trial in 0..2000 {

@@ -246,7 +246,7 @@ impl HsvEnvBatch {
 }
 
 /// Sub-envs whose physics one call of the lane kernel advances together (a multiple of every
-/// lane width of [`crate::lanes::SimdPath`]).
+/// lane width of [`crate::num::SimdPath`]).
 const LANE_GROUP: usize = 8;
 
 /// One batch step of up to [`LANE_GROUP`] sub-envs: resets and checks first, then the physics of

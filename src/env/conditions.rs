@@ -33,9 +33,9 @@
 
 use rand::Rng;
 
-use super::sensors::SensorSpec;
 use crate::atmosphere;
 use crate::error::SimError;
+use crate::sensors::SensorSpec;
 
 /// The named condition sets.
 #[derive(

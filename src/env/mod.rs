@@ -22,7 +22,6 @@ pub mod conditions;
 pub mod contract;
 pub mod reference;
 pub mod scenario;
-pub mod sensors;
 
 use nalgebra::Vector3;
 use rand_xoshiro::rand_core::SeedableRng;
@@ -33,11 +32,11 @@ use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
 use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
+use crate::sensors::{normal, Measured};
 use crate::simulator::{SimConfig, Simulator, CONTROL_PERIOD_S};
 use crate::vehicle::SURFACE_LIMIT_RAD;
 use reference::Reference;
 use scenario::{Scenario, ScenarioDistribution, ScenarioOptions};
-use sensors::{normal, Measured};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 /// Default episode length in control steps (10 s).
@@ -438,11 +437,8 @@ impl HsvEnv {
     }
 
     fn take_snapshot(&self) -> Snapshot {
-        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(self.sim.state());
-        Snapshot {
-            air: self.sim.air_data(),
-            mu_rad: mu,
-        }
+        let (air, mu_rad) = self.sim.air_data_and_bank();
+        Snapshot { air, mu_rad }
     }
 
     /// The measured state of the current state (draws the step's sensor noise).

@@ -17,9 +17,9 @@ use rand::{Rng, RngCore};
 
 use super::conditions::{ConditionSet, Conditions};
 use super::reference::{self, ReferenceKind, ReferenceSpec};
-use super::sensors::Sensors;
 use crate::dynamics::Uncertainty;
 use crate::error::SimError;
+use crate::sensors::Sensors;
 use crate::shift::{ShiftProfileKind, ShiftSpec};
 use crate::simulator::InitialCondition;
 

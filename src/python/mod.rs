@@ -224,8 +224,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         )?,
     )?;
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
-    m.add("SIMD_PATH", crate::lanes::simd_path().name())?;
-    m.add("SIMD_LANES", crate::lanes::simd_path().lanes())?;
+    m.add("SIMD_PATH", crate::num::simd_path().name())?;
+    m.add("SIMD_LANES", crate::num::simd_path().lanes())?;
     m.add(
         "BATCH_THREADS",
         crate::parallel::SpinPool::configured_threads(),

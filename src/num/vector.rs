@@ -1,13 +1,12 @@
-//! The lane vector `V<W>`: W vehicles' values of one quantity, with element-wise IEEE arithmetic
-//!. Every operation is a plain loop over the W lanes, marked
+//! The lane vector `V<W>`: W vehicles' values of one quantity, with element-wise IEEE
+//! arithmetic. Every operation is a plain loop over the W lanes, marked
 //! `#[inline(always)]` so that it is compiled inside the target-feature function chosen at run time
 //! (see [`super::SimdPath`]), where LLVM turns it into one AVX-512, AVX2 or scalar instruction per
 //! lane group. Lane i of any result depends only on lane i of the arguments, and every operation is
 //! correctly rounded (`mul_add` is a fused multiply-add on every path), so a vehicle gets the same
 //! bits whatever the width W and the instruction set.
 //!
-//! [`Real`] is the arithmetic that the aerodynamic polynomials of [`crate::aero`] need: both `f64`
-//! and `V<W>` implement it, so one source of the fits serves the scalar and the lane physics.
+//! `V<W>` and `f64` both implement [`super::Real`], the arithmetic the physics is written in.
 
 // Lane code indexes several arrays by the same lane or component index.
 #![allow(clippy::needless_range_loop)]
@@ -23,27 +22,6 @@ pub struct V<const W: usize>(pub [f64; W]);
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(transparent)]
 pub struct M<const W: usize>(pub [bool; W]);
-
-/// The arithmetic of a real number that the polynomial fits use (`f64` and `V<W>`).
-pub trait Real:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Neg<Output = Self>
-    + Add<f64, Output = Self>
-    + Sub<f64, Output = Self>
-    + Mul<f64, Output = Self>
-{
-}
-
-/// `f64 op T` for a [`Real`] T (a literal coefficient on the left).
-pub trait Lhs<T>: Add<T, Output = T> + Sub<T, Output = T> + Mul<T, Output = T> {}
-
-impl Real for f64 {}
-impl Lhs<f64> for f64 {}
-impl<const W: usize> Real for V<W> {}
-impl<const W: usize> Lhs<V<W>> for f64 {}
 
 macro_rules! binop {
     ($tr:ident, $f:ident, $op:tt) => {
@@ -149,6 +127,20 @@ impl<const W: usize> V<W> {
                 y
             }
         })
+    }
+    /// [`V::clamp`] with bounds per lane.
+    #[inline(always)]
+    pub fn clamp_lanes(self, lo: Self, hi: Self) -> Self {
+        let mut o = [0.0; W];
+        for i in 0..W {
+            let y = if self.0[i] < lo.0[i] {
+                lo.0[i]
+            } else {
+                self.0[i]
+            };
+            o[i] = if y > hi.0[i] { hi.0[i] } else { y };
+        }
+        V(o)
     }
     /// Lanes where self < b.
     #[inline(always)]

@@ -12,7 +12,7 @@
 //! Eight normals are drawn per step in the order p, q, r, α, β, μ, V, h, whatever the σ (so the
 //! stream does not depend on the values); a zero σ or bias leaves its value exactly true. They
 //! are Box–Muller draws, √(−2 ln u₁) cos(2π u₂) with u₁ = 1 − U, u₂ = U from the generator,
-//! computed as one 8-lane vector by [`crate::lanes::normals8`] (the same bits on every SIMD path;
+//! computed as one 8-lane vector by [`crate::num::normals8`] (the same bits on every SIMD path;
 //! within a few ulps of [`normal`]). The
 //! rate errors of the observation are ω_m − ω_ref; the surface positions are measured exactly.
 //! So every entry of the observation agrees with every other, as a flight computer's would.
@@ -160,7 +160,7 @@ impl Sensors {
             u1[k] = 1.0 - rng.random::<f64>();
             u2[k] = rng.random::<f64>();
         }
-        let n = crate::lanes::normals8(u1, u2);
+        let n = crate::num::normals8(u1, u2);
         let noisy = |x: f64, sigma: f64, k: usize| if sigma > 0.0 { x + sigma * n[k] } else { x };
         let omega = Vector3::from_fn(|i, _| {
             let b = self.rate_bias_deg_s[i] * DEG;

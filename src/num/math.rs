@@ -1,6 +1,6 @@
 //! Lane-wise transcendental functions from arithmetic, bit operations and selects only, so that
-//! they vectorise on every instruction set and give the same bits on every path
-//!. The algorithms are the Cephes ones as ported to vectors by Agner Fog's
+//! they vectorise on every instruction set and give the same bits on every path and at every
+//! width, `f64` ([`super::Real`] for one lane) included. The algorithms are the Cephes ones as ported to vectors by Agner Fog's
 //! vector class library (also the basis of the `wide` crate): atan by a rational minimax fit on
 //! a reduced octant, ln by frexp and a rational fit of log(1 + x), exp by a Cody–Waite split of
 //! x ln 2 and a degree-13 Taylor polynomial. Each is accurate to about one unit in the last
