@@ -182,4 +182,8 @@ where
     fn diagnostics(&self) -> Vec<(&'static str, f64)> {
         self.inner.diagnostics()
     }
+
+    fn set_truth(&mut self, truth: &super::PlantTruth) -> Result<(), SimError> {
+        self.inner.set_truth(truth)
+    }
 }

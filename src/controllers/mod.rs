@@ -50,12 +50,14 @@ use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
 use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
 
 mod filter;
+mod oracle;
 mod rbf;
 mod rbf_fixed;
 mod smdo;
 mod tsmc;
 
 pub use filter::{FilterGains, Filtered};
+pub use oracle::{true_rate_model, PlantTruth, RateModel, ORACLE_NAME, TRUTH_DIM, TRUTH_FIELDS};
 pub use rbf::{RbfInput, RbfNetGains, TsmcRbf, CENTRE_BOX, RBF_D_HAT_MAX, RBF_UNITS, WIDTH_RANGE};
 pub use rbf_fixed::{RbfGains, TsmcRbfFixed, RBF_FIXED_SIZE};
 pub use smdo::{TsmcSmdo, D_HAT_MAX};
@@ -84,6 +86,11 @@ pub trait RateController: Send + Sync {
     fn gains(&self) -> Vec<(&'static str, f64)>;
     /// Bounded internal states for diagnostics (integrals, RBF weight norm, observer estimates).
     fn diagnostics(&self) -> Vec<(&'static str, f64)>;
+    /// Supplies the truth of the plant for the coming step: only the oracle (`oracle.rs`) takes
+    /// it; every other controller refuses it.
+    fn set_truth(&mut self, _truth: &PlantTruth) -> Result<(), SimError> {
+        Err(no_truth(self.name()))
+    }
     /// An independent copy (gains and every internal state).
     fn box_clone(&self) -> Box<dyn RateController>;
     /// The whole controller (gains and internal states) as bytes, for pickling.
@@ -144,7 +151,7 @@ impl Preset {
     pub fn gains(self, controller: &str) -> &'static [(&'static str, f64)] {
         match (self, controller) {
             (Preset::Ideal, _) => &[],
-            (Preset::Realistic, "tsmc") => REALISTIC_TSMC,
+            (Preset::Realistic, "tsmc" | ORACLE_NAME) => REALISTIC_TSMC,
             (Preset::Realistic, "tsmc_rbf") => rbf::REALISTIC,
             (Preset::Realistic, "tsmc_rbf_fixed") => REALISTIC_TSMC_RBF_FIXED,
             (Preset::Realistic, "tsmc_smdo") => REALISTIC_TSMC_SMDO,
@@ -176,11 +183,12 @@ pub fn make_preset(name: &str, preset: Preset) -> Result<Box<dyn RateController>
         "tsmc_rbf" => Box::new(Filtered::new(TsmcRbf::new(), FilterGains::default())),
         "tsmc_rbf_fixed" => Box::new(Filtered::new(TsmcRbfFixed::new(), FilterGains::default())),
         "tsmc_smdo" => Box::new(Filtered::new(TsmcSmdo::new(), FilterGains::default())),
+        ORACLE_NAME => Box::new(Filtered::new(Tsmc::oracle(), FilterGains::default())),
         _ => {
             return Err(SimError::invalid(
                 "controller",
                 format!(
-                    "unknown controller {name:?}; valid: {}",
+                    "unknown controller {name:?}; valid: {}, {ORACLE_NAME}",
                     CONTROLLER_NAMES.join(", ")
                 ),
             ))
@@ -398,6 +406,16 @@ pub(crate) fn check_range(
             format!("must be finite and in {l}{lo}, {hi}{r}, got {value}"),
         ))
     }
+}
+
+/// The error of a truth given to a controller that flies the nominal model.
+pub(crate) fn no_truth(controller: &str) -> SimError {
+    SimError::invalid(
+        "truth",
+        format!(
+            "{controller} flies the nominal model and takes no truth (only {ORACLE_NAME} does)"
+        ),
+    )
 }
 
 /// The error of an unknown gain key.

@@ -67,9 +67,10 @@
 
 use nalgebra::Vector3;
 
+use super::oracle::{PlantTruth, RateModel, ORACLE_NAME};
 use super::{
-    check_range, normalise_action, saturation_flags, sig, unknown_gain, ModelPoint, NominalModel,
-    RateController, DT_S,
+    check_range, normalise_action, saturation_flags, sig, unknown_gain, ModelPoint, RateController,
+    DT_S,
 };
 use crate::error::SimError;
 use crate::observation::Observation;
@@ -313,10 +314,12 @@ impl TsmcCore {
     }
 }
 
-/// Integral terminal sliding-mode controller (no disturbance compensation).
+/// Integral terminal sliding-mode controller (no disturbance compensation), on the nominal
+/// model ([`Tsmc::new`], `"tsmc"`) or on the true model of the plant ([`Tsmc::oracle`],
+/// `"oracle"`, `oracle.rs`): the same law, only the model differs.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Tsmc {
-    model: NominalModel,
+    model: RateModel,
     core: TsmcCore,
 }
 
@@ -324,7 +327,16 @@ impl Tsmc {
     /// The controller with its tuned default gains.
     pub fn new() -> Self {
         Self {
-            model: NominalModel::new(),
+            model: RateModel::default(),
+            core: TsmcCore::default(),
+        }
+    }
+
+    /// The oracle: the same law and gains on the true model, which [`RateController::set_truth`]
+    /// supplies before every step (without it the oracle acts with zero).
+    pub fn oracle() -> Self {
+        Self {
+            model: RateModel::Truth(None),
             core: TsmcCore::default(),
         }
     }
@@ -339,15 +351,28 @@ impl RateController for Tsmc {
     super::state_methods!();
 
     fn name(&self) -> &'static str {
-        "tsmc"
+        match self.model {
+            RateModel::Nominal(_) => "tsmc",
+            RateModel::Truth(_) => ORACLE_NAME,
+        }
     }
 
     fn reset(&mut self) {
         self.core.reset();
     }
 
+    fn set_truth(&mut self, truth: &PlantTruth) -> Result<(), SimError> {
+        match &mut self.model {
+            RateModel::Truth(t) => {
+                *t = Some(*truth);
+                Ok(())
+            }
+            RateModel::Nominal(_) => Err(super::no_truth("tsmc")),
+        }
+    }
+
     fn act(&mut self, obs: &Observation) -> Vector3<f64> {
-        let Some(mp) = self.model.eval(obs) else {
+        let Some(mp): Option<ModelPoint> = self.model.eval(obs) else {
             return Vector3::zeros();
         };
         let st = self.core.surface(obs);
@@ -366,7 +391,7 @@ impl RateController for Tsmc {
         if self.core.gains.set(key, value)? {
             Ok(())
         } else {
-            Err(unknown_gain("tsmc", key, &self.gains()))
+            Err(unknown_gain(self.name(), key, &self.gains()))
         }
     }
 

@@ -542,6 +542,19 @@ impl HsvEnv {
     pub fn action(&self) -> Vector3<f64> {
         self.action
     }
+    /// The truth of the plant for the coming step (the shift and I_C it will hold, the
+    /// episode's model errors, mass and thrust): the one accessor the oracle of
+    /// docs/benchmark.md §4 reads; no controller sees it through the observation.
+    pub fn truth(&self) -> crate::controllers::PlantTruth {
+        let v = self.sim.vehicle();
+        crate::controllers::PlantTruth {
+            shift_b: self.sim.shift_b(),
+            inertia_c: self.sim.inertia_c(),
+            uncertainty: self.sim.config().uncertainty,
+            mass_kg: v.mass_kg,
+            thrust_n: v.thrust_n,
+        }
+    }
 }
 
 /// What `info` reports after a step (or at reset), in SI units.

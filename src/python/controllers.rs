@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use super::convert::{dict_arg, guard, guard_detached, integer, invalid, lock, real};
-use crate::controllers::{self, RateController};
+use crate::controllers::{self, PlantTruth, RateController, TRUTH_DIM};
 use crate::env::contract::MAX_BATCH_SIZE;
 use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
 
@@ -122,15 +122,23 @@ impl PyController {
         Ok(())
     }
 
-    /// Normalised action (3,) float64 for one float32 observation.
+    /// Normalised action (3,) float64 for one float32 observation; the oracle also takes the
+    /// plant's `truth` ((`TRUTH_DIM`,) float64, `Env.truth()`) for this step.
+    #[pyo3(signature = (obs, truth=None))]
     fn act<'py>(
         &self,
         py: Python<'py>,
         obs: PyReadonlyArray1<'py, f32>,
+        truth: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let o = obs.as_slice()?;
         check_dim(o.len())?;
         let mut inner = self.lock()?;
+        if let Some(t) = truth {
+            let v = t.as_slice()?;
+            let t = guard(|| PlantTruth::from_slice(v))?;
+            guard(|| inner.set_truth(&t))?;
+        }
         let u = guard(|| Ok(inner.act(&Observation::decode(o))))?;
         Ok(PyArray1::from_slice(py, u.as_slice()))
     }
@@ -227,11 +235,15 @@ impl PyControllerBatch {
         Ok(())
     }
 
-    /// Actions (n, 3) float64 for observations (n, dim) float32; releases the GIL.
+    /// Actions (n, 3) float64 for observations (n, dim) float32; the oracle also takes the
+    /// plants' `truth` ((n, `TRUTH_DIM`) float64, `EnvBatch.truth()`) for this step. Releases
+    /// the GIL.
+    #[pyo3(signature = (obs, truth=None))]
     fn act<'py>(
         &self,
         py: Python<'py>,
         obs: PyReadonlyArray2<'py, f32>,
+        truth: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let shape = obs.shape().to_vec();
         let mut ctrls = self.lock()?;
@@ -243,6 +255,22 @@ impl PyControllerBatch {
             ));
         }
         check_dim(shape[1])?;
+        if let Some(t) = truth {
+            if t.shape() != [n, TRUTH_DIM] {
+                return Err(invalid(
+                    "truth",
+                    format!("expected shape ({n}, {TRUTH_DIM}), got {:?}", t.shape()),
+                ));
+            }
+            let rows = t.as_slice()?;
+            let truths = rows
+                .chunks(TRUTH_DIM)
+                .map(|r| guard(|| PlantTruth::from_slice(r)))
+                .collect::<PyResult<Vec<_>>>()?;
+            for (c, t) in ctrls.iter_mut().zip(&truths) {
+                guard(|| c.set_truth(t))?;
+            }
+        }
         let o = obs.as_slice()?;
         let mut out = vec![0.0f64; n * 3];
         let c = &mut *ctrls;

@@ -12,6 +12,7 @@ use super::convert::{
     dict_arg, from_value, guard, guard_detached, integer, invalid, key_str, lock, matrix3,
     to_value, vector3,
 };
+use crate::controllers::TRUTH_DIM;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
 use crate::env::contract::{self, Kind, Value};
 use crate::env::scenario::{Scenario, ScenarioOptions};
@@ -377,6 +378,13 @@ impl PyEnv {
         let (f, g) = self.lock()?.env.simulator().nominal_model();
         super::convert::affine_model(py, &f, &g)
     }
+
+    /// The truth of the plant for the coming step, (`TRUTH_DIM`,) float64 in the order of
+    /// `TRUTH_FIELDS`: what the oracle's model is made of (docs/benchmark.md §4).
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = self.lock()?.env.truth().to_array();
+        Ok(PyArray1::from_slice(py, &t))
+    }
 }
 
 /// N environments stepped together in Rust. Not thread-safe (see [`PyEnv`]).
@@ -565,6 +573,16 @@ impl PyEnvBatch {
         let slots = b.slots();
         matrix(py, slots.len(), 3, |i, row| {
             row.copy_from_slice(&slots[i].record.rate_error)
+        })
+    }
+
+    /// The truth of every sub-env's plant for the coming step, (n, `TRUTH_DIM`) float64 in the
+    /// order of `TRUTH_FIELDS` (the oracle's one accessor, docs/benchmark.md §4).
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let b = self.lock()?;
+        let slots = b.slots();
+        matrix(py, slots.len(), TRUTH_DIM, |i, row| {
+            row.copy_from_slice(&slots[i].env.truth().to_array())
         })
     }
 

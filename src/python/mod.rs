@@ -167,6 +167,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "CONTROLLER_NAMES",
         PyTuple::new(py, crate::controllers::CONTROLLER_NAMES)?,
     )?;
+    m.add("ORACLE_NAME", crate::controllers::ORACLE_NAME)?;
+    m.add("TRUTH_DIM", crate::controllers::TRUTH_DIM)?;
+    m.add(
+        "TRUTH_FIELDS",
+        PyTuple::new(py, crate::controllers::TRUTH_FIELDS)?,
+    )?;
     m.add(
         "SEVERITIES",
         PyTuple::new(py, crate::env::scenario::Severity::NAMES)?,

@@ -1,0 +1,246 @@
+//! The oracle floor of docs/benchmark.md §4: TSMC whose rate model is the **true** one of the
+//! plant it flies, instead of the nominal model of docs/model.md §6.4.
+//!
+//! With the true shift r and inertia I_C (docs/model.md §5.2), the true aerodynamic factors
+//! k = [k_L, k_D, k_Y, k_l, k_m, k_n] and the true density factor (docs/benchmark.md §2), the
+//! body-rate equation of docs/model.md §6.2 at the observed flight condition x is
+//!
+//! ```text
+//! ω̇(x, δ) = I_C⁻¹ (M_O(x, δ) − r × F(x, δ) − ω × (I_C ω))
+//! G = ∂ω̇/∂δ · M = I_C⁻¹ (∂M_O/∂δ − r̃ ∂F/∂δ) · M        (M: the mixing matrix, δ = M u)
+//! f = ω̇(x, δ0) − G u0                                  (u0: the actual virtual deflection)
+//! ```
+//!
+//! so that f + G u0 is the true ω̇ at the current state (at zero shift rate: the §6.2 form holds
+//! r constant over a control step). ω̇ is evaluated by the physics' own functions
+//! (`dynamics::loads`, `dynamics::rigid_body_cm`), ∂F/∂δ and ∂M_O/∂δ from the analytic control
+//! derivatives of `aero.rs` with the true factors. The oracle sees the same (measured) observation
+//! as every other controller; only its model is true. It learns the truth from the env it flies
+//! through one accessor, [`PlantTruth`] (`HsvEnv::truth`), never through the observation.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::{ModelPoint, NominalModel};
+use crate::actuator;
+use crate::aero::{self, AREA_M2, CHORD_M, SPAN_M};
+use crate::dynamics::{self, idx, StateVector, Uncertainty, STATE_DIM};
+use crate::error::SimError;
+use crate::observation::Observation;
+use crate::vehicle::Vehicle;
+
+/// Name of the oracle controller (`make("oracle")`); it is not one of the ranked
+/// [`super::CONTROLLER_NAMES`].
+pub const ORACLE_NAME: &str = "oracle";
+
+/// Number of values of a flattened [`PlantTruth`].
+pub const TRUTH_DIM: usize = 21;
+
+/// Names of the values of a flattened [`PlantTruth`], in order (units: m, kg·m², -, -, kg, N).
+pub const TRUTH_FIELDS: [&str; TRUTH_DIM] = [
+    "shift_x",
+    "shift_y",
+    "shift_z",
+    "inertia_c_xx",
+    "inertia_c_xy",
+    "inertia_c_xz",
+    "inertia_c_yx",
+    "inertia_c_yy",
+    "inertia_c_yz",
+    "inertia_c_zx",
+    "inertia_c_zy",
+    "inertia_c_zz",
+    "aero_lift",
+    "aero_drag",
+    "aero_side",
+    "aero_roll",
+    "aero_pitch",
+    "aero_yaw",
+    "density",
+    "mass",
+    "thrust",
+];
+
+/// What the plant truly is at the current control step: what the oracle's model is made of.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PlantTruth {
+    /// Shift r of the centre of mass from O, held over the coming step, body axes (m).
+    pub shift_b: Vector3<f64>,
+    /// Inertia about the actual centre of mass at that shift, I_C (kg·m²).
+    pub inertia_c: Matrix3<f64>,
+    /// The episode's true aerodynamic and density factors.
+    pub uncertainty: Uncertainty,
+    /// Mass m (kg).
+    pub mass_kg: f64,
+    /// Thrust along body x through O (N).
+    pub thrust_n: f64,
+    // Actuator faults (docs/model.md §7.1) join the truth here.
+}
+
+impl PlantTruth {
+    /// The flattened values, in the order of [`TRUTH_FIELDS`].
+    pub fn to_array(&self) -> [f64; TRUTH_DIM] {
+        let mut a = [0.0; TRUTH_DIM];
+        a[..3].copy_from_slice(self.shift_b.as_slice());
+        for i in 0..3 {
+            for j in 0..3 {
+                a[3 + 3 * i + j] = self.inertia_c[(i, j)];
+            }
+        }
+        a[12..18].copy_from_slice(&self.uncertainty.aero_scale);
+        a[18] = self.uncertainty.density_scale;
+        a[19] = self.mass_kg;
+        a[20] = self.thrust_n;
+        a
+    }
+
+    /// The truth from values in the order of [`TRUTH_FIELDS`]; they must be finite, with a
+    /// positive mass and a regular I_C.
+    pub fn from_slice(v: &[f64]) -> Result<Self, SimError> {
+        if v.len() != TRUTH_DIM {
+            return Err(SimError::invalid(
+                "truth",
+                format!("expected {TRUTH_DIM} values, got {}", v.len()),
+            ));
+        }
+        if !v.iter().all(|x| x.is_finite()) || v[19] <= 0.0 {
+            return Err(SimError::invalid(
+                "truth",
+                "values must be finite, the mass positive",
+            ));
+        }
+        let inertia_c = Matrix3::from_fn(|i, j| v[3 + 3 * i + j]);
+        if inertia_c.try_inverse().is_none() {
+            return Err(SimError::invalid("truth", "I_C is singular"));
+        }
+        let mut aero_scale = [0.0; 6];
+        aero_scale.copy_from_slice(&v[12..18]);
+        Ok(Self {
+            shift_b: Vector3::new(v[0], v[1], v[2]),
+            inertia_c,
+            uncertainty: Uncertainty {
+                aero_scale,
+                density_scale: v[18],
+            },
+            mass_kg: v[19],
+            thrust_n: v[20],
+        })
+    }
+}
+
+/// The rate model a TSMC law inverts: the nominal one (every ranked controller) or the truth of
+/// the plant (the oracle; `None` until the env has supplied it, and then the law acts with zero).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub enum RateModel {
+    /// The nominal model of docs/model.md §6.4 (r = 0, I = J0, no model error).
+    Nominal(NominalModel),
+    /// The true model of the plant being flown.
+    Truth(Option<PlantTruth>),
+}
+
+impl Default for RateModel {
+    fn default() -> Self {
+        Self::Nominal(NominalModel::new())
+    }
+}
+
+impl RateModel {
+    /// (f, G, G⁻¹, u0) at `obs`, or `None` when not finite, G is singular or the truth is missing.
+    #[inline]
+    pub fn eval(&self, obs: &Observation) -> Option<ModelPoint> {
+        match self {
+            Self::Nominal(m) => m.eval(obs),
+            Self::Truth(Some(t)) => true_model_point(t, obs),
+            Self::Truth(None) => None,
+        }
+    }
+}
+
+/// The state vector of an observed flight condition (attitude level: it enters no moment).
+fn state_of(
+    altitude_m: f64,
+    vel_b: &Vector3<f64>,
+    omega_b: &Vector3<f64>,
+    delta: &Vector3<f64>,
+) -> StateVector {
+    let mut x = StateVector::zeros();
+    x[idx::POS + 2] = -altitude_m;
+    x.fixed_rows_mut::<3>(idx::VEL).copy_from(vel_b);
+    x[idx::QUAT] = 1.0;
+    x.fixed_rows_mut::<3>(idx::OMEGA).copy_from(omega_b);
+    x.fixed_rows_mut::<3>(idx::DELTA).copy_from(delta);
+    debug_assert_eq!(x.len(), STATE_DIM);
+    x
+}
+
+/// The true (f, G) at the observed flight condition (see the module doc).
+pub fn true_rate_model(
+    truth: &PlantTruth,
+    obs: &Observation,
+) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    let cond = NominalModel::condition(obs);
+    let (sa, ca) = cond.alpha_rad.sin_cos();
+    let (sb, cb) = cond.beta_rad.sin_cos();
+    let v = cond.airspeed_m_s;
+    let vel_b = Vector3::new(v * ca * cb, v * sb, v * sa * cb);
+    let x = state_of(cond.altitude_m, &vel_b, &cond.omega_b, &cond.delta);
+    let vehicle = Vehicle {
+        mass_kg: truth.mass_kg,
+        thrust_n: truth.thrust_n,
+        ..Vehicle::default()
+    };
+    let unc = &truth.uncertainty;
+    let inertia_c_inv = truth.inertia_c.try_inverse()?;
+    let ld = dynamics::loads(&x, &vehicle, unc);
+    let (_, omega_dot) = dynamics::rigid_body_cm(
+        truth.mass_kg,
+        &truth.inertia_c,
+        &inertia_c_inv,
+        &truth.shift_b,
+        &vel_b,
+        &cond.omega_b,
+        &ld.force_b,
+        &ld.moment_o_b,
+        &ld.gravity_b,
+    );
+    let d = aero::control_derivatives(&dynamics::aero_input(&ld.air, &cond.omega_b, &cond.delta));
+    let k = &unc.aero_scale;
+    let qs = ld.air.qbar_pa * AREA_M2;
+    let c_bw = dynamics::dcm_wb(ld.air.alpha_rad, ld.air.beta_rad).transpose();
+    // columns j = δR, δL, δr: ∂M_O/∂δ_j and ∂F/∂δ_j (body axes)
+    let mut dw_dsurf = Matrix3::zeros();
+    for j in 0..3 {
+        let dm = Vector3::new(
+            qs * SPAN_M * k[3] * d.c_roll[j],
+            qs * CHORD_M * k[4] * d.c_pitch[j],
+            qs * SPAN_M * k[5] * d.c_yaw[j],
+        );
+        let df = c_bw
+            * Vector3::new(
+                -qs * k[1] * d.c_drag[j],
+                qs * k[2] * d.c_side[j],
+                -qs * k[0] * d.c_lift[j],
+            );
+        dw_dsurf.set_column(j, &(inertia_c_inv * (dm - truth.shift_b.cross(&df))));
+    }
+    let g = dw_dsurf * actuator::mixing_matrix();
+    let u0 = actuator::virtual_from_surfaces(&cond.delta);
+    Some((omega_dot - g * u0, g))
+}
+
+fn true_model_point(truth: &PlantTruth, obs: &Observation) -> Option<ModelPoint> {
+    let (f, g) = true_rate_model(truth, obs)?;
+    if !(f.iter().all(|v| v.is_finite()) && g.iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    let g_inv = g.try_inverse()?;
+    if !g_inv.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let cond = NominalModel::condition(obs);
+    Some(ModelPoint {
+        f,
+        g,
+        g_inv,
+        u_actual: actuator::virtual_from_surfaces(&cond.delta),
+    })
+}
