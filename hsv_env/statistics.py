@@ -224,3 +224,270 @@ def group_table(
 
 def _has(r: Any, key: str) -> bool:
     return key in r if isinstance(r, Mapping) else hasattr(r, key)
+
+
+# --------------------------------------------------------------------------- success rates
+def wilson_ci(successes: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (``scipy.stats.binomtest(...).proportion_ci``,
+    ``method="wilson"``); NaN for n = 0."""
+    k, n = int(successes), int(n)
+    if n < 0 or not 0 <= k <= max(n, 0):
+        raise ValueError(f"successes: need 0 <= successes <= n, got {k} of {n}")
+    if n == 0:
+        return (float("nan"), float("nan"))
+    ci = stats.binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
+
+
+# --------------------------------------------------------------------------- paired comparisons
+def _runs_matrix(values: Any, name: str) -> np.ndarray:
+    """A runs × episodes matrix from a 1-D sample (one run) or a 2-D one."""
+    a = np.asarray(values, dtype=np.float64)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] == 0:
+        raise ValueError(f"{name}: expected episodes or runs x episodes, got shape {a.shape}")
+    return a
+
+
+def _pairs(x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+    """x and y as aligned (pairs × episodes) matrices: every run of x against every run of y on
+    the same episodes; episodes where any value is NaN are left out."""
+    xm, ym = _runs_matrix(x, "x"), _runs_matrix(y, "y")
+    if xm.shape[1] != ym.shape[1]:
+        raise ValueError(f"x, y: must cover the same episodes, got {xm.shape[1]} and {ym.shape[1]}")
+    xp = np.repeat(xm, ym.shape[0], axis=0)
+    yp = np.tile(ym, (xm.shape[0], 1))
+    keep = ~(np.isnan(xp).any(axis=0) | np.isnan(yp).any(axis=0))
+    return xp[:, keep], yp[:, keep]
+
+
+def stratified_mean_ci(
+    scores: Any,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = SEED,
+) -> tuple[float, float]:
+    """Percentile-bootstrap interval of the pooled mean of a runs × episodes matrix, stratified by
+    run: each run's episodes are resampled with replacement on their own (``scipy.stats.bootstrap``
+    with one sample per run), so every resample keeps every run. One run: the ordinary
+    bootstrap over episodes."""
+    s = _runs_matrix(scores, "scores")
+    if s.shape[1] < 2:
+        return (float("nan"), float("nan"))
+    if np.all(s == s.flat[0]):
+        return (float(s.flat[0]), float(s.flat[0]))
+
+    def stat(*rows: np.ndarray, axis: int) -> np.ndarray:
+        return np.mean(np.stack([np.mean(r, axis=axis) for r in rows]), axis=0)
+
+    res = stats.bootstrap(
+        tuple(s), stat, n_resamples=n_resamples, confidence_level=confidence,
+        method="percentile", vectorized=True, random_state=np.random.default_rng(seed),
+    )  # fmt: skip
+    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
+def paired_difference(
+    x: Any, y: Any, confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES, seed: int = SEED
+) -> dict[str, Any]:
+    """The paired difference x − y on the same episodes: its mean and 95 % bootstrap interval
+    (stratified over runs when x or y has several). ``x``, ``y``: one value per episode, or
+    runs × episodes. Lower is better for an error, so a negative difference favours x."""
+    xp, yp = _pairs(x, y)
+    d = xp - yp
+    return {"n": int(d.shape[1]), "mean": float(np.mean(d)) if d.size else float("nan"),
+            "ci": stratified_mean_ci(d, confidence, n_resamples, seed)}  # fmt: skip
+
+
+def improvement_scores(x: Any, y: Any) -> np.ndarray:
+    """Per pair, 1 where x < y, ½ where x = y, 0 where x > y (the Mann–Whitney kernel)."""
+    xp, yp = _pairs(x, y)
+    return (xp < yp) + 0.5 * (xp == yp)
+
+
+def probability_of_improvement(
+    x: Any, y: Any, confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES, seed: int = SEED
+) -> dict[str, Any]:
+    """P(X < Y) over paired episodes (ties count ½; Agarwal et al., NeurIPS 2021), with its 95 %
+    bootstrap interval: the probability that x has the lower error on an episode."""
+    s = improvement_scores(x, y)
+    return {"n": int(s.shape[1]), "p": float(np.mean(s)) if s.size else float("nan"),
+            "ci": stratified_mean_ci(s, confidence, n_resamples, seed)}  # fmt: skip
+
+
+def verdict(ci: tuple[float, float]) -> str:
+    """For an interval of x − y (an error: lower is better): ``"better"`` when it lies below zero,
+    ``"worse"`` above, ``"tie"`` when it contains zero (docs/benchmark.md §4: "A beats B")."""
+    lo, hi = ci
+    if np.isnan(lo) or np.isnan(hi):
+        return "tie"
+    return "better" if hi < 0 else "worse" if lo > 0 else "tie"
+
+
+# --------------------------------------------------------------------------- paired suite table
+def _records_by_id(rs: Sequence[Any], run_key: str, id_key: str) -> tuple[list[Any], dict[Any, dict[Any, Any]]]:
+    runs = sorted({(_get(r, run_key) if _has(r, run_key) else 0) for r in rs}, key=str)
+    table: dict[Any, dict[Any, Any]] = {u: {} for u in runs}
+    for r in rs:
+        table[_get(r, run_key) if _has(r, run_key) else 0][_get(r, id_key)] = r
+    return runs, table
+
+
+def _matrix(rs: Sequence[Any], ids: Sequence[Any], metric: str, run_key: str, id_key: str) -> np.ndarray:
+    runs, table = _records_by_id(rs, run_key, id_key)
+    for u in runs:
+        missing = [i for i in ids if i not in table[u]]
+        if missing:
+            raise ValueError(f"results: run {u!r} lacks episode {missing[0]!r}")
+    if metric == "success":
+        return np.array([[float(bool(_get(table[u][i], "success"))) for i in ids] for u in runs])
+    return np.array([[_get(table[u][i], "metrics")[metric] for i in ids] for u in runs], dtype=np.float64)
+
+
+def paired_table(
+    results: Mapping[str, Sequence[Any]],
+    reference: str,
+    floor: str | None = None,
+    metric: str = "rms_after_onset",
+    groups: Sequence[str] = (),
+    group_key: str = "severity",
+    run_key: str = "run",
+    id_key: str = "id",
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = SEED,
+) -> list[dict[str, Any]]:
+    """The paired suite table of docs/benchmark.md §4: one row per group and entry.
+
+    ``results`` maps an entry's name to its episode results (mappings or objects with
+    ``group_key``, ``id_key``, ``success``, ``metrics`` and, for several training seeds,
+    ``run_key``). Every entry must have flown the same episodes of a group. Per row: the
+    success count and rate with its Wilson interval; the mean, IQM and p95 of ``metric`` with
+    bootstrap intervals of the mean and IQM; against ``reference`` the paired difference
+    (``diff``, ``diff_ci``), P(X < reference) (``p_better``, ``p_better_ci``) and the verdict
+    (``better`` / ``worse`` / ``tie`` / ``reference``); against ``floor`` (the oracle, listed but
+    never ranked) the paired excess (``excess``, ``excess_ci``). Pooled over runs when an entry
+    has several (stratified intervals)."""
+    if reference not in results:
+        raise ValueError(f"reference: {reference!r} is not an entry (entries: {', '.join(results)})")
+    if floor is not None and floor not in results:
+        raise ValueError(f"floor: {floor!r} is not an entry (entries: {', '.join(results)})")
+    kw = {"confidence": confidence, "n_resamples": n_resamples, "seed": seed}
+    nan2 = (float("nan"), float("nan"))
+    rows: list[dict[str, Any]] = []
+    for g in groups:
+        by_entry = {n: [r for r in rs if _get(r, group_key) == g] for n, rs in results.items()}
+        ref = by_entry[reference]
+        if not ref:
+            continue
+        ids = sorted({_get(r, id_key) for r in ref}, key=str)
+        mats = {n: _matrix(rs, ids, metric, run_key, id_key) for n, rs in by_entry.items() if rs}
+        succ = {n: _matrix(rs, ids, "success", run_key, id_key) for n, rs in by_entry.items() if rs}
+        for name, m in mats.items():
+            s = succ[name]
+            k, n = int(s.sum()), int(s.size)
+            d = describe(m if m.shape[0] > 1 else m[0], **kw)
+            row: dict[str, Any] = {
+                "entry": name, group_key: g, "episodes": len(ids), "runs": int(m.shape[0]),
+                "successes": k, "trials": n, "success_rate": k / n, "success_ci": wilson_ci(k, n, confidence),
+                "metric": metric, "mean": d["mean"], "mean_ci": d["mean_ci"], "iqm": d["iqm"],
+                "iqm_ci": d["iqm_ci"], "p95": d["p95"], "floor": name == floor, "reference": name == reference,
+            }  # fmt: skip
+            if name == reference:
+                row.update(diff=0.0, diff_ci=(0.0, 0.0), p_better=0.5, p_better_ci=(0.5, 0.5), verdict="reference")
+            else:
+                pd = paired_difference(m, mats[reference], **kw)
+                pi = probability_of_improvement(m, mats[reference], **kw)
+                row.update(diff=pd["mean"], diff_ci=pd["ci"], p_better=pi["p"], p_better_ci=pi["ci"],
+                           verdict="floor" if name == floor else verdict(pd["ci"]))  # fmt: skip
+            if floor is None or name == floor:
+                row.update(excess=float("nan") if floor is None else 0.0, excess_ci=nan2 if floor is None else (0.0, 0.0))
+            else:
+                ex = paired_difference(m, mats[floor], **kw)
+                row.update(excess=ex["mean"], excess_ci=ex["ci"])
+            rows.append(row)
+    return rows
+
+
+# --------------------------------------------------------------------------- the one table formatter
+def fmt_ci(value: float, ci: tuple[float, float] | Sequence[float] | None = None, digits: int = 3,
+           signed: bool = False, scale: float = 1.0) -> str:  # fmt: skip
+    """``0.042 [0.040, 0.044]`` (``signed``: ``+0.004 [+0.001, +0.007]``); ``–`` for a missing value."""
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return "–"
+    f = f"{{:{'+' if signed else ''}.{digits}f}}"
+    out = f.format(value * scale)
+    if ci is not None and not any(v is None or np.isnan(v) for v in ci):
+        out += f" [{f.format(ci[0] * scale)}, {f.format(ci[1] * scale)}]"
+    return out
+
+
+#: A column of a table: its header and how a row gives its cell.
+Column = tuple[str, Callable[[Mapping[str, Any]], str]]
+
+
+def markdown(
+    rows: Sequence[Mapping[str, Any]],
+    columns: Sequence[Column],
+    group_key: str | None = "severity",
+    groups: Sequence[str] | None = None,
+    heading: Callable[[str, Sequence[Mapping[str, Any]]], str] | None = None,
+) -> str:
+    """Every table of the package: a markdown table of ``rows`` with ``columns``, one table per
+    value of ``group_key`` (in the order of ``groups``, or of first appearance) under a bold
+    heading (``heading(group, rows)``, default ``**group** (n episodes)``), or a single table
+    with ``group_key=None``."""
+    def table(rs: Sequence[Mapping[str, Any]]) -> list[str]:
+        lines = ["| " + " | ".join(h for h, _ in columns) + " |", "|" + "---|" * len(columns)]
+        lines += ["| " + " | ".join(f(r) for _, f in columns) + " |" for r in rs]
+        return lines
+
+    if group_key is None:
+        return "\n".join(table(rows)) + "\n"
+    order = list(groups) if groups is not None else list(dict.fromkeys(r[group_key] for r in rows))
+    out: list[str] = []
+    for g in order:
+        rs = [r for r in rows if r[group_key] == g]
+        if not rs:
+            continue
+        head = heading(g, rs) if heading else f"**{g}** ({rs[0].get('episodes', len(rs))} episodes)"
+        out += ["", head, "", *table(rs)]
+    return "\n".join(out).lstrip("\n") + "\n"
+
+
+def _entry_cell(r: Mapping[str, Any]) -> str:
+    name = str(r["label"] if "label" in r else r["entry"])
+    if r.get("floor"):
+        return f"{name} (floor, not ranked)"
+    if r.get("reference"):
+        return f"{name} (reference)"
+    return name
+
+
+#: The paired headline table (docs/benchmark.md §4) of :func:`paired_table` rows; errors in °/s.
+PAIRED_COLUMNS: tuple[Column, ...] = (
+    ("entry", _entry_cell),
+    ("success % [95 % Wilson]", lambda r: fmt_ci(r["success_rate"], r["success_ci"], 1, scale=100.0)),
+    ("IQM [95 % CI]", lambda r: fmt_ci(r["iqm"], r["iqm_ci"], 4)),
+    ("mean [95 % CI]", lambda r: fmt_ci(r["mean"], r["mean_ci"], 4)),
+    ("p95", lambda r: fmt_ci(r["p95"], None, 4)),
+    ("paired Δ vs reference [95 % CI]",
+     lambda r: "–" if r.get("reference") else fmt_ci(r["diff"], r["diff_ci"], 4, signed=True)),
+    ("P(better than reference) [95 % CI]",
+     lambda r: "–" if r.get("reference") else fmt_ci(r["p_better"], r["p_better_ci"], 2)),
+    ("verdict", lambda r: "–" if r.get("reference") or r.get("floor") else str(r["verdict"])),
+    ("excess over oracle [95 % CI]",
+     lambda r: "–" if r.get("floor") else fmt_ci(r["excess"], r["excess_ci"], 4, signed=True)),
+)  # fmt: skip
+
+
+def paired_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[str] | None = None,
+                    group_key: str = "severity") -> str:  # fmt: skip
+    """:func:`markdown` of :func:`paired_table` rows with :data:`PAIRED_COLUMNS`."""
+    def heading(g: str, rs: Sequence[Mapping[str, Any]]) -> str:
+        ref = next((r for r in rs if r.get("reference")), rs[0])
+        return (f"**{g}** ({ref['episodes']} paired episodes; {ref['metric']} in °/s; reference "
+                f"{ref.get('label', ref['entry'])})")  # fmt: skip
+
+    return markdown(rows, PAIRED_COLUMNS, group_key, groups, heading)

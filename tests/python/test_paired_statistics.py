@@ -1,0 +1,129 @@
+"""Known-answer tests of the paired statistics of docs/benchmark.md §4 (hsv_env.statistics)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hsv_env import statistics as st
+
+
+def test_wilson_interval_published_values() -> None:
+    # Wilson score intervals (e.g. Newcombe 1998, Table I; Brown, Cai & DasGupta 2001)
+    assert st.wilson_ci(8, 10) == pytest.approx((0.4902, 0.9433), abs=5e-5)
+    assert st.wilson_ci(0, 10) == pytest.approx((0.0, 0.2775), abs=5e-5)
+    assert st.wilson_ci(10, 10) == pytest.approx((0.7225, 1.0), abs=5e-5)
+    assert st.wilson_ci(81, 263) == pytest.approx((0.2553, 0.3662), abs=5e-5)
+    with pytest.raises(ValueError, match="successes"):
+        st.wilson_ci(11, 10)
+
+
+def test_paired_difference_hand_computation() -> None:
+    x = np.array([1.0, 2.0, 3.0, 4.0, 6.0])
+    y = np.array([0.5, 2.5, 2.0, 4.0, 5.0])
+    d = st.paired_difference(x, y, n_resamples=500)
+    assert d["n"] == 5
+    assert d["mean"] == pytest.approx(np.mean([0.5, -0.5, 1.0, 0.0, 1.0]))
+    lo, hi = d["ci"]
+    assert -0.5 <= lo <= d["mean"] <= hi <= 1.0
+
+
+def test_paired_interval_matches_normal_theory_on_a_large_sample() -> None:
+    rng = np.random.default_rng(1)
+    y = rng.lognormal(0.0, 1.0, 4000)
+    diff = rng.normal(-0.05, 0.3, 4000)
+    d = st.paired_difference(y + diff, y, n_resamples=4000)
+    se = diff.std(ddof=1) / np.sqrt(diff.size)
+    assert d["ci"] == pytest.approx((diff.mean() - 1.96 * se, diff.mean() + 1.96 * se), abs=0.25 * se)
+
+
+def test_pairing_decides_where_unpaired_intervals_overlap() -> None:
+    rng = np.random.default_rng(2)
+    y = rng.lognormal(-3.0, 1.0, 250)  # a heavy-tailed error, as the suite's
+    x = y * 0.97  # 3 % better on every episode
+    ux, uy = st.bootstrap_ci(x), st.bootstrap_ci(y)
+    assert not st.separated(ux, uy)  # unpaired: a tie
+    d = st.paired_difference(x, y)
+    assert d["ci"][1] < 0 and st.verdict(d["ci"]) == "better"
+    assert st.verdict(st.paired_difference(y, x)["ci"]) == "worse"
+    assert st.verdict(st.paired_difference(y, y)["ci"]) == "tie"
+
+
+def test_probability_of_improvement_counts_ties_half() -> None:
+    x = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 0.1])
+    y = np.array([2.0, 2.0, 1.0, 5.0, 5.0, 0.3])
+    # x < y: 1, tie: ½, x > y: 0  ->  (1 + ½ + 0 + 1 + ½ + 1) / 6
+    p = st.probability_of_improvement(x, y, n_resamples=500)
+    assert p["p"] == pytest.approx(4.0 / 6.0)
+    assert 0.0 <= p["ci"][0] <= p["p"] <= p["ci"][1] <= 1.0
+    assert st.probability_of_improvement(y, x)["p"] == pytest.approx(2.0 / 6.0)
+    assert st.probability_of_improvement(x, x)["p"] == 0.5
+    assert st.probability_of_improvement(x, x)["ci"] == (0.5, 0.5)
+
+
+def test_several_runs_pool_against_the_reference_on_the_same_episodes() -> None:
+    y = np.array([1.0, 2.0, 3.0, 4.0])
+    x = np.array([[0.5, 2.0, 3.5, 3.0], [1.5, 1.0, 2.0, 4.0]])  # 2 runs x 4 episodes
+    d = st.paired_difference(x, y, n_resamples=300)
+    assert d["mean"] == pytest.approx(np.mean(x - y))
+    p = st.probability_of_improvement(x, y, n_resamples=300)
+    assert p["p"] == pytest.approx(np.mean((x < y) + 0.5 * (x == y)))
+    # NaN episodes drop out of every pair
+    xn = x.copy()
+    xn[1, 3] = np.nan
+    assert st.paired_difference(xn, y)["n"] == 3
+    with pytest.raises(ValueError, match="same episodes"):
+        st.paired_difference(x, y[:3])
+
+
+def test_stratified_mean_interval_keeps_every_run() -> None:
+    # two runs whose episodes are constant within the run: resampling episodes within each run
+    # leaves the pooled mean unchanged, so the stratified interval collapses onto it
+    s = np.array([[1.0] * 50, [3.0] * 50])
+    assert st.stratified_mean_ci(s, n_resamples=300) == pytest.approx((2.0, 2.0))
+
+
+def _records(name: str, values: np.ndarray, success: np.ndarray | None = None) -> list[dict]:
+    sev = ["mild"] * len(values)
+    ok = np.ones(len(values), bool) if success is None else success
+    return [{"id": f"e{i}", "severity": s, "success": bool(o), "metrics": {"rms_after_onset": float(v)}}
+            for i, (s, v, o) in enumerate(zip(sev, values, ok, strict=True))]  # fmt: skip
+
+
+def test_paired_table_rows() -> None:
+    rng = np.random.default_rng(3)
+    ref = rng.lognormal(-3, 0.5, 40)
+    oracle = ref * 0.5
+    better = ref * 0.9
+    worse = ref * 1.2
+    tied = ref + rng.normal(0, 1e-3, 40)
+    fails = np.ones(40, bool)
+    fails[:4] = False
+    res = {"tsmc": _records("tsmc", ref), "a": _records("a", better, fails), "b": _records("b", worse),
+           "c": _records("c", tied), "oracle": _records("oracle", oracle)}  # fmt: skip
+    rows = st.paired_table(res, "tsmc", "oracle", groups=["nominal", "mild"], n_resamples=500)
+    assert [r["entry"] for r in rows] == ["tsmc", "a", "b", "c", "oracle"]  # nominal: no episodes
+    by = {r["entry"]: r for r in rows}
+    assert by["tsmc"]["verdict"] == "reference" and by["tsmc"]["diff"] == 0.0
+    assert by["a"]["verdict"] == "better" and by["b"]["verdict"] == "worse"
+    assert by["c"]["verdict"] == "tie"
+    assert by["oracle"]["verdict"] == "floor" and by["oracle"]["excess"] == 0.0
+    assert by["a"]["diff"] == pytest.approx(np.mean(better - ref))
+    assert by["a"]["excess"] == pytest.approx(np.mean(better - oracle))
+    assert by["b"]["p_better"] == 0.0 and by["a"]["p_better"] == 1.0
+    assert (by["a"]["successes"], by["a"]["trials"]) == (36, 40)
+    assert by["a"]["success_ci"] == pytest.approx(st.wilson_ci(36, 40))
+    md = st.paired_markdown(rows, ["nominal", "mild"])
+    assert "oracle (floor, not ranked)" in md and "tsmc (reference)" in md
+    assert md.count("\n| ") == 6  # header + 5 entries
+    with pytest.raises(ValueError, match="reference"):
+        st.paired_table(res, "nope", groups=["mild"])
+
+
+def test_markdown_is_the_one_formatter() -> None:
+    rows = [{"severity": "mild", "x": 1.0, "episodes": 3}, {"severity": "severe", "x": 2.0, "episodes": 3}]
+    md = st.markdown(rows, [("x", lambda r: f"{r['x']:.1f}")], groups=["severe", "mild"])
+    assert md.index("**severe**") < md.index("**mild**")
+    assert "| 2.0 |" in md and "|---|" in md
+    assert st.fmt_ci(0.01234, (0.01, 0.015), 3, signed=True) == "+0.012 [+0.010, +0.015]"
+    assert st.fmt_ci(float("nan")) == "–"
