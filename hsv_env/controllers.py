@@ -142,6 +142,78 @@ class TSMCSMDO(SlidingModeController):
         super().__init__(None, preset, **gains)
 
 
+#: Name of the oracle (not one of the ranked :data:`NAMES`).
+ORACLE = _core.ORACLE_NAME
+
+
+class Oracle:
+    """The oracle floor of docs/benchmark.md §4: TSMC (the same law, preset and gains) whose
+    nominal model is replaced by the TRUE one of the plant it flies (true shift and I_C, true
+    aerodynamic and density factors), with the same sensors and observation as every entry.
+
+    It is built with the env it flies, whose truth it reads through one accessor,
+    ``env.truth()`` (never through the observation): an :class:`~hsv_env.envs.HSVCentroidEnv`
+    (or a wrapper of it), an :class:`~hsv_env.vector.HSVCentroidVectorEnv` or a core
+    ``EnvBatch``. Unbound (``Oracle()``), it is a recipe: :meth:`for_env` binds a copy, which is
+    what the suite runners of :mod:`hsv_env.evaluation` do with the env they create.
+
+    >>> from hsv_env import controllers
+    >>> from hsv_env.envs import HSVCentroidEnv
+    >>> env = HSVCentroidEnv(severity="severe")
+    >>> obs, _ = env.reset(seed=3)
+    >>> oracle = controllers.Oracle(env)
+    >>> oracle(obs).shape
+    (3,)
+    """
+
+    def __init__(self, env: Any = None, preset: str = DEFAULT_PRESET, **gains: float) -> None:
+        _core.Controller(ORACLE, gains, preset)  # the core checks the preset and the gains
+        self.name = ORACLE
+        self.preset = preset
+        self._gains = dict(gains)
+        self._env = env
+        self._truth: Any = None
+        self._core: Any = None
+        if env is not None:
+            source = getattr(env, "unwrapped", env)
+            truth = getattr(source, "truth", None)
+            if not callable(truth):
+                raise InvalidInputError(f"env: {type(env).__name__} has no truth() accessor for the oracle")
+            self._truth = truth
+            t = np.asarray(truth())
+            if t.ndim == 2:
+                self._core = _core.ControllerBatch(ORACLE, t.shape[0], gains, preset)
+            else:
+                self._core = _core.Controller(ORACLE, gains, preset)
+
+    def for_env(self, env: Any) -> Oracle:
+        """A fresh oracle with this preset and gains, bound to ``env``."""
+        return Oracle(env, self.preset, **self._gains)
+
+    def gains(self) -> dict[str, float]:
+        return _core.Controller(ORACLE, self._gains, self.preset).gains()
+
+    def reset(self) -> None:
+        if self._core is not None:
+            self._core.reset()
+
+    def batched(self, n: int) -> Oracle:
+        """Itself, when bound to an env of ``n`` sub-envs."""
+        if self._core is None or not isinstance(self._core, _core.ControllerBatch) or len(self._core) != n:
+            raise InvalidInputError(f"oracle: bind it to an env of {n} sub-envs first (Oracle(env) or for_env(env))")
+        return self
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        if self._core is None:
+            raise InvalidInputError("oracle: it flies the truth of an env; build it with Oracle(env)")
+        o = np.ascontiguousarray(obs, dtype=np.float32)
+        return self._core.act(o, np.ascontiguousarray(self._truth(), dtype=np.float64))
+
+    def __repr__(self) -> str:
+        args = [f"preset={self.preset!r}"] + [f"{k}={v}" for k, v in self._gains.items()]
+        return f"Oracle({', '.join(args)})"
+
+
 _CLASSES = {"tsmc": TSMC, "tsmc_rbf": TSMCRBF, "tsmc_rbf_fixed": TSMCRBFFixed, "tsmc_smdo": TSMCSMDO}
 
 
@@ -162,4 +234,4 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: float) -> SlidingMode
     return cls(preset, **gains)
 
 
-__all__ = ["NAMES", "PRESETS", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO", "BatchController", "SlidingModeController", "make"]
+__all__ = ["NAMES", "ORACLE", "Oracle", "PRESETS", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO", "BatchController", "SlidingModeController", "make"]

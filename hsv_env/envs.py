@@ -174,6 +174,12 @@ class HSVCentroidEnv(gym.Env):
         """(f, G) of docs/model.md §6.4 at the true current state (for analysis, not for policies)."""
         return self._core.nominal_model()
 
+    def truth(self) -> np.ndarray:
+        """The truth of the plant for the coming step, (``TRUTH_DIM``,) float64 in the order of
+        ``_core.TRUTH_FIELDS`` (true shift, I_C, model-error factors, mass, thrust): the one
+        accessor of the oracle (docs/benchmark.md §4), for analysis, never for policies."""
+        return self._core.truth()
+
     # -- pickling and copies: the core's exact state (bytes), the render history -----------
     def __getstate__(self) -> dict[str, Any]:
         return {

@@ -1,7 +1,10 @@
 """Metrics of docs/benchmark.md §4 and suite runs for any policy.
 
 A *policy* is a callable ``obs -> action`` (normalised [δa, δe, δr]/20°) with an optional
-``reset()`` called at the start of every episode. For the batched runner a policy may offer
+``reset()`` called at the start of every episode. A policy with ``for_env(env)`` (the oracle,
+:class:`hsv_env.controllers.Oracle`) is built with the env it flies: the runners call it with
+their env or batch. Inside a tuning context (:mod:`hsv_env.tuning`) the runners refuse every
+episode that is not a tuning episode. For the batched runner a policy may offer
 ``batched(n)``, returning an object with ``reset()`` and ``__call__(obs[n, dim]) -> actions[n, 3]``;
 otherwise a policy marked ``stateless = True`` is called on the whole batch, and any other policy
 is deep-copied once per sub-env.
@@ -62,9 +65,15 @@ def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
     """A suite by packaged name (``"public"``), by path to a JSON file, or as a dict; checked
     (:func:`check_suite`). A missing, corrupt or malformed suite raises
     :class:`~hsv_env.errors.InvalidInputError` naming it."""
+    from .tuning import check_suite_name
+
     if isinstance(suite, dict):
         return check_suite(suite, "suite")
     p = Path(suite)
+    if p.suffix == ".json" and p.resolve().parent == Path(__file__).resolve().parent / "suites":
+        check_suite_name(p.stem)  # a shipped suite by path
+    elif p.suffix != ".json":
+        check_suite_name(str(suite))
     if p.suffix == ".json" or p.exists() or len(p.parts) > 1:
         if not p.is_file():
             raise InvalidInputError(f"suite: no such file {p}")
@@ -99,6 +108,9 @@ def check_suite(data: Any, where: str = "suite") -> dict[str, Any]:
             )
         if ep["severity"] not in SEVERITIES or not isinstance(ep["options"], dict):
             raise InvalidInputError(f"suite: episode {i} of {where} has a bad severity or options")
+    from .tuning import check_episodes
+
+    check_episodes(eps, where)
     return data
 
 
@@ -186,8 +198,13 @@ def run_episode(
     steps: int = _core.MAX_EPISODE_STEPS,
 ) -> EpisodeResult:
     """Runs one suite episode single-threaded through :class:`HSVCentroidEnv`."""
+    from .tuning import check_episodes
+
+    check_episodes([episode], "run_episode")
     env = HSVCentroidEnv(max_episode_steps=steps, **(env_kwargs or {}))
     obs, info = env.reset(options=episode["options"])
+    if hasattr(policy, "for_env"):  # built with the env it flies (the oracle)
+        policy = policy.for_env(env)
     _reset(policy)
     action0 = obs[PREVIOUS_ACTION].astype(np.float64)
     errs, acts, ts = [], [], []
@@ -246,6 +263,9 @@ def run_batched(
     steps: int = _core.MAX_EPISODE_STEPS,
 ) -> list[EpisodeResult]:
     """Runs the episodes on the Rust batch, ``num_envs`` at a time, in lockstep."""
+    from .tuning import check_episodes
+
+    check_episodes(episodes, "run_batched")
     cfg = dict(env_kwargs or {})
     results: list[EpisodeResult] = []
     for start in range(0, len(episodes), num_envs):
@@ -253,7 +273,8 @@ def run_batched(
         n = len(chunk)
         batch = _core.EnvBatch(cfg, n, 0, steps)
         obs = batch.reset_each([flatten_reset_options(ep["options"]) for ep in chunk])
-        pol = _batched_policy(policy, n)
+        # a policy built with the env it flies (the oracle) is bound to this batch
+        pol = _batched_policy(policy.for_env(batch) if hasattr(policy, "for_env") else policy, n)
         _reset(pol)
         action0 = obs[:, PREVIOUS_ACTION].astype(np.float64)
         errs = np.zeros((steps, n, 3))

@@ -122,5 +122,10 @@ class HSVCentroidVectorEnv(VectorEnv):
         """The resolved scenario of sub-env ``i`` (nested options)."""
         return nest_scenario(self._core.scenario(i))
 
+    def truth(self) -> np.ndarray:
+        """The truth of every sub-env's plant for the coming step, (n, ``TRUTH_DIM``) float64
+        (``_core.TRUTH_FIELDS``): the one accessor of the oracle (docs/benchmark.md §4)."""
+        return self._core.truth()
+
     def __getstate__(self) -> dict[str, Any]:
         raise TypeError("HSVCentroidVectorEnv cannot be pickled; pickle its arguments instead")

@@ -259,7 +259,24 @@ def run(
     eval_freq: int | None = None,
     export: str | bool | None = None,
 ) -> dict[str, Any]:
-    """Trains and returns the metadata dict (also written to ``<out>/metadata.json``)."""
+    """Trains and returns the metadata dict (also written to ``<out>/metadata.json``). Runs
+    inside a tuning context (:mod:`hsv_env.tuning`): the checkpoint is chosen on validation
+    episodes (tuning seeds), and reading a shipped suite fails."""
+    from hsv_env.tuning import tuning
+
+    with tuning("train/train_ppo.py"):
+        return _run(config, out_dir, total_timesteps, seed, progress_bar, eval_freq, export)
+
+
+def _run(
+    config: str | Path | dict[str, Any],
+    out_dir: str | Path,
+    total_timesteps: int | None,
+    seed: int | None,
+    progress_bar: bool,
+    eval_freq: int | None,
+    export: str | bool | None,
+) -> dict[str, Any]:
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
@@ -401,7 +418,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="total env steps (default: the config's)")  # fmt: skip
     p.add_argument("--seed", type=int, help="training seed (default: the config's)")
     p.add_argument("--eval-freq", type=int, metavar="N",
-                   help="env steps between validations on the public suite (default: the config's)")  # fmt: skip
+                   help="env steps between validations on the validation episodes (default: the config's)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="NAME",
                    help="copy the best model into the package as NAME (ppo, ppo_residual) "

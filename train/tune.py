@@ -121,12 +121,15 @@ def trial(
     from train import train_ppo
 
     torch.set_num_threads(1)
+    from hsv_env.tuning import tuning  # train_ppo.run tunes inside one too; explicit here
+
     k, seed = int(config["combo"]), int(config["seed"])
     cfg = apply_overrides(base, combos[k])
     cfg["torch_threads"] = 1
     run_dir = Path(out) / "trials" / f"c{k:02d}" / f"seed{seed}"
-    meta = train_ppo.run(cfg, run_dir, total_timesteps=timesteps, seed=seed, progress_bar=False,
-                         eval_freq=eval_freq)  # fmt: skip
+    with tuning("train/tune.py"):
+        meta = train_ppo.run(cfg, run_dir, total_timesteps=timesteps, seed=seed, progress_bar=False,
+                             eval_freq=eval_freq)  # fmt: skip
     best = meta["best"]
     result = {
         "score": validation_score(best),

@@ -1,0 +1,106 @@
+"""The one registry of benchmark entries: what ``python -m hsv_env.bench`` and the campaigns fly.
+
+An entry is a named way to build a policy for a gain preset: the shipped learned policies, every
+sliding-mode controller of the Rust core (``_core.CONTROLLER_NAMES``, so a controller added to
+the core shows up here without a second list), the trim-hold reference and the oracle floor of
+docs/benchmark.md §4 (:class:`hsv_env.controllers.Oracle`, built with the env it flies; listed
+in every table, never ranked).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from . import _core
+
+#: Learned entries: shipped policies (``hsv_env.policies``).
+LEARNED: tuple[str, ...] = ("ppo", "ppo_residual")
+#: Sliding-mode entries, in the core's order.
+SLIDING_MODE: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
+#: The oracle floor.
+ORACLE: str = _core.ORACLE_NAME
+#: The zero-input reference.
+TRIM_HOLD = "trim_hold"
+#: The default reference of the paired comparisons.
+REFERENCE = "tsmc"
+
+#: Display names (an entry without one shows its name).
+LABELS: dict[str, str] = {
+    "ppo": "PPO", "ppo_residual": "PPO residual", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
+    "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
+    "oracle": "oracle (TSMC, true model)",
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A bench entry: its name, kind (``learned``, ``sliding_mode``, ``floor``, ``baseline``)
+    and how to build its policy."""
+
+    name: str
+    kind: str
+    build: Callable[[str, str | None], Any]
+
+    @property
+    def label(self) -> str:
+        return LABELS.get(self.name, self.name)
+
+    @property
+    def ranked(self) -> bool:
+        return self.kind != "floor"
+
+
+def _learned(name: str) -> Callable[[str, str | None], Any]:
+    def build(preset: str, policy: str | None) -> Any:
+        from .policies import load
+
+        return load(policy if name == "ppo" and policy is not None else name)
+
+    return build
+
+
+def _sliding(name: str) -> Callable[[str, str | None], Any]:
+    def build(preset: str, policy: str | None) -> Any:
+        from . import controllers
+
+        return controllers.make(name, preset=preset)
+
+    return build
+
+
+def _oracle(preset: str, policy: str | None) -> Any:
+    from .controllers import Oracle
+
+    return Oracle(preset=preset)
+
+
+def _trim_hold(preset: str, policy: str | None) -> Any:
+    from .evaluation import TrimHold
+
+    return TrimHold()
+
+
+#: Every entry, in table order: learned, sliding-mode, trim hold, then the oracle floor.
+ENTRIES: dict[str, Entry] = {
+    **{n: Entry(n, "learned", _learned(n)) for n in LEARNED},
+    **{n: Entry(n, "sliding_mode", _sliding(n)) for n in SLIDING_MODE},
+    TRIM_HOLD: Entry(TRIM_HOLD, "baseline", _trim_hold),
+    ORACLE: Entry(ORACLE, "floor", _oracle),
+}
+NAMES: tuple[str, ...] = tuple(ENTRIES)
+
+
+def make(name: str, preset: str = "realistic", policy: str | None = None) -> Any:
+    """The policy of entry ``name`` (sliding-mode gains of ``preset``; ``policy``: the ``ppo``
+    entry's run dir, model or packaged name)."""
+    if name not in ENTRIES:
+        from .errors import InvalidInputError
+
+        raise InvalidInputError(f"entry: {name!r} is not one of {', '.join(NAMES)}")
+    return ENTRIES[name].build(preset, policy)
+
+
+def label(name: str) -> str:
+    return LABELS.get(name, name)

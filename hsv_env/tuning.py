@@ -1,0 +1,166 @@
+"""The tuning split of docs/benchmark.md §3.3: tuning contexts, and the gain tuner of the
+sliding-mode presets.
+
+**Tuning contexts.** ``with tuning(): ...`` marks code that chooses something (gains,
+hyperparameters, checkpoints, seeds). While one is active, the suite runners of
+:mod:`hsv_env.evaluation` refuse every episode whose seed is not a tuning seed
+(≥ :data:`hsv_env.suites.TUNING_SEED_MIN`: the ``tune`` split, the training validation), and
+:func:`hsv_env.evaluation.load_suite` refuses the shipped suites by name or path: a shipped suite
+is a test set. ``train/train_ppo.py``, ``train/tune.py`` and :func:`tune_gains` run inside one.
+
+**Gain tuner.** :func:`tune_gains` retunes a sliding-mode controller's ``realistic`` preset on
+the ``tune`` split by coordinate descent: each gain in turn is multiplied by each of
+``factors``, a candidate is kept when it lowers the score (the mean ``rms_after_onset`` over
+the tuning episodes plus :data:`FAILURE_PENALTY` °/s per failed episode) and passes the 1.5×
+gain-margin rule of ``src/controllers/tsmc.rs``: with k1 and λ multiplied by 1.5 it fails on no
+more tuning episodes than at its own gains, and its score stays finite.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+_STATE = threading.local()
+#: Score penalty of a failed episode (°/s added to the mean error, per failed episode's share).
+FAILURE_PENALTY = 10.0
+#: Gain-margin rule: k1 and λ scaled by this must not add failures.
+MARGIN = 1.5
+#: Multiplicative steps of the coordinate descent.
+FACTORS = (0.5, 0.7, 1.4, 2.0)
+
+
+def active() -> str | None:
+    """The name of the active tuning context, or ``None``."""
+    stack = getattr(_STATE, "stack", [])
+    return stack[-1] if stack else None
+
+
+@contextlib.contextmanager
+def tuning(name: str = "tuning") -> Iterator[None]:
+    """A tuning context (nested ones stack): shipped suites are refused inside it."""
+    stack = getattr(_STATE, "stack", None)
+    if stack is None:
+        stack = _STATE.stack = []
+    stack.append(name)
+    try:
+        yield
+    finally:
+        stack.pop()
+
+
+def check_episodes(episodes: Sequence[Mapping[str, Any]], where: str = "suite") -> None:
+    """Inside a tuning context, refuses any episode without a tuning seed."""
+    ctx = active()
+    if ctx is None:
+        return
+    from .suites import TUNING_SEED_MIN
+
+    for ep in episodes:
+        seed = ep.get("seed") if isinstance(ep, Mapping) else None
+        if not isinstance(seed, int) or seed < TUNING_SEED_MIN:
+            raise InvalidInputError(
+                f"suite: {where} episode {ep.get('id', '?') if isinstance(ep, Mapping) else '?'} (seed {seed}) "
+                f"is not a tuning episode, and {ctx} may only fly seeds >= {TUNING_SEED_MIN} "
+                "(docs/benchmark.md §3.3: a shipped suite is a test set; tune on the 'tune' split)"
+            )
+
+
+def check_suite_name(name: str) -> None:
+    """Inside a tuning context, refuses a shipped suite by name."""
+    ctx = active()
+    from .suites import SHIPPED
+
+    if ctx is not None and name in SHIPPED:
+        raise InvalidInputError(
+            f"suite: {name!r} is a shipped test suite and cannot be read inside {ctx} "
+            "(docs/benchmark.md §3.3); tune on the 'tune' split"
+        )
+
+
+# --------------------------------------------------------------------------- gain tuner
+def tuning_episodes(per_severity: int | None = None) -> dict[str, Any]:
+    """The ``tune`` split (:data:`hsv_env.suites.SUITES`), drawn deterministically."""
+    from .suites import build
+
+    return build("tune", per_severity)
+
+
+def score(results: Sequence[Any]) -> dict[str, float]:
+    """Mean ``rms_after_onset`` (°/s), failures and the tuning score of a set of episode results."""
+    rms = np.array([r.metrics["rms_after_onset"] for r in results], dtype=np.float64)
+    fails = sum(not r.success for r in results)
+    mean = float(np.nanmean(rms)) if np.isfinite(rms).any() else float("inf")
+    return {"rms": mean, "failures": float(fails),
+            "score": mean + FAILURE_PENALTY * fails / max(len(results), 1)}  # fmt: skip
+
+
+def _margin_gains(base: Mapping[str, float], gains: Mapping[str, float]) -> dict[str, float]:
+    keys = [k for k in base if k.startswith(("k1_", "lambda_"))]
+    return {**gains, **{k: MARGIN * gains.get(k, base[k]) for k in keys}}
+
+
+def tune_gains(
+    name: str,
+    keys: Sequence[str],
+    per_severity: int = 100,
+    factors: Sequence[float] = FACTORS,
+    rounds: int = 1,
+    start: Mapping[str, float] | None = None,
+    log: Any = None,
+) -> dict[str, Any]:
+    """Coordinate descent of the ``realistic`` preset of controller ``name`` over ``keys`` on
+    the ``tune`` split (see the module doc). Returns the start and final gains, their scores and
+    the history of every candidate."""
+    from . import controllers
+    from . import evaluation as ev
+
+    suite = tuning_episodes(per_severity)
+    base = controllers.make(name).gains()
+    for k in keys:
+        if k not in base:
+            raise InvalidInputError(f"keys: {name} has no gain {k!r} (gains: {', '.join(base)})")
+    history: list[dict[str, Any]] = []
+
+    def evaluate(g: Mapping[str, float]) -> dict[str, float]:
+        with tuning(f"the gain tuner of {name}"):
+            res = ev.run_suite(controllers.make(name, **g), suite)
+        return score(res)
+
+    def admissible(g: Mapping[str, float], s: Mapping[str, float]) -> tuple[bool, dict[str, float]]:
+        m = evaluate(_margin_gains(base, g))
+        return (m["failures"] <= s["failures"] and np.isfinite(m["score"])), m
+
+    gains = dict(start or {})
+    cur = evaluate(gains)
+    ok, cur_margin = admissible(gains, cur)
+    first = {"gains": dict(gains), **cur, "margin": cur_margin, "admissible": ok}
+    history.append({"candidate": dict(gains), **cur, "kept": True})
+    for _ in range(rounds):
+        for k in keys:
+            for f in factors:
+                value = f * gains.get(k, base[k])
+                cand = {**gains, k: value}
+                try:
+                    controllers.make(name, **cand)
+                except InvalidInputError:
+                    continue  # outside the gain's range
+                s = evaluate(cand)
+                keep = s["score"] < cur["score"]
+                m: dict[str, float] = {}
+                if keep:
+                    keep, m = admissible(cand, s)
+                history.append({"candidate": cand, **s, "kept": keep, "margin": m})
+                if log is not None:
+                    log(f"{name} {k}={value:.4g}: score {s['score']:.5f} (rms {s['rms']:.5f}, "
+                        f"{int(s['failures'])} failures){' kept' if keep else ''}")  # fmt: skip
+                if keep:
+                    gains, cur, cur_margin = cand, s, m
+    return {"controller": name, "episodes": len(suite["episodes"]), "start": first,
+            "final": {"gains": gains, **cur, "margin": cur_margin}, "history": history}  # fmt: skip

@@ -1,0 +1,57 @@
+"""Retunes the ``realistic`` gain presets of the sliding-mode controllers on the tuning split.
+
+    python train/tune_gains.py --controllers tsmc tsmc_smdo tsmc_rbf [--per-severity 100] \\
+        [--out runs/tune_gains]
+
+Coordinate descent of :func:`hsv_env.tuning.tune_gains` on the ``tune`` split (realistic
+conditions, seeds 800000 + 1000·j + k: never a shipped suite), with the 1.5× gain-margin rule;
+the whole run is a tuning context, so reading a shipped suite fails. Writes
+``<out>/<controller>.json`` (start and final gains, scores, every candidate) and prints the
+gains that moved. The presets themselves live in the core (``src/controllers``): copy the
+moved gains there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+#: The gains swept per controller (the laws' gains; the prefilter and structural keys stay).
+KEYS = {
+    "tsmc": ("gamma", "lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "k1_r", "k2_p", "k2_q"),
+    "tsmc_smdo": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "l_p", "l_q", "l_r", "eps0"),
+    "tsmc_rbf": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "beta", "kappa_p", "kappa_q", "gamma_w_p", "eta"),
+    "tsmc_rbf_fixed": ("gamma_w_p", "gamma_w_q", "gamma_w_r", "sigma"),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hsv_env.tuning import tune_gains, tuning
+
+    p = argparse.ArgumentParser(prog="train/tune_gains.py", description=__doc__.splitlines()[0])
+    p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], choices=sorted(KEYS))
+    p.add_argument("--per-severity", type=int, default=100, help="tuning episodes per severity (default 100)")
+    p.add_argument("--rounds", type=int, default=1, help="passes over the gains (default 1)")
+    p.add_argument("--out", type=Path, default=Path("runs/tune_gains"))
+    a = p.parse_args(argv)
+    a.out.mkdir(parents=True, exist_ok=True)
+    with tuning("train/tune_gains.py"):
+        for name in a.controllers:
+            r = tune_gains(name, KEYS[name], a.per_severity, rounds=a.rounds,
+                           log=lambda m: print(m, file=sys.stderr, flush=True))  # fmt: skip
+            (a.out / f"{name}.json").write_text(json.dumps(r, indent=1))
+            s, f = r["start"], r["final"]
+            print(f"{name}: score {s['score']:.5f} -> {f['score']:.5f} (rms_after_onset {s['rms']:.5f} -> "
+                  f"{f['rms']:.5f} °/s, failures {int(s['failures'])} -> {int(f['failures'])} of {r['episodes']}); "
+                  f"moved: {f['gains'] or 'nothing'}", flush=True)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
