@@ -12,6 +12,7 @@ import pytest
 
 import hsv_env
 from hsv_env import evaluation as ev
+from hsv_env import suites
 from hsv_env.suites import generate
 
 
@@ -39,12 +40,17 @@ def test_packaged_suites_write_out_every_drawn_quantity():
 
 
 def test_generator_rebuilds_the_packaged_suites_and_guards_them(tmp_path):
-    assert generate.build(2, "public") == {
-        **ev.load_suite("public"),
-        "episodes": [e for e in ev.load_suite("public")["episodes"] if int(e["id"][-3:]) < 2],
-    }
-    ideal = generate.build(1, "ideal")
-    assert ideal["episodes"][0] == ev.load_suite("ideal")["episodes"][0]
+    # the shipped sizes of docs/benchmark.md §3.3, and the generator rebuilds them exactly
+    for name, per in (("public", 250), ("ideal", 100)):
+        s = ev.load_suite(name)
+        assert suites.SUITES[name].per_group == per
+        for sev in ("nominal", "mild", "moderate", "severe"):
+            assert sum(e["severity"] == sev for e in s["episodes"]) == per
+        assert suites.build(name, 2) == {
+            **s, "episodes": [e for e in s["episodes"] if int(e["id"][-3:]) < 2],
+        }
+    tail = [e for e in ev.load_suite("public")["episodes"] if e["id"] == "severe-249"]
+    assert suites.build("public")["episodes"][-1] == tail[0]
     # the default --out is outside the package; writing into it needs --force
     r = subprocess.run([sys.executable, "-m", "hsv_env.suites.generate", "--per-severity", "1",
                         "--out", str(generate.PACKAGE_DIR)], capture_output=True, text=True)  # fmt: skip
