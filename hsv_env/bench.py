@@ -1,13 +1,22 @@
 """The benchmark: ``python -m hsv_env.bench`` (what ``make bench`` runs).
 
-Evaluates the shipped PPO policy, the sliding-mode baselines and a trim-hold (zero-input)
-reference on a suite (docs/benchmark.md §3–§4): ``public`` by default (realistic conditions),
+Evaluates every entry of :mod:`hsv_env.entries` (the shipped learned policies, the sliding-mode
+controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchmark.md §3–§4),
+every entry batched on the Rust vector env: ``public`` by default (realistic conditions),
 ``--suite ideal`` for the paper's setting (or a JSON path). The sliding-mode controllers use the
 gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
 ``--env-kwargs`` (a JSON object of HSVCentroid-v0 keywords, e.g. ``'{"observe_shift": true}'``)
 sets the env every episode runs in. Writes to ``--out``:
 
-- ``results.md``: a markdown table per severity (success %, ``rms_after_onset`` mean and IQM
+- ``paired.md`` / ``paired.csv`` / ``paired.json``: the headline table of docs/benchmark.md §4,
+  per severity and entry: success with its Wilson interval, IQM, mean and p95 of
+  ``rms_after_onset`` with bootstrap intervals, the paired difference to ``--reference`` (TSMC
+  by default) with its interval, P(better than the reference), the verdict (better / worse /
+  tie: whether the paired interval excludes zero) and the paired excess over the oracle (listed,
+  never ranked); printed first;
+- ``performance_profile.png`` (fraction of episodes with ``rms_after_onset`` ≤ τ per severity)
+  and ``paired_difference.png`` (each entry's paired difference to the reference);
+- ``results.md``: paired.md, then a markdown table per severity (success %, ``rms_after_onset`` mean and IQM
   with 95 % bootstrap intervals and p95, whole-episode RMS per axis, peak q error after the
   onset, control variation, saturation), also printed;
 - ``results.csv`` and ``results.json``: the same rows (every metric's mean, IQM, p95 and the
@@ -30,28 +39,33 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import _core, figures
+from . import _core, entries, figures
 from . import evaluation as ev
+from . import statistics as st
 from ._cli import HelpFormatter
 from .cli import Outputs, UsageError, run
-from .figures import LABELS
+from .entries import LABELS, LEARNED
 
-ALL_CONTROLLERS = ("ppo", "ppo_residual", "tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "trim_hold")
+#: Every entry of the registry, in table order (the oracle last).
+ALL_CONTROLLERS = entries.NAMES
 CHOICES = ALL_CONTROLLERS
-LEARNED = ("ppo", "ppo_residual")
 
 
 def make_policy(name: str, policy_path: str | None = None, preset: str = "realistic") -> Any:
     """The policy of a bench entry (sliding-mode controllers with the gain ``preset``)."""
-    if name in LEARNED:
-        from .policies import load
+    return entries.make(name, preset, policy_path)
 
-        return load(policy_path if name == "ppo" and policy_path is not None else name)
-    if name == "trim_hold":
-        return ev.TrimHold()
-    from . import controllers
 
-    return controllers.make(name, preset=preset)
+def _cpu() -> str:
+    import platform
+
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def _env_kwargs(text: str | None) -> dict[str, Any]:
@@ -140,6 +154,8 @@ def _main(argv: list[str] | None = None) -> int:
                    help=f"controllers to evaluate, any of {', '.join(CHOICES)} (default: "
                         f"{', '.join(ALL_CONTROLLERS)}; PPO is skipped with a note when the "
                         "train extra is missing)")  # fmt: skip
+    p.add_argument("--reference", default=entries.REFERENCE, metavar="NAME",
+                   help=f"entry the paired differences are taken against (default: {entries.REFERENCE})")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
                    help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
     p.add_argument("--policy", metavar="PATH",
@@ -185,6 +201,10 @@ def _main(argv: list[str] | None = None) -> int:
         if start not in text or end not in text:
             raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
     controllers = list(a.controllers or ALL_CONTROLLERS)
+    if a.reference not in entries.NAMES:
+        raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
+    if a.reference not in controllers:
+        controllers.insert(0, a.reference)
     policies: dict[str, Any] = {}
     for name in controllers:
         try:
@@ -194,6 +214,12 @@ def _main(argv: list[str] | None = None) -> int:
                 raise
             print(f"note: {name} skipped ({e})", file=sys.stderr)
     controllers = [n for n in controllers if n in policies]
+    if any(n in LEARNED for n in controllers):
+        import torch
+
+        # batched inference of small networks: one torch thread is ~10x faster than two that
+        # contend with the Rust pool stepping the batch
+        torch.set_num_threads(1)
 
     results: dict[str, list[ev.EpisodeResult]] = {}
     rows: list[dict[str, Any]] = []
@@ -210,11 +236,27 @@ def _main(argv: list[str] | None = None) -> int:
         results[name] = res
         rows += ev.summarize(res, LABELS.get(name, name))
         print(f"{LABELS.get(name, name)}: {len(res)} episodes in {dt:.1f} s", file=sys.stderr)
+    name = suite.get("name", a.suite)
+    floor = entries.ORACLE if entries.ORACLE in results else None
+    paired = st.paired_table(results, a.reference, floor, "rms_after_onset", ev.SEVERITIES)
+    for r in paired:
+        r["label"] = LABELS.get(r["entry"], r["entry"])
+    cmd = "python -m hsv_env.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    head = (
+        f"Suite `{name}` ({len(eps)} episodes, {conditions} conditions; sliding-mode gains: "
+        f"`{preset}` preset), every entry on the same episodes. `rms_after_onset` in °/s; "
+        "95 % intervals: Wilson for success, percentile bootstrap otherwise; verdict: the paired "
+        f"interval against {LABELS.get(a.reference, a.reference)} excludes zero (better / worse) "
+        "or not (tie); excess: the paired difference to the oracle (TSMC on the true model), "
+        "which is listed, never ranked. Made by `" + cmd.strip() + "`.\n\n"
+    )
+    paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
     md = (
-        f"Suite `{suite.get('name', a.suite)}` ({conditions} conditions; sliding-mode gains: "
-        f"`{preset}` preset). rms_after_onset in °/s, 95 % percentile-bootstrap intervals.\n"
+        paired_md + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
         + ev.to_markdown(rows)
     )
+    title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"
+    note = f"{cmd.strip()} on {_cpu()}"
     hist = {
         n: ev.run_episode(make_policy(n, a.policy, preset), track, env_kwargs, record=True)
         for n in controllers
@@ -222,6 +264,16 @@ def _main(argv: list[str] | None = None) -> int:
     with Outputs() as out:  # the files appear together, or not at all
         o = a.out
         out.path(o / "results.md").write_text(md)
+        out.path(o / "paired.md").write_text(paired_md)
+        flat = [{k: (list(v) if isinstance(v, tuple) else v) for k, v in r.items()} for r in paired]
+        out.path(o / "paired.json").write_text(json.dumps(flat, indent=1))
+        _write_rows([{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()} for r in flat],
+                    out.path(o / "paired.csv"))  # fmt: skip
+        figures.performance_profile(results, out.path(o / "performance_profile.png"), ev.SEVERITIES,
+                                    f"Performance profile, {title}", note=note)  # fmt: skip
+        figures.paired_difference_plot(paired, out.path(o / "paired_difference.png"), ev.SEVERITIES,
+                                       f"Paired difference to {LABELS.get(a.reference, a.reference)}, {title}",
+                                       note=note)  # fmt: skip
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1))
         ep_rows = [
@@ -244,10 +296,11 @@ def _main(argv: list[str] | None = None) -> int:
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
         if a.update_readme is not None:
             i, j = text.index(start) + len(start), text.index(end)
-            out.path(a.update_readme).write_text(text[:i] + "\n" + md + "\n" + text[j:])
+            out.path(a.update_readme).write_text(text[:i] + "\n" + paired_md + "\n" + text[j:])
     print(md)
-    print(f"wrote {a.out}/results.md, results.csv, results.json, episodes.csv, rms_boxplot.png, "
-          f"tracking.png", file=sys.stderr)  # fmt: skip
+    print(f"wrote {a.out}/paired.md, paired.csv, paired.json, results.md, results.csv, results.json, "
+          "episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
+          file=sys.stderr)  # fmt: skip
     return 0
 
 

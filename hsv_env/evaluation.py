@@ -332,37 +332,35 @@ def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> l
 
 
 def _ci(r: dict[str, Any], m: str, stat: str) -> str:
-    return (
-        f"{r[f'{m}_{stat}']:.3f} [{r[f'{m}_{stat}_ci_low']:.3f}, {r[f'{m}_{stat}_ci_high']:.3f}]"
-    )
+    from .statistics import fmt_ci
+
+    return fmt_ci(r[f"{m}_{stat}"], (r[f"{m}_{stat}_ci_low"], r[f"{m}_{stat}_ci_high"]), 3)
+
+
+#: Columns of the per-entry suite table of :func:`summarize` rows (rates °/s, variation °/step).
+SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("RMS after onset: mean [95 % CI]", lambda r: _ci(r, "rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _ci(r, "rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['rms_after_onset_p95']:.3f}"),
+    ("RMS mean (p / q / r)", lambda r: f"{r['rms_mean']:.3f} ({r['rms_p_mean']:.3f} / {r['rms_q_mean']:.3f} / "
+                                       f"{r['rms_r_mean']:.3f})"),
+    ("peak q after onset mean / p95",
+     lambda r: f"{r['peak_error_after_onset_q_mean']:.3f} / {r['peak_error_after_onset_q_p95']:.3f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
 
 
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table per severity (rates in °/s, variation in °/step): success, then
-    ``rms_after_onset`` (mean and IQM with 95 % bootstrap intervals, p95), the whole-episode RMS
-    and its per-axis means, the peak q error after the onset, control variation, saturation."""
-    out = []
-    for sev in SEVERITIES:
-        rs = [r for r in rows if r["severity"] == sev]
-        if not rs:
-            continue
-        out.append(f"\n**{sev}** ({rs[0]['episodes']} episodes)\n")
-        out.append(
-            "| controller | success % | RMS after onset: mean [95 % CI] | IQM [95 % CI] | p95 "
-            "| RMS mean (p / q / r) | peak q after onset mean / p95 "
-            "| control variation [°/step] | saturation |"
-        )
-        out.append("|---|---|---|---|---|---|---|---|---|")
-        for r in rs:
-            out.append(
-                f"| {r['controller']} | {100 * r['success_rate']:.0f} | "
-                f"{_ci(r, 'rms_after_onset', 'mean')} | {_ci(r, 'rms_after_onset', 'iqm')} | "
-                f"{r['rms_after_onset_p95']:.3f} | {r['rms_mean']:.3f} ({r['rms_p_mean']:.3f} / "
-                f"{r['rms_q_mean']:.3f} / {r['rms_r_mean']:.3f}) | "
-                f"{r['peak_error_after_onset_q_mean']:.3f} / {r['peak_error_after_onset_q_p95']:.3f} | "
-                f"{r['control_variation_mean']:.3f} | {r['saturation_mean']:.3f} |"
-            )
-    return "\n".join(out) + "\n"
+    """A markdown table per severity (:func:`hsv_env.statistics.markdown`, the one formatter,
+    with :data:`SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
+    bootstrap intervals, p95), the whole-episode RMS and its per-axis means, the peak q error
+    after the onset, control variation, saturation."""
+    from .statistics import markdown
+
+    return "\n" + markdown(rows, SUMMARY_COLUMNS, "severity", SEVERITIES)
 
 
 class TrimHold:

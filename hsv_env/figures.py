@@ -14,10 +14,8 @@ from typing import Any
 
 import numpy as np
 
-LABELS = {
-    "ppo": "PPO", "ppo_residual": "PPO residual", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
-    "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
-}  # fmt: skip
+from .entries import LABELS
+
 #: Curves that may diverge and are therefore left out of the axis limits.
 UNBOUNDED = ("trim_hold",)
 
@@ -191,3 +189,79 @@ def build_boxplot(results: Mapping[str, Sequence[Any]], severities: Sequence[str
     fig.text(0.01, 0.01, "numbers above the boxes: success % (episodes flown to the end)", fontsize=8)
     fig.tight_layout(rect=(0, 0.03, 1, 0.97))
     return fig
+
+
+def _footer(fig: Any, note: str | None) -> None:
+    if note:
+        fig.text(0.005, 0.005, note, fontsize=6, color="0.4", ha="left", va="bottom")
+
+
+def performance_profile(
+    results: Mapping[str, Sequence[Any]],
+    path: str | Path,
+    severities: Sequence[str],
+    title: str,
+    metric: str = "rms_after_onset",
+    labels: Mapping[str, str] | None = None,
+    note: str | None = None,
+) -> None:
+    """Per severity, the fraction of episodes with ``metric`` ≤ τ against τ (log axis), one
+    curve per entry (the performance profile of Agarwal et al., NeurIPS 2021)."""
+    plt = _plt()
+    labels = labels or LABELS
+    sevs = [s for s in severities if any(r.severity == s for rs in results.values() for r in rs)]
+    fig, axes = plt.subplots(1, len(sevs), figsize=(3.6 * len(sevs), 3.4), sharey=True, squeeze=False)
+    for ax, sev in zip(axes[0], sevs, strict=True):
+        vals = {n: np.sort([r.metrics[metric] for r in rs if r.severity == sev]) for n, rs in results.items()}
+        finite = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in vals.values()])
+        lo, hi = np.percentile(finite, 0.5) * 0.8, np.percentile(finite, 99.5) * 1.25
+        tau = np.geomspace(lo, hi, 300)
+        for n, v in vals.items():
+            frac = np.searchsorted(v, tau, side="right") / max(len(v), 1)
+            ax.plot(tau, frac, label=labels.get(n, n), lw=1.4, ls="--" if n == "oracle" else "-")
+        ax.set_xscale("log")
+        ax.set_xlabel(f"τ ({metric}, °/s)")
+        ax.set_title(sev)
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].set_ylabel("fraction of episodes ≤ τ")
+    axes[0][-1].legend(fontsize=7, loc="lower right")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _footer(fig, note)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def paired_difference_plot(
+    rows: Sequence[Mapping[str, Any]],
+    path: str | Path,
+    severities: Sequence[str],
+    title: str,
+    note: str | None = None,
+) -> None:
+    """Per severity, each entry's paired difference to the reference (mean and 95 % interval;
+    rows of :func:`hsv_env.statistics.paired_table`), the oracle's marked as the floor."""
+    plt = _plt()
+    sevs = [s for s in severities if any(r["severity"] == s for r in rows)]
+    fig, axes = plt.subplots(1, len(sevs), figsize=(3.6 * len(sevs), 3.6), sharey=True, squeeze=False)
+    for ax, sev in zip(axes[0], sevs, strict=True):
+        rs = [r for r in rows if r["severity"] == sev and not r.get("reference")]
+        y = np.arange(len(rs))
+        for i, r in enumerate(rs):
+            lo, hi = r["diff_ci"]
+            color = "0.5" if r.get("floor") else {"better": "tab:green", "worse": "tab:red"}.get(r["verdict"], "tab:blue")
+            ax.errorbar(r["diff"], i, xerr=[[r["diff"] - lo], [hi - r["diff"]]], fmt="o", color=color, capsize=3)
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_yticks(y, [str(r.get("label", r["entry"])) + (" (floor)" if r.get("floor") else "") for r in rs],
+                      fontsize=7)  # fmt: skip
+        ref = next((r for r in rows if r["severity"] == sev and r.get("reference")), None)
+        ax.set_xscale("symlog", linthresh=0.005)
+        ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} (°/s)",
+                      fontsize=8)  # fmt: skip
+        ax.set_title(sev)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _footer(fig, note)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
