@@ -135,7 +135,7 @@ def tune_gains(
 
     def admissible(g: Mapping[str, float], s: Mapping[str, float]) -> tuple[bool, dict[str, float]]:
         m = evaluate(_margin_gains(base, g))
-        return (m["failures"] <= s["failures"] and np.isfinite(m["score"])), m
+        return bool(m["failures"] <= s["failures"] and np.isfinite(m["score"])), m
 
     gains = dict(start or {})
     cur = evaluate(gains)
