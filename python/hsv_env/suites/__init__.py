@@ -23,11 +23,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 #: Severities, in the order of the core (the groups of the severity suites).
 from .._core import MAX_EPISODE_STEPS, SEVERITIES
 
+#: The packaged suites' directory.
+PACKAGE_DIR = Path(__file__).resolve().parent
 #: Seeds at or above this belong to tuning episodes (``tune`` split, training validation).
 TUNING_SEED_MIN = 800_000
 #: Seeds of the shipped suites stay below this.

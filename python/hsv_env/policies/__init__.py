@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from .. import entries as _entries
 from ..errors import InvalidInputError
 from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residual_config
 
@@ -57,7 +58,7 @@ class LearnedPolicy:
     ``policy_config`` keys: ``frame_stack`` (int, default 1), ``features`` (see
     :data:`hsv_env.policies.pipeline.FEATURE_DEFAULTS`), ``residual`` (``None`` or
     ``{"base", "k"}``), ``env_kwargs`` (the training env's, for the record and for
-    ``hsv_env.evaluate``). Stateful per episode (history, integrals, residual base): ``reset()``
+    ``hsv_env.evaluation``). Stateful per episode (history, integrals, residual base): ``reset()``
     starts an episode; ``batched(n)`` gives n independent episodes on (n, dim) observations.
     """
 
@@ -239,4 +240,32 @@ def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
     return LearnedPolicy(model, entry.get("policy_config"), entry.get("obs_norm"), algorithm=algo)
 
 
-__all__ = ["PACKAGED", "LearnedPolicy", "PPOPolicy", "load", "metadata", "policy_entry", "resolve"]
+#: Every controller the benchmark flies by name: the packaged learned policies, the sliding-mode
+#: controllers (:data:`hsv_env.controllers.NAMES`) and the trim hold (zero input).
+#: Every bench entry: the one registry :mod:`hsv_env.entries` (learned, sliding-mode, trim hold,
+#: the oracle floor).
+CONTROLLERS: tuple[str, ...] = _entries.NAMES
+#: The entries of :data:`CONTROLLERS` that need the ``train`` extra.
+LEARNED: tuple[str, ...] = tuple(PACKAGED)
+
+
+def make_policy(name: str, policy_path: str | Path | None = None, preset: str = "realistic") -> Any:
+    """The policy of entry ``name`` of :data:`CONTROLLERS` (:func:`hsv_env.entries.make`): a
+    packaged learned policy (the ``"ppo"`` entry is ``policy_path`` when given: a run dir, model
+    .zip or packaged name), a sliding-mode controller with the gain ``preset``, the trim hold or
+    the oracle."""
+    return _entries.make(name, preset, None if policy_path is None else str(policy_path))
+
+
+__all__ = [
+    "CONTROLLERS",
+    "LEARNED",
+    "PACKAGED",
+    "LearnedPolicy",
+    "PPOPolicy",
+    "load",
+    "make_policy",
+    "metadata",
+    "policy_entry",
+    "resolve",
+]

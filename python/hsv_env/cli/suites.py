@@ -1,4 +1,4 @@
-"""Rebuilds the scenario suites: ``python -m hsv_env.suites.generate [--suite public|ideal|tune|all]
+"""Rebuilds the scenario suites (:func:`hsv_env.suites.build`): ``python -m hsv_env.suites.generate [--suite public|ideal|tune|all]
 [--per-severity N] [--out DIR] [--force]``.
 
 The suites are those of the registry :data:`hsv_env.suites.SUITES` (docs/benchmark.md §3.3):
@@ -21,22 +21,18 @@ import json
 import sys
 from pathlib import Path
 
-from . import SUITES, build
+from ..suites import PACKAGE_DIR, SUITES, build
+from ._common import HelpFormatter, run
 
-PACKAGE_DIR = Path(__file__).resolve().parent
 DEFAULT_OUT = Path("suites")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
-    from ..cli import run
-
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.suites.generate", _main, argv)
 
 
 def _main(argv: list[str] | None = None) -> int:
-    from .._cli import HelpFormatter
-
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.suites.generate",
         description="Rebuild the scenario suites (public: realistic, ideal: ideal, tune: the tuning split).",

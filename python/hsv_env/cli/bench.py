@@ -39,12 +39,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import _core, entries, figures
-from . import evaluation as ev
-from . import statistics as st
-from ._cli import HelpFormatter
-from .cli import Outputs, UsageError, run
-from .entries import LABELS, LEARNED
+from .. import _core, entries, figures
+from .. import evaluation as ev
+from .. import statistics as st
+from ..entries import LABELS, LEARNED
+from ._common import HelpFormatter, Outputs, UsageError, run
 
 #: Every entry of the registry, in table order (the oracle last).
 ALL_CONTROLLERS = entries.NAMES
@@ -133,7 +132,7 @@ def learning_curve(meta_path: Path, path: Path) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli`)."""
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.bench", _main, argv)
 
 
@@ -291,7 +290,7 @@ def _main(argv: list[str] | None = None) -> int:
         if a.run_dir is not None:
             learning_curve(a.run_dir, out.path(o / "learning_curve.png"))
         elif "ppo" in controllers and a.policy is None:
-            from .policies import POLICY_NAME, _files
+            from ..policies import POLICY_NAME, _files
 
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
         if a.update_readme is not None:
