@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from .. import entries as _entries
 from ..errors import InvalidInputError
 from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residual_config
 
@@ -241,26 +242,19 @@ def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
 
 #: Every controller the benchmark flies by name: the packaged learned policies, the sliding-mode
 #: controllers (:data:`hsv_env.controllers.NAMES`) and the trim hold (zero input).
-CONTROLLERS: tuple[str, ...] = (
-    "ppo", "ppo_residual", "tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "trim_hold",
-)  # fmt: skip
+#: Every bench entry: the one registry :mod:`hsv_env.entries` (learned, sliding-mode, trim hold,
+#: the oracle floor).
+CONTROLLERS: tuple[str, ...] = _entries.NAMES
 #: The entries of :data:`CONTROLLERS` that need the ``train`` extra.
 LEARNED: tuple[str, ...] = tuple(PACKAGED)
 
 
 def make_policy(name: str, policy_path: str | Path | None = None, preset: str = "realistic") -> Any:
-    """The controller ``name`` of :data:`CONTROLLERS`: a packaged learned policy (the ``"ppo"``
-    entry is ``policy_path`` when given: a run dir, model .zip or packaged name), a sliding-mode
-    controller with the gain ``preset``, or the trim hold."""
-    if name in LEARNED:
-        return load(policy_path if name == "ppo" and policy_path is not None else name)
-    if name == "trim_hold":
-        from ..evaluation import TrimHold
-
-        return TrimHold()
-    from .. import controllers
-
-    return controllers.make(name, preset=preset)
+    """The policy of entry ``name`` of :data:`CONTROLLERS` (:func:`hsv_env.entries.make`): a
+    packaged learned policy (the ``"ppo"`` entry is ``policy_path`` when given: a run dir, model
+    .zip or packaged name), a sliding-mode controller with the gain ``preset``, the trim hold or
+    the oracle."""
+    return _entries.make(name, preset, None if policy_path is None else str(policy_path))
 
 
 __all__ = [
