@@ -32,6 +32,7 @@ pub mod shift;
 pub mod simulator;
 pub mod snapshot;
 pub mod trim;
+pub mod truth;
 pub mod vehicle;
 
 pub use error::SimError;

@@ -13,7 +13,7 @@
 //!
 //! so that f + G u0 is the true ω̇ at the current state (at zero shift rate: the §6.2 form holds
 //! r constant over a control step). ω̇ is evaluated by the physics' own functions
-//! (`dynamics::loads`, `dynamics::rigid_body_cm`), ∂F/∂δ and ∂M_O/∂δ from the analytic control
+//! (`dynamics::loads_at`, `dynamics::rigid_body_cm`), ∂F/∂δ and ∂M_O/∂δ from the analytic control
 //! derivatives of `aero.rs` with the true factors. The oracle sees the same (measured) observation
 //! as every other controller; only its model is true. It learns the truth from the env it flies
 //! through one accessor, [`PlantTruth`] (`HsvEnv::truth`), never through the observation.
@@ -23,109 +23,14 @@ use nalgebra::{Matrix3, Vector3};
 use super::{ModelPoint, NominalModel};
 use crate::actuator;
 use crate::aero::{self, AREA_M2, CHORD_M, SPAN_M};
-use crate::dynamics::{self, idx, StateVector, Uncertainty, STATE_DIM};
-use crate::error::SimError;
+use crate::dynamics::{self, idx, StateVector, STATE_DIM};
 use crate::observation::Observation;
+pub use crate::truth::{PlantTruth, TRUTH_DIM, TRUTH_FIELDS};
 use crate::vehicle::Vehicle;
 
 /// Name of the oracle controller (`make("oracle")`); it is not one of the ranked
 /// [`super::CONTROLLER_NAMES`].
 pub const ORACLE_NAME: &str = "oracle";
-
-/// Number of values of a flattened [`PlantTruth`].
-pub const TRUTH_DIM: usize = 21;
-
-/// Names of the values of a flattened [`PlantTruth`], in order (units: m, kg·m², -, -, kg, N).
-pub const TRUTH_FIELDS: [&str; TRUTH_DIM] = [
-    "shift_x",
-    "shift_y",
-    "shift_z",
-    "inertia_c_xx",
-    "inertia_c_xy",
-    "inertia_c_xz",
-    "inertia_c_yx",
-    "inertia_c_yy",
-    "inertia_c_yz",
-    "inertia_c_zx",
-    "inertia_c_zy",
-    "inertia_c_zz",
-    "aero_lift",
-    "aero_drag",
-    "aero_side",
-    "aero_roll",
-    "aero_pitch",
-    "aero_yaw",
-    "density",
-    "mass",
-    "thrust",
-];
-
-/// What the plant truly is at the current control step: what the oracle's model is made of.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PlantTruth {
-    /// Shift r of the centre of mass from O, held over the coming step, body axes (m).
-    pub shift_b: Vector3<f64>,
-    /// Inertia about the actual centre of mass at that shift, I_C (kg·m²).
-    pub inertia_c: Matrix3<f64>,
-    /// The episode's true aerodynamic and density factors.
-    pub uncertainty: Uncertainty,
-    /// Mass m (kg).
-    pub mass_kg: f64,
-    /// Thrust along body x through O (N).
-    pub thrust_n: f64,
-    // Actuator faults (docs/model.md §7.1) join the truth here.
-}
-
-impl PlantTruth {
-    /// The flattened values, in the order of [`TRUTH_FIELDS`].
-    pub fn to_array(&self) -> [f64; TRUTH_DIM] {
-        let mut a = [0.0; TRUTH_DIM];
-        a[..3].copy_from_slice(self.shift_b.as_slice());
-        for i in 0..3 {
-            for j in 0..3 {
-                a[3 + 3 * i + j] = self.inertia_c[(i, j)];
-            }
-        }
-        a[12..18].copy_from_slice(&self.uncertainty.aero_scale);
-        a[18] = self.uncertainty.density_scale;
-        a[19] = self.mass_kg;
-        a[20] = self.thrust_n;
-        a
-    }
-
-    /// The truth from values in the order of [`TRUTH_FIELDS`]; they must be finite, with a
-    /// positive mass and a regular I_C.
-    pub fn from_slice(v: &[f64]) -> Result<Self, SimError> {
-        if v.len() != TRUTH_DIM {
-            return Err(SimError::invalid(
-                "truth",
-                format!("expected {TRUTH_DIM} values, got {}", v.len()),
-            ));
-        }
-        if !v.iter().all(|x| x.is_finite()) || v[19] <= 0.0 {
-            return Err(SimError::invalid(
-                "truth",
-                "values must be finite, the mass positive",
-            ));
-        }
-        let inertia_c = Matrix3::from_fn(|i, j| v[3 + 3 * i + j]);
-        if inertia_c.try_inverse().is_none() {
-            return Err(SimError::invalid("truth", "I_C is singular"));
-        }
-        let mut aero_scale = [0.0; 6];
-        aero_scale.copy_from_slice(&v[12..18]);
-        Ok(Self {
-            shift_b: Vector3::new(v[0], v[1], v[2]),
-            inertia_c,
-            uncertainty: Uncertainty {
-                aero_scale,
-                density_scale: v[18],
-            },
-            mass_kg: v[19],
-            thrust_n: v[20],
-        })
-    }
-}
 
 /// The rate model a TSMC law inverts: the nominal one (every ranked controller) or the truth of
 /// the plant (the oracle; `None` until the env has supplied it, and then the law acts with zero).
@@ -190,22 +95,25 @@ pub fn true_rate_model(
     };
     let unc = &truth.uncertainty;
     let inertia_c_inv = truth.inertia_c.try_inverse()?;
-    let ld = dynamics::loads(&x, &vehicle, unc);
+    let (air, ld) = dynamics::loads_at(&x, &vehicle, unc);
+    let m_c: [f64; 9] = truth.inertia_c.transpose().as_slice().try_into().ok()?;
+    let m_c_inv: [f64; 9] = inertia_c_inv.transpose().as_slice().try_into().ok()?;
     let (_, omega_dot) = dynamics::rigid_body_cm(
-        truth.mass_kg,
-        &truth.inertia_c,
-        &inertia_c_inv,
-        &truth.shift_b,
-        &vel_b,
-        &cond.omega_b,
+        1.0 / truth.mass_kg,
+        &m_c,
+        &m_c_inv,
+        &truth.shift_b.into(),
+        &vel_b.into(),
+        &cond.omega_b.into(),
         &ld.force_b,
         &ld.moment_o_b,
         &ld.gravity_b,
     );
-    let d = aero::control_derivatives(&dynamics::aero_input(&ld.air, &cond.omega_b, &cond.delta));
+    let omega_dot = Vector3::from(omega_dot);
+    let d = aero::control_derivatives(&dynamics::aero_input(&air, &cond.omega_b, &cond.delta));
     let k = &unc.aero_scale;
-    let qs = ld.air.qbar_pa * AREA_M2;
-    let c_bw = dynamics::dcm_wb(ld.air.alpha_rad, ld.air.beta_rad).transpose();
+    let qs = air.qbar_pa * AREA_M2;
+    let c_bw = dynamics::dcm_wb(air.alpha_rad, air.beta_rad).transpose();
     // columns j = δR, δL, δr: ∂M_O/∂δ_j and ∂F/∂δ_j (body axes)
     let mut dw_dsurf = Matrix3::zeros();
     for j in 0..3 {

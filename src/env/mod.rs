@@ -541,9 +541,9 @@ impl HsvEnv {
     /// The truth of the plant for the coming step (the shift and I_C it will hold, the
     /// episode's model errors, mass and thrust): the one accessor the oracle of
     /// docs/benchmark.md §4 reads; no controller sees it through the observation.
-    pub fn truth(&self) -> crate::controllers::PlantTruth {
+    pub fn truth(&self) -> crate::truth::PlantTruth {
         let v = self.sim.vehicle();
-        crate::controllers::PlantTruth {
+        crate::truth::PlantTruth {
             shift_b: self.sim.shift_b(),
             inertia_c: self.sim.inertia_c(),
             uncertainty: self.sim.config().uncertainty,

@@ -1,0 +1,104 @@
+//! What the plant truly is at a control step (docs/benchmark.md §4, the oracle floor): the held
+//! shift r and inertia I_C of docs/model.md §5.2–§5.3, the episode's aerodynamic and density
+//! factors, mass and thrust. The env fills it (`HsvEnv::truth`); the oracle
+//! controller reads it through this one type, never through the observation.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::dynamics::Uncertainty;
+use crate::error::SimError;
+
+/// Number of values of a flattened [`PlantTruth`].
+pub const TRUTH_DIM: usize = 21;
+
+/// Names of the values of a flattened [`PlantTruth`], in order (units: m, kg·m², -, -, kg, N).
+pub const TRUTH_FIELDS: [&str; TRUTH_DIM] = [
+    "shift_x",
+    "shift_y",
+    "shift_z",
+    "inertia_c_xx",
+    "inertia_c_xy",
+    "inertia_c_xz",
+    "inertia_c_yx",
+    "inertia_c_yy",
+    "inertia_c_yz",
+    "inertia_c_zx",
+    "inertia_c_zy",
+    "inertia_c_zz",
+    "aero_lift",
+    "aero_drag",
+    "aero_side",
+    "aero_roll",
+    "aero_pitch",
+    "aero_yaw",
+    "density",
+    "mass",
+    "thrust",
+];
+
+/// What the plant truly is at the current control step: what the oracle's model is made of.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PlantTruth {
+    /// Shift r of the centre of mass from O, held over the coming step, body axes (m).
+    pub shift_b: Vector3<f64>,
+    /// Inertia about the actual centre of mass at that shift, I_C (kg·m²).
+    pub inertia_c: Matrix3<f64>,
+    /// The episode's true aerodynamic and density factors.
+    pub uncertainty: Uncertainty,
+    /// Mass m (kg).
+    pub mass_kg: f64,
+    /// Thrust along body x through O (N).
+    pub thrust_n: f64,
+    // Actuator faults (docs/model.md §7.1) join the truth here.
+}
+
+impl PlantTruth {
+    /// The flattened values, in the order of [`TRUTH_FIELDS`].
+    pub fn to_array(&self) -> [f64; TRUTH_DIM] {
+        let mut a = [0.0; TRUTH_DIM];
+        a[..3].copy_from_slice(self.shift_b.as_slice());
+        for i in 0..3 {
+            for j in 0..3 {
+                a[3 + 3 * i + j] = self.inertia_c[(i, j)];
+            }
+        }
+        a[12..18].copy_from_slice(&self.uncertainty.aero_scale);
+        a[18] = self.uncertainty.density_scale;
+        a[19] = self.mass_kg;
+        a[20] = self.thrust_n;
+        a
+    }
+
+    /// The truth from values in the order of [`TRUTH_FIELDS`]; they must be finite, with a
+    /// positive mass and a regular I_C.
+    pub fn from_slice(v: &[f64]) -> Result<Self, SimError> {
+        if v.len() != TRUTH_DIM {
+            return Err(SimError::invalid(
+                "truth",
+                format!("expected {TRUTH_DIM} values, got {}", v.len()),
+            ));
+        }
+        if !v.iter().all(|x| x.is_finite()) || v[19] <= 0.0 {
+            return Err(SimError::invalid(
+                "truth",
+                "values must be finite, the mass positive",
+            ));
+        }
+        let inertia_c = Matrix3::from_fn(|i, j| v[3 + 3 * i + j]);
+        if inertia_c.try_inverse().is_none() {
+            return Err(SimError::invalid("truth", "I_C is singular"));
+        }
+        let mut aero_scale = [0.0; 6];
+        aero_scale.copy_from_slice(&v[12..18]);
+        Ok(Self {
+            shift_b: Vector3::new(v[0], v[1], v[2]),
+            inertia_c,
+            uncertainty: Uncertainty {
+                aero_scale,
+                density_scale: v[18],
+            },
+            mass_kg: v[19],
+            thrust_n: v[20],
+        })
+    }
+}
