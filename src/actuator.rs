@@ -77,15 +77,20 @@ impl<T: Real> ActuatorHold<T> {
     /// Lane l holds `lane(l)`.
     #[inline(always)]
     pub fn gather<'a>(lane: impl Fn(usize) -> &'a ActuatorHold) -> Self {
-        let f = |field: fn(&ActuatorHold) -> &[f64; 3]| -> [T; 3] {
-            std::array::from_fn(|i| T::from_lanes(|l| field(lane(l))[i]))
+        let z = T::splat(0.0);
+        let mut o = Self {
+            command_rad: [z; 3],
+            inv_tau_per_s: [z; 3],
+            rate_limit_rad_s: [z; 3],
+            effectiveness: [z; 3],
         };
-        Self {
-            command_rad: f(|a| &a.command_rad),
-            inv_tau_per_s: f(|a| &a.inv_tau_per_s),
-            rate_limit_rad_s: f(|a| &a.rate_limit_rad_s),
-            effectiveness: f(|a| &a.effectiveness),
+        for i in 0..3 {
+            o.command_rad[i] = T::from_lanes(|l| lane(l).command_rad[i]);
+            o.inv_tau_per_s[i] = T::from_lanes(|l| lane(l).inv_tau_per_s[i]);
+            o.rate_limit_rad_s[i] = T::from_lanes(|l| lane(l).rate_limit_rad_s[i]);
+            o.effectiveness[i] = T::from_lanes(|l| lane(l).effectiveness[i]);
         }
+        o
     }
 }
 
@@ -93,11 +98,21 @@ impl<T: Real> ActuatorHold<T> {
 /// (docs/model.md §7): δ̇ = clamp((clamp(δ_cmd, ±20°) − δ)/τ, ±δ̇_max), per surface.
 #[inline(always)]
 pub fn deflection_rates<T: Real>(hold: &ActuatorHold<T>, delta_rad: [T; 3]) -> [T; 3] {
-    std::array::from_fn(|i| {
-        let target = hold.command_rad[i].clamp(-SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD);
-        let limit = hold.rate_limit_rad_s[i];
-        ((target - delta_rad[i]) * hold.inv_tau_per_s[i]).clamp_lanes(-limit, limit)
-    })
+    // Written out per surface, not as a loop: a loop over the three surfaces of lane vectors
+    // invites the vectoriser to run across surfaces with gathers.
+    [
+        surface_rate(hold, &delta_rad, 0),
+        surface_rate(hold, &delta_rad, 1),
+        surface_rate(hold, &delta_rad, 2),
+    ]
+}
+
+/// δ̇ of surface `i` (rad/s).
+#[inline(always)]
+fn surface_rate<T: Real>(hold: &ActuatorHold<T>, delta_rad: &[T; 3], i: usize) -> T {
+    let target = hold.command_rad[i].clamp(-SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD);
+    let limit = hold.rate_limit_rad_s[i];
+    ((target - delta_rad[i]) * hold.inv_tau_per_s[i]).clamp_lanes(-limit, limit)
 }
 
 #[cfg(test)]

@@ -750,7 +750,11 @@ where
     let kc = CHORD_M * half_inv_v; // c̄/(2V)
     totals(
         &pw,
-        delta_rad.map(|d| d * DEG_PER_RAD),
+        [
+            delta_rad[0] * DEG_PER_RAD,
+            delta_rad[1] * DEG_PER_RAD,
+            delta_rad[2] * DEG_PER_RAD,
+        ],
         beta_rad,
         omega_b,
         kb,
@@ -1083,6 +1087,63 @@ mod tests {
         // docs/model.md §3.1 remark: CD_δ(0) ≈ −5e-4 at M15 (increments kept as fitted).
         let cd0 = cd_delta(2.0, 15.0, 0.0);
         assert!((cd0 + 5e-4).abs() < 1e-4, "CD_δ(0) = {cd0:e}");
+    }
+
+    /// docs/model.md §7.1: a surface's effectiveness λ scales exactly its increments; λ = 1 is
+    /// the nominal assembly bit for bit.
+    #[test]
+    fn effectiveness_scales_one_surfaces_increments() {
+        let inp = full_point();
+        let at = |lambda: [f64; 3]| {
+            assemble(
+                inp.mach,
+                inp.alpha_rad,
+                inp.beta_rad,
+                [inp.p, inp.q, inp.r],
+                inp.airspeed,
+                1.0 / inp.airspeed,
+                [inp.delta_right, inp.delta_left, inp.delta_rudder],
+                lambda,
+            )
+        };
+        assert_eq!(at([1.0; 3]), as_array(&coefficients(&inp)));
+        let (a, m) = (2.0, 15.0);
+        let (dl, drud) = (-1.0, 0.5);
+        // Rudder at λ = 0.25: each rudder term keeps a quarter.
+        let full = at([1.0; 3]);
+        let part = at([1.0, 1.0, 0.25]);
+        let rudder = [
+            0.0,
+            cd_rudder(a, m, drud),
+            cy_rudder(a, m, drud),
+            croll_rudder(a, m, drud),
+            cm_rudder(a, m, drud),
+            cn_rudder(a, m, drud),
+        ];
+        for k in 0..6 {
+            let want = full[k] - 0.75 * rudder[k];
+            assert!(
+                (part[k] - want).abs() <= 1e-15 * full[k].abs().max(1e-3),
+                "coef {k}"
+            );
+        }
+        // The left elevon gone: its increments leave, with the lateral signs of §3.1.
+        let no_left = at([1.0, 0.0, 1.0]);
+        let left = [
+            cl_delta(a, m, dl),
+            cd_delta(a, m, dl),
+            -cy_delta(a, m, dl),
+            -croll_delta(a, m, dl),
+            cm_delta(a, m, dl),
+            -cn_delta(a, m, dl),
+        ];
+        for k in 0..6 {
+            let want = full[k] - left[k];
+            assert!(
+                (no_left[k] - want).abs() <= 1e-15 * full[k].abs().max(1e-3),
+                "coef {k}"
+            );
+        }
     }
 
     #[test]

@@ -140,19 +140,30 @@ impl<T: Real> Held<T> {
     /// Lane l holds the held inputs and model errors `lane(l)`.
     #[inline(always)]
     pub fn gather<'a>(lane: impl Fn(usize) -> (&'a HeldInputs, &'a Uncertainty)) -> Self {
-        let mat = |m: fn(&HeldInputs) -> &Matrix3<f64>| -> [T; 9] {
-            std::array::from_fn(|i| T::from_lanes(|l| m(lane(l).0)[(i / 3, i % 3)]))
-        };
-        Self {
-            shift_b: std::array::from_fn(|i| T::from_lanes(|l| lane(l).0.shift_b[i])),
-            inertia_c: mat(|h| &h.inertia_c),
-            inertia_c_inv: mat(|h| &h.inertia_c_inv),
+        // Loops, not `std::array::from_fn` (see [`Real`]).
+        let z = T::splat(0.0);
+        let mut o = Self {
+            shift_b: [z; 3],
+            inertia_c: [z; 9],
+            inertia_c_inv: [z; 9],
             actuators: ActuatorHold::gather(|l| &lane(l).0.actuators),
-            aero_scale: std::array::from_fn(|i| T::from_lanes(|l| lane(l).1.aero_scale[i])),
+            aero_scale: [z; 6],
             density_scale: T::from_lanes(|l| lane(l).1.density_scale),
             inv_mass: T::from_lanes(|l| 1.0 / lane(l).0.mass_kg),
             thrust_n: T::from_lanes(|l| lane(l).0.thrust_n),
+        };
+        for i in 0..3 {
+            o.shift_b[i] = T::from_lanes(|l| lane(l).0.shift_b[i]);
         }
+        for i in 0..9 {
+            let (r, c) = (i / 3, i % 3);
+            o.inertia_c[i] = T::from_lanes(|l| lane(l).0.inertia_c[(r, c)]);
+            o.inertia_c_inv[i] = T::from_lanes(|l| lane(l).0.inertia_c_inv[(r, c)]);
+        }
+        for i in 0..6 {
+            o.aero_scale[i] = T::from_lanes(|l| lane(l).1.aero_scale[i]);
+        }
+        o
     }
 }
 
@@ -576,17 +587,28 @@ pub fn rigid_body_cm<T: Real>(
 ) -> ([T; 3], [T; 3]) {
     let (r, om) = (shift_b, omega_b);
     // M_C = M_O − r × F; ω̇ = I_C⁻¹ (M_C − ω × (I_C ω)); V̇ = F/m + g_b − ω×V − ω̇×r − ω×(ω×r).
+    // Written out per axis (no loops over axes of lane vectors: see `actuator::deflection_rates`).
     let rxf = cross(r, force_b);
-    let mc: [T; 3] = std::array::from_fn(|i| moment_o_b[i] - rxf[i]);
+    let mc = [
+        moment_o_b[0] - rxf[0],
+        moment_o_b[1] - rxf[1],
+        moment_o_b[2] - rxf[2],
+    ];
     let iw = matvec(inertia_c, om);
     let wiw = cross(om, &iw);
-    let od = matvec(inertia_c_inv, &std::array::from_fn(|i| mc[i] - wiw[i]));
+    let od = matvec(
+        inertia_c_inv,
+        &[mc[0] - wiw[0], mc[1] - wiw[1], mc[2] - wiw[2]],
+    );
     let wv = cross(om, vel_b);
     let odr = cross(&od, r);
     let wr = cross(om, r);
     let wwr = cross(om, &wr);
-    let vd =
-        std::array::from_fn(|i| force_b[i] * inv_mass + gravity_b[i] - wv[i] - odr[i] - wwr[i]);
+    let vd = [
+        force_b[0] * inv_mass + gravity_b[0] - wv[0] - odr[0] - wwr[0],
+        force_b[1] * inv_mass + gravity_b[1] - wv[1] - odr[1] - wwr[1],
+        force_b[2] * inv_mass + gravity_b[2] - wv[2] - odr[2] - wwr[2],
+    ];
     (vd, od)
 }
 

@@ -7,6 +7,9 @@
 //! shift are held (docs/model.md §5.3); time-varying callers pass a closure over t. A control
 //! step of Δt = [`CONTROL_PERIOD_S`] takes `substeps` RK4 sub-steps (2 by default).
 
+// One index runs over the state and the stages.
+#![allow(clippy::needless_range_loop)]
+
 use crate::num::Real;
 
 /// Control period Δt (s) (docs/model.md §7).
@@ -19,12 +22,24 @@ pub fn rk4_step<T: Real, const N: usize>(
     h: f64,
     mut f: impl FnMut(&[T; N]) -> [T; N],
 ) -> [T; N] {
-    let stage = |k: &[T; N], s: f64| -> [T; N] { std::array::from_fn(|i| x[i] + k[i] * s) };
+    // Plain loops, not `std::array::from_fn`: its helper is not always inlined, and out of line
+    // it would run the lane vectors without the caller's target features.
+    let stage = |k: &[T; N], s: f64| -> [T; N] {
+        let mut o = *x;
+        for i in 0..N {
+            o[i] = x[i] + k[i] * s;
+        }
+        o
+    };
     let k1 = f(x);
     let k2 = f(&stage(&k1, 0.5 * h));
     let k3 = f(&stage(&k2, 0.5 * h));
     let k4 = f(&stage(&k3, h));
-    std::array::from_fn(|i| x[i] + (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0))
+    let mut o = *x;
+    for i in 0..N {
+        o[i] = x[i] + (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
+    }
+    o
 }
 
 #[cfg(test)]

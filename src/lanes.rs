@@ -142,13 +142,18 @@ fn run<const W: usize>(jobs: &[LaneJob], out: &mut [LaneResult], f: &Rhs<'_, W>)
 fn group<const W: usize>(jobs: &[LaneJob], out: &mut [LaneResult], f: &Rhs<'_, W>) {
     // Gather: lane l holds job l, the padding lanes copies of job 0.
     let job = |l: usize| &jobs[if l < jobs.len() { l } else { 0 }];
-    let mut x: State<V<W>> = std::array::from_fn(|i| V::from_lanes(|l| job(l).x[i]));
+    let mut x = [V::splat(0.0); 16];
+    for (i, xi) in x.iter_mut().enumerate() {
+        *xi = V::from_lanes(|l| job(l).x[i]);
+    }
     let held = Held::gather(|l| (&job(l).held, &job(l).unc));
     dynamics::control_step(&mut x, &held, jobs[0].substeps, f);
     let (air, wf) = dynamics::air_of_state(&x, held.density_scale);
     let mu = dynamics::bank(&x, &wf);
     for (l, o) in out.iter_mut().enumerate() {
-        o.x = StateVector::from_fn(|i, _| x[i].lane(l));
+        for (i, xi) in x.iter().enumerate() {
+            o.x[i] = xi.lane(l);
+        }
         o.air = air.lane(l);
         o.mu_rad = mu.lane(l);
     }

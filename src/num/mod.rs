@@ -57,7 +57,9 @@ impl<const W: usize> Mask for M<W> {
 /// The arithmetic of a real number, implemented by `f64` (one lane) and by the lane vectors
 /// `V<W>` (after simba's `SimdValue`, "implemented by Simd types as well as scalar types").
 /// Every method acts lane by lane and is correctly rounded or, for the transcendentals, the same
-/// algorithm on every lane (see [`math`]).
+/// algorithm on every lane (see [`math`]). Code generic over `Real` that runs in lanes must be
+/// inlined into the caller's `#[target_feature]` function: mark it `#[inline(always)]`, and avoid
+/// closures and `std::array::from_fn` in it (either may stay out of line).
 pub trait Real:
     Copy
     + Debug
@@ -199,8 +201,14 @@ impl<const W: usize> Real for V<W> {
         V::splat(x)
     }
     #[inline(always)]
-    fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {
-        V(std::array::from_fn(f))
+    fn from_lanes(mut f: impl FnMut(usize) -> f64) -> Self {
+        // A loop, not `std::array::from_fn` (whose helper may stay out of line, without the
+        // caller's target features).
+        let mut o = [0.0; W];
+        for (l, v) in o.iter_mut().enumerate() {
+            *v = f(l);
+        }
+        V(o)
     }
     #[inline(always)]
     fn lane(self, l: usize) -> f64 {
