@@ -1,5 +1,6 @@
-"""The sliding-mode baselines: TSMC, TSMC + RBF neural network, TSMC + sliding-mode disturbance
-observer, written in Rust (``src/controllers``).
+"""The model-based baselines, written in Rust (``src/controllers``): TSMC, TSMC + RBF neural
+network, TSMC + sliding-mode disturbance observer, and incremental nonlinear dynamic inversion
+(INDI).
 
 Each is a policy with the interface of a trained one: ``reset()`` and ``__call__(obs) -> action``
 (normalised [δa, δe, δr]/20° in [-1, 1]), plus ``batched(n)`` for the vector env. They decode the
@@ -142,7 +143,21 @@ class TSMCSMDO(SlidingModeController):
         super().__init__(None, preset, **gains)
 
 
-_CLASSES = {"tsmc": TSMC, "tsmc_rbf": TSMCRBF, "tsmc_rbf_fixed": TSMCRBFFixed, "tsmc_smdo": TSMCSMDO}
+class INDI(SlidingModeController):
+    """Incremental nonlinear dynamic inversion: u = u_f + G⁻¹(ω̇_ref − K e − ω̇_f), with the
+    measured rates and surfaces through one second-order filter (``src/controllers/indi.rs``,
+    docs/controllers.md). It inverts only the nominal effectiveness G and measures the rest."""
+
+    kind = "indi"
+
+    def __init__(self, preset: str = DEFAULT_PRESET, **gains: float) -> None:
+        super().__init__(None, preset, **gains)
+
+
+_CLASSES = {
+    "tsmc": TSMC, "tsmc_rbf": TSMCRBF, "tsmc_rbf_fixed": TSMCRBFFixed, "tsmc_smdo": TSMCSMDO,
+    "indi": INDI,
+}  # fmt: skip
 
 
 def make(name: str, preset: str = DEFAULT_PRESET, **gains: float) -> SlidingModeController:
@@ -162,4 +177,7 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: float) -> SlidingMode
     return cls(preset, **gains)
 
 
-__all__ = ["NAMES", "PRESETS", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO", "BatchController", "SlidingModeController", "make"]
+__all__ = [
+    "INDI", "NAMES", "PRESETS", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO", "BatchController",
+    "SlidingModeController", "make",
+]  # fmt: skip

@@ -283,6 +283,15 @@ fn bounds(name: &str) -> [(f64, f64, f64); 5] {
             (0.018, 0.017, 0.11),
             (0.171, 0.124, 0.33),
         ],
+        // measured 0.2709/0.1936/0.158, 0.0168/0.0130/0.105, 0.0275/0.0217/0.181,
+        //          0.0235/0.0196/0.082, 0.1324/0.1014/0.379
+        "indi" => [
+            (0.35, 0.25, 0.21),
+            (0.022, 0.017, 0.14),
+            (0.036, 0.028, 0.24),
+            (0.031, 0.026, 0.11),
+            (0.17, 0.13, 0.49),
+        ],
         _ => panic!("no regression bounds for {name}"),
     }
 }
@@ -348,12 +357,13 @@ fn compensation_beats_plain_tsmc_on_disturbance_dominated_episodes() {
     }
 }
 
-/// Multiplies every loop gain of the margin test by `factor`: the TSMC gains k1, λ, and the
+/// Multiplies every loop gain of the margin test by `factor`: the TSMC gains k1, λ, INDI's K, and the
 /// adaptation/observer rates of the compensations (Γ of both RBF laws, β of `tsmc_rbf`'s
 /// composite learning signal and its observer gains κ, L of the SMDO).
 fn scale_gains(c: &mut dyn RateController, factor: f64) {
     for (k, v) in c.gains() {
         let scaled = k.starts_with("k1_")
+            || k.starts_with("k_")
             || k.starts_with("lambda_")
             || k.starts_with("gamma_w_")
             || k.starts_with("kappa_")
@@ -827,6 +837,13 @@ fn set_gain_validates_and_make_rejects_unknown_names() {
                 ("input", 0.0),
             ],
             "tsmc_smdo" => &[("l_q", -2.0), ("l_r", f64::INFINITY), ("eps0", -1e-3)],
+            "indi" => &[
+                ("k_p", 0.0),
+                ("k_q", 201.0),
+                ("omega_n", f64::NAN),
+                ("zeta", -0.5),
+                ("l_p", 1.0),
+            ],
             _ => &[("gamma_w_p", 1.0), ("l_p", 1.0)],
         };
         for (k, v) in specific {
@@ -834,11 +851,9 @@ fn set_gain_validates_and_make_rejects_unknown_names() {
             assert_eq!(c.gains(), before);
         }
         // A valid change is applied and reported.
-        c.set_gain("k1_q", 3.25).unwrap();
-        assert_eq!(
-            c.gains().iter().find(|(k, _)| *k == "k1_q").unwrap().1,
-            3.25
-        );
+        let key = if name == "indi" { "k_q" } else { "k1_q" };
+        c.set_gain(key, 3.25).unwrap();
+        assert_eq!(c.gains().iter().find(|(k, _)| *k == key).unwrap().1, 3.25);
     }
     for bad in ["", "TSMC", "tsmc ", "pid", "tsmc_rbf2"] {
         match make(bad) {

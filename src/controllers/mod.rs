@@ -1,4 +1,5 @@
-//! Sliding-mode body-rate controllers, the baselines of HSVCentroid-v0 (docs/benchmark.md §1).
+//! Sliding-mode and INDI body-rate controllers, the baselines of HSVCentroid-v0
+//! (docs/benchmark.md §1).
 //!
 //! Every controller sees only an [`Observation`] (physical units, decoded from the float32
 //! observation) and the **nominal** affine rate model of docs/model.md §6.4,
@@ -16,7 +17,10 @@
 //! - [`TsmcRbfFixed`] (`"tsmc_rbf_fixed"`): the same law minus a fixed-centre Gaussian-RBF
 //!   estimate Ŵᵀh(α, β) driven by s alone (σ-modification and norm projection, see `rbf_fixed.rs`);
 //! - [`TsmcSmdo`] (`"tsmc_smdo"`): the same law minus the estimate d̂ of a super-twisting
-//!   sliding-mode disturbance observer per channel (see `smdo.rs`).
+//!   sliding-mode disturbance observer per channel (see `smdo.rs`);
+//! - [`Indi`] (`"indi"`): incremental nonlinear dynamic inversion,
+//!   u = u_f + G⁻¹ (ω̇_ref − clamp(K e, ±a_max) − ω̇_f), with ω̇_f and u_f the measured rates and surfaces through
+//!   one second-order filter (see `indi.rs`; it reads G only, never f).
 //!
 //! Shared here: the [`RateController`] trait, [`make`], [`act_batch`], sig/sat helpers and the
 //! nominal-model evaluation ([`NominalModel`]). Hot path: `act` allocates nothing.
@@ -32,9 +36,10 @@
 //! `k2_*` [0, 100], `rho` (0, 1), `phi` (0, 1] rad/s; `tsmc_rbf_fixed` adds `gamma_w_*`
 //! [0, 1000], `sigma` [0, 100], `w_max` (0, 100]; `tsmc_rbf` adds its own set (listed in
 //! `rbf.rs`); `tsmc_smdo` adds `l_*` [0, 1000] rad/s³, `eps0` [0, 1] rad/s and `tau_obs`
-//! [0, 1] s; every controller made by [`make`] / [`make_preset`] sits behind the prefilter of
+//! [0, 1] s; `indi` has `k_*` (0, 200] 1/s, `omega_n` (0, 300] rad/s, `zeta` (0, 2] and
+//! `a_max_*` (0, 100] rad/s² instead of the TSMC gains; every controller made by [`make`] / [`make_preset`] sits behind the prefilter of
 //! `filter.rs` and adds `tau_rate`, `tau_air` [0, 1] s. Defaults and their derivation:
-//! `tsmc.rs`, `rbf.rs`, `rbf_fixed.rs`, `smdo.rs`, `filter.rs`.
+//! `tsmc.rs`, `rbf.rs`, `rbf_fixed.rs`, `smdo.rs`, `indi.rs`, `filter.rs`.
 //!
 //! **Presets** ([`Preset`], docs/benchmark.md §2). The constructors (`Tsmc::new`, …) carry the
 //! `ideal` gains, tuned with perfect sensors at the paper's point (version 1 of the benchmark);
@@ -50,12 +55,16 @@ use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
 use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
 
 mod filter;
+mod indi;
 mod rbf;
 mod rbf_fixed;
 mod smdo;
 mod tsmc;
 
 pub use filter::{FilterGains, Filtered};
+pub use indi::{
+    regularised_inverse, BiquadState, Indi, IndiGains, IndiStep, SecondOrderFilter, INDI_RCOND,
+};
 pub use rbf::{RbfInput, RbfNetGains, TsmcRbf, CENTRE_BOX, RBF_D_HAT_MAX, RBF_UNITS, WIDTH_RANGE};
 pub use rbf_fixed::{RbfGains, TsmcRbfFixed, RBF_FIXED_SIZE};
 pub use smdo::{TsmcSmdo, D_HAT_MAX};
@@ -68,7 +77,7 @@ pub const DT_S: f64 = crate::simulator::CONTROL_PERIOD_S;
 pub const ACTION_SCALE_RAD: f64 = SURFACE_LIMIT_RAD;
 
 /// Names accepted by [`make`], in a fixed order.
-pub const CONTROLLER_NAMES: [&str; 4] = ["tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo"];
+pub const CONTROLLER_NAMES: [&str; 5] = ["tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "indi"];
 
 /// A body-rate controller: observation in, normalised action out.
 pub trait RateController: Send + Sync {
@@ -148,6 +157,7 @@ impl Preset {
             (Preset::Realistic, "tsmc_rbf") => rbf::REALISTIC,
             (Preset::Realistic, "tsmc_rbf_fixed") => REALISTIC_TSMC_RBF_FIXED,
             (Preset::Realistic, "tsmc_smdo") => REALISTIC_TSMC_SMDO,
+            (Preset::Realistic, "indi") => indi::REALISTIC,
             _ => &[],
         }
     }
@@ -176,6 +186,7 @@ pub fn make_preset(name: &str, preset: Preset) -> Result<Box<dyn RateController>
         "tsmc_rbf" => Box::new(Filtered::new(TsmcRbf::new(), FilterGains::default())),
         "tsmc_rbf_fixed" => Box::new(Filtered::new(TsmcRbfFixed::new(), FilterGains::default())),
         "tsmc_smdo" => Box::new(Filtered::new(TsmcSmdo::new(), FilterGains::default())),
+        "indi" => Box::new(Filtered::new(Indi::new(), FilterGains::default())),
         _ => {
             return Err(SimError::invalid(
                 "controller",
@@ -326,6 +337,14 @@ impl NominalModel {
                 .delta
                 .map(|d| c(d, -SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD)),
         }
+    }
+
+    /// G(x) alone (rad/s² per rad of virtual deflection) at a flight condition (clamped by
+    /// [`NominalModel::condition`]), or `None` when it is not finite.
+    #[inline]
+    pub fn effectiveness(&self, cond: &FlightCondition) -> Option<Matrix3<f64>> {
+        let (_, g) = dynamics::nominal_rate_model(&self.vehicle, &self.j0_inv, cond);
+        g.iter().all(|v| v.is_finite()).then_some(g)
     }
 
     /// (f, G, G⁻¹, u0) at `obs`, or `None` when anything is not finite or G is singular.
