@@ -22,7 +22,6 @@ pub mod conditions;
 pub mod contract;
 pub mod reference;
 pub mod scenario;
-pub mod sensors;
 
 use nalgebra::Vector3;
 use rand_xoshiro::rand_core::SeedableRng;
@@ -33,11 +32,11 @@ use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
 use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
+use crate::sensors::{normal, Measured};
 use crate::simulator::{SimConfig, Simulator, CONTROL_PERIOD_S};
 use crate::vehicle::SURFACE_LIMIT_RAD;
 use reference::Reference;
 use scenario::{Scenario, ScenarioDistribution, ScenarioOptions};
-use sensors::{normal, Measured};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 /// Default episode length in control steps (10 s).
@@ -438,11 +437,8 @@ impl HsvEnv {
     }
 
     fn take_snapshot(&self) -> Snapshot {
-        let (_, _, _, mu, _, _) = dynamics::wind_axis_angles(self.sim.state());
-        Snapshot {
-            air: self.sim.air_data(),
-            mu_rad: mu,
-        }
+        let (air, mu_rad) = self.sim.air_data_and_bank();
+        Snapshot { air, mu_rad }
     }
 
     /// The measured state of the current state (draws the step's sensor noise).
@@ -541,6 +537,19 @@ impl HsvEnv {
     /// Applied (clipped) action of the last step, or the trim at reset.
     pub fn action(&self) -> Vector3<f64> {
         self.action
+    }
+    /// The truth of the plant for the coming step (the shift and I_C it will hold, the
+    /// episode's model errors, mass and thrust): the one accessor the oracle of
+    /// docs/benchmark.md §4 reads; no controller sees it through the observation.
+    pub fn truth(&self) -> crate::controllers::PlantTruth {
+        let v = self.sim.vehicle();
+        crate::controllers::PlantTruth {
+            shift_b: self.sim.shift_b(),
+            inertia_c: self.sim.inertia_c(),
+            uncertainty: self.sim.config().uncertainty,
+            mass_kg: v.mass_kg,
+            thrust_n: v.thrust_n,
+        }
     }
 }
 
