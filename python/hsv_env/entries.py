@@ -30,7 +30,7 @@ REFERENCE = "tsmc"
 LABELS: dict[str, str] = {
     "ppo": "PPO", "ppo_residual": "PPO residual", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
-    "oracle": "oracle (TSMC, true model)",
+    "indi": "INDI", "oracle": "oracle (TSMC, true model)",
 }  # fmt: skip
 
 

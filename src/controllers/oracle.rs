@@ -190,22 +190,23 @@ pub fn true_rate_model(
     };
     let unc = &truth.uncertainty;
     let inertia_c_inv = truth.inertia_c.try_inverse()?;
-    let ld = dynamics::loads(&x, &vehicle, unc);
+    let (air, ld) = dynamics::loads_at(&x, &vehicle, unc);
     let (_, omega_dot) = dynamics::rigid_body_cm(
-        truth.mass_kg,
-        &truth.inertia_c,
-        &inertia_c_inv,
-        &truth.shift_b,
-        &vel_b,
-        &cond.omega_b,
+        1.0 / truth.mass_kg,
+        &dynamics::rows(&truth.inertia_c),
+        &dynamics::rows(&inertia_c_inv),
+        &truth.shift_b.into(),
+        &vel_b.into(),
+        &cond.omega_b.into(),
         &ld.force_b,
         &ld.moment_o_b,
         &ld.gravity_b,
     );
-    let d = aero::control_derivatives(&dynamics::aero_input(&ld.air, &cond.omega_b, &cond.delta));
+    let omega_dot = Vector3::from(omega_dot);
+    let d = aero::control_derivatives(&dynamics::aero_input(&air, &cond.omega_b, &cond.delta));
     let k = &unc.aero_scale;
-    let qs = ld.air.qbar_pa * AREA_M2;
-    let c_bw = dynamics::dcm_wb(ld.air.alpha_rad, ld.air.beta_rad).transpose();
+    let qs = air.qbar_pa * AREA_M2;
+    let c_bw = dynamics::dcm_wb(air.alpha_rad, air.beta_rad).transpose();
     // columns j = δR, δL, δr: ∂M_O/∂δ_j and ∂F/∂δ_j (body axes)
     let mut dw_dsurf = Matrix3::zeros();
     for j in 0..3 {
