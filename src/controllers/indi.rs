@@ -4,7 +4,8 @@
 //! inverts only the control effectiveness G and measures everything else through ω̇:
 //!
 //! ```text
-//! u_k = u_f + G⁺(x) (ν − ω̇_f),   ν = ω̇_ref − clamp(K e, ±a_max),   e = ω_m − ω_ref   (rad: δa, δe, δr)
+//! u_k = u_f + G⁺(x) (ω̇_ref − ω̇_f) + c,   c = clamp(G⁺(x)(−K e), ±Δu_max),   e = ω_m − ω_ref
+//! (rad: virtual δa, δe, δr; the commanded acceleration is ν = ω̇_ref + G c)
 //! ω̇_f = H_d(z) ω_m,   u_f = H(z) u_m,   H(s) = ω_n²/(s² + 2ζ ω_n s + ω_n²),   H_d(s) = s H(s)
 //! ```
 //! ω_m the measured rates, u_m the measured surfaces mapped to [δa, δe, δr] by the inverse of the
@@ -24,9 +25,10 @@
 //! crosses −180° at 96 rad/s, where |L| = K/209, so the small-signal limit is K ≈ 209 1/s. The
 //! rate limit (100 °/s) bites first: a large error asks K |e| |G⁻¹|_ii of surface, which the
 //! limited surface neither reaches nor takes back in time (a 3 °/s step with K_q = 30 asks 22° of
-//! elevator and overshoots to +3 °/s). So the correction is bounded: a_max = [0.7, 0.3, 0.12]
-//! rad/s², i.e. a_max,i |G⁻¹|_ii = 2.5°, 4.3°, 3.9° of surface at the default point, about twice the
-//! δ̇_max τ = 2° that the lag follows without reaching its rate limit; small errors (noise,
+//! elevator and overshoots to +3 °/s). So the error correction is bounded in surface units,
+//! Δu_max = [0.044, 0.075, 0.068] rad (2.5°, 4.3°, 3.9° of δa, δe, δr: about twice the
+//! δ̇_max τ = 2° that the lag follows without reaching its rate limit); in thin air, where G is
+//! small, a bound on the acceleration K e would allow ever larger deflections. Small errors (noise,
 //! tracking, the shift) never reach it. The gains were swept on tuning episodes (never a shipped
 //! suite) under the 1.5 × margin rule of `tsmc.rs`: with K × 1.5 the worst-case references still
 //! fly, with an RMS error within 1.3 × the unscaled one.
@@ -37,7 +39,7 @@
 //! and 1.2° on the rudder; at ω_n = 40 rad/s it is 0.0046 rad/s² and 0.15°, below the 0.29° of the
 //! K path at K_r = 25. The bias is constant: H_d removes it from ω̇_f and it stays only as a
 //! tracking offset ≤ 0.01 °/s, as for every controller. Realistic preset: K = [70, 30, 25] 1/s,
-//! ω_n = 40 rad/s, ζ = 0.7, the same a_max.
+//! ω_n = 40 rad/s, ζ = 0.7, the same Δu_max.
 //!
 //! Robustness as in `mod.rs`: the flight condition is clamped before G is evaluated; if G or the
 //! command is not finite the action is zero and the filter states are left unchanged.
@@ -167,10 +169,10 @@ pub struct IndiGains {
     pub omega_n: f64,
     /// Damping ζ of the shared filter.
     pub zeta: f64,
-    /// Bound a_max of the commanded error correction |K e| per channel (rad/s²): ν = ω̇_ref −
-    /// clamp(K e, ±a_max), so that a large error asks no more than the rate-limited surfaces
-    /// can take back (module doc).
-    pub a_max: [f64; 3],
+    /// Bound of the error correction c = G⁺(−K e) per virtual channel [δa, δe, δr] (rad), so that
+    /// a large error asks no more deflection than the rate-limited surfaces can take back
+    /// (module doc).
+    pub du_max: [f64; 3],
 }
 
 impl Default for IndiGains {
@@ -180,7 +182,7 @@ impl Default for IndiGains {
             k: [120.0, 60.0, 50.0],
             omega_n: 150.0,
             zeta: 0.7,
-            a_max: [0.7, 0.3, 0.12],
+            du_max: [0.044, 0.075, 0.068],
         }
     }
 }
@@ -224,7 +226,7 @@ pub struct IndiStep {
     pub omega_dot_f: Vector3<f64>,
     /// Filtered virtual deflection u_f (rad).
     pub u_f: Vector3<f64>,
-    /// Virtual control ν = ω̇_ref − K e (rad/s²).
+    /// Commanded acceleration ν = ω̇_ref + G c (rad/s²), c the bounded correction.
     pub nu: Vector3<f64>,
     /// Nominal effectiveness G (rad/s² per rad).
     pub g: Matrix3<f64>,
@@ -292,11 +294,12 @@ impl Indi {
         let omega_dot_f = self.filter.derivative(&mut ws, &omega);
         let u_f = self.filter.low_pass(&mut us, &u_m);
         let k = &self.gains.k;
-        let a_max = &self.gains.a_max;
-        let nu = Vector3::from_fn(|i, _| {
-            obs.omega_ref_dot[i] - (k[i] * e[i]).clamp(-a_max[i], a_max[i])
-        });
-        let delta_u = regularised_inverse(&g) * (nu - omega_dot_f);
+        let g_inv = regularised_inverse(&g);
+        let du_max = &self.gains.du_max;
+        let correction = (g_inv * Vector3::from_fn(|i, _| -k[i] * e[i]))
+            .zip_map(&Vector3::from(*du_max), |c, m| c.clamp(-m, m));
+        let delta_u = g_inv * (obs.omega_ref_dot - omega_dot_f) + correction;
+        let nu = obs.omega_ref_dot + g * correction;
         let u = u_f + delta_u;
         if !u.iter().all(|v| v.is_finite()) {
             return None;
@@ -364,11 +367,11 @@ impl RateController for Indi {
             self.gains.zeta = value;
             self.refilter();
         } else if let Some(i) = key
-            .strip_prefix("a_max_")
-            .and_then(|a| ["p", "q", "r"].iter().position(|x| *x == a))
+            .strip_prefix("du_max_")
+            .and_then(|a| ["a", "e", "r"].iter().position(|x| *x == a))
         {
-            check_range(key, value, 0.0, 100.0, true, false)?;
-            self.gains.a_max[i] = value;
+            check_range(key, value, 0.0, 0.7, true, false)?;
+            self.gains.du_max[i] = value;
         } else {
             return Err(unknown_gain("indi", key, &self.gains()));
         }
@@ -382,9 +385,9 @@ impl RateController for Indi {
             ("k_r", self.gains.k[2]),
             ("omega_n", self.gains.omega_n),
             ("zeta", self.gains.zeta),
-            ("a_max_p", self.gains.a_max[0]),
-            ("a_max_q", self.gains.a_max[1]),
-            ("a_max_r", self.gains.a_max[2]),
+            ("du_max_a", self.gains.du_max[0]),
+            ("du_max_e", self.gains.du_max[1]),
+            ("du_max_r", self.gains.du_max[2]),
         ]
     }
 

@@ -19,8 +19,8 @@
 //! - [`TsmcSmdo`] (`"tsmc_smdo"`): the same law minus the estimate d̂ of a super-twisting
 //!   sliding-mode disturbance observer per channel (see `smdo.rs`);
 //! - [`Indi`] (`"indi"`): incremental nonlinear dynamic inversion,
-//!   u = u_f + G⁻¹ (ω̇_ref − clamp(K e, ±a_max) − ω̇_f), with ω̇_f and u_f the measured rates and surfaces through
-//!   one second-order filter (see `indi.rs`; it reads G only, never f).
+//!   u = u_f + G⁻¹ (ω̇_ref − ω̇_f) + clamp(−G⁻¹ K e, ±Δu_max), with ω̇_f and u_f the measured
+//!   rates and surfaces through one second-order filter (see `indi.rs`; it reads G only, never f).
 //!
 //! Shared here: the [`RateController`] trait, [`make`], [`act_batch`], sig/sat helpers and the
 //! nominal-model evaluation ([`NominalModel`]). Hot path: `act` allocates nothing.
@@ -37,9 +37,10 @@
 //! [0, 1000], `sigma` [0, 100], `w_max` (0, 100]; `tsmc_rbf` adds its own set (listed in
 //! `rbf.rs`); `tsmc_smdo` adds `l_*` [0, 1000] rad/s³, `eps0` [0, 1] rad/s and `tau_obs`
 //! [0, 1] s; `indi` has `k_*` (0, 200] 1/s, `omega_n` (0, 300] rad/s, `zeta` (0, 2] and
-//! `a_max_*` (0, 100] rad/s² instead of the TSMC gains; every controller made by [`make`] / [`make_preset`] sits behind the prefilter of
-//! `filter.rs` and adds `tau_rate`, `tau_air` [0, 1] s. Defaults and their derivation:
-//! `tsmc.rs`, `rbf.rs`, `rbf_fixed.rs`, `smdo.rs`, `indi.rs`, `filter.rs`.
+//! `du_max_a`, `du_max_e`, `du_max_r` (0, 0.7] rad instead of the TSMC gains; every controller
+//! made by [`make`] / [`make_preset`] sits behind the prefilter of `filter.rs` and adds
+//! `tau_rate`, `tau_air` [0, 1] s. Defaults and their derivation: `tsmc.rs`, `rbf.rs`,
+//! `rbf_fixed.rs`, `smdo.rs`, `indi.rs`, `filter.rs`.
 //!
 //! **Presets** ([`Preset`], docs/benchmark.md §2). The constructors (`Tsmc::new`, …) carry the
 //! `ideal` gains, tuned with perfect sensors at the paper's point (version 1 of the benchmark);
