@@ -12,8 +12,8 @@ is a test set. ``train/train_ppo.py``, ``train/tune.py`` and :func:`tune_gains` 
 the ``tune`` split by coordinate descent: each gain in turn is multiplied by each of
 ``factors``, a candidate is kept when it lowers the score (the mean ``rms_after_onset`` over
 the tuning episodes plus :data:`FAILURE_PENALTY` °/s per failed episode) and passes the 1.5×
-gain-margin rule of ``src/controllers/tsmc.rs``: with k1 and λ multiplied by 1.5 it fails on no
-more tuning episodes than at its own gains, and its score stays finite.
+gain-margin rule of ``src/controllers/tsmc.rs``: with k1 and λ (INDI: K) multiplied by 1.5 it
+fails on no more tuning episodes than at its own gains, and its score stays finite.
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ _STATE = threading.local()
 FAILURE_PENALTY = 10.0
 #: Gain-margin rule: k1 and λ scaled by this must not add failures.
 MARGIN = 1.5
+#: Prefixes of the loop gains the margin rule scales: TSMC's k1 and λ, INDI's K.
+MARGIN_KEYS = ("k1_", "lambda_", "k_")
 #: Multiplicative steps of the coordinate descent.
 FACTORS = (0.5, 0.7, 1.4, 2.0)
 
@@ -102,7 +104,7 @@ def score(results: Sequence[Any]) -> dict[str, float]:
 
 
 def _margin_gains(base: Mapping[str, float], gains: Mapping[str, float]) -> dict[str, float]:
-    keys = [k for k in base if k.startswith(("k1_", "lambda_"))]
+    keys = [k for k in base if k.startswith(MARGIN_KEYS)]
     return {**gains, **{k: MARGIN * gains.get(k, base[k]) for k in keys}}
 
 
