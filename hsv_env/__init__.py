@@ -1,6 +1,7 @@
 """hsv_env: a hypersonic vehicle with centroid shift, as a Gymnasium environment.
 
-``import hsv_env`` registers ``HSVCentroid-v0``:
+``import hsv_env`` registers ``HSVCentroid-v0`` and ``HSVCentroidFaults-v0`` (the same task with
+the actuator faults and transport delay of docs/benchmark.md §3.2):
 
 >>> import gymnasium as gym
 >>> import hsv_env
@@ -15,7 +16,7 @@ from __future__ import annotations
 from . import _core
 from .errors import HSVError, InternalError, InvalidInputError, NumericalError
 from .observation import OBS_DIM, OBS_DIM_PRIVILEGED, decode_observation, encode_observation
-from .registration import ENV_ID, register
+from .registration import ENV_ID, FAULTS_ENV_ID, register
 from .simulator import Simulator
 
 __version__: str = _core.__version__
@@ -48,6 +49,7 @@ def __getattr__(name: str):  # lazy imports of the heavier parts
 
 __all__ = [
     "ENV_ID",
+    "FAULTS_ENV_ID",
     "HSVError",
     "InternalError",
     "InvalidInputError",

@@ -17,6 +17,14 @@ CONDITIONS: tuple[str, ...]
 #: The controllers' gain presets: ("realistic", "ideal").
 PRESETS: tuple[str, ...]
 REFERENCE_KINDS: tuple[str, ...]
+#: The actuator-fault kinds (docs/model.md §7.1): ("none", "effectiveness", "stuck", "rate_limit").
+FAULT_KINDS: tuple[str, ...]
+#: The physical surfaces: ("right_elevon", "left_elevon", "rudder").
+SURFACES: tuple[str, ...]
+#: Largest transport delay (control steps).
+MAX_DELAY_STEPS: int
+#: The keywords of HSVCentroidFaults-v0 that differ from HSVCentroid-v0's defaults.
+FAULTS_ENV_KWARGS: dict[str, Any]
 PROFILE_WEIGHT_NAMES: tuple[str, ...]
 REWARD_KEYS: tuple[str, ...]
 AUTORESET_MODES: tuple[str, ...]

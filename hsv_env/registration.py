@@ -1,4 +1,9 @@
-"""Registration of ``HSVCentroid-v0`` with Gymnasium."""
+"""Registration of ``HSVCentroid-v0`` and ``HSVCentroidFaults-v0`` with Gymnasium.
+
+``HSVCentroidFaults-v0`` is ``HSVCentroid-v0`` with the actuator faults and transport delay of
+docs/benchmark.md §3.2 switched on: its keywords are the core's ``_core.FAULTS_ENV_KWARGS``
+(``fault_weights``, ``delay_steps`` and the shift's ``severity_weights``), and any keyword given
+to ``gym.make`` overrides them."""
 
 from __future__ import annotations
 
@@ -7,14 +12,24 @@ import gymnasium as gym
 from . import _core
 
 ENV_ID = "HSVCentroid-v0"
+FAULTS_ENV_ID = "HSVCentroidFaults-v0"
+#: The keywords that turn ``HSVCentroid-v0`` into ``HSVCentroidFaults-v0`` (from the core).
+FAULTS_ENV_KWARGS: dict = dict(_core.FAULTS_ENV_KWARGS)
 
 
 def register() -> None:
-    if ENV_ID in gym.registry:
-        return
-    gym.register(
-        id=ENV_ID,
-        entry_point="hsv_env.envs:HSVCentroidEnv",
-        vector_entry_point="hsv_env.vector:HSVCentroidVectorEnv",
-        max_episode_steps=_core.MAX_EPISODE_STEPS,
-    )
+    if ENV_ID not in gym.registry:
+        gym.register(
+            id=ENV_ID,
+            entry_point="hsv_env.envs:HSVCentroidEnv",
+            vector_entry_point="hsv_env.vector:HSVCentroidVectorEnv",
+            max_episode_steps=_core.MAX_EPISODE_STEPS,
+        )
+    if FAULTS_ENV_ID not in gym.registry:
+        gym.register(
+            id=FAULTS_ENV_ID,
+            entry_point="hsv_env.envs:HSVCentroidEnv",
+            vector_entry_point="hsv_env.vector:HSVCentroidVectorEnv",
+            max_episode_steps=_core.MAX_EPISODE_STEPS,
+            kwargs=dict(FAULTS_ENV_KWARGS),
+        )

@@ -2,7 +2,8 @@
 //!
 //! Virtual controls u = [δa, δe, δr] mix into surfaces δ_R = δe + δa, δ_L = δe − δa, rudder δr,
 //! each clamped to ±20°. Each surface follows δ̇ = clamp((clamp(δ_cmd, ±20°) − δ)/τ, ±δ̇_max) with
-//! τ = 0.02 s and δ̇_max = 100°/s.
+//! τ = 0.02 s and δ̇_max = 100°/s; a `rate_limit` fault (docs/model.md §7.1) gives one surface
+//! τ/ρ and ρ δ̇_max ([`deflection_rates_with`]).
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -39,9 +40,27 @@ pub fn virtual_from_surfaces(surfaces_rad: &Vector3<f64>) -> Vector3<f64> {
 /// Deflection rates δ̇ (rad/s) of the three surfaces (docs/model.md §7).
 #[inline]
 pub fn deflection_rates(command_rad: &Vector3<f64>, delta_rad: &Vector3<f64>) -> Vector3<f64> {
+    deflection_rates_with(
+        command_rad,
+        delta_rad,
+        &Vector3::repeat(TAU_S),
+        &Vector3::repeat(RATE_LIMIT_RAD_S),
+    )
+}
+
+/// Deflection rates δ̇_j = clamp((clamp(δ_cmd,j, ±20°) − δ_j)/τ_j, ±δ̇_max,j) (rad/s) with a
+/// time constant `tau_s` (s) and a rate limit `rate_limit_rad_s` (rad/s) per surface (a
+/// `rate_limit` fault scales them, docs/model.md §7.1).
+#[inline]
+pub fn deflection_rates_with(
+    command_rad: &Vector3<f64>,
+    delta_rad: &Vector3<f64>,
+    tau_s: &Vector3<f64>,
+    rate_limit_rad_s: &Vector3<f64>,
+) -> Vector3<f64> {
     Vector3::from_fn(|i, _| {
         let target = command_rad[i].clamp(-SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD);
-        ((target - delta_rad[i]) / TAU_S).clamp(-RATE_LIMIT_RAD_S, RATE_LIMIT_RAD_S)
+        ((target - delta_rad[i]) / tau_s[i]).clamp(-rate_limit_rad_s[i], rate_limit_rad_s[i])
     })
 }
 

@@ -698,6 +698,12 @@ fn clamped_powers(inp: &AeroInput) -> Pw<f64> {
 /// degrees). The damping factors are b/(2V) and c̄/(2V); at exactly V = 0 they are taken as 0
 /// (the formula is undefined there; the envelope of docs/model.md §8 ends an episode long before).
 pub fn coefficients(inp: &AeroInput) -> AeroCoefficients {
+    coefficients_with_effectiveness(inp, [1.0; 3])
+}
+
+/// [`coefficients`] with the increments of each surface [δR, δL, δr] multiplied by its
+/// effectiveness λ_j ∈ [0, 1] (docs/model.md §7.1: a damaged surface).
+pub fn coefficients_with_effectiveness(inp: &AeroInput, lam: [f64; 3]) -> AeroCoefficients {
     let p = clamped_powers(inp);
     let d_r = inp.delta_right.to_degrees();
     let d_l = inp.delta_left.to_degrees();
@@ -712,8 +718,15 @@ pub fn coefficients(inp: &AeroInput) -> AeroCoefficients {
     let kb = SPAN_M * half_inv_v; // b/(2V)
     let kc = CHORD_M * half_inv_v; // c̄/(2V)
 
-    let [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw] =
-        totals(&p, [d_r, d_l, d_rud], beta, [inp.p, inp.q, inp.r], kb, kc);
+    let [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw] = totals(
+        &p,
+        [d_r, d_l, d_rud],
+        beta,
+        [inp.p, inp.q, inp.r],
+        kb,
+        kc,
+        lam,
+    );
 
     AeroCoefficients {
         c_lift,
@@ -726,32 +739,47 @@ pub fn coefficients(inp: &AeroInput) -> AeroCoefficients {
 }
 
 /// The six totals of docs/model.md §3.1 [CL, CD, CY, Cl, Cm, Cn] from the clamped powers, the
-/// deflections [δR, δL, δr] (deg), β (rad), the rates [p, q, r] (rad/s) and the damping factors
-/// b/(2V), c̄/(2V) (s); shared by [`coefficients`] and the lane physics of [`crate::lanes`].
+/// deflections [δR, δL, δr] (deg), β (rad), the rates [p, q, r] (rad/s), the damping factors
+/// b/(2V), c̄/(2V) (s) and the effectiveness λ = [λR, λL, λr] of each surface (docs/model.md
+/// §7.1: every increment of surface j, as fitted, times λ_j; 1 for an intact surface, which
+/// leaves the sums bit for bit those of §3.1); shared by [`coefficients`] and the lane physics
+/// of [`crate::lanes`].
 #[inline(always)]
-pub(crate) fn totals<T: Real>(p: &Pw<T>, d: [T; 3], beta: T, w: [T; 3], kb: T, kc: T) -> [T; 6]
+pub(crate) fn totals<T: Real>(
+    p: &Pw<T>,
+    d: [T; 3],
+    beta: T,
+    w: [T; 3],
+    kb: T,
+    kc: T,
+    lam: [T; 3],
+) -> [T; 6]
 where
     f64: Lhs<T>,
 {
     let [d_r, d_l, d_rud] = d;
+    let [l_r, l_l, l_rud] = lam;
     // docs/model.md §3.1: left-elevon increments are the right-elevon fits at δL, with a minus sign
     // in the lateral coefficients CY, Cl, Cn.
-    let c_lift = cl_alpha_pw(p) + cl_delta_pw(p, d_r) + cl_delta_pw(p, d_l);
-    let c_drag =
-        cd_alpha_pw(p) + cd_delta_pw(p, d_r) + cd_delta_pw(p, d_l) + cd_rudder_pw(p, d_rud);
-    let c_side =
-        cy_beta_pw(p) * beta + cy_delta_pw(p, d_r) - cy_delta_pw(p, d_l) + cy_rudder_pw(p, d_rud);
-    let c_roll = croll_beta_pw(p) * beta + croll_delta_pw(p, d_r) - croll_delta_pw(p, d_l)
-        + croll_rudder_pw(p, d_rud)
+    let c_lift = cl_alpha_pw(p) + cl_delta_pw(p, d_r) * l_r + cl_delta_pw(p, d_l) * l_l;
+    let c_drag = cd_alpha_pw(p)
+        + cd_delta_pw(p, d_r) * l_r
+        + cd_delta_pw(p, d_l) * l_l
+        + cd_rudder_pw(p, d_rud) * l_rud;
+    let c_side = cy_beta_pw(p) * beta + cy_delta_pw(p, d_r) * l_r - cy_delta_pw(p, d_l) * l_l
+        + cy_rudder_pw(p, d_rud) * l_rud;
+    let c_roll = croll_beta_pw(p) * beta + croll_delta_pw(p, d_r) * l_r
+        - croll_delta_pw(p, d_l) * l_l
+        + croll_rudder_pw(p, d_rud) * l_rud
         + croll_p_pw(p) * w[0] * kb
         + croll_r_pw(p) * w[2] * kb;
     let c_pitch = cm_alpha_pw(p)
-        + cm_delta_pw(p, d_r)
-        + cm_delta_pw(p, d_l)
-        + cm_rudder_pw(p, d_rud)
+        + cm_delta_pw(p, d_r) * l_r
+        + cm_delta_pw(p, d_l) * l_l
+        + cm_rudder_pw(p, d_rud) * l_rud
         + cm_q_pw(p) * w[1] * kc;
-    let c_yaw = cn_beta_pw(p) * beta + cn_delta_pw(p, d_r) - cn_delta_pw(p, d_l)
-        + cn_rudder_pw(p, d_rud)
+    let c_yaw = cn_beta_pw(p) * beta + cn_delta_pw(p, d_r) * l_r - cn_delta_pw(p, d_l) * l_l
+        + cn_rudder_pw(p, d_rud) * l_rud
         + cn_p_pw(p) * w[0] * kb
         + cn_r_pw(p) * w[2] * kb;
     [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw]

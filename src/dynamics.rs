@@ -17,6 +17,7 @@ use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 use crate::actuator;
 use crate::aero::{self, AeroInput, AREA_M2, CHORD_M, SPAN_M};
 use crate::atmosphere;
+use crate::fault::SurfaceFactors;
 use crate::vehicle::Vehicle;
 
 /// Dimension of the state vector.
@@ -66,8 +67,12 @@ pub struct HeldInputs {
     pub inertia_c: Matrix3<f64>,
     /// I_C⁻¹ (1/(kg·m²)).
     pub inertia_c_inv: Matrix3<f64>,
-    /// Surface commands [δR, δL, δr] (rad), already clamped to ±20°.
+    /// Surface commands [δR, δL, δr] (rad), already clamped to ±20°, a stuck surface's held
+    /// command in its place (docs/model.md §7.1).
     pub surface_cmd: Vector3<f64>,
+    /// Each surface's fault factors over the step: effectiveness, time constant, rate limit
+    /// (docs/model.md §7.1; intact: 1, τ, δ̇_max).
+    pub surfaces: SurfaceFactors,
 }
 
 impl HeldInputs {
@@ -87,6 +92,7 @@ impl HeldInputs {
             inertia_c,
             inertia_c_inv,
             surface_cmd,
+            surfaces: SurfaceFactors::intact(),
         }
     }
 }
@@ -270,14 +276,26 @@ pub fn aero_input(air: &AirData, omega_b: &Vector3<f64>, delta: &Vector3<f64>) -
     }
 }
 
-/// Forces and moments at a state (docs/model.md §3.1, §4, §6).
+/// Forces and moments at a state (docs/model.md §3.1, §4, §6), every surface intact.
 #[inline]
 pub fn loads(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty) -> Loads {
+    loads_with_effectiveness(x, vehicle, unc, [1.0; 3])
+}
+
+/// [`loads`] with each surface's aerodynamic increments times its effectiveness λ_j
+/// (docs/model.md §7.1).
+#[inline]
+pub fn loads_with_effectiveness(
+    x: &StateVector,
+    vehicle: &Vehicle,
+    unc: &Uncertainty,
+    lam: [f64; 3],
+) -> Loads {
     let vel_b = block3(x, idx::VEL);
     let omega_b = block3(x, idx::OMEGA);
     let delta = block3(x, idx::DELTA);
     let air = air_data(-x[idx::POS + 2], &vel_b, unc.density_scale);
-    let c = aero::coefficients(&aero_input(&air, &omega_b, &delta));
+    let c = aero::coefficients_with_effectiveness(&aero_input(&air, &omega_b, &delta), lam);
     let k = &unc.aero_scale;
     let qs = air.qbar_pa * AREA_M2;
     let (drag, side, lift) = (
@@ -373,7 +391,8 @@ pub fn quaternion_rate(q: &[f64; 4], w: &Vector3<f64>) -> [f64; 4] {
     ]
 }
 
-/// Full state derivative by the §6.2 form with the actuators of §7; also returns the loads used.
+/// Full state derivative by the §6.2 form with the actuators of §7 and the held fault factors of
+/// §7.1; also returns the loads used.
 #[inline]
 pub fn derivative(
     x: &StateVector,
@@ -381,7 +400,7 @@ pub fn derivative(
     unc: &Uncertainty,
     held: &HeldInputs,
 ) -> (StateVector, Loads) {
-    let ld = loads(x, vehicle, unc);
+    let ld = loads_with_effectiveness(x, vehicle, unc, held.surfaces.effectiveness.into());
     let vel_b = block3(x, idx::VEL);
     let omega_b = block3(x, idx::OMEGA);
     let (vel_dot, omega_dot) = rigid_body_cm(
@@ -397,7 +416,12 @@ pub fn derivative(
     );
     let pos_dot = ld.c_nb * vel_b;
     let q_dot = quaternion_rate(&quaternion(x), &omega_b);
-    let delta_dot = actuator::deflection_rates(&held.surface_cmd, &block3(x, idx::DELTA));
+    let delta_dot = actuator::deflection_rates_with(
+        &held.surface_cmd,
+        &block3(x, idx::DELTA),
+        &held.surfaces.tau_s,
+        &held.surfaces.rate_limit_rad_s,
+    );
     let mut dx = StateVector::zeros();
     dx.fixed_rows_mut::<3>(idx::POS).copy_from(&pos_dot);
     dx.fixed_rows_mut::<3>(idx::VEL).copy_from(&vel_dot);

@@ -20,6 +20,7 @@ pub mod dynamics;
 pub mod env;
 pub mod envelope;
 pub mod error;
+pub mod fault;
 pub mod integrator;
 pub mod lanes;
 pub mod observation;

@@ -12,6 +12,7 @@ use crate::actuator;
 use crate::dynamics::{self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty};
 use crate::envelope::{self, TerminationReason};
 use crate::error::SimError;
+use crate::fault::{FaultSpec, FaultState};
 use crate::integrator::rk4_step;
 use crate::shift::{ShiftProcess, ShiftSpec};
 use crate::trim;
@@ -46,6 +47,8 @@ pub struct SimConfig {
     pub uncertainty: Uncertainty,
     /// Seed of the shift's random process (`random` profile).
     pub seed: u64,
+    /// The actuator fault (docs/model.md §7.1; none by default).
+    pub fault: FaultSpec,
 }
 
 impl Default for SimConfig {
@@ -58,6 +61,7 @@ impl Default for SimConfig {
             shift: ShiftSpec::none(),
             uncertainty: Uncertainty::default(),
             seed: 0,
+            fault: FaultSpec::none(),
         }
     }
 }
@@ -88,6 +92,7 @@ impl SimConfig {
             return Err(SimError::invalid("thrust", "must be finite, |T| ≤ 5e6 N"));
         }
         self.shift.validate()?;
+        self.fault.validate()?;
         let u = &self.uncertainty;
         if !u.aero_scale.iter().all(|k| SCALE_RANGE.contains(k)) {
             return Err(SimError::invalid(
@@ -230,6 +235,8 @@ pub struct Simulator {
     /// Last virtual command [δa, δe, δr] (rad).
     command_rad: Vector3<f64>,
     trim_elevator_rad: f64,
+    /// The actuator fault, sampled with the shift at the start of each step (§7.1).
+    fault: FaultState,
 }
 
 impl Simulator {
@@ -258,6 +265,7 @@ impl Simulator {
             held: HeldInputs::new(&vehicle, Vector3::zeros(), config.kappa, Vector3::zeros()),
             command_rad: Vector3::zeros(),
             trim_elevator_rad: 0.0,
+            fault: FaultState::new(config.fault),
         })
     }
 
@@ -291,6 +299,7 @@ impl Simulator {
         self.trim_elevator_rad = de;
         self.step_index = 0;
         self.shift = ShiftProcess::new(self.config.shift, self.config.seed);
+        self.fault = FaultState::new(self.config.fault);
         self.command_rad = Vector3::new(0.0, de, 0.0);
         self.resample_held();
         // Inputs inside their ranges can still make the model singular (e.g. a coefficient
@@ -307,18 +316,25 @@ impl Simulator {
 
     fn resample_held(&mut self) {
         let r = self.shift.sample(self.time());
-        let surface_cmd = actuator::surface_commands(&self.command_rad);
-        if r == self.held.shift_b && self.step_index > 0 {
-            // Same shift: I_C and I_C⁻¹ are unchanged (identical inputs give identical bits).
-            self.held.surface_cmd = surface_cmd;
-            return;
+        // docs/model.md §7.1: the fault is sampled with the shift, at t_k, from the state there.
+        self.fault
+            .sample(self.time(), &dynamics::block3(&self.x, idx::DELTA));
+        let surfaces = self.fault.factors();
+        if !(r == self.held.shift_b && self.step_index > 0) {
+            // A new shift: I_C and I_C⁻¹ (with the same shift they are unchanged, and identical
+            // inputs give identical bits).
+            self.held = HeldInputs::new(&self.vehicle, r, self.config.kappa, Vector3::zeros());
         }
-        self.held = HeldInputs::new(
-            &self.vehicle,
-            r,
-            self.config.kappa,
-            actuator::surface_commands(&self.command_rad),
-        );
+        self.held.surfaces = surfaces;
+        self.held.surface_cmd = self.surface_commands(&self.command_rad);
+    }
+
+    /// The surface commands [δR, δL, δr] (rad) held over the coming step for the virtual command
+    /// `command_rad`: the mixing of §2, then a stuck surface's frozen command in its place (§7.1).
+    fn surface_commands(&self, command_rad: &Vector3<f64>) -> Vector3<f64> {
+        self.held
+            .surfaces
+            .override_commands(&actuator::surface_commands(command_rad))
     }
 
     /// Advances one control period Δt with the virtual command [δa, δe, δr] (rad) held.
@@ -327,7 +343,7 @@ impl Simulator {
             return Err(SimError::invalid("command", "deflections must be finite"));
         }
         self.command_rad = *command_rad;
-        self.held.surface_cmd = actuator::surface_commands(command_rad);
+        self.held.surface_cmd = self.surface_commands(command_rad);
         let h = CONTROL_PERIOD_S / self.config.substeps as f64;
         let (vehicle, unc, held) = (&self.vehicle, &self.config.uncertainty, &self.held);
         for _ in 0..self.config.substeps {
@@ -352,7 +368,7 @@ impl Simulator {
             return Err(SimError::invalid("command", "deflections must be finite"));
         }
         let mut held = self.held;
-        held.surface_cmd = actuator::surface_commands(command_rad);
+        held.surface_cmd = self.surface_commands(command_rad);
         Ok(crate::lanes::LaneJob {
             x: self.x,
             held,
@@ -368,7 +384,6 @@ impl Simulator {
     /// in [`Self::step`].
     pub fn finish_lane_step(&mut self, command_rad: &Vector3<f64>, x: &StateVector) {
         self.command_rad = *command_rad;
-        self.held.surface_cmd = actuator::surface_commands(command_rad);
         self.x = *x;
         self.step_index += 1;
         self.resample_held();
@@ -402,6 +417,17 @@ impl Simulator {
     /// The shift r(t) currently held (m).
     pub fn shift_b(&self) -> Vector3<f64> {
         self.held.shift_b
+    }
+
+    /// The actuator fault and whether it acts over the coming step (docs/model.md §7.1).
+    pub fn fault(&self) -> &FaultState {
+        &self.fault
+    }
+
+    /// The surface commands [δR, δL, δr] (rad) held over the coming step (after the mixing and a
+    /// stuck surface's override).
+    pub fn surface_command_rad(&self) -> Vector3<f64> {
+        self.held.surface_cmd
     }
 
     /// Inertia about the actual centre of mass at the current shift (kg·m²).

@@ -14,6 +14,7 @@ use super::conditions::ConditionSet;
 use super::scenario::{Scenario, ScenarioOptions, Severity};
 use super::EnvConfig;
 use crate::env::reference::ReferenceKind;
+use crate::fault::{FaultKind, Surface, MAX_DELAY_STEPS};
 use crate::observation::OBS_DIM_PRIVILEGED;
 use crate::shift::ShiftProfileKind;
 
@@ -57,6 +58,8 @@ pub enum Kind {
     Choice(&'static [&'static str]),
     /// A flat sequence of exactly n reals.
     Floats(usize),
+    /// A range (low, high) of two integers in `[min, max]`, low ≤ high.
+    IntRange { min: u64, max: u64 },
     /// Weights over the names: a dict `{name: w}` (missing names weigh 0) or a sequence in order.
     Weights(&'static [&'static str]),
     /// `None` or [`Kind::Weights`].
@@ -78,6 +81,7 @@ impl Kind {
             Kind::OptInt { min, max } => format!("None or int in [{min}, {max}]"),
             Kind::Choice(n) => format!("one of {}", n.join(", ")),
             Kind::Floats(n) => format!("{n} floats"),
+            Kind::IntRange { min, max } => format!("(low, high) ints in [{min}, {max}]"),
             Kind::Weights(n) => format!("weights over {}", n.join(", ")),
             Kind::OptWeights(n) => format!("None or weights over {}", n.join(", ")),
             Kind::Noise => "float or 25/28 floats".into(),
@@ -95,6 +99,7 @@ pub enum Value {
     Float(f64),
     Str(String),
     Floats(Vec<f64>),
+    Ints(Vec<u64>),
     /// Named reals (weights, reward weights), in the order of their names.
     Map(Vec<(&'static str, f64)>),
 }
@@ -132,6 +137,15 @@ impl Value {
             Value::Int(n) => Some(*n),
             _ => None,
         }
+    }
+    fn ints<const N: usize>(&self) -> [u64; N] {
+        let mut out = [u64::MAX; N];
+        if let Value::Ints(v) = self {
+            for (o, x) in out.iter_mut().zip(v) {
+                *o = *x;
+            }
+        }
+        out
     }
     fn bool(&self) -> bool {
         matches!(self, Value::Bool(true))
@@ -281,6 +295,29 @@ pub const ENV_PARAMS: &[EnvParam] = &[
                 Value::Float(x) => Some(*x),
                 _ => None,
             }
+        },
+    },
+    EnvParam {
+        name: "fault_weights",
+        kind: Kind::Weights(&FaultKind::NAMES),
+        unit: "",
+        doc: "weights of the actuator-fault kinds of each episode (docs/model.md §7.1; default none only: no fault)",
+        get: |c| named(&FaultKind::NAMES, &c.distribution.fault_weights),
+        set: |c, v| c.distribution.fault_weights = v.weights().unwrap_or([f64::NAN; 4]),
+    },
+    EnvParam {
+        name: "delay_steps",
+        kind: Kind::IntRange {
+            min: 0,
+            max: MAX_DELAY_STEPS as u64,
+        },
+        unit: "steps",
+        doc: "(low, high) range of the drawn transport delay, in 10 ms control steps (default (0, 0): none)",
+        get: |c| Value::Ints(c.distribution.delay_steps.iter().map(|d| *d as u64).collect()),
+        set: |c, v| {
+            c.distribution.delay_steps = v
+                .ints::<2>()
+                .map(|d| u32::try_from(d).unwrap_or(u32::MAX))
         },
     },
     EnvParam {
@@ -633,6 +670,79 @@ pub const RESET_OPTIONS: &[ResetOption] = &[
         doc: "white-noise std of the measured altitude, in [0, 5000]",
         set: |o, v| o.sensor_altitude_noise_m = Some(v.f64()),
         get: |s| Value::Float(s.sensors.altitude_noise_m),
+    },
+    ResetOption {
+        section: "fault",
+        key: "kind",
+        flat: "fault_kind",
+        kind: Kind::Choice(&FaultKind::NAMES),
+        unit: "",
+        doc: "actuator fault of one surface from the onset on (docs/model.md §7.1)",
+        set: |o, v| o.fault_kind = FaultKind::parse(v.str()).ok(),
+        get: |s| Value::Str(s.fault.kind.name().into()),
+    },
+    ResetOption {
+        section: "fault",
+        key: "surface",
+        flat: "fault_surface",
+        kind: Kind::Choice(&Surface::NAMES),
+        unit: "",
+        doc: "the faulty surface",
+        set: |o, v| o.fault_surface = Surface::parse(v.str()).ok(),
+        get: |s| Value::Str(s.fault.surface.name().into()),
+    },
+    ResetOption {
+        section: "fault",
+        key: "onset",
+        flat: "fault_onset",
+        kind: Kind::Float,
+        unit: "s",
+        doc: "fault onset t_f, in [0, 1e5]; the fault acts over every control step that starts at or after it",
+        set: |o, v| o.fault_onset_s = Some(v.f64()),
+        get: |s| Value::Float(s.fault.onset_s),
+    },
+    ResetOption {
+        section: "fault",
+        key: "effectiveness",
+        flat: "fault_effectiveness",
+        kind: Kind::Float,
+        unit: "",
+        doc: "effectiveness: factor lambda on the surface's aerodynamic increments, in [0, 1] (default 1)",
+        set: |o, v| o.fault_effectiveness = Some(v.f64()),
+        get: |s| Value::Float(s.fault.effectiveness),
+    },
+    ResetOption {
+        section: "fault",
+        key: "offset",
+        flat: "fault_offset",
+        kind: Kind::Float,
+        unit: "deg",
+        doc: "stuck: the surface holds its position at the onset plus this offset, clamped to +-20 deg; in [-40, 40] (default 0)",
+        set: |o, v| o.fault_offset_deg = Some(v.f64()),
+        get: |s| Value::Float(s.fault.offset_deg),
+    },
+    ResetOption {
+        section: "fault",
+        key: "rate_factor",
+        flat: "fault_rate_factor",
+        kind: Kind::Float,
+        unit: "",
+        doc: "rate_limit: factor rho on the rate limit (time constant tau/rho), in (0, 1] (default 1)",
+        set: |o, v| o.fault_rate_factor = Some(v.f64()),
+        get: |s| Value::Float(s.fault.rate_factor),
+    },
+    ResetOption {
+        section: "",
+        key: "delay",
+        flat: "delay",
+        kind: Kind::Int {
+            min: 0,
+            max: MAX_DELAY_STEPS as u64,
+        },
+        unit: "steps",
+        doc: "transport delay of the virtual command, in 10 ms control steps; the trim command is applied until the first action arrives",
+        set: |o, v| o.delay_steps = v.u64().map(|d| d as u32),
+        get: |s| Value::Int(s.delay_steps as u64),
     },
     ResetOption {
         section: "",

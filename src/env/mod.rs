@@ -15,7 +15,15 @@
 //! Randomness: the env generator (seeded by `seed`) draws every scenario value not given in the
 //! options (the condition set's draws included, `conditions.rs`), then a 64-bit episode seed;
 //! the episode seed drives the `random` shift profile, the sensor noise and the observation
-//! noise (three generators seeded from it), so a resolved scenario replays bit for bit.
+//! noise (three generators seeded from it), so a resolved scenario replays bit for bit; the
+//! actuator fault and the delay come from a fourth generator seeded from it (`scenario.rs`).
+//!
+//! Transport delay (docs/model.md §7.1): with a delay of d control steps the virtual command
+//! applied over step k is the action of step k − d, and the trim command of the reset
+//! (δa = δr = 0, δe = the trim) over steps 0 … d − 1. The env keeps the last actions in a ring
+//! of [`crate::fault::MAX_DELAY_STEPS`] + 1 entries; the delayed command is what the simulator
+//! mixes (and what a stuck surface then overrides). The reward's effort and variation terms and
+//! the observation's previous action are the action the agent sent.
 
 pub mod batch;
 pub mod conditions;
@@ -226,6 +234,10 @@ pub struct HsvEnv {
     reference: Reference,
     action: Vector3<f64>,
     prev_action: Vector3<f64>,
+    /// The last actions (clipped, normalised): action k at `sent[k % DELAY_RING]`.
+    sent: [Vector3<f64>; DELAY_RING],
+    /// The trim command of the reset (normalised), applied while the delay line fills.
+    trim_action: Vector3<f64>,
     steps: u32,
     terms: RewardTerms,
     termination: Option<TerminationReason>,
@@ -243,6 +255,9 @@ struct Snapshot {
     air: crate::dynamics::AirData,
     mu_rad: f64,
 }
+
+/// Length of the ring of sent actions (the longest delay plus the current step).
+const DELAY_RING: usize = crate::fault::MAX_DELAY_STEPS as usize + 1;
 
 /// Mixed into the episode seed for the observation-noise generator.
 const OBS_NOISE_SEED_MIX: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -273,6 +288,8 @@ impl HsvEnv {
             reference: Reference::new(Default::default()),
             action: Vector3::zeros(),
             prev_action: Vector3::zeros(),
+            sent: [Vector3::zeros(); DELAY_RING],
+            trim_action: Vector3::zeros(),
             steps: 0,
             terms: RewardTerms::default(),
             termination: None,
@@ -331,9 +348,11 @@ impl HsvEnv {
             shift: scenario.shift,
             uncertainty: scenario.uncertainty,
             seed: scenario.episode_seed,
+            fault: scenario.fault,
             ..SimConfig::default()
         };
         scenario.reference.validate()?;
+        crate::fault::validate_delay(scenario.delay_steps)?;
         self.sim.reconfigure(cfg, &scenario.initial, true)?;
         self.scenario = scenario;
         self.noise_rng =
@@ -343,6 +362,8 @@ impl HsvEnv {
         self.reference = Reference::new(scenario.reference);
         self.action = self.sim.command_rad() / SURFACE_LIMIT_RAD;
         self.prev_action = self.action;
+        self.trim_action = self.action;
+        self.sent = [self.action; DELAY_RING];
         self.steps = 0;
         self.terms = RewardTerms::default();
         self.termination = None;
@@ -377,7 +398,23 @@ impl HsvEnv {
     /// The physics of the step with `action` as a lane job (checked, nothing changes).
     pub fn lane_job(&self, action: &[f64; 3]) -> Result<LaneJob, SimError> {
         Self::check_action(action)?;
-        self.sim.lane_job(&(clipped(action) * SURFACE_LIMIT_RAD))
+        self.sim
+            .lane_job(&(self.applied(&clipped(action)) * SURFACE_LIMIT_RAD))
+    }
+
+    /// The normalised virtual command applied over the current step k when the agent sends `a`
+    /// (clipped): `a` itself without delay, else the action of step k − d, or the trim command
+    /// while k < d (docs/model.md §7.1).
+    fn applied(&self, a: &Vector3<f64>) -> Vector3<f64> {
+        let d = self.scenario.delay_steps as usize;
+        let k = self.steps as usize;
+        if d == 0 {
+            *a
+        } else if k < d {
+            self.trim_action
+        } else {
+            self.sent[(k - d) % DELAY_RING]
+        }
     }
 
     /// Completes the step with `action` whose physics the lane kernel ran from
@@ -385,7 +422,10 @@ impl HsvEnv {
     pub fn finish_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
         let a = clipped(action);
         let t_prev = self.sim.time();
-        self.sim.finish_lane_step(&(a * SURFACE_LIMIT_RAD), &lane.x);
+        let applied = self.applied(&a);
+        self.sim
+            .finish_lane_step(&(applied * SURFACE_LIMIT_RAD), &lane.x);
+        self.sent[self.steps as usize % DELAY_RING] = a;
         self.steps += 1;
         self.reference.advance(t_prev, self.sim.time());
         self.prev_action = self.action;
@@ -571,8 +611,14 @@ pub struct StepRecord {
     pub airspeed: f64,
     /// q̄ (Pa).
     pub qbar: f64,
-    /// [δR, δL, δr] (rad).
+    /// True surface positions [δR, δL, δr] (rad).
     pub deflection: [f64; 3],
+    /// The episode's actuator fault (docs/model.md §7.1).
+    pub fault_kind: crate::fault::FaultKind,
+    /// Its surface.
+    pub fault_surface: crate::fault::Surface,
+    /// Whether it acts over the coming step.
+    pub fault_active: bool,
     /// Reward terms in [`REWARD_TERM_NAMES`] order.
     pub reward_terms: [f64; 5],
     /// Termination reason, if any.
@@ -626,6 +672,9 @@ impl HsvEnv {
             airspeed: air.airspeed_m_s,
             qbar: air.qbar_pa,
             deflection: dynamics::block3(x, idx::DELTA).into(),
+            fault_kind: self.scenario.fault.kind,
+            fault_surface: self.scenario.fault.surface,
+            fault_active: self.sim.fault().active(),
             reward_terms: self.terms.as_array(),
             termination: self.termination,
             measured: {

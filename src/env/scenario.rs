@@ -11,15 +11,26 @@
 //! sine (and `random` jump) frequency ∈ U[0.1, 1] Hz. Every option that a caller leaves out is drawn
 //! from the episode generator, in a fixed order, so that a scenario is a pure function of the
 //! generator state and the explicit options.
+//!
+//! Actuator faults and the transport delay (docs/benchmark.md §3.2, docs/model.md §7.1) are drawn
+//! from a generator of their own, seeded from the episode seed (`episode_seed ^`
+//! [`FAULT_SEED_MIX`]), never from the env generator: the kind with `fault_weights` over [none,
+//! effectiveness, stuck, rate_limit], the surface uniformly, then t_f ∈ U[1, 6] s, λ ∈ U[0.3, 0.8],
+//! Δ ∈ U[−3, 3]°, ρ ∈ U[0.2, 0.5] ([`FAULT_BOUNDS`]) and d uniform over `delay_steps`. With the
+//! default distribution (no fault, no delay) the episodes of the env generator are those of the
+//! version-2 benchmark, value for value.
 
 use nalgebra::Vector3;
 use rand::{Rng, RngCore};
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::conditions::{ConditionSet, Conditions};
 use super::reference::{self, ReferenceKind, ReferenceSpec};
 use super::sensors::Sensors;
 use crate::dynamics::Uncertainty;
 use crate::error::SimError;
+use crate::fault::{self, FaultKind, FaultParam, FaultSpec, Surface};
 use crate::shift::{ShiftProfileKind, ShiftSpec};
 use crate::simulator::InitialCondition;
 
@@ -89,6 +100,11 @@ pub struct ScenarioDistribution {
     pub aero_uncertainty: Option<f64>,
     /// Override of the set's density error: factor 1 + U(−u, u) (`None`: the set's).
     pub density_uncertainty: Option<f64>,
+    /// Weights of the fault kinds [none, effectiveness, stuck, rate_limit] (docs/benchmark.md
+    /// §3.2; default: none only).
+    pub fault_weights: [f64; 4],
+    /// Range (low, high) of the transport delay (whole control steps; default (0, 0)).
+    pub delay_steps: [u32; 2],
 }
 
 impl Default for ScenarioDistribution {
@@ -103,9 +119,50 @@ impl Default for ScenarioDistribution {
             conditions: ConditionSet::Realistic,
             aero_uncertainty: None,
             density_uncertainty: None,
+            fault_weights: [1.0, 0.0, 0.0, 0.0],
+            delay_steps: [0, 0],
         }
     }
 }
+
+impl ScenarioDistribution {
+    /// The distribution of `HSVCentroidFaults-v0` (docs/benchmark.md §3.2): fault kind none 10 %,
+    /// effectiveness, stuck and rate_limit 30 % each; delay uniform over 0…4 control steps;
+    /// shift severity mild, moderate or severe, equally likely; everything else as
+    /// `HSVCentroid-v0`'s.
+    pub fn faults_benchmark() -> Self {
+        Self {
+            severity_weights: Some([0.0, 1.0, 1.0, 1.0]),
+            fault_weights: [0.1, 0.3, 0.3, 0.3],
+            delay_steps: [0, 4],
+            ..Self::default()
+        }
+    }
+}
+
+/// Draw bounds of the fault parameters (docs/benchmark.md §3.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaultBounds {
+    /// Onset t_f (s).
+    pub onset_s: [f64; 2],
+    /// λ.
+    pub effectiveness: [f64; 2],
+    /// Δ (deg).
+    pub offset_deg: [f64; 2],
+    /// ρ.
+    pub rate_factor: [f64; 2],
+}
+
+/// The bounds every drawn fault comes from (docs/benchmark.md §3.2).
+pub const FAULT_BOUNDS: FaultBounds = FaultBounds {
+    onset_s: [1.0, 6.0],
+    effectiveness: [0.3, 0.8],
+    offset_deg: [-3.0, 3.0],
+    rate_factor: [0.2, 0.5],
+};
+
+/// Mixed into the episode seed for the generator of the fault and the delay.
+pub const FAULT_SEED_MIX: u64 = 0x6A09_E667_F3BC_C909;
 
 /// Largest weight of a severity, profile or reference distribution (so that sums stay finite).
 pub const MAX_WEIGHT: f64 = 1e6;
@@ -128,6 +185,17 @@ impl ScenarioDistribution {
             check_weights("severity_weights", w)?;
         }
         check_weights("reference_weights", &self.reference_weights)?;
+        check_weights("fault_weights", &self.fault_weights)?;
+        let [d0, d1] = self.delay_steps;
+        if !(d0 <= d1 && d1 <= fault::MAX_DELAY_STEPS) {
+            return Err(SimError::invalid(
+                "delay_steps",
+                format!(
+                    "must be (low, high) with 0 <= low <= high <= {} control steps, got ({d0}, {d1})",
+                    fault::MAX_DELAY_STEPS
+                ),
+            ));
+        }
         let a = &self.reference_amplitude_deg_s;
         if !a.iter().all(|x| x.is_finite() && *x >= 0.0 && *x <= 30.0) {
             return Err(SimError::invalid(
@@ -226,6 +294,20 @@ pub struct ScenarioOptions {
     pub sensor_airspeed_noise_m_s: Option<f64>,
     /// σ of the altitude noise (m).
     pub sensor_altitude_noise_m: Option<f64>,
+    /// The fault's kind (docs/model.md §7.1).
+    pub fault_kind: Option<FaultKind>,
+    /// The faulty surface.
+    pub fault_surface: Option<Surface>,
+    /// Fault onset t_f (s).
+    pub fault_onset_s: Option<f64>,
+    /// λ.
+    pub fault_effectiveness: Option<f64>,
+    /// Δ (deg).
+    pub fault_offset_deg: Option<f64>,
+    /// ρ.
+    pub fault_rate_factor: Option<f64>,
+    /// Transport delay (whole control steps).
+    pub delay_steps: Option<u32>,
 }
 
 /// A fully resolved scenario: replaying it gives the same episode.
@@ -244,6 +326,10 @@ pub struct Scenario {
     pub conditions: ConditionSet,
     /// The sensors of the episode.
     pub sensors: Sensors,
+    /// The actuator fault (docs/model.md §7.1).
+    pub fault: FaultSpec,
+    /// The transport delay (whole control steps) (docs/model.md §7.1).
+    pub delay_steps: u32,
 }
 
 impl Default for Scenario {
@@ -258,6 +344,8 @@ impl Default for Scenario {
             initial_angles_deg: [2.0, 0.0, 0.0],
             conditions: ConditionSet::Ideal,
             sensors: Sensors::default(),
+            fault: FaultSpec::none(),
+            delay_steps: 0,
         }
     }
 }
@@ -290,6 +378,13 @@ impl Scenario {
             sensor_angle_noise_deg: Some(self.sensors.angle_noise_deg),
             sensor_airspeed_noise_m_s: Some(self.sensors.airspeed_noise_m_s),
             sensor_altitude_noise_m: Some(self.sensors.altitude_noise_m),
+            fault_kind: Some(self.fault.kind),
+            fault_surface: Some(self.fault.surface),
+            fault_onset_s: Some(self.fault.onset_s),
+            fault_effectiveness: Some(self.fault.effectiveness),
+            fault_offset_deg: Some(self.fault.offset_deg),
+            fault_rate_factor: Some(self.fault.rate_factor),
+            delay_steps: Some(self.delay_steps),
         }
     }
 }
@@ -435,17 +530,83 @@ pub fn resolve<R: Rng + RngCore>(
             .unwrap_or(spec.altitude_noise_m),
     };
     sensors.validate()?;
+    let episode_seed = opts.episode_seed.unwrap_or(drawn_seed);
+    let (fault, delay_steps) = resolve_fault(opts, dist, episode_seed)?;
     Ok(Scenario {
         severity,
         shift,
         reference,
         initial,
         uncertainty,
-        episode_seed: opts.episode_seed.unwrap_or(drawn_seed),
+        episode_seed,
         initial_angles_deg: angles_deg,
         conditions: set,
         sensors,
+        fault,
+        delay_steps,
     })
+}
+
+/// The fault and the delay of an episode (docs/benchmark.md §3.2): every value is drawn, in a
+/// fixed order, from the episode's fault generator (seeded from `episode_seed`, so that the env
+/// generator's stream is the one of an env without faults), and the options take precedence.
+/// Parameters that do not apply to the kind take their defaults; one given explicitly with
+/// an explicit kind, at another value than its default, is an error naming it.
+fn resolve_fault(
+    opts: &ScenarioOptions,
+    dist: &ScenarioDistribution,
+    episode_seed: u64,
+) -> Result<(FaultSpec, u32), SimError> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(episode_seed ^ FAULT_SEED_MIX);
+    let b = FAULT_BOUNDS;
+    let drawn_kind = FaultKind::ALL[pick(&mut rng, &dist.fault_weights)];
+    let drawn_surface = Surface::ALL[pick(&mut rng, &[1.0; 3])];
+    let drawn_onset = uniform(&mut rng, b.onset_s[0], b.onset_s[1]);
+    let drawn_lambda = uniform(&mut rng, b.effectiveness[0], b.effectiveness[1]);
+    let drawn_offset = uniform(&mut rng, b.offset_deg[0], b.offset_deg[1]);
+    let drawn_rho = uniform(&mut rng, b.rate_factor[0], b.rate_factor[1]);
+    let [d0, d1] = dist.delay_steps;
+    let span = (d1 - d0 + 1) as f64;
+    let drawn_delay = (d0 + (rng.random::<f64>() * span) as u32).min(d1);
+    let raw = FaultSpec {
+        kind: opts.fault_kind.unwrap_or(drawn_kind),
+        surface: opts.fault_surface.unwrap_or(drawn_surface),
+        onset_s: opts.fault_onset_s.unwrap_or(drawn_onset),
+        effectiveness: opts.fault_effectiveness.unwrap_or(drawn_lambda),
+        offset_deg: opts.fault_offset_deg.unwrap_or(drawn_offset),
+        rate_factor: opts.fault_rate_factor.unwrap_or(drawn_rho),
+    };
+    raw.validate()?;
+    if let Some(kind) = opts.fault_kind {
+        let given = FaultSpec {
+            kind,
+            surface: opts.fault_surface.unwrap_or(FaultSpec::none().surface),
+            onset_s: opts.fault_onset_s.unwrap_or(FaultSpec::none().onset_s),
+            effectiveness: opts
+                .fault_effectiveness
+                .unwrap_or(FaultSpec::none().effectiveness),
+            offset_deg: opts
+                .fault_offset_deg
+                .unwrap_or(FaultSpec::none().offset_deg),
+            rate_factor: opts
+                .fault_rate_factor
+                .unwrap_or(FaultSpec::none().rate_factor),
+        };
+        for p in FaultParam::ALL {
+            if !p.applies_to(kind) && !given.is_default(p) {
+                return Err(SimError::invalid(
+                    format!("fault.{}", p.key()),
+                    format!(
+                        "does not apply to kind {:?}; leave it out or give its default",
+                        kind.name()
+                    ),
+                ));
+            }
+        }
+    }
+    let delay = opts.delay_steps.unwrap_or(drawn_delay);
+    fault::validate_delay(delay)?;
+    Ok((raw.normalized(), delay))
 }
 
 fn check_initial_in_envelope(ic: &InitialCondition) -> Result<(), SimError> {

@@ -134,6 +134,7 @@ impl Default for LaneJob {
                 inertia_c: eye,
                 inertia_c_inv: eye,
                 surface_cmd: nalgebra::Vector3::zeros(),
+                surfaces: crate::fault::SurfaceFactors::intact(),
             },
             unc: Uncertainty::default(),
             mass_kg: 1.0,
@@ -272,6 +273,9 @@ fn group<const W: usize>(jobs: &[LaneJob], out: &mut [LaneResult], f: &Rhs<'_, W
         ic: [z; 9],
         ici: [z; 9],
         cmd: [z; 3],
+        eff: [z; 3],
+        inv_tau: [z; 3],
+        rate: [z; 3],
         k: [z; 6],
         density: z,
         inv_mass: z,
@@ -285,6 +289,9 @@ fn group<const W: usize>(jobs: &[LaneJob], out: &mut [LaneResult], f: &Rhs<'_, W
         for i in 0..3 {
             held.r[i].0[l] = j.held.shift_b[i];
             held.cmd[i].0[l] = j.held.surface_cmd[i];
+            held.eff[i].0[l] = j.held.surfaces.effectiveness[i];
+            held.inv_tau[i].0[l] = 1.0 / j.held.surfaces.tau_s[i];
+            held.rate[i].0[l] = j.held.surfaces.rate_limit_rad_s[i];
         }
         for i in 0..9 {
             held.ic[i].0[l] = j.held.inertia_c[(i / 3, i % 3)];

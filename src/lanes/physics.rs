@@ -9,7 +9,8 @@
 //!   of C_wb(α, β) from the velocity itself (cos α = u/√(u² + w²), sin β = v/V, …) instead of
 //!   trigonometric calls;
 //! - the fits of §3.2 through the generic polynomials of [`crate::aero`] (one source);
-//! - loads, the §6.2 centre-of-mass form, q̇ = ½ q ⊗ [0, ω], the actuator lag with its limits;
+//! - loads, the §6.2 centre-of-mass form, q̇ = ½ q ⊗ [0, ω], the actuator lag with its limits,
+//!   with each surface's fault factors of §7.1 (effectiveness, time constant, rate limit) held;
 //! - RK4 with the quaternion renormalised after every sub-step (§7);
 //! - at the end of the step, the air data and the bank μ = atan2(C_wn(1,2), C_wn(2,2)) that the
 //!   envelope check and the observation use.
@@ -19,7 +20,6 @@
 
 use super::math::{atan2, exp, ln};
 use super::vector::V;
-use crate::actuator::{RATE_LIMIT_RAD_S, TAU_S};
 use crate::aero::{self, AREA_M2, CHORD_M, SPAN_M};
 use crate::atmosphere::{self, G0, GAMMA_AIR, R0_GEOPOTENTIAL_M, RE_GRAVITY_M, R_AIR};
 use crate::vehicle::SURFACE_LIMIT_RAD;
@@ -33,8 +33,14 @@ pub struct Held<const W: usize> {
     pub ic: [V<W>; 9],
     /// I_C⁻¹, row-major (1/(kg·m²)).
     pub ici: [V<W>; 9],
-    /// Surface commands (rad).
+    /// Surface commands (rad), a stuck surface's held command in its place (docs/model.md §7.1).
     pub cmd: [V<W>; 3],
+    /// Effectiveness λ of each surface's aerodynamic increments (docs/model.md §7.1).
+    pub eff: [V<W>; 3],
+    /// 1/τ of each actuator (1/s) (docs/model.md §7, §7.1).
+    pub inv_tau: [V<W>; 3],
+    /// Rate limit of each actuator (rad/s) (docs/model.md §7, §7.1).
+    pub rate: [V<W>; 3],
     /// Aerodynamic factors on [CL, CD, CY, Cl, Cm, Cn].
     pub k: [V<W>; 6],
     /// Density factor.
@@ -182,6 +188,7 @@ pub fn derivative<const W: usize>(x: &[V<W>; 16], hd: &Held<W>) -> [V<W>; 16] {
         om,
         kb,
         kc,
+        hd.eff,
     );
     let k = &hd.k;
     let qs = air.qbar * AREA_M2;
@@ -232,8 +239,7 @@ pub fn derivative<const W: usize>(x: &[V<W>; 16], hd: &Held<W>) -> [V<W>; 16] {
     dx[9] = 0.5 * (q0 * wz + q1 * wy - q2 * wx);
     for i in 0..3 {
         let target = hd.cmd[i].clamp(-SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD);
-        dx[13 + i] =
-            ((target - x[13 + i]) * (1.0 / TAU_S)).clamp(-RATE_LIMIT_RAD_S, RATE_LIMIT_RAD_S);
+        dx[13 + i] = ((target - x[13 + i]) * hd.inv_tau[i]).clamp_lanes(-hd.rate[i], hd.rate[i]);
     }
     dx
 }

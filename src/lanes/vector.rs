@@ -150,6 +150,17 @@ impl<const W: usize> V<W> {
             }
         })
     }
+    /// Exactly `f64::clamp(x, lo, hi)` per lane with per-lane bounds (NaN stays NaN).
+    #[inline(always)]
+    pub fn clamp_lanes(self, lo: Self, hi: Self) -> Self {
+        let mut o = [0.0; W];
+        for i in 0..W {
+            let x = self.0[i];
+            let y = if x < lo.0[i] { lo.0[i] } else { x };
+            o[i] = if y > hi.0[i] { hi.0[i] } else { y };
+        }
+        V(o)
+    }
     /// Lanes where self < b.
     #[inline(always)]
     pub fn lt(self, b: Self) -> M<W> {

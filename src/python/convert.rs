@@ -282,6 +282,34 @@ pub fn to_value(name: &str, kind: &Kind, v: &Bound<'_, PyAny>) -> PyResult<Value
             }
         }
         Kind::Floats(n) => Value::Floats(reals(name, v, Some(*n))?),
+        Kind::IntRange { min, max } => {
+            let bad = || {
+                invalid(
+                    name,
+                    format!(
+                        "expected (low, high) integers with {min} <= low <= high <= {max}, got {}",
+                        v.repr().map(|r| r.to_string()).unwrap_or_default()
+                    ),
+                )
+            };
+            if v.is_instance_of::<PyString>()
+                || v.is_instance_of::<PyDict>()
+                || !v.hasattr("__len__")?
+            {
+                return Err(bad());
+            }
+            let items: Vec<Bound<'_, PyAny>> =
+                v.try_iter()?.collect::<PyResult<_>>().map_err(|_| bad())?;
+            if items.len() != 2 {
+                return Err(bad());
+            }
+            let lo = integer(&format!("{name}[0]"), &items[0], *min, *max)?;
+            let hi = integer(&format!("{name}[1]"), &items[1], *min, *max)?;
+            if lo > hi {
+                return Err(bad());
+            }
+            Value::Ints(vec![lo, hi])
+        }
         Kind::Weights(names) | Kind::OptWeights(names) => {
             let w = if let Ok(d) = v.cast::<PyDict>() {
                 let mut w = vec![0.0; names.len()];
@@ -357,6 +385,8 @@ pub fn from_value<'py>(py: Python<'py>, v: &Value, tuples: bool) -> PyResult<Bou
         Value::Str(s) => PyString::new(py, s).into_any(),
         Value::Floats(f) if tuples => PyTuple::new(py, f)?.into_any(),
         Value::Floats(f) => PyList::new(py, f)?.into_any(),
+        Value::Ints(n) if tuples => PyTuple::new(py, n)?.into_any(),
+        Value::Ints(n) => PyList::new(py, n)?.into_any(),
         Value::Map(m) => {
             let d = PyDict::new(py);
             for (k, x) in m {

@@ -184,6 +184,11 @@ fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDi
         "deflection",
         PyArray1::from_slice(py, &r.deflection)
     );
+    let fault = PyDict::new(py);
+    put!(py, fault, no, "kind", r.fault_kind.name());
+    put!(py, fault, no, "surface", r.fault_surface.name());
+    put!(py, fault, no, "active", r.fault_active);
+    put!(py, d, no, "fault", fault);
     let m = &r.measured;
     let measured = PyDict::new(py);
     put!(py, measured, no, "rate", PyArray1::from_slice(py, &m.rate));
@@ -608,6 +613,29 @@ impl PyEnvBatch {
             };
         }
         put_air_scalars!(py, d, ones, true_column);
+        // the actuator fault: kind and surface names (object arrays of str), whether it acts
+        let names = |get: fn(&StepRecord) -> &'static str| -> PyResult<Bound<'py, PyAny>> {
+            let list = pyo3::types::PyList::new(py, slots.iter().map(|s| get(&s.record)))?;
+            py.import("numpy")?
+                .call_method1("array", (list, py.get_type::<pyo3::types::PyAny>()))
+        };
+        let fault = PyDict::new(py);
+        put!(py, fault, ones, "kind", names(|r| r.fault_kind.name())?);
+        put!(
+            py,
+            fault,
+            ones,
+            "surface",
+            names(|r| r.fault_surface.name())?
+        );
+        put!(
+            py,
+            fault,
+            ones,
+            "active",
+            PyArray1::from_iter(py, slots.iter().map(|s| s.record.fault_active))
+        );
+        put!(py, d, ones, "fault", fault);
         // the measured state (what the observation is built from), as a dict of arrays
         let measured = PyDict::new(py);
         put!(py, measured, ones, "rate", rows(|r| r.measured.rate)?);

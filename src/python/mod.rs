@@ -31,6 +31,24 @@ fn env_defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// `{name: value}` of the keywords of `HSVCentroidFaults-v0` that differ from the defaults
+/// (docs/benchmark.md §3.2; `ScenarioDistribution::faults_benchmark`).
+fn faults_env_kwargs<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let base = crate::env::EnvConfig::default();
+    let c = crate::env::EnvConfig {
+        distribution: crate::env::scenario::ScenarioDistribution::faults_benchmark(),
+        ..base
+    };
+    for p in contract::ENV_PARAMS {
+        let v = (p.get)(&c);
+        if v != (p.get)(&base) {
+            d.set_item(p.name, convert::from_value(py, &v, true)?)?;
+        }
+    }
+    Ok(d)
+}
+
 /// `{name: (kind, unit, doc)}` of every env constructor keyword.
 fn env_params<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -184,6 +202,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         .map(|c| c.name())
         .collect();
     m.add("CONDITIONS", PyTuple::new(py, conditions)?)?;
+    m.add(
+        "FAULT_KINDS",
+        PyTuple::new(py, crate::fault::FaultKind::NAMES)?,
+    )?;
+    m.add("SURFACES", PyTuple::new(py, crate::fault::Surface::NAMES)?)?;
+    m.add("MAX_DELAY_STEPS", crate::fault::MAX_DELAY_STEPS)?;
     let presets: Vec<&str> = crate::controllers::Preset::ALL
         .iter()
         .map(|p| p.name())
@@ -197,6 +221,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("AUTORESET_MODES", PyTuple::new(py, env::AUTORESET_MODES)?)?;
     m.add("ENV_DEFAULTS", env_defaults(py)?)?;
     m.add("ENV_PARAMS", env_params(py)?)?;
+    m.add("FAULTS_ENV_KWARGS", faults_env_kwargs(py)?)?;
     m.add("RESET_OPTIONS", reset_options(py)?)?;
     m.add("OBSERVATION_LAYOUT", observation_layout(py)?)?;
     m.add("MAX_EPISODE_STEPS", crate::env::MAX_EPISODE_STEPS)?;

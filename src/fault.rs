@@ -1,0 +1,482 @@
+//! Actuator faults and the transport delay (docs/model.md §7.1).
+//!
+//! A fault acts on one physical surface j ∈ {right elevon, left elevon, rudder} from its onset
+//! t_f on, unseen by the controller. It is sampled at the start of each control step and held
+//! over it (like the shift, §5.3): it acts over control step k when t_k ≥ t_f. Kinds:
+//! - `none`;
+//! - `effectiveness`: every aerodynamic increment of surface j in §3.1 (its CL, CD, CY, Cl, Cm
+//!   and Cn terms as fitted, the left elevon's lateral minus sign kept) is multiplied by
+//!   λ ∈ [0, 1]; the surface moves and is measured normally;
+//! - `stuck`: surface j ignores its command and moves, with its normal lag and rate limit, to
+//!   clamp(δ_j(t_k*) + Δ, ±20°), δ_j(t_k*) its actual position at the start of the first faulted
+//!   step k*, and stays there;
+//! - `rate_limit`: surface j's rate limit becomes ρ · 100 °/s and its time constant τ/ρ,
+//!   ρ ∈ (0, 1].
+//!
+//! [`FaultSpec`] is the fault of an episode (the reset option `fault`); [`FaultState`] follows
+//! it through the episode and gives the per-surface factors that the held inputs carry over a
+//! step ([`SurfaceFactors`]): with no active fault they are exactly 1, τ and 100 °/s, so that an
+//! unfaulted episode is bit for bit the model of §7. The transport delay of d whole control
+//! steps (d ≤ [`MAX_DELAY_STEPS`]) is the env's (`crate::env`): it acts on the virtual command,
+//! before the mixing and before a stuck surface's override.
+
+use nalgebra::Vector3;
+
+use crate::actuator::{RATE_LIMIT_RAD_S, TAU_S};
+use crate::error::SimError;
+use crate::vehicle::SURFACE_LIMIT_RAD;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// Largest transport delay (control steps of 10 ms) (docs/model.md §7.1).
+pub const MAX_DELAY_STEPS: u32 = 10;
+/// Largest |Δ| of a stuck surface's offset (deg): enough to reach either stop from anywhere.
+pub const MAX_STUCK_OFFSET_DEG: f64 = 40.0;
+/// Largest fault onset (s) (the length of the longest episode).
+pub const MAX_FAULT_ONSET_S: f64 = 1.0e5;
+
+/// The kind of an actuator fault.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub enum FaultKind {
+    #[default]
+    None,
+    Effectiveness,
+    Stuck,
+    RateLimit,
+}
+
+impl FaultKind {
+    /// Every kind, in the order of [`Self::NAMES`] (and of the weights of `fault_weights`).
+    pub const ALL: [FaultKind; 4] = [
+        FaultKind::None,
+        FaultKind::Effectiveness,
+        FaultKind::Stuck,
+        FaultKind::RateLimit,
+    ];
+
+    /// The names used in options.
+    pub const NAMES: [&'static str; 4] = ["none", "effectiveness", "stuck", "rate_limit"];
+
+    /// The name used in options.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// Parses a name.
+    pub fn parse(name: &str) -> Result<Self, SimError> {
+        crate::error::parse_named("fault.kind", "fault kind", name, &Self::ALL, Self::name)
+    }
+}
+
+/// A physical control surface, in the order of the state's deflections [δR, δL, δr].
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub enum Surface {
+    #[default]
+    RightElevon,
+    LeftElevon,
+    Rudder,
+}
+
+impl Surface {
+    /// Every surface, in state order.
+    pub const ALL: [Surface; 3] = [Surface::RightElevon, Surface::LeftElevon, Surface::Rudder];
+
+    /// The names used in options.
+    pub const NAMES: [&'static str; 3] = ["right_elevon", "left_elevon", "rudder"];
+
+    /// The name used in options.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// Its index in the deflection block [δR, δL, δr].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Parses a name.
+    pub fn parse(name: &str) -> Result<Self, SimError> {
+        crate::error::parse_named("fault.surface", "surface", name, &Self::ALL, Self::name)
+    }
+}
+
+/// The parameters of a fault, by the names of the reset option `fault`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FaultParam {
+    Surface,
+    Onset,
+    Effectiveness,
+    Offset,
+    RateFactor,
+}
+
+impl FaultParam {
+    /// Every parameter.
+    pub const ALL: [FaultParam; 5] = [
+        FaultParam::Surface,
+        FaultParam::Onset,
+        FaultParam::Effectiveness,
+        FaultParam::Offset,
+        FaultParam::RateFactor,
+    ];
+
+    /// The option key.
+    pub fn key(self) -> &'static str {
+        match self {
+            FaultParam::Surface => "surface",
+            FaultParam::Onset => "onset",
+            FaultParam::Effectiveness => "effectiveness",
+            FaultParam::Offset => "offset",
+            FaultParam::RateFactor => "rate_factor",
+        }
+    }
+
+    /// Whether the parameter means something for faults of `kind`.
+    pub fn applies_to(self, kind: FaultKind) -> bool {
+        match self {
+            FaultParam::Surface | FaultParam::Onset => kind != FaultKind::None,
+            FaultParam::Effectiveness => kind == FaultKind::Effectiveness,
+            FaultParam::Offset => kind == FaultKind::Stuck,
+            FaultParam::RateFactor => kind == FaultKind::RateLimit,
+        }
+    }
+}
+
+/// The fault of an episode (docs/model.md §7.1). Parameters that do not apply to its kind hold
+/// their defaults ([`FaultSpec::none`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FaultSpec {
+    pub kind: FaultKind,
+    /// The faulty surface j.
+    pub surface: Surface,
+    /// Onset t_f (s).
+    pub onset_s: f64,
+    /// λ ∈ [0, 1]: factor on the surface's aerodynamic increments (`effectiveness`).
+    pub effectiveness: f64,
+    /// Δ (deg): the stuck surface's offset from its position at the onset (`stuck`).
+    pub offset_deg: f64,
+    /// ρ ∈ (0, 1]: factor on the rate limit, divisor of the time constant (`rate_limit`).
+    pub rate_factor: f64,
+}
+
+impl Default for FaultSpec {
+    fn default() -> Self {
+        Self::none()
+    }
+}
+
+impl FaultSpec {
+    /// No fault; every parameter at its default.
+    pub const fn none() -> Self {
+        Self {
+            kind: FaultKind::None,
+            surface: Surface::RightElevon,
+            onset_s: 0.0,
+            effectiveness: 1.0,
+            offset_deg: 0.0,
+            rate_factor: 1.0,
+        }
+    }
+
+    /// Whether `param` holds its default value.
+    pub fn is_default(&self, param: FaultParam) -> bool {
+        let d = Self::none();
+        match param {
+            FaultParam::Surface => self.surface == d.surface,
+            FaultParam::Onset => self.onset_s == d.onset_s,
+            FaultParam::Effectiveness => self.effectiveness == d.effectiveness,
+            FaultParam::Offset => self.offset_deg == d.offset_deg,
+            FaultParam::RateFactor => self.rate_factor == d.rate_factor,
+        }
+    }
+
+    /// This fault with every parameter that does not apply to its kind at its default.
+    pub fn normalized(&self) -> Self {
+        let d = Self::none();
+        let on = |p: FaultParam| p.applies_to(self.kind);
+        Self {
+            kind: self.kind,
+            surface: if on(FaultParam::Surface) {
+                self.surface
+            } else {
+                d.surface
+            },
+            onset_s: if on(FaultParam::Onset) {
+                self.onset_s
+            } else {
+                d.onset_s
+            },
+            effectiveness: if on(FaultParam::Effectiveness) {
+                self.effectiveness
+            } else {
+                d.effectiveness
+            },
+            offset_deg: if on(FaultParam::Offset) {
+                self.offset_deg
+            } else {
+                d.offset_deg
+            },
+            rate_factor: if on(FaultParam::RateFactor) {
+                self.rate_factor
+            } else {
+                d.rate_factor
+            },
+        }
+    }
+
+    /// Checks every parameter's range (each error names its key).
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.onset_s.is_finite() && (0.0..=MAX_FAULT_ONSET_S).contains(&self.onset_s)) {
+            return Err(SimError::invalid(
+                "fault.onset",
+                format!("must be in [0, 1e5] s, got {}", self.onset_s),
+            ));
+        }
+        if !(self.effectiveness.is_finite() && (0.0..=1.0).contains(&self.effectiveness)) {
+            return Err(SimError::invalid(
+                "fault.effectiveness",
+                format!("must be in [0, 1], got {}", self.effectiveness),
+            ));
+        }
+        if !(self.offset_deg.is_finite() && self.offset_deg.abs() <= MAX_STUCK_OFFSET_DEG) {
+            return Err(SimError::invalid(
+                "fault.offset",
+                format!(
+                    "must be in [-{MAX_STUCK_OFFSET_DEG}, {MAX_STUCK_OFFSET_DEG}] deg, got {}",
+                    self.offset_deg
+                ),
+            ));
+        }
+        if !(self.rate_factor.is_finite() && self.rate_factor > 0.0 && self.rate_factor <= 1.0) {
+            return Err(SimError::invalid(
+                "fault.rate_factor",
+                format!("must be in (0, 1], got {}", self.rate_factor),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Checks a transport delay (whole control steps).
+pub fn validate_delay(steps: u32) -> Result<(), SimError> {
+    if steps > MAX_DELAY_STEPS {
+        return Err(SimError::invalid(
+            "delay",
+            format!("must be an integer in [0, {MAX_DELAY_STEPS}] control steps, got {steps}"),
+        ));
+    }
+    Ok(())
+}
+
+/// What a surface's fault does over one control step, per surface [δR, δL, δr]: the held inputs
+/// carry it (docs/model.md §7.1).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SurfaceFactors {
+    /// λ_j: factor on surface j's aerodynamic increments (1 = intact).
+    pub effectiveness: Vector3<f64>,
+    /// τ_j (s): actuator time constant (τ = 0.02 s intact).
+    pub tau_s: Vector3<f64>,
+    /// δ̇_max,j (rad/s): actuator rate limit (100 °/s intact).
+    pub rate_limit_rad_s: Vector3<f64>,
+    /// The held command of a stuck surface (rad), which replaces its mixed command.
+    pub stuck_target_rad: [Option<f64>; 3],
+}
+
+impl Default for SurfaceFactors {
+    fn default() -> Self {
+        Self::intact()
+    }
+}
+
+impl SurfaceFactors {
+    /// Every surface intact (the model of docs/model.md §7).
+    pub fn intact() -> Self {
+        Self {
+            effectiveness: Vector3::repeat(1.0),
+            tau_s: Vector3::repeat(TAU_S),
+            rate_limit_rad_s: Vector3::repeat(RATE_LIMIT_RAD_S),
+            stuck_target_rad: [None; 3],
+        }
+    }
+
+    /// The surface commands [δR, δL, δr] (rad) with a stuck surface's held command in its place.
+    #[inline]
+    pub fn override_commands(&self, surface_cmd: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| self.stuck_target_rad[i].unwrap_or(surface_cmd[i]))
+    }
+}
+
+/// A fault followed through an episode: whether it is active and a stuck surface's frozen
+/// command.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FaultState {
+    spec: FaultSpec,
+    active: bool,
+    stuck_target_rad: Option<f64>,
+}
+
+impl FaultState {
+    /// The state of `spec` before the episode starts (inactive).
+    pub fn new(spec: FaultSpec) -> Self {
+        Self {
+            spec,
+            active: false,
+            stuck_target_rad: None,
+        }
+    }
+
+    /// The fault.
+    pub fn spec(&self) -> &FaultSpec {
+        &self.spec
+    }
+
+    /// Whether the fault acts over the current control step.
+    pub fn active(&self) -> bool {
+        self.active
+    }
+
+    /// Samples the fault at the start of control step k (time `t_k`, s) with the surfaces at
+    /// `delta_rad` [δR, δL, δr] (rad): from the first step with t_k ≥ t_f on it is active, and a
+    /// stuck surface freezes its command at clamp(δ_j(t_k*) + Δ, ±20°) there.
+    pub fn sample(&mut self, t_k: f64, delta_rad: &Vector3<f64>) {
+        if self.spec.kind == FaultKind::None || self.active || t_k < self.spec.onset_s {
+            return;
+        }
+        self.active = true;
+        if self.spec.kind == FaultKind::Stuck {
+            let j = self.spec.surface.index();
+            self.stuck_target_rad = Some(
+                (delta_rad[j] + self.spec.offset_deg * DEG)
+                    .clamp(-SURFACE_LIMIT_RAD, SURFACE_LIMIT_RAD),
+            );
+        }
+    }
+
+    /// The per-surface factors of the current control step.
+    pub fn factors(&self) -> SurfaceFactors {
+        let mut f = SurfaceFactors::intact();
+        if !self.active {
+            return f;
+        }
+        let j = self.spec.surface.index();
+        match self.spec.kind {
+            FaultKind::None => {}
+            FaultKind::Effectiveness => f.effectiveness[j] = self.spec.effectiveness,
+            FaultKind::Stuck => f.stuck_target_rad[j] = self.stuck_target_rad,
+            FaultKind::RateLimit => {
+                f.tau_s[j] = TAU_S / self.spec.rate_factor;
+                f.rate_limit_rad_s[j] = self.spec.rate_factor * RATE_LIMIT_RAD_S;
+            }
+        }
+        f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sampling_activates_at_the_first_step_at_or_after_the_onset() {
+        let spec = FaultSpec {
+            kind: FaultKind::Stuck,
+            surface: Surface::Rudder,
+            onset_s: 0.05,
+            offset_deg: 25.0,
+            ..FaultSpec::none()
+        };
+        let mut s = FaultState::new(spec);
+        let d = Vector3::new(0.0, 0.0, -1.0 * DEG);
+        s.sample(0.04, &d);
+        assert!(!s.active() && s.factors() == SurfaceFactors::intact());
+        s.sample(0.05, &d);
+        assert!(s.active());
+        // 24° clamped to the 20° stop, frozen: later positions do not move it
+        assert_eq!(
+            s.factors().stuck_target_rad,
+            [None, None, Some(SURFACE_LIMIT_RAD)]
+        );
+        s.sample(0.06, &Vector3::zeros());
+        assert_eq!(s.factors().stuck_target_rad[2], Some(SURFACE_LIMIT_RAD));
+        let cmd = s.factors().override_commands(&Vector3::new(0.1, 0.2, 0.3));
+        assert_eq!(cmd, Vector3::new(0.1, 0.2, SURFACE_LIMIT_RAD));
+    }
+
+    #[test]
+    fn rate_factor_scales_rate_and_time_constant() {
+        let spec = FaultSpec {
+            kind: FaultKind::RateLimit,
+            surface: Surface::LeftElevon,
+            rate_factor: 0.25,
+            ..FaultSpec::none()
+        };
+        let mut s = FaultState::new(spec);
+        s.sample(0.0, &Vector3::zeros());
+        let f = s.factors();
+        assert_eq!(f.tau_s, Vector3::new(TAU_S, 0.08, TAU_S));
+        assert_eq!(
+            f.rate_limit_rad_s,
+            Vector3::new(RATE_LIMIT_RAD_S, 0.25 * RATE_LIMIT_RAD_S, RATE_LIMIT_RAD_S)
+        );
+    }
+
+    #[test]
+    fn ranges_name_their_key() {
+        for (spec, key) in [
+            (
+                FaultSpec {
+                    effectiveness: 1.5,
+                    ..FaultSpec::none()
+                },
+                "fault.effectiveness",
+            ),
+            (
+                FaultSpec {
+                    rate_factor: 0.0,
+                    ..FaultSpec::none()
+                },
+                "fault.rate_factor",
+            ),
+            (
+                FaultSpec {
+                    offset_deg: -41.0,
+                    ..FaultSpec::none()
+                },
+                "fault.offset",
+            ),
+            (
+                FaultSpec {
+                    onset_s: f64::NAN,
+                    ..FaultSpec::none()
+                },
+                "fault.onset",
+            ),
+        ] {
+            let e = spec.validate().unwrap_err().to_string();
+            assert!(e.starts_with(&format!("invalid {key}:")), "{e}");
+        }
+        assert!(validate_delay(10).is_ok());
+        assert!(validate_delay(11)
+            .unwrap_err()
+            .to_string()
+            .starts_with("invalid delay:"));
+        assert_eq!(
+            FaultSpec {
+                kind: FaultKind::Stuck,
+                effectiveness: 0.5,
+                offset_deg: 2.0,
+                ..FaultSpec::none()
+            }
+            .normalized(),
+            FaultSpec {
+                kind: FaultKind::Stuck,
+                offset_deg: 2.0,
+                ..FaultSpec::none()
+            }
+        );
+    }
+}
