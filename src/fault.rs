@@ -14,15 +14,16 @@
 //!   ρ ∈ (0, 1].
 //!
 //! [`FaultSpec`] is the fault of an episode (the reset option `fault`); [`FaultState`] follows
-//! it through the episode and gives the per-surface factors that the held inputs carry over a
-//! step ([`SurfaceFactors`]): with no active fault they are exactly 1, τ and 100 °/s, so that an
-//! unfaulted episode is bit for bit the model of §7. The transport delay of d whole control
+//! it through the episode and writes it into the actuators' hold of each step
+//! ([`ActuatorHold`]: command, 1/τ, δ̇_max and λ per surface, run by the one actuator model and
+//! the one aerodynamic assembly); with no active fault the hold is the nominal one (λ = 1, 1/τ,
+//! 100 °/s), so that an unfaulted episode is bit for bit the model of §7. The transport delay of d whole control
 //! steps (d ≤ [`MAX_DELAY_STEPS`]) is the env's (`crate::env`): it acts on the virtual command,
 //! before the mixing and before a stuck surface's override.
 
 use nalgebra::Vector3;
 
-use crate::actuator::{RATE_LIMIT_RAD_S, TAU_S};
+use crate::actuator::{ActuatorHold, RATE_LIMIT_RAD_S, TAU_S};
 use crate::error::SimError;
 use crate::vehicle::SURFACE_LIMIT_RAD;
 
@@ -272,44 +273,6 @@ pub fn validate_delay(steps: u32) -> Result<(), SimError> {
     Ok(())
 }
 
-/// What a surface's fault does over one control step, per surface [δR, δL, δr]: the held inputs
-/// carry it (docs/model.md §7.1).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SurfaceFactors {
-    /// λ_j: factor on surface j's aerodynamic increments (1 = intact).
-    pub effectiveness: Vector3<f64>,
-    /// τ_j (s): actuator time constant (τ = 0.02 s intact).
-    pub tau_s: Vector3<f64>,
-    /// δ̇_max,j (rad/s): actuator rate limit (100 °/s intact).
-    pub rate_limit_rad_s: Vector3<f64>,
-    /// The held command of a stuck surface (rad), which replaces its mixed command.
-    pub stuck_target_rad: [Option<f64>; 3],
-}
-
-impl Default for SurfaceFactors {
-    fn default() -> Self {
-        Self::intact()
-    }
-}
-
-impl SurfaceFactors {
-    /// Every surface intact (the model of docs/model.md §7).
-    pub fn intact() -> Self {
-        Self {
-            effectiveness: Vector3::repeat(1.0),
-            tau_s: Vector3::repeat(TAU_S),
-            rate_limit_rad_s: Vector3::repeat(RATE_LIMIT_RAD_S),
-            stuck_target_rad: [None; 3],
-        }
-    }
-
-    /// The surface commands [δR, δL, δr] (rad) with a stuck surface's held command in its place.
-    #[inline]
-    pub fn override_commands(&self, surface_cmd: &Vector3<f64>) -> Vector3<f64> {
-        Vector3::from_fn(|i, _| self.stuck_target_rad[i].unwrap_or(surface_cmd[i]))
-    }
-}
-
 /// A fault followed through an episode: whether it is active and a stuck surface's frozen
 /// command.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -356,23 +319,34 @@ impl FaultState {
         }
     }
 
-    /// The per-surface factors of the current control step.
-    pub fn factors(&self) -> SurfaceFactors {
-        let mut f = SurfaceFactors::intact();
+    /// The surface commands [δR, δL, δr] (rad) with a stuck surface's frozen command in its
+    /// place.
+    #[inline]
+    pub fn override_commands(&self, surface_cmd: [f64; 3]) -> [f64; 3] {
+        let mut c = surface_cmd;
+        if let Some(target) = self.stuck_target_rad {
+            c[self.spec.surface.index()] = target;
+        }
+        c
+    }
+
+    /// Writes the fault of the current control step into the actuators' hold: λ_j
+    /// (`effectiveness`), ρ/τ and ρ δ̇_max (`rate_limit`), the frozen command (`stuck`). An
+    /// inactive fault leaves the hold as it is.
+    pub fn apply(&self, hold: &mut ActuatorHold) {
         if !self.active {
-            return f;
+            return;
         }
         let j = self.spec.surface.index();
         match self.spec.kind {
             FaultKind::None => {}
-            FaultKind::Effectiveness => f.effectiveness[j] = self.spec.effectiveness,
-            FaultKind::Stuck => f.stuck_target_rad[j] = self.stuck_target_rad,
+            FaultKind::Effectiveness => hold.effectiveness[j] = self.spec.effectiveness,
+            FaultKind::Stuck => hold.command_rad = self.override_commands(hold.command_rad),
             FaultKind::RateLimit => {
-                f.tau_s[j] = TAU_S / self.spec.rate_factor;
-                f.rate_limit_rad_s[j] = self.spec.rate_factor * RATE_LIMIT_RAD_S;
+                hold.inv_tau_per_s[j] = self.spec.rate_factor * (1.0 / TAU_S);
+                hold.rate_limit_rad_s[j] = self.spec.rate_factor * RATE_LIMIT_RAD_S;
             }
         }
-        f
     }
 }
 
@@ -391,19 +365,18 @@ mod tests {
         };
         let mut s = FaultState::new(spec);
         let d = Vector3::new(0.0, 0.0, -1.0 * DEG);
+        let nominal = ActuatorHold::nominal([0.1, 0.2, 0.3]);
+        let mut hold = nominal;
         s.sample(0.04, &d);
-        assert!(!s.active() && s.factors() == SurfaceFactors::intact());
+        s.apply(&mut hold);
+        assert!(!s.active() && hold == nominal);
         s.sample(0.05, &d);
         assert!(s.active());
         // 24° clamped to the 20° stop, frozen: later positions do not move it
-        assert_eq!(
-            s.factors().stuck_target_rad,
-            [None, None, Some(SURFACE_LIMIT_RAD)]
-        );
         s.sample(0.06, &Vector3::zeros());
-        assert_eq!(s.factors().stuck_target_rad[2], Some(SURFACE_LIMIT_RAD));
-        let cmd = s.factors().override_commands(&Vector3::new(0.1, 0.2, 0.3));
-        assert_eq!(cmd, Vector3::new(0.1, 0.2, SURFACE_LIMIT_RAD));
+        s.apply(&mut hold);
+        assert_eq!(hold.command_rad, [0.1, 0.2, SURFACE_LIMIT_RAD]);
+        assert_eq!(hold.inv_tau_per_s, nominal.inv_tau_per_s);
     }
 
     #[test]
@@ -416,12 +389,14 @@ mod tests {
         };
         let mut s = FaultState::new(spec);
         s.sample(0.0, &Vector3::zeros());
-        let f = s.factors();
-        assert_eq!(f.tau_s, Vector3::new(TAU_S, 0.08, TAU_S));
+        let mut hold = ActuatorHold::nominal([0.0; 3]);
+        s.apply(&mut hold);
+        assert_eq!(hold.inv_tau_per_s, [1.0 / TAU_S, 0.25 / TAU_S, 1.0 / TAU_S]);
         assert_eq!(
-            f.rate_limit_rad_s,
-            Vector3::new(RATE_LIMIT_RAD_S, 0.25 * RATE_LIMIT_RAD_S, RATE_LIMIT_RAD_S)
+            hold.rate_limit_rad_s,
+            [RATE_LIMIT_RAD_S, 0.25 * RATE_LIMIT_RAD_S, RATE_LIMIT_RAD_S]
         );
+        assert_eq!(hold.effectiveness, [1.0; 3]);
     }
 
     #[test]

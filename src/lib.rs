@@ -23,10 +23,12 @@ pub mod error;
 pub mod fault;
 pub mod integrator;
 pub mod lanes;
+pub mod num;
 pub mod observation;
 pub mod parallel;
 #[cfg(feature = "python")]
 mod python;
+pub mod sensors;
 pub mod shift;
 pub mod simulator;
 pub mod snapshot;

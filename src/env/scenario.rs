@@ -27,10 +27,10 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::conditions::{ConditionSet, Conditions};
 use super::reference::{self, ReferenceKind, ReferenceSpec};
-use super::sensors::Sensors;
 use crate::dynamics::Uncertainty;
 use crate::error::SimError;
 use crate::fault::{self, FaultKind, FaultParam, FaultSpec, Surface};
+use crate::sensors::Sensors;
 use crate::shift::{ShiftProfileKind, ShiftSpec};
 use crate::simulator::InitialCondition;
 

@@ -1,0 +1,307 @@
+"""The benchmark: ``python -m hsv_env.bench`` (what ``make bench`` runs).
+
+Evaluates every entry of :mod:`hsv_env.entries` (the shipped learned policies, the sliding-mode
+controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchmark.md §3–§4),
+every entry batched on the Rust vector env: ``public`` by default (realistic conditions),
+``--suite ideal`` for the paper's setting (or a JSON path). The sliding-mode controllers use the
+gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
+``--env-kwargs`` (a JSON object of HSVCentroid-v0 keywords, e.g. ``'{"observe_shift": true}'``)
+sets the env every episode runs in. Writes to ``--out``:
+
+- ``paired.md`` / ``paired.csv`` / ``paired.json``: the headline table of docs/benchmark.md §4,
+  per severity and entry: success with its Wilson interval, IQM, mean and p95 of
+  ``rms_after_onset`` with bootstrap intervals, the paired difference to ``--reference`` (TSMC
+  by default) with its interval, P(better than the reference), the verdict (better / worse /
+  tie: whether the paired interval excludes zero) and the paired excess over the oracle (listed,
+  never ranked); printed first;
+- ``performance_profile.png`` (fraction of episodes with ``rms_after_onset`` ≤ τ per severity)
+  and ``paired_difference.png`` (each entry's paired difference to the reference);
+- ``results.md``: paired.md, then a markdown table per severity (success %, ``rms_after_onset`` mean and IQM
+  with 95 % bootstrap intervals and p95, whole-episode RMS per axis, peak q error after the
+  onset, control variation, saturation), also printed;
+- ``results.csv`` and ``results.json``: the same rows (every metric's mean, IQM, p95 and the
+  intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics;
+- ``rms_boxplot.png``: RMS rate error per severity and controller, with each one's success %;
+- ``tracking.png``: p, q, r tracking, rate errors, δa, δe, δr and the shift of one scenario for
+  every controller (axes clipped to the controllers' range: the trim hold diverges);
+- ``learning_curve.png``: the validation curve of ``--run-dir`` (a training run), or of the
+  shipped policy's training metadata;
+- ``timing.json``: suite sweep speed (episodes/s) per controller.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from .. import _core, entries, figures
+from .. import evaluation as ev
+from .. import statistics as st
+from ..entries import LABELS, LEARNED
+from ._common import HelpFormatter, Outputs, UsageError, run
+
+#: Every entry of the registry, in table order (the oracle last).
+ALL_CONTROLLERS = entries.NAMES
+CHOICES = ALL_CONTROLLERS
+
+
+def make_policy(name: str, policy_path: str | None = None, preset: str = "realistic") -> Any:
+    """The policy of a bench entry (sliding-mode controllers with the gain ``preset``)."""
+    return entries.make(name, preset, policy_path)
+
+
+def _cpu() -> str:
+    import platform
+
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _env_kwargs(text: str | None) -> dict[str, Any]:
+    """``--env-kwargs``: a JSON object (checked here for its shape; the env checks the keys)."""
+    if text is None:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"--env-kwargs: not JSON ({e})") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"--env-kwargs: expected a JSON object, got {text!r}")
+    return value
+
+
+def _write_rows(rows: list[dict[str, Any]], path: Path) -> None:
+    keys = list(rows[0])
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def boxplot(results: dict[str, list[ev.EpisodeResult]], path: Path) -> None:
+    """RMS error per severity and controller with success % (:func:`hsv_env.figures.boxplot`)."""
+    figures.boxplot(results, path, ev.SEVERITIES)
+
+
+def tracking_plot(
+    histories: dict[str, ev.EpisodeResult], path: Path, title: str, onset: float | None = None
+) -> None:
+    """Tracking, errors, commands and shift of one scenario (:func:`hsv_env.figures.tracking_figure`)."""
+    figures.tracking_figure(histories, path, title, onset)
+
+
+def learning_curve(meta_path: Path, path: Path) -> bool:
+    """Plots the validation curve of a training run's metadata.json."""
+    if meta_path.is_dir():
+        meta_path = meta_path / "metadata.json"
+    if not meta_path.exists():
+        return False
+    curve = json.loads(meta_path.read_text()).get("learning_curve", [])
+    if not curve:
+        return False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = [c["timesteps"] for c in curve]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.5))
+    a1.plot(steps, [100 * c["success_rate"] for c in curve], "o-")
+    a1.set_xlabel("environment steps")
+    a1.set_ylabel("validation success [%]")
+    a2.plot(steps, [c["rms_mean"] for c in curve], "o-")
+    a2.set_yscale("log")
+    a2.set_xlabel("environment steps")
+    a2.set_ylabel("validation mean RMS error [deg/s]")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    return run("python -m hsv_env.bench", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
+        formatter_class=HelpFormatter,
+    )  # fmt: skip
+    p.add_argument("--suite", default="public",
+                   help="packaged suite (public: realistic, the benchmark; ideal: the paper's setting) "
+                        "or a JSON path (default: public)")  # fmt: skip
+    p.add_argument("--preset", choices=_core.PRESETS,
+                   help="gain preset of the sliding-mode controllers (default: the suite's conditions)")  # fmt: skip
+    p.add_argument("--env-kwargs", metavar="JSON",
+                   help="HSVCentroid-v0 keywords as a JSON object, e.g. '{\"observe_shift\": true}' (default: none)")  # fmt: skip
+    p.add_argument("--controllers", nargs="+", default=None,
+                   choices=CHOICES, metavar="NAME",
+                   help=f"controllers to evaluate, any of {', '.join(CHOICES)} (default: "
+                        f"{', '.join(ALL_CONTROLLERS)}; PPO is skipped with a note when the "
+                        "train extra is missing)")  # fmt: skip
+    p.add_argument("--reference", default=entries.REFERENCE, metavar="NAME",
+                   help=f"entry the paired differences are taken against (default: {entries.REFERENCE})")  # fmt: skip
+    p.add_argument("--episodes", type=int, metavar="N",
+                   help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
+    p.add_argument("--policy", metavar="PATH",
+                   help="the 'ppo' entry's policy: a run dir, model .zip or packaged name "
+                        "(default: the shipped ppo)")  # fmt: skip
+    p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
+                   help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
+    p.add_argument("--run-dir", type=Path, metavar="DIR",
+                   help="a training run directory whose learning curve to plot "
+                        "(default: the shipped policy's training metadata)")  # fmt: skip
+    p.add_argument("--single", action="store_true",
+                   help="run episodes one by one through the single env instead of the batch")  # fmt: skip
+    p.add_argument("--track-episode", metavar="ID",
+                   help="suite episode id for tracking.png (default: the first moderate one)")  # fmt: skip
+    p.add_argument("--update-readme", type=Path, metavar="README",
+                   help="replace the table between <!-- bench:start --> and <!-- bench:end --> "
+                        "in this file, or between the bench-ideal markers for an ideal suite (default: leave it)")  # fmt: skip
+    a = p.parse_args(argv)
+
+    # -- every user error is found here, before anything is computed or written
+    if a.episodes is not None and a.episodes < 1:
+        raise UsageError(f"--episodes: must be >= 1, got {a.episodes}")
+    suite = ev.load_suite(a.suite)
+    if a.episodes is not None:
+        suite = ev.select(suite, per_severity=a.episodes)
+    try:
+        env_kwargs = _env_kwargs(a.env_kwargs)
+    except ValueError as e:
+        raise UsageError(f"--env-kwargs: {e}") from e
+    conditions = suite.get("conditions", "realistic")
+    preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
+    eps = suite["episodes"]
+    if a.track_episode is not None:
+        track = next((e for e in eps if e["id"] == a.track_episode), None)
+        if track is None:
+            raise UsageError(f"--track-episode: no episode {a.track_episode!r} in the suite")
+    else:
+        track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
+    if a.update_readme is not None:
+        text = a.update_readme.read_text()
+        block = "bench-ideal" if conditions == "ideal" else "bench"
+        start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
+        if start not in text or end not in text:
+            raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
+    controllers = list(a.controllers or ALL_CONTROLLERS)
+    if a.reference not in entries.NAMES:
+        raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
+    if a.reference not in controllers:
+        controllers.insert(0, a.reference)
+    policies: dict[str, Any] = {}
+    for name in controllers:
+        try:
+            policies[name] = make_policy(name, a.policy, preset)
+        except ModuleNotFoundError as e:
+            if a.controllers is not None or name not in LEARNED:
+                raise
+            print(f"note: {name} skipped ({e})", file=sys.stderr)
+    controllers = [n for n in controllers if n in policies]
+    if any(n in LEARNED for n in controllers):
+        import torch
+
+        # batched inference of small networks: one torch thread is ~10x faster than two that
+        # contend with the Rust pool stepping the batch
+        torch.set_num_threads(1)
+
+    results: dict[str, list[ev.EpisodeResult]] = {}
+    rows: list[dict[str, Any]] = []
+    timing: dict[str, Any] = {}
+    print(f"suite {suite.get('name', a.suite)} ({conditions} conditions), "
+          f"sliding-mode preset {preset}", file=sys.stderr)  # fmt: skip
+    for name in controllers:
+        pol = policies[name]
+        t0 = time.perf_counter()
+        res = ev.run_suite(pol, suite, batched=not a.single, env_kwargs=env_kwargs)
+        dt = time.perf_counter() - t0
+        timing[name] = {"episodes": len(res), "seconds": dt, "episodes_per_s": len(res) / dt,
+                        "mode": "single" if a.single else "batched"}  # fmt: skip
+        results[name] = res
+        rows += ev.summarize(res, LABELS.get(name, name))
+        print(f"{LABELS.get(name, name)}: {len(res)} episodes in {dt:.1f} s", file=sys.stderr)
+    name = suite.get("name", a.suite)
+    floor = entries.ORACLE if entries.ORACLE in results else None
+    paired = st.paired_table(results, a.reference, floor, "rms_after_onset", ev.SEVERITIES)
+    for r in paired:
+        r["label"] = LABELS.get(r["entry"], r["entry"])
+    cmd = "python -m hsv_env.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    head = (
+        f"Suite `{name}` ({len(eps)} episodes, {conditions} conditions; sliding-mode gains: "
+        f"`{preset}` preset), every entry on the same episodes. `rms_after_onset` in °/s; "
+        "95 % intervals: Wilson for success, percentile bootstrap otherwise; verdict: the paired "
+        f"interval against {LABELS.get(a.reference, a.reference)} excludes zero (better / worse) "
+        "or not (tie); excess: the paired difference to the oracle (TSMC on the true model), "
+        "which is listed, never ranked. Made by `" + cmd.strip() + "`.\n\n"
+    )
+    paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
+    md = (
+        paired_md + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
+        + ev.to_markdown(rows)
+    )
+    title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"
+    note = f"{cmd.strip()} on {_cpu()}"
+    hist = {
+        n: ev.run_episode(make_policy(n, a.policy, preset), track, env_kwargs, record=True)
+        for n in controllers
+    }
+    with Outputs() as out:  # the files appear together, or not at all
+        o = a.out
+        out.path(o / "results.md").write_text(md)
+        out.path(o / "paired.md").write_text(paired_md)
+        flat = [{k: (list(v) if isinstance(v, tuple) else v) for k, v in r.items()} for r in paired]
+        out.path(o / "paired.json").write_text(json.dumps(flat, indent=1))
+        _write_rows([{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()} for r in flat],
+                    out.path(o / "paired.csv"))  # fmt: skip
+        figures.performance_profile(results, out.path(o / "performance_profile.png"), ev.SEVERITIES,
+                                    f"Performance profile, {title}", note=note)  # fmt: skip
+        figures.paired_difference_plot(paired, out.path(o / "paired_difference.png"), ev.SEVERITIES,
+                                       f"Paired difference to {LABELS.get(a.reference, a.reference)}, {title}",
+                                       note=note)  # fmt: skip
+        _write_rows(rows, out.path(o / "results.csv"))
+        out.path(o / "results.json").write_text(json.dumps(rows, indent=1))
+        ep_rows = [
+            {"controller": n, "id": r.id, "severity": r.severity, "success": r.success,
+             "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
+            for n, rs in results.items() for r in rs
+        ]  # fmt: skip
+        _write_rows(ep_rows, out.path(o / "episodes.csv"))
+        out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
+        boxplot(results, out.path(o / "rms_boxplot.png"))
+        tracking_plot(
+            hist, out.path(o / "tracking.png"), f"Tracking, episode {track['id']}",
+            figures.onset_of(track["options"]),
+        )  # fmt: skip
+        if a.run_dir is not None:
+            learning_curve(a.run_dir, out.path(o / "learning_curve.png"))
+        elif "ppo" in controllers and a.policy is None:
+            from ..policies import POLICY_NAME, _files
+
+            learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
+        if a.update_readme is not None:
+            i, j = text.index(start) + len(start), text.index(end)
+            out.path(a.update_readme).write_text(text[:i] + "\n" + paired_md + "\n" + text[j:])
+    print(md)
+    print(f"wrote {a.out}/paired.md, paired.csv, paired.json, results.md, results.csv, results.json, "
+          "episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
+          file=sys.stderr)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

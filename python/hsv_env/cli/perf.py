@@ -1,0 +1,235 @@
+"""Speed and memory of HSVCentroid-v0 (docs/benchmark.md §5): ``python -m hsv_env.perf``.
+
+- single env through ``gym.make`` (default wrappers) against ``Pendulum-v1`` through
+  ``gym.make``, both stepping a fixed precomputed action array, as a ratio (≥ 1 means faster);
+- the native vector env at 1, 8, 64 and 256 sub-envs, in env-steps/s;
+- Gymnasium's own numpy ``CartPoleVectorEnv`` at 64 sub-envs, as a vectorised reference anchor
+  (the ratio of our vector env at 64 to it);
+- the RSS added by a 256-sub-env vector env;
+- the speed-up from one to all of the batch pool's threads at 64 and 256 sub-envs (the one-thread
+  figures come from a child process with ``HSV_ENV_THREADS=1``);
+- with ``--sweeps``, sliding-mode sweeps of the public suite in episodes/s.
+The CPU model and the SIMD path of the lane kernel (``hsv_env._core.SIMD_PATH``) are printed with
+the figures. Each figure is the median of ``--repeats`` runs, measured in this process on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
+
+from ._common import HelpFormatter, run
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def _median_rate(fn: Callable[[], float], repeats: int) -> float:
+    return statistics.median(fn() for _ in range(repeats))
+
+
+def single_env_rate(env_id: str, steps: int, **kwargs) -> float:
+    """Steps/s of ``gym.make(env_id)`` with a fixed precomputed action array (resets included)."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    lo, hi = env.action_space.low, env.action_space.high
+    actions = rng.uniform(lo, hi, size=(steps,) + env.action_space.shape).astype(np.float32)
+    if env_id.startswith("HSVCentroid"):
+        actions *= 0.05  # small actions: long episodes, as a controller flies them
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    dt = time.perf_counter() - t0
+    env.close()
+    return steps / dt
+
+
+def _vector_rate(env: Any, actions: np.ndarray, num_envs: int, steps: int) -> float:
+    """Env-steps/s of a vector env stepped with a cycle of 16 precomputed action batches."""
+    env.reset(seed=0)
+    n = max(steps // num_envs, 20)
+    t0 = time.perf_counter()
+    for k in range(n):
+        env.step(actions[k % 16])
+    dt = time.perf_counter() - t0
+    env.close()
+    return n * num_envs / dt
+
+
+def vector_env_rate(num_envs: int, steps: int) -> float:
+    rng = np.random.default_rng(0)
+    actions = (0.05 * rng.uniform(-1, 1, size=(16, num_envs, 3))).astype(np.float32)
+    return _vector_rate(gym.make_vec("HSVCentroid-v0", num_envs=num_envs), actions, num_envs, steps)
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), or the platform's processor string."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def cartpole_vector_rate(num_envs: int, steps: int) -> float:
+    """Env-steps/s of Gymnasium's numpy ``CartPoleVectorEnv`` (random actions, autoreset)."""
+    env = gym.make_vec("CartPole-v1", num_envs=num_envs, vectorization_mode="vector_entry_point")
+    actions = np.random.default_rng(0).integers(0, 2, size=(16, num_envs))
+    return _vector_rate(env, actions, num_envs, steps)
+
+
+def one_thread_rates(sizes: list[int], steps: int, repeats: int) -> dict[int, float]:
+    """The vector-env figures of ``sizes`` in a child process whose batch pool has one thread."""
+    import subprocess
+
+    code = (
+        "import json, hsv_env.cli.perf as p; "
+        f"print(json.dumps({{n: p._median_rate(lambda n=n: p.vector_env_rate(n, {steps}), {repeats}) "
+        f"for n in {list(sizes)!r}}}))"
+    )
+    env = {**os.environ, "HSV_ENV_THREADS": "1"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
+    return {int(k): float(v) for k, v in json.loads(out.stdout.strip().splitlines()[-1]).items()}
+
+
+def vector_env_rss_mb(num_envs: int = 256) -> float:
+    before = _rss_mb()
+    env = gym.make_vec("HSVCentroid-v0", num_envs=num_envs)
+    env.reset(seed=0)
+    a = np.zeros((num_envs, 3), np.float32)
+    for _ in range(50):
+        env.step(a)
+    after = _rss_mb()
+    env.close()
+    return after - before
+
+
+def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
+    """Episodes/s of the public suite for each sliding-mode controller, one by one and batched."""
+    from .. import controllers
+    from .. import evaluation as ev
+
+    suite = ev.load_suite("public")
+    out: dict[str, dict[str, float]] = {}
+    for name in controllers.NAMES:
+        rates = {}
+        for mode, batched in (("single", False), ("batched", True)):
+
+            def once(batched: bool = batched, name: str = name) -> float:
+                t0 = time.perf_counter()
+                res = ev.run_suite(controllers.make(name), suite, batched=batched)
+                return len(res) / (time.perf_counter() - t0)
+
+            rates[mode] = _median_rate(once, repeats)
+        out[name] = rates
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    return run("python -m hsv_env.perf", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m hsv_env.perf", description=__doc__.splitlines()[0],
+        formatter_class=HelpFormatter,
+    )  # fmt: skip
+    p.add_argument("--repeats", type=int, default=5,
+                   help="runs per figure; the median is reported")  # fmt: skip
+    p.add_argument("--single-steps", type=int, default=20_000,
+                   help="env steps per run of the single-env and Pendulum-v1 figures")  # fmt: skip
+    p.add_argument("--vector-steps", type=int, default=2_000_000,
+                   help="env-steps (sub-envs × steps) per run of a vector-env figure "
+                        "(a twentieth below 8 sub-envs)")  # fmt: skip
+    p.add_argument("--sizes", type=int, nargs="+", default=[1, 8, 64, 256],
+                   help="numbers of sub-envs of the vector-env figures")  # fmt: skip
+    p.add_argument("--json", type=str, metavar="PATH",
+                   help="also write the figures here (default: stdout only)")  # fmt: skip
+    p.add_argument("--sweeps", action="store_true",
+                   help="also time sliding-mode sweeps of the public suite (episodes/s)")  # fmt: skip
+    a = p.parse_args(argv)
+    rss = vector_env_rss_mb(256)  # first, on a fresh heap
+    ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
+    pend = _median_rate(lambda: single_env_rate("Pendulum-v1", a.single_steps), a.repeats)
+    vec = {}
+    for n in a.sizes:
+        steps = a.vector_steps if n >= 8 else a.vector_steps // 20
+        vec[n] = _median_rate(lambda n=n, s=steps: vector_env_rate(n, s), a.repeats)
+    anchor_n = 64
+    cartpole = _median_rate(lambda: cartpole_vector_rate(anchor_n, a.vector_steps), a.repeats)
+    scale_sizes = [n for n in a.sizes if n >= 64]
+    one = one_thread_rates(scale_sizes, a.vector_steps, a.repeats) if scale_sizes else {}
+    from .. import _core
+
+    res = {
+        "cpu": cpu_model(),
+        "simd_path": _core.SIMD_PATH,
+        "simd_lanes": _core.SIMD_LANES,
+        "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} "
+        f"{platform.python_version()}",
+        "date": time.strftime("%Y-%m-%d"),
+        "repeats": a.repeats,
+        "single_env_steps_per_s": ours,
+        "pendulum_steps_per_s": pend,
+        "single_over_pendulum": ours / pend,
+        "vector_env_steps_per_s": vec,
+        "vector_256_rss_mb": rss,
+        "cartpole_vector_64_steps_per_s": cartpole,
+        "batch_threads": _core.BATCH_THREADS,
+        "vector_env_one_thread_steps_per_s": one,
+    }
+    print(f"CPU: {res['cpu']}; lane kernel: {res['simd_path']} ({res['simd_lanes']} lanes)")
+    print(f"machine: {res['machine']}, {res['date']}, median of {a.repeats} runs")
+    print("| measurement | value |")
+    print("|---|---|")
+    print(f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s |")
+    print(f"| Pendulum-v1 via gym.make | {pend:,.0f} steps/s |")
+    print(f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} |")
+    for n, v in vec.items():
+        print(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s |")
+    print(f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s |")
+    if anchor_n in vec:
+        res["vector_64_over_cartpole_64"] = vec[anchor_n] / cartpole
+        print(f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
+              f"{vec[anchor_n] / cartpole:.2f} |")
+    print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB |")
+    for n, v in one.items():
+        print(f"| vector env, {n} sub-envs, 1 thread / {_core.BATCH_THREADS} threads | {v:,.0f} / "
+              f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) |")
+    if a.sweeps:
+        res["sweeps_episodes_per_s"] = sweeps = sweep_rates(a.repeats)
+        for name, r in sweeps.items():
+            print(f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
+                  f"{r['batched']:.1f} batched |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,545 @@
+"""Metrics of docs/benchmark.md §4 and suite runs for any policy.
+
+A *policy* is a callable ``obs -> action`` (normalised [δa, δe, δr]/20°) with an optional
+``reset()`` called at the start of every episode. A policy with ``for_env(env)`` (the oracle,
+:class:`hsv_env.controllers.Oracle`) is built with the env it flies: the runners call it with
+their env or batch. Inside a tuning context (:mod:`hsv_env.tuning`) the runners refuse every
+episode that is not a tuning episode. For the batched runner a policy may offer
+``batched(n)``, returning an object with ``reset()`` and ``__call__(obs[n, dim]) -> actions[n, 3]``;
+otherwise a policy marked ``stateless = True`` is called on the whole batch, and any other policy
+is deep-copied once per sub-env.
+
+Per episode, with e_i(t) = ω_i − ω_ref,i in °/s from the TRUE rates (``info["rate_error"]``,
+never the measured ones) over the steps flown (k = 1..N):
+
+- ``rms_p``, ``rms_q``, ``rms_r``: RMS of e_i; ``rms``: RMS of |e| (the vector norm);
+- ``rms_after_onset``: RMS of |e| over the steps with t ≥ t0, the shift onset (what the shift
+  does, without the start); the whole episode when there is no shift (nominal) and, **choice**,
+  for an episode that left the envelope before its onset (so that such a failure keeps its large
+  error in every mean instead of dropping out as undefined);
+- ``iae_p``, ``iae_q``, ``iae_r``: Σ |e_i| Δt (deg);
+- ``peak_error_after_onset_p``, ``_q``, ``_r``: max |e_i| over t ≥ t0 (over the steps flown
+  when there is no shift or the episode ended before its onset);
+- ``control_variation``: mean over steps of Σ_i |u_k − u_{k−1}| in degrees, u the applied
+  (clipped) virtual deflection, u_0 the trim at reset;
+- ``saturation``: fraction of steps in which a commanded surface (δe ± δa, δr) is at ±20°;
+- ``success``: the episode ran its full length without leaving the envelope.
+
+A suite result gives, per severity, the success rate and, for every metric, the mean, the IQM
+and the 95th percentile with 95 % bootstrap intervals of the mean and the IQM
+(:mod:`hsv_env.statistics`, docs/benchmark.md §4); failed episodes keep their metrics over the
+steps flown.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .envs import HSVCentroidEnv
+from .errors import InvalidInputError
+from .observation import PREVIOUS_ACTION
+from .options import SEVERITIES, flatten_reset_options
+
+DT = _core.CONTROL_PERIOD_S
+METRICS = (
+    "rms", "rms_after_onset", "rms_p", "rms_q", "rms_r", "iae_p", "iae_q", "iae_r",
+    "peak_error_after_onset_p", "peak_error_after_onset_q", "peak_error_after_onset_r",
+    "control_variation", "saturation",
+)  # fmt: skip
+TERMINATION_REASONS = tuple(_core.TERMINATION_REASONS)
+
+
+# --------------------------------------------------------------------------- suites
+def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
+    """A suite by packaged name (``"public"``), by path to a JSON file, or as a dict; checked
+    (:func:`check_suite`). A missing, corrupt or malformed suite raises
+    :class:`~hsv_env.errors.InvalidInputError` naming it."""
+    from .tuning import check_suite_name
+
+    if isinstance(suite, dict):
+        return check_suite(suite, "suite")
+    p = Path(suite)
+    if p.suffix == ".json" and p.resolve().parent == Path(__file__).resolve().parent / "suites":
+        check_suite_name(p.stem)  # a shipped suite by path
+    elif p.suffix != ".json":
+        check_suite_name(str(suite))
+    if p.suffix == ".json" or p.exists() or len(p.parts) > 1:
+        if not p.is_file():
+            raise InvalidInputError(f"suite: no such file {p}")
+        text, where = p.read_text(), str(p)
+    else:
+        res = resources.files("hsv_env.suites").joinpath(f"{suite}.json")
+        if not res.is_file():
+            names = sorted(
+                f.name[:-5] for f in resources.files("hsv_env.suites").iterdir() if f.name.endswith(".json")
+            )
+            raise InvalidInputError(
+                f"suite: no packaged suite {str(suite)!r} (packaged: {', '.join(names)}; or give a .json path)"
+            )
+        text, where = res.read_text(), f"packaged suite {suite!r}"
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise InvalidInputError(f"suite: {where} is not valid JSON ({e})") from None
+    return check_suite(data, where)
+
+
+def check_suite(data: Any, where: str = "suite") -> dict[str, Any]:
+    """``data`` if it has the suite schema (a dict whose ``episodes`` is a non-empty list of
+    dicts with ``id``, ``severity`` and ``options``), else an ``InvalidInputError``."""
+    eps = data.get("episodes") if isinstance(data, dict) else None
+    if not isinstance(eps, list) or not eps:
+        raise InvalidInputError(f"suite: {where} has no list 'episodes' (wrong schema)")
+    for i, ep in enumerate(eps):
+        if not isinstance(ep, dict) or not {"id", "severity", "options"} <= set(ep):
+            raise InvalidInputError(
+                f"suite: episode {i} of {where} lacks 'id', 'severity' or 'options' (wrong schema)"
+            )
+        if ep["severity"] not in SEVERITIES or not isinstance(ep["options"], dict):
+            raise InvalidInputError(f"suite: episode {i} of {where} has a bad severity or options")
+    from .tuning import check_episodes
+
+    check_episodes(eps, where)
+    return data
+
+
+def select(
+    suite: dict[str, Any],
+    severities: Iterable[str] | None = None,
+    per_severity: int | None = None,
+) -> dict[str, Any]:
+    """A sub-suite: the given severities and at most ``per_severity`` episodes of each."""
+    sev = set(severities) if severities is not None else set(SEVERITIES)
+    counts: dict[str, int] = {}
+    eps = []
+    for ep in suite["episodes"]:
+        s = ep["severity"]
+        if s not in sev:
+            continue
+        if per_severity is not None and counts.get(s, 0) >= per_severity:
+            continue
+        counts[s] = counts.get(s, 0) + 1
+        eps.append(ep)
+    return {**suite, "episodes": eps}
+
+
+# --------------------------------------------------------------------------- metrics
+@dataclass
+class EpisodeResult:
+    """Metrics of one episode plus, optionally, its time history."""
+
+    id: str
+    severity: str
+    success: bool
+    steps: int
+    termination_reason: str | None
+    metrics: dict[str, float]
+    trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
+
+
+def episode_metrics(
+    rate_error_rad: np.ndarray,
+    actions: np.ndarray,
+    action0: np.ndarray,
+    t: np.ndarray,
+    onset: float | None,
+) -> dict[str, float]:
+    """docs/benchmark.md §4 metrics from per-step rate errors [rad/s] and applied actions."""
+    e = np.degrees(np.asarray(rate_error_rad, dtype=np.float64))
+    n = len(e)
+    if n == 0:
+        return {m: float("nan") for m in METRICS}
+    out: dict[str, float] = {"rms": float(np.sqrt(np.mean(np.sum(e**2, axis=1))))}
+    after = np.asarray(t) >= (onset if onset is not None else -math.inf)
+    if not after.any():
+        after = np.ones(n, dtype=bool)
+    out["rms_after_onset"] = float(np.sqrt(np.mean(np.sum(e[after] ** 2, axis=1))))
+    for i, ax in enumerate("pqr"):
+        out[f"rms_{ax}"] = float(np.sqrt(np.mean(e[:, i] ** 2)))
+        out[f"iae_{ax}"] = float(np.sum(np.abs(e[:, i])) * DT)
+        out[f"peak_error_after_onset_{ax}"] = float(np.max(np.abs(e[after, i])))
+    u = np.clip(np.asarray(actions, dtype=np.float64), -1, 1) * 20.0
+    prev = np.vstack([np.asarray(action0, dtype=np.float64)[None, :] * 20.0, u[:-1]])
+    out["control_variation"] = float(np.mean(np.sum(np.abs(u - prev), axis=1)))
+    a = u / 20.0
+    surf = np.stack([a[:, 1] + a[:, 0], a[:, 1] - a[:, 0], a[:, 2]], axis=1)
+    out["saturation"] = float(np.mean(np.any(np.abs(surf) >= 1.0 - 1e-9, axis=1)))
+    return out
+
+
+def _onset(options: dict[str, Any]) -> float | None:
+    sh = options.get("shift", {})
+    return None if sh.get("profile", "none") == "none" else float(sh["onset"])
+
+
+# --------------------------------------------------------------------------- runners
+def _reset(policy: Any) -> None:
+    r = getattr(policy, "reset", None)
+    if callable(r):
+        r()
+
+
+def run_episode(
+    policy: Callable[[np.ndarray], Any],
+    episode: dict[str, Any],
+    env_kwargs: dict[str, Any] | None = None,
+    record: bool = False,
+    steps: int = _core.MAX_EPISODE_STEPS,
+) -> EpisodeResult:
+    """Runs one suite episode single-threaded through :class:`HSVCentroidEnv`."""
+    from .tuning import check_episodes
+
+    check_episodes([episode], "run_episode")
+    env = HSVCentroidEnv(max_episode_steps=steps, **(env_kwargs or {}))
+    obs, info = env.reset(options=episode["options"])
+    if hasattr(policy, "for_env"):  # built with the env it flies (the oracle)
+        policy = policy.for_env(env)
+    _reset(policy)
+    action0 = obs[PREVIOUS_ACTION].astype(np.float64)
+    errs, acts, ts = [], [], []
+    hist: dict[str, list] = {k: [] for k in ("t", "rate", "rate_ref", "deflection", "shift", "action")}
+    reason = None
+    if record:
+        for k in ("t", "rate", "rate_ref", "deflection", "shift"):
+            hist[k].append(info[k])
+        hist["action"].append(action0)
+    for _ in range(steps):
+        a = np.clip(np.asarray(policy(obs), dtype=np.float64).reshape(3), -1, 1)
+        obs, _, term, trunc, info = env.step(a)
+        errs.append(info["rate_error"])
+        acts.append(a)
+        ts.append(info["t"])
+        if record:
+            for k in ("t", "rate", "rate_ref", "deflection", "shift"):
+                hist[k].append(info[k])
+            hist["action"].append(a)
+        if term:
+            reason = info["termination_reason"]
+            break
+        if trunc:
+            break
+    m = episode_metrics(np.array(errs), np.array(acts), action0, np.array(ts), _onset(episode["options"]))
+    traj = {k: np.asarray(v) for k, v in hist.items()} if record else None
+    return EpisodeResult(
+        episode["id"], episode["severity"], reason is None and len(errs) == steps, len(errs),
+        reason, m, traj,
+    )  # fmt: skip
+
+
+def _batched_policy(policy: Any, n: int) -> Any:
+    if hasattr(policy, "batched"):
+        return policy.batched(n)
+    if getattr(policy, "stateless", False):
+        return policy
+    copies = [copy.deepcopy(policy) for _ in range(n)]
+
+    class _Rows:
+        def reset(self) -> None:
+            for c in copies:
+                _reset(c)
+
+        def __call__(self, obs: np.ndarray) -> np.ndarray:
+            return np.stack([np.asarray(c(o), dtype=np.float64).reshape(3) for c, o in zip(copies, obs, strict=True)])
+
+    return _Rows()
+
+
+def run_batched(
+    policy: Any,
+    episodes: Sequence[dict[str, Any]],
+    env_kwargs: dict[str, Any] | None = None,
+    num_envs: int = 256,
+    steps: int = _core.MAX_EPISODE_STEPS,
+) -> list[EpisodeResult]:
+    """Runs the episodes on the Rust batch, ``num_envs`` at a time, in lockstep."""
+    from .tuning import check_episodes
+
+    check_episodes(episodes, "run_batched")
+    cfg = dict(env_kwargs or {})
+    results: list[EpisodeResult] = []
+    for start in range(0, len(episodes), num_envs):
+        chunk = list(episodes[start : start + num_envs])
+        n = len(chunk)
+        batch = _core.EnvBatch(cfg, n, 0, steps)
+        obs = batch.reset_each([flatten_reset_options(ep["options"]) for ep in chunk])
+        # a policy built with the env it flies (the oracle) is bound to this batch
+        pol = _batched_policy(policy.for_env(batch) if hasattr(policy, "for_env") else policy, n)
+        _reset(pol)
+        action0 = obs[:, PREVIOUS_ACTION].astype(np.float64)
+        errs = np.zeros((steps, n, 3))
+        acts = np.zeros((steps, n, 3))
+        ts = np.arange(1, steps + 1) * DT
+        flown = np.full(n, steps)
+        reasons: list[str | None] = [None] * n
+        alive = np.ones(n, dtype=bool)
+        for k in range(steps):
+            a = np.clip(np.asarray(pol(obs), dtype=np.float64).reshape(n, 3), -1, 1)
+            obs, _, term, trunc, = batch.step(np.ascontiguousarray(a))
+            errs[k] = batch.rate_errors()
+            acts[k] = a
+            newly = alive & term
+            if newly.any():
+                codes = batch.termination_codes()
+                for i in np.flatnonzero(newly):
+                    flown[i] = k + 1
+                    reasons[i] = TERMINATION_REASONS[int(codes[i])]
+            alive &= ~(term | trunc)
+            if not alive.any():
+                break
+        for i, ep in enumerate(chunk):
+            f = flown[i]
+            m = episode_metrics(errs[:f, i], acts[:f, i], action0[i], ts[:f], _onset(ep["options"]))
+            results.append(
+                EpisodeResult(ep["id"], ep["severity"], reasons[i] is None, int(f), reasons[i], m)
+            )
+    return results
+
+
+def run_suite(
+    policy: Any,
+    suite: str | Path | dict = "public",
+    batched: bool = True,
+    env_kwargs: dict[str, Any] | None = None,
+    num_envs: int = 256,
+) -> list[EpisodeResult]:
+    """Every episode of a suite, on the vector batch (default) or one by one."""
+    s = load_suite(suite)
+    if batched:
+        return run_batched(policy, s["episodes"], env_kwargs, num_envs)
+    return [run_episode(policy, ep, env_kwargs) for ep in s["episodes"]]
+
+
+# --------------------------------------------------------------------------- tables
+def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> list[dict[str, Any]]:
+    """One row per severity: the success rate and, for every metric ``m``, ``m_mean``,
+    ``m_mean_ci_low``/``_high``, ``m_iqm``, ``m_iqm_ci_low``/``_high`` and ``m_p95``
+    (:func:`hsv_env.statistics.group_table`; results with a ``run`` attribute from several
+    training seeds get stratified intervals)."""
+    from .statistics import group_table
+
+    return group_table(list(results), METRICS, SEVERITIES, controller=controller)
+
+
+def _ci(r: dict[str, Any], m: str, stat: str) -> str:
+    from .statistics import fmt_ci
+
+    return fmt_ci(r[f"{m}_{stat}"], (r[f"{m}_{stat}_ci_low"], r[f"{m}_{stat}_ci_high"]), 3)
+
+
+#: Columns of the per-entry suite table of :func:`summarize` rows (rates °/s, variation °/step).
+SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("RMS after onset: mean [95 % CI]", lambda r: _ci(r, "rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _ci(r, "rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['rms_after_onset_p95']:.3f}"),
+    ("RMS mean (p / q / r)", lambda r: f"{r['rms_mean']:.3f} ({r['rms_p_mean']:.3f} / {r['rms_q_mean']:.3f} / "
+                                       f"{r['rms_r_mean']:.3f})"),
+    ("peak q after onset mean / p95",
+     lambda r: f"{r['peak_error_after_onset_q_mean']:.3f} / {r['peak_error_after_onset_q_p95']:.3f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
+
+
+def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """A markdown table per severity (:func:`hsv_env.statistics.markdown`, the one formatter,
+    with :data:`SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
+    bootstrap intervals, p95), the whole-episode RMS and its per-axis means, the peak q error
+    after the onset, control variation, saturation."""
+    from .statistics import markdown
+
+    return "\n" + markdown(rows, SUMMARY_COLUMNS, "severity", SEVERITIES)
+
+
+# --------------------------------------------------------------------------- scoring trained models
+#: Seeds of ``--unseen`` episodes: ``UNSEEN_SEED_BASE + 1000·severity_index + k``, disjoint from
+#: every shipped suite and from training validation.
+UNSEEN_SEED_BASE = 700_000
+#: training env arguments a model is evaluated under by default: those that change what the
+#: policy observes or how the vehicle is simulated, and that a suite's episode options cannot
+#: express. Everything else (severity and reward weights, model-error ranges, the retired
+#: ``randomize_initial``, ``obs_noise`` used as training-time noise augmentation) shaped the
+#: training distribution only; the suite's options fix every drawn quantity.
+STRUCTURAL_KEYS = ("observe_shift", "substeps", "kappa")
+
+
+def evaluation_env_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The env arguments to evaluate a model under: the structural part of its training ones."""
+    return {k: v for k, v in (train_kwargs or {}).items() if k in STRUCTURAL_KEYS}
+
+
+def distribution_env_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The env arguments that draw episodes like training did (for ``--unseen``), less the
+    severity mix (each severity is drawn separately) and retired arguments."""
+    drop = ("severity", "severity_weights", "reward_weights", "randomize_initial")
+    return {k: v for k, v in (train_kwargs or {}).items() if k not in drop}
+
+
+def draw_suite(
+    env_kwargs: dict[str, Any] | None, per_severity: int, seed_base: int, name: str = "drawn"
+) -> dict[str, Any]:
+    """A suite of ``per_severity`` episodes per severity drawn from the env with these arguments;
+    episode k of severity j uses seed ``seed_base + 1000·j + k`` (fully resolved options stored)."""
+    kw = distribution_env_kwargs(env_kwargs)
+    episodes = []
+    for j, sev in enumerate(SEVERITIES):
+        env = HSVCentroidEnv(severity=sev, **kw)
+        for k in range(int(per_severity)):
+            seed = int(seed_base) + 1000 * j + k
+            _, info = env.reset(seed=seed)
+            episodes.append({"id": f"{sev}-{k:03d}", "severity": sev, "seed": seed, "options": info["scenario"]})
+    return {"name": name, "version": 1, "env_id": "HSVCentroid-v0", "episode_steps": _core.MAX_EPISODE_STEPS,
+            "generator": f"hsv_env.evaluation.draw_suite(seed_base={seed_base})", "episodes": episodes}  # fmt: skip
+
+
+def _describe(matrix: np.ndarray) -> dict[str, Any]:
+    """mean/IQM/p95 and 95 % intervals (stratified over runs when there are several)."""
+    from . import statistics
+
+    return statistics.describe(matrix if matrix.shape[0] > 1 else matrix[0])
+
+
+def pooled_rows(runs: Sequence[Sequence[EpisodeResult]], label: str) -> list[dict[str, Any]]:
+    """One row per severity over runs × episodes: success, and every metric's statistics."""
+    rows = []
+    metrics = list(runs[0][0].metrics)
+    for sev in SEVERITIES:
+        per_run = [[r for r in rs if r.severity == sev] for rs in runs]
+        if not per_run[0]:
+            continue
+        ids = [r.id for r in per_run[0]]
+        if any([r.id for r in rs] != ids for rs in per_run):
+            raise ValueError("runs were evaluated on different episodes")
+        succ = np.array([[float(r.success) for r in rs] for rs in per_run])
+        row: dict[str, Any] = {"controller": label, "severity": sev, "runs": len(runs),
+                               "episodes": len(ids)}  # fmt: skip
+        d = _describe(succ)
+        row["success_rate"] = d["mean"]
+        row["success_rate_ci"] = list(d["mean_ci"])
+        for m in metrics:
+            mat = np.array([[r.metrics[m] for r in rs] for rs in per_run], dtype=np.float64)
+            nan = np.isnan(mat)
+            if nan.all():  # undefined for every episode (rms_after_onset without an onset)
+                d = {"mean": float("nan"), "iqm": float("nan"), "p95": float("nan"),
+                     "mean_ci": (float("nan"),) * 2, "iqm_ci": (float("nan"),) * 2}  # fmt: skip
+            elif nan.any():  # defined for some episodes: one pooled sample of those
+                d = _describe(mat[~nan][None, :])
+            else:
+                d = _describe(mat)
+            row[f"{m}_mean"] = d["mean"]
+            row[f"{m}_mean_ci"] = list(d["mean_ci"])
+            row[f"{m}_iqm"] = d["iqm"]
+            row[f"{m}_iqm_ci"] = list(d["iqm_ci"])
+            row[f"{m}_p95"] = d["p95"]
+        rows.append(row)
+    return rows
+
+
+def pooled_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """A markdown table of :func:`pooled_rows`: success, the RMS after the onset (mean and IQM with
+    95 % intervals, p95) and the control variation."""
+    key = "rms_after_onset" if rows and "rms_after_onset_mean" in rows[0] else "rms"
+    out = [f"| controller | severity | runs × episodes | success % | {key} mean [95 % CI] (°/s) "
+           f"| IQM [95 % CI] | p95 | control variation (°/step) |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        lo, hi = r[f"{key}_mean_ci"]
+        ilo, ihi = r[f"{key}_iqm_ci"]
+        out.append(
+            f"| {r['controller']} | {r['severity']} | {r['runs']} × {r['episodes']} | {100 * r['success_rate']:.0f} "
+            f"| {r[f'{key}_mean']:.4f} [{lo:.4f}, {hi:.4f}] | {r[f'{key}_iqm']:.4f} [{ilo:.4f}, {ihi:.4f}] "
+            f"| {r[f'{key}_p95']:.4f} | {r['control_variation_mean']:.3f} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def evaluate_policies(
+    targets: Sequence[str | Path],
+    suite: str | Path | dict = "public",
+    env_kwargs: dict[str, Any] | None = None,
+    episodes: int | None = None,
+    unseen: int | None = None,
+    label: str | None = None,
+) -> tuple[list[dict[str, Any]], list[list[EpisodeResult]]]:
+    """Scores each target on the same episodes; returns pooled rows and per-target results."""
+    from .policies import load
+
+    if not targets:
+        raise ValueError("targets: give at least one run directory, model zip or policy name")
+    policies = [load(t) for t in targets]
+    kw = evaluation_env_kwargs(policies[0].env_kwargs) if env_kwargs is None else dict(env_kwargs)
+    if unseen is not None:
+        if unseen < 1:
+            raise ValueError(f"unseen: must be >= 1, got {unseen}")
+        s = draw_suite(policies[0].env_kwargs if env_kwargs is None else env_kwargs, unseen,
+                       UNSEEN_SEED_BASE, name="unseen")  # fmt: skip
+    else:
+        s = load_suite(suite)
+    if episodes is not None:
+        if episodes < 1:
+            raise ValueError(f"episodes: must be >= 1, got {episodes}")
+        s = select(s, per_severity=episodes)
+    results = [run_suite(p, s, batched=True, env_kwargs=kw) for p in policies]
+    name = label or (Path(str(targets[0])).name if len(targets) == 1 else "pooled")
+    return pooled_rows(results, name), results
+
+
+# --------------------------------------------------------------------------- tracking CSV
+#: Columns of a recorded episode's tracking CSV (``python -m hsv_env.scenario --csv``,
+#: ``python -m hsv_env.compare``'s CSV), SI units.
+TRACKING_COLUMNS: tuple[str, ...] = (
+    "controller", "t", "p", "q", "r", "p_ref", "q_ref", "r_ref", "da", "de", "dr",
+    "e_p", "e_q", "e_r", "dx", "dy", "dz",
+)  # fmt: skip
+
+def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
+    """Rows of :data:`TRACKING_COLUMNS` for recorded episode results (SI units)."""
+    rows: list[list[Any]] = []
+    for name, res in histories.items():
+        tr = res.trajectory
+        cmd = tr["action"] * np.radians(20.0)
+        err = tr["rate"] - tr["rate_ref"]
+        for k in range(len(tr["t"])):
+            rows.append([
+                name, float(tr["t"][k]), *tr["rate"][k].tolist(), *tr["rate_ref"][k].tolist(),
+                *cmd[k].tolist(), *err[k].tolist(), *tr["shift"][k].tolist(),
+            ])  # fmt: skip
+    return rows
+
+
+def write_tracking_csv(histories: Mapping[str, Any], path: str | Path) -> None:
+    """Writes :func:`tracking_rows` with a header of :data:`TRACKING_COLUMNS`."""
+    with Path(path).open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(TRACKING_COLUMNS)
+        w.writerows(tracking_rows(histories))
+
+
+
+class TrimHold:
+    """The zero-input reference: holds the trim deflection of the reset observation."""
+
+    stateless = False
+
+    def __init__(self) -> None:
+        self._a: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._a = None
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs)
+        if self._a is None:
+            self._a = o[..., PREVIOUS_ACTION].astype(np.float64).copy()
+        return self._a

@@ -1,0 +1,729 @@
+"""Monte-Carlo campaigns on Ray (docs/benchmark.md §4–§5); the command is ``python -m hsv_env.campaign``.
+
+    python -m hsv_env.campaign --controllers tsmc,tsmc_smdo,ppo --episodes 10000 \\
+        --severity all --conditions realistic --seed 0 --out campaigns/c0 [--address auto]
+
+**Episodes.** Episode i (0 ≤ i < N) of a campaign with seed S has the severity
+``severities[i % len(severities)]`` and the scenario that HSVCentroid-v0 (that severity, the
+campaign's conditions) draws when reset with ``seed = S + i``: its fully resolved
+``info["scenario"]``, stored with every result so that the episode replays bit for bit
+(:func:`replay`). Every controller flies the same N episodes (a paired comparison). Episode i
+depends on (S, i) only, so any chunk can be rerun alone and the result does not depend on how the
+campaign is split or on the number of workers.
+
+**Batches.** Inside a chunk the evaluator flies episodes in lockstep batches fixed by the episode
+index, [k·batch, (k+1)·batch), and a chunk is a whole number of batches. A learned policy's
+batched forward pass (torch) rounds differently for different batch sizes (about 1e-8 °/s in the
+RMS error), so fixing the batches by the index is what makes every result bit-identical for any
+chunk size and any number of workers (the sliding-mode controllers are row-independent anyway).
+
+**Chunks.** The campaign is split into chunks of ``chunk`` consecutive episodes of one
+controller (a multiple of ``batch``). A chunk runs the batched Rust evaluator (:func:`hsv_env.evaluation.run_batched`, the
+one the bench uses) and returns one row per episode (the metrics of docs/benchmark.md §4). On the
+``ray`` backend a chunk is a Ray task (one CPU, retried by Ray when its worker dies:
+``max_retries``); on the ``local`` backend the same function runs in this process. Each finished
+chunk is written by the driver to ``<out>/chunks/<controller>-<start>-<stop>.parquet`` (write to a
+temporary name, then an atomic rename), so a rerun with the same ``--out`` skips finished chunks.
+Policies are built once per worker process (a per-process cache): the PPO policy is loaded once
+per worker, not once per episode or chunk.
+
+**Outputs** in ``<out>``: ``campaign.json`` (the campaign's specification; a rerun must match it),
+``chunks/*.parquet``, ``summary.md`` / ``summary.csv`` / ``summary.json`` (per controller and
+severity: success rate, mean, IQM and p95 of every metric with 95 % bootstrap intervals of the mean
+and IQM, :mod:`hsv_env.statistics`), ``worst_cases.json`` / ``worst_cases.md`` (per controller the
+worst episodes: failures first, then the largest RMS error, each with its options) and
+``timing.json``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from . import evaluation as ev
+from .errors import InvalidInputError
+from .figures import LABELS
+from .policies import CONTROLLERS, LEARNED, make_policy
+
+#: Condition sets (docs/benchmark.md §2), from the core.
+CONDITIONS: tuple[str, ...] = tuple(_core.CONDITIONS)
+#: Default episodes per chunk (from the chunk-overhead measurement in the README).
+DEFAULT_CHUNK = 256
+#: Default lockstep batch of the evaluator: episodes [k·batch, (k+1)·batch) fly together.
+DEFAULT_BATCH = 256
+#: Ray retries of a chunk whose worker died.
+MAX_RETRIES = 3
+#: Worst cases kept per controller.
+WORST_CASES = 10
+#: What ranks the successful episodes among the worst cases: the RMS error after the shift's onset
+#: (docs/benchmark.md §4) where the evaluator has it, else the whole-episode RMS error.
+WORST_METRIC = "rms_after_onset" if "rms_after_onset" in ev.METRICS else "rms"
+#: The per-axis peak errors (p, q, r) of the evaluator, shown with each worst case.
+PEAKS = tuple(m for m in ev.METRICS if m.startswith("peak"))
+SPEC_VERSION = 1
+
+
+# --------------------------------------------------------------------------- specification
+@dataclass(frozen=True)
+class CampaignSpec:
+    """What a campaign flies; two runs with equal specs give equal per-episode results."""
+
+    controllers: tuple[str, ...]
+    episodes: int
+    severities: tuple[str, ...]
+    conditions: str
+    seed: int
+    chunk: int = DEFAULT_CHUNK
+    policy: str | None = None
+    batch: int = DEFAULT_BATCH
+    version: int = field(default=SPEC_VERSION)
+
+    def __post_init__(self) -> None:
+        if not self.controllers:
+            raise InvalidInputError("controllers: give at least one controller")
+        for c in self.controllers:
+            if c not in CONTROLLERS:
+                raise InvalidInputError(f"controllers: {c!r} is not one of {', '.join(CONTROLLERS)}")
+        if len(set(self.controllers)) != len(self.controllers):
+            raise InvalidInputError(f"controllers: duplicate in {', '.join(self.controllers)}")
+        if not self.severities:
+            raise InvalidInputError("severity: give at least one severity (or 'all')")
+        for s in self.severities:
+            if s not in ev.SEVERITIES:
+                raise InvalidInputError(f"severity: {s!r} is not one of {', '.join(ev.SEVERITIES)}, all")
+        if self.conditions not in CONDITIONS:
+            raise InvalidInputError(f"conditions: {self.conditions!r} is not one of {', '.join(CONDITIONS)}")
+        for name, v, low in (("episodes", self.episodes, 1), ("chunk", self.chunk, 1),
+                             ("seed", self.seed, 0), ("batch", self.batch, 1)):  # fmt: skip
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise InvalidInputError(f"{name}: expected an integer >= {low}, got {v!r}")
+        if self.chunk % self.batch:
+            raise InvalidInputError(
+                f"chunk: must be a multiple of batch ({self.batch}), got {self.chunk}: the lockstep "
+                "batches are fixed by the episode index, so that no split changes a result"
+            )
+
+    def chunks(self) -> list[tuple[str, int, int]]:
+        """Every (controller, start, stop) of the campaign."""
+        return [
+            (c, a, min(a + self.chunk, self.episodes))
+            for c in self.controllers
+            for a in range(0, self.episodes, self.chunk)
+        ]
+
+    def to_json(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["controllers"], d["severities"] = list(self.controllers), list(self.severities)
+        return d
+
+
+def parse_severities(value: str | Iterable[str]) -> tuple[str, ...]:
+    """``"all"``, ``"moderate,severe"`` or a list of names, in the given order."""
+    items = [value] if isinstance(value, str) else list(value)
+    names = [s.strip() for it in items for s in str(it).split(",") if s.strip()]
+    if names == ["all"]:
+        return tuple(ev.SEVERITIES)
+    if "all" in names:
+        raise InvalidInputError("severity: 'all' cannot be combined with other severities")
+    return tuple(names)
+
+
+def parse_controllers(value: str | Iterable[str]) -> tuple[str, ...]:
+    items = [value] if isinstance(value, str) else list(value)
+    return tuple(s.strip() for it in items for s in str(it).split(",") if s.strip())
+
+
+# --------------------------------------------------------------------------- episodes
+def conditions_kwargs(conditions: str) -> dict[str, Any]:
+    """Env keyword arguments selecting a condition set (docs/benchmark.md §2)."""
+    if conditions not in CONDITIONS:
+        raise InvalidInputError(f"conditions: {conditions!r} is not one of {', '.join(CONDITIONS)}")
+    return {"conditions": conditions}
+
+
+@functools.lru_cache(maxsize=16)
+def _scenario_env(severity: str, conditions: str) -> Any:
+    from .envs import HSVCentroidEnv
+
+    return HSVCentroidEnv(severity=severity, **conditions_kwargs(conditions))
+
+
+def episode_severity(spec: CampaignSpec, i: int) -> str:
+    return spec.severities[i % len(spec.severities)]
+
+
+def episode_options(spec: CampaignSpec, i: int) -> dict[str, Any]:
+    """The fully resolved reset options of episode ``i`` (a function of (seed, i) only)."""
+    if not 0 <= i < spec.episodes:
+        raise InvalidInputError(f"episode: must be in [0, {spec.episodes}), got {i}")
+    env = _scenario_env(episode_severity(spec, i), spec.conditions)
+    _, info = env.reset(seed=spec.seed + i)
+    return info["scenario"]
+
+
+def campaign_episodes(spec: CampaignSpec, start: int, stop: int) -> list[dict[str, Any]]:
+    """Suite-style episode dicts (id, severity, seed, options) of episodes start..stop-1."""
+    return [
+        {"id": f"{i:07d}", "episode": i, "severity": episode_severity(spec, i),
+         "seed": spec.seed + i, "options": episode_options(spec, i)}
+        for i in range(start, stop)
+    ]  # fmt: skip
+
+
+# --------------------------------------------------------------------------- chunks
+_POLICY_LOADS: dict[tuple[str, str | None], int] = {}
+
+
+@functools.lru_cache(maxsize=8)
+def _policy(name: str, policy_path: str | None) -> Any:
+    """The controller ``name``, built once per process (PPO: loaded once per worker)."""
+    _POLICY_LOADS[(name, policy_path)] = _POLICY_LOADS.get((name, policy_path), 0) + 1
+    policy = make_policy(name, policy_path)
+    if name in LEARNED:
+        import torch
+
+        torch.set_num_threads(1)
+    return policy
+
+
+def policy_loads() -> dict[str, int]:
+    """How many times this process has built each controller (a per-process cache: 0 or 1)."""
+    return {k[0]: v for k, v in _POLICY_LOADS.items()}
+
+
+def _single_threaded() -> None:
+    """One thread per Ray task (one CPU each): the Rust batch's rayon pool (read when the pool is
+    first used) and torch (set where the PPO policy is built)."""
+    os.environ.setdefault("RAYON_NUM_THREADS", "1")
+
+
+def run_chunk(
+    spec: CampaignSpec,
+    controller: str,
+    start: int,
+    stop: int,
+    fault: tuple[str, str] | None = None,
+) -> dict[str, Any]:
+    """Flies episodes start..stop-1 with ``controller``; returns per-episode rows as columns.
+
+    ``fault = (directory, chunk name)`` is a test hook: the first attempt of that chunk writes
+    its process id to ``<directory>/<chunk name>.pid`` and waits (up to 60 s) so that a test can
+    kill the worker in the middle of the chunk; a retry finds the file and runs normally.
+    """
+    if fault is not None and fault[1] == chunk_name(controller, start, stop):
+        marker = Path(fault[0]) / f"{fault[1]}.pid"
+        if not marker.exists():
+            tmp = marker.with_name(f".{marker.name}.tmp")
+            tmp.write_text(str(os.getpid()))
+            os.replace(tmp, marker)
+            t_end = time.monotonic() + 60.0
+            while time.monotonic() < t_end:
+                time.sleep(0.05)
+    t0 = time.perf_counter()
+    eps = campaign_episodes(spec, start, stop)
+    policy = _policy(controller, spec.policy)
+    results = ev.run_batched(
+        policy, eps, conditions_kwargs(spec.conditions), num_envs=spec.batch
+    )
+    cols: dict[str, list[Any]] = {k: [] for k in ROW_KEYS}
+    for ep, r in zip(eps, results, strict=True):
+        row = {
+            "controller": controller, "episode": ep["episode"], "seed": ep["seed"],
+            "severity": r.severity, "conditions": spec.conditions, "success": bool(r.success),
+            "steps": int(r.steps), "termination_reason": r.termination_reason or "",
+            **{m: float(r.metrics[m]) for m in ev.METRICS},
+            "options": json.dumps(ep["options"], sort_keys=True),
+        }  # fmt: skip
+        for k in ROW_KEYS:
+            cols[k].append(row[k])
+    return {
+        "controller": controller, "start": start, "stop": stop, "columns": cols,
+        "pid": os.getpid(), "policy_loads": policy_loads().get(controller, 0),
+        "seconds": time.perf_counter() - t0,
+    }  # fmt: skip
+
+
+#: Columns of the per-episode result, in order.
+ROW_KEYS: tuple[str, ...] = (
+    "controller", "episode", "seed", "severity", "conditions", "success", "steps",
+    "termination_reason", *ev.METRICS, "options",
+)  # fmt: skip
+
+
+def _ray_task(spec_json: dict[str, Any], controller: str, start: int, stop: int,
+              fault: tuple[str, str] | None) -> dict[str, Any]:  # fmt: skip
+    _single_threaded()
+    return run_chunk(_spec_from_json(spec_json), controller, start, stop, fault)
+
+
+def _spec_from_json(d: dict[str, Any]) -> CampaignSpec:
+    d = dict(d)
+    d["controllers"], d["severities"] = tuple(d["controllers"]), tuple(d["severities"])
+    return CampaignSpec(**d)
+
+
+def chunk_name(controller: str, start: int, stop: int) -> str:
+    return f"{controller}-{start:08d}-{stop:08d}"
+
+
+def _schema() -> Any:
+    import pyarrow as pa
+
+    types = {"controller": pa.string(), "episode": pa.int64(), "seed": pa.int64(),
+             "severity": pa.string(), "conditions": pa.string(), "success": pa.bool_(),
+             "steps": pa.int64(), "termination_reason": pa.string(), "options": pa.string()}  # fmt: skip
+    return pa.schema([(k, types.get(k, pa.float64())) for k in ROW_KEYS])
+
+
+def _write_chunk(out: Path, result: dict[str, Any]) -> Path:
+    """Writes a chunk's rows atomically (temporary file, then rename)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = out / "chunks" / f"{chunk_name(result['controller'], result['start'], result['stop'])}.parquet"
+    table = pa.Table.from_pydict(result["columns"], schema=_schema())
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+# --------------------------------------------------------------------------- driver
+class _Progress:
+    """Completed episodes, episodes/s and ETA (tqdm)."""
+
+    def __init__(self, total: int, done: int, enabled: bool) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, initial=done, unit="ep", disable=not enabled,
+                        desc="campaign", dynamic_ncols=True, smoothing=0.1)  # fmt: skip
+
+    def update(self, n: int) -> None:
+        self.bar.update(n)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _init_ray(address: str | None, num_cpus: int | None) -> bool:
+    """Connects to Ray; returns whether this call started it (and should shut it down)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    if address is None:
+        ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False,
+                 log_to_driver=False)  # fmt: skip
+    else:
+        ray.init(address=address, log_to_driver=False)
+    return True
+
+
+def _prepare_out(spec: CampaignSpec, out: Path) -> None:
+    manifest = out / "campaign.json"
+    if manifest.exists():
+        old = json.loads(manifest.read_text())
+        new = spec.to_json()
+        for k in new:
+            if old.get(k) != new[k]:
+                raise InvalidInputError(
+                    f"{k}: {out} holds a campaign with {k}={old.get(k)!r}, not {new[k]!r}; "
+                    "use another --out (or the same arguments to resume)"
+                )
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = manifest.with_name(".campaign.json.tmp")
+        tmp.write_text(json.dumps(spec.to_json(), indent=1))
+        os.replace(tmp, manifest)
+    (out / "chunks").mkdir(exist_ok=True)
+
+
+def run_campaign(
+    controllers: Sequence[str] | str,
+    episodes: int,
+    severities: Sequence[str] | str = "all",
+    conditions: str = "realistic",
+    seed: int = 0,
+    out: str | Path = "campaign_out",
+    address: str | None = None,
+    chunk: int = DEFAULT_CHUNK,
+    backend: str = "ray",
+    batch: int = DEFAULT_BATCH,
+    num_cpus: int | None = None,
+    policy: str | None = None,
+    progress: bool = True,
+    worst: int = WORST_CASES,
+    max_retries: int = MAX_RETRIES,
+    max_in_flight: int | None = None,
+    tables: bool = True,
+    _fault: tuple[str, str] | None = None,
+) -> dict[str, Any]:
+    """Runs (or resumes) a campaign; writes the chunk files and the tables into ``out``.
+
+    ``backend``: ``"ray"`` (chunks as Ray tasks; a local Ray with ``num_cpus`` CPUs, default all,
+    unless ``address`` joins a cluster: ``"auto"`` or ``"ray://host:port"``; an already
+    initialised Ray is used as it is) or ``"local"`` (the same chunks in this process).
+    ``max_in_flight`` bounds the chunks submitted at once (default: twice the cluster's CPUs; 1
+    runs one chunk at a time, i.e. one worker). ``tables=False`` skips the summary tables. Returns
+    ``{"spec", "summary", "worst_cases", "timing"}``.
+    """
+    spec = CampaignSpec(
+        parse_controllers(controllers), episodes, parse_severities(severities), conditions, seed,
+        chunk, None if policy is None else str(Path(policy).resolve()), batch,
+    )  # fmt: skip
+    if backend not in ("ray", "local"):
+        raise InvalidInputError(f"backend: {backend!r} is not one of ray, local")
+    if backend == "local" and address is not None:
+        raise InvalidInputError("address: only with backend 'ray'")
+    out = Path(out)
+    _prepare_out(spec, out)
+    todo = [c for c in spec.chunks() if not (out / "chunks" / f"{chunk_name(*c)}.parquet").exists()]
+    total = spec.episodes * len(spec.controllers)
+    done = total - sum(b - a for _, a, b in todo)
+    bar = _Progress(total, done, progress)
+    t0 = time.perf_counter()
+    info: dict[str, Any] = {"backend": backend, "chunks_run": len(todo), "workers": {},
+                            "compute_s": 0.0}  # fmt: skip
+    try:
+        if backend == "local":
+            for c in todo:
+                res = run_chunk(spec, *c, fault=_fault)
+                _finish(out, res, bar, info)
+        else:
+            _run_on_ray(spec, todo, out, bar, info, address, num_cpus, max_retries, max_in_flight,
+                        _fault)  # fmt: skip
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    n_run = sum(b - a for _, a, b in todo)
+    timing = {
+        "backend": backend, "address": address, "chunk": spec.chunk, "chunks_run": len(todo),
+        "episodes_run": n_run, "seconds": wall, "episodes_per_s": n_run / wall if wall > 0 else 0.0,
+        "workers": len(info["workers"]), "policy_loads": info["workers"],
+        "cluster_cpus": info.get("cluster_cpus"), "chunk_compute_s": info["compute_s"],
+        "per_controller": {c: {**v, "episodes_per_s_per_worker": v["episodes"] / v["compute_s"]}
+                           for c, v in info.get("by_controller", {}).items() if v["compute_s"] > 0},
+    }  # fmt: skip
+    (out / "timing.json").write_text(json.dumps(timing, indent=1))
+    summary, worst_cases = report(out, worst) if tables else ([], [])
+    return {"spec": spec, "summary": summary, "worst_cases": worst_cases, "timing": timing}
+
+
+def _finish(out: Path, res: dict[str, Any], bar: _Progress, info: dict[str, Any]) -> None:
+    _write_chunk(out, res)
+    w = info["workers"].setdefault(str(res["pid"]), {})
+    w[res["controller"]] = max(w.get(res["controller"], 0), res["policy_loads"])
+    info["compute_s"] += res["seconds"]
+    by = info.setdefault("by_controller", {}).setdefault(res["controller"], {"episodes": 0, "compute_s": 0.0})
+    by["episodes"] += res["stop"] - res["start"]
+    by["compute_s"] += res["seconds"]
+    bar.update(res["stop"] - res["start"])
+
+
+def _run_on_ray(
+    spec: CampaignSpec,
+    todo: list[tuple[str, int, int]],
+    out: Path,
+    bar: _Progress,
+    info: dict[str, Any],
+    address: str | None,
+    num_cpus: int | None,
+    max_retries: int,
+    max_in_flight: int | None,
+    fault: tuple[str, str] | None,
+) -> None:
+    import ray
+
+    started = _init_ray(address, num_cpus)
+    try:
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        info["cluster_cpus"] = cpus
+        task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_ray_task)
+        spec_json = spec.to_json()
+        pending = list(todo)
+        in_flight: list[Any] = []
+        window = max_in_flight or max(2 * cpus, 4)  # bounded: results wait in the object store
+        while pending or in_flight:
+            while pending and len(in_flight) < window:
+                in_flight.append(task.remote(spec_json, *pending.pop(0), fault))
+            ready, in_flight = ray.wait(in_flight, num_returns=1)
+            for ref in ready:
+                _finish(out, ray.get(ref), bar, info)
+    finally:
+        if started:
+            ray.shutdown()
+
+
+# --------------------------------------------------------------------------- results
+def load_results(out: str | Path) -> Any:
+    """Every per-episode row of a campaign directory as one pyarrow Table (sorted)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    files = sorted((Path(out) / "chunks").glob("*.parquet"))
+    if not files:
+        return _schema().empty_table()
+    t = pa.concat_tables([pq.read_table(f) for f in files])
+    return t.sort_by([("controller", "ascending"), ("episode", "ascending")])
+
+
+def _records(table: Any) -> list[dict[str, Any]]:
+    d = table.to_pydict()
+    n = table.num_rows
+    return [
+        {"controller": d["controller"][k], "id": d["episode"][k], "severity": d["severity"][k],
+         "success": d["success"][k], "metrics": {m: d[m][k] for m in ev.METRICS}}
+        for k in range(n)
+    ]  # fmt: skip
+
+
+def aggregate(table: Any, severities: Sequence[str] | None = None) -> list[dict[str, Any]]:
+    """The bench's suite table (docs/benchmark.md §4) per controller and severity: success rate,
+    mean / IQM / p95 of every metric and 95 % bootstrap intervals of the mean and IQM
+    (:func:`hsv_env.statistics.group_table`)."""
+    from . import statistics as st
+
+    sevs = list(severities) if severities is not None else list(ev.SEVERITIES)
+    by_c: dict[str, list[dict[str, Any]]] = {}
+    for r in _records(table):
+        by_c.setdefault(r["controller"], []).append(r)
+    rows: list[dict[str, Any]] = []
+    for c, rs in by_c.items():
+        rows += st.group_table(rs, list(ev.METRICS), sevs, controller=LABELS.get(c, c))
+    return rows
+
+
+def worst_cases(table: Any, k: int = WORST_CASES, metric: str = WORST_METRIC) -> list[dict[str, Any]]:
+    """Per controller the ``k`` worst episodes: failures first (fewest steps flown first), then
+    the largest ``metric``; each with its options (``env.reset(options=...)`` replays it)."""
+    d = table.to_pydict()
+    out: list[dict[str, Any]] = []
+    for c in dict.fromkeys(d["controller"]):
+        idx = [j for j, cc in enumerate(d["controller"]) if cc == c]
+        idx.sort(key=lambda j: (d["success"][j], d["steps"][j] if not d["success"][j] else 0,
+                                -_nan_low(d[metric][j]), d["episode"][j]))  # fmt: skip
+        for j in idx[:k]:
+            out.append({
+                "controller": c, "episode": d["episode"][j], "seed": d["seed"][j],
+                "severity": d["severity"][j], "conditions": d["conditions"][j],
+                "success": d["success"][j], "steps": d["steps"][j],
+                "termination_reason": d["termination_reason"][j] or None,
+                **{m: d[m][j] for m in dict.fromkeys(("rms", metric, *PEAKS))},
+                "options": json.loads(d["options"][j]),
+            })  # fmt: skip
+    return out
+
+
+def _nan_low(v: float) -> float:
+    return -math.inf if v is None or math.isnan(v) else v
+
+
+def replay(out: str | Path, controller: str, episode: int) -> ev.EpisodeResult:
+    """Reflies one stored episode (from its stored options) and returns its result."""
+    spec = _spec_from_json(json.loads((Path(out) / "campaign.json").read_text()))
+    import pyarrow.compute as pc
+
+    t = load_results(out)
+    t = t.filter(pc.and_(pc.equal(t["controller"], controller), pc.equal(t["episode"], episode)))
+    if t.num_rows != 1:
+        raise InvalidInputError(f"episode: no result for controller {controller!r}, episode {episode}")
+    opts = json.loads(t["options"][0].as_py())
+    ep = {"id": f"{episode:07d}", "severity": t["severity"][0].as_py(), "options": opts}
+    return ev.run_batched(_policy(controller, spec.policy), [ep], conditions_kwargs(spec.conditions),
+                          num_envs=1)[0]  # fmt: skip
+
+
+def _fmt_ci(row: dict[str, Any], m: str, stat: str) -> str:
+    v = row.get(f"{m}_{stat}")
+    lo, hi = row.get(f"{m}_{stat}_ci_low"), row.get(f"{m}_{stat}_ci_high")
+    if v is None:
+        return "–"
+    if lo is None:
+        return f"{v:.3f}"
+    return f"{v:.3f} [{lo:.3f}, {hi:.3f}]"
+
+
+def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """Per severity: success %, the headline error (``rms_after_onset`` where the evaluator has
+    it) mean and IQM with 95 % intervals and p95, the whole-episode RMS error, chattering."""
+    head = WORST_METRIC
+    peak_q = next((m for m in ev.METRICS if m.startswith("peak") and m.endswith("q")), None)
+    out = []
+    for sev in ev.SEVERITIES:
+        rs = [r for r in rows if r["severity"] == sev]
+        if not rs:
+            continue
+        name = "RMS after onset" if head == "rms_after_onset" else "RMS"
+        out.append(f"\n**{sev}** ({rs[0]['episodes']} episodes per controller)\n")
+        out.append(f"| controller | success % | {name} mean [95 % CI] (°/s) | {name} IQM [95 % CI] (°/s) "
+                   f"| {name} p95 (°/s) | RMS mean (°/s) | peak q p95 (°/s) | control variation (°/step) "
+                   "| saturation |")  # fmt: skip
+        out.append("|---|---|---|---|---|---|---|---|---|")
+        for r in rs:
+            pq = f"{r[f'{peak_q}_p95']:.3f}" if peak_q else "–"
+            out.append(
+                f"| {r['controller']} | {100 * r['success_rate']:.2f} | {_fmt_ci(r, head, 'mean')} | "
+                f"{_fmt_ci(r, head, 'iqm')} | {r[f'{head}_p95']:.3f} | {r['rms_mean']:.3f} | {pq} | "
+                f"{r['control_variation_mean']:.3f} | {r['saturation_mean']:.4f} |"
+            )
+    return "\n".join(out) + "\n"
+
+
+def _num(v: float | None, digits: int) -> str:
+    return "–" if v is None or math.isnan(v) else f"{v:.{digits}f}"
+
+
+def worst_markdown(cases: Sequence[dict[str, Any]], per_controller: int = 3) -> str:
+    """The first ``per_controller`` worst cases of each controller as a table."""
+    extra = WORST_METRIC != "rms"
+    head = "| controller | episode | severity | outcome | RMS (°/s) | "
+    head += "RMS after onset (°/s) | " if extra else ""
+    head += "peak p / q / r (°/s) | shift | reference | initial h, V |"
+    lines = [head, "|---" * (head.count(" | ") + 1) + "|"]
+    seen: dict[str, int] = {}
+    for c in cases:
+        if seen.get(c["controller"], 0) >= per_controller:
+            continue
+        seen[c["controller"]] = seen.get(c["controller"], 0) + 1
+        o = c["options"]
+        sh, rf, ini = o.get("shift", {}), o.get("reference", {}), o.get("initial", {})
+        vec = ", ".join(f"{x:+.2f}" for x in sh.get("vector", []))
+        outcome = "ok" if c["success"] else f"{c['termination_reason']} at step {c['steps']}"
+        lines.append(
+            f"| {LABELS.get(c['controller'], c['controller'])} | {c['episode']} (seed {c['seed']}) | "
+            f"{c['severity']} | {outcome} | {c['rms']:.3f} | "
+            + (f"{_num(c[WORST_METRIC], 3)} | " if extra else "")
+            + " / ".join(_num(c[m], 2) for m in PEAKS) + " | "
+            f"{sh.get('profile', 'none')} ({vec}) m, t0 {sh.get('onset', 0):.2f} s | {rf.get('kind', '')} | "
+            f"{ini.get('altitude', float('nan')) / 1000:.1f} km, {ini.get('velocity', float('nan')):.0f} m/s |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def report(out: str | Path, worst: int = WORST_CASES) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Writes summary.{md,csv,json} and worst_cases.{json,md} from the chunk files."""
+    import csv
+
+    out = Path(out)
+    spec = _spec_from_json(json.loads((out / "campaign.json").read_text()))
+    table = load_results(out)
+    rows = aggregate(table, spec.severities)
+    cases = worst_cases(table, worst)
+    md = to_markdown(rows)
+    (out / "summary.md").write_text(md)
+    (out / "summary.json").write_text(json.dumps(rows, indent=1))
+    if rows:
+        with (out / "summary.csv").open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    (out / "worst_cases.json").write_text(json.dumps(cases, indent=1))
+    (out / "worst_cases.md").write_text(worst_markdown(cases))
+    return rows, cases
+
+
+# --------------------------------------------------------------------------- throughput
+def throughput(
+    episodes: int = 1024,
+    chunks: Sequence[int] = (64, 256, 1024),
+    workers: Sequence[int] = (1, 2),
+    repeats: int = 5,
+    controller: str = "tsmc",
+    severity: str = "moderate",
+    conditions: str = "realistic",
+    out: str | Path = "campaign_throughput",
+) -> dict[str, Any]:
+    """Episodes/s of the in-process batched sweep (:func:`hsv_env.evaluation.run_batched` on the
+    pre-drawn episodes, rayon on every core) against campaigns on a local Ray with
+    ``max(workers)`` CPUs, at 1 and 2 chunks in flight (= 1 and 2 busy workers, one thread each),
+    per chunk size. The runs are interleaved (every repeat runs every configuration), medians of
+    ``repeats``.
+
+    Overhead per chunk = (workers · wall time − Σ chunk compute time) / chunks: what a chunk
+    costs beyond flying its episodes (scheduling, drawing the scenarios is inside the compute
+    time, serialising the rows, the Parquet write and the driver's bookkeeping).
+    """
+    import shutil
+    import tempfile
+
+    import ray
+
+    spec = CampaignSpec((controller,), episodes, (severity,), conditions, 0, episodes, batch=episodes)
+    eps = campaign_episodes(spec, 0, episodes)
+    pol = _policy(controller, None)
+    kw = conditions_kwargs(conditions)
+    Path(out).mkdir(parents=True, exist_ok=True)
+
+    def sweep() -> float:
+        t0 = time.perf_counter()
+        ev.run_batched(pol, eps, kw, num_envs=DEFAULT_BATCH)
+        return time.perf_counter() - t0
+
+    def campaign(chunk: int, w: int) -> dict[str, Any]:
+        d = Path(tempfile.mkdtemp(dir=out))
+        try:
+            return run_campaign(controller, episodes, severity, conditions, 0, d, chunk=chunk,
+                                backend="ray", batch=min(DEFAULT_BATCH, chunk), progress=False, max_in_flight=w,
+                                tables=False)["timing"]  # fmt: skip
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+
+    times: dict[tuple[Any, ...], list[dict[str, float]]] = {}
+    ray.init(num_cpus=max(workers), include_dashboard=False, log_to_driver=False)
+    try:
+        sweep()
+        campaign(max(chunks), max(workers))  # warm-up: starts the workers and their imports
+        for _ in range(repeats):
+            times.setdefault(("sweep",), []).append({"seconds": sweep()})
+            for c in chunks:
+                for w in workers:
+                    t = campaign(c, w)
+                    times.setdefault(("ray", w, c), []).append(
+                        {"seconds": t["seconds"], "compute": t["chunk_compute_s"],
+                         "chunks": t["chunks_run"]})  # fmt: skip
+    finally:
+        ray.shutdown()
+    load = os.getloadavg()
+    res: dict[str, Any] = {"episodes": episodes, "controller": controller, "severity": severity,
+                           "conditions": conditions, "repeats": repeats, "cpu": _cpu_name(),
+                           "load_average_1_5_15": load, "runs": []}  # fmt: skip
+    for key, ts in times.items():
+        med = float(np.median([t["seconds"] for t in ts]))
+        row: dict[str, Any] = {"kind": "in-process batched sweep" if key[0] == "sweep" else "ray campaign",
+                               "workers": None if key[0] == "sweep" else key[1],
+                               "chunk": None if key[0] == "sweep" else key[2],
+                               "seconds_median": med, "episodes_per_s": episodes / med,
+                               "seconds_all": [t["seconds"] for t in ts]}  # fmt: skip
+        if key[0] == "ray":
+            w = key[1]
+            row["episodes_per_s_per_worker"] = episodes / med / w
+            row["overhead_per_chunk_s"] = float(np.median(
+                [(w * t["seconds"] - t["compute"]) / t["chunks"] for t in ts]))  # fmt: skip
+            row["compute_s_all"] = [t["compute"] for t in ts]
+        res["runs"].append(row)
+        print(json.dumps(row), file=sys.stderr, flush=True)
+    (Path(out) / "throughput.json").write_text(json.dumps(res, indent=1))
+    return res
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+
+    return platform.processor() or platform.machine()
