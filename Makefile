@@ -1,6 +1,6 @@
 # hsv_env: the two commands of the README.
 #   make test   sets everything up from nothing and runs every test (Rust and Python) and lint.
-#   make bench  sets everything up and runs the main job (controllers on the public suite, realistic, then the ideal suite).
+#   make bench  sets everything up and runs the main job (controllers on the public suite, realistic, then the ideal and the faults suites).
 SHELL := /bin/bash
 PY ?= python3
 VENV := .venv
@@ -69,6 +69,7 @@ wheel-test: wheel
 bench: install
 	$(VPY) -m hsv_env.bench --out bench_out
 	$(VPY) -m hsv_env.bench --suite ideal --out bench_out/ideal
+	$(VPY) -m hsv_env.bench --suite faults --out bench_out/faults
 
 zero-input: install
 	$(VPY) -m hsv_env.zero_input --paper --plot docs/zero_input.png --csv bench_out/zero_input.csv

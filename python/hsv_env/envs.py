@@ -75,6 +75,17 @@ class HSVCentroidEnv(gym.Env):
     ``rate_bias`` (3 values) in deg/s, ``angle_noise`` in deg, ``airspeed_noise`` in m/s,
     ``altitude_noise`` in m.
 
+    Actuator faults and transport delay (docs/model.md §7.1): off by default (no value is drawn
+    for them from the env generator, so the episodes are those of benchmark version 2); the
+    keywords ``fault_weights`` and ``delay_steps`` turn them on, and ``HSVCentroidFaults-v0`` is
+    this env with docs/benchmark.md §3.2's distribution. ``options["fault"]`` = {``kind``: none,
+    effectiveness, stuck or rate_limit, ``surface``: right_elevon, left_elevon or rudder,
+    ``onset`` (s), ``effectiveness`` (λ), ``offset`` (deg), ``rate_factor`` (ρ)} and
+    ``options["delay"]`` (whole control steps; the trim command flies until the first action
+    arrives) are drawn unless given and replay from ``info["scenario"]``. ``info["fault"]``
+    reports the kind, the surface and whether the fault acts; ``info["deflection"]`` the true
+    surface positions (a stuck surface shows there and in the observation).
+
     ## Episode End
     ``terminated`` when the vehicle leaves the envelope of docs/model.md §8 (α ∉ [−4°, 12°], |β| > 5°,
     a rate > 30 °/s, h ∉ [20, 60] km, M ∉ [4, 24], non-finite state); ``info["termination_reason"]``
@@ -90,6 +101,9 @@ class HSVCentroidEnv(gym.Env):
     ``"human"`` or ``None`` (default).
 
     ## Version History
+    * v0 (benchmark v3): actuator faults and transport delay, off by default (the episodes of
+      v2 are unchanged): keywords ``fault_weights`` and ``delay_steps``, reset options ``fault``
+      and ``delay``, ``info["fault"]``; ``HSVCentroidFaults-v0`` registered.
     * v0 (benchmark v2): the default conditions changed. ``conditions="realistic"`` is the new
       default (flight corridor, aerodynamic and density error, sensor model; the observation is
       built from the measured state, ``info["measured"]`` added, ``info`` gains ``airspeed`` and

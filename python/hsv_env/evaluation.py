@@ -119,17 +119,19 @@ def select(
     severities: Iterable[str] | None = None,
     per_severity: int | None = None,
 ) -> dict[str, Any]:
-    """A sub-suite: the given severities and at most ``per_severity`` episodes of each."""
+    """A sub-suite: the given severities and at most ``per_severity`` episodes of each group
+    (the suite's ``group_key``: the severity, or the fault kind of the ``faults`` suite)."""
     sev = set(severities) if severities is not None else set(SEVERITIES)
+    key = suite.get("group_key", "severity")
     counts: dict[str, int] = {}
     eps = []
     for ep in suite["episodes"]:
-        s = ep["severity"]
-        if s not in sev:
+        if ep["severity"] not in sev:
             continue
-        if per_severity is not None and counts.get(s, 0) >= per_severity:
+        g = ep.get(key, ep["severity"])
+        if per_severity is not None and counts.get(g, 0) >= per_severity:
             continue
-        counts[s] = counts.get(s, 0) + 1
+        counts[g] = counts.get(g, 0) + 1
         eps.append(ep)
     return {**suite, "episodes": eps}
 

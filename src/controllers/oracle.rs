@@ -19,9 +19,13 @@
 //! Actuator faults (docs/model.md §7.1) are part of the truth: an `effectiveness` fault scales
 //! surface j's increments in ω̇ and its column of ∂ω̇/∂δ by λ_j; a `stuck` surface keeps its
 //! contribution to ω̇ (at its actual position) but answers no command, so its column is zero
-//! and G has rank 2: the law then allocates over the surfaces that still move with the
-//! least-squares pseudo-inverse G⁺ (min-norm in u; the stuck surface's share of u is ignored by
-//! the plant). A `rate_limit` fault changes no term of the rate model (the law has no actuator
+//! and G has rank 2: the law then allocates over the surfaces that still move by weighted least
+//! squares of the moment error, u = (I_C G)⁺ I_C v (min-norm in u; the stuck surface's share of
+//! u is ignored by the plant). In moment space the pitch and yaw axes weigh about ten times the
+//! roll axis (I_yy, I_zz ≈ 10 I_xx): a plain pseudo-inverse of G, which weighs the rate
+//! accelerations equally, spends one elevon on roll (three times its pitch effectiveness in
+//! ω̇) and leaves the unstable pitch axis without authority (the oracle then flew 2 of 40
+//! episodes with a stuck elevon, against TSMC's 31). A `rate_limit` fault changes no term of the rate model (the law has no actuator
 //! model). The delay is the same for the oracle as for everyone. The oracle sees the same (measured) observation
 //! as every other controller; only its model is true. It learns the truth from the env it flies
 //! through one accessor, [`PlantTruth`] (`HsvEnv::truth`), never through the observation.
@@ -274,11 +278,13 @@ fn true_model_point(truth: &PlantTruth, obs: &Observation) -> Option<ModelPoint>
         return None;
     }
     // A stuck surface removes its column: the law allocates over the surfaces that still move
-    // by the least-squares pseudo-inverse (docs/benchmark.md §4); otherwise G⁻¹.
+    // by weighted least squares in moment space, u = (I_C G)⁺ I_C v (docs/benchmark.md §4);
+    // otherwise G⁻¹.
     let g_inv = if truth.stuck.iter().any(|s| *s) {
-        let svd = g.svd(true, true);
+        let w = truth.inertia_c;
+        let svd = (w * g).svd(true, true);
         let tol = ALLOCATION_RCOND * svd.singular_values.max();
-        svd.pseudo_inverse(tol).ok()?
+        svd.pseudo_inverse(tol).ok()? * w
     } else {
         g.try_inverse()?
     };

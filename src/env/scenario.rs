@@ -15,7 +15,8 @@
 //! Actuator faults and the transport delay (docs/benchmark.md §3.2, docs/model.md §7.1) are drawn
 //! from a generator of their own, seeded from the episode seed (`episode_seed ^`
 //! [`FAULT_SEED_MIX`]), never from the env generator: the kind with `fault_weights` over [none,
-//! effectiveness, stuck, rate_limit], the surface uniformly, then t_f ∈ U[1, 6] s, λ ∈ U[0.3, 0.8],
+//! effectiveness, stuck, rate_limit], the surface (uniformly among those its kind may fail: no stuck
+//! rudder), then t_f ∈ U[1, 6] s, λ ∈ U[0.5, 0.8],
 //! Δ ∈ U[−3, 3]°, ρ ∈ U[0.2, 0.5] ([`FAULT_BOUNDS`]) and d uniform over `delay_steps`. With the
 //! default distribution (no fault, no delay) the episodes of the env generator are those of the
 //! version-2 benchmark, value for value.
@@ -126,23 +127,32 @@ impl Default for ScenarioDistribution {
 }
 
 impl ScenarioDistribution {
-    /// The distribution of `HSVCentroidFaults-v0` (docs/benchmark.md §3.2): fault kind none 10 %,
-    /// effectiveness, stuck and rate_limit 30 % each; delay uniform over 0…4 control steps;
-    /// shift severity mild, moderate or severe, equally likely; everything else as
-    /// `HSVCentroid-v0`'s.
+    /// The distribution of `HSVCentroidFaults-v0` (docs/benchmark.md §3.2 as narrowed by the
+    /// feasibility grid, docs/faults.md): fault kind none 10 %, effectiveness 30 %, rate_limit
+    /// 30 % and stuck 0 % (narrowed out: with one elevon stuck, 2 surfaces are left for 3 axes
+    /// and no entry, the oracle included, flies more than about 80 % of the episodes; a stuck
+    /// rudder none), parameters from [`FAULT_BOUNDS`]; delay uniform over 0…1 control steps
+    /// (narrowed from 0…4: with 20 ms or more the oracle, TSMC on the true model, leaves the
+    /// envelope in 35–60 % of the episodes without any fault); shift severity mild, moderate or
+    /// severe, equally likely; everything else as `HSVCentroid-v0`'s. A stuck fault stays
+    /// available through the options (`fault.kind = "stuck"`) and `fault_weights`.
     pub fn faults_benchmark() -> Self {
         Self {
             severity_weights: Some([0.0, 1.0, 1.0, 1.0]),
-            fault_weights: [0.1, 0.3, 0.3, 0.3],
-            delay_steps: [0, 4],
+            fault_weights: [0.1, 0.3, 0.0, 0.3],
+            delay_steps: [0, 1],
             ..Self::default()
         }
     }
 }
 
-/// Draw bounds of the fault parameters (docs/benchmark.md §3.2).
+/// Draw bounds of the fault parameters (docs/benchmark.md §3.2, as narrowed by the
+/// feasibility grid of docs/faults.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaultBounds {
+    /// Weights of the surfaces [right elevon, left elevon, rudder] per fault kind
+    /// [effectiveness, stuck, rate_limit].
+    pub surface_weights: [[f64; 3]; 3],
     /// Onset t_f (s).
     pub onset_s: [f64; 2],
     /// λ.
@@ -154,9 +164,14 @@ pub struct FaultBounds {
 }
 
 /// The bounds every drawn fault comes from (docs/benchmark.md §3.2).
+/// Narrowed from docs/benchmark.md §3.2's starting bounds where even the oracle cannot fly
+/// (docs/faults.md): no stuck rudder (the vehicle is directionally unstable, Cnβ < 0, and the
+/// elevons' differential yaw moment cannot replace the rudder: no entry flies it, at any offset,
+/// anywhere in the corridor), λ ≥ 0.5 (at λ = 0.3 the oracle loses 5–22 % of the episodes).
 pub const FAULT_BOUNDS: FaultBounds = FaultBounds {
+    surface_weights: [[1.0, 1.0, 1.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0]],
     onset_s: [1.0, 6.0],
-    effectiveness: [0.3, 0.8],
+    effectiveness: [0.5, 0.8],
     offset_deg: [-3.0, 3.0],
     rate_factor: [0.2, 0.5],
 };
@@ -560,7 +575,12 @@ fn resolve_fault(
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(episode_seed ^ FAULT_SEED_MIX);
     let b = FAULT_BOUNDS;
     let drawn_kind = FaultKind::ALL[pick(&mut rng, &dist.fault_weights)];
-    let drawn_surface = Surface::ALL[pick(&mut rng, &[1.0; 3])];
+    let kind = opts.fault_kind.unwrap_or(drawn_kind);
+    let surface_weights = match kind {
+        FaultKind::None => [1.0; 3],
+        k => b.surface_weights[k as usize - 1],
+    };
+    let drawn_surface = Surface::ALL[pick(&mut rng, &surface_weights)];
     let drawn_onset = uniform(&mut rng, b.onset_s[0], b.onset_s[1]);
     let drawn_lambda = uniform(&mut rng, b.effectiveness[0], b.effectiveness[1]);
     let drawn_offset = uniform(&mut rng, b.offset_deg[0], b.offset_deg[1]);
@@ -569,7 +589,7 @@ fn resolve_fault(
     let span = (d1 - d0 + 1) as f64;
     let drawn_delay = (d0 + (rng.random::<f64>() * span) as u32).min(d1);
     let raw = FaultSpec {
-        kind: opts.fault_kind.unwrap_or(drawn_kind),
+        kind,
         surface: opts.fault_surface.unwrap_or(drawn_surface),
         onset_s: opts.fault_onset_s.unwrap_or(drawn_onset),
         effectiveness: opts.fault_effectiveness.unwrap_or(drawn_lambda),

@@ -47,19 +47,26 @@ def test_the_faults_env_draws_the_documented_distribution():
         if f["kind"] != "none":
             assert 1.0 <= f["onset"] <= 6.0
         if f["kind"] == "effectiveness":
-            assert 0.3 <= f["effectiveness"] <= 0.8
+            assert 0.5 <= f["effectiveness"] <= 0.8
             assert f["offset"] == 0.0 and f["rate_factor"] == 1.0
         elif f["kind"] == "stuck":
             assert -3.0 <= f["offset"] <= 3.0
+            assert f["surface"] != "rudder"  # narrowed out: no entry flies a stuck rudder
             assert f["effectiveness"] == 1.0 and f["rate_factor"] == 1.0
         elif f["kind"] == "rate_limit":
             assert 0.2 <= f["rate_factor"] <= 0.5
         assert info["fault"] == {"kind": f["kind"], "surface": f["surface"], "active": False}
     frac = {k: kinds.count(k) / len(kinds) for k in _core.FAULT_KINDS}
-    assert 0.05 < frac["none"] < 0.16 and all(0.22 < frac[k] < 0.38 for k in _core.FAULT_KINDS[1:])
-    assert set(delays) == {0, 1, 2, 3, 4}
+    # none 10 %, effectiveness 30 %, rate_limit 30 %: 1/7, 3/7, 3/7; stuck narrowed out
+    assert 0.09 < frac["none"] < 0.2 and frac["stuck"] == 0.0
+    assert all(0.35 < frac[k] < 0.51 for k in ("effectiveness", "rate_limit"))
+    assert set(delays) == {0, 1}
     assert set(sev) == {"mild", "moderate", "severe"}
     assert {s for s, k in zip(surfaces, kinds, strict=True) if k != "none"} == set(_core.SURFACES)
+    # an explicit stuck fault draws an elevon (the stuck rudder is narrowed out of the draw)
+    stuck = {env.reset(seed=s, options={"fault": {"kind": "stuck"}})[1]["scenario"]["fault"]["surface"]
+             for s in range(60)}  # fmt: skip
+    assert stuck == {"right_elevon", "left_elevon"}
 
 
 def test_faults_episode_replays_bit_for_bit_and_the_fault_switches_on():
@@ -185,3 +192,26 @@ def test_shipped_suites_replay_value_for_value(name):
         assert got.pop("delay") == 0
         shipped = {k: v for k, v in e["options"].items() if k not in ("fault", "delay")}
         assert got == shipped, e["id"]
+
+
+def test_feasibility_grid_sets_the_cell_and_counts_successes():
+    from hsv_env import entries
+    from hsv_env import faults as fg
+    from hsv_env.suites import TUNING_SEED_MIN
+
+    grid = fg.cells(["stuck", "delay"], surfaces=["left_elevon"], conditions=[(42.0, 18.0)],
+                    values={"stuck": [2.0], "delay": [3.0]})  # fmt: skip
+    assert [(c.kind, c.surface, c.value) for c in grid] == [("stuck", "left_elevon", 2.0), ("delay", "-", 3.0)]
+    eps = fg.episodes(grid, 2)
+    assert all(e["seed"] >= TUNING_SEED_MIN for e in eps)
+    for e in eps[:2]:
+        o = e["options"]
+        assert o["fault"]["kind"] == "stuck" and o["fault"]["offset"] == 2.0
+        assert o["initial"]["altitude"] == 42_000.0
+    assert eps[2]["options"]["fault"]["kind"] == "none" and eps[2]["options"]["delay"] == 3
+    _, info = HSVCentroidEnv().reset(options=eps[0]["options"])
+    assert abs(info["mach"] - 18.0) < 1e-9
+    rows, results = fg.run_grid({"tsmc": entries.make("tsmc")}, grid, 2)
+    assert [r["episodes"] for r in rows] == [2, 2]
+    assert rows[0]["successes"] == sum(r.success for r in results["tsmc"][:2])
+    assert "| left_elevon | 42 | 18 |" in fg.markdown(rows, ["tsmc"])

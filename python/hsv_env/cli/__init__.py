@@ -22,6 +22,7 @@ COMMANDS: dict[str, str] = {
     "zero_input": "the open-loop response to a centroid shift (the paper's Figures 4-6)",
     "perf": "speed and memory of the single and vector envs",
     "suites": "rebuild the packaged scenario suites",
+    "faults_grid": "feasibility grid of the actuator faults: oracle and baselines per fault, surface and flight condition",
 }
 #: Command name -> the module ``python -m`` runs it as.
 ENTRY_MODULES: dict[str, str] = {

@@ -3,7 +3,8 @@
 Evaluates every entry of :mod:`hsv_env.entries` (the shipped learned policies, the sliding-mode
 controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchmark.md §3–§4),
 every entry batched on the Rust vector env: ``public`` by default (realistic conditions),
-``--suite ideal`` for the paper's setting (or a JSON path). The sliding-mode controllers use the
+``--suite ideal`` for the paper's setting, ``--suite faults`` for the actuator faults and delay of
+HSVCentroidFaults-v0 (tables per fault kind and per faulty surface), or a JSON path. The sliding-mode controllers use the
 gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
 ``--env-kwargs`` (a JSON object of HSVCentroid-v0 keywords, e.g. ``'{"observe_shift": true}'``)
 sets the env every episode runs in. Writes to ``--out``:
@@ -136,13 +137,39 @@ def main(argv: list[str] | None = None) -> int:
     return run("python -m hsv_env.bench", _main, argv)
 
 
+def fault_tables(
+    results: dict[str, list[ev.EpisodeResult]], episodes: list[dict[str, Any]], reference: str,
+    floor: str | None,
+) -> str:
+    """The paired tables of the ``faults`` suite: per fault kind, then per faulty surface (the
+    episodes with a fault), each against ``reference`` with the oracle's excess."""
+    kinds = {e["id"]: e["options"]["fault"]["kind"] for e in episodes}
+    surfaces = {e["id"]: e["options"]["fault"]["surface"] for e in episodes}
+    by = {
+        n: [{"id": r.id, "fault": kinds[r.id],
+             "surface": surfaces[r.id] if kinds[r.id] != "none" else "none",
+             "success": r.success, "metrics": r.metrics} for r in rs]
+        for n, rs in results.items()
+    }  # fmt: skip
+    out = []
+    for key, groups, title in (
+        ("fault", [k for k in _core.FAULT_KINDS if any(kinds[e] == k for e in kinds)], "Per fault kind"),
+        ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)"),
+    ):
+        rows = st.paired_table(by, reference, floor, "rms_after_onset", groups, group_key=key)
+        for r in rows:
+            r["label"] = LABELS.get(r["entry"], r["entry"])
+        out.append(f"**{title}**\n\n" + st.paired_markdown(rows, groups, key))
+    return "\n".join(out)
+
+
 def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
     )  # fmt: skip
     p.add_argument("--suite", default="public",
-                   help="packaged suite (public: realistic, the benchmark; ideal: the paper's setting) "
+                   help="packaged suite (public: realistic, the benchmark; ideal: the paper's setting; faults: actuator faults and delay) "
                         "or a JSON path (default: public)")  # fmt: skip
     p.add_argument("--preset", choices=_core.PRESETS,
                    help="gain preset of the sliding-mode controllers (default: the suite's conditions)")  # fmt: skip
@@ -171,7 +198,8 @@ def _main(argv: list[str] | None = None) -> int:
                    help="suite episode id for tracking.png (default: the first moderate one)")  # fmt: skip
     p.add_argument("--update-readme", type=Path, metavar="README",
                    help="replace the table between <!-- bench:start --> and <!-- bench:end --> "
-                        "in this file, or between the bench-ideal markers for an ideal suite (default: leave it)")  # fmt: skip
+                        "in this file, or between the bench-ideal (ideal suite) or bench-faults "
+                        "(faults suite) markers (default: leave it)")  # fmt: skip
     a = p.parse_args(argv)
 
     # -- every user error is found here, before anything is computed or written
@@ -195,7 +223,8 @@ def _main(argv: list[str] | None = None) -> int:
         track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
     if a.update_readme is not None:
         text = a.update_readme.read_text()
-        block = "bench-ideal" if conditions == "ideal" else "bench"
+        block = ("bench-faults" if suite.get("group_key") == "fault"
+                 else "bench-ideal" if conditions == "ideal" else "bench")  # fmt: skip
         start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
         if start not in text or end not in text:
             raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
@@ -249,7 +278,10 @@ def _main(argv: list[str] | None = None) -> int:
         "or not (tie); excess: the paired difference to the oracle (TSMC on the true model), "
         "which is listed, never ranked. Made by `" + cmd.strip() + "`.\n\n"
     )
-    paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
+    if suite.get("group_key") == "fault":
+        paired_md = head + fault_tables(results, eps, a.reference, floor)
+    else:
+        paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
     md = (
         paired_md + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
         + ev.to_markdown(rows)

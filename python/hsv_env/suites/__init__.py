@@ -14,9 +14,9 @@ checkpoint and shipped seed is chosen on episodes with seeds of at least
 :data:`TUNING_SEED_MIN`, and while a tuning context is active (:func:`hsv_env.tuning.tuning`)
 the suite runners refuse any other episode.
 
-Adding a suite (for instance ``faults``, grouped by fault kind under HSVCentroidFaults-v0's
-distribution) is one entry of :data:`SUITES`: its groups, its env id and the env keywords that
-draw one group (``group_kwargs``).
+Adding a suite is one entry of :data:`SUITES`: its groups, its env id and the env keywords that
+draw one group (``group_kwargs``). ``faults`` is one: 250 episodes per fault kind, grouped by
+kind (``group_key`` ``"fault"``), under HSVCentroidFaults-v0's distribution.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 #: Severities, in the order of the core (the groups of the severity suites).
-from .._core import MAX_EPISODE_STEPS, SEVERITIES
+from .._core import FAULT_KINDS, FAULTS_ENV_KWARGS, MAX_EPISODE_STEPS, SEVERITIES
 
 #: The packaged suites' directory.
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -67,10 +67,26 @@ class SuiteSpec:
         return self.seed_base + 1000 * group_index + k
 
 
-#: The suites, by name: the shipped test sets and the tuning split.
+#: The fault kinds of the ``faults`` suite: those HSVCentroidFaults-v0 draws (the core's
+#: ``FAULTS_ENV_KWARGS``; ``stuck`` is narrowed out of it, docs/faults.md).
+FAULTS_SUITE_KINDS: tuple[str, ...] = tuple(
+    k for k in FAULT_KINDS if FAULTS_ENV_KWARGS["fault_weights"][k] > 0
+)
+
+
+def _fault_kwargs(group: str) -> dict[str, Any]:
+    """HSVCentroidFaults-v0's distribution with the fault kind fixed to ``group``."""
+    return {"fault_weights": {group: 1.0}}
+
+
+#: The suites, by name: the shipped test sets and the tuning split. ``faults`` groups its
+#: episodes by fault kind (docs/benchmark.md §3.2), each drawn from HSVCentroidFaults-v0 with
+#: that kind; its seeds (base 10 000) are disjoint from the severity suites'.
 SUITES: Mapping[str, SuiteSpec] = {
     "public": SuiteSpec("public", "realistic", 250, 1000, shipped=True),
     "ideal": SuiteSpec("ideal", "ideal", 100, 1000, shipped=True),
+    "faults": SuiteSpec("faults", "realistic", 250, 10_000, shipped=True, groups=FAULTS_SUITE_KINDS,
+                        group_key="fault", env_id="HSVCentroidFaults-v0", group_kwargs=_fault_kwargs),  # fmt: skip
     "tune": SuiteSpec("tune", "realistic", 100, TUNING_SEED_MIN, shipped=False),
 }
 #: Names of the suites that ship with the package (test sets: never tuned on).
@@ -98,8 +114,10 @@ def build(name: str, per_group: int | None = None) -> dict[str, Any]:
         for k in range(n):
             seed = spec.seed(j, k)
             _, info = env.reset(seed=seed)
-            episodes.append({"id": f"{group}-{k:03d}", spec.group_key: group, "seed": seed,
-                             "options": info["scenario"]})  # fmt: skip
+            ep = {"id": f"{group}-{k:03d}", spec.group_key: group, "seed": seed}
+            if spec.group_key != "severity":  # every episode names its shift severity
+                ep["severity"] = info["scenario"]["severity"]
+            episodes.append({**ep, "options": info["scenario"]})
         env.close()
     return {
         "name": name,
