@@ -13,7 +13,7 @@
 //!
 //! so that f + G u0 is the true ω̇ at the current state (at zero shift rate: the §6.2 form holds
 //! r constant over a control step). ω̇ is evaluated by the physics' own functions
-//! (`dynamics::loads`, `dynamics::rigid_body_cm`), ∂F/∂δ and ∂M_O/∂δ from the analytic control
+//! (`dynamics::loads_at`, `dynamics::rigid_body_cm`), ∂F/∂δ and ∂M_O/∂δ from the analytic control
 //! derivatives of `aero.rs` with the true factors.
 //!
 //! Actuator faults (docs/model.md §7.1) are part of the truth: an `effectiveness` fault scales
@@ -23,10 +23,13 @@
 //! squares of the moment error, u = (I_C G)⁺ I_C v (min-norm in u; the stuck surface's share of
 //! u is ignored by the plant). In moment space the pitch and yaw axes weigh about ten times the
 //! roll axis (I_yy, I_zz ≈ 10 I_xx): a plain pseudo-inverse of G, which weighs the rate
-//! accelerations equally, spends one elevon on roll (three times its pitch effectiveness in
-//! ω̇) and leaves the unstable pitch axis without authority (the oracle then flew 2 of 40
-//! episodes with a stuck elevon, against TSMC's 31). A `rate_limit` fault changes no term of the rate model (the law has no actuator
-//! model). The delay is the same for the oracle as for everyone. The oracle sees the same (measured) observation
+//! accelerations equally, spends the remaining elevon on roll (three times its pitch
+//! effectiveness in ω̇) and leaves the unstable pitch axis without authority. Neither flies a
+//! stuck elevon (docs/faults.md): a static allocation cannot give three axes to two surfaces. A
+//! `rate_limit` fault changes no term of the rate model (the law has no actuator model). The
+//! delay is the same for the oracle as for everyone.
+//!
+//! The oracle sees the same (measured) observation
 //! as every other controller; only its model is true. It learns the truth from the env it flies
 //! through one accessor, [`PlantTruth`] (`HsvEnv::truth`), never through the observation.
 
@@ -35,132 +38,14 @@ use nalgebra::{Matrix3, Vector3};
 use super::{ModelPoint, NominalModel};
 use crate::actuator;
 use crate::aero::{self, AREA_M2, CHORD_M, SPAN_M};
-use crate::dynamics::{self, idx, StateVector, Uncertainty, STATE_DIM};
-use crate::error::SimError;
+use crate::dynamics::{self, idx, StateVector, STATE_DIM};
 use crate::observation::Observation;
+pub use crate::truth::{PlantTruth, TRUTH_DIM, TRUTH_FIELDS};
 use crate::vehicle::Vehicle;
 
 /// Name of the oracle controller (`make("oracle")`); it is not one of the ranked
 /// [`super::CONTROLLER_NAMES`].
 pub const ORACLE_NAME: &str = "oracle";
-
-/// Number of values of a flattened [`PlantTruth`].
-pub const TRUTH_DIM: usize = 27;
-
-/// Names of the values of a flattened [`PlantTruth`], in order (units: m, kg·m², -, -, kg, N).
-pub const TRUTH_FIELDS: [&str; TRUTH_DIM] = [
-    "shift_x",
-    "shift_y",
-    "shift_z",
-    "inertia_c_xx",
-    "inertia_c_xy",
-    "inertia_c_xz",
-    "inertia_c_yx",
-    "inertia_c_yy",
-    "inertia_c_yz",
-    "inertia_c_zx",
-    "inertia_c_zy",
-    "inertia_c_zz",
-    "aero_lift",
-    "aero_drag",
-    "aero_side",
-    "aero_roll",
-    "aero_pitch",
-    "aero_yaw",
-    "density",
-    "mass",
-    "thrust",
-    "effectiveness_right_elevon",
-    "effectiveness_left_elevon",
-    "effectiveness_rudder",
-    "stuck_right_elevon",
-    "stuck_left_elevon",
-    "stuck_rudder",
-];
-
-/// What the plant truly is at the current control step: what the oracle's model is made of.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PlantTruth {
-    /// Shift r of the centre of mass from O, held over the coming step, body axes (m).
-    pub shift_b: Vector3<f64>,
-    /// Inertia about the actual centre of mass at that shift, I_C (kg·m²).
-    pub inertia_c: Matrix3<f64>,
-    /// The episode's true aerodynamic and density factors.
-    pub uncertainty: Uncertainty,
-    /// Mass m (kg).
-    pub mass_kg: f64,
-    /// Thrust along body x through O (N).
-    pub thrust_n: f64,
-    /// Effectiveness λ of each surface [δR, δL, δr] over the coming step (docs/model.md §7.1).
-    pub effectiveness: [f64; 3],
-    /// Whether each surface is stuck over the coming step (its command is ignored).
-    pub stuck: [bool; 3],
-}
-
-impl PlantTruth {
-    /// The flattened values, in the order of [`TRUTH_FIELDS`].
-    pub fn to_array(&self) -> [f64; TRUTH_DIM] {
-        let mut a = [0.0; TRUTH_DIM];
-        a[..3].copy_from_slice(self.shift_b.as_slice());
-        for i in 0..3 {
-            for j in 0..3 {
-                a[3 + 3 * i + j] = self.inertia_c[(i, j)];
-            }
-        }
-        a[12..18].copy_from_slice(&self.uncertainty.aero_scale);
-        a[18] = self.uncertainty.density_scale;
-        a[19] = self.mass_kg;
-        a[20] = self.thrust_n;
-        a[21..24].copy_from_slice(&self.effectiveness);
-        for j in 0..3 {
-            a[24 + j] = if self.stuck[j] { 1.0 } else { 0.0 };
-        }
-        a
-    }
-
-    /// The truth from values in the order of [`TRUTH_FIELDS`]; they must be finite, with a
-    /// positive mass, a regular I_C, effectiveness in [0, 1] and stuck flags 0 or 1.
-    pub fn from_slice(v: &[f64]) -> Result<Self, SimError> {
-        if v.len() != TRUTH_DIM {
-            return Err(SimError::invalid(
-                "truth",
-                format!("expected {TRUTH_DIM} values, got {}", v.len()),
-            ));
-        }
-        if !v.iter().all(|x| x.is_finite()) || v[19] <= 0.0 {
-            return Err(SimError::invalid(
-                "truth",
-                "values must be finite, the mass positive",
-            ));
-        }
-        if !v[21..24].iter().all(|x| (0.0..=1.0).contains(x))
-            || !v[24..27].iter().all(|x| *x == 0.0 || *x == 1.0)
-        {
-            return Err(SimError::invalid(
-                "truth",
-                "effectiveness must be in [0, 1], the stuck flags 0 or 1",
-            ));
-        }
-        let inertia_c = Matrix3::from_fn(|i, j| v[3 + 3 * i + j]);
-        if inertia_c.try_inverse().is_none() {
-            return Err(SimError::invalid("truth", "I_C is singular"));
-        }
-        let mut aero_scale = [0.0; 6];
-        aero_scale.copy_from_slice(&v[12..18]);
-        Ok(Self {
-            shift_b: Vector3::new(v[0], v[1], v[2]),
-            inertia_c,
-            uncertainty: Uncertainty {
-                aero_scale,
-                density_scale: v[18],
-            },
-            mass_kg: v[19],
-            thrust_n: v[20],
-            effectiveness: [v[21], v[22], v[23]],
-            stuck: [v[24] == 1.0, v[25] == 1.0, v[26] == 1.0],
-        })
-    }
-}
 
 /// The rate model a TSMC law inverts: the nominal one (every ranked controller) or the truth of
 /// the plant (the oracle; `None` until the env has supplied it, and then the law acts with zero).
@@ -226,10 +111,12 @@ pub fn true_rate_model(
     let unc = &truth.uncertainty;
     let inertia_c_inv = truth.inertia_c.try_inverse()?;
     let (air, ld) = dynamics::loads_at_with_effectiveness(&x, &vehicle, unc, truth.effectiveness);
+    let m_c: [f64; 9] = truth.inertia_c.transpose().as_slice().try_into().ok()?;
+    let m_c_inv: [f64; 9] = inertia_c_inv.transpose().as_slice().try_into().ok()?;
     let (_, omega_dot) = dynamics::rigid_body_cm(
         1.0 / truth.mass_kg,
-        &dynamics::rows(&truth.inertia_c),
-        &dynamics::rows(&inertia_c_inv),
+        &m_c,
+        &m_c_inv,
         &truth.shift_b.into(),
         &vel_b.into(),
         &cond.omega_b.into(),
@@ -237,6 +124,7 @@ pub fn true_rate_model(
         &ld.moment_o_b,
         &ld.gravity_b,
     );
+    let omega_dot = Vector3::from(omega_dot);
     let d = aero::control_derivatives(&dynamics::aero_input(&air, &cond.omega_b, &cond.delta));
     let k = &unc.aero_scale;
     let qs = air.qbar_pa * AREA_M2;
@@ -265,10 +153,10 @@ pub fn true_rate_model(
     }
     let g = dw_dsurf * actuator::mixing_matrix();
     let u0 = actuator::virtual_from_surfaces(&cond.delta);
-    Some((Vector3::from(omega_dot) - g * u0, g))
+    Some((omega_dot - g * u0, g))
 }
 
-/// Smallest singular value of G, relative to its largest, that the allocation of a stuck
+/// Smallest singular value of I_C G, relative to its largest, that the allocation of a stuck
 /// surface keeps (the zero direction of its removed column is dropped).
 const ALLOCATION_RCOND: f64 = 1e-9;
 
