@@ -561,9 +561,20 @@ where
 /// Air data and loads (`f64`) at a state of `vehicle` with model errors `unc`, every surface at
 /// full effectiveness.
 pub fn loads_at(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty) -> (AirData, Loads) {
+    loads_at_with_effectiveness(x, vehicle, unc, [1.0; 3])
+}
+
+/// [`loads_at`] with each surface's aerodynamic increments times its effectiveness λ_j
+/// (docs/model.md §7.1).
+pub fn loads_at_with_effectiveness(
+    x: &StateVector,
+    vehicle: &Vehicle,
+    unc: &Uncertainty,
+    effectiveness: [f64; 3],
+) -> (AirData, Loads) {
     let xa = state_array(x);
     let (air, wf) = air_of_state(&xa, unc.density_scale);
-    let c = coefficients(&xa, &air, &wf, [1.0; 3]);
+    let c = coefficients(&xa, &air, &wf, effectiveness);
     (
         air,
         loads(&xa, &air, &wf, c, &unc.aero_scale, vehicle.thrust_n),
