@@ -178,6 +178,26 @@ impl ShiftProcess {
         }
     }
 
+    /// `Ok` if the process is one [`Self::new`] and [`Self::sample`] can produce for `spec`:
+    /// the same spec, a held value within its bounds, a next jump time that is not NaN.
+    pub fn check_consistent(&self, spec: &ShiftSpec) -> Result<(), SimError> {
+        spec.validate()?;
+        if self.spec != *spec {
+            return Err(SimError::invalid(
+                "shift",
+                "the process does not follow the configured spec",
+            ));
+        }
+        let within = (0..3).all(|i| self.current_m[i].abs() <= spec.vector_m[i].abs());
+        if !within || self.next_jump_s.is_nan() {
+            return Err(SimError::invalid(
+                "shift",
+                "the random process is outside its bounds",
+            ));
+        }
+        Ok(())
+    }
+
     /// The spec this process follows.
     pub fn spec(&self) -> &ShiftSpec {
         &self.spec

@@ -471,6 +471,64 @@ impl Simulator {
     }
 }
 
+/// Largest step counter a restored simulator may hold: time k Δt stays an exact product (2⁵³).
+pub const MAX_STEP_INDEX: u64 = 1 << 53;
+
+impl crate::snapshot::Consistent for Simulator {
+    /// The configuration's bounds (as [`Simulator::new`]), the vehicle, J0⁻¹ and held inputs
+    /// equal to what the configuration gives, a finite state with a unit quaternion, a finite
+    /// command and trim, and a step counter at most [`MAX_STEP_INDEX`].
+    fn check_consistent(&self) -> Result<(), SimError> {
+        self.config.validate()?;
+        let fresh = Simulator::unreset(self.config)?;
+        if self.vehicle != fresh.vehicle || self.j0_inv != fresh.j0_inv {
+            return Err(SimError::invalid(
+                "vehicle",
+                "mass, inertia or thrust differ from the configuration's vehicle",
+            ));
+        }
+        self.shift.check_consistent(&self.config.shift)?;
+        crate::snapshot::check_finite("state", self.x.iter())?;
+        let qn = self.x.fixed_rows::<4>(idx::QUAT).norm();
+        if (qn - 1.0).abs() > 1e-9 {
+            return Err(SimError::invalid("state", "quaternion must have unit norm"));
+        }
+        crate::snapshot::check_finite(
+            "command",
+            self.command_rad
+                .iter()
+                .chain(std::iter::once(&self.trim_elevator_rad)),
+        )?;
+        let r = self.held.shift_b;
+        let bound = self.config.shift.vector_m;
+        if !(0..3).all(|i| r[i].abs() <= bound[i].abs()) {
+            return Err(SimError::invalid(
+                "shift",
+                "the held shift exceeds the spec's vector",
+            ));
+        }
+        let held = HeldInputs::new(
+            &self.vehicle,
+            r,
+            self.config.kappa,
+            actuator::surface_commands(&self.command_rad),
+        );
+        if held != self.held {
+            return Err(SimError::invalid(
+                "held",
+                "inertia or surface commands differ from the shift and the command",
+            ));
+        }
+        if self.step_index > MAX_STEP_INDEX {
+            return Err(SimError::invalid(
+                "step_index",
+                format!("must be at most {MAX_STEP_INDEX}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A seed for simulator `i` of a batch seeded with `seed` (documented derivation: seed + i).
 pub fn batch_seed(seed: u64, i: usize) -> u64 {
     seed.wrapping_add(i as u64)

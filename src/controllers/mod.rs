@@ -110,6 +110,29 @@ macro_rules! state_methods {
 }
 pub(crate) use state_methods;
 
+/// `Ok` if a restored controller could have come from [`make`] and [`RateController::act`]: every
+/// gain passes [`RateController::set_gain`]'s bounds, setting them again changes nothing (no
+/// derived quantity disagrees with the gains), and every internal state is finite.
+pub fn check_consistent(c: &dyn RateController) -> Result<(), SimError> {
+    let mut probe = c.box_clone();
+    for (k, v) in c.gains() {
+        probe.set_gain(k, v)?;
+    }
+    if probe.save() != c.save() {
+        return Err(SimError::invalid(
+            "gains",
+            "the controller's derived quantities disagree with its gains",
+        ));
+    }
+    if !c.diagnostics().iter().all(|(_, v)| v.is_finite()) {
+        return Err(SimError::invalid(
+            "state",
+            "the controller's internal states must be finite",
+        ));
+    }
+    Ok(())
+}
+
 /// A set of tuned gains: for the `realistic` conditions (the default) or the `ideal` ones
 /// (docs/benchmark.md §2). `ideal` is the version-1 tuning (perfect sensors, the paper's
 /// point), with no prefilter; `realistic` adds the measurement prefilter of `filter.rs` and

@@ -646,6 +646,78 @@ impl HsvEnv {
     }
 }
 
+impl crate::snapshot::Consistent for HsvEnv {
+    /// The configuration's bounds (as [`HsvEnv::new`]), a consistent simulator whose
+    /// configuration is the env's and the scenario's, a valid scenario and reference, a step
+    /// counter equal to the simulator's and within the episode limit, the truncation flag that
+    /// counter gives, finite actions in [−1, 1] and finite reward terms.
+    fn check_consistent(&self) -> Result<(), SimError> {
+        use crate::snapshot::check_finite;
+        self.config.validate()?;
+        self.sim.check_consistent()?;
+        let sc = &self.scenario;
+        let c = self.sim.config();
+        let same = c.kappa.to_bits() == self.config.kappa.to_bits()
+            && c.substeps == self.config.substeps
+            && c.shift == sc.shift
+            && c.uncertainty == sc.uncertainty
+            && c.seed == sc.episode_seed;
+        if !same {
+            return Err(SimError::invalid(
+                "sim",
+                "the simulator's configuration is not the env's and the scenario's",
+            ));
+        }
+        sc.initial.validate()?;
+        sc.sensors.validate()?;
+        self.reference.check_consistent()?;
+        if *self.reference.spec() != sc.reference {
+            return Err(SimError::invalid(
+                "reference",
+                "does not follow the scenario's reference",
+            ));
+        }
+        if u64::from(self.steps) != self.sim.step_index() {
+            return Err(SimError::invalid(
+                "steps",
+                format!(
+                    "{} steps, but the simulator took {}",
+                    self.steps,
+                    self.sim.step_index()
+                ),
+            ));
+        }
+        if let Some(m) = self.config.max_episode_steps {
+            if self.steps > m {
+                return Err(SimError::invalid(
+                    "steps",
+                    format!("{} exceeds max_episode_steps = {m}", self.steps),
+                ));
+            }
+        }
+        let truncated = self
+            .config
+            .max_episode_steps
+            .is_some_and(|m| self.steps >= m);
+        if self.truncated != truncated {
+            return Err(SimError::invalid(
+                "truncated",
+                "disagrees with the step counter",
+            ));
+        }
+        let actions = self.action.iter().chain(self.prev_action.iter());
+        if !actions.clone().all(|a| a.abs() <= 1.0) {
+            return Err(SimError::invalid("action", "must be finite, in [-1, 1]"));
+        }
+        check_finite("action", actions)?;
+        check_finite("reward_terms", self.terms.as_array().iter())?;
+        if self.rng_resets > 1 << 62 {
+            return Err(SimError::invalid("rng_resets", "out of range"));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

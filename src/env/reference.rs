@@ -164,6 +164,18 @@ impl Reference {
         r
     }
 
+    /// `Ok` if the spec is valid and the running values are finite.
+    pub fn check_consistent(&self) -> Result<(), SimError> {
+        self.spec.validate()?;
+        crate::snapshot::check_finite(
+            "reference",
+            self.filter_rad_s
+                .iter()
+                .chain(self.value_rad_s.iter())
+                .chain(self.rate_rad_s2.iter()),
+        )
+    }
+
     /// The spec.
     pub fn spec(&self) -> &ReferenceSpec {
         &self.spec

@@ -257,14 +257,25 @@ impl PyControllerBatch {
         i: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let ctrls = self.lock()?;
-        let i = integer("i", i, 0, ctrls.len() as u64 - 1)? as usize;
-        pairs(py, ctrls[i].diagnostics())
+        let last = ctrls.len().saturating_sub(1) as u64;
+        let i = integer("i", i, 0, last)? as usize;
+        let d = ctrls
+            .get(i)
+            .ok_or_else(|| invalid("i", "the batch is empty"))?
+            .diagnostics();
+        pairs(py, d)
     }
 }
 
 /// A controller of kind `name` restored from `state` (bytes of `RateController::save`).
+/// The restored controller is checked as [`controllers::check_consistent`] does.
 pub fn restore_controller(name: &str, state: &[u8]) -> PyResult<Box<dyn RateController>> {
-    let mut c = guard(|| controllers::make(name))?;
-    guard(|| c.load(state))?;
-    Ok(c)
+    guard(|| {
+        let mut c = controllers::make(name)?;
+        c.load(state)?;
+        controllers::check_consistent(&*c).map_err(|e| {
+            crate::error::SimError::invalid("state", format!("inconsistent snapshot: {e}"))
+        })?;
+        Ok(c)
+    })
 }

@@ -220,6 +220,32 @@ pub struct EnvState {
     dim: usize,
 }
 
+impl crate::snapshot::Consistent for EnvState {
+    /// A consistent env, an observation length that its configuration gives, finite entries.
+    fn check_consistent(&self) -> Result<(), crate::error::SimError> {
+        use crate::error::SimError;
+        self.env.check_consistent()?;
+        if self.dim != self.env.config().obs_dim() {
+            return Err(SimError::invalid(
+                "dim",
+                format!(
+                    "{} observation entries, the configuration gives {}",
+                    self.dim,
+                    self.env.config().obs_dim()
+                ),
+            ));
+        }
+        let bound = crate::observation::OBS_BOUND;
+        if !self.obs.iter().all(|o| o.is_finite() && o.abs() <= bound) {
+            return Err(SimError::invalid(
+                "obs",
+                format!("entries must be finite, within ±{bound}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A seed: an integer in [0, 2⁶⁴ − 1], or `None`.
 fn seed_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
     match v.filter(|v| !v.is_none()) {

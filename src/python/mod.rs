@@ -96,11 +96,14 @@ fn _restore<'py>(
     };
     match kind {
         "Env" => {
-            let st: env::EnvState = crate::snapshot::decode(&bytes_of(state)?)?;
+            let bytes = bytes_of(state)?;
+            let st: env::EnvState = convert::guard(|| crate::snapshot::restore(&bytes))?;
             Ok(Bound::new(py, env::PyEnv::from_state(st))?.into_any())
         }
         "Simulator" => {
-            let sim: crate::simulator::Simulator = crate::snapshot::decode(&bytes_of(state)?)?;
+            let bytes = bytes_of(state)?;
+            let sim: crate::simulator::Simulator =
+                convert::guard(|| crate::snapshot::restore(&bytes))?;
             Ok(Bound::new(
                 py,
                 simulator::PySimulator {
@@ -110,7 +113,9 @@ fn _restore<'py>(
             .into_any())
         }
         "Controller" => {
-            let (name, b): (String, Bound<'py, PyAny>) = state.extract()?;
+            let (name, b): (String, Bound<'py, PyAny>) = state
+                .extract()
+                .map_err(|_| convert::invalid("state", "expected (name, bytes)"))?;
             let c = controllers::restore_controller(&name, &bytes_of(&b)?)?;
             Ok(Bound::new(
                 py,
@@ -121,7 +126,19 @@ fn _restore<'py>(
             .into_any())
         }
         "ControllerBatch" => {
-            let (name, states): (String, Vec<Bound<'py, PyAny>>) = state.extract()?;
+            let (name, states): (String, Vec<Bound<'py, PyAny>>) = state
+                .extract()
+                .map_err(|_| convert::invalid("state", "expected (name, [bytes, ...])"))?;
+            let max = contract::MAX_BATCH_SIZE as usize;
+            if states.is_empty() || states.len() > max {
+                return Err(convert::invalid(
+                    "state",
+                    format!(
+                        "a controller batch holds 1 to {max} controllers, got {}",
+                        states.len()
+                    ),
+                ));
+            }
             let inner = states
                 .iter()
                 .map(|b| controllers::restore_controller(&name, &bytes_of(b)?))

@@ -155,6 +155,9 @@ fn initial_condition(d: Option<&Bound<'_, PyAny>>) -> PyResult<InitialCondition>
     Ok(ic)
 }
 
+/// RK4 sub-steps between two signal checks of `step_n` (a few milliseconds of work).
+pub const SIGNAL_CHECK_SUBSTEPS: u64 = 8192;
+
 /// One simulated vehicle. Not thread-safe: a call while another thread uses it raises `HSVError`.
 #[pyclass(name = "Simulator", module = "hsv_env._core", frozen)]
 pub struct PySimulator {
@@ -229,7 +232,9 @@ impl PySimulator {
     }
 
     /// Steps `n` times (n ≤ `MAX_RUN_STEPS`) with the same command; releases the GIL. On error
-    /// nothing changes.
+    /// nothing changes. Signals are checked every [`SIGNAL_CHECK_SUBSTEPS`] RK4 sub-steps: an
+    /// exception from a signal handler (Ctrl-C) keeps the steps done so far, so the state stays at
+    /// a step boundary (`time` tells how far it got).
     fn step_n(
         &self,
         py: Python<'_>,
@@ -241,12 +246,24 @@ impl PySimulator {
         let cmd = Vector3::from(c);
         let mut sim = self.lock()?;
         let mut next = sim.clone();
-        guard_detached(py, || {
-            for _ in 0..n {
-                next.step(&cmd)?;
+        let chunk = (SIGNAL_CHECK_SUBSTEPS / u64::from(sim.config().substeps)).max(1);
+        let mut done = 0;
+        while done < n {
+            let k = chunk.min(n - done);
+            guard_detached(py, || {
+                for _ in 0..k {
+                    next.step(&cmd)?;
+                }
+                Ok::<(), SimError>(())
+            })?;
+            done += k;
+            if done < n {
+                if let Err(e) = py.check_signals() {
+                    *sim = next;
+                    return Err(e);
+                }
             }
-            Ok::<(), SimError>(())
-        })?;
+        }
         *sim = next;
         Ok(())
     }
