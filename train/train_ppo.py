@@ -13,7 +13,8 @@ env-steps/s, share of time in the environment).
 
 Every saved model ``X.zip`` (``final_model``, ``best_model``, ``checkpoints/ckpt_<steps>``) has
 beside it ``X.policy.json`` (algorithm, policy config, observation normalisation: what
-:func:`hsv_env.policies.load` needs) and ``X_vecnormalize.pkl`` (to resume training). A run
+:func:`hsv_env.policies.load` needs, the network's architecture included) and ``X_vecnormalize.json`` (the VecNormalize
+statistics, to resume training: :func:`hsv_env.policies.vecnorm.load`; no pickle). A run
 directory evaluates itself: ``python -m hsv_env.evaluate <out>``. ``--export NAME`` copies the
 best model into the package as a packaged policy.
 """
@@ -23,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -151,15 +151,15 @@ def policy_config(cfg: dict[str, Any]) -> dict[str, Any]:
 
 
 def save_model(model: Any, vecnorm: Any, cfg: dict[str, Any], path: Path) -> None:
-    """Saves ``path`` (.zip) with its sidecar ``<stem>.policy.json`` and ``<stem>_vecnormalize.pkl``."""
-    from hsv_env.policies import SIDECAR_SUFFIX, policy_entry
+    """Saves ``path`` (.zip) with its sidecar ``<stem>.policy.json`` and ``<stem>_vecnormalize.json``."""
+    from hsv_env.policies import SIDECAR_SUFFIX, policy_entry, vecnorm as vn
 
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
-    entry = policy_entry(cfg.get("algorithm", "ppo"), policy_config(cfg), vecnorm)
+    entry = policy_entry(cfg.get("algorithm", "ppo"), policy_config(cfg), vecnorm, model)
     path.with_name(path.stem + SIDECAR_SUFFIX).write_text(json.dumps(entry))
     if vecnorm is not None:
-        vecnorm.save(str(path.with_name(path.stem + "_vecnormalize.pkl")))
+        vn.save(vecnorm, path.with_name(path.stem + vn.SUFFIX))
 
 
 def validation_suite(env_kwargs: dict[str, Any], per_severity: int) -> dict[str, Any]:
@@ -367,9 +367,12 @@ def run(
 
 
 def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_model.zip") -> Path:
-    """Copies a run's model into hsv_env/policies/ as the packaged policy ``name``: the zip and
-    ``<stem>.json`` (the run's metadata plus its ``"policy"`` entry)."""
-    from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX
+    """Copies a run's model into hsv_env/policies/ as the packaged policy ``name``: its weights
+    (``<stem>.pth``, the zip's ``policy.pth``: tensors only) and ``<stem>.json`` (the run's
+    metadata plus its ``"policy"`` entry, the architecture included)."""
+    import zipfile
+
+    from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX, weights
 
     if name not in PACKAGED:
         raise ValueError(f"export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
@@ -377,13 +380,16 @@ def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_mod
     src = run_dir / model
     dest = ROOT / "hsv_env" / "policies"
     stem = PACKAGED[name]
-    shutil.copy(src, dest / f"{stem}.zip")
     meta = json.loads((run_dir / "metadata.json").read_text())
     meta["policy"] = json.loads(src.with_name(src.stem + SIDECAR_SUFFIX).read_text())
+    if meta["policy"].get("model") is None:
+        meta["policy"]["model"] = weights.legacy_model_spec(src)
+    with zipfile.ZipFile(src) as z:
+        (dest / f"{stem}.pth").write_bytes(z.read(weights.WEIGHTS_MEMBER))
     meta["exported_model"] = model
     meta.pop("learning_curve_all_seeds", None)
     (dest / f"{stem}.json").write_text(json.dumps(meta, indent=1, default=str))
-    return dest / f"{stem}.zip"
+    return dest / f"{stem}.pth"
 
 
 def main(argv: list[str] | None = None) -> int:

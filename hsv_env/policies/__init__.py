@@ -5,8 +5,9 @@ controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised,
 (n, 3) for a batch), plus ``batched(n)``. It accepts
 
 - a packaged name: ``"ppo"`` (the default, file stem ``ppo_hsvcentroid_v0``) or
-  ``"ppo_residual"``; each ships as ``<stem>.zip`` (SB3 weights) and ``<stem>.json`` (training
-  metadata with a ``"policy"`` entry: algorithm, policy config and observation normalisation);
+  ``"ppo_residual"``; each ships as ``<stem>.pth`` (the policy's weights, tensors only) and
+  ``<stem>.json`` (training metadata with a ``"policy"`` entry: algorithm, model architecture,
+  policy config and observation normalisation);
 - a training run directory (``train/train_ppo.py --out DIR``): its ``best_model.zip``;
 - any model ``.zip`` a training run saved (``final_model.zip``, ``best_model.zip``,
   ``checkpoints/*.zip``), whose sidecar ``<stem>.policy.json`` carries the same ``"policy"``
@@ -16,6 +17,10 @@ A model without its policy entry (frame history, features, residual base, normal
 act as it was trained, so loading one is an error, never a silent fallback. The pipeline from
 observation to action is :mod:`hsv_env.policies.pipeline`. Loading needs the ``train`` (or
 ``test``) extra: stable-baselines3 and torch.
+
+Loading executes nothing from the files: the weights are read with ``torch.load(...,
+weights_only=True)`` and the network is rebuilt from the sidecar (:mod:`hsv_env.policies.weights`);
+SB3's own ``load``, which unpickles parts of the zip, is never called (docs/security.md).
 """
 
 from __future__ import annotations
@@ -38,8 +43,11 @@ SIDECAR_SUFFIX = ".policy.json"
 RUN_DIR_MODEL = "best_model.zip"
 
 
-def policy_entry(algorithm: str, policy_config: dict[str, Any], vecnorm: Any | None) -> dict[str, Any]:
-    """The ``"policy"`` entry saved beside every model: what acting needs besides the weights."""
+def policy_entry(
+    algorithm: str, policy_config: dict[str, Any], vecnorm: Any | None, model: Any | None = None
+) -> dict[str, Any]:
+    """The ``"policy"`` entry saved beside every model: what acting needs besides the weights
+    (with ``model``, the SB3 model, its architecture: :func:`hsv_env.policies.weights.model_spec`)."""
     norm = None
     if vecnorm is not None and getattr(vecnorm, "norm_obs", True):
         norm = {
@@ -48,7 +56,12 @@ def policy_entry(algorithm: str, policy_config: dict[str, Any], vecnorm: Any | N
             "clip_obs": float(vecnorm.clip_obs),
             "epsilon": float(vecnorm.epsilon),
         }
-    return {"algorithm": algorithm.upper(), "policy_config": policy_config, "obs_norm": norm}
+    entry = {"algorithm": algorithm.upper(), "policy_config": policy_config, "obs_norm": norm}
+    if model is not None:
+        from .weights import model_spec
+
+        entry["model"] = model_spec(model)
+    return entry
 
 
 class LearnedPolicy:
@@ -178,19 +191,15 @@ def _files() -> Path:
 TRAIN_EXTRA_HINT = "pip install hsv_env[train]"
 
 
-def _algorithm_class(name: str) -> Any:
+def _require_sb3() -> None:
     try:
-        import stable_baselines3 as sb3
+        import stable_baselines3  # noqa: F401
+        import torch  # noqa: F401
     except ImportError as e:
         raise ModuleNotFoundError(
             f"learned policies need stable-baselines3 and torch (the 'train' extra): {TRAIN_EXTRA_HINT}",
             name=getattr(e, "name", None) or "stable_baselines3",
         ) from e
-
-    classes = {"PPO": sb3.PPO, "SAC": sb3.SAC}
-    if name.upper() not in classes:
-        raise InvalidInputError(f"algorithm: {name!r} is not one of {', '.join(classes)}")
-    return classes[name.upper()]
 
 
 def metadata(name: str = "ppo") -> dict[str, Any]:
@@ -201,17 +210,18 @@ def metadata(name: str = "ppo") -> dict[str, Any]:
 
 
 def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any]]:
-    """The model file and its ``"policy"`` entry for a packaged name, run dir or model zip."""
+    """The weights file (a packaged ``.pth`` or a model ``.zip``) and its ``"policy"`` entry
+    for a packaged name, run dir or model zip."""
     key = "ppo" if name_or_path is None else name_or_path
     if isinstance(key, str) and key in PACKAGED:
-        zpath = _files() / f"{PACKAGED[key]}.zip"
+        wpath = _files() / f"{PACKAGED[key]}.pth"
         meta_path = _files() / f"{PACKAGED[key]}.json"
-        if not zpath.exists() or not meta_path.exists():
-            raise FileNotFoundError(f"packaged policy {key!r} is not installed ({zpath})")
+        if not wpath.exists() or not meta_path.exists():
+            raise FileNotFoundError(f"packaged policy {key!r} is not installed ({wpath})")
         entry = json.loads(meta_path.read_text()).get("policy")
         if entry is None:
             raise InvalidInputError(f"packaged policy {key!r}: metadata has no 'policy' entry")
-        return zpath, entry
+        return wpath, entry
     p = Path(key)
     if p.is_dir():
         p = p / RUN_DIR_MODEL
@@ -232,10 +242,20 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
 
 
 def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
-    """Loads a packaged policy (default ``"ppo"``), a run directory or a saved model ``.zip``."""
-    zpath, entry = resolve(name_or_path)
-    algo = entry.get("algorithm", "PPO")
-    model = _algorithm_class(algo).load(str(zpath), device="cpu")
+    """Loads a packaged policy (default ``"ppo"``), a run directory or a saved model ``.zip``.
+    Nothing in the files is executed: the weights are tensors read with ``weights_only=True``,
+    the network is rebuilt from the sidecar's ``"model"`` entry."""
+    from . import weights
+
+    _require_sb3()
+    wpath, entry = resolve(name_or_path)
+    algo = str(entry.get("algorithm", "PPO")).upper()
+    spec = entry.get("model")
+    if spec is None and wpath.suffix == ".zip":
+        spec = weights.legacy_model_spec(wpath)
+    if spec is None:
+        raise InvalidInputError(f"policy: {wpath}: the policy entry has no 'model' (architecture)")
+    model = weights.build(algo, spec, weights.read_weights(wpath))
     return LearnedPolicy(model, entry.get("policy_config"), entry.get("obs_norm"), algorithm=algo)
 
 

@@ -131,7 +131,7 @@ def test_learned_policy_ignores_the_true_shift():
 def test_packaged_policies_ignore_the_true_shift(name):
     from hsv_env.policies import PACKAGED, _files, load
 
-    if not (_files() / f"{PACKAGED[name]}.zip").exists():
+    if not (_files() / f"{PACKAGED[name]}.pth").exists():
         pytest.fail(f"packaged policy {name} is missing")
     pol = load(name)
     rng = np.random.default_rng(0)

@@ -65,17 +65,18 @@ def test_every_saved_model_carries_its_normalisation_and_config(tiny_run):
         side = json.loads(z.with_name(z.stem + ".policy.json").read_text())
         assert side["policy_config"]["frame_stack"] == 2
         assert len(side["obs_norm"]["mean"]) == 2 * 25
-        assert z.with_name(z.stem + "_vecnormalize.pkl").exists()
+        assert z.with_name(z.stem + "_vecnormalize.json").exists()
+        assert not z.with_name(z.stem + "_vecnormalize.pkl").exists()
+        assert side["model"]["obs_dim"] == 2 * 25
         pol = load(z)
         assert pol.frame_stack == 2 and pol.obs_norm is not None
         res = ev.run_episode(pol, ep, steps=30)
         assert res.steps == 30 and np.isfinite(res.metrics["rms"])
     # the normalisation is the run's VecNormalize statistics, not identity
-    import pickle
+    from hsv_env.policies import vecnorm
 
-    with open(run_dir / "final_model_vecnormalize.pkl", "rb") as f:
-        vn = pickle.load(f)
-    assert np.allclose(load(run_dir / "final_model.zip").mean, vn.obs_rms.mean)
+    vn = vecnorm.read(run_dir / "final_model_vecnormalize.json")
+    assert np.allclose(load(run_dir / "final_model.zip").mean, vn["obs_rms"]["mean"])
     # a run directory loads its best model
     assert np.allclose(load(run_dir).mean, load(run_dir / "best_model.zip").mean)
 
