@@ -128,6 +128,8 @@ class HSVCentroidEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None:
+            seed = int(_core.check_seed(seed))  # numpy integers too; checked before the core resets
         obs, info = self._core.reset(seed, flatten_reset_options(options))
         super().reset(seed=seed)
         info["scenario"] = nest_scenario(info["scenario"])
@@ -187,7 +189,12 @@ class HSVCentroidEnv(gym.Env):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         HSVCentroidEnv.__init__(self, render_mode=state["render_mode"], **state["kwargs"])
-        self._core = state["core"]
+        core = state["core"]
+        if not isinstance(core, _core.Env) or core.obs_dim != self.observation_space.shape[0]:
+            raise InvalidInputError(
+                "state: the pickled core does not match the pickled keywords (observation length)"
+            )
+        self._core = core
         self._history = list(state["history"])
         self._reset_done = state["reset_done"]
         if state["np_random_state"] is not None:

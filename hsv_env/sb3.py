@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ClosedEnvironmentError
 from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnv,
     VecEnvIndices,
@@ -170,9 +171,22 @@ class HSVVecEnv(VecEnv):
         return core.reset(seed, flat)
 
     # -- VecEnv API --------------------------------------------------------------------------
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ClosedEnvironmentError("HSVVecEnv: the env is closed; create a new one")
+
     def reset(self) -> VecEnvObs:
         """Resets every sub-env (with the seeds of :meth:`seed` and the options of
-        ``set_options``, used once) and returns the observations (num_envs, dim) float32."""
+        ``set_options``, used once: a reset that fails on them drops them, so that the next
+        reset does not fail again) and returns the observations (num_envs, dim) float32."""
+        self._check_open()
+        try:
+            return self._reset()
+        except Exception:
+            self._reset_options()
+            raise
+
+    def _reset(self) -> VecEnvObs:
         seed = self._pending_seed()
         flat = self._pending_options(seeded=seed is not None or self._rebuild)
         if self._rebuild:
@@ -201,6 +215,7 @@ class HSVVecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
+        self._check_open()
         self._actions = np.array(actions, copy=True)  # copied; the core checks dtype and shape
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -295,7 +310,13 @@ class HSVVecEnv(VecEnv):
             else:
                 kwargs[attr_name] = value
             # Validated exactly as the constructor does; a bad value raises and changes nothing.
-            _core.EnvBatch(kwargs, 1, 0, steps, "SameStep")
+            probe = _core.EnvBatch(kwargs, 1, 0, steps, "SameStep")
+            if probe.obs_dim != self._core.obs_dim:
+                raise InvalidInputError(
+                    f"{attr_name}: would change the observation space from "
+                    f"({self._core.obs_dim},) to ({probe.obs_dim},), which a model built on this "
+                    "VecEnv cannot take; create a new HSVVecEnv instead"
+                )
             self._kwargs, self._max_steps = kwargs, steps
             self._rebuild = True
             return
@@ -312,6 +333,17 @@ class HSVVecEnv(VecEnv):
         **method_kwargs: Any,
     ) -> list[Any]:
         idx = self._indices(indices)
+        arity = {"scenario": 0, "get_wrapper_attr": 1, "has_wrapper_attr": 1,
+                 "set_wrapper_attr": 2, "render": 0}  # fmt: skip
+        if method_name in arity and (len(method_args) != arity[method_name] or method_kwargs):
+            raise InvalidInputError(
+                f"env_method: {method_name} takes {arity[method_name]} positional argument(s), "
+                f"got {len(method_args)}" + (f" and keywords {sorted(method_kwargs)}" if method_kwargs else "")
+            )
+        if method_name in ("get_wrapper_attr", "has_wrapper_attr", "set_wrapper_attr") and not isinstance(
+            method_args[0], str
+        ):
+            raise InvalidInputError(f"env_method: {method_name}'s attribute name must be a str")
         if method_name == "scenario":
             return self._scenarios(idx)
         if method_name == "get_wrapper_attr":

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ClosedEnvironmentError
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -62,7 +63,16 @@ class HSVCentroidVectorEnv(VectorEnv):
     ) -> None:
         if render_mode is not None:
             raise InvalidInputError("render_mode: the vector env does not render; use a single env")
-        mode_name = autoreset_mode.value if isinstance(autoreset_mode, AutoresetMode) else autoreset_mode
+        if isinstance(autoreset_mode, AutoresetMode):
+            mode_name = autoreset_mode.value
+        elif isinstance(autoreset_mode, str) and autoreset_mode in _core.AUTORESET_MODES:
+            mode_name = autoreset_mode
+        else:
+            raise InvalidInputError(
+                f"autoreset_mode: {autoreset_mode!r} is not one of "
+                f"{', '.join(f'AutoresetMode.{AutoresetMode(m).name}' for m in _core.AUTORESET_MODES)} "
+                f"(or their values {', '.join(_core.AUTORESET_MODES)})"
+            )
         # The core validates every argument (num_envs, max_episode_steps, autoreset_mode, kwargs).
         self._core = _core.EnvBatch(kwargs, num_envs, 0, max_episode_steps, mode_name)
         mode = AutoresetMode(mode_name)
@@ -81,6 +91,8 @@ class HSVCentroidVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if self.closed:
+            raise ClosedEnvironmentError("HSVCentroidVectorEnv: the env is closed; create a new one")
         s = _seed_arg(seed, self.num_envs)
         obs = self._core.reset(s, flatten_reset_options(options))
         if s is not None:
@@ -97,6 +109,8 @@ class HSVCentroidVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if self.closed:
+            raise ClosedEnvironmentError("HSVCentroidVectorEnv: the env is closed; create a new one")
         obs, rewards, terminated, truncated = self._core.step(actions)  # copied by the core
         info = self._infos()
         if terminated.any():

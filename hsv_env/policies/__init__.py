@@ -64,6 +64,103 @@ def policy_entry(
     return entry
 
 
+ENTRY_KEYS = ("algorithm", "policy_config", "obs_norm", "model")
+POLICY_CONFIG_KEYS = ("frame_stack", "features", "residual", "env_kwargs")
+OBS_NORM_KEYS = ("mean", "var", "clip_obs", "epsilon")
+
+
+def _finite_vector(key: str, v: Any) -> np.ndarray:
+    if not isinstance(v, list) or not v or not all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) for x in v
+    ):
+        raise InvalidInputError(f"{key}: expected a non-empty list of numbers")
+    a = np.asarray(v, dtype=np.float64)
+    if not np.isfinite(a).all():
+        raise InvalidInputError(f"{key}: every entry must be finite")
+    return a
+
+
+def check_obs_norm(norm: Any) -> dict[str, Any] | None:
+    """The ``obs_norm`` entry checked: ``mean`` and ``var`` lists of one length (finite, var ≥
+    0), ``clip_obs`` and ``epsilon`` finite numbers > 0; ``None`` for no normalisation."""
+    if norm is None:
+        return None
+    if not isinstance(norm, dict):
+        raise InvalidInputError(f"obs_norm: expected an object or null, got {type(norm).__name__}")
+    keys = set(norm)
+    if keys != set(OBS_NORM_KEYS):
+        odd = sorted(keys ^ set(OBS_NORM_KEYS))[0]
+        raise InvalidInputError(f"obs_norm.{odd}: {'unknown' if odd in keys else 'missing'} "
+                                f"(expected {', '.join(OBS_NORM_KEYS)})")  # fmt: skip
+    mean = _finite_vector("obs_norm.mean", norm["mean"])
+    var = _finite_vector("obs_norm.var", norm["var"])
+    if var.shape != mean.shape:
+        raise InvalidInputError(f"obs_norm.var: has {var.size} entries, mean {mean.size}")
+    if (var < 0).any():
+        raise InvalidInputError("obs_norm.var: entries must be >= 0")
+    from .pipeline import _positive
+
+    return {"mean": norm["mean"], "var": norm["var"],
+            "clip_obs": _positive("obs_norm.clip_obs", norm["clip_obs"]),
+            "epsilon": _positive("obs_norm.epsilon", norm["epsilon"])}  # fmt: skip
+
+
+def check_policy_config(cfg: Any) -> dict[str, Any]:
+    """The ``policy_config`` entry checked (``frame_stack``, ``features``, ``residual``,
+    ``env_kwargs``); unknown keys are an error."""
+    if cfg is None:
+        return {}
+    if not isinstance(cfg, dict):
+        raise InvalidInputError(f"policy_config: expected an object, got {type(cfg).__name__}")
+    unknown = sorted(set(cfg) - set(POLICY_CONFIG_KEYS))
+    if unknown:
+        raise InvalidInputError(f"policy_config.{unknown[0]}: unknown key (known: {', '.join(POLICY_CONFIG_KEYS)})")
+    out = dict(cfg)
+    out["frame_stack"] = int(
+        _core.check_int("policy_config.frame_stack", cfg.get("frame_stack", 1), 1, _core.MAX_HISTORY)
+    )
+    feature_config(cfg.get("features"))
+    residual_config(cfg.get("residual"))
+    kw = cfg.get("env_kwargs")
+    if kw is not None and (not isinstance(kw, dict) or not all(isinstance(k, str) for k in kw)):
+        raise InvalidInputError("policy_config.env_kwargs: expected an object of keyword -> value")
+    return out
+
+
+def check_entry(entry: Any, source: Any = "policy") -> dict[str, Any]:
+    """A sidecar's ``"policy"`` entry checked field by field; an error names the field and
+    ``source``."""
+    from .weights import ALGORITHMS, check_model_spec
+
+    try:
+        if not isinstance(entry, dict):
+            raise InvalidInputError(f"expected an object, got {type(entry).__name__}")
+        unknown = sorted(set(entry) - set(ENTRY_KEYS))
+        if unknown:
+            raise InvalidInputError(f"{unknown[0]}: unknown key (known: {', '.join(ENTRY_KEYS)})")
+        algo = entry.get("algorithm", "PPO")
+        if not isinstance(algo, str) or algo.upper() not in ALGORITHMS:
+            raise InvalidInputError(f"algorithm: {algo!r} is not one of {', '.join(ALGORITHMS)}")
+        out = {"algorithm": algo.upper(), "policy_config": check_policy_config(entry.get("policy_config")),
+               "obs_norm": check_obs_norm(entry.get("obs_norm"))}  # fmt: skip
+        if entry.get("model") is not None:
+            out["model"] = check_model_spec(entry["model"], algo.upper())
+        return out
+    except InvalidInputError as e:
+        raise InvalidInputError(f"{source}: {e}") from None
+
+
+def _read_json(path: Path) -> Any:
+    """A JSON file's value, or a one-line ``InvalidInputError`` (unreadable, malformed, nested
+    too deeply)."""
+    try:
+        return json.loads(Path(path).read_text())
+    except RecursionError:
+        raise InvalidInputError(f"{path}: JSON nested too deeply") from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise InvalidInputError(f"{path}: not readable JSON ({e})") from None
+
+
 class LearnedPolicy:
     """A trained SB3 model as a deterministic controller on raw observations.
 
@@ -84,10 +181,9 @@ class LearnedPolicy:
     ) -> None:
         self.model = model
         self.algorithm = algorithm
-        self.config = dict(policy_config or {})
-        self.frame_stack = int(
-            _core.check_int("frame_stack", self.config.get("frame_stack", 1), 1, _core.MAX_HISTORY)
-        )
+        self.config = dict(check_policy_config(policy_config))
+        obs_norm = check_obs_norm(obs_norm)
+        self.frame_stack = self.config["frame_stack"]
         self.features_cfg = feature_config(self.config.get("features"))
         self.residual = residual_config(self.config.get("residual"))
         self.obs_norm = obs_norm
@@ -206,7 +302,7 @@ def metadata(name: str = "ppo") -> dict[str, Any]:
     """The training metadata of a packaged policy."""
     if name not in PACKAGED:
         raise InvalidInputError(f"policy: {name!r} is not a packaged policy ({', '.join(PACKAGED)})")
-    return json.loads((_files() / f"{PACKAGED[name]}.json").read_text())
+    return _read_json(_files() / f"{PACKAGED[name]}.json")
 
 
 def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any]]:
@@ -218,10 +314,11 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
         meta_path = _files() / f"{PACKAGED[key]}.json"
         if not wpath.exists() or not meta_path.exists():
             raise FileNotFoundError(f"packaged policy {key!r} is not installed ({wpath})")
-        entry = json.loads(meta_path.read_text()).get("policy")
+        meta = _read_json(meta_path)
+        entry = meta.get("policy") if isinstance(meta, dict) else None
         if entry is None:
             raise InvalidInputError(f"packaged policy {key!r}: metadata has no 'policy' entry")
-        return wpath, entry
+        return wpath, check_entry(entry, meta_path)
     p = Path(key)
     if p.is_dir():
         p = p / RUN_DIR_MODEL
@@ -238,7 +335,7 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
             f"policy: {p} has no {side.name} beside it (its normalisation and observation config); "
             "it cannot act as trained. Models saved by train/train_ppo.py always have one."
         )
-    return p, json.loads(side.read_text())
+    return p, check_entry(_read_json(side), side)
 
 
 def load(name_or_path: str | Path | None = None) -> LearnedPolicy:

@@ -47,6 +47,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import _core
+from ..errors import InvalidInputError
 from ..observation import OBS_BOUND, OBS_DIM, OBSERVATION_LAYOUT, SLICES
 
 DT = float(_core.CONTROL_PERIOD_S)
@@ -72,34 +73,64 @@ PRIVILEGED_DIM = 6
 RESIDUAL_BASES = ("tsmc", "tsmc_smdo")
 
 
+def _positive(key: str, v: Any) -> float:
+    """``v`` if it is a finite real number > 0 (not a bool or str), else ``InvalidInputError``."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise InvalidInputError(f"{key}: expected a number > 0, got {v!r}")
+    f = float(v)
+    if not (np.isfinite(f) and f > 0.0):
+        raise InvalidInputError(f"{key}: must be a finite number > 0, got {v!r}")
+    return f
+
+
 def feature_config(cfg: dict[str, Any] | None) -> dict[str, Any]:
-    """The full feature config (defaults filled in); unknown keys are an error."""
+    """The full feature config (defaults filled in), checked: the switches are bools, the scales
+    and τ finite numbers > 0; unknown keys are an error."""
+    if cfg is not None and not isinstance(cfg, dict):
+        raise InvalidInputError(f"features: expected an object, got {type(cfg).__name__}")
     cfg = dict(cfg or {})
     unknown = set(cfg) - set(FEATURE_DEFAULTS)
     if unknown:
-        raise ValueError(f"features: unknown keys {sorted(unknown)}; known: {sorted(FEATURE_DEFAULTS)}")
-    return {**FEATURE_DEFAULTS, **cfg}
+        raise InvalidInputError(f"features: unknown keys {sorted(unknown)}; known: {sorted(FEATURE_DEFAULTS)}")
+    out = {**FEATURE_DEFAULTS, **cfg}
+    for k, default in FEATURE_DEFAULTS.items():
+        if isinstance(default, bool):
+            if not isinstance(out[k], bool):
+                raise InvalidInputError(f"features.{k}: expected true or false, got {out[k]!r}")
+        else:
+            out[k] = _positive(f"features.{k}", out[k])
+    return out
 
 
 def residual_config(cfg: dict[str, Any] | None, pin_gains: bool = False) -> dict[str, Any] | None:
     """The full residual config; ``pin_gains`` fills in the base's current default gains."""
     if not cfg:
         return None
+    if not isinstance(cfg, dict):
+        raise InvalidInputError(f"residual: expected an object or null, got {type(cfg).__name__}")
     unknown = set(cfg) - {"base", "k", "filter", "gains", "preset"}
     if unknown:
-        raise ValueError(f"residual: unknown keys {sorted(unknown)} (known: base, k, filter, gains, preset)")
+        raise InvalidInputError(f"residual: unknown keys {sorted(unknown)} (known: base, k, filter, gains, preset)")
     base = cfg.get("base")
-    if base not in RESIDUAL_BASES:
-        raise ValueError(f"residual.base: {base!r} is not one of {', '.join(RESIDUAL_BASES)}")
-    k = float(cfg.get("k", 0.15))
+    if not isinstance(base, str) or base not in RESIDUAL_BASES:
+        raise InvalidInputError(f"residual.base: {base!r} is not one of {', '.join(RESIDUAL_BASES)}")
+    k = _positive("residual.k", cfg.get("k", 0.15))
     if not 0.0 < k <= 2.0:
-        raise ValueError(f"residual.k: must be in (0, 2], got {k}")
-    beta = float(cfg.get("filter", 1.0))
+        raise InvalidInputError(f"residual.k: must be in (0, 2], got {k}")
+    beta = _positive("residual.filter", cfg.get("filter", 1.0))
     if not 0.0 < beta <= 1.0:
-        raise ValueError(f"residual.filter: must be in (0, 1], got {beta}")
+        raise InvalidInputError(f"residual.filter: must be in (0, 1], got {beta}")
     from .. import controllers
 
     gains = cfg.get("gains")
+    if gains is not None and (
+        not isinstance(gains, dict) or not all(isinstance(g, str) for g in gains)
+    ):
+        raise InvalidInputError("residual.gains: expected an object of gain name -> number")
+    if "preset" in cfg and cfg["preset"] not in controllers.PRESETS:
+        raise InvalidInputError(
+            f"residual.preset: {cfg['preset']!r} is not one of {', '.join(controllers.PRESETS)}"
+        )
     # a policy saved before gain presets existed pinned the then-defaults, which are the "ideal" preset
     preset = cfg.get("preset", controllers.DEFAULT_PRESET if gains is None else "ideal")
     if gains is None and pin_gains:

@@ -100,11 +100,17 @@ def model_spec(model: Any) -> dict[str, Any]:
 def legacy_model_spec(zpath: Path) -> dict[str, Any]:
     """The model entry of an SB3 zip whose sidecar predates it, from the plain-JSON text of its
     ``data`` member (nothing is unpickled)."""
-    with zipfile.ZipFile(zpath) as z:
-        info = z.getinfo("data")
-        if info.file_size > MAX_DATA_BYTES:
-            raise InvalidInputError(f"policy: {zpath}: 'data' is too large ({info.file_size} bytes)")
-        data = json.loads(z.read(info))
+    try:
+        with zipfile.ZipFile(zpath) as z:
+            info = z.getinfo("data")
+            if info.file_size > MAX_DATA_BYTES:
+                raise InvalidInputError(f"policy: {zpath}: 'data' is too large ({info.file_size} bytes)")
+            data = json.loads(z.read(info))
+    except (KeyError, ValueError, RecursionError, OSError, zipfile.BadZipFile) as e:
+        raise InvalidInputError(
+            f"policy: {zpath}: no readable 'data' to take the architecture from ({type(e).__name__}); "
+            "add a 'model' entry to the sidecar"
+        ) from None
     kw = data.get("policy_kwargs") if isinstance(data, dict) else None
     space = data.get("observation_space") if isinstance(data, dict) else None
     cls = data.get("policy_class") if isinstance(data, dict) else None

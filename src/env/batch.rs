@@ -87,6 +87,21 @@ pub struct HsvEnvBatch {
     obs_dim: usize,
 }
 
+/// `Ok` if the seeds seed + i of `n` sub-envs are all below 2⁶⁴ (no sub-env's seed wraps to
+/// another's), else an `InvalidInput` error for `seed`.
+pub fn check_batch_seed(seed: u64, n: usize) -> Result<(), SimError> {
+    match seed.checked_add(n.saturating_sub(1) as u64) {
+        Some(_) => Ok(()),
+        None => Err(SimError::invalid(
+            "seed",
+            format!(
+                "sub-env i is seeded with seed + i, so seed + {} must be at most 2^64 - 1; got {seed}",
+                n.saturating_sub(1)
+            ),
+        )),
+    }
+}
+
 impl HsvEnvBatch {
     /// `n` sub-envs; sub-env i seeded with `seed + i`, truncating at `max_episode_steps`.
     pub fn new(
@@ -108,6 +123,7 @@ impl HsvEnvBatch {
             ..config
         };
         config.validate()?;
+        check_batch_seed(seed, n)?;
         let slots = (0..n)
             .map(|i| {
                 HsvEnv::new(config, batch_seed(seed, i)).map(|env| Slot {
@@ -164,6 +180,9 @@ impl HsvEnvBatch {
     /// Resets every sub-env (sub-env i re-seeded with `seed + i` if a seed is given) with the
     /// same options. On error nothing changes.
     pub fn reset(&mut self, seed: Option<u64>, opts: &ScenarioOptions) -> Result<(), SimError> {
+        if let Some(seed) = seed {
+            check_batch_seed(seed, self.slots.len())?;
+        }
         let mut next = self.slots.clone();
         let mut outs = self.outputs.clone();
         for (i, (s, o)) in next.iter_mut().zip(outs.iter_mut()).enumerate() {

@@ -540,7 +540,7 @@ pub const RESET_OPTIONS: &[ResetOption] = &[
         flat: "initial_alpha",
         kind: Kind::Float,
         unit: "deg",
-        doc: "initial angle of attack, in [-4, 12]",
+        doc: "initial angle of attack, in [-2, 12] (the elevons cannot trim below -2)",
         set: |o, v| o.initial_alpha_deg = Some(v.f64()),
         get: |s| Value::Float(s.initial_angles_deg[0]),
     },

@@ -448,6 +448,11 @@ pub fn resolve<R: Rng + RngCore>(
     })
 }
 
+/// Lowest initial angle of attack (rad) accepted: the envelope's −4° would be, but below about
+/// −2.5° the symmetric elevon cannot trim the vehicle within ±20° (the trim of docs/model.md §7
+/// fails at −4° at every condition, at −3° at some); −2° trims at every condition of both sets.
+pub const INITIAL_ALPHA_MIN_RAD: f64 = -2.0 * DEG;
+
 fn check_initial_in_envelope(ic: &InitialCondition) -> Result<(), SimError> {
     use crate::envelope as e;
     if !(e::ALTITUDE_MIN_M..=e::ALTITUDE_MAX_M).contains(&ic.altitude_m) {
@@ -456,10 +461,11 @@ fn check_initial_in_envelope(ic: &InitialCondition) -> Result<(), SimError> {
             "must be in [20 000, 60 000] m (docs/model.md §8)",
         ));
     }
-    if !(e::ALPHA_MIN_RAD..=e::ALPHA_MAX_RAD).contains(&ic.alpha_rad) {
+    if !(INITIAL_ALPHA_MIN_RAD..=e::ALPHA_MAX_RAD).contains(&ic.alpha_rad) {
         return Err(SimError::invalid(
             "initial.alpha",
-            "must be in [-4, 12] deg (docs/model.md §8)",
+            "must be in [-2, 12] deg (the envelope of docs/model.md §8 is [-4, 12] deg; below -2 \
+             deg the elevons cannot trim the vehicle within their 20 deg limit)",
         ));
     }
     if ic.beta_rad.abs() > e::BETA_MAX_RAD {

@@ -11,7 +11,7 @@ use std::sync::{Mutex, MutexGuard, TryLockError};
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyList, PyString, PyTuple, PyType};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString, PyTuple, PyType};
 
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyUntypedArray};
@@ -170,7 +170,13 @@ pub fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
             ),
         )
     };
-    if is_boolish(v) || v.is_instance_of::<PyString>() || type_name(v).contains("complex") {
+    // A numpy array (0-d included) is not a number: np.array(True) or np.array("1.5") would
+    // otherwise convert through __float__.
+    if is_boolish(v)
+        || v.is_instance_of::<PyString>()
+        || type_name(v).contains("complex")
+        || v.cast::<PyUntypedArray>().is_ok()
+    {
         return Err(bad());
     }
     v.extract::<f64>().map_err(|_| bad())
@@ -179,7 +185,11 @@ pub fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
 /// An integer in [min, max]: int or numpy integer, not bool or float.
 pub fn integer(name: &str, v: &Bound<'_, PyAny>, min: u64, max: u64) -> PyResult<u64> {
     let range = || format!("an integer in [{min}, {max}]");
-    if is_boolish(v) || v.is_instance_of::<PyFloat>() || !v.hasattr("__index__")? {
+    if is_boolish(v)
+        || v.is_instance_of::<PyFloat>()
+        || v.cast::<PyUntypedArray>().is_ok()
+        || !v.hasattr("__index__")?
+    {
         return Err(invalid(
             name,
             format!("expected {}, got {} {}", range(), type_name(v), v.repr()?),
@@ -221,11 +231,10 @@ pub fn reals(name: &str, v: &Bound<'_, PyAny>, n: Option<usize>) -> PyResult<Vec
             ));
         }
     }
-    if v.is_instance_of::<PyString>()
-        || v.is_instance_of::<PyDict>()
-        || v.is_instance_of::<PyBytes>()
-        || !v.hasattr("__len__")?
-    {
+    // Ordered sequences only: a set has no order; bytes, bytearray, str and range are not
+    // vectors of reals.
+    let is_array = v.cast::<PyUntypedArray>().is_ok();
+    if !(v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || is_array) {
         return Err(invalid(
             name,
             format!("expected {}, got {} {}", want(), type_name(v), v.repr()?),

@@ -24,6 +24,7 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     let Some(d) = d.filter(|d| !d.is_none()) else {
         return Ok(c);
     };
+    let mut noise_len = None;
     for (k, v) in dict_arg("config", d)?.iter() {
         let name = key_str(&k)?;
         if let Some((_, why)) = contract::RETIRED_PARAMS.iter().find(|(n, _)| *n == name) {
@@ -37,6 +38,9 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
             ));
         };
         let value = to_value(p.name, &p.kind, &v)?;
+        if let (Kind::Noise, Value::Floats(f)) = (&p.kind, &value) {
+            noise_len = Some(f.len());
+        }
         let optional = matches!(
             p.kind,
             Kind::OptInt { .. } | Kind::OptWeights(_) | Kind::OptFloat
@@ -46,6 +50,17 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
         }
     }
     c.validate()?;
+    // One std per observation entry: a list longer than the observation would be ignored in part.
+    if let Some(n) = noise_len.filter(|n| *n != c.obs_dim()) {
+        return Err(invalid(
+            "obs_noise",
+            format!(
+                "{n} values given, but the observation has {} entries (observe_shift = {})",
+                c.obs_dim(),
+                c.observe_shift
+            ),
+        ));
+    }
     Ok(c)
 }
 

@@ -86,6 +86,7 @@ def test_malicious_zip_does_not_execute(tmp_path):
     assert not marker.exists()
 
 
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol")
 def test_pickled_weights_are_refused(tmp_path):
     marker = tmp_path / "pwned"
     run = _malicious_run(tmp_path, marker)
@@ -132,3 +133,63 @@ def test_vecnormalize_statistics_round_trip_as_json(tmp_path):
     path.write_text(json.dumps(bad))
     with pytest.raises(InvalidInputError, match="obs_rms"):
         vecnorm.read(path)
+
+
+def _run_with_sidecar(tmp_path: Path, entry) -> Path:
+    run = _malicious_run(tmp_path, tmp_path / "unused")
+    (run / ("best_model" + policies.SIDECAR_SUFFIX)).write_text(entry if isinstance(entry, str) else json.dumps(entry))
+    return run
+
+
+def _good_entry() -> dict:
+    return json.loads((policies._files() / f"{policies.PACKAGED['ppo']}.json").read_text())["policy"]
+
+
+def _set(d: dict, path: str, value):
+    *head, last = path.split(".")
+    for k in head:
+        d = d[k]
+    if value is KeyError:
+        del d[last]
+    else:
+        d[last] = value
+
+
+@pytest.mark.parametrize("path,value,field", [
+    ("policy_config.features.fine_error", "no", "features.fine_error"),  # was taken as true
+    ("policy_config.features.fine_error_scale", 0.0, "features.fine_error_scale"),
+    ("policy_config.features.integral_scale", -0.1, "features.integral_scale"),
+    ("policy_config.features.integral_tau", "2", "features.integral_tau"),
+    ("obs_norm.clip_obs", -5.0, "obs_norm.clip_obs"),  # was scored silently
+    ("obs_norm.epsilon", 0, "obs_norm.epsilon"),
+    ("obs_norm.var", KeyError, "obs_norm.var"),  # a KeyError traceback
+    ("obs_norm.mean", "abc", "obs_norm.mean"),
+    ("obs_norm", [1, 2], "obs_norm"),  # an AttributeError
+    ("policy_config", [], "policy_config"),
+    ("policy_config.frame_stack", "4", "frame_stack"),
+    ("policy_config.residual", {"base": "tsmc", "k": "big"}, "residual.k"),
+    ("algorithm", 3, "algorithm"),
+    ("model.net_arch", [128, -1], "model.net_arch"),
+    ("model.activation", "sigmoid", "model.activation"),
+    ("extra", 1, "extra"),
+])  # fmt: skip
+def test_malformed_sidecars_name_the_field(tmp_path, path, value, field):
+    entry = _good_entry()
+    _set(entry, path, value)
+    with pytest.raises(InvalidInputError, match=field.replace(".", r"\.")) as e:
+        policies.load(_run_with_sidecar(tmp_path, entry))
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("text,what", [("[]", "object"), ("null", "object"), ("[" * 100_000, "nested"),
+                                       ("{", "JSON")])  # fmt: skip
+def test_unreadable_sidecars_are_one_line_errors(tmp_path, text, what):
+    with pytest.raises(InvalidInputError, match=what):
+        policies.load(_run_with_sidecar(tmp_path, text))
+
+
+def test_a_sac_sidecar_beside_ppo_weights_is_refused_without_a_buffer(tmp_path):
+    entry = _good_entry()
+    entry["algorithm"] = "SAC"
+    with pytest.raises(InvalidInputError, match="do not fit"):
+        policies.load(_run_with_sidecar(tmp_path, entry))
