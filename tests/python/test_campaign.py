@@ -45,12 +45,12 @@ def _same(a, b) -> bool:
 
 @pytest.fixture(scope="module")
 def local_ray():
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    from hsv_env import cluster
+
+    started = cluster.init(num_cpus=2)
     yield ray
     if started:
-        ray.shutdown()
+        cluster.shutdown()
 
 
 @pytest.fixture(scope="module")
