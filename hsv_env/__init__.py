@@ -20,6 +20,35 @@ from .simulator import Simulator
 
 __version__: str = _core.__version__
 
+
+def _check_environment() -> None:
+    """Says so (a ``RuntimeWarning``) when ``HSV_ENV_SIMD`` or ``HSV_ENV_THREADS`` cannot be
+    honoured as written, instead of ignoring it without a word."""
+    import os
+    import warnings
+
+    simd = os.environ.get("HSV_ENV_SIMD")
+    if simd is not None and simd != _core.SIMD_PATH:
+        why = ("is not available on this CPU" if simd in _core.SIMD_PATH_NAMES
+               else f"is not one of {', '.join(_core.SIMD_PATH_NAMES)}")  # fmt: skip
+        warnings.warn(f"HSV_ENV_SIMD={simd!r} {why}; the lanes take {_core.SIMD_PATH!r}",
+                      RuntimeWarning, stacklevel=3)  # fmt: skip
+    threads = os.environ.get("HSV_ENV_THREADS")
+    if threads is not None:
+        try:
+            n = int(threads)
+        except ValueError:
+            n = 0
+        if n <= 0:
+            warnings.warn(f"HSV_ENV_THREADS={threads!r} is not a positive integer; ignored "
+                          f"({_core.BATCH_THREADS} threads)", RuntimeWarning, stacklevel=3)  # fmt: skip
+        elif n > _core.BATCH_THREADS:
+            warnings.warn(f"HSV_ENV_THREADS={n} exceeds the {_core.BATCH_THREADS} CPUs available; "
+                          f"the batch pool has {_core.BATCH_THREADS} threads", RuntimeWarning,
+                          stacklevel=3)  # fmt: skip
+
+
+_check_environment()
 register()
 
 

@@ -43,8 +43,9 @@ REWARD_TERM_NAMES: tuple[str, ...]
 TERMINATION_REASONS: tuple[str, ...]
 CONTROL_PERIOD_S: float
 SIMD_PATH: str  # the lane kernel's instruction set: "avx512", "avx2" or "scalar"
+SIMD_PATH_NAMES: tuple[str, ...]  # every instruction set HSV_ENV_SIMD may name
 SIMD_LANES: int  # vehicles per SIMD group (8, 4 or 1)
-BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THREADS or the cores)
+BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THREADS or the cores; at most the cores)
 __version__: str
 
 class Simulator:

@@ -199,13 +199,16 @@ impl SpinPool {
     }
 
     /// The threads [`SpinPool::global`] has (or will have): `HSV_ENV_THREADS`, else
-    /// `RAYON_NUM_THREADS`, else the available parallelism; at most 256.
+    /// `RAYON_NUM_THREADS`, else the available parallelism; never more than the available
+    /// parallelism (the workers spin: more threads than CPUs only take turns) nor 256.
     pub fn configured_threads() -> usize {
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
         let from_env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
         from_env("HSV_ENV_THREADS")
             .or_else(|| from_env("RAYON_NUM_THREADS"))
             .filter(|&t| t > 0)
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .unwrap_or(cpus)
+            .min(cpus)
             .min(256)
     }
 

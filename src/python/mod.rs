@@ -242,6 +242,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
     m.add("SIMD_PATH", crate::lanes::simd_path().name())?;
+    let simd_names: Vec<&str> = crate::lanes::SimdPath::ALL
+        .iter()
+        .map(|p| p.name())
+        .collect();
+    m.add("SIMD_PATH_NAMES", PyTuple::new(py, simd_names)?)?;
     m.add("SIMD_LANES", crate::lanes::simd_path().lanes())?;
     m.add(
         "BATCH_THREADS",

@@ -190,3 +190,26 @@ def test_the_documented_initial_alpha_range_is_flyable():
             env.reset(seed=seed, options={"initial": {"alpha": alpha}})
     with pytest.raises(InvalidInputError, match="initial.alpha"):
         env.reset(seed=0, options={"initial": {"alpha": lo - 0.5}})
+
+
+@pytest.mark.parametrize("var,value,match", [
+    ("HSV_ENV_THREADS", "99999", "HSV_ENV_THREADS=99999 exceeds"),  # started 256 threads
+    ("HSV_ENV_THREADS", "many", "HSV_ENV_THREADS='many' is not a positive integer"),
+    ("HSV_ENV_SIMD", "avx9000", "HSV_ENV_SIMD='avx9000' is not one of"),  # ignored without a word
+])  # fmt: skip
+def test_environment_settings_that_cannot_be_honoured_are_reported(var, value, match):
+    import os
+
+    code = """
+    import os, warnings
+    warnings.simplefilter("always")
+    with warnings.catch_warnings(record=True) as w:
+        import hsv_env
+    from hsv_env import _core
+    assert 1 <= _core.BATCH_THREADS <= (os.cpu_count() or 1), _core.BATCH_THREADS
+    print([str(x.message) for x in w if issubclass(x.category, RuntimeWarning)])
+    """
+    r = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT, env={**os.environ, var: value})  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert match in r.stdout, r.stdout
