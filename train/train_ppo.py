@@ -152,7 +152,8 @@ def policy_config(cfg: dict[str, Any]) -> dict[str, Any]:
 
 def save_model(model: Any, vecnorm: Any, cfg: dict[str, Any], path: Path) -> None:
     """Saves ``path`` (.zip) with its sidecar ``<stem>.policy.json`` and ``<stem>_vecnormalize.json``."""
-    from hsv_env.policies import SIDECAR_SUFFIX, policy_entry, vecnorm as vn
+    from hsv_env.policies import SIDECAR_SUFFIX, policy_entry
+    from hsv_env.policies import vecnorm as vn
 
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)

@@ -157,7 +157,6 @@ def sweep(
     name: str = "sweep",
 ) -> dict[str, Any]:
     """Runs the sweep on Ray Tune; returns ``{"trials": [...], "summary": [...]}``."""
-    import ray
     from ray import tune
 
     from train.train_ppo import load_config
@@ -175,14 +174,12 @@ def sweep(
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
 
-    started = not ray.is_initialized()
-    if started:
-        if address is None:
-            ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False,
-                     log_to_driver=False)  # fmt: skip
-        else:
-            ray.init(address=address, log_to_driver=False,
-                     runtime_env={"py_modules": [str(ROOT / "train")]})  # fmt: skip
+    from hsv_env import cluster
+
+    if address is None:
+        started = cluster.init(None, num_cpus)  # local: the loopback interface only
+    else:
+        started = cluster.init(address, runtime_env={"py_modules": [str(ROOT / "train")]})
     try:
         fn = tune.with_parameters(trial, base=base, combos=combos, out=str(out), root=str(ROOT),
                                   timesteps=timesteps, eval_freq=eval_freq)  # fmt: skip
@@ -196,7 +193,7 @@ def sweep(
         grid_result = tuner.fit()
     finally:
         if started:
-            ray.shutdown()
+            cluster.shutdown()
     trials = []
     for r in grid_result:
         if r.error is not None:

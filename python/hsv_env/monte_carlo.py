@@ -72,6 +72,10 @@ WORST_METRIC = "rms_after_onset" if "rms_after_onset" in ev.METRICS else "rms"
 #: The per-axis peak errors (p, q, r) of the evaluator, shown with each worst case.
 PEAKS = tuple(m for m in ev.METRICS if m.startswith("peak"))
 SPEC_VERSION = 1
+#: Most episodes per controller: every result row (with its options) is kept for the tables.
+MAX_EPISODES = 10**7
+#: Seeds are unsigned 64-bit integers: episode i flies seed + i, so seed + episodes - 1 < 2**64.
+SEED_LIMIT = 2**64
 
 
 # --------------------------------------------------------------------------- specification
@@ -104,10 +108,19 @@ class CampaignSpec:
                 raise InvalidInputError(f"severity: {s!r} is not one of {', '.join(ev.SEVERITIES)}, all")
         if self.conditions not in CONDITIONS:
             raise InvalidInputError(f"conditions: {self.conditions!r} is not one of {', '.join(CONDITIONS)}")
-        for name, v, low in (("episodes", self.episodes, 1), ("chunk", self.chunk, 1),
-                             ("seed", self.seed, 0), ("batch", self.batch, 1)):  # fmt: skip
-            if isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise InvalidInputError(f"{name}: expected an integer >= {low}, got {v!r}")
+        for name, v, low, high in (("episodes", self.episodes, 1, MAX_EPISODES),
+                                   ("chunk", self.chunk, 1, MAX_EPISODES),
+                                   ("seed", self.seed, 0, SEED_LIMIT - 1),
+                                   ("batch", self.batch, 1, _core.MAX_BATCH_SIZE)):  # fmt: skip
+            if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+                raise InvalidInputError(f"{name}: expected an integer in [{low}, {high}], got {v!r}")
+        if self.seed + self.episodes - 1 >= SEED_LIMIT:
+            raise InvalidInputError(
+                f"seed: episode i flies seed + i, so seed + episodes - 1 must be below 2**64; "
+                f"use a seed of at most {SEED_LIMIT - self.episodes}"
+            )
+        if self.policy is not None and not isinstance(self.policy, str):
+            raise InvalidInputError(f"policy: expected a path or null, got {self.policy!r}")
         if self.chunk % self.batch:
             raise InvalidInputError(
                 f"chunk: must be a multiple of batch ({self.batch}), got {self.chunk}: the lockstep "
@@ -267,10 +280,41 @@ def _ray_task(spec_json: dict[str, Any], controller: str, start: int, stop: int,
     return run_chunk(_spec_from_json(spec_json), controller, start, stop, fault)
 
 
-def _spec_from_json(d: dict[str, Any]) -> CampaignSpec:
+SPEC_KEYS = ("controllers", "episodes", "severities", "conditions", "seed", "chunk", "policy",
+             "batch", "version")  # fmt: skip
+
+
+def _spec_from_json(d: Any, where: Any = "campaign.json") -> CampaignSpec:
+    """The spec of a ``campaign.json`` value, checked (one-line errors naming the key)."""
+    if not isinstance(d, dict):
+        raise InvalidInputError(f"{where}: expected a JSON object (a campaign's specification), got "
+                                f"{type(d).__name__}")  # fmt: skip
+    keys = set(d)
+    if keys != set(SPEC_KEYS):
+        odd = sorted(keys ^ set(SPEC_KEYS))[0]
+        raise InvalidInputError(f"{where}: {'unknown' if odd in keys else 'missing'} key {odd!r}")
     d = dict(d)
+    for k in ("controllers", "severities"):
+        if not isinstance(d[k], list) or not all(isinstance(x, str) for x in d[k]):
+            raise InvalidInputError(f"{where}: {k} must be a list of names")
     d["controllers"], d["severities"] = tuple(d["controllers"]), tuple(d["severities"])
-    return CampaignSpec(**d)
+    if d["version"] != SPEC_VERSION:
+        raise InvalidInputError(f"{where}: version {d['version']!r}, this hsv_env writes {SPEC_VERSION}")
+    try:
+        return CampaignSpec(**d)
+    except InvalidInputError as e:
+        raise InvalidInputError(f"{where}: {e}") from None
+
+
+def _read_manifest(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except RecursionError:
+        raise InvalidInputError(f"{path}: JSON nested too deeply; not a campaign.json this "
+                                "command wrote: use another --out") from None  # fmt: skip
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise InvalidInputError(f"{path}: unreadable ({' '.join(str(e).split())}); not a "
+                                "campaign.json this command wrote: use another --out") from None  # fmt: skip
 
 
 def chunk_name(controller: str, start: int, stop: int) -> str:
@@ -280,7 +324,7 @@ def chunk_name(controller: str, start: int, stop: int) -> str:
 def _schema() -> Any:
     import pyarrow as pa
 
-    types = {"controller": pa.string(), "episode": pa.int64(), "seed": pa.int64(),
+    types = {"controller": pa.string(), "episode": pa.int64(), "seed": pa.uint64(),
              "severity": pa.string(), "conditions": pa.string(), "success": pa.bool_(),
              "steps": pa.int64(), "termination_reason": pa.string(), "options": pa.string()}  # fmt: skip
     return pa.schema([(k, types.get(k, pa.float64())) for k in ROW_KEYS])
@@ -317,23 +361,20 @@ class _Progress:
 
 
 def _init_ray(address: str | None, num_cpus: int | None) -> bool:
-    """Connects to Ray; returns whether this call started it (and should shut it down)."""
-    import ray
+    """Connects to Ray (a local instance on the loopback interface without ``address``: see
+    :mod:`hsv_env.cluster`); returns whether this call started it (and should shut it down)."""
+    from . import cluster
 
-    if ray.is_initialized():
-        return False
-    if address is None:
-        ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False,
-                 log_to_driver=False)  # fmt: skip
-    else:
-        ray.init(address=address, log_to_driver=False)
-    return True
+    return cluster.init(address, num_cpus)
 
 
 def _prepare_out(spec: CampaignSpec, out: Path) -> None:
     manifest = out / "campaign.json"
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError(f"out: {out} exists and is not a directory")
     if manifest.exists():
-        old = json.loads(manifest.read_text())
+        old = _read_manifest(manifest)
+        _spec_from_json(old, manifest)
         new = spec.to_json()
         for k in new:
             if old.get(k) != new[k]:
@@ -347,6 +388,61 @@ def _prepare_out(spec: CampaignSpec, out: Path) -> None:
         tmp.write_text(json.dumps(spec.to_json(), indent=1))
         os.replace(tmp, manifest)
     (out / "chunks").mkdir(exist_ok=True)
+
+
+def chunk_problem(spec: CampaignSpec, path: Path, controller: str, start: int, stop: int) -> str | None:
+    """Why the chunk file ``path`` is not chunk (controller, start, stop) of ``spec`` (unreadable,
+    another schema, another controller, episode range, seeds, conditions, severities or row
+    count), or ``None`` if it is."""
+    import pyarrow.parquet as pq
+
+    try:
+        schema = pq.read_schema(path)
+        rows = pq.read_metadata(path).num_rows
+        if schema.remove_metadata() != _schema() or rows != stop - start:
+            return ("not a chunk of this version (other columns or types)" if rows == stop - start
+                    else f"{rows} rows, expected {stop - start}")  # fmt: skip
+        d = pq.read_table(path, columns=["controller", "episode", "seed", "conditions",
+                                         "severity"]).to_pydict()  # fmt: skip
+    except Exception as e:  # noqa: BLE001 - any unreadable file is reported, not raised
+        return f"unreadable ({type(e).__name__})"
+    episodes = list(range(start, stop))
+    if set(d["controller"]) != {controller}:
+        return f"controller {sorted(set(d['controller']))}, expected {controller!r}"
+    if d["episode"] != episodes:
+        return f"episodes are not {start}..{stop - 1}"
+    if d["seed"] != [spec.seed + i for i in episodes]:
+        return f"seeds are not seed + episode (seed {spec.seed}): a chunk of another campaign"
+    if set(d["conditions"]) != {spec.conditions}:
+        return f"conditions {sorted(set(d['conditions']))}, expected {spec.conditions!r}"
+    if d["severity"] != [episode_severity(spec, i) for i in episodes]:
+        return "severities differ from the campaign's"
+    return None
+
+
+def _check_chunks(spec: CampaignSpec, out: Path, say: Any = None) -> list[tuple[str, int, int]]:
+    """The chunks of ``spec`` still to run: those without a file, and those whose file is not
+    that chunk (moved aside to ``<name>.parquet.invalid`` and run again, with a line on stderr).
+    Files in ``chunks/`` that are no chunk of this spec are ignored, and said so."""
+    say = say or (lambda msg: print(f"campaign: {msg}", file=sys.stderr))
+    chunks_dir = out / "chunks"
+    names = {f"{chunk_name(*c)}.parquet" for c in spec.chunks()}
+    stray = sorted(p.name for p in chunks_dir.glob("*.parquet") if p.name not in names)
+    if stray:
+        say(f"ignoring {len(stray)} file(s) in {chunks_dir} that are no chunk of this campaign: "
+            f"{', '.join(stray[:5])}{' ...' if len(stray) > 5 else ''}")  # fmt: skip
+    todo = []
+    for c in spec.chunks():
+        path = chunks_dir / f"{chunk_name(*c)}.parquet"
+        if not path.exists():
+            todo.append(c)
+            continue
+        why = chunk_problem(spec, path, *c)
+        if why is not None:
+            os.replace(path, path.with_name(path.name + ".invalid"))
+            say(f"{path}: {why}; moved to {path.name}.invalid and run again")
+            todo.append(c)
+    return todo
 
 
 def run_campaign(
@@ -386,9 +482,11 @@ def run_campaign(
         raise InvalidInputError(f"backend: {backend!r} is not one of ray, local")
     if backend == "local" and address is not None:
         raise InvalidInputError("address: only with backend 'ray'")
+    if isinstance(worst, bool) or not isinstance(worst, int) or worst < 0:
+        raise InvalidInputError(f"worst: expected an integer >= 0, got {worst!r}")
     out = Path(out)
     _prepare_out(spec, out)
-    todo = [c for c in spec.chunks() if not (out / "chunks" / f"{chunk_name(*c)}.parquet").exists()]
+    todo = _check_chunks(spec, out)
     total = spec.episodes * len(spec.controllers)
     done = total - sum(b - a for _, a, b in todo)
     bar = _Progress(total, done, progress)
@@ -462,16 +560,21 @@ def _run_on_ray(
                 _finish(out, ray.get(ref), bar, info)
     finally:
         if started:
-            ray.shutdown()
+            from . import cluster
+
+            cluster.shutdown()
 
 
 # --------------------------------------------------------------------------- results
 def load_results(out: str | Path) -> Any:
-    """Every per-episode row of a campaign directory as one pyarrow Table (sorted)."""
+    """Every per-episode row of a campaign directory as one pyarrow Table (sorted): the chunk
+    files of its ``campaign.json`` only (files of other names in ``chunks/`` are not read)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    files = sorted((Path(out) / "chunks").glob("*.parquet"))
+    out = Path(out)
+    spec = _spec_from_json(_read_manifest(out / "campaign.json"), out / "campaign.json")
+    files = [f for c in spec.chunks() if (f := out / "chunks" / f"{chunk_name(*c)}.parquet").exists()]
     if not files:
         return _schema().empty_table()
     t = pa.concat_tables([pq.read_table(f) for f in files])
@@ -531,7 +634,7 @@ def _nan_low(v: float) -> float:
 
 def replay(out: str | Path, controller: str, episode: int) -> ev.EpisodeResult:
     """Reflies one stored episode (from its stored options) and returns its result."""
-    spec = _spec_from_json(json.loads((Path(out) / "campaign.json").read_text()))
+    spec = _spec_from_json(_read_manifest(Path(out) / "campaign.json"))
     import pyarrow.compute as pc
 
     t = load_results(out)
@@ -616,7 +719,7 @@ def report(out: str | Path, worst: int = WORST_CASES) -> tuple[list[dict[str, An
     import csv
 
     out = Path(out)
-    spec = _spec_from_json(json.loads((out / "campaign.json").read_text()))
+    spec = _spec_from_json(_read_manifest(out / "campaign.json"))
     table = load_results(out)
     rows = aggregate(table, spec.severities)
     cases = worst_cases(table, worst)
@@ -657,7 +760,6 @@ def throughput(
     import shutil
     import tempfile
 
-    import ray
 
     spec = CampaignSpec((controller,), episodes, (severity,), conditions, 0, episodes, batch=episodes)
     eps = campaign_episodes(spec, 0, episodes)
@@ -680,7 +782,9 @@ def throughput(
             shutil.rmtree(d, ignore_errors=True)
 
     times: dict[tuple[Any, ...], list[dict[str, float]]] = {}
-    ray.init(num_cpus=max(workers), include_dashboard=False, log_to_driver=False)
+    from . import cluster
+
+    cluster.start_local(max(workers))
     try:
         sweep()
         campaign(max(chunks), max(workers))  # warm-up: starts the workers and their imports
@@ -693,7 +797,7 @@ def throughput(
                         {"seconds": t["seconds"], "compute": t["chunk_compute_s"],
                          "chunks": t["chunks_run"]})  # fmt: skip
     finally:
-        ray.shutdown()
+        cluster.shutdown()
     load = os.getloadavg()
     res: dict[str, Any] = {"episodes": episodes, "controller": controller, "severity": severity,
                            "conditions": conditions, "repeats": repeats, "cpu": _cpu_name(),

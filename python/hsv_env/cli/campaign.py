@@ -26,7 +26,7 @@ from ..monte_carlo import (
     to_markdown,
     worst_markdown,
 )
-from ._common import run
+from ._common import UsageError, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,7 +51,7 @@ def _main(argv: list[str] | None = None) -> int:
                    help=f"episodes flown in lockstep by the batched evaluator (default {DEFAULT_BATCH})")
     p.add_argument("--backend", default="ray", choices=("ray", "local"))
     p.add_argument("--workers", type=int, help="CPUs of the local Ray (default: all)")
-    p.add_argument("--policy", help="PPO policy .zip (default: the shipped one)")
+    p.add_argument("--policy", help="PPO policy: run directory or model .zip (default: the shipped one)")
     p.add_argument("--worst", type=int, default=WORST_CASES, help="worst cases kept per controller")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--throughput", action="store_true",
@@ -68,8 +68,8 @@ def _main(argv: list[str] | None = None) -> int:
         r = run_campaign(a.controllers, a.episodes, a.severity, a.conditions, a.seed, a.out,
                          a.address, a.chunk, a.backend, a.batch, a.workers, a.policy,
                          not a.no_progress, a.worst)  # fmt: skip
-    except InvalidInputError as e:
-        p.error(str(e))
+    except InvalidInputError as e:  # one line, not the usage block
+        raise UsageError(str(e)) from None
     print(to_markdown(r["summary"]))
     print(worst_markdown(r["worst_cases"]))
     t = r["timing"]
