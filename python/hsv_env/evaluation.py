@@ -81,6 +81,8 @@ def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
         text, where = res.read_text(), f"packaged suite {suite!r}"
     try:
         data = json.loads(text)
+    except RecursionError:
+        raise InvalidInputError(f"suite: {where}: JSON nested too deeply") from None
     except json.JSONDecodeError as e:
         raise InvalidInputError(f"suite: {where} is not valid JSON ({e})") from None
     return check_suite(data, where)
@@ -373,6 +375,9 @@ def draw_suite(
 ) -> dict[str, Any]:
     """A suite of ``per_severity`` episodes per severity drawn from the env with these arguments;
     episode k of severity j uses seed ``seed_base + 1000·j + k`` (fully resolved options stored)."""
+    from .suites import check_per_severity
+
+    check_per_severity(per_severity)
     kw = distribution_env_kwargs(env_kwargs)
     episodes = []
     for j, sev in enumerate(SEVERITIES):
@@ -461,8 +466,9 @@ def evaluate_policies(
     policies = [load(t) for t in targets]
     kw = evaluation_env_kwargs(policies[0].env_kwargs) if env_kwargs is None else dict(env_kwargs)
     if unseen is not None:
-        if unseen < 1:
-            raise ValueError(f"unseen: must be >= 1, got {unseen}")
+        from .suites import check_per_severity
+
+        check_per_severity(unseen, "unseen")
         s = draw_suite(policies[0].env_kwargs if env_kwargs is None else env_kwargs, unseen,
                        UNSEEN_SEED_BASE, name="unseen")  # fmt: skip
     else:

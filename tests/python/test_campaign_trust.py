@@ -4,7 +4,6 @@ one-line error. Each test failed before its fix."""
 
 from __future__ import annotations
 
-import json
 import shutil
 import subprocess
 import sys

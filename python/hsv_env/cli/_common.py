@@ -10,12 +10,14 @@ succeeded, so a failed command leaves no partial output.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 from ..errors import HSVError, InternalError
 
@@ -39,11 +41,16 @@ def run(prog: str, main: Callable[[Sequence[str] | None], int], argv: Sequence[s
 
 
 def writable_file(path: Path, what: str) -> Path:
-    """``path`` if a file can be written there (its directory exists or can be created and it is
-    not a directory), else a :class:`UsageError`."""
+    """Where to write ``path``: the file itself, or, for a symbolic link, the file it points to
+    (written through, the link kept). A :class:`UsageError` if that is a directory, exists but is
+    not a regular file (a FIFO, a device, a socket: never replaced), or cannot be created."""
     path = Path(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
     if path.is_dir():
         raise UsageError(f"{what}: {path} is a directory")
+    if path.exists() and not path.is_file():
+        raise UsageError(f"{what}: {path} exists and is not a regular file; give a file path")
     parent = path.parent
     probe = parent
     while not probe.exists():
@@ -56,6 +63,33 @@ def writable_file(path: Path, what: str) -> Path:
     except OSError:
         raise UsageError(f"{what}: cannot write to {path}") from None
     return path
+
+
+def json_value(text: str, what: str) -> Any:
+    """The JSON value of ``text``, or a one-line :class:`UsageError` naming ``what`` (malformed,
+    or nested too deeply for the parser)."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise UsageError(f"{what}: JSON nested too deeply") from None
+    except ValueError as e:
+        raise UsageError(f"{what}: not JSON ({e})") from None
+
+
+def json_file(path: Path, what: str) -> Any:
+    """The JSON value of the file ``path``, or a one-line :class:`UsageError` naming it."""
+    try:
+        text = Path(path).read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise UsageError(f"{what}: cannot read {path} ({e})") from None
+    return json_value(text, f"{what} {path}")
+
+
+def bounded(value: int, what: str, low: int, high: int) -> int:
+    """``value`` if ``low <= value <= high``, else a one-line :class:`UsageError` naming ``what``."""
+    if not low <= value <= high:
+        raise UsageError(f"{what}: must be in [{low}, {high}], got {value}")
+    return value
 
 
 class Outputs:

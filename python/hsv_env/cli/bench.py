@@ -34,17 +34,14 @@ from .. import _core, figures
 from .. import evaluation as ev
 from ..figures import LABELS
 from ..policies import CONTROLLERS, LEARNED, make_policy
-from ._common import HelpFormatter, Outputs, UsageError, run
+from ._common import HelpFormatter, Outputs, UsageError, json_file, json_value, run
 
 
 def _env_kwargs(text: str | None) -> dict[str, Any]:
     """``--env-kwargs``: a JSON object (checked here for its shape; the env checks the keys)."""
     if text is None:
         return {}
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"--env-kwargs: not JSON ({e})") from None
+    value = json_value(text, "--env-kwargs")
     if not isinstance(value, dict):
         raise ValueError(f"--env-kwargs: expected a JSON object, got {text!r}")
     return value
@@ -76,7 +73,10 @@ def learning_curve(meta_path: Path, path: Path) -> bool:
         meta_path = meta_path / "metadata.json"
     if not meta_path.exists():
         return False
-    curve = json.loads(meta_path.read_text()).get("learning_curve", [])
+    meta = json_file(meta_path, "--run-dir")
+    if not isinstance(meta, dict):
+        raise UsageError(f"--run-dir: {meta_path} is not a training run's metadata (a JSON object)")
+    curve = meta.get("learning_curve", [])
     if not curve:
         return False
     import matplotlib

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import evaluation as ev
-from ._common import HelpFormatter, run
+from ._common import HelpFormatter, Outputs, run, writable_file
 
 #: The fixed scenario of the comparison (a moderate-severity episode).
 PAPER_SCENARIO: dict[str, Any] = {
@@ -58,6 +58,9 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--with-ppo", action="store_true",
                    help="also fly the shipped PPO policy (needs the train extra)")  # fmt: skip
     a = p.parse_args(argv)
+    csv_path = a.csv or a.out.with_suffix(".csv")
+    writable_file(a.out, "--out")  # both outputs checked before anything is flown or written
+    writable_file(csv_path, "--csv")
     base = SCENARIOS[a.scenario]
     ep = {**base, "options": {**base["options"], "conditions": a.conditions}}
     policies: dict[str, Any] = {n: controllers.make(n) for n in controllers.NAMES}
@@ -66,13 +69,13 @@ def _main(argv: list[str] | None = None) -> int:
 
         policies["ppo"] = load()
     hist = {n: ev.run_episode(pol, ep, record=True) for n, pol in policies.items()}
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    tracking_figure(
-        hist, a.out, "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s",
-        onset_of(ep["options"]),
-    )  # fmt: skip
-    csv_path = a.csv or a.out.with_suffix(".csv")
-    ev.write_tracking_csv(hist, csv_path)
+    with Outputs() as out:  # both files, or neither
+        tracking_figure(
+            hist, out.path(a.out, "--out"),
+            "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s",
+            onset_of(ep["options"]),
+        )  # fmt: skip
+        ev.write_tracking_csv(hist, out.path(csv_path, "--csv"))
     print("| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | control variation (deg/step) |")
     print("|---|---|---|---|---|")
     for n, res in hist.items():

@@ -34,7 +34,8 @@ import sys
 from pathlib import Path
 
 from .. import evaluation as ev
-from ._common import HelpFormatter, run
+from ..suites import MAX_PER_SEVERITY
+from ._common import HelpFormatter, Outputs, UsageError, bounded, json_value, run, writable_file
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,7 +50,7 @@ def _main(argv: list[str] | None = None) -> int:
                    "several = seeds of one configuration, pooled")  # fmt: skip
     p.add_argument("--suite", default="public", metavar="NAME|JSON",
                    help="packaged suite name or suite JSON file")  # fmt: skip
-    p.add_argument("--env-kwargs", type=json.loads, default=None, metavar="JSON",
+    p.add_argument("--env-kwargs", default=None, metavar="JSON",
                    help="env arguments as a JSON object (default: the structural part of the model's "
                    "training env arguments)")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
@@ -61,21 +62,31 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="directory for results.json and episodes.csv (default: print only)")  # fmt: skip
     a = p.parse_args(argv)
-    if a.env_kwargs is not None and not isinstance(a.env_kwargs, dict):
-        p.error("--env-kwargs: expected a JSON object")
-    rows, results = ev.evaluate_policies(a.targets, a.suite, a.env_kwargs, a.episodes, a.unseen, a.name)
+    env_kwargs = None if a.env_kwargs is None else json_value(a.env_kwargs, "--env-kwargs")
+    if env_kwargs is not None and not isinstance(env_kwargs, dict):
+        raise UsageError("--env-kwargs: expected a JSON object")
+    if a.episodes is not None:
+        bounded(a.episodes, "--episodes", 1, MAX_PER_SEVERITY)
+    if a.unseen is not None:
+        bounded(a.unseen, "--unseen", 1, MAX_PER_SEVERITY)
+    if a.out is not None:  # checked before anything is flown
+        if a.out.exists() and not a.out.is_dir():
+            raise UsageError(f"--out: {a.out} is not a directory")
+        for name in ("results.json", "episodes.csv"):
+            writable_file(a.out / name, "--out")
+    rows, results = ev.evaluate_policies(a.targets, a.suite, env_kwargs, a.episodes, a.unseen, a.name)
     print(ev.pooled_markdown(rows))
     if a.out is not None:
-        a.out.mkdir(parents=True, exist_ok=True)
-        (a.out / "results.json").write_text(json.dumps(rows, indent=1))
-        with (a.out / "episodes.csv").open("w", newline="") as f:
-            w = csv.writer(f)
-            keys = list(results[0][0].metrics)
-            w.writerow(["target", "id", "severity", "success", "steps", "termination_reason", *keys])
-            for t, rs in zip(a.targets, results, strict=True):
-                for r in rs:
-                    w.writerow([t, r.id, r.severity, r.success, r.steps, r.termination_reason or "",
-                                *[r.metrics[k] for k in keys]])  # fmt: skip
+        with Outputs() as out:
+            out.path(a.out / "results.json", "--out").write_text(json.dumps(rows, indent=1))
+            with out.path(a.out / "episodes.csv", "--out").open("w", newline="") as f:
+                w = csv.writer(f)
+                keys = list(results[0][0].metrics)
+                w.writerow(["target", "id", "severity", "success", "steps", "termination_reason", *keys])
+                for t, rs in zip(a.targets, results, strict=True):
+                    for r in rs:
+                        w.writerow([t, r.id, r.severity, r.success, r.steps, r.termination_reason or "",
+                                    *[r.metrics[k] for k in keys]])  # fmt: skip
         print(f"wrote {a.out}/results.json, episodes.csv", file=sys.stderr)
     return 0
 

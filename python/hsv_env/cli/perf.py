@@ -23,6 +23,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -30,7 +31,7 @@ import numpy as np
 
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
-from ._common import HelpFormatter, run
+from ._common import HelpFormatter, Outputs, bounded, run, writable_file
 
 
 def _rss_mb() -> float:
@@ -148,6 +149,10 @@ def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
     return out
 
 
+#: Most env steps of one timed run (--single-steps, --vector-steps): minutes, not days.
+MAX_STEPS_PER_RUN = 10**9
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.perf", _main, argv)
@@ -172,6 +177,16 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--sweeps", action="store_true",
                    help="also time sliding-mode sweeps of the public suite (episodes/s)")  # fmt: skip
     a = p.parse_args(argv)
+    from .. import _core
+
+    # bounds checked before any work (a figure is one run of each size, repeated)
+    bounded(a.repeats, "--repeats", 1, 1000)
+    bounded(a.single_steps, "--single-steps", 1, MAX_STEPS_PER_RUN)
+    bounded(a.vector_steps, "--vector-steps", 20, MAX_STEPS_PER_RUN)
+    for n in a.sizes:
+        bounded(n, "--sizes", 1, _core.MAX_BATCH_SIZE)
+    if a.json is not None:
+        a.json = str(writable_file(Path(a.json), "--json"))
     rss = vector_env_rss_mb(256)  # first, on a fresh heap
     ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
     pend = _median_rate(lambda: single_env_rate("Pendulum-v1", a.single_steps), a.repeats)
@@ -183,7 +198,6 @@ def _main(argv: list[str] | None = None) -> int:
     cartpole = _median_rate(lambda: cartpole_vector_rate(anchor_n, a.vector_steps), a.repeats)
     scale_sizes = [n for n in a.sizes if n >= 64]
     one = one_thread_rates(scale_sizes, a.vector_steps, a.repeats) if scale_sizes else {}
-    from .. import _core
 
     res = {
         "cpu": cpu_model(),
@@ -226,8 +240,8 @@ def _main(argv: list[str] | None = None) -> int:
             print(f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
                   f"{r['batched']:.1f} batched |")
     if a.json:
-        with open(a.json, "w") as f:
-            json.dump(res, f, indent=2)
+        with Outputs() as out:
+            out.path(Path(a.json), "--json").write_text(json.dumps(res, indent=2))
     return 0
 
 

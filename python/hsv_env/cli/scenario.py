@@ -36,7 +36,7 @@ import numpy as np
 from .. import evaluation as ev
 from ..errors import HSVError
 from ..policies import CONTROLLERS, LEARNED, make_policy
-from ._common import HelpFormatter, UsageError, run
+from ._common import HelpFormatter, UsageError, json_file, run
 
 DEFAULT_CONTROLLERS = ("tsmc", "tsmc_rbf", "tsmc_smdo")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -47,15 +47,14 @@ def load_options(text: str) -> dict[str, Any]:
     src = "--options"
     try:
         value = json.loads(text)
+    except RecursionError:
+        raise UsageError("--options: JSON nested too deeply") from None
     except json.JSONDecodeError:
         path = Path(text)
         if not path.is_file():
             raise UsageError(f"--options: neither a JSON object nor a readable file: {text!r}") from None
         src = f"--options {path}"
-        try:
-            value = json.loads(path.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-            raise UsageError(f"{src}: not a JSON file ({e})") from None
+        value = json_file(path, "--options")
     if not isinstance(value, dict):
         raise UsageError(f"{src}: expected a JSON object of reset options, got {type(value).__name__}")
     return value

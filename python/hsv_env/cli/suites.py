@@ -13,8 +13,8 @@ import json
 import sys
 from pathlib import Path
 
-from ..suites import PACKAGE_DIR, SUITES, build
-from ._common import HelpFormatter, run
+from ..suites import MAX_PER_SEVERITY, PACKAGE_DIR, SUITES, build
+from ._common import HelpFormatter, Outputs, UsageError, bounded, run, writable_file
 
 DEFAULT_OUT = Path("suites")
 
@@ -39,13 +39,12 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--force", action="store_true",
                    help="allow overwriting the packaged suites in hsv_env/suites")  # fmt: skip
     a = p.parse_args(argv)
-    if a.per_severity < 1:
-        p.error("--per-severity must be >= 1")
+    bounded(a.per_severity, "--per-severity", 1, MAX_PER_SEVERITY)
     out = a.out
     names = list(SUITES) if a.suite == "all" else [a.suite]
     if out.exists() and not out.is_dir():
-        p.error(f"--out {out}: not a directory")
-    targets = [out / f"{n}.json" for n in names]
+        raise UsageError(f"--out {out}: not a directory")
+    targets = [writable_file(out / f"{n}.json", "--out") for n in names]
     packaged = [t for t in targets if t.resolve().parent == PACKAGE_DIR and t.exists()]
     if packaged and not a.force:
         print(
@@ -54,14 +53,11 @@ def _main(argv: list[str] | None = None) -> int:
         )
         return 2
     suites = {n: build(a.per_severity, n) for n in names}
-    try:
-        out.mkdir(parents=True, exist_ok=True)
+    with Outputs() as files:  # every suite, or none
         for n, t in zip(names, targets, strict=True):
-            t.write_text(json.dumps(suites[n], indent=1) + "\n")
-            print(f"wrote {len(suites[n]['episodes'])} episodes ({SUITES[n]}) to {t}")
-    except OSError as e:
-        print(f"cannot write to {out}: {e}", file=sys.stderr)
-        return 2
+            files.path(t, "--out").write_text(json.dumps(suites[n], indent=1) + "\n")
+    for n, t in zip(names, targets, strict=True):
+        print(f"wrote {len(suites[n]['episodes'])} episodes ({SUITES[n]}) to {t}")
     return 0
 
 

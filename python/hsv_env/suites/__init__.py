@@ -21,6 +21,21 @@ from pathlib import Path
 from .. import _core
 
 SEVERITY_BASE = {"nominal": 1000, "mild": 2000, "moderate": 3000, "severe": 4000}
+#: Most episodes per severity of a built or drawn suite: the severities' seed blocks are 1000
+#: apart, so more would reuse the next severity's seeds.
+MAX_PER_SEVERITY = 1000
+
+
+def check_per_severity(n: int, what: str = "per_severity") -> int:
+    """``n`` if it is an integer in [1, :data:`MAX_PER_SEVERITY`], else ``InvalidInputError``."""
+    from ..errors import InvalidInputError
+
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PER_SEVERITY:
+        raise InvalidInputError(
+            f"{what}: expected an integer in [1, {MAX_PER_SEVERITY}] (the severities' seed blocks are "
+            f"1000 apart), got {n!r}"
+        )
+    return n
 #: Suite name -> condition set.
 SUITES = {"public": "realistic", "ideal": "ideal"}
 #: The packaged suites' directory.
@@ -31,6 +46,7 @@ def build(per_severity: int = 25, name: str = "public", conditions: str | None =
     """The suite ``name`` (its condition set unless ``conditions`` is given)."""
     from ..envs import HSVCentroidEnv
 
+    check_per_severity(per_severity)
     cond = SUITES.get(name, "realistic") if conditions is None else conditions
     episodes = []
     for severity, base in SEVERITY_BASE.items():
