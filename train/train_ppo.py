@@ -38,7 +38,50 @@ DEFAULT_CONFIG = ROOT / "train" / "configs" / "ppo.yaml"
 
 
 def load_config(path: str | Path) -> dict[str, Any]:
-    return yaml.safe_load(Path(path).read_text())
+    """The training configuration of a YAML file (``yaml.safe_load``: plain data only), checked
+    (:func:`check_config`); a one-line ``ValueError`` naming the file or the key otherwise."""
+    try:
+        cfg = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as e:
+        raise ValueError(f"--config {path}: not valid YAML ({' '.join(str(e).split())})") from None
+    if not isinstance(cfg, dict):
+        raise ValueError(f"--config {path}: expected a mapping of settings, got {type(cfg).__name__}")
+    return cfg
+
+
+def _int(cfg: dict[str, Any], key: str, low: int, high: int, default: Any = None) -> int:
+    v = cfg.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+        raise ValueError(f"{key}: expected an integer in [{low}, {high}], got {v!r}")
+    return v
+
+
+def check_config(cfg: dict[str, Any]) -> None:
+    """Checks what training needs before anything starts: ``algorithm``, ``seed``, ``num_envs``,
+    ``total_timesteps`` (>= 1), ``frame_stack``, the ``features``/``residual``/``oversample``
+    sections, and the section types."""
+    from hsv_env import _core
+    from hsv_env.policies.pipeline import feature_config, residual_config
+
+    algo = str(cfg.get("algorithm", "ppo")).lower()
+    if algo not in ("ppo", "sac"):
+        raise ValueError(f"algorithm: {cfg.get('algorithm')!r} is not one of ppo, sac")
+    _int(cfg, "seed", 0, 2**32 - 1)
+    _int(cfg, "num_envs", 1, _core.MAX_BATCH_SIZE)
+    _int(cfg, "total_timesteps", 1, 10**12)
+    _int(cfg, "frame_stack", 1, _core.MAX_HISTORY, 1)
+    _int(cfg, "torch_threads", 1, 1024, 1)
+    _int(cfg, "checkpoint_freq_steps", 0, 10**12, 0)
+    for key in ("env", "ppo", "sac", "policy", "eval", "vec_normalize", "penalty", "features",
+                "oversample"):  # fmt: skip
+        if cfg.get(key) is not None and not isinstance(cfg[key], dict):
+            raise ValueError(f"{key}: expected a mapping, got {type(cfg[key]).__name__}")
+    feature_config(cfg.get("features"))
+    residual_config(cfg.get("residual"))
+    oversample_config(cfg.get("oversample"))
+    ev = cfg.get("eval") or {}
+    _int(ev, "freq_steps", 0, 10**12, 0)
+    _int(ev, "per_severity", 1, 1000, 4)
 
 
 class _TimedEnv:
@@ -104,10 +147,13 @@ def oversample_config(cfg: dict[str, Any] | None) -> dict[str, Any] | None:
     unknown = set(cfg) - set(OVERSAMPLE_KEYS)
     if unknown:
         raise ValueError(f"oversample: unknown keys {sorted(unknown)} (known: {', '.join(OVERSAMPLE_KEYS)})")
-    lo, hi = (float(x) for x in cfg["altitude"])
+    try:
+        lo, hi = (float(x) for x in cfg["altitude"])
+        f = float(cfg["fraction"])
+    except (KeyError, TypeError, ValueError):
+        raise ValueError("oversample: expected {altitude: [lo, hi] (m), fraction: f}") from None
     if not lo < hi:  # the bounds of an initial altitude are the core's: it checks each draw
         raise ValueError(f"oversample.altitude: need lo < hi (m), got {[lo, hi]}")
-    f = float(cfg["fraction"])
     if not 0.0 < f <= 1.0:
         raise ValueError(f"oversample.fraction: must be in (0, 1], got {f}")
     return {"altitude": [lo, hi], "fraction": f}
@@ -270,12 +316,21 @@ def run(
 
     cfg = load_config(config) if not isinstance(config, dict) else dict(config)
     if total_timesteps is not None:
-        cfg["total_timesteps"] = int(total_timesteps)
+        cfg["total_timesteps"] = total_timesteps
     if seed is not None:
-        cfg["seed"] = int(seed)
+        cfg["seed"] = seed
     if eval_freq is not None:
-        cfg.setdefault("eval", {})["freq_steps"] = int(eval_freq)
+        cfg["eval"] = {**(cfg.get("eval") or {}), "freq_steps": eval_freq}
+    check_config(cfg)  # everything checked before anything is built or trained
+    if export:
+        from hsv_env.policies import PACKAGED
+
+        name = export if isinstance(export, str) else "ppo"
+        if name not in PACKAGED:
+            raise ValueError(f"--export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: {out} exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     torch.manual_seed(int(cfg["seed"]))
@@ -394,6 +449,13 @@ def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_mod
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; a configuration or argument error prints one line and returns 2."""
+    from hsv_env.cli._common import run as run_command
+
+    return run_command("train/train_ppo.py", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
     from hsv_env.cli._common import HelpFormatter
 
     p = argparse.ArgumentParser(

@@ -84,3 +84,25 @@ def test_compare_writes_nothing_when_an_output_cannot_be_written(tmp_path):
     r = _cli("hsv_env.compare", "--out", str(png), "--csv", "/proc/x.csv", cwd=tmp_path)
     _one_line_error(r, "--csv")
     assert not png.exists()  # the PNG was written before the CSV failed
+
+
+@pytest.mark.parametrize("yaml_text,args,key", [
+    ("seed: 0\nnum_envs: 2\ntotal_timesteps: 1000\n", ["--timesteps", "0"], "total_timesteps"),
+    ("seed: 0\nnum_envs: '2'\ntotal_timesteps: 1000\n", [], "num_envs"),
+    ("seed: 0\nnum_envs: 2\n", [], "total_timesteps"),
+    ("seed: [0\n", [], "YAML"),
+    ("- 1\n- 2\n", [], "mapping"),
+    ("seed: 0\nnum_envs: 2\ntotal_timesteps: 1000\nfeatures: {fine_error: 'no'}\n", [], "fine_error"),
+    ("seed: 0\nnum_envs: 2\ntotal_timesteps: 1000\n", ["--export", "bogus"], "--export"),  # after training before
+])  # fmt: skip
+def test_training_config_errors_are_one_line_and_come_first(tmp_path, capsys, yaml_text, args, key):
+    pytest.importorskip("stable_baselines3")
+    from train.train_ppo import main
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(yaml_text)
+    out = tmp_path / "run"
+    assert main(["--config", str(cfg), "--out", str(out), "--no-progress", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and key in err[0], err
+    assert not out.exists()  # nothing built, nothing trained
