@@ -1,7 +1,10 @@
 """Metrics of docs/benchmark.md §4 and suite runs for any policy.
 
 A *policy* is a callable ``obs -> action`` (normalised [δa, δe, δr]/20°) with an optional
-``reset()`` called at the start of every episode. For the batched runner a policy may offer
+``reset()`` called at the start of every episode. A policy with ``for_env(env)`` (the oracle,
+:class:`hsv_env.controllers.Oracle`) is built with the env it flies: the runners call it with
+their env or batch. Inside a tuning context (:mod:`hsv_env.tuning`) the runners refuse every
+episode that is not a tuning episode. For the batched runner a policy may offer
 ``batched(n)``, returning an object with ``reset()`` and ``__call__(obs[n, dim]) -> actions[n, 3]``;
 otherwise a policy marked ``stateless = True`` is called on the whole batch, and any other policy
 is deep-copied once per sub-env.
@@ -62,9 +65,15 @@ def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
     """A suite by packaged name (``"public"``), by path to a JSON file, or as a dict; checked
     (:func:`check_suite`). A missing, corrupt or malformed suite raises
     :class:`~hsv_env.errors.InvalidInputError` naming it."""
+    from .tuning import check_suite_name
+
     if isinstance(suite, dict):
         return check_suite(suite, "suite")
     p = Path(suite)
+    if p.suffix == ".json" and p.resolve().parent == Path(__file__).resolve().parent / "suites":
+        check_suite_name(p.stem)  # a shipped suite by path
+    elif p.suffix != ".json":
+        check_suite_name(str(suite))
     if p.suffix == ".json" or p.exists() or len(p.parts) > 1:
         if not p.is_file():
             raise InvalidInputError(f"suite: no such file {p}")
@@ -101,6 +110,9 @@ def check_suite(data: Any, where: str = "suite") -> dict[str, Any]:
             )
         if ep["severity"] not in SEVERITIES or not isinstance(ep["options"], dict):
             raise InvalidInputError(f"suite: episode {i} of {where} has a bad severity or options")
+    from .tuning import check_episodes
+
+    check_episodes(eps, where)
     return data
 
 
@@ -188,8 +200,13 @@ def run_episode(
     steps: int = _core.MAX_EPISODE_STEPS,
 ) -> EpisodeResult:
     """Runs one suite episode single-threaded through :class:`HSVCentroidEnv`."""
+    from .tuning import check_episodes
+
+    check_episodes([episode], "run_episode")
     env = HSVCentroidEnv(max_episode_steps=steps, **(env_kwargs or {}))
     obs, info = env.reset(options=episode["options"])
+    if hasattr(policy, "for_env"):  # built with the env it flies (the oracle)
+        policy = policy.for_env(env)
     _reset(policy)
     action0 = obs[PREVIOUS_ACTION].astype(np.float64)
     errs, acts, ts = [], [], []
@@ -248,6 +265,9 @@ def run_batched(
     steps: int = _core.MAX_EPISODE_STEPS,
 ) -> list[EpisodeResult]:
     """Runs the episodes on the Rust batch, ``num_envs`` at a time, in lockstep."""
+    from .tuning import check_episodes
+
+    check_episodes(episodes, "run_batched")
     cfg = dict(env_kwargs or {})
     results: list[EpisodeResult] = []
     for start in range(0, len(episodes), num_envs):
@@ -255,7 +275,8 @@ def run_batched(
         n = len(chunk)
         batch = _core.EnvBatch(cfg, n, 0, steps)
         obs = batch.reset_each([flatten_reset_options(ep["options"]) for ep in chunk])
-        pol = _batched_policy(policy, n)
+        # a policy built with the env it flies (the oracle) is bound to this batch
+        pol = _batched_policy(policy.for_env(batch) if hasattr(policy, "for_env") else policy, n)
         _reset(pol)
         action0 = obs[:, PREVIOUS_ACTION].astype(np.float64)
         errs = np.zeros((steps, n, 3))
@@ -313,37 +334,35 @@ def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> l
 
 
 def _ci(r: dict[str, Any], m: str, stat: str) -> str:
-    return (
-        f"{r[f'{m}_{stat}']:.3f} [{r[f'{m}_{stat}_ci_low']:.3f}, {r[f'{m}_{stat}_ci_high']:.3f}]"
-    )
+    from .statistics import fmt_ci
+
+    return fmt_ci(r[f"{m}_{stat}"], (r[f"{m}_{stat}_ci_low"], r[f"{m}_{stat}_ci_high"]), 3)
+
+
+#: Columns of the per-entry suite table of :func:`summarize` rows (rates °/s, variation °/step).
+SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("RMS after onset: mean [95 % CI]", lambda r: _ci(r, "rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _ci(r, "rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['rms_after_onset_p95']:.3f}"),
+    ("RMS mean (p / q / r)", lambda r: f"{r['rms_mean']:.3f} ({r['rms_p_mean']:.3f} / {r['rms_q_mean']:.3f} / "
+                                       f"{r['rms_r_mean']:.3f})"),
+    ("peak q after onset mean / p95",
+     lambda r: f"{r['peak_error_after_onset_q_mean']:.3f} / {r['peak_error_after_onset_q_p95']:.3f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
 
 
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table per severity (rates in °/s, variation in °/step): success, then
-    ``rms_after_onset`` (mean and IQM with 95 % bootstrap intervals, p95), the whole-episode RMS
-    and its per-axis means, the peak q error after the onset, control variation, saturation."""
-    out = []
-    for sev in SEVERITIES:
-        rs = [r for r in rows if r["severity"] == sev]
-        if not rs:
-            continue
-        out.append(f"\n**{sev}** ({rs[0]['episodes']} episodes)\n")
-        out.append(
-            "| controller | success % | RMS after onset: mean [95 % CI] | IQM [95 % CI] | p95 "
-            "| RMS mean (p / q / r) | peak q after onset mean / p95 "
-            "| control variation [°/step] | saturation |"
-        )
-        out.append("|---|---|---|---|---|---|---|---|---|")
-        for r in rs:
-            out.append(
-                f"| {r['controller']} | {100 * r['success_rate']:.0f} | "
-                f"{_ci(r, 'rms_after_onset', 'mean')} | {_ci(r, 'rms_after_onset', 'iqm')} | "
-                f"{r['rms_after_onset_p95']:.3f} | {r['rms_mean']:.3f} ({r['rms_p_mean']:.3f} / "
-                f"{r['rms_q_mean']:.3f} / {r['rms_r_mean']:.3f}) | "
-                f"{r['peak_error_after_onset_q_mean']:.3f} / {r['peak_error_after_onset_q_p95']:.3f} | "
-                f"{r['control_variation_mean']:.3f} | {r['saturation_mean']:.3f} |"
-            )
-    return "\n".join(out) + "\n"
+    """A markdown table per severity (:func:`hsv_env.statistics.markdown`, the one formatter,
+    with :data:`SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
+    bootstrap intervals, p95), the whole-episode RMS and its per-axis means, the peak q error
+    after the onset, control variation, saturation."""
+    from .statistics import markdown
+
+    return "\n" + markdown(rows, SUMMARY_COLUMNS, "severity", SEVERITIES)
 
 
 # --------------------------------------------------------------------------- scoring trained models
@@ -375,9 +394,9 @@ def draw_suite(
 ) -> dict[str, Any]:
     """A suite of ``per_severity`` episodes per severity drawn from the env with these arguments;
     episode k of severity j uses seed ``seed_base + 1000·j + k`` (fully resolved options stored)."""
-    from .suites import check_per_severity
+    from .suites import check_per_group
 
-    check_per_severity(per_severity)
+    check_per_group(per_severity)
     kw = distribution_env_kwargs(env_kwargs)
     episodes = []
     for j, sev in enumerate(SEVERITIES):
@@ -466,9 +485,9 @@ def evaluate_policies(
     policies = [load(t) for t in targets]
     kw = evaluation_env_kwargs(policies[0].env_kwargs) if env_kwargs is None else dict(env_kwargs)
     if unseen is not None:
-        from .suites import check_per_severity
+        from .suites import check_per_group
 
-        check_per_severity(unseen, "unseen")
+        check_per_group(unseen, "unseen")
         s = draw_suite(policies[0].env_kwargs if env_kwargs is None else env_kwargs, unseen,
                        UNSEEN_SEED_BASE, name="unseen")  # fmt: skip
     else:

@@ -184,6 +184,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "CONTROLLER_NAMES",
         PyTuple::new(py, crate::controllers::CONTROLLER_NAMES)?,
     )?;
+    m.add("ORACLE_NAME", crate::controllers::ORACLE_NAME)?;
+    m.add("TRUTH_DIM", crate::controllers::TRUTH_DIM)?;
+    m.add(
+        "TRUTH_FIELDS",
+        PyTuple::new(py, crate::controllers::TRUTH_FIELDS)?,
+    )?;
     m.add(
         "SEVERITIES",
         PyTuple::new(py, crate::env::scenario::Severity::NAMES)?,
@@ -241,13 +247,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         )?,
     )?;
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
-    m.add("SIMD_PATH", crate::lanes::simd_path().name())?;
-    let simd_names: Vec<&str> = crate::lanes::SimdPath::ALL
-        .iter()
-        .map(|p| p.name())
-        .collect();
+    m.add("SIMD_PATH", crate::num::simd_path().name())?;
+    let simd_names: Vec<&str> = crate::num::SimdPath::ALL.iter().map(|p| p.name()).collect();
     m.add("SIMD_PATH_NAMES", PyTuple::new(py, simd_names)?)?;
-    m.add("SIMD_LANES", crate::lanes::simd_path().lanes())?;
+    m.add("SIMD_LANES", crate::num::simd_path().lanes())?;
     m.add(
         "BATCH_THREADS",
         crate::parallel::SpinPool::configured_threads(),

@@ -34,7 +34,7 @@ import sys
 from pathlib import Path
 
 from .. import evaluation as ev
-from ..suites import MAX_PER_SEVERITY
+from ..suites import MAX_PER_GROUP
 from ._common import HelpFormatter, Outputs, UsageError, bounded, json_value, run, writable_file
 
 
@@ -66,9 +66,9 @@ def _main(argv: list[str] | None = None) -> int:
     if env_kwargs is not None and not isinstance(env_kwargs, dict):
         raise UsageError("--env-kwargs: expected a JSON object")
     if a.episodes is not None:
-        bounded(a.episodes, "--episodes", 1, MAX_PER_SEVERITY)
+        bounded(a.episodes, "--episodes", 1, MAX_PER_GROUP)
     if a.unseen is not None:
-        bounded(a.unseen, "--unseen", 1, MAX_PER_SEVERITY)
+        bounded(a.unseen, "--unseen", 1, MAX_PER_GROUP)
     if a.out is not None:  # checked before anything is flown
         if a.out.exists() and not a.out.is_dir():
             raise UsageError(f"--out: {a.out} is not a directory")
