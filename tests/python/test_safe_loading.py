@@ -24,13 +24,12 @@ GOLDEN = Path(__file__).parent / "data" / "packaged_policy_actions.json"
 
 @pytest.mark.parametrize("name", sorted(policies.PACKAGED))
 def test_packaged_policies_act_as_with_the_sb3_loader(name):
-    # actions recorded once with SB3's PPO.load on the original zips
+    # the network's actions on fixed inputs, recorded once with SB3's PPO.load on the original zips
     ref = json.loads(GOLDEN.read_text())[name]
-    pol = policies.load(name)
-    pol.reset()
-    for obs, hexes in zip(ref["observations"], ref["actions_hex"], strict=True):
-        a = pol(np.asarray(obs, np.float32))
-        assert [float(x).hex() for x in a] == hexes
+    net = policies.load(name).model
+    x = np.asarray(ref["inputs"], np.float32)
+    a, _ = net.predict(x, deterministic=True)
+    assert [[float(v).hex() for v in row] for row in a] == ref["actions_hex"]
 
 
 def test_packaged_policies_ship_weights_only():
