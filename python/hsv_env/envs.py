@@ -123,11 +123,13 @@ class HSVCentroidEnv(gym.Env):
         self._history: list[dict[str, Any]] = []
         self._reset_done = False
         self._figure: Any = None
+        self._closed = False
 
     # -- Gymnasium API ------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        self._check_open()
         if seed is not None:
             seed = int(_core.check_seed(seed))  # numpy integers too; checked before the core resets
         obs, info = self._core.reset(seed, flatten_reset_options(options))
@@ -138,7 +140,12 @@ class HSVCentroidEnv(gym.Env):
             self._history = [info]
         return obs, info
 
+    def _check_open(self) -> None:
+        if self._closed:
+            raise gym.error.ClosedEnvironmentError("HSVCentroid-v0: the env is closed; make a new one")
+
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._check_open()
         obs, reward, terminated, truncated, info = self._core.step(action)  # copied by the core
         if self.render_mode is not None:
             self._history.append(info)
@@ -160,6 +167,8 @@ class HSVCentroidEnv(gym.Env):
         return None
 
     def close(self) -> None:
+        """Closes the render window; the env then refuses ``reset`` and ``step``."""
+        self._closed = True
         if self._figure is not None:
             import matplotlib.pyplot as plt
 

@@ -129,7 +129,7 @@ def test_obs_noise_length_matches_the_observation():
 
 
 # -- smaller ones ---------------------------------------------------------------------------
-def test_closed_vector_envs_refuse_to_step():
+def test_closed_envs_refuse_to_step():
     from gymnasium.error import ClosedEnvironmentError
 
     from hsv_env.sb3 import HSVVecEnv
@@ -142,6 +142,13 @@ def test_closed_vector_envs_refuse_to_step():
         venv.step(np.zeros((2, 3), np.float32))
     with pytest.raises(ClosedEnvironmentError):
         venv.reset()
+    single = hsv_env.HSVCentroidEnv()
+    single.reset(seed=0)
+    single.close()
+    with pytest.raises(ClosedEnvironmentError):
+        single.step(np.zeros(3, np.float32))
+    with pytest.raises(ClosedEnvironmentError):
+        single.reset(seed=0)
     native = HSVCentroidVectorEnv(2)
     native.reset(seed=0)
     native.close()
