@@ -137,11 +137,15 @@ class HSVCentroidEnv(gym.Env):
         self._history: list[dict[str, Any]] = []
         self._reset_done = False
         self._figure: Any = None
+        self._closed = False
 
     # -- Gymnasium API ------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        self._check_open()
+        if seed is not None:
+            seed = int(_core.check_seed(seed))  # numpy integers too; checked before the core resets
         obs, info = self._core.reset(seed, flatten_reset_options(options))
         super().reset(seed=seed)
         info["scenario"] = nest_scenario(info["scenario"])
@@ -150,7 +154,12 @@ class HSVCentroidEnv(gym.Env):
             self._history = [info]
         return obs, info
 
+    def _check_open(self) -> None:
+        if self._closed:
+            raise gym.error.ClosedEnvironmentError("HSVCentroid-v0: the env is closed; make a new one")
+
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._check_open()
         obs, reward, terminated, truncated, info = self._core.step(action)  # copied by the core
         if self.render_mode is not None:
             self._history.append(info)
@@ -172,6 +181,8 @@ class HSVCentroidEnv(gym.Env):
         return None
 
     def close(self) -> None:
+        """Closes the render window; the env then refuses ``reset`` and ``step``."""
+        self._closed = True
         if self._figure is not None:
             import matplotlib.pyplot as plt
 
@@ -207,7 +218,12 @@ class HSVCentroidEnv(gym.Env):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         HSVCentroidEnv.__init__(self, render_mode=state["render_mode"], **state["kwargs"])
-        self._core = state["core"]
+        core = state["core"]
+        if not isinstance(core, _core.Env) or core.obs_dim != self.observation_space.shape[0]:
+            raise InvalidInputError(
+                "state: the pickled core does not match the pickled keywords (observation length)"
+            )
+        self._core = core
         self._history = list(state["history"])
         self._reset_done = state["reset_done"]
         if state["np_random_state"] is not None:

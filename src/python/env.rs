@@ -25,6 +25,7 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     let Some(d) = d.filter(|d| !d.is_none()) else {
         return Ok(c);
     };
+    let mut noise_len = None;
     for (k, v) in dict_arg("config", d)?.iter() {
         let name = key_str(&k)?;
         if let Some((_, why)) = contract::RETIRED_PARAMS.iter().find(|(n, _)| *n == name) {
@@ -38,6 +39,9 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
             ));
         };
         let value = to_value(p.name, &p.kind, &v)?;
+        if let (Kind::Noise, Value::Floats(f)) = (&p.kind, &value) {
+            noise_len = Some(f.len());
+        }
         let optional = matches!(
             p.kind,
             Kind::OptInt { .. } | Kind::OptWeights(_) | Kind::OptFloat
@@ -47,6 +51,17 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
         }
     }
     c.validate()?;
+    // One std per observation entry: a list longer than the observation would be ignored in part.
+    if let Some(n) = noise_len.filter(|n| *n != c.obs_dim()) {
+        return Err(invalid(
+            "obs_noise",
+            format!(
+                "{n} values given, but the observation has {} entries (observe_shift = {})",
+                c.obs_dim(),
+                c.observe_shift
+            ),
+        ));
+    }
     Ok(c)
 }
 
@@ -224,6 +239,32 @@ pub struct EnvState {
     env: HsvEnv,
     obs: [f32; OBS_DIM_PRIVILEGED],
     dim: usize,
+}
+
+impl crate::snapshot::Consistent for EnvState {
+    /// A consistent env, an observation length that its configuration gives, finite entries.
+    fn check_consistent(&self) -> Result<(), crate::error::SimError> {
+        use crate::error::SimError;
+        self.env.check_consistent()?;
+        if self.dim != self.env.config().obs_dim() {
+            return Err(SimError::invalid(
+                "dim",
+                format!(
+                    "{} observation entries, the configuration gives {}",
+                    self.dim,
+                    self.env.config().obs_dim()
+                ),
+            ));
+        }
+        let bound = crate::observation::OBS_BOUND;
+        if !self.obs.iter().all(|o| o.is_finite() && o.abs() <= bound) {
+            return Err(SimError::invalid(
+                "obs",
+                format!("entries must be finite, within ±{bound}"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A seed: an integer in [0, 2⁶⁴ − 1], or `None`.

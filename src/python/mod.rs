@@ -114,11 +114,14 @@ fn _restore<'py>(
     };
     match kind {
         "Env" => {
-            let st: env::EnvState = crate::snapshot::decode(&bytes_of(state)?)?;
+            let bytes = bytes_of(state)?;
+            let st: env::EnvState = convert::guard(|| crate::snapshot::restore(&bytes))?;
             Ok(Bound::new(py, env::PyEnv::from_state(st))?.into_any())
         }
         "Simulator" => {
-            let sim: crate::simulator::Simulator = crate::snapshot::decode(&bytes_of(state)?)?;
+            let bytes = bytes_of(state)?;
+            let sim: crate::simulator::Simulator =
+                convert::guard(|| crate::snapshot::restore(&bytes))?;
             Ok(Bound::new(
                 py,
                 simulator::PySimulator {
@@ -128,7 +131,9 @@ fn _restore<'py>(
             .into_any())
         }
         "Controller" => {
-            let (name, b): (String, Bound<'py, PyAny>) = state.extract()?;
+            let (name, b): (String, Bound<'py, PyAny>) = state
+                .extract()
+                .map_err(|_| convert::invalid("state", "expected (name, bytes)"))?;
             let c = controllers::restore_controller(&name, &bytes_of(&b)?)?;
             Ok(Bound::new(
                 py,
@@ -139,7 +144,19 @@ fn _restore<'py>(
             .into_any())
         }
         "ControllerBatch" => {
-            let (name, states): (String, Vec<Bound<'py, PyAny>>) = state.extract()?;
+            let (name, states): (String, Vec<Bound<'py, PyAny>>) = state
+                .extract()
+                .map_err(|_| convert::invalid("state", "expected (name, [bytes, ...])"))?;
+            let max = contract::MAX_BATCH_SIZE as usize;
+            if states.is_empty() || states.len() > max {
+                return Err(convert::invalid(
+                    "state",
+                    format!(
+                        "a controller batch holds 1 to {max} controllers, got {}",
+                        states.len()
+                    ),
+                ));
+            }
             let inner = states
                 .iter()
                 .map(|b| controllers::restore_controller(&name, &bytes_of(b)?))
@@ -256,6 +273,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
     m.add("SIMD_PATH", crate::num::simd_path().name())?;
+    let simd_names: Vec<&str> = crate::num::SimdPath::ALL.iter().map(|p| p.name()).collect();
+    m.add("SIMD_PATH_NAMES", PyTuple::new(py, simd_names)?)?;
     m.add("SIMD_LANES", crate::num::simd_path().lanes())?;
     m.add(
         "BATCH_THREADS",

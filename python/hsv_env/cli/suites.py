@@ -21,8 +21,8 @@ import json
 import sys
 from pathlib import Path
 
-from ..suites import PACKAGE_DIR, SUITES, build
-from ._common import HelpFormatter, run
+from ..suites import MAX_PER_GROUP, PACKAGE_DIR, SUITES, build
+from ._common import HelpFormatter, Outputs, UsageError, bounded, run, writable_file
 
 DEFAULT_OUT = Path("suites")
 
@@ -47,16 +47,16 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--force", action="store_true",
                    help="allow overwriting the packaged suites in hsv_env/suites")  # fmt: skip
     a = p.parse_args(argv)
-    if a.per_severity is not None and not 1 <= a.per_severity <= 1000:
-        p.error("--per-severity must be in [1, 1000]")
+    if a.per_severity is not None:
+        bounded(a.per_severity, "--per-severity", 1, MAX_PER_GROUP)
     out = a.out
     names = [n for n, s in SUITES.items() if s.shipped] if a.suite == "all" else [a.suite]
     if out.exists() and not out.is_dir():
-        p.error(f"--out {out}: not a directory")
-    targets = [out / f"{n}.json" for n in names]
+        raise UsageError(f"--out {out}: not a directory")
+    targets = [writable_file(out / f"{n}.json", "--out") for n in names]
     in_package = [t for t, n in zip(targets, names, strict=True) if t.resolve().parent == PACKAGE_DIR]
     if any(not SUITES[t.stem].shipped for t in in_package):
-        p.error("--out: the tuning split is never written into the package")
+        raise UsageError("--out: the tuning split is never written into the package")
     packaged = [t for t in in_package if t.exists()]
     if packaged and not a.force:
         print(
@@ -65,14 +65,11 @@ def _main(argv: list[str] | None = None) -> int:
         )
         return 2
     suites = {n: build(n, a.per_severity) for n in names}
-    try:
-        out.mkdir(parents=True, exist_ok=True)
+    with Outputs() as files:  # every suite, or none
         for n, t in zip(names, targets, strict=True):
-            t.write_text(json.dumps(suites[n], indent=1) + "\n")
-            print(f"wrote {len(suites[n]['episodes'])} episodes ({SUITES[n].conditions}) to {t}")
-    except OSError as e:
-        print(f"cannot write to {out}: {e}", file=sys.stderr)
-        return 2
+            files.path(t, "--out").write_text(json.dumps(suites[n], indent=1) + "\n")
+    for n, t in zip(names, targets, strict=True):
+        print(f"wrote {len(suites[n]['episodes'])} episodes ({SUITES[n].conditions}) to {t}")
     return 0
 
 

@@ -35,6 +35,22 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 TUNING_SEED_MIN = 800_000
 #: Seeds of the shipped suites stay below this.
 SHIPPED_SEED_MAX = 100_000
+#: Most episodes per group of a built or drawn suite: the groups' seed blocks are 1000 apart, so
+#: more would reuse the next group's seeds.
+MAX_PER_GROUP = 1000
+
+
+def check_per_group(n: Any, what: str = "per_group") -> int:
+    """``n`` if it is an integer in [1, :data:`MAX_PER_GROUP`], else ``InvalidInputError``
+    (checked before anything is drawn)."""
+    from ..errors import InvalidInputError
+
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PER_GROUP:
+        raise InvalidInputError(
+            f"{what}: expected an integer in [1, {MAX_PER_GROUP}] (the groups' seed blocks are 1000 "
+            f"apart), got {n!r}"
+        )
+    return n
 
 
 def _severity_kwargs(conditions: str) -> Callable[[str], dict[str, Any]]:
@@ -105,9 +121,7 @@ def build(name: str, per_group: int | None = None) -> dict[str, Any]:
     if name not in SUITES:
         raise ValueError(f"suite: {name!r} is not one of {', '.join(SUITES)}")
     spec = SUITES[name]
-    n = spec.per_group if per_group is None else int(per_group)
-    if not 1 <= n <= 1000:
-        raise ValueError(f"per_group: must be in [1, 1000], got {n}")
+    n = spec.per_group if per_group is None else check_per_group(per_group)
     episodes = []
     for j, group in enumerate(spec.groups):
         env = gym.make(spec.env_id, **spec.kwargs(group)).unwrapped
