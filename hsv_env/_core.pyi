@@ -9,6 +9,11 @@ OBS_DIM: int
 ENV_DEFAULTS: dict[str, Any]
 ENV_PARAMS: dict[str, tuple[str, str, str]]
 RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]]
+#: The keys of ``Simulator(config)`` and ``Simulator.reset(initial)``:
+#: ``{"config" | "initial": {key: (kind, unit, doc)}}``.
+SIMULATOR_PARAMS: dict[str, dict[str, tuple[str, str, str]]]
+#: Their defaults: ``{"config" | "initial": {key: default}}``.
+SIMULATOR_DEFAULTS: dict[str, dict[str, Any]]
 OBSERVATION_LAYOUT: tuple[dict[str, Any], ...]
 SEVERITIES: tuple[str, ...]
 SHIFT_PROFILES: tuple[str, ...]

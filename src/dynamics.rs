@@ -205,6 +205,61 @@ impl<T: Real> AirData<T> {
     }
 }
 
+/// The air-data state of a vehicle as a flight computer reads it: α, β, μ, M, h, V, q̄ (SI).
+/// One struct for the true values of a step's record, the measured state of the sensors
+/// (docs/benchmark.md §2), the observation and `info`, whose keys are [`AirState::NAMES`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AirState {
+    /// α (rad).
+    pub alpha_rad: f64,
+    /// β (rad).
+    pub beta_rad: f64,
+    /// Bank μ (rad).
+    pub mu_rad: f64,
+    /// Mach number (-).
+    pub mach: f64,
+    /// Altitude h (m).
+    pub altitude_m: f64,
+    /// Airspeed V (m/s).
+    pub airspeed_m_s: f64,
+    /// Dynamic pressure q̄ (Pa).
+    pub qbar_pa: f64,
+}
+
+impl AirState {
+    /// The keys of the fields in `info` (and `info["measured"]`), in the order of
+    /// [`AirState::values`].
+    pub const NAMES: [&'static str; 7] = [
+        "alpha", "beta", "mu", "mach", "altitude", "airspeed", "qbar",
+    ];
+
+    /// The air data `air` of a state with bank angle `mu_rad` (rad).
+    pub fn new(air: &AirData, mu_rad: f64) -> Self {
+        Self {
+            alpha_rad: air.alpha_rad,
+            beta_rad: air.beta_rad,
+            mu_rad,
+            mach: air.mach,
+            altitude_m: air.altitude_m,
+            airspeed_m_s: air.airspeed_m_s,
+            qbar_pa: air.qbar_pa,
+        }
+    }
+
+    /// The values in the order of [`AirState::NAMES`].
+    pub fn values(&self) -> [f64; 7] {
+        [
+            self.alpha_rad,
+            self.beta_rad,
+            self.mu_rad,
+            self.mach,
+            self.altitude_m,
+            self.airspeed_m_s,
+            self.qbar_pa,
+        ]
+    }
+}
+
 /// The wind frame of a velocity: the sines and cosines of C_wb(α, β) and 1/V.
 #[derive(Clone, Copy, Debug)]
 pub struct WindFrame<T> {

@@ -23,7 +23,7 @@
 
 use nalgebra::Vector3;
 
-use crate::dynamics::{self, idx, AirData, FlightCondition, StateVector};
+use crate::dynamics::{self, idx, AirData, AirState, FlightCondition, StateVector};
 use crate::sensors::Measured;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -164,20 +164,8 @@ pub struct Observation {
     pub omega_ref_dot: Vector3<f64>,
     /// Rate errors e = ω − ω_ref (rad/s).
     pub rate_error: Vector3<f64>,
-    /// α (rad).
-    pub alpha_rad: f64,
-    /// β (rad).
-    pub beta_rad: f64,
-    /// Bank μ (rad).
-    pub mu_rad: f64,
-    /// Airspeed V (m/s).
-    pub airspeed_m_s: f64,
-    /// Altitude h (m).
-    pub altitude_m: f64,
-    /// Mach number.
-    pub mach: f64,
-    /// Dynamic pressure q̄ (Pa).
-    pub qbar_pa: f64,
+    /// α, β, μ, M, h, V, q̄.
+    pub air: AirState,
     /// Actual surface deflections [δR, δL, δr] (rad).
     pub delta: Vector3<f64>,
     /// Previous normalised action [δa, δe, δr]/20°.
@@ -203,13 +191,14 @@ impl Observation {
         raw[3..6].copy_from_slice(self.omega_ref.as_slice());
         raw[6..9].copy_from_slice(self.omega_ref_dot.as_slice());
         raw[9..12].copy_from_slice(self.rate_error.as_slice());
-        raw[12] = self.alpha_rad;
-        raw[13] = self.beta_rad;
-        raw[14] = self.mu_rad;
-        raw[15] = self.airspeed_m_s;
-        raw[16] = self.altitude_m;
-        raw[17] = self.mach;
-        raw[18] = self.qbar_pa;
+        let a = &self.air;
+        raw[12] = a.alpha_rad;
+        raw[13] = a.beta_rad;
+        raw[14] = a.mu_rad;
+        raw[15] = a.airspeed_m_s;
+        raw[16] = a.altitude_m;
+        raw[17] = a.mach;
+        raw[18] = a.qbar_pa;
         raw[19..22].copy_from_slice(self.delta.as_slice());
         raw[22..25].copy_from_slice(self.previous_action.as_slice());
         if let Some(s) = self.shift_b {
@@ -236,13 +225,15 @@ impl Observation {
             omega_ref: v3(3),
             omega_ref_dot: v3(6),
             rate_error: v3(9),
-            alpha_rad: v(12),
-            beta_rad: v(13),
-            mu_rad: v(14),
-            airspeed_m_s: v(15),
-            altitude_m: v(16),
-            mach: v(17),
-            qbar_pa: v(18),
+            air: AirState {
+                alpha_rad: v(12),
+                beta_rad: v(13),
+                mu_rad: v(14),
+                airspeed_m_s: v(15),
+                altitude_m: v(16),
+                mach: v(17),
+                qbar_pa: v(18),
+            },
             delta: v3(19),
             previous_action: v3(22),
             shift_b: (obs.len() >= OBS_DIM_PRIVILEGED).then(|| v3(25)),
@@ -266,13 +257,7 @@ impl Observation {
             omega_ref,
             omega_ref_dot,
             rate_error: omega - omega_ref,
-            alpha_rad: air.alpha_rad,
-            beta_rad: air.beta_rad,
-            mu_rad,
-            airspeed_m_s: air.airspeed_m_s,
-            altitude_m: air.altitude_m,
-            mach: air.mach,
-            qbar_pa: air.qbar_pa,
+            air: AirState::new(air, mu_rad),
             delta: dynamics::block3(x, idx::DELTA),
             previous_action,
             shift_b,
@@ -296,13 +281,7 @@ impl Observation {
             omega_ref,
             omega_ref_dot,
             rate_error: m.omega_b - omega_ref,
-            alpha_rad: m.alpha_rad,
-            beta_rad: m.beta_rad,
-            mu_rad: m.mu_rad,
-            airspeed_m_s: m.airspeed_m_s,
-            altitude_m: m.altitude_m,
-            mach: m.mach,
-            qbar_pa: m.qbar_pa,
+            air: m.air,
             delta,
             previous_action,
             shift_b,
@@ -312,10 +291,10 @@ impl Observation {
     /// The flight condition a model-based controller rebuilds from this observation.
     pub fn flight_condition(&self) -> FlightCondition {
         FlightCondition {
-            altitude_m: self.altitude_m,
-            airspeed_m_s: self.airspeed_m_s,
-            alpha_rad: self.alpha_rad,
-            beta_rad: self.beta_rad,
+            altitude_m: self.air.altitude_m,
+            airspeed_m_s: self.air.airspeed_m_s,
+            alpha_rad: self.air.alpha_rad,
+            beta_rad: self.air.beta_rad,
             omega_b: self.omega_b,
             delta: self.delta,
         }
@@ -333,13 +312,15 @@ mod tests {
             omega_ref: Vector3::new(0.02, 0.0, -0.01),
             omega_ref_dot: Vector3::new(0.1, -0.1, 0.0),
             rate_error: Vector3::new(-0.01, -0.02, 0.013),
-            alpha_rad: 0.03,
-            beta_rad: -0.01,
-            mu_rad: 0.2,
-            airspeed_m_s: 4590.0,
-            altitude_m: 33_000.0,
-            mach: 15.07,
-            qbar_pa: 121_900.0,
+            air: AirState {
+                alpha_rad: 0.03,
+                beta_rad: -0.01,
+                mu_rad: 0.2,
+                airspeed_m_s: 4590.0,
+                altitude_m: 33_000.0,
+                mach: 15.07,
+                qbar_pa: 121_900.0,
+            },
             delta: Vector3::new(-0.04, -0.05, 0.01),
             previous_action: Vector3::new(0.1, -0.2, 0.0),
             shift_b: Some(Vector3::new(0.3, 0.1, -0.05)),
@@ -347,7 +328,7 @@ mod tests {
         let mut buf = [0f32; OBS_DIM_PRIVILEGED];
         o.encode(&mut buf);
         let back = Observation::decode(&buf);
-        assert!((back.altitude_m - 33_000.0).abs() < 0.01);
+        assert!((back.air.altitude_m - 33_000.0).abs() < 0.01);
         assert!((back.omega_b - o.omega_b).norm() < 1e-8);
         assert!((back.shift_b.unwrap() - o.shift_b.unwrap()).norm() < 1e-7);
         assert!(buf.iter().all(|x| x.abs() <= 1.0));

@@ -26,7 +26,7 @@ use nalgebra::Vector3;
 use rand::Rng;
 
 use crate::atmosphere;
-use crate::dynamics::AirData;
+use crate::dynamics::{AirData, AirState};
 use crate::error::SimError;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -184,25 +184,14 @@ impl Sensors {
 pub struct Measured {
     /// ω_m (rad/s).
     pub omega_b: Vector3<f64>,
-    /// α_m (rad).
-    pub alpha_rad: f64,
-    /// β_m (rad).
-    pub beta_rad: f64,
-    /// μ_m (rad).
-    pub mu_rad: f64,
-    /// V_m (m/s).
-    pub airspeed_m_s: f64,
-    /// h_m (m).
-    pub altitude_m: f64,
-    /// M_m = V_m / a(h_m).
-    pub mach: f64,
-    /// q̄_m = ½ ρ(h_m) V_m² (Pa), nominal atmosphere.
-    pub qbar_pa: f64,
+    /// α_m, β_m, μ_m, V_m, h_m, and M_m = V_m / a(h_m), q̄_m = ½ ρ(h_m) V_m² through the nominal
+    /// atmosphere.
+    pub air: AirState,
 }
 
 impl Measured {
     /// The measured state from measured rates, angles, V and h: Mach and q̄ through the nominal
-    /// atmosphere (the same arithmetic as `dynamics::air_data` with density factor 1, so perfect
+    /// atmosphere (the same arithmetic as `dynamics::air` with density factor 1, so perfect
     /// sensors reproduce the true Mach, and q̄ when the density has no error).
     pub fn from_air_data(
         omega_b: Vector3<f64>,
@@ -216,13 +205,15 @@ impl Measured {
         let rho = atm.density_kg_m3;
         Self {
             omega_b,
-            alpha_rad,
-            beta_rad,
-            mu_rad,
-            airspeed_m_s,
-            altitude_m,
-            mach: airspeed_m_s / atm.speed_of_sound_m_s,
-            qbar_pa: 0.5 * rho * airspeed_m_s * airspeed_m_s,
+            air: AirState {
+                alpha_rad,
+                beta_rad,
+                mu_rad,
+                airspeed_m_s,
+                altitude_m,
+                mach: airspeed_m_s / atm.speed_of_sound_m_s,
+                qbar_pa: 0.5 * rho * airspeed_m_s * airspeed_m_s,
+            },
         }
     }
 }
@@ -246,16 +237,16 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let m = Sensors::default().measure(&w, &air, mu, &mut rng);
         assert_eq!(m.omega_b, w);
+        let truth = AirState::new(&air, mu);
         assert_eq!(
-            (m.alpha_rad, m.beta_rad, m.mu_rad),
-            (air.alpha_rad, air.beta_rad, mu)
-        );
-        assert_eq!(
-            (m.airspeed_m_s, m.altitude_m, m.mach),
-            (air.airspeed_m_s, air.altitude_m, air.mach)
+            AirState {
+                qbar_pa: truth.qbar_pa,
+                ..m.air
+            },
+            truth
         );
         // q̄ through the nominal atmosphere: the true one divided by the density factor
-        assert!((m.qbar_pa * 1.07 / air.qbar_pa - 1.0).abs() < 1e-12);
+        assert!((m.air.qbar_pa * 1.07 / air.qbar_pa - 1.0).abs() < 1e-12);
     }
 
     #[test]
@@ -272,7 +263,7 @@ mod tests {
             let d = (m.omega_b - w) / DEG;
             sum += d;
             sq += d.component_mul(&d);
-            let dh = m.altitude_m - air.altitude_m;
+            let dh = m.air.altitude_m - air.altitude_m;
             sh += dh;
             shh += dh * dh;
         }

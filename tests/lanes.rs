@@ -319,14 +319,8 @@ fn a_simulator_and_an_env_fly_bit_identical_trajectories() {
         let (air, mu) = sim.air_data_and_bank();
         let obs = env.observation();
         assert_eq!(
-            (
-                obs.alpha_rad,
-                obs.beta_rad,
-                obs.mu_rad,
-                obs.mach,
-                obs.qbar_pa
-            ),
-            (air.alpha_rad, air.beta_rad, mu, air.mach, air.qbar_pa),
+            obs.air,
+            hsv_env::dynamics::AirState::new(&air, mu),
             "step {k}"
         );
         if env.termination().is_some() {

@@ -33,6 +33,7 @@
 use nalgebra::Vector3;
 
 use super::{check_range, RateController, DT_S};
+use crate::dynamics::AirState;
 use crate::error::SimError;
 use crate::observation::Observation;
 
@@ -52,14 +53,15 @@ struct FilterState {
 }
 
 fn air_of(o: &Observation) -> [f64; 7] {
+    let a = &o.air;
     [
-        o.alpha_rad,
-        o.beta_rad,
-        o.mu_rad,
-        o.airspeed_m_s,
-        o.altitude_m,
-        o.mach,
-        o.qbar_pa,
+        a.alpha_rad,
+        a.beta_rad,
+        a.mu_rad,
+        a.airspeed_m_s,
+        a.altitude_m,
+        a.mach,
+        a.qbar_pa,
     ]
 }
 
@@ -123,13 +125,15 @@ impl<C: RateController> Filtered<C> {
         Observation {
             omega_b: obs.omega_ref + st.e,
             rate_error: st.e,
-            alpha_rad: alpha,
-            beta_rad: beta,
-            mu_rad: mu,
-            airspeed_m_s: v,
-            altitude_m: h,
-            mach,
-            qbar_pa: qbar,
+            air: AirState {
+                alpha_rad: alpha,
+                beta_rad: beta,
+                mu_rad: mu,
+                airspeed_m_s: v,
+                altitude_m: h,
+                mach,
+                qbar_pa: qbar,
+            },
             ..*obs
         }
     }

@@ -317,10 +317,10 @@ impl NominalModel {
         let lim = 60.0_f64.to_radians();
         let c = |x: f64, lo: f64, hi: f64| if x.is_nan() { x } else { x.clamp(lo, hi) };
         FlightCondition {
-            altitude_m: c(obs.altitude_m, 0.0, 86_000.0),
-            airspeed_m_s: c(obs.airspeed_m_s, 100.0, 10_000.0),
-            alpha_rad: c(obs.alpha_rad, -lim, lim),
-            beta_rad: c(obs.beta_rad, -lim, lim),
+            altitude_m: c(obs.air.altitude_m, 0.0, 86_000.0),
+            airspeed_m_s: c(obs.air.airspeed_m_s, 100.0, 10_000.0),
+            alpha_rad: c(obs.air.alpha_rad, -lim, lim),
+            beta_rad: c(obs.air.beta_rad, -lim, lim),
             omega_b: obs.omega_b.map(|w| c(w, -10.0, 10.0)),
             delta: obs
                 .delta

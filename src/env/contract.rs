@@ -1,6 +1,8 @@
 //! The public contract of HSVCentroid-v0, written once: every constructor keyword with its kind,
 //! unit and default (read from [`EnvConfig::default`]), every `reset(options=...)` key with its
-//! section, flat key and kind, the enum names and the size and time bounds (docs/benchmark.md §1–§3).
+//! section, flat key and kind, the keys of the `Simulator`'s `config` and `initial` dicts
+//! ([`SIMULATOR_CONFIG`], [`SIMULATOR_INITIAL`]), the enum names and the size and time bounds
+//! (docs/benchmark.md §1–§3).
 //! The Python binding reads values through these tables (one validation layer, in Rust), exports
 //! them (`hsv_env._core.ENV_DEFAULTS`, `RESET_OPTIONS`, …) and the README's option lists are
 //! generated from them. Adding a keyword or a reset option is one entry here.
@@ -16,6 +18,7 @@ use super::EnvConfig;
 use crate::env::reference::ReferenceKind;
 use crate::observation::OBS_DIM_PRIVILEGED;
 use crate::shift::ShiftProfileKind;
+use crate::simulator::{InitialCondition, SimConfig};
 
 /// Largest `max_episode_steps` (10⁷ control steps = 10⁵ s of flight).
 pub const MAX_EPISODE_STEPS_LIMIT: u64 = 10_000_000;
@@ -160,6 +163,207 @@ pub struct EnvParam {
     /// Stores a value already converted to `kind`.
     pub set: fn(&mut EnvConfig, &Value),
 }
+
+/// One key of a `Simulator` dict (`config` of [`SimConfig`], `initial` of [`InitialCondition`]).
+pub struct SimKey<C: 'static> {
+    pub name: &'static str,
+    pub kind: Kind,
+    /// Unit of the value, `""` if none.
+    pub unit: &'static str,
+    pub doc: &'static str,
+    /// The value in `C` (the default: `get(&C::default())`).
+    pub get: fn(&C) -> Value,
+    /// Stores a value already converted to `kind`.
+    pub set: fn(&mut C, &Value),
+}
+
+/// The keys of the `Simulator`'s `config` dict (docs/model.md §2, §5, §7), in documentation
+/// order. Ranges are checked by [`SimConfig::validate`].
+pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
+    SimKey {
+        name: "kappa",
+        kind: Kind::Float,
+        unit: "",
+        doc: "shift mass fraction κ ∈ [0.001, 1] (docs/model.md §5.2)",
+        get: |c| Value::Float(c.kappa),
+        set: |c, v| c.kappa = v.f64(),
+    },
+    SimKey {
+        name: "substeps",
+        kind: Kind::Int {
+            min: 1,
+            max: MAX_SUBSTEPS,
+        },
+        unit: "",
+        doc: "RK4 sub-steps per 10 ms control step (docs/model.md §7)",
+        get: |c| Value::Int(c.substeps as u64),
+        set: |c, v| {
+            if let Some(n) = v.u64() {
+                c.substeps = n as u32;
+            }
+        },
+    },
+    SimKey {
+        name: "ixz",
+        kind: Kind::Float,
+        unit: "kg·m²",
+        doc: "product of inertia Ixz of J0 (docs/model.md §2)",
+        get: |c| Value::Float(c.ixz_kg_m2),
+        set: |c, v| c.ixz_kg_m2 = v.f64(),
+    },
+    SimKey {
+        name: "thrust",
+        kind: Kind::Float,
+        unit: "N",
+        doc: "constant thrust along body x through O (docs/model.md §2)",
+        get: |c| Value::Float(c.thrust_n),
+        set: |c, v| c.thrust_n = v.f64(),
+    },
+    SimKey {
+        name: "shift_profile",
+        kind: Kind::Choice(&ShiftProfileKind::NAMES),
+        unit: "",
+        doc: "profile of the centroid shift (docs/model.md §5.1)",
+        get: |c| Value::Str(c.shift.kind.name().into()),
+        set: |c, v| {
+            if let Ok(k) = ShiftProfileKind::parse(v.str()) {
+                c.shift.kind = k;
+            }
+        },
+    },
+    SimKey {
+        name: "shift_vector",
+        kind: Kind::Floats(3),
+        unit: "m",
+        doc: "shift vector r̄ [Δx, Δy, Δz], body axes (|Δx| ≤ 2, |Δy|, |Δz| ≤ 0.5)",
+        get: |c| Value::Floats(c.shift.vector_m.iter().copied().collect()),
+        set: |c, v| c.shift.vector_m = v.array::<3>().into(),
+    },
+    SimKey {
+        name: "shift_onset",
+        kind: Kind::Float,
+        unit: "s",
+        doc: "onset t0 of the shift",
+        get: |c| Value::Float(c.shift.onset_s),
+        set: |c, v| c.shift.onset_s = v.f64(),
+    },
+    SimKey {
+        name: "shift_ramp_time",
+        kind: Kind::Float,
+        unit: "s",
+        doc: "ramp time T_ramp of the `ramp` profile",
+        get: |c| Value::Float(c.shift.ramp_time_s),
+        set: |c, v| c.shift.ramp_time_s = v.f64(),
+    },
+    SimKey {
+        name: "shift_frequency",
+        kind: Kind::Float,
+        unit: "Hz",
+        doc: "frequency f of the `sine` profile, mean jump rate of `random`",
+        get: |c| Value::Float(c.shift.frequency_hz),
+        set: |c, v| c.shift.frequency_hz = v.f64(),
+    },
+    SimKey {
+        name: "aero_scale",
+        kind: Kind::Floats(6),
+        unit: "",
+        doc: "factors on [CL, CD, CY, Cl, Cm, Cn], each in [0.1, 2]",
+        get: |c| Value::Floats(c.uncertainty.aero_scale.to_vec()),
+        set: |c, v| c.uncertainty.aero_scale = v.array::<6>(),
+    },
+    SimKey {
+        name: "density_scale",
+        kind: Kind::Float,
+        unit: "",
+        doc: "factor on the USSA-76 density, in [0.1, 2]",
+        get: |c| Value::Float(c.uncertainty.density_scale),
+        set: |c, v| c.uncertainty.density_scale = v.f64(),
+    },
+    SimKey {
+        name: "seed",
+        kind: Kind::Int {
+            min: 0,
+            max: u64::MAX,
+        },
+        unit: "",
+        doc: "seed of the `random` shift profile",
+        get: |c| Value::Int(c.seed),
+        set: |c, v| {
+            if let Some(n) = v.u64() {
+                c.seed = n;
+            }
+        },
+    },
+];
+
+/// The keys of the `Simulator`'s `initial` dict (docs/model.md §7), SI units, angles in rad.
+/// Ranges are checked by [`InitialCondition::validate`].
+pub const SIMULATOR_INITIAL: &[SimKey<InitialCondition>] = &[
+    SimKey {
+        name: "altitude",
+        kind: Kind::Float,
+        unit: "m",
+        doc: "altitude h, in [0, 86 000]",
+        get: |c| Value::Float(c.altitude_m),
+        set: |c, v| c.altitude_m = v.f64(),
+    },
+    SimKey {
+        name: "velocity",
+        kind: Kind::Float,
+        unit: "m/s",
+        doc: "airspeed V, in [100, 10 000]",
+        get: |c| Value::Float(c.airspeed_m_s),
+        set: |c, v| c.airspeed_m_s = v.f64(),
+    },
+    SimKey {
+        name: "alpha",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "angle of attack α",
+        get: |c| Value::Float(c.alpha_rad),
+        set: |c, v| c.alpha_rad = v.f64(),
+    },
+    SimKey {
+        name: "beta",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "sideslip β",
+        get: |c| Value::Float(c.beta_rad),
+        set: |c, v| c.beta_rad = v.f64(),
+    },
+    SimKey {
+        name: "bank",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "bank angle μ about the velocity",
+        get: |c| Value::Float(c.mu_rad),
+        set: |c, v| c.mu_rad = v.f64(),
+    },
+    SimKey {
+        name: "gamma",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "flight-path angle γ",
+        get: |c| Value::Float(c.gamma_rad),
+        set: |c, v| c.gamma_rad = v.f64(),
+    },
+    SimKey {
+        name: "chi",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "heading χ",
+        get: |c| Value::Float(c.chi_rad),
+        set: |c, v| c.chi_rad = v.f64(),
+    },
+    SimKey {
+        name: "omega",
+        kind: Kind::Floats(3),
+        unit: "rad/s",
+        doc: "body rates [p, q, r]",
+        get: |c| Value::Floats(c.omega_b.iter().copied().collect()),
+        set: |c, v| c.omega_b = v.array::<3>().into(),
+    },
+];
 
 /// Every constructor keyword of HSVCentroid-v0 (the single env, the vector envs and the SB3
 /// adapter share them), in documentation order.

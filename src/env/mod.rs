@@ -3,10 +3,10 @@
 //! and scenario, and computes the observation (see [`crate::observation`]) and the reward; the
 //! batch of [`batch::HsvEnvBatch`] steps many of them in parallel for the native vector env.
 //!
-//! Reward (bounded in [1 − w_t − w_e − w_v − w_x, 1]) with e_i in °/s and a the applied action:
-//! r = 1 − w_t·mean_i[½ min(|e_i|/E, 1) + ½ (1 − exp(−(e_i/E_f)²))] − w_e·mean_i a_i²
-//!       − w_v·mean_i |a_i − a_prev,i|/2 − w_x·[left the envelope],
-//! with (w_t, w_e, w_v, w_x) = (1, 0.05, 0.2, 50), E = 5 °/s, E_f = 0.5 °/s by default.
+//! One file per concern: `config.rs` (the configuration), `reward.rs` (the reward, a pure
+//! function), `record.rs` (what `info` reports), `contract.rs` (the keyword tables of the env and
+//! the `Simulator`, exported to Python), `scenario.rs`, `conditions.rs`, `reference.rs`, and
+//! `batch.rs`; this file holds the env itself.
 //!
 //! The reward and everything that judges the episode (envelope, `info`'s true values) use the
 //! TRUE state; the observation is built from the measured state of the sensor model
@@ -19,9 +19,16 @@
 
 pub mod batch;
 pub mod conditions;
+pub mod config;
 pub mod contract;
+pub mod record;
 pub mod reference;
+pub mod reward;
 pub mod scenario;
+
+pub use config::{EnvConfig, RewardWeights, MAX_EPISODE_STEPS};
+pub use record::{MeasuredRecord, StepRecord};
+pub use reward::{reward_terms, RewardTerms, REWARD_TERM_NAMES};
 
 use nalgebra::Vector3;
 use rand_xoshiro::rand_core::SeedableRng;
@@ -31,177 +38,12 @@ use crate::dynamics::{self, idx};
 use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
-use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
+use crate::observation::Observation;
 use crate::sensors::{normal, Measured};
 use crate::simulator::{SimConfig, Simulator, CONTROL_PERIOD_S};
 use crate::vehicle::SURFACE_LIMIT_RAD;
 use reference::Reference;
-use scenario::{Scenario, ScenarioDistribution, ScenarioOptions};
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
-/// Default episode length in control steps (10 s).
-pub const MAX_EPISODE_STEPS: u32 = 1000;
-/// Names of the reward terms, in the order of [`RewardTerms::as_array`].
-pub const REWARD_TERM_NAMES: [&str; 5] =
-    ["alive", "tracking", "effort", "variation", "termination"];
-
-/// Weights and scales of the reward.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RewardWeights {
-    /// w_t
-    pub tracking: f64,
-    /// w_e
-    pub effort: f64,
-    /// w_v
-    pub variation: f64,
-    /// w_x, paid once when the episode leaves the envelope.
-    pub termination: f64,
-    /// E (deg/s)
-    pub error_scale_deg_s: f64,
-    /// E_f (deg/s)
-    pub fine_error_scale_deg_s: f64,
-}
-
-impl Default for RewardWeights {
-    fn default() -> Self {
-        Self {
-            tracking: 1.0,
-            effort: 0.05,
-            variation: 0.2,
-            termination: 50.0,
-            error_scale_deg_s: 5.0,
-            fine_error_scale_deg_s: 0.5,
-        }
-    }
-}
-
-impl RewardWeights {
-    /// Checks ranges.
-    pub fn validate(&self) -> Result<(), SimError> {
-        let w = [self.tracking, self.effort, self.variation, self.termination];
-        if !w
-            .iter()
-            .all(|x| x.is_finite() && (0.0..=1000.0).contains(x))
-        {
-            return Err(SimError::invalid(
-                "reward_weights",
-                "weights must be in [0, 1000]",
-            ));
-        }
-        let scales = [self.error_scale_deg_s, self.fine_error_scale_deg_s];
-        if !scales.iter().all(|s| s.is_finite() && *s > 0.0) {
-            return Err(SimError::invalid(
-                "reward_weights",
-                "error scales must be finite and > 0",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// The signed contributions to one step's reward; their sum is the reward.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RewardTerms {
-    pub alive: f64,
-    pub tracking: f64,
-    pub effort: f64,
-    pub variation: f64,
-    pub termination: f64,
-}
-
-impl RewardTerms {
-    /// The terms in the order of [`REWARD_TERM_NAMES`].
-    pub fn as_array(&self) -> [f64; 5] {
-        [
-            self.alive,
-            self.tracking,
-            self.effort,
-            self.variation,
-            self.termination,
-        ]
-    }
-    /// The reward.
-    pub fn total(&self) -> f64 {
-        self.as_array().iter().sum()
-    }
-}
-
-/// Configuration of one environment.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct EnvConfig {
-    pub distribution: ScenarioDistribution,
-    /// κ (docs/model.md §5.2).
-    pub kappa: f64,
-    /// RK4 sub-steps per control step.
-    pub substeps: u32,
-    /// Gaussian noise std per observation entry, in scaled observation units (an extra on top
-    /// of the sensor model; 0 by default).
-    pub obs_noise: [f64; OBS_DIM_PRIVILEGED],
-    /// Append the true shift to the observation (privileged).
-    pub observe_shift: bool,
-    pub reward: RewardWeights,
-    /// Truncate after this many steps (`None`: never; the Gymnasium TimeLimit does it instead).
-    pub max_episode_steps: Option<u32>,
-}
-
-impl Default for EnvConfig {
-    fn default() -> Self {
-        Self {
-            distribution: ScenarioDistribution::default(),
-            kappa: 0.05,
-            substeps: 2,
-            obs_noise: [0.0; OBS_DIM_PRIVILEGED],
-            observe_shift: false,
-            reward: RewardWeights::default(),
-            max_episode_steps: None,
-        }
-    }
-}
-
-impl EnvConfig {
-    /// Checks every field.
-    pub fn validate(&self) -> Result<(), SimError> {
-        self.distribution.validate()?;
-        self.reward.validate()?;
-        SimConfig {
-            kappa: self.kappa,
-            substeps: self.substeps,
-            ..SimConfig::default()
-        }
-        .validate()?;
-        if !self
-            .obs_noise
-            .iter()
-            .all(|x| x.is_finite() && (0.0..=10.0).contains(x))
-        {
-            return Err(SimError::invalid(
-                "obs_noise",
-                "each std must be in [0, 10] (scaled units)",
-            ));
-        }
-        if let Some(n) = self.max_episode_steps {
-            if n == 0 || n as u64 > contract::MAX_EPISODE_STEPS_LIMIT {
-                return Err(SimError::invalid(
-                    "max_episode_steps",
-                    format!(
-                        "must be in [1, {}], got {n}",
-                        contract::MAX_EPISODE_STEPS_LIMIT
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// Observation length.
-    pub fn obs_dim(&self) -> usize {
-        if self.observe_shift {
-            OBS_DIM_PRIVILEGED
-        } else {
-            OBS_DIM
-        }
-    }
-}
+use scenario::{Scenario, ScenarioOptions};
 
 /// A normalised action clipped to [−1, 1] per axis (finite values outside it are clipped).
 fn clipped(action: &[f64; 3]) -> Vector3<f64> {
@@ -405,35 +247,13 @@ impl HsvEnv {
     }
 
     fn reward_terms(&self) -> RewardTerms {
-        let w = &self.config.reward;
-        let e = self.rate_error() / DEG;
-        let mut track = 0.0;
-        for i in 0..3 {
-            // A non-finite error (a non-finite state: a documented termination) costs the most,
-            // so the reward stays within its documented bounds.
-            let (coarse, fine) = if e[i].is_finite() {
-                (
-                    (e[i].abs() / w.error_scale_deg_s).min(1.0),
-                    1.0 - (-(e[i] / w.fine_error_scale_deg_s).powi(2)).exp(),
-                )
-            } else {
-                (1.0, 1.0)
-            };
-            track += 0.5 * coarse + 0.5 * fine;
-        }
-        let effort = self.action.norm_squared() / 3.0;
-        let variation = (self.action - self.prev_action).abs().sum() / 6.0;
-        RewardTerms {
-            alive: 1.0,
-            tracking: -w.tracking * track / 3.0,
-            effort: -w.effort * effort,
-            variation: -w.variation * variation,
-            termination: if self.termination.is_some() {
-                -w.termination
-            } else {
-                0.0
-            },
-        }
+        reward_terms(
+            &self.config.reward,
+            &self.rate_error(),
+            &self.action,
+            &self.prev_action,
+            self.termination.is_some(),
+        )
     }
 
     fn take_snapshot(&self) -> Snapshot {
@@ -540,111 +360,11 @@ impl HsvEnv {
     }
 }
 
-/// What `info` reports after a step (or at reset), in SI units.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StepRecord {
-    /// t (s).
-    pub t: f64,
-    /// ω (rad/s).
-    pub rate: [f64; 3],
-    /// ω_ref (rad/s).
-    pub rate_ref: [f64; 3],
-    /// ω − ω_ref (rad/s).
-    pub rate_error: [f64; 3],
-    /// True current shift r (m).
-    pub shift: [f64; 3],
-    /// α (rad).
-    pub alpha: f64,
-    /// β (rad).
-    pub beta: f64,
-    /// μ (rad).
-    pub mu: f64,
-    /// Mach.
-    pub mach: f64,
-    /// h (m).
-    pub altitude: f64,
-    /// V (m/s).
-    pub airspeed: f64,
-    /// q̄ (Pa).
-    pub qbar: f64,
-    /// [δR, δL, δr] (rad).
-    pub deflection: [f64; 3],
-    /// Reward terms in [`REWARD_TERM_NAMES`] order.
-    pub reward_terms: [f64; 5],
-    /// Termination reason, if any.
-    pub termination: Option<TerminationReason>,
-    /// The measured state (what the observation is built from).
-    pub measured: MeasuredRecord,
-}
-
-/// The measured values of a step for `info["measured"]`, in SI units.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct MeasuredRecord {
-    /// ω_m (rad/s).
-    pub rate: [f64; 3],
-    /// ω_m − ω_ref (rad/s).
-    pub rate_error: [f64; 3],
-    /// α_m (rad).
-    pub alpha: f64,
-    /// β_m (rad).
-    pub beta: f64,
-    /// μ_m (rad).
-    pub mu: f64,
-    /// M_m.
-    pub mach: f64,
-    /// h_m (m).
-    pub altitude: f64,
-    /// V_m (m/s).
-    pub airspeed: f64,
-    /// q̄_m (Pa).
-    pub qbar: f64,
-}
-
-impl HsvEnv {
-    /// The record of the current state for `info`.
-    pub fn record(&self) -> StepRecord {
-        let x = self.sim.state();
-        let air = self.snapshot.air;
-        let mu = self.snapshot.mu_rad;
-        let rate = dynamics::block3(x, idx::OMEGA);
-        let r = self.reference.value();
-        StepRecord {
-            t: self.time(),
-            rate: rate.into(),
-            rate_ref: r.into(),
-            rate_error: (rate - r).into(),
-            shift: self.sim.shift_b().into(),
-            alpha: air.alpha_rad,
-            beta: air.beta_rad,
-            mu,
-            mach: air.mach,
-            altitude: air.altitude_m,
-            airspeed: air.airspeed_m_s,
-            qbar: air.qbar_pa,
-            deflection: dynamics::block3(x, idx::DELTA).into(),
-            reward_terms: self.terms.as_array(),
-            termination: self.termination,
-            measured: {
-                let m = &self.measured;
-                MeasuredRecord {
-                    rate: m.omega_b.into(),
-                    rate_error: (m.omega_b - r).into(),
-                    alpha: m.alpha_rad,
-                    beta: m.beta_rad,
-                    mu: m.mu_rad,
-                    mach: m.mach,
-                    altitude: m.altitude_m,
-                    airspeed: m.airspeed_m_s,
-                    qbar: m.qbar_pa,
-                }
-            },
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const DEG: f64 = std::f64::consts::PI / 180.0;
     use crate::atmosphere;
     use conditions::ConditionSet;
 
@@ -691,15 +411,15 @@ mod tests {
                 assert!((o.rate_error[i] - err).abs() < 1e-15);
             }
             let sa = s.angle_noise_deg * DEG;
-            assert!((o.alpha_rad - (alpha + sa * n[3])).abs() < 1e-12);
-            assert!((o.beta_rad - (beta + sa * n[4])).abs() < 1e-12);
-            assert!((o.mu_rad - (mu + sa * n[5])).abs() < 1e-12);
+            assert!((o.air.alpha_rad - (alpha + sa * n[3])).abs() < 1e-12);
+            assert!((o.air.beta_rad - (beta + sa * n[4])).abs() < 1e-12);
+            assert!((o.air.mu_rad - (mu + sa * n[5])).abs() < 1e-12);
             let vm = v + s.airspeed_noise_m_s * n[6];
             let hm = h + s.altitude_noise_m * n[7];
-            assert!((o.airspeed_m_s - vm).abs() < 1e-9 && (o.altitude_m - hm).abs() < 1e-9);
+            assert!((o.air.airspeed_m_s - vm).abs() < 1e-9 && (o.air.altitude_m - hm).abs() < 1e-9);
             let atm = atmosphere::ussa76(hm);
-            assert!((o.mach / (vm / atm.speed_of_sound_m_s) - 1.0).abs() < 1e-12);
-            assert!((o.qbar_pa / (0.5 * atm.density_kg_m3 * vm * vm) - 1.0).abs() < 1e-12);
+            assert!((o.air.mach / (vm / atm.speed_of_sound_m_s) - 1.0).abs() < 1e-12);
+            assert!((o.air.qbar_pa / (0.5 * atm.density_kg_m3 * vm * vm) - 1.0).abs() < 1e-12);
             // the record keeps the truth next to the measurement
             let r = e.record();
             assert_eq!(r.rate, <[f64; 3]>::from(w));

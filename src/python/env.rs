@@ -12,6 +12,7 @@ use super::convert::{
     dict_arg, from_value, guard, guard_detached, integer, invalid, key_str, lock, matrix3,
     to_value, vector3,
 };
+use crate::dynamics::AirState;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
 use crate::env::contract::{self, Kind, Value};
 use crate::env::scenario::{Scenario, ScenarioOptions};
@@ -128,19 +129,35 @@ macro_rules! put {
     }};
 }
 
-/// Puts the air-data scalars that the true record and the measured record share (`alpha`,
-/// `beta`, `mu`, `mach`, `altitude`, `airspeed`, `qbar`), listed once: `$value!(name)` gives the
-/// value of field `name`.
-macro_rules! put_air_scalars {
-    ($py:expr, $d:expr, $ones:expr, $value:ident) => {{
-        put!($py, $d, $ones, "alpha", $value!(alpha));
-        put!($py, $d, $ones, "beta", $value!(beta));
-        put!($py, $d, $ones, "mu", $value!(mu));
-        put!($py, $d, $ones, "mach", $value!(mach));
-        put!($py, $d, $ones, "altitude", $value!(altitude));
-        put!($py, $d, $ones, "airspeed", $value!(airspeed));
-        put!($py, $d, $ones, "qbar", $value!(qbar));
-    }};
+/// The keys of [`AirState::NAMES`] and their masks as Python strings, made once.
+fn air_keys(py: Python<'_>) -> &[(Py<PyString>, Py<PyString>); 7] {
+    static KEYS: PyOnceLock<[(Py<PyString>, Py<PyString>); 7]> = PyOnceLock::new();
+    KEYS.get_or_init(py, || {
+        AirState::NAMES.map(|n| {
+            (
+                PyString::intern(py, n).unbind(),
+                PyString::intern(py, &format!("_{n}")).unbind(),
+            )
+        })
+    })
+}
+
+/// Puts the air-data scalars that the true record and the measured record share (the fields of
+/// [`AirState`], keys [`AirState::NAMES`]): `value(k)` gives the k-th of [`AirState::values`],
+/// a float or an array; `ones` the Gymnasium mask of a vector env.
+fn put_air<'py, V: IntoPyObject<'py>>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    ones: Option<&[bool]>,
+    value: impl Fn(usize) -> V,
+) -> PyResult<()> {
+    for (k, (key, mask)) in air_keys(py).iter().enumerate() {
+        d.set_item(key.bind(py), value(k))?;
+        if let Some(ones) = ones {
+            d.set_item(mask.bind(py), PyArray1::<bool>::from_slice(py, ones))?;
+        }
+    }
+    Ok(())
 }
 
 /// The reward-term names of [`REWARD_TERM_NAMES`] and their masks as Python strings, made once.
@@ -171,12 +188,8 @@ fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDi
         PyArray1::from_slice(py, &r.rate_error)
     );
     put!(py, d, no, "shift", PyArray1::from_slice(py, &r.shift));
-    macro_rules! true_value {
-        ($f:ident) => {
-            r.$f
-        };
-    }
-    put_air_scalars!(py, d, no, true_value);
+    let air = r.air.values();
+    put_air(py, &d, no, |k| air[k])?;
     put!(
         py,
         d,
@@ -194,12 +207,8 @@ fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDi
         "rate_error",
         PyArray1::from_slice(py, &m.rate_error)
     );
-    macro_rules! measured_value {
-        ($f:ident) => {
-            m.$f
-        };
-    }
-    put_air_scalars!(py, measured, no, measured_value);
+    let air = m.air.values();
+    put_air(py, &measured, no, |k| air[k])?;
     put!(py, d, no, "measured", measured);
     let terms = PyDict::new(py);
     for ((k, _), v) in reward_term_keys(py).iter().zip(r.reward_terms.iter()) {
@@ -602,12 +611,16 @@ impl PyEnvBatch {
         put!(py, d, ones, "rate_error", rows(|r| r.rate_error)?);
         put!(py, d, ones, "shift", rows(|r| r.shift)?);
         put!(py, d, ones, "deflection", rows(|r| r.deflection)?);
-        macro_rules! true_column {
-            ($f:ident) => {
-                col(|r| r.$f)
-            };
-        }
-        put_air_scalars!(py, d, ones, true_column);
+        let air_column = |k: usize, measured: bool| {
+            PyArray1::from_iter(
+                py,
+                slots.iter().map(|s| {
+                    let r = &s.record;
+                    if measured { r.measured.air } else { r.air }.values()[k]
+                }),
+            )
+        };
+        put_air(py, &d, ones, |k| air_column(k, false))?;
         // the measured state (what the observation is built from), as a dict of arrays
         let measured = PyDict::new(py);
         put!(py, measured, ones, "rate", rows(|r| r.measured.rate)?);
@@ -618,12 +631,7 @@ impl PyEnvBatch {
             "rate_error",
             rows(|r| r.measured.rate_error)?
         );
-        macro_rules! measured_column {
-            ($f:ident) => {
-                col(|r| r.measured.$f)
-            };
-        }
-        put_air_scalars!(py, measured, ones, measured_column);
+        put_air(py, &measured, ones, |k| air_column(k, true))?;
         put!(py, d, ones, "measured", measured);
         let terms = PyDict::new(py);
         for (k, (key, mask)) in reward_term_keys(py).iter().enumerate() {

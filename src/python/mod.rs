@@ -2,7 +2,8 @@
 //! pyo3 and numpy; the public surface is the `hsv_env` Python package, which only nests and
 //! flattens option dicts: every value is validated here, once, through the tables of
 //! `crate::env::contract`, which this module also exports (`ENV_DEFAULTS`, `RESET_OPTIONS`,
-//! `OBSERVATION_LAYOUT`, the enum names and the bounds). The exception classes are created here
+//! `SIMULATOR_PARAMS`, `SIMULATOR_DEFAULTS`, `OBSERVATION_LAYOUT`, the enum names and the
+//! bounds). The exception classes are created here
 //! (`InvalidInputError` ⊂ `ValueError`, `NumericalError` ⊂ `RuntimeError`, `InternalError` ⊂
 //! `RuntimeError`, all under `HSVError`; re-exported by `hsv_env.errors`); a Rust panic is
 //! caught and raised as `InternalError`. Batch steps release the GIL (`Python::detach`); a single
@@ -38,6 +39,33 @@ fn env_params<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         d.set_item(p.name, (p.kind.describe(), p.unit, p.doc))?;
     }
     Ok(d)
+}
+
+/// `{name: (kind, unit, doc)}` and `{name: default}` of the keys of one `Simulator` dict.
+fn simulator_keys<'py, C: Default>(
+    py: Python<'py>,
+    keys: &'static [contract::SimKey<C>],
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let (params, defaults) = (PyDict::new(py), PyDict::new(py));
+    let c = C::default();
+    for k in keys {
+        params.set_item(k.name, (k.kind.describe(), k.unit, k.doc))?;
+        defaults.set_item(k.name, convert::from_value(py, &(k.get)(&c), true)?)?;
+    }
+    Ok((params, defaults))
+}
+
+/// `SIMULATOR_PARAMS` and `SIMULATOR_DEFAULTS`: `{"config": …, "initial": …}` of the
+/// `Simulator`'s two dicts.
+fn simulator_tables<'py>(py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let (params, defaults) = (PyDict::new(py), PyDict::new(py));
+    let (p, d) = simulator_keys(py, contract::SIMULATOR_CONFIG)?;
+    params.set_item("config", p)?;
+    defaults.set_item("config", d)?;
+    let (p, d) = simulator_keys(py, contract::SIMULATOR_INITIAL)?;
+    params.set_item("initial", p)?;
+    defaults.set_item("initial", d)?;
+    Ok((params, defaults))
 }
 
 /// `{section: {key: (flat key, kind, unit, doc)}}`, top-level keys under `""`.
@@ -198,6 +226,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ENV_DEFAULTS", env_defaults(py)?)?;
     m.add("ENV_PARAMS", env_params(py)?)?;
     m.add("RESET_OPTIONS", reset_options(py)?)?;
+    let (sim_params, sim_defaults) = simulator_tables(py)?;
+    m.add("SIMULATOR_PARAMS", sim_params)?;
+    m.add("SIMULATOR_DEFAULTS", sim_defaults)?;
     m.add("OBSERVATION_LAYOUT", observation_layout(py)?)?;
     m.add("MAX_EPISODE_STEPS", crate::env::MAX_EPISODE_STEPS)?;
     m.add("MAX_EPISODE_STEPS_LIMIT", contract::MAX_EPISODE_STEPS_LIMIT)?;

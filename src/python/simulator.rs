@@ -11,148 +11,50 @@ use super::convert::{
     dict_arg, guard, guard_detached, integer, invalid, key_str, lock, to_value, vector3,
 };
 use crate::dynamics::{self, idx};
-use crate::env::contract::{Kind, Value, MAX_RUN_STEPS, MAX_SUBSTEPS};
+use crate::env::contract::{
+    Kind, SimKey, Value, MAX_RUN_STEPS, SIMULATOR_CONFIG, SIMULATOR_INITIAL,
+};
 use crate::error::SimError;
-use crate::shift::{ShiftProfileKind, ShiftSpec};
 use crate::simulator::{InitialCondition, SimConfig, Simulator};
 
-/// Keys of the simulator configuration and their kinds.
-pub const SIM_CONFIG_KEYS: [(&str, Kind); 12] = [
-    ("kappa", Kind::Float),
-    (
-        "substeps",
-        Kind::Int {
-            min: 1,
-            max: MAX_SUBSTEPS,
-        },
-    ),
-    ("ixz", Kind::Float),
-    ("thrust", Kind::Float),
-    ("shift_profile", Kind::Choice(&ShiftProfileKind::NAMES)),
-    ("shift_vector", Kind::Floats(3)),
-    ("shift_onset", Kind::Float),
-    ("shift_ramp_time", Kind::Float),
-    ("shift_frequency", Kind::Float),
-    ("aero_scale", Kind::Floats(6)),
-    ("density_scale", Kind::Float),
-    (
-        "seed",
-        Kind::Int {
-            min: 0,
-            max: u64::MAX,
-        },
-    ),
-];
-
-/// Keys of an initial condition (SI, rad) and their kinds.
-pub const INITIAL_KEYS: [(&str, Kind); 8] = [
-    ("altitude", Kind::Float),
-    ("velocity", Kind::Float),
-    ("alpha", Kind::Float),
-    ("beta", Kind::Float),
-    ("bank", Kind::Float),
-    ("gamma", Kind::Float),
-    ("chi", Kind::Float),
-    ("omega", Kind::Floats(3)),
-];
-
-/// Reads `d` against `keys`: (key, value) pairs with `None` values dropped.
-fn read(
+/// Reads `d` against the keys `keys` of `C` into `C::default()`: unknown keys are rejected with
+/// the valid ones, `None` values keep the default.
+fn read<C: Default>(
     what: &str,
     d: Option<&Bound<'_, PyAny>>,
-    keys: &[(&'static str, Kind)],
-) -> PyResult<Vec<(&'static str, Value)>> {
-    let mut out = Vec::new();
+    keys: &'static [SimKey<C>],
+) -> PyResult<C> {
+    let mut out = C::default();
     let Some(d) = d.filter(|d| !d.is_none()) else {
         return Ok(out);
     };
     for (k, v) in dict_arg(what, d)?.iter() {
         let name = key_str(&k)?;
-        let Some((key, kind)) = keys.iter().find(|(n, _)| *n == name) else {
-            let valid: Vec<&str> = keys.iter().map(|(n, _)| *n).collect();
+        let Some(key) = keys.iter().find(|p| p.name == name) else {
+            let valid: Vec<&str> = keys.iter().map(|p| p.name).collect();
             return Err(invalid(
                 &name,
                 format!("unknown key of {what}; valid: {}", valid.join(", ")),
             ));
         };
-        let value = to_value(key, kind, &v)?;
+        let value = to_value(key.name, &key.kind, &v)?;
         if value != Value::None {
-            out.push((*key, value));
+            (key.set)(&mut out, &value);
         }
     }
     Ok(out)
 }
 
-fn f(v: &Value) -> f64 {
-    match v {
-        Value::Float(x) => *x,
-        _ => f64::NAN,
-    }
-}
-
-fn arr<const N: usize>(v: &Value) -> [f64; N] {
-    let mut out = [f64::NAN; N];
-    if let Value::Floats(x) = v {
-        for (o, y) in out.iter_mut().zip(x) {
-            *o = *y;
-        }
-    }
-    out
-}
-
-/// Reads the flat simulator configuration dict.
+/// Reads the flat simulator configuration dict ([`SIMULATOR_CONFIG`]).
 fn sim_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<SimConfig> {
-    let mut cfg = SimConfig::default();
-    let mut shift = ShiftSpec::none();
-    for (k, v) in read("config", d, &SIM_CONFIG_KEYS)? {
-        match k {
-            "kappa" => cfg.kappa = f(&v),
-            "substeps" => {
-                if let Value::Int(n) = v {
-                    cfg.substeps = n as u32;
-                }
-            }
-            "ixz" => cfg.ixz_kg_m2 = f(&v),
-            "thrust" => cfg.thrust_n = f(&v),
-            "shift_profile" => {
-                if let Value::Str(s) = &v {
-                    shift.kind = ShiftProfileKind::parse(s)?;
-                }
-            }
-            "shift_vector" => shift.vector_m = Vector3::from(arr::<3>(&v)),
-            "shift_onset" => shift.onset_s = f(&v),
-            "shift_ramp_time" => shift.ramp_time_s = f(&v),
-            "shift_frequency" => shift.frequency_hz = f(&v),
-            "aero_scale" => cfg.uncertainty.aero_scale = arr::<6>(&v),
-            "density_scale" => cfg.uncertainty.density_scale = f(&v),
-            _ => {
-                if let Value::Int(n) = v {
-                    cfg.seed = n;
-                }
-            }
-        }
-    }
-    cfg.shift = shift;
+    let cfg: SimConfig = read("config", d, SIMULATOR_CONFIG)?;
     cfg.validate()?;
     Ok(cfg)
 }
 
-/// Reads an initial-condition dict (SI units, angles in rad).
+/// Reads an initial-condition dict ([`SIMULATOR_INITIAL`]; SI units, angles in rad).
 fn initial_condition(d: Option<&Bound<'_, PyAny>>) -> PyResult<InitialCondition> {
-    let mut ic = InitialCondition::default();
-    for (k, v) in read("initial", d, &INITIAL_KEYS)? {
-        match k {
-            "altitude" => ic.altitude_m = f(&v),
-            "velocity" => ic.airspeed_m_s = f(&v),
-            "alpha" => ic.alpha_rad = f(&v),
-            "beta" => ic.beta_rad = f(&v),
-            "bank" => ic.mu_rad = f(&v),
-            "gamma" => ic.gamma_rad = f(&v),
-            "chi" => ic.chi_rad = f(&v),
-            _ => ic.omega_b = Vector3::from(arr::<3>(&v)),
-        }
-    }
-    Ok(ic)
+    read("initial", d, SIMULATOR_INITIAL)
 }
 
 /// One simulated vehicle. Not thread-safe: a call while another thread uses it raises `HSVError`.

@@ -134,3 +134,36 @@ def test_reset_initial_and_no_trim():
     assert abs(s["q_dot"]) < 1e-10
     sim.reset(trim=False)
     assert sim.state["delta_R"] == 0.0
+
+
+def test_simulator_keyword_tables_come_from_the_core():
+    """The core's tables of the ``config`` and ``initial`` keys are the accepted keys, each with
+    its kind, unit, doc and a default that the simulator accepts back."""
+    from hsv_env import _core
+
+    params, defaults = _core.SIMULATOR_PARAMS, _core.SIMULATOR_DEFAULTS
+    assert set(params) == set(defaults) == {"config", "initial"}
+    assert {"kappa", "substeps", "shift_vector", "aero_scale", "seed"} <= set(params["config"])
+    assert set(params["initial"]) == {
+        "altitude",
+        "velocity",
+        "alpha",
+        "beta",
+        "bank",
+        "gamma",
+        "chi",
+        "omega",
+    }
+    for section in ("config", "initial"):
+        assert set(params[section]) == set(defaults[section])
+        for kind, unit, doc in params[section].values():
+            assert kind and doc and isinstance(unit, str)
+    assert defaults["config"]["kappa"] == 0.05 and defaults["config"]["substeps"] == 2
+    assert defaults["initial"]["altitude"] == 33_000.0
+    # The defaults, given explicitly, build the default simulator bit for bit.
+    explicit = Simulator(**defaults["config"])
+    explicit.reset(defaults["initial"])
+    assert np.array_equal(explicit.state_vector, Simulator().state_vector)
+    # An unknown key names the valid ones, in the table's order.
+    with pytest.raises(hsv_env.InvalidInputError, match="valid: " + ", ".join(params["config"])):
+        Simulator(kapa=0.1)
