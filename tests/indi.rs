@@ -10,7 +10,7 @@ use hsv_env::controllers::{
     self, act_batch, make, make_preset, regularised_inverse, Indi, Preset, RateController,
     SecondOrderFilter, DT_S,
 };
-use hsv_env::dynamics::{self, FlightCondition};
+use hsv_env::dynamics::{self, AirState, FlightCondition};
 use hsv_env::observation::{Observation, OBS_DIM};
 use hsv_env::vehicle::Vehicle;
 use nalgebra::{Matrix3, Vector3};
@@ -27,13 +27,15 @@ fn obs_at(k: usize) -> Observation {
         omega_ref,
         omega_ref_dot: Vector3::new(0.045 * (3.0 * t).cos(), 0.0, 0.0),
         rate_error: omega - omega_ref,
-        alpha_rad: (2.0 + 0.3 * (t * 1.3).sin()) * DEG,
-        beta_rad: 0.1 * (t * 0.7).sin() * DEG,
-        mu_rad: 0.0,
-        airspeed_m_s: 4590.0,
-        altitude_m: 33_000.0,
-        mach: 15.0,
-        qbar_pa: 50_000.0,
+        air: AirState {
+            alpha_rad: (2.0 + 0.3 * (t * 1.3).sin()) * DEG,
+            beta_rad: 0.1 * (t * 0.7).sin() * DEG,
+            mu_rad: 0.0,
+            airspeed_m_s: 4590.0,
+            altitude_m: 33_000.0,
+            mach: 15.0,
+            qbar_pa: 50_000.0,
+        },
         delta: Vector3::new(
             (-2.5 + 0.5 * (4.0 * t).sin()) * DEG,
             (-2.5 - 0.4 * (4.0 * t).sin()) * DEG,
@@ -163,10 +165,10 @@ fn increment_law_matches_an_independent_computation() {
             let w_dot_f = fw.step(o.omega_b);
             let u_f = fu.step(actuator::virtual_from_surfaces(&o.delta));
             let cond = FlightCondition {
-                altitude_m: o.altitude_m,
-                airspeed_m_s: o.airspeed_m_s,
-                alpha_rad: o.alpha_rad,
-                beta_rad: o.beta_rad,
+                altitude_m: o.air.altitude_m,
+                airspeed_m_s: o.air.airspeed_m_s,
+                alpha_rad: o.air.alpha_rad,
+                beta_rad: o.air.beta_rad,
                 omega_b: o.omega_b,
                 delta: o.delta,
             };
