@@ -16,7 +16,7 @@ from hsv_env.observation import OBS_DIM, OBS_DIM_PRIVILEGED
 
 @pytest.mark.parametrize("name, cls", [("tsmc", controllers.TSMC), ("tsmc_rbf", controllers.TSMCRBF),
                                        ("tsmc_rbf_fixed", controllers.TSMCRBFFixed),
-                                       ("tsmc_smdo", controllers.TSMCSMDO)])  # fmt: skip
+                                       ("tsmc_smdo", controllers.TSMCSMDO), ("indi", controllers.INDI)])  # fmt: skip
 def test_make_and_classes(name, cls):
     c = controllers.make(name)
     assert isinstance(c, cls) and c.name == name
@@ -29,7 +29,38 @@ def test_make_and_classes(name, cls):
 
 def test_names_come_from_the_core():
     assert controllers.NAMES == tuple(hsv_env._core.CONTROLLER_NAMES)
-    assert {"tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo"} <= set(controllers.NAMES)
+    assert {"tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "indi"} <= set(controllers.NAMES)
+
+
+@pytest.mark.parametrize("name", controllers.NAMES)
+def test_pickle_and_deepcopy_round_trip_mid_flight(name):
+    """A pickled or deep-copied controller (single and batched) continues bit for bit."""
+    import copy
+    import pickle
+
+    seq = _obs_sequence(80)[:, :OBS_DIM]
+    c, b = controllers.make(name), controllers.make(name).batched(2)
+    for o in seq[:40]:
+        c(o)
+        b(np.stack([o, o]))
+    clones = [pickle.loads(pickle.dumps(c)), copy.deepcopy(c)]
+    bclones = [pickle.loads(pickle.dumps(b._core)), copy.deepcopy(b._core)]
+    for o in seq[40:]:
+        want, bwant = c(o), b(np.stack([o, o]))
+        for k in clones:
+            assert np.array_equal(k(o), want)
+        for k in bclones:
+            assert np.array_equal(k.act(np.stack([o, o])), bwant)
+    assert clones[0].gains() == c.gains()
+
+
+def test_indi_presets_and_gains():
+    real, ideal = controllers.make("indi"), controllers.make("indi", preset="ideal")
+    assert real.gains()["omega_n"] == 40.0 and ideal.gains()["omega_n"] == 150.0
+    assert real.gains()["k_p"] == 70.0 and ideal.gains()["k_p"] == 120.0
+    assert controllers.make("indi", k_q=12.5).gains()["k_q"] == 12.5
+    with pytest.raises(ValueError, match="omega_n"):
+        controllers.make("indi", omega_n=-1.0)
 
 
 def test_bad_names_and_gains():
