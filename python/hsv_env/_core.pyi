@@ -17,6 +17,14 @@ CONDITIONS: tuple[str, ...]
 #: The controllers' gain presets: ("realistic", "ideal").
 PRESETS: tuple[str, ...]
 REFERENCE_KINDS: tuple[str, ...]
+#: The actuator-fault kinds (docs/model.md §7.1): ("none", "effectiveness", "stuck", "rate_limit").
+FAULT_KINDS: tuple[str, ...]
+#: The physical surfaces: ("right_elevon", "left_elevon", "rudder").
+SURFACES: tuple[str, ...]
+#: Largest transport delay (control steps).
+MAX_DELAY_STEPS: int
+#: The keywords of HSVCentroidFaults-v0 that differ from HSVCentroid-v0's defaults.
+FAULTS_ENV_KWARGS: dict[str, Any]
 PROFILE_WEIGHT_NAMES: tuple[str, ...]
 REWARD_KEYS: tuple[str, ...]
 AUTORESET_MODES: tuple[str, ...]
@@ -43,8 +51,9 @@ REWARD_TERM_NAMES: tuple[str, ...]
 TERMINATION_REASONS: tuple[str, ...]
 CONTROL_PERIOD_S: float
 SIMD_PATH: str  # the lane kernel's instruction set: "avx512", "avx2" or "scalar"
+SIMD_PATH_NAMES: tuple[str, ...]  # every instruction set HSV_ENV_SIMD may name
 SIMD_LANES: int  # vehicles per SIMD group (8, 4 or 1)
-BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THREADS or the cores)
+BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THREADS or the cores; at most the cores)
 __version__: str
 
 class Simulator:

@@ -15,7 +15,15 @@
 //! Randomness: the env generator (seeded by `seed`) draws every scenario value not given in the
 //! options (the condition set's draws included, `conditions.rs`), then a 64-bit episode seed;
 //! the episode seed drives the `random` shift profile, the sensor noise and the observation
-//! noise (three generators seeded from it), so a resolved scenario replays bit for bit.
+//! noise (three generators seeded from it), so a resolved scenario replays bit for bit; the
+//! actuator fault and the delay come from a fourth generator seeded from it (`scenario.rs`).
+//!
+//! Transport delay (docs/model.md §7.1): with a delay of d control steps the virtual command
+//! applied over step k is the action of step k − d, and the trim command of the reset
+//! (δa = δr = 0, δe = the trim) over steps 0 … d − 1. The env keeps the last actions in a ring
+//! of [`crate::fault::MAX_DELAY_STEPS`] + 1 entries; the delayed command is what the simulator
+//! mixes (and what a stuck surface then overrides). The reward's effort and variation terms and
+//! the observation's previous action are the action the agent sent.
 
 pub mod batch;
 pub mod conditions;
@@ -225,6 +233,10 @@ pub struct HsvEnv {
     reference: Reference,
     action: Vector3<f64>,
     prev_action: Vector3<f64>,
+    /// The last actions (clipped, normalised): action k at `sent[k % DELAY_RING]`.
+    sent: [Vector3<f64>; DELAY_RING],
+    /// The trim command of the reset (normalised), applied while the delay line fills.
+    trim_action: Vector3<f64>,
     steps: u32,
     terms: RewardTerms,
     termination: Option<TerminationReason>,
@@ -242,6 +254,9 @@ struct Snapshot {
     air: crate::dynamics::AirData,
     mu_rad: f64,
 }
+
+/// Length of the ring of sent actions (the longest delay plus the current step).
+const DELAY_RING: usize = crate::fault::MAX_DELAY_STEPS as usize + 1;
 
 /// Mixed into the episode seed for the observation-noise generator.
 const OBS_NOISE_SEED_MIX: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -272,6 +287,8 @@ impl HsvEnv {
             reference: Reference::new(Default::default()),
             action: Vector3::zeros(),
             prev_action: Vector3::zeros(),
+            sent: [Vector3::zeros(); DELAY_RING],
+            trim_action: Vector3::zeros(),
             steps: 0,
             terms: RewardTerms::default(),
             termination: None,
@@ -330,9 +347,11 @@ impl HsvEnv {
             shift: scenario.shift,
             uncertainty: scenario.uncertainty,
             seed: scenario.episode_seed,
+            fault: scenario.fault,
             ..SimConfig::default()
         };
         scenario.reference.validate()?;
+        crate::fault::validate_delay(scenario.delay_steps)?;
         self.sim.reconfigure(cfg, &scenario.initial, true)?;
         self.scenario = scenario;
         self.noise_rng =
@@ -342,6 +361,8 @@ impl HsvEnv {
         self.reference = Reference::new(scenario.reference);
         self.action = self.sim.command_rad() / SURFACE_LIMIT_RAD;
         self.prev_action = self.action;
+        self.trim_action = self.action;
+        self.sent = [self.action; DELAY_RING];
         self.steps = 0;
         self.terms = RewardTerms::default();
         self.termination = None;
@@ -376,7 +397,23 @@ impl HsvEnv {
     /// The physics of the step with `action` as a lane job (checked, nothing changes).
     pub fn lane_job(&self, action: &[f64; 3]) -> Result<LaneJob, SimError> {
         Self::check_action(action)?;
-        self.sim.lane_job(&(clipped(action) * SURFACE_LIMIT_RAD))
+        self.sim
+            .lane_job(&(self.applied(&clipped(action)) * SURFACE_LIMIT_RAD))
+    }
+
+    /// The normalised virtual command applied over the current step k when the agent sends `a`
+    /// (clipped): `a` itself without delay, else the action of step k − d, or the trim command
+    /// while k < d (docs/model.md §7.1).
+    fn applied(&self, a: &Vector3<f64>) -> Vector3<f64> {
+        let d = self.scenario.delay_steps as usize;
+        let k = self.steps as usize;
+        if d == 0 {
+            *a
+        } else if k < d {
+            self.trim_action
+        } else {
+            self.sent[(k - d) % DELAY_RING]
+        }
     }
 
     /// Completes the step with `action` whose physics the lane kernel ran from
@@ -384,7 +421,10 @@ impl HsvEnv {
     pub fn finish_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
         let a = clipped(action);
         let t_prev = self.sim.time();
-        self.sim.finish_lane_step(&(a * SURFACE_LIMIT_RAD), &lane.x);
+        let applied = self.applied(&a);
+        self.sim
+            .finish_lane_step(&(applied * SURFACE_LIMIT_RAD), &lane.x);
+        self.sent[self.steps as usize % DELAY_RING] = a;
         self.steps += 1;
         self.reference.advance(t_prev, self.sim.time());
         self.prev_action = self.action;
@@ -541,14 +581,23 @@ impl HsvEnv {
     /// The truth of the plant for the coming step (the shift and I_C it will hold, the
     /// episode's model errors, mass and thrust): the one accessor the oracle of
     /// docs/benchmark.md §4 reads; no controller sees it through the observation.
-    pub fn truth(&self) -> crate::controllers::PlantTruth {
+    pub fn truth(&self) -> crate::truth::PlantTruth {
         let v = self.sim.vehicle();
-        crate::controllers::PlantTruth {
+        crate::truth::PlantTruth {
             shift_b: self.sim.shift_b(),
             inertia_c: self.sim.inertia_c(),
             uncertainty: self.sim.config().uncertainty,
             mass_kg: v.mass_kg,
             thrust_n: v.thrust_n,
+            effectiveness: self.sim.actuator_hold().effectiveness,
+            stuck: {
+                let f = self.sim.fault();
+                let mut stuck = [false; 3];
+                if f.active() && f.spec().kind == crate::fault::FaultKind::Stuck {
+                    stuck[f.spec().surface.index()] = true;
+                }
+                stuck
+            },
         }
     }
 }
@@ -580,8 +629,14 @@ pub struct StepRecord {
     pub airspeed: f64,
     /// q̄ (Pa).
     pub qbar: f64,
-    /// [δR, δL, δr] (rad).
+    /// True surface positions [δR, δL, δr] (rad).
     pub deflection: [f64; 3],
+    /// The episode's actuator fault (docs/model.md §7.1).
+    pub fault_kind: crate::fault::FaultKind,
+    /// Its surface.
+    pub fault_surface: crate::fault::Surface,
+    /// Whether it acts over the coming step.
+    pub fault_active: bool,
     /// Reward terms in [`REWARD_TERM_NAMES`] order.
     pub reward_terms: [f64; 5],
     /// Termination reason, if any.
@@ -635,6 +690,9 @@ impl HsvEnv {
             airspeed: air.airspeed_m_s,
             qbar: air.qbar_pa,
             deflection: dynamics::block3(x, idx::DELTA).into(),
+            fault_kind: self.scenario.fault.kind,
+            fault_surface: self.scenario.fault.surface,
+            fault_active: self.sim.fault().active(),
             reward_terms: self.terms.as_array(),
             termination: self.termination,
             measured: {
@@ -652,6 +710,78 @@ impl HsvEnv {
                 }
             },
         }
+    }
+}
+
+impl crate::snapshot::Consistent for HsvEnv {
+    /// The configuration's bounds (as [`HsvEnv::new`]), a consistent simulator whose
+    /// configuration is the env's and the scenario's, a valid scenario and reference, a step
+    /// counter equal to the simulator's and within the episode limit, the truncation flag that
+    /// counter gives, finite actions in [−1, 1] and finite reward terms.
+    fn check_consistent(&self) -> Result<(), SimError> {
+        use crate::snapshot::check_finite;
+        self.config.validate()?;
+        self.sim.check_consistent()?;
+        let sc = &self.scenario;
+        let c = self.sim.config();
+        let same = c.kappa.to_bits() == self.config.kappa.to_bits()
+            && c.substeps == self.config.substeps
+            && c.shift == sc.shift
+            && c.uncertainty == sc.uncertainty
+            && c.seed == sc.episode_seed;
+        if !same {
+            return Err(SimError::invalid(
+                "sim",
+                "the simulator's configuration is not the env's and the scenario's",
+            ));
+        }
+        sc.initial.validate()?;
+        sc.sensors.validate()?;
+        self.reference.check_consistent()?;
+        if *self.reference.spec() != sc.reference {
+            return Err(SimError::invalid(
+                "reference",
+                "does not follow the scenario's reference",
+            ));
+        }
+        if u64::from(self.steps) != self.sim.step_index() {
+            return Err(SimError::invalid(
+                "steps",
+                format!(
+                    "{} steps, but the simulator took {}",
+                    self.steps,
+                    self.sim.step_index()
+                ),
+            ));
+        }
+        if let Some(m) = self.config.max_episode_steps {
+            if self.steps > m {
+                return Err(SimError::invalid(
+                    "steps",
+                    format!("{} exceeds max_episode_steps = {m}", self.steps),
+                ));
+            }
+        }
+        let truncated = self
+            .config
+            .max_episode_steps
+            .is_some_and(|m| self.steps >= m);
+        if self.truncated != truncated {
+            return Err(SimError::invalid(
+                "truncated",
+                "disagrees with the step counter",
+            ));
+        }
+        let actions = self.action.iter().chain(self.prev_action.iter());
+        if !actions.clone().all(|a| a.abs() <= 1.0) {
+            return Err(SimError::invalid("action", "must be finite, in [-1, 1]"));
+        }
+        check_finite("action", actions)?;
+        check_finite("reward_terms", self.terms.as_array().iter())?;
+        if self.rng_resets > 1 << 62 {
+            return Err(SimError::invalid("rng_resets", "out of range"));
+        }
+        Ok(())
     }
 }
 

@@ -31,6 +31,24 @@ fn env_defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// `{name: value}` of the keywords of `HSVCentroidFaults-v0` that differ from the defaults
+/// (docs/benchmark.md §3.2; `ScenarioDistribution::faults_benchmark`).
+fn faults_env_kwargs<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let base = crate::env::EnvConfig::default();
+    let c = crate::env::EnvConfig {
+        distribution: crate::env::scenario::ScenarioDistribution::faults_benchmark(),
+        ..base
+    };
+    for p in contract::ENV_PARAMS {
+        let v = (p.get)(&c);
+        if v != (p.get)(&base) {
+            d.set_item(p.name, convert::from_value(py, &v, true)?)?;
+        }
+    }
+    Ok(d)
+}
+
 /// `{name: (kind, unit, doc)}` of every env constructor keyword.
 fn env_params<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -96,11 +114,14 @@ fn _restore<'py>(
     };
     match kind {
         "Env" => {
-            let st: env::EnvState = crate::snapshot::decode(&bytes_of(state)?)?;
+            let bytes = bytes_of(state)?;
+            let st: env::EnvState = convert::guard(|| crate::snapshot::restore(&bytes))?;
             Ok(Bound::new(py, env::PyEnv::from_state(st))?.into_any())
         }
         "Simulator" => {
-            let sim: crate::simulator::Simulator = crate::snapshot::decode(&bytes_of(state)?)?;
+            let bytes = bytes_of(state)?;
+            let sim: crate::simulator::Simulator =
+                convert::guard(|| crate::snapshot::restore(&bytes))?;
             Ok(Bound::new(
                 py,
                 simulator::PySimulator {
@@ -110,7 +131,9 @@ fn _restore<'py>(
             .into_any())
         }
         "Controller" => {
-            let (name, b): (String, Bound<'py, PyAny>) = state.extract()?;
+            let (name, b): (String, Bound<'py, PyAny>) = state
+                .extract()
+                .map_err(|_| convert::invalid("state", "expected (name, bytes)"))?;
             let c = controllers::restore_controller(&name, &bytes_of(&b)?)?;
             Ok(Bound::new(
                 py,
@@ -121,7 +144,19 @@ fn _restore<'py>(
             .into_any())
         }
         "ControllerBatch" => {
-            let (name, states): (String, Vec<Bound<'py, PyAny>>) = state.extract()?;
+            let (name, states): (String, Vec<Bound<'py, PyAny>>) = state
+                .extract()
+                .map_err(|_| convert::invalid("state", "expected (name, [bytes, ...])"))?;
+            let max = contract::MAX_BATCH_SIZE as usize;
+            if states.is_empty() || states.len() > max {
+                return Err(convert::invalid(
+                    "state",
+                    format!(
+                        "a controller batch holds 1 to {max} controllers, got {}",
+                        states.len()
+                    ),
+                ));
+            }
             let inner = states
                 .iter()
                 .map(|b| controllers::restore_controller(&name, &bytes_of(b)?))
@@ -190,6 +225,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         .map(|c| c.name())
         .collect();
     m.add("CONDITIONS", PyTuple::new(py, conditions)?)?;
+    m.add(
+        "FAULT_KINDS",
+        PyTuple::new(py, crate::fault::FaultKind::NAMES)?,
+    )?;
+    m.add("SURFACES", PyTuple::new(py, crate::fault::Surface::NAMES)?)?;
+    m.add("MAX_DELAY_STEPS", crate::fault::MAX_DELAY_STEPS)?;
     let presets: Vec<&str> = crate::controllers::Preset::ALL
         .iter()
         .map(|p| p.name())
@@ -203,6 +244,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("AUTORESET_MODES", PyTuple::new(py, env::AUTORESET_MODES)?)?;
     m.add("ENV_DEFAULTS", env_defaults(py)?)?;
     m.add("ENV_PARAMS", env_params(py)?)?;
+    m.add("FAULTS_ENV_KWARGS", faults_env_kwargs(py)?)?;
     m.add("RESET_OPTIONS", reset_options(py)?)?;
     m.add("OBSERVATION_LAYOUT", observation_layout(py)?)?;
     m.add("MAX_EPISODE_STEPS", crate::env::MAX_EPISODE_STEPS)?;
@@ -231,6 +273,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
     m.add("SIMD_PATH", crate::num::simd_path().name())?;
+    let simd_names: Vec<&str> = crate::num::SimdPath::ALL.iter().map(|p| p.name()).collect();
+    m.add("SIMD_PATH_NAMES", PyTuple::new(py, simd_names)?)?;
     m.add("SIMD_LANES", crate::num::simd_path().lanes())?;
     m.add(
         "BATCH_THREADS",

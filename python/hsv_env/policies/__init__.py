@@ -5,8 +5,9 @@ controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised,
 (n, 3) for a batch), plus ``batched(n)``. It accepts
 
 - a packaged name: ``"ppo"`` (the default, file stem ``ppo_hsvcentroid_v0``) or
-  ``"ppo_residual"``; each ships as ``<stem>.zip`` (SB3 weights) and ``<stem>.json`` (training
-  metadata with a ``"policy"`` entry: algorithm, policy config and observation normalisation);
+  ``"ppo_residual"``; each ships as ``<stem>.pth`` (the policy's weights, tensors only) and
+  ``<stem>.json`` (training metadata with a ``"policy"`` entry: algorithm, model architecture,
+  policy config and observation normalisation);
 - a training run directory (``train/train_ppo.py --out DIR``): its ``best_model.zip``;
 - any model ``.zip`` a training run saved (``final_model.zip``, ``best_model.zip``,
   ``checkpoints/*.zip``), whose sidecar ``<stem>.policy.json`` carries the same ``"policy"``
@@ -16,6 +17,10 @@ A model without its policy entry (frame history, features, residual base, normal
 act as it was trained, so loading one is an error, never a silent fallback. The pipeline from
 observation to action is :mod:`hsv_env.policies.pipeline`. Loading needs the ``train`` (or
 ``test``) extra: stable-baselines3 and torch.
+
+Loading executes nothing from the files: the weights are read with ``torch.load(...,
+weights_only=True)`` and the network is rebuilt from the sidecar (:mod:`hsv_env.policies.weights`);
+SB3's own ``load``, which unpickles parts of the zip, is never called (docs/security.md).
 """
 
 from __future__ import annotations
@@ -39,8 +44,11 @@ SIDECAR_SUFFIX = ".policy.json"
 RUN_DIR_MODEL = "best_model.zip"
 
 
-def policy_entry(algorithm: str, policy_config: dict[str, Any], vecnorm: Any | None) -> dict[str, Any]:
-    """The ``"policy"`` entry saved beside every model: what acting needs besides the weights."""
+def policy_entry(
+    algorithm: str, policy_config: dict[str, Any], vecnorm: Any | None, model: Any | None = None
+) -> dict[str, Any]:
+    """The ``"policy"`` entry saved beside every model: what acting needs besides the weights
+    (with ``model``, the SB3 model, its architecture: :func:`hsv_env.policies.weights.model_spec`)."""
     norm = None
     if vecnorm is not None and getattr(vecnorm, "norm_obs", True):
         norm = {
@@ -49,7 +57,109 @@ def policy_entry(algorithm: str, policy_config: dict[str, Any], vecnorm: Any | N
             "clip_obs": float(vecnorm.clip_obs),
             "epsilon": float(vecnorm.epsilon),
         }
-    return {"algorithm": algorithm.upper(), "policy_config": policy_config, "obs_norm": norm}
+    entry = {"algorithm": algorithm.upper(), "policy_config": policy_config, "obs_norm": norm}
+    if model is not None:
+        from .weights import model_spec
+
+        entry["model"] = model_spec(model)
+    return entry
+
+
+ENTRY_KEYS = ("algorithm", "policy_config", "obs_norm", "model")
+POLICY_CONFIG_KEYS = ("frame_stack", "features", "residual", "env_kwargs")
+OBS_NORM_KEYS = ("mean", "var", "clip_obs", "epsilon")
+
+
+def _finite_vector(key: str, v: Any) -> np.ndarray:
+    if not isinstance(v, list) or not v or not all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) for x in v
+    ):
+        raise InvalidInputError(f"{key}: expected a non-empty list of numbers")
+    a = np.asarray(v, dtype=np.float64)
+    if not np.isfinite(a).all():
+        raise InvalidInputError(f"{key}: every entry must be finite")
+    return a
+
+
+def check_obs_norm(norm: Any) -> dict[str, Any] | None:
+    """The ``obs_norm`` entry checked: ``mean`` and ``var`` lists of one length (finite, var ≥
+    0), ``clip_obs`` and ``epsilon`` finite numbers > 0; ``None`` for no normalisation."""
+    if norm is None:
+        return None
+    if not isinstance(norm, dict):
+        raise InvalidInputError(f"obs_norm: expected an object or null, got {type(norm).__name__}")
+    keys = set(norm)
+    if keys != set(OBS_NORM_KEYS):
+        odd = sorted(keys ^ set(OBS_NORM_KEYS))[0]
+        raise InvalidInputError(f"obs_norm.{odd}: {'unknown' if odd in keys else 'missing'} "
+                                f"(expected {', '.join(OBS_NORM_KEYS)})")  # fmt: skip
+    mean = _finite_vector("obs_norm.mean", norm["mean"])
+    var = _finite_vector("obs_norm.var", norm["var"])
+    if var.shape != mean.shape:
+        raise InvalidInputError(f"obs_norm.var: has {var.size} entries, mean {mean.size}")
+    if (var < 0).any():
+        raise InvalidInputError("obs_norm.var: entries must be >= 0")
+    from .pipeline import _positive
+
+    return {"mean": norm["mean"], "var": norm["var"],
+            "clip_obs": _positive("obs_norm.clip_obs", norm["clip_obs"]),
+            "epsilon": _positive("obs_norm.epsilon", norm["epsilon"])}  # fmt: skip
+
+
+def check_policy_config(cfg: Any) -> dict[str, Any]:
+    """The ``policy_config`` entry checked (``frame_stack``, ``features``, ``residual``,
+    ``env_kwargs``); unknown keys are an error."""
+    if cfg is None:
+        return {}
+    if not isinstance(cfg, dict):
+        raise InvalidInputError(f"policy_config: expected an object, got {type(cfg).__name__}")
+    unknown = sorted(set(cfg) - set(POLICY_CONFIG_KEYS))
+    if unknown:
+        raise InvalidInputError(f"policy_config.{unknown[0]}: unknown key (known: {', '.join(POLICY_CONFIG_KEYS)})")
+    out = dict(cfg)
+    out["frame_stack"] = int(
+        _core.check_int("policy_config.frame_stack", cfg.get("frame_stack", 1), 1, _core.MAX_HISTORY)
+    )
+    feature_config(cfg.get("features"))
+    residual_config(cfg.get("residual"))
+    kw = cfg.get("env_kwargs")
+    if kw is not None and (not isinstance(kw, dict) or not all(isinstance(k, str) for k in kw)):
+        raise InvalidInputError("policy_config.env_kwargs: expected an object of keyword -> value")
+    return out
+
+
+def check_entry(entry: Any, source: Any = "policy") -> dict[str, Any]:
+    """A sidecar's ``"policy"`` entry checked field by field; an error names the field and
+    ``source``."""
+    from .weights import ALGORITHMS, check_model_spec
+
+    try:
+        if not isinstance(entry, dict):
+            raise InvalidInputError(f"expected an object, got {type(entry).__name__}")
+        unknown = sorted(set(entry) - set(ENTRY_KEYS))
+        if unknown:
+            raise InvalidInputError(f"{unknown[0]}: unknown key (known: {', '.join(ENTRY_KEYS)})")
+        algo = entry.get("algorithm", "PPO")
+        if not isinstance(algo, str) or algo.upper() not in ALGORITHMS:
+            raise InvalidInputError(f"algorithm: {algo!r} is not one of {', '.join(ALGORITHMS)}")
+        out = {"algorithm": algo.upper(), "policy_config": check_policy_config(entry.get("policy_config")),
+               "obs_norm": check_obs_norm(entry.get("obs_norm"))}  # fmt: skip
+        if entry.get("model") is not None:
+            out["model"] = check_model_spec(entry["model"], algo.upper())
+        return out
+    except InvalidInputError as e:
+        raise InvalidInputError(f"{source}: {e}") from None
+
+
+def _read_json(path: Path) -> Any:
+    """A JSON file's value, or a one-line ``InvalidInputError`` (unreadable, malformed, nested
+    too deeply)."""
+    try:
+        return json.loads(Path(path).read_text())
+    except RecursionError:
+        raise InvalidInputError(f"{path}: JSON nested too deeply") from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise InvalidInputError(f"{path}: not readable JSON ({e})") from None
 
 
 class LearnedPolicy:
@@ -72,10 +182,9 @@ class LearnedPolicy:
     ) -> None:
         self.model = model
         self.algorithm = algorithm
-        self.config = dict(policy_config or {})
-        self.frame_stack = int(
-            _core.check_int("frame_stack", self.config.get("frame_stack", 1), 1, _core.MAX_HISTORY)
-        )
+        self.config = dict(check_policy_config(policy_config))
+        obs_norm = check_obs_norm(obs_norm)
+        self.frame_stack = self.config["frame_stack"]
         self.features_cfg = feature_config(self.config.get("features"))
         self.residual = residual_config(self.config.get("residual"))
         self.obs_norm = obs_norm
@@ -179,40 +288,38 @@ def _files() -> Path:
 TRAIN_EXTRA_HINT = "pip install hsv_env[train]"
 
 
-def _algorithm_class(name: str) -> Any:
+def _require_sb3() -> None:
     try:
-        import stable_baselines3 as sb3
+        import stable_baselines3  # noqa: F401
+        import torch  # noqa: F401
     except ImportError as e:
         raise ModuleNotFoundError(
             f"learned policies need stable-baselines3 and torch (the 'train' extra): {TRAIN_EXTRA_HINT}",
             name=getattr(e, "name", None) or "stable_baselines3",
         ) from e
 
-    classes = {"PPO": sb3.PPO, "SAC": sb3.SAC}
-    if name.upper() not in classes:
-        raise InvalidInputError(f"algorithm: {name!r} is not one of {', '.join(classes)}")
-    return classes[name.upper()]
-
 
 def metadata(name: str = "ppo") -> dict[str, Any]:
     """The training metadata of a packaged policy."""
     if name not in PACKAGED:
         raise InvalidInputError(f"policy: {name!r} is not a packaged policy ({', '.join(PACKAGED)})")
-    return json.loads((_files() / f"{PACKAGED[name]}.json").read_text())
+    return _read_json(_files() / f"{PACKAGED[name]}.json")
 
 
 def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any]]:
-    """The model file and its ``"policy"`` entry for a packaged name, run dir or model zip."""
+    """The weights file (a packaged ``.pth`` or a model ``.zip``) and its ``"policy"`` entry
+    for a packaged name, run dir or model zip."""
     key = "ppo" if name_or_path is None else name_or_path
     if isinstance(key, str) and key in PACKAGED:
-        zpath = _files() / f"{PACKAGED[key]}.zip"
+        wpath = _files() / f"{PACKAGED[key]}.pth"
         meta_path = _files() / f"{PACKAGED[key]}.json"
-        if not zpath.exists() or not meta_path.exists():
-            raise FileNotFoundError(f"packaged policy {key!r} is not installed ({zpath})")
-        entry = json.loads(meta_path.read_text()).get("policy")
+        if not wpath.exists() or not meta_path.exists():
+            raise FileNotFoundError(f"packaged policy {key!r} is not installed ({wpath})")
+        meta = _read_json(meta_path)
+        entry = meta.get("policy") if isinstance(meta, dict) else None
         if entry is None:
             raise InvalidInputError(f"packaged policy {key!r}: metadata has no 'policy' entry")
-        return zpath, entry
+        return wpath, check_entry(entry, meta_path)
     p = Path(key)
     if p.is_dir():
         p = p / RUN_DIR_MODEL
@@ -229,14 +336,24 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
             f"policy: {p} has no {side.name} beside it (its normalisation and observation config); "
             "it cannot act as trained. Models saved by train/train_ppo.py always have one."
         )
-    return p, json.loads(side.read_text())
+    return p, check_entry(_read_json(side), side)
 
 
 def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
-    """Loads a packaged policy (default ``"ppo"``), a run directory or a saved model ``.zip``."""
-    zpath, entry = resolve(name_or_path)
-    algo = entry.get("algorithm", "PPO")
-    model = _algorithm_class(algo).load(str(zpath), device="cpu")
+    """Loads a packaged policy (default ``"ppo"``), a run directory or a saved model ``.zip``.
+    Nothing in the files is executed: the weights are tensors read with ``weights_only=True``,
+    the network is rebuilt from the sidecar's ``"model"`` entry."""
+    from . import weights
+
+    _require_sb3()
+    wpath, entry = resolve(name_or_path)
+    algo = str(entry.get("algorithm", "PPO")).upper()
+    spec = entry.get("model")
+    if spec is None and wpath.suffix == ".zip":
+        spec = weights.legacy_model_spec(wpath)
+    if spec is None:
+        raise InvalidInputError(f"policy: {wpath}: the policy entry has no 'model' (architecture)")
+    model = weights.build(algo, spec, weights.read_weights(wpath))
     return LearnedPolicy(model, entry.get("policy_config"), entry.get("obs_norm"), algorithm=algo)
 
 
