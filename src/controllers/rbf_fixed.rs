@@ -6,38 +6,15 @@
 //! u = G⁻¹ [ω̇_ref − f − λ sig^γ(e) − k1 s − k2 |s|^ρ sat(s/φ) − Ŵ_iᵀ h(x)]      (per channel i)
 //! Ŵ̇_i = Γ_i (h(x) s_i − σ Ŵ_i),   then Ŵ_i ← Ŵ_i · min(1, W_max / ‖Ŵ_i‖)        (projection)
 //! ```
-//! (TSMC terms as in `tsmc.rs`). With ω̇ = f + G u + d and d_i = W_i*ᵀ h + ε_i the surface obeys
+//! (TSMC terms as in `tsmc.rs`, on the affine rate model of docs/model.md §6.4). With
+//! ω̇ = f + G u + d and d_i = W_i*ᵀ h + ε_i the surface obeys
 //! ṡ_i = −k1 s_i − … + (W_i* − Ŵ_i)ᵀ h + ε_i, and V = ½ Σ (s_i² + Γ_i⁻¹ ‖W_i* − Ŵ_i‖²) gives
 //! V̇ = Σ [−k1 s_i² − … + s_i ε_i + σ (W_i* − Ŵ_i)ᵀ Ŵ_i]: the sign of the update (Ŵ grows along h
 //! when s > 0) is the one that drives s down; the σ-modification keeps Ŵ bounded without
 //! persistent excitation, and the projection enforces ‖Ŵ_i‖ ≤ W_max outright.
 //!
-//! **Basis** h(x) ∈ ℝ¹⁶, shared by the three channels: a bias unit h₀ = 1 and 15 Gaussians
-//! h_j = exp(−((α − c_α)²/(2 b_α²) + (β − c_β)²/(2 b_β²))) on the grid
-//! c_α ∈ {−4°, 0°, 4°, 8°, 12°} (the α envelope), c_β ∈ {−4°, 0°, 4°}, widths b_α = 4°, b_β = 4°.
-//! (α, β) are what the shift-induced moments −r × F and the nominal-model errors depend on
-//! (lift, drag and side force); the bias carries the part that is constant over the flight
-//! condition. Inside the envelope ‖h‖² ∈ [2.6, 4.08] (4.07 at α = 2°, β = 0), so the adaptation
-//! speed Γ ‖h‖² varies by less than a factor 1.6 over the flight conditions.
-//!
-//! **Anti-windup**: on a step where channel i saturates (see `tsmc.rs`) and s_i h would grow
-//! |Ŵ_iᵀ h| in the direction that deepens the saturation (Ŵ_iᵀh · s_i > 0), only the σ leakage is
-//! applied. Integration over Δt = 0.01 s is explicit in the learning term and implicit in the leakage,
-//! Ŵ ← (Ŵ + Δt Γ h s)/(1 + Δt Γ σ), so the σ-modification cannot itself go unstable in discrete time
-//! whatever Γ σ Δt (explicit Euler would for Γ σ Δt > 2).
-//!
-//! **Gains.** The TSMC part uses the gains of plain TSMC ([`TsmcGains::default`]), so the
-//! difference between the two controllers is the compensation alone. Near a flight condition h is
-//! almost constant, and the compensation c = Ŵᵀh obeys ċ ≈ Γ ‖h‖² s − Γ σ c: an extra leaky
-//! integral of s, i.e. of e + λ ∫ sig^γ(e), on top of TSMC's own integral. Its corner Γ σ and its
-//! gain Γ ‖h‖² (≈ 4 Γ) must stay below the loop's crossover (the reaching gains k1 = 35, 5.6,
-//! 0.5 rad/s) or the two integrators ring, and the rate-limit cliff of `tsmc.rs` comes closer:
-//! Γ = [7, 5, 4], σ = 0.75 1/s (memory 1/(Γσ) ≈ 0.2–0.35 s, the time scale of a shift jump) came
-//! out of the same sweeps as the TSMC gains, with the same 1.5 × margin on k1, λ and Γ.
-//! W_max = 5 rad/s² per channel is ten times the largest shift disturbance (≈ 0.4 rad/s² in roll,
-//! severe Δy). Larger Γ (≥ 40 in roll) tracks a shift faster but loses that margin; there is no
-//! setting at which this adaptation, driven by s only, gets ahead of TSMC's own integral by much,
-//! because the shift is a hidden function of time, not of the observed state the basis spans.
+//! The derivation, the tuning and the measured figures behind the gains are in the docs
+//! (`docs/controllers.md`, section "TSMC + RBF, fixed centres").
 
 use nalgebra::{SVector, Vector3};
 

@@ -3,7 +3,8 @@
 //! Plant seen by the observer: ω̇ = a_nom + d, a_nom = f + G u_act, where u_act is the **applied**
 //! virtual deflection (the observed surfaces mapped by `actuator::virtual_from_surfaces`, which is
 //! what acts, not the lagging command) and d the lumped disturbance of the shift (moment −r × F,
-//! inertia change, every other model error). Per channel:
+//! inertia change, every other model error), on the affine rate model of docs/model.md §6.4. Per
+//! channel:
 //!
 //! ```text
 //! ż = a_nom + d̂,   ε = ω − z,   d̂ = k1 φ½(ε) + ν,   ν̇ = k2 φ₀(ε)
@@ -19,54 +20,8 @@
 //! is linear, ε̈ + (k1/√ε0) ε̇ + (k2/ε0) ε = ḋ, with natural frequency ω_o = √(1.1 L/ε0) and
 //! damping 1.5/(2√1.1) = 0.72 whatever L: Levant's gains fix the damping, L/ε0 the bandwidth.
 //!
-//! **Discretisation** (state refreshed at each `act`): between two observations the applied
-//! deflection moves (actuator lag), so z is propagated with the trapezoidal mean of the nominal
-//! accelerations at both ends, z_k = z_{k−1} + Δt (½(a_nom,k−1 + a_nom,k) + d̂_{k−1}), then
-//! ε_k = ω_k − z_k, d̂_k = k1 φ½(ε_k) + ν_k, ν_{k+1} = ν_k + Δt k2 φ₀(ε_k). The first call after a
-//! reset initialises z = ω, ν = 0, d̂ = 0. ν and d̂ are clamped to ±[`D_HAT_MAX`]. The explicit
-//! scheme is stable inside the layer for ω_o Δt < 1.43 (Jury test of
-//! z² − (2 − 1.43 x) z + 1 − 1.43 x + x², x = ω_o Δt).
-//!
-//! **Gains.** ε0 = 0.0013 rad/s (0.075°/s: a jump of the shift moves ε beyond it within one or two
-//! steps, so the nonlinear, finite-time branch handles the large transients and the linear one the
-//! steady estimate). L = [9, 4.5, 6] rad/s³ give ω_o = 87, 62, 71 rad/s, i.e. ω_o Δt = 0.87,
-//! 0.62, 0.71 (doubling L stays stable): the observer is faster than the actuator (50 rad/s), so
-//! the compensation is limited by the lag of the surfaces, not by the estimate. For comparison,
-//! the severe shift changes d by up to ≈ 0.4 rad/s² in roll within a step (a jump of Δy) and at
-//! ≈ 2.5 rad/s³ for a 1 Hz sine profile. With d compensated, the TSMC part is re-tuned
-//! ([`TsmcGains::smdo`]): the terminal term carries the loop (λ_p = 20), the reaching gains are
-//! small (k1 = [2, 1, 0.5]). All were tuned with the sweeps of `tsmc.rs` (same episodes, same
-//! 1.5 × gain-margin constraint on k1 and λ, plus L doubled).
-//!
-//! **Anti-windup**: the TSMC integral is conditionally frozen as in `tsmc.rs`; the observer is an
-//! estimator of what acted, so saturation does not corrupt it and it is never frozen.
-//!
-//! **Real sensors** (the `realistic` preset; docs/benchmark.md §2). With a measured rate
-//! ω_m = ω + b + n (white n, σ_n = 0.02 °/s = 3.5e-4 rad/s), the observer turns rate noise into d̂ noise,
-//! which u feeds straight to the surfaces. Inside the layer the observer is linear, and its
-//! proportional path alone maps n to d̂ with the gain k1/√ε0 = 1.5 √(L/ε0) = 1.5 ω_o/√1.1:
-//! at the ideal ε0 = 0.0013 rad/s that is ≈ 120 s⁻¹ in roll, a white d̂ noise of ≈ 0.04 rad/s²
-//! per step (0.8–2.6 °/step of control variation measured). The variance of the estimate
-//! grows with ω_o³ (the integral path adds k2/ε0 · Δt per step), so the noise-optimal observer
-//! is slower. The realistic preset widens the layer to ε0 = 0.012 rad/s (0.69 °/s, ≈ 35 σ_n, so
-//! noise alone never leaves the linear branch) and keeps L, which gives
-//! ω_o = √(1.1 L/ε0) = 29, 20, 23 rad/s (damping 0.72 unchanged) and a proportional gain 3×
-//! smaller (≈ 41 s⁻¹ in roll); it keeps Levant's finite-time branch for the large jumps of
-//! the shift (|ε| > 0.69 °/s). The TSMC part takes γ = 0.9 for the reason given in `tsmc.rs`, and
-//! the flight condition that f, G read is prefiltered with τ_a = 0.05 s (`filter.rs`): f depends
-//! on α and β, whose 0.05° of noise is an acceleration noise that is fed forward. The bias b is
-//! unobservable from the rates and stays as a tracking offset of every controller (|b| ≤ 0.01 °/s
-//! per axis).
-//!
-//! Measured under realistic conditions (drawn corridor episodes, 48 per severity, mean
-//! rms_after_onset in °/s, moderate / severe): ideal gains 0.078 / 0.098; L × 0.25 with ε0 =
-//! 0.012: 0.056 / 0.078; L × 1, ε0 = 0.012: 0.053 / 0.066 (chosen; ε0 = 0.009 and 0.016 are
-//! within 2 %); an input prefilter of the observer (`tau_obs`: ω and a_nom through the same
-//! first-order low-pass, so the observer estimates the filtered d) cost 4–25 % at τ_o =
-//! 0.02–0.08 s, because its lag delays the compensation more than it removes noise, so it is 0
-//! in both presets. A rate-error prefilter (`filter.rs`) also lost. The margin rule of `tsmc.rs`
-//! holds with k1, λ × 1.5 and L × 2 (worst-case references: 98 % success in both, RMS 0.18
-//! against 0.20 °/s).
+//! The derivation, the tuning and the measured figures behind the gains are in the docs
+//! (`docs/controllers.md`, section "TSMC + SMDO").
 
 use nalgebra::Vector3;
 

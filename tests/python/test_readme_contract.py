@@ -1,5 +1,5 @@
-"""The README's observation table and option lists are generated from the core's contract
-(``hsv_env._core``); this test fails when they differ. Regenerate with
+"""The observation table and option lists of the README and of the docs' env page are generated
+from the core's contract (``hsv_env._core``); this test fails when they differ. Regenerate with
 ``HSV_UPDATE_README=1 pytest tests/python/test_readme_contract.py``."""
 
 from __future__ import annotations
@@ -14,7 +14,9 @@ from hsv_env.config import env_options_table
 from hsv_env.observation import layout_table
 from hsv_env.options import reset_options_table
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+#: Every file that carries the generated contract tables.
+DOCUMENTS = (ROOT / "README.md", ROOT / "docs" / "env.md")
 SECTIONS = {
     "observation-layout": layout_table,
     "reset-options": reset_options_table,
@@ -28,17 +30,18 @@ def _block(name: str) -> re.Pattern[str]:
     )
 
 
-def test_readme_tables_are_generated_from_the_core():
-    text = README.read_text()
+@pytest.mark.parametrize("document", DOCUMENTS, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_readme_tables_are_generated_from_the_core(document: Path):
+    text = document.read_text()
     updated = text
     for name, make in SECTIONS.items():
         pattern = _block(name)
-        assert pattern.search(updated), f"README lacks the generated block {name!r}"
+        assert pattern.search(updated), f"{document.name} lacks the generated block {name!r}"
         updated = pattern.sub(lambda m, make=make: m.group(1) + make() + m.group(3), updated)
     if os.environ.get("HSV_UPDATE_README") == "1":
-        README.write_text(updated)
-        pytest.skip("README regenerated")
-    assert updated == text, "README's generated tables differ from hsv_env._core; regenerate"
+        document.write_text(updated)
+        pytest.skip(f"{document.name} regenerated")
+    assert updated == text, f"{document.name}'s generated tables differ from hsv_env._core; regenerate"
 
 
 def test_tables_cover_the_whole_contract():
