@@ -57,17 +57,17 @@ class Simulator:
 
     @property
     def time(self) -> float:
-        """t [s]."""
+        """t (s)."""
         return self._core.time
 
     @property
     def trim_elevator(self) -> float:
-        """Trim elevon δe of the last reset [rad]."""
+        """Trim elevon δe of the last reset (rad)."""
         return self._core.trim_elevator
 
     @property
     def command(self) -> np.ndarray:
-        """The command held [δa, δe, δr] [rad]."""
+        """The command held (δa, δe, δr) (rad)."""
         return self._core.command
 
     @property
