@@ -1,4 +1,4 @@
-//! Property-based tests of the env's validation and stepping (issue 8 §5), with proptest and a
+//! Property-based tests of the env's validation and stepping, with proptest and a
 //! fixed case count and seed: any configuration, reset option or action either is rejected and
 //! leaves the env bit for bit unchanged (compared through its exact snapshot), or is accepted and
 //! then gives finite observations and rewards within the documented bounds, or a documented

@@ -1,15 +1,15 @@
-"""The learned-vs-sliding-mode table of the README and the all-seeds learning-curve figure.
+"""The learned-vs-sliding-mode tables of docs/learned.md and the all-seeds learning-curve figure.
 
     python train/report.py --group "PPO residual=runs/a_s0,runs/a_s1,runs/a_s2" [--group ...]
         [--smc tsmc tsmc_smdo tsmc_rbf] [--suite public | --unseen 25] [--env-kwargs JSON]
-        [--config train/configs/residual_tsmc.yaml] [--out docs/results_learned] [--curves FIG]
+        [--config train/configs/ppo_residual.yaml] [--out docs/learned] [--name results] [--curves FIG]
 
 Every controller runs on the same episodes with the same env arguments (``--env-kwargs``, or the
 ``env`` section of ``--config`` without its distribution-only keys), so the rows compare. A group
 is the seeds of one configuration, pooled with stratified bootstrap intervals over seeds ×
 episodes (:func:`hsv_env.evaluation.pooled_rows`); a sliding-mode controller is one run. ``--unseen N``
 draws N episodes per severity from that env's distribution (seeds 700000+, never used in training
-or validation). Writes ``<out>.md`` and ``<out>.json``; ``--curves`` plots the validation curves of
+or validation). Writes ``<out>/<name>.md`` and ``<out>/<name>.json``; ``--curves`` plots the validation curves of
 every seed of every group in one figure.
 """
 
@@ -20,10 +20,6 @@ import json
 import sys
 from pathlib import Path
 from typing import Any
-
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 
 def _groups(specs: list[str]) -> dict[str, list[str]]:
@@ -36,6 +32,20 @@ def _groups(specs: list[str]) -> dict[str, list[str]]:
     return out
 
 
+def training_metadata(run: str) -> dict[str, Any]:
+    """The training metadata of a group entry: a packaged policy name (``ppo``, ``ppo_residual``:
+    the metadata shipped with it), a run directory or one of its model zips."""
+    from hsv_env.policies import PACKAGED, metadata
+
+    if run in PACKAGED:
+        return metadata(run)
+    run_dir = Path(run) if Path(run).is_dir() else Path(run).parent  # a run or one of its models
+    path = run_dir / "metadata.json"
+    if not path.exists():
+        raise SystemExit(f"--curves: {run!r} is neither a packaged policy nor a run with {path}")
+    return json.loads(path.read_text())
+
+
 def curves(groups: dict[str, list[str]], path: Path) -> None:
     import matplotlib
 
@@ -45,9 +55,7 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
     for gi, (label, runs) in enumerate(groups.items()):
         for si, run in enumerate(runs):
-            run_dir = Path(run) if Path(run).is_dir() else Path(run).parent  # a run or one of its models
-            meta = json.loads((run_dir / "metadata.json").read_text())
-            c = meta["learning_curve"]
+            c = training_metadata(run)["learning_curve"]
             st = [e["timesteps"] for e in c]
             kw = {"color": f"C{gi}", "alpha": 0.8, "label": label if si == 0 else None, "marker": "o", "ms": 3}
             a1.plot(st, [100 * e["success_rate"] for e in c], **kw)
@@ -78,14 +86,19 @@ def main(argv: list[str] | None = None) -> int:
     from hsv_env.policies import load
 
     p = argparse.ArgumentParser(prog="train/report.py", description=__doc__.splitlines()[0])
-    p.add_argument("--group", action="append", default=[], help="LABEL=RUN[,RUN...] (seeds of one config)")
+    p.add_argument("--group", action="append", default=[],
+                   help="LABEL=RUN[,RUN...]: seeds of one config; a RUN is a run directory, a model "
+                        ".zip or a packaged policy name (repeatable; default: none)")  # fmt: skip
     p.add_argument("--smc", nargs="*", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], help="sliding-mode rows")
     p.add_argument("--suite", default="public", help="suite name or JSON (default public)")
     p.add_argument("--unseen", type=int, help="N drawn episodes per severity instead of --suite")
     p.add_argument("--env-kwargs", type=json.loads, help="JSON env arguments for every controller")
     p.add_argument("--config", help="take the env arguments from this training config's env section")
     p.add_argument("--episodes", type=int, help="at most N episodes per severity")
-    p.add_argument("--out", type=Path, default=Path("docs/results_learned"))
+    p.add_argument("--out", type=Path, default=Path("docs/learned"), metavar="DIR",
+                   help="output folder (default: docs/learned)")  # fmt: skip
+    p.add_argument("--name", default="results", metavar="STEM",
+                   help="write DIR/STEM.md and DIR/STEM.json (default: results)")  # fmt: skip
     p.add_argument("--curves", type=Path, help="learning-curve figure of every seed")
     p.add_argument("--preset", choices=controllers.PRESETS,
                    help="gain preset of the sliding-mode rows (default: the suite's conditions, as the bench)")  # fmt: skip
@@ -118,9 +131,9 @@ def main(argv: list[str] | None = None) -> int:
     where = f"unseen ({a.unseen} per severity, seeds {UNSEEN_SEED_BASE}+)" if a.unseen else a.suite
     head = f"Suite: {where}; env arguments: `{json.dumps(kw)}`; sliding-mode preset `{preset}`\n\n"
     print(head + md)
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.with_suffix(".md").write_text(head + md)
-    a.out.with_suffix(".json").write_text(json.dumps({"suite": suite.get("name"), "env_kwargs": kw, "rows": rows}, indent=1))
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / f"{a.name}.md").write_text(head + md)
+    (a.out / f"{a.name}.json").write_text(json.dumps({"suite": suite.get("name"), "env_kwargs": kw, "rows": rows}, indent=1))
     if a.curves is not None and groups:
         curves(groups, a.curves)
     return 0

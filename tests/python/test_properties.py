@@ -1,4 +1,4 @@
-"""Property-based tests of the Rust–Python seam (issue 8 §5), with hypothesis.
+"""Property-based tests of the Rust–Python seam, with hypothesis.
 
 Over every public entry point (constructor keywords, reset options, actions, ``Simulator``,
 controllers, ``batched``, ``set_attr``), any input either raises ``HSVError``/``ValueError`` and

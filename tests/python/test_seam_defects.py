@@ -1,5 +1,5 @@
-"""Regression tests of the eleven seam defects of issue 8 (§1): each failed (or hung, or
-crashed) before the fix and passes now. Tests that could hang or abort on a regression run in a
+"""Regression tests of eleven defects of the Rust–Python seam: each failed (or hung, or crashed)
+before its fix and passes now. Tests that could hang or abort on a regression run in a
 subprocess with a timeout."""
 
 from __future__ import annotations
