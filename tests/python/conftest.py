@@ -1,8 +1,9 @@
-"""Shared helpers of the Python tests (headless: matplotlib uses Agg)."""
+"""Shared helpers and fixtures of the Python tests (headless: matplotlib uses Agg)."""
 
 from __future__ import annotations
 
 import os
+import re
 
 os.environ["MPLBACKEND"] = "Agg"  # headless, whatever the caller set
 
@@ -72,3 +73,43 @@ def random_actions(seed: int, n: int, shape: tuple[int, ...] = (3,), scale: floa
 def actions() -> np.ndarray:
     """300 random actions in [-1, 1]^3 (float32)."""
     return random_actions(12345, 300)
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    """A local Ray with 2 CPUs for the module's tests (the one already running, if any)."""
+    ray = pytest.importorskip("ray")
+    started = not ray.is_initialized()
+    if started:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    if started:
+        ray.shutdown()
+
+
+def option_blocks(text: str) -> dict[str, str]:
+    """Each option's help text in an argparse ``--help`` (the lines from its name to the next)."""
+    body = text.split("options:", 1)[1]
+    blocks: dict[str, str] = {}
+    current = None
+    for line in body.splitlines():
+        m = re.match(r"^  (-\w, )?(--[\w-]+)", line)
+        if m:
+            current = m.group(2)
+            blocks[current] = line[m.end() :]
+        elif current is not None:
+            blocks[current] += " " + line.strip()
+    return {k: " ".join(v.split()) for k, v in blocks.items()}
+
+
+def check_help(text: str) -> None:
+    """Every option of a ``--help`` is described (three words or more) and states its default."""
+    blocks = option_blocks(text)
+    assert len(blocks) >= 3, text
+    for opt, help_text in blocks.items():
+        if opt == "--help":
+            continue
+        words = help_text.split()
+        described = len([w for w in words if not w.isupper()]) >= 3
+        assert described, (opt, help_text)
+        assert "(default" in help_text or "required" in help_text, (opt, help_text)

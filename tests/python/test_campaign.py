@@ -45,16 +45,6 @@ def _same(a, b) -> bool:
 
 
 @pytest.fixture(scope="module")
-def local_ray():
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    yield ray
-    if started:
-        ray.shutdown()
-
-
-@pytest.fixture(scope="module")
 def clean(tmp_path_factory):
     """The reference: the campaign run in-process in one chunk."""
     out = tmp_path_factory.mktemp("clean")

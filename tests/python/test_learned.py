@@ -144,13 +144,9 @@ def test_packaged_policies_ignore_the_true_shift(name):
 
 
 def test_evaluate_help_states_every_default(capsys):
-    import sys
-    from pathlib import Path
+    from conftest import check_help as check
 
     from hsv_env import evaluate
-
-    sys.path.insert(0, str(Path(__file__).parent))
-    from test_cli_help import check
 
     with pytest.raises(SystemExit) as e:
         evaluate.main(["--help"])

@@ -1,4 +1,4 @@
-"""PPO training smoke run, the bench CLI, and the shipped policy (issue: PPO vs baselines)."""
+"""PPO training smoke run, the bench CLI, and the shipped policies."""
 
 from __future__ import annotations
 
@@ -13,13 +13,13 @@ import pytest
 from hsv_env import evaluation as ev
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
+CONFIGS = ROOT / "train" / "configs"
 
 
 def _tiny_config(residual: bool = False) -> dict:
-    from train.train_ppo import load_config
+    from hsv_env.train.ppo import load_config
 
-    cfg = load_config(ROOT / "train" / "configs" / "ppo.yaml")
+    cfg = load_config(CONFIGS / "archive" / "ppo_v0_baseline.yaml")
     cfg.update(total_timesteps=1024, num_envs=4, checkpoint_freq_steps=512, frame_stack=2)
     cfg["ppo"] = {**cfg["ppo"], "n_steps": 128, "batch_size": 256, "n_epochs": 1}
     cfg["eval"] = {"freq_steps": 512, "per_severity": 1}
@@ -33,7 +33,7 @@ def _tiny_config(residual: bool = False) -> dict:
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
-    from train.train_ppo import run
+    from hsv_env.train.ppo import run
 
     out = tmp_path_factory.mktemp("run")
     meta = run(_tiny_config(), out_dir=out, progress_bar=False)
@@ -238,9 +238,9 @@ def test_metrics_definitions():
 
 def test_sac_residual_smoke_run(tmp_path):
     from hsv_env.policies import load
-    from train.train_ppo import load_config, run
+    from hsv_env.train.ppo import load_config, run
 
-    cfg = load_config(ROOT / "train" / "configs" / "sac_residual.yaml")
+    cfg = load_config(CONFIGS / "experiments" / "sac_residual.yaml")
     cfg.update(total_timesteps=256, num_envs=4, checkpoint_freq_steps=0)
     cfg["sac"] = {**cfg["sac"], "learning_starts": 64, "buffer_size": 1000}
     cfg["eval"] = {"freq_steps": 0, "per_severity": 1}
@@ -256,9 +256,9 @@ def test_asymmetric_critic_config_trains_saves_and_evaluates(tmp_path):
     """ppo_asymmetric.yaml, shrunk: the asymmetric policy is built, saved with its actor mask,
     and the run evaluates itself with the privileged block at zero."""
     from hsv_env.policies import load
-    from train.train_ppo import load_config, run
+    from hsv_env.train.ppo import load_config, run
 
-    cfg = load_config(ROOT / "train" / "configs" / "ppo_asymmetric.yaml")
+    cfg = load_config(CONFIGS / "experiments" / "ppo_asymmetric.yaml")
     assert cfg["features"]["privileged"] and cfg["env"]["observe_shift"]
     cfg.update(total_timesteps=512, num_envs=4, checkpoint_freq_steps=0)
     cfg["ppo"] = {**cfg["ppo"], "n_steps": 128, "batch_size": 256, "n_epochs": 1}
@@ -274,9 +274,9 @@ def test_asymmetric_critic_config_trains_saves_and_evaluates(tmp_path):
 
 
 def _thin_air_cfg(fraction: float, n: int = 4) -> dict:
-    from train.train_ppo import load_config
+    from hsv_env.train.ppo import load_config
 
-    cfg = load_config(ROOT / "train" / "configs" / "ppo_thin_air.yaml")
+    cfg = load_config(CONFIGS / "experiments" / "ppo_thin_air.yaml")
     cfg.update(num_envs=n, seed=7)
     cfg["oversample"] = {"altitude": [39_000.0, 41_000.0], "fraction": fraction}
     return cfg
@@ -287,7 +287,7 @@ def _start_altitudes(venv) -> list[float]:
 
 
 def test_oversampling_starts_the_chosen_fraction_in_the_band():
-    from train.train_ppo import make_training_venv, oversample_config
+    from hsv_env.train.ppo import make_training_venv, oversample_config
 
     venv = make_training_venv(_thin_air_cfg(1.0))
     venv.reset()
@@ -311,7 +311,7 @@ def test_oversampling_starts_the_chosen_fraction_in_the_band():
     inside = np.mean([39_000.0 <= h <= 41_000.0 for h in a])
     # half forced into the band, plus the band's share (2 of 16 km) of the others
     assert 0.45 < inside < 0.65, inside
-    with pytest.raises(ValueError, match="unknown keys"):
+    with pytest.raises(ValueError, match="unknown key"):
         oversample_config({"altitude": [39_000.0, 41_000.0], "fraction": 0.5, "mach": 1})
     with pytest.raises(ValueError, match="fraction"):
         oversample_config({"altitude": [39_000.0, 41_000.0], "fraction": 0.0})
@@ -321,7 +321,7 @@ def test_oversampling_starts_the_chosen_fraction_in_the_band():
 
 def test_thin_air_config_trains_and_evaluates_on_the_unmodified_corridor(tmp_path):
     from hsv_env.policies import load
-    from train.train_ppo import run
+    from hsv_env.train.ppo import run
 
     cfg = _thin_air_cfg(0.3333333333)
     cfg.update(total_timesteps=512, checkpoint_freq_steps=0)

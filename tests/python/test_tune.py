@@ -1,4 +1,4 @@
-"""Training sweeps on Ray Tune (train/tune.py): a 2 configurations x 2 seeds sweep of a few thousand
+"""Training sweeps on Ray Tune (hsv_env.train.tune): a 2 configurations x 2 seeds sweep of a few thousand
 steps on a local Ray with 2 CPUs."""
 
 from __future__ import annotations
@@ -14,29 +14,18 @@ ray = pytest.importorskip("ray")
 pytest.importorskip("ray.tune")
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
-from train import tune as sweep_mod  # noqa: E402
+from hsv_env.train import tune as sweep_mod  # noqa: E402
 
 
 def _tiny() -> dict:
-    from train.train_ppo import load_config
+    from hsv_env.train.ppo import load_config
 
-    cfg = load_config(ROOT / "train" / "configs" / "ppo.yaml")
+    cfg = load_config(ROOT / "train" / "configs" / "archive" / "ppo_v0_baseline.yaml")
     cfg.update(total_timesteps=2048, num_envs=4, checkpoint_freq_steps=0)
     cfg["ppo"] = {**cfg["ppo"], "n_steps": 256, "batch_size": 256, "n_epochs": 1}
     cfg["eval"] = {"freq_steps": 0, "per_severity": 1}  # validated once, at the end
     return cfg
-
-
-@pytest.fixture(scope="module")
-def local_ray():
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    yield ray
-    if started:
-        ray.shutdown()
 
 
 def test_two_by_two_sweep(local_ray, tmp_path):
@@ -48,7 +37,7 @@ def test_two_by_two_sweep(local_ray, tmp_path):
     ]  # fmt: skip
     for t in trials:
         run_dir = Path(t["run_dir"])
-        meta = json.loads((run_dir / "metadata.json").read_text())  # written as train_ppo.py does
+        meta = json.loads((run_dir / "metadata.json").read_text())  # written as a training run does
         assert meta["config"]["seed"] == t["seed"]
         assert meta["config"]["ppo"]["learning_rate"] == t["overrides"]["ppo.learning_rate"]
         assert meta["config"]["torch_threads"] == 1
@@ -93,7 +82,7 @@ def test_overrides_and_bad_grids():
 def test_cli_entry_and_bad_grid(tmp_path):
     import subprocess
 
-    r = subprocess.run([sys.executable, str(ROOT / "train" / "tune.py"), "--help"], capture_output=True,
+    r = subprocess.run([sys.executable, "-m", "hsv_env.train.tune", "--help"], capture_output=True,
                        text=True, timeout=120)  # fmt: skip
     assert r.returncode == 0 and "--grid" in r.stdout and "--seeds" in r.stdout
     with pytest.raises(SystemExit) as e:

@@ -22,11 +22,17 @@ COMMANDS: dict[str, str] = {
     "zero_input": "the open-loop response to a centroid shift (the paper's Figures 4-6)",
     "perf": "speed and memory of the single and vector envs",
     "suites": "rebuild the packaged scenario suites",
+    "train": "train a PPO/SAC policy from a configuration of train/configs (train extra)",
+    "tune": "sweep a grid of training configurations on Ray Tune (train and ray extras)",
+    "report": "tables of trained runs against the sliding-mode baselines, learning curves",
 }
 #: Command name -> the module ``python -m`` runs it as.
 ENTRY_MODULES: dict[str, str] = {
     **{name: f"hsv_env.{name}" for name in COMMANDS},
     "suites": "hsv_env.suites.generate",
+    "train": "hsv_env.train",
+    "tune": "hsv_env.train.tune",
+    "report": "hsv_env.train.report",
 }
 PROG = "hsv-env"
 

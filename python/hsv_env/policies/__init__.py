@@ -7,7 +7,7 @@ controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised,
 - a packaged name: ``"ppo"`` (the default, file stem ``ppo_hsvcentroid_v0``) or
   ``"ppo_residual"``; each ships as ``<stem>.zip`` (SB3 weights) and ``<stem>.json`` (training
   metadata with a ``"policy"`` entry: algorithm, policy config and observation normalisation);
-- a training run directory (``train/train_ppo.py --out DIR``): its ``best_model.zip``;
+- a training run directory (``python -m hsv_env.train --out DIR``): its ``best_model.zip``;
 - any model ``.zip`` a training run saved (``final_model.zip``, ``best_model.zip``,
   ``checkpoints/*.zip``), whose sidecar ``<stem>.policy.json`` carries the same ``"policy"``
   entry.
@@ -226,7 +226,7 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
     if not side.exists():
         raise InvalidInputError(
             f"policy: {p} has no {side.name} beside it (its normalisation and observation config); "
-            "it cannot act as trained. Models saved by train/train_ppo.py always have one."
+            "it cannot act as trained. Models saved by python -m hsv_env.train always have one."
         )
     return p, json.loads(side.read_text())
 

@@ -1,6 +1,9 @@
 """Trains a learned controller of HSVCentroid-v0 on the CPU (SB3 PPO or SAC, optionally residual).
 
-    python train/train_ppo.py --config train/configs/ppo.yaml --out runs/ppo [--timesteps N]
+    python -m hsv_env.train --config train/configs/ppo.yaml --out runs/ppo [--timesteps N]
+
+The configuration is a :class:`hsv_env.train.config.TrainConfig` (a YAML file, ``extends:``
+resolved, every key checked; ``train/README.md`` lists the shipped ones and the experiments).
 
 SB3 PPO (or SAC: ``algorithm: sac``) over :class:`hsv_env.sb3.HSVVecEnv` (the Rust batch),
 ``torch.set_num_threads(1)``, the policy pipeline of :mod:`hsv_env.policies.pipeline` (features,
@@ -31,14 +34,29 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_CONFIG = ROOT / "train" / "configs" / "ppo.yaml"
+from .config import OversampleConfig, TrainConfig
+from .config import load_config as _load_typed
+
+#: The shipped ``ppo`` configuration, relative to a checkout of the repository.
+DEFAULT_CONFIG = Path("train") / "configs" / "ppo.yaml"
+#: Where ``--export`` writes a packaged policy: the package's policies folder.
+POLICIES_DIR = Path(__file__).resolve().parents[1] / "policies"
 
 
 def load_config(path: str | Path) -> dict[str, Any]:
-    return yaml.safe_load(Path(path).read_text())
+    """A configuration file as a plain mapping: its ``extends`` chain resolved, every key checked
+    and every default filled in (:meth:`TrainConfig.to_dict`); edit it and pass it to :func:`run`."""
+    return _load_typed(path).to_dict()
+
+
+def as_config(config: str | Path | dict[str, Any] | TrainConfig) -> TrainConfig:
+    """The typed configuration of a file path, a mapping or a :class:`TrainConfig`."""
+    if isinstance(config, TrainConfig):
+        return config
+    if isinstance(config, dict):
+        return TrainConfig.from_dict(config)
+    return _load_typed(config)
 
 
 class _TimedEnv:
@@ -68,7 +86,6 @@ class _TimedEnv:
         venv.reset = reset
 
 
-OVERSAMPLE_KEYS = ("altitude", "fraction")
 #: mixed into a sub-env's seed for the generator of its oversampling draws
 OVERSAMPLE_SEED_MIX = 0x0A17_17DE
 
@@ -97,23 +114,13 @@ class CornerOversampling(gym.Wrapper):
         return self.env.reset(seed=seed, options=opts or None)
 
 
-def oversample_config(cfg: dict[str, Any] | None) -> dict[str, Any] | None:
-    """The checked ``oversample`` section: ``{"altitude": [lo, hi] (m), "fraction": f}``."""
-    if not cfg:
-        return None
-    unknown = set(cfg) - set(OVERSAMPLE_KEYS)
-    if unknown:
-        raise ValueError(f"oversample: unknown keys {sorted(unknown)} (known: {', '.join(OVERSAMPLE_KEYS)})")
-    lo, hi = (float(x) for x in cfg["altitude"])
-    if not lo < hi:  # the bounds of an initial altitude are the core's: it checks each draw
-        raise ValueError(f"oversample.altitude: need lo < hi (m), got {[lo, hi]}")
-    f = float(cfg["fraction"])
-    if not 0.0 < f <= 1.0:
-        raise ValueError(f"oversample.fraction: must be in (0, 1], got {f}")
-    return {"altitude": [lo, hi], "fraction": f}
+def oversample_config(cfg: dict[str, Any] | None) -> OversampleConfig | None:
+    """The checked ``oversample`` section (:class:`OversampleConfig`): ``{"altitude": [lo, hi]
+    (m), "fraction": f}``; the bounds of an initial altitude are the core's, which checks each draw."""
+    return OversampleConfig.from_dict(cfg) if cfg else None
 
 
-def make_training_venv(cfg: dict[str, Any]) -> Any:
+def make_training_venv(config: dict[str, Any] | TrainConfig) -> Any:
     """The training VecEnv: the Rust batch (``HSVVecEnv``), or, with an ``oversample`` section,
     SB3's ``DummyVecEnv`` of ``gym.make`` envs (same env, same 1000-step limit, same seeds
     seed + i) whose resets oversample an altitude band of the corridor."""
@@ -121,13 +128,15 @@ def make_training_venv(cfg: dict[str, Any]) -> Any:
 
     from hsv_env.sb3 import HSVVecEnv
 
-    env_kwargs = dict(cfg.get("env", {}))
-    n, seed = int(cfg["num_envs"]), int(cfg["seed"])
-    over = oversample_config(cfg.get("oversample"))
+    cfg = as_config(config)
+    env_kwargs = dict(cfg.env)
+    n, seed = cfg.num_envs, cfg.seed
+    over = cfg.oversample
     if over is None:
         return HSVVecEnv(n, seed=seed, **env_kwargs)
+
     def make() -> Any:
-        return CornerOversampling(gym.make("HSVCentroid-v0", **env_kwargs), over["altitude"], over["fraction"])
+        return CornerOversampling(gym.make("HSVCentroid-v0", **env_kwargs), over.altitude, over.fraction)
 
     venv = DummyVecEnv([make] * n)
     venv.seed(seed)
@@ -137,26 +146,26 @@ def make_training_venv(cfg: dict[str, Any]) -> Any:
 VALIDATION_SEED_BASE = 900_000  # validation episodes: seeds 900000 + 1000·severity_index + k
 
 
-def policy_config(cfg: dict[str, Any]) -> dict[str, Any]:
+def policy_config(cfg: TrainConfig) -> dict[str, Any]:
     """The part of a training config that acting needs (saved beside every model); a residual
     base's gains are pinned to their values at training time."""
     from hsv_env.policies.pipeline import residual_config
 
     return {
-        "frame_stack": int(cfg.get("frame_stack", 1)),
-        "features": dict(cfg.get("features") or {}),
-        "residual": residual_config(cfg.get("residual"), pin_gains=True),
-        "env_kwargs": dict(cfg.get("env", {})),
+        "frame_stack": cfg.frame_stack,
+        "features": dict(cfg.features or {}),
+        "residual": residual_config(cfg.residual, pin_gains=True),
+        "env_kwargs": dict(cfg.env),
     }
 
 
-def save_model(model: Any, vecnorm: Any, cfg: dict[str, Any], path: Path) -> None:
+def save_model(model: Any, vecnorm: Any, cfg: TrainConfig, path: Path) -> None:
     """Saves ``path`` (.zip) with its sidecar ``<stem>.policy.json`` and ``<stem>_vecnormalize.pkl``."""
     from hsv_env.policies import SIDECAR_SUFFIX, policy_entry
 
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
-    entry = policy_entry(cfg.get("algorithm", "ppo"), policy_config(cfg), vecnorm)
+    entry = policy_entry(cfg.algorithm, policy_config(cfg), vecnorm)
     path.with_name(path.stem + SIDECAR_SUFFIX).write_text(json.dumps(entry))
     if vecnorm is not None:
         vecnorm.save(str(path.with_name(path.stem + "_vecnormalize.pkl")))
@@ -168,11 +177,11 @@ def validation_suite(env_kwargs: dict[str, Any], per_severity: int) -> dict[str,
     return draw_suite(env_kwargs, per_severity, VALIDATION_SEED_BASE, name="validation")
 
 
-def evaluate_model(model: Any, vecnorm: Any, cfg: dict[str, Any], suite: dict[str, Any]) -> dict[str, Any]:
+def evaluate_model(model: Any, vecnorm: Any, cfg: TrainConfig, suite: dict[str, Any]) -> dict[str, Any]:
     from hsv_env import evaluation as ev
     from hsv_env.policies import LearnedPolicy, policy_entry
 
-    entry = policy_entry(cfg.get("algorithm", "ppo"), policy_config(cfg), vecnorm)
+    entry = policy_entry(cfg.algorithm, policy_config(cfg), vecnorm)
     policy = LearnedPolicy(model, entry["policy_config"], entry["obs_norm"], algorithm=entry["algorithm"])
     res = ev.run_suite(policy, suite, batched=True, env_kwargs=_eval_env_kwargs(cfg))
     key = "rms_after_onset" if "rms_after_onset" in res[0].metrics else "rms"
@@ -189,13 +198,13 @@ def evaluate_model(model: Any, vecnorm: Any, cfg: dict[str, Any], suite: dict[st
     }
 
 
-def _eval_env_kwargs(cfg: dict[str, Any]) -> dict[str, Any]:
+def _eval_env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     from hsv_env.evaluation import evaluation_env_kwargs
 
-    return evaluation_env_kwargs(cfg.get("env", {}))
+    return evaluation_env_kwargs(cfg.env)
 
 
-def _make_model(cfg: dict[str, Any], env: Any, out: Path, actor_mask: np.ndarray | None = None) -> Any:
+def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | None = None) -> Any:
     """The SB3 model; ``actor_mask`` (the pipeline's :meth:`ObsFeatures.actor_mask`, stacked) is
     required with ``features.privileged``."""
     import torch
@@ -203,20 +212,20 @@ def _make_model(cfg: dict[str, Any], env: Any, out: Path, actor_mask: np.ndarray
 
     from hsv_env.policies.pipeline import feature_config
 
-    algo = str(cfg.get("algorithm", "ppo")).lower()
-    pol = cfg.get("policy", {})
-    act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[pol.get("activation", "tanh")]
-    policy_kwargs: dict[str, Any] = {"net_arch": list(pol.get("net_arch", [64, 64])), "activation_fn": act}
-    if "log_std_init" in pol:
-        policy_kwargs["log_std_init"] = float(pol["log_std_init"])
-    common = {"seed": int(cfg["seed"]), "device": "cpu", "tensorboard_log": str(out / "tb"), "verbose": 0}
+    algo = cfg.algorithm
+    pol = cfg.policy
+    act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[pol.activation]
+    policy_kwargs: dict[str, Any] = {"net_arch": list(pol.net_arch), "activation_fn": act}
+    if pol.log_std_init is not None:
+        policy_kwargs["log_std_init"] = pol.log_std_init
+    common = {"seed": cfg.seed, "device": "cpu", "tensorboard_log": str(out / "tb"), "verbose": 0}
     if algo == "ppo":
-        kw = dict(cfg.get("ppo", {}))
+        kw = dict(cfg.ppo)
         if kw.pop("learning_rate_schedule", "constant") == "linear":
             lr0 = float(kw["learning_rate"])
             kw["learning_rate"] = lambda progress_remaining: lr0 * progress_remaining
         policy: Any = "MlpPolicy"
-        feats = feature_config(cfg.get("features"))
+        feats = feature_config(cfg.features)
         if feats["privileged"]:
             # asymmetric actor-critic: the critic-only block is masked out of the actor's input
             from hsv_env.policies.asymmetric import AsymmetricActorCriticPolicy
@@ -227,13 +236,13 @@ def _make_model(cfg: dict[str, Any], env: Any, out: Path, actor_mask: np.ndarray
             policy_kwargs["actor_mask"] = actor_mask.tolist()
         model = PPO(policy, env, policy_kwargs=policy_kwargs, **common, **kw)
     elif algo == "sac":
-        if feature_config(cfg.get("features"))["privileged"]:
+        if feature_config(cfg.features)["privileged"]:
             raise ValueError("features.privileged (an asymmetric critic) is implemented for PPO only")
-        kw = dict(cfg.get("sac", {}))
+        kw = dict(cfg.sac)
         model = SAC("MlpPolicy", env, policy_kwargs=policy_kwargs, **common, **kw)
     else:
         raise ValueError(f"algorithm: {algo!r} is not one of ppo, sac")
-    if pol.get("zero_init_head", False):
+    if pol.zero_init_head:
         _zero_action_head(model)
     return model
 
@@ -251,7 +260,7 @@ def _zero_action_head(model: Any) -> None:
 
 
 def run(
-    config: str | Path | dict = DEFAULT_CONFIG,
+    config: str | Path | dict[str, Any] | TrainConfig = DEFAULT_CONFIG,
     out_dir: str | Path = "runs/ppo",
     total_timesteps: int | None = None,
     seed: int | None = None,
@@ -267,44 +276,44 @@ def run(
     import hsv_env
     from hsv_env.policies.pipeline import PolicyInputVecEnv
 
-    cfg = load_config(config) if not isinstance(config, dict) else dict(config)
+    cfg = as_config(config)
     if total_timesteps is not None:
-        cfg["total_timesteps"] = int(total_timesteps)
+        cfg = cfg.replace(total_timesteps=int(total_timesteps))
     if seed is not None:
-        cfg["seed"] = int(seed)
+        cfg = cfg.replace(seed=int(seed))
     if eval_freq is not None:
-        cfg.setdefault("eval", {})["freq_steps"] = int(eval_freq)
+        cfg = cfg.replace(eval={**cfg.to_dict()["eval"], "freq_steps": int(eval_freq)})
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
-    torch.manual_seed(int(cfg["seed"]))
+    torch.set_num_threads(cfg.torch_threads)
+    torch.manual_seed(cfg.seed)
 
-    env_kwargs = dict(cfg.get("env", {}))
+    env_kwargs = dict(cfg.env)
     venv = make_training_venv(cfg)
     physics = _TimedEnv(venv)
-    piped = PolicyInputVecEnv(venv, cfg.get("features"), cfg.get("residual"), cfg.get("penalty"))
+    piped = PolicyInputVecEnv(venv, cfg.features, cfg.residual, cfg.penalty)
     pipeline = _TimedEnv(piped)
-    stack = int(cfg.get("frame_stack", 1))
+    stack = cfg.frame_stack
     stacked = VecFrameStack(piped, stack) if stack > 1 else piped
-    vn_cfg = cfg.get("vec_normalize") or None
+    vn_cfg = cfg.vec_normalize
     env = VecNormalize(stacked, **vn_cfg) if vn_cfg else stacked
     vecnorm = env if vn_cfg else None
     model = _make_model(cfg, env, out, piped.features.actor_mask(stack))
     curve: list[dict[str, Any]] = []
-    ev_cfg = cfg.get("eval", {})
-    val_suite = validation_suite(env_kwargs, int(ev_cfg.get("per_severity", 4)))
+    ev_cfg = cfg.eval
+    val_suite = validation_suite(env_kwargs, ev_cfg.per_severity)
     best = {"score": -np.inf}
-    ck = int(cfg.get("checkpoint_freq_steps", 0))
+    ck = cfg.checkpoint_freq_steps
 
     class Callback(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.next_eval = int(ev_cfg.get("freq_steps", 0)) or None
+            self.next_eval = ev_cfg.freq_steps or None
             self.next_ck = ck or None
 
         def _on_step(self) -> bool:
             if self.next_eval is not None and self.num_timesteps >= self.next_eval:
-                self.next_eval += int(ev_cfg["freq_steps"])
+                self.next_eval += ev_cfg.freq_steps
                 self._evaluate()
             if self.next_ck is not None and self.num_timesteps >= self.next_ck:
                 self.next_ck += ck
@@ -330,7 +339,7 @@ def run(
     t_start = time.perf_counter()
     cb.init_callback(model)
     cb._evaluate()  # step 0: the untrained policy (for a residual, its base controller)
-    model.learn(int(cfg["total_timesteps"]), callback=cb, progress_bar=progress_bar)
+    model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
     wall = time.perf_counter() - t_start
     cb._evaluate()
     save_model(model, vecnorm, cfg, out / "final_model.zip")
@@ -339,8 +348,8 @@ def run(
 
     meta = {
         "env_id": "HSVCentroid-v0",
-        "algorithm": str(cfg.get("algorithm", "ppo")).upper(),
-        "config": cfg,
+        "algorithm": cfg.algorithm.upper(),
+        "config": cfg.to_dict(),
         "policy_config": policy_config(cfg),
         "timesteps": int(model.num_timesteps),
         "wall_time_s": wall,
@@ -367,7 +376,7 @@ def run(
 
 
 def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_model.zip") -> Path:
-    """Copies a run's model into python/hsv_env/policies/ as the packaged policy ``name``: the zip and
+    """Copies a run's model into the package's policies folder as the packaged policy ``name``: the zip and
     ``<stem>.json`` (the run's metadata plus its ``"policy"`` entry)."""
     from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX
 
@@ -375,7 +384,7 @@ def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_mod
         raise ValueError(f"export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
     run_dir = Path(run_dir)
     src = run_dir / model
-    dest = ROOT / "python" / "hsv_env" / "policies"
+    dest = POLICIES_DIR
     stem = PACKAGED[name]
     shutil.copy(src, dest / f"{stem}.zip")
     meta = json.loads((run_dir / "metadata.json").read_text())
@@ -390,23 +399,28 @@ def main(argv: list[str] | None = None) -> int:
     from hsv_env.cli._common import HelpFormatter
 
     p = argparse.ArgumentParser(
-        prog="train/train_ppo.py", description="Train PPO on HSVCentroid-v0",
+        prog="python -m hsv_env.train", description="Train PPO (or SAC) on HSVCentroid-v0",
         formatter_class=HelpFormatter,
     )  # fmt: skip
     p.add_argument("--config", default=str(DEFAULT_CONFIG), metavar="YAML",
-                   help="training configuration")  # fmt: skip
+                   help="training configuration (train/README.md lists them)")  # fmt: skip
     p.add_argument("--out", default="runs/ppo", metavar="DIR",
                    help="run directory (model, checkpoints, metadata.json, TensorBoard logs)")  # fmt: skip
     p.add_argument("--timesteps", type=int, metavar="N",
                    help="total env steps (default: the config's)")  # fmt: skip
     p.add_argument("--seed", type=int, help="training seed (default: the config's)")
     p.add_argument("--eval-freq", type=int, metavar="N",
-                   help="env steps between validations on the public suite (default: the config's)")  # fmt: skip
+                   help="env steps between validations on episodes drawn from the training "
+                        f"distribution, seeds {VALIDATION_SEED_BASE}+ (default: the config's)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="NAME",
                    help="copy the best model into the package as NAME (ppo, ppo_residual) "
                         "(default: no export)")  # fmt: skip
     a = p.parse_args(argv)
+    try:
+        as_config(a.config)
+    except (OSError, ValueError) as e:
+        p.error(str(e))
     meta = run(a.config, a.out, a.timesteps, a.seed, not a.no_progress, a.eval_freq, a.export)
     print(json.dumps({k: meta[k] for k in ("timesteps", "wall_time_s", "env_steps_per_s",
                                            "env_time_share", "best")}, indent=2))  # fmt: skip

@@ -1,6 +1,6 @@
 """The learned-vs-sliding-mode tables of docs/learned.md and the all-seeds learning-curve figure.
 
-    python train/report.py --group "PPO residual=runs/a_s0,runs/a_s1,runs/a_s2" [--group ...]
+    python -m hsv_env.train.report --group "PPO residual=runs/a_s0,runs/a_s1,runs/a_s2" [--group ...]
         [--smc tsmc tsmc_smdo tsmc_rbf] [--suite public | --unseen 25] [--env-kwargs JSON]
         [--config train/configs/ppo_residual.yaml] [--out docs/learned] [--name results] [--curves FIG]
 
@@ -85,21 +85,29 @@ def main(argv: list[str] | None = None) -> int:
     )
     from hsv_env.policies import load
 
-    p = argparse.ArgumentParser(prog="train/report.py", description=__doc__.splitlines()[0])
+    from ..cli._common import HelpFormatter
+
+    p = argparse.ArgumentParser(prog="python -m hsv_env.train.report", description=__doc__.splitlines()[0],
+                                formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--group", action="append", default=[],
                    help="LABEL=RUN[,RUN...]: seeds of one config; a RUN is a run directory, a model "
                         ".zip or a packaged policy name (repeatable; default: none)")  # fmt: skip
-    p.add_argument("--smc", nargs="*", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], help="sliding-mode rows")
-    p.add_argument("--suite", default="public", help="suite name or JSON (default public)")
-    p.add_argument("--unseen", type=int, help="N drawn episodes per severity instead of --suite")
-    p.add_argument("--env-kwargs", type=json.loads, help="JSON env arguments for every controller")
-    p.add_argument("--config", help="take the env arguments from this training config's env section")
-    p.add_argument("--episodes", type=int, help="at most N episodes per severity")
+    p.add_argument("--smc", nargs="*", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], metavar="NAME",
+                   help="sliding-mode rows")
+    p.add_argument("--suite", default="public", metavar="NAME|JSON", help="suite name or JSON")
+    p.add_argument("--unseen", type=int, metavar="N",
+                   help="N drawn episodes per severity instead of --suite (default: off)")
+    p.add_argument("--env-kwargs", type=json.loads, metavar="JSON",
+                   help="JSON env arguments for every controller (default: none)")
+    p.add_argument("--config", metavar="YAML",
+                   help="take the env arguments from this training config's env section (default: none)")
+    p.add_argument("--episodes", type=int, metavar="N", help="at most N episodes per severity (default: all)")
     p.add_argument("--out", type=Path, default=Path("docs/learned"), metavar="DIR",
                    help="output folder (default: docs/learned)")  # fmt: skip
     p.add_argument("--name", default="results", metavar="STEM",
                    help="write DIR/STEM.md and DIR/STEM.json (default: results)")  # fmt: skip
-    p.add_argument("--curves", type=Path, help="learning-curve figure of every seed")
+    p.add_argument("--curves", type=Path, metavar="PNG",
+                   help="learning-curve figure of every seed of every group (default: none)")
     p.add_argument("--preset", choices=controllers.PRESETS,
                    help="gain preset of the sliding-mode rows (default: the suite's conditions, as the bench)")  # fmt: skip
     a = p.parse_args(argv)
@@ -107,9 +115,9 @@ def main(argv: list[str] | None = None) -> int:
     kw: dict[str, Any] = {}
     dist: dict[str, Any] = {}
     if a.config:
-        import yaml
+        from .config import load_config
 
-        dist = yaml.safe_load(Path(a.config).read_text()).get("env", {})
+        dist = load_config(a.config).env
         kw = evaluation_env_kwargs(dist)
     if a.env_kwargs is not None:
         kw = dict(a.env_kwargs)

@@ -1,6 +1,6 @@
 """Training sweeps on Ray Tune: every (configuration, seed) of a grid is one trial of ``run()``.
 
-    python train/tune.py --config train/configs/ppo.yaml --seeds 3 \\
+    python -m hsv_env.train.tune --config train/configs/ppo.yaml --seeds 3 \\
         --grid '{"ppo.learning_rate": [3e-4, 1e-4], "ppo.n_epochs": [5, 10]}' [--address auto]
 
 The grid's keys are dotted paths into the training config (``ppo.learning_rate`` is
@@ -8,19 +8,21 @@ The grid's keys are dotted paths into the training config (``ppo.learning_rate``
 with ``--seeds`` seeds (the config's seed + 0, 1, ...). ``--set`` fixes further keys the same way
 (for instance ``'{"num_envs": 8}'``).
 
-Each trial is :func:`train.train_ppo.run` with one CPU (``tune.with_resources``) and one torch
-thread, writing its run directory and ``metadata.json`` exactly as ``train_ppo.py`` does, to
+Each trial is :func:`hsv_env.train.ppo.run` with one CPU (``tune.with_resources``) and one torch
+thread, writing its run directory and ``metadata.json`` exactly as ``python -m hsv_env.train`` does, to
 ``<out>/trials/c<k>/seed<s>``. It is scored with the training script's validation metric: the
 score of its kept (best) model, 100 · success rate − mean RMS error (°/s) on the validation
 episodes (``metadata.json`` ``best``; the error is ``rms_after_onset`` where the run reports it).
 The sweep writes ``<out>/summary.md`` / ``summary.csv`` / ``summary.json`` (one row per
 configuration, its seeds pooled: mean, standard deviation, minimum and maximum of the score, mean
 success and error, sorted by the mean score, best first) and ``<out>/trials.csv`` (one row per
-trial). Tune's own records go to ``<out>/ray_results``.
+trial). Tune's own records go to ``<out>/ray_results``. A configuration whose kept model is the
+untrained one (``best_timesteps = 0``: no validation after the start beat it) is marked so in the
+summary: training did not improve on the starting policy (for a residual, on its base).
 
 Without ``--address`` a local Ray with ``--cpus`` CPUs (default all) runs the trials; with
-``--address auto`` or ``ray://host:port`` they run on a cluster (every node needs hsv_env installed;
-the ``train`` package is shipped to the workers as a ``py_module``).
+``--address auto`` or ``ray://host:port`` they run on a cluster (every node needs hsv_env installed,
+the same version: the trials import :mod:`hsv_env.train`).
 """
 
 from __future__ import annotations
@@ -32,16 +34,11 @@ import itertools
 import json
 import math
 import os
-import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-DEFAULT_CONFIG = ROOT / "train" / "configs" / "ppo.yaml"
+from .ppo import DEFAULT_CONFIG
 
 
 # --------------------------------------------------------------------------- configurations
@@ -108,17 +105,14 @@ def trial(
     base: dict[str, Any],
     combos: list[dict[str, Any]],
     out: str,
-    root: str,
     timesteps: int | None,
     eval_freq: int | None,
 ) -> dict[str, Any]:
     """One Tune trial: trains configuration ``config["combo"]`` with seed ``config["seed"]``."""
     os.environ.setdefault("RAYON_NUM_THREADS", "1")  # one CPU: the Rust batch runs inline
-    if os.path.isdir(root) and root not in sys.path:
-        sys.path.insert(0, root)
     import torch
 
-    from train import train_ppo
+    from . import ppo as train_ppo
 
     torch.set_num_threads(1)
     k, seed = int(config["combo"]), int(config["seed"])
@@ -160,7 +154,7 @@ def sweep(
     import ray
     from ray import tune
 
-    from train.train_ppo import load_config
+    from .ppo import load_config
 
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise ValueError(f"seeds: expected an integer >= 1, got {seeds!r}")
@@ -181,10 +175,9 @@ def sweep(
             ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False,
                      log_to_driver=False)  # fmt: skip
         else:
-            ray.init(address=address, log_to_driver=False,
-                     runtime_env={"py_modules": [str(ROOT / "train")]})  # fmt: skip
+            ray.init(address=address, log_to_driver=False)
     try:
-        fn = tune.with_parameters(trial, base=base, combos=combos, out=str(out), root=str(ROOT),
+        fn = tune.with_parameters(trial, base=base, combos=combos, out=str(out),
                                   timesteps=timesteps, eval_freq=eval_freq)  # fmt: skip
         tuner = tune.Tuner(
             tune.with_resources(fn, {"cpu": 1}),
@@ -229,6 +222,8 @@ def summarize(trials: Sequence[Mapping[str, Any]], combos: Sequence[Mapping[str,
             "success_rate_mean": float(np.mean([t["success_rate"] for t in ts])),
             "rms_mean": float(np.mean([t["rms"] for t in ts])),
             "scores": [float(x) for x in s], "run_dirs": [t["run_dir"] for t in ts],
+            # seeds whose kept model is the untrained one: no validation beat the start
+            "untrained_kept": sum(int(t["best_timesteps"]) == 0 for t in ts),
         })  # fmt: skip
     rows.sort(key=lambda r: -r["score_mean"])
     return rows
@@ -240,7 +235,7 @@ def write_tables(out: Path, trials: Sequence[Mapping[str, Any]], summary: Sequen
     keys = list(grid)
     with (out / "summary.csv").open("w", newline="") as f:
         cols = ["rank", "config", *keys, "seeds", "score_mean", "score_std", "score_min", "score_max",
-                "success_rate_mean", "rms_mean"]  # fmt: skip
+                "success_rate_mean", "rms_mean", "untrained_kept"]  # fmt: skip
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         for i, r in enumerate(summary, 1):
@@ -254,28 +249,48 @@ def write_tables(out: Path, trials: Sequence[Mapping[str, Any]], summary: Sequen
             w.writerow({"config": f"c{t['combo']:02d}", **t["overrides"],
                         **{c: t[c] for c in cols if c in t}})  # fmt: skip
     lines = ["| rank | config | " + " | ".join(keys) + (" | " if keys else "")
-             + "seeds | score mean ± sd (min, max) | success % | error (°/s) |",
-             "|---" * (6 + len(keys)) + "|"]  # fmt: skip
+             + "seeds | score mean ± sd (min, max) | success % | error (°/s) | kept model |",
+             "|---" * (7 + len(keys)) + "|"]  # fmt: skip
     for i, r in enumerate(summary, 1):
         vals = " | ".join(str(r["overrides"][k]) for k in keys) + (" | " if keys else "")
         sd = "" if math.isnan(r["score_std"]) else f" ± {r['score_std']:.3f}"
         lines.append(f"| {i} | {r['config']} | {vals}{r['seeds']} | {r['score_mean']:.3f}{sd} "
                      f"({r['score_min']:.3f}, {r['score_max']:.3f}) | "
-                     f"{100 * r['success_rate_mean']:.1f} | {r['rms_mean']:.4f} |")  # fmt: skip
+                     f"{100 * r['success_rate_mean']:.1f} | {r['rms_mean']:.4f} | "
+                     f"{kept_model(r['untrained_kept'], r['seeds'])} |")  # fmt: skip
+    untrained = [r["config"] for r in summary if r["untrained_kept"]]
+    if untrained:
+        lines += ["", f"Untrained: the kept model of {', '.join(untrained)} is the untrained one in some "
+                  "seeds (best_timesteps = 0): training did not improve on the starting policy there."]  # fmt: skip
     (out / "summary.md").write_text("\n".join(lines) + "\n")
 
 
+def kept_model(untrained: int, seeds: int) -> str:
+    """The kept-model cell of a configuration: trained, or untrained in how many seeds."""
+    if untrained == 0:
+        return "trained"
+    if untrained == seeds:
+        return "**untrained** (best_timesteps = 0)"
+    return f"**untrained in {untrained} of {seeds} seeds** (best_timesteps = 0)"
+
+
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="train/tune.py", description=__doc__.splitlines()[0])
-    p.add_argument("--config", default=str(DEFAULT_CONFIG), help="training config YAML")
-    p.add_argument("--seeds", type=int, default=3, help="seeds per configuration (default 3)")
-    p.add_argument("--grid", help='JSON {"section.key": [values, ...]}: the swept values')
-    p.add_argument("--set", dest="fixed", help='JSON {"section.key": value}: fixed overrides')
-    p.add_argument("--timesteps", type=int, help="training steps per trial (default: the config's)")
-    p.add_argument("--eval-freq", type=int, help="validation every this many steps (default: the config's)")
-    p.add_argument("--out", type=Path, help="sweep directory (default runs/tune/<config name>)")
-    p.add_argument("--address", help="join a Ray cluster: 'auto' or 'ray://host:port'")
-    p.add_argument("--cpus", type=int, help="CPUs of the local Ray (default: all)")
+    from ..cli._common import HelpFormatter
+
+    p = argparse.ArgumentParser(prog="python -m hsv_env.train.tune", description=__doc__.splitlines()[0],
+                                formatter_class=HelpFormatter)  # fmt: skip
+    p.add_argument("--config", default=str(DEFAULT_CONFIG), metavar="YAML", help="training config YAML")
+    p.add_argument("--seeds", type=int, default=3, metavar="N", help="seeds per configuration")
+    p.add_argument("--grid", metavar="JSON",
+                   help='JSON {"section.key": [values, ...]}: the swept values (default: no grid, one configuration)')
+    p.add_argument("--set", dest="fixed", metavar="JSON",
+                   help='JSON {"section.key": value}: fixed overrides (default: none)')
+    p.add_argument("--timesteps", type=int, metavar="N", help="training steps per trial (default: the config's)")
+    p.add_argument("--eval-freq", type=int, metavar="N",
+                   help="validation every this many steps (default: the config's)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="sweep folder (default: runs/tune/<config name>)")
+    p.add_argument("--address", help="join a Ray cluster: 'auto' or 'ray://host:port' (default: a local Ray)")
+    p.add_argument("--cpus", type=int, metavar="N", help="CPUs of the local Ray (default: all)")
     a = p.parse_args(argv)
     out = a.out or Path("runs") / "tune" / Path(a.config).stem
     try:
@@ -288,6 +303,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    from train.tune import main as _main  # the imported module: Ray pickles train.tune.trial
+    from hsv_env.train.tune import main as _main  # the imported module: Ray pickles its trial
 
     raise SystemExit(_main())

@@ -1,0 +1,263 @@
+"""The training configuration of ``train/train_ppo.py``: a typed, checked value.
+
+A configuration is a YAML file (``train/configs/``; ``train/README.md`` lists them all). A file
+may start from another with ``extends: <path>`` (relative to the file) and give only the keys
+that differ: mappings merge key by key, any other value replaces the base's, and ``null`` removes
+a key of the base. :func:`load_config` resolves the chain and :meth:`TrainConfig.from_dict`
+checks every key: an unknown key, a wrong type or a value out of range is a ``ValueError`` that
+names the key (its dotted path) and the file.
+
+The sections passed through to other checkers keep their own checks: ``env`` (HSVCentroid-v0's
+keywords, checked by the env), ``ppo``/``sac`` (Stable-Baselines3's keyword arguments, checked by
+SB3; ``ppo.learning_rate_schedule: linear`` anneals the rate to zero), ``features``, ``residual``
+and ``penalty`` (the policy pipeline's, :mod:`hsv_env.policies.pipeline`) and ``vec_normalize``
+(SB3's ``VecNormalize`` keywords).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+#: The learning algorithms a configuration may name.
+ALGORITHMS = ("ppo", "sac")
+#: The activations of ``policy.activation``.
+ACTIVATIONS = ("tanh", "relu")
+
+
+def _int(where: str, value: Any, lo: int = 0) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        raise ValueError(f"{where}: expected an integer >= {lo}, got {value!r}")
+    return int(value)
+
+
+def _float(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{where}: expected a number, got {value!r}")
+    return float(value)
+
+
+def _mapping(where: str, value: Any) -> dict[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{where}: expected a mapping, got {value!r}")
+    return copy.deepcopy(dict(value))
+
+
+def _known(where: str, data: Mapping[str, Any], cls: type) -> None:
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise ValueError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(names)})")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """Periodic validation on episodes drawn from the training distribution (seeds 900000+)."""
+
+    #: Environment steps between validations (0: only at the start and the end).
+    freq_steps: int = 0
+    #: Validation episodes per severity.
+    per_severity: int = 4
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "eval") -> EvalConfig:
+        d = _mapping(where, data)
+        _known(where, d, cls)
+        return cls(
+            freq_steps=_int(f"{where}.freq_steps", d.get("freq_steps", 0)),
+            per_severity=_int(f"{where}.per_severity", d.get("per_severity", 4), lo=1),
+        )
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """The policy network (``policy`` section)."""
+
+    net_arch: tuple[int, ...] = (64, 64)
+    activation: str = "tanh"
+    #: Initial log standard deviation of the Gaussian policy (None: SB3's default).
+    log_std_init: float | None = None
+    #: Start the action head at zero (a residual policy then starts as its base controller).
+    zero_init_head: bool = False
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "policy") -> NetworkConfig:
+        d = _mapping(where, data)
+        _known(where, d, cls)
+        arch = d.get("net_arch", [64, 64])
+        if not isinstance(arch, list | tuple) or not arch:
+            raise ValueError(f"{where}.net_arch: expected a list of layer sizes, got {arch!r}")
+        act = d.get("activation", "tanh")
+        if act not in ACTIVATIONS:
+            raise ValueError(f"{where}.activation: {act!r} is not one of {', '.join(ACTIVATIONS)}")
+        zero = d.get("zero_init_head", False)
+        if not isinstance(zero, bool):
+            raise ValueError(f"{where}.zero_init_head: expected true or false, got {zero!r}")
+        log_std = d.get("log_std_init")
+        return cls(
+            net_arch=tuple(_int(f"{where}.net_arch", n, lo=1) for n in arch),
+            activation=act,
+            log_std_init=None if log_std is None else _float(f"{where}.log_std_init", log_std),
+            zero_init_head=zero,
+        )
+
+
+@dataclass(frozen=True)
+class OversampleConfig:
+    """Start a ``fraction`` of the training episodes at an altitude drawn from ``altitude``."""
+
+    #: (low, high) initial altitude (m); the core checks each draw against its bounds.
+    altitude: tuple[float, float]
+    #: Share of the training episodes started in that band, in (0, 1].
+    fraction: float
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "oversample") -> OversampleConfig:
+        d = _mapping(where, data)
+        _known(where, d, cls)
+        for key in ("altitude", "fraction"):
+            if key not in d:
+                raise ValueError(f"{where}.{key}: required")
+        alt = d["altitude"]
+        if not isinstance(alt, list | tuple) or len(alt) != 2:
+            raise ValueError(f"{where}.altitude: expected [lo, hi] (m), got {alt!r}")
+        lo, hi = (_float(f"{where}.altitude", x) for x in alt)
+        if not lo < hi:
+            raise ValueError(f"{where}.altitude: need lo < hi (m), got {[lo, hi]}")
+        f = _float(f"{where}.fraction", d["fraction"])
+        if not 0.0 < f <= 1.0:
+            raise ValueError(f"{where}.fraction: must be in (0, 1], got {f}")
+        return cls(altitude=(lo, hi), fraction=f)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run's configuration (every key of a ``train/configs`` file)."""
+
+    #: Environment steps to train.
+    total_timesteps: int
+    algorithm: str = "ppo"
+    seed: int = 0
+    #: Sub-environments of the training VecEnv.
+    num_envs: int = 16
+    torch_threads: int = 1
+    #: Observation frames stacked as the policy's input.
+    frame_stack: int = 1
+    #: Observation features (:func:`hsv_env.policies.pipeline.feature_config`).
+    features: dict[str, Any] | None = None
+    #: Residual base controller (:func:`hsv_env.policies.pipeline.residual_config`).
+    residual: dict[str, Any] | None = None
+    #: Penalties on the residual (:class:`hsv_env.policies.pipeline.PolicyInputVecEnv`).
+    penalty: dict[str, Any] | None = None
+    #: HSVCentroid-v0 keywords of the training env (``conditions`` among them).
+    env: dict[str, Any] = field(default_factory=dict)
+    #: SB3 ``VecNormalize`` keywords (None: no normalisation).
+    vec_normalize: dict[str, Any] | None = None
+    #: SB3 ``PPO`` keywords.
+    ppo: dict[str, Any] = field(default_factory=dict)
+    #: SB3 ``SAC`` keywords.
+    sac: dict[str, Any] = field(default_factory=dict)
+    policy: NetworkConfig = field(default_factory=NetworkConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    #: Environment steps between checkpoints (0: none).
+    checkpoint_freq_steps: int = 0
+    oversample: OversampleConfig | None = None
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "config") -> TrainConfig:
+        """The checked configuration of a resolved mapping (no ``extends`` left)."""
+        d = _mapping(where, data)
+        _known(where, d, cls)
+        if "total_timesteps" not in d:
+            raise ValueError(f"{where}: total_timesteps: required")
+        algo = str(d.get("algorithm", "ppo")).lower()
+        if algo not in ALGORITHMS:
+            raise ValueError(f"{where}: algorithm: {algo!r} is not one of {', '.join(ALGORITHMS)}")
+
+        def optional(key: str) -> dict[str, Any] | None:
+            v = d.get(key)
+            return None if v is None or v == {} else _mapping(f"{where}: {key}", v)
+
+        over = d.get("oversample")
+        return cls(
+            total_timesteps=_int(f"{where}: total_timesteps", d["total_timesteps"], lo=1),
+            algorithm=algo,
+            seed=_int(f"{where}: seed", d.get("seed", 0)),
+            num_envs=_int(f"{where}: num_envs", d.get("num_envs", 16), lo=1),
+            torch_threads=_int(f"{where}: torch_threads", d.get("torch_threads", 1), lo=1),
+            frame_stack=_int(f"{where}: frame_stack", d.get("frame_stack", 1), lo=1),
+            features=optional("features"),
+            residual=optional("residual"),
+            penalty=optional("penalty"),
+            env=_mapping(f"{where}: env", d.get("env") or {}),
+            vec_normalize=optional("vec_normalize"),
+            ppo=_mapping(f"{where}: ppo", d.get("ppo") or {}),
+            sac=_mapping(f"{where}: sac", d.get("sac") or {}),
+            policy=NetworkConfig.from_dict(d.get("policy") or {}, f"{where}: policy"),
+            eval=EvalConfig.from_dict(d.get("eval") or {}, f"{where}: eval"),
+            checkpoint_freq_steps=_int(
+                f"{where}: checkpoint_freq_steps", d.get("checkpoint_freq_steps", 0)
+            ),
+            oversample=None if not over else OversampleConfig.from_dict(over, f"{where}: oversample"),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain mapping (lists for tuples) that :meth:`from_dict` reads back to ``self``."""
+
+        def plain(v: Any) -> Any:
+            if isinstance(v, tuple):
+                return [plain(x) for x in v]
+            if isinstance(v, dict):
+                return {k: plain(x) for k, x in v.items()}
+            return v
+
+        return plain(dataclasses.asdict(self))
+
+    def replace(self, **changes: Any) -> TrainConfig:
+        """A copy with some fields changed (checked again)."""
+        return TrainConfig.from_dict({**self.to_dict(), **changes})
+
+
+def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """``override`` on top of ``base``: mappings merge key by key, other values replace, and
+    ``None`` removes the key."""
+    out = copy.deepcopy(dict(base))
+    for key, value in override.items():
+        if value is None:
+            out.pop(key, None)
+        elif isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The mapping of a configuration file with its ``extends`` chain applied."""
+    import yaml
+
+    path = Path(path).resolve()
+    if path in _chain:
+        raise ValueError(f"{path}: extends: a cycle ({' -> '.join(p.name for p in (*_chain, path))})")
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{path}: expected a mapping of configuration keys")
+    data = dict(data)
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    if not isinstance(parent, str):
+        raise ValueError(f"{path}: extends: expected a file path, got {parent!r}")
+    base_path = (path.parent / parent).resolve()
+    if not base_path.is_file():
+        raise ValueError(f"{path}: extends: no configuration at {base_path}")
+    return merge(resolve(base_path, (*_chain, path)), data)
+
+
+def load_config(path: str | Path) -> TrainConfig:
+    """The checked configuration of a file (its ``extends`` chain resolved)."""
+    return TrainConfig.from_dict(resolve(path), where=str(path))
