@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import importlib
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 from conftest import check_help as check
+from conftest import option_blocks
 
 ROOT = Path(__file__).resolve().parents[2]
 MODULES = [
@@ -39,3 +41,34 @@ def test_training_script_help() -> None:
 def test_check_catches_an_undocumented_option() -> None:
     with pytest.raises(AssertionError):
         check("usage: x\n\noptions:\n  -h, --help  show\n  --a A  the a value of it\n  --b B\n  --c C  c c c\n")
+
+
+def test_one_list_syntax_across_commands() -> None:
+    """Every list option takes names separated by spaces, commas or both, with one error form."""
+    from hsv_env.cli._common import UsageError, names
+
+    assert names(["tsmc", "tsmc_smdo"], "--x") == names("tsmc,tsmc_smdo", "--x") == ["tsmc", "tsmc_smdo"]
+    assert names(["tsmc,tsmc_rbf", "ppo"], "--x", ("tsmc", "tsmc_rbf", "ppo")) == ["tsmc", "tsmc_rbf", "ppo"]
+    with pytest.raises(UsageError, match="--x: 'pid' is not one of"):
+        names(["tsmc,pid"], "--x", ("tsmc",))
+    with pytest.raises(UsageError, match="at least one"):
+        names([","], "--x")
+    # the commands with a list option all read it this way (no argparse choices on lists)
+    for module in ("hsv_env.cli.bench", "hsv_env.cli.scenario", "hsv_env.cli.campaign"):
+        src = Path(importlib.import_module(module).__file__).read_text()
+        assert 'names(a.controllers, "--controllers"' in src, module
+
+
+def test_out_is_a_folder_everywhere() -> None:
+    """Every command's --out names a folder (metavar DIR); single files have their own options."""
+    import contextlib
+    import io
+
+    for module in ["hsv_env.bench", "hsv_env.compare", "hsv_env.campaign", "hsv_env.evaluate",
+                   "hsv_env.train.tune", "hsv_env.train.report", "hsv_env.train.ppo"]:  # fmt: skip
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf), pytest.raises(SystemExit):
+            importlib.import_module(module).main(["--help"])
+        blocks = option_blocks(buf.getvalue())
+        assert "--out" in blocks, module
+        assert re.search(r"--out\s+DIR", buf.getvalue()), (module, blocks["--out"])

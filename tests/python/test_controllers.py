@@ -116,8 +116,8 @@ def test_trim_hold_fails_under_shift():
 
 
 def test_compare_cli(tmp_path):
-    png = tmp_path / "cmp.png"
-    r = subprocess.run([sys.executable, "-m", "hsv_env.compare", "--scenario", "paper", "--out", str(png)],
+    png = tmp_path / "compare_paper.png"
+    r = subprocess.run([sys.executable, "-m", "hsv_env.compare", "--scenario", "paper", "--out", str(tmp_path)],
                        capture_output=True, text=True, check=True)  # fmt: skip
     assert "TSMC+SMDO" in r.stdout and png.stat().st_size > 20_000
     assert png.with_suffix(".csv").exists()

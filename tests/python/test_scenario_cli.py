@@ -80,7 +80,8 @@ def test_cli_accepts_inline_json_and_draws_the_rest_from_the_seed(tmp_path: Path
         (["--options", "{}", "--plot", "/nonexistent/dir/x.png"], "--plot: folder"),
         (["--options", "{}", "--plot", "OUT.txt"], "--plot:"),
         (["--options", "{}", "--csv", "/nonexistent/x.csv"], "--csv: folder"),
-        (["--options", "{}", "--controllers", "pid"], "invalid choice"),
+        (["--options", "{}", "--controllers", "pid"], "--controllers: 'pid' is not one of"),
+        (["--options", "{}", "--controllers", "tsmc,pid"], "--controllers: 'pid' is not one of"),
         (["--options", "{}", "--seed", "x"], "invalid int"),
     ],
 )
@@ -166,9 +167,9 @@ def test_zero_input_figure_zooms_on_the_onset_and_marks_the_envelope_exit(tmp_pa
 def test_compare_csv_is_si_with_the_scenario_columns(tmp_path: Path) -> None:
     from hsv_env import compare
 
-    png = tmp_path / "c.png"
-    assert compare.main(["--out", str(png)]) == 0
-    with png.with_suffix(".csv").open() as f:
+    assert compare.main(["--out", str(tmp_path)]) == 0
+    assert (tmp_path / "compare_paper.png").stat().st_size > 0
+    with (tmp_path / "compare_paper.csv").open() as f:
         rows = list(csv.reader(f))
     assert rows[0] == COLUMNS
     p_ref = np.array([float(r[5]) for r in rows[1:] if r[0] == "tsmc"])

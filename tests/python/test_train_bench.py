@@ -128,7 +128,25 @@ def test_bench_accepts_a_run_model_with_history(tiny_run, tmp_path):
         capture_output=True, text=True, check=True,
     )  # fmt: skip
     rows = json.loads((tmp_path / "b" / "results.json").read_text())
-    assert rows[0]["controller"] == "PPO" and rows[0]["success_rate"] in (0.0, 1.0)
+    # the run stands beside the shipped PPO in one table, labelled with its path
+    model = str(run_dir / "best_model.zip")
+    assert [r["controller"] for r in rows if r["severity"] == "moderate"] == ["PPO", model]
+    assert all(r["success_rate"] in (0.0, 1.0) for r in rows)
+    assert f"| {model} |" in (tmp_path / "b" / "results.md").read_text()
+    entries = json.loads((tmp_path / "b" / "entries.json").read_text())
+    assert entries["entries"] == {"PPO": "controller", model: "policy"} and entries["policies"] == [model]
+    assert model in (tmp_path / "b" / "episodes.csv").read_text()
+
+
+def test_evaluate_refuses_to_pool_unrelated_policies(tiny_run, tmp_path):
+    run_dir, _ = tiny_run
+    r = subprocess.run(
+        [sys.executable, "-m", "hsv_env.evaluate", str(run_dir), "ppo", "--episodes", "1",
+         "--out", str(tmp_path / "e")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 2 and "not seeds of one configuration" in r.stderr, r.stderr
+    assert r.stderr.count("\n") == 1 and not (tmp_path / "e").exists()
 
 
 def test_shipped_policy_loads_and_is_deterministic():

@@ -98,6 +98,21 @@ class Outputs:
         self._pending = []
 
 
+def names(values: Sequence[str] | str | None, option: str, choices: Sequence[str] | None = None) -> list[str]:
+    """The one list syntax of every command: names separated by spaces, commas or both
+    (``--controllers tsmc tsmc_smdo`` = ``--controllers tsmc,tsmc_smdo``), checked against
+    ``choices`` with a one-line error naming the option."""
+    items = [values] if isinstance(values, str) else list(values or [])
+    out = [s.strip() for it in items for s in str(it).split(",") if s.strip()]
+    if not out:
+        raise UsageError(f"{option}: expected at least one name")
+    if choices is not None:
+        bad = [s for s in out if s not in choices]
+        if bad:
+            raise UsageError(f"{option}: {bad[0]!r} is not one of {', '.join(choices)}")
+    return out
+
+
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Appends each option's default to its help, unless the help already states it.
 

@@ -1,7 +1,7 @@
 """The benchmark: ``python -m hsv_env.bench`` (what ``make bench`` runs).
 
-Evaluates the shipped PPO policy, the sliding-mode baselines and a trim-hold (zero-input)
-reference on a suite (docs/benchmark.md §3–§4): ``public`` by default (realistic conditions),
+Evaluates the shipped learned policies, the sliding-mode baselines, a trim-hold (zero-input)
+reference and any policy of one's own (``--policy PATH``, an entry labelled with its path) on a suite (docs/benchmark.md §3–§4): ``public`` by default (realistic conditions),
 ``--suite ideal`` for the paper's setting (or a JSON path). The sliding-mode controllers use the
 gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
 ``--env-kwargs`` (a JSON object of HSVCentroid-v0 keywords, e.g. ``'{"observe_shift": true}'``)
@@ -11,7 +11,8 @@ sets the env every episode runs in. Writes to ``--out``:
   with 95 % bootstrap intervals and p95, whole-episode RMS per axis, peak q error after the
   onset, control variation, saturation), also printed;
 - ``results.csv`` and ``results.json``: the same rows (every metric's mean, IQM, p95 and the
-  intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics;
+  intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics; ``entries.json``:
+  what each entry is (a controller of the package, or a ``--policy`` path, as given);
 - ``rms_boxplot.png``: RMS rate error per severity and controller, with each one's success %;
 - ``tracking.png``: p, q, r tracking, rate errors, δa, δe, δr and the shift of one scenario for
   every controller (axes clipped to the controllers' range: the trim hold diverges);
@@ -33,8 +34,8 @@ from typing import Any
 from .. import _core, figures
 from .. import evaluation as ev
 from ..figures import LABELS
-from ..policies import CONTROLLERS, LEARNED, make_policy
-from ._common import HelpFormatter, Outputs, UsageError, run
+from ..policies import CONTROLLERS, LEARNED, load, make_policy
+from ._common import HelpFormatter, Outputs, UsageError, names, run
 
 
 def _env_kwargs(text: str | None) -> dict[str, Any]:
@@ -118,16 +119,16 @@ def _main(argv: list[str] | None = None) -> int:
                    help="gain preset of the sliding-mode controllers (default: the suite's conditions)")  # fmt: skip
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="HSVCentroid-v0 keywords as a JSON object, e.g. '{\"observe_shift\": true}' (default: none)")  # fmt: skip
-    p.add_argument("--controllers", nargs="+", default=None,
-                   choices=CONTROLLERS, metavar="NAME",
-                   help=f"controllers to evaluate, any of {', '.join(CONTROLLERS)} (default: "
-                        f"{', '.join(CONTROLLERS)}; PPO is skipped with a note when the "
-                        "train extra is missing)")  # fmt: skip
+    p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
+                   help=f"controllers to evaluate, any of {', '.join(CONTROLLERS)}, space- or "
+                        f"comma-separated (default: {' '.join(CONTROLLERS)}; the learned ones are "
+                        "skipped with a note when the train extra is missing)")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
                    help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
-    p.add_argument("--policy", metavar="PATH",
-                   help="the 'ppo' entry's policy: a run dir, model .zip or packaged name "
-                        "(default: the shipped ppo)")  # fmt: skip
+    p.add_argument("--policy", action="append", default=[], metavar="PATH",
+                   help="a policy of one's own, flown beside the controllers as an entry labelled "
+                        "with PATH in the tables and result files: a training run dir or a model "
+                        ".zip with its sidecar (repeatable; default: none)")  # fmt: skip
     p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
                    help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
     p.add_argument("--run-dir", type=Path, metavar="DIR",
@@ -167,16 +168,29 @@ def _main(argv: list[str] | None = None) -> int:
         start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
         if start not in text or end not in text:
             raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
-    controllers = list(a.controllers or CONTROLLERS)
+    controllers = names(a.controllers, "--controllers", CONTROLLERS) if a.controllers else list(CONTROLLERS)
+    for path in a.policy:
+        if path in CONTROLLERS:
+            raise UsageError(f"--policy: {path!r} is a controller name; use --controllers {path}")
+
+    def build(name: str) -> Any:
+        """The entry ``name``: a controller of CONTROLLERS or a ``--policy`` path."""
+        return make_policy(name, None, preset) if name in CONTROLLERS else load(name)
+
     policies: dict[str, Any] = {}
     for name in controllers:
         try:
-            policies[name] = make_policy(name, a.policy, preset)
+            policies[name] = build(name)
         except ModuleNotFoundError as e:
             if a.controllers is not None or name not in LEARNED:
                 raise
             print(f"note: {name} skipped ({e})", file=sys.stderr)
-    controllers = [n for n in controllers if n in policies]
+    for path in a.policy:
+        try:
+            policies[path] = build(path)
+        except (ValueError, OSError) as e:
+            raise UsageError(f"--policy {path}: {e}") from None
+    controllers = [n for n in [*controllers, *a.policy] if n in policies]
 
     results: dict[str, list[ev.EpisodeResult]] = {}
     rows: list[dict[str, Any]] = []
@@ -198,15 +212,17 @@ def _main(argv: list[str] | None = None) -> int:
         f"`{preset}` preset). rms_after_onset in °/s, 95 % percentile-bootstrap intervals.\n"
         + ev.to_markdown(rows)
     )
-    hist = {
-        n: ev.run_episode(make_policy(n, a.policy, preset), track, env_kwargs, record=True)
-        for n in controllers
-    }
+    hist = {n: ev.run_episode(build(n), track, env_kwargs, record=True) for n in controllers}
     with Outputs() as out:  # the files appear together, or not at all
         o = a.out
         out.path(o / "results.md").write_text(md)
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1))
+        # what each entry is: a packaged controller, or a --policy path as given
+        entries = {LABELS.get(n, n): ("policy" if n in a.policy else "controller") for n in controllers}
+        out.path(o / "entries.json").write_text(json.dumps(
+            {"suite": suite.get("name", a.suite), "conditions": conditions, "preset": preset,
+             "entries": entries, "policies": list(a.policy)}, indent=1))  # fmt: skip
         ep_rows = [
             {"controller": n, "id": r.id, "severity": r.severity, "success": r.success,
              "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
@@ -221,7 +237,7 @@ def _main(argv: list[str] | None = None) -> int:
         )  # fmt: skip
         if a.run_dir is not None:
             learning_curve(a.run_dir, out.path(o / "learning_curve.png"))
-        elif "ppo" in controllers and a.policy is None:
+        elif "ppo" in controllers:
             from ..policies import POLICY_NAME, _files
 
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
@@ -229,8 +245,8 @@ def _main(argv: list[str] | None = None) -> int:
             i, j = text.index(start) + len(start), text.index(end)
             out.path(a.update_readme).write_text(text[:i] + "\n" + md + "\n" + text[j:])
     print(md)
-    print(f"wrote {a.out}/results.md, results.csv, results.json, episodes.csv, rms_boxplot.png, "
-          f"tracking.png", file=sys.stderr)  # fmt: skip
+    print(f"wrote {a.out}/results.md, results.csv, results.json, entries.json, episodes.csv, "
+          f"rms_boxplot.png, tracking.png", file=sys.stderr)  # fmt: skip
     return 0
 
 

@@ -26,7 +26,7 @@ from ..monte_carlo import (
     to_markdown,
     worst_markdown,
 )
-from ._common import run
+from ._common import HelpFormatter, names, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,29 +35,40 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hsv_env.campaign", description=__doc__.splitlines()[0])
-    p.add_argument("--controllers", default="tsmc,tsmc_smdo,ppo",
-                   help=f"comma-separated, of {', '.join(CONTROLLERS)}")  # fmt: skip
-    p.add_argument("--episodes", type=int, default=1000, help="episodes per controller")
-    p.add_argument("--severity", nargs="+", default=["all"],
-                   help="severities (comma- or space-separated) or 'all'")  # fmt: skip
-    p.add_argument("--conditions", default="realistic", choices=CONDITIONS)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("campaign_out"))
-    p.add_argument("--address", help="join a Ray cluster: 'auto' or 'ray://host:port'")
-    p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK,
-                   help=f"episodes per chunk (one Ray task), a multiple of --batch (default {DEFAULT_CHUNK})")
-    p.add_argument("--batch", type=int, default=DEFAULT_BATCH,
-                   help=f"episodes flown in lockstep by the batched evaluator (default {DEFAULT_BATCH})")
-    p.add_argument("--backend", default="ray", choices=("ray", "local"))
-    p.add_argument("--workers", type=int, help="CPUs of the local Ray (default: all)")
-    p.add_argument("--policy", help="PPO policy .zip (default: the shipped one)")
-    p.add_argument("--worst", type=int, default=WORST_CASES, help="worst cases kept per controller")
-    p.add_argument("--no-progress", action="store_true")
+    p = argparse.ArgumentParser(prog="python -m hsv_env.campaign", description=__doc__.splitlines()[0],
+                                formatter_class=HelpFormatter)  # fmt: skip
+    p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "ppo"], metavar="NAME",
+                   help=f"controllers to fly, any of {', '.join(CONTROLLERS)} (space- or comma-separated)")  # fmt: skip
+    p.add_argument("--episodes", type=int, default=1000, metavar="N",
+                   help="episodes per controller (the same episodes for every controller)")  # fmt: skip
+    p.add_argument("--severity", nargs="+", default=["all"], metavar="NAME",
+                   help="severities of the episodes in turn, space- or comma-separated, or all")  # fmt: skip
+    p.add_argument("--conditions", default="realistic", choices=CONDITIONS,
+                   help="condition set of the episodes (docs/benchmark.md §2)")  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="campaign seed: episode i is the env's reset(seed=S + i)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=Path("campaign_out"), metavar="DIR",
+                   help="output folder (chunks, summaries, worst cases; a rerun resumes it)")  # fmt: skip
+    p.add_argument("--address", help="join a Ray cluster: 'auto' or 'ray://host:port' (default: a local Ray)")
+    p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, metavar="N",
+                   help="episodes per chunk (one Ray task), a multiple of --batch")  # fmt: skip
+    p.add_argument("--batch", type=int, default=DEFAULT_BATCH, metavar="N",
+                   help="episodes flown in lockstep by the batched evaluator")  # fmt: skip
+    p.add_argument("--backend", default="ray", choices=("ray", "local"),
+                   help="run the chunks as Ray tasks, or in this process without Ray")  # fmt: skip
+    p.add_argument("--workers", type=int, metavar="N", help="CPUs of the local Ray (default: all)")
+    p.add_argument("--policy", metavar="PATH",
+                   help="the 'ppo' entry's policy: a run dir, model .zip or packaged name, recorded in "
+                        "campaign.json (default: the shipped ppo)")  # fmt: skip
+    p.add_argument("--worst", type=int, default=WORST_CASES, metavar="N",
+                   help="worst cases kept per controller")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--throughput", action="store_true",
                    help="measure episodes/s: in-process sweep vs 1 and 2 Ray workers per chunk size")  # fmt: skip
-    p.add_argument("--repeats", type=int, default=3, help="with --throughput: runs per figure")
+    p.add_argument("--repeats", type=int, default=3, metavar="N", help="with --throughput: runs per figure")
     a = p.parse_args(argv)
+    a.controllers = names(a.controllers, "--controllers", CONTROLLERS)
+    a.severity = names(a.severity, "--severity")
     try:
         if a.throughput:
             ctrl = parse_controllers(a.controllers)[0]

@@ -48,10 +48,9 @@ def _main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="paper",
                    help="the fixed scenario to fly (python -m hsv_env.scenario flies any other)")  # fmt: skip
-    p.add_argument("--out", type=Path, default=Path("compare_paper.png"), metavar="PNG",
-                   help="the figure: tracking, error panels, commands and shift")  # fmt: skip
-    p.add_argument("--csv", type=Path, metavar="CSV",
-                   help="time histories in SI units (rad/s, rad, m) (default: --out with .csv)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=Path("."), metavar="DIR",
+                   help="output folder for compare_<scenario>.png (tracking, error panels, commands "
+                        "and shift) and compare_<scenario>.csv (time histories, SI units)")  # fmt: skip
     p.add_argument("--conditions", choices=("ideal", "realistic"), default="ideal",
                    help="condition set of docs/benchmark.md §2: ideal is the paper's setting, "
                         "realistic adds the corridor, model error and sensor noise")  # fmt: skip
@@ -66,12 +65,13 @@ def _main(argv: list[str] | None = None) -> int:
 
         policies["ppo"] = load()
     hist = {n: ev.run_episode(pol, ep, record=True) for n, pol in policies.items()}
-    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.mkdir(parents=True, exist_ok=True)
+    png = a.out / f"compare_{a.scenario}.png"
     tracking_figure(
-        hist, a.out, "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s",
+        hist, png, "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s",
         onset_of(ep["options"]),
     )  # fmt: skip
-    csv_path = a.csv or a.out.with_suffix(".csv")
+    csv_path = png.with_suffix(".csv")
     ev.write_tracking_csv(hist, csv_path)
     print("| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | control variation (deg/step) |")
     print("|---|---|---|---|---|")
@@ -79,7 +79,7 @@ def _main(argv: list[str] | None = None) -> int:
         m = res.metrics
         print(f"| {LABELS.get(n, n)} | {res.success} | {m['rms']:.3f} | {m['rms_p']:.3f} / "
               f"{m['rms_q']:.3f} / {m['rms_r']:.3f} | {m['control_variation']:.3f} |")  # fmt: skip
-    print(f"wrote {a.out} and {csv_path}", file=sys.stderr)
+    print(f"wrote {png} and {csv_path}", file=sys.stderr)
     return 0
 
 

@@ -10,7 +10,10 @@ normalisation. Episodes run on the Rust batch (:func:`hsv_env.evaluation.evaluat
 
 Several arguments are several seeds of one configuration: their results are pooled, and the
 intervals are stratified bootstrap intervals over seeds × episodes (docs/benchmark.md §4, through
-:mod:`hsv_env.statistics`).
+:mod:`hsv_env.statistics`). Arguments whose policies differ in anything but their weights (the
+algorithm, the frame history, the features, the residual base and its gains, the training env)
+are not seeds of one configuration and are refused; score them one by one, or side by side with
+``python -m hsv_env.bench --policy A --policy B``.
 
 - ``--suite``: a packaged suite name or a suite JSON (default ``public``);
 - ``--unseen N``: instead of a shipped suite, N episodes per severity drawn from the policy's
@@ -32,9 +35,29 @@ import csv
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from .. import evaluation as ev
-from ._common import HelpFormatter, run
+from ._common import HelpFormatter, UsageError, run
+
+
+def check_one_configuration(targets: list[str]) -> None:
+    """A :class:`UsageError` unless every target is a seed of one configuration: the same
+    algorithm and policy configuration in their sidecars (only the weights differ)."""
+    from ..policies import resolve
+
+    first: tuple[str, Any] | None = None
+    for t in targets:
+        _, entry = resolve(t)
+        key = (str(entry.get("algorithm", "PPO")).upper(), entry.get("policy_config"))
+        if first is None:
+            first = (t, key)
+        elif key != first[1]:
+            raise UsageError(
+                f"{t} and {first[0]} are not seeds of one configuration (their algorithm or policy "
+                "configuration differ), so they cannot be pooled; evaluate them one at a time or "
+                "side by side with python -m hsv_env.bench --policy A --policy B"
+            )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,6 +86,8 @@ def _main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     if a.env_kwargs is not None and not isinstance(a.env_kwargs, dict):
         p.error("--env-kwargs: expected a JSON object")
+    if len(a.targets) > 1:
+        check_one_configuration(a.targets)
     rows, results = ev.evaluate_policies(a.targets, a.suite, a.env_kwargs, a.episodes, a.unseen, a.name)
     print(ev.pooled_markdown(rows))
     if a.out is not None:

@@ -36,7 +36,7 @@ import numpy as np
 from .. import evaluation as ev
 from ..errors import HSVError
 from ..policies import CONTROLLERS, LEARNED, make_policy
-from ._common import HelpFormatter, UsageError, run
+from ._common import HelpFormatter, UsageError, names, run
 
 DEFAULT_CONTROLLERS = ("tsmc", "tsmc_rbf", "tsmc_smdo")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -87,20 +87,24 @@ def resolve(options: Mapping[str, Any], seed: int) -> dict[str, Any]:
 
 
 def fly(
-    scenario: Mapping[str, Any], controllers: Sequence[str], policy: str | None = None
+    scenario: Mapping[str, Any], controllers: Sequence[str], policies: Sequence[str] = ()
 ) -> dict[str, Any]:
-    """Each controller's recorded :class:`~hsv_env.evaluation.EpisodeResult` on ``scenario``."""
+    """Each entry's recorded :class:`~hsv_env.evaluation.EpisodeResult` on ``scenario``: the
+    controllers by name, then each policy path of ``policies`` (keyed and labelled by its path)."""
+    from ..policies import load
+
     episode = {"id": "scenario", "severity": scenario.get("severity", "custom"), "options": scenario}
     out = {}
-    for name in controllers:
+    for name in [*controllers, *policies]:
+        option = "--controllers" if name in controllers else "--policy"
         try:
-            pol = make_policy(name, policy)
+            pol = make_policy(name) if name in controllers else load(name)
         except ModuleNotFoundError as e:
             raise UsageError(
-                f"--controllers {name}: needs {e.name}, install the train extra (pip install 'hsv_env[train]')"
+                f"{option} {name}: needs {e.name}, install the train extra (pip install 'hsv_env[train]')"
             ) from None
         except (HSVError, ValueError, OSError) as e:
-            raise UsageError(f"--controllers {name}: {e}") from None
+            raise UsageError(f"{option} {name}: {e}") from None
         out[name] = ev.run_episode(pol, episode, record=True)
     return out
 
@@ -161,18 +165,18 @@ def _parser() -> argparse.ArgumentParser:
                         "shift {profile, vector (m), onset (s), ramp_time (s), frequency (Hz)}, "
                         "reference {kind, amplitude (deg/s), frequency (Hz), phase (rad)}, initial, "
                         "... (keys left out are drawn with --seed; required)")  # fmt: skip
-    p.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=list(DEFAULT_CONTROLLERS),
-                   metavar="NAME", help=f"controllers to fly, any of {', '.join(CONTROLLERS)} "
-                                        f"({', '.join(LEARNED)} need the train extra)")  # fmt: skip
+    p.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS), metavar="NAME",
+                   help=f"controllers to fly, any of {', '.join(CONTROLLERS)}, space- or comma-separated "
+                        f"({', '.join(LEARNED)} need the train extra)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0,
                    help="seed that draws every option left out of --options")  # fmt: skip
     p.add_argument("--plot", type=Path, metavar="PNG",
                    help="write the figure here, .png, .pdf or .svg (default: no figure)")  # fmt: skip
     p.add_argument("--csv", type=Path, metavar="CSV",
                    help="write the time histories here, SI units (default: no CSV)")  # fmt: skip
-    p.add_argument("--policy", metavar="PATH",
-                   help="the 'ppo' entry's policy: a run dir, model .zip or packaged name "
-                        "(default: the shipped ppo)")  # fmt: skip
+    p.add_argument("--policy", action="append", default=[], metavar="PATH",
+                   help="a policy of one's own, flown as an entry labelled with PATH: a training run "
+                        "dir or a model .zip with its sidecar (repeatable; default: none)")  # fmt: skip
     p.add_argument("--title", help="figure title (default: a description of the shift)")
     return p
 
@@ -185,13 +189,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None = None) -> int:
     a = _parser().parse_args(argv)
     try:
+        controllers = names(a.controllers, "--controllers", CONTROLLERS)
         options = load_options(a.options)
         _check_output("--plot", a.plot, PLOT_SUFFIXES)
         _check_output("--csv", a.csv)
         if a.plot is not None and a.csv is not None and a.plot.resolve() == a.csv.resolve():
             raise UsageError("--plot and --csv name the same file")
         scenario = resolve(options, a.seed)
-        histories = fly(scenario, a.controllers, a.policy)
+        histories = fly(scenario, controllers, a.policy)
     except UsageError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
