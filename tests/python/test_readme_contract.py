@@ -60,3 +60,14 @@ def test_tables_cover_the_whole_contract():
     for section, keys in core.RESET_OPTIONS.items():
         for key in keys:
             assert (f'["{section}"]["{key}"]' if section else f'["{key}"]') in reset
+
+
+def test_results_page_carries_the_readme_public_table():
+    """The bench's public table appears in the README and on the docs' results page, equal."""
+    block = re.compile(r"<!-- bench:start -->.*?<!-- bench:end -->", re.DOTALL)
+    readme = block.search((ROOT / "README.md").read_text())
+    page = block.search((ROOT / "docs" / "results.md").read_text())
+    assert readme and page, "the bench markers are missing"
+    assert readme.group(0) == page.group(0), (
+        "docs/results.md and README.md differ: run python -m hsv_env.bench --update-readme on both"
+    )

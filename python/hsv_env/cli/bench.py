@@ -1,18 +1,28 @@
 """The benchmark: ``python -m hsv_env.bench`` (what ``make bench`` runs).
 
-Evaluates the shipped learned policies, the sliding-mode baselines, a trim-hold (zero-input)
-reference and any policy of one's own (``--policy PATH``, an entry labelled with its path) on a suite (docs/benchmark.md §3–§4): ``public`` by default (realistic conditions),
+Evaluates every entry of :mod:`hsv_env.entries` (the shipped learned policies, the sliding-mode
+controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchmark.md §3–§4),
+and any policy of one's own (``--policy PATH``, an entry labelled with its path), every entry
+batched on the Rust vector env: ``public`` by default (realistic conditions),
 ``--suite ideal`` for the paper's setting (or a JSON path). The sliding-mode controllers use the
 gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
 ``--env-kwargs`` (a JSON object of HSVCentroid-v0 keywords, e.g. ``'{"observe_shift": true}'``)
 sets the env every episode runs in. Writes to ``--out``:
 
-- ``results.md``: a markdown table per severity (success %, ``rms_after_onset`` mean and IQM
+- ``paired.md`` / ``paired.csv`` / ``paired.json``: the headline table of docs/benchmark.md §4,
+  per severity and entry: success with its Wilson interval, IQM, mean and p95 of
+  ``rms_after_onset`` with bootstrap intervals, the paired difference to ``--reference`` (TSMC
+  by default) with its interval, P(better than the reference), the verdict (better / worse /
+  tie: whether the paired interval excludes zero) and the paired excess over the oracle (listed,
+  never ranked); printed first;
+- ``performance_profile.png`` (fraction of episodes with ``rms_after_onset`` ≤ τ per severity)
+  and ``paired_difference.png`` (each entry's paired difference to the reference);
+- ``results.md``: paired.md, then a markdown table per severity (success %, ``rms_after_onset`` mean and IQM
   with 95 % bootstrap intervals and p95, whole-episode RMS per axis, peak q error after the
   onset, control variation, saturation), also printed;
 - ``results.csv`` and ``results.json``: the same rows (every metric's mean, IQM, p95 and the
   intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics; ``entries.json``:
-  what each entry is (a controller of the package, or a ``--policy`` path, as given);
+  what each entry is (one of the registry's, or a ``--policy`` path as given);
 - ``rms_boxplot.png``: RMS rate error per severity and controller, with each one's success %;
 - ``tracking.png``: p, q, r tracking, rate errors, δa, δe, δr and the shift of one scenario for
   every controller (axes clipped to the controllers' range: the trim hold diverges);
@@ -31,11 +41,33 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .. import _core, figures
+from .. import _core, entries, figures
 from .. import evaluation as ev
-from ..figures import LABELS
-from ..policies import CONTROLLERS, LEARNED, load, make_policy
+from .. import statistics as st
+from ..entries import LABELS, LEARNED
+from ..policies import load
 from ._common import HelpFormatter, Outputs, UsageError, names, run
+
+#: Every entry of the registry, in table order (the oracle last).
+ALL_CONTROLLERS = entries.NAMES
+CHOICES = ALL_CONTROLLERS
+
+
+def make_policy(name: str, policy_path: str | None = None, preset: str = "realistic") -> Any:
+    """The policy of a bench entry (sliding-mode controllers with the gain ``preset``)."""
+    return entries.make(name, preset, policy_path)
+
+
+def _cpu() -> str:
+    import platform
+
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def _env_kwargs(text: str | None) -> dict[str, Any]:
@@ -120,9 +152,11 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="HSVCentroid-v0 keywords as a JSON object, e.g. '{\"observe_shift\": true}' (default: none)")  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
-                   help=f"controllers to evaluate, any of {', '.join(CONTROLLERS)}, space- or "
-                        f"comma-separated (default: {' '.join(CONTROLLERS)}; the learned ones are "
-                        "skipped with a note when the train extra is missing)")  # fmt: skip
+                   help=f"controllers to evaluate, any of {', '.join(CHOICES)}, space- or comma-separated "
+                        f"(default: {' '.join(ALL_CONTROLLERS)}; the learned ones are skipped with a "
+                        "note when the train extra is missing)")  # fmt: skip
+    p.add_argument("--reference", default=entries.REFERENCE, metavar="NAME",
+                   help=f"entry the paired differences are taken against (default: {entries.REFERENCE})")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
                    help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
@@ -168,15 +202,19 @@ def _main(argv: list[str] | None = None) -> int:
         start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
         if start not in text or end not in text:
             raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
-    controllers = names(a.controllers, "--controllers", CONTROLLERS) if a.controllers else list(CONTROLLERS)
+    controllers = names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
     for path in a.policy:
-        if path in CONTROLLERS:
-            raise UsageError(f"--policy: {path!r} is a controller name; use --controllers {path}")
+        if path in entries.NAMES:
+            raise UsageError(f"--policy: {path!r} is an entry name; use --controllers {path}")
 
     def build(name: str) -> Any:
-        """The entry ``name``: a controller of CONTROLLERS or a ``--policy`` path."""
-        return make_policy(name, None, preset) if name in CONTROLLERS else load(name)
+        """The entry ``name``: one of the registry's, or a ``--policy`` path."""
+        return make_policy(name, None, preset) if name in entries.NAMES else load(name)
 
+    if a.reference not in entries.NAMES:
+        raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
+    if a.reference not in controllers:
+        controllers.insert(0, a.reference)
     policies: dict[str, Any] = {}
     for name in controllers:
         try:
@@ -191,6 +229,12 @@ def _main(argv: list[str] | None = None) -> int:
         except (ValueError, OSError) as e:
             raise UsageError(f"--policy {path}: {e}") from None
     controllers = [n for n in [*controllers, *a.policy] if n in policies]
+    if any(n in LEARNED for n in controllers) or a.policy:
+        import torch
+
+        # batched inference of small networks: one torch thread is ~10x faster than two that
+        # contend with the Rust pool stepping the batch
+        torch.set_num_threads(1)
 
     results: dict[str, list[ev.EpisodeResult]] = {}
     rows: list[dict[str, Any]] = []
@@ -207,22 +251,48 @@ def _main(argv: list[str] | None = None) -> int:
         results[name] = res
         rows += ev.summarize(res, LABELS.get(name, name))
         print(f"{LABELS.get(name, name)}: {len(res)} episodes in {dt:.1f} s", file=sys.stderr)
+    name = suite.get("name", a.suite)
+    floor = entries.ORACLE if entries.ORACLE in results else None
+    paired = st.paired_table(results, a.reference, floor, "rms_after_onset", ev.SEVERITIES)
+    for r in paired:
+        r["label"] = LABELS.get(r["entry"], r["entry"])
+    cmd = "python -m hsv_env.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    head = (
+        f"Suite `{name}` ({len(eps)} episodes, {conditions} conditions; sliding-mode gains: "
+        f"`{preset}` preset), every entry on the same episodes. `rms_after_onset` in °/s; "
+        "95 % intervals: Wilson for success, percentile bootstrap otherwise; verdict: the paired "
+        f"interval against {LABELS.get(a.reference, a.reference)} excludes zero (better / worse) "
+        "or not (tie); excess: the paired difference to the oracle (TSMC on the true model), "
+        "which is listed, never ranked. Made by `" + cmd.strip() + "`.\n\n"
+    )
+    paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
     md = (
-        f"Suite `{suite.get('name', a.suite)}` ({conditions} conditions; sliding-mode gains: "
-        f"`{preset}` preset). rms_after_onset in °/s, 95 % percentile-bootstrap intervals.\n"
+        paired_md + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
         + ev.to_markdown(rows)
     )
+    title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"
+    note = f"{cmd.strip()} on {_cpu()}"
     hist = {n: ev.run_episode(build(n), track, env_kwargs, record=True) for n in controllers}
     with Outputs() as out:  # the files appear together, or not at all
         o = a.out
         out.path(o / "results.md").write_text(md)
+        out.path(o / "paired.md").write_text(paired_md)
+        flat = [{k: (list(v) if isinstance(v, tuple) else v) for k, v in r.items()} for r in paired]
+        out.path(o / "paired.json").write_text(json.dumps(flat, indent=1))
+        _write_rows([{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()} for r in flat],
+                    out.path(o / "paired.csv"))  # fmt: skip
+        figures.performance_profile(results, out.path(o / "performance_profile.png"), ev.SEVERITIES,
+                                    f"Performance profile, {title}", note=note)  # fmt: skip
+        figures.paired_difference_plot(paired, out.path(o / "paired_difference.png"), ev.SEVERITIES,
+                                       f"Paired difference to {LABELS.get(a.reference, a.reference)}, {title}",
+                                       note=note)  # fmt: skip
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1))
-        # what each entry is: a packaged controller, or a --policy path as given
-        entries = {LABELS.get(n, n): ("policy" if n in a.policy else "controller") for n in controllers}
+        # what each entry is: one of the registry's, or a --policy path as given
+        kinds = {LABELS.get(n, n): ("policy" if n in a.policy else "entry") for n in controllers}
         out.path(o / "entries.json").write_text(json.dumps(
-            {"suite": suite.get("name", a.suite), "conditions": conditions, "preset": preset,
-             "entries": entries, "policies": list(a.policy)}, indent=1))  # fmt: skip
+            {"suite": name, "conditions": conditions, "preset": preset, "entries": kinds,
+             "policies": list(a.policy)}, indent=1))  # fmt: skip
         ep_rows = [
             {"controller": n, "id": r.id, "severity": r.severity, "success": r.success,
              "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
@@ -243,10 +313,11 @@ def _main(argv: list[str] | None = None) -> int:
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
         if a.update_readme is not None:
             i, j = text.index(start) + len(start), text.index(end)
-            out.path(a.update_readme).write_text(text[:i] + "\n" + md + "\n" + text[j:])
+            out.path(a.update_readme).write_text(text[:i] + "\n" + paired_md + "\n" + text[j:])
     print(md)
-    print(f"wrote {a.out}/results.md, results.csv, results.json, entries.json, episodes.csv, "
-          f"rms_boxplot.png, tracking.png", file=sys.stderr)  # fmt: skip
+    print(f"wrote {a.out}/paired.md, paired.csv, paired.json, results.md, results.csv, results.json, "
+          "entries.json, episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
+          file=sys.stderr)  # fmt: skip
     return 0
 
 

@@ -1,9 +1,17 @@
-"""Rebuilds the scenario suites (:func:`hsv_env.suites.build`): ``python -m hsv_env.suites.generate
-[--suite public|ideal|all] [--per-severity 25] [--out DIR] [--force]``.
+"""Rebuilds the scenario suites (:func:`hsv_env.suites.build`): ``python -m hsv_env.suites.generate [--suite public|ideal|tune|all]
+[--per-severity N] [--out DIR] [--force]``.
+
+The suites are those of the registry :data:`hsv_env.suites.SUITES` (docs/benchmark.md §3.3):
+``public`` (250 episodes per severity, ``realistic``: the benchmark), ``ideal`` (100 per
+severity, ``ideal``: the paper's setting; its seeds are those of the version-1 public suite,
+value for value) and ``tune`` (the tuning split, 100 per severity, seeds 800000+, not shipped).
+Episode k of severity j uses the seed ``base + 1000·j + k``; the env draws its scenario from that
+seed and the fully resolved options (``info["scenario"]``: every drawn quantity) are stored.
+Replaying an entry is ``env.reset(options=entry["options"])``; the seed is kept for provenance.
 
 The suites are written to ``--out`` (default ``./suites``, a directory outside the package, one
 ``<name>.json`` per suite). Writing into the packaged directory (``hsv_env/suites``) overwrites
-the shipped suites and is refused unless ``--force`` is given.
+the shipped suites and is refused unless ``--force`` is given; ``tune`` is never written there.
 """
 
 from __future__ import annotations
@@ -27,38 +35,41 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.suites.generate",
-        description="Rebuild the packaged scenario suites (public: realistic, ideal: ideal).",
+        description="Rebuild the scenario suites (public: realistic, ideal: ideal, tune: the tuning split).",
         formatter_class=HelpFormatter,
     )
     p.add_argument("--suite", choices=[*SUITES, "all"], default="all",
-                   help="which suite to build (default: all)")  # fmt: skip
-    p.add_argument("--per-severity", type=int, default=25,
-                   help="episodes per severity (default: 25, the minimum of docs/benchmark.md §3)")  # fmt: skip
+                   help="which suite to build (default: all shipped ones)")  # fmt: skip
+    p.add_argument("--per-severity", type=int, default=None,
+                   help="episodes per severity (default: the suite's, 250 public, 100 ideal and tune)")  # fmt: skip
     p.add_argument("--out", type=Path, default=DEFAULT_OUT,
                    help="output directory, one <suite>.json each (default: ./suites, outside the package)")  # fmt: skip
     p.add_argument("--force", action="store_true",
                    help="allow overwriting the packaged suites in hsv_env/suites")  # fmt: skip
     a = p.parse_args(argv)
-    if a.per_severity < 1:
-        p.error("--per-severity must be >= 1")
+    if a.per_severity is not None and not 1 <= a.per_severity <= 1000:
+        p.error("--per-severity must be in [1, 1000]")
     out = a.out
-    names = list(SUITES) if a.suite == "all" else [a.suite]
+    names = [n for n, s in SUITES.items() if s.shipped] if a.suite == "all" else [a.suite]
     if out.exists() and not out.is_dir():
         p.error(f"--out {out}: not a directory")
     targets = [out / f"{n}.json" for n in names]
-    packaged = [t for t in targets if t.resolve().parent == PACKAGE_DIR and t.exists()]
+    in_package = [t for t, n in zip(targets, names, strict=True) if t.resolve().parent == PACKAGE_DIR]
+    if any(not SUITES[t.stem].shipped for t in in_package):
+        p.error("--out: the tuning split is never written into the package")
+    packaged = [t for t in in_package if t.exists()]
     if packaged and not a.force:
         print(
             f"refusing to overwrite the packaged suite {packaged[0]} (give --force to do it)",
             file=sys.stderr,
         )
         return 2
-    suites = {n: build(a.per_severity, n) for n in names}
+    suites = {n: build(n, a.per_severity) for n in names}
     try:
         out.mkdir(parents=True, exist_ok=True)
         for n, t in zip(names, targets, strict=True):
             t.write_text(json.dumps(suites[n], indent=1) + "\n")
-            print(f"wrote {len(suites[n]['episodes'])} episodes ({SUITES[n]}) to {t}")
+            print(f"wrote {len(suites[n]['episodes'])} episodes ({SUITES[n].conditions}) to {t}")
     except OSError as e:
         print(f"cannot write to {out}: {e}", file=sys.stderr)
         return 2

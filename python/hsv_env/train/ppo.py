@@ -268,7 +268,24 @@ def run(
     eval_freq: int | None = None,
     export: str | bool | None = None,
 ) -> dict[str, Any]:
-    """Trains and returns the metadata dict (also written to ``<out>/metadata.json``)."""
+    """Trains and returns the metadata dict (also written to ``<out>/metadata.json``). Runs
+    inside a tuning context (:mod:`hsv_env.tuning`): the checkpoint is chosen on validation
+    episodes (tuning seeds), and reading a shipped suite fails."""
+    from hsv_env.tuning import tuning
+
+    with tuning("python -m hsv_env.train"):
+        return _run(config, out_dir, total_timesteps, seed, progress_bar, eval_freq, export)
+
+
+def _run(
+    config: str | Path | dict[str, Any] | TrainConfig,
+    out_dir: str | Path,
+    total_timesteps: int | None,
+    seed: int | None,
+    progress_bar: bool,
+    eval_freq: int | None,
+    export: str | bool | None,
+) -> dict[str, Any]:
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
