@@ -24,10 +24,10 @@ class UsageError(ValueError):
     """A user error of a command: reported in one line, exit status 2."""
 
 
-def run(prog: str, main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None) -> int:
+def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] | None) -> int:
     """``main(argv)``, with user errors reported as one line and status 2."""
     try:
-        return main(argv)
+        return main(None if argv is None else list(argv))
     except InternalError:
         raise
     except (UsageError, HSVError, ValueError, OSError, ModuleNotFoundError) as e:

@@ -215,7 +215,8 @@ class TrainConfig:
                 return {k: plain(x) for k, x in v.items()}
             return v
 
-        return plain(dataclasses.asdict(self))
+        out: dict[str, Any] = plain(dataclasses.asdict(self))
+        return out
 
     def replace(self, **changes: Any) -> TrainConfig:
         """A copy with some fields changed (checked again)."""

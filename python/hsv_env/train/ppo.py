@@ -218,9 +218,9 @@ def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | 
     policy_kwargs: dict[str, Any] = {"net_arch": list(pol.net_arch), "activation_fn": act}
     if pol.log_std_init is not None:
         policy_kwargs["log_std_init"] = pol.log_std_init
-    common = {"seed": cfg.seed, "device": "cpu", "tensorboard_log": str(out / "tb"), "verbose": 0}
+    common: dict[str, Any] = {"seed": cfg.seed, "device": "cpu", "tensorboard_log": str(out / "tb"), "verbose": 0}
     if algo == "ppo":
-        kw = dict(cfg.ppo)
+        kw: dict[str, Any] = dict(cfg.ppo)
         if kw.pop("learning_rate_schedule", "constant") == "linear":
             lr0 = float(kw["learning_rate"])
             kw["learning_rate"] = lambda progress_remaining: lr0 * progress_remaining
@@ -234,11 +234,11 @@ def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | 
             if actor_mask is None or actor_mask.shape != env.observation_space.shape:
                 raise ValueError("features.privileged: the actor mask must match the observation")
             policy_kwargs["actor_mask"] = actor_mask.tolist()
-        model = PPO(policy, env, policy_kwargs=policy_kwargs, **common, **kw)
+        model: Any = PPO(policy, env, policy_kwargs=policy_kwargs, **common, **kw)
     elif algo == "sac":
         if feature_config(cfg.features)["privileged"]:
             raise ValueError("features.privileged (an asymmetric critic) is implemented for PPO only")
-        kw = dict(cfg.sac)
+        kw = dict(cfg.sac)  # SB3's keywords: SB3 checks them
         model = SAC("MlpPolicy", env, policy_kwargs=policy_kwargs, **common, **kw)
     else:
         raise ValueError(f"algorithm: {algo!r} is not one of ppo, sac")

@@ -132,8 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     conditions = kw.get("conditions", suite.get("conditions", "realistic"))
     preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
     for name in a.smc:
-        res = ev.run_suite(controllers.make(name, preset=preset), suite, batched=True, env_kwargs=kw)
-        rows += pooled_rows([res], name)
+        smc = ev.run_suite(controllers.make(name, preset=preset), suite, batched=True, env_kwargs=kw)
+        rows += pooled_rows([smc], name)
     rows.sort(key=lambda r: ev.SEVERITIES.index(r["severity"]))
     md = pooled_markdown(rows)
     where = f"unseen ({a.unseen} per severity, seeds {UNSEEN_SEED_BASE}+)" if a.unseen else a.suite

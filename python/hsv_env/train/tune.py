@@ -194,7 +194,7 @@ def sweep(
         if started:
             ray.shutdown()
     trials = []
-    for r in grid_result:
+    for r in list(grid_result):  # type: ignore[call-overload]  # ResultGrid is iterable at run time
         if r.error is not None:
             raise RuntimeError(f"trial {r.config} failed: {r.error}")
         m = r.metrics
@@ -212,7 +212,7 @@ def summarize(trials: Sequence[Mapping[str, Any]], combos: Sequence[Mapping[str,
     """One row per configuration with its seeds pooled, sorted by mean score (best first)."""
     import numpy as np
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     for k, combo in enumerate(combos):
         ts = [t for t in trials if t["combo"] == k]
         if not ts:
@@ -228,7 +228,7 @@ def summarize(trials: Sequence[Mapping[str, Any]], combos: Sequence[Mapping[str,
             # seeds whose kept model is the untrained one: no validation beat the start
             "untrained_kept": sum(int(t["best_timesteps"]) == 0 for t in ts),
         })  # fmt: skip
-    rows.sort(key=lambda r: -r["score_mean"])
+    rows.sort(key=lambda r: -float(r["score_mean"]))
     return rows
 
 
