@@ -1,5 +1,6 @@
 # hsv_env: the two commands of the README.
-#   make test   sets everything up from nothing and runs every test (Rust and Python) and lint.
+#   make test   sets everything up from nothing and runs every test (Rust and Python), lint, the type
+#               checks, the stub check and the strict docs build.
 #   make bench  sets everything up and runs the main job (controllers on the public suite, realistic, then the ideal suite).
 SHELL := /bin/bash
 PY ?= python3
@@ -8,7 +9,7 @@ VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
 STAMP := $(VENV)/.installed
 
-.PHONY: test bench venv install lint doc wheel wheel-test rust-test py-test perf zero-input clean
+.PHONY: test bench venv install lint doc docs stubtest wheel wheel-test rust-test py-test perf zero-input clean
 
 $(VPY):
 	$(PY) -m venv $(VENV)
@@ -16,7 +17,7 @@ $(VPY):
 
 $(STAMP): $(VPY) pyproject.toml Cargo.toml
 	$(PIP) install -q "maturin>=1.9.4,<2" "ziglang>=0.13"
-	$(PIP) install -q -e ".[test,ray]"
+	$(PIP) install -q -e ".[test,ray,docs]"
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -32,6 +33,16 @@ lint: $(STAMP)
 	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
 	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --features python
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+
+# _core.pyi against the built extension (justified exceptions only: stubtest-allowlist.txt).
+stubtest: install
+	$(VPY) -m mypy.stubtest hsv_env._core --allowlist stubtest-allowlist.txt
+
+# The documentation site (mkdocs.yml, docs/) into site/; strict: a broken link fails.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 # The API docs must build without a warning (units are written (rad), never [rad]).
 doc:
@@ -44,15 +55,11 @@ rust-test:
 py-test: install
 	$(VENV)/bin/pytest -q
 
-test: $(STAMP)
-	cargo fmt --all -- --check
-	cargo clippy --all-targets -- -D warnings
-	cargo clippy --lib --features python -- -D warnings
-	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
-	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --features python
+test: lint
 	cargo test --release
-	$(VENV)/bin/ruff check .
 	$(MAKE) install
+	$(MAKE) stubtest
+	$(MAKE) docs
 	$(VENV)/bin/pytest -q
 	$(MAKE) wheel-test
 
@@ -77,4 +84,4 @@ perf: install
 	$(VPY) -m hsv_env.perf
 
 clean:
-	rm -rf target $(VENV) python/hsv_env/_core*.so dist
+	rm -rf target $(VENV) python/hsv_env/_core*.so dist site

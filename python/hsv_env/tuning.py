@@ -6,7 +6,7 @@ hyperparameters, checkpoints, seeds). While one is active, the suite runners of
 :mod:`hsv_env.evaluation` refuse every episode whose seed is not a tuning seed
 (≥ :data:`hsv_env.suites.TUNING_SEED_MIN`: the ``tune`` split, the training validation), and
 :func:`hsv_env.evaluation.load_suite` refuses the shipped suites by name or path: a shipped suite
-is a test set. ``train/train_ppo.py``, ``train/tune.py`` and :func:`tune_gains` run inside one.
+is a test set. ``python -m hsv_env.train``, ``python -m hsv_env.train.tune`` and :func:`tune_gains` run inside one.
 
 **Gain tuner.** :func:`tune_gains` retunes a sliding-mode controller's ``realistic`` preset on
 the ``tune`` split by coordinate descent: each gain in turn is multiplied by each of

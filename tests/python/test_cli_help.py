@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MODULES = [
     "hsv_env.bench", "hsv_env.compare", "hsv_env.scenario", "hsv_env.zero_input", "hsv_env.perf",
     "hsv_env.suites.generate", "hsv_env.campaign", "hsv_env.evaluate", "hsv_env.train.tune",
-    "hsv_env.train.report",
+    "hsv_env.train.report", "hsv_env.train.gains",
 ]  # fmt: skip
 
 
@@ -65,7 +65,7 @@ def test_out_is_a_folder_everywhere() -> None:
     import io
 
     for module in ["hsv_env.bench", "hsv_env.compare", "hsv_env.campaign", "hsv_env.evaluate",
-                   "hsv_env.train.tune", "hsv_env.train.report", "hsv_env.train.ppo"]:  # fmt: skip
+                   "hsv_env.train.tune", "hsv_env.train.report", "hsv_env.cli.train"]:  # fmt: skip
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf), pytest.raises(SystemExit):
             importlib.import_module(module).main(["--help"])

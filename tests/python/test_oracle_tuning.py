@@ -116,7 +116,7 @@ def test_loader_refuses_shipped_suites_while_tuning() -> None:
 
 
 #: Scripts that choose something (gains, hyperparameters, checkpoints, seeds).
-TUNING_SCRIPTS = ("train/train_ppo.py", "train/tune.py", "train/tune_gains.py")
+TUNING_SCRIPTS = ("python/hsv_env/train/ppo.py", "python/hsv_env/train/sweep.py", "python/hsv_env/cli/gains.py")
 _SHIPPED_RE = re.compile("[\"'](" + "|".join(suites.SHIPPED) + ")(\\.json)?[\"']")
 
 

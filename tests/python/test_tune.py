@@ -15,7 +15,8 @@ pytest.importorskip("ray.tune")
 
 ROOT = Path(__file__).resolve().parents[2]
 
-from hsv_env.train import tune as sweep_mod  # noqa: E402
+from hsv_env.cli.tune import main as tune_main  # noqa: E402
+from hsv_env.train import sweep as sweep_mod  # noqa: E402
 
 
 def _tiny() -> dict:
@@ -86,6 +87,6 @@ def test_cli_entry_and_bad_grid(tmp_path):
                        text=True, timeout=120)  # fmt: skip
     assert r.returncode == 0 and "--grid" in r.stdout and "--seeds" in r.stdout
     with pytest.raises(SystemExit) as e:
-        sweep_mod.main(["--grid", '{"ppo.learning_rate": 3}', "--out", str(tmp_path / "bad")])
+        tune_main(["--grid", '{"ppo.learning_rate": 3}', "--out", str(tmp_path / "bad")])
     assert e.value.code == 2
     assert not (tmp_path / "bad").exists()

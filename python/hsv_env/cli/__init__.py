@@ -25,14 +25,16 @@ COMMANDS: dict[str, str] = {
     "train": "train a PPO/SAC policy from a configuration of train/configs (train extra)",
     "tune": "sweep a grid of training configurations on Ray Tune (train and ray extras)",
     "report": "tables of trained runs against the sliding-mode baselines, learning curves",
+    "gains": "retune the sliding-mode gain presets on the tuning split",
 }
 #: Command name -> the module ``python -m`` runs it as.
 ENTRY_MODULES: dict[str, str] = {
     **{name: f"hsv_env.{name}" for name in COMMANDS},
     "suites": "hsv_env.suites.generate",
-    "train": "hsv_env.train",
+    "train": "hsv_env.train.__main__",
     "tune": "hsv_env.train.tune",
     "report": "hsv_env.train.report",
+    "gains": "hsv_env.train.gains",
 }
 PROG = "hsv-env"
 
@@ -43,7 +45,9 @@ def usage() -> str:
     lines = [f"usage: {PROG} COMMAND [ARGS ...]   (or python -m hsv_env COMMAND ...)", "", "commands:"]
     lines += [f"  {name:<{width}}  {text}" for name, text in COMMANDS.items()]
     lines += ["", f"{PROG} COMMAND --help documents each. python -m MODULE runs the same command:"]
-    lines += [f"  {name:<{width}}  python -m {module}" for name, module in ENTRY_MODULES.items()]
+    lines += [
+        f"  {name:<{width}}  python -m {module.removesuffix('.__main__')}" for name, module in ENTRY_MODULES.items()
+    ]
     return "\n".join(lines)
 
 

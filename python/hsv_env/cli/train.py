@@ -1,5 +1,43 @@
-"""``hsv-env train``: one training run, the command :func:`hsv_env.train.ppo.main`."""
+"""One training run: ``python -m hsv_env.train`` (``hsv-env train``).
 
-from ..train.ppo import main
+The run itself is :func:`hsv_env.train.ppo.run` (the library); this command parses the options,
+checks the configuration (one line naming the key on a bad one) and prints the run's summary.
+"""
 
-__all__ = ["main"]
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..train.ppo import DEFAULT_CONFIG, VALIDATION_SEED_BASE, as_config, run
+from ._common import HelpFormatter
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m hsv_env.train", description="Train PPO (or SAC) on HSVCentroid-v0",
+        formatter_class=HelpFormatter,
+    )  # fmt: skip
+    p.add_argument("--config", default=str(DEFAULT_CONFIG), metavar="YAML",
+                   help="training configuration (train/README.md lists them)")  # fmt: skip
+    p.add_argument("--out", default="runs/ppo", metavar="DIR",
+                   help="run directory (model, checkpoints, metadata.json, TensorBoard logs)")  # fmt: skip
+    p.add_argument("--timesteps", type=int, metavar="N",
+                   help="total env steps (default: the config's)")  # fmt: skip
+    p.add_argument("--seed", type=int, help="training seed (default: the config's)")
+    p.add_argument("--eval-freq", type=int, metavar="N",
+                   help="env steps between validations on episodes drawn from the training "
+                        f"distribution, seeds {VALIDATION_SEED_BASE}+ (default: the config's)")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--export", metavar="NAME",
+                   help="copy the best model into the package as NAME (ppo, ppo_residual) "
+                        "(default: no export)")  # fmt: skip
+    a = p.parse_args(argv)
+    try:
+        as_config(a.config)
+    except (OSError, ValueError) as e:
+        p.error(str(e))
+    meta = run(a.config, a.out, a.timesteps, a.seed, not a.no_progress, a.eval_freq, a.export)
+    print(json.dumps({k: meta[k] for k in ("timesteps", "wall_time_s", "env_steps_per_s",
+                                           "env_time_share", "best")}, indent=2))  # fmt: skip
+    return 0

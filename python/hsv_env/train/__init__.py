@@ -2,11 +2,12 @@
 
 - :mod:`hsv_env.train.config`: the typed training configuration (``extends:`` resolved, every
   key checked);
-- :mod:`hsv_env.train.ppo`: one training run, ``python -m hsv_env.train`` (PPO or SAC, optionally
-  a residual over a sliding-mode controller);
-- :mod:`hsv_env.train.tune`: sweeps of a grid on Ray Tune, ``python -m hsv_env.train.tune``;
-- :mod:`hsv_env.train.report`: tables of trained runs against the baselines,
-  ``python -m hsv_env.train.report``.
+- :mod:`hsv_env.train.ppo`: one training run (PPO or SAC, optionally a residual over a
+  sliding-mode controller); the command is ``python -m hsv_env.train``;
+- :mod:`hsv_env.train.sweep`: sweeps of a grid on Ray Tune; ``python -m hsv_env.train.tune``;
+- the commands ``python -m hsv_env.train.report`` (trained runs against the baselines) and
+  ``python -m hsv_env.train.gains`` (the sliding-mode gain presets on the tuning split) live in
+  :mod:`hsv_env.cli`, like every command.
 
 The configurations live in the repository's ``train/configs`` (``train/README.md`` lists them).
 """

@@ -1,6 +1,6 @@
-"""``python -m hsv_env.train``: one training run (:func:`hsv_env.train.ppo.main`)."""
+"""``python -m hsv_env.train``: the command :mod:`hsv_env.cli.train`."""
 
-from .ppo import main
+from ..cli.train import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

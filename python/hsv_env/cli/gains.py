@@ -1,6 +1,6 @@
 """Retunes the ``realistic`` gain presets of the sliding-mode controllers on the tuning split.
 
-    python train/tune_gains.py --controllers tsmc tsmc_smdo tsmc_rbf [--per-severity 100] \\
+    python -m hsv_env.train.gains --controllers tsmc tsmc_smdo tsmc_rbf [--per-severity 100] \\
         [--out runs/tune_gains]
 
 Coordinate descent of :func:`hsv_env.tuning.tune_gains` on the ``tune`` split (realistic
@@ -18,10 +18,6 @@ import json
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
 #: The gains swept per controller (the laws' gains; the prefilter and structural keys stay).
 KEYS = {
     "tsmc": ("gamma", "lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "k1_r", "k2_p", "k2_q"),
@@ -34,14 +30,20 @@ KEYS = {
 def main(argv: list[str] | None = None) -> int:
     from hsv_env.tuning import tune_gains, tuning
 
-    p = argparse.ArgumentParser(prog="train/tune_gains.py", description=__doc__.splitlines()[0])
-    p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], choices=sorted(KEYS))
-    p.add_argument("--per-severity", type=int, default=100, help="tuning episodes per severity (default 100)")
-    p.add_argument("--rounds", type=int, default=1, help="passes over the gains (default 1)")
-    p.add_argument("--out", type=Path, default=Path("runs/tune_gains"))
+    from ._common import HelpFormatter, names
+
+    p = argparse.ArgumentParser(prog="python -m hsv_env.train.gains", description=__doc__.splitlines()[0],
+                                formatter_class=HelpFormatter)  # fmt: skip
+    p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], metavar="NAME",
+                   help=f"controllers to retune, any of {', '.join(sorted(KEYS))}, space- or comma-separated")
+    p.add_argument("--per-severity", type=int, default=100, metavar="N", help="tuning episodes per severity")
+    p.add_argument("--rounds", type=int, default=1, metavar="N", help="passes over the gains")
+    p.add_argument("--out", type=Path, default=Path("runs/tune_gains"), metavar="DIR",
+                   help="output folder, one <controller>.json each")  # fmt: skip
     a = p.parse_args(argv)
+    a.controllers = names(a.controllers, "--controllers", sorted(KEYS))
     a.out.mkdir(parents=True, exist_ok=True)
-    with tuning("train/tune_gains.py"):
+    with tuning("python -m hsv_env.train.gains"):
         for name in a.controllers:
             r = tune_gains(name, KEYS[name], a.per_severity, rounds=a.rounds,
                            log=lambda m: print(m, file=sys.stderr, flush=True))  # fmt: skip

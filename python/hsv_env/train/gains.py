@@ -1,0 +1,6 @@
+"""``python -m hsv_env.train.gains``: the command :mod:`hsv_env.cli.gains`."""
+
+from ..cli.gains import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,33 @@
+"""Every script of examples/ runs (with few steps) and prints what it promises."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+#: script -> (fast arguments, a string its output must contain)
+EXAMPLES = {
+    "quickstart.py": (["--steps", "50"], "steps flown: 50"),
+    "vector_env.py": (["--envs", "4", "--steps", "20"], "SB3 VecEnv: 4 sub-envs"),
+    "score_policy.py": (["--per-severity", "1"], "| my policy |"),
+    "compare_controllers.py": (["--per-severity", "1"], "| tsmc_smdo |"),
+}
+
+
+def test_every_example_is_listed() -> None:
+    assert sorted(p.name for p in (ROOT / "examples").glob("*.py")) == sorted(EXAMPLES)
+
+
+@pytest.mark.parametrize("script", sorted(EXAMPLES))
+def test_example_runs(script: str) -> None:
+    args, expected = EXAMPLES[script]
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / script), *args],
+        capture_output=True, text=True, timeout=300, cwd=ROOT,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert expected in r.stdout, r.stdout
