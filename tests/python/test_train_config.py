@@ -89,3 +89,24 @@ def test_train_readme_lists_every_config_in_one_line() -> None:
         rel = path.relative_to(CONFIGS).as_posix()
         lines = [ln for ln in text.splitlines() if ln.startswith(f"- `{rel}`: ")]
         assert len(lines) == 1, (rel, lines)
+
+
+def test_sweep_summary_says_when_the_kept_model_is_the_untrained_one(tmp_path: Path) -> None:
+    from hsv_env.train.sweep import kept_model, summarize, write_tables
+
+    def trial(combo: int, seed: int, best: int) -> dict:
+        return {"combo": combo, "seed": seed, "score": 99.0 - combo, "success_rate": 1.0, "rms": 0.05,
+                "best_timesteps": best, "timesteps": 1000, "wall_time_s": 1.0, "env_steps_per_s": 1.0,
+                "run_dir": f"r{combo}{seed}", "overrides": {"ppo.n_epochs": combo}}  # fmt: skip
+
+    trials = [trial(0, 0, 500), trial(0, 1, 1000), trial(1, 0, 0), trial(1, 1, 500), trial(2, 0, 0)]
+    combos = [{"ppo.n_epochs": 0}, {"ppo.n_epochs": 1}, {"ppo.n_epochs": 2}]
+    summary = summarize(trials, combos)
+    by = {r["config"]: r for r in summary}
+    assert [by[c]["untrained_kept"] for c in ("c00", "c01", "c02")] == [0, 1, 1]
+    write_tables(tmp_path, trials, summary, {"ppo.n_epochs": [0, 1, 2]})
+    md = (tmp_path / "summary.md").read_text()
+    assert "untrained in 1 of 2 seeds" in md and "**untrained** (best_timesteps = 0)" in md
+    assert "Untrained: the kept model of c01, c02" in md or "Untrained: the kept model of c02, c01" in md
+    assert kept_model(0, 3) == "trained"
+    assert "untrained_kept" in (tmp_path / "summary.csv").read_text().splitlines()[0]
