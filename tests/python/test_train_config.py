@@ -110,3 +110,14 @@ def test_sweep_summary_says_when_the_kept_model_is_the_untrained_one(tmp_path: P
     assert "Untrained: the kept model of c01, c02" in md or "Untrained: the kept model of c02, c01" in md
     assert kept_model(0, 3) == "trained"
     assert "untrained_kept" in (tmp_path / "summary.csv").read_text().splitlines()[0]
+
+
+def test_report_curves_take_packaged_names(tmp_path: Path) -> None:
+    from hsv_env.cli.report import curves, training_metadata
+
+    assert training_metadata("ppo")["learning_curve"]  # the metadata shipped with the policy
+    with pytest.raises(SystemExit, match="neither a packaged policy nor a run"):
+        training_metadata(str(tmp_path / "nothing"))
+    out = tmp_path / "curves.png"
+    curves({"PPO": ["ppo"], "PPO residual": ["ppo_residual"]}, out)
+    assert out.stat().st_size > 10_000
