@@ -21,7 +21,9 @@ nav:
   - Controllers: controllers.md
   - Learned controllers: learned.md
   - Performance: performance.md
+  - Faults and delay: faults.md
   - Campaigns: campaigns.md
+  - Security: security.md
   - Zero-input experiment: zero-input.md
   - API reference: api.md
   - Changelog: changelog.md

@@ -90,6 +90,8 @@ def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
         text, where = res.read_text(), f"packaged suite {suite!r}"
     try:
         data = json.loads(text)
+    except RecursionError:
+        raise InvalidInputError(f"suite: {where}: JSON nested too deeply") from None
     except json.JSONDecodeError as e:
         raise InvalidInputError(f"suite: {where} is not valid JSON ({e})") from None
     return check_suite(data, where)
@@ -119,17 +121,19 @@ def select(
     severities: Iterable[str] | None = None,
     per_severity: int | None = None,
 ) -> dict[str, Any]:
-    """A sub-suite: the given severities and at most ``per_severity`` episodes of each."""
+    """A sub-suite: the given severities and at most ``per_severity`` episodes of each group
+    (the suite's ``group_key``: the severity, or the fault kind of the ``faults`` suite)."""
     sev = set(severities) if severities is not None else set(SEVERITIES)
+    key = suite.get("group_key", "severity")
     counts: dict[str, int] = {}
     eps = []
     for ep in suite["episodes"]:
-        s = ep["severity"]
-        if s not in sev:
+        if ep["severity"] not in sev:
             continue
-        if per_severity is not None and counts.get(s, 0) >= per_severity:
+        g = ep.get(key, ep["severity"])
+        if per_severity is not None and counts.get(g, 0) >= per_severity:
             continue
-        counts[s] = counts.get(s, 0) + 1
+        counts[g] = counts.get(g, 0) + 1
         eps.append(ep)
     return {**suite, "episodes": eps}
 
@@ -392,6 +396,9 @@ def draw_suite(
 ) -> dict[str, Any]:
     """A suite of ``per_severity`` episodes per severity drawn from the env with these arguments;
     episode k of severity j uses seed ``seed_base + 1000·j + k`` (fully resolved options stored)."""
+    from .suites import check_per_group
+
+    check_per_group(per_severity)
     kw = distribution_env_kwargs(env_kwargs)
     episodes = []
     for j, sev in enumerate(SEVERITIES):
@@ -480,8 +487,9 @@ def evaluate_policies(
     policies = [load(t) for t in targets]
     kw = evaluation_env_kwargs(policies[0].env_kwargs) if env_kwargs is None else dict(env_kwargs)
     if unseen is not None:
-        if unseen < 1:
-            raise ValueError(f"unseen: must be >= 1, got {unseen}")
+        from .suites import check_per_group
+
+        check_per_group(unseen, "unseen")
         s = draw_suite(policies[0].env_kwargs if env_kwargs is None else env_kwargs, unseen,
                        UNSEEN_SEED_BASE, name="unseen")  # fmt: skip
     else:

@@ -14,7 +14,22 @@
 //! so that f + G u0 is the true ω̇ at the current state (at zero shift rate: the §6.2 form holds
 //! r constant over a control step). ω̇ is evaluated by the physics' own functions
 //! (`dynamics::loads_at`, `dynamics::rigid_body_cm`), ∂F/∂δ and ∂M_O/∂δ from the analytic control
-//! derivatives of `aero.rs` with the true factors. The oracle sees the same (measured) observation
+//! derivatives of `aero.rs` with the true factors.
+//!
+//! Actuator faults (docs/model.md §7.1) are part of the truth: an `effectiveness` fault scales
+//! surface j's increments in ω̇ and its column of ∂ω̇/∂δ by λ_j; a `stuck` surface keeps its
+//! contribution to ω̇ (at its actual position) but answers no command, so its column is zero
+//! and G has rank 2: the law then allocates over the surfaces that still move by weighted least
+//! squares of the moment error, u = (I_C G)⁺ I_C v (min-norm in u; the stuck surface's share of
+//! u is ignored by the plant). In moment space the pitch and yaw axes weigh about ten times the
+//! roll axis (I_yy, I_zz ≈ 10 I_xx): a plain pseudo-inverse of G, which weighs the rate
+//! accelerations equally, spends the remaining elevon on roll (three times its pitch
+//! effectiveness in ω̇) and leaves the unstable pitch axis without authority. Neither flies a
+//! stuck elevon (docs/faults.md): a static allocation cannot give three axes to two surfaces. A
+//! `rate_limit` fault changes no term of the rate model (the law has no actuator model). The
+//! delay is the same for the oracle as for everyone.
+//!
+//! The oracle sees the same (measured) observation
 //! as every other controller; only its model is true. It learns the truth from the env it flies
 //! through one accessor, [`PlantTruth`] (`HsvEnv::truth`), never through the observation.
 
@@ -95,13 +110,11 @@ pub fn true_rate_model(
     };
     let unc = &truth.uncertainty;
     let inertia_c_inv = truth.inertia_c.try_inverse()?;
-    let (air, ld) = dynamics::loads_at(&x, &vehicle, unc);
-    let m_c: [f64; 9] = truth.inertia_c.transpose().as_slice().try_into().ok()?;
-    let m_c_inv: [f64; 9] = inertia_c_inv.transpose().as_slice().try_into().ok()?;
+    let (air, ld) = dynamics::loads_at_with_effectiveness(&x, &vehicle, unc, truth.effectiveness);
     let (_, omega_dot) = dynamics::rigid_body_cm(
         1.0 / truth.mass_kg,
-        &m_c,
-        &m_c_inv,
+        &dynamics::rows(&truth.inertia_c),
+        &dynamics::rows(&inertia_c_inv),
         &truth.shift_b.into(),
         &vel_b.into(),
         &cond.omega_b.into(),
@@ -114,20 +127,26 @@ pub fn true_rate_model(
     let k = &unc.aero_scale;
     let qs = air.qbar_pa * AREA_M2;
     let c_bw = dynamics::dcm_wb(air.alpha_rad, air.beta_rad).transpose();
-    // columns j = δR, δL, δr: ∂M_O/∂δ_j and ∂F/∂δ_j (body axes)
+    // columns j = δR, δL, δr: ∂M_O/∂δ_j and ∂F/∂δ_j (body axes), times λ_j (docs/model.md
+    // §7.1); a stuck surface does not answer its command: its column is zero.
     let mut dw_dsurf = Matrix3::zeros();
     for j in 0..3 {
+        let lam = if truth.stuck[j] {
+            0.0
+        } else {
+            truth.effectiveness[j]
+        };
         let dm = Vector3::new(
             qs * SPAN_M * k[3] * d.c_roll[j],
             qs * CHORD_M * k[4] * d.c_pitch[j],
             qs * SPAN_M * k[5] * d.c_yaw[j],
-        );
-        let df = c_bw
-            * Vector3::new(
+        ) * lam;
+        let df =
+            c_bw * Vector3::new(
                 -qs * k[1] * d.c_drag[j],
                 qs * k[2] * d.c_side[j],
                 -qs * k[0] * d.c_lift[j],
-            );
+            ) * lam;
         dw_dsurf.set_column(j, &(inertia_c_inv * (dm - truth.shift_b.cross(&df))));
     }
     let g = dw_dsurf * actuator::mixing_matrix();
@@ -135,12 +154,26 @@ pub fn true_rate_model(
     Some((omega_dot - g * u0, g))
 }
 
+/// Smallest singular value of I_C G, relative to its largest, that the allocation of a stuck
+/// surface keeps (the zero direction of its removed column is dropped).
+const ALLOCATION_RCOND: f64 = 1e-9;
+
 fn true_model_point(truth: &PlantTruth, obs: &Observation) -> Option<ModelPoint> {
     let (f, g) = true_rate_model(truth, obs)?;
     if !(f.iter().all(|v| v.is_finite()) && g.iter().all(|v| v.is_finite())) {
         return None;
     }
-    let g_inv = g.try_inverse()?;
+    // A stuck surface removes its column: the law allocates over the surfaces that still move
+    // by weighted least squares in moment space, u = (I_C G)⁺ I_C v (docs/benchmark.md §4);
+    // otherwise G⁻¹.
+    let g_inv = if truth.stuck.iter().any(|s| *s) {
+        let w = truth.inertia_c;
+        let svd = (w * g).svd(true, true);
+        let tol = ALLOCATION_RCOND * svd.singular_values.max();
+        svd.pseudo_inverse(tol).ok()? * w
+    } else {
+        g.try_inverse()?
+    };
     if !g_inv.iter().all(|v| v.is_finite()) {
         return None;
     }

@@ -25,6 +25,7 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     let Some(d) = d.filter(|d| !d.is_none()) else {
         return Ok(c);
     };
+    let mut noise_len = None;
     for (k, v) in dict_arg("config", d)?.iter() {
         let name = key_str(&k)?;
         if let Some((_, why)) = contract::RETIRED_PARAMS.iter().find(|(n, _)| *n == name) {
@@ -38,6 +39,9 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
             ));
         };
         let value = to_value(p.name, &p.kind, &v)?;
+        if let (Kind::Noise, Value::Floats(f)) = (&p.kind, &value) {
+            noise_len = Some(f.len());
+        }
         let optional = matches!(
             p.kind,
             Kind::OptInt { .. } | Kind::OptWeights(_) | Kind::OptFloat
@@ -47,6 +51,17 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
         }
     }
     c.validate()?;
+    // One std per observation entry: a list longer than the observation would be ignored in part.
+    if let Some(n) = noise_len.filter(|n| *n != c.obs_dim()) {
+        return Err(invalid(
+            "obs_noise",
+            format!(
+                "{n} values given, but the observation has {} entries (observe_shift = {})",
+                c.obs_dim(),
+                c.observe_shift
+            ),
+        ));
+    }
     Ok(c)
 }
 
@@ -185,6 +200,11 @@ fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDi
         "deflection",
         PyArray1::from_slice(py, &r.deflection)
     );
+    let fault = PyDict::new(py);
+    put!(py, fault, no, "kind", r.fault_kind.name());
+    put!(py, fault, no, "surface", r.fault_surface.name());
+    put!(py, fault, no, "active", r.fault_active);
+    put!(py, d, no, "fault", fault);
     let m = &r.measured;
     let measured = PyDict::new(py);
     put!(py, measured, no, "rate", PyArray1::from_slice(py, &m.rate));
@@ -219,6 +239,32 @@ pub struct EnvState {
     env: HsvEnv,
     obs: [f32; OBS_DIM_PRIVILEGED],
     dim: usize,
+}
+
+impl crate::snapshot::Consistent for EnvState {
+    /// A consistent env, an observation length that its configuration gives, finite entries.
+    fn check_consistent(&self) -> Result<(), crate::error::SimError> {
+        use crate::error::SimError;
+        self.env.check_consistent()?;
+        if self.dim != self.env.config().obs_dim() {
+            return Err(SimError::invalid(
+                "dim",
+                format!(
+                    "{} observation entries, the configuration gives {}",
+                    self.dim,
+                    self.env.config().obs_dim()
+                ),
+            ));
+        }
+        let bound = crate::observation::OBS_BOUND;
+        if !self.obs.iter().all(|o| o.is_finite() && o.abs() <= bound) {
+            return Err(SimError::invalid(
+                "obs",
+                format!("entries must be finite, within ±{bound}"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A seed: an integer in [0, 2⁶⁴ − 1], or `None`.
@@ -626,6 +672,29 @@ impl PyEnvBatch {
             };
         }
         put_air_scalars!(py, d, ones, true_column);
+        // the actuator fault: kind and surface names (object arrays of str), whether it acts
+        let names = |get: fn(&StepRecord) -> &'static str| -> PyResult<Bound<'py, PyAny>> {
+            let list = pyo3::types::PyList::new(py, slots.iter().map(|s| get(&s.record)))?;
+            py.import("numpy")?
+                .call_method1("array", (list, py.get_type::<pyo3::types::PyAny>()))
+        };
+        let fault = PyDict::new(py);
+        put!(py, fault, ones, "kind", names(|r| r.fault_kind.name())?);
+        put!(
+            py,
+            fault,
+            ones,
+            "surface",
+            names(|r| r.fault_surface.name())?
+        );
+        put!(
+            py,
+            fault,
+            ones,
+            "active",
+            PyArray1::from_iter(py, slots.iter().map(|s| s.record.fault_active))
+        );
+        put!(py, d, ones, "fault", fault);
         // the measured state (what the observation is built from), as a dict of arrays
         let measured = PyDict::new(py);
         put!(py, measured, ones, "rate", rows(|r| r.measured.rate)?);

@@ -77,14 +77,15 @@ def actions() -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def local_ray():
-    """A local Ray with 2 CPUs for the module's tests (the one already running, if any)."""
+    """A local Ray with 2 CPUs for the module's tests, on the loopback interface
+    (:func:`hsv_env.cluster.init`; the one already running, if any)."""
     ray = pytest.importorskip("ray")
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    from hsv_env import cluster
+
+    started = cluster.init(num_cpus=2)
     yield ray
     if started:
-        ray.shutdown()
+        cluster.shutdown()
 
 
 def option_blocks(text: str) -> dict[str, str]:

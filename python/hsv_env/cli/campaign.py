@@ -26,7 +26,7 @@ from ..monte_carlo import (
     to_markdown,
     worst_markdown,
 )
-from ._common import HelpFormatter, names, run
+from ._common import HelpFormatter, UsageError, names, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,7 +58,7 @@ def _main(argv: list[str] | None = None) -> int:
                    help="run the chunks as Ray tasks, or in this process without Ray")  # fmt: skip
     p.add_argument("--workers", type=int, metavar="N", help="CPUs of the local Ray (default: all)")
     p.add_argument("--policy", metavar="PATH",
-                   help="the 'ppo' entry's policy: a run dir, model .zip or packaged name, recorded in "
+                   help="the 'ppo' entry's policy: a run dir or model .zip (loaded without unpickling), recorded in "
                         "campaign.json (default: the shipped ppo)")  # fmt: skip
     p.add_argument("--worst", type=int, default=WORST_CASES, metavar="N",
                    help="worst cases kept per controller")  # fmt: skip
@@ -79,8 +79,8 @@ def _main(argv: list[str] | None = None) -> int:
         r = run_campaign(a.controllers, a.episodes, a.severity, a.conditions, a.seed, a.out,
                          a.address, a.chunk, a.backend, a.batch, a.workers, a.policy,
                          not a.no_progress, a.worst)  # fmt: skip
-    except InvalidInputError as e:
-        p.error(str(e))
+    except InvalidInputError as e:  # one line, not the usage block
+        raise UsageError(str(e)) from None
     print(to_markdown(r["summary"]))
     print(worst_markdown(r["worst_cases"]))
     t = r["timing"]

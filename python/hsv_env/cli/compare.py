@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import evaluation as ev
-from ._common import HelpFormatter, run
+from ._common import HelpFormatter, Outputs, UsageError, run, writable_file
 
 #: The fixed scenario of the comparison (a moderate-severity episode).
 PAPER_SCENARIO: dict[str, Any] = {
@@ -57,6 +57,12 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--with-ppo", action="store_true",
                    help="also fly the shipped PPO policy (needs the train extra)")  # fmt: skip
     a = p.parse_args(argv)
+    if a.out.exists() and not a.out.is_dir():
+        raise UsageError(f"--out: {a.out} is a file; --out names a folder")
+    png = a.out / f"compare_{a.scenario}.png"
+    csv_path = png.with_suffix(".csv")
+    writable_file(png, "--out")  # both outputs checked before anything is flown or written
+    writable_file(csv_path, "--out")
     base = SCENARIOS[a.scenario]
     ep = {**base, "options": {**base["options"], "conditions": a.conditions}}
     policies: dict[str, Any] = {n: controllers.make(n) for n in controllers.NAMES}
@@ -65,14 +71,13 @@ def _main(argv: list[str] | None = None) -> int:
 
         policies["ppo"] = load()
     hist = {n: ev.run_episode(pol, ep, record=True) for n, pol in policies.items()}
-    a.out.mkdir(parents=True, exist_ok=True)
-    png = a.out / f"compare_{a.scenario}.png"
-    tracking_figure(
-        hist, png, "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s",
-        onset_of(ep["options"]),
-    )  # fmt: skip
-    csv_path = png.with_suffix(".csv")
-    ev.write_tracking_csv(hist, csv_path)
+    with Outputs() as out:  # both files, or neither
+        tracking_figure(
+            hist, out.path(png, "--out"),
+            "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s",
+            onset_of(ep["options"]),
+        )  # fmt: skip
+        ev.write_tracking_csv(hist, out.path(csv_path, "--out"))
     print("| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | control variation (deg/step) |")
     print("|---|---|---|---|---|")
     for n, res in hist.items():

@@ -10,10 +10,15 @@ import argparse
 import json
 
 from ..train.ppo import DEFAULT_CONFIG, VALIDATION_SEED_BASE, as_config, run
-from ._common import HelpFormatter
+from ._common import HelpFormatter, run as run_command
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; a configuration or argument error prints one line and returns 2."""
+    return run_command("python -m hsv_env.train", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.train", description="Train PPO (or SAC) on HSVCentroid-v0",
         formatter_class=HelpFormatter,
@@ -33,10 +38,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="copy the best model into the package as NAME (ppo, ppo_residual) "
                         "(default: no export)")  # fmt: skip
     a = p.parse_args(argv)
-    try:
-        as_config(a.config)
-    except (OSError, ValueError) as e:
-        p.error(str(e))
+    as_config(a.config)  # the whole configuration checked before anything is built
     meta = run(a.config, a.out, a.timesteps, a.seed, not a.no_progress, a.eval_freq, a.export)
     print(json.dumps({k: meta[k] for k in ("timesteps", "wall_time_s", "env_steps_per_s",
                                            "env_time_share", "best")}, indent=2))  # fmt: skip

@@ -14,9 +14,9 @@ checkpoint and shipped seed is chosen on episodes with seeds of at least
 :data:`TUNING_SEED_MIN`, and while a tuning context is active (:func:`hsv_env.tuning.tuning`)
 the suite runners refuse any other episode.
 
-Adding a suite (for instance ``faults``, grouped by fault kind under HSVCentroidFaults-v0's
-distribution) is one entry of :data:`SUITES`: its groups, its env id and the env keywords that
-draw one group (``group_kwargs``).
+Adding a suite is one entry of :data:`SUITES`: its groups, its env id and the env keywords that
+draw one group (``group_kwargs``). ``faults`` is one: 250 episodes per fault kind, grouped by
+kind (``group_key`` ``"fault"``), under HSVCentroidFaults-v0's distribution.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 #: Severities, in the order of the core (the groups of the severity suites).
-from .._core import MAX_EPISODE_STEPS, SEVERITIES
+from .._core import FAULT_KINDS, FAULTS_ENV_KWARGS, MAX_EPISODE_STEPS, SEVERITIES
 
 #: The packaged suites' directory.
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -35,6 +35,22 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 TUNING_SEED_MIN = 800_000
 #: Seeds of the shipped suites stay below this.
 SHIPPED_SEED_MAX = 100_000
+#: Most episodes per group of a built or drawn suite: the groups' seed blocks are 1000 apart, so
+#: more would reuse the next group's seeds.
+MAX_PER_GROUP = 1000
+
+
+def check_per_group(n: Any, what: str = "per_group") -> int:
+    """``n`` if it is an integer in [1, :data:`MAX_PER_GROUP`], else ``InvalidInputError``
+    (checked before anything is drawn)."""
+    from ..errors import InvalidInputError
+
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PER_GROUP:
+        raise InvalidInputError(
+            f"{what}: expected an integer in [1, {MAX_PER_GROUP}] (the groups' seed blocks are 1000 "
+            f"apart), got {n!r}"
+        )
+    return n
 
 
 def _severity_kwargs(conditions: str) -> Callable[[str], dict[str, Any]]:
@@ -67,10 +83,26 @@ class SuiteSpec:
         return self.seed_base + 1000 * group_index + k
 
 
-#: The suites, by name: the shipped test sets and the tuning split.
+#: The fault kinds of the ``faults`` suite: those HSVCentroidFaults-v0 draws (the core's
+#: ``FAULTS_ENV_KWARGS``; ``stuck`` is narrowed out of it, docs/faults.md).
+FAULTS_SUITE_KINDS: tuple[str, ...] = tuple(
+    k for k in FAULT_KINDS if FAULTS_ENV_KWARGS["fault_weights"][k] > 0
+)
+
+
+def _fault_kwargs(group: str) -> dict[str, Any]:
+    """HSVCentroidFaults-v0's distribution with the fault kind fixed to ``group``."""
+    return {"fault_weights": {group: 1.0}}
+
+
+#: The suites, by name: the shipped test sets and the tuning split. ``faults`` groups its
+#: episodes by fault kind (docs/benchmark.md §3.2), each drawn from HSVCentroidFaults-v0 with
+#: that kind; its seeds (base 10 000) are disjoint from the severity suites'.
 SUITES: Mapping[str, SuiteSpec] = {
     "public": SuiteSpec("public", "realistic", 250, 1000, shipped=True),
     "ideal": SuiteSpec("ideal", "ideal", 100, 1000, shipped=True),
+    "faults": SuiteSpec("faults", "realistic", 250, 10_000, shipped=True, groups=FAULTS_SUITE_KINDS,
+                        group_key="fault", env_id="HSVCentroidFaults-v0", group_kwargs=_fault_kwargs),  # fmt: skip
     "tune": SuiteSpec("tune", "realistic", 100, TUNING_SEED_MIN, shipped=False),
 }
 #: Names of the suites that ship with the package (test sets: never tuned on).
@@ -89,17 +121,17 @@ def build(name: str, per_group: int | None = None) -> dict[str, Any]:
     if name not in SUITES:
         raise ValueError(f"suite: {name!r} is not one of {', '.join(SUITES)}")
     spec = SUITES[name]
-    n = spec.per_group if per_group is None else int(per_group)
-    if not 1 <= n <= 1000:
-        raise ValueError(f"per_group: must be in [1, 1000], got {n}")
+    n = spec.per_group if per_group is None else check_per_group(per_group)
     episodes = []
     for j, group in enumerate(spec.groups):
         env = gym.make(spec.env_id, **spec.kwargs(group)).unwrapped
         for k in range(n):
             seed = spec.seed(j, k)
             _, info = env.reset(seed=seed)
-            episodes.append({"id": f"{group}-{k:03d}", spec.group_key: group, "seed": seed,
-                             "options": info["scenario"]})  # fmt: skip
+            ep = {"id": f"{group}-{k:03d}", spec.group_key: group, "seed": seed}
+            if spec.group_key != "severity":  # every episode names its shift severity
+                ep["severity"] = info["scenario"]["severity"]
+            episodes.append({**ep, "options": info["scenario"]})
         env.close()
     return {
         "name": name,

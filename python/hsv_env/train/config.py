@@ -244,7 +244,10 @@ def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     path = Path(path).resolve()
     if path in _chain:
         raise ValueError(f"{path}: extends: a cycle ({' -> '.join(p.name for p in (*_chain, path))})")
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = yaml.safe_load(path.read_text()) or {}  # plain data only
+    except yaml.YAMLError as e:
+        raise ValueError(f"{path}: not valid YAML ({' '.join(str(e).split())})") from None
     if not isinstance(data, Mapping):
         raise ValueError(f"{path}: expected a mapping of configuration keys")
     data = dict(data)
