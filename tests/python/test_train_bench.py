@@ -131,7 +131,8 @@ def test_bench_accepts_a_run_model_with_history(tiny_run, tmp_path):
     rows = json.loads((tmp_path / "b" / "results.json").read_text())
     # the run stands beside the shipped PPO in one table, labelled with its path
     model = str(run_dir / "best_model.zip")
-    assert [r["controller"] for r in rows if r["severity"] == "moderate"] == ["PPO", model]
+    severity = full["episodes"][55]["severity"]
+    assert [r["controller"] for r in rows if r["severity"] == severity] == ["PPO", model]
     assert all(r["success_rate"] in (0.0, 1.0) for r in rows)
     assert f"| {model} |" in (tmp_path / "b" / "results.md").read_text()
     entries = json.loads((tmp_path / "b" / "entries.json").read_text())

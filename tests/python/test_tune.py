@@ -58,7 +58,8 @@ def test_two_by_two_sweep(local_ray, tmp_path):
     with (tmp_path / "summary.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [float(x["ppo.learning_rate"]) for x in rows] == [s["overrides"]["ppo.learning_rate"] for s in summary]
-    assert (tmp_path / "summary.md").read_text().count("\n") == 4
+    table = [ln for ln in (tmp_path / "summary.md").read_text().splitlines() if ln.startswith("|")]
+    assert len(table) == 4  # header, rule and one row per configuration
     assert len(list(csv.DictReader((tmp_path / "trials.csv").open()))) == 4
 
 

@@ -10,7 +10,8 @@ import argparse
 import json
 
 from ..train.ppo import DEFAULT_CONFIG, VALIDATION_SEED_BASE, as_config, run
-from ._common import HelpFormatter, run as run_command
+from ._common import HelpFormatter
+from ._common import run as run_command
 
 
 def main(argv: list[str] | None = None) -> int:
