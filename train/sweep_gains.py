@@ -34,15 +34,10 @@ import copy
 import itertools
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 #: First seed of the tuning range (:data:`hsv_env.suites.TUNING_SEED_MIN`; the shipped suites
 #: stay below it).
