@@ -1,5 +1,5 @@
 """Grid sweeps of a controller's gains on tuning episodes, with the 1.5 × gain-margin rule on
-worst-case references (the coordinate-descent tuner of the presets is ``train/tune_gains.py``).
+worst-case references (the coordinate-descent tuner of the presets is ``python -m hsv_env.train.gains``).
 
     python train/sweep_gains.py --controller indi --per-severity 48 \\
         --grid '{"omega_n": [15, 20, 25, 30, 40], "k_p": [10, 20, 30]}' [--set '{"zeta": 0.7}'] \\
