@@ -224,9 +224,9 @@ def test_cli_writes_tables(tmp_path, capsys):
         assert (out / name).exists(), name
     assert len(list((out / "chunks").glob("*.parquet"))) == 2
     assert "**severe**" in capsys.readouterr().out
-    with pytest.raises(SystemExit):
-        campaign_main(["--controllers", "tsmc", "--episodes", "0", "--out", str(tmp_path / "bad"),
-                 "--backend", "local", "--conditions", COND])  # fmt: skip
+    # a user error: one line on stderr and status 2 (hsv_env.cli._common), nothing written
+    assert campaign_main(["--controllers", "tsmc", "--episodes", "0", "--out", str(tmp_path / "bad"),
+                          "--backend", "local", "--conditions", COND]) == 2  # fmt: skip
     assert not (tmp_path / "bad").exists()
 
 

@@ -132,11 +132,13 @@ def test_bench_accepts_a_run_model_with_history(tiny_run, tmp_path):
     # the run stands beside the shipped PPO in one table, labelled with its path
     model = str(run_dir / "best_model.zip")
     severity = full["episodes"][55]["severity"]
-    assert [r["controller"] for r in rows if r["severity"] == severity] == ["PPO", model]
+    # the reference (TSMC) is always flown, then the asked entries, then the --policy paths
+    assert [r["controller"] for r in rows if r["severity"] == severity] == ["TSMC", "PPO", model]
     assert all(r["success_rate"] in (0.0, 1.0) for r in rows)
     assert f"| {model} |" in (tmp_path / "b" / "results.md").read_text()
     entries = json.loads((tmp_path / "b" / "entries.json").read_text())
-    assert entries["entries"] == {"PPO": "controller", model: "policy"} and entries["policies"] == [model]
+    assert entries["entries"] == {"TSMC": "entry", "PPO": "entry", model: "policy"}
+    assert entries["policies"] == [model]
     assert model in (tmp_path / "b" / "episodes.csv").read_text()
 
 
@@ -229,8 +231,9 @@ def test_bench_cli_two_episode_suite(tmp_path):
     from hsv_env.policies import CONTROLLERS
 
     assert names == {LABELS[c] for c in CONTROLLERS}
-    assert {"PPO", "PPO residual", "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "trim hold"} == names
-    assert {row["severity"] for row in rows} == {"moderate", "severe"}
+    assert {"PPO", "PPO residual", "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "INDI", "trim hold",
+            "oracle (TSMC, true model)"} == names  # fmt: skip
+    assert {row["severity"] for row in rows} == {e["severity"] for e in suite["episodes"]}
     assert all(0.0 <= row["success_rate"] <= 1.0 for row in rows)
 
 
