@@ -1,5 +1,5 @@
 """Grid sweeps of a controller's gains on tuning episodes, with the 1.5 × gain-margin rule on
-worst-case references (the coordinate-descent tuner of the presets is ``train/tune_gains.py``).
+worst-case references (the coordinate-descent tuner of the presets is ``python -m hsv_env.train.gains``).
 
     python train/sweep_gains.py --controller indi --per-severity 48 \\
         --grid '{"omega_n": [15, 20, 25, 30, 40], "k_p": [10, 20, 30]}' [--set '{"zeta": 0.7}'] \\
@@ -34,15 +34,10 @@ import copy
 import itertools
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 #: First seed of the tuning range (:data:`hsv_env.suites.TUNING_SEED_MIN`; the shipped suites
 #: stay below it).

@@ -1,4 +1,4 @@
-"""PPO training smoke run, the bench CLI, and the shipped policy (issue: PPO vs baselines)."""
+"""PPO training smoke run, the bench CLI, and the shipped policies."""
 
 from __future__ import annotations
 
@@ -13,13 +13,13 @@ import pytest
 from hsv_env import evaluation as ev
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
+CONFIGS = ROOT / "train" / "configs"
 
 
 def _tiny_config(residual: bool = False) -> dict:
-    from train.train_ppo import load_config
+    from hsv_env.train.ppo import load_config
 
-    cfg = load_config(ROOT / "train" / "configs" / "ppo.yaml")
+    cfg = load_config(CONFIGS / "archive" / "ppo_v0_baseline.yaml")
     cfg.update(total_timesteps=1024, num_envs=4, checkpoint_freq_steps=512, frame_stack=2)
     cfg["ppo"] = {**cfg["ppo"], "n_steps": 128, "batch_size": 256, "n_epochs": 1}
     cfg["eval"] = {"freq_steps": 512, "per_severity": 1}
@@ -33,7 +33,7 @@ def _tiny_config(residual: bool = False) -> dict:
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
-    from train.train_ppo import run
+    from hsv_env.train.ppo import run
 
     out = tmp_path_factory.mktemp("run")
     meta = run(_tiny_config(), out_dir=out, progress_bar=False)
@@ -129,7 +129,28 @@ def test_bench_accepts_a_run_model_with_history(tiny_run, tmp_path):
         capture_output=True, text=True, check=True,
     )  # fmt: skip
     rows = json.loads((tmp_path / "b" / "results.json").read_text())
-    assert rows[0]["controller"] == "PPO" and rows[0]["success_rate"] in (0.0, 1.0)
+    # the run stands beside the shipped PPO in one table, labelled with its path
+    model = str(run_dir / "best_model.zip")
+    severity = full["episodes"][55]["severity"]
+    # the reference (TSMC) is always flown, then the asked entries, then the --policy paths
+    assert [r["controller"] for r in rows if r["severity"] == severity] == ["TSMC", "PPO", model]
+    assert all(r["success_rate"] in (0.0, 1.0) for r in rows)
+    assert f"| {model} |" in (tmp_path / "b" / "results.md").read_text()
+    entries = json.loads((tmp_path / "b" / "entries.json").read_text())
+    assert entries["entries"] == {"TSMC": "entry", "PPO": "entry", model: "policy"}
+    assert entries["policies"] == [model]
+    assert model in (tmp_path / "b" / "episodes.csv").read_text()
+
+
+def test_evaluate_refuses_to_pool_unrelated_policies(tiny_run, tmp_path):
+    run_dir, _ = tiny_run
+    r = subprocess.run(
+        [sys.executable, "-m", "hsv_env.evaluate", str(run_dir), "ppo", "--episodes", "1",
+         "--out", str(tmp_path / "e")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 2 and "not seeds of one configuration" in r.stderr, r.stderr
+    assert r.stderr.count("\n") == 1 and not (tmp_path / "e").exists()
 
 
 def test_shipped_policy_loads_and_is_deterministic():
@@ -210,8 +231,9 @@ def test_bench_cli_two_episode_suite(tmp_path):
     from hsv_env.policies import CONTROLLERS
 
     assert names == {LABELS[c] for c in CONTROLLERS}
-    assert {"PPO", "PPO residual", "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "trim hold"} == names
-    assert {row["severity"] for row in rows} == {"moderate", "severe"}
+    assert {"PPO", "PPO residual", "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "INDI", "trim hold",
+            "oracle (TSMC, true model)"} == names  # fmt: skip
+    assert {row["severity"] for row in rows} == {e["severity"] for e in suite["episodes"]}
     assert all(0.0 <= row["success_rate"] <= 1.0 for row in rows)
 
 
@@ -239,9 +261,9 @@ def test_metrics_definitions():
 
 def test_sac_residual_smoke_run(tmp_path):
     from hsv_env.policies import load
-    from train.train_ppo import load_config, run
+    from hsv_env.train.ppo import load_config, run
 
-    cfg = load_config(ROOT / "train" / "configs" / "sac_residual.yaml")
+    cfg = load_config(CONFIGS / "experiments" / "sac_residual.yaml")
     cfg.update(total_timesteps=256, num_envs=4, checkpoint_freq_steps=0)
     cfg["sac"] = {**cfg["sac"], "learning_starts": 64, "buffer_size": 1000}
     cfg["eval"] = {"freq_steps": 0, "per_severity": 1}
@@ -257,9 +279,9 @@ def test_asymmetric_critic_config_trains_saves_and_evaluates(tmp_path):
     """ppo_asymmetric.yaml, shrunk: the asymmetric policy is built, saved with its actor mask,
     and the run evaluates itself with the privileged block at zero."""
     from hsv_env.policies import load
-    from train.train_ppo import load_config, run
+    from hsv_env.train.ppo import load_config, run
 
-    cfg = load_config(ROOT / "train" / "configs" / "ppo_asymmetric.yaml")
+    cfg = load_config(CONFIGS / "experiments" / "ppo_asymmetric.yaml")
     assert cfg["features"]["privileged"] and cfg["env"]["observe_shift"]
     cfg.update(total_timesteps=512, num_envs=4, checkpoint_freq_steps=0)
     cfg["ppo"] = {**cfg["ppo"], "n_steps": 128, "batch_size": 256, "n_epochs": 1}
@@ -275,9 +297,9 @@ def test_asymmetric_critic_config_trains_saves_and_evaluates(tmp_path):
 
 
 def _thin_air_cfg(fraction: float, n: int = 4) -> dict:
-    from train.train_ppo import load_config
+    from hsv_env.train.ppo import load_config
 
-    cfg = load_config(ROOT / "train" / "configs" / "ppo_thin_air.yaml")
+    cfg = load_config(CONFIGS / "experiments" / "ppo_thin_air.yaml")
     cfg.update(num_envs=n, seed=7)
     cfg["oversample"] = {"altitude": [39_000.0, 41_000.0], "fraction": fraction}
     return cfg
@@ -288,7 +310,7 @@ def _start_altitudes(venv) -> list[float]:
 
 
 def test_oversampling_starts_the_chosen_fraction_in_the_band():
-    from train.train_ppo import make_training_venv, oversample_config
+    from hsv_env.train.ppo import make_training_venv, oversample_config
 
     venv = make_training_venv(_thin_air_cfg(1.0))
     venv.reset()
@@ -312,7 +334,7 @@ def test_oversampling_starts_the_chosen_fraction_in_the_band():
     inside = np.mean([39_000.0 <= h <= 41_000.0 for h in a])
     # half forced into the band, plus the band's share (2 of 16 km) of the others
     assert 0.45 < inside < 0.65, inside
-    with pytest.raises(ValueError, match="unknown keys"):
+    with pytest.raises(ValueError, match="unknown key"):
         oversample_config({"altitude": [39_000.0, 41_000.0], "fraction": 0.5, "mach": 1})
     with pytest.raises(ValueError, match="fraction"):
         oversample_config({"altitude": [39_000.0, 41_000.0], "fraction": 0.0})
@@ -322,7 +344,7 @@ def test_oversampling_starts_the_chosen_fraction_in_the_band():
 
 def test_thin_air_config_trains_and_evaluates_on_the_unmodified_corridor(tmp_path):
     from hsv_env.policies import load
-    from train.train_ppo import run
+    from hsv_env.train.ppo import run
 
     cfg = _thin_air_cfg(0.3333333333)
     cfg.update(total_timesteps=512, checkpoint_freq_steps=0)

@@ -2,7 +2,8 @@
 
 Evaluates every entry of :mod:`hsv_env.entries` (the shipped learned policies, the sliding-mode
 controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchmark.md §3–§4),
-every entry batched on the Rust vector env: ``public`` by default (realistic conditions),
+and any policy of one's own (``--policy PATH``, an entry labelled with its path), every entry
+batched on the Rust vector env: ``public`` by default (realistic conditions),
 ``--suite ideal`` for the paper's setting, ``--suite faults`` for the actuator faults and delay of
 HSVCentroidFaults-v0 (tables per fault kind and per faulty surface), or a JSON path. The sliding-mode controllers use the
 gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
@@ -21,7 +22,8 @@ sets the env every episode runs in. Writes to ``--out``:
   with 95 % bootstrap intervals and p95, whole-episode RMS per axis, peak q error after the
   onset, control variation, saturation), also printed;
 - ``results.csv`` and ``results.json``: the same rows (every metric's mean, IQM, p95 and the
-  intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics;
+  intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics; ``entries.json``:
+  what each entry is (one of the registry's, or a ``--policy`` path as given);
 - ``rms_boxplot.png``: RMS rate error per severity and controller, with each one's success %;
 - ``tracking.png``: p, q, r tracking, rate errors, δa, δe, δr and the shift of one scenario for
   every controller (axes clipped to the controllers' range: the trim hold diverges);
@@ -44,7 +46,8 @@ from .. import _core, entries, figures
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
-from ._common import HelpFormatter, Outputs, UsageError, json_file, json_value, run
+from ..policies import load
+from ._common import HelpFormatter, Outputs, UsageError, json_file, json_value, names, run
 
 #: Every entry of the registry, in table order (the oracle last).
 ALL_CONTROLLERS = entries.NAMES
@@ -175,18 +178,18 @@ def _main(argv: list[str] | None = None) -> int:
                    help="gain preset of the sliding-mode controllers (default: the suite's conditions)")  # fmt: skip
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="HSVCentroid-v0 keywords as a JSON object, e.g. '{\"observe_shift\": true}' (default: none)")  # fmt: skip
-    p.add_argument("--controllers", nargs="+", default=None,
-                   choices=CHOICES, metavar="NAME",
-                   help=f"controllers to evaluate, any of {', '.join(CHOICES)} (default: "
-                        f"{', '.join(ALL_CONTROLLERS)}; PPO is skipped with a note when the "
-                        "train extra is missing)")  # fmt: skip
+    p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
+                   help=f"controllers to evaluate, any of {', '.join(CHOICES)}, space- or comma-separated "
+                        f"(default: {' '.join(ALL_CONTROLLERS)}; the learned ones are skipped with a "
+                        "note when the train extra is missing)")  # fmt: skip
     p.add_argument("--reference", default=entries.REFERENCE, metavar="NAME",
                    help=f"entry the paired differences are taken against (default: {entries.REFERENCE})")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
                    help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
-    p.add_argument("--policy", metavar="PATH",
-                   help="the 'ppo' entry's policy: a run dir, model .zip or packaged name "
-                        "(default: the shipped ppo)")  # fmt: skip
+    p.add_argument("--policy", action="append", default=[], metavar="PATH",
+                   help="a policy of one's own, flown beside the controllers as an entry labelled "
+                        "with PATH in the tables and result files: a training run dir or a model "
+                        ".zip with its sidecar (repeatable; default: none)")  # fmt: skip
     p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
                    help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
     p.add_argument("--run-dir", type=Path, metavar="DIR",
@@ -228,7 +231,15 @@ def _main(argv: list[str] | None = None) -> int:
         start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
         if start not in text or end not in text:
             raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
-    controllers = list(a.controllers or ALL_CONTROLLERS)
+    controllers = names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
+    for path in a.policy:
+        if path in entries.NAMES:
+            raise UsageError(f"--policy: {path!r} is an entry name; use --controllers {path}")
+
+    def build(name: str) -> Any:
+        """The entry ``name``: one of the registry's, or a ``--policy`` path."""
+        return make_policy(name, None, preset) if name in entries.NAMES else load(name)
+
     if a.reference not in entries.NAMES:
         raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
     if a.reference not in controllers:
@@ -236,13 +247,18 @@ def _main(argv: list[str] | None = None) -> int:
     policies: dict[str, Any] = {}
     for name in controllers:
         try:
-            policies[name] = make_policy(name, a.policy, preset)
+            policies[name] = build(name)
         except ModuleNotFoundError as e:
             if a.controllers is not None or name not in LEARNED:
                 raise
             print(f"note: {name} skipped ({e})", file=sys.stderr)
-    controllers = [n for n in controllers if n in policies]
-    if any(n in LEARNED for n in controllers):
+    for path in a.policy:
+        try:
+            policies[path] = build(path)
+        except (ValueError, OSError) as e:
+            raise UsageError(f"--policy {path}: {e}") from None
+    controllers = [n for n in [*controllers, *a.policy] if n in policies]
+    if any(n in LEARNED for n in controllers) or a.policy:
         import torch
 
         # batched inference of small networks: one torch thread is ~10x faster than two that
@@ -288,10 +304,7 @@ def _main(argv: list[str] | None = None) -> int:
     )
     title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"
     note = f"{cmd.strip()} on {_cpu()}"
-    hist = {
-        n: ev.run_episode(make_policy(n, a.policy, preset), track, env_kwargs, record=True)
-        for n in controllers
-    }
+    hist = {n: ev.run_episode(build(n), track, env_kwargs, record=True) for n in controllers}
     with Outputs() as out:  # the files appear together, or not at all
         o = a.out
         out.path(o / "results.md").write_text(md)
@@ -307,6 +320,11 @@ def _main(argv: list[str] | None = None) -> int:
                                        note=note)  # fmt: skip
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1))
+        # what each entry is: one of the registry's, or a --policy path as given
+        kinds = {LABELS.get(n, n): ("policy" if n in a.policy else "entry") for n in controllers}
+        out.path(o / "entries.json").write_text(json.dumps(
+            {"suite": name, "conditions": conditions, "preset": preset, "entries": kinds,
+             "policies": list(a.policy)}, indent=1))  # fmt: skip
         ep_rows = [
             {"controller": n, "id": r.id, "severity": r.severity, "success": r.success,
              "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
@@ -321,7 +339,7 @@ def _main(argv: list[str] | None = None) -> int:
         )  # fmt: skip
         if a.run_dir is not None:
             learning_curve(a.run_dir, out.path(o / "learning_curve.png"))
-        elif "ppo" in controllers and a.policy is None:
+        elif "ppo" in controllers:
             from ..policies import POLICY_NAME, _files
 
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
@@ -330,7 +348,7 @@ def _main(argv: list[str] | None = None) -> int:
             out.path(a.update_readme).write_text(text[:i] + "\n" + paired_md + "\n" + text[j:])
     print(md)
     print(f"wrote {a.out}/paired.md, paired.csv, paired.json, results.md, results.csv, results.json, "
-          "episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
+          "entries.json, episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
           file=sys.stderr)  # fmt: skip
     return 0
 
