@@ -156,7 +156,6 @@ fn increment_law_matches_an_independent_computation() {
         let g = c.indi_gains();
         let (kk, wn, zeta, du_max) = (g.k, g.omega_n, g.zeta, g.du_max);
         let first = obs_at(0);
-        let mut clamped = 0;
         let mut fw = DirectForm::tustin(wn, zeta, true).at_rest(first.omega_b);
         let mut fu = DirectForm::tustin(wn, zeta, false)
             .at_rest(actuator::virtual_from_surfaces(&first.delta));
@@ -176,7 +175,6 @@ fn increment_law_matches_an_independent_computation() {
             let gi = gm.try_inverse().unwrap();
             let raw = gi * Vector3::from_fn(|i, _| -kk[i] * o.rate_error[i]);
             let corr = Vector3::from_fn(|i, _| raw[i].clamp(-du_max[i], du_max[i]));
-            clamped += (raw - corr).iter().filter(|v| **v != 0.0).count();
             let u = u_f + gi * (o.omega_ref_dot - w_dot_f) + corr;
             let want = u.map(|x| (x / (20.0 * DEG)).clamp(-1.0, 1.0));
             let st = c.evaluate(&o).unwrap();
