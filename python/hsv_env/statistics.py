@@ -9,12 +9,22 @@ Per group of episodes (a severity, usually) and per metric:
   (``mean_ci = (low, high)``, ``iqm_ci``).
 
 For a learned controller trained with several seeds, the scores form a matrix runs × episodes.
-The interval is then a *stratified* bootstrap as in Agarwal et al. (NeurIPS 2021, rliable's
-``StratifiedBootstrap``): the runs are resampled with replacement independently within each
-episode, and the statistic is taken over the whole resampled matrix. It is computed by
-``scipy.stats.bootstrap`` with one sample per episode (scipy resamples each sample independently),
-so no resampling is written here. (rliable itself is not imported: its ``arch`` dependency fails to
-import with current pandas.)
+Its intervals come from one resampling scheme, :func:`runs_episodes_ci`, used for the unpaired
+statistics (:func:`describe`, :func:`group_table`) and the paired ones (:func:`paired_difference`,
+:func:`probability_of_improvement`) alike: the **episodes are resampled with replacement, the same
+resampled episodes for every run, and every run is kept** (``scipy.stats.bootstrap`` with one
+sample per run and ``paired=True``); the statistic is taken over the whole resampled matrix. The
+episode is the sampling unit of a suite (it is a draw from the scenario distribution, and its
+difficulty is what spreads the scores), so it is what is resampled; every run flies the same
+episodes, so the runs' scores of one episode are resampled together — resampling each run's
+episodes on its own would treat R correlated copies of an episode as R independent episodes and
+shrink the interval by up to √R. The runs are kept, not resampled: with the 3–5 seeds of a
+training budget a resample of runs has only a handful of distinct values. This is Agarwal et
+al.'s stratified bootstrap (NeurIPS 2021, rliable's ``StratifiedBootstrap``) with the roles set
+for this benchmark: their tasks are fixed and their runs are the sample; here the episodes are
+the sample, and the runs a fixed stratum present in every resample. With one run it is the
+ordinary bootstrap over episodes, exactly (:func:`bootstrap_ci`). (rliable itself is not
+imported: its ``arch`` dependency fails to import with current pandas.)
 
 Every interval is seeded (``numpy.random.default_rng(seed)``, PCG64), so a table is reproducible.
 NaN values (a metric undefined for an episode) are left out of that metric's statistics. Fewer
@@ -89,6 +99,39 @@ def bootstrap_ci(
     return (float(res.confidence_interval.low), float(res.confidence_interval.high))
 
 
+def runs_episodes_ci(
+    scores: Any,
+    statistic: str = "mean",
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = SEED,
+) -> tuple[float, float]:
+    """Percentile-bootstrap interval of ``statistic`` ("mean" or "iqm") of a runs × episodes matrix
+    (or of a 1-D sample: one run), pooled over the whole matrix: episodes resampled with
+    replacement, the same ones in every run, every run kept (module doc). An episode with a NaN in
+    any run is left out. One run: :func:`bootstrap_ci`."""
+    s = _runs_matrix(scores, "scores")
+    s = s[:, ~np.isnan(s).any(axis=0)]
+    if s.shape[0] == 1:
+        return bootstrap_ci(s[0], statistic, confidence, n_resamples, seed)
+    f = _statistic(statistic)
+    if s.shape[1] < 2:
+        return (float("nan"), float("nan"))
+    if np.all(s == s.flat[0]):
+        return (float(s.flat[0]), float(s.flat[0]))
+
+    def stat(*rows: np.ndarray, axis: int = -1) -> np.ndarray:
+        # every row has shape (..., episodes), resampled with the same indices: pool them
+        m = np.stack([np.moveaxis(r, axis, -1) for r in rows], axis=-2)
+        return f(m.reshape(*m.shape[:-2], -1), axis=-1)
+
+    res = stats.bootstrap(
+        tuple(s), stat, n_resamples=n_resamples, confidence_level=confidence, paired=True,
+        method="percentile", vectorized=True, random_state=np.random.default_rng(seed),
+    )  # fmt: skip
+    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
 def stratified_ci(
     scores: Any,
     statistic: str = "mean",
@@ -96,33 +139,8 @@ def stratified_ci(
     n_resamples: int = N_RESAMPLES,
     seed: int = SEED,
 ) -> tuple[float, float]:
-    """Stratified bootstrap interval over a runs × episodes matrix (runs resampled per episode).
-
-    NaN entries are not allowed here (a learned controller's metrics are defined per episode).
-    """
-    s = np.asarray(scores, dtype=np.float64)
-    if s.ndim != 2:
-        raise ValueError(f"scores: must be a runs x episodes matrix, got shape {s.shape}")
-    if np.isnan(s).any():
-        raise ValueError("scores: must not contain NaN")
-    f = _statistic(statistic)
-    runs, episodes = s.shape
-    if runs < 2:
-        return bootstrap_ci(s[0], statistic, confidence, n_resamples, seed)
-    if np.all(s == s.flat[0]):
-        return (float(s.flat[0]), float(s.flat[0]))
-
-    def stat(*columns: np.ndarray, axis: int) -> np.ndarray:
-        # each column has shape (..., runs); stack to (..., runs, episodes) and pool them
-        m = np.stack(columns, axis=-1)
-        return f(m.reshape(*m.shape[:-2], runs * episodes), axis=-1)
-
-    res = stats.bootstrap(
-        tuple(s[:, j] for j in range(episodes)), stat, n_resamples=n_resamples,
-        confidence_level=confidence, method="percentile", vectorized=True,
-        random_state=np.random.default_rng(seed),
-    )  # fmt: skip
-    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+    """The interval of a runs × episodes matrix: :func:`runs_episodes_ci` (the one scheme)."""
+    return runs_episodes_ci(scores, statistic, confidence, n_resamples, seed)
 
 
 def describe(
@@ -133,13 +151,15 @@ def describe(
 ) -> dict[str, Any]:
     """n, mean, IQM, p95 and the intervals of the mean and IQM of one metric.
 
-    ``values`` is a 1-D sample (one run), or a runs × episodes matrix (stratified intervals).
+    ``values`` is a 1-D sample (one run), or a runs × episodes matrix (intervals of
+    :func:`runs_episodes_ci`; an episode with a NaN in any run is left out).
     """
     a = np.asarray(values, dtype=np.float64)
     if a.ndim == 2 and a.shape[0] > 1:
+        a = a[:, ~np.isnan(a).any(axis=0)]
         flat = a.reshape(-1)
-        mean_ci = stratified_ci(a, "mean", confidence, n_resamples, seed)
-        iqm_ci = stratified_ci(a, "iqm", confidence, n_resamples, seed)
+        mean_ci = runs_episodes_ci(a, "mean", confidence, n_resamples, seed)
+        iqm_ci = runs_episodes_ci(a, "iqm", confidence, n_resamples, seed)
     else:
         flat = _clean(a.reshape(-1))
         mean_ci = bootstrap_ci(flat, "mean", confidence, n_resamples, seed)
@@ -184,7 +204,7 @@ def group_table(
     ``results`` are episode results (mappings or objects) with ``group_key``, ``success``,
     ``metrics`` (a mapping) and, for several runs of a learned controller, ``run_key`` (results
     without it count as one run) and ``id_key``. With several runs, every run must have flown
-    the same episodes; the intervals are then stratified over runs × episodes.
+    the same episodes; the intervals are then :func:`runs_episodes_ci`'s over runs × episodes.
     """
     rows: list[dict[str, Any]] = []
     for g in groups:
@@ -267,36 +287,22 @@ def stratified_mean_ci(
     n_resamples: int = N_RESAMPLES,
     seed: int = SEED,
 ) -> tuple[float, float]:
-    """Percentile-bootstrap interval of the pooled mean of a runs × episodes matrix, stratified by
-    run: each run's episodes are resampled with replacement on their own (``scipy.stats.bootstrap``
-    with one sample per run), so every resample keeps every run. One run: the ordinary
-    bootstrap over episodes."""
-    s = _runs_matrix(scores, "scores")
-    if s.shape[1] < 2:
-        return (float("nan"), float("nan"))
-    if np.all(s == s.flat[0]):
-        return (float(s.flat[0]), float(s.flat[0]))
-
-    def stat(*rows: np.ndarray, axis: int) -> np.ndarray:
-        return np.mean(np.stack([np.mean(r, axis=axis) for r in rows]), axis=0)
-
-    res = stats.bootstrap(
-        tuple(s), stat, n_resamples=n_resamples, confidence_level=confidence,
-        method="percentile", vectorized=True, random_state=np.random.default_rng(seed),
-    )  # fmt: skip
-    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+    """The interval of the pooled mean of a runs × episodes matrix: :func:`runs_episodes_ci`."""
+    return runs_episodes_ci(scores, "mean", confidence, n_resamples, seed)
 
 
 def paired_difference(
     x: Any, y: Any, confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES, seed: int = SEED
 ) -> dict[str, Any]:
     """The paired difference x − y on the same episodes: its mean and 95 % bootstrap interval
-    (stratified over runs when x or y has several). ``x``, ``y``: one value per episode, or
-    runs × episodes. Lower is better for an error, so a negative difference favours x."""
+    (over episodes, every run kept). ``x``, ``y``: one value per episode, or
+    runs × episodes; with several runs of x every run is paired with y on each episode and the
+    interval is :func:`runs_episodes_ci`'s. Lower is better for an error, so a negative
+    difference favours x."""
     xp, yp = _pairs(x, y)
     d = xp - yp
     return {"n": int(d.shape[1]), "mean": float(np.mean(d)) if d.size else float("nan"),
-            "ci": stratified_mean_ci(d, confidence, n_resamples, seed)}  # fmt: skip
+            "ci": runs_episodes_ci(d, "mean", confidence, n_resamples, seed)}  # fmt: skip
 
 
 def improvement_scores(x: Any, y: Any) -> np.ndarray:
@@ -312,7 +318,7 @@ def probability_of_improvement(
     bootstrap interval: the probability that x has the lower error on an episode."""
     s = improvement_scores(x, y)
     return {"n": int(s.shape[1]), "p": float(np.mean(s)) if s.size else float("nan"),
-            "ci": stratified_mean_ci(s, confidence, n_resamples, seed)}  # fmt: skip
+            "ci": runs_episodes_ci(s, "mean", confidence, n_resamples, seed)}  # fmt: skip
 
 
 def verdict(ci: tuple[float, float]) -> str:
@@ -367,7 +373,7 @@ def paired_table(
     (``diff``, ``diff_ci``), P(X < reference) (``p_better``, ``p_better_ci``) and the verdict
     (``better`` / ``worse`` / ``tie`` / ``reference``); against ``floor`` (the oracle, listed but
     never ranked) the paired excess (``excess``, ``excess_ci``). Pooled over runs when an entry
-    has several (stratified intervals)."""
+    has several (intervals of :func:`runs_episodes_ci`)."""
     if reference not in results:
         raise ValueError(f"reference: {reference!r} is not an entry (entries: {', '.join(results)})")
     if floor is not None and floor not in results:

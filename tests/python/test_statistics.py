@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from hsv_env import statistics as st
 
@@ -43,24 +44,60 @@ def test_degenerate_and_small_samples() -> None:
         st.bootstrap_ci([1.0, 2.0], "median")
 
 
-def test_stratified_interval_known_variance() -> None:
-    # every episode's runs score {c_e, c_e + 1, c_e + 2}: resampling the 3 runs within an
-    # episode gives a mean with variance (2/3)/3, so the pooled mean over E episodes has
-    # standard deviation sqrt(2/9/E); the episode offsets c_e add no variance (stratified).
-    episodes = 200
-    offsets = np.linspace(0.0, 50.0, episodes)
-    scores = np.stack([offsets + k for k in range(3)])  # runs x episodes
-    lo, hi = st.stratified_ci(scores, "mean", n_resamples=4000)
-    sd = np.sqrt(2.0 / 9.0 / episodes)
-    centre = scores.mean()
-    assert (lo + hi) / 2 == pytest.approx(centre, abs=0.2 * sd)
-    assert (hi - lo) / 2 == pytest.approx(1.96 * sd, rel=0.1)
-    # a plain bootstrap over the pooled values would be far wider (it resamples the offsets)
-    plo, phi = st.bootstrap_ci(scores.reshape(-1), "mean")
-    assert phi - plo > 10 * (hi - lo)
-    # no run-to-run variation: the stratified interval collapses onto the point
-    same = np.stack([offsets] * 3)
-    assert st.stratified_ci(same, "mean", n_resamples=500) == pytest.approx((offsets.mean(),) * 2)
+def test_runs_episodes_interval_known_variance() -> None:
+    # runs x episodes scores b_e + c_re: a spread episode difficulty b_e and a small run-to-run
+    # scatter c_re. With the runs kept and the episodes resampled (the same ones in every run),
+    # the pooled mean is the mean over E episodes of the per-episode run average m_e, so its
+    # standard error is sd(m_e)/sqrt(E).
+    rng = np.random.default_rng(11)
+    episodes, runs = 400, 3
+    b = rng.lognormal(-3.0, 0.8, episodes)
+    scores = b + rng.normal(0.0, 0.002, (runs, episodes))
+    lo, hi = st.runs_episodes_ci(scores, "mean", n_resamples=4000)
+    se = scores.mean(axis=0).std(ddof=1) / np.sqrt(episodes)
+    assert lo < scores.mean() < hi
+    assert (hi - lo) / 2 == pytest.approx(1.96 * se, rel=0.12)
+    # resampling each run's episodes on its own would count the R correlated copies of an
+    # episode as R episodes: an interval about sqrt(R) too narrow
+    indep = stats.bootstrap(tuple(scores), lambda *r, axis: np.mean(np.stack(r), axis=0).mean(axis=axis),
+                            n_resamples=4000, method="percentile", vectorized=True,
+                            random_state=np.random.default_rng(0)).confidence_interval  # fmt: skip
+    assert (indep.high - indep.low) == pytest.approx((hi - lo) / np.sqrt(runs), rel=0.15)
+
+
+def test_runs_episodes_interval_reduces_to_the_episode_bootstrap() -> None:
+    rng = np.random.default_rng(5)
+    x = rng.lognormal(-3.0, 1.0, 300)
+    one = st.bootstrap_ci(x, "mean")
+    # one run: the ordinary bootstrap over episodes, exactly
+    assert st.runs_episodes_ci(x, "mean") == one
+    assert st.runs_episodes_ci(x[None, :], "iqm") == st.bootstrap_ci(x, "iqm")
+    # R identical runs carry no more information than one: the same interval (up to resampling)
+    lo, hi = st.runs_episodes_ci(np.stack([x] * 4), "mean", n_resamples=4000)
+    olo, ohi = st.bootstrap_ci(x, "mean", n_resamples=4000)
+    assert hi - lo == pytest.approx(ohi - olo, rel=0.08)
+    # runs that differ by a constant: every resample keeps every run, so the interval is the
+    # one-run interval shifted by the mean offset
+    lo2, hi2 = st.runs_episodes_ci(np.stack([x, x + 1.0]), "mean", n_resamples=4000)
+    assert (lo2, hi2) == pytest.approx((lo + 0.5, hi + 0.5), abs=0.1 * (hi - lo))
+    # constant within each run: no resample moves the pooled mean
+    assert st.runs_episodes_ci(np.array([[1.0] * 50, [3.0] * 50]), n_resamples=300) == pytest.approx((2.0, 2.0))
+    # an episode undefined in any run is left out of every run
+    m = np.stack([x, x + 1.0])
+    m[1, :10] = np.nan
+    assert st.runs_episodes_ci(m) == st.runs_episodes_ci(np.stack([x[10:], x[10:] + 1.0]))
+
+
+def test_one_scheme_for_unpaired_and_paired_intervals() -> None:
+    rng = np.random.default_rng(9)
+    y = rng.lognormal(-3.0, 1.0, 120)
+    x = np.stack([y * f + rng.normal(0, 0.003, 120) for f in (0.9, 0.95, 1.0)])  # 3 runs
+    assert st.describe(x)["mean_ci"] == st.runs_episodes_ci(x, "mean")
+    assert st.describe(x)["iqm_ci"] == st.runs_episodes_ci(x, "iqm")
+    assert st.stratified_ci(x, "iqm") == st.runs_episodes_ci(x, "iqm")
+    assert st.paired_difference(x, y)["ci"] == st.runs_episodes_ci(x - y, "mean")
+    s = (x < y) + 0.5 * (x == y)
+    assert st.probability_of_improvement(x, y)["ci"] == st.runs_episodes_ci(s, "mean")
 
 
 def test_group_table_single_and_multi_run() -> None:
