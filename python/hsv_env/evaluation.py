@@ -447,21 +447,30 @@ def pooled_rows(runs: Sequence[Sequence[EpisodeResult]], label: str) -> list[dic
     return rows
 
 
+def _pooled_ci(r: dict[str, Any], key: str, stat: str) -> str:
+    from .statistics import fmt_ci
+
+    return fmt_ci(r[f"{key}_{stat}"], r[f"{key}_{stat}_ci"], 4)
+
+
 def pooled_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table of :func:`pooled_rows`: success, the RMS after the onset (mean and IQM with
-    95 % intervals, p95) and the control variation."""
+    """A markdown table of :func:`pooled_rows` (the one formatter,
+    :func:`hsv_env.statistics.markdown`): success, the RMS after the onset (mean and IQM with 95 %
+    intervals, p95) and the control variation."""
+    from .statistics import markdown
+
     key = "rms_after_onset" if rows and "rms_after_onset_mean" in rows[0] else "rms"
-    out = [f"| controller | severity | runs × episodes | success % | {key} mean [95 % CI] (°/s) "
-           f"| IQM [95 % CI] | p95 | control variation (°/step) |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for r in rows:
-        lo, hi = r[f"{key}_mean_ci"]
-        ilo, ihi = r[f"{key}_iqm_ci"]
-        out.append(
-            f"| {r['controller']} | {r['severity']} | {r['runs']} × {r['episodes']} | {100 * r['success_rate']:.0f} "
-            f"| {r[f'{key}_mean']:.4f} [{lo:.4f}, {hi:.4f}] | {r[f'{key}_iqm']:.4f} [{ilo:.4f}, {ihi:.4f}] "
-            f"| {r[f'{key}_p95']:.4f} | {r['control_variation_mean']:.3f} |"
-        )
-    return "\n".join(out) + "\n"
+    columns = (
+        ("controller", lambda r: str(r["controller"])),
+        ("severity", lambda r: str(r["severity"])),
+        ("runs × episodes", lambda r: f"{r['runs']} × {r['episodes']}"),
+        ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+        (f"{key} mean [95 % CI] (°/s)", lambda r: _pooled_ci(r, key, "mean")),
+        ("IQM [95 % CI]", lambda r: _pooled_ci(r, key, "iqm")),
+        ("p95", lambda r: f"{r[f'{key}_p95']:.4f}"),
+        ("control variation (°/step)", lambda r: f"{r['control_variation_mean']:.3f}"),
+    )  # fmt: skip
+    return markdown(rows, columns, group_key=None)
 
 
 def evaluate_policies(

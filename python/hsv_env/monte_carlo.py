@@ -544,40 +544,17 @@ def replay(out: str | Path, controller: str, episode: int) -> ev.EpisodeResult:
                           num_envs=1)[0]  # fmt: skip
 
 
-def _fmt_ci(row: dict[str, Any], m: str, stat: str) -> str:
-    v = row.get(f"{m}_{stat}")
-    lo, hi = row.get(f"{m}_{stat}_ci_low"), row.get(f"{m}_{stat}_ci_high")
-    if v is None:
-        return "–"
-    if lo is None:
-        return f"{v:.3f}"
-    return f"{v:.3f} [{lo:.3f}, {hi:.3f}]"
-
-
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """Per severity: success %, the headline error (``rms_after_onset`` where the evaluator has
-    it) mean and IQM with 95 % intervals and p95, the whole-episode RMS error, chattering."""
-    head = WORST_METRIC
-    peak_q = next((m for m in ev.METRICS if m.startswith("peak") and m.endswith("q")), None)
-    out = []
-    for sev in ev.SEVERITIES:
-        rs = [r for r in rows if r["severity"] == sev]
-        if not rs:
-            continue
-        name = "RMS after onset" if head == "rms_after_onset" else "RMS"
-        out.append(f"\n**{sev}** ({rs[0]['episodes']} episodes per controller)\n")
-        out.append(f"| controller | success % | {name} mean [95 % CI] (°/s) | {name} IQM [95 % CI] (°/s) "
-                   f"| {name} p95 (°/s) | RMS mean (°/s) | peak q p95 (°/s) | control variation (°/step) "
-                   "| saturation |")  # fmt: skip
-        out.append("|---|---|---|---|---|---|---|---|---|")
-        for r in rs:
-            pq = f"{r[f'{peak_q}_p95']:.3f}" if peak_q else "–"
-            out.append(
-                f"| {r['controller']} | {100 * r['success_rate']:.2f} | {_fmt_ci(r, head, 'mean')} | "
-                f"{_fmt_ci(r, head, 'iqm')} | {r[f'{head}_p95']:.3f} | {r['rms_mean']:.3f} | {pq} | "
-                f"{r['control_variation_mean']:.3f} | {r['saturation_mean']:.4f} |"
-            )
-    return "\n".join(out) + "\n"
+    """Per severity: the suite table of :func:`hsv_env.evaluation.to_markdown` (the one formatter,
+    :func:`hsv_env.statistics.markdown`, with :data:`hsv_env.evaluation.SUMMARY_COLUMNS`): success
+    %, ``rms_after_onset`` mean and IQM with 95 % intervals and p95, the whole-episode RMS, the
+    peak q error, chattering and saturation."""
+    from . import statistics as st
+
+    def heading(sev: str, rs: Sequence[dict[str, Any]]) -> str:
+        return f"**{sev}** ({rs[0]['episodes']} episodes per controller)"
+
+    return "\n" + st.markdown(rows, ev.SUMMARY_COLUMNS, "severity", ev.SEVERITIES, heading)
 
 
 def _num(v: float | None, digits: int) -> str:

@@ -127,3 +127,28 @@ def test_markdown_is_the_one_formatter() -> None:
     assert "| 2.0 |" in md and "|---|" in md
     assert st.fmt_ci(0.01234, (0.01, 0.015), 3, signed=True) == "+0.012 [+0.010, +0.015]"
     assert st.fmt_ci(float("nan")) == "–"
+
+
+def test_campaign_and_evaluate_tables_use_the_one_formatter() -> None:
+    from hsv_env import evaluation as ev
+    from hsv_env import monte_carlo as mc
+
+    rng = np.random.default_rng(4)
+    res = [{"severity": "mild", "id": f"e{i}", "success": True,
+            "metrics": {m: float(v) for m, v in zip(ev.METRICS, rng.lognormal(-3, 0.5, len(ev.METRICS)), strict=True)}}
+           for i in range(30)]  # fmt: skip
+    rows = st.group_table(res, list(ev.METRICS), ev.SEVERITIES, controller="TSMC")
+    md = mc.to_markdown(rows)
+    r = rows[0]
+    cell = st.fmt_ci(r["rms_after_onset_mean"], (r["rms_after_onset_mean_ci_low"], r["rms_after_onset_mean_ci_high"]), 3)
+    assert cell in md and "**mild** (30 episodes per controller)" in md
+    assert "| " + " | ".join(h for h, _ in ev.SUMMARY_COLUMNS) + " |" in md
+    assert md.count("| TSMC |") == 1
+    # evaluate's pooled table: a metric undefined everywhere shows the formatter's dash, not "nan"
+    pooled = {"controller": "ppo", "severity": "nominal", "runs": 3, "episodes": 10, "success_rate": 1.0,
+              "rms_after_onset_mean": float("nan"), "rms_after_onset_mean_ci": [float("nan")] * 2,
+              "rms_after_onset_iqm": 0.01234, "rms_after_onset_iqm_ci": [0.01, 0.015],
+              "rms_after_onset_p95": 0.02, "control_variation_mean": 0.1}  # fmt: skip
+    out = ev.pooled_markdown([pooled])
+    assert "| ppo | nominal | 3 × 10 | 100 | – | 0.0123 [0.0100, 0.0150] | 0.0200 | 0.100 |" in out
+    assert "nan" not in out
