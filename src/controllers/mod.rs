@@ -160,8 +160,16 @@ impl Preset {
     }
 }
 
-/// Realistic preset of TSMC (see `tsmc.rs`, "Realistic preset"): γ = 0.9.
-const REALISTIC_TSMC: &[(&str, f64)] = &[("gamma", 0.9)];
+/// Realistic preset of TSMC (see `tsmc.rs`, "Realistic preset"): γ = 0.9, and the gains moved by
+/// the coordinate descent on the `tune` split (docs/benchmark.md, "Retuned presets").
+const REALISTIC_TSMC: &[(&str, f64)] = &[
+    ("gamma", 0.9),
+    ("lambda_q", 3.22),
+    ("lambda_r", 7.28),
+    ("k1_q", 7.84),
+    ("k1_r", 1.4),
+    ("k2_p", 1.372),
+];
 /// Realistic preset of the fixed-centre TSMC + RBF: the TSMC change of [`REALISTIC_TSMC`] only,
 /// so that the difference between the two stays the compensation alone. (The RBFNN `tsmc_rbf`
 /// has its own realistic preset, [`rbf::REALISTIC`], derived in `rbf.rs`.)

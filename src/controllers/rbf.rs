@@ -106,9 +106,13 @@
 //! observer gain on the noisy gyro, a little more output injection), and the air-data prefilter
 //! of `filter.rs` at τ_a = 0.05 s as for the SMDO (α, β noise reaches d̂ through f(x)): moderate
 //! / severe 0.0587 / 0.0962 without the prefilter, 0.0560 / 0.0909 with it; β = 100 or 200 are
-//! within 5 %.
+//! within 5 %. Retuned on the `tune` split (400 episodes, seeds ≥ 800 000, never a shipped
+//! suite; `train/tune_gains.py`, coordinate descent with the 1.5× gain-margin rule): λ =
+//! [14, 2.8, 2.8] (from [20, 4, 4]), k1_p = 1.4 (from 2) and η = 5.6 1/s (from 2), tuning score
+//! 0.0565 → 0.0549 °/s (docs/benchmark.md, "Retuned presets"). The figures of the table above
+//! are those of the earlier preset on the 25-per-severity suite.
 //!
-//! **Result and where the limit lies** (issue 10's target: −30 % of TSMC's mean
+//! **Result and where the limit lies** (the design target: −30 % of TSMC's mean
 //! `rms_after_onset` on moderate and severe with separated intervals). The means are cut by
 //! 37.5 % and 34.1 %; a paired bootstrap of the cut (same episodes) gives [17 %, 53 %] and
 //! [21 %, 46 %]; the unpaired intervals of the means overlap. Separation is out of reach of any
@@ -151,12 +155,17 @@ use crate::observation::Observation;
 
 /// The `realistic` preset of `tsmc_rbf` (`Preset::gains`, docs/benchmark.md §2): the gain
 /// overrides on top of the (ideal) constructor defaults, tuned for the realistic conditions (see
-/// the module doc, **Gains**).
+/// the module doc, **Realistic preset**; the TSMC part and η retuned on the `tune` split).
 pub const REALISTIC: &[(&str, f64)] = &[
+    ("lambda_p", 14.0),
+    ("lambda_q", 2.8),
+    ("lambda_r", 2.8),
+    ("k1_p", 1.4),
     ("beta", 150.0),
     ("kappa_p", 100.0),
     ("kappa_q", 100.0),
     ("kappa_r", 100.0),
+    ("eta", 5.6),
     ("tau_air", 0.05),
 ];
 

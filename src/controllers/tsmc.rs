@@ -54,7 +54,7 @@
 //! is fed to the surfaces through λ sig^γ(e) and k1 s. The local gain of the terminal term,
 //! λ γ |e|^(γ−1), is largest exactly where noise lives (|e| ~ σ = 3.5e-4 rad/s: |e|^(−0.2) ≈ 4.9
 //! for γ = 0.8, 2.2 for γ = 0.9), so the realistic preset raises γ to 0.9 and keeps every other
-//! gain. Sweeps under realistic conditions (drawn corridor episodes, 32–48 per severity):
+//! gain (until the retune below). Sweeps under realistic conditions (drawn corridor episodes, 32–48 per severity):
 //! γ = 0.9 lowered the nominal RMS from 0.060 to 0.049 °/s; γ = 0.97 gave no further gain and lost
 //! on severe; scaling k1 by 0.25–1 and λ by 0.5–2 found nothing better (k1 × 0.5 ties on moderate,
 //! loses on severe); a rate-error prefilter (`filter.rs`, τ_e = 0.01 s) destabilises the roll
@@ -63,7 +63,11 @@
 //! holds: with k1 and λ × 1.5 on worst-case references (sines starting with a full 3, 3,
 //! 1.5 °/s step, 48 severe corridor episodes) success and RMS are unchanged or better (98 % and
 //! 0.20 against 98 % and 0.23 °/s; the one failure is the same episode at both gains, a 3 °/s
-//! step at the thin-air end of the corridor).
+//! step at the thin-air end of the corridor). The other gains were then retuned on the `tune`
+//! split (400 realistic episodes, seeds ≥ 800 000, never a shipped suite; `train/tune_gains.py`,
+//! coordinate descent with the 1.5× gain-margin rule): λ_q 2.3 → 3.22, λ_r 5.2 → 7.28,
+//! k1_q 5.6 → 7.84, k1_r 0.5 → 1.4, k2_p 1.4 → 1.372, tuning score 0.0718 → 0.0658 °/s
+//! (docs/benchmark.md, "Retuned presets"); the sweeps above are those of the earlier preset.
 
 use nalgebra::Vector3;
 
