@@ -325,7 +325,7 @@ def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> l
     """One row per severity: the success rate and, for every metric ``m``, ``m_mean``,
     ``m_mean_ci_low``/``_high``, ``m_iqm``, ``m_iqm_ci_low``/``_high`` and ``m_p95``
     (:func:`hsv_env.statistics.group_table`; results with a ``run`` attribute from several
-    training seeds get stratified intervals)."""
+    training seeds get the intervals of :func:`hsv_env.statistics.runs_episodes_ci`)."""
     from .statistics import group_table
 
     return group_table(list(results), METRICS, SEVERITIES, controller=controller)
@@ -405,7 +405,7 @@ def draw_suite(
 
 
 def _describe(matrix: np.ndarray) -> dict[str, Any]:
-    """mean/IQM/p95 and 95 % intervals (stratified over runs when there are several)."""
+    """mean/IQM/p95 and 95 % intervals (over episodes, every run kept, when there are several runs)."""
     from . import statistics
 
     return statistics.describe(matrix if matrix.shape[0] > 1 else matrix[0])

@@ -9,7 +9,8 @@ packaged policy name. The model acts with its own frame history, features, resid
 normalisation. Episodes run on the Rust batch (:func:`hsv_env.evaluation.evaluate_policies`).
 
 Several arguments are several seeds of one configuration: their results are pooled, and the
-intervals are stratified bootstrap intervals over seeds × episodes (docs/benchmark.md §4, through
+intervals are bootstrap intervals over seeds × episodes: episodes resampled, the same for every seed,
+every seed kept (docs/benchmark.md §4, through
 :mod:`hsv_env.statistics`).
 
 - ``--suite``: a packaged suite name or a suite JSON (default ``public``);
