@@ -335,3 +335,27 @@ def test_thin_air_config_trains_and_evaluates_on_the_unmodified_corridor(tmp_pat
     assert "oversample" not in pol.config and "oversample" not in pol.env_kwargs
     res = ev.run_episode(pol, ev.load_suite("public")["episodes"][10], steps=40)
     assert res.steps == 40 and np.isfinite(res.metrics["rms"])
+
+
+def test_shipped_residual_policy_flies_its_pinned_base_not_the_current_preset():
+    """The packaged ppo_residual keeps the base gains it was trained with: its sidecar pins every
+    gain of the base controller, so a retuned preset cannot reach it, and its base acts as the
+    pinned controller does."""
+    from hsv_env import HSVCentroidEnv, controllers
+    from hsv_env.policies import load, metadata
+    from hsv_env.policies.pipeline import ResidualBase
+
+    pinned = metadata("ppo_residual")["policy"]["policy_config"]["residual"]
+    pol = load("ppo_residual")
+    assert pol.residual["gains"] == pinned["gains"]
+    # every gain of the base is pinned: nothing is left for the preset to set
+    assert set(pinned["gains"]) == set(controllers.make(pinned["base"]).gains())
+    base = ResidualBase(pol.residual, 1, per_env_reset=True)
+    assert base._singles[0].gains() == pinned["gains"]
+    own = controllers.make(pinned["base"], **pinned["gains"])
+    env = HSVCentroidEnv(severity="severe")
+    obs, _ = env.reset(seed=3)
+    for _ in range(40):
+        a = base(obs[None, :])[0]
+        assert np.array_equal(a, np.asarray(own(obs), dtype=np.float64))
+        obs, *_ = env.step(a)
