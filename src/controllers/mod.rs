@@ -174,9 +174,19 @@ const REALISTIC_TSMC: &[(&str, f64)] = &[
 /// so that the difference between the two stays the compensation alone. (The RBFNN `tsmc_rbf`
 /// has its own realistic preset, [`rbf::REALISTIC`], derived in `rbf.rs`.)
 const REALISTIC_TSMC_RBF_FIXED: &[(&str, f64)] = REALISTIC_TSMC;
-/// Realistic preset of TSMC + SMDO (see `smdo.rs`, "Real sensors"): γ = 0.9, observer layer
-/// ε0 = 0.012 rad/s, air-data prefilter τ_a = 0.05 s.
-const REALISTIC_TSMC_SMDO: &[(&str, f64)] = &[("gamma", 0.9), ("eps0", 0.012), ("tau_air", 0.05)];
+/// Realistic preset of TSMC + SMDO (see `smdo.rs`, "Real sensors"): γ = 0.9, air-data prefilter
+/// τ_a = 0.05 s, and the gains moved by the coordinate descent on the `tune` split (observer
+/// layer ε0 = 0.0084 rad/s; docs/benchmark.md, "Retuned presets").
+const REALISTIC_TSMC_SMDO: &[(&str, f64)] = &[
+    ("gamma", 0.9),
+    ("lambda_q", 2.0),
+    ("k1_p", 0.7),
+    ("k1_q", 2.8),
+    ("l_p", 25.2),
+    ("l_r", 2.1),
+    ("eps0", 0.0084),
+    ("tau_air", 0.05),
+];
 
 /// A controller by name, with the gains of the default (`realistic`) preset.
 pub fn make(name: &str) -> Result<Box<dyn RateController>, SimError> {

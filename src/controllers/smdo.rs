@@ -66,7 +66,11 @@
 //! 0.02–0.08 s, because its lag delays the compensation more than it removes noise, so it is 0
 //! in both presets. A rate-error prefilter (`filter.rs`) also lost. The margin rule of `tsmc.rs`
 //! holds with k1, λ × 1.5 and L × 2 (worst-case references: 98 % success in both, RMS 0.18
-//! against 0.20 °/s).
+//! against 0.20 °/s). These gains were then retuned on the `tune` split (400 realistic episodes,
+//! seeds ≥ 800 000, never a shipped suite; `train/tune_gains.py`, coordinate descent with the
+//! 1.5× gain-margin rule): λ_q 4 → 2, k1_p 2 → 0.7, k1_q 1 → 2.8, L_p 9 → 25.2, L_r 6 → 2.1,
+//! ε0 0.012 → 0.0084 rad/s, tuning score 0.0549 → 0.0531 °/s (docs/benchmark.md, "Retuned
+//! presets"); the figures above are those of the earlier preset.
 
 use nalgebra::Vector3;
 
