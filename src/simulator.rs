@@ -11,10 +11,11 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::actuator;
+use crate::actuator::{self, ActuatorHold};
 use crate::dynamics::{self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty};
 use crate::envelope::{self, TerminationReason};
 use crate::error::SimError;
+use crate::fault::{FaultSpec, FaultState};
 use crate::lanes::{self, LaneJob, LaneResult};
 use crate::shift::{ShiftProcess, ShiftSpec};
 use crate::trim;
@@ -48,6 +49,8 @@ pub struct SimConfig {
     pub uncertainty: Uncertainty,
     /// Seed of the shift's random process (`random` profile).
     pub seed: u64,
+    /// The actuator fault (docs/model.md §7.1; none by default).
+    pub fault: FaultSpec,
 }
 
 impl Default for SimConfig {
@@ -60,6 +63,7 @@ impl Default for SimConfig {
             shift: ShiftSpec::none(),
             uncertainty: Uncertainty::default(),
             seed: 0,
+            fault: FaultSpec::none(),
         }
     }
 }
@@ -90,6 +94,7 @@ impl SimConfig {
             return Err(SimError::invalid("thrust", "must be finite, |T| ≤ 5e6 N"));
         }
         self.shift.validate()?;
+        self.fault.validate()?;
         let u = &self.uncertainty;
         if !u.aero_scale.iter().all(|k| SCALE_RANGE.contains(k)) {
             return Err(SimError::invalid(
@@ -232,6 +237,8 @@ pub struct Simulator {
     /// Last virtual command [δa, δe, δr] (rad).
     command_rad: Vector3<f64>,
     trim_elevator_rad: f64,
+    /// The actuator fault, sampled with the shift at the start of each step (§7.1).
+    fault: FaultState,
 }
 
 impl Simulator {
@@ -260,6 +267,7 @@ impl Simulator {
             held: HeldInputs::new(&vehicle, Vector3::zeros(), config.kappa, Vector3::zeros()),
             command_rad: Vector3::zeros(),
             trim_elevator_rad: 0.0,
+            fault: FaultState::new(config.fault),
         })
     }
 
@@ -293,6 +301,7 @@ impl Simulator {
         self.trim_elevator_rad = de;
         self.step_index = 0;
         self.shift = ShiftProcess::new(self.config.shift, self.config.seed);
+        self.fault = FaultState::new(self.config.fault);
         self.command_rad = Vector3::new(0.0, de, 0.0);
         self.resample_held();
         // Inputs inside their ranges can still make the model singular (e.g. a coefficient
@@ -309,18 +318,24 @@ impl Simulator {
 
     fn resample_held(&mut self) {
         let r = self.shift.sample(self.time());
-        let surface_cmd = actuator::surface_commands(&self.command_rad);
-        if r == self.held.shift_b && self.step_index > 0 {
-            // Same shift: I_C and I_C⁻¹ are unchanged (identical inputs give identical bits).
-            self.held.actuators.command_rad = surface_cmd.into();
-            return;
+        // docs/model.md §7.1: the fault is sampled with the shift, at t_k, from the state there.
+        self.fault
+            .sample(self.time(), &dynamics::block3(&self.x, idx::DELTA));
+        if !(r == self.held.shift_b && self.step_index > 0) {
+            // A new shift: I_C and I_C⁻¹ (with the same shift they are unchanged, and identical
+            // inputs give identical bits).
+            self.held = HeldInputs::new(&self.vehicle, r, self.config.kappa, Vector3::zeros());
         }
-        self.held = HeldInputs::new(
-            &self.vehicle,
-            r,
-            self.config.kappa,
-            actuator::surface_commands(&self.command_rad),
-        );
+        let mut actuators = ActuatorHold::nominal(self.surface_commands(&self.command_rad));
+        self.fault.apply(&mut actuators);
+        self.held.actuators = actuators;
+    }
+
+    /// The surface commands [δR, δL, δr] (rad) held over the coming step for the virtual command
+    /// `command_rad`: the mixing of §2, then a stuck surface's frozen command in its place (§7.1).
+    fn surface_commands(&self, command_rad: &Vector3<f64>) -> [f64; 3] {
+        self.fault
+            .override_commands(actuator::surface_commands(command_rad).into())
     }
 
     /// Advances one control period Δt with the virtual command [δa, δe, δr] (rad) held: the
@@ -342,7 +357,7 @@ impl Simulator {
             return Err(SimError::invalid("command", "deflections must be finite"));
         }
         let mut held = self.held;
-        held.actuators.command_rad = actuator::surface_commands(command_rad).into();
+        held.actuators.command_rad = self.surface_commands(command_rad);
         Ok(LaneJob {
             x: self.x,
             held,
@@ -356,7 +371,6 @@ impl Simulator {
     /// in [`Self::step`].
     pub fn finish_lane_step(&mut self, command_rad: &Vector3<f64>, x: &StateVector) {
         self.command_rad = *command_rad;
-        self.held.actuators.command_rad = actuator::surface_commands(command_rad).into();
         self.x = *x;
         self.step_index += 1;
         self.resample_held();
@@ -390,6 +404,23 @@ impl Simulator {
     /// The shift r(t) currently held (m).
     pub fn shift_b(&self) -> Vector3<f64> {
         self.held.shift_b
+    }
+
+    /// The actuator fault and whether it acts over the coming step (docs/model.md §7.1).
+    pub fn fault(&self) -> &FaultState {
+        &self.fault
+    }
+
+    /// What the actuators hold over the coming step: commands, 1/τ, δ̇_max, effectiveness
+    /// (docs/model.md §7, §7.1).
+    pub fn actuator_hold(&self) -> &ActuatorHold {
+        &self.held.actuators
+    }
+
+    /// The surface commands [δR, δL, δr] (rad) held over the coming step (after the mixing and a
+    /// stuck surface's override).
+    pub fn surface_command_rad(&self) -> Vector3<f64> {
+        Vector3::from(self.held.actuators.command_rad)
     }
 
     /// Inertia about the actual centre of mass at the current shift (kg·m²).
@@ -458,6 +489,64 @@ impl Simulator {
         }
         self.x = x;
         self.x.fixed_rows_mut::<4>(idx::QUAT).unscale_mut(qn);
+        Ok(())
+    }
+}
+
+/// Largest step counter a restored simulator may hold: time k Δt stays an exact product (2⁵³).
+pub const MAX_STEP_INDEX: u64 = 1 << 53;
+
+impl crate::snapshot::Consistent for Simulator {
+    /// The configuration's bounds (as [`Simulator::new`]), the vehicle, J0⁻¹ and held inputs
+    /// equal to what the configuration gives, a finite state with a unit quaternion, a finite
+    /// command and trim, and a step counter at most [`MAX_STEP_INDEX`].
+    fn check_consistent(&self) -> Result<(), SimError> {
+        self.config.validate()?;
+        let fresh = Simulator::unreset(self.config)?;
+        if self.vehicle != fresh.vehicle || self.j0_inv != fresh.j0_inv {
+            return Err(SimError::invalid(
+                "vehicle",
+                "mass, inertia or thrust differ from the configuration's vehicle",
+            ));
+        }
+        self.shift.check_consistent(&self.config.shift)?;
+        crate::snapshot::check_finite("state", self.x.iter())?;
+        let qn = self.x.fixed_rows::<4>(idx::QUAT).norm();
+        if (qn - 1.0).abs() > 1e-9 {
+            return Err(SimError::invalid("state", "quaternion must have unit norm"));
+        }
+        crate::snapshot::check_finite(
+            "command",
+            self.command_rad
+                .iter()
+                .chain(std::iter::once(&self.trim_elevator_rad)),
+        )?;
+        let r = self.held.shift_b;
+        let bound = self.config.shift.vector_m;
+        if !(0..3).all(|i| r[i].abs() <= bound[i].abs()) {
+            return Err(SimError::invalid(
+                "shift",
+                "the held shift exceeds the spec's vector",
+            ));
+        }
+        let held = HeldInputs::new(
+            &self.vehicle,
+            r,
+            self.config.kappa,
+            actuator::surface_commands(&self.command_rad),
+        );
+        if held != self.held {
+            return Err(SimError::invalid(
+                "held",
+                "inertia or surface commands differ from the shift and the command",
+            ));
+        }
+        if self.step_index > MAX_STEP_INDEX {
+            return Err(SimError::invalid(
+                "step_index",
+                format!("must be at most {MAX_STEP_INDEX}"),
+            ));
+        }
         Ok(())
     }
 }

@@ -1,6 +1,7 @@
 //! What the plant truly is at a control step (docs/benchmark.md §4, the oracle floor): the held
 //! shift r and inertia I_C of docs/model.md §5.2–§5.3, the episode's aerodynamic and density
-//! factors, mass and thrust. The env fills it (`HsvEnv::truth`); the oracle
+//! factors, mass and thrust, and the actuator fault of docs/model.md §7.1 acting over the coming
+//! step (each surface's effectiveness λ and whether it is stuck). The env fills it (`HsvEnv::truth`); the oracle
 //! controller reads it through this one type, never through the observation.
 
 use nalgebra::{Matrix3, Vector3};
@@ -9,7 +10,7 @@ use crate::dynamics::Uncertainty;
 use crate::error::SimError;
 
 /// Number of values of a flattened [`PlantTruth`].
-pub const TRUTH_DIM: usize = 21;
+pub const TRUTH_DIM: usize = 27;
 
 /// Names of the values of a flattened [`PlantTruth`], in order (units: m, kg·m², -, -, kg, N).
 pub const TRUTH_FIELDS: [&str; TRUTH_DIM] = [
@@ -34,6 +35,12 @@ pub const TRUTH_FIELDS: [&str; TRUTH_DIM] = [
     "density",
     "mass",
     "thrust",
+    "effectiveness_right_elevon",
+    "effectiveness_left_elevon",
+    "effectiveness_rudder",
+    "stuck_right_elevon",
+    "stuck_left_elevon",
+    "stuck_rudder",
 ];
 
 /// What the plant truly is at the current control step: what the oracle's model is made of.
@@ -49,7 +56,10 @@ pub struct PlantTruth {
     pub mass_kg: f64,
     /// Thrust along body x through O (N).
     pub thrust_n: f64,
-    // Actuator faults (docs/model.md §7.1) join the truth here.
+    /// Effectiveness λ of each surface [δR, δL, δr] over the coming step (docs/model.md §7.1).
+    pub effectiveness: [f64; 3],
+    /// Whether each surface is stuck over the coming step (its command is ignored).
+    pub stuck: [bool; 3],
 }
 
 impl PlantTruth {
@@ -66,6 +76,10 @@ impl PlantTruth {
         a[18] = self.uncertainty.density_scale;
         a[19] = self.mass_kg;
         a[20] = self.thrust_n;
+        a[21..24].copy_from_slice(&self.effectiveness);
+        for j in 0..3 {
+            a[24 + j] = if self.stuck[j] { 1.0 } else { 0.0 };
+        }
         a
     }
 
@@ -84,6 +98,14 @@ impl PlantTruth {
                 "values must be finite, the mass positive",
             ));
         }
+        if !v[21..24].iter().all(|x| (0.0..=1.0).contains(x))
+            || !v[24..27].iter().all(|x| *x == 0.0 || *x == 1.0)
+        {
+            return Err(SimError::invalid(
+                "truth",
+                "effectiveness must be in [0, 1], the stuck flags 0 or 1",
+            ));
+        }
         let inertia_c = Matrix3::from_fn(|i, j| v[3 + 3 * i + j]);
         if inertia_c.try_inverse().is_none() {
             return Err(SimError::invalid("truth", "I_C is singular"));
@@ -99,6 +121,8 @@ impl PlantTruth {
             },
             mass_kg: v[19],
             thrust_n: v[20],
+            effectiveness: [v[21], v[22], v[23]],
+            stuck: [v[24] == 1.0, v[25] == 1.0, v[26] == 1.0],
         })
     }
 }

@@ -75,6 +75,17 @@ class HSVCentroidEnv(gym.Env):
     ``rate_bias`` (3 values) in deg/s, ``angle_noise`` in deg, ``airspeed_noise`` in m/s,
     ``altitude_noise`` in m.
 
+    Actuator faults and transport delay (docs/model.md §7.1): off by default (no value is drawn
+    for them from the env generator, so the episodes are those of benchmark version 2); the
+    keywords ``fault_weights`` and ``delay_steps`` turn them on, and ``HSVCentroidFaults-v0`` is
+    this env with docs/benchmark.md §3.2's distribution. ``options["fault"]`` = {``kind``: none,
+    effectiveness, stuck or rate_limit, ``surface``: right_elevon, left_elevon or rudder,
+    ``onset`` (s), ``effectiveness`` (λ), ``offset`` (deg), ``rate_factor`` (ρ)} and
+    ``options["delay"]`` (whole control steps; the trim command flies until the first action
+    arrives) are drawn unless given and replay from ``info["scenario"]``. ``info["fault"]``
+    reports the kind, the surface and whether the fault acts; ``info["deflection"]`` the true
+    surface positions (a stuck surface shows there and in the observation).
+
     ## Episode End
     ``terminated`` when the vehicle leaves the envelope of docs/model.md §8 (α ∉ [−4°, 12°], |β| > 5°,
     a rate > 30 °/s, h ∉ [20, 60] km, M ∉ [4, 24], non-finite state); ``info["termination_reason"]``
@@ -90,6 +101,9 @@ class HSVCentroidEnv(gym.Env):
     ``"human"`` or ``None`` (default).
 
     ## Version History
+    * v0 (benchmark v3): actuator faults and transport delay, off by default (the episodes of
+      v2 are unchanged): keywords ``fault_weights`` and ``delay_steps``, reset options ``fault``
+      and ``delay``, ``info["fault"]``; ``HSVCentroidFaults-v0`` registered.
     * v0 (benchmark v2): the default conditions changed. ``conditions="realistic"`` is the new
       default (flight corridor, aerodynamic and density error, sensor model; the observation is
       built from the measured state, ``info["measured"]`` added, ``info`` gains ``airspeed`` and
@@ -123,11 +137,15 @@ class HSVCentroidEnv(gym.Env):
         self._history: list[dict[str, Any]] = []
         self._reset_done = False
         self._figure: Any = None
+        self._closed = False
 
     # -- Gymnasium API ------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        self._check_open()
+        if seed is not None:
+            seed = int(_core.check_seed(seed))  # numpy integers too; checked before the core resets
         obs, info = self._core.reset(seed, flatten_reset_options(options))
         super().reset(seed=seed)
         info["scenario"] = nest_scenario(info["scenario"])
@@ -136,7 +154,12 @@ class HSVCentroidEnv(gym.Env):
             self._history = [info]
         return obs, info
 
+    def _check_open(self) -> None:
+        if self._closed:
+            raise gym.error.ClosedEnvironmentError("HSVCentroid-v0: the env is closed; make a new one")
+
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._check_open()
         obs, reward, terminated, truncated, info = self._core.step(action)  # copied by the core
         if self.render_mode is not None:
             self._history.append(info)
@@ -158,6 +181,8 @@ class HSVCentroidEnv(gym.Env):
         return None
 
     def close(self) -> None:
+        """Closes the render window; the env then refuses ``reset`` and ``step``."""
+        self._closed = True
         if self._figure is not None:
             import matplotlib.pyplot as plt
 
@@ -193,7 +218,12 @@ class HSVCentroidEnv(gym.Env):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         HSVCentroidEnv.__init__(self, render_mode=state["render_mode"], **state["kwargs"])
-        self._core = state["core"]
+        core = state["core"]
+        if not isinstance(core, _core.Env) or core.obs_dim != self.observation_space.shape[0]:
+            raise InvalidInputError(
+                "state: the pickled core does not match the pickled keywords (observation length)"
+            )
+        self._core = core
         self._history = list(state["history"])
         self._reset_done = state["reset_done"]
         if state["np_random_state"] is not None:
