@@ -29,12 +29,17 @@ use crate::observation::Observation;
 
 /// The `realistic` preset of `tsmc_rbf` (`Preset::gains`, docs/benchmark.md §2): the gain
 /// overrides on top of the (ideal) constructor defaults, tuned for the realistic conditions (see
-/// the module doc, **Gains**).
+/// the module doc, **Realistic preset**; the TSMC part and η retuned on the `tune` split).
 pub const REALISTIC: &[(&str, f64)] = &[
+    ("lambda_p", 14.0),
+    ("lambda_q", 2.8),
+    ("lambda_r", 2.8),
+    ("k1_p", 1.4),
     ("beta", 150.0),
     ("kappa_p", 100.0),
     ("kappa_q", 100.0),
     ("kappa_r", 100.0),
+    ("eta", 5.6),
     ("tau_air", 0.05),
 ];
 

@@ -9,10 +9,11 @@ packaged policy name. The model acts with its own frame history, features, resid
 normalisation. Episodes run on the Rust batch (:func:`hsv_env.evaluation.evaluate_policies`).
 
 Several arguments are several seeds of one configuration: their results are pooled, and the
-intervals are stratified bootstrap intervals over seeds × episodes (docs/benchmark.md §4, through
-:mod:`hsv_env.statistics`). Arguments whose policies differ in anything but their weights (the
-algorithm, the frame history, the features, the residual base and its gains, the training env)
-are not seeds of one configuration and are refused; score them one by one, or side by side with
+intervals are bootstrap intervals over seeds × episodes: episodes resampled, the same for every
+seed, every seed kept (docs/benchmark.md §4, through :mod:`hsv_env.statistics`). Arguments whose
+policies differ in anything but their weights (the algorithm, the frame history, the features,
+the residual base and its gains, the training env) are not seeds of one configuration and are
+refused; score them one by one, or side by side with
 ``python -m hsv_env.bench --policy A --policy B``.
 
 - ``--suite``: a packaged suite name or a suite JSON (default ``public``);
