@@ -86,6 +86,9 @@ class HSVCentroidEnv(gym.Env):
     reports the kind, the surface and whether the fault acts; ``info["deflection"]`` the true
     surface positions (a stuck surface shows there and in the observation).
 
+    ``info="minimal"`` keeps only ``termination_reason`` (when terminated) in a step's info, for
+    throughput; ``reset``'s info stays full.
+
     ## Episode End
     ``terminated`` when the vehicle leaves the envelope of docs/model.md §8 (α ∉ [−4°, 12°], |β| > 5°,
     a rate > 30 °/s, h ∉ [20, 60] km, M ∉ [4, 24], non-finite state); ``info["termination_reason"]``
@@ -129,6 +132,10 @@ class HSVCentroidEnv(gym.Env):
             )
         kwargs = {"severity": severity, **kwargs}
         self._core = _core.Env(kwargs, 0)  # the core validates every keyword
+        if render_mode is not None and kwargs.get("info", ENV_DEFAULTS["info"]) != "full":
+            raise InvalidInputError(
+                "info: rendering draws the full info of every step; use info='full' with a render_mode"
+            )
         self._kwargs = kwargs
         self.render_mode = render_mode
         dim = self._core.obs_dim

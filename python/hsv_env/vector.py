@@ -51,6 +51,10 @@ class HSVCentroidVectorEnv(VectorEnv):
     ``autoreset_mode``
     (``AutoresetMode.NEXT_STEP`` (default) or ``AutoresetMode.SAME_STEP``; in SAME_STEP the final
     observation is ``info["final_obs"]`` with mask ``info["_final_obs"]``).
+
+    With ``info="minimal"`` a step's ``info`` holds only ``termination_reason`` (with its mask)
+    when a sub-env terminated and, in SAME_STEP, ``final_obs``: an empty dict on most steps,
+    for throughput; ``reset``'s info is the full one either way.
     """
 
     def __init__(
@@ -87,6 +91,8 @@ class HSVCentroidVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._mode = mode
+        # info="minimal": a step's info holds only what reports an episode's end
+        self._minimal = self._core.info_level == "minimal"
 
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
@@ -112,16 +118,21 @@ class HSVCentroidVectorEnv(VectorEnv):
         if self.closed:
             raise ClosedEnvironmentError("HSVCentroidVectorEnv: the env is closed; create a new one")
         obs, rewards, terminated, truncated = self._core.step(actions)  # copied by the core
-        info = self._infos()
-        if terminated.any():
+        any_terminated = terminated.any()
+        if self._minimal:
+            info: dict[str, Any] = {}
+            codes = self._core.termination_codes() if any_terminated else None
+        else:
+            info = self._infos()
             codes = info["termination_code"]
+        if any_terminated:
             reasons = np.empty(self.num_envs, dtype=object)
             mask = codes >= 0
             for i in np.flatnonzero(mask):
                 reasons[i] = TERMINATION_REASONS[codes[i]]
             info["termination_reason"] = reasons
             info["_termination_reason"] = mask & terminated
-        if self._mode == AutoresetMode.SAME_STEP and (terminated.any() or truncated.any()):
+        if self._mode == AutoresetMode.SAME_STEP and (any_terminated or truncated.any()):
             final_obs, has_final = self._core.final_observations()
             info["final_obs"] = final_obs
             info["_final_obs"] = has_final

@@ -41,6 +41,41 @@ pub const REWARD_KEYS: [&str; 6] = [
     "fine_error_scale",
 ];
 
+/// How much a step's `info` dict holds (the `info` keyword): the Python layer builds it, the
+/// core's step is the same at every level.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum InfoLevel {
+    /// Every documented key: the true and measured state, the shift, the fault, the reward terms
+    /// and, when the episode ends, why.
+    #[default]
+    Full,
+    /// Only what reports an episode's end (`termination_reason`; in the vector env also
+    /// `final_obs` of the same-step autoreset): what trainers read, for throughput.
+    Minimal,
+}
+
+impl InfoLevel {
+    /// The keyword's values, in the order of the variants.
+    pub const NAMES: [&'static str; 2] = ["full", "minimal"];
+
+    /// The keyword value of this level.
+    pub fn name(self) -> &'static str {
+        match self {
+            InfoLevel::Full => "full",
+            InfoLevel::Minimal => "minimal",
+        }
+    }
+
+    /// The level named `name`, if any.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "full" => Some(InfoLevel::Full),
+            "minimal" => Some(InfoLevel::Minimal),
+            _ => None,
+        }
+    }
+}
+
 /// The kind of a keyword or option value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kind {
@@ -395,6 +430,18 @@ pub const ENV_PARAMS: &[EnvParam] = &[
             None => Value::None,
         },
         set: |c, v| c.max_episode_steps = v.u64().map(|n| n as u32),
+    },
+    EnvParam {
+        name: "info",
+        kind: Kind::Choice(&InfoLevel::NAMES),
+        unit: "",
+        doc: "what a step's info holds: full (every documented key) or minimal (only termination_reason when the episode ends, and final_obs of a same-step autoreset; reset's info is full)",
+        get: |c| Value::Str(c.info.name().into()),
+        set: |c, v| {
+            if let Some(l) = InfoLevel::parse(v.str()) {
+                c.info = l;
+            }
+        },
     },
 ];
 

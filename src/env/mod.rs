@@ -150,6 +150,9 @@ pub struct EnvConfig {
     pub reward: RewardWeights,
     /// Truncate after this many steps (`None`: never; the Gymnasium TimeLimit does it instead).
     pub max_episode_steps: Option<u32>,
+    /// What a step's `info` dict holds (read by the Python layer only).
+    #[serde(default)]
+    pub info: contract::InfoLevel,
 }
 
 impl Default for EnvConfig {
@@ -162,6 +165,7 @@ impl Default for EnvConfig {
             observe_shift: false,
             reward: RewardWeights::default(),
             max_episode_steps: None,
+            info: contract::InfoLevel::Full,
         }
     }
 }

@@ -14,7 +14,7 @@ use super::convert::{
 };
 use crate::controllers::TRUTH_DIM;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
-use crate::env::contract::{self, Kind, Value};
+use crate::env::contract::{self, InfoLevel, Kind, Value};
 use crate::env::scenario::{Scenario, ScenarioOptions};
 use crate::env::{EnvConfig, HsvEnv, StepRecord, REWARD_TERM_NAMES};
 use crate::observation::OBS_DIM_PRIVILEGED;
@@ -172,10 +172,21 @@ fn reward_term_keys(py: Python<'_>) -> &[(Py<PyString>, Py<PyString>); 5] {
     })
 }
 
-/// The per-step `info` dict of a single env.
-fn record_dict<'py>(py: Python<'py>, r: &StepRecord) -> PyResult<Bound<'py, PyDict>> {
+/// The per-step `info` dict of a single env at `level` (with [`InfoLevel::Minimal`] only
+/// `termination_reason`, when the episode ended).
+fn record_dict<'py>(
+    py: Python<'py>,
+    r: &StepRecord,
+    level: InfoLevel,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let no: Option<&[bool]> = None;
+    if level == InfoLevel::Minimal {
+        if let Some(reason) = r.termination {
+            put!(py, d, no, "termination_reason", reason.as_str());
+        }
+        return Ok(d);
+    }
     put!(py, d, no, "t", r.t);
     put!(py, d, no, "rate", PyArray1::from_slice(py, &r.rate));
     put!(py, d, no, "rate_ref", PyArray1::from_slice(py, &r.rate_ref));
@@ -331,7 +342,7 @@ impl PyEnv {
         let st = &mut *st;
         st.env = next;
         st.env.write_observation(&mut st.obs);
-        let info = record_dict(py, &st.env.record())?;
+        let info = record_dict(py, &st.env.record(), InfoLevel::Full)?;
         info.set_item("scenario", scenario_dict(py, st.env.scenario())?)?;
         Ok((PyArray1::from_slice(py, &st.obs[..st.dim]), info))
     }
@@ -354,7 +365,7 @@ impl PyEnv {
         let st = &mut *st;
         guard(|| st.env.step(&a))?;
         st.env.write_observation(&mut st.obs);
-        let info = record_dict(py, &st.env.record())?;
+        let info = record_dict(py, &st.env.record(), st.env.config().info)?;
         Ok((
             PyArray1::from_slice(py, &st.obs[..st.dim]),
             st.env.reward(),
@@ -527,6 +538,16 @@ impl PyEnvBatch {
         Ok(self.lock()?.obs_dim())
     }
 
+    /// The `info` keyword of the batch's configuration (`"full"` or `"minimal"`).
+    #[getter]
+    fn info_level(&self) -> PyResult<&'static str> {
+        let b = self.lock()?;
+        Ok(b.slots()
+            .first()
+            .map_or(InfoLevel::default(), |s| s.env.config().info)
+            .name())
+    }
+
     /// Resets every sub-env (sub-env i seeded with seed + i) with the same flat options.
     #[pyo3(signature = (seed=None, options=None))]
     fn reset<'py>(
@@ -672,11 +693,26 @@ impl PyEnvBatch {
             };
         }
         put_air_scalars!(py, d, ones, true_column);
-        // the actuator fault: kind and surface names (object arrays of str), whether it acts
-        let names = |get: fn(&StepRecord) -> &'static str| -> PyResult<Bound<'py, PyAny>> {
-            let list = pyo3::types::PyList::new(py, slots.iter().map(|s| get(&s.record)))?;
-            py.import("numpy")?
-                .call_method1("array", (list, py.get_type::<pyo3::types::PyAny>()))
+        // the actuator fault: kind and surface names (object arrays of str, each distinct name
+        // made once per call), whether it acts
+        let names = |get: fn(&StepRecord) -> &'static str| {
+            let mut made: Vec<(&'static str, Bound<'py, PyString>)> = Vec::new();
+            let items: Vec<Py<PyAny>> = slots
+                .iter()
+                .map(|s| {
+                    let name = get(&s.record);
+                    let obj = match made.iter().find(|(k, _)| *k == name) {
+                        Some((_, o)) => o.clone(),
+                        None => {
+                            let o = PyString::intern(py, name);
+                            made.push((name, o.clone()));
+                            o
+                        }
+                    };
+                    obj.into_any().unbind()
+                })
+                .collect();
+            PyResult::Ok(PyArray1::from_vec(py, items))
         };
         let fault = PyDict::new(py);
         put!(py, fault, ones, "kind", names(|r| r.fault_kind.name())?);
