@@ -383,3 +383,67 @@ def test_fuzz_vector_100k_steps_all_severities():
 
 def test_errors_are_hsv_errors():
     assert issubclass(InvalidInputError, ValueError) and issubclass(InvalidInputError, HSVError)
+
+
+# -- the info level ----------------------------------------------------------------------------
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_minimal_info_flies_the_full_env_and_reports_its_ends(mode):
+    n = 6
+    kw = dict(num_envs=n, max_episode_steps=40, autoreset_mode=mode, severity="severe")
+    full, minimal = HSVCentroidVectorEnv(**kw), HSVCentroidVectorEnv(info="minimal", **kw)
+    o_full, i_full = full.reset(seed=3)
+    o_min, i_min = minimal.reset(seed=3)
+    assert np.array_equal(o_full, o_min)
+    assert set(i_min) == set(i_full)  # reset's info is the full one at every level
+    rng = np.random.default_rng(3)
+    ends = terminations = 0
+    for _ in range(120):
+        a = rng.uniform(-1.0, 1.0, (n, 3))
+        f, m = full.step(a), minimal.step(a)
+        for x, y in zip(f[:4], m[:4], strict=True):
+            assert np.array_equal(x, y)
+        term, trunc, info_f, info_m = f[2], f[3], f[4], m[4]
+        expected = set()
+        if term.any():
+            terminations += 1
+            expected |= {"termination_reason", "_termination_reason"}
+            assert np.array_equal(info_m["_termination_reason"], info_f["_termination_reason"])
+            assert list(info_m["termination_reason"]) == list(info_f["termination_reason"])
+        if mode == AutoresetMode.SAME_STEP and (term.any() or trunc.any()):
+            ends += 1
+            expected |= {"final_obs", "_final_obs"}
+            assert np.array_equal(info_m["final_obs"], info_f["final_obs"])
+            assert np.array_equal(info_m["_final_obs"], info_f["_final_obs"])
+        assert set(info_m) == expected
+    assert terminations > 0 and (ends > 0 or mode == AutoresetMode.NEXT_STEP)
+
+
+def test_info_level_is_checked_and_exported():
+    assert _core.ENV_DEFAULTS["info"] == "full"
+    assert HSVCentroidVectorEnv(num_envs=2)._core.info_level == "full"
+    assert HSVCentroidVectorEnv(num_envs=2, info="minimal")._core.info_level == "minimal"
+    for bad in ("none", 1, None, True):
+        with pytest.raises(InvalidInputError, match="info"):
+            HSVCentroidVectorEnv(num_envs=2, info=bad)
+
+
+def test_minimal_info_single_env_keeps_only_the_termination_reason():
+    from hsv_env.envs import HSVCentroidEnv
+
+    full, minimal = HSVCentroidEnv(severity="severe"), HSVCentroidEnv(severity="severe", info="minimal")
+    full.reset(seed=5)
+    _, reset_info = minimal.reset(seed=5)
+    assert "scenario" in reset_info and "rate" in reset_info
+    rng = np.random.default_rng(5)
+    for _ in range(400):
+        a = rng.uniform(-1.0, 1.0, 3)
+        f, m = full.step(a), minimal.step(a)
+        assert np.array_equal(f[0], m[0]) and f[1:4] == m[1:4]
+        if f[2]:
+            assert m[4] == {"termination_reason": f[4]["termination_reason"]}
+            break
+        assert m[4] == {}
+    else:
+        pytest.fail("no episode ended: the test flies nothing it checks")
+    with pytest.raises(InvalidInputError, match="info"):
+        HSVCentroidEnv(info="minimal", render_mode="rgb_array")

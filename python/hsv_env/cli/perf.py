@@ -5,11 +5,12 @@
 - the native vector env at 1, 8, 64 and 256 sub-envs, in env-steps/s;
 - Gymnasium's own numpy ``CartPoleVectorEnv`` at 64 sub-envs, as a vectorised reference anchor
   (the ratio of our vector env at 64 to it);
+- the same at 64 sub-envs with ``info="minimal"`` (what trainers read);
 - the RSS added by a 256-sub-env vector env;
 - the speed-up from one to all of the batch pool's threads at 64 and 256 sub-envs (the one-thread
   figures come from a child process with ``HSV_ENV_THREADS=1``);
 - with ``--sweeps``, sliding-mode sweeps of the public suite in episodes/s.
-The CPU model and the SIMD path of the lane kernel (``hsv_env._core.SIMD_PATH``) are printed with
+Each figure with a target is printed against it (``TARGETS``). The CPU model and the SIMD path of the lane kernel (``hsv_env._core.SIMD_PATH``) are printed with
 the figures. Each figure is the median of ``--repeats`` runs, measured in this process on this machine.
 """
 
@@ -77,10 +78,26 @@ def _vector_rate(env: Any, actions: np.ndarray, num_envs: int, steps: int) -> fl
     return n * num_envs / dt
 
 
-def vector_env_rate(num_envs: int, steps: int) -> float:
+def vector_env_rate(num_envs: int, steps: int, info: str = "full") -> float:
+    """Env-steps/s of the native vector env (``info`` level ``full``, the default, or ``minimal``)."""
     rng = np.random.default_rng(0)
     actions = (0.05 * rng.uniform(-1, 1, size=(16, num_envs, 3))).astype(np.float32)
-    return _vector_rate(gym.make_vec("HSVCentroid-v0", num_envs=num_envs), actions, num_envs, steps)
+    env = gym.make_vec("HSVCentroid-v0", num_envs=num_envs, info=info)
+    return _vector_rate(env, actions, num_envs, steps)
+
+
+#: The speed targets of docs/benchmark.md §5 that ``perf`` checks its figures against.
+TARGETS: dict[str, float] = {
+    "single_over_pendulum": 2.0,  # single env via gym.make / Pendulum-v1
+    "vector_64_over_cartpole_64": 1.2,  # vector env x64 / CartPoleVectorEnv x64 (moonshot 2)
+    "vector_256_steps_per_s": 3e6,  # env-steps/s on 2 cores
+    "speedup_256_one_to_two_threads": 1.8,
+}
+
+
+def _verdict(value: float, target: float) -> str:
+    shown = f"{target / 1e6:g} M" if target >= 1e6 else f"{target:g}"
+    return f"≥ {shown}: {'met' if value >= target else 'missed'}"
 
 
 def cpu_model() -> str:
@@ -196,6 +213,7 @@ def _main(argv: list[str] | None = None) -> int:
         vec[n] = _median_rate(lambda n=n, s=steps: vector_env_rate(n, s), a.repeats)
     anchor_n = 64
     cartpole = _median_rate(lambda: cartpole_vector_rate(anchor_n, a.vector_steps), a.repeats)
+    minimal = _median_rate(lambda: vector_env_rate(anchor_n, a.vector_steps, "minimal"), a.repeats)
     scale_sizes = [n for n in a.sizes if n >= 64]
     one = one_thread_rates(scale_sizes, a.vector_steps, a.repeats) if scale_sizes else {}
 
@@ -213,27 +231,38 @@ def _main(argv: list[str] | None = None) -> int:
         "vector_env_steps_per_s": vec,
         "vector_256_rss_mb": rss,
         "cartpole_vector_64_steps_per_s": cartpole,
+        "vector_64_minimal_info_steps_per_s": minimal,
+        "vector_64_minimal_over_cartpole_64": minimal / cartpole,
+        "targets": TARGETS,
         "batch_threads": _core.BATCH_THREADS,
         "vector_env_one_thread_steps_per_s": one,
     }
     print(f"CPU: {res['cpu']}; lane kernel: {res['simd_path']} ({res['simd_lanes']} lanes)")
     print(f"machine: {res['machine']}, {res['date']}, median of {a.repeats} runs")
-    print("| measurement | value |")
-    print("|---|---|")
-    print(f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s |")
-    print(f"| Pendulum-v1 via gym.make | {pend:,.0f} steps/s |")
-    print(f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} |")
+    t = TARGETS
+    print("| measurement | value | target (docs/benchmark.md §5) |")
+    print("|---|---|---|")
+    print(f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s | |")
+    print(f"| Pendulum-v1 via gym.make | {pend:,.0f} steps/s | |")
+    print(f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} | "
+          f"{_verdict(ours / pend, t['single_over_pendulum'])} |")
     for n, v in vec.items():
-        print(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s |")
-    print(f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s |")
+        goal = _verdict(v, t["vector_256_steps_per_s"]) if n == 256 else ""
+        print(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s | {goal} |")
+    print(f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s | |")
     if anchor_n in vec:
         res["vector_64_over_cartpole_64"] = vec[anchor_n] / cartpole
         print(f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
-              f"{vec[anchor_n] / cartpole:.2f} |")
-    print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB |")
+              f"{vec[anchor_n] / cartpole:.2f} | "
+              f"{_verdict(vec[anchor_n] / cartpole, t['vector_64_over_cartpole_64'])} (moonshot 2) |")
+    print(f"| vector env, {anchor_n} sub-envs, info='minimal' | {minimal:,.0f} env-steps/s, "
+          f"{minimal / cartpole:.2f} × CartPoleVectorEnv | "
+          f"{_verdict(minimal / cartpole, t['vector_64_over_cartpole_64'])} |")
+    print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB | |")
     for n, v in one.items():
+        goal = _verdict(vec[n] / v, t["speedup_256_one_to_two_threads"]) if n == 256 else ""
         print(f"| vector env, {n} sub-envs, 1 thread / {_core.BATCH_THREADS} threads | {v:,.0f} / "
-              f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) |")
+              f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) | {goal} |")
     if a.sweeps:
         res["sweeps_episodes_per_s"] = sweeps = sweep_rates(a.repeats)
         for name, r in sweeps.items():
