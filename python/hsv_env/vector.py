@@ -23,6 +23,9 @@ from .observation import OBS_BOUND
 from .options import flatten_reset_options, nest_scenario
 
 TERMINATION_REASONS: tuple[str, ...] = tuple(_core.TERMINATION_REASONS)
+#: ``TERMINATION_REASONS`` then ``None``, as an object array indexed by a termination code (−1: None).
+_REASON_OF_CODE = np.array([*TERMINATION_REASONS, None], dtype=object)
+_REASON_OF_CODE.flags.writeable = False
 
 
 def _seed_arg(seed: Any, n: int) -> Any:
@@ -126,12 +129,9 @@ class HSVCentroidVectorEnv(VectorEnv):
             info = self._infos()
             codes = info["termination_code"]
         if any_terminated:
-            reasons = np.empty(self.num_envs, dtype=object)
-            mask = codes >= 0
-            for i in np.flatnonzero(mask):
-                reasons[i] = TERMINATION_REASONS[codes[i]]
-            info["termination_reason"] = reasons
-            info["_termination_reason"] = mask & terminated
+            # one gather: code -1 (no termination) picks the trailing None
+            info["termination_reason"] = _REASON_OF_CODE[codes]
+            info["_termination_reason"] = (codes >= 0) & terminated
         if self._mode == AutoresetMode.SAME_STEP and (any_terminated or truncated.any()):
             final_obs, has_final = self._core.final_observations()
             info["final_obs"] = final_obs

@@ -422,7 +422,7 @@ def test_info_level_is_checked_and_exported():
     assert _core.ENV_DEFAULTS["info"] == "full"
     assert HSVCentroidVectorEnv(num_envs=2)._core.info_level == "full"
     assert HSVCentroidVectorEnv(num_envs=2, info="minimal")._core.info_level == "minimal"
-    for bad in ("none", 1, None, True):
+    for bad in ("none", 1, True, "FULL"):
         with pytest.raises(InvalidInputError, match="info"):
             HSVCentroidVectorEnv(num_envs=2, info=bad)
 
