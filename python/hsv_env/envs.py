@@ -190,7 +190,7 @@ class HSVCentroidEnv(gym.Env):
 
     def truth(self) -> np.ndarray:
         """The truth of the plant for the coming step, (``TRUTH_DIM``,) float64 in the order of
-        ``_core.TRUTH_FIELDS`` (true shift, I_C, model-error factors, mass, thrust): the one
+        ``_core.TRUTH_FIELDS`` (true shift, I_C, model-error factors, mass, thrust, and each surface's fault effectiveness and stuck flag): the one
         accessor of the oracle (docs/benchmark.md §4), for analysis, never for policies."""
         return self._core.truth()
 

@@ -100,17 +100,22 @@ def test_vector_env_equals_single_envs_with_faults():
         assert_same(vinfo["scenario"][i], info["scenario"])
     assert any(vinfo["scenario"][i]["fault"]["kind"] != "none" for i in range(n))
     acts = random_actions(seed, 200, (n, 3), 0.2)
+    pending = [False] * n  # NEXT_STEP: the vector env resets a finished sub-env on the next step
     for t in range(200):
         vobs, vrew, vterm, _, vinfo = venv.step(acts[t])
         for i, e in enumerate(singles):
+            if pending[i]:
+                obs, info = e.reset()
+                pending[i] = False
+                assert_same(vobs[i], obs)
+                continue
             obs, rew, term, _, info = e.step(acts[t][i])
             assert_same(vobs[i], obs)
             assert vrew[i] == rew and vterm[i] == term
             assert_same(vinfo["deflection"][i], info["deflection"])
             assert vinfo["fault"]["active"][i] == info["fault"]["active"]
             assert vinfo["fault"]["kind"][i] == info["fault"]["kind"]
-            if term:
-                e.reset()
+            pending[i] = term
 
 
 def test_delay_holds_the_trim_command_then_plays_the_actions_late():
@@ -125,7 +130,7 @@ def test_delay_holds_the_trim_command_then_plays_the_actions_late():
         rud.append(np.degrees(info["deflection"][2]))
     # steps 0 … d−1 fly the trim (the rudder stays at 0), the step reaches the rudder at step d
     assert rud[: d] == [trim[2]] * d
-    assert rud[d] > 1.0
+    assert rud[d] == pytest.approx(1.0)  # 100 °/s for 10 ms
 
 
 @pytest.mark.parametrize(
