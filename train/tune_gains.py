@@ -28,6 +28,7 @@ KEYS = {
     "tsmc_smdo": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "l_p", "l_q", "l_r", "eps0"),
     "tsmc_rbf": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "beta", "kappa_p", "kappa_q", "gamma_w_p", "eta"),
     "tsmc_rbf_fixed": ("gamma_w_p", "gamma_w_q", "gamma_w_r", "sigma"),
+    "indi": ("k_p", "k_q", "k_r", "omega_n"),
 }
 
 

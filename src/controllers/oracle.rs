@@ -111,12 +111,10 @@ pub fn true_rate_model(
     let unc = &truth.uncertainty;
     let inertia_c_inv = truth.inertia_c.try_inverse()?;
     let (air, ld) = dynamics::loads_at_with_effectiveness(&x, &vehicle, unc, truth.effectiveness);
-    let m_c: [f64; 9] = truth.inertia_c.transpose().as_slice().try_into().ok()?;
-    let m_c_inv: [f64; 9] = inertia_c_inv.transpose().as_slice().try_into().ok()?;
     let (_, omega_dot) = dynamics::rigid_body_cm(
         1.0 / truth.mass_kg,
-        &m_c,
-        &m_c_inv,
+        &dynamics::rows(&truth.inertia_c),
+        &dynamics::rows(&inertia_c_inv),
         &truth.shift_b.into(),
         &vel_b.into(),
         &cond.omega_b.into(),

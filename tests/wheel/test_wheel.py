@@ -73,8 +73,8 @@ def test_wheel_is_portable(wheel: Path) -> None:
     assert names.count("hsv_env/_core.abi3.so") == 1
     assert "hsv_env/suites/public.json" in names
     # the package comes from python/ (pydantic-core's layout): data, policies and commands inside
-    assert {"hsv_env/suites/ideal.json", "hsv_env/policies/ppo_hsvcentroid_v0.zip",
-            "hsv_env/policies/ppo_hsvcentroid_v0.json", "hsv_env/policies/ppo_residual.zip",
+    assert {"hsv_env/suites/ideal.json", "hsv_env/policies/ppo_hsvcentroid_v0.pth",
+            "hsv_env/policies/ppo_hsvcentroid_v0.json", "hsv_env/policies/ppo_residual.pth",
             "hsv_env/policies/ppo_residual.json", "hsv_env/cli/__init__.py", "hsv_env/cli/_common.py",
             "hsv_env/__main__.py", "hsv_env/bench.py", "hsv_env/cli/bench.py"} <= set(names)  # fmt: skip
     assert not [n for n in names if n.startswith(("python/", "tests/", "train/"))], names

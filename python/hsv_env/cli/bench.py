@@ -44,7 +44,7 @@ from .. import _core, entries, figures
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
-from ._common import HelpFormatter, Outputs, UsageError, run
+from ._common import HelpFormatter, Outputs, UsageError, json_file, json_value, run
 
 #: Every entry of the registry, in table order (the oracle last).
 ALL_CONTROLLERS = entries.NAMES
@@ -72,10 +72,7 @@ def _env_kwargs(text: str | None) -> dict[str, Any]:
     """``--env-kwargs``: a JSON object (checked here for its shape; the env checks the keys)."""
     if text is None:
         return {}
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"--env-kwargs: not JSON ({e})") from None
+    value = json_value(text, "--env-kwargs")
     if not isinstance(value, dict):
         raise ValueError(f"--env-kwargs: expected a JSON object, got {text!r}")
     return value
@@ -107,7 +104,10 @@ def learning_curve(meta_path: Path, path: Path) -> bool:
         meta_path = meta_path / "metadata.json"
     if not meta_path.exists():
         return False
-    curve = json.loads(meta_path.read_text()).get("learning_curve", [])
+    meta = json_file(meta_path, "--run-dir")
+    if not isinstance(meta, dict):
+        raise UsageError(f"--run-dir: {meta_path} is not a training run's metadata (a JSON object)")
+    curve = meta.get("learning_curve", [])
     if not curve:
         return False
     import matplotlib
