@@ -364,7 +364,7 @@ mod tests {
             ..FaultSpec::none()
         };
         let mut s = FaultState::new(spec);
-        let d = Vector3::new(0.0, 0.0, -1.0 * DEG);
+        let d = Vector3::new(0.0, 0.0, -DEG);
         let nominal = ActuatorHold::nominal([0.1, 0.2, 0.3]);
         let mut hold = nominal;
         s.sample(0.04, &d);

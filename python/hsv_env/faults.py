@@ -98,7 +98,9 @@ def episodes(grid: Sequence[Cell], per_cell: int) -> list[dict[str, Any]]:
         if cell.kind == "delay":
             extra: dict[str, Any] = {"fault": {"kind": "none"}, "delay": int(cell.value)}
         else:
-            extra = {"fault": {"kind": cell.kind, "surface": cell.surface, cell.parameter: cell.value}}
+            extra = {
+                "fault": {"kind": cell.kind, "surface": cell.surface, cell.parameter: cell.value}
+            }
         for k in range(per_cell):
             seed = GRID_SEED_BASE + 100 * c + k
             opts = {**extra, "initial": {"altitude": h, "velocity": cell.mach * sound[h]}}
@@ -132,7 +134,9 @@ def run_grid(
             reasons: dict[str, int] = {}
             for r in rs:
                 if not r.success:
-                    reasons[r.termination_reason or "?"] = reasons.get(r.termination_reason or "?", 0) + 1
+                    reasons[r.termination_reason or "?"] = (
+                        reasons.get(r.termination_reason or "?", 0) + 1
+                    )
             rows.append({"kind": cell.kind, "surface": cell.surface, "parameter": cell.parameter,
                          "value": cell.value, "altitude_km": cell.altitude_km, "mach": cell.mach,
                          "entry": name, "episodes": len(rs), "successes": ok,
@@ -154,7 +158,9 @@ def markdown(rows: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str:
     for kind, param, value in keys:
         sub = [r for r in rows if (r["kind"], r["parameter"], r["value"]) == (kind, param, value)]
         out.append(f"\n**{kind}, {param} = {value:g}**\n")
-        out.append("| surface | h0 (km) | Mach | " + " | ".join(LABELS.get(e, e) for e in entries) + " |")
+        out.append(
+            "| surface | h0 (km) | Mach | " + " | ".join(LABELS.get(e, e) for e in entries) + " |"
+        )
         out.append("|---|---|---|" + "---|" * len(entries))
         seen = []
         for r in sub:
@@ -162,15 +168,32 @@ def markdown(rows: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str:
             if key in seen:
                 continue
             seen.append(key)
-            cellrows = {x["entry"]: x for x in sub if (x["surface"], x["altitude_km"], x["mach"]) == key}
+            cellrows = {
+                x["entry"]: x for x in sub if (x["surface"], x["altitude_km"], x["mach"]) == key
+            }
             vals = []
             for e in entries:
                 x = cellrows.get(e)
                 vals.append("-" if x is None else f"{x['successes']}/{x['episodes']}")
             out.append(f"| {key[0]} | {key[1]:g} | {key[2]:g} | " + " | ".join(vals) + " |")
-        tot = {e: (sum(x["successes"] for x in sub if x["entry"] == e), sum(x["episodes"] for x in sub if x["entry"] == e)) for e in entries}
+        tot = {
+            e: (
+                sum(x["successes"] for x in sub if x["entry"] == e),
+                sum(x["episodes"] for x in sub if x["entry"] == e),
+            )
+            for e in entries
+        }
         out.append("| **all** | | | " + " | ".join(f"**{s}/{n}**" for s, n in tot.values()) + " |")
     return "\n".join(out) + "\n"
 
 
-__all__ = ["CONDITIONS", "GRID_SEED_BASE", "PARAMETERS", "Cell", "cells", "episodes", "markdown", "run_grid"]
+__all__ = [
+    "CONDITIONS",
+    "GRID_SEED_BASE",
+    "PARAMETERS",
+    "Cell",
+    "cells",
+    "episodes",
+    "markdown",
+    "run_grid",
+]

@@ -129,7 +129,7 @@ def test_delay_holds_the_trim_command_then_plays_the_actions_late():
         *_, info = env.step(step)
         rud.append(np.degrees(info["deflection"][2]))
     # steps 0 … d−1 fly the trim (the rudder stays at 0), the step reaches the rudder at step d
-    assert rud[: d] == [trim[2]] * d
+    assert rud[:d] == [trim[2]] * d
     assert rud[d] == pytest.approx(1.0)  # 100 °/s for 10 ms
 
 
@@ -206,7 +206,10 @@ def test_feasibility_grid_sets_the_cell_and_counts_successes():
 
     grid = fg.cells(["stuck", "delay"], surfaces=["left_elevon"], conditions=[(42.0, 18.0)],
                     values={"stuck": [2.0], "delay": [3.0]})  # fmt: skip
-    assert [(c.kind, c.surface, c.value) for c in grid] == [("stuck", "left_elevon", 2.0), ("delay", "-", 3.0)]
+    assert [(c.kind, c.surface, c.value) for c in grid] == [
+        ("stuck", "left_elevon", 2.0),
+        ("delay", "-", 3.0),
+    ]
     eps = fg.episodes(grid, 2)
     assert all(e["seed"] >= TUNING_SEED_MIN for e in eps)
     for e in eps[:2]:

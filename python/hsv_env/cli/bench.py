@@ -138,7 +138,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def fault_tables(
-    results: dict[str, list[ev.EpisodeResult]], episodes: list[dict[str, Any]], reference: str,
+    results: dict[str, list[ev.EpisodeResult]],
+    episodes: list[dict[str, Any]],
+    reference: str,
     floor: str | None,
 ) -> str:
     """The paired tables of the ``faults`` suite: per fault kind, then per faulty surface (the
@@ -153,7 +155,11 @@ def fault_tables(
     }  # fmt: skip
     out = []
     for key, groups, title in (
-        ("fault", [k for k in _core.FAULT_KINDS if any(kinds[e] == k for e in kinds)], "Per fault kind"),
+        (
+            "fault",
+            [k for k in _core.FAULT_KINDS if any(kinds[e] == k for e in kinds)],
+            "Per fault kind",
+        ),
         ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)"),
     ):
         rows = st.paired_table(by, reference, floor, "rms_after_onset", groups, group_key=key)
@@ -283,7 +289,8 @@ def _main(argv: list[str] | None = None) -> int:
     else:
         paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
     md = (
-        paired_md + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
+        paired_md
+        + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
         + ev.to_markdown(rows)
     )
     title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"

@@ -22,7 +22,7 @@ from .. import entries
 from .. import faults as fg
 from ._common import HelpFormatter, Outputs, UsageError, run
 
-DEFAULT_ENTRIES = ("oracle", "tsmc", "tsmc_smdo")
+DEFAULT_ENTRIES = ("oracle", "tsmc", "tsmc_smdo", "indi")
 
 
 def _cpu() -> str:

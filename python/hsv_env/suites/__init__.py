@@ -101,8 +101,17 @@ def _fault_kwargs(group: str) -> dict[str, Any]:
 SUITES: Mapping[str, SuiteSpec] = {
     "public": SuiteSpec("public", "realistic", 250, 1000, shipped=True),
     "ideal": SuiteSpec("ideal", "ideal", 100, 1000, shipped=True),
-    "faults": SuiteSpec("faults", "realistic", 250, 10_000, shipped=True, groups=FAULTS_SUITE_KINDS,
-                        group_key="fault", env_id="HSVCentroidFaults-v0", group_kwargs=_fault_kwargs),  # fmt: skip
+    "faults": SuiteSpec(
+        "faults",
+        "realistic",
+        250,
+        10_000,
+        shipped=True,
+        groups=FAULTS_SUITE_KINDS,
+        group_key="fault",
+        env_id="HSVCentroidFaults-v0",
+        group_kwargs=_fault_kwargs,
+    ),
     "tune": SuiteSpec("tune", "realistic", 100, TUNING_SEED_MIN, shipped=False),
 }
 #: Names of the suites that ship with the package (test sets: never tuned on).
