@@ -20,6 +20,7 @@ pub mod dynamics;
 pub mod env;
 pub mod envelope;
 pub mod error;
+pub mod fault;
 pub mod integrator;
 pub mod lanes;
 pub mod num;
@@ -32,6 +33,7 @@ pub mod shift;
 pub mod simulator;
 pub mod snapshot;
 pub mod trim;
+pub mod truth;
 pub mod vehicle;
 
 pub use error::SimError;

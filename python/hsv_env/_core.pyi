@@ -1,14 +1,20 @@
 """Type stubs of the private extension module ``hsv_env._core`` (hand-written)."""
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self
 
 OBS_DIM: int
 ENV_DEFAULTS: dict[str, Any]
 ENV_PARAMS: dict[str, tuple[str, str, str]]
 RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]]
+#: The keys of ``Simulator(config)`` and ``Simulator.reset(initial)``:
+#: ``{"config" | "initial": {key: (kind, unit, doc)}}``.
+SIMULATOR_PARAMS: dict[str, dict[str, tuple[str, str, str]]]
+#: Their defaults: ``{"config" | "initial": {key: default}}``.
+SIMULATOR_DEFAULTS: dict[str, dict[str, Any]]
 OBSERVATION_LAYOUT: tuple[dict[str, Any], ...]
 SEVERITIES: tuple[str, ...]
 SHIFT_PROFILES: tuple[str, ...]
@@ -17,6 +23,14 @@ CONDITIONS: tuple[str, ...]
 #: The controllers' gain presets: ("realistic", "ideal").
 PRESETS: tuple[str, ...]
 REFERENCE_KINDS: tuple[str, ...]
+#: The actuator-fault kinds (docs/model.md §7.1): ("none", "effectiveness", "stuck", "rate_limit").
+FAULT_KINDS: tuple[str, ...]
+#: The physical surfaces: ("right_elevon", "left_elevon", "rudder").
+SURFACES: tuple[str, ...]
+#: Largest transport delay (control steps).
+MAX_DELAY_STEPS: int
+#: The keywords of HSVCentroidFaults-v0 that differ from HSVCentroid-v0's defaults.
+FAULTS_ENV_KWARGS: dict[str, Any]
 PROFILE_WEIGHT_NAMES: tuple[str, ...]
 REWARD_KEYS: tuple[str, ...]
 AUTORESET_MODES: tuple[str, ...]
@@ -48,9 +62,12 @@ SIMD_LANES: int  # vehicles per SIMD group (8, 4 or 1)
 BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THREADS or the cores; at most the cores)
 __version__: str
 
+@final
 class Simulator:
-    def __init__(self, config: dict[str, Any] | None = None) -> None: ...
-    def reset(self, initial: dict[str, Any] | None = None, trim: bool = True) -> None: ...
+    def __new__(cls, config: dict[str, Any] | None = None) -> Self: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
+    def reset(self, initial: dict[str, Any] | None = None, trim: bool | None = None) -> None: ...  # trim: None = True
     def step(self, command: npt.NDArray[np.float64]) -> None: ...
     def step_n(self, command: npt.NDArray[np.float64], n: int) -> None: ...
     @property
@@ -65,8 +82,11 @@ class Simulator:
     def nominal_model(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def state(self) -> dict[str, Any]: ...
 
+@final
 class Env:
-    def __init__(self, config: dict[str, Any] | None = None, seed: int = 0) -> None: ...
+    def __new__(cls, config: dict[str, Any] | None = None, seed: int | None = None) -> Self: ...  # seed None: 0
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
@@ -86,15 +106,16 @@ class Env:
     @property
     def time(self) -> float: ...
 
+@final
 class EnvBatch:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         config: dict[str, Any] | None = None,
-        num_envs: int = 1,
+        num_envs: int | None = None,  # None: 1
         seed: int | None = None,
         max_episode_steps: int | None = None,
         autoreset_mode: str | None = None,  # one of AUTORESET_MODES; default "NextStep"
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def num_envs(self) -> int: ...
     @property
@@ -122,10 +143,13 @@ ORACLE_NAME: str
 TRUTH_DIM: int
 TRUTH_FIELDS: tuple[str, ...]
 
+@final
 class Controller:
-    def __init__(
-        self, name: str, gains: dict[str, float] | None = None, preset: str = "realistic"
-    ) -> None: ...
+    def __new__(
+        cls, name: str, gains: dict[str, float] | None = None, preset: str | None = None  # None: "realistic"
+    ) -> Self: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
     @property
     def name(self) -> str: ...
     def reset(self) -> None: ...
@@ -136,10 +160,13 @@ class Controller:
     def gains(self) -> dict[str, float]: ...
     def diagnostics(self) -> dict[str, float]: ...
 
+@final
 class ControllerBatch:
-    def __init__(
-        self, name: str, n: int, gains: dict[str, float] | None = None, preset: str = "realistic"
-    ) -> None: ...
+    def __new__(
+        cls, name: str, n: int, gains: dict[str, float] | None = None, preset: str | None = None  # None: "realistic"
+    ) -> Self: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
     def __len__(self) -> int: ...
     def reset(self) -> None: ...
     def act(

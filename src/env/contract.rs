@@ -1,6 +1,8 @@
 //! The public contract of HSVCentroid-v0, written once: every constructor keyword with its kind,
 //! unit and default (read from [`EnvConfig::default`]), every `reset(options=...)` key with its
-//! section, flat key and kind, the enum names and the size and time bounds (docs/benchmark.md §1–§3).
+//! section, flat key and kind, the keys of the `Simulator`'s `config` and `initial` dicts
+//! ([`SIMULATOR_CONFIG`], [`SIMULATOR_INITIAL`]), the enum names and the size and time bounds
+//! (docs/benchmark.md §1–§3).
 //! The Python binding reads values through these tables (one validation layer, in Rust), exports
 //! them (`hsv_env._core.ENV_DEFAULTS`, `RESET_OPTIONS`, …) and the README's option lists are
 //! generated from them. Adding a keyword or a reset option is one entry here.
@@ -14,8 +16,10 @@ use super::conditions::ConditionSet;
 use super::scenario::{Scenario, ScenarioOptions, Severity};
 use super::EnvConfig;
 use crate::env::reference::ReferenceKind;
+use crate::fault::{FaultKind, Surface, MAX_DELAY_STEPS};
 use crate::observation::OBS_DIM_PRIVILEGED;
 use crate::shift::ShiftProfileKind;
+use crate::simulator::{InitialCondition, SimConfig};
 
 /// Largest `max_episode_steps` (10⁷ control steps = 10⁵ s of flight).
 pub const MAX_EPISODE_STEPS_LIMIT: u64 = 10_000_000;
@@ -57,6 +61,8 @@ pub enum Kind {
     Choice(&'static [&'static str]),
     /// A flat sequence of exactly n reals.
     Floats(usize),
+    /// A range (low, high) of two integers in `[min, max]`, low ≤ high.
+    IntRange { min: u64, max: u64 },
     /// Weights over the names: a dict `{name: w}` (missing names weigh 0) or a sequence in order.
     Weights(&'static [&'static str]),
     /// `None` or [`Kind::Weights`].
@@ -78,6 +84,7 @@ impl Kind {
             Kind::OptInt { min, max } => format!("None or int in [{min}, {max}]"),
             Kind::Choice(n) => format!("one of {}", n.join(", ")),
             Kind::Floats(n) => format!("{n} floats"),
+            Kind::IntRange { min, max } => format!("(low, high) ints in [{min}, {max}]"),
             Kind::Weights(n) => format!("weights over {}", n.join(", ")),
             Kind::OptWeights(n) => format!("None or weights over {}", n.join(", ")),
             Kind::Noise => "float or 25/28 floats".into(),
@@ -95,6 +102,7 @@ pub enum Value {
     Float(f64),
     Str(String),
     Floats(Vec<f64>),
+    Ints(Vec<u64>),
     /// Named reals (weights, reward weights), in the order of their names.
     Map(Vec<(&'static str, f64)>),
 }
@@ -133,6 +141,15 @@ impl Value {
             _ => None,
         }
     }
+    fn ints<const N: usize>(&self) -> [u64; N] {
+        let mut out = [u64::MAX; N];
+        if let Value::Ints(v) = self {
+            for (o, x) in out.iter_mut().zip(v) {
+                *o = *x;
+            }
+        }
+        out
+    }
     fn bool(&self) -> bool {
         matches!(self, Value::Bool(true))
     }
@@ -160,6 +177,207 @@ pub struct EnvParam {
     /// Stores a value already converted to `kind`.
     pub set: fn(&mut EnvConfig, &Value),
 }
+
+/// One key of a `Simulator` dict (`config` of [`SimConfig`], `initial` of [`InitialCondition`]).
+pub struct SimKey<C: 'static> {
+    pub name: &'static str,
+    pub kind: Kind,
+    /// Unit of the value, `""` if none.
+    pub unit: &'static str,
+    pub doc: &'static str,
+    /// The value in `C` (the default: `get(&C::default())`).
+    pub get: fn(&C) -> Value,
+    /// Stores a value already converted to `kind`.
+    pub set: fn(&mut C, &Value),
+}
+
+/// The keys of the `Simulator`'s `config` dict (docs/model.md §2, §5, §7), in documentation
+/// order. Ranges are checked by [`SimConfig::validate`].
+pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
+    SimKey {
+        name: "kappa",
+        kind: Kind::Float,
+        unit: "",
+        doc: "shift mass fraction κ ∈ [0.001, 1] (docs/model.md §5.2)",
+        get: |c| Value::Float(c.kappa),
+        set: |c, v| c.kappa = v.f64(),
+    },
+    SimKey {
+        name: "substeps",
+        kind: Kind::Int {
+            min: 1,
+            max: MAX_SUBSTEPS,
+        },
+        unit: "",
+        doc: "RK4 sub-steps per 10 ms control step (docs/model.md §7)",
+        get: |c| Value::Int(c.substeps as u64),
+        set: |c, v| {
+            if let Some(n) = v.u64() {
+                c.substeps = n as u32;
+            }
+        },
+    },
+    SimKey {
+        name: "ixz",
+        kind: Kind::Float,
+        unit: "kg·m²",
+        doc: "product of inertia Ixz of J0 (docs/model.md §2)",
+        get: |c| Value::Float(c.ixz_kg_m2),
+        set: |c, v| c.ixz_kg_m2 = v.f64(),
+    },
+    SimKey {
+        name: "thrust",
+        kind: Kind::Float,
+        unit: "N",
+        doc: "constant thrust along body x through O (docs/model.md §2)",
+        get: |c| Value::Float(c.thrust_n),
+        set: |c, v| c.thrust_n = v.f64(),
+    },
+    SimKey {
+        name: "shift_profile",
+        kind: Kind::Choice(&ShiftProfileKind::NAMES),
+        unit: "",
+        doc: "profile of the centroid shift (docs/model.md §5.1)",
+        get: |c| Value::Str(c.shift.kind.name().into()),
+        set: |c, v| {
+            if let Ok(k) = ShiftProfileKind::parse(v.str()) {
+                c.shift.kind = k;
+            }
+        },
+    },
+    SimKey {
+        name: "shift_vector",
+        kind: Kind::Floats(3),
+        unit: "m",
+        doc: "shift vector r̄ [Δx, Δy, Δz], body axes (|Δx| ≤ 2, |Δy|, |Δz| ≤ 0.5)",
+        get: |c| Value::Floats(c.shift.vector_m.iter().copied().collect()),
+        set: |c, v| c.shift.vector_m = v.array::<3>().into(),
+    },
+    SimKey {
+        name: "shift_onset",
+        kind: Kind::Float,
+        unit: "s",
+        doc: "onset t0 of the shift",
+        get: |c| Value::Float(c.shift.onset_s),
+        set: |c, v| c.shift.onset_s = v.f64(),
+    },
+    SimKey {
+        name: "shift_ramp_time",
+        kind: Kind::Float,
+        unit: "s",
+        doc: "ramp time T_ramp of the `ramp` profile",
+        get: |c| Value::Float(c.shift.ramp_time_s),
+        set: |c, v| c.shift.ramp_time_s = v.f64(),
+    },
+    SimKey {
+        name: "shift_frequency",
+        kind: Kind::Float,
+        unit: "Hz",
+        doc: "frequency f of the `sine` profile, mean jump rate of `random`",
+        get: |c| Value::Float(c.shift.frequency_hz),
+        set: |c, v| c.shift.frequency_hz = v.f64(),
+    },
+    SimKey {
+        name: "aero_scale",
+        kind: Kind::Floats(6),
+        unit: "",
+        doc: "factors on [CL, CD, CY, Cl, Cm, Cn], each in [0.1, 2]",
+        get: |c| Value::Floats(c.uncertainty.aero_scale.to_vec()),
+        set: |c, v| c.uncertainty.aero_scale = v.array::<6>(),
+    },
+    SimKey {
+        name: "density_scale",
+        kind: Kind::Float,
+        unit: "",
+        doc: "factor on the USSA-76 density, in [0.1, 2]",
+        get: |c| Value::Float(c.uncertainty.density_scale),
+        set: |c, v| c.uncertainty.density_scale = v.f64(),
+    },
+    SimKey {
+        name: "seed",
+        kind: Kind::Int {
+            min: 0,
+            max: u64::MAX,
+        },
+        unit: "",
+        doc: "seed of the `random` shift profile",
+        get: |c| Value::Int(c.seed),
+        set: |c, v| {
+            if let Some(n) = v.u64() {
+                c.seed = n;
+            }
+        },
+    },
+];
+
+/// The keys of the `Simulator`'s `initial` dict (docs/model.md §7), SI units, angles in rad.
+/// Ranges are checked by [`InitialCondition::validate`].
+pub const SIMULATOR_INITIAL: &[SimKey<InitialCondition>] = &[
+    SimKey {
+        name: "altitude",
+        kind: Kind::Float,
+        unit: "m",
+        doc: "altitude h, in [0, 86 000]",
+        get: |c| Value::Float(c.altitude_m),
+        set: |c, v| c.altitude_m = v.f64(),
+    },
+    SimKey {
+        name: "velocity",
+        kind: Kind::Float,
+        unit: "m/s",
+        doc: "airspeed V, in [100, 10 000]",
+        get: |c| Value::Float(c.airspeed_m_s),
+        set: |c, v| c.airspeed_m_s = v.f64(),
+    },
+    SimKey {
+        name: "alpha",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "angle of attack α",
+        get: |c| Value::Float(c.alpha_rad),
+        set: |c, v| c.alpha_rad = v.f64(),
+    },
+    SimKey {
+        name: "beta",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "sideslip β",
+        get: |c| Value::Float(c.beta_rad),
+        set: |c, v| c.beta_rad = v.f64(),
+    },
+    SimKey {
+        name: "bank",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "bank angle μ about the velocity",
+        get: |c| Value::Float(c.mu_rad),
+        set: |c, v| c.mu_rad = v.f64(),
+    },
+    SimKey {
+        name: "gamma",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "flight-path angle γ",
+        get: |c| Value::Float(c.gamma_rad),
+        set: |c, v| c.gamma_rad = v.f64(),
+    },
+    SimKey {
+        name: "chi",
+        kind: Kind::Float,
+        unit: "rad",
+        doc: "heading χ",
+        get: |c| Value::Float(c.chi_rad),
+        set: |c, v| c.chi_rad = v.f64(),
+    },
+    SimKey {
+        name: "omega",
+        kind: Kind::Floats(3),
+        unit: "rad/s",
+        doc: "body rates [p, q, r]",
+        get: |c| Value::Floats(c.omega_b.iter().copied().collect()),
+        set: |c, v| c.omega_b = v.array::<3>().into(),
+    },
+];
 
 /// Every constructor keyword of HSVCentroid-v0 (the single env, the vector envs and the SB3
 /// adapter share them), in documentation order.
@@ -281,6 +499,29 @@ pub const ENV_PARAMS: &[EnvParam] = &[
                 Value::Float(x) => Some(*x),
                 _ => None,
             }
+        },
+    },
+    EnvParam {
+        name: "fault_weights",
+        kind: Kind::Weights(&FaultKind::NAMES),
+        unit: "",
+        doc: "weights of the actuator-fault kinds of each episode (docs/model.md §7.1; default none only: no fault)",
+        get: |c| named(&FaultKind::NAMES, &c.distribution.fault_weights),
+        set: |c, v| c.distribution.fault_weights = v.weights().unwrap_or([f64::NAN; 4]),
+    },
+    EnvParam {
+        name: "delay_steps",
+        kind: Kind::IntRange {
+            min: 0,
+            max: MAX_DELAY_STEPS as u64,
+        },
+        unit: "steps",
+        doc: "(low, high) range of the drawn transport delay, in 10 ms control steps (default (0, 0): none)",
+        get: |c| Value::Ints(c.distribution.delay_steps.iter().map(|d| *d as u64).collect()),
+        set: |c, v| {
+            c.distribution.delay_steps = v
+                .ints::<2>()
+                .map(|d| u32::try_from(d).unwrap_or(u32::MAX))
         },
     },
     EnvParam {
@@ -633,6 +874,79 @@ pub const RESET_OPTIONS: &[ResetOption] = &[
         doc: "white-noise std of the measured altitude, in [0, 5000]",
         set: |o, v| o.sensor_altitude_noise_m = Some(v.f64()),
         get: |s| Value::Float(s.sensors.altitude_noise_m),
+    },
+    ResetOption {
+        section: "fault",
+        key: "kind",
+        flat: "fault_kind",
+        kind: Kind::Choice(&FaultKind::NAMES),
+        unit: "",
+        doc: "actuator fault of one surface from the onset on (docs/model.md §7.1)",
+        set: |o, v| o.fault_kind = FaultKind::parse(v.str()).ok(),
+        get: |s| Value::Str(s.fault.kind.name().into()),
+    },
+    ResetOption {
+        section: "fault",
+        key: "surface",
+        flat: "fault_surface",
+        kind: Kind::Choice(&Surface::NAMES),
+        unit: "",
+        doc: "the faulty surface",
+        set: |o, v| o.fault_surface = Surface::parse(v.str()).ok(),
+        get: |s| Value::Str(s.fault.surface.name().into()),
+    },
+    ResetOption {
+        section: "fault",
+        key: "onset",
+        flat: "fault_onset",
+        kind: Kind::Float,
+        unit: "s",
+        doc: "fault onset t_f, in [0, 1e5]; the fault acts over every control step that starts at or after it",
+        set: |o, v| o.fault_onset_s = Some(v.f64()),
+        get: |s| Value::Float(s.fault.onset_s),
+    },
+    ResetOption {
+        section: "fault",
+        key: "effectiveness",
+        flat: "fault_effectiveness",
+        kind: Kind::Float,
+        unit: "",
+        doc: "effectiveness: factor lambda on the surface's aerodynamic increments, in [0, 1] (default 1)",
+        set: |o, v| o.fault_effectiveness = Some(v.f64()),
+        get: |s| Value::Float(s.fault.effectiveness),
+    },
+    ResetOption {
+        section: "fault",
+        key: "offset",
+        flat: "fault_offset",
+        kind: Kind::Float,
+        unit: "deg",
+        doc: "stuck: the surface holds its position at the onset plus this offset, clamped to +-20 deg; in [-40, 40] (default 0)",
+        set: |o, v| o.fault_offset_deg = Some(v.f64()),
+        get: |s| Value::Float(s.fault.offset_deg),
+    },
+    ResetOption {
+        section: "fault",
+        key: "rate_factor",
+        flat: "fault_rate_factor",
+        kind: Kind::Float,
+        unit: "",
+        doc: "rate_limit: factor rho on the rate limit (time constant tau/rho), in (0, 1] (default 1)",
+        set: |o, v| o.fault_rate_factor = Some(v.f64()),
+        get: |s| Value::Float(s.fault.rate_factor),
+    },
+    ResetOption {
+        section: "",
+        key: "delay",
+        flat: "delay",
+        kind: Kind::Int {
+            min: 0,
+            max: MAX_DELAY_STEPS as u64,
+        },
+        unit: "steps",
+        doc: "transport delay of the virtual command, in 10 ms control steps; the trim command is applied until the first action arrives",
+        set: |o, v| o.delay_steps = v.u64().map(|d| d as u32),
+        get: |s| Value::Int(s.delay_steps as u64),
     },
     ResetOption {
         section: "",

@@ -26,10 +26,10 @@ class UsageError(ValueError):
     """A user error of a command: reported in one line, exit status 2."""
 
 
-def run(prog: str, main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None) -> int:
+def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] | None) -> int:
     """``main(argv)``, with user errors reported as one line and status 2."""
     try:
-        return main(argv)
+        return main(None if argv is None else list(argv))
     except InternalError:
         raise
     except (UsageError, HSVError, ValueError, OSError, ModuleNotFoundError) as e:
@@ -130,6 +130,21 @@ class Outputs:
             for tmp, _ in self._pending:
                 tmp.unlink(missing_ok=True)
         self._pending = []
+
+
+def names(values: Sequence[str] | str | None, option: str, choices: Sequence[str] | None = None) -> list[str]:
+    """The one list syntax of every command: names separated by spaces, commas or both
+    (``--controllers tsmc tsmc_smdo`` = ``--controllers tsmc,tsmc_smdo``), checked against
+    ``choices`` with a one-line error naming the option."""
+    items = [values] if isinstance(values, str) else list(values or [])
+    out = [s.strip() for it in items for s in str(it).split(",") if s.strip()]
+    if not out:
+        raise UsageError(f"{option}: expected at least one name")
+    if choices is not None:
+        bad = [s for s in out if s not in choices]
+        if bad:
+            raise UsageError(f"{option}: {bad[0]!r} is not one of {', '.join(choices)}")
+    return out
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):

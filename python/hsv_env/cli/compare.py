@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import evaluation as ev
-from ._common import HelpFormatter, Outputs, run, writable_file
+from ._common import HelpFormatter, Outputs, UsageError, run, writable_file
 
 #: The fixed scenario of the comparison (a moderate-severity episode).
 PAPER_SCENARIO: dict[str, Any] = {
@@ -48,19 +48,21 @@ def _main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="paper",
                    help="the fixed scenario to fly (python -m hsv_env.scenario flies any other)")  # fmt: skip
-    p.add_argument("--out", type=Path, default=Path("compare_paper.png"), metavar="PNG",
-                   help="the figure: tracking, error panels, commands and shift")  # fmt: skip
-    p.add_argument("--csv", type=Path, metavar="CSV",
-                   help="time histories in SI units (rad/s, rad, m) (default: --out with .csv)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=Path("."), metavar="DIR",
+                   help="output folder for compare_<scenario>.png (tracking, error panels, commands "
+                        "and shift) and compare_<scenario>.csv (time histories, SI units)")  # fmt: skip
     p.add_argument("--conditions", choices=("ideal", "realistic"), default="ideal",
                    help="condition set of docs/benchmark.md §2: ideal is the paper's setting, "
                         "realistic adds the corridor, model error and sensor noise")  # fmt: skip
     p.add_argument("--with-ppo", action="store_true",
                    help="also fly the shipped PPO policy (needs the train extra)")  # fmt: skip
     a = p.parse_args(argv)
-    csv_path = a.csv or a.out.with_suffix(".csv")
-    writable_file(a.out, "--out")  # both outputs checked before anything is flown or written
-    writable_file(csv_path, "--csv")
+    if a.out.exists() and not a.out.is_dir():
+        raise UsageError(f"--out: {a.out} is a file; --out names a folder")
+    png = a.out / f"compare_{a.scenario}.png"
+    csv_path = png.with_suffix(".csv")
+    writable_file(png, "--out")  # both outputs checked before anything is flown or written
+    writable_file(csv_path, "--out")
     base = SCENARIOS[a.scenario]
     ep = {**base, "options": {**base["options"], "conditions": a.conditions}}
     policies: dict[str, Any] = {n: controllers.make(n) for n in controllers.NAMES}
@@ -71,18 +73,18 @@ def _main(argv: list[str] | None = None) -> int:
     hist = {n: ev.run_episode(pol, ep, record=True) for n, pol in policies.items()}
     with Outputs() as out:  # both files, or neither
         tracking_figure(
-            hist, out.path(a.out, "--out"),
+            hist, out.path(png, "--out"),
             "Rate tracking with a step centroid shift r = [0.5, 0.1, 0.1] m at 3 s",
             onset_of(ep["options"]),
         )  # fmt: skip
-        ev.write_tracking_csv(hist, out.path(csv_path, "--csv"))
+        ev.write_tracking_csv(hist, out.path(csv_path, "--out"))
     print("| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | control variation (deg/step) |")
     print("|---|---|---|---|---|")
     for n, res in hist.items():
         m = res.metrics
         print(f"| {LABELS.get(n, n)} | {res.success} | {m['rms']:.3f} | {m['rms_p']:.3f} / "
               f"{m['rms_q']:.3f} / {m['rms_r']:.3f} | {m['control_variation']:.3f} |")  # fmt: skip
-    print(f"wrote {a.out} and {csv_path}", file=sys.stderr)
+    print(f"wrote {png} and {csv_path}", file=sys.stderr)
     return 0
 
 

@@ -1,0 +1,60 @@
+"""Retunes the ``realistic`` gain presets of the sliding-mode controllers on the tuning split.
+
+    python -m hsv_env.train.gains --controllers tsmc tsmc_smdo tsmc_rbf [--per-severity 100] \\
+        [--out runs/tune_gains]
+
+Coordinate descent of :func:`hsv_env.tuning.tune_gains` on the ``tune`` split (realistic
+conditions, seeds 800000 + 1000·j + k: never a shipped suite), with the 1.5× gain-margin rule;
+the whole run is a tuning context, so reading a shipped suite fails. Writes
+``<out>/<controller>.json`` (start and final gains, scores, every candidate) and prints the
+gains that moved. The presets themselves live in the core (``src/controllers``): copy the
+moved gains there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+#: The gains swept per controller (the laws' gains; the prefilter and structural keys stay).
+KEYS = {
+    "tsmc": ("gamma", "lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "k1_r", "k2_p", "k2_q"),
+    "tsmc_smdo": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "l_p", "l_q", "l_r", "eps0"),
+    "tsmc_rbf": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "beta", "kappa_p", "kappa_q", "gamma_w_p", "eta"),
+    "tsmc_rbf_fixed": ("gamma_w_p", "gamma_w_q", "gamma_w_r", "sigma"),
+    "indi": ("k_p", "k_q", "k_r", "omega_n"),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hsv_env.tuning import tune_gains, tuning
+
+    from ._common import HelpFormatter, names
+
+    p = argparse.ArgumentParser(prog="python -m hsv_env.train.gains", description=__doc__.splitlines()[0],
+                                formatter_class=HelpFormatter)  # fmt: skip
+    p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], metavar="NAME",
+                   help=f"controllers to retune, any of {', '.join(sorted(KEYS))}, space- or comma-separated")
+    p.add_argument("--per-severity", type=int, default=100, metavar="N", help="tuning episodes per severity")
+    p.add_argument("--rounds", type=int, default=1, metavar="N", help="passes over the gains")
+    p.add_argument("--out", type=Path, default=Path("runs/tune_gains"), metavar="DIR",
+                   help="output folder, one <controller>.json each")  # fmt: skip
+    a = p.parse_args(argv)
+    a.controllers = names(a.controllers, "--controllers", sorted(KEYS))
+    a.out.mkdir(parents=True, exist_ok=True)
+    with tuning("python -m hsv_env.train.gains"):
+        for name in a.controllers:
+            r = tune_gains(name, KEYS[name], a.per_severity, rounds=a.rounds,
+                           log=lambda m: print(m, file=sys.stderr, flush=True))  # fmt: skip
+            (a.out / f"{name}.json").write_text(json.dumps(r, indent=1))
+            s, f = r["start"], r["final"]
+            print(f"{name}: score {s['score']:.5f} -> {f['score']:.5f} (rms_after_onset {s['rms']:.5f} -> "
+                  f"{f['rms']:.5f} °/s, failures {int(s['failures'])} -> {int(f['failures'])} of {r['episodes']}); "
+                  f"moved: {f['gains'] or 'nothing'}", flush=True)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,6 @@
+"""``python -m hsv_env.train``: the command :mod:`hsv_env.cli.train`."""
+
+from ..cli.train import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

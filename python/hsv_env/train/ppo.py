@@ -1,0 +1,463 @@
+"""Trains a learned controller of HSVCentroid-v0 on the CPU (SB3 PPO or SAC, optionally residual).
+
+    python -m hsv_env.train --config train/configs/ppo.yaml --out runs/ppo [--timesteps N]
+
+The configuration is a :class:`hsv_env.train.config.TrainConfig` (a YAML file, ``extends:``
+resolved, every key checked; ``train/README.md`` lists the shipped ones and the experiments).
+
+SB3 PPO (or SAC: ``algorithm: sac``) over :class:`hsv_env.sb3.HSVVecEnv` (the Rust batch),
+``torch.set_num_threads(1)``, the policy pipeline of :mod:`hsv_env.policies.pipeline` (features,
+residual base controller, penalties on the residual) inside the VecEnv, frame history,
+VecNormalize (with an ``oversample`` section, SB3's ``DummyVecEnv`` of ``gym.make`` envs whose
+resets start a fraction of the episodes in an altitude band: :func:`make_training_venv`), a progress bar, TensorBoard logs in ``<out>/tb``, periodic validation on episodes
+drawn from the training distribution (seeds disjoint from every shipped suite) with the best model
+kept, checkpoints and ``<out>/metadata.json`` (package versions, config, steps, wall time,
+env-steps/s, share of time in the environment).
+
+Every saved model ``X.zip`` (``final_model``, ``best_model``, ``checkpoints/ckpt_<steps>``) has
+beside it ``X.policy.json`` (algorithm, policy config, observation normalisation: what
+:func:`hsv_env.policies.load` needs, the network's architecture included) and ``X_vecnormalize.json`` (the VecNormalize
+statistics, to resume training: :func:`hsv_env.policies.vecnorm.load`; no pickle). A run
+directory evaluates itself: ``python -m hsv_env.evaluate <out>``. ``--export NAME`` copies the
+best model into the package as a packaged policy.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .config import OversampleConfig, TrainConfig
+from .config import load_config as _load_typed
+
+#: The shipped ``ppo`` configuration, relative to a checkout of the repository.
+DEFAULT_CONFIG = Path("train") / "configs" / "ppo.yaml"
+#: Where ``--export`` writes a packaged policy: the package's policies folder.
+POLICIES_DIR = Path(__file__).resolve().parents[1] / "policies"
+
+
+def load_config(path: str | Path) -> dict[str, Any]:
+    """A configuration file as a plain mapping: its ``extends`` chain resolved, every key checked
+    and every default filled in (:meth:`TrainConfig.to_dict`); edit it and pass it to :func:`run`."""
+    return _load_typed(path).to_dict()
+
+
+def as_config(config: str | Path | dict[str, Any] | TrainConfig) -> TrainConfig:
+    """The typed configuration of a file path, a mapping or a :class:`TrainConfig`."""
+    if isinstance(config, TrainConfig):
+        return config
+    if isinstance(config, dict):
+        return TrainConfig.from_dict(config)
+    return _load_typed(config)
+
+
+def _int(cfg: dict[str, Any], key: str, low: int, high: int, default: Any = None) -> int:
+    v = cfg.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+        raise ValueError(f"{key}: expected an integer in [{low}, {high}], got {v!r}")
+    return v
+
+
+def check_config(cfg: dict[str, Any]) -> None:
+    """Checks what training needs before anything starts: ``algorithm``, ``seed``, ``num_envs``,
+    ``total_timesteps`` (>= 1), ``frame_stack``, the ``features``/``residual``/``oversample``
+    sections, and the section types."""
+    from hsv_env import _core
+    from hsv_env.policies.pipeline import feature_config, residual_config
+
+    algo = str(cfg.get("algorithm", "ppo")).lower()
+    if algo not in ("ppo", "sac"):
+        raise ValueError(f"algorithm: {cfg.get('algorithm')!r} is not one of ppo, sac")
+    _int(cfg, "seed", 0, 2**32 - 1)
+    _int(cfg, "num_envs", 1, _core.MAX_BATCH_SIZE)
+    _int(cfg, "total_timesteps", 1, 10**12)
+    _int(cfg, "frame_stack", 1, _core.MAX_HISTORY, 1)
+    _int(cfg, "torch_threads", 1, 1024, 1)
+    _int(cfg, "checkpoint_freq_steps", 0, 10**12, 0)
+    for key in ("env", "ppo", "sac", "policy", "eval", "vec_normalize", "penalty", "features",
+                "oversample"):  # fmt: skip
+        if cfg.get(key) is not None and not isinstance(cfg[key], dict):
+            raise ValueError(f"{key}: expected a mapping, got {type(cfg[key]).__name__}")
+    feature_config(cfg.get("features"))
+    residual_config(cfg.get("residual"))
+    oversample_config(cfg.get("oversample"))
+    ev = cfg.get("eval") or {}
+    _int(ev, "freq_steps", 0, 10**12, 0)
+    _int(ev, "per_severity", 1, 1000, 4)
+
+
+class _TimedEnv:
+    """Wraps a VecEnv's step_wait/reset to measure the time spent in the environment."""
+
+    def __init__(self, venv: Any) -> None:
+        self.venv = venv
+        self.seconds = 0.0
+        self.steps = 0
+        inner_step = venv.step_wait
+        inner_reset = venv.reset
+
+        def step_wait():
+            t0 = time.perf_counter()
+            out = inner_step()
+            self.seconds += time.perf_counter() - t0
+            self.steps += venv.num_envs
+            return out
+
+        def reset():
+            t0 = time.perf_counter()
+            out = inner_reset()
+            self.seconds += time.perf_counter() - t0
+            return out
+
+        venv.step_wait = step_wait
+        venv.reset = reset
+
+
+#: mixed into a sub-env's seed for the generator of its oversampling draws
+OVERSAMPLE_SEED_MIX = 0x0A17_17DE
+
+
+class CornerOversampling(gym.Wrapper):
+    """Starts a ``fraction`` of the episodes at an initial altitude drawn uniformly from
+    ``altitude`` = (lo, hi) m (the explicit reset option ``initial.altitude``, which the core
+    checks; every other quantity is drawn by the env as usual, Mach at that altitude included),
+    the others from the env's own distribution. Its draws come from its own PCG64 generator,
+    seeded from the sub-env's seed at a seeded reset, so a run is reproducible. Training only:
+    validation and evaluation episodes are drawn from the unmodified distribution."""
+
+    def __init__(self, env: Any, altitude: tuple[float, float], fraction: float) -> None:
+        super().__init__(env)
+        self.lo, self.hi = float(altitude[0]), float(altitude[1])
+        self.fraction = float(fraction)
+        self._rng = np.random.Generator(np.random.PCG64([0, OVERSAMPLE_SEED_MIX]))
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        if seed is not None:
+            self._rng = np.random.Generator(np.random.PCG64([int(seed), OVERSAMPLE_SEED_MIX]))
+        opts = dict(options or {})
+        u, h = self._rng.random(), self._rng.uniform(self.lo, self.hi)  # two draws every reset
+        if u < self.fraction and "initial" not in opts:
+            opts["initial"] = {"altitude": float(h)}
+        return self.env.reset(seed=seed, options=opts or None)
+
+
+def oversample_config(cfg: dict[str, Any] | None) -> OversampleConfig | None:
+    """The checked ``oversample`` section (:class:`OversampleConfig`): ``{"altitude": [lo, hi]
+    (m), "fraction": f}``; the bounds of an initial altitude are the core's, which checks each draw."""
+    return OversampleConfig.from_dict(cfg) if cfg else None
+
+
+def make_training_venv(config: dict[str, Any] | TrainConfig) -> Any:
+    """The training VecEnv: the Rust batch (``HSVVecEnv``), or, with an ``oversample`` section,
+    SB3's ``DummyVecEnv`` of ``gym.make`` envs (same env, same 1000-step limit, same seeds
+    seed + i) whose resets oversample an altitude band of the corridor."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from hsv_env.sb3 import HSVVecEnv
+
+    cfg = as_config(config)
+    env_kwargs = dict(cfg.env)
+    n, seed = cfg.num_envs, cfg.seed
+    over = cfg.oversample
+    if over is None:
+        return HSVVecEnv(n, seed=seed, **env_kwargs)
+
+    def make() -> Any:
+        return CornerOversampling(gym.make("HSVCentroid-v0", **env_kwargs), over.altitude, over.fraction)
+
+    venv = DummyVecEnv([make] * n)
+    venv.seed(seed)
+    return venv
+
+
+VALIDATION_SEED_BASE = 900_000  # validation episodes: seeds 900000 + 1000·severity_index + k
+
+
+def policy_config(cfg: TrainConfig) -> dict[str, Any]:
+    """The part of a training config that acting needs (saved beside every model); a residual
+    base's gains are pinned to their values at training time."""
+    from hsv_env.policies.pipeline import residual_config
+
+    return {
+        "frame_stack": cfg.frame_stack,
+        "features": dict(cfg.features or {}),
+        "residual": residual_config(cfg.residual, pin_gains=True),
+        "env_kwargs": dict(cfg.env),
+    }
+
+
+def save_model(model: Any, vecnorm: Any, cfg: TrainConfig, path: Path) -> None:
+    """Saves ``path`` (.zip) with its sidecar ``<stem>.policy.json`` and ``<stem>_vecnormalize.json``."""
+    from hsv_env.policies import SIDECAR_SUFFIX, policy_entry
+    from hsv_env.policies import vecnorm as vn
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    model.save(path)
+    entry = policy_entry(cfg.algorithm, policy_config(cfg), vecnorm, model)
+    path.with_name(path.stem + SIDECAR_SUFFIX).write_text(json.dumps(entry))
+    if vecnorm is not None:
+        vn.save(vecnorm, path.with_name(path.stem + vn.SUFFIX))
+
+
+def validation_suite(env_kwargs: dict[str, Any], per_severity: int) -> dict[str, Any]:
+    from hsv_env.evaluation import draw_suite
+
+    return draw_suite(env_kwargs, per_severity, VALIDATION_SEED_BASE, name="validation")
+
+
+def evaluate_model(model: Any, vecnorm: Any, cfg: TrainConfig, suite: dict[str, Any]) -> dict[str, Any]:
+    from hsv_env import evaluation as ev
+    from hsv_env.policies import LearnedPolicy, policy_entry
+
+    entry = policy_entry(cfg.algorithm, policy_config(cfg), vecnorm)
+    policy = LearnedPolicy(model, entry["policy_config"], entry["obs_norm"], algorithm=entry["algorithm"])
+    res = ev.run_suite(policy, suite, batched=True, env_kwargs=_eval_env_kwargs(cfg))
+    key = "rms_after_onset" if "rms_after_onset" in res[0].metrics else "rms"
+    return {
+        "success_rate": float(np.mean([r.success for r in res])),
+        "rms_mean": float(np.mean([r.metrics["rms"] for r in res])),
+        "score_metric": key,
+        # an episode that ended before the onset has no rms_after_onset (NaN): its whole-episode
+        # RMS stands in, so a failing policy still gets a finite, comparable score
+        "score_rms": float(np.mean([
+            r.metrics[key] if np.isfinite(r.metrics[key]) else r.metrics["rms"] for r in res
+        ])),
+        "control_variation": float(np.mean([r.metrics["control_variation"] for r in res])),
+    }
+
+
+def _eval_env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    from hsv_env.evaluation import evaluation_env_kwargs
+
+    return evaluation_env_kwargs(cfg.env)
+
+
+def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | None = None) -> Any:
+    """The SB3 model; ``actor_mask`` (the pipeline's :meth:`ObsFeatures.actor_mask`, stacked) is
+    required with ``features.privileged``."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+
+    from hsv_env.policies.pipeline import feature_config
+
+    algo = cfg.algorithm
+    pol = cfg.policy
+    act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[pol.activation]
+    policy_kwargs: dict[str, Any] = {"net_arch": list(pol.net_arch), "activation_fn": act}
+    if pol.log_std_init is not None:
+        policy_kwargs["log_std_init"] = pol.log_std_init
+    common: dict[str, Any] = {"seed": cfg.seed, "device": "cpu", "tensorboard_log": str(out / "tb"), "verbose": 0}
+    if algo == "ppo":
+        kw: dict[str, Any] = dict(cfg.ppo)
+        if kw.pop("learning_rate_schedule", "constant") == "linear":
+            lr0 = float(kw["learning_rate"])
+            kw["learning_rate"] = lambda progress_remaining: lr0 * progress_remaining
+        policy: Any = "MlpPolicy"
+        feats = feature_config(cfg.features)
+        if feats["privileged"]:
+            # asymmetric actor-critic: the critic-only block is masked out of the actor's input
+            from hsv_env.policies.asymmetric import AsymmetricActorCriticPolicy
+
+            policy = AsymmetricActorCriticPolicy
+            if actor_mask is None or actor_mask.shape != env.observation_space.shape:
+                raise ValueError("features.privileged: the actor mask must match the observation")
+            policy_kwargs["actor_mask"] = actor_mask.tolist()
+        model: Any = PPO(policy, env, policy_kwargs=policy_kwargs, **common, **kw)
+    elif algo == "sac":
+        if feature_config(cfg.features)["privileged"]:
+            raise ValueError("features.privileged (an asymmetric critic) is implemented for PPO only")
+        kw = dict(cfg.sac)  # SB3's keywords: SB3 checks them
+        model = SAC("MlpPolicy", env, policy_kwargs=policy_kwargs, **common, **kw)
+    else:
+        raise ValueError(f"algorithm: {algo!r} is not one of ppo, sac")
+    if pol.zero_init_head:
+        _zero_action_head(model)
+    return model
+
+
+def _zero_action_head(model: Any) -> None:
+    """π starts at zero: the residual policy starts as its base controller."""
+    import torch
+
+    with torch.no_grad():
+        head = getattr(model.policy, "action_net", None)  # PPO
+        if head is None:
+            head = model.policy.actor.mu  # SAC
+        head.weight.zero_()
+        head.bias.zero_()
+
+
+def run(
+    config: str | Path | dict[str, Any] | TrainConfig = DEFAULT_CONFIG,
+    out_dir: str | Path = "runs/ppo",
+    total_timesteps: int | None = None,
+    seed: int | None = None,
+    progress_bar: bool = True,
+    eval_freq: int | None = None,
+    export: str | bool | None = None,
+) -> dict[str, Any]:
+    """Trains and returns the metadata dict (also written to ``<out>/metadata.json``). Runs
+    inside a tuning context (:mod:`hsv_env.tuning`): the checkpoint is chosen on validation
+    episodes (tuning seeds), and reading a shipped suite fails."""
+    from hsv_env.tuning import tuning
+
+    with tuning("python -m hsv_env.train"):
+        return _run(config, out_dir, total_timesteps, seed, progress_bar, eval_freq, export)
+
+
+def _run(
+    config: str | Path | dict[str, Any] | TrainConfig,
+    out_dir: str | Path,
+    total_timesteps: int | None,
+    seed: int | None,
+    progress_bar: bool,
+    eval_freq: int | None,
+    export: str | bool | None,
+) -> dict[str, Any]:
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+
+    import hsv_env
+    from hsv_env.policies.pipeline import PolicyInputVecEnv
+
+    cfg = as_config(config)
+    if total_timesteps is not None:
+        cfg = cfg.replace(total_timesteps=int(total_timesteps))
+    if seed is not None:
+        cfg = cfg.replace(seed=int(seed))
+    if eval_freq is not None:
+        cfg = cfg.replace(eval={**cfg.to_dict()["eval"], "freq_steps": int(eval_freq)})
+    check_config(cfg.to_dict())  # everything checked before anything is built or trained
+    if export:
+        from hsv_env.policies import PACKAGED
+
+        name = export if isinstance(export, str) else "ppo"
+        if name not in PACKAGED:
+            raise ValueError(f"--export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: {out} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(cfg.torch_threads)
+    torch.manual_seed(cfg.seed)
+
+    env_kwargs = dict(cfg.env)
+    venv = make_training_venv(cfg)
+    physics = _TimedEnv(venv)
+    piped = PolicyInputVecEnv(venv, cfg.features, cfg.residual, cfg.penalty)
+    pipeline = _TimedEnv(piped)
+    stack = cfg.frame_stack
+    stacked = VecFrameStack(piped, stack) if stack > 1 else piped
+    vn_cfg = cfg.vec_normalize
+    env = VecNormalize(stacked, **vn_cfg) if vn_cfg else stacked
+    vecnorm = env if vn_cfg else None
+    model = _make_model(cfg, env, out, piped.features.actor_mask(stack))
+    curve: list[dict[str, Any]] = []
+    ev_cfg = cfg.eval
+    val_suite = validation_suite(env_kwargs, ev_cfg.per_severity)
+    best = {"score": -np.inf}
+    ck = cfg.checkpoint_freq_steps
+
+    class Callback(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = ev_cfg.freq_steps or None
+            self.next_ck = ck or None
+
+        def _on_step(self) -> bool:
+            if self.next_eval is not None and self.num_timesteps >= self.next_eval:
+                self.next_eval += ev_cfg.freq_steps
+                self._evaluate()
+            if self.next_ck is not None and self.num_timesteps >= self.next_ck:
+                self.next_ck += ck
+                save_model(self.model, vecnorm, cfg, out / "checkpoints" / f"ckpt_{self.num_timesteps}.zip")
+            return True
+
+        def _evaluate(self) -> None:
+            r = evaluate_model(self.model, vecnorm, cfg, val_suite)
+            score = r["success_rate"] * 100.0 - r["score_rms"]
+            entry = {"timesteps": int(self.num_timesteps), "wall_s": time.perf_counter() - t_start, **r}
+            curve.append(entry)
+            if self.num_timesteps > 0:
+                self.logger.record("eval/success_rate", r["success_rate"])
+                self.logger.record("eval/rms_mean", r["rms_mean"])
+            if score > best["score"]:
+                best.update(score=score, **entry)
+                save_model(self.model, vecnorm, cfg, out / "best_model.zip")
+            print(f"[eval] steps={entry['timesteps']} success={r['success_rate']:.2f} "
+                  f"{r['score_metric']}={r['score_rms']:.4f} rms={r['rms_mean']:.4f} deg/s "
+                  f"var={r['control_variation']:.3f}", flush=True)  # fmt: skip
+
+    cb = Callback()
+    t_start = time.perf_counter()
+    cb.init_callback(model)
+    cb._evaluate()  # step 0: the untrained policy (for a residual, its base controller)
+    model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
+    wall = time.perf_counter() - t_start
+    cb._evaluate()
+    save_model(model, vecnorm, cfg, out / "final_model.zip")
+    import gymnasium
+    import stable_baselines3
+
+    meta = {
+        "env_id": "HSVCentroid-v0",
+        "algorithm": cfg.algorithm.upper(),
+        "config": cfg.to_dict(),
+        "policy_config": policy_config(cfg),
+        "timesteps": int(model.num_timesteps),
+        "wall_time_s": wall,
+        "env_steps_per_s": model.num_timesteps / wall,
+        "env_time_s": physics.seconds,
+        "env_time_share": physics.seconds / wall,
+        "pipeline_time_share": pipeline.seconds / wall,
+        "validation": {"seed_base": VALIDATION_SEED_BASE, "episodes": len(val_suite["episodes"]),
+                       "score": "100·success − mean " + curve[-1]["score_metric"]},  # fmt: skip
+        "best": {k: v for k, v in best.items() if k != "score"},
+        "learning_curve": curve,
+        "versions": {
+            "hsv_env": hsv_env.__version__, "stable_baselines3": stable_baselines3.__version__,
+            "torch": torch.__version__, "gymnasium": gymnasium.__version__,
+            "numpy": np.__version__, "python": platform.python_version(),
+        },  # fmt: skip
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "command": " ".join(sys.argv),
+    }
+    (out / "metadata.json").write_text(json.dumps(meta, indent=2, default=str))
+    if export:
+        export_policy(out, export if isinstance(export, str) else "ppo")
+    return meta
+
+
+def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_model.zip") -> Path:
+    """Copies a run's model into the package's policies folder as the packaged policy ``name``: its weights
+    (``<stem>.pth``, the zip's ``policy.pth``: tensors only) and ``<stem>.json`` (the run's
+    metadata plus its ``"policy"`` entry, the architecture included)."""
+    import zipfile
+
+    from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX, weights
+
+    if name not in PACKAGED:
+        raise ValueError(f"export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
+    run_dir = Path(run_dir)
+    src = run_dir / model
+    dest = POLICIES_DIR
+    stem = PACKAGED[name]
+    meta = json.loads((run_dir / "metadata.json").read_text())
+    meta["policy"] = json.loads(src.with_name(src.stem + SIDECAR_SUFFIX).read_text())
+    if meta["policy"].get("model") is None:
+        meta["policy"]["model"] = weights.legacy_model_spec(src)
+    with zipfile.ZipFile(src) as z:
+        (dest / f"{stem}.pth").write_bytes(z.read(weights.WEIGHTS_MEMBER))
+    meta["exported_model"] = model
+    meta.pop("learning_curve_all_seeds", None)
+    (dest / f"{stem}.json").write_text(json.dumps(meta, indent=1, default=str))
+    return dest / f"{stem}.pth"
+

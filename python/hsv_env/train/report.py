@@ -1,0 +1,6 @@
+"""``python -m hsv_env.train.report``: the command :mod:`hsv_env.cli.report`."""
+
+from ..cli.report import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,6 @@
+"""``python -m hsv_env.train.tune``: the command :mod:`hsv_env.cli.tune`."""
+
+from ..cli.tune import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())
