@@ -97,7 +97,7 @@ def test_compare_writes_nothing_when_an_output_cannot_be_written(tmp_path):
 ])  # fmt: skip
 def test_training_config_errors_are_one_line_and_come_first(tmp_path, capsys, yaml_text, args, key):
     pytest.importorskip("stable_baselines3")
-    from train.train_ppo import main
+    from hsv_env.cli.train import main
 
     cfg = tmp_path / "c.yaml"
     cfg.write_text(yaml_text)
