@@ -6,6 +6,7 @@
 //! for the value they decode to (no unknown fields, no trailing bytes, no other encoding), then runs
 //! the value's [`Consistent`] check, which applies the constructors' bounds and checks that the
 //! derived quantities (vehicle, inertia, held inputs, dimensions) agree with the configuration.
+//! This module imports nothing above the error type (tests/snapshot.rs tampers real snapshots).
 
 use serde::{de::DeserializeOwned, Serialize};
 
