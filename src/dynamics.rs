@@ -4,7 +4,7 @@
 //!
 //! - §1, frames and air data: C_nb(q); V = |V_b|, α = atan2(w, u), β = atan2(v, √(u² + w²))
 //!   (= asin(v/V)), M = V/a(h), q̄ = ½ ρ V²; the sines and cosines of C_wb(α, β) from the velocity
-//!   itself (cos α = u/√(u² + w²), sin β = v/V, …); the bank μ = atan2(C_wn[1,2], C_wn[2,2]) and
+//!   itself (cos α = u/√(u² + w²), sin β = v/V, …); the bank μ = atan2(C_wn(1,2), C_wn(2,2)) and
 //!   χ, γ of C_wn = C_wb C_nbᵀ.
 //! - §3.1, loads: F_aero,b = C_wbᵀ [−D, Y, −L], M_O = q̄ S [b Cl, c̄ Cm, b Cn] (times the episode's
 //!   coefficient factors), F = F_aero,b + [T, 0, 0] applied at O; g_b = C_nbᵀ [0, 0, g(h)] at C.
@@ -420,7 +420,7 @@ pub fn quaternion_from_dcm(c: &Matrix3<f64>) -> [f64; 4] {
     q.map(|x| sign * x / n)
 }
 
-/// The bank angle μ = atan2(C_wn[1,2], C_wn[2,2]) (rad) of a state whose wind frame is `wf`
+/// The bank angle μ = atan2(C_wn(1,2), C_wn(2,2)) (rad) of a state whose wind frame is `wf`
 /// (docs/model.md §1).
 #[inline(always)]
 pub fn bank<T: Real>(x: &State<T>, wf: &WindFrame<T>) -> T
@@ -436,8 +436,8 @@ where
 }
 
 /// Heading χ, flight-path angle γ and bank μ (rad) of a state whose wind frame is `wf`, from
-/// C_wn = C_wb C_nbᵀ (docs/model.md §1): χ = atan2(C_wn[0,1], C_wn[0,0]),
-/// γ = −asin(C_wn[0,2]) = −atan2(C_wn[0,2], √(C_wn[0,0]² + C_wn[0,1]²)), μ as [`bank`].
+/// C_wn = C_wb C_nbᵀ (docs/model.md §1): χ = atan2(C_wn(0,1), C_wn(0,0)),
+/// γ = −asin(C_wn(0,2)) = −atan2(C_wn(0,2), √(C_wn(0,0)² + C_wn(0,1)²)), μ as [`bank`].
 #[inline(always)]
 pub fn flight_angles<T: Real>(x: &State<T>, wf: &WindFrame<T>) -> [T; 3]
 where
@@ -721,22 +721,20 @@ pub fn state_derivative(x: &StateVector, unc: &Uncertainty, held: &HeldInputs) -
     StateVector::from(d)
 }
 
+/// A right-hand side ẋ = f(x, held) (in lanes: [`derivative`] compiled for an instruction set).
+pub type Rhs<'f, T> = dyn Fn(&State<T>, &Held<T>) -> State<T> + 'f;
+
 /// One control period Δt of docs/model.md §7 with the inputs `held` held (§5.3): `substeps`
 /// RK4 sub-steps of ẋ = `f`(x, held), the quaternion renormalised after each. `f` is
 /// [`derivative`], compiled for the instruction set of the caller's lanes.
 #[inline(always)]
-pub fn control_step<T: Real>(
-    x: &mut State<T>,
-    held: &Held<T>,
-    substeps: u32,
-    f: &dyn Fn(&State<T>, &Held<T>) -> State<T>,
-) {
+pub fn control_step<T: Real>(x: &mut State<T>, held: &Held<T>, substeps: u32, f: &Rhs<'_, T>) {
     let h = CONTROL_PERIOD_S / substeps as f64;
     for _ in 0..substeps {
         *x = rk4_step(x, h, |s| f(s, held));
         let qn = (x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-        for i in 6..10 {
-            x[i] = x[i] / qn;
+        for q in &mut x[6..10] {
+            *q = *q / qn;
         }
     }
 }

@@ -123,7 +123,7 @@ mod isa {
 }
 
 /// The right-hand side of one lane group, compiled for the group's instruction set.
-type Rhs<'f, const W: usize> = dyn Fn(&State<V<W>>, &Held<V<W>>) -> State<V<W>> + 'f;
+type Rhs<'f, const W: usize> = dynamics::Rhs<'f, V<W>>;
 
 #[inline(always)]
 fn run<const W: usize>(jobs: &[LaneJob], out: &mut [LaneResult], f: &Rhs<'_, W>) {

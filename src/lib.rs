@@ -7,10 +7,21 @@
 //! and `docs/benchmark.md` the task, conditions, metrics and speed protocol; every module cites
 //! their sections.
 //!
-//! The physics modules are named after what they model: [`atmosphere`] (§4), [`aero`] (§3),
-//! [`vehicle`] (§2, §5.2), [`shift`] (§5.1), [`dynamics`] (§1, §6), [`actuator`] (§7),
-//! [`integrator`] (§7), [`trim`] (§7), [`envelope`] (§8); [`simulator`] owns a configured state and
-//! advances it one control period at a time, alone or in a parallel batch.
+//! The modules form layers that the imports follow (checked by `tests/module_graph.rs`), bottom
+//! up:
+//! - [`num`]: the real-number arithmetic [`num::Real`] (`f64` and the lane vectors), the lane
+//!   transcendentals and the SIMD path chosen at run time; it imports nothing of the physics;
+//! - the model, written once over `num::Real`: [`atmosphere`] (§4), [`aero`] (§3), [`vehicle`]
+//!   (§2, §5.2), [`shift`] (§5.1), [`actuator`] (§7, the fault inputs of §7.1), [`integrator`]
+//!   (RK4 and the control period, §7), [`sensors`] (the measured state, docs/benchmark.md §2);
+//! - the physics: [`dynamics`] (§1, §6: state, air data, frames, loads, the integrated §6.2
+//!   form, one control step; the §6.1, §6.3 and §6.4 forms), [`envelope`] (§8), [`trim`] (§7);
+//! - [`lanes`] (W vehicles per SIMD lane) and [`simulator`] (one configured vehicle, stepped
+//!   through `lanes`, alone or in a parallel batch), [`parallel`];
+//! - [`observation`] and [`controllers`];
+//! - [`mod@env`] (the HSVCentroid-v0 task: config, reward, record, scenario, conditions, reference,
+//!   batch, contract), [`snapshot`];
+//! - the Python binding (feature `python`).
 
 pub mod actuator;
 pub mod aero;

@@ -386,7 +386,7 @@ mod tests {
     /// of lane 0 of a `V<1>` and of every lane of a `V<8>`.
     #[test]
     fn a_scalar_is_a_one_lane_vector() {
-        let xs = [0.3, -1.7, 2.5e-3, 4590.0, -0.0, 1e-300, 0.7071];
+        let xs = [0.3, -1.7, 2.5e-3, 4590.0, -0.0, 1e-300, 0.7];
         for &a in &xs {
             for &b in &xs {
                 let va = V::<8>::splat(a);
