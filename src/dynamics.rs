@@ -932,8 +932,20 @@ pub fn nominal_rate_model(
     let qs = air.qbar_pa * AREA_M2;
     let w = &cond.omega_b;
     let coefficients = [c.c_lift, c.c_drag, c.c_side, c.c_roll, c.c_pitch, c.c_yaw];
-    let moment = Vector3::from(aero_loads(&air, &wf, coefficients, &[1.0; 6], 0.0).1);
-    let omega_dot = j0_inv * (moment - w.cross(&(vehicle.j0 * w)));
+    let (force, moment) = aero_loads(&air, &wf, coefficients, &[1.0; 6], 0.0);
+    // ω̇ of the §6.2 form with r = 0 and I_C = J0: J0⁻¹ (M_O − ω × (J0 ω)).
+    let (_, omega_dot) = rigid_body_cm(
+        1.0 / vehicle.mass_kg,
+        &rows(&vehicle.j0),
+        &rows(j0_inv),
+        &[0.0; 3],
+        &vel_b.into(),
+        &(*w).into(),
+        &force,
+        &moment,
+        &[0.0; 3],
+    );
+    let omega_dot = Vector3::from(omega_dot);
     // ∂M/∂[δR, δL, δr], rows = moment axes
     let dm = Matrix3::from_rows(&[
         (qs * SPAN_M * Vector3::from(d.c_roll)).transpose(),

@@ -25,8 +25,7 @@
 use nalgebra::Vector3;
 use rand::Rng;
 
-use crate::atmosphere;
-use crate::dynamics::{AirData, AirState};
+use crate::dynamics::{self, AirData, AirState};
 use crate::error::SimError;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -201,8 +200,8 @@ impl Measured {
         airspeed_m_s: f64,
         altitude_m: f64,
     ) -> Self {
-        let atm = atmosphere::ussa76(altitude_m);
-        let rho = atm.density_kg_m3;
+        // The air data of a velocity V_m along body x at h_m (|V| of [V_m, 0, 0] is V_m exactly).
+        let (nominal, _) = dynamics::air(altitude_m, [airspeed_m_s, 0.0, 0.0], 1.0);
         Self {
             omega_b,
             air: AirState {
@@ -211,8 +210,8 @@ impl Measured {
                 mu_rad,
                 airspeed_m_s,
                 altitude_m,
-                mach: airspeed_m_s / atm.speed_of_sound_m_s,
-                qbar_pa: 0.5 * rho * airspeed_m_s * airspeed_m_s,
+                mach: nominal.mach,
+                qbar_pa: nominal.qbar_pa,
             },
         }
     }
