@@ -7,9 +7,9 @@
 //! This is the one place of the actuator model, written over [`Real`] for `f64` and the lane
 //! vectors alike. What a control step holds for the three physical surfaces [δR, δL, δr] is an
 //! [`ActuatorHold`]: the command, 1/τ and δ̇_max of each surface, and the aerodynamic
-//! effectiveness λ of each (docs/model.md §7.1: a factor on that surface's increments in every
+//! effectiveness λ of each (the actuator faults: a factor on that surface's increments in every
 //! coefficient of §3.1, applied in [`crate::aero`]). The nominal hold is λ = 1, 1/τ, δ̇_max; the
-//! faults of docs/model.md §7.1 are other values of the same fields, held lane by lane: a
+//! actuator faults are other values of the same fields, held lane by lane: a
 //! `rate_limit` fault scales 1/τ and δ̇_max by ρ, an `effectiveness` fault sets λ, a `stuck`
 //! surface holds a frozen command. The transport delay acts on the virtual command before
 //! [`surface_commands`].
@@ -48,7 +48,7 @@ pub fn virtual_from_surfaces(surfaces_rad: &Vector3<f64>) -> Vector3<f64> {
 }
 
 /// What the actuators of the three surfaces [δR, δL, δr] hold over one control step
-/// (docs/model.md §5.3, §7, §7.1), for one vehicle (`f64`) or one per lane.
+/// (docs/model.md §5.3, §7; the faults' inputs), for one vehicle (`f64`) or one per lane.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ActuatorHold<T = f64> {
     /// Surface commands [δR, δL, δr] (rad); clamped to ±20° by [`deflection_rates`].
@@ -57,7 +57,7 @@ pub struct ActuatorHold<T = f64> {
     pub inv_tau_per_s: [T; 3],
     /// Rate limit δ̇_max of each surface (rad/s).
     pub rate_limit_rad_s: [T; 3],
-    /// Aerodynamic effectiveness λ of each surface (1 = intact; docs/model.md §7.1).
+    /// Aerodynamic effectiveness λ of each surface (1 = intact).
     pub effectiveness: [T; 3],
 }
 
@@ -148,7 +148,7 @@ mod tests {
 
     #[test]
     fn a_slower_surface_is_one_held_value() {
-        // The rate-limit fault of docs/model.md §7.1 for the rudder: ρ = 0.25 scales 1/τ and
+        // A rate-limit fault of the rudder: ρ = 0.25 scales 1/τ and
         // δ̇_max of that surface only.
         let rho = 0.25;
         let mut hold = ActuatorHold::nominal([1.0, 0.001, 0.001]);

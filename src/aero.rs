@@ -24,7 +24,7 @@
 //! Written once over [`Real`]: the fits and their assembly serve `f64` ([`coefficients`], the
 //! nominal model) and the lane vectors of the batch alike. Each surface's increments (its CL,
 //! CD, CY, Cl, Cm and Cn terms) are multiplied by that surface's effectiveness λ (1 = intact,
-//! exact; docs/model.md §7.1, held in [`crate::actuator::ActuatorHold`]). The powers of a and M
+//! exact; the actuator faults' input, held in [`crate::actuator::ActuatorHold`]). The powers of a and M
 //! are computed once per evaluation (private `Pw`), with no allocation and no `powi`.
 
 use crate::num::{Lhs, Real};
@@ -782,7 +782,7 @@ where
     let [d_r, d_l, d_rud] = d;
     let [k_r, k_l, k_rud] = effectiveness;
     // docs/model.md §3.1: left-elevon increments are the right-elevon fits at δL, with a minus sign
-    // in the lateral coefficients CY, Cl, Cn; §7.1: each surface's increments times its λ.
+    // in the lateral coefficients CY, Cl, Cn; each surface's increments times its λ.
     let c_lift = cl_alpha_pw(p) + k_r * cl_delta_pw(p, d_r) + k_l * cl_delta_pw(p, d_l);
     let c_drag = cd_alpha_pw(p)
         + k_r * cd_delta_pw(p, d_r)
@@ -1089,7 +1089,7 @@ mod tests {
         assert!((cd0 + 5e-4).abs() < 1e-4, "CD_δ(0) = {cd0:e}");
     }
 
-    /// docs/model.md §7.1: a surface's effectiveness λ scales exactly its increments; λ = 1 is
+    /// A surface's effectiveness λ (the actuator faults) scales exactly its increments; λ = 1 is
     /// the nominal assembly bit for bit.
     #[test]
     fn effectiveness_scales_one_surfaces_increments() {
