@@ -4,7 +4,7 @@
 //!
 //! - §1, frames and air data: C_nb(q); V = |V_b|, α = atan2(w, u), β = atan2(v, √(u² + w²))
 //!   (= asin(v/V)), M = V/a(h), q̄ = ½ ρ V²; the sines and cosines of C_wb(α, β) from the velocity
-//!   itself (cos α = u/√(u² + w²), sin β = v/V, …); the bank μ = atan2(C_wn\[1,2\], C_wn\[2,2\]) and
+//!   itself (cos α = u/√(u² + w²), sin β = v/V, …); the bank μ = atan2(C_wn(1,2), C_wn(2,2)) and
 //!   χ, γ of C_wn = C_wb C_nbᵀ.
 //! - §3.1, loads: F_aero,b = C_wbᵀ [−D, Y, −L], M_O = q̄ S [b Cl, c̄ Cm, b Cn] (times the episode's
 //!   coefficient factors), F = F_aero,b + [T, 0, 0] applied at O; g_b = C_nbᵀ [0, 0, g(h)] at C.
@@ -71,7 +71,7 @@ impl Default for Uncertainty {
 }
 
 /// What is held constant over one control step (docs/model.md §5.3): the shift, the inertia about C and
-/// its inverse, the actuators (commands and, for the faults of §7.1, their parameters) and the
+/// its inverse, the actuators (commands and, for the actuator faults, their parameters) and the
 /// vehicle's mass and thrust.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeldInputs {
@@ -124,7 +124,7 @@ pub struct Held<T> {
     pub inertia_c: [T; 9],
     /// I_C⁻¹, row-major (1/(kg·m²)).
     pub inertia_c_inv: [T; 9],
-    /// The actuators (docs/model.md §7, §7.1).
+    /// The actuators (docs/model.md §7).
     pub actuators: ActuatorHold<T>,
     /// Factors on [CL, CD, CY, Cl, Cm, Cn].
     pub aero_scale: [T; 6],
@@ -420,7 +420,7 @@ pub fn quaternion_from_dcm(c: &Matrix3<f64>) -> [f64; 4] {
     q.map(|x| sign * x / n)
 }
 
-/// The bank angle μ = atan2(C_wn\[1,2\], C_wn\[2,2\]) (rad) of a state whose wind frame is `wf`
+/// The bank angle μ = atan2(C_wn(1,2), C_wn(2,2)) (rad) of a state whose wind frame is `wf`
 /// (docs/model.md §1).
 #[inline(always)]
 pub fn bank<T: Real>(x: &State<T>, wf: &WindFrame<T>) -> T
@@ -436,8 +436,8 @@ where
 }
 
 /// Heading χ, flight-path angle γ and bank μ (rad) of a state whose wind frame is `wf`, from
-/// C_wn = C_wb C_nbᵀ (docs/model.md §1): χ = atan2(C_wn\[0,1\], C_wn\[0,0\]),
-/// γ = −asin(C_wn\[0,2\]) = −atan2(C_wn\[0,2\], √(C_wn\[0,0\]² + C_wn\[0,1\]²)), μ as [`bank`].
+/// C_wn = C_wb C_nbᵀ (docs/model.md §1): χ = atan2(C_wn(0,1), C_wn(0,0)),
+/// γ = −asin(C_wn(0,2)) = −atan2(C_wn(0,2), √(C_wn(0,0)² + C_wn(0,1)²)), μ as [`bank`].
 #[inline(always)]
 pub fn flight_angles<T: Real>(x: &State<T>, wf: &WindFrame<T>) -> [T; 3]
 where
@@ -530,7 +530,7 @@ pub fn aero_input(air: &AirData, omega_b: &Vector3<f64>, delta: &Vector3<f64>) -
 }
 
 /// The six total coefficients [CL, CD, CY, Cl, Cm, Cn] at a state with air data `air` and wind
-/// frame `wf`, the surfaces at effectiveness `effectiveness` (docs/model.md §3.1, §7.1).
+/// frame `wf`, the surfaces at effectiveness `effectiveness` (docs/model.md §3.1).
 #[inline(always)]
 pub fn coefficients<T: Real>(
     x: &State<T>,
@@ -616,20 +616,9 @@ where
 /// Air data and loads (`f64`) at a state of `vehicle` with model errors `unc`, every surface at
 /// full effectiveness.
 pub fn loads_at(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty) -> (AirData, Loads) {
-    loads_at_with_effectiveness(x, vehicle, unc, [1.0; 3])
-}
-
-/// [`loads_at`] with each surface's aerodynamic increments times its effectiveness λ_j
-/// (docs/model.md §7.1).
-pub fn loads_at_with_effectiveness(
-    x: &StateVector,
-    vehicle: &Vehicle,
-    unc: &Uncertainty,
-    effectiveness: [f64; 3],
-) -> (AirData, Loads) {
     let xa = state_array(x);
     let (air, wf) = air_of_state(&xa, unc.density_scale);
-    let c = coefficients(&xa, &air, &wf, effectiveness);
+    let c = coefficients(&xa, &air, &wf, [1.0; 3]);
     (
         air,
         loads(&xa, &air, &wf, c, &unc.aero_scale, vehicle.thrust_n),
@@ -732,25 +721,20 @@ pub fn state_derivative(x: &StateVector, unc: &Uncertainty, held: &HeldInputs) -
     StateVector::from(d)
 }
 
-/// A right-hand side ẋ = f(x, held) of the state equations.
-pub type RightHandSide<'a, T> = dyn Fn(&State<T>, &Held<T>) -> State<T> + 'a;
+/// A right-hand side ẋ = f(x, held) (in lanes: [`derivative`] compiled for an instruction set).
+pub type Rhs<'f, T> = dyn Fn(&State<T>, &Held<T>) -> State<T> + 'f;
 
 /// One control period Δt of docs/model.md §7 with the inputs `held` held (§5.3): `substeps`
 /// RK4 sub-steps of ẋ = `f`(x, held), the quaternion renormalised after each. `f` is
 /// [`derivative`], compiled for the instruction set of the caller's lanes.
 #[inline(always)]
-pub fn control_step<T: Real>(
-    x: &mut State<T>,
-    held: &Held<T>,
-    substeps: u32,
-    f: &RightHandSide<'_, T>,
-) {
+pub fn control_step<T: Real>(x: &mut State<T>, held: &Held<T>, substeps: u32, f: &Rhs<'_, T>) {
     let h = CONTROL_PERIOD_S / substeps as f64;
     for _ in 0..substeps {
         *x = rk4_step(x, h, |s| f(s, held));
         let qn = (x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-        for qi in &mut x[6..10] {
-            *qi = *qi / qn;
+        for q in &mut x[6..10] {
+            *q = *q / qn;
         }
     }
 }
@@ -948,8 +932,20 @@ pub fn nominal_rate_model(
     let qs = air.qbar_pa * AREA_M2;
     let w = &cond.omega_b;
     let coefficients = [c.c_lift, c.c_drag, c.c_side, c.c_roll, c.c_pitch, c.c_yaw];
-    let moment = Vector3::from(aero_loads(&air, &wf, coefficients, &[1.0; 6], 0.0).1);
-    let omega_dot = j0_inv * (moment - w.cross(&(vehicle.j0 * w)));
+    let (force, moment) = aero_loads(&air, &wf, coefficients, &[1.0; 6], 0.0);
+    // ω̇ of the §6.2 form with r = 0 and I_C = J0: J0⁻¹ (M_O − ω × (J0 ω)).
+    let (_, omega_dot) = rigid_body_cm(
+        1.0 / vehicle.mass_kg,
+        &rows(&vehicle.j0),
+        &rows(j0_inv),
+        &[0.0; 3],
+        &vel_b.into(),
+        &(*w).into(),
+        &force,
+        &moment,
+        &[0.0; 3],
+    );
+    let omega_dot = Vector3::from(omega_dot);
     // ∂M/∂[δR, δL, δr], rows = moment axes
     let dm = Matrix3::from_rows(&[
         (qs * SPAN_M * Vector3::from(d.c_roll)).transpose(),
