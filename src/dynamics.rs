@@ -71,7 +71,7 @@ impl Default for Uncertainty {
 }
 
 /// What is held constant over one control step (docs/model.md §5.3): the shift, the inertia about C and
-/// its inverse, the actuators (commands and, for the actuator faults, their parameters) and the
+/// its inverse, the actuators (commands and, for the faults of §7.1, their parameters) and the
 /// vehicle's mass and thrust.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeldInputs {
@@ -124,7 +124,7 @@ pub struct Held<T> {
     pub inertia_c: [T; 9],
     /// I_C⁻¹, row-major (1/(kg·m²)).
     pub inertia_c_inv: [T; 9],
-    /// The actuators (docs/model.md §7).
+    /// The actuators (docs/model.md §7, §7.1).
     pub actuators: ActuatorHold<T>,
     /// Factors on [CL, CD, CY, Cl, Cm, Cn].
     pub aero_scale: [T; 6],
@@ -530,7 +530,7 @@ pub fn aero_input(air: &AirData, omega_b: &Vector3<f64>, delta: &Vector3<f64>) -
 }
 
 /// The six total coefficients [CL, CD, CY, Cl, Cm, Cn] at a state with air data `air` and wind
-/// frame `wf`, the surfaces at effectiveness `effectiveness` (docs/model.md §3.1).
+/// frame `wf`, the surfaces at effectiveness `effectiveness` (docs/model.md §3.1, §7.1).
 #[inline(always)]
 pub fn coefficients<T: Real>(
     x: &State<T>,
@@ -616,9 +616,20 @@ where
 /// Air data and loads (`f64`) at a state of `vehicle` with model errors `unc`, every surface at
 /// full effectiveness.
 pub fn loads_at(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty) -> (AirData, Loads) {
+    loads_at_with_effectiveness(x, vehicle, unc, [1.0; 3])
+}
+
+/// [`loads_at`] with each surface's aerodynamic increments times its effectiveness λ_j
+/// (docs/model.md §7.1).
+pub fn loads_at_with_effectiveness(
+    x: &StateVector,
+    vehicle: &Vehicle,
+    unc: &Uncertainty,
+    effectiveness: [f64; 3],
+) -> (AirData, Loads) {
     let xa = state_array(x);
     let (air, wf) = air_of_state(&xa, unc.density_scale);
-    let c = coefficients(&xa, &air, &wf, [1.0; 3]);
+    let c = coefficients(&xa, &air, &wf, effectiveness);
     (
         air,
         loads(&xa, &air, &wf, c, &unc.aero_scale, vehicle.thrust_n),

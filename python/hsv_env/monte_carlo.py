@@ -43,7 +43,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -654,7 +654,7 @@ def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
     peak q error, chattering and saturation."""
     from . import statistics as st
 
-    def heading(sev: str, rs: Sequence[dict[str, Any]]) -> str:
+    def heading(sev: str, rs: Sequence[Mapping[str, Any]]) -> str:
         return f"**{sev}** ({rs[0]['episodes']} episodes per controller)"
 
     return "\n" + st.markdown(rows, ev.SUMMARY_COLUMNS, "severity", ev.SEVERITIES, heading)

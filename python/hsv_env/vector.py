@@ -129,6 +129,7 @@ class HSVCentroidVectorEnv(VectorEnv):
             info = self._infos()
             codes = info["termination_code"]
         if any_terminated:
+            assert codes is not None
             # one gather: code -1 (no termination) picks the trailing None
             info["termination_reason"] = _REASON_OF_CODE[codes]
             info["_termination_reason"] = (codes >= 0) & terminated
