@@ -80,10 +80,11 @@ def test_non_regular_outputs_are_refused_before_any_work(tmp_path):
 
 
 def test_compare_writes_nothing_when_an_output_cannot_be_written(tmp_path):
-    png = tmp_path / "c.png"
-    r = _cli("hsv_env.compare", "--out", str(png), "--csv", "/proc/x.csv", cwd=tmp_path)
-    _one_line_error(r, "--csv")
-    assert not png.exists()  # the PNG was written before the CSV failed
+    out = tmp_path / "figs"
+    (out / "compare_paper.csv").mkdir(parents=True)  # the CSV cannot be written
+    r = _cli("hsv_env.compare", "--out", str(out), cwd=tmp_path)
+    _one_line_error(r, "--out")
+    assert not (out / "compare_paper.png").exists()  # the PNG was written before the CSV failed
 
 
 @pytest.mark.parametrize("yaml_text,args,key", [
