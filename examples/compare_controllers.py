@@ -1,6 +1,6 @@
 """Compare sliding-mode controllers on the same benchmark episodes, as the bench does.
 
-    python examples/compare_controllers.py [--per-severity 2] [--controllers tsmc tsmc_smdo]
+python examples/compare_controllers.py [--per-severity 2] [--controllers tsmc tsmc_smdo]
 """
 
 import argparse
@@ -10,8 +10,13 @@ from hsv_env import evaluation as ev
 
 p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 p.add_argument("--per-severity", type=int, default=2, help="episodes per severity (default: 2)")
-p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo"], choices=controllers.NAMES,
-               help="controllers to compare (default: tsmc tsmc_smdo)")
+p.add_argument(
+    "--controllers",
+    nargs="+",
+    default=["tsmc", "tsmc_smdo"],
+    choices=controllers.NAMES,
+    help="controllers to compare (default: tsmc tsmc_smdo)",
+)
 a = p.parse_args()
 
 suite = ev.select(ev.load_suite("public"), per_severity=a.per_severity)

@@ -1,6 +1,6 @@
 """Fly one episode of HSVCentroid-v0 with the TSMC+SMDO controller and print what happened.
 
-    python examples/quickstart.py [--steps 1000]
+python examples/quickstart.py [--steps 1000]
 """
 
 import argparse

@@ -1,6 +1,6 @@
 """Step the native vector env and the SB3 adapter, both on the Rust batch.
 
-    python examples/vector_env.py [--envs 16] [--steps 100]
+python examples/vector_env.py [--envs 16] [--steps 100]
 """
 
 import argparse
@@ -32,4 +32,6 @@ sb3_env = HSVVecEnv(a.envs, seed=0, severity="moderate")
 obs = sb3_env.reset()
 for _ in range(a.steps):
     obs, rewards, dones, infos = sb3_env.step(np.zeros((a.envs, 3), dtype=np.float32))
-print(f"SB3 VecEnv: {sb3_env.num_envs} sub-envs, obs {obs.shape}, episodes ended: {int(dones.sum())}")
+print(
+    f"SB3 VecEnv: {sb3_env.num_envs} sub-envs, obs {obs.shape}, episodes ended: {int(dones.sum())}"
+)

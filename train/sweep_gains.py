@@ -91,7 +91,11 @@ def worst_case(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def score(
-    name: str, preset: str, gains: dict[str, float], episodes: list[dict[str, Any]], metric: str = "rms_after_onset"
+    name: str,
+    preset: str,
+    gains: dict[str, float],
+    episodes: list[dict[str, Any]],
+    metric: str = "rms_after_onset",
 ) -> dict[str, Any]:
     """Success rate and mean/median of ``metric`` (°/s), overall and per severity."""
     from hsv_env import controllers
@@ -119,7 +123,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--per-severity", type=int, default=24)
     p.add_argument("--grid", default="{}", help="JSON object: gain -> list of values")
     p.add_argument("--set", default="{}", help="JSON object: gains fixed for every configuration")
-    p.add_argument("--margin-keys", nargs="*", default=["k_"], help="prefixes of the loop gains scaled by 1.5")
+    p.add_argument(
+        "--margin-keys", nargs="*", default=["k_"], help="prefixes of the loop gains scaled by 1.5"
+    )
     p.add_argument("--top", type=int, default=3, help="configurations checked for the margin")
     p.add_argument("--out", type=Path, default=None)
     a = p.parse_args(argv)
@@ -146,7 +152,11 @@ def _sweep(a: argparse.Namespace) -> int:
     # Ties (the best success, a mean RMS within TIE_RMS_RATIO of the best) go to the quietest
     # (lowest control variation); the margin is checked in that order.
     best = rows[0]
-    tied = [r for r in rows if r["success"] == best["success"] and r["rms_mean"] <= TIE_RMS_RATIO * best["rms_mean"]]
+    tied = [
+        r
+        for r in rows
+        if r["success"] == best["success"] and r["rms_mean"] <= TIE_RMS_RATIO * best["rms_mean"]
+    ]
     order = sorted(tied, key=lambda r: r["cv_mean"]) + [r for r in rows if r not in tied]
     from hsv_env import controllers
 
@@ -154,13 +164,17 @@ def _sweep(a: argparse.Namespace) -> int:
     chosen = None
     for r in order[: a.top]:
         full = {**base, **r["gains"]}
-        scaled = {k: v * 1.5 for k, v in full.items() if any(k.startswith(m) for m in a.margin_keys)}
+        scaled = {
+            k: v * 1.5 for k, v in full.items() if any(k.startswith(m) for m in a.margin_keys)
+        }
         # the whole episode: the worst-case reference's initial step is what the margin is about
         nominal = score(a.controller, a.preset, r["gains"], worst, "rms")
         margin = score(a.controller, a.preset, {**r["gains"], **scaled}, worst, "rms")
         r["worst_case"] = {"x1": nominal, "x1.5": margin}
         lo, hi = sorted((nominal["rms_mean"], margin["rms_mean"]))
-        r["margin_ok"] = nominal["success"] == margin["success"] == 1.0 and hi <= MARGIN_RMS_RATIO * lo
+        r["margin_ok"] = (
+            nominal["success"] == margin["success"] == 1.0 and hi <= MARGIN_RMS_RATIO * lo
+        )
         print(f"margin {json.dumps(r['gains'])} (rms {r['rms_mean']:.4f}, cv {r['cv_mean']:.3f}): worst-case x1 "
               f"{100 * nominal['success']:.1f} % rms {nominal['rms_mean']:.4f}; x1.5 {100 * margin['success']:.1f} % "
               f"rms {margin['rms_mean']:.4f} -> {'ok' if r['margin_ok'] else 'FAILS'}", flush=True)  # fmt: skip
@@ -171,7 +185,12 @@ def _sweep(a: argparse.Namespace) -> int:
                "per_severity": a.per_severity, "seed_base": TUNING_SEED_BASE, "grid": grid, "set": fixed,
                "chosen": chosen, "rows": rows}  # fmt: skip
     if chosen is not None:
-        print("chosen:", json.dumps(chosen["gains"]), "per severity:", json.dumps(chosen["per_severity"]))
+        print(
+            "chosen:",
+            json.dumps(chosen["gains"]),
+            "per severity:",
+            json.dumps(chosen["per_severity"]),
+        )
     else:
         print("no configuration of the top passes the margin rule")
     if a.out is not None:

@@ -49,6 +49,7 @@ class InternalError(HSVError, RuntimeError): ...
 def check_seed(seed: Any) -> int: ...
 def check_int(name: str, value: Any, min: int, max: int) -> int: ...
 def _restore(kind: str, state: Any) -> Any: ...
+
 OBS_DIM_PRIVILEGED: int
 OBS_BOUND: float
 OBS_NAMES: tuple[str, ...]
@@ -67,7 +68,9 @@ class Simulator:
     def __new__(cls, config: dict[str, Any] | None = None) -> Self: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
-    def reset(self, initial: dict[str, Any] | None = None, trim: bool | None = None) -> None: ...  # trim: None = True
+    def reset(
+        self, initial: dict[str, Any] | None = None, trim: bool | None = None
+    ) -> None: ...  # trim: None = True
     def step(self, command: npt.NDArray[np.float64]) -> None: ...
     def step_n(self, command: npt.NDArray[np.float64], n: int) -> None: ...
     @property
@@ -84,7 +87,9 @@ class Simulator:
 
 @final
 class Env:
-    def __new__(cls, config: dict[str, Any] | None = None, seed: int | None = None) -> Self: ...  # seed None: 0
+    def __new__(
+        cls, config: dict[str, Any] | None = None, seed: int | None = None
+    ) -> Self: ...  # seed None: 0
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
     def reset(
@@ -129,7 +134,10 @@ class EnvBatch:
     def step(
         self, actions: npt.NDArray[np.float64]
     ) -> tuple[
-        npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
     ]: ...
     def observations(self) -> npt.NDArray[np.float32]: ...
     def final_observations(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...
@@ -148,7 +156,10 @@ TRUTH_FIELDS: tuple[str, ...]
 @final
 class Controller:
     def __new__(
-        cls, name: str, gains: dict[str, float] | None = None, preset: str | None = None  # None: "realistic"
+        cls,
+        name: str,
+        gains: dict[str, float] | None = None,
+        preset: str | None = None,  # None: "realistic"
     ) -> Self: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
@@ -165,7 +176,11 @@ class Controller:
 @final
 class ControllerBatch:
     def __new__(
-        cls, name: str, n: int, gains: dict[str, float] | None = None, preset: str | None = None  # None: "realistic"
+        cls,
+        name: str,
+        n: int,
+        gains: dict[str, float] | None = None,
+        preset: str | None = None,  # None: "realistic"
     ) -> Self: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...

@@ -32,7 +32,9 @@ def start_local(num_cpus: int | None = None, **kwargs: Any) -> None:
     from ray._private import ray_constants
 
     _saved.append((previous, ray_constants.ENABLE_RAY_CLUSTER))
-    ray_constants.ENABLE_RAY_CLUSTER = False  # read when the node IP is resolved (ray imported earlier)
+    ray_constants.ENABLE_RAY_CLUSTER = (
+        False  # read when the node IP is resolved (ray imported earlier)
+    )
     try:
         ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False,
                  log_to_driver=False, _node_ip_address=LOOPBACK, **kwargs)  # fmt: skip

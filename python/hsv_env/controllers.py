@@ -190,7 +190,9 @@ class Oracle:
             source = getattr(env, "unwrapped", env)
             truth = getattr(source, "truth", None)
             if not callable(truth):
-                raise InvalidInputError(f"env: {type(env).__name__} has no truth() accessor for the oracle")
+                raise InvalidInputError(
+                    f"env: {type(env).__name__} has no truth() accessor for the oracle"
+                )
             self._truth = truth
             t = np.asarray(truth())
             if t.ndim == 2:
@@ -211,13 +213,21 @@ class Oracle:
 
     def batched(self, n: int) -> Oracle:
         """Itself, when bound to an env of ``n`` sub-envs."""
-        if self._core is None or not isinstance(self._core, _core.ControllerBatch) or len(self._core) != n:
-            raise InvalidInputError(f"oracle: bind it to an env of {n} sub-envs first (Oracle(env) or for_env(env))")
+        if (
+            self._core is None
+            or not isinstance(self._core, _core.ControllerBatch)
+            or len(self._core) != n
+        ):
+            raise InvalidInputError(
+                f"oracle: bind it to an env of {n} sub-envs first (Oracle(env) or for_env(env))"
+            )
         return self
 
     def __call__(self, obs: Any) -> np.ndarray:
         if self._core is None:
-            raise InvalidInputError("oracle: it flies the truth of an env; build it with Oracle(env)")
+            raise InvalidInputError(
+                "oracle: it flies the truth of an env; build it with Oracle(env)"
+            )
         o = np.ascontiguousarray(obs, dtype=np.float32)
         return self._core.act(o, np.ascontiguousarray(self._truth(), dtype=np.float64))
 
@@ -245,7 +255,9 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: float) -> SlidingMode
     """
     cls = _CLASSES.get(name) if isinstance(name, str) else None
     if cls is None:
-        return SlidingModeController(name, preset, **gains)  # the core raises, naming the valid ones
+        return SlidingModeController(
+            name, preset, **gains
+        )  # the core raises, naming the valid ones
     return cls(preset, **gains)
 
 

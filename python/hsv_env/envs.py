@@ -163,7 +163,9 @@ class HSVCentroidEnv(gym.Env):
 
     def _check_open(self) -> None:
         if self._closed:
-            raise gym.error.ClosedEnvironmentError("HSVCentroid-v0: the env is closed; make a new one")
+            raise gym.error.ClosedEnvironmentError(
+                "HSVCentroid-v0: the env is closed; make a new one"
+            )
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._check_open()
@@ -220,7 +222,9 @@ class HSVCentroidEnv(gym.Env):
             "core": self._core,  # pickled by the core: generators, simulator, counters, exactly
             "history": self._history,
             "reset_done": self._reset_done,
-            "np_random_state": None if self._np_random is None else self._np_random.bit_generator.state,
+            "np_random_state": None
+            if self._np_random is None
+            else self._np_random.bit_generator.state,
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:

@@ -82,7 +82,9 @@ def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
         res = resources.files("hsv_env.suites").joinpath(f"{suite}.json")
         if not res.is_file():
             names = sorted(
-                f.name[:-5] for f in resources.files("hsv_env.suites").iterdir() if f.name.endswith(".json")
+                f.name[:-5]
+                for f in resources.files("hsv_env.suites").iterdir()
+                if f.name.endswith(".json")
             )
             raise InvalidInputError(
                 f"suite: no packaged suite {str(suite)!r} (packaged: {', '.join(names)}; or give a .json path)"
@@ -212,7 +214,9 @@ def run_episode(
     _reset(policy)
     action0 = obs[PREVIOUS_ACTION].astype(np.float64)
     errs, acts, ts = [], [], []
-    hist: dict[str, list] = {k: [] for k in ("t", "rate", "rate_ref", "deflection", "shift", "action")}
+    hist: dict[str, list] = {
+        k: [] for k in ("t", "rate", "rate_ref", "deflection", "shift", "action")
+    }
     reason = None
     if record:
         for k in ("t", "rate", "rate_ref", "deflection", "shift"):
@@ -233,7 +237,9 @@ def run_episode(
             break
         if trunc:
             break
-    m = episode_metrics(np.array(errs), np.array(acts), action0, np.array(ts), _onset(episode["options"]))
+    m = episode_metrics(
+        np.array(errs), np.array(acts), action0, np.array(ts), _onset(episode["options"])
+    )
     traj = {k: np.asarray(v) for k, v in hist.items()} if record else None
     return EpisodeResult(
         episode["id"], episode["severity"], reason is None and len(errs) == steps, len(errs),
@@ -254,7 +260,12 @@ def _batched_policy(policy: Any, n: int) -> Any:
                 _reset(c)
 
         def __call__(self, obs: np.ndarray) -> np.ndarray:
-            return np.stack([np.asarray(c(o), dtype=np.float64).reshape(3) for c, o in zip(copies, obs, strict=True)])
+            return np.stack(
+                [
+                    np.asarray(c(o), dtype=np.float64).reshape(3)
+                    for c, o in zip(copies, obs, strict=True)
+                ]
+            )
 
     return _Rows()
 
@@ -289,7 +300,12 @@ def run_batched(
         alive = np.ones(n, dtype=bool)
         for k in range(steps):
             a = np.clip(np.asarray(pol(obs), dtype=np.float64).reshape(n, 3), -1, 1)
-            obs, _, term, trunc, = batch.step(np.ascontiguousarray(a))
+            (
+                obs,
+                _,
+                term,
+                trunc,
+            ) = batch.step(np.ascontiguousarray(a))
             errs[k] = batch.rate_errors()
             acts[k] = a
             newly = alive & term
@@ -406,7 +422,9 @@ def draw_suite(
         for k in range(int(per_severity)):
             seed = int(seed_base) + 1000 * j + k
             _, info = env.reset(seed=seed)
-            episodes.append({"id": f"{sev}-{k:03d}", "severity": sev, "seed": seed, "options": info["scenario"]})
+            episodes.append(
+                {"id": f"{sev}-{k:03d}", "severity": sev, "seed": seed, "options": info["scenario"]}
+            )
     return {"name": name, "version": 1, "env_id": "HSVCentroid-v0", "episode_steps": _core.MAX_EPISODE_STEPS,
             "generator": f"hsv_env.evaluation.draw_suite(seed_base={seed_base})", "episodes": episodes}  # fmt: skip
 
@@ -520,6 +538,7 @@ TRACKING_COLUMNS: tuple[str, ...] = (
     "e_p", "e_q", "e_r", "dx", "dy", "dz",
 )  # fmt: skip
 
+
 def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
     """Rows of :data:`TRACKING_COLUMNS` for recorded episode results (SI units)."""
     rows: list[list[Any]] = []
@@ -541,7 +560,6 @@ def write_tracking_csv(histories: Mapping[str, Any], path: str | Path) -> None:
         w = csv.writer(f)
         w.writerow(TRACKING_COLUMNS)
         w.writerows(tracking_rows(histories))
-
 
 
 class TrimHold:

@@ -93,12 +93,16 @@ def build_tracking_figure(
             ax_u.plot(tr["t"], tr["action"][:, i] * 20.0, lw=1, color=colors[n], label=label)
         rates = [np.degrees(histories[n].trajectory["rate"][:, i]) for n in bounded]
         errs = [
-            np.degrees(histories[n].trajectory["rate"][:, i] - histories[n].trajectory["rate_ref"][:, i])
+            np.degrees(
+                histories[n].trajectory["rate"][:, i] - histories[n].trajectory["rate_ref"][:, i]
+            )
             for n in bounded
         ]
         ax_r.set_ylim(*axis_limits([ref, *rates]))
         ax_e.set_ylim(*axis_limits(errs))
-        ax_u.set_ylim(*axis_limits([histories[n].trajectory["action"][:, i] * 20.0 for n in bounded]))
+        ax_u.set_ylim(
+            *axis_limits([histories[n].trajectory["action"][:, i] * 20.0 for n in bounded])
+        )
         ax_r.set_ylabel(f"{axis} (deg/s)")
         ax_e.set_ylabel(f"e_{axis} = {axis} − {axis}_ref (deg/s)")
         ax_u.set_ylabel(f"δ{'aer'[i]} command (deg)")
@@ -119,7 +123,9 @@ def build_tracking_figure(
     ax_m.set_ylim(max(low / 2, 1e-5), max(2 * top, 1e-4))
     ax_m.set_ylabel("|e| (deg/s)")
     ax_blank.axis("off")
-    with_after = onset is not None and all("rms_after_onset" in h.metrics for h in histories.values())
+    with_after = onset is not None and all(
+        "rms_after_onset" in h.metrics for h in histories.values()
+    )
     lines = ["controller: RMS |e| (deg/s)" + (", after the onset" if with_after else "")]
     for n in names:
         m = histories[n].metrics
@@ -153,7 +159,9 @@ def build_tracking_figure(
     return fig
 
 
-def boxplot(results: Mapping[str, Sequence[Any]], path: str | Path, severities: Sequence[str]) -> None:
+def boxplot(
+    results: Mapping[str, Sequence[Any]], path: str | Path, severities: Sequence[str]
+) -> None:
     """Writes :func:`build_boxplot` to ``path``."""
     fig = build_boxplot(results, severities)
     fig.savefig(path, dpi=110)
@@ -186,7 +194,9 @@ def build_boxplot(results: Mapping[str, Sequence[Any]], severities: Sequence[str
                 k, 1.01, f"{s:.0f}%", transform=ax.get_xaxis_transform(), ha="center", va="bottom",
                 fontsize=8, color="C3" if s < 100 else "k",
             )  # fmt: skip
-    fig.text(0.01, 0.01, "numbers above the boxes: success % (episodes flown to the end)", fontsize=8)
+    fig.text(
+        0.01, 0.01, "numbers above the boxes: success % (episodes flown to the end)", fontsize=8
+    )
     fig.tight_layout(rect=(0, 0.03, 1, 0.97))
     return fig
 
@@ -210,9 +220,14 @@ def performance_profile(
     plt = _plt()
     labels = labels or LABELS
     sevs = [s for s in severities if any(r.severity == s for rs in results.values() for r in rs)]
-    fig, axes = plt.subplots(1, len(sevs), figsize=(3.6 * len(sevs), 3.4), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(sevs), figsize=(3.6 * len(sevs), 3.4), sharey=True, squeeze=False
+    )
     for ax, sev in zip(axes[0], sevs, strict=True):
-        vals = {n: np.sort([r.metrics[metric] for r in rs if r.severity == sev]) for n, rs in results.items()}
+        vals = {
+            n: np.sort([r.metrics[metric] for r in rs if r.severity == sev])
+            for n, rs in results.items()
+        }
         finite = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in vals.values()])
         lo, hi = np.percentile(finite, 0.5) * 0.8, np.percentile(finite, 99.5) * 1.25
         tau = np.geomspace(lo, hi, 300)
@@ -243,14 +258,27 @@ def paired_difference_plot(
     rows of :func:`hsv_env.statistics.paired_table`), the oracle's marked as the floor."""
     plt = _plt()
     sevs = [s for s in severities if any(r["severity"] == s for r in rows)]
-    fig, axes = plt.subplots(1, len(sevs), figsize=(3.6 * len(sevs), 3.6), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(sevs), figsize=(3.6 * len(sevs), 3.6), sharey=True, squeeze=False
+    )
     for ax, sev in zip(axes[0], sevs, strict=True):
         rs = [r for r in rows if r["severity"] == sev and not r.get("reference")]
         y = np.arange(len(rs))
         for i, r in enumerate(rs):
             lo, hi = r["diff_ci"]
-            color = "0.5" if r.get("floor") else {"better": "tab:green", "worse": "tab:red"}.get(r["verdict"], "tab:blue")
-            ax.errorbar(r["diff"], i, xerr=[[r["diff"] - lo], [hi - r["diff"]]], fmt="o", color=color, capsize=3)
+            color = (
+                "0.5"
+                if r.get("floor")
+                else {"better": "tab:green", "worse": "tab:red"}.get(r["verdict"], "tab:blue")
+            )
+            ax.errorbar(
+                r["diff"],
+                i,
+                xerr=[[r["diff"] - lo], [hi - r["diff"]]],
+                fmt="o",
+                color=color,
+                capsize=3,
+            )
         ax.axvline(0.0, color="k", lw=0.8)
         ax.set_yticks(y, [str(r.get("label", r["entry"])) + (" (floor)" if r.get("floor") else "") for r in rs],
                       fontsize=7)  # fmt: skip

@@ -98,22 +98,30 @@ class CampaignSpec:
             raise InvalidInputError("controllers: give at least one controller")
         for c in self.controllers:
             if c not in CONTROLLERS:
-                raise InvalidInputError(f"controllers: {c!r} is not one of {', '.join(CONTROLLERS)}")
+                raise InvalidInputError(
+                    f"controllers: {c!r} is not one of {', '.join(CONTROLLERS)}"
+                )
         if len(set(self.controllers)) != len(self.controllers):
             raise InvalidInputError(f"controllers: duplicate in {', '.join(self.controllers)}")
         if not self.severities:
             raise InvalidInputError("severity: give at least one severity (or 'all')")
         for s in self.severities:
             if s not in ev.SEVERITIES:
-                raise InvalidInputError(f"severity: {s!r} is not one of {', '.join(ev.SEVERITIES)}, all")
+                raise InvalidInputError(
+                    f"severity: {s!r} is not one of {', '.join(ev.SEVERITIES)}, all"
+                )
         if self.conditions not in CONDITIONS:
-            raise InvalidInputError(f"conditions: {self.conditions!r} is not one of {', '.join(CONDITIONS)}")
+            raise InvalidInputError(
+                f"conditions: {self.conditions!r} is not one of {', '.join(CONDITIONS)}"
+            )
         for name, v, low, high in (("episodes", self.episodes, 1, MAX_EPISODES),
                                    ("chunk", self.chunk, 1, MAX_EPISODES),
                                    ("seed", self.seed, 0, SEED_LIMIT - 1),
                                    ("batch", self.batch, 1, _core.MAX_BATCH_SIZE)):  # fmt: skip
             if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
-                raise InvalidInputError(f"{name}: expected an integer in [{low}, {high}], got {v!r}")
+                raise InvalidInputError(
+                    f"{name}: expected an integer in [{low}, {high}], got {v!r}"
+                )
         if self.seed + self.episodes - 1 >= SEED_LIMIT:
             raise InvalidInputError(
                 f"seed: episode i flies seed + i, so seed + episodes - 1 must be below 2**64; "
@@ -246,9 +254,7 @@ def run_chunk(
     t0 = time.perf_counter()
     eps = campaign_episodes(spec, start, stop)
     policy = _policy(controller, spec.policy)
-    results = ev.run_batched(
-        policy, eps, conditions_kwargs(spec.conditions), num_envs=spec.batch
-    )
+    results = ev.run_batched(policy, eps, conditions_kwargs(spec.conditions), num_envs=spec.batch)
     cols: dict[str, list[Any]] = {k: [] for k in ROW_KEYS}
     for ep, r in zip(eps, results, strict=True):
         row = {
@@ -299,7 +305,9 @@ def _spec_from_json(d: Any, where: Any = "campaign.json") -> CampaignSpec:
             raise InvalidInputError(f"{where}: {k} must be a list of names")
     d["controllers"], d["severities"] = tuple(d["controllers"]), tuple(d["severities"])
     if d["version"] != SPEC_VERSION:
-        raise InvalidInputError(f"{where}: version {d['version']!r}, this hsv_env writes {SPEC_VERSION}")
+        raise InvalidInputError(
+            f"{where}: version {d['version']!r}, this hsv_env writes {SPEC_VERSION}"
+        )
     try:
         return CampaignSpec(**d)
     except InvalidInputError as e:
@@ -335,7 +343,11 @@ def _write_chunk(out: Path, result: dict[str, Any]) -> Path:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    path = out / "chunks" / f"{chunk_name(result['controller'], result['start'], result['stop'])}.parquet"
+    path = (
+        out
+        / "chunks"
+        / f"{chunk_name(result['controller'], result['start'], result['stop'])}.parquet"
+    )
     table = pa.Table.from_pydict(result["columns"], schema=_schema())
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     pq.write_table(table, tmp)
@@ -390,7 +402,9 @@ def _prepare_out(spec: CampaignSpec, out: Path) -> None:
     (out / "chunks").mkdir(exist_ok=True)
 
 
-def chunk_problem(spec: CampaignSpec, path: Path, controller: str, start: int, stop: int) -> str | None:
+def chunk_problem(
+    spec: CampaignSpec, path: Path, controller: str, start: int, stop: int
+) -> str | None:
     """Why the chunk file ``path`` is not chunk (controller, start, stop) of ``spec`` (unreadable,
     another schema, another controller, episode range, seeds, conditions, severities or row
     count), or ``None`` if it is."""
@@ -523,7 +537,9 @@ def _finish(out: Path, res: dict[str, Any], bar: _Progress, info: dict[str, Any]
     w = info["workers"].setdefault(str(res["pid"]), {})
     w[res["controller"]] = max(w.get(res["controller"], 0), res["policy_loads"])
     info["compute_s"] += res["seconds"]
-    by = info.setdefault("by_controller", {}).setdefault(res["controller"], {"episodes": 0, "compute_s": 0.0})
+    by = info.setdefault("by_controller", {}).setdefault(
+        res["controller"], {"episodes": 0, "compute_s": 0.0}
+    )
     by["episodes"] += res["stop"] - res["start"]
     by["compute_s"] += res["seconds"]
     bar.update(res["stop"] - res["start"])
@@ -574,7 +590,9 @@ def load_results(out: str | Path) -> Any:
 
     out = Path(out)
     spec = _spec_from_json(_read_manifest(out / "campaign.json"), out / "campaign.json")
-    files = [f for c in spec.chunks() if (f := out / "chunks" / f"{chunk_name(*c)}.parquet").exists()]
+    files = [
+        f for c in spec.chunks() if (f := out / "chunks" / f"{chunk_name(*c)}.parquet").exists()
+    ]
     if not files:
         return _schema().empty_table()
     t = pa.concat_tables([pq.read_table(f) for f in files])
@@ -607,7 +625,9 @@ def aggregate(table: Any, severities: Sequence[str] | None = None) -> list[dict[
     return rows
 
 
-def worst_cases(table: Any, k: int = WORST_CASES, metric: str = WORST_METRIC) -> list[dict[str, Any]]:
+def worst_cases(
+    table: Any, k: int = WORST_CASES, metric: str = WORST_METRIC
+) -> list[dict[str, Any]]:
     """Per controller the ``k`` worst episodes: failures first (fewest steps flown first), then
     the largest ``metric``; each with its options (``env.reset(options=...)`` replays it)."""
     d = table.to_pydict()
@@ -640,7 +660,9 @@ def replay(out: str | Path, controller: str, episode: int) -> ev.EpisodeResult:
     t = load_results(out)
     t = t.filter(pc.and_(pc.equal(t["controller"], controller), pc.equal(t["episode"], episode)))
     if t.num_rows != 1:
-        raise InvalidInputError(f"episode: no result for controller {controller!r}, episode {episode}")
+        raise InvalidInputError(
+            f"episode: no result for controller {controller!r}, episode {episode}"
+        )
     opts = json.loads(t["options"][0].as_py())
     ep = {"id": f"{episode:07d}", "severity": t["severity"][0].as_py(), "options": opts}
     return ev.run_batched(_policy(controller, spec.policy), [ep], conditions_kwargs(spec.conditions),
@@ -684,14 +706,17 @@ def worst_markdown(cases: Sequence[dict[str, Any]], per_controller: int = 3) -> 
             f"| {LABELS.get(c['controller'], c['controller'])} | {c['episode']} (seed {c['seed']}) | "
             f"{c['severity']} | {outcome} | {c['rms']:.3f} | "
             + (f"{_num(c[WORST_METRIC], 3)} | " if extra else "")
-            + " / ".join(_num(c[m], 2) for m in PEAKS) + " | "
+            + " / ".join(_num(c[m], 2) for m in PEAKS)
+            + " | "
             f"{sh.get('profile', 'none')} ({vec}) m, t0 {sh.get('onset', 0):.2f} s | {rf.get('kind', '')} | "
             f"{ini.get('altitude', float('nan')) / 1000:.1f} km, {ini.get('velocity', float('nan')):.0f} m/s |"
         )
     return "\n".join(lines) + "\n"
 
 
-def report(out: str | Path, worst: int = WORST_CASES) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+def report(
+    out: str | Path, worst: int = WORST_CASES
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Writes summary.{md,csv,json} and worst_cases.{json,md} from the chunk files."""
     import csv
 
@@ -737,8 +762,9 @@ def throughput(
     import shutil
     import tempfile
 
-
-    spec = CampaignSpec((controller,), episodes, (severity,), conditions, 0, episodes, batch=episodes)
+    spec = CampaignSpec(
+        (controller,), episodes, (severity,), conditions, 0, episodes, batch=episodes
+    )
     eps = campaign_episodes(spec, 0, episodes)
     pol = _policy(controller, None)
     kw = conditions_kwargs(conditions)

@@ -37,7 +37,10 @@ def _index_text(start: int, stop: int) -> str:
 
 def layout_table() -> str:
     """The layout as a Markdown table (the README's, generated)."""
-    rows = ["| index | group | entries | unit | scale (physical value of 1.0) |", "|---|---|---|---|---|"]
+    rows = [
+        "| index | group | entries | unit | scale (physical value of 1.0) |",
+        "|---|---|---|---|---|",
+    ]
     for g in OBSERVATION_LAYOUT:
         rows.append(
             f"| {_index_text(g['start'], g['stop'])} | `{g['name']}` | {', '.join(g['entries'])} "

@@ -64,8 +64,10 @@ def zero_input_response(
     """
     if profile not in PROFILES:
         raise InvalidInputError(f"profile: {profile!r} is not one of {', '.join(PROFILES)}")
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
-        math.isfinite(duration) and 0 < duration <= 600
+    if (
+        isinstance(duration, bool)
+        or not isinstance(duration, (int, float))
+        or not (math.isfinite(duration) and 0 < duration <= 600)
     ):
         raise InvalidInputError(f"duration: must be in (0, 600] s, got {duration}")
     n_steps = round(duration / CONTROL_PERIOD_S)
@@ -126,7 +128,9 @@ def plot(
 
     t = result["t"]
     exit_at = getattr(result, "envelope_exit", None)
-    fig, axes = plt.subplots(3, 2, figsize=(13, 9), sharex="col", gridspec_kw={"width_ratios": [3, 2]})
+    fig, axes = plt.subplots(
+        3, 2, figsize=(13, 9), sharex="col", gridspec_kw={"width_ratios": [3, 2]}
+    )
     groups = [
         (("p", "q", "r"), "body rate (deg/s)"),
         (("p_dot", "q_dot", "r_dot"), "angular acceleration (deg/s²)"),
@@ -142,7 +146,9 @@ def plot(
             ax.axvline(onset, color="k", ls="--", lw=0.8, label="onset")
             ax.grid(alpha=0.3)
         if exit_at is not None:
-            full.axvline(exit_at[0], color="C3", lw=1.2, label=f"leaves the envelope ({exit_at[1]})")
+            full.axvline(
+                exit_at[0], color="C3", lw=1.2, label=f"leaves the envelope ({exit_at[1]})"
+            )
             if exit_at[0] <= onset + zoom:
                 near.axvline(exit_at[0], color="C3", lw=1.2)
         full.set_ylabel(label)

@@ -262,7 +262,11 @@ class HSVVecEnv(VecEnv):
         idx = [indices] if isinstance(indices, (int, np.integer)) else list(indices)
         out = []
         for i in idx:
-            if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < self.num_envs:
+            if (
+                isinstance(i, bool)
+                or not isinstance(i, (int, np.integer))
+                or not 0 <= i < self.num_envs
+            ):
                 raise InvalidInputError(f"indices: no sub-env {i} (num_envs = {self.num_envs})")
             out.append(i)
         return out
@@ -338,11 +342,14 @@ class HSVVecEnv(VecEnv):
         if method_name in arity and (len(method_args) != arity[method_name] or method_kwargs):
             raise InvalidInputError(
                 f"env_method: {method_name} takes {arity[method_name]} positional argument(s), "
-                f"got {len(method_args)}" + (f" and keywords {sorted(method_kwargs)}" if method_kwargs else "")
+                f"got {len(method_args)}"
+                + (f" and keywords {sorted(method_kwargs)}" if method_kwargs else "")
             )
-        if method_name in ("get_wrapper_attr", "has_wrapper_attr", "set_wrapper_attr") and not isinstance(
-            method_args[0], str
-        ):
+        if method_name in (
+            "get_wrapper_attr",
+            "has_wrapper_attr",
+            "set_wrapper_attr",
+        ) and not isinstance(method_args[0], str):
             raise InvalidInputError(f"env_method: {method_name}'s attribute name must be a str")
         if method_name == "scenario":
             return self._scenarios(idx)

@@ -166,7 +166,14 @@ def describe(
         iqm_ci = bootstrap_ci(flat, "iqm", confidence, n_resamples, seed)
     if len(flat) == 0:
         nan = float("nan")
-        return {"n": 0, "mean": nan, "iqm": nan, "p95": nan, "mean_ci": (nan, nan), "iqm_ci": (nan, nan)}
+        return {
+            "n": 0,
+            "mean": nan,
+            "iqm": nan,
+            "p95": nan,
+            "mean_ci": (nan, nan),
+            "iqm_ci": (nan, nan),
+        }
     return {
         "n": int(flat.size),
         "mean": float(np.mean(flat)),
@@ -225,7 +232,9 @@ def group_table(
                 table = {(_get(r, run_key), _get(r, id_key)): _get(r, "metrics")[m] for r in rs}
                 missing = [(u, i) for u in runs for i in ids if (u, i) not in table]
                 if missing:
-                    raise ValueError(f"results: run {missing[0][0]!r} lacks episode {missing[0][1]!r}")
+                    raise ValueError(
+                        f"results: run {missing[0][0]!r} lacks episode {missing[0][1]!r}"
+                    )
                 data = np.array([[table[(u, i)] for i in ids] for u in runs], dtype=np.float64)
                 # an episode where the metric is undefined is left out for every run
                 data = data[:, ~np.isnan(data).any(axis=0)]
@@ -331,7 +340,9 @@ def verdict(ci: tuple[float, float]) -> str:
 
 
 # --------------------------------------------------------------------------- paired suite table
-def _records_by_id(rs: Sequence[Any], run_key: str, id_key: str) -> tuple[list[Any], dict[Any, dict[Any, Any]]]:
+def _records_by_id(
+    rs: Sequence[Any], run_key: str, id_key: str
+) -> tuple[list[Any], dict[Any, dict[Any, Any]]]:
     runs = sorted({(_get(r, run_key) if _has(r, run_key) else 0) for r in rs}, key=str)
     table: dict[Any, dict[Any, Any]] = {u: {} for u in runs}
     for r in rs:
@@ -339,7 +350,9 @@ def _records_by_id(rs: Sequence[Any], run_key: str, id_key: str) -> tuple[list[A
     return runs, table
 
 
-def _matrix(rs: Sequence[Any], ids: Sequence[Any], metric: str, run_key: str, id_key: str) -> np.ndarray:
+def _matrix(
+    rs: Sequence[Any], ids: Sequence[Any], metric: str, run_key: str, id_key: str
+) -> np.ndarray:
     runs, table = _records_by_id(rs, run_key, id_key)
     for u in runs:
         missing = [i for i in ids if i not in table[u]]
@@ -347,7 +360,9 @@ def _matrix(rs: Sequence[Any], ids: Sequence[Any], metric: str, run_key: str, id
             raise ValueError(f"results: run {u!r} lacks episode {missing[0]!r}")
     if metric == "success":
         return np.array([[float(bool(_get(table[u][i], "success"))) for i in ids] for u in runs])
-    return np.array([[_get(table[u][i], "metrics")[metric] for i in ids] for u in runs], dtype=np.float64)
+    return np.array(
+        [[_get(table[u][i], "metrics")[metric] for i in ids] for u in runs], dtype=np.float64
+    )
 
 
 def paired_table(
@@ -375,7 +390,9 @@ def paired_table(
     never ranked) the paired excess (``excess``, ``excess_ci``). Pooled over runs when an entry
     has several (intervals of :func:`runs_episodes_ci`)."""
     if reference not in results:
-        raise ValueError(f"reference: {reference!r} is not an entry (entries: {', '.join(results)})")
+        raise ValueError(
+            f"reference: {reference!r} is not an entry (entries: {', '.join(results)})"
+        )
     if floor is not None and floor not in results:
         raise ValueError(f"floor: {floor!r} is not an entry (entries: {', '.join(results)})")
     kw = {"confidence": confidence, "n_resamples": n_resamples, "seed": seed}
@@ -400,14 +417,23 @@ def paired_table(
                 "iqm_ci": d["iqm_ci"], "p95": d["p95"], "floor": name == floor, "reference": name == reference,
             }  # fmt: skip
             if name == reference:
-                row.update(diff=0.0, diff_ci=(0.0, 0.0), p_better=0.5, p_better_ci=(0.5, 0.5), verdict="reference")
+                row.update(
+                    diff=0.0,
+                    diff_ci=(0.0, 0.0),
+                    p_better=0.5,
+                    p_better_ci=(0.5, 0.5),
+                    verdict="reference",
+                )
             else:
                 pd = paired_difference(m, mats[reference], **kw)
                 pi = probability_of_improvement(m, mats[reference], **kw)
                 row.update(diff=pd["mean"], diff_ci=pd["ci"], p_better=pi["p"], p_better_ci=pi["ci"],
                            verdict="floor" if name == floor else verdict(pd["ci"]))  # fmt: skip
             if floor is None or name == floor:
-                row.update(excess=float("nan") if floor is None else 0.0, excess_ci=nan2 if floor is None else (0.0, 0.0))
+                row.update(
+                    excess=float("nan") if floor is None else 0.0,
+                    excess_ci=nan2 if floor is None else (0.0, 0.0),
+                )
             else:
                 ex = paired_difference(m, mats[floor], **kw)
                 row.update(excess=ex["mean"], excess_ci=ex["ci"])
@@ -443,6 +469,7 @@ def markdown(
     value of ``group_key`` (in the order of ``groups``, or of first appearance) under a bold
     heading (``heading(group, rows)``, default ``**group** (n episodes)``), or a single table
     with ``group_key=None``."""
+
     def table(rs: Sequence[Mapping[str, Any]]) -> list[str]:
         lines = ["| " + " | ".join(h for h, _ in columns) + " |", "|" + "---|" * len(columns)]
         lines += ["| " + " | ".join(f(r) for _, f in columns) + " |" for r in rs]
@@ -490,6 +517,7 @@ PAIRED_COLUMNS: tuple[Column, ...] = (
 def paired_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[str] | None = None,
                     group_key: str = "severity") -> str:  # fmt: skip
     """:func:`markdown` of :func:`paired_table` rows with :data:`PAIRED_COLUMNS`."""
+
     def heading(g: str, rs: Sequence[Mapping[str, Any]]) -> str:
         ref = next((r for r in rs if r.get("reference")), rs[0])
         return (f"**{g}** ({ref['episodes']} paired episodes; {ref['metric']} in °/s; reference "

@@ -34,9 +34,9 @@ def _seed_arg(seed: Any, n: int) -> Any:
         if len(seed) != n:
             raise InvalidInputError(f"seed: expected {n} seeds, got {len(seed)}")
         first = seed[0]
-        if not all(isinstance(s, int) and not isinstance(s, bool) for s in seed) or list(
-            seed
-        ) != [first + i for i in range(n)]:
+        if not all(isinstance(s, int) and not isinstance(s, bool) for s in seed) or list(seed) != [
+            first + i for i in range(n)
+        ]:
             raise InvalidInputError(
                 "seed: a list must be consecutive integers (seed + i for sub-env i), "
                 "which is the documented derivation; pass an int instead"
@@ -101,7 +101,9 @@ class HSVCentroidVectorEnv(VectorEnv):
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         if self.closed:
-            raise ClosedEnvironmentError("HSVCentroidVectorEnv: the env is closed; create a new one")
+            raise ClosedEnvironmentError(
+                "HSVCentroidVectorEnv: the env is closed; create a new one"
+            )
         s = _seed_arg(seed, self.num_envs)
         obs = self._core.reset(s, flatten_reset_options(options))
         if s is not None:
@@ -119,7 +121,9 @@ class HSVCentroidVectorEnv(VectorEnv):
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if self.closed:
-            raise ClosedEnvironmentError("HSVCentroidVectorEnv: the env is closed; create a new one")
+            raise ClosedEnvironmentError(
+                "HSVCentroidVectorEnv: the env is closed; create a new one"
+            )
         obs, rewards, terminated, truncated = self._core.step(actions)  # copied by the core
         any_terminated = terminated.any()
         if self._minimal:

@@ -73,7 +73,9 @@ def test_ray_and_local_backends_identical_for_any_split(local_ray, clean, tmp_pa
     # a single chunk rerun alone gives the same rows
     spec = r["spec"]
     alone = cp.run_chunk(spec, "tsmc_smdo", 12, 16)["columns"]
-    rows = [x for x in clean.to_pylist() if x["controller"] == "tsmc_smdo" and 12 <= x["episode"] < 16]
+    rows = [
+        x for x in clean.to_pylist() if x["controller"] == "tsmc_smdo" and 12 <= x["episode"] < 16
+    ]
     assert [dict(zip(alone, v, strict=True)) for v in zip(*alone.values(), strict=True)] == rows
 
 
@@ -128,7 +130,9 @@ def test_worker_killed_mid_campaign_is_retried(local_ray, clean, tmp_path):
 
     def go():
         try:
-            box["r"] = cp.run_campaign(**BASE, out=out, chunk=8, backend="ray", _fault=(str(hook), target))
+            box["r"] = cp.run_campaign(
+                **BASE, out=out, chunk=8, backend="ray", _fault=(str(hook), target)
+            )
         except BaseException as e:  # noqa: BLE001 - reported by the main thread
             box["error"] = e
 

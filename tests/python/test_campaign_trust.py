@@ -54,7 +54,9 @@ def test_a_chunk_of_another_campaign_is_redone(done, tmp_path, capsys):
     cp.run_campaign(**{**SMALL, "seed": 6}, out=other)
     out = _copy(done, tmp_path)
     name = sorted(p.name for p in (out / "chunks").glob("*.parquet"))[1]
-    shutil.copy(other / "chunks" / name, out / "chunks" / name)  # right name, another seed: mixed in
+    shutil.copy(
+        other / "chunks" / name, out / "chunks" / name
+    )  # right name, another seed: mixed in
     r = cp.run_campaign(**SMALL, out=out)
     assert r["timing"]["chunks_run"] == 1
     err = capsys.readouterr().err
@@ -85,7 +87,9 @@ def test_an_unreadable_or_wrong_chunk_is_redone_and_said_so(done, tmp_path, caps
 @pytest.mark.parametrize("seed,episodes", [(2**63 - 1, 8), (2**64 - 8, 8)])
 def test_seeds_up_to_2_64_are_stored_as_uint64(tmp_path, seed, episodes):
     out = tmp_path / "s"
-    cp.run_campaign(**{**SMALL, "seed": seed, "episodes": episodes}, out=out)  # OverflowError before
+    cp.run_campaign(
+        **{**SMALL, "seed": seed, "episodes": episodes}, out=out
+    )  # OverflowError before
     assert cp.load_results(out)["seed"].to_pylist() == [seed + i for i in range(episodes)]
 
 

@@ -40,15 +40,25 @@ def test_training_script_help() -> None:
 
 def test_check_catches_an_undocumented_option() -> None:
     with pytest.raises(AssertionError):
-        check("usage: x\n\noptions:\n  -h, --help  show\n  --a A  the a value of it\n  --b B\n  --c C  c c c\n")
+        check(
+            "usage: x\n\noptions:\n  -h, --help  show\n  --a A  the a value of it\n  --b B\n  --c C  c c c\n"
+        )
 
 
 def test_one_list_syntax_across_commands() -> None:
     """Every list option takes names separated by spaces, commas or both, with one error form."""
     from hsv_env.cli._common import UsageError, names
 
-    assert names(["tsmc", "tsmc_smdo"], "--x") == names("tsmc,tsmc_smdo", "--x") == ["tsmc", "tsmc_smdo"]
-    assert names(["tsmc,tsmc_rbf", "ppo"], "--x", ("tsmc", "tsmc_rbf", "ppo")) == ["tsmc", "tsmc_rbf", "ppo"]
+    assert (
+        names(["tsmc", "tsmc_smdo"], "--x")
+        == names("tsmc,tsmc_smdo", "--x")
+        == ["tsmc", "tsmc_smdo"]
+    )
+    assert names(["tsmc,tsmc_rbf", "ppo"], "--x", ("tsmc", "tsmc_rbf", "ppo")) == [
+        "tsmc",
+        "tsmc_rbf",
+        "ppo",
+    ]
     with pytest.raises(UsageError, match="--x: 'pid' is not one of"):
         names(["tsmc,pid"], "--x", ("tsmc",))
     with pytest.raises(UsageError, match="at least one"):

@@ -15,7 +15,9 @@ ROOT = Path(__file__).resolve().parents[2]
 DEEP = "[" * 100_000
 
 
-def _cli(module: str, *args: str, cwd: Path = ROOT, timeout: float = 300) -> subprocess.CompletedProcess:
+def _cli(
+    module: str, *args: str, cwd: Path = ROOT, timeout: float = 300
+) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True,
                           timeout=timeout, cwd=cwd)  # fmt: skip
 

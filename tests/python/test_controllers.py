@@ -123,7 +123,9 @@ def test_batched_equals_single():
     assert OBS_DIM_PRIVILEGED == 28
 
 
-@pytest.mark.parametrize(("suite_name", "preset", "bound"), [("ideal", "ideal", 0.5), ("public", "realistic", 1.0)])
+@pytest.mark.parametrize(
+    ("suite_name", "preset", "bound"), [("ideal", "ideal", 0.5), ("public", "realistic", 1.0)]
+)
 def test_closed_loop_regression_on_public_episodes(suite_name, preset, bound):
     # bounds in deg/s; measured worst: ideal < 0.25, realistic 0.53 (a square reference at the
     # thin-air end of the corridor)

@@ -21,9 +21,10 @@ def test_unseeded_first_episode_is_the_seed_0_episode() -> None:
         o2, i2 = seeded.reset(seed=0) if k == 0 else seeded.reset()
         assert np.array_equal(o1, o2) and i1["scenario"] == i2["scenario"], k
     other = gym.make("HSVCentroid-v0", severity="severe")
-    assert other.reset(seed=1)[1]["scenario"] != gym.make(
-        "HSVCentroid-v0", severity="severe"
-    ).reset()[1]["scenario"]
+    assert (
+        other.reset(seed=1)[1]["scenario"]
+        != gym.make("HSVCentroid-v0", severity="severe").reset()[1]["scenario"]
+    )
 
 
 def test_unseeded_vector_sub_env_i_is_seed_i() -> None:

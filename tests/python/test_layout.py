@@ -65,20 +65,37 @@ def test_every_command_has_a_module_and_an_entry_module() -> None:
         assert f"hsv_env.cli.{name}" in MODULES, name
         assert cli.ENTRY_MODULES[name] in MODULES, name
     # and every module of hsv_env.cli is a command or the shared helper
-    assert {m for m in MODULES if m.startswith("hsv_env.cli.")} == COMMAND_MODULES | {"hsv_env.cli._common"}
+    assert {m for m in MODULES if m.startswith("hsv_env.cli.")} == COMMAND_MODULES | {
+        "hsv_env.cli._common"
+    }
 
 
 @pytest.mark.parametrize("module", sorted(COMMAND_MODULES))
 def test_a_command_imports_no_other_command(module: str) -> None:
-    bad = {m for m in imports_of(module, MODULES[module]) if m in (COMMAND_MODULES | ENTRY) - {module}}
-    assert not bad, f"{module} imports the command(s) {sorted(bad)}: move what they share into the library"
+    bad = {
+        m for m in imports_of(module, MODULES[module]) if m in (COMMAND_MODULES | ENTRY) - {module}
+    }
+    assert not bad, (
+        f"{module} imports the command(s) {sorted(bad)}: move what they share into the library"
+    )
 
 
 def test_no_library_module_imports_the_commands() -> None:
-    library = {m: p for m, p in MODULES.items() if m not in ENTRY and not m.startswith("hsv_env.cli")}
-    assert {"hsv_env.evaluation", "hsv_env.policies", "hsv_env.monte_carlo", "hsv_env.open_loop"} <= set(library)
+    library = {
+        m: p for m, p in MODULES.items() if m not in ENTRY and not m.startswith("hsv_env.cli")
+    }
+    assert {
+        "hsv_env.evaluation",
+        "hsv_env.policies",
+        "hsv_env.monte_carlo",
+        "hsv_env.open_loop",
+    } <= set(library)
     for module, path in library.items():
-        bad = {m for m in imports_of(module, path) if m == "hsv_env.cli" or m.startswith("hsv_env.cli.")}
+        bad = {
+            m
+            for m in imports_of(module, path)
+            if m == "hsv_env.cli" or m.startswith("hsv_env.cli.")
+        }
         assert not bad, f"library module {module} imports {sorted(bad)}"
 
 
@@ -93,7 +110,9 @@ def test_the_import_reader_sees_relative_and_local_imports(tmp_path: Path) -> No
 def test_entry_modules_only_run_their_command(entry: str) -> None:
     command = next(n for n, m in cli.ENTRY_MODULES.items() if m == entry)
     tree = ast.parse(MODULES[entry].read_text())
-    body = [n for n in tree.body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))]
+    body = [
+        n for n in tree.body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))
+    ]
     imports = [n for n in body if isinstance(n, ast.ImportFrom)]
     assert len(imports) == 1 and [a.name for a in imports[0].names] == ["main"], entry
     assert f"hsv_env.cli.{command}" in imports_of(entry, MODULES[entry])

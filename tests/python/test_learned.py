@@ -90,7 +90,9 @@ def test_training_wrapper_and_loaded_policy_act_alike(beta):
         assert not done.any()
         raw = venv._raw.copy()
     # the residual moved the action away from the base (the head is not zero)
-    assert not np.allclose(want, compose(controllers.make("tsmc").batched(2)(raw), np.zeros((2, 3)), RESIDUAL))
+    assert not np.allclose(
+        want, compose(controllers.make("tsmc").batched(2)(raw), np.zeros((2, 3)), RESIDUAL)
+    )
 
 
 def test_penalty_is_on_the_residual_only():
@@ -185,7 +187,11 @@ def test_privileged_block_is_the_true_shift_and_true_error():
 
     obs = env.reset()
     assert obs.shape == (3, OBS_DIM + 6 + PRIVILEGED_DIM)
-    assert mask.shape == (obs.shape[1],) and mask[-PRIVILEGED_DIM:].sum() == 0 and mask[:-PRIVILEGED_DIM].all()
+    assert (
+        mask.shape == (obs.shape[1],)
+        and mask[-PRIVILEGED_DIM:].sum() == 0
+        and mask[:-PRIVILEGED_DIM].all()
+    )
     for _ in range(120):  # past the drawn onsets of some sub-envs
         obs, *_ = env.step(np.zeros((3, 3), np.float32))
     raw = piped._raw

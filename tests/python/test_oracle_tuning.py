@@ -52,7 +52,9 @@ def test_oracle_single_vector_and_batched_runs_agree() -> None:
         assert b.metrics["rms_after_onset"] == s.metrics["rms_after_onset"]
     tsmc = ev.run_suite(controllers.make("tsmc"), suite)
     # the true model helps on a severe shift
-    assert np.mean([r.metrics["rms_after_onset"] for r in batched]) < np.mean([r.metrics["rms_after_onset"] for r in tsmc])
+    assert np.mean([r.metrics["rms_after_onset"] for r in batched]) < np.mean(
+        [r.metrics["rms_after_onset"] for r in tsmc]
+    )
 
 
 def test_oracle_in_the_vector_env() -> None:
@@ -74,7 +76,10 @@ def test_oracle_needs_an_env_and_only_it_takes_the_truth() -> None:
     obs, _ = env.reset(seed=1)
     with pytest.raises(hsv_env.HSVError, match="truth"):
         _core.Controller("tsmc").act(obs, env.truth())
-    assert controllers.Oracle(preset="ideal").gains() == controllers.make("tsmc", preset="ideal").gains()
+    assert (
+        controllers.Oracle(preset="ideal").gains()
+        == controllers.make("tsmc", preset="ideal").gains()
+    )
 
 
 def test_entry_registry_lists_every_core_controller_and_the_oracle() -> None:
@@ -116,7 +121,11 @@ def test_loader_refuses_shipped_suites_while_tuning() -> None:
 
 
 #: Scripts that choose something (gains, hyperparameters, checkpoints, seeds).
-TUNING_SCRIPTS = ("python/hsv_env/train/ppo.py", "python/hsv_env/train/sweep.py", "python/hsv_env/cli/gains.py")
+TUNING_SCRIPTS = (
+    "python/hsv_env/train/ppo.py",
+    "python/hsv_env/train/sweep.py",
+    "python/hsv_env/cli/gains.py",
+)
 _SHIPPED_RE = re.compile("[\"'](" + "|".join(suites.SHIPPED) + ")(\\.json)?[\"']")
 
 
@@ -125,8 +134,15 @@ def test_tuning_scripts_name_no_shipped_suite_and_tune_inside_a_context(script: 
     path = ROOT / script
     src = path.read_text()
     tree = ast.parse(src)
-    strings = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)]
-    hits = [s for s in strings if _SHIPPED_RE.fullmatch(repr(s)) or s.rstrip("/").endswith(tuple(f"suites/{n}.json" for n in suites.SHIPPED))]
+    strings = [
+        n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+    ]
+    hits = [
+        s
+        for s in strings
+        if _SHIPPED_RE.fullmatch(repr(s))
+        or s.rstrip("/").endswith(tuple(f"suites/{n}.json" for n in suites.SHIPPED))
+    ]
     assert not hits, f"{script} names a shipped suite: {hits}"
     assert "load_suite(" not in src, f"{script} loads a suite by name; tune on the tuning split"
     assert "tuning(" in src, f"{script} does not run inside a tuning context"

@@ -34,7 +34,9 @@ def test_paired_interval_matches_normal_theory_on_a_large_sample() -> None:
     diff = rng.normal(-0.05, 0.3, 4000)
     d = st.paired_difference(y + diff, y, n_resamples=4000)
     se = diff.std(ddof=1) / np.sqrt(diff.size)
-    assert d["ci"] == pytest.approx((diff.mean() - 1.96 * se, diff.mean() + 1.96 * se), abs=0.25 * se)
+    assert d["ci"] == pytest.approx(
+        (diff.mean() - 1.96 * se, diff.mean() + 1.96 * se), abs=0.25 * se
+    )
 
 
 def test_pairing_decides_where_unpaired_intervals_overlap() -> None:
@@ -121,7 +123,10 @@ def test_paired_table_rows() -> None:
 
 
 def test_markdown_is_the_one_formatter() -> None:
-    rows = [{"severity": "mild", "x": 1.0, "episodes": 3}, {"severity": "severe", "x": 2.0, "episodes": 3}]
+    rows = [
+        {"severity": "mild", "x": 1.0, "episodes": 3},
+        {"severity": "severe", "x": 2.0, "episodes": 3},
+    ]
     md = st.markdown(rows, [("x", lambda r: f"{r['x']:.1f}")], groups=["severe", "mild"])
     assert md.index("**severe**") < md.index("**mild**")
     assert "| 2.0 |" in md and "|---|" in md
@@ -140,7 +145,11 @@ def test_campaign_and_evaluate_tables_use_the_one_formatter() -> None:
     rows = st.group_table(res, list(ev.METRICS), ev.SEVERITIES, controller="TSMC")
     md = mc.to_markdown(rows)
     r = rows[0]
-    cell = st.fmt_ci(r["rms_after_onset_mean"], (r["rms_after_onset_mean_ci_low"], r["rms_after_onset_mean_ci_high"]), 3)
+    cell = st.fmt_ci(
+        r["rms_after_onset_mean"],
+        (r["rms_after_onset_mean_ci_low"], r["rms_after_onset_mean_ci_high"]),
+        3,
+    )
     assert cell in md and "**mild** (30 episodes per controller)" in md
     assert "| " + " | ".join(h for h, _ in ev.SUMMARY_COLUMNS) + " |" in md
     assert md.count("| TSMC |") == 1

@@ -63,7 +63,9 @@ values = st.one_of(
     scalars,
     vectors,
     st.sampled_from(list(_core.SEVERITIES) + list(_core.SHIFT_PROFILES) + ["x"]),
-    st.dictionaries(st.sampled_from(["tracking", "effort", "step", "sine", "x"]), scalars, max_size=3),
+    st.dictionaries(
+        st.sampled_from(["tracking", "effort", "step", "sine", "x"]), scalars, max_size=3
+    ),
 )
 
 
@@ -191,7 +193,9 @@ def test_simulator(config, commands):
         # open loop the state may leave the envelope, but a step never hangs or crashes
 
 
-gain_keys = st.sampled_from(["lambda_p", "gamma", "k1_q", "k2_r", "rho", "phi", "sigma", "l_p", "x"])
+gain_keys = st.sampled_from(
+    ["lambda_p", "gamma", "k1_q", "k2_r", "rho", "phi", "sigma", "l_p", "x"]
+)
 
 
 @given(
@@ -242,4 +246,6 @@ def test_set_attr(venv, name, value):
     venv.step_async(np.zeros((2, 3)))
     obs, rewards, dones, infos = venv.step_wait()
     assert np.isfinite(obs).all() and np.isfinite(rewards).all()
-    venv.set_attr(name, ENV_DEFAULTS[name] if name != "max_episode_steps" else _core.MAX_EPISODE_STEPS)
+    venv.set_attr(
+        name, ENV_DEFAULTS[name] if name != "max_episode_steps" else _core.MAX_EPISODE_STEPS
+    )

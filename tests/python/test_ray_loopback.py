@@ -32,7 +32,9 @@ def _listening_sockets() -> list[tuple[int, str, str, int]]:
             ip_hex, port_hex = f[1].split(":")
             raw = bytes.fromhex(ip_hex)
             if v6:  # four little-endian 32-bit words
-                ip = str(ipaddress.IPv6Address(b"".join(raw[i : i + 4][::-1] for i in range(0, 16, 4))))
+                ip = str(
+                    ipaddress.IPv6Address(b"".join(raw[i : i + 4][::-1] for i in range(0, 16, 4)))
+                )
             else:
                 ip = str(ipaddress.IPv4Address(raw[::-1]))
             inodes[f[9]] = (ip, int(port_hex, 16))
@@ -77,6 +79,7 @@ def test_local_ray_listens_on_loopback_only():
     env_before = os.environ.get(cluster.LOCAL_ONLY_ENV)
     assert cluster.init(num_cpus=1)
     try:
+
         @ray.remote
         def one() -> int:
             return 1

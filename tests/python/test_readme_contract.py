@@ -41,7 +41,9 @@ def test_readme_tables_are_generated_from_the_core(document: Path):
     if os.environ.get("HSV_UPDATE_README") == "1":
         document.write_text(updated)
         pytest.skip(f"{document.name} regenerated")
-    assert updated == text, f"{document.name}'s generated tables differ from hsv_env._core; regenerate"
+    assert updated == text, (
+        f"{document.name}'s generated tables differ from hsv_env._core; regenerate"
+    )
 
 
 def test_tables_cover_the_whole_contract():

@@ -21,7 +21,8 @@ PATTERNS: dict[str, re.Pattern[str]] = {
     # a working session, not an API's Session object (``requests.Session()``)
     "session": re.compile(r"(?<![.\w])sessions?\b(?!\()", re.IGNORECASE),
     "tracker item": re.compile(
-        r"\b(?:issues?|tickets?|pull requests?|PRs?)\s*#?\d+\b|(?<![\w&/#])#\d{1,5}\b", re.IGNORECASE
+        r"\b(?:issues?|tickets?|pull requests?|PRs?)\s*#?\d+\b|(?<![\w&/#])#\d{1,5}\b",
+        re.IGNORECASE,
     ),
     "timestamp": re.compile(r"\b\d{4}-\d\d-\d\d[ T]\d\d:\d\d"),
     "hour (UTC)": re.compile(r"\b\d{1,2}:\d\d(?::\d\d)? ?UTC\b"),
@@ -36,7 +37,19 @@ PATTERNS: dict[str, re.Pattern[str]] = {
 
 #: Text files whose content is prose, code, comments or configuration. Data files (JSON, CSV:
 #: seeds, hashes of packaged artefacts, recorded metadata) and lock files are not prose.
-TEXT_SUFFIXES = (".md", ".py", ".pyi", ".rs", ".toml", ".yaml", ".yml", ".cff", ".txt", ".cfg", ".sh")
+TEXT_SUFFIXES = (
+    ".md",
+    ".py",
+    ".pyi",
+    ".rs",
+    ".toml",
+    ".yaml",
+    ".yml",
+    ".cff",
+    ".txt",
+    ".cfg",
+    ".sh",
+)
 TEXT_NAMES = ("Makefile", "run", ".gitignore")
 
 

@@ -102,7 +102,9 @@ def test_set_options_is_dropped_after_a_failed_reset():
 
 
 # -- coercions ------------------------------------------------------------------------------
-@pytest.mark.parametrize("value", [np.array(True), np.array(0.05), np.array("0.05"), np.array([0.05])])
+@pytest.mark.parametrize(
+    "value", [np.array(True), np.array(0.05), np.array("0.05"), np.array([0.05])]
+)
 def test_numpy_arrays_are_not_scalars(value):
     with pytest.raises(InvalidInputError, match="kappa"):
         hsv_env.HSVCentroidEnv(kappa=value)

@@ -33,7 +33,9 @@ def test_packaged_policies_act_as_with_the_sb3_loader(name):
 
 
 def test_packaged_policies_ship_weights_only():
-    files = sorted(p.name for p in policies._files().iterdir() if p.suffix in (".zip", ".pkl", ".pth"))
+    files = sorted(
+        p.name for p in policies._files().iterdir() if p.suffix in (".zip", ".pkl", ".pth")
+    )
     assert files == sorted(f"{stem}.pth" for stem in policies.PACKAGED.values())
 
 
@@ -55,7 +57,9 @@ def _malicious_run(tmp_path: Path, marker: Path) -> Path:
     stem = policies.PACKAGED["ppo"]
     meta = json.loads((policies._files() / f"{stem}.json").read_text())
     entry = dict(meta["policy"])
-    entry.pop("model", None)  # the loader falls back to the zip's data: it must still not unpickle it
+    entry.pop(
+        "model", None
+    )  # the loader falls back to the zip's data: it must still not unpickle it
     data = {
         "policy_kwargs": {":type:": "<class 'dict'>", "net_arch": [128, 128],
                           "activation_fn": "<class 'torch.nn.modules.activation.Tanh'>"},
@@ -125,7 +129,9 @@ def test_vecnormalize_statistics_round_trip_as_json(tmp_path):
     back = vecnorm.load(path, HSVVecEnv(2, seed=0, max_episode_steps=20))
     for name in ("obs_rms", "ret_rms"):
         a, b = getattr(vn, name), getattr(back, name)
-        assert np.array_equal(a.mean, b.mean) and np.array_equal(a.var, b.var) and a.count == b.count
+        assert (
+            np.array_equal(a.mean, b.mean) and np.array_equal(a.var, b.var) and a.count == b.count
+        )
     assert (back.clip_obs, back.gamma, back.epsilon) == (7.0, 0.98, vn.epsilon)
     bad = json.loads(path.read_text())
     bad["obs_rms"]["var"][0] = -1.0
@@ -136,12 +142,16 @@ def test_vecnormalize_statistics_round_trip_as_json(tmp_path):
 
 def _run_with_sidecar(tmp_path: Path, entry) -> Path:
     run = _malicious_run(tmp_path, tmp_path / "unused")
-    (run / ("best_model" + policies.SIDECAR_SUFFIX)).write_text(entry if isinstance(entry, str) else json.dumps(entry))
+    (run / ("best_model" + policies.SIDECAR_SUFFIX)).write_text(
+        entry if isinstance(entry, str) else json.dumps(entry)
+    )
     return run
 
 
 def _good_entry() -> dict:
-    return json.loads((policies._files() / f"{policies.PACKAGED['ppo']}.json").read_text())["policy"]
+    return json.loads((policies._files() / f"{policies.PACKAGED['ppo']}.json").read_text())[
+        "policy"
+    ]
 
 
 def _set(d: dict, path: str, value):

@@ -19,8 +19,12 @@ ROOT = Path(__file__).resolve().parents[2]
 OPTIONS = {
     "severity": "moderate",
     "shift": {"profile": "step", "vector": [0.5, 0.1, 0.0], "onset": 2.0},
-    "reference": {"kind": "sine", "amplitude": [1.0, 1.0, 0.5], "frequency": [0.2, 0.2, 0.2],
-                  "phase": [0.0, 0.0, 0.0]},  # fmt: skip
+    "reference": {
+        "kind": "sine",
+        "amplitude": [1.0, 1.0, 0.5],
+        "frequency": [0.2, 0.2, 0.2],
+        "phase": [0.0, 0.0, 0.0],
+    },  # fmt: skip
 }
 # the paper's conditions and a lateral shift: the trim hold diverges in roll within seconds
 DIVERGING = {**OPTIONS, "conditions": "ideal",
@@ -49,7 +53,14 @@ def test_cli_writes_si_csv_and_figure(tmp_path: Path) -> None:
     assert {row[0] for row in data} == {"tsmc", "trim_hold"}
     tsmc = np.array([[float(v) for v in row[1:]] for row in data if row[0] == "tsmc"])
     assert len(tsmc) == 1001  # t = 0 (the reset) and 1000 steps
-    t, rate, ref, cmd, err, shift = tsmc[:, 0], tsmc[:, 1:4], tsmc[:, 4:7], tsmc[:, 7:10], tsmc[:, 10:13], tsmc[:, 13:16]
+    t, rate, ref, cmd, err, shift = (
+        tsmc[:, 0],
+        tsmc[:, 1:4],
+        tsmc[:, 4:7],
+        tsmc[:, 7:10],
+        tsmc[:, 10:13],
+        tsmc[:, 13:16],
+    )
     np.testing.assert_allclose(t, np.arange(1001) * 0.01, atol=1e-12)
     # SI: the reference amplitude is 1 deg/s = 0.01745 rad/s; commands within ±20° = ±0.349 rad
     assert 0.015 < np.abs(ref[:, 0]).max() <= np.radians(1.0) + 1e-12
@@ -61,9 +72,15 @@ def test_cli_writes_si_csv_and_figure(tmp_path: Path) -> None:
 
 
 def test_cli_accepts_inline_json_and_draws_the_rest_from_the_seed(tmp_path: Path) -> None:
-    a = run_cli("--options", '{"severity": "severe"}', "--seed", "3", "--csv", str(tmp_path / "a.csv"))
-    b = run_cli("--options", '{"severity": "severe"}', "--seed", "3", "--csv", str(tmp_path / "b.csv"))
-    c = run_cli("--options", '{"severity": "severe"}', "--seed", "4", "--csv", str(tmp_path / "c.csv"))
+    a = run_cli(
+        "--options", '{"severity": "severe"}', "--seed", "3", "--csv", str(tmp_path / "a.csv")
+    )
+    b = run_cli(
+        "--options", '{"severity": "severe"}', "--seed", "3", "--csv", str(tmp_path / "b.csv")
+    )
+    c = run_cli(
+        "--options", '{"severity": "severe"}', "--seed", "4", "--csv", str(tmp_path / "c.csv")
+    )
     assert a.returncode == b.returncode == c.returncode == 0, a.stderr
     assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
     assert (tmp_path / "a.csv").read_text() != (tmp_path / "c.csv").read_text()

@@ -220,9 +220,15 @@ def test_defect_exception_classes_and_messages():
             lambda: HSVVecEnv(1).seed(2**64),
         ],
         "num_envs": [lambda: HSVCentroidVectorEnv(num_envs=2**64)],
-        "n": [lambda: controllers.make("tsmc").batched(-1), lambda: controllers.make("tsmc").batched(1.5)],
+        "n": [
+            lambda: controllers.make("tsmc").batched(-1),
+            lambda: controllers.make("tsmc").batched(1.5),
+        ],
         "command": [lambda: Simulator().step("abc")],
-        "controller": [lambda: controllers.SlidingModeController("x"), lambda: controllers.make("x")],
+        "controller": [
+            lambda: controllers.SlidingModeController("x"),
+            lambda: controllers.make("x"),
+        ],
         "autoreset_mode": [lambda: HSVCentroidVectorEnv(num_envs=1, autoreset_mode="bogus")],
     }
     for name, fs in cases.items():
@@ -233,10 +239,17 @@ def test_defect_exception_classes_and_messages():
     with pytest.raises(InvalidInputError, match="4294967298"):
         HSVCentroidEnv(substeps=2**32 + 2)
     with pytest.raises(InvalidInputError, match="reference.frequency"):
-        env.reset(options={"reference": {"kind": "sine", "frequency": [1e-10] * 3, "amplitude": [1, 1, 1]}})
+        env.reset(
+            options={
+                "reference": {"kind": "sine", "frequency": [1e-10] * 3, "amplitude": [1, 1, 1]}
+            }
+        )
     with pytest.raises(InvalidInputError, match="None"):
         env.step(None)
-    assert AutoresetMode.SAME_STEP == HSVCentroidVectorEnv(1, autoreset_mode="SameStep").metadata["autoreset_mode"]
+    assert (
+        AutoresetMode.SAME_STEP
+        == HSVCentroidVectorEnv(1, autoreset_mode="SameStep").metadata["autoreset_mode"]
+    )
 
 
 def test_defect_sharing_an_env_across_threads_raises_hsverror():
@@ -418,7 +431,9 @@ def test_defect_cli_without_the_train_extra(tmp_path):
                 raise ModuleNotFoundError(f"No module named {name!r}", name=name)
     sys.meta_path.insert(0, Block())
     """
-    code = blocker + """
+    code = (
+        blocker
+        + """
     from hsv_env import policies
     try:
         policies.load()
@@ -430,6 +445,7 @@ def test_defect_cli_without_the_train_extra(tmp_path):
     assert rc == 0, rc
     print("ok")
     """
+    )
     r = subprocess.run(
         [sys.executable, "-c", textwrap.dedent(code), str(tmp_path / "b")],
         capture_output=True, text=True, timeout=300, cwd=ROOT,

@@ -16,7 +16,9 @@ def rel(a: float, b: float) -> float:
 
 
 def test_trim_and_shifted_derivative_vector():
-    sim = Simulator(shift_profile="step", shift_vector=[0.3, 0.1, 0.05], shift_onset=0.0, kappa=0.05)
+    sim = Simulator(
+        shift_profile="step", shift_vector=[0.3, 0.1, 0.05], shift_onset=0.0, kappa=0.05
+    )
     assert abs(math.degrees(sim.trim_elevator) + 2.5427) < 5e-5
     d = sim.derivative()
     want_w = [1.3986095558e-1, -4.2717422631e-2, -2.2112902960e-3]
@@ -71,13 +73,17 @@ def test_nominal_model_shapes_and_linearisation():
 def test_determinism_bitwise():
     runs = []
     for _ in range(2):
-        sim = Simulator(shift_profile="random", shift_vector=[0.6, 0.15, 0.15], shift_onset=0.5, seed=11)
+        sim = Simulator(
+            shift_profile="random", shift_vector=[0.6, 0.15, 0.15], shift_onset=0.5, seed=11
+        )
         cmd = sim.command
         for _ in range(200):
             sim.step(cmd)
         runs.append(sim.state_vector)
     assert np.array_equal(runs[0], runs[1])
-    other = Simulator(shift_profile="random", shift_vector=[0.6, 0.15, 0.15], shift_onset=0.5, seed=12)
+    other = Simulator(
+        shift_profile="random", shift_vector=[0.6, 0.15, 0.15], shift_onset=0.5, seed=12
+    )
     other.run(other.command, 200)
     assert not np.array_equal(other.state_vector, runs[0])
 

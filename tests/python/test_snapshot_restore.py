@@ -300,7 +300,18 @@ def _mutations(v: Any) -> list[Any]:
         return [_Float(x) for x in (math.nan, math.inf, -math.inf, -v if v else -1.0, 0.0, 1e308,
                                     v * (1 + 1e-9) if v else 1e-300, -1e-300)]  # fmt: skip
     if isinstance(v, int):
-        return [0, 1, v + 1, max(v - 1, 0), 2**32 - 1, 2**32, 2**63, 2**64 - 1, -1, _Float(float(v))]
+        return [
+            0,
+            1,
+            v + 1,
+            max(v - 1, 0),
+            2**32 - 1,
+            2**32,
+            2**63,
+            2**64 - 1,
+            -1,
+            _Float(float(v)),
+        ]
     if isinstance(v, str):
         return ["tsmc", "", v + "x", 0]
     if isinstance(v, list):

@@ -81,7 +81,9 @@ def test_runs_episodes_interval_reduces_to_the_episode_bootstrap() -> None:
     lo2, hi2 = st.runs_episodes_ci(np.stack([x, x + 1.0]), "mean", n_resamples=4000)
     assert (lo2, hi2) == pytest.approx((lo + 0.5, hi + 0.5), abs=0.1 * (hi - lo))
     # constant within each run: no resample moves the pooled mean
-    assert st.runs_episodes_ci(np.array([[1.0] * 50, [3.0] * 50]), n_resamples=300) == pytest.approx((2.0, 2.0))
+    assert st.runs_episodes_ci(
+        np.array([[1.0] * 50, [3.0] * 50]), n_resamples=300
+    ) == pytest.approx((2.0, 2.0))
     # an episode undefined in any run is left out of every run
     m = np.stack([x, x + 1.0])
     m[1, :10] = np.nan
@@ -112,7 +114,9 @@ def test_group_table_single_and_multi_run() -> None:
     assert r["success_rate"] == 1.0
     assert r["rms_mean"] == pytest.approx(4.5) and r["rms_iqm"] == pytest.approx(4.5)
     assert r["rms_mean_ci_low"] < 4.5 < r["rms_mean_ci_high"]
-    multi = [{**e, "run": k, "metrics": {"rms": e["metrics"]["rms"] + k}} for k in range(3) for e in res]
+    multi = [
+        {**e, "run": k, "metrics": {"rms": e["metrics"]["rms"] + k}} for k in range(3) for e in res
+    ]
     m = st.group_table(multi, ["rms"], ["mild"])[0]
     assert m["runs"] == 3 and m["episodes"] == 24
     assert m["rms_mean"] == pytest.approx(5.5)

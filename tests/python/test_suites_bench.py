@@ -47,7 +47,8 @@ def test_generator_rebuilds_the_packaged_suites_and_guards_them(tmp_path):
         for sev in ("nominal", "mild", "moderate", "severe"):
             assert sum(e["severity"] == sev for e in s["episodes"]) == per
         assert suites.build(name, 2) == {
-            **s, "episodes": [e for e in s["episodes"] if int(e["id"][-3:]) < 2],
+            **s,
+            "episodes": [e for e in s["episodes"] if int(e["id"][-3:]) < 2],
         }
     tail = [e for e in ev.load_suite("public")["episodes"] if e["id"] == "severe-249"]
     assert suites.build("public")["episodes"][-1] == tail[0]

@@ -183,7 +183,9 @@ def test_shipped_policy_succeeds_on_fixed_moderate_episodes():
     for name in ("public", "ideal"):
         suite = ev.select(ev.load_suite(name), ["moderate"], per_severity=4)
         results = ev.run_suite(pol, suite, batched=False)
-        assert all(r.success for r in results), [(name, r.id, r.termination_reason) for r in results]
+        assert all(r.success for r in results), [
+            (name, r.id, r.termination_reason) for r in results
+        ]
         assert max(r.metrics["rms"] for r in results) < 1.5  # deg/s
 
 
@@ -250,9 +252,14 @@ def test_metrics_definitions():
     # after the onset (t = 0.03, 0.04): |e| = 2 and 1
     assert m["rms_after_onset"] == pytest.approx(np.sqrt((4 + 1) / 2))
     # no shift, or ended before the onset: over the steps flown
-    assert ev.episode_metrics(err, acts, np.zeros(3), t, None)["rms_after_onset"] == pytest.approx(m["rms"])
+    assert ev.episode_metrics(err, acts, np.zeros(3), t, None)["rms_after_onset"] == pytest.approx(
+        m["rms"]
+    )
     late = ev.episode_metrics(err, acts, np.zeros(3), t, onset=5.0)
-    assert late["rms_after_onset"] == pytest.approx(m["rms"]) and late["peak_error_after_onset_q"] == 2.0
+    assert (
+        late["rms_after_onset"] == pytest.approx(m["rms"])
+        and late["peak_error_after_onset_q"] == 2.0
+    )
     # Σ|Δu| in degrees: 0, 10, 10, 10 + 10 + 20 → mean 15
     assert m["control_variation"] == pytest.approx((0 + 10 + 10 + 40) / 4)
     # surfaces: step 3 has δe + δa = 1 (limit), step 4 δa = 1 and δr = 1
@@ -320,6 +327,7 @@ def test_oversampling_starts_the_chosen_fraction_in_the_band():
     for info in venv.reset_infos:
         assert 11.0 - 1e-9 <= info["mach"] <= 18.0 + 1e-9
         assert info["altitude"] == info["scenario"]["initial"]["altitude"]
+
     # a fraction of the resets over many episodes, reproducibly
     def draws(seed: int) -> list[float]:
         v = make_training_venv({**_thin_air_cfg(0.5, n=1), "seed": seed})

@@ -30,7 +30,16 @@ def test_shipped_configs_carry_the_policies_names_and_trained_them() -> None:
         cfg = load_config(CONFIGS / f"{name}.yaml")
         shipped = json.loads((_files() / f"{PACKAGED[name]}.json").read_text())["config"]
         # the policy's recorded training config is this file's (the keys the run read)
-        for key in ("algorithm", "total_timesteps", "frame_stack", "features", "residual", "penalty", "env", "ppo"):
+        for key in (
+            "algorithm",
+            "total_timesteps",
+            "frame_stack",
+            "features",
+            "residual",
+            "penalty",
+            "env",
+            "ppo",
+        ):
             want, got = shipped.get(key), getattr(cfg, key)
             assert (got or None) == (want or None), (name, key, got, want)
 
@@ -75,7 +84,10 @@ def test_bad_configs_name_the_key(tmp_path: Path) -> None:
     bad("total_timesteps: -1\n", "total_timesteps")
     bad("seed: 1\n", "total_timesteps: required")
     bad("total_timesteps: 10\nalgorithm: a2c\n", "algorithm")
-    bad("total_timesteps: 10\noversample: {altitude: [4, 3], fraction: 0.5}\n", "oversample.altitude")
+    bad(
+        "total_timesteps: 10\noversample: {altitude: [4, 3], fraction: 0.5}\n",
+        "oversample.altitude",
+    )
     bad("extends: nowhere.yaml\ntotal_timesteps: 10\n", "extends: no configuration")
     (tmp_path / "a.yaml").write_text("extends: b.yaml\n")
     (tmp_path / "b.yaml").write_text("extends: a.yaml\n")
@@ -107,7 +119,10 @@ def test_sweep_summary_says_when_the_kept_model_is_the_untrained_one(tmp_path: P
     write_tables(tmp_path, trials, summary, {"ppo.n_epochs": [0, 1, 2]})
     md = (tmp_path / "summary.md").read_text()
     assert "untrained in 1 of 2 seeds" in md and "**untrained** (best_timesteps = 0)" in md
-    assert "Untrained: the kept model of c01, c02" in md or "Untrained: the kept model of c02, c01" in md
+    assert (
+        "Untrained: the kept model of c01, c02" in md
+        or "Untrained: the kept model of c02, c01" in md
+    )
     assert kept_model(0, 3) == "trained"
     assert "untrained_kept" in (tmp_path / "summary.csv").read_text().splitlines()[0]
 

@@ -57,7 +57,9 @@ def test_two_by_two_sweep(local_ray, tmp_path):
         assert sorted(s["scores"]) == sorted(mine)
     with (tmp_path / "summary.csv").open() as f:
         rows = list(csv.DictReader(f))
-    assert [float(x["ppo.learning_rate"]) for x in rows] == [s["overrides"]["ppo.learning_rate"] for s in summary]
+    assert [float(x["ppo.learning_rate"]) for x in rows] == [
+        s["overrides"]["ppo.learning_rate"] for s in summary
+    ]
     table = [ln for ln in (tmp_path / "summary.md").read_text().splitlines() if ln.startswith("|")]
     assert len(table) == 4  # header, rule and one row per configuration
     assert len(list(csv.DictReader((tmp_path / "trials.csv").open()))) == 4
@@ -68,7 +70,10 @@ def test_overrides_and_bad_grids():
     out = sweep_mod.apply_overrides(cfg, {"ppo.learning_rate": 2.0, "policy.net_arch": [8]})
     assert out == {"ppo": {"learning_rate": 2.0}, "seed": 0, "policy": {"net_arch": [8]}}
     assert cfg["ppo"]["learning_rate"] == 1.0  # the base is not changed
-    assert sweep_mod.combinations({"a": [1, 2], "b.c": [3]}) == [{"a": 1, "b.c": 3}, {"a": 2, "b.c": 3}]
+    assert sweep_mod.combinations({"a": [1, 2], "b.c": [3]}) == [
+        {"a": 1, "b.c": 3},
+        {"a": 2, "b.c": 3},
+    ]
     for bad, msg in [("{", "JSON"), ('{"ppo.learning_rate": []}', "non-empty"),
                      ('{"ppo..x": [1]}', "invalid key"), ("[1]", "object")]:  # fmt: skip
         with pytest.raises(ValueError, match=msg):
@@ -78,7 +83,9 @@ def test_overrides_and_bad_grids():
     with pytest.raises(ValueError, match="seeds"):
         sweep_mod.sweep(cfg, None, seeds=0)
     assert sweep_mod.validation_score({"success_rate": 0.5, "rms_mean": 0.25}) == 49.75
-    assert sweep_mod.validation_score({"success_rate": 1.0, "rms_mean": 9.0, "score_rms": 0.5}) == 99.5
+    assert (
+        sweep_mod.validation_score({"success_rate": 1.0, "rms_mean": 9.0, "score_rms": 0.5}) == 99.5
+    )
 
 
 def test_cli_entry_and_bad_grid(tmp_path):

@@ -430,7 +430,10 @@ def test_info_level_is_checked_and_exported():
 def test_minimal_info_single_env_keeps_only_the_termination_reason():
     from hsv_env.envs import HSVCentroidEnv
 
-    full, minimal = HSVCentroidEnv(severity="severe"), HSVCentroidEnv(severity="severe", info="minimal")
+    full, minimal = (
+        HSVCentroidEnv(severity="severe"),
+        HSVCentroidEnv(severity="severe", info="minimal"),
+    )
     full.reset(seed=5)
     _, reset_info = minimal.reset(seed=5)
     assert "scenario" in reset_info and "rate" in reset_info

@@ -59,8 +59,12 @@ def test_cli_paper_mode(tmp_path):
 
 def test_profiles_and_onset():
     step = zero_input_response(shift=(0.5, 0, 0), profile="step", onset=1.0, duration=2.0)
-    ramp = zero_input_response(shift=(0.5, 0, 0), profile="ramp", onset=1.0, duration=2.0, ramp_time=1.0)
-    sine = zero_input_response(shift=(0.5, 0, 0), profile="sine", onset=1.0, duration=2.0, frequency=1.0)
+    ramp = zero_input_response(
+        shift=(0.5, 0, 0), profile="ramp", onset=1.0, duration=2.0, ramp_time=1.0
+    )
+    sine = zero_input_response(
+        shift=(0.5, 0, 0), profile="sine", onset=1.0, duration=2.0, frequency=1.0
+    )
     for res in (step, ramp, sine):
         before = res["t"] < 1.0
         # nothing reacts before the onset beyond the trim drift

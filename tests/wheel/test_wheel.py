@@ -69,7 +69,9 @@ def test_wheel_is_portable(wheel: Path) -> None:
         names = z.namelist()
         wheel_meta = z.read(next(n for n in names if n.endswith(".dist-info/WHEEL"))).decode()
         license_files = [n for n in names if n.endswith("LICENSE")]
-        entry_points = z.read(next(n for n in names if n.endswith(".dist-info/entry_points.txt"))).decode()
+        entry_points = z.read(
+            next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
+        ).decode()
     assert names.count("hsv_env/_core.abi3.so") == 1
     assert "hsv_env/suites/public.json" in names
     # the package comes from python/ (pydantic-core's layout): data, policies and commands inside

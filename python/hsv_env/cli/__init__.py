@@ -43,11 +43,16 @@ PROG = "hsv-env"
 def usage() -> str:
     """The list of commands, one line each."""
     width = max(map(len, COMMANDS))
-    lines = [f"usage: {PROG} COMMAND [ARGS ...]   (or python -m hsv_env COMMAND ...)", "", "commands:"]
+    lines = [
+        f"usage: {PROG} COMMAND [ARGS ...]   (or python -m hsv_env COMMAND ...)",
+        "",
+        "commands:",
+    ]
     lines += [f"  {name:<{width}}  {text}" for name, text in COMMANDS.items()]
     lines += ["", f"{PROG} COMMAND --help documents each. python -m MODULE runs the same command:"]
     lines += [
-        f"  {name:<{width}}  python -m {module.removesuffix('.__main__')}" for name, module in ENTRY_MODULES.items()
+        f"  {name:<{width}}  python -m {module.removesuffix('.__main__')}"
+        for name, module in ENTRY_MODULES.items()
     ]
     return "\n".join(lines)
 
@@ -60,6 +65,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     name = args[0].replace("-", "_")
     if name not in COMMANDS:
-        print(f"{PROG}: error: unknown command {args[0]!r} (one of {', '.join(COMMANDS)})", file=sys.stderr)
+        print(
+            f"{PROG}: error: unknown command {args[0]!r} (one of {', '.join(COMMANDS)})",
+            file=sys.stderr,
+        )
         return 2
     return int(importlib.import_module(f"{__name__}.{name}").main(args[1:]))

@@ -132,7 +132,9 @@ class Outputs:
         self._pending = []
 
 
-def names(values: Sequence[str] | str | None, option: str, choices: Sequence[str] | None = None) -> list[str]:
+def names(
+    values: Sequence[str] | str | None, option: str, choices: Sequence[str] | None = None
+) -> list[str]:
     """The one list syntax of every command: names separated by spaces, commas or both
     (``--controllers tsmc tsmc_smdo`` = ``--controllers tsmc,tsmc_smdo``), checked against
     ``choices`` with a one-line error naming the option."""

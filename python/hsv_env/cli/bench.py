@@ -237,7 +237,9 @@ def _main(argv: list[str] | None = None) -> int:
         start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
         if start not in text or end not in text:
             raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
-    controllers = names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
+    controllers = (
+        names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
+    )
     for path in a.policy:
         if path in entries.NAMES:
             raise UsageError(f"--policy: {path!r} is an entry name; use --controllers {path}")

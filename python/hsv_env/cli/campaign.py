@@ -49,7 +49,9 @@ def _main(argv: list[str] | None = None) -> int:
                    help="campaign seed: episode i is the env's reset(seed=S + i)")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("campaign_out"), metavar="DIR",
                    help="output folder (chunks, summaries, worst cases; a rerun resumes it)")  # fmt: skip
-    p.add_argument("--address", help="join a Ray cluster: 'auto' or 'ray://host:port' (default: a local Ray)")
+    p.add_argument(
+        "--address", help="join a Ray cluster: 'auto' or 'ray://host:port' (default: a local Ray)"
+    )
     p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, metavar="N",
                    help="episodes per chunk (one Ray task), a multiple of --batch")  # fmt: skip
     p.add_argument("--batch", type=int, default=DEFAULT_BATCH, metavar="N",
@@ -65,7 +67,9 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--throughput", action="store_true",
                    help="measure episodes/s: in-process sweep vs 1 and 2 Ray workers per chunk size")  # fmt: skip
-    p.add_argument("--repeats", type=int, default=3, metavar="N", help="with --throughput: runs per figure")
+    p.add_argument(
+        "--repeats", type=int, default=3, metavar="N", help="with --throughput: runs per figure"
+    )
     a = p.parse_args(argv)
     a.controllers = names(a.controllers, "--controllers", CONTROLLERS)
     a.severity = names(a.severity, "--severity")

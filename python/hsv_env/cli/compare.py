@@ -25,8 +25,12 @@ PAPER_SCENARIO: dict[str, Any] = {
     "options": {
         "severity": "moderate",
         "shift": {"profile": "step", "vector": [0.5, 0.1, 0.1], "onset": 3.0},
-        "reference": {"kind": "sine", "amplitude": [2.0, 1.0, 0.5],
-                      "frequency": [0.2, 0.2, 0.2], "phase": [0.0, 0.0, 0.0]},  # fmt: skip
+        "reference": {
+            "kind": "sine",
+            "amplitude": [2.0, 1.0, 0.5],
+            "frequency": [0.2, 0.2, 0.2],
+            "phase": [0.0, 0.0, 0.0],
+        },  # fmt: skip
         "episode_seed": 0,
     },
 }
@@ -78,7 +82,9 @@ def _main(argv: list[str] | None = None) -> int:
             onset_of(ep["options"]),
         )  # fmt: skip
         ev.write_tracking_csv(hist, out.path(csv_path, "--out"))
-    print("| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | control variation (deg/step) |")
+    print(
+        "| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | control variation (deg/step) |"
+    )
     print("|---|---|---|---|---|")
     for n, res in hist.items():
         m = res.metrics

@@ -100,7 +100,9 @@ def _main(argv: list[str] | None = None) -> int:
             writable_file(a.out / name, "--out")
     if len(a.targets) > 1:
         check_one_configuration(a.targets)
-    rows, results = ev.evaluate_policies(a.targets, a.suite, env_kwargs, a.episodes, a.unseen, a.name)
+    rows, results = ev.evaluate_policies(
+        a.targets, a.suite, env_kwargs, a.episodes, a.unseen, a.name
+    )
     print(ev.pooled_markdown(rows))
     if a.out is not None:
         with Outputs() as out:
@@ -108,7 +110,9 @@ def _main(argv: list[str] | None = None) -> int:
             with out.path(a.out / "episodes.csv", "--out").open("w", newline="") as f:
                 w = csv.writer(f)
                 keys = list(results[0][0].metrics)
-                w.writerow(["target", "id", "severity", "success", "steps", "termination_reason", *keys])
+                w.writerow(
+                    ["target", "id", "severity", "success", "steps", "termination_reason", *keys]
+                )
                 for t, rs in zip(a.targets, results, strict=True):
                     for r in rs:
                         w.writerow([t, r.id, r.severity, r.success, r.steps, r.termination_reason or "",

@@ -22,7 +22,17 @@ from pathlib import Path
 KEYS = {
     "tsmc": ("gamma", "lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "k1_r", "k2_p", "k2_q"),
     "tsmc_smdo": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "l_p", "l_q", "l_r", "eps0"),
-    "tsmc_rbf": ("lambda_p", "lambda_q", "lambda_r", "k1_p", "beta", "kappa_p", "kappa_q", "gamma_w_p", "eta"),
+    "tsmc_rbf": (
+        "lambda_p",
+        "lambda_q",
+        "lambda_r",
+        "k1_p",
+        "beta",
+        "kappa_p",
+        "kappa_q",
+        "gamma_w_p",
+        "eta",
+    ),
     "tsmc_rbf_fixed": ("gamma_w_p", "gamma_w_q", "gamma_w_r", "sigma"),
     "indi": ("k_p", "k_q", "k_r", "omega_n"),
 }
@@ -35,9 +45,16 @@ def main(argv: list[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="python -m hsv_env.train.gains", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
-    p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], metavar="NAME",
-                   help=f"controllers to retune, any of {', '.join(sorted(KEYS))}, space- or comma-separated")
-    p.add_argument("--per-severity", type=int, default=100, metavar="N", help="tuning episodes per severity")
+    p.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["tsmc", "tsmc_smdo", "tsmc_rbf"],
+        metavar="NAME",
+        help=f"controllers to retune, any of {', '.join(sorted(KEYS))}, space- or comma-separated",
+    )
+    p.add_argument(
+        "--per-severity", type=int, default=100, metavar="N", help="tuning episodes per severity"
+    )
     p.add_argument("--rounds", type=int, default=1, metavar="N", help="passes over the gains")
     p.add_argument("--out", type=Path, default=Path("runs/tune_gains"), metavar="DIR",
                    help="output folder, one <controller>.json each")  # fmt: skip

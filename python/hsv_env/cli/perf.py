@@ -129,7 +129,9 @@ def one_thread_rates(sizes: list[int], steps: int, repeats: int) -> dict[int, fl
         f"for n in {list(sizes)!r}}}))"
     )
     env = {**os.environ, "HSV_ENV_THREADS": "1"}
-    out = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+    )
     return {int(k): float(v) for k, v in json.loads(out.stdout.strip().splitlines()[-1]).items()}
 
 
@@ -244,30 +246,42 @@ def _main(argv: list[str] | None = None) -> int:
     print("|---|---|---|")
     print(f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s | |")
     print(f"| Pendulum-v1 via gym.make | {pend:,.0f} steps/s | |")
-    print(f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} | "
-          f"{_verdict(ours / pend, t['single_over_pendulum'])} |")
+    print(
+        f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} | "
+        f"{_verdict(ours / pend, t['single_over_pendulum'])} |"
+    )
     for n, v in vec.items():
         goal = _verdict(v, t["vector_256_steps_per_s"]) if n == 256 else ""
         print(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s | {goal} |")
-    print(f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s | |")
+    print(
+        f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s | |"
+    )
     if anchor_n in vec:
         res["vector_64_over_cartpole_64"] = vec[anchor_n] / cartpole
-        print(f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
-              f"{vec[anchor_n] / cartpole:.2f} | "
-              f"{_verdict(vec[anchor_n] / cartpole, t['vector_64_over_cartpole_64'])} (moonshot 2) |")
-    print(f"| vector env, {anchor_n} sub-envs, info='minimal' | {minimal:,.0f} env-steps/s, "
-          f"{minimal / cartpole:.2f} × CartPoleVectorEnv | "
-          f"{_verdict(minimal / cartpole, t['vector_64_over_cartpole_64'])} |")
+        print(
+            f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
+            f"{vec[anchor_n] / cartpole:.2f} | "
+            f"{_verdict(vec[anchor_n] / cartpole, t['vector_64_over_cartpole_64'])} (moonshot 2) |"
+        )
+    print(
+        f"| vector env, {anchor_n} sub-envs, info='minimal' | {minimal:,.0f} env-steps/s, "
+        f"{minimal / cartpole:.2f} × CartPoleVectorEnv | "
+        f"{_verdict(minimal / cartpole, t['vector_64_over_cartpole_64'])} |"
+    )
     print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB | |")
     for n, v in one.items():
         goal = _verdict(vec[n] / v, t["speedup_256_one_to_two_threads"]) if n == 256 else ""
-        print(f"| vector env, {n} sub-envs, 1 thread / {_core.BATCH_THREADS} threads | {v:,.0f} / "
-              f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) | {goal} |")
+        print(
+            f"| vector env, {n} sub-envs, 1 thread / {_core.BATCH_THREADS} threads | {v:,.0f} / "
+            f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) | {goal} |"
+        )
     if a.sweeps:
         res["sweeps_episodes_per_s"] = sweeps = sweep_rates(a.repeats)
         for name, r in sweeps.items():
-            print(f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
-                  f"{r['batched']:.1f} batched |")
+            print(
+                f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
+                f"{r['batched']:.1f} batched |"
+            )
     if a.json:
         with Outputs() as out:
             out.path(Path(a.json), "--json").write_text(json.dumps(res, indent=2))

@@ -58,7 +58,13 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
         for si, run in enumerate(runs):
             c = training_metadata(run)["learning_curve"]
             st = [e["timesteps"] for e in c]
-            kw = {"color": f"C{gi}", "alpha": 0.8, "label": label if si == 0 else None, "marker": "o", "ms": 3}
+            kw = {
+                "color": f"C{gi}",
+                "alpha": 0.8,
+                "label": label if si == 0 else None,
+                "marker": "o",
+                "ms": 3,
+            }
             a1.plot(st, [100 * e["success_rate"] for e in c], **kw)
             a2.plot(st, [e.get("score_rms", e["rms_mean"]) for e in c], **kw)
     a1.set_ylabel("validation success [%]")
@@ -93,22 +99,44 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--group", action="append", default=[],
                    help="LABEL=RUN[,RUN...]: seeds of one config; a RUN is a run directory, a model "
                         ".zip or a packaged policy name (repeatable; default: none)")  # fmt: skip
-    p.add_argument("--smc", nargs="*", default=["tsmc", "tsmc_smdo", "tsmc_rbf"], metavar="NAME",
-                   help="sliding-mode rows")
+    p.add_argument(
+        "--smc",
+        nargs="*",
+        default=["tsmc", "tsmc_smdo", "tsmc_rbf"],
+        metavar="NAME",
+        help="sliding-mode rows",
+    )
     p.add_argument("--suite", default="public", metavar="NAME|JSON", help="suite name or JSON")
-    p.add_argument("--unseen", type=int, metavar="N",
-                   help="N drawn episodes per severity instead of --suite (default: off)")
-    p.add_argument("--env-kwargs", type=json.loads, metavar="JSON",
-                   help="JSON env arguments for every controller (default: none)")
-    p.add_argument("--config", metavar="YAML",
-                   help="take the env arguments from this training config's env section (default: none)")
-    p.add_argument("--episodes", type=int, metavar="N", help="at most N episodes per severity (default: all)")
+    p.add_argument(
+        "--unseen",
+        type=int,
+        metavar="N",
+        help="N drawn episodes per severity instead of --suite (default: off)",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        type=json.loads,
+        metavar="JSON",
+        help="JSON env arguments for every controller (default: none)",
+    )
+    p.add_argument(
+        "--config",
+        metavar="YAML",
+        help="take the env arguments from this training config's env section (default: none)",
+    )
+    p.add_argument(
+        "--episodes", type=int, metavar="N", help="at most N episodes per severity (default: all)"
+    )
     p.add_argument("--out", type=Path, default=Path("docs/learned"), metavar="DIR",
                    help="output folder (default: docs/learned)")  # fmt: skip
     p.add_argument("--name", default="results", metavar="STEM",
                    help="write DIR/STEM.md and DIR/STEM.json (default: results)")  # fmt: skip
-    p.add_argument("--curves", type=Path, metavar="PNG",
-                   help="learning-curve figure of every seed of every group (default: none)")
+    p.add_argument(
+        "--curves",
+        type=Path,
+        metavar="PNG",
+        help="learning-curve figure of every seed of every group (default: none)",
+    )
     p.add_argument("--preset", choices=controllers.PRESETS,
                    help="gain preset of the sliding-mode rows (default: the suite's conditions, as the bench)")  # fmt: skip
     a = p.parse_args(argv)
@@ -122,7 +150,11 @@ def main(argv: list[str] | None = None) -> int:
         kw = evaluation_env_kwargs(dist)
     if a.env_kwargs is not None:
         kw = dict(a.env_kwargs)
-    suite = draw_suite(dist or kw, a.unseen, UNSEEN_SEED_BASE, "unseen") if a.unseen else ev.load_suite(a.suite)
+    suite = (
+        draw_suite(dist or kw, a.unseen, UNSEEN_SEED_BASE, "unseen")
+        if a.unseen
+        else ev.load_suite(a.suite)
+    )
     if a.episodes:
         suite = ev.select(suite, per_severity=a.episodes)
     rows: list[dict[str, Any]] = []
@@ -133,7 +165,9 @@ def main(argv: list[str] | None = None) -> int:
     conditions = kw.get("conditions", suite.get("conditions", "realistic"))
     preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
     for name in a.smc:
-        smc = ev.run_suite(controllers.make(name, preset=preset), suite, batched=True, env_kwargs=kw)
+        smc = ev.run_suite(
+            controllers.make(name, preset=preset), suite, batched=True, env_kwargs=kw
+        )
         rows += pooled_rows([smc], name)
     rows.sort(key=lambda r: ev.SEVERITIES.index(r["severity"]))
     md = pooled_markdown(rows)
@@ -142,7 +176,9 @@ def main(argv: list[str] | None = None) -> int:
     print(head + md)
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / f"{a.name}.md").write_text(head + md)
-    (a.out / f"{a.name}.json").write_text(json.dumps({"suite": suite.get("name"), "env_kwargs": kw, "rows": rows}, indent=1))
+    (a.out / f"{a.name}.json").write_text(
+        json.dumps({"suite": suite.get("name"), "env_kwargs": kw, "rows": rows}, indent=1)
+    )
     if a.curves is not None and groups:
         curves(groups, a.curves)
     return 0

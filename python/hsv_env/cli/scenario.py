@@ -52,11 +52,15 @@ def load_options(text: str) -> dict[str, Any]:
     except json.JSONDecodeError:
         path = Path(text)
         if not path.is_file():
-            raise UsageError(f"--options: neither a JSON object nor a readable file: {text!r}") from None
+            raise UsageError(
+                f"--options: neither a JSON object nor a readable file: {text!r}"
+            ) from None
         src = f"--options {path}"
         value = json_file(path, "--options")
     if not isinstance(value, dict):
-        raise UsageError(f"{src}: expected a JSON object of reset options, got {type(value).__name__}")
+        raise UsageError(
+            f"{src}: expected a JSON object of reset options, got {type(value).__name__}"
+        )
     return value
 
 
@@ -92,7 +96,11 @@ def fly(
     controllers by name, then each policy path of ``policies`` (keyed and labelled by its path)."""
     from ..policies import load
 
-    episode = {"id": "scenario", "severity": scenario.get("severity", "custom"), "options": scenario}
+    episode = {
+        "id": "scenario",
+        "severity": scenario.get("severity", "custom"),
+        "options": scenario,
+    }
     out = {}
     for name in [*controllers, *policies]:
         option = "--controllers" if name in controllers else "--policy"
@@ -209,7 +217,9 @@ def _main(argv: Sequence[str] | None = None) -> int:
             tmp = _atomic_write(a.plot, lambda p: tracking_figure(histories, p, title, onset))
             pending.append((tmp, a.plot))
         if a.csv is not None:
-            pending.append((_atomic_write(a.csv, lambda p: ev.write_tracking_csv(histories, p)), a.csv))
+            pending.append(
+                (_atomic_write(a.csv, lambda p: ev.write_tracking_csv(histories, p)), a.csv)
+            )
     except OSError as e:
         for tmp, _ in pending:
             tmp.unlink(missing_ok=True)

@@ -54,7 +54,9 @@ def _main(argv: list[str] | None = None) -> int:
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: not a directory")
     targets = [writable_file(out / f"{n}.json", "--out") for n in names]
-    in_package = [t for t, n in zip(targets, names, strict=True) if t.resolve().parent == PACKAGE_DIR]
+    in_package = [
+        t for t, n in zip(targets, names, strict=True) if t.resolve().parent == PACKAGE_DIR
+    ]
     if any(not SUITES[t.stem].shipped for t in in_package):
         raise UsageError("--out: the tuning split is never written into the package")
     packaged = [t for t in in_package if t.exists()]

@@ -29,7 +29,9 @@ def _parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     p.add_argument("--shift", nargs=3, type=float, metavar=("DX", "DY", "DZ"),
                    default=[0.5, 0.0, 0.0], help="shift vector r̄ (m)")  # fmt: skip
-    p.add_argument("--profile", choices=PROFILES, default="step", help="shift profile from the onset on")
+    p.add_argument(
+        "--profile", choices=PROFILES, default="step", help="shift profile from the onset on"
+    )
     p.add_argument("--onset", type=float, default=1.0, metavar="T0", help="onset t0 (s)")
     p.add_argument("--duration", type=float, default=5.0, metavar="T",
                    help="length T (s), a multiple of 0.01 s")  # fmt: skip
@@ -57,7 +59,9 @@ def _summary(axis: str, res: dict[str, np.ndarray], onset: float) -> str:
     for n in ("p", "q", "r"):
         acc = np.abs(np.degrees(res[n + "_dot"][after]))
         first = t_after[np.argmax(acc > 0.01)] if (acc > 0.01).any() else float("nan")
-        parts.append(f"{n}: final {np.degrees(res[n][-1]):+9.3f} deg/s, |acc|>0.01 at {first:.2f} s")
+        parts.append(
+            f"{n}: final {np.degrees(res[n][-1]):+9.3f} deg/s, |acc|>0.01 at {first:.2f} s"
+        )
     return f"[{axis}] " + "; ".join(parts)
 
 
@@ -77,7 +81,9 @@ def _main(argv: Sequence[str] | None = None) -> int:
         for axis, vec in PAPER_CASES.items():
             stem = f"zero_input_d{axis}"
             csv_path = (
-                a.csv.with_name(f"{a.csv.stem}_d{axis}{a.csv.suffix}") if a.csv else a.out_dir / f"{stem}.csv"
+                a.csv.with_name(f"{a.csv.stem}_d{axis}{a.csv.suffix}")
+                if a.csv
+                else a.out_dir / f"{stem}.csv"
             )
             png = (
                 a.plot.with_name(f"{a.plot.stem}_d{axis}{a.plot.suffix}")

@@ -71,8 +71,10 @@ OBS_NORM_KEYS = ("mean", "var", "clip_obs", "epsilon")
 
 
 def _finite_vector(key: str, v: Any) -> np.ndarray:
-    if not isinstance(v, list) or not v or not all(
-        isinstance(x, (int, float)) and not isinstance(x, bool) for x in v
+    if (
+        not isinstance(v, list)
+        or not v
+        or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
     ):
         raise InvalidInputError(f"{key}: expected a non-empty list of numbers")
     a = np.asarray(v, dtype=np.float64)
@@ -115,10 +117,14 @@ def check_policy_config(cfg: Any) -> dict[str, Any]:
         raise InvalidInputError(f"policy_config: expected an object, got {type(cfg).__name__}")
     unknown = sorted(set(cfg) - set(POLICY_CONFIG_KEYS))
     if unknown:
-        raise InvalidInputError(f"policy_config.{unknown[0]}: unknown key (known: {', '.join(POLICY_CONFIG_KEYS)})")
+        raise InvalidInputError(
+            f"policy_config.{unknown[0]}: unknown key (known: {', '.join(POLICY_CONFIG_KEYS)})"
+        )
     out = dict(cfg)
     out["frame_stack"] = int(
-        _core.check_int("policy_config.frame_stack", cfg.get("frame_stack", 1), 1, _core.MAX_HISTORY)
+        _core.check_int(
+            "policy_config.frame_stack", cfg.get("frame_stack", 1), 1, _core.MAX_HISTORY
+        )
     )
     feature_config(cfg.get("features"))
     residual_config(cfg.get("residual"))
@@ -190,7 +196,9 @@ class LearnedPolicy:
         self.obs_norm = obs_norm
         if obs_norm is not None:
             self.mean = np.asarray(obs_norm["mean"], dtype=np.float32)
-            self.std = np.sqrt(np.asarray(obs_norm["var"], dtype=np.float32) + float(obs_norm["epsilon"]))
+            self.std = np.sqrt(
+                np.asarray(obs_norm["var"], dtype=np.float32) + float(obs_norm["epsilon"])
+            )
             self.clip_obs = float(obs_norm["clip_obs"])
         self.n = n
         self.stateless = False
@@ -205,7 +213,9 @@ class LearnedPolicy:
                 f"policy config: features x frame_stack give {expected} inputs, the model takes {shape}"
             )
         if obs_norm is not None and self.mean.shape != (expected,):
-            raise InvalidInputError(f"obs_norm: mean has shape {self.mean.shape}, expected ({expected},)")
+            raise InvalidInputError(
+                f"obs_norm: mean has shape {self.mean.shape}, expected ({expected},)"
+            )
 
     @property
     def env_kwargs(self) -> dict[str, Any]:
@@ -254,7 +264,9 @@ class LearnedPolicy:
             raise InvalidInputError(f"obs: expected real numbers, got dtype {a.dtype}")
         dims = (_core.OBS_DIM, _core.OBS_DIM_PRIVILEGED)
         if a.ndim not in (1, 2) or a.shape[-1] not in dims:
-            raise InvalidInputError(f"obs: expected shape (25,), (28,) or (n, 25|28), got {a.shape}")
+            raise InvalidInputError(
+                f"obs: expected shape (25,), (28,) or (n, 25|28), got {a.shape}"
+            )
         o = a.astype(np.float32)
         if not np.isfinite(o).all():
             bad = np.argwhere(~np.isfinite(o))[0].tolist()
@@ -302,7 +314,9 @@ def _require_sb3() -> None:
 def metadata(name: str = "ppo") -> dict[str, Any]:
     """The training metadata of a packaged policy."""
     if name not in PACKAGED:
-        raise InvalidInputError(f"policy: {name!r} is not a packaged policy ({', '.join(PACKAGED)})")
+        raise InvalidInputError(
+            f"policy: {name!r} is not a packaged policy ({', '.join(PACKAGED)})"
+        )
     return _read_json(_files() / f"{PACKAGED[name]}.json")
 
 

@@ -53,7 +53,9 @@ from ..observation import OBS_BOUND, OBS_DIM, OBSERVATION_LAYOUT, SLICES
 DT = float(_core.CONTROL_PERIOD_S)
 #: the rate errors inside an observation and their scale (10 °/s per unit), from the core's layout
 RATE_ERROR = SLICES["rate_error"]
-RATE_ERROR_SCALE_RAD = float(next(g for g in OBSERVATION_LAYOUT if g["name"] == "rate_error")["scale"][0])
+RATE_ERROR_SCALE_RAD = float(
+    next(g for g in OBSERVATION_LAYOUT if g["name"] == "rate_error")["scale"][0]
+)
 RATE_ERROR_SCALE_DEG = float(np.degrees(RATE_ERROR_SCALE_RAD))
 #: the true shift inside a privileged observation (entries 25–27)
 SHIFT = SLICES["shift"]
@@ -91,7 +93,9 @@ def feature_config(cfg: dict[str, Any] | None) -> dict[str, Any]:
     cfg = dict(cfg or {})
     unknown = set(cfg) - set(FEATURE_DEFAULTS)
     if unknown:
-        raise InvalidInputError(f"features: unknown keys {sorted(unknown)}; known: {sorted(FEATURE_DEFAULTS)}")
+        raise InvalidInputError(
+            f"features: unknown keys {sorted(unknown)}; known: {sorted(FEATURE_DEFAULTS)}"
+        )
     out = {**FEATURE_DEFAULTS, **cfg}
     for k, default in FEATURE_DEFAULTS.items():
         if isinstance(default, bool):
@@ -110,10 +114,14 @@ def residual_config(cfg: dict[str, Any] | None, pin_gains: bool = False) -> dict
         raise InvalidInputError(f"residual: expected an object or null, got {type(cfg).__name__}")
     unknown = set(cfg) - {"base", "k", "filter", "gains", "preset"}
     if unknown:
-        raise InvalidInputError(f"residual: unknown keys {sorted(unknown)} (known: base, k, filter, gains, preset)")
+        raise InvalidInputError(
+            f"residual: unknown keys {sorted(unknown)} (known: base, k, filter, gains, preset)"
+        )
     base = cfg.get("base")
     if not isinstance(base, str) or base not in RESIDUAL_BASES:
-        raise InvalidInputError(f"residual.base: {base!r} is not one of {', '.join(RESIDUAL_BASES)}")
+        raise InvalidInputError(
+            f"residual.base: {base!r} is not one of {', '.join(RESIDUAL_BASES)}"
+        )
     k = _positive("residual.k", cfg.get("k", 0.15))
     if not 0.0 < k <= 2.0:
         raise InvalidInputError(f"residual.k: must be in (0, 2], got {k}")
@@ -169,7 +177,9 @@ class ObsFeatures:
         (n, 3, rad/s)."""
         o = np.asarray(obs, dtype=np.float32)
         if o.shape[1] < SHIFT.stop:
-            raise ValueError("features.privileged needs the privileged observation (env observe_shift=True)")
+            raise ValueError(
+                "features.privileged needs the privileged observation (env observe_shift=True)"
+            )
         e = np.degrees(np.asarray(true_rate_error, dtype=np.float64))
         fine = np.tanh(e / float(self.cfg["fine_error_scale"]))
         return np.concatenate([o[:, SHIFT], fine.astype(np.float32)], axis=1)
@@ -193,7 +203,9 @@ class ObsFeatures:
             z = self.z + DT * (e - self.z / float(c["integral_tau"]))
             if advance:
                 self.z = z
-            parts.append(np.clip(z / float(c["integral_scale"]), -OBS_BOUND, OBS_BOUND).astype(np.float32))
+            parts.append(
+                np.clip(z / float(c["integral_scale"]), -OBS_BOUND, OBS_BOUND).astype(np.float32)
+            )
         if c["base_action"]:
             if base_action is None:
                 raise ValueError("features.base_action needs a residual base controller")
@@ -266,7 +278,9 @@ class ResidualBase:
         return np.asarray(self._batch(o), dtype=np.float64)
 
 
-def compose(base: np.ndarray | None, policy_action: np.ndarray, residual: dict[str, Any] | None) -> np.ndarray:
+def compose(
+    base: np.ndarray | None, policy_action: np.ndarray, residual: dict[str, Any] | None
+) -> np.ndarray:
     """The applied action of an unfiltered pipeline: clip(π) or clip(base + k·clip(π))."""
     a = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
     if residual is None:
@@ -301,7 +315,9 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         n = venv.num_envs
         filtered = self.residual is not None and self.residual["filter"] < 1.0
         self.features = ObsFeatures(feats, n, filtered)
-        super().__init__(venv, observation_space=self.features.space(), action_space=venv.action_space)
+        super().__init__(
+            venv, observation_space=self.features.space(), action_space=venv.action_space
+        )
         self.base = ResidualBase(self.residual, n, per_env_reset=True) if self.residual else None
         pen = dict(penalty or {})
         self.size_w = float(pen.pop("size", 0.0))
@@ -344,7 +360,9 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
     def step_wait(self) -> Any:
         raw, rew, done, infos = self.venv.step_wait()
         pi = self._pi
-        pen = self.size_w * np.mean(pi**2, axis=1) + self.rate_w * np.mean((pi - self._prev_pi) ** 2, axis=1)
+        pen = self.size_w * np.mean(pi**2, axis=1) + self.rate_w * np.mean(
+            (pi - self._prev_pi) ** 2, axis=1
+        )
         rew = rew - pen.astype(rew.dtype)
         self._prev_pi = pi.copy()
         if self.base is not None:
@@ -354,7 +372,9 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         for i in np.flatnonzero(done):
             term = infos[i].get("terminal_observation")
             if term is not None:
-                one = ObsFeatures(self.features.cfg, 1, self.base is not None and self.base.filtered)
+                one = ObsFeatures(
+                    self.features.cfg, 1, self.base is not None and self.base.filtered
+                )
                 one.z = self.features.z[i : i + 1].copy()
                 b = None
                 if self.base is not None:

@@ -64,7 +64,9 @@ def read(path: str | Path) -> dict[str, Any]:
     try:
         d = json.loads(Path(path).read_text())
     except (OSError, ValueError, RecursionError) as e:
-        raise InvalidInputError(f"{path}: not a readable VecNormalize JSON ({type(e).__name__})") from None
+        raise InvalidInputError(
+            f"{path}: not a readable VecNormalize JSON ({type(e).__name__})"
+        ) from None
     if not isinstance(d, dict):
         raise InvalidInputError(f"{path}: expected a JSON object")
     unknown = sorted(set(d) - {*SETTINGS, "obs_rms", "ret_rms"})
@@ -75,7 +77,11 @@ def read(path: str | Path) -> dict[str, Any]:
         if k.startswith("norm_"):
             if not isinstance(v, bool):
                 raise InvalidInputError(f"{k}: expected true or false, got {v!r}")
-        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+        elif (
+            isinstance(v, bool)
+            or not isinstance(v, (int, float))
+            or not (math.isfinite(v) and v > 0)
+        ):
             raise InvalidInputError(f"{k}: expected a finite number > 0, got {v!r}")
     if d["gamma"] > 1:
         raise InvalidInputError(f"gamma: must be in (0, 1], got {d['gamma']}")
@@ -90,7 +96,9 @@ def load(path: str | Path, venv: Any) -> Any:
     d = read(path)
     shape = tuple(venv.observation_space.shape)
     if d["obs_rms"]["mean"].shape != shape:
-        raise InvalidInputError(f"obs_rms: has shape {d['obs_rms']['mean'].shape}, the env's observations {shape}")
+        raise InvalidInputError(
+            f"obs_rms: has shape {d['obs_rms']['mean'].shape}, the env's observations {shape}"
+        )
     vn = VecNormalize(venv, **{k: d[k] for k in SETTINGS})
     for name in ("obs_rms", "ret_rms"):
         rms = getattr(vn, name)

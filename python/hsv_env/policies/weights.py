@@ -104,7 +104,9 @@ def legacy_model_spec(zpath: Path) -> dict[str, Any]:
         with zipfile.ZipFile(zpath) as z:
             info = z.getinfo("data")
             if info.file_size > MAX_DATA_BYTES:
-                raise InvalidInputError(f"policy: {zpath}: 'data' is too large ({info.file_size} bytes)")
+                raise InvalidInputError(
+                    f"policy: {zpath}: 'data' is too large ({info.file_size} bytes)"
+                )
             data = json.loads(z.read(info))
     except (KeyError, ValueError, RecursionError, OSError, zipfile.BadZipFile) as e:
         raise InvalidInputError(
@@ -115,7 +117,9 @@ def legacy_model_spec(zpath: Path) -> dict[str, Any]:
     space = data.get("observation_space") if isinstance(data, dict) else None
     cls = data.get("policy_class") if isinstance(data, dict) else None
     if not isinstance(kw, dict) or not isinstance(space, dict) or not isinstance(cls, dict):
-        raise InvalidInputError(f"policy: {zpath}: no readable policy_kwargs/observation_space in 'data'")
+        raise InvalidInputError(
+            f"policy: {zpath}: no readable policy_kwargs/observation_space in 'data'"
+        )
     act = str(kw.get("activation_fn", "Tanh"))
     activation = "relu" if "ReLU" in act else "tanh" if "Tanh" in act else act
     shape = space.get("_shape")
@@ -153,7 +157,9 @@ def read_weights(path: Path) -> dict[str, Any]:
         raise
     except (OSError, zipfile.BadZipFile, RuntimeError, ValueError, EOFError) as e:
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise InvalidInputError(f"policy: {path}: the weights cannot be read safely ({msg})") from None
+        raise InvalidInputError(
+            f"policy: {path}: the weights cannot be read safely ({msg})"
+        ) from None
     except Exception as e:  # torch.load's refusals (UnpicklingError) and the like
         raise InvalidInputError(
             f"policy: {path}: the weights are not plain tensors ({type(e).__name__}); nothing was run"
@@ -191,7 +197,9 @@ def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> A
 
         mask = state_dict.get("pi_features_extractor.mask")
         if mask is None or tuple(mask.shape) != (spec["obs_dim"],):
-            raise InvalidInputError("policy: the asymmetric policy's weights have no actor mask of the right size")
+            raise InvalidInputError(
+                "policy: the asymmetric policy's weights have no actor mask of the right size"
+            )
         policy = AsymmetricActorCriticPolicy(obs, act, lr, actor_mask=mask.numpy(), **kw)
     else:
         from stable_baselines3.common.policies import ActorCriticPolicy

@@ -202,7 +202,9 @@ class TrainConfig:
             checkpoint_freq_steps=_int(
                 f"{where}: checkpoint_freq_steps", d.get("checkpoint_freq_steps", 0)
             ),
-            oversample=None if not over else OversampleConfig.from_dict(over, f"{where}: oversample"),
+            oversample=None
+            if not over
+            else OversampleConfig.from_dict(over, f"{where}: oversample"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -243,7 +245,9 @@ def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
 
     path = Path(path).resolve()
     if path in _chain:
-        raise ValueError(f"{path}: extends: a cycle ({' -> '.join(p.name for p in (*_chain, path))})")
+        raise ValueError(
+            f"{path}: extends: a cycle ({' -> '.join(p.name for p in (*_chain, path))})"
+        )
     try:
         data = yaml.safe_load(path.read_text()) or {}  # plain data only
     except yaml.YAMLError as e:

@@ -170,7 +170,9 @@ def make_training_venv(config: dict[str, Any] | TrainConfig) -> Any:
         return HSVVecEnv(n, seed=seed, **env_kwargs)
 
     def make() -> Any:
-        return CornerOversampling(gym.make("HSVCentroid-v0", **env_kwargs), over.altitude, over.fraction)
+        return CornerOversampling(
+            gym.make("HSVCentroid-v0", **env_kwargs), over.altitude, over.fraction
+        )
 
     venv = DummyVecEnv([make] * n)
     venv.seed(seed)
@@ -212,12 +214,16 @@ def validation_suite(env_kwargs: dict[str, Any], per_severity: int) -> dict[str,
     return draw_suite(env_kwargs, per_severity, VALIDATION_SEED_BASE, name="validation")
 
 
-def evaluate_model(model: Any, vecnorm: Any, cfg: TrainConfig, suite: dict[str, Any]) -> dict[str, Any]:
+def evaluate_model(
+    model: Any, vecnorm: Any, cfg: TrainConfig, suite: dict[str, Any]
+) -> dict[str, Any]:
     from hsv_env import evaluation as ev
     from hsv_env.policies import LearnedPolicy, policy_entry
 
     entry = policy_entry(cfg.algorithm, policy_config(cfg), vecnorm)
-    policy = LearnedPolicy(model, entry["policy_config"], entry["obs_norm"], algorithm=entry["algorithm"])
+    policy = LearnedPolicy(
+        model, entry["policy_config"], entry["obs_norm"], algorithm=entry["algorithm"]
+    )
     res = ev.run_suite(policy, suite, batched=True, env_kwargs=_eval_env_kwargs(cfg))
     key = "rms_after_onset" if "rms_after_onset" in res[0].metrics else "rms"
     return {
@@ -226,9 +232,11 @@ def evaluate_model(model: Any, vecnorm: Any, cfg: TrainConfig, suite: dict[str, 
         "score_metric": key,
         # an episode that ended before the onset has no rms_after_onset (NaN): its whole-episode
         # RMS stands in, so a failing policy still gets a finite, comparable score
-        "score_rms": float(np.mean([
-            r.metrics[key] if np.isfinite(r.metrics[key]) else r.metrics["rms"] for r in res
-        ])),
+        "score_rms": float(
+            np.mean(
+                [r.metrics[key] if np.isfinite(r.metrics[key]) else r.metrics["rms"] for r in res]
+            )
+        ),
         "control_variation": float(np.mean([r.metrics["control_variation"] for r in res])),
     }
 
@@ -253,7 +261,12 @@ def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | 
     policy_kwargs: dict[str, Any] = {"net_arch": list(pol.net_arch), "activation_fn": act}
     if pol.log_std_init is not None:
         policy_kwargs["log_std_init"] = pol.log_std_init
-    common: dict[str, Any] = {"seed": cfg.seed, "device": "cpu", "tensorboard_log": str(out / "tb"), "verbose": 0}
+    common: dict[str, Any] = {
+        "seed": cfg.seed,
+        "device": "cpu",
+        "tensorboard_log": str(out / "tb"),
+        "verbose": 0,
+    }
     if algo == "ppo":
         kw: dict[str, Any] = dict(cfg.ppo)
         if kw.pop("learning_rate_schedule", "constant") == "linear":
@@ -272,7 +285,9 @@ def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | 
         model: Any = PPO(policy, env, policy_kwargs=policy_kwargs, **common, **kw)
     elif algo == "sac":
         if feature_config(cfg.features)["privileged"]:
-            raise ValueError("features.privileged (an asymmetric critic) is implemented for PPO only")
+            raise ValueError(
+                "features.privileged (an asymmetric critic) is implemented for PPO only"
+            )
         kw = dict(cfg.sac)  # SB3's keywords: SB3 checks them
         model = SAC("MlpPolicy", env, policy_kwargs=policy_kwargs, **common, **kw)
     else:
@@ -341,7 +356,9 @@ def _run(
 
         name = export if isinstance(export, str) else "ppo"
         if name not in PACKAGED:
-            raise ValueError(f"--export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
+            raise ValueError(
+                f"--export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})"
+            )
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out: {out} exists and is not a directory")
@@ -378,13 +395,19 @@ def _run(
                 self._evaluate()
             if self.next_ck is not None and self.num_timesteps >= self.next_ck:
                 self.next_ck += ck
-                save_model(self.model, vecnorm, cfg, out / "checkpoints" / f"ckpt_{self.num_timesteps}.zip")
+                save_model(
+                    self.model, vecnorm, cfg, out / "checkpoints" / f"ckpt_{self.num_timesteps}.zip"
+                )
             return True
 
         def _evaluate(self) -> None:
             r = evaluate_model(self.model, vecnorm, cfg, val_suite)
             score = r["success_rate"] * 100.0 - r["score_rms"]
-            entry = {"timesteps": int(self.num_timesteps), "wall_s": time.perf_counter() - t_start, **r}
+            entry = {
+                "timesteps": int(self.num_timesteps),
+                "wall_s": time.perf_counter() - t_start,
+                **r,
+            }
             curve.append(entry)
             if self.num_timesteps > 0:
                 self.logger.record("eval/success_rate", r["success_rate"])
@@ -418,14 +441,20 @@ def _run(
         "env_time_s": physics.seconds,
         "env_time_share": physics.seconds / wall,
         "pipeline_time_share": pipeline.seconds / wall,
-        "validation": {"seed_base": VALIDATION_SEED_BASE, "episodes": len(val_suite["episodes"]),
-                       "score": "100·success − mean " + curve[-1]["score_metric"]},  # fmt: skip
+        "validation": {
+            "seed_base": VALIDATION_SEED_BASE,
+            "episodes": len(val_suite["episodes"]),
+            "score": "100·success − mean " + curve[-1]["score_metric"],
+        },  # fmt: skip
         "best": {k: v for k, v in best.items() if k != "score"},
         "learning_curve": curve,
         "versions": {
-            "hsv_env": hsv_env.__version__, "stable_baselines3": stable_baselines3.__version__,
-            "torch": torch.__version__, "gymnasium": gymnasium.__version__,
-            "numpy": np.__version__, "python": platform.python_version(),
+            "hsv_env": hsv_env.__version__,
+            "stable_baselines3": stable_baselines3.__version__,
+            "torch": torch.__version__,
+            "gymnasium": gymnasium.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
         },  # fmt: skip
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         "command": " ".join(sys.argv),
@@ -460,4 +489,3 @@ def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_mod
     meta.pop("learning_curve_all_seeds", None)
     (dest / f"{stem}.json").write_text(json.dumps(meta, indent=1, default=str))
     return dest / f"{stem}.pth"
-

@@ -51,7 +51,9 @@ def set_dotted(cfg: dict[str, Any], key: str, value: Any) -> None:
         if p not in node:
             node[p] = {}
         if not isinstance(node[p], dict):
-            raise ValueError(f"grid: {key!r}: {'.'.join(parts[: i + 1])} is not a section of the config")
+            raise ValueError(
+                f"grid: {key!r}: {'.'.join(parts[: i + 1])} is not a section of the config"
+            )
         node = node[p]
     node[parts[-1]] = value
 
@@ -74,7 +76,7 @@ def parse_grid(grid: str | Mapping[str, Any] | None) -> dict[str, list[Any]]:
         except json.JSONDecodeError as e:
             raise ValueError(f"grid: not valid JSON ({e})") from None
     if not isinstance(grid, Mapping):
-        raise ValueError("grid: expected a JSON object {\"section.key\": [values, ...]}")
+        raise ValueError('grid: expected a JSON object {"section.key": [values, ...]}')
     out: dict[str, list[Any]] = {}
     for k, v in grid.items():
         if not isinstance(v, list) or not v:
@@ -87,7 +89,9 @@ def parse_grid(grid: str | Mapping[str, Any] | None) -> dict[str, list[Any]]:
 def combinations(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
     """The Cartesian product of the grid, in order (the last key varies fastest)."""
     keys = list(grid)
-    return [dict(zip(keys, vals, strict=True)) for vals in itertools.product(*(grid[k] for k in keys))]
+    return [
+        dict(zip(keys, vals, strict=True)) for vals in itertools.product(*(grid[k] for k in keys))
+    ]
 
 
 def validation_score(best: Mapping[str, Any]) -> float:
@@ -162,7 +166,7 @@ def sweep(
     g = parse_grid(grid)
     fixed_map = json.loads(fixed) if isinstance(fixed, str) else dict(fixed or {})
     if not isinstance(fixed_map, dict):
-        raise ValueError("set: expected a JSON object {\"section.key\": value}")
+        raise ValueError('set: expected a JSON object {"section.key": value}')
     base = load_config(config) if not isinstance(config, Mapping) else copy.deepcopy(dict(config))
     base = apply_overrides(base, fixed_map)
     combos = combinations(g) if g else [{}]
@@ -181,8 +185,10 @@ def sweep(
                                   timesteps=timesteps, eval_freq=eval_freq)  # fmt: skip
         tuner = tune.Tuner(
             tune.with_resources(fn, {"cpu": 1}),
-            param_space={"combo": tune.grid_search(list(range(len(combos)))),
-                         "seed": tune.grid_search(seed_list)},  # fmt: skip
+            param_space={
+                "combo": tune.grid_search(list(range(len(combos)))),
+                "seed": tune.grid_search(seed_list),
+            },  # fmt: skip
             tune_config=tune.TuneConfig(metric="score", mode="max", reuse_actors=True),
             run_config=tune.RunConfig(name=name, storage_path=str(out / "ray_results"), verbose=0),
         )
@@ -205,7 +211,9 @@ def sweep(
     return {"trials": trials, "summary": summary, "out": str(out)}
 
 
-def summarize(trials: Sequence[Mapping[str, Any]], combos: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+def summarize(
+    trials: Sequence[Mapping[str, Any]], combos: Sequence[Mapping[str, Any]]
+) -> list[dict[str, Any]]:
     """One row per configuration with its seeds pooled, sorted by mean score (best first)."""
     import numpy as np
 
