@@ -290,14 +290,15 @@ where
     let inv_v = 1.0 / vv;
     let rho = atm.density_kg_m3 * density_scale;
     let k = atmosphere::RE_GRAVITY_M / (atmosphere::RE_GRAVITY_M + altitude_m);
+    let (mach, qbar_pa) = mach_and_dynamic_pressure(vv, atm.speed_of_sound_m_s, rho);
     (
         AirData {
             altitude_m,
             airspeed_m_s: vv,
             alpha_rad: w.atan2(u),
             beta_rad: v.atan2(rxz),
-            mach: vv / atm.speed_of_sound_m_s,
-            qbar_pa: 0.5 * rho * vv * vv,
+            mach,
+            qbar_pa,
             density_kg_m3: rho,
             gravity_m_s2: G0 * k * k,
         },
@@ -308,6 +309,19 @@ where
             sin_beta: v * inv_v,
             inv_airspeed_s_m: inv_v,
         },
+    )
+}
+
+/// M = V/a and q̄ = ½ ρ V² (docs/model.md §1) of airspeed V (m/s), speed of sound a (m/s) and
+/// density ρ (kg/m³).
+#[inline(always)]
+pub fn mach_and_dynamic_pressure<T: Real>(airspeed_m_s: T, speed_of_sound_m_s: T, rho: T) -> (T, T)
+where
+    f64: Lhs<T>,
+{
+    (
+        airspeed_m_s / speed_of_sound_m_s,
+        0.5 * rho * airspeed_m_s * airspeed_m_s,
     )
 }
 

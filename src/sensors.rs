@@ -25,6 +25,7 @@
 use nalgebra::Vector3;
 use rand::Rng;
 
+use crate::atmosphere;
 use crate::dynamics::{self, AirData, AirState};
 use crate::error::SimError;
 
@@ -200,8 +201,12 @@ impl Measured {
         airspeed_m_s: f64,
         altitude_m: f64,
     ) -> Self {
-        // The air data of a velocity V_m along body x at h_m (|V| of [V_m, 0, 0] is V_m exactly).
-        let (nominal, _) = dynamics::air(altitude_m, [airspeed_m_s, 0.0, 0.0], 1.0);
+        let atm = atmosphere::ussa76(altitude_m);
+        let (mach, qbar_pa) = dynamics::mach_and_dynamic_pressure(
+            airspeed_m_s,
+            atm.speed_of_sound_m_s,
+            atm.density_kg_m3,
+        );
         Self {
             omega_b,
             air: AirState {
@@ -210,8 +215,8 @@ impl Measured {
                 mu_rad,
                 airspeed_m_s,
                 altitude_m,
-                mach: nominal.mach,
-                qbar_pa: nominal.qbar_pa,
+                mach,
+                qbar_pa,
             },
         }
     }
