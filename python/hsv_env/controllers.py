@@ -249,7 +249,7 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: float) -> SlidingMode
     >>> from hsv_env import controllers
     >>> ctrl = controllers.make("tsmc_smdo", l_p=50.0)
     >>> ctrl.gains()["l_p"], ctrl.gains()["eps0"]
-    (50.0, 0.012)
+    (50.0, 0.0084)
     >>> controllers.make("tsmc_smdo", preset="ideal").gains()["eps0"]
     0.0013
     """

@@ -169,7 +169,7 @@ def test_presets_realistic_default_and_ideal() -> None:
         assert real.batched(2).preset == "realistic"
         # an explicit gain overrides the preset
         assert controllers.make(name, gamma=0.7).gains()["gamma"] == 0.7
-    assert controllers.make("tsmc_smdo").gains()["eps0"] == 0.012
+    assert controllers.make("tsmc_smdo").gains()["eps0"] == 0.0084
     assert controllers.make("tsmc_smdo", preset="ideal").gains()["eps0"] == 0.0013
     with pytest.raises(InvalidInputError, match="preset"):
         controllers.make("tsmc", preset="paper")

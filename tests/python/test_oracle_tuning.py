@@ -96,7 +96,7 @@ def test_seed_ranges_of_suites_and_tuning_episodes_are_disjoint() -> None:
         assert max(seeds) < suites.SHIPPED_SEED_MAX <= suites.TUNING_SEED_MIN
     tune = suites.build("tune", per_group=2)
     assert min(ep["seed"] for ep in tune["episodes"]) >= suites.TUNING_SEED_MIN
-    from train.train_ppo import VALIDATION_SEED_BASE
+    from hsv_env.train.ppo import VALIDATION_SEED_BASE
 
     assert VALIDATION_SEED_BASE >= suites.TUNING_SEED_MIN
 

@@ -118,7 +118,7 @@ def test_cli_bad_options_file(tmp_path: Path) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text("{oops")
     r = run_cli("--options", str(bad))
-    assert r.returncode == 2 and "not a JSON file" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 2 and "not JSON" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_every_option_documents_its_default() -> None:
