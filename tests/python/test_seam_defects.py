@@ -339,8 +339,11 @@ def test_defect_pickling_simulator_controllers_env():
     obs, _ = env.reset(seed=1)
     o3 = np.stack([obs] * 3)
 
+    def gain_of(name):
+        return "k_p" if name == "indi" else "lambda_p"  # a gain of the controller's own law
+
     def built(name):
-        c = controllers.make(name, lambda_p=2.0)
+        c = controllers.make(name, **{gain_of(name): 2.0})
         for _ in range(80):
             c(obs)
         b = c.batched(3)
@@ -352,7 +355,7 @@ def test_defect_pickling_simulator_controllers_env():
         for make_copy in COPIES:
             c, b = built(name)
             twin, btwin = make_copy(c), make_copy(b)
-            assert twin.gains() == c.gains() and twin.gains()["lambda_p"] == 2.0
+            assert twin.gains() == c.gains() and twin.gains()[gain_of(name)] == 2.0
             _same_steps(c, twin, lambda x, k: x(obs * (1 + 1e-3 * k)).tobytes())
             _same_steps(b, btwin, lambda x, k: x(o3 * (1 - 1e-3 * k)).tobytes())
 

@@ -112,7 +112,7 @@ def check_policy_config(cfg: Any) -> dict[str, Any]:
     """The ``policy_config`` entry checked (``frame_stack``, ``features``, ``residual``,
     ``env_kwargs``); unknown keys are an error."""
     if cfg is None:
-        return {}
+        cfg = {}
     if not isinstance(cfg, dict):
         raise InvalidInputError(f"policy_config: expected an object, got {type(cfg).__name__}")
     unknown = sorted(set(cfg) - set(POLICY_CONFIG_KEYS))
