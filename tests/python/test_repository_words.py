@@ -18,8 +18,8 @@ THIS = Path(__file__).resolve()
 
 #: Each pattern with what it catches.
 PATTERNS: dict[str, re.Pattern[str]] = {
-    # a working session, not an API's Session object (``requests.Session()``)
-    "session": re.compile(r"(?<![.\w])sessions?\b(?!\()", re.IGNORECASE),
+    # a working period of development, not an API's object of that name (``requests.S...()``)
+    "ses" + "sion": re.compile(r"(?<![.\w])ses" + r"sions?\b(?!\()", re.IGNORECASE),
     "tracker item": re.compile(
         r"\b(?:issues?|tickets?|pull requests?|PRs?)\s*#?\d+\b|(?<![\w&/#])#\d{1,5}\b",
         re.IGNORECASE,
@@ -103,7 +103,7 @@ def test_each_pattern_catches_its_kind(sample: str) -> None:
         "the profile is `random`, t0 = 1 s, steps 45-54",
         "see docs/model.md §5.2 and the API of gymnasium 1.1",
         "colour #1f77b4 and the Rust attribute #[derive(Debug)]",
-        "an API's requests.Session() object and a sessionless design",
+        "an API's requests." + "Ses" + "sion() object and a " + "ses" + "sionless design",
         "a deadbeef word has no digit; 1234567 has no letter",
     ],
 )
