@@ -25,7 +25,9 @@
 //! nominal model) and the lane vectors of the batch alike. Each surface's increments (its CL,
 //! CD, CY, Cl, Cm and Cn terms) are multiplied by that surface's effectiveness λ (1 = intact,
 //! exact; the actuator faults' input, held in [`crate::actuator::ActuatorHold`]). The powers of a and M
-//! are computed once per evaluation (private `Pw`), with no allocation and no `powi`.
+//! are computed once per evaluation (private `Pw`), with no allocation and no `powi`. Most fits
+//! share one of three polynomial forms (13 terms in a and M; bilinear in d; quadratic in d), each
+//! evaluated by one function over a coefficient table; CYβ, Cm_δr and Cnβ have forms of their own.
 
 use crate::num::{Lhs, Real};
 
@@ -187,97 +189,220 @@ impl<T: Real> Pw<T> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// docs/model.md §3.2: the fits, on precomputed powers. Terms are written in the order of §3.2.
+// docs/model.md §3.2: the fits, on precomputed powers. Most fits of §3.2 share one of three
+// polynomial forms and differ only in their coefficients; each form is evaluated by one function
+// below, its terms summed in the order §3.2 writes them (floating-point sums depend on the order,
+// and this one is what the test vectors of docs/model.md §9 were made with). CYβ, Cm_δr and Cnβ
+// have forms of their own.
 // ---------------------------------------------------------------------------------------------
 
-// docs/model.md §3.2 CLa
-#[inline(always)]
-fn cl_alpha_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    -8.19e-2 + 4.70e-2 * p.m + 1.86e-2 * p.a - 4.73e-4 * p.am - 9.19e-3 * p.m2 - 1.52e-4 * p.a2
-        + 5.99e-7 * p.am2
-        + 7.74e-4 * p.m3
-        + 4.08e-6 * p.a3
-        - 2.93e-5 * p.m4
-        - 3.91e-7 * p.a4
-        + 4.12e-7 * p.m5
-        + 1.30e-8 * p.a5
+/// A fit of docs/model.md §3.2 in a = α (deg) and M of the form
+/// `c0 + c1·M + c2·a + c3·aM + c4·M² + c5·a² + c6·a²M² + c7·M³ + c8·a³ + c9·M⁴ + c10·a⁴ + c11·M⁵
+/// + c12·a⁵` (CLa, CDa, Clβ, Clp, Clr, Cma, Cmq, Cnp with c3 = c6 = 0, Cnr).
+#[derive(Clone, Copy, Debug)]
+struct AlphaMachFit([f64; 13]);
+
+impl AlphaMachFit {
+    #[inline(always)]
+    fn at<T: Real>(&self, p: &Pw<T>) -> T
+    where
+        f64: Lhs<T>,
+    {
+        let c = &self.0;
+        c[0] + c[1] * p.m
+            + c[2] * p.a
+            + c[3] * p.am
+            + c[4] * p.m2
+            + c[5] * p.a2
+            + c[6] * p.am2
+            + c[7] * p.m3
+            + c[8] * p.a3
+            + c[9] * p.m4
+            + c[10] * p.a4
+            + c[11] * p.m5
+            + c[12] * p.a5
+    }
 }
 
-// docs/model.md §3.2 CL_δ
-#[inline(always)]
-fn cl_delta_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    -1.45e-5 + 1.01e-4 * p.a + 7.10e-6 * p.m - 4.14e-4 * d - 3.51e-6 * p.a * d
-        + 4.70e-6 * p.am
-        + 8.72e-6 * p.m * d
-        - 1.70e-7 * p.am * d
+/// A control-surface fit of docs/model.md §3.2, bilinear in d (deg):
+/// `c0 + c1·a + c2·M + c3·d + c4·ad + c5·aM + c6·Md + c7·aMd` (CL_δ, CY_δr with c5 = 0, Cl_δr,
+/// Cm_δ, Cn_δr).
+#[derive(Clone, Copy, Debug)]
+struct BilinearFit([f64; 8]);
+
+impl BilinearFit {
+    #[inline(always)]
+    fn at<T: Real>(&self, p: &Pw<T>, d: T) -> T
+    where
+        f64: Lhs<T>,
+    {
+        let c = &self.0;
+        c[0] + c[1] * p.a
+            + c[2] * p.m
+            + c[3] * d
+            + c[4] * p.a * d
+            + c[5] * p.am
+            + c[6] * p.m * d
+            + c[7] * p.am * d
+    }
+
+    /// ∂/∂d (1/deg), analytic.
+    #[inline]
+    fn dd(&self, p: &Pw<f64>) -> f64 {
+        let c = &self.0;
+        c[3] + c[4] * p.a + c[6] * p.m + c[7] * p.am
+    }
 }
 
-/// ∂CL_δ/∂d (1/deg) (analytic, docs/model.md §3.2).
-#[inline]
-fn cl_delta_dd(p: &Pw<f64>, _d: f64) -> f64 {
-    -4.14e-4 - 3.51e-6 * p.a + 8.72e-6 * p.m - 1.70e-7 * p.am
+/// Where a [`QuadraticFit`] writes its d and aMd terms: after a², M² (CD_δ, CD_δr) or before
+/// them (CY_δ, Cl_δ, Cn_δ), as in docs/model.md §3.2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TermOrder {
+    PowersFirst,
+    DeflectionFirst,
 }
 
-// docs/model.md §3.2 CDa
-#[inline(always)]
-fn cd_alpha_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    8.717e-2 - 3.307e-2 * p.m + 3.179e-3 * p.a - 1.250e-4 * p.am + 5.036e-3 * p.m2 - 1.100e-3 * p.a2
-        + 1.405e-7 * p.am2
-        - 3.658e-4 * p.m3
-        + 3.175e-4 * p.a3
-        + 1.274e-5 * p.m4
-        - 2.985e-5 * p.a4
-        - 1.705e-7 * p.m5
-        + 9.766e-7 * p.a5
+/// A control-surface fit of docs/model.md §3.2, quadratic in d (deg): `c0 + c1·a + c2·M + c3·a²
+/// + c4·M² + c5·d + c6·aMd + c7·d² + c8·a²M²d²` (CD_δ, CD_δr, CY_δ, Cl_δ, Cn_δ), summed in the
+/// [`TermOrder`] of its line of §3.2.
+#[derive(Clone, Copy, Debug)]
+struct QuadraticFit([f64; 9], TermOrder);
+
+impl QuadraticFit {
+    #[inline(always)]
+    fn at<T: Real>(&self, p: &Pw<T>, d: T) -> T
+    where
+        f64: Lhs<T>,
+    {
+        let QuadraticFit(c, order) = self;
+        let amd = p.am * d;
+        let s = c[0] + c[1] * p.a + c[2] * p.m;
+        let s = match order {
+            TermOrder::PowersFirst => s + c[3] * p.a2 + c[4] * p.m2 + c[5] * d + c[6] * amd,
+            TermOrder::DeflectionFirst => s + c[5] * d + c[6] * amd + c[3] * p.a2 + c[4] * p.m2,
+        };
+        s + c[7] * d * d + c[8] * amd * amd
+    }
+
+    /// ∂/∂d (1/deg), analytic.
+    #[inline]
+    fn dd(&self, p: &Pw<f64>, d: f64) -> f64 {
+        let c = &self.0;
+        c[5] + c[6] * p.am + 2.0 * c[7] * d + 2.0 * c[8] * p.am2 * d
+    }
 }
 
-// docs/model.md §3.2 CD_δ
-#[inline(always)]
-fn cd_delta_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    let amd = p.am * d;
-    4.5548e-4 + 2.5411e-5 * p.a - 1.1436e-4 * p.m + 3.2187e-6 * p.a2 + 3.0140e-6 * p.m2
-        - 3.6417e-5 * d
-        - 5.3015e-7 * amd
-        + 6.9629e-6 * d * d
-        + 2.1026e-12 * amd * amd
-}
+/// docs/model.md §3.2 CLa.
+const CL_ALPHA: AlphaMachFit = AlphaMachFit([
+    -8.19e-2, 4.70e-2, 1.86e-2, -4.73e-4, -9.19e-3, -1.52e-4, 5.99e-7, 7.74e-4, 4.08e-6, -2.93e-5,
+    -3.91e-7, 4.12e-7, 1.30e-8,
+]);
+/// docs/model.md §3.2 CDa.
+const CD_ALPHA: AlphaMachFit = AlphaMachFit([
+    8.717e-2, -3.307e-2, 3.179e-3, -1.250e-4, 5.036e-3, -1.100e-3, 1.405e-7, -3.658e-4, 3.175e-4,
+    1.274e-5, -2.985e-5, -1.705e-7, 9.766e-7,
+]);
+/// docs/model.md §3.2 Clβ (per rad).
+const CROLL_BETA: AlphaMachFit = AlphaMachFit([
+    -1.402e-1, 3.326e-2, -7.590e-4, 8.596e-6, -3.794e-3, 2.354e-6, -1.044e-8, 2.219e-4, -8.964e-18,
+    -6.462e-6, 3.803e-19, 7.419e-8, -3.353e-21,
+]);
+/// docs/model.md §3.2 Clp.
+const CROLL_P: AlphaMachFit = AlphaMachFit([
+    -2.99e-1, 7.47e-2, 1.38e-3, -8.78e-5, -9.13e-3, -2.04e-4, -1.52e-7, 5.73e-4, -3.86e-5,
+    -1.79e-5, 4.21e-6, 2.20e-7, -1.15e-7,
+]);
+/// docs/model.md §3.2 Clr.
+const CROLL_R: AlphaMachFit = AlphaMachFit([
+    3.82e-1, -1.06e-1, 1.94e-3, -8.15e-5, 1.45e-2, -9.76e-6, 4.49e-8, -1.02e-3, -2.70e-7, 3.56e-5,
+    3.19e-8, -4.81e-7, -1.06e-9,
+]);
+/// docs/model.md §3.2 Cma.
+const CM_ALPHA: AlphaMachFit = AlphaMachFit([
+    -2.192e-2, 7.739e-3, -2.260e-3, 1.808e-4, -8.849e-4, 2.616e-4, -2.880e-7, 4.617e-5, -7.887e-5,
+    -1.143e-6, 8.288e-6, 1.082e-8, -2.789e-7,
+]);
+/// docs/model.md §3.2 Cmq.
+const CM_Q: AlphaMachFit = AlphaMachFit([
+    -1.36, 3.86e-1, 7.85e-4, 1.40e-4, -5.42e-2, 2.36e-3, -1.95e-6, 3.80e-3, -1.48e-3, -1.30e-4,
+    1.69e-4, 1.71e-6, -5.93e-6,
+]);
+/// docs/model.md §3.2 Cnp (no aM, a²M² terms).
+const CN_P: AlphaMachFit = AlphaMachFit([
+    3.68e-1, -9.79e-2, 7.61e-16, 0.0, 1.24e-2, -4.64e-16, 0.0, -8.05e-4, 1.01e-16, 2.57e-5,
+    -9.18e-18, -3.20e-7, 2.96e-19,
+]);
+/// docs/model.md §3.2 Cnr.
+const CN_R: AlphaMachFit = AlphaMachFit([
+    -2.41, 5.96e-1, -2.74e-3, 2.09e-4, -7.57e-2, 1.15e-3, -6.53e-8, 4.90e-3, -3.87e-4, -1.57e-4,
+    3.60e-5, 1.96e-6, -1.18e-6,
+]);
 
-/// ∂CD_δ/∂d (1/deg).
-#[inline]
-fn cd_delta_dd(p: &Pw<f64>, d: f64) -> f64 {
-    -3.6417e-5 - 5.3015e-7 * p.am + 2.0 * 6.9629e-6 * d + 2.0 * 2.1026e-12 * p.am2 * d
-}
+/// docs/model.md §3.2 CL_δ.
+const CL_DELTA: BilinearFit = BilinearFit([
+    -1.45e-5, 1.01e-4, 7.10e-6, -4.14e-4, -3.51e-6, 4.70e-6, 8.72e-6, -1.70e-7,
+]);
+/// docs/model.md §3.2 CY_δr (no aM term).
+const CY_RUDDER: BilinearFit = BilinearFit([
+    -1.43e-18, 4.86e-20, 1.86e-19, 3.84e-4, -1.17e-5, 0.0, -1.07e-5, 2.60e-7,
+]);
+/// docs/model.md §3.2 Cl_δr.
+const CROLL_RUDDER: BilinearFit = BilinearFit([
+    -5.0103e-19,
+    6.2723e-20,
+    2.3418e-20,
+    1.1441e-4,
+    -2.6824e-6,
+    -3.4201e-21,
+    -3.5496e-6,
+    5.5547e-8,
+]);
+/// docs/model.md §3.2 Cm_δ.
+const CM_DELTA: BilinearFit = BilinearFit([
+    -5.67e-5, -6.59e-5, -1.51e-6, 2.89e-4, 4.48e-6, -4.46e-6, -5.87e-6, 9.72e-8,
+]);
+/// docs/model.md §3.2 Cn_δr.
+const CN_RUDDER: BilinearFit = BilinearFit([
+    2.85e-18, -3.59e-19, -1.26e-19, -5.28e-4, 1.39e-5, 1.57e-20, 1.65e-5, -3.13e-7,
+]);
 
-// docs/model.md §3.2 CD_δr
-#[inline(always)]
-fn cd_rudder_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    let amd = p.am * d;
-    7.50e-4 - 2.29e-5 * p.a - 9.69e-5 * p.m + 8.76e-7 * p.a2 + 2.70e-6 * p.m2 - 1.83e-6 * d
-        + 9.13e-9 * amd
-        + 1.97e-6 * d * d
-        - 1.77e-11 * amd * amd
-}
-
-/// ∂CD_δr/∂d (1/deg).
-#[inline]
-fn cd_rudder_dd(p: &Pw<f64>, d: f64) -> f64 {
-    -1.83e-6 + 9.13e-9 * p.am + 2.0 * 1.97e-6 * d - 2.0 * 1.77e-11 * p.am2 * d
-}
+/// docs/model.md §3.2 CD_δ.
+const CD_DELTA: QuadraticFit = QuadraticFit(
+    [
+        4.5548e-4, 2.5411e-5, -1.1436e-4, 3.2187e-6, 3.0140e-6, -3.6417e-5, -5.3015e-7, 6.9629e-6,
+        2.1026e-12,
+    ],
+    TermOrder::PowersFirst,
+);
+/// docs/model.md §3.2 CD_δr.
+const CD_RUDDER: QuadraticFit = QuadraticFit(
+    [
+        7.50e-4, -2.29e-5, -9.69e-5, 8.76e-7, 2.70e-6, -1.83e-6, 9.13e-9, 1.97e-6, -1.77e-11,
+    ],
+    TermOrder::PowersFirst,
+);
+/// docs/model.md §3.2 CY_δ.
+const CY_DELTA: QuadraticFit = QuadraticFit(
+    [
+        -1.02e-6, -1.12e-7, 4.48e-7, 2.82e-9, -2.36e-8, 2.27e-7, 4.11e-9, -5.04e-8, 4.50e-14,
+    ],
+    TermOrder::DeflectionFirst,
+);
+/// docs/model.md §3.2 Cl_δ.
+const CROLL_DELTA: QuadraticFit = QuadraticFit(
+    [
+        3.570e-4, -9.569e-5, -3.598e-5, 4.950e-6, 1.411e-6, 1.170e-4, 2.794e-8, -1.160e-6,
+        -4.641e-11,
+    ],
+    TermOrder::DeflectionFirst,
+);
+/// docs/model.md §3.2 Cn_δ.
+const CN_DELTA: QuadraticFit = QuadraticFit(
+    [
+        2.10e-4, 1.83e-5, -3.56e-5, -6.39e-7, 8.16e-7, -1.30e-5, -8.93e-8, 1.97e-6, 1.41e-11,
+    ],
+    TermOrder::DeflectionFirst,
+);
 
 // docs/model.md §3.2 CYβ (per rad)
 #[inline(always)]
@@ -299,171 +424,6 @@ where
         + 2.8183e-5 * p.a4
         - 2.0829e-6 * p.m5
         - 5.2083e-7 * p.a5
-}
-
-// docs/model.md §3.2 CY_δ
-#[inline(always)]
-fn cy_delta_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    let amd = p.am * d;
-    -1.02e-6 - 1.12e-7 * p.a + 4.48e-7 * p.m + 2.27e-7 * d + 4.11e-9 * amd + 2.82e-9 * p.a2
-        - 2.36e-8 * p.m2
-        - 5.04e-8 * d * d
-        + 4.50e-14 * amd * amd
-}
-
-/// ∂CY_δ/∂d (1/deg).
-#[inline]
-fn cy_delta_dd(p: &Pw<f64>, d: f64) -> f64 {
-    2.27e-7 + 4.11e-9 * p.am - 2.0 * 5.04e-8 * d + 2.0 * 4.50e-14 * p.am2 * d
-}
-
-// docs/model.md §3.2 CY_δr
-#[inline(always)]
-fn cy_rudder_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    -1.43e-18 + 4.86e-20 * p.a + 1.86e-19 * p.m + 3.84e-4 * d
-        - 1.17e-5 * p.a * d
-        - 1.07e-5 * p.m * d
-        + 2.60e-7 * p.am * d
-}
-
-/// ∂CY_δr/∂d (1/deg).
-#[inline]
-fn cy_rudder_dd(p: &Pw<f64>, _d: f64) -> f64 {
-    3.84e-4 - 1.17e-5 * p.a - 1.07e-5 * p.m + 2.60e-7 * p.am
-}
-
-// docs/model.md §3.2 Clβ (per rad)
-#[inline(always)]
-fn croll_beta_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    -1.402e-1 + 3.326e-2 * p.m - 7.590e-4 * p.a + 8.596e-6 * p.am - 3.794e-3 * p.m2
-        + 2.354e-6 * p.a2
-        - 1.044e-8 * p.am2
-        + 2.219e-4 * p.m3
-        - 8.964e-18 * p.a3
-        - 6.462e-6 * p.m4
-        + 3.803e-19 * p.a4
-        + 7.419e-8 * p.m5
-        - 3.353e-21 * p.a5
-}
-
-// docs/model.md §3.2 Cl_δ
-#[inline(always)]
-fn croll_delta_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    let amd = p.am * d;
-    3.570e-4 - 9.569e-5 * p.a - 3.598e-5 * p.m
-        + 1.170e-4 * d
-        + 2.794e-8 * amd
-        + 4.950e-6 * p.a2
-        + 1.411e-6 * p.m2
-        - 1.160e-6 * d * d
-        - 4.641e-11 * amd * amd
-}
-
-/// ∂Cl_δ/∂d (1/deg).
-#[inline]
-fn croll_delta_dd(p: &Pw<f64>, d: f64) -> f64 {
-    1.170e-4 + 2.794e-8 * p.am - 2.0 * 1.160e-6 * d - 2.0 * 4.641e-11 * p.am2 * d
-}
-
-// docs/model.md §3.2 Cl_δr
-#[inline(always)]
-fn croll_rudder_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    -5.0103e-19 + 6.2723e-20 * p.a + 2.3418e-20 * p.m + 1.1441e-4 * d
-        - 2.6824e-6 * p.a * d
-        - 3.4201e-21 * p.am
-        - 3.5496e-6 * p.m * d
-        + 5.5547e-8 * p.am * d
-}
-
-/// ∂Cl_δr/∂d (1/deg).
-#[inline]
-fn croll_rudder_dd(p: &Pw<f64>, _d: f64) -> f64 {
-    1.1441e-4 - 2.6824e-6 * p.a - 3.5496e-6 * p.m + 5.5547e-8 * p.am
-}
-
-// docs/model.md §3.2 Clp
-#[inline(always)]
-fn croll_p_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    -2.99e-1 + 7.47e-2 * p.m + 1.38e-3 * p.a
-        - 8.78e-5 * p.am
-        - 9.13e-3 * p.m2
-        - 2.04e-4 * p.a2
-        - 1.52e-7 * p.am2
-        + 5.73e-4 * p.m3
-        - 3.86e-5 * p.a3
-        - 1.79e-5 * p.m4
-        + 4.21e-6 * p.a4
-        + 2.20e-7 * p.m5
-        - 1.15e-7 * p.a5
-}
-
-// docs/model.md §3.2 Clr
-#[inline(always)]
-fn croll_r_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    3.82e-1 - 1.06e-1 * p.m + 1.94e-3 * p.a - 8.15e-5 * p.am + 1.45e-2 * p.m2 - 9.76e-6 * p.a2
-        + 4.49e-8 * p.am2
-        - 1.02e-3 * p.m3
-        - 2.70e-7 * p.a3
-        + 3.56e-5 * p.m4
-        + 3.19e-8 * p.a4
-        - 4.81e-7 * p.m5
-        - 1.06e-9 * p.a5
-}
-
-// docs/model.md §3.2 Cma
-#[inline(always)]
-fn cm_alpha_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    -2.192e-2 + 7.739e-3 * p.m - 2.260e-3 * p.a + 1.808e-4 * p.am - 8.849e-4 * p.m2
-        + 2.616e-4 * p.a2
-        - 2.880e-7 * p.am2
-        + 4.617e-5 * p.m3
-        - 7.887e-5 * p.a3
-        - 1.143e-6 * p.m4
-        + 8.288e-6 * p.a4
-        + 1.082e-8 * p.m5
-        - 2.789e-7 * p.a5
-}
-
-// docs/model.md §3.2 Cm_δ
-#[inline(always)]
-fn cm_delta_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    -5.67e-5 - 6.59e-5 * p.a - 1.51e-6 * p.m + 2.89e-4 * d + 4.48e-6 * p.a * d
-        - 4.46e-6 * p.am
-        - 5.87e-6 * p.m * d
-        + 9.72e-8 * p.am * d
-}
-
-/// ∂Cm_δ/∂d (1/deg).
-#[inline]
-fn cm_delta_dd(p: &Pw<f64>, _d: f64) -> f64 {
-    2.89e-4 + 4.48e-6 * p.a - 5.87e-6 * p.m + 9.72e-8 * p.am
 }
 
 // docs/model.md §3.2 Cm_δr. Every term of §3.2 is kept; they are grouped as a-terms, M-terms and
@@ -501,22 +461,6 @@ fn cm_rudder_dd(_p: &Pw<f64>, d: f64) -> f64 {
     4.0 * 1.43e-7 * d3 - 5.0 * 4.77e-22 * d4 - 6.0 * 3.38e-10 * d5 + 7.0 * 2.63e-24 * d6
 }
 
-// docs/model.md §3.2 Cmq
-#[inline(always)]
-fn cm_q_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    -1.36 + 3.86e-1 * p.m + 7.85e-4 * p.a + 1.40e-4 * p.am - 5.42e-2 * p.m2 + 2.36e-3 * p.a2
-        - 1.95e-6 * p.am2
-        + 3.80e-3 * p.m3
-        - 1.48e-3 * p.a3
-        - 1.30e-4 * p.m4
-        + 1.69e-4 * p.a4
-        + 1.71e-6 * p.m5
-        - 5.93e-6 * p.a5
-}
-
 // docs/model.md §3.2 Cnβ (per rad)
 #[inline(always)]
 fn cn_beta_pw<T: Real>(p: &Pw<T>) -> T
@@ -537,147 +481,79 @@ where
         + 8.5863e-14 * p.am5
 }
 
-// docs/model.md §3.2 Cn_δ
-#[inline(always)]
-fn cn_delta_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    let amd = p.am * d;
-    2.10e-4 + 1.83e-5 * p.a - 3.56e-5 * p.m - 1.30e-5 * d - 8.93e-8 * amd - 6.39e-7 * p.a2
-        + 8.16e-7 * p.m2
-        + 1.97e-6 * d * d
-        + 1.41e-11 * amd * amd
-}
-
-/// ∂Cn_δ/∂d (1/deg).
-#[inline]
-fn cn_delta_dd(p: &Pw<f64>, d: f64) -> f64 {
-    -1.30e-5 - 8.93e-8 * p.am + 2.0 * 1.97e-6 * d + 2.0 * 1.41e-11 * p.am2 * d
-}
-
-// docs/model.md §3.2 Cn_δr
-#[inline(always)]
-fn cn_rudder_pw<T: Real>(p: &Pw<T>, d: T) -> T
-where
-    f64: Lhs<T>,
-{
-    2.85e-18 - 3.59e-19 * p.a - 1.26e-19 * p.m - 5.28e-4 * d
-        + 1.39e-5 * p.a * d
-        + 1.57e-20 * p.am
-        + 1.65e-5 * p.m * d
-        - 3.13e-7 * p.am * d
-}
-
-/// ∂Cn_δr/∂d (1/deg).
-#[inline]
-fn cn_rudder_dd(p: &Pw<f64>, _d: f64) -> f64 {
-    -5.28e-4 + 1.39e-5 * p.a + 1.65e-5 * p.m - 3.13e-7 * p.am
-}
-
-// docs/model.md §3.2 Cnp
-#[inline(always)]
-fn cn_p_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    3.68e-1 - 9.79e-2 * p.m + 7.61e-16 * p.a + 1.24e-2 * p.m2 - 4.64e-16 * p.a2 - 8.05e-4 * p.m3
-        + 1.01e-16 * p.a3
-        + 2.57e-5 * p.m4
-        - 9.18e-18 * p.a4
-        - 3.20e-7 * p.m5
-        + 2.96e-19 * p.a5
-}
-
-// docs/model.md §3.2 Cnr
-#[inline(always)]
-fn cn_r_pw<T: Real>(p: &Pw<T>) -> T
-where
-    f64: Lhs<T>,
-{
-    -2.41 + 5.96e-1 * p.m - 2.74e-3 * p.a + 2.09e-4 * p.am - 7.57e-2 * p.m2 + 1.15e-3 * p.a2
-        - 6.53e-8 * p.am2
-        + 4.90e-3 * p.m3
-        - 3.87e-4 * p.a3
-        - 1.57e-4 * p.m4
-        + 3.60e-5 * p.a4
-        + 1.96e-6 * p.m5
-        - 1.18e-6 * p.a5
-}
-
 // ---------------------------------------------------------------------------------------------
 // Public individual fits (docs/model.md §3.2): a = α (deg), m = Mach, d = deflection (deg).
 // No clamping here; the assembly clamps (docs/model.md §3.1).
 // ---------------------------------------------------------------------------------------------
 
 macro_rules! pub_fit_am {
-    ($(#[$doc:meta] $name:ident => $inner:ident;)*) => {$(
+    ($(#[$doc:meta] $name:ident => $fit:expr;)*) => {$(
         #[$doc]
         #[inline]
         pub fn $name(a: f64, m: f64) -> f64 {
-            $inner(&Pw::new(a, m))
+            ($fit)(&Pw::new(a, m))
         }
     )*};
 }
 
 macro_rules! pub_fit_amd {
-    ($(#[$doc:meta] $name:ident => $inner:ident;)*) => {$(
+    ($(#[$doc:meta] $name:ident => $fit:expr;)*) => {$(
         #[$doc]
         #[inline]
         pub fn $name(a: f64, m: f64, d: f64) -> f64 {
-            $inner(&Pw::new(a, m), d)
+            ($fit)(&Pw::new(a, m), d)
         }
     )*};
 }
 
 pub_fit_am! {
     /// CLa(a°, M), docs/model.md §3.2.
-    cl_alpha => cl_alpha_pw;
+    cl_alpha => |p: &Pw<f64>| CL_ALPHA.at(p);
     /// CDa(a°, M), docs/model.md §3.2.
-    cd_alpha => cd_alpha_pw;
+    cd_alpha => |p: &Pw<f64>| CD_ALPHA.at(p);
     /// CYβ(a°, M) (per rad of β), docs/model.md §3.2.
     cy_beta => cy_beta_pw;
     /// Clβ(a°, M) (per rad of β), docs/model.md §3.2.
-    croll_beta => croll_beta_pw;
+    croll_beta => |p: &Pw<f64>| CROLL_BETA.at(p);
     /// Clp(a°, M) (multiplies p b/(2V)), docs/model.md §3.2.
-    croll_p => croll_p_pw;
+    croll_p => |p: &Pw<f64>| CROLL_P.at(p);
     /// Clr(a°, M) (multiplies r b/(2V)), docs/model.md §3.2.
-    croll_r => croll_r_pw;
+    croll_r => |p: &Pw<f64>| CROLL_R.at(p);
     /// Cma(a°, M), docs/model.md §3.2.
-    cm_alpha => cm_alpha_pw;
+    cm_alpha => |p: &Pw<f64>| CM_ALPHA.at(p);
     /// Cmq(a°, M) (multiplies q c̄/(2V)), docs/model.md §3.2.
-    cm_q => cm_q_pw;
+    cm_q => |p: &Pw<f64>| CM_Q.at(p);
     /// Cnβ(a°, M) (per rad of β), docs/model.md §3.2.
     cn_beta => cn_beta_pw;
     /// Cnp(a°, M) (multiplies p b/(2V)), docs/model.md §3.2.
-    cn_p => cn_p_pw;
+    cn_p => |p: &Pw<f64>| CN_P.at(p);
     /// Cnr(a°, M) (multiplies r b/(2V)), docs/model.md §3.2.
-    cn_r => cn_r_pw;
+    cn_r => |p: &Pw<f64>| CN_R.at(p);
 }
 
 pub_fit_amd! {
     /// CL_δ(a°, M, d°) (elevon), docs/model.md §3.2.
-    cl_delta => cl_delta_pw;
+    cl_delta => |p: &Pw<f64>, d| CL_DELTA.at(p, d);
     /// CD_δ(a°, M, d°) (elevon), docs/model.md §3.2.
-    cd_delta => cd_delta_pw;
+    cd_delta => |p: &Pw<f64>, d| CD_DELTA.at(p, d);
     /// CD_δr(a°, M, d°) (rudder), docs/model.md §3.2.
-    cd_rudder => cd_rudder_pw;
+    cd_rudder => |p: &Pw<f64>, d| CD_RUDDER.at(p, d);
     /// CY_δ(a°, M, d°) (elevon), docs/model.md §3.2.
-    cy_delta => cy_delta_pw;
+    cy_delta => |p: &Pw<f64>, d| CY_DELTA.at(p, d);
     /// CY_δr(a°, M, d°) (rudder), docs/model.md §3.2.
-    cy_rudder => cy_rudder_pw;
+    cy_rudder => |p: &Pw<f64>, d| CY_RUDDER.at(p, d);
     /// Cl_δ(a°, M, d°) (elevon), docs/model.md §3.2.
-    croll_delta => croll_delta_pw;
+    croll_delta => |p: &Pw<f64>, d| CROLL_DELTA.at(p, d);
     /// Cl_δr(a°, M, d°) (rudder), docs/model.md §3.2.
-    croll_rudder => croll_rudder_pw;
+    croll_rudder => |p: &Pw<f64>, d| CROLL_RUDDER.at(p, d);
     /// Cm_δ(a°, M, d°) (elevon), docs/model.md §3.2.
-    cm_delta => cm_delta_pw;
+    cm_delta => |p: &Pw<f64>, d| CM_DELTA.at(p, d);
     /// Cm_δr(a°, M, d°) (rudder), docs/model.md §3.2.
     cm_rudder => cm_rudder_pw;
     /// Cn_δ(a°, M, d°) (elevon), docs/model.md §3.2.
-    cn_delta => cn_delta_pw;
+    cn_delta => |p: &Pw<f64>, d| CN_DELTA.at(p, d);
     /// Cn_δr(a°, M, d°) (rudder), docs/model.md §3.2.
-    cn_rudder => cn_rudder_pw;
+    cn_rudder => |p: &Pw<f64>, d| CN_RUDDER.at(p, d);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -783,27 +659,27 @@ where
     let [k_r, k_l, k_rud] = effectiveness;
     // docs/model.md §3.1: left-elevon increments are the right-elevon fits at δL, with a minus sign
     // in the lateral coefficients CY, Cl, Cn; each surface's increments times its λ.
-    let c_lift = cl_alpha_pw(p) + k_r * cl_delta_pw(p, d_r) + k_l * cl_delta_pw(p, d_l);
-    let c_drag = cd_alpha_pw(p)
-        + k_r * cd_delta_pw(p, d_r)
-        + k_l * cd_delta_pw(p, d_l)
-        + k_rud * cd_rudder_pw(p, d_rud);
-    let c_side = cy_beta_pw(p) * beta + k_r * cy_delta_pw(p, d_r) - k_l * cy_delta_pw(p, d_l)
-        + k_rud * cy_rudder_pw(p, d_rud);
-    let c_roll = croll_beta_pw(p) * beta + k_r * croll_delta_pw(p, d_r)
-        - k_l * croll_delta_pw(p, d_l)
-        + k_rud * croll_rudder_pw(p, d_rud)
-        + croll_p_pw(p) * w[0] * kb
-        + croll_r_pw(p) * w[2] * kb;
-    let c_pitch = cm_alpha_pw(p)
-        + k_r * cm_delta_pw(p, d_r)
-        + k_l * cm_delta_pw(p, d_l)
+    let c_lift = CL_ALPHA.at(p) + k_r * CL_DELTA.at(p, d_r) + k_l * CL_DELTA.at(p, d_l);
+    let c_drag = CD_ALPHA.at(p)
+        + k_r * CD_DELTA.at(p, d_r)
+        + k_l * CD_DELTA.at(p, d_l)
+        + k_rud * CD_RUDDER.at(p, d_rud);
+    let c_side = cy_beta_pw(p) * beta + k_r * CY_DELTA.at(p, d_r) - k_l * CY_DELTA.at(p, d_l)
+        + k_rud * CY_RUDDER.at(p, d_rud);
+    let c_roll = CROLL_BETA.at(p) * beta + k_r * CROLL_DELTA.at(p, d_r)
+        - k_l * CROLL_DELTA.at(p, d_l)
+        + k_rud * CROLL_RUDDER.at(p, d_rud)
+        + CROLL_P.at(p) * w[0] * kb
+        + CROLL_R.at(p) * w[2] * kb;
+    let c_pitch = CM_ALPHA.at(p)
+        + k_r * CM_DELTA.at(p, d_r)
+        + k_l * CM_DELTA.at(p, d_l)
         + k_rud * cm_rudder_pw(p, d_rud)
-        + cm_q_pw(p) * w[1] * kc;
-    let c_yaw = cn_beta_pw(p) * beta + k_r * cn_delta_pw(p, d_r) - k_l * cn_delta_pw(p, d_l)
-        + k_rud * cn_rudder_pw(p, d_rud)
-        + cn_p_pw(p) * w[0] * kb
-        + cn_r_pw(p) * w[2] * kb;
+        + CM_Q.at(p) * w[1] * kc;
+    let c_yaw = cn_beta_pw(p) * beta + k_r * CN_DELTA.at(p, d_r) - k_l * CN_DELTA.at(p, d_l)
+        + k_rud * CN_RUDDER.at(p, d_rud)
+        + CN_P.at(p) * w[0] * kb
+        + CN_R.at(p) * w[2] * kb;
     [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw]
 }
 
@@ -819,31 +695,31 @@ pub fn control_derivatives(inp: &AeroInput) -> AeroControlDerivatives {
     let k = DEG_PER_RAD;
 
     AeroControlDerivatives {
-        c_lift: [k * cl_delta_dd(&p, d_r), k * cl_delta_dd(&p, d_l), 0.0],
+        c_lift: [k * CL_DELTA.dd(&p), k * CL_DELTA.dd(&p), 0.0],
         c_drag: [
-            k * cd_delta_dd(&p, d_r),
-            k * cd_delta_dd(&p, d_l),
-            k * cd_rudder_dd(&p, d_rud),
+            k * CD_DELTA.dd(&p, d_r),
+            k * CD_DELTA.dd(&p, d_l),
+            k * CD_RUDDER.dd(&p, d_rud),
         ],
         c_side: [
-            k * cy_delta_dd(&p, d_r),
-            -k * cy_delta_dd(&p, d_l),
-            k * cy_rudder_dd(&p, d_rud),
+            k * CY_DELTA.dd(&p, d_r),
+            -k * CY_DELTA.dd(&p, d_l),
+            k * CY_RUDDER.dd(&p),
         ],
         c_roll: [
-            k * croll_delta_dd(&p, d_r),
-            -k * croll_delta_dd(&p, d_l),
-            k * croll_rudder_dd(&p, d_rud),
+            k * CROLL_DELTA.dd(&p, d_r),
+            -k * CROLL_DELTA.dd(&p, d_l),
+            k * CROLL_RUDDER.dd(&p),
         ],
         c_pitch: [
-            k * cm_delta_dd(&p, d_r),
-            k * cm_delta_dd(&p, d_l),
+            k * CM_DELTA.dd(&p),
+            k * CM_DELTA.dd(&p),
             k * cm_rudder_dd(&p, d_rud),
         ],
         c_yaw: [
-            k * cn_delta_dd(&p, d_r),
-            -k * cn_delta_dd(&p, d_l),
-            k * cn_rudder_dd(&p, d_rud),
+            k * CN_DELTA.dd(&p, d_r),
+            -k * CN_DELTA.dd(&p, d_l),
+            k * CN_RUDDER.dd(&p),
         ],
     }
 }

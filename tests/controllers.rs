@@ -6,6 +6,8 @@
 //! Run with `cargo test --release --test controllers` (the long-episode test flies 3 × 60 000
 //! steps).
 
+mod common;
+
 use hsv_env::controllers::{
     self, act_batch, make, Preset, RateController, Tsmc, TsmcRbf, TsmcRbfFixed, TsmcSmdo,
 };
@@ -933,8 +935,8 @@ fn act_batch_checks_sizes_and_matches_single_calls() {
 /// true rates).
 #[test]
 fn realistic_preset_flies_the_realistic_corridor() {
-    use hsv_env::env::scenario::{ScenarioOptions, Severity};
-    use hsv_env::env::{EnvConfig, HsvEnv};
+    use hsv_env::env::scenario::Severity;
+    use hsv_env::env::EnvConfig;
     let cfg = EnvConfig::default(); // realistic conditions
     let mut mean_severe = Vec::new();
     for name in controllers::CONTROLLER_NAMES {
@@ -943,34 +945,12 @@ fn realistic_preset_flies_the_realistic_corridor() {
             // every severity is flown for success; the severe mean is compared over more episodes
             let seeds = if sev == Severity::Severe { 24 } else { 6 };
             for seed in 0..seeds {
-                let mut env = HsvEnv::new(cfg, 100 + seed).unwrap();
-                env.reset(&ScenarioOptions {
-                    severity: Some(sev),
-                    ..Default::default()
-                })
-                .unwrap();
-                let onset = env.scenario().shift.onset_s;
-                let mut c = make(name).unwrap();
-                let mut buf = [0f32; OBS_DIM];
-                let (mut sq, mut n) = (0.0, 0);
-                for _ in 0..1000 {
-                    env.write_observation(&mut buf);
-                    let a = c.act(&Observation::decode(&buf));
-                    env.step(&[a.x, a.y, a.z]).unwrap();
-                    assert!(
-                        env.termination().is_none(),
-                        "{name} {} seed {seed}: {:?} at t = {}",
-                        sev.name(),
-                        env.termination(),
-                        env.time()
-                    );
-                    if env.time() >= onset {
-                        sq += (env.rate_error() / DEG).norm_squared();
-                        n += 1;
-                    }
-                }
+                let flight = common::fly(cfg, 100 + seed, sev, name);
+                // only the nominal severity draws no shift
+                let shifted = flight.shift_vector_m.iter().any(|v| *v != 0.0);
+                assert_eq!(shifted, sev != Severity::Nominal, "{name} seed {seed}");
                 if sev == Severity::Severe {
-                    severe.push((sq / n as f64).sqrt());
+                    severe.push(flight.rms_after_onset_deg_s);
                 }
             }
         }

@@ -5,6 +5,8 @@
 //!
 //! Run with `cargo test --release --test indi`.
 
+mod common;
+
 use hsv_env::actuator;
 use hsv_env::controllers::{
     self, act_batch, make, make_preset, regularised_inverse, Indi, Preset, RateController,
@@ -312,41 +314,16 @@ fn presets_and_gains() {
 /// after the onset stays below 0.2 °/s.
 #[test]
 fn realistic_preset_flies_tuning_episodes_with_shifts() {
-    use hsv_env::env::scenario::{ScenarioOptions, Severity};
-    use hsv_env::env::{EnvConfig, HsvEnv};
+    use hsv_env::env::scenario::Severity;
+    use hsv_env::env::EnvConfig;
     let cfg = EnvConfig::default();
     let mut rms = Vec::new();
     for sev in [Severity::Mild, Severity::Moderate, Severity::Severe] {
         for k in 0..4u64 {
             let seed = 800_000 + 10 * (sev as u64) + k;
-            let mut env = HsvEnv::new(cfg, seed).unwrap();
-            env.reset(&ScenarioOptions {
-                severity: Some(sev),
-                ..Default::default()
-            })
-            .unwrap();
-            assert!(env.scenario().shift.vector_m.iter().any(|v| *v != 0.0));
-            let onset = env.scenario().shift.onset_s;
-            let mut c = make("indi").unwrap();
-            let mut buf = [0f32; OBS_DIM];
-            let (mut sq, mut n) = (0.0, 0);
-            for _ in 0..1000 {
-                env.write_observation(&mut buf);
-                let a = c.act(&Observation::decode(&buf));
-                env.step(&[a.x, a.y, a.z]).unwrap();
-                assert!(
-                    env.termination().is_none(),
-                    "indi {} seed {seed}: {:?} at t = {}",
-                    sev.name(),
-                    env.termination(),
-                    env.time()
-                );
-                if env.time() >= onset {
-                    sq += (env.rate_error() / DEG).norm_squared();
-                    n += 1;
-                }
-            }
-            rms.push((sq / n as f64).sqrt());
+            let flight = common::fly(cfg, seed, sev, "indi");
+            assert!(flight.shift_vector_m.iter().any(|v| *v != 0.0));
+            rms.push(flight.rms_after_onset_deg_s);
         }
     }
     let mean = rms.iter().sum::<f64>() / rms.len() as f64;

@@ -20,13 +20,8 @@
 //!
 //! The surfaces, the reference and the previous action pass unfiltered (measured exactly).
 //!
-//! **Loop margins.** The rate filter adds a lag of atan(ω τ_e) at frequency ω: at the roll
-//! crossover of `tsmc.rs` (≈ 10–35 rad/s) a τ_e of 0.01 s costs 6°–19° of phase on top of the
-//! actuator (τ = 0.02 s) and the hold (Δt/2). Measured, it destabilises the roll loops of both
-//! TSMC and TSMC + SMDO (RMS 0.7–1 °/s at τ_e = 0.01 s, failures at 0.02 s), so τ_e = 0 in every
-//! preset; the air-data filter helps TSMC + SMDO a little (τ_a = 0.05 s, −2 % RMS) and hurts
-//! plain TSMC. Both filters are off (τ = 0, the identity, bit for bit) in the ideal preset. See
-//! [`super::Preset`] for the values.
+//! The loop margins that set τ_e = 0 and τ_a per preset (see [`super::Preset`]) are derived in
+//! docs/controllers.md, section "Measurement prefilter".
 //!
 //! The filter is a part of the controller: it sees only the observation, and `reset` clears it.
 

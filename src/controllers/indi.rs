@@ -20,33 +20,20 @@
 //! singular values floored at 10⁻³ σ_max ([`regularised_inverse`]): exact when G is well
 //! conditioned, bounded and finite when it is not.
 //!
-//! **Gains** (derivation and tuning run: docs/controllers.md, "INDI"). With ω̇ ≈ A ν the rate
-//! loop is L(s) = K e^(−sΔt/2)/(s (1 + τ s)), τ = 0.02 s the surface lag, Δt/2 the hold: its phase
-//! crosses −180° at 96 rad/s, where |L| = K/209, so the small-signal limit is K ≈ 209 1/s. The
-//! rate limit (100 °/s) bites first: a large error asks K |e| |G⁻¹|_ii of surface, which the
-//! limited surface neither reaches nor takes back in time (a 3 °/s step with K_q = 30 asks 22° of
-//! elevator and overshoots to +3 °/s). So the error correction is bounded in surface units,
-//! Δu_max = [0.044, 0.075, 0.068] rad (2.5°, 4.3°, 3.9° of δa, δe, δr: about twice the
-//! δ̇_max τ = 2° that the lag follows without reaching its rate limit); in thin air, where G is
-//! small, a bound on the acceleration K e would allow ever larger deflections. Small errors (noise,
-//! tracking, the shift) never reach it. The gains were swept on tuning episodes (never a shipped
-//! suite) under the 1.5 × margin rule of `tsmc.rs`: with K × 1.5 the worst-case references still
-//! fly, with an RMS error within 1.3 × the unscaled one.
-//! `ideal` (perfect sensors): K = [120, 60, 50] 1/s, ω_n = 150 rad/s, ζ = 0.7.
-//! `realistic`: the gyro noise (σ = 0.02 °/s = 3.5e-4 rad/s, white per step) reaches the surfaces
-//! through G⁻¹ H_d, whose output variance grows as ω_n³ (σ² Δt ω_n³/(4ζ) in continuous time), and
-//! through G⁻¹ K. At ω_n = 150 rad/s the derivative path alone would put 0.04 rad/s² (1σ) on ω̇_f
-//! and 1.2° on the rudder; at ω_n = 40 rad/s it is 0.0046 rad/s² and 0.15°, below the 0.29° of the
-//! K path at K_r = 25. The bias is constant: H_d removes it from ω̇_f and it stays only as a
-//! tracking offset ≤ 0.01 °/s, as for every controller. Realistic preset: K = [70, 30, 25] 1/s,
-//! ω_n = 40 rad/s, ζ = 0.7, the same Δu_max.
+//! **Gains.** The error correction is bounded in surface units (Δu_max = [0.044, 0.075, 0.068] rad);
+//! `ideal`: K = [120, 60, 50] 1/s, ω_n = 150 rad/s, ζ = 0.7; `realistic`: K = [70, 30, 25] 1/s,
+//! ω_n = 40 rad/s, ζ = 0.7, the same Δu_max. Their derivation from the actuator and the gyro noise,
+//! and the tuning run, are in docs/controllers.md, section "INDI".
 //!
 //! Robustness as in `mod.rs`: the flight condition is clamped before G is evaluated; if G or the
 //! command is not finite the action is zero and the filter states are left unchanged.
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{check_range, normalise_action, unknown_gain, NominalModel, RateController, DT_S};
+use super::{
+    axis_key, check_range, normalise_action, unknown_gain, NominalModel, RateController, DT_S,
+    RATE_AXES,
+};
 use crate::actuator;
 use crate::error::SimError;
 use crate::observation::Observation;
@@ -352,9 +339,7 @@ impl RateController for Indi {
     }
 
     fn set_gain(&mut self, key: &str, value: f64) -> Result<(), SimError> {
-        let axis = key
-            .strip_prefix("k_")
-            .and_then(|a| ["p", "q", "r"].iter().position(|x| *x == a));
+        let axis = axis_key(key, "k_", RATE_AXES);
         if let Some(i) = axis {
             check_range(key, value, 0.0, 200.0, true, false)?;
             self.gains.k[i] = value;
@@ -366,10 +351,7 @@ impl RateController for Indi {
             check_range(key, value, 0.0, 2.0, true, false)?;
             self.gains.zeta = value;
             self.refilter();
-        } else if let Some(i) = key
-            .strip_prefix("du_max_")
-            .and_then(|a| ["a", "e", "r"].iter().position(|x| *x == a))
-        {
+        } else if let Some(i) = axis_key(key, "du_max_", ["a", "e", "r"]) {
             check_range(key, value, 0.0, 0.7, true, false)?;
             self.gains.du_max[i] = value;
         } else {

@@ -25,27 +25,10 @@
 //! Shared here: the [`RateController`] trait, [`make`], [`act_batch`], sig/sat helpers and the
 //! nominal-model evaluation ([`NominalModel`]). Hot path: `act` allocates nothing.
 //!
-//! Robustness of `act` (any finite or non-finite observation): the flight condition is clamped
-//! to a physically meaningful box before the model is evaluated (h ∈ [0, 86 km],
-//! V ∈ [100, 10 000] m/s, |α|, |β| ≤ 60°, |ω| ≤ 10 rad/s, surfaces within ±20°; values inside the
-//! envelope of docs/model.md §8 are never altered); if the model, its inverse or the command is still
-//! not finite, the controller returns a zero action and leaves its internal state unchanged.
-//!
-//! Gain keys of `set_gain` (per axis p, q, r where suffixed; ranges checked, an invalid value
-//! changes nothing): all — `lambda_*` (0, 100], `gamma` (0, 1), `k1_*` [0, 200],
-//! `k2_*` [0, 100], `rho` (0, 1), `phi` (0, 1] rad/s; `tsmc_rbf_fixed` adds `gamma_w_*`
-//! [0, 1000], `sigma` [0, 100], `w_max` (0, 100]; `tsmc_rbf` adds its own set (listed in
-//! `rbf.rs`); `tsmc_smdo` adds `l_*` [0, 1000] rad/s³, `eps0` [0, 1] rad/s and `tau_obs`
-//! [0, 1] s; `indi` has `k_*` (0, 200] 1/s, `omega_n` (0, 300] rad/s, `zeta` (0, 2] and
-//! `du_max_a`, `du_max_e`, `du_max_r` (0, 0.7] rad instead of the TSMC gains; every controller
-//! made by [`make`] / [`make_preset`] sits behind the prefilter of `filter.rs` and adds
-//! `tau_rate`, `tau_air` [0, 1] s. Defaults and their derivation: `tsmc.rs`, `rbf.rs`,
-//! `rbf_fixed.rs`, `smdo.rs`, `indi.rs`, `filter.rs`.
-//!
-//! **Presets** ([`Preset`], docs/benchmark.md §2). The constructors (`Tsmc::new`, …) carry the
-//! `ideal` gains, tuned with perfect sensors at the paper's point (version 1 of the benchmark);
-//! `make(name)` applies the `realistic` preset on top of them (the gain overrides of
-//! [`Preset::gains`]), and `make_preset(name, Preset::Ideal)` reproduces version 1 exactly.
+//! Every `act` clamps the flight condition to a physical box before the model is evaluated and
+//! returns a zero action, its state unchanged, when the model or the command is not finite. The
+//! robustness box, the gain keys of `set_gain` with their ranges and the [`Preset`]s are listed in
+//! docs/controllers.md, section "Conventions shared by every controller".
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -71,7 +54,7 @@ pub use oracle::{true_rate_model, PlantTruth, RateModel, ORACLE_NAME, TRUTH_DIM,
 pub use rbf::{RbfInput, RbfNetGains, TsmcRbf, CENTRE_BOX, RBF_D_HAT_MAX, RBF_UNITS, WIDTH_RANGE};
 pub use rbf_fixed::{RbfGains, TsmcRbfFixed, RBF_FIXED_SIZE};
 pub use smdo::{TsmcSmdo, D_HAT_MAX};
-pub use tsmc::{Tsmc, TsmcCore, TsmcGains, TsmcStep, INTEGRAL_TERM_MAX};
+pub use tsmc::{ObserverStep, Tsmc, TsmcCore, TsmcGains, TsmcStep, INTEGRAL_TERM_MAX};
 
 /// Control period Δt (s) the controllers integrate their states with.
 pub const DT_S: f64 = crate::simulator::CONTROL_PERIOD_S;
@@ -469,6 +452,16 @@ pub(crate) fn check_range(
     }
 }
 
+/// The per-axis rate channels p, q, r, as gain keys name them (`lambda_p`, `k1_q`, …).
+pub(crate) const RATE_AXES: [&str; 3] = ["p", "q", "r"];
+
+/// The axis index of a per-axis gain key: `axis_key("k1_q", "k1_", RATE_AXES) == Some(1)`;
+/// `None` when `key` is not `prefix` followed by one of `axes`.
+pub(crate) fn axis_key(key: &str, prefix: &str, axes: [&str; 3]) -> Option<usize> {
+    key.strip_prefix(prefix)
+        .and_then(|a| axes.iter().position(|x| *x == a))
+}
+
 /// The error of a truth given to a controller that flies the nominal model.
 pub(crate) fn no_truth(controller: &str) -> SimError {
     SimError::invalid(
@@ -504,6 +497,10 @@ mod tests {
         assert_eq!(sign0(0.0), 0.0);
         let f = saturation_flags(&Vector3::new(0.2, 0.2, 0.0));
         assert_eq!(f, [true, true, false]);
+        assert_eq!(axis_key("k1_q", "k1_", RATE_AXES), Some(1));
+        assert_eq!(axis_key("k1_x", "k1_", RATE_AXES), None);
+        assert_eq!(axis_key("k2_q", "k1_", RATE_AXES), None);
+        assert_eq!(axis_key("du_max_r", "du_max_", ["a", "e", "r"]), Some(2));
         let a = normalise_action(&Vector3::new(f64::NAN, 1.0, -0.1));
         assert_eq!(a.x, 0.0);
         assert_eq!(a.y, 1.0);

@@ -17,17 +17,10 @@
 //! derivatives of `aero.rs` with the true factors.
 //!
 //! Actuator faults (docs/model.md §7.1) are part of the truth: an `effectiveness` fault scales
-//! surface j's increments in ω̇ and its column of ∂ω̇/∂δ by λ_j; a `stuck` surface keeps its
-//! contribution to ω̇ (at its actual position) but answers no command, so its column is zero
-//! and G has rank 2: the law then allocates over the surfaces that still move by weighted least
-//! squares of the moment error, u = (I_C G)⁺ I_C v (min-norm in u; the stuck surface's share of
-//! u is ignored by the plant). In moment space the pitch and yaw axes weigh about ten times the
-//! roll axis (I_yy, I_zz ≈ 10 I_xx): a plain pseudo-inverse of G, which weighs the rate
-//! accelerations equally, spends the remaining elevon on roll (three times its pitch
-//! effectiveness in ω̇) and leaves the unstable pitch axis without authority. Neither flies a
-//! stuck elevon (docs/faults.md): a static allocation cannot give three axes to two surfaces. A
-//! `rate_limit` fault changes no term of the rate model (the law has no actuator model). The
-//! delay is the same for the oracle as for everyone.
+//! surface j's increments and its column of G by λ_j; a `stuck` surface's column is zero, and the
+//! law then allocates by weighted least squares of the moment error, u = (I_C G)⁺ I_C v (why, and
+//! why it still cannot fly a stuck elevon: docs/controllers.md, "The oracle's allocation with a
+//! stuck surface"). A `rate_limit` fault changes no term of the rate model.
 //!
 //! The oracle sees the same (measured) observation
 //! as every other controller; only its model is true. It learns the truth from the env it flies

@@ -22,8 +22,11 @@
 
 use nalgebra::Vector3;
 
-use super::tsmc::{TsmcCore, TsmcGains};
-use super::{check_range, normalise_action, unknown_gain, NominalModel, RateController, DT_S};
+use super::tsmc::{ObserverStep, TsmcCore, TsmcGains};
+use super::{
+    axis_key, check_range, normalise_action, unknown_gain, NominalModel, RateController, DT_S,
+    RATE_AXES,
+};
 use crate::error::SimError;
 use crate::observation::Observation;
 
@@ -282,18 +285,15 @@ impl RateController for TsmcRbf {
     }
 
     fn act(&mut self, obs: &Observation) -> Vector3<f64> {
-        let Some(mp) = self.model.eval(obs) else {
+        let Some(ObserverStep {
+            model: mp,
+            law: st,
+            omega_dot_nominal: a_now,
+            omega_b: omega,
+        }) = self.core.observer_step(&self.model, obs)
+        else {
             return Vector3::zeros();
         };
-        let st = self.core.surface(obs);
-        let a_now = mp.omega_dot_nominal();
-        let omega = NominalModel::condition(obs).omega_b;
-        if !(st.s.iter().all(|v| v.is_finite())
-            && a_now.iter().all(|v| v.is_finite())
-            && omega.iter().all(|v| v.is_finite()))
-        {
-            return Vector3::zeros();
-        }
         let g = self.g;
         // Observer over the interval that just ended: ω̂̇ = a_nom + d̂ + κ ζ (trapezoidal a_nom).
         let (omega_hat, zeta, edot_f) = if self.initialised {
@@ -399,10 +399,7 @@ impl RateController for TsmcRbf {
         if self.core.gains.set(key, value)? {
             return Ok(());
         }
-        let axis = |prefix: &str| {
-            key.strip_prefix(prefix)
-                .and_then(|a| ["p", "q", "r"].iter().position(|x| *x == a))
-        };
+        let axis = |prefix: &str| axis_key(key, prefix, RATE_AXES);
         let g = &mut self.g;
         if let Some(i) = axis("gamma_w_") {
             check_range(key, value, 0.0, 1e6, false, false)?;

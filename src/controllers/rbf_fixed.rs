@@ -19,7 +19,10 @@
 use nalgebra::{SVector, Vector3};
 
 use super::tsmc::{TsmcCore, TsmcGains};
-use super::{check_range, normalise_action, unknown_gain, NominalModel, RateController, DT_S};
+use super::{
+    axis_key, check_range, normalise_action, unknown_gain, NominalModel, RateController, DT_S,
+    RATE_AXES,
+};
 use crate::error::SimError;
 use crate::observation::Observation;
 
@@ -160,9 +163,7 @@ impl RateController for TsmcRbfFixed {
         if self.core.gains.set(key, value)? {
             return Ok(());
         }
-        let axis = key
-            .strip_prefix("gamma_w_")
-            .and_then(|a| ["p", "q", "r"].iter().position(|x| *x == a));
+        let axis = axis_key(key, "gamma_w_", RATE_AXES);
         if let Some(i) = axis {
             check_range(key, value, 0.0, 1000.0, false, false)?;
             self.rbf.gamma_w[i] = value;

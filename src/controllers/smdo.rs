@@ -25,9 +25,10 @@
 
 use nalgebra::Vector3;
 
-use super::tsmc::{TsmcCore, TsmcGains};
+use super::tsmc::{ObserverStep, TsmcCore, TsmcGains};
 use super::{
-    check_range, normalise_action, sig, sign0, unknown_gain, NominalModel, RateController, DT_S,
+    axis_key, check_range, normalise_action, sig, sign0, unknown_gain, NominalModel,
+    RateController, DT_S, RATE_AXES,
 };
 use crate::error::SimError;
 use crate::observation::Observation;
@@ -121,18 +122,15 @@ impl RateController for TsmcSmdo {
     }
 
     fn act(&mut self, obs: &Observation) -> Vector3<f64> {
-        let Some(mp) = self.model.eval(obs) else {
+        let Some(ObserverStep {
+            model: mp,
+            law: st,
+            omega_dot_nominal: a_now,
+            omega_b: omega,
+        }) = self.core.observer_step(&self.model, obs)
+        else {
             return Vector3::zeros();
         };
-        let st = self.core.surface(obs);
-        let a_now = mp.omega_dot_nominal();
-        let omega = NominalModel::condition(obs).omega_b;
-        if !(st.s.iter().all(|v| v.is_finite())
-            && a_now.iter().all(|v| v.is_finite())
-            && omega.iter().all(|v| v.is_finite()))
-        {
-            return Vector3::zeros();
-        }
         // Observer input: the rates and the nominal accelerations through the same first-order
         // prefilter (identity for τ_o = 0), so that the observer estimates the filtered d.
         let (omega, a_now) = if self.tau_obs > 0.0 && self.initialised {
@@ -184,9 +182,7 @@ impl RateController for TsmcSmdo {
         if self.core.gains.set(key, value)? {
             return Ok(());
         }
-        let axis = key
-            .strip_prefix("l_")
-            .and_then(|a| ["p", "q", "r"].iter().position(|x| *x == a));
+        let axis = axis_key(key, "l_", RATE_AXES);
         if let Some(i) = axis {
             check_range(key, value, 0.0, 1000.0, false, false)?;
             self.l_bound[i] = value;

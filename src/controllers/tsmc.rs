@@ -6,75 +6,19 @@
 //! u = G⁻¹ v   (rad, virtual δa, δe, δr),   a = clip(u / 20°, −1, 1)
 //! ```
 //! with (f, G) the nominal model of docs/model.md §6.4 at the observation and ĉ a disturbance
-//! compensation (0 for plain TSMC, Ŵᵀh for `rbf.rs`, d̂ for `smdo.rs`). With ω̇ = f + G u + d the
-//! surface obeys ṡ = −k1 s − k2 |s|^ρ sat(s/φ) + d − ĉ: k1 s is the linear reaching term,
-//! k2 |s|^ρ sat(s/φ) the fractional-power switching term whose sign(s) is replaced by the boundary
-//! layer sat(s/φ) (continuous, so no chattering; |s|^ρ with 0 < ρ < 1 gives finite-time reaching
-//! outside the layer), and a constant d is rejected through the integral I (s → d/k1 while e → 0).
-//!
-//! **Anti-windup** (conditional integration): I_i is frozen during a step in which channel i is
-//! saturated (|u_i| > 20°, or a surface it drives — elevons for δa, δe, the rudder for δr — is
-//! commanded beyond ±20°) *and* the update would grow |s_i| (sig^γ(e_i) s_i > 0). λ_i |I_i| is
-//! also clamped to [`INTEGRAL_TERM_MAX`] so the state stays bounded whatever happens.
-//!
-//! **Initialisation.** On the first step after a reset the integral starts at I(0) = −e(0)/λ, so
-//! s(0) = 0: there is no reaching phase, and an initial error (a sine reference with a random
-//! phase starts with a step of up to 3°/s) decays along the terminal dynamics ė = −λ sig^γ(e)
-//! instead of being integrated into I and overshooting.
-//!
-//! **Gains from the actuator bandwidth and rate limit.** With the model inverted, each channel
-//! sees ė ≈ G (u_act − u) + d, u_act the output of the actuator — lag τ = 0.02 s (bandwidth
-//! 1/τ = 50 rad/s), rate limit 100°/s — behind the zero-order hold of Δt = 0.01 s (≈ Δt/2 of
-//! delay). *Small signal*: the rate loop is L(s) = K e^(−sΔt/2)/(s (1 + τ s)), K the local gain
-//! k1 + λ γ |e|^(γ−1); its phase margin 90° − atan(τ ω_c) − ω_c Δt/2 is 76° at ω_c = 10 rad/s,
-//! 56° at 25 rad/s (= 1/(2τ)) and 31° at 50 rad/s (= 1/τ). Closed-loop sweeps with γ → 1 put the
-//! stability limit of K at ≈ 70 (p), 50 (q), 35 (r) rad/s; k1_p = 35 stays at half of it.
-//! *Large signal*: the lag asks δ̇ = Δu/τ, so the rate limit caps the gain that an error |e| may
-//! see at K_max = δ̇_max τ / (|G⁻¹|_ii |e|) (δ̇_max τ = 0.035 rad). At the default point
-//! |G⁻¹|_ii = 0.063 (δa), 0.25 (δe), 0.57 (δr) rad per rad/s², which for the largest initial
-//! reference steps (3°/s in p and q, 1.5°/s in r) gives K_max ≈ 11 (p), 2.6 (q), 2.3 (r); the
-//! elevons share one rate budget between roll and pitch (δR = δe + δa). With s(0) = 0 the
-//! large-signal response is carried by λ sig^γ(e), whose secant gain is λ |e|^(γ−1) ≈ 1.8 λ at
-//! 3°/s, while k1 acts on s, which stays small: λ is bounded by the rate budget (λ_p = 4.3 gives
-//! 7.7 ≤ 11; λ_q = 2.3 gives 4.2, a brief rate saturation that the sweeps found worth its faster
-//! decay), k1 by the small-signal limit, and the pitch and yaw channels, with a quarter and a
-//! tenth of the roll authority, get the low k1. *Exponent*: γ = 0.8; the local gain
-//! λ γ |e|^(γ−1) grows without bound as e → 0, and with γ ≤ 0.7 it crosses the discrete
-//! stability limit at errors large enough to chatter (γ = 0.6 chatters at every λ tried).
-//! *Switching term*: φ = 0.0018 rad/s (0.1°/s, the error the loop settles to under a shift) and
-//! small k2; the disturbance margin comes from k1 s and the integral, not a large discontinuity.
-//! The numbers of [`TsmcGains::default`] come from coordinate-descent sweeps of these gains on 400
-//! random moderate and severe episodes (references with and without an initial step), subject to
-//! the loop still succeeding and staying quiet on worst-case references (3°/s initial steps on
-//! every axis) with k1 and λ multiplied by 1.5 — a gain margin at the rate-limit cliff, which is
-//! where these loops fail first (a rate-limit-induced oscillation of the elevons).
-//!
-//! **Realistic preset** (docs/benchmark.md §2: rate noise σ = 0.02 °/s, angle noise 0.05°,
-//! bias, the Mach 11–18 corridor, ±10 % aerodynamic error). Measured rate noise n enters e and
-//! is fed to the surfaces through λ sig^γ(e) and k1 s. The local gain of the terminal term,
-//! λ γ |e|^(γ−1), is largest exactly where noise lives (|e| ~ σ = 3.5e-4 rad/s: |e|^(−0.2) ≈ 4.9
-//! for γ = 0.8, 2.2 for γ = 0.9), so the realistic preset raises γ to 0.9 and keeps every other
-//! gain (until the retune below). Sweeps under realistic conditions (drawn corridor episodes, 32–48 per severity):
-//! γ = 0.9 lowered the nominal RMS from 0.060 to 0.049 °/s; γ = 0.97 gave no further gain and lost
-//! on severe; scaling k1 by 0.25–1 and λ by 0.5–2 found nothing better (k1 × 0.5 ties on moderate,
-//! loses on severe); a rate-error prefilter (`filter.rs`, τ_e = 0.01 s) destabilises the roll
-//! loop at k1_p = 35 (RMS 0.76 °/s), because it adds atan(35 · 0.01) = 19° of lag at crossover;
-//! an air-data prefilter of 0.05–0.3 s made TSMC worse (its f lags β). The 1.5× margin rule
-//! holds: with k1 and λ × 1.5 on worst-case references (sines starting with a full 3, 3,
-//! 1.5 °/s step, 48 severe corridor episodes) success and RMS are unchanged or better (98 % and
-//! 0.20 against 98 % and 0.23 °/s; the one failure is the same episode at both gains, a 3 °/s
-//! step at the thin-air end of the corridor). The other gains were then retuned on the `tune`
-//! split (400 realistic episodes, seeds ≥ 800 000, never a shipped suite; `train/tune_gains.py`,
-//! coordinate descent with the 1.5× gain-margin rule): λ_q 2.3 → 3.22, λ_r 5.2 → 7.28,
-//! k1_q 5.6 → 7.84, k1_r 0.5 → 1.4, k2_p 1.4 → 1.372, tuning score 0.0718 → 0.0658 °/s
-//! (docs/benchmark.md, "Retuned presets"); the sweeps above are those of the earlier preset.
+//! compensation (0 for plain TSMC, Ŵᵀh for `rbf_fixed.rs`, d̂ for `smdo.rs` and `rbf.rs`). The
+//! integral starts at I(0) = −e(0)/λ (s(0) = 0), is frozen while channel i saturates and the update
+//! would grow |s_i| (anti-windup), and λ_i |I_i| is clamped to [`INTEGRAL_TERM_MAX`]. The derivation
+//! of the law, of the gains of [`TsmcGains::default`] from the actuator's bandwidth and rate limit,
+//! and of the realistic preset is in docs/controllers.md, section "TSMC"
+//! (`docs/controllers.md#tsmc-tsmc-srccontrollerstsmcrs`).
 
 use nalgebra::Vector3;
 
 use super::oracle::{PlantTruth, RateModel, ORACLE_NAME};
 use super::{
-    check_range, normalise_action, saturation_flags, sig, unknown_gain, ModelPoint, RateController,
-    DT_S,
+    axis_key, check_range, normalise_action, saturation_flags, sig, unknown_gain, ModelPoint,
+    NominalModel, RateController, DT_S, RATE_AXES,
 };
 use crate::error::SimError;
 use crate::observation::Observation;
@@ -129,8 +73,6 @@ impl TsmcGains {
     }
 }
 
-const AXES: [&str; 3] = ["p", "q", "r"];
-
 impl TsmcGains {
     /// (key, value) of every gain, in a fixed order.
     pub fn list(&self) -> Vec<(&'static str, f64)> {
@@ -152,10 +94,7 @@ impl TsmcGains {
 
     /// Sets one gain; `Ok(false)` when the key is not a TSMC gain (nothing changed).
     pub fn set(&mut self, key: &str, value: f64) -> Result<bool, SimError> {
-        let axis = |prefix: &str| {
-            key.strip_prefix(prefix)
-                .and_then(|a| AXES.iter().position(|x| *x == a))
-        };
+        let axis = |prefix: &str| axis_key(key, prefix, RATE_AXES);
         if let Some(i) = axis("lambda_") {
             check_range(key, value, 0.0, 100.0, true, false)?;
             self.lambda[i] = value;
@@ -194,6 +133,19 @@ pub struct TsmcCore {
     saturated_steps: u64,
     /// Whether the integral has been initialised since the last reset.
     started: bool,
+}
+
+/// What the disturbance observers of `smdo.rs` and `rbf.rs` read at a step, all finite.
+#[derive(Clone, Copy, Debug)]
+pub struct ObserverStep {
+    /// The nominal model at the observation.
+    pub model: ModelPoint,
+    /// The law's e, sig^γ(e) and s.
+    pub law: TsmcStep,
+    /// Nominal ω̇ = f + G u0 at the observed state (rad/s²).
+    pub omega_dot_nominal: Vector3<f64>,
+    /// Observed body rates ω (rad/s), clamped as [`NominalModel::condition`] does.
+    pub omega_b: Vector3<f64>,
 }
 
 /// One evaluated step of the law, before the states advance.
@@ -244,6 +196,24 @@ impl TsmcCore {
         let integral = self.integral_now(&e);
         let s = Vector3::from_fn(|i, _| e[i] + g.lambda[i] * integral[i]);
         TsmcStep { e, sig_e, s }
+    }
+
+    /// The nominal model, the law's surface, the nominal ω̇ and the observed rates at `obs`, or
+    /// `None` when any of them is not finite (the observer then returns a zero action and keeps
+    /// its state, as every controller does).
+    #[inline]
+    pub fn observer_step(&self, model: &NominalModel, obs: &Observation) -> Option<ObserverStep> {
+        let mp = model.eval(obs)?;
+        let st = self.surface(obs);
+        let a_now = mp.omega_dot_nominal();
+        let omega = NominalModel::condition(obs).omega_b;
+        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        (finite(&st.s) && finite(&a_now) && finite(&omega)).then_some(ObserverStep {
+            model: mp,
+            law: st,
+            omega_dot_nominal: a_now,
+            omega_b: omega,
+        })
     }
 
     /// The integral state at this step (initialised on the first step after a reset).
