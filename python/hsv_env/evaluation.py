@@ -61,6 +61,20 @@ TERMINATION_REASONS = tuple(_core.TERMINATION_REASONS)
 
 
 # --------------------------------------------------------------------------- suites
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), or the platform's processor or machine string:
+    what a figure or a timing states beside the command that made it."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+
+    return platform.processor() or platform.machine() or "unknown CPU"
+
+
 def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
     """A suite by packaged name (``"public"``), by path to a JSON file, or as a dict; checked
     (:func:`check_suite`). A missing, corrupt or malformed suite raises

@@ -803,7 +803,7 @@ def throughput(
         cluster.shutdown()
     load = os.getloadavg()
     res: dict[str, Any] = {"episodes": episodes, "controller": controller, "severity": severity,
-                           "conditions": conditions, "repeats": repeats, "cpu": _cpu_name(),
+                           "conditions": conditions, "repeats": repeats, "cpu": ev.cpu_model(),
                            "load_average_1_5_15": load, "runs": []}  # fmt: skip
     for key, ts in times.items():
         med = float(np.median([t["seconds"] for t in ts]))
@@ -822,15 +822,3 @@ def throughput(
         print(json.dumps(row), file=sys.stderr, flush=True)
     (Path(out) / "throughput.json").write_text(json.dumps(res, indent=1))
     return res
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    import platform
-
-    return platform.processor() or platform.machine()

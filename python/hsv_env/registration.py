@@ -18,18 +18,13 @@ FAULTS_ENV_KWARGS: dict = dict(_core.FAULTS_ENV_KWARGS)
 
 
 def register() -> None:
-    if ENV_ID not in gym.registry:
-        gym.register(
-            id=ENV_ID,
-            entry_point="hsv_env.envs:HSVCentroidEnv",
-            vector_entry_point="hsv_env.vector:HSVCentroidVectorEnv",
-            max_episode_steps=_core.MAX_EPISODE_STEPS,
-        )
-    if FAULTS_ENV_ID not in gym.registry:
-        gym.register(
-            id=FAULTS_ENV_ID,
-            entry_point="hsv_env.envs:HSVCentroidEnv",
-            vector_entry_point="hsv_env.vector:HSVCentroidVectorEnv",
-            max_episode_steps=_core.MAX_EPISODE_STEPS,
-            kwargs=dict(FAULTS_ENV_KWARGS),
-        )
+    """Registers both ids (once): the same entry points, the faults id with its keywords."""
+    for env_id, kwargs in ((ENV_ID, {}), (FAULTS_ENV_ID, FAULTS_ENV_KWARGS)):
+        if env_id not in gym.registry:
+            gym.register(
+                id=env_id,
+                entry_point="hsv_env.envs:HSVCentroidEnv",
+                vector_entry_point="hsv_env.vector:HSVCentroidVectorEnv",
+                max_episode_steps=_core.MAX_EPISODE_STEPS,
+                kwargs=dict(kwargs),
+            )

@@ -77,6 +77,29 @@ def _clean(values: Iterable[float]) -> np.ndarray:
     return v[~np.isnan(v)]
 
 
+def _percentile_bootstrap(
+    samples: tuple[np.ndarray, ...],
+    stat: Callable[..., Any],
+    confidence: float,
+    n_resamples: int,
+    seed: int,
+) -> tuple[float, float]:
+    """Percentile-bootstrap interval of ``stat`` over ``samples`` (one 1-D sample, or the rows of a
+    runs × episodes matrix, resampled with the same episode indices): NaN with fewer than two
+    episodes, the value itself when every entry is equal (every resample gives it)."""
+    first = samples[0]
+    if len(first) < 2:
+        return (float("nan"), float("nan"))
+    if all(np.all(x == first[0]) for x in samples):
+        return (float(first[0]), float(first[0]))
+    res = stats.bootstrap(
+        samples, stat, n_resamples=n_resamples, confidence_level=confidence,
+        paired=len(samples) > 1, method="percentile", vectorized=True,
+        random_state=np.random.default_rng(seed),
+    )  # fmt: skip
+    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
 def bootstrap_ci(
     values: Iterable[float],
     statistic: str = "mean",
@@ -85,18 +108,10 @@ def bootstrap_ci(
     seed: int = SEED,
 ) -> tuple[float, float]:
     """Percentile-bootstrap interval of ``statistic`` ("mean" or "iqm") of a 1-D sample."""
-    v = _clean(values)
     f = _statistic(statistic)
-    if len(v) < 2:
-        return (float("nan"), float("nan"))
-    if np.all(v == v[0]):  # a constant sample: every resample gives the same value
-        return (float(v[0]), float(v[0]))
-    res = stats.bootstrap(
-        (v,), lambda x, axis: f(x, axis=axis), n_resamples=n_resamples,
-        confidence_level=confidence, method="percentile", vectorized=True,
-        random_state=np.random.default_rng(seed),
-    )  # fmt: skip
-    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+    return _percentile_bootstrap(
+        (_clean(values),), lambda x, axis: f(x, axis=axis), confidence, n_resamples, seed
+    )
 
 
 def runs_episodes_ci(
@@ -115,21 +130,13 @@ def runs_episodes_ci(
     if s.shape[0] == 1:
         return bootstrap_ci(s[0], statistic, confidence, n_resamples, seed)
     f = _statistic(statistic)
-    if s.shape[1] < 2:
-        return (float("nan"), float("nan"))
-    if np.all(s == s.flat[0]):
-        return (float(s.flat[0]), float(s.flat[0]))
 
     def stat(*rows: np.ndarray, axis: int = -1) -> np.ndarray:
         # every row has shape (..., episodes), resampled with the same indices: pool them
         m = np.stack([np.moveaxis(r, axis, -1) for r in rows], axis=-2)
         return f(m.reshape(*m.shape[:-2], -1), axis=-1)
 
-    res = stats.bootstrap(
-        tuple(s), stat, n_resamples=n_resamples, confidence_level=confidence, paired=True,
-        method="percentile", vectorized=True, random_state=np.random.default_rng(seed),
-    )  # fmt: skip
-    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+    return _percentile_bootstrap(tuple(s), stat, confidence, n_resamples, seed)
 
 
 def stratified_ci(

@@ -128,3 +128,23 @@ def test_group_table_single_and_multi_run() -> None:
 def test_separated() -> None:
     assert st.separated((0.0, 1.0), (1.5, 2.0))
     assert not st.separated((0.0, 1.0), (0.5, 2.0))
+
+
+def test_cpu_model_is_the_proc_cpuinfo_model_name(monkeypatch, tmp_path):
+    """Every figure and timing names its CPU through one helper: ``evaluation.cpu_model``."""
+    from pathlib import Path
+
+    from hsv_env import evaluation as ev
+
+    real = Path.read_text
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor\t: 0\nmodel name\t: Example CPU 9000 @ 3.00GHz\nflags\t: x\n")
+
+    def fake(self, *args, **kwargs):
+        return real(info if str(self) == "/proc/cpuinfo" else self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "read_text", fake)
+    assert ev.cpu_model() == "Example CPU 9000 @ 3.00GHz"
+    info.write_text("processor\t: 0\n")
+    assert ev.cpu_model()  # the platform's string, never empty
+    assert ev.cpu_model() != "Example CPU 9000 @ 3.00GHz"

@@ -59,18 +59,6 @@ def make_policy(name: str, policy_path: str | None = None, preset: str = "realis
     return entries.make(name, preset, policy_path)
 
 
-def _cpu() -> str:
-    import platform
-
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def _env_kwargs(text: str | None) -> dict[str, Any]:
     """``--env-kwargs``: a JSON object (checked here for its shape; the env checks the keys)."""
     if text is None:
@@ -312,7 +300,7 @@ def _main(argv: list[str] | None = None) -> int:
         + ev.to_markdown(rows)
     )
     title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"
-    note = f"{cmd.strip()} on {_cpu()}"
+    note = f"{cmd.strip()} on {ev.cpu_model()}"
     hist = {n: ev.run_episode(build(n), track, env_kwargs, record=True) for n in controllers}
     with Outputs() as out:  # the files appear together, or not at all
         o = a.out

@@ -14,25 +14,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import sys
 from pathlib import Path
 
 from .. import entries
 from .. import faults as fg
+from ..evaluation import cpu_model
 from ._common import HelpFormatter, Outputs, UsageError, run
 
 DEFAULT_ENTRIES = ("oracle", "tsmc", "tsmc_smdo", "indi")
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -76,7 +66,7 @@ def _main(argv: list[str] | None = None) -> int:
     policies = {n: entries.make(n) for n in a.controllers}
     rows, _ = fg.run_grid(policies, grid, a.per_cell)
     cmd = "python -m hsv_env.faults_grid " + " ".join(argv if argv is not None else sys.argv[1:])
-    md = (f"Made by `{cmd.strip()}` on {_cpu()}; {a.per_cell} episodes per cell "
+    md = (f"Made by `{cmd.strip()}` on {cpu_model()}; {a.per_cell} episodes per cell "
           "(successes/episodes).\n" + fg.markdown(rows, a.controllers))  # fmt: skip
     with Outputs() as out:
         out.path(a.out / "grid.md").write_text(md)

@@ -32,6 +32,7 @@ import numpy as np
 
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
+from ..evaluation import cpu_model
 from ._common import HelpFormatter, Outputs, bounded, run, writable_file
 
 
@@ -98,18 +99,6 @@ TARGETS: dict[str, float] = {
 def _verdict(value: float, target: float) -> str:
     shown = f"{target / 1e6:g} M" if target >= 1e6 else f"{target:g}"
     return f"≥ {shown}: {'met' if value >= target else 'missed'}"
-
-
-def cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo``), or the platform's processor string."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def cartpole_vector_rate(num_envs: int, steps: int) -> float:
