@@ -230,7 +230,7 @@ class HSVCentroidEnv(gym.Env):
     def __setstate__(self, state: dict[str, Any]) -> None:
         HSVCentroidEnv.__init__(self, render_mode=state["render_mode"], **state["kwargs"])
         core = state["core"]
-        if not isinstance(core, _core.Env) or core.obs_dim != self.observation_space.shape[0]:
+        if not isinstance(core, _core.Env) or core.obs_dim != self._core.obs_dim:
             raise InvalidInputError(
                 "state: the pickled core does not match the pickled keywords (observation length)"
             )

@@ -325,9 +325,9 @@ def run_batched(
             newly = alive & term
             if newly.any():
                 codes = batch.termination_codes()
-                for i in np.flatnonzero(newly):
-                    flown[i] = k + 1
-                    reasons[i] = TERMINATION_REASONS[int(codes[i])]
+                for j in np.flatnonzero(newly):
+                    flown[j] = k + 1
+                    reasons[j] = TERMINATION_REASONS[int(codes[j])]
             alive &= ~(term | trunc)
             if not alive.any():
                 break

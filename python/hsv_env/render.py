@@ -64,7 +64,8 @@ def _interactive_backend() -> bool:
     except ImportError:  # matplotlib < 3.9
         from matplotlib import rcsetup
 
-        non_interactive = rcsetup.non_interactive_bk
+        # the list left matplotlib's type hints when the registry replaced it
+        non_interactive = list(vars(rcsetup)["non_interactive_bk"])
     return backend not in [b.lower() for b in non_interactive]
 
 

@@ -137,11 +137,11 @@ class HSVVecEnv(VecEnv):
         seeds = list(self._seeds)
         if all(s is None for s in seeds):
             return None
-        if any(s is None for s in seeds):
+        first = seeds[0]
+        if first is None or any(s is None for s in seeds):
             raise InvalidInputError(
                 "seed: either every sub-env is seeded (seed + i) or none; got " + repr(seeds)
             )
-        first = seeds[0]
         if not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds) or seeds != [
             first + i for i in range(self.num_envs)
         ]:
@@ -354,12 +354,12 @@ class HSVVecEnv(VecEnv):
         if method_name == "scenario":
             return self._scenarios(idx)
         if method_name == "get_wrapper_attr":
-            return self.get_attr(*method_args, indices=idx, **method_kwargs)
+            return self.get_attr(method_args[0], indices=idx)
         if method_name == "has_wrapper_attr":
             out = []
             for i in idx:
                 try:
-                    self.get_attr(*method_args, indices=[i], **method_kwargs)
+                    self.get_attr(method_args[0], indices=[i])
                     out.append(True)
                 except AttributeError:
                     out.append(False)

@@ -46,7 +46,7 @@ class Simulator:
         ``beta``, ``bank``, ``gamma``, ``chi`` rad, ``omega`` [p, q, r] rad/s; missing keys take
         the docs/model.md §7 defaults). With ``trim`` the surfaces start at the trim of the unshifted
         vehicle, otherwise at zero."""
-        self._core.reset(initial, trim)
+        self._core.reset(None if initial is None else dict(initial), trim)
 
     def step(self, command: Any) -> None:
         """One 10 ms control step with virtual deflections [δa, δe, δr] in rad (held, copied)."""

@@ -36,7 +36,7 @@ than two values give a NaN interval.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 from scipy import stats
@@ -75,6 +75,14 @@ def _clean(values: Iterable[float]) -> np.ndarray:
     if v.ndim != 1:
         raise ValueError(f"values: must be one-dimensional, got shape {v.shape}")
     return v[~np.isnan(v)]
+
+
+class _BootstrapSettings(TypedDict):
+    """The keywords every interval of this module takes."""
+
+    confidence: float
+    n_resamples: int
+    seed: int
 
 
 def _percentile_bootstrap(
@@ -402,7 +410,7 @@ def paired_table(
         )
     if floor is not None and floor not in results:
         raise ValueError(f"floor: {floor!r} is not an entry (entries: {', '.join(results)})")
-    kw = {"confidence": confidence, "n_resamples": n_resamples, "seed": seed}
+    kw: _BootstrapSettings = {"confidence": confidence, "n_resamples": n_resamples, "seed": seed}
     nan2 = (float("nan"), float("nan"))
     rows: list[dict[str, Any]] = []
     for g in groups:

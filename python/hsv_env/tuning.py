@@ -132,7 +132,7 @@ def tune_gains(
 
     def evaluate(g: Mapping[str, float]) -> dict[str, float]:
         with tuning(f"the gain tuner of {name}"):
-            res = ev.run_suite(controllers.make(name, **g), suite)
+            res = ev.run_suite(controllers.make(name, controllers.DEFAULT_PRESET, **g), suite)
         return score(res)
 
     def admissible(g: Mapping[str, float], s: Mapping[str, float]) -> tuple[bool, dict[str, float]]:
@@ -150,7 +150,7 @@ def tune_gains(
                 value = f * gains.get(k, base[k])
                 cand = {**gains, k: value}
                 try:
-                    controllers.make(name, **cand)
+                    controllers.make(name, controllers.DEFAULT_PRESET, **cand)
                 except InvalidInputError:
                     continue  # outside the gain's range
                 s = evaluate(cand)

@@ -17,6 +17,7 @@ the figures. Each figure is the median of ``--repeats`` runs, measured in this p
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -53,8 +54,10 @@ def single_env_rate(env_id: str, steps: int, **kwargs) -> float:
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    lo, hi = env.action_space.low, env.action_space.high
-    actions = rng.uniform(lo, hi, size=(steps,) + env.action_space.shape).astype(np.float32)
+    space = env.action_space
+    if not isinstance(space, gym.spaces.Box):
+        raise TypeError(f"{env_id}: the rate benchmark needs a Box action space, got {space}")
+    actions = rng.uniform(space.low, space.high, size=(steps, *space.shape)).astype(np.float32)
     if env_id.startswith("HSVCentroid"):
         actions *= 0.05  # small actions: long episodes, as a controller flies them
     t0 = time.perf_counter()
@@ -201,7 +204,7 @@ def _main(argv: list[str] | None = None) -> int:
     vec = {}
     for n in a.sizes:
         steps = a.vector_steps if n >= 8 else a.vector_steps // 20
-        vec[n] = _median_rate(lambda n=n, s=steps: vector_env_rate(n, s), a.repeats)
+        vec[n] = _median_rate(functools.partial(vector_env_rate, n, steps), a.repeats)
     anchor_n = 64
     cartpole = _median_rate(lambda: cartpole_vector_rate(anchor_n, a.vector_steps), a.repeats)
     minimal = _median_rate(lambda: vector_env_rate(anchor_n, a.vector_steps, "minimal"), a.repeats)

@@ -282,10 +282,11 @@ class LearnedPolicy:
         o2 = o[None, :] if single else o
         feats, base = self._ensure(o2.shape[0])
         base_a = base(o2) if base is not None else None
-        x = self._stack(feats(o2, base.features(base_a) if base is not None else None))
+        b = base.features(base_a) if base is not None and base_a is not None else None
+        x = self._stack(feats(o2, b))
         pi, _ = self.model.predict(self.normalize(x), deterministic=True)
         pi = np.asarray(pi, dtype=np.float64).reshape(o2.shape[0], 3)
-        a = base.apply(base_a, pi) if base is not None else compose(None, pi, None)
+        a = compose(None, pi, None) if base is None or base_a is None else base.apply(base_a, pi)
         return a[0] if single else a
 
 

@@ -49,6 +49,10 @@ class AsymmetricActorCriticPolicy(ActorCriticPolicy):
         super().__init__(*args, **kwargs)
         # The default extractor (a parameter-free flatten) is replaced by the masked one; the
         # optimizer built by the parent holds no extractor parameters, so nothing else changes.
+        if not isinstance(self.observation_space, spaces.Box):
+            raise TypeError(
+                f"the asymmetric policy needs a Box observation space, got {self.observation_space}"
+            )
         actor = MaskedFlattenExtractor(self.observation_space, self.actor_mask)
         self.features_extractor = actor
         self.pi_features_extractor = actor

@@ -294,7 +294,7 @@ except ImportError:  # pragma: no cover - exercised only without SB3
     VecEnvWrapper = object  # type: ignore[misc,assignment]
 
 
-class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
+class PolicyInputVecEnv(VecEnvWrapper):
     """Training side of the pipeline: features (and the residual base) inside the VecEnv.
 
     The agent's action is π's output; the wrapper applies :func:`compose` and adds to the env's
@@ -324,12 +324,26 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         self.rate_w = float(pen.pop("rate", 0.0))
         if pen:
             raise ValueError(f"penalty: unknown keys {sorted(pen)} (known: size, rate)")
+        self._hsv_venv: Any = venv  # hsv_env's VecEnv: the source of the true rate errors
         self._raw: np.ndarray | None = None
         self._base_a: np.ndarray | None = None
         self._prev_pi = np.zeros((n, 3))
 
+    def _base_action(self) -> np.ndarray:
+        """The residual base's action of the current step (set by every reset and step)."""
+        if self._base_a is None:
+            raise RuntimeError("PolicyInputVecEnv: reset() before the first step")
+        return self._base_a
+
+    @staticmethod
+    def _box(obs: Any) -> np.ndarray:
+        """The wrapped env's observation batch, one array (hsv_env's Box observation)."""
+        if not isinstance(obs, np.ndarray):
+            raise TypeError(f"PolicyInputVecEnv: expected an array observation, got {type(obs)}")
+        return obs
+
     def _feat(self, raw: np.ndarray, true_err: np.ndarray | None = None) -> np.ndarray:
-        b = self.base.features(self._base_a) if self.base is not None else None
+        b = self.base.features(self._base_action()) if self.base is not None else None
         return self.features(raw, b, privileged=self._privileged(raw, true_err))
 
     def _privileged(self, raw: np.ndarray, true_err: np.ndarray | None) -> np.ndarray | None:
@@ -338,11 +352,11 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         if not self.features.cfg["privileged"]:
             return None
         if true_err is None:
-            true_err = self.venv.true_rate_errors()
+            true_err = self._hsv_venv.true_rate_errors()
         return self.features.privileged_block(raw, true_err)
 
     def reset(self) -> np.ndarray:
-        raw = self.venv.reset()
+        raw = self._box(self.venv.reset())
         self.features.reset()
         self._prev_pi[:] = 0.0
         self._raw = raw
@@ -354,11 +368,12 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
     def step_async(self, actions: np.ndarray) -> None:
         pi = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         self._pi = pi
-        applied = self.base.apply(self._base_a, pi) if self.base is not None else pi
+        applied = self.base.apply(self._base_action(), pi) if self.base is not None else pi
         self.venv.step_async(applied)
 
     def step_wait(self) -> Any:
-        raw, rew, done, infos = self.venv.step_wait()
+        obs, rew, done, infos = self.venv.step_wait()
+        raw = self._box(obs)
         pi = self._pi
         pen = self.size_w * np.mean(pi**2, axis=1) + self.rate_w * np.mean(
             (pi - self._prev_pi) ** 2, axis=1
@@ -368,7 +383,7 @@ class PolicyInputVecEnv(VecEnvWrapper):  # type: ignore[misc]
         if self.base is not None:
             base_next = self.base(raw)  # advances every base; done rows are recomputed below
         # the true rate errors of the step's record: for a done row, of its final step
-        true_err = self.venv.true_rate_errors() if self.features.cfg["privileged"] else None
+        true_err = self._hsv_venv.true_rate_errors() if self.features.cfg["privileged"] else None
         for i in np.flatnonzero(done):
             term = infos[i].get("terminal_observation")
             if term is not None:

@@ -23,11 +23,14 @@ import io
 import json
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.policies import BasePolicy
 
 #: the weights member of an SB3 model zip
 WEIGHTS_MEMBER = "policy.pth"
@@ -191,7 +194,7 @@ def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> A
     if algorithm == "SAC":
         from stable_baselines3.sac.policies import SACPolicy
 
-        policy = SACPolicy(obs, act, lr, **kw)
+        policy: BasePolicy = SACPolicy(obs, act, lr, **kw)
     elif spec["policy"] == "AsymmetricActorCriticPolicy":
         from .asymmetric import AsymmetricActorCriticPolicy
 
