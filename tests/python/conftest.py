@@ -114,3 +114,6 @@ def check_help(text: str) -> None:
         described = len([w for w in words if not w.isupper()]) >= 3
         assert described, (opt, help_text)
         assert "(default" in help_text or "required" in help_text, (opt, help_text)
+        # stated once, and never empty ("(default: )" of an empty list)
+        assert help_text.count("default:") <= 1, (opt, help_text)
+        assert "(default: )" not in help_text, (opt, help_text)

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MODULES = [
     "hsv_env.bench", "hsv_env.compare", "hsv_env.scenario", "hsv_env.zero_input", "hsv_env.perf",
     "hsv_env.suites.generate", "hsv_env.campaign", "hsv_env.evaluate", "hsv_env.train.tune",
-    "hsv_env.train.report", "hsv_env.train.gains",
+    "hsv_env.train.report", "hsv_env.train.gains", "hsv_env.faults_grid",
 ]  # fmt: skip
 
 
@@ -43,6 +43,14 @@ def test_check_catches_an_undocumented_option() -> None:
         check(
             "usage: x\n\noptions:\n  -h, --help  show\n  --a A  the a value of it\n  --b B\n  --c C  c c c\n"
         )
+
+
+@pytest.mark.parametrize(
+    "bad", ["the a value (repeatable; default: none) (default: )", "the a value (default: )"]
+)
+def test_check_catches_a_default_stated_twice_or_empty(bad: str) -> None:
+    with pytest.raises(AssertionError):
+        check(f"usage: x\n\noptions:\n  -h, --help  show\n  --a A  {bad}\n  --c C  c c c (default: 1)\n")
 
 
 def test_one_list_syntax_across_commands() -> None:

@@ -167,5 +167,5 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         if d is None:
             return text
         if isinstance(d, list | tuple):
-            d = " ".join(str(x) for x in d)
+            d = " ".join(str(x) for x in d) or "none"
         return f"{text} (default: {d})"

@@ -183,7 +183,7 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
                    help="a policy of one's own, flown beside the controllers as an entry labelled "
                         "with PATH in the tables and result files: a training run dir or a model "
-                        ".zip with its sidecar (repeatable; default: none)")  # fmt: skip
+                        ".zip with its sidecar (repeatable)")  # fmt: skip
     p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
                    help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
     p.add_argument("--run-dir", type=Path, metavar="DIR",

@@ -42,7 +42,7 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--per-cell", type=int, default=6, metavar="N",
                    help="episodes per cell (default: 6)")  # fmt: skip
     p.add_argument("--values", metavar="JSON",
-                   help='parameter values per kind instead of the bounds, e.g. \'{"stuck": [-1.5, 1.5]}\'')  # fmt: skip
+                   help='parameter values per kind instead of the bounds, e.g. \'{"stuck": [-1.5, 1.5]}\' (default: the bounds of each kind)')  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("faults_grid_out"), metavar="DIR",
                    help="output folder for grid.md and grid.json (default: ./faults_grid_out)")  # fmt: skip
     a = p.parse_args(argv)

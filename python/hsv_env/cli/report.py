@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--group", action="append", default=[],
                    help="LABEL=RUN[,RUN...]: seeds of one config; a RUN is a run directory, a model "
-                        ".zip or a packaged policy name (repeatable; default: none)")  # fmt: skip
+                        ".zip or a packaged policy name (repeatable)")  # fmt: skip
     p.add_argument(
         "--smc",
         nargs="*",

@@ -183,7 +183,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="write the time histories here, SI units (default: no CSV)")  # fmt: skip
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
                    help="a policy of one's own, flown as an entry labelled with PATH: a training run "
-                        "dir or a model .zip with its sidecar (repeatable; default: none)")  # fmt: skip
+                        "dir or a model .zip with its sidecar (repeatable)")  # fmt: skip
     p.add_argument("--title", help="figure title (default: a description of the shift)")
     return p
 
