@@ -50,7 +50,9 @@ def test_check_catches_an_undocumented_option() -> None:
 )
 def test_check_catches_a_default_stated_twice_or_empty(bad: str) -> None:
     with pytest.raises(AssertionError):
-        check(f"usage: x\n\noptions:\n  -h, --help  show\n  --a A  {bad}\n  --c C  c c c (default: 1)\n")
+        check(
+            f"usage: x\n\noptions:\n  -h, --help  show\n  --a A  {bad}\n  --c C  c c c (default: 1)\n"
+        )
 
 
 def test_one_list_syntax_across_commands() -> None:
