@@ -57,3 +57,61 @@ def test_no_citation_of_the_unpublished_specification() -> None:
         if p.resolve() != this and stale.search(p.read_text())
     ]
     assert not bad, bad
+
+
+# ----------------------------------------------------------- commands and paths the docs name
+USER_DOCS = [
+    ROOT / "README.md",
+    ROOT / "train" / "README.md",
+    *sorted((ROOT / "docs").glob("*.md")),
+    *sorted((ROOT / "docs").glob("*/*.md")),
+]
+COMMAND = re.compile(r"python -m (hsv_env(?:\.[a-z_]+)+)((?:[ \t]+(?:\\\n\s*)?[^\s`|;&)]+)*)")
+REPO_PATH = re.compile(
+    r"(?<![\w/.-])((?:src|python|train|tests|examples|benches|docs)/[\w./-]+"
+    r"\.(?:pyi|py|rs|yaml|md|json|toml|png))(?!\w)"
+)
+
+
+def command_flags(text: str) -> list[tuple[str, str]]:
+    """(module, --flag) of every ``python -m hsv_env.X ... --flag`` on one line of ``text``."""
+    return [
+        (m.group(1), flag)
+        for m in COMMAND.finditer(text)
+        for flag in re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]*)", m.group(2))
+    ]
+
+
+def test_command_flags_parse_a_documented_command_line() -> None:
+    text = "run `python -m hsv_env.bench --policy runs/mine --episodes 25` then `make`"
+    assert command_flags(text) == [("hsv_env.bench", "--policy"), ("hsv_env.bench", "--episodes")]
+
+
+def test_every_documented_flag_is_an_option_of_its_command() -> None:
+    """``python -m hsv_env.X --flag`` in the README and the docs: X exists and takes --flag."""
+    import subprocess
+    import sys
+
+    helps: dict[str, str] = {}
+    wrong = []
+    for doc in USER_DOCS:
+        for module, flag in command_flags(doc.read_text()):
+            if module not in helps:
+                r = subprocess.run(
+                    [sys.executable, "-m", module, "--help"], capture_output=True, text=True
+                )
+                helps[module] = r.stdout if r.returncode == 0 else ""
+            if not re.search(rf"(?<![\w-]){re.escape(flag)}(?![\w-])", helps[module]):
+                wrong.append((doc.relative_to(ROOT).as_posix(), module, flag))
+    assert len(helps) >= 8, sorted(helps)
+    assert not wrong, wrong
+
+
+def test_every_repository_path_the_docs_name_exists() -> None:
+    missing = [
+        (doc.relative_to(ROOT).as_posix(), m.group(1).rstrip("."))
+        for doc in USER_DOCS
+        for m in REPO_PATH.finditer(doc.read_text())
+        if not (ROOT / m.group(1).rstrip(".")).exists()
+    ]
+    assert not missing, missing

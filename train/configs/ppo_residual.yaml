@@ -5,7 +5,7 @@
 # each on a 2-core Intel Xeon, two at a time), the best validation checkpoint of each (validation:
 # 4 episodes per severity drawn from the training distribution, seeds 900000+); the median seed
 # by validation score (0) ships.
-# Command: python train/train_ppo.py --config train/configs/ppo_residual.yaml --seed S --out runs/ppo_residual_sS
+# Command: python -m hsv_env.train --config train/configs/ppo_residual.yaml --seed S --out runs/ppo_residual_sS
 algorithm: ppo
 seed: 0
 total_timesteps: 10000000

@@ -9,7 +9,7 @@ deterministically; ``python -m hsv_env.suites.generate`` rebuilds the files.
 **Seeds** (the tuning split of docs/benchmark.md §3.3). Episode k of group j (severities in the
 order nominal, mild, moderate, severe) uses the seed ``base + 1000·j + k``: base 1000 for the
 shipped suites (seeds below :data:`TUNING_SEED_MIN`), 800 000 for ``tune``; the training
-validation of ``train/train_ppo.py`` uses base 900 000. Every gain preset, hyperparameter,
+validation of ``python -m hsv_env.train`` uses base 900 000. Every gain preset, hyperparameter,
 checkpoint and shipped seed is chosen on episodes with seeds of at least
 :data:`TUNING_SEED_MIN`, and while a tuning context is active (:func:`hsv_env.tuning.tuning`)
 the suite runners refuse any other episode.

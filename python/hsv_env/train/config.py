@@ -1,4 +1,4 @@
-"""The training configuration of ``train/train_ppo.py``: a typed, checked value.
+"""The training configuration of ``python -m hsv_env.train``: a typed, checked value.
 
 A configuration is a YAML file (``train/configs/``; ``train/README.md`` lists them all). A file
 may start from another with ``extends: <path>`` (relative to the file) and give only the keys
