@@ -80,12 +80,22 @@ def test_one_list_syntax_across_commands() -> None:
 
 
 def test_out_is_a_folder_everywhere() -> None:
-    """Every command's --out names a folder (metavar DIR); single files have their own options."""
+    """Every command's --out names a folder (metavar DIR); single files have their own options,
+    and no command names its folder otherwise (``--out-dir``, ``--output``)."""
     import contextlib
     import io
 
+    for module in MODULES + ["hsv_env.cli.train"]:
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf), pytest.raises(SystemExit):
+            importlib.import_module(module).main(["--help"])
+        assert not re.search(r"--out-dir|--output\b", buf.getvalue()), module
+        if "--out" in option_blocks(buf.getvalue()):
+            assert re.search(r"--out\s+DIR", buf.getvalue()), module
     for module in ["hsv_env.bench", "hsv_env.compare", "hsv_env.campaign", "hsv_env.evaluate",
-                   "hsv_env.train.tune", "hsv_env.train.report", "hsv_env.cli.train"]:  # fmt: skip
+                   "hsv_env.train.tune", "hsv_env.train.report", "hsv_env.cli.train",
+                   "hsv_env.zero_input", "hsv_env.suites.generate", "hsv_env.faults_grid",
+                   "hsv_env.train.gains"]:  # fmt: skip
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf), pytest.raises(SystemExit):
             importlib.import_module(module).main(["--help"])

@@ -49,7 +49,7 @@ def test_cli_csv_contract(tmp_path):
 def test_cli_paper_mode(tmp_path):
     subprocess.run(
         [sys.executable, "-m", "hsv_env.zero_input", "--paper", "--duration", "2",
-         "--out-dir", str(tmp_path)], check=True, capture_output=True,
+         "--out", str(tmp_path)], check=True, capture_output=True,
     )  # fmt: skip
     for axis in "xyz":
         header, data = _read(tmp_path / f"zero_input_d{axis}.csv")

@@ -42,8 +42,8 @@ def _main(argv: list[str] | None = None) -> int:
                    help="which suite to build (default: all shipped ones)")  # fmt: skip
     p.add_argument("--per-severity", type=int, default=None,
                    help="episodes per severity (default: the suite's, 250 public, 100 ideal and tune)")  # fmt: skip
-    p.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                   help="output directory, one <suite>.json each (default: ./suites, outside the package)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
+                   help="output folder, one <suite>.json each (default: ./suites, outside the package)")  # fmt: skip
     p.add_argument("--force", action="store_true",
                    help="allow overwriting the packaged suites in hsv_env/suites")  # fmt: skip
     a = p.parse_args(argv)

@@ -47,8 +47,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="write the figure here (default: no figure; with --paper, one per case)")  # fmt: skip
     p.add_argument("--paper", action="store_true",
                    help="the three single-axis cases of Figures 4-6 (dx = 0.5, dy = 0.1, dz = 0.1 m)")  # fmt: skip
-    p.add_argument("--out-dir", type=Path, default=Path("zero_input_out"), metavar="DIR",
-                   help="with --paper and no --csv/--plot: where the files go")  # fmt: skip
+    p.add_argument("--out", type=Path, default=Path("zero_input_out"), metavar="DIR",
+                   help="output folder of the --paper files when --csv/--plot are not given")  # fmt: skip
     return p
 
 
@@ -83,12 +83,12 @@ def _main(argv: Sequence[str] | None = None) -> int:
             csv_path = (
                 a.csv.with_name(f"{a.csv.stem}_d{axis}{a.csv.suffix}")
                 if a.csv
-                else a.out_dir / f"{stem}.csv"
+                else a.out / f"{stem}.csv"
             )
             png = (
                 a.plot.with_name(f"{a.plot.stem}_d{axis}{a.plot.suffix}")
                 if a.plot
-                else a.out_dir / f"{stem}.png"
+                else a.out / f"{stem}.png"
             )
             title = (
                 f"Zero-input response, {a.profile} shift Δ{axis} = {max(vec, key=abs)} m "
