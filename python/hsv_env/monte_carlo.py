@@ -609,11 +609,25 @@ def _records(table: Any) -> list[dict[str, Any]]:
     ]  # fmt: skip
 
 
-def aggregate(table: Any, severities: Sequence[str] | None = None) -> list[dict[str, Any]]:
+def entry_labels(spec: CampaignSpec) -> dict[str, str]:
+    """The table label of every entry: the registry's, except the ``ppo`` entry flown with a
+    policy of one's own (``--policy``), which is labelled with that policy's path."""
+    labels = dict(LABELS)
+    if spec.policy is not None:
+        labels["ppo"] = spec.policy
+    return labels
+
+
+def aggregate(
+    table: Any, severities: Sequence[str] | None = None, labels: Mapping[str, str] | None = None
+) -> list[dict[str, Any]]:
     """The bench's suite table (docs/benchmark.md §4) per controller and severity: success rate,
     mean / IQM / p95 of every metric and 95 % bootstrap intervals of the mean and IQM
-    (:func:`hsv_env.statistics.group_table`)."""
+    (:func:`hsv_env.statistics.group_table`), each controller under its ``labels`` entry
+    (default: the registry's labels)."""
     from . import statistics as st
+
+    labels = LABELS if labels is None else labels
 
     sevs = list(severities) if severities is not None else list(ev.SEVERITIES)
     by_c: dict[str, list[dict[str, Any]]] = {}
@@ -621,7 +635,7 @@ def aggregate(table: Any, severities: Sequence[str] | None = None) -> list[dict[
         by_c.setdefault(r["controller"], []).append(r)
     rows: list[dict[str, Any]] = []
     for c, rs in by_c.items():
-        rows += st.group_table(rs, list(ev.METRICS), sevs, controller=LABELS.get(c, c))
+        rows += st.group_table(rs, list(ev.METRICS), sevs, controller=labels.get(c, c))
     return rows
 
 
@@ -686,8 +700,14 @@ def _num(v: float | None, digits: int) -> str:
     return "–" if v is None or math.isnan(v) else f"{v:.{digits}f}"
 
 
-def worst_markdown(cases: Sequence[dict[str, Any]], per_controller: int = 3) -> str:
-    """The first ``per_controller`` worst cases of each controller as a table."""
+def worst_markdown(
+    cases: Sequence[dict[str, Any]],
+    per_controller: int = 3,
+    labels: Mapping[str, str] | None = None,
+) -> str:
+    """The first ``per_controller`` worst cases of each controller as a table, each controller
+    under its ``labels`` entry (default: the registry's labels)."""
+    labels = LABELS if labels is None else labels
     extra = WORST_METRIC != "rms"
     head = "| controller | episode | severity | outcome | RMS (°/s) | "
     head += "RMS after onset (°/s) | " if extra else ""
@@ -703,7 +723,7 @@ def worst_markdown(cases: Sequence[dict[str, Any]], per_controller: int = 3) -> 
         vec = ", ".join(f"{x:+.2f}" for x in sh.get("vector", []))
         outcome = "ok" if c["success"] else f"{c['termination_reason']} at step {c['steps']}"
         lines.append(
-            f"| {LABELS.get(c['controller'], c['controller'])} | {c['episode']} (seed {c['seed']}) | "
+            f"| {labels.get(c['controller'], c['controller'])} | {c['episode']} (seed {c['seed']}) | "
             f"{c['severity']} | {outcome} | {c['rms']:.3f} | "
             + (f"{_num(c[WORST_METRIC], 3)} | " if extra else "")
             + " / ".join(_num(c[m], 2) for m in PEAKS)
@@ -723,7 +743,8 @@ def report(
     out = Path(out)
     spec = _spec_from_json(_read_manifest(out / "campaign.json"))
     table = load_results(out)
-    rows = aggregate(table, spec.severities)
+    labels = entry_labels(spec)
+    rows = aggregate(table, spec.severities, labels)
     cases = worst_cases(table, worst)
     md = to_markdown(rows)
     (out / "summary.md").write_text(md)
@@ -734,7 +755,7 @@ def report(
             w.writeheader()
             w.writerows(rows)
     (out / "worst_cases.json").write_text(json.dumps(cases, indent=1))
-    (out / "worst_cases.md").write_text(worst_markdown(cases))
+    (out / "worst_cases.md").write_text(worst_markdown(cases, labels=labels))
     return rows, cases
 
 

@@ -263,3 +263,24 @@ def test_cli_joins_a_running_cluster(local_ray, clean, tmp_path):
     assert _same(cp.load_results(out), clean)
     timing = json.loads((out / "timing.json").read_text())
     assert timing["address"] == address and timing["cluster_cpus"] == 2
+
+
+def test_own_policy_is_labelled_with_its_path(tmp_path):
+    """``--policy PATH`` flies as the ppo entry: the tables label it with PATH, never as PPO."""
+    import dataclasses
+
+    import pyarrow as pa
+
+    spec = cp.CampaignSpec(("ppo", "tsmc"), 4, ("mild",), COND, 0, 4, policy="/runs/mine", batch=4)
+    labels = cp.entry_labels(spec)
+    assert labels["ppo"] == "/runs/mine" and labels["tsmc"] == LABELS["tsmc"]
+    assert cp.entry_labels(dataclasses.replace(spec, policy=None))["ppo"] == LABELS["ppo"]
+    cp.run_campaign(controllers="tsmc", episodes=4, severities="mild", conditions=COND, seed=0,
+                    out=tmp_path / "c", chunk=4, batch=4, backend="local", progress=False)  # fmt: skip
+    t = cp.load_results(tmp_path / "c")
+    t = t.set_column(t.schema.get_field_index("controller"), "controller",
+                     pa.array(["ppo"] * t.num_rows))  # fmt: skip
+    assert {r["controller"] for r in cp.aggregate(t, ["mild"], labels)} == {"/runs/mine"}
+    assert {r["controller"] for r in cp.aggregate(t, ["mild"])} == {LABELS["ppo"]}
+    md = cp.worst_markdown(cp.worst_cases(t, 2), labels=labels)
+    assert "| /runs/mine |" in md and f"| {LABELS['ppo']} |" not in md

@@ -19,6 +19,7 @@ from ..monte_carlo import (
     DEFAULT_BATCH,
     DEFAULT_CHUNK,
     WORST_CASES,
+    entry_labels,
     parse_controllers,
     parse_severities,
     run_campaign,
@@ -60,8 +61,8 @@ def _main(argv: list[str] | None = None) -> int:
                    help="run the chunks as Ray tasks, or in this process without Ray")  # fmt: skip
     p.add_argument("--workers", type=int, metavar="N", help="CPUs of the local Ray (default: all)")
     p.add_argument("--policy", metavar="PATH",
-                   help="the 'ppo' entry's policy: a run dir or model .zip (loaded without unpickling), recorded in "
-                        "campaign.json (default: the shipped ppo)")  # fmt: skip
+                   help="the 'ppo' entry's policy: a run dir or model .zip (loaded without unpickling), labelled "
+                        "with PATH in summary.* and worst_cases.md, recorded in campaign.json (default: the shipped ppo)")  # fmt: skip
     p.add_argument("--worst", type=int, default=WORST_CASES, metavar="N",
                    help="worst cases kept per controller")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -86,7 +87,7 @@ def _main(argv: list[str] | None = None) -> int:
     except InvalidInputError as e:  # one line, not the usage block
         raise UsageError(str(e)) from None
     print(to_markdown(r["summary"]))
-    print(worst_markdown(r["worst_cases"]))
+    print(worst_markdown(r["worst_cases"], labels=entry_labels(r["spec"])))
     t = r["timing"]
     print(f"{t['episodes_run']} episodes in {t['seconds']:.1f} s ({t['episodes_per_s']:.1f} episodes/s) "
           f"on {t['workers']} worker process(es); results in {a.out}", file=sys.stderr)  # fmt: skip
