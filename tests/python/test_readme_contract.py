@@ -73,3 +73,10 @@ def test_results_page_carries_the_readme_public_table():
     assert readme.group(0) == page.group(0), (
         "docs/results.md and README.md differ: run python -m hsv_env.bench --update-readme on both"
     )
+
+
+def test_readme_stays_a_page_a_user_reads() -> None:
+    """The README is a user's page of at most 300 lines; records and derivations live in docs/."""
+    readme = Path(__file__).resolve().parents[2] / "README.md"
+    lines = readme.read_text().splitlines()
+    assert len(lines) <= 300, f"README.md has {len(lines)} lines (at most 300)"
