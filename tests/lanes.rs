@@ -215,17 +215,23 @@ fn twin_observation(
     )
 }
 
-#[test]
-fn lockstep_episode_against_the_scalar_reference() {
-    let mut env = HsvEnv::new(EnvConfig::default(), 7).unwrap();
-    // Ideal conditions (perfect sensors), so that both controllers see the true state; the model
-    // errors are set explicitly below.
+/// An env of seed `seed` reset to a drawn severe episode under ideal conditions.
+fn ideal_severe_env(seed: u64) -> HsvEnv {
+    let mut env = HsvEnv::new(EnvConfig::default(), seed).unwrap();
     env.reset(&ScenarioOptions {
         severity: Some(Severity::Severe),
         conditions: Some(ConditionSet::Ideal),
         ..ScenarioOptions::default()
     })
     .unwrap();
+    env
+}
+
+#[test]
+fn lockstep_episode_against_the_scalar_reference() {
+    // Ideal conditions (perfect sensors), so that both controllers see the true state; the model
+    // errors are set explicitly below.
+    let mut env = ideal_severe_env(7);
     let mut scenario = *env.scenario();
     scenario.uncertainty = Uncertainty {
         aero_scale: [1.05, 0.95, 1.1, 0.9, 1.08, 0.93],
@@ -281,13 +287,7 @@ fn lockstep_episode_against_the_scalar_reference() {
 /// env's observation is the simulator's state).
 #[test]
 fn a_simulator_and_an_env_fly_bit_identical_trajectories() {
-    let mut env = HsvEnv::new(EnvConfig::default(), 3).unwrap();
-    env.reset(&ScenarioOptions {
-        conditions: Some(ConditionSet::Ideal),
-        severity: Some(Severity::Severe),
-        ..ScenarioOptions::default()
-    })
-    .unwrap();
+    let mut env = ideal_severe_env(3);
     let scenario = *env.scenario();
     let mut sim = Simulator::new(SimConfig {
         kappa: env.config().kappa,
