@@ -15,8 +15,8 @@ from typing import Any
 
 from . import _core
 
-#: Learned entries: shipped policies (``hsv_env.policies``).
-LEARNED: tuple[str, ...] = ("ppo", "ppo_residual")
+#: Learned entries: shipped policies and their packaged variants (``hsv_env.policies``).
+LEARNED: tuple[str, ...] = ("ppo", "ppo_residual", "ppo_residual_small")
 #: Sliding-mode entries, in the core's order.
 SLIDING_MODE: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
 #: The oracle floor.
@@ -28,7 +28,8 @@ REFERENCE = "tsmc"
 
 #: Display names (an entry without one shows its name).
 LABELS: dict[str, str] = {
-    "ppo": "PPO", "ppo_residual": "PPO residual", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
+    "ppo": "PPO", "ppo_residual": "PPO residual",
+    "ppo_residual_small": "PPO residual (small authority)", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
     "indi": "INDI", "oracle": "oracle (TSMC, true model)",
 }  # fmt: skip

@@ -8,6 +8,9 @@ controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised,
   ``"ppo_residual"``; each ships as ``<stem>.pth`` (the policy's weights, tensors only) and
   ``<stem>.json`` (training metadata with a ``"policy"`` entry: algorithm, model architecture,
   policy config and observation normalisation);
+- a packaged variant (:data:`VARIANTS`, ``"ppo_residual_small"``): a packaged policy's weights
+  flown with residual settings of its own (authority, base gains, error gate), from a small
+  sidecar;
 - a training run directory (``python -m hsv_env.train --out DIR``): its ``best_model.zip``;
 - any model ``.zip`` a training run saved (``final_model.zip``, ``best_model.zip``,
   ``checkpoints/*.zip``), whose sidecar ``<stem>.policy.json`` carries the same ``"policy"``
@@ -39,6 +42,13 @@ from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residu
 
 #: packaged policy name -> file stem in this package
 PACKAGED: dict[str, str] = {"ppo": "ppo_hsvcentroid_v0", "ppo_residual": "ppo_residual"}
+#: packaged variants: name -> the stem of a sidecar ``<stem>.json`` in this package that flies a
+#: packaged policy's weights with its residual settings overridden (``{"policy": NAME,
+#: "residual": {...}}``: the authority ``k``, the base's pinned ``gains``, the error gate of
+#: :mod:`hsv_env.policies.gate`)
+VARIANTS: dict[str, str] = {"ppo_residual_small": "ppo_residual_small"}
+#: the residual keys a variant may override
+VARIANT_KEYS = ("k", "gate", "gains")
 POLICY_NAME = PACKAGED["ppo"]
 SIDECAR_SUFFIX = ".policy.json"
 RUN_DIR_MODEL = "best_model.zip"
@@ -320,10 +330,48 @@ def metadata(name: str = "ppo") -> dict[str, Any]:
     return _read_json(_files() / f"{PACKAGED[name]}.json")
 
 
+def variant(name: str) -> dict[str, Any]:
+    """The sidecar of a packaged variant (:data:`VARIANTS`), checked: the packaged policy it
+    flies (``"policy"``, a residual one) and its residual overrides (``"residual"``: keys of
+    :data:`VARIANT_KEYS`); other keys (``"selection"``: how it was chosen) are the record."""
+    if name not in VARIANTS:
+        raise InvalidInputError(
+            f"policy: {name!r} is not a packaged variant ({', '.join(VARIANTS)})"
+        )
+    path = _files() / f"{VARIANTS[name]}.json"
+    meta = _read_json(path)
+    if not isinstance(meta, dict):
+        raise InvalidInputError(f"{path}: expected an object")
+    base = meta.get("policy")
+    if base not in PACKAGED:
+        raise InvalidInputError(
+            f"{path}: policy: {base!r} is not a packaged policy ({', '.join(PACKAGED)})"
+        )
+    over = meta.get("residual")
+    if not isinstance(over, dict):
+        raise InvalidInputError(f"{path}: residual: expected an object of overrides")
+    unknown = sorted(set(over) - set(VARIANT_KEYS))
+    if unknown:
+        raise InvalidInputError(
+            f"{path}: residual.{unknown[0]}: unknown key (known: {', '.join(VARIANT_KEYS)})"
+        )
+    return meta
+
+
 def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any]]:
     """The weights file (a packaged ``.pth`` or a model ``.zip``) and its ``"policy"`` entry
-    for a packaged name, run dir or model zip."""
+    for a packaged name or variant, run dir or model zip."""
     key = "ppo" if name_or_path is None else name_or_path
+    if isinstance(key, str) and key in VARIANTS:
+        meta = variant(key)
+        wpath, entry = resolve(meta["policy"])
+        cfg = dict(entry["policy_config"])
+        if not cfg.get("residual"):
+            raise InvalidInputError(f"policy: variant {key!r}: {meta['policy']!r} has no residual")
+        cfg["residual"] = {**cfg["residual"], **meta["residual"]}
+        return wpath, check_entry(
+            {**entry, "policy_config": cfg}, _files() / f"{VARIANTS[key]}.json"
+        )
     if isinstance(key, str) and key in PACKAGED:
         wpath = _files() / f"{PACKAGED[key]}.pth"
         meta_path = _files() / f"{PACKAGED[key]}.json"
@@ -339,7 +387,8 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
         p = p / RUN_DIR_MODEL
     if p.suffix != ".zip":
         raise InvalidInputError(
-            f"policy: {str(name_or_path)!r} is neither a packaged name ({', '.join(PACKAGED)}), "
+            f"policy: {str(name_or_path)!r} is neither a packaged name "
+            f"({', '.join([*PACKAGED, *VARIANTS])}), "
             "a run directory nor a model .zip"
         )
     if not p.exists():
@@ -377,7 +426,7 @@ def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
 #: the oracle floor).
 CONTROLLERS: tuple[str, ...] = _entries.NAMES
 #: The entries of :data:`CONTROLLERS` that need the ``train`` extra.
-LEARNED: tuple[str, ...] = tuple(PACKAGED)
+LEARNED: tuple[str, ...] = (*PACKAGED, *VARIANTS)
 
 
 def make_policy(name: str, policy_path: str | Path | None = None, preset: str = "realistic") -> Any:
@@ -392,6 +441,7 @@ __all__ = [
     "CONTROLLERS",
     "LEARNED",
     "PACKAGED",
+    "VARIANTS",
     "LearnedPolicy",
     "PPOPolicy",
     "load",
@@ -399,4 +449,5 @@ __all__ = [
     "metadata",
     "policy_entry",
     "resolve",
+    "variant",
 ]

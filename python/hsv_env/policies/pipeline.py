@@ -49,6 +49,7 @@ from gymnasium import spaces
 from .. import _core
 from ..errors import InvalidInputError
 from ..observation import OBS_BOUND, OBS_DIM, OBSERVATION_LAYOUT, SLICES
+from .gate import ErrorGate, gate_config
 
 DT = float(_core.CONTROL_PERIOD_S)
 #: the rate errors inside an observation and their scale (10 °/s per unit), from the core's layout
@@ -112,10 +113,10 @@ def residual_config(cfg: dict[str, Any] | None, pin_gains: bool = False) -> dict
         return None
     if not isinstance(cfg, dict):
         raise InvalidInputError(f"residual: expected an object or null, got {type(cfg).__name__}")
-    unknown = set(cfg) - {"base", "k", "filter", "gains", "preset"}
+    unknown = set(cfg) - {"base", "k", "filter", "gains", "preset", "gate"}
     if unknown:
         raise InvalidInputError(
-            f"residual: unknown keys {sorted(unknown)} (known: base, k, filter, gains, preset)"
+            f"residual: unknown keys {sorted(unknown)} (known: base, k, filter, gains, preset, gate)"
         )
     base = cfg.get("base")
     if not isinstance(base, str) or base not in RESIDUAL_BASES:
@@ -143,8 +144,12 @@ def residual_config(cfg: dict[str, Any] | None, pin_gains: bool = False) -> dict
     preset = cfg.get("preset", controllers.DEFAULT_PRESET if gains is None else "ideal")
     if gains is None and pin_gains:
         gains = controllers.make(base, preset=preset).gains()
-    return {"base": base, "k": k, "filter": beta, "preset": preset,
-            "gains": None if gains is None else dict(gains)}  # fmt: skip
+    out = {"base": base, "k": k, "filter": beta, "preset": preset,
+           "gains": None if gains is None else dict(gains)}  # fmt: skip
+    gate = gate_config(cfg.get("gate"))
+    if gate is not None:
+        out["gate"] = gate
+    return out
 
 
 class ObsFeatures:
@@ -237,6 +242,9 @@ class ResidualBase:
         self.filtered = self.beta < 1.0
         self.n = int(n)
         self.r = np.zeros((self.n, 3))
+        gate = residual.get("gate")
+        #: the error gate (:mod:`hsv_env.policies.gate`), or ``None`` (g = 1)
+        self.gate = ErrorGate(gate, self.n) if gate is not None else None
         if per_env_reset:
             self._singles = [controllers.make(name, preset=preset, **gains) for _ in range(self.n)]
             self._batch = None
@@ -247,6 +255,8 @@ class ResidualBase:
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         self.r[slice(None) if mask is None else mask] = 0.0
+        if self.gate is not None:
+            self.gate.reset(mask)
         if self._batch is not None:
             self._batch.reset()
             return
@@ -259,18 +269,34 @@ class ResidualBase:
         return np.concatenate([base_action, self.r], axis=1) if self.filtered else base_action
 
     def apply(self, base_action: np.ndarray, policy_action: np.ndarray) -> np.ndarray:
-        """clip(base + k·r) with r ← r + β(clip(π) − r); advances the filter."""
+        """clip(base + g·k·r) with r ← r + β(clip(π) − r); advances the filter. g is the error
+        gate's value for the observation the base last acted on (1 without a gate)."""
         pi = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
         self.r = self.r + self.beta * (pi - self.r)
-        return np.clip(base_action + self.k * self.r, -1.0, 1.0)
+        if self.gate is None:
+            return np.clip(base_action + self.k * self.r, -1.0, 1.0)
+        g = self.gate.value()[:, None]
+        return np.clip(base_action + g * (self.k * self.r), -1.0, 1.0)
+
+    def _observe(self, o: np.ndarray, idx: np.ndarray | None = None) -> None:
+        """Advances the gate with the rate errors of observations ``o`` (rows ``idx`` only)."""
+        if self.gate is None:
+            return
+        e = o[:, RATE_ERROR].astype(np.float64) * RATE_ERROR_SCALE_DEG
+        if idx is None:
+            self.gate.update(e)
+        else:
+            self.gate.update_rows(e[idx], idx)
 
     def rows(self, obs: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Actions of the per-env controllers ``idx`` only (the others do not advance)."""
         o = np.ascontiguousarray(np.asarray(obs, dtype=np.float32)[:, :OBS_DIM])
+        self._observe(o, idx)
         return np.stack([self._singles[i](o[i]) for i in idx])
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         o = np.ascontiguousarray(np.asarray(obs, dtype=np.float32)[:, :OBS_DIM])
+        self._observe(o)
         if self._batch is None:
             return np.stack([c(x) for c, x in zip(self._singles, o, strict=True)])
         if self.n == 1:
