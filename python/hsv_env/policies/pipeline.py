@@ -33,7 +33,9 @@ A learned controller of HSVCentroid-v0 is a pipeline, used identically in traini
    same observation with the gains pinned at training time (so a later retune of the defaults does
    not change a trained policy), and r the residual through a first-order low-pass,
    r_k = r_{k−1} + β (π_k − r_{k−1}) (β = 1: no filter). With a filter, ``base_action`` features
-   also carry r_{k−1}, so the policy's input stays Markov.
+   also carry r_{k−1}, so the policy's input stays Markov. An optional ``"gate": {"tau", "lo",
+   "hi"}`` scales the correction by g ∈ [0, 1], a smooth function of the low-passed observed
+   rate error (:mod:`hsv_env.policies.gate`): clip(SMC(obs) + g·k·r, −1, 1).
 
 The *policy config* (``policy_config`` in every saved model's sidecar) holds items 1, 2 and 5 plus
 the training env kwargs, so a saved model always carries what it needs to act.
