@@ -136,3 +136,17 @@ def test_variant_sidecar_is_checked(tmp_path, monkeypatch):
     (tmp_path / "v.json").write_text(json.dumps({"policy": "nope", "residual": {}}))
     with pytest.raises(hsv_env.InvalidInputError, match="policy: 'nope'"):
         policies.variant("v")
+
+
+def test_bench_lists_the_variant_by_default_and_flies_it(tmp_path):
+    from hsv_env.cli import bench
+
+    assert "ppo_residual_small" in bench.ALL_CONTROLLERS
+    out = tmp_path / "b"
+    rc = bench.main(["--controllers", "ppo_residual_small", "tsmc_smdo", "--reference", "tsmc_smdo",
+                     "--episodes", "1", "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    rows = json.loads((out / "paired.json").read_text())
+    rows = rows["rows"] if isinstance(rows, dict) else rows
+    assert {r["entry"] for r in rows} == {"ppo_residual_small", "tsmc_smdo"}
+    assert "PPO residual (small authority)" in (out / "paired.md").read_text()
