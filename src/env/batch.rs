@@ -197,6 +197,19 @@ impl HsvEnvBatch {
         Ok(())
     }
 
+    /// Sets the condition set that every sub-env draws from at its next reset, autoresets
+    /// included ([`HsvEnv::set_conditions`]). On error nothing changes.
+    pub fn set_conditions(
+        &mut self,
+        conditions: super::conditions::ConditionsSpec,
+    ) -> Result<(), SimError> {
+        // the sub-envs share one configuration: if the first accepts it, every one does
+        for s in self.slots.iter_mut() {
+            s.env.set_conditions(conditions)?;
+        }
+        Ok(())
+    }
+
     /// Resets sub-env i with `opts[i]` (one entry per sub-env). On error nothing changes.
     pub fn reset_each(&mut self, opts: &[ScenarioOptions]) -> Result<(), SimError> {
         if opts.len() != self.slots.len() {

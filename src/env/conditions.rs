@@ -22,6 +22,16 @@
 //! drawn from a seed is the version-1 episode of that seed, value for value (the `ideal` suite
 //! regenerates the version-1 public suite).
 //!
+//! **Custom sets and altitude weights** (docs/env.md "Custom training distributions"). A
+//! [`ConditionsSpec`] is a named set or a custom [`Conditions`] (same fields, built from a
+//! named base by the `conditions` dict of the options, `contract::CONDITION_FIELDS`). A set
+//! may weigh regions of its altitude range: `altitude_weights` is a list of bins (lo, hi, w)
+//! inside it, a mixture: h0 falls in bin i with probability w_i / Σw and is uniform within
+//! it. h0 comes from one uniform u either way (inverse CDF of the mixture: bin i holds u in
+//! [C_{i−1}, C_i) of the cumulative masses C, then h0 = lo_i + (hi_i − lo_i)(u − C_{i−1})/(C_i −
+//! C_{i−1})), so the generator stream, and every other value of the episode, does not depend on
+//! the weights; without bins h0 = lo + (hi − lo)u as before.
+//!
 //! **Trim across the corridor.** The surfaces start at the trim of the unshifted vehicle at the
 //! drawn condition (true aerodynamics and density, r = 0; `trim.rs`). It exists in the whole
 //! realistic corridor: the test `trim_exists_on_the_corridor_grid` checks a dense grid over
@@ -74,6 +84,45 @@ impl ConditionSet {
     }
 }
 
+/// The condition set of an env or an episode: a named one, or custom parameters.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum ConditionsSpec {
+    /// One of the named sets.
+    Named(ConditionSet),
+    /// Custom parameters (validated by [`Conditions::validate`]).
+    Custom(Conditions),
+}
+
+impl Default for ConditionsSpec {
+    fn default() -> Self {
+        ConditionsSpec::Named(ConditionSet::default())
+    }
+}
+
+impl ConditionsSpec {
+    /// The parameters.
+    pub fn conditions(&self) -> Conditions {
+        match self {
+            ConditionsSpec::Named(s) => s.conditions(),
+            ConditionsSpec::Custom(c) => *c,
+        }
+    }
+
+    /// Checks the parameters of a custom set (a named one is valid).
+    pub fn validate(&self) -> Result<(), SimError> {
+        match self {
+            ConditionsSpec::Named(_) => Ok(()),
+            ConditionsSpec::Custom(c) => c.validate(),
+        }
+    }
+}
+
+/// Largest number of bins of `altitude_weights`.
+pub const MAX_ALTITUDE_BINS: usize = 16;
+
+/// Largest weight of an altitude bin (so that sums stay finite).
+pub const MAX_BIN_WEIGHT: f64 = 1e6;
+
 /// How the initial airspeed is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum SpeedRange {
@@ -102,6 +151,11 @@ pub struct Conditions {
     pub density_factor: [f64; 2],
     /// The sensors.
     pub sensors: SensorSpec,
+    /// Weights over altitude bins: the first `altitude_bin_count` rows (lo (m), hi (m), w) of
+    /// this array (a mixture over the bins, see the module doc; none: uniform on `altitude_m`).
+    pub altitude_bins: [[f64; 3]; MAX_ALTITUDE_BINS],
+    /// How many rows of `altitude_bins` are used.
+    pub altitude_bin_count: usize,
 }
 
 /// The values one episode draws from a [`Conditions`].
@@ -158,6 +212,8 @@ impl Conditions {
             aero_factor: [0.9, 1.1],
             density_factor: [0.9, 1.1],
             sensors: SensorSpec::realistic(),
+            altitude_bins: [[0.0; 3]; MAX_ALTITUDE_BINS],
+            altitude_bin_count: 0,
         }
     }
 
@@ -172,6 +228,8 @@ impl Conditions {
             aero_factor: [1.0, 1.0],
             density_factor: [1.0, 1.0],
             sensors: SensorSpec::perfect(),
+            altitude_bins: [[0.0; 3]; MAX_ALTITUDE_BINS],
+            altitude_bin_count: 0,
         }
     }
 
@@ -187,7 +245,55 @@ impl Conditions {
         self
     }
 
-    /// Checks that every range is finite, ordered and physically meaningful.
+    /// The altitude bins in use, (lo (m), hi (m), w) each.
+    pub fn altitude_weights(&self) -> &[[f64; 3]] {
+        &self.altitude_bins[..self.altitude_bin_count.min(MAX_ALTITUDE_BINS)]
+    }
+
+    /// The same set with these altitude bins (at most [`MAX_ALTITUDE_BINS`]; more is an error of
+    /// [`Self::validate`]: the count is kept).
+    pub fn with_altitude_weights(mut self, bins: &[[f64; 3]]) -> Self {
+        self.altitude_bins = [[0.0; 3]; MAX_ALTITUDE_BINS];
+        for (row, b) in self.altitude_bins.iter_mut().zip(bins) {
+            *row = *b;
+        }
+        self.altitude_bin_count = bins.len();
+        self
+    }
+
+    /// h0 (m) of the uniform `u` in [0, 1): `altitude_m` scaled, or the inverse CDF of the bin
+    /// mixture (module doc).
+    pub fn altitude_of(&self, u: f64) -> f64 {
+        let bins = self.altitude_weights();
+        if bins.is_empty() {
+            let r = self.altitude_m;
+            return if r[0] == r[1] {
+                r[0] + 0.0
+            } else {
+                r[0] + (r[1] - r[0]) * u
+            };
+        }
+        let total: f64 = bins.iter().map(|b| b[2]).sum();
+        let mut below = 0.0;
+        for b in bins {
+            let mass = b[2] / total;
+            if mass > 0.0 && u < below + mass {
+                let f = ((u - below) / mass).clamp(0.0, 1.0);
+                return if b[0] == b[1] {
+                    b[0] + 0.0
+                } else {
+                    (b[0] + (b[1] - b[0]) * f).min(b[1])
+                };
+            }
+            below += mass;
+        }
+        // u within rounding of 1: the top of the last bin that has weight
+        let last = bins.iter().rev().find(|b| b[2] > 0.0).unwrap_or(&bins[0]);
+        last[1]
+    }
+
+    /// Checks that every range is finite, ordered and physically meaningful, the sensors and
+    /// the altitude bins; an error names the key of the `conditions` dict (`conditions.…`).
     pub fn validate(&self) -> Result<(), SimError> {
         let speed = match self.speed {
             SpeedRange::Mach(r) => ("conditions.mach", r, 4.0, 24.0),
@@ -196,7 +302,7 @@ impl Conditions {
         for (name, r, lo, hi) in [
             ("conditions.altitude", self.altitude_m, 20_000.0, 60_000.0),
             speed,
-            ("conditions.alpha", self.alpha_deg, -4.0, 12.0),
+            ("conditions.alpha", self.alpha_deg, -2.0, 12.0),
             ("conditions.beta", self.beta_deg, -5.0, 5.0),
             ("conditions.bank", self.bank_deg, -80.0, 80.0),
             ("conditions.aero_factor", self.aero_factor, 0.5, 1.5),
@@ -209,14 +315,67 @@ impl Conditions {
                 ));
             }
         }
-        self.sensors.validate()
+        let b = self.sensors.rate_bias_max_deg_s;
+        if !(b >= 0.0) {
+            return Err(SimError::invalid(
+                "conditions.rate_bias",
+                format!("the largest gyro bias must be >= 0 deg/s, got {b}"),
+            ));
+        }
+        self.sensors.validate().map_err(|e| match e {
+            SimError::InvalidInput { field, message } => {
+                SimError::invalid(field.replace("sensors.", "conditions."), message)
+            }
+            other => other,
+        })?;
+        self.validate_altitude_weights()
+    }
+
+    fn validate_altitude_weights(&self) -> Result<(), SimError> {
+        let key = "conditions.altitude_weights";
+        let n = self.altitude_bin_count;
+        if n > MAX_ALTITUDE_BINS {
+            return Err(SimError::invalid(
+                key,
+                format!("at most {MAX_ALTITUDE_BINS} bins, got {n}"),
+            ));
+        }
+        let [lo, hi] = self.altitude_m;
+        for (i, b) in self.altitude_weights().iter().enumerate() {
+            let inside = b[0].is_finite() && b[1].is_finite() && lo <= b[0] && b[0] <= b[1];
+            if !(inside && b[1] <= hi) {
+                return Err(SimError::invalid(
+                    key,
+                    format!(
+                        "bin {i} must be (lo, hi, weight) with {lo} <= lo <= hi <= {hi} m (inside \
+                         conditions.altitude), got {b:?}"
+                    ),
+                ));
+            }
+            if !(b[2].is_finite() && (0.0..=MAX_BIN_WEIGHT).contains(&b[2])) {
+                return Err(SimError::invalid(
+                    key,
+                    format!(
+                        "bin {i}: the weight must be in [0, {MAX_BIN_WEIGHT:e}], got {}",
+                        b[2]
+                    ),
+                ));
+            }
+        }
+        if n > 0 && self.altitude_weights().iter().map(|b| b[2]).sum::<f64>() <= 0.0 {
+            return Err(SimError::invalid(
+                key,
+                "the weights must have a positive sum",
+            ));
+        }
+        Ok(())
     }
 
     /// Draws the first part of one episode's values (10 generator values: h0, M, α0, the aero
     /// factors, the density factor); β0, μ0 and the gyro biases are NaN until
     /// [`Self::draw_late`].
     pub fn draw<R: Rng>(&self, rng: &mut R) -> DrawnConditions {
-        let altitude_m = uniform(rng, self.altitude_m);
+        let altitude_m = self.altitude_of(rng.random::<f64>());
         let speed = uniform(
             rng,
             match self.speed {

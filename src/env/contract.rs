@@ -12,7 +12,7 @@
 //! integers) and the entry's setter stores it; ranges are then checked by
 //! [`EnvConfig::validate`] and [`super::scenario::resolve`].
 
-use super::conditions::ConditionSet;
+use super::conditions::{ConditionSet, Conditions, ConditionsSpec, SpeedRange, MAX_ALTITUDE_BINS};
 use super::scenario::{Scenario, ScenarioOptions, Severity};
 use super::EnvConfig;
 use crate::env::reference::ReferenceKind;
@@ -106,6 +106,11 @@ pub enum Kind {
     Noise,
     /// A dict of reals whose keys are among the names (missing keys keep their defaults).
     Map(&'static [&'static str]),
+    /// A sequence of at most `max` bins (lo, hi, weight), each three reals.
+    Bins { max: usize },
+    /// A condition set: one of the names of [`ConditionSet::NAMES`], or a dict of
+    /// [`CONDITION_FIELDS`] over a named base ([`custom_conditions`]).
+    Conditions,
 }
 
 impl Kind {
@@ -124,6 +129,11 @@ impl Kind {
             Kind::OptWeights(n) => format!("None or weights over {}", n.join(", ")),
             Kind::Noise => "float or 25/28 floats".into(),
             Kind::Map(n) => format!("dict with keys among {}", n.join(", ")),
+            Kind::Bins { max } => format!("up to {max} (lo, hi, weight) bins"),
+            Kind::Conditions => format!(
+                "one of {}, or a dict (docs/env.md)",
+                ConditionSet::NAMES.join(", ")
+            ),
         }
     }
 }
@@ -140,6 +150,10 @@ pub enum Value {
     Ints(Vec<u64>),
     /// Named reals (weights, reward weights), in the order of their names.
     Map(Vec<(&'static str, f64)>),
+    /// Bins (lo, hi, weight).
+    Bins(Vec<[f64; 3]>),
+    /// A custom condition set.
+    Conditions(Box<Conditions>),
 }
 
 impl Value {
@@ -196,6 +210,23 @@ impl Value {
     }
 }
 
+/// The value of a condition set: its name, or the custom parameters.
+fn conditions_value(c: &ConditionsSpec) -> Value {
+    match c {
+        ConditionsSpec::Named(s) => Value::Str(s.name().into()),
+        ConditionsSpec::Custom(c) => Value::Conditions(Box::new(*c)),
+    }
+}
+
+/// The condition set of a value of [`Kind::Conditions`] (`None` for any other value).
+pub fn conditions_spec(v: &Value) -> Option<ConditionsSpec> {
+    match v {
+        Value::Str(s) => ConditionSet::parse(s).ok().map(ConditionsSpec::Named),
+        Value::Conditions(c) => Some(ConditionsSpec::Custom(**c)),
+        _ => None,
+    }
+}
+
 fn named(names: &'static [&'static str], w: &[f64]) -> Value {
     Value::Map(names.iter().copied().zip(w.iter().copied()).collect())
 }
@@ -226,17 +257,44 @@ pub struct SimKey<C: 'static> {
     pub set: fn(&mut C, &Value),
 }
 
+/// A [`SimKey`] or [`EnvParam`] row of kind [`Kind::Float`] on the field path `$f` (a float).
+macro_rules! float_row {
+    ($row:ident, $name:literal, $unit:literal, $doc:literal, $($f:ident).+) => {
+        $row {
+            name: $name,
+            kind: Kind::Float,
+            unit: $unit,
+            doc: $doc,
+            get: |c| Value::Float(c.$($f).+),
+            set: |c, v| c.$($f).+ = v.f64(),
+        }
+    };
+}
+
+/// A [`SimKey`] row of kind [`Kind::Floats`]`(2)` on the field path `$f` (a range (lo, hi)).
+macro_rules! range_row {
+    ($name:literal, $unit:literal, $doc:literal, $($f:ident).+) => {
+        SimKey {
+            name: $name,
+            kind: Kind::Floats(2),
+            unit: $unit,
+            doc: $doc,
+            get: |c| Value::Floats(c.$($f).+.to_vec()),
+            set: |c, v| c.$($f).+ = v.array(),
+        }
+    };
+}
+
 /// The keys of the `Simulator`'s `config` dict (docs/model.md §2, §5, §7), in documentation
 /// order. Ranges are checked by [`SimConfig::validate`].
 pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
-    SimKey {
-        name: "kappa",
-        kind: Kind::Float,
-        unit: "",
-        doc: "shift mass fraction κ ∈ [0.001, 1] (docs/model.md §5.2)",
-        get: |c| Value::Float(c.kappa),
-        set: |c, v| c.kappa = v.f64(),
-    },
+    float_row!(
+        SimKey,
+        "kappa",
+        "",
+        "shift mass fraction κ ∈ [0.001, 1] (docs/model.md §5.2)",
+        kappa
+    ),
     SimKey {
         name: "substeps",
         kind: Kind::Int {
@@ -252,22 +310,20 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
             }
         },
     },
-    SimKey {
-        name: "ixz",
-        kind: Kind::Float,
-        unit: "kg·m²",
-        doc: "product of inertia Ixz of J0 (docs/model.md §2)",
-        get: |c| Value::Float(c.ixz_kg_m2),
-        set: |c, v| c.ixz_kg_m2 = v.f64(),
-    },
-    SimKey {
-        name: "thrust",
-        kind: Kind::Float,
-        unit: "N",
-        doc: "constant thrust along body x through O (docs/model.md §2)",
-        get: |c| Value::Float(c.thrust_n),
-        set: |c, v| c.thrust_n = v.f64(),
-    },
+    float_row!(
+        SimKey,
+        "ixz",
+        "kg·m²",
+        "product of inertia Ixz of J0 (docs/model.md §2)",
+        ixz_kg_m2
+    ),
+    float_row!(
+        SimKey,
+        "thrust",
+        "N",
+        "constant thrust along body x through O (docs/model.md §2)",
+        thrust_n
+    ),
     SimKey {
         name: "shift_profile",
         kind: Kind::Choice(&ShiftProfileKind::NAMES),
@@ -288,30 +344,27 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
         get: |c| Value::Floats(c.shift.vector_m.iter().copied().collect()),
         set: |c, v| c.shift.vector_m = v.array::<3>().into(),
     },
-    SimKey {
-        name: "shift_onset",
-        kind: Kind::Float,
-        unit: "s",
-        doc: "onset t0 of the shift",
-        get: |c| Value::Float(c.shift.onset_s),
-        set: |c, v| c.shift.onset_s = v.f64(),
-    },
-    SimKey {
-        name: "shift_ramp_time",
-        kind: Kind::Float,
-        unit: "s",
-        doc: "ramp time T_ramp of the `ramp` profile",
-        get: |c| Value::Float(c.shift.ramp_time_s),
-        set: |c, v| c.shift.ramp_time_s = v.f64(),
-    },
-    SimKey {
-        name: "shift_frequency",
-        kind: Kind::Float,
-        unit: "Hz",
-        doc: "frequency f of the `sine` profile, mean jump rate of `random`",
-        get: |c| Value::Float(c.shift.frequency_hz),
-        set: |c, v| c.shift.frequency_hz = v.f64(),
-    },
+    float_row!(
+        SimKey,
+        "shift_onset",
+        "s",
+        "onset t0 of the shift",
+        shift.onset_s
+    ),
+    float_row!(
+        SimKey,
+        "shift_ramp_time",
+        "s",
+        "ramp time T_ramp of the `ramp` profile",
+        shift.ramp_time_s
+    ),
+    float_row!(
+        SimKey,
+        "shift_frequency",
+        "Hz",
+        "frequency f of the `sine` profile, mean jump rate of `random`",
+        shift.frequency_hz
+    ),
     SimKey {
         name: "aero_scale",
         kind: Kind::Floats(6),
@@ -320,14 +373,13 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
         get: |c| Value::Floats(c.uncertainty.aero_scale.to_vec()),
         set: |c, v| c.uncertainty.aero_scale = v.array::<6>(),
     },
-    SimKey {
-        name: "density_scale",
-        kind: Kind::Float,
-        unit: "",
-        doc: "factor on the USSA-76 density, in [0.1, 2]",
-        get: |c| Value::Float(c.uncertainty.density_scale),
-        set: |c, v| c.uncertainty.density_scale = v.f64(),
-    },
+    float_row!(
+        SimKey,
+        "density_scale",
+        "",
+        "factor on the USSA-76 density, in [0.1, 2]",
+        uncertainty.density_scale
+    ),
     SimKey {
         name: "seed",
         kind: Kind::Int {
@@ -348,62 +400,31 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
 /// The keys of the `Simulator`'s `initial` dict (docs/model.md §7), SI units, angles in rad.
 /// Ranges are checked by [`InitialCondition::validate`].
 pub const SIMULATOR_INITIAL: &[SimKey<InitialCondition>] = &[
-    SimKey {
-        name: "altitude",
-        kind: Kind::Float,
-        unit: "m",
-        doc: "altitude h, in [0, 86 000]",
-        get: |c| Value::Float(c.altitude_m),
-        set: |c, v| c.altitude_m = v.f64(),
-    },
-    SimKey {
-        name: "velocity",
-        kind: Kind::Float,
-        unit: "m/s",
-        doc: "airspeed V, in [100, 10 000]",
-        get: |c| Value::Float(c.airspeed_m_s),
-        set: |c, v| c.airspeed_m_s = v.f64(),
-    },
-    SimKey {
-        name: "alpha",
-        kind: Kind::Float,
-        unit: "rad",
-        doc: "angle of attack α",
-        get: |c| Value::Float(c.alpha_rad),
-        set: |c, v| c.alpha_rad = v.f64(),
-    },
-    SimKey {
-        name: "beta",
-        kind: Kind::Float,
-        unit: "rad",
-        doc: "sideslip β",
-        get: |c| Value::Float(c.beta_rad),
-        set: |c, v| c.beta_rad = v.f64(),
-    },
-    SimKey {
-        name: "bank",
-        kind: Kind::Float,
-        unit: "rad",
-        doc: "bank angle μ about the velocity",
-        get: |c| Value::Float(c.mu_rad),
-        set: |c, v| c.mu_rad = v.f64(),
-    },
-    SimKey {
-        name: "gamma",
-        kind: Kind::Float,
-        unit: "rad",
-        doc: "flight-path angle γ",
-        get: |c| Value::Float(c.gamma_rad),
-        set: |c, v| c.gamma_rad = v.f64(),
-    },
-    SimKey {
-        name: "chi",
-        kind: Kind::Float,
-        unit: "rad",
-        doc: "heading χ",
-        get: |c| Value::Float(c.chi_rad),
-        set: |c, v| c.chi_rad = v.f64(),
-    },
+    float_row!(
+        SimKey,
+        "altitude",
+        "m",
+        "altitude h, in [0, 86 000]",
+        altitude_m
+    ),
+    float_row!(
+        SimKey,
+        "velocity",
+        "m/s",
+        "airspeed V, in [100, 10 000]",
+        airspeed_m_s
+    ),
+    float_row!(SimKey, "alpha", "rad", "angle of attack α", alpha_rad),
+    float_row!(SimKey, "beta", "rad", "sideslip β", beta_rad),
+    float_row!(
+        SimKey,
+        "bank",
+        "rad",
+        "bank angle μ about the velocity",
+        mu_rad
+    ),
+    float_row!(SimKey, "gamma", "rad", "flight-path angle γ", gamma_rad),
+    float_row!(SimKey, "chi", "rad", "heading χ", chi_rad),
     SimKey {
         name: "omega",
         kind: Kind::Floats(3),
@@ -413,6 +434,111 @@ pub const SIMULATOR_INITIAL: &[SimKey<InitialCondition>] = &[
         set: |c, v| c.omega_b = v.array::<3>().into(),
     },
 ];
+
+/// The key of a `conditions` dict that names the set its other keys override.
+pub const CONDITIONS_BASE_KEY: &str = "base";
+/// What [`CONDITIONS_BASE_KEY`] means (the docs' table).
+pub const CONDITIONS_BASE_DOC: &str =
+    "named set the other keys override (default realistic): a key left out keeps the base's value";
+
+/// The keys of a custom `conditions` dict: the fields of [`Conditions`], in documentation order
+/// (docs/env.md "Custom training distributions"). Ranges (lo, hi) with lo = hi are fixed values.
+/// Checked by [`Conditions::validate`] (errors name `conditions.<key>`).
+pub const CONDITION_FIELDS: &[SimKey<Conditions>] = &[
+    range_row!("altitude", "m", "initial altitude h0 range, within [20 000, 60 000]", altitude_m),
+    SimKey {
+        name: "altitude_weights",
+        kind: Kind::Bins {
+            max: MAX_ALTITUDE_BINS,
+        },
+        unit: "m, m, -",
+        doc: "bins (lo, hi, weight) inside altitude: h0 falls in bin i with probability weight_i / sum of weights, uniform within it (empty: uniform over altitude)",
+        get: |c| Value::Bins(c.altitude_weights().to_vec()),
+        set: |c, v| {
+            if let Value::Bins(b) = v {
+                *c = c.with_altitude_weights(b);
+            }
+        },
+    },
+    SimKey {
+        name: "mach",
+        kind: Kind::Floats(2),
+        unit: "",
+        doc: "initial Mach range, within [4, 24], V0 = M a(h0) (USSA-76); give mach or airspeed",
+        get: |c| match c.speed {
+            SpeedRange::Mach(r) => Value::Floats(r.to_vec()),
+            SpeedRange::Airspeed(_) => Value::None,
+        },
+        set: |c, v| c.speed = SpeedRange::Mach(v.array()),
+    },
+    SimKey {
+        name: "airspeed",
+        kind: Kind::Floats(2),
+        unit: "m/s",
+        doc: "initial airspeed range, within [100, 10 000] (instead of mach)",
+        get: |c| match c.speed {
+            SpeedRange::Airspeed(r) => Value::Floats(r.to_vec()),
+            SpeedRange::Mach(_) => Value::None,
+        },
+        set: |c, v| c.speed = SpeedRange::Airspeed(v.array()),
+    },
+    range_row!("alpha", "deg", "initial angle of attack range, within [-2, 12]", alpha_deg),
+    range_row!("beta", "deg", "initial sideslip range, within [-5, 5]", beta_deg),
+    range_row!("bank", "deg", "initial bank angle range, within [-80, 80]", bank_deg),
+    range_row!("aero_factor", "", "range of each factor on CL, CD, CY, Cl, Cm, Cn, within [0.5, 1.5]", aero_factor),
+    range_row!("density_factor", "", "range of the factor on the USSA-76 density, within [0.5, 1.5]", density_factor),
+    float_row!(SimKey, "rate_noise", "deg/s", "white-noise std of the rate gyros, in [0, 5]", sensors.rate_noise_deg_s),
+    float_row!(SimKey, "rate_bias", "deg/s", "largest gyro bias: each axis's bias is U(-b, b) per episode, b in [0, 5]", sensors.rate_bias_max_deg_s),
+    float_row!(SimKey, "angle_noise", "deg", "white-noise std of the measured alpha, beta and bank, in [0, 5]", sensors.angle_noise_deg),
+    float_row!(SimKey, "airspeed_noise", "m/s", "white-noise std of the measured airspeed, in [0, 500]", sensors.airspeed_noise_m_s),
+    float_row!(SimKey, "altitude_noise", "m", "white-noise std of the measured altitude, in [0, 5000]", sensors.altitude_noise_m),
+];
+
+/// The key `name` of a `conditions` dict, if any.
+pub fn condition_field(name: &str) -> Option<&'static SimKey<Conditions>> {
+    CONDITION_FIELDS.iter().find(|k| k.name == name)
+}
+
+/// A custom condition set from the entries of a `conditions` dict, each value already converted
+/// to its key's kind ([`Value::None`]: keep the base's): the base (`base`, default realistic),
+/// then every other key over it. Giving both `mach` and `airspeed` is an error; the result is
+/// validated ([`Conditions::validate`]).
+pub fn custom_conditions(
+    entries: &[(&'static str, Value)],
+) -> Result<Conditions, crate::error::SimError> {
+    use crate::error::SimError;
+    let base = match entries.iter().find(|(k, _)| *k == CONDITIONS_BASE_KEY) {
+        Some((_, Value::Str(name))) => ConditionSet::parse(name).map_err(|_| {
+            SimError::invalid(
+                "conditions.base",
+                format!("{name:?} is not one of {}", ConditionSet::NAMES.join(", ")),
+            )
+        })?,
+        _ => ConditionSet::default(),
+    };
+    let given = |k: &str| entries.iter().any(|(n, v)| *n == k && *v != Value::None);
+    if given("mach") && given("airspeed") {
+        return Err(SimError::invalid(
+            "conditions.mach",
+            "give mach or airspeed, not both",
+        ));
+    }
+    let mut c = base.conditions();
+    for (name, value) in entries {
+        if *name == CONDITIONS_BASE_KEY || *value == Value::None {
+            continue;
+        }
+        let Some(field) = condition_field(name) else {
+            return Err(SimError::invalid(
+                format!("conditions.{name}"),
+                "unknown key",
+            ));
+        };
+        (field.set)(&mut c, value);
+    }
+    c.validate()?;
+    Ok(c)
+}
 
 /// Every constructor keyword of HSVCentroid-v0 (the single env, the vector envs and the SB3
 /// adapter share them), in documentation order.
@@ -500,12 +626,12 @@ pub const ENV_PARAMS: &[EnvParam] = &[
     },
     EnvParam {
         name: "conditions",
-        kind: Kind::Choice(&ConditionSet::NAMES),
+        kind: Kind::Conditions,
         unit: "",
-        doc: "condition set when the options name none: realistic (corridor, model error, sensors) or ideal (the paper's point, exact model, perfect sensors)",
-        get: |c| Value::Str(c.distribution.conditions.name().into()),
+        doc: "condition set when the options name none: realistic (corridor, model error, sensors), ideal (the paper's point, exact model, perfect sensors) or a custom dict",
+        get: |c| conditions_value(&c.distribution.conditions),
         set: |c, v| {
-            if let Ok(s) = ConditionSet::parse(v.str()) {
+            if let Some(s) = conditions_spec(v) {
                 c.distribution.conditions = s;
             }
         },
@@ -559,14 +685,7 @@ pub const ENV_PARAMS: &[EnvParam] = &[
                 .map(|d| u32::try_from(d).unwrap_or(u32::MAX))
         },
     },
-    EnvParam {
-        name: "kappa",
-        kind: Kind::Float,
-        unit: "",
-        doc: "shift mass fraction, in [0.001, 1]",
-        get: |c| Value::Float(c.kappa),
-        set: |c, v| c.kappa = v.f64(),
-    },
+    float_row!(EnvParam, "kappa", "", "shift mass fraction, in [0.001, 1]", kappa),
     EnvParam {
         name: "substeps",
         kind: Kind::Int {
@@ -706,11 +825,11 @@ pub const RESET_OPTIONS: &[ResetOption] = &[
         section: "",
         key: "conditions",
         flat: "conditions",
-        kind: Kind::Choice(&ConditionSet::NAMES),
+        kind: Kind::Conditions,
         unit: "",
-        doc: "condition set this episode's values are drawn from (docs/benchmark.md §2)",
-        set: |o, v| o.conditions = ConditionSet::parse(v.str()).ok(),
-        get: |s| Value::Str(s.conditions.name().into()),
+        doc: "condition set this episode's values are drawn from (docs/benchmark.md §2), or a custom dict",
+        set: |o, v| o.conditions = conditions_spec(v),
+        get: |s| conditions_value(&s.conditions),
     },
     ResetOption {
         section: "shift",

@@ -50,6 +50,7 @@ use crate::observation::Observation;
 use crate::sensors::{normal, Measured};
 use crate::simulator::{SimConfig, Simulator, CONTROL_PERIOD_S};
 use crate::vehicle::SURFACE_LIMIT_RAD;
+use conditions::ConditionsSpec;
 use reference::Reference;
 use scenario::{Scenario, ScenarioOptions};
 
@@ -168,6 +169,18 @@ impl HsvEnv {
         self.rng = rng;
         self.rng_seed = seed;
         self.rng_resets = resets;
+        Ok(())
+    }
+
+    /// Sets the condition set that later resets draw from (when their options name none);
+    /// the current episode and the generator's position are unchanged, so the episodes drawn
+    /// after the change are a function of the seed, the number of resets since seeding and the
+    /// new set. On error nothing changes.
+    pub fn set_conditions(&mut self, conditions: ConditionsSpec) -> Result<(), SimError> {
+        let mut config = self.config;
+        config.distribution.conditions = conditions;
+        config.validate()?;
+        self.config = config;
         Ok(())
     }
 
@@ -504,7 +517,7 @@ mod tests {
 
     fn env(set: ConditionSet, seed: u64) -> HsvEnv {
         let mut config = EnvConfig::default();
-        config.distribution.conditions = set;
+        config.distribution.conditions = ConditionsSpec::Named(set);
         HsvEnv::new(config, seed).unwrap()
     }
 
@@ -515,7 +528,10 @@ mod tests {
     fn sensor_model_against_an_independent_computation() {
         let mut e = env(ConditionSet::Realistic, 11);
         let sc = *e.scenario();
-        assert_eq!(sc.conditions, ConditionSet::Realistic);
+        assert_eq!(
+            sc.conditions,
+            ConditionsSpec::Named(ConditionSet::Realistic)
+        );
         assert!(sc.sensors.rate_noise_deg_s == 0.02 && sc.sensors.rate_bias_deg_s != [0.0; 3]);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(sc.episode_seed ^ SENSOR_SEED_MIX);
         let mut draw = || {

@@ -26,7 +26,7 @@ use rand::{Rng, RngCore};
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::conditions::{ConditionSet, Conditions};
+use super::conditions::{ConditionSet, Conditions, ConditionsSpec};
 use super::reference::{self, ReferenceKind, ReferenceSpec};
 use crate::dynamics::Uncertainty;
 use crate::error::SimError;
@@ -95,8 +95,9 @@ pub struct ScenarioDistribution {
     pub reference_amplitude_deg_s: [f64; 3],
     /// Frequency range of the references (Hz).
     pub reference_frequency_hz: [f64; 2],
-    /// The condition set when the options name none (docs/benchmark.md §2).
-    pub conditions: ConditionSet,
+    /// The condition set when the options name none (docs/benchmark.md §2): a named one or
+    /// custom parameters (docs/env.md "Custom training distributions").
+    pub conditions: ConditionsSpec,
     /// Override of the set's aerodynamic error: each factor is 1 + U(−u, u) (`None`: the set's).
     pub aero_uncertainty: Option<f64>,
     /// Override of the set's density error: factor 1 + U(−u, u) (`None`: the set's).
@@ -117,7 +118,7 @@ impl Default for ScenarioDistribution {
             reference_weights: [0.5, 0.3, 0.2],
             reference_amplitude_deg_s: [3.0, 3.0, 1.5],
             reference_frequency_hz: [0.1, 0.5],
-            conditions: ConditionSet::Realistic,
+            conditions: ConditionsSpec::Named(ConditionSet::Realistic),
             aero_uncertainty: None,
             density_uncertainty: None,
             fault_weights: [1.0, 0.0, 0.0, 0.0],
@@ -195,6 +196,7 @@ fn check_weights(field: &str, w: &[f64]) -> Result<(), SimError> {
 impl ScenarioDistribution {
     /// Checks the ranges.
     pub fn validate(&self) -> Result<(), SimError> {
+        self.conditions.validate()?;
         check_weights("profile_weights", &self.profile_weights)?;
         if let Some(w) = &self.severity_weights {
             check_weights("severity_weights", w)?;
@@ -246,11 +248,12 @@ impl ScenarioDistribution {
                 ));
             }
         }
-        Ok(())
+        // the overrides must leave the set valid (a custom one near the bounds)
+        self.conditions_of(&self.conditions).validate()
     }
 
     /// The parameters of condition set `set` with this distribution's overrides.
-    pub fn conditions_of(&self, set: ConditionSet) -> Conditions {
+    pub fn conditions_of(&self, set: &ConditionsSpec) -> Conditions {
         let mut c = set.conditions();
         if let Some(u) = self.aero_uncertainty {
             c = c.with_aero_uncertainty(u);
@@ -298,7 +301,7 @@ pub struct ScenarioOptions {
     /// Seed of the episode's own generator (random shift jumps, sensor and observation noise).
     pub episode_seed: Option<u64>,
     /// The condition set of the episode (draws every value below that is not given).
-    pub conditions: Option<ConditionSet>,
+    pub conditions: Option<ConditionsSpec>,
     /// σ of the rate-gyro noise (deg/s).
     pub sensor_rate_noise_deg_s: Option<f64>,
     /// Gyro bias per axis (deg/s).
@@ -338,7 +341,7 @@ pub struct Scenario {
     /// round trip through radians is not always bit-exact).
     pub initial_angles_deg: [f64; 3],
     /// The condition set the values were drawn from.
-    pub conditions: ConditionSet,
+    pub conditions: ConditionsSpec,
     /// The sensors of the episode.
     pub sensors: Sensors,
     /// The actuator fault (docs/model.md §7.1).
@@ -357,7 +360,7 @@ impl Default for Scenario {
             uncertainty: Uncertainty::default(),
             episode_seed: 0,
             initial_angles_deg: [2.0, 0.0, 0.0],
-            conditions: ConditionSet::Ideal,
+            conditions: ConditionsSpec::Named(ConditionSet::Ideal),
             sensors: Sensors::default(),
             fault: FaultSpec::none(),
             delay_steps: 0,
@@ -503,7 +506,8 @@ pub fn resolve<R: Rng + RngCore>(
     reference.validate()?;
     // --- conditions (docs/benchmark.md §2): initial condition, model error, sensors
     let set = opts.conditions.unwrap_or(dist.conditions);
-    let cond = dist.conditions_of(set);
+    let cond = dist.conditions_of(&set);
+    cond.validate()?;
     let mut drawn = cond.draw(rng);
     // (version-1 stream positions: the episode seed follows; β0, μ0 and the biases after it)
     let drawn_seed = rng.next_u64();

@@ -16,7 +16,8 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString, PyTuple, PyType};
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyUntypedArray};
 
-use crate::env::contract::{Kind, Value};
+use crate::env::conditions::{ConditionSet, Conditions};
+use crate::env::contract::{self, Kind, Value};
 use crate::error::SimError;
 
 pyo3::create_exception!(
@@ -381,7 +382,106 @@ pub fn to_value(name: &str, kind: &Kind, v: &Bound<'_, PyAny>) -> PyResult<Value
             }
             Value::Map(out)
         }
+        Kind::Bins { max } => Value::Bins(bins(name, v, *max)?),
+        Kind::Conditions => {
+            if let Ok(d) = v.cast::<PyDict>() {
+                Value::Conditions(Box::new(custom_conditions(d)?))
+            } else {
+                let s: Option<String> = v.extract().ok();
+                match s {
+                    Some(s) if ConditionSet::NAMES.contains(&s.as_str()) => Value::Str(s),
+                    _ => {
+                        return Err(invalid(
+                            name,
+                            format!(
+                                "{} is not one of {}, or a dict of condition fields",
+                                v.repr()?,
+                                ConditionSet::NAMES.join(", ")
+                            ),
+                        ))
+                    }
+                }
+            }
+        }
     })
+}
+
+/// A sequence (list, tuple or (n, 3) array) of at most `max` bins (lo, hi, weight).
+fn bins(name: &str, v: &Bound<'_, PyAny>, max: usize) -> PyResult<Vec<[f64; 3]>> {
+    let want = || format!("expected a list of at most {max} (lo, hi, weight) bins");
+    let is_array = v.cast::<PyUntypedArray>().is_ok();
+    if !(v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || is_array) {
+        return Err(invalid(
+            name,
+            format!("{}, got {} {}", want(), type_name(v), v.repr()?),
+        ));
+    }
+    let items: Vec<Bound<'_, PyAny>> = v
+        .try_iter()?
+        .collect::<PyResult<_>>()
+        .map_err(|_| invalid(name, want()))?;
+    if items.len() > max {
+        return Err(invalid(name, format!("{}, got {}", want(), items.len())));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let r = reals(&format!("{name}[{i}]"), x, Some(3))?;
+            Ok([r[0], r[1], r[2]])
+        })
+        .collect()
+}
+
+/// A custom condition set from a `conditions` dict ([`contract::custom_conditions`]): every key
+/// converted to its kind, errors naming `conditions.<key>`.
+fn custom_conditions(d: &Bound<'_, PyDict>) -> PyResult<Conditions> {
+    let mut entries: Vec<(&'static str, Value)> = Vec::new();
+    for (k, x) in d.iter() {
+        let key = k.extract::<String>().map_err(|_| {
+            invalid(
+                "conditions",
+                format!(
+                    "keys must be str, got {}",
+                    k.repr().map(|r| r.to_string()).unwrap_or_default()
+                ),
+            )
+        })?;
+        if key == contract::CONDITIONS_BASE_KEY {
+            let name = format!("conditions.{key}");
+            let v = to_value(&name, &Kind::Choice(&ConditionSet::NAMES), &x)?;
+            entries.push((contract::CONDITIONS_BASE_KEY, v));
+            continue;
+        }
+        let Some(field) = contract::condition_field(&key) else {
+            let mut valid = vec![contract::CONDITIONS_BASE_KEY];
+            valid.extend(contract::CONDITION_FIELDS.iter().map(|f| f.name));
+            return Err(invalid(
+                &format!("conditions.{key}"),
+                format!("unknown key; valid: {}", valid.join(", ")),
+            ));
+        };
+        let v = to_value(&format!("conditions.{key}"), &field.kind, &x)?;
+        entries.push((field.name, v));
+    }
+    Ok(contract::custom_conditions(&entries)?)
+}
+
+/// A custom condition set as the dict that [`custom_conditions`] reads back (every field; a
+/// speed range of the other kind left out).
+fn conditions_dict<'py>(
+    py: Python<'py>,
+    c: &Conditions,
+    tuples: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for f in contract::CONDITION_FIELDS {
+        let v = (f.get)(c);
+        if v != Value::None {
+            d.set_item(f.name, from_value(py, &v, tuples)?)?;
+        }
+    }
+    Ok(d)
 }
 
 /// A [`Value`] as a Python object (sequences as tuples or lists, maps as dicts).
@@ -403,6 +503,11 @@ pub fn from_value<'py>(py: Python<'py>, v: &Value, tuples: bool) -> PyResult<Bou
             }
             d.into_any()
         }
+        Value::Bins(b) if tuples => {
+            PyTuple::new(py, b.iter().map(|r| (r[0], r[1], r[2])))?.into_any()
+        }
+        Value::Bins(b) => PyList::new(py, b.iter().map(|r| vec![r[0], r[1], r[2]]))?.into_any(),
+        Value::Conditions(c) => conditions_dict(py, c, tuples)?.into_any(),
     })
 }
 

@@ -15,6 +15,7 @@ use super::convert::{
 use crate::controllers::TRUTH_DIM;
 use crate::dynamics::AirState;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
+use crate::env::conditions::ConditionsSpec;
 use crate::env::contract::{self, InfoLevel, Kind, Value};
 use crate::env::scenario::{Scenario, ScenarioOptions};
 use crate::env::{EnvConfig, HsvEnv, StepRecord, REWARD_TERM_NAMES};
@@ -253,6 +254,40 @@ fn record_dict<'py>(
     Ok(d)
 }
 
+/// What `Env.step` returns: (obs, reward, terminated, truncated, info).
+type Step<'py> = (
+    Bound<'py, PyArray1<f32>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
+/// What `EnvBatch.step` returns: (obs (n, dim), rewards, terminated, truncated), each (n,).
+type BatchStep<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
+/// The condition set of a `set_conditions` call (a name or a dict, as the keyword).
+fn conditions_arg(v: &Bound<'_, PyAny>) -> PyResult<ConditionsSpec> {
+    let value = to_value("conditions", &Kind::Conditions, v)?;
+    contract::conditions_spec(&value).ok_or_else(|| {
+        invalid(
+            "conditions",
+            "expected one of realistic, ideal, or a dict of condition fields; got None",
+        )
+    })
+}
+
+/// The `conditions` of a configuration as the keyword takes it (a name or the custom dict).
+fn conditions_object<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py, PyAny>> {
+    let p = contract::env_param("conditions")
+        .ok_or_else(|| invalid("conditions", "no such keyword"))?;
+    from_value(py, &(p.get)(c), false)
+}
+
 /// The state of one `_core.Env`.
 #[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct EnvState {
@@ -357,18 +392,7 @@ impl PyEnv {
     }
 
     /// One step: (obs, reward, terminated, truncated, info). The action is copied.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &self,
-        py: Python<'py>,
-        action: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    fn step<'py>(&self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Step<'py>> {
         let a = vector3("action", action)?;
         let mut st = self.lock()?;
         let st = &mut *st;
@@ -399,6 +423,21 @@ impl PyEnv {
 
     fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
         self.__copy__()
+    }
+
+    /// Sets the condition set of the later resets whose options name none (a name or a custom
+    /// dict, as the `conditions` keyword); the current episode is unchanged. A bad value
+    /// raises and changes nothing.
+    fn set_conditions(&self, conditions: &Bound<'_, PyAny>) -> PyResult<()> {
+        let spec = conditions_arg(conditions)?;
+        let mut st = self.lock()?;
+        guard(|| st.env.set_conditions(spec))
+    }
+
+    /// The condition set of the later resets (a name, or the custom dict).
+    fn conditions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let st = self.lock()?;
+        conditions_object(py, st.env.config())
     }
 
     /// The last observation returned.
@@ -572,6 +611,24 @@ impl PyEnvBatch {
         Self::observations_of(py, &b)
     }
 
+    /// Sets the condition set every sub-env draws from at its next reset (autoresets included;
+    /// a name or a custom dict, as the `conditions` keyword). A bad value raises and changes
+    /// nothing.
+    fn set_conditions(&self, conditions: &Bound<'_, PyAny>) -> PyResult<()> {
+        let spec = conditions_arg(conditions)?;
+        let mut b = self.lock()?;
+        guard(|| b.set_conditions(spec))
+    }
+
+    /// The condition set of the later resets (a name, or the custom dict).
+    fn conditions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let b = self.lock()?;
+        match b.slots().first() {
+            Some(s) => conditions_object(py, s.env.config()),
+            None => Err(invalid("conditions", "empty batch")),
+        }
+    }
+
     /// Resets sub-env i with the flat options `options[i]` (one dict per sub-env).
     fn reset_each<'py>(
         &self,
@@ -589,17 +646,7 @@ impl PyEnvBatch {
 
     /// Steps all sub-envs with actions (n, 3) (copied); releases the GIL. Returns
     /// (obs (n, dim) float32, rewards (n,), terminated (n,), truncated (n,)).
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &self,
-        py: Python<'py>,
-        actions: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f32>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-    )> {
+    fn step<'py>(&self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<BatchStep<'py>> {
         let mut b = self.lock()?;
         let a = matrix3("actions", actions, b.len())?;
         let batch = &mut *b;

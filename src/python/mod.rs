@@ -2,7 +2,8 @@
 //! pyo3 and numpy; the public surface is the `hsv_env` Python package, which only nests and
 //! flattens option dicts: every value is validated here, once, through the tables of
 //! `crate::env::contract`, which this module also exports (`ENV_DEFAULTS`, `RESET_OPTIONS`,
-//! `SIMULATOR_PARAMS`, `SIMULATOR_DEFAULTS`, `OBSERVATION_LAYOUT`, the enum names and the
+//! `SIMULATOR_PARAMS`, `SIMULATOR_DEFAULTS`, `CONDITION_FIELDS`, `CONDITION_SETS`,
+//! `OBSERVATION_LAYOUT`, the enum names and the
 //! bounds). The exception classes are created here
 //! (`InvalidInputError` ⊂ `ValueError`, `NumericalError` ⊂ `RuntimeError`, `InternalError` ⊂
 //! `RuntimeError`, all under `HSVError`; re-exported by `hsv_env.errors`); a Rust panic is
@@ -84,6 +85,34 @@ fn simulator_tables<'py>(py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, Bound
     params.set_item("initial", p)?;
     defaults.set_item("initial", d)?;
     Ok((params, defaults))
+}
+
+/// `CONDITION_FIELDS` (`{key: (kind, unit, doc)}` of a custom `conditions` dict, `base`
+/// first) and `CONDITION_SETS` (`{set name: {key: value}}` of the named sets; the speed range of the
+/// other kind left out).
+fn condition_tables<'py>(py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    use crate::env::conditions::ConditionSet;
+    let (fields, sets) = (PyDict::new(py), PyDict::new(py));
+    let base = contract::Kind::Choice(&ConditionSet::NAMES).describe();
+    fields.set_item(
+        contract::CONDITIONS_BASE_KEY,
+        (base, "", contract::CONDITIONS_BASE_DOC),
+    )?;
+    for k in contract::CONDITION_FIELDS {
+        fields.set_item(k.name, (k.kind.describe(), k.unit, k.doc))?;
+    }
+    for set in ConditionSet::ALL {
+        let c = set.conditions();
+        let d = PyDict::new(py);
+        for k in contract::CONDITION_FIELDS {
+            let v = (k.get)(&c);
+            if v != contract::Value::None {
+                d.set_item(k.name, convert::from_value(py, &v, true)?)?;
+            }
+        }
+        sets.set_item(set.name(), d)?;
+    }
+    Ok((fields, sets))
 }
 
 /// `{section: {key: (flat key, kind, unit, doc)}}`, top-level keys under `""`.
@@ -274,6 +303,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ENV_PARAMS", env_params(py)?)?;
     m.add("FAULTS_ENV_KWARGS", faults_env_kwargs(py)?)?;
     m.add("RESET_OPTIONS", reset_options(py)?)?;
+    let (condition_fields, condition_sets) = condition_tables(py)?;
+    m.add("CONDITION_FIELDS", condition_fields)?;
+    m.add("CONDITION_SETS", condition_sets)?;
+    m.add(
+        "MAX_ALTITUDE_BINS",
+        crate::env::conditions::MAX_ALTITUDE_BINS,
+    )?;
     let (sim_params, sim_defaults) = simulator_tables(py)?;
     m.add("SIMULATOR_PARAMS", sim_params)?;
     m.add("SIMULATOR_DEFAULTS", sim_defaults)?;
