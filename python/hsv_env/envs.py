@@ -61,7 +61,9 @@ class HSVCentroidEnv(gym.Env):
     are in ``info["reward_terms"]``.
 
     ## Starting State
-    Drawn from the condition set (``conditions``, docs/benchmark.md §2). ``"realistic"`` (the
+    Drawn from the condition set (``conditions``, docs/benchmark.md §2; a name, or a dict of
+    custom ranges and sensor levels with altitude weights: docs/env.md "Custom training
+    distributions"; :meth:`set_conditions` changes it for later resets). ``"realistic"`` (the
     default): h0 ~ U[26, 42] km, Mach ~ U[11, 18] with V0 = M·a(h0) (USSA-76), α0 ~ U[0, 4]°,
     β0 = 0, μ0 ~ U[−5, 5]°, each of the six aerodynamic coefficient groups × U[0.9, 1.1],
     density × U[0.9, 1.1], gyro noise σ 0.02 °/s with a bias U[−0.01, 0.01] °/s per axis, α, β,
@@ -203,6 +205,20 @@ class HSVCentroidEnv(gym.Env):
     def scenario(self) -> dict[str, Any]:
         """The resolved scenario of the current episode (nested options)."""
         return nest_scenario(self._core.scenario())
+
+    def set_conditions(self, conditions: str | dict[str, Any]) -> None:
+        """Sets the condition set of the later resets whose options name none: a name or a
+        custom dict, as the ``conditions`` keyword (docs/env.md "Custom training
+        distributions"). The current episode and the generator are unchanged; a bad value
+        raises :class:`~hsv_env.errors.InvalidInputError` and changes nothing.
+        ``reset(options={"conditions": ...})`` sets it for one episode instead."""
+        self._core.set_conditions(conditions)
+        self._kwargs["conditions"] = self._core.conditions()
+
+    @property
+    def conditions(self) -> str | dict[str, Any]:
+        """The condition set of the later resets (a name, or the custom dict)."""
+        return self._core.conditions()
 
     def nominal_model(self) -> tuple[np.ndarray, np.ndarray]:
         """(f, G) of docs/model.md §6.4 at the true current state (for analysis, not for policies)."""

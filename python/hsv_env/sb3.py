@@ -82,8 +82,12 @@ class HSVVecEnv(VecEnv):
     rebuilds the batch; if no seed was set with :meth:`seed` before that reset, the rebuilt
     sub-envs are seeded from a seed derived deterministically from the previous one. Other
     names are stored per sub-env and returned by ``get_attr``. ``env_method`` supports
-    ``scenario``, ``get_wrapper_attr``, ``set_wrapper_attr``, ``has_wrapper_attr`` and
-    ``render``.
+    ``scenario``, ``set_conditions``, ``get_wrapper_attr``, ``set_wrapper_attr``,
+    ``has_wrapper_attr`` and ``render``.
+
+    :meth:`set_conditions` (also ``env_method("set_conditions", conditions)``, for every
+    sub-env) changes the condition set of the later episodes without a rebuild: it takes effect
+    at each sub-env's next autoreset or reset, for a curriculum.
 
     ``set_options(options)`` is honoured at the next reset (once). A list of different dicts
     (one per sub-env) is accepted only for a reset without a seed (and without a pending
@@ -338,7 +342,7 @@ class HSVVecEnv(VecEnv):
     ) -> list[Any]:
         idx = self._indices(indices)
         arity = {"scenario": 0, "get_wrapper_attr": 1, "has_wrapper_attr": 1,
-                 "set_wrapper_attr": 2, "render": 0}  # fmt: skip
+                 "set_wrapper_attr": 2, "render": 0, "set_conditions": 1}  # fmt: skip
         if method_name in arity and (len(method_args) != arity[method_name] or method_kwargs):
             raise InvalidInputError(
                 f"env_method: {method_name} takes {arity[method_name]} positional argument(s), "
@@ -353,6 +357,13 @@ class HSVVecEnv(VecEnv):
             raise InvalidInputError(f"env_method: {method_name}'s attribute name must be a str")
         if method_name == "scenario":
             return self._scenarios(idx)
+        if method_name == "set_conditions":
+            if sorted(set(idx)) != list(range(self.num_envs)):
+                raise InvalidInputError(
+                    "conditions: the sub-envs share one configuration; set it for all of them"
+                )
+            self.set_conditions(method_args[0])
+            return [None] * len(idx)
         if method_name == "get_wrapper_attr":
             return self.get_attr(*method_args, indices=idx, **method_kwargs)
         if method_name == "has_wrapper_attr":
@@ -372,7 +383,7 @@ class HSVVecEnv(VecEnv):
             return [None] * len(idx)
         raise AttributeError(
             f"HSVVecEnv: unsupported env method {method_name!r} (supported: scenario, "
-            "get_wrapper_attr, has_wrapper_attr, set_wrapper_attr, render)"
+            "set_conditions, get_wrapper_attr, has_wrapper_attr, set_wrapper_attr, render)"
         )
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
@@ -382,6 +393,20 @@ class HSVVecEnv(VecEnv):
     def scenario(self, i: int) -> dict[str, Any]:
         """The resolved scenario of sub-env ``i`` (nested options)."""
         return self._scenarios(self._indices(i))[0]
+
+    def set_conditions(self, conditions: str | dict[str, Any]) -> None:
+        """Sets the condition set of the later episodes (for a curriculum): a name or a custom
+        dict, as the ``conditions`` keyword (docs/env.md "Custom training distributions").
+
+        It takes effect at each sub-env's next autoreset or :meth:`reset` (options naming no
+        ``conditions``), without rebuilding the batch: the running episodes and the generators
+        are unchanged, so an episode drawn after the change is a function of the seed, the
+        number of episodes the sub-env drew since seeding and the new set. A bad value raises
+        :class:`~hsv_env.errors.InvalidInputError` and changes nothing. ``get_attr("conditions")``
+        then returns the new set.
+        """
+        self._core.set_conditions(conditions)
+        self._kwargs["conditions"] = self._core.conditions()
 
     def true_rate_errors(self) -> np.ndarray:
         """The TRUE rate errors ω − ω_ref (rad/s, (n, 3)) of each sub-env's last step (of the

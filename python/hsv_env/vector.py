@@ -152,6 +152,24 @@ class HSVCentroidVectorEnv(VectorEnv):
         """The resolved scenario of sub-env ``i`` (nested options)."""
         return nest_scenario(self._core.scenario(i))
 
+    def set_conditions(self, conditions: str | dict[str, Any]) -> None:
+        """Sets the condition set of the later episodes (for a curriculum): a name or a custom
+        dict, as the ``conditions`` keyword (docs/env.md "Custom training distributions").
+
+        It takes effect at each sub-env's next reset (an autoreset, or :meth:`reset`) whose
+        options name no ``conditions``; the running episodes are unchanged, and so is each
+        sub-env's generator: an episode drawn after the change is a function of the seed, the
+        number of episodes the sub-env drew since seeding and the new set. A bad value raises
+        :class:`~hsv_env.errors.InvalidInputError` and changes nothing.
+        """
+        self._core.set_conditions(conditions)
+        self._kwargs["conditions"] = self._core.conditions()
+
+    @property
+    def conditions(self) -> str | dict[str, Any]:
+        """The condition set of the later episodes (a name, or the custom dict)."""
+        return self._core.conditions()
+
     def truth(self) -> np.ndarray:
         """The truth of every sub-env's plant for the coming step, (n, ``TRUTH_DIM``) float64
         (``_core.TRUTH_FIELDS``): the one accessor of the oracle (docs/benchmark.md §4)."""

@@ -473,6 +473,139 @@ mod tests {
     }
 
     #[test]
+    fn all_the_weight_on_the_thin_air_band_draws_only_there() {
+        let c = Conditions {
+            altitude_m: [26_000.0, 43_000.0],
+            ..Conditions::realistic()
+        }
+        .with_altitude_weights(&[[26_000.0, 38_000.0, 0.0], [38_000.0, 43_000.0, 2.5]]);
+        c.validate().unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for _ in 0..5000 {
+            let h = c.draw_all(&mut rng).altitude_m;
+            assert!((38_000.0..=43_000.0).contains(&h), "h0 {h}");
+            lo = lo.min(h);
+            hi = hi.max(h);
+        }
+        // uniform within the bin: the draws fill it
+        assert!(lo < 38_100.0 && hi > 42_900.0, "{lo} {hi}");
+    }
+
+    #[test]
+    fn weights_shift_the_mass_of_the_bins() {
+        // 3:1 on [38, 42] km against [26, 38] km: 75 % of the draws in the thin air, against
+        // 25 % without weights
+        let base = Conditions::realistic();
+        let c = base.with_altitude_weights(&[[26_000.0, 38_000.0, 1.0], [38_000.0, 42_000.0, 3.0]]);
+        let n = 20_000;
+        let share = |c: &Conditions| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+            let k = (0..n)
+                .filter(|_| c.draw_all(&mut rng).altitude_m >= 38_000.0)
+                .count();
+            k as f64 / n as f64
+        };
+        // binomial standard deviations are about 0.003: 0.02 is more than six of them
+        assert!((share(&c) - 0.75).abs() < 0.02, "{}", share(&c));
+        assert!((share(&base) - 0.25).abs() < 0.02, "{}", share(&base));
+    }
+
+    #[test]
+    fn weights_consume_the_same_stream_and_leave_the_other_values() {
+        let plain = Conditions::realistic();
+        let weighted = plain.with_altitude_weights(&[[40_000.0, 41_000.0, 1.0]]);
+        let mut a = Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut b = a.clone();
+        for _ in 0..100 {
+            let (da, db) = (plain.draw_all(&mut a), weighted.draw_all(&mut b));
+            assert!((40_000.0..=41_000.0).contains(&db.altitude_m));
+            assert_eq!(
+                DrawnConditions {
+                    altitude_m: 0.0,
+                    airspeed_m_s: 0.0,
+                    ..da
+                },
+                DrawnConditions {
+                    altitude_m: 0.0,
+                    airspeed_m_s: 0.0,
+                    ..db
+                }
+            );
+        }
+        assert_eq!(a.random::<u64>(), b.random::<u64>());
+        // without bins h0 is the former uniform draw, value for value
+        let mut r1 = Xoshiro256PlusPlus::seed_from_u64(9);
+        let mut r2 = r1.clone();
+        for _ in 0..100 {
+            assert_eq!(
+                plain.draw(&mut r1).altitude_m,
+                uniform(&mut r2, plain.altitude_m)
+            );
+            for _ in 0..9 {
+                r2.random::<f64>();
+            }
+        }
+    }
+
+    #[test]
+    fn inverse_cdf_edges() {
+        let c = Conditions::realistic()
+            .with_altitude_weights(&[[30_000.0, 30_000.0, 1.0], [40_000.0, 42_000.0, 1.0]]);
+        assert_eq!(c.altitude_of(0.0), 30_000.0);
+        assert_eq!(c.altitude_of(0.49), 30_000.0);
+        assert_eq!(c.altitude_of(0.5), 40_000.0);
+        assert!((c.altitude_of(0.75) - 41_000.0).abs() < 1e-9);
+        assert!(c.altitude_of(1.0 - f64::EPSILON) <= 42_000.0);
+        assert_eq!(c.altitude_of(1.0), 42_000.0);
+    }
+
+    #[test]
+    fn custom_validation_names_the_key() {
+        let key = |c: Conditions| match c.validate() {
+            Err(SimError::InvalidInput { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let r = Conditions::realistic();
+        let bins = |b: &[[f64; 3]]| r.with_altitude_weights(b);
+        assert_eq!(
+            key(bins(&[[20_000.0, 30_000.0, 1.0]])),
+            "conditions.altitude_weights"
+        );
+        assert_eq!(
+            key(bins(&[[30_000.0, 31_000.0, -1.0]])),
+            "conditions.altitude_weights"
+        );
+        assert_eq!(
+            key(bins(&[[30_000.0, 31_000.0, 0.0]])),
+            "conditions.altitude_weights"
+        );
+        assert_eq!(
+            key(bins(&[[31_000.0, 30_000.0, 1.0]])),
+            "conditions.altitude_weights"
+        );
+        assert_eq!(
+            key(bins(&[[30_000.0, 31_000.0, 1.0]; MAX_ALTITUDE_BINS + 1])),
+            "conditions.altitude_weights"
+        );
+        let mut c = r;
+        c.sensors.rate_noise_deg_s = f64::NAN;
+        assert_eq!(key(c), "conditions.rate_noise");
+        let mut c = r;
+        c.sensors.rate_bias_max_deg_s = -0.1;
+        assert_eq!(key(c), "conditions.rate_bias");
+        let mut c = r;
+        c.alpha_deg = [-3.0, 0.0];
+        assert_eq!(key(c), "conditions.alpha");
+        let mut c = r;
+        c.speed = SpeedRange::Mach([11.0, 30.0]);
+        assert_eq!(key(c), "conditions.mach");
+        bins(&[[26_000.0, 42_000.0, 1.0]; MAX_ALTITUDE_BINS])
+            .validate()
+            .unwrap();
+    }
+
+    #[test]
     fn trim_exists_on_the_corridor_grid() {
         // Dense grid over the realistic corridor: 9 altitudes × 8 Mach × 5 α0 × 3 μ0 × the 64
         // corners of the six aero factors × 2 density factors (138 240 trims).

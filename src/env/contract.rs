@@ -1161,6 +1161,60 @@ mod tests {
     }
 
     #[test]
+    fn condition_fields_round_trip_and_override_a_base() {
+        for set in ConditionSet::ALL {
+            let c = set.conditions();
+            let entries: Vec<(&'static str, Value)> = CONDITION_FIELDS
+                .iter()
+                .map(|f| (f.name, (f.get)(&c)))
+                .collect();
+            assert_eq!(custom_conditions(&entries).unwrap(), c);
+            // a base alone is that set
+            let base = [(CONDITIONS_BASE_KEY, Value::Str(set.name().into()))];
+            assert_eq!(custom_conditions(&base).unwrap(), c);
+        }
+        // the default base is realistic; given keys override it, the others stay
+        let c = custom_conditions(&[
+            ("rate_noise", Value::Float(0.0)),
+            ("airspeed", Value::Floats(vec![4000.0, 4200.0])),
+            (
+                "altitude_weights",
+                Value::Bins(vec![[38_000.0, 42_000.0, 1.0]]),
+            ),
+        ])
+        .unwrap();
+        let r = Conditions::realistic();
+        assert_eq!(c.sensors.rate_noise_deg_s, 0.0);
+        assert_eq!(c.sensors.angle_noise_deg, r.sensors.angle_noise_deg);
+        assert_eq!(c.speed, SpeedRange::Airspeed([4000.0, 4200.0]));
+        assert_eq!(c.altitude_weights(), &[[38_000.0, 42_000.0, 1.0]]);
+        assert_eq!((c.altitude_m, c.aero_factor), (r.altitude_m, r.aero_factor));
+    }
+
+    #[test]
+    fn bad_condition_dicts_name_their_key() {
+        let field = |e: &[(&'static str, Value)]| match custom_conditions(e) {
+            Err(crate::error::SimError::InvalidInput { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let both = [
+            ("mach", Value::Floats(vec![11.0, 12.0])),
+            ("airspeed", Value::Floats(vec![4000.0, 4100.0])),
+        ];
+        assert_eq!(field(&both), "conditions.mach");
+        assert_eq!(field(&[("nope", Value::Float(1.0))]), "conditions.nope");
+        let base = [(CONDITIONS_BASE_KEY, Value::Str("nice".into()))];
+        assert_eq!(field(&base), "conditions.base");
+        let low = [("altitude", Value::Floats(vec![10.0, 20.0]))];
+        assert_eq!(field(&low), "conditions.altitude");
+        let outside = [(
+            "altitude_weights",
+            Value::Bins(vec![[20_000.0, 30_000.0, 1.0]]),
+        )];
+        assert_eq!(field(&outside), "conditions.altitude_weights");
+    }
+
+    #[test]
     fn scenario_round_trips_through_the_options() {
         let s = Scenario::default();
         let mut o = ScenarioOptions::default();

@@ -598,6 +598,63 @@ mod tests {
         assert_eq!(o, t);
     }
 
+    fn thin_air() -> ConditionsSpec {
+        let c = conditions::Conditions {
+            altitude_m: [26_000.0, 43_000.0],
+            ..conditions::Conditions::realistic()
+        }
+        .with_altitude_weights(&[[38_000.0, 43_000.0, 1.0]]);
+        ConditionsSpec::Custom(c)
+    }
+
+    #[test]
+    fn set_conditions_changes_later_episodes_only_and_deterministically() {
+        let mut a = env(ConditionSet::Realistic, 4);
+        for _ in 0..3 {
+            a.reset(&ScenarioOptions::default()).unwrap();
+        }
+        let current = *a.scenario();
+        a.set_conditions(thin_air()).unwrap();
+        assert_eq!(*a.scenario(), current);
+        assert_eq!(a.rng_position(), (4, 3));
+        // an env built on the custom set, at the same generator position, draws the same
+        let mut config = EnvConfig::default();
+        config.distribution.conditions = thin_air();
+        let mut b = HsvEnv::new(config, 4).unwrap();
+        b.set_rng_position(4, 3).unwrap();
+        for _ in 0..20 {
+            a.reset(&ScenarioOptions::default()).unwrap();
+            b.reset(&ScenarioOptions::default()).unwrap();
+            assert_eq!(a.scenario(), b.scenario());
+            let h = a.scenario().initial.altitude_m;
+            assert!((38_000.0..=43_000.0).contains(&h), "{h}");
+            assert_eq!(a.scenario().conditions, thin_air());
+        }
+        // a bad set changes nothing
+        let mut bad = conditions::Conditions::realistic();
+        bad.altitude_m = [1.0, 2.0];
+        let before = a.config().distribution;
+        assert!(a.set_conditions(ConditionsSpec::Custom(bad)).is_err());
+        assert_eq!(a.config().distribution, before);
+    }
+
+    #[test]
+    fn custom_scenario_replays_bit_for_bit() {
+        let mut config = EnvConfig::default();
+        config.distribution.conditions = thin_air();
+        let mut a = HsvEnv::new(config, 8).unwrap();
+        a.reset(&ScenarioOptions::default()).unwrap();
+        let opts = a.scenario().to_options();
+        let mut b = env(ConditionSet::Ideal, 1);
+        b.reset(&opts).unwrap();
+        assert_eq!(a.scenario(), b.scenario());
+        for _ in 0..100 {
+            a.step(&[0.01, 0.0, -0.01]).unwrap();
+            b.step(&[0.01, 0.0, -0.01]).unwrap();
+            assert_eq!(a.record(), b.record());
+        }
+    }
+
     #[test]
     fn realistic_scenario_replays_bit_for_bit() {
         let mut a = env(ConditionSet::Realistic, 21);
