@@ -41,3 +41,31 @@ def env_options_table() -> str:
     for name, (kind, unit, doc) in ENV_PARAMS.items():
         rows.append(f"| `{name}` | {kind} | {unit or '-'} | {fmt(ENV_DEFAULTS[name])} | {doc} |")
     return "\n".join(rows) + "\n"
+
+
+def condition_fields_table() -> str:
+    """The keys of a custom ``conditions`` dict with the values of the named sets, as a Markdown
+    table (docs/env.md's, generated from ``hsv_env._core.CONDITION_FIELDS`` and
+    ``CONDITION_SETS``)."""
+    sets = _core.CONDITION_SETS
+
+    def fmt(v: Any) -> str:
+        if v is None:
+            return "-"
+        if isinstance(v, tuple) and v and isinstance(v[0], tuple):
+            return ", ".join(fmt(b) for b in v)
+        if isinstance(v, tuple):
+            return "(" + ", ".join(f"{x:g}" for x in v) + ")" if v else "none"
+        return f"{v:g}" if isinstance(v, float) else repr(v)
+
+    names = list(sets)
+    rows = [
+        "| key | kind | unit | " + " | ".join(f"`{n}`" for n in names) + " | meaning |",
+        "|---|---|---|" + "---|" * len(names) + "---|",
+    ]
+    for key, (kind, unit, doc) in _core.CONDITION_FIELDS.items():
+        values = " | ".join(fmt(sets[n].get(key)) if key in sets[n] else "-" for n in names)
+        if key == "base":
+            values = " | ".join("-" for _ in names)
+        rows.append(f"| `{key}` | {kind} | {unit or '-'} | {values} | {doc} |")
+    return "\n".join(rows) + "\n"

@@ -214,6 +214,25 @@ pub fn integer(name: &str, v: &Bound<'_, PyAny>, min: u64, max: u64) -> PyResult
     Ok(big as u64)
 }
 
+/// The items of an ordered sequence (list, tuple or array), or an error saying `want`: a set has
+/// no order; bytes, bytearray, str and range are not vectors.
+fn sequence_items<'py>(
+    name: &str,
+    v: &Bound<'py, PyAny>,
+    want: &str,
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let is_array = v.cast::<PyUntypedArray>().is_ok();
+    if !(v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || is_array) {
+        return Err(invalid(
+            name,
+            format!("expected {want}, got {} {}", type_name(v), v.repr()?),
+        ));
+    }
+    v.try_iter()?
+        .collect::<PyResult<_>>()
+        .map_err(|_| invalid(name, format!("expected {want}")))
+}
+
 /// A flat sequence of reals (list, tuple or 1-D array), of length `n` if given.
 pub fn reals(name: &str, v: &Bound<'_, PyAny>, n: Option<usize>) -> PyResult<Vec<f64>> {
     let want = || match n {
@@ -232,19 +251,7 @@ pub fn reals(name: &str, v: &Bound<'_, PyAny>, n: Option<usize>) -> PyResult<Vec
             ));
         }
     }
-    // Ordered sequences only: a set has no order; bytes, bytearray, str and range are not
-    // vectors of reals.
-    let is_array = v.cast::<PyUntypedArray>().is_ok();
-    if !(v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || is_array) {
-        return Err(invalid(
-            name,
-            format!("expected {}, got {} {}", want(), type_name(v), v.repr()?),
-        ));
-    }
-    let items: Vec<Bound<'_, PyAny>> = v
-        .try_iter()?
-        .collect::<PyResult<_>>()
-        .map_err(|_| invalid(name, format!("expected {}", want())))?;
+    let items = sequence_items(name, v, &want())?;
     if let Some(n) = n {
         if items.len() != n {
             return Err(invalid(
@@ -408,20 +415,13 @@ pub fn to_value(name: &str, kind: &Kind, v: &Bound<'_, PyAny>) -> PyResult<Value
 
 /// A sequence (list, tuple or (n, 3) array) of at most `max` bins (lo, hi, weight).
 fn bins(name: &str, v: &Bound<'_, PyAny>, max: usize) -> PyResult<Vec<[f64; 3]>> {
-    let want = || format!("expected a list of at most {max} (lo, hi, weight) bins");
-    let is_array = v.cast::<PyUntypedArray>().is_ok();
-    if !(v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || is_array) {
+    let want = format!("a list of at most {max} (lo, hi, weight) bins");
+    let items = sequence_items(name, v, &want)?;
+    if items.len() > max {
         return Err(invalid(
             name,
-            format!("{}, got {} {}", want(), type_name(v), v.repr()?),
+            format!("expected {want}, got {}", items.len()),
         ));
-    }
-    let items: Vec<Bound<'_, PyAny>> = v
-        .try_iter()?
-        .collect::<PyResult<_>>()
-        .map_err(|_| invalid(name, want()))?;
-    if items.len() > max {
-        return Err(invalid(name, format!("{}, got {}", want(), items.len())));
     }
     items
         .iter()
@@ -438,15 +438,7 @@ fn bins(name: &str, v: &Bound<'_, PyAny>, max: usize) -> PyResult<Vec<[f64; 3]>>
 fn custom_conditions(d: &Bound<'_, PyDict>) -> PyResult<Conditions> {
     let mut entries: Vec<(&'static str, Value)> = Vec::new();
     for (k, x) in d.iter() {
-        let key = k.extract::<String>().map_err(|_| {
-            invalid(
-                "conditions",
-                format!(
-                    "keys must be str, got {}",
-                    k.repr().map(|r| r.to_string()).unwrap_or_default()
-                ),
-            )
-        })?;
+        let key = dict_key("conditions", &k)?;
         if key == contract::CONDITIONS_BASE_KEY {
             let name = format!("conditions.{key}");
             let v = to_value(&name, &Kind::Choice(&ConditionSet::NAMES), &x)?;
@@ -511,11 +503,16 @@ pub fn from_value<'py>(py: Python<'py>, v: &Value, tuples: bool) -> PyResult<Bou
     })
 }
 
-/// A dict key as a str, or an `InvalidInputError`.
+/// A dict key of the options as a str, or an `InvalidInputError`.
 pub fn key_str(k: &Bound<'_, PyAny>) -> PyResult<String> {
+    dict_key("options", k)
+}
+
+/// A key of the dict `name` as a str, or an `InvalidInputError` naming `name`.
+fn dict_key(name: &str, k: &Bound<'_, PyAny>) -> PyResult<String> {
     k.extract::<String>().map_err(|_| {
         invalid(
-            "options",
+            name,
             format!(
                 "keys must be str, got {}",
                 k.repr().map(|r| r.to_string()).unwrap_or_default()

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from hsv_env.config import env_options_table
+from hsv_env.config import condition_fields_table, env_options_table
 from hsv_env.observation import layout_table
 from hsv_env.options import reset_options_table
 
@@ -21,6 +21,10 @@ SECTIONS = {
     "observation-layout": layout_table,
     "reset-options": reset_options_table,
     "env-options": env_options_table,
+}
+#: Tables that only some documents carry (the README stays short): name -> (make, documents).
+EXTRA_SECTIONS = {
+    "condition-fields": (condition_fields_table, (ROOT / "docs" / "env.md",)),
 }
 
 
@@ -34,7 +38,9 @@ def _block(name: str) -> re.Pattern[str]:
 def test_readme_tables_are_generated_from_the_core(document: Path):
     text = document.read_text()
     updated = text
-    for name, make in SECTIONS.items():
+    sections = dict(SECTIONS)
+    sections.update({n: m for n, (m, docs) in EXTRA_SECTIONS.items() if document in docs})
+    for name, make in sections.items():
         pattern = _block(name)
         assert pattern.search(updated), f"{document.name} lacks the generated block {name!r}"
         updated = pattern.sub(lambda m, make=make: m.group(1) + make() + m.group(3), updated)
@@ -58,6 +64,9 @@ def test_tables_cover_the_whole_contract():
     env = env_options_table()
     for name in core.ENV_DEFAULTS:
         assert f"`{name}`" in env
+    fields = condition_fields_table()
+    for key in core.CONDITION_FIELDS:
+        assert f"`{key}`" in fields
     reset = reset_options_table()
     for section, keys in core.RESET_OPTIONS.items():
         for key in keys:
