@@ -136,3 +136,67 @@ def test_report_curves_take_packaged_names(tmp_path: Path) -> None:
     out = tmp_path / "curves.png"
     curves({"PPO": ["ppo"], "PPO residual": ["ppo_residual"]}, out)
     assert out.stat().st_size > 10_000
+
+
+TINY_CURRICULUM = """
+total_timesteps: 64
+num_envs: 2
+seed: 3
+env:
+  conditions: {altitude: [26000, 43000], altitude_weights: [[38000, 43000, 1]]}
+curriculum:
+  - {timestep: 0, conditions: {base: ideal, rate_noise: 0.01}}
+  - [40, {altitude: [26000, 43000], altitude_weights: [[38000, 43000, 1]]}]
+"""
+
+
+def test_a_curriculum_parses_and_switches_the_rust_batch(tmp_path: Path) -> None:
+    import numpy as np
+
+    from hsv_env.train.ppo import Curriculum, make_training_venv
+
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY_CURRICULUM)
+    cfg = load_config(path)
+    assert TrainConfig.from_dict(cfg.to_dict()) == cfg
+    assert [s.timestep for s in cfg.curriculum] == [0, 40]
+    assert cfg.curriculum[0].conditions["airspeed"] == [4590.0, 4590.0]  # the core's full form
+    venv = make_training_venv(cfg)
+    assert venv.get_attr("conditions")[0]["altitude_weights"] == [[38000.0, 43000.0, 1.0]]
+    curriculum = Curriculum(venv, cfg.curriculum)
+    assert curriculum.update(0) and not curriculum.update(39)
+    venv.reset()
+    assert venv.scenario(0)["initial"]["altitude"] == 33000.0
+    assert venv.scenario(1)["sensors"]["rate_noise"] == 0.01
+    assert curriculum.update(40) and curriculum.current == 1
+    actions = np.zeros((2, 3), dtype=np.float32)
+    for _ in range(1000):  # up to the time limit: the autoresets draw from the second stage
+        venv.step_async(actions)
+        _, _, dones, _ = venv.step_wait()
+        if dones.all():
+            break
+    for i in range(2):
+        h = venv.reset_infos[i]["scenario"]["initial"]["altitude"]
+        assert 38000.0 <= h <= 43000.0
+
+
+@pytest.mark.parametrize(
+    ("curriculum", "message"),
+    [
+        ("ideal", "curriculum: expected a list"),
+        ([{"timestep": 0}], r"curriculum\[0\]\.conditions: required"),
+        ([{"timestep": -1, "conditions": "ideal"}], r"curriculum\[0\]\.timestep"),
+        ([{"timestep": 0, "conditions": {"altitude": [1, 2]}}], "conditions.altitude"),
+        ([{"timestep": 0, "conditions": 3}], r"curriculum\[0\]\.conditions: expected"),
+        ([[5, "ideal"], [5, "realistic"]], "increase strictly"),
+        ([{"timestep": 0, "conditions": "ideal", "when": 1}], "unknown key 'when'"),
+    ],
+)
+def test_bad_curricula_name_the_stage(curriculum, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        TrainConfig.from_dict({"total_timesteps": 10, "curriculum": curriculum})
+    with pytest.raises(ValueError, match="curriculum: switches the distribution"):
+        TrainConfig.from_dict(
+            {"total_timesteps": 10, "curriculum": [[0, "ideal"]],
+             "oversample": {"altitude": [38000, 42000], "fraction": 0.5}}
+        )  # fmt: skip

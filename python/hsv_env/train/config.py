@@ -11,7 +11,10 @@ The sections passed through to other checkers keep their own checks: ``env`` (HS
 keywords, checked by the env), ``ppo``/``sac`` (Stable-Baselines3's keyword arguments, checked by
 SB3; ``ppo.learning_rate_schedule: linear`` anneals the rate to zero), ``features``, ``residual``
 and ``penalty`` (the policy pipeline's, :mod:`hsv_env.policies.pipeline`) and ``vec_normalize``
-(SB3's ``VecNormalize`` keywords).
+(SB3's ``VecNormalize`` keywords). ``env.conditions`` may be a custom condition set (a dict,
+docs/env.md "Custom training distributions"), and ``curriculum`` a list of stages
+``{timestep, conditions}`` that switch the training distribution on the Rust batch
+(``HSVVecEnv.set_conditions``) once the run has taken that many environment steps.
 """
 
 from __future__ import annotations
@@ -135,6 +138,56 @@ class OversampleConfig:
 
 
 @dataclass(frozen=True)
+class CurriculumStage:
+    """From ``timestep`` environment steps on, the training episodes are drawn from
+    ``conditions`` (a condition-set name or a custom dict, checked by the core; kept in the
+    core's full form, so that a configuration reads back to itself)."""
+
+    timestep: int
+    conditions: str | dict[str, Any]
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "curriculum[0]") -> CurriculumStage:
+        if isinstance(data, list | tuple) and len(data) == 2:
+            data = {"timestep": data[0], "conditions": data[1]}
+        d = _mapping(where, data)
+        _known(where, d, cls)
+        for key in ("timestep", "conditions"):
+            if key not in d:
+                raise ValueError(f"{where}.{key}: required")
+        conditions = d["conditions"]
+        if not isinstance(conditions, str | Mapping):
+            raise ValueError(
+                f"{where}.conditions: expected a condition-set name or a mapping, "
+                f"got {conditions!r}"
+            )
+        from hsv_env import _core
+
+        try:  # the core's check, once; its full form of the set
+            canonical = _core.Env(
+                {"conditions": dict(conditions) if isinstance(conditions, Mapping) else conditions},
+                0,
+            ).conditions()
+        except ValueError as e:
+            raise ValueError(f"{where}.conditions: {e}") from None
+        return cls(timestep=_int(f"{where}.timestep", d["timestep"]), conditions=canonical)
+
+
+def _curriculum(where: str, data: Any) -> tuple[CurriculumStage, ...]:
+    if data is None:
+        return ()
+    if not isinstance(data, list | tuple):
+        raise ValueError(
+            f"{where}: expected a list of stages {{timestep, conditions}}, got {data!r}"
+        )
+    stages = tuple(CurriculumStage.from_dict(s, f"{where}[{i}]") for i, s in enumerate(data))
+    steps = [s.timestep for s in stages]
+    if steps != sorted(set(steps)):
+        raise ValueError(f"{where}: the stages' timesteps must increase strictly, got {steps}")
+    return stages
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """One training run's configuration (every key of a ``train/configs`` file)."""
 
@@ -166,6 +219,8 @@ class TrainConfig:
     #: Environment steps between checkpoints (0: none).
     checkpoint_freq_steps: int = 0
     oversample: OversampleConfig | None = None
+    #: Stages of the training distribution, by environment step (the Rust batch only).
+    curriculum: tuple[CurriculumStage, ...] = ()
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "config") -> TrainConfig:
@@ -183,6 +238,13 @@ class TrainConfig:
             return None if v is None or v == {} else _mapping(f"{where}: {key}", v)
 
         over = d.get("oversample")
+        curriculum = _curriculum(f"{where}: curriculum", d.get("curriculum"))
+        if curriculum and over:
+            raise ValueError(
+                f"{where}: curriculum: switches the distribution of the Rust batch, which an "
+                "oversample section replaces by a DummyVecEnv; use altitude_weights in the "
+                "stages' conditions instead of oversample"
+            )
         return cls(
             total_timesteps=_int(f"{where}: total_timesteps", d["total_timesteps"], lo=1),
             algorithm=algo,
@@ -205,6 +267,7 @@ class TrainConfig:
             oversample=None
             if not over
             else OversampleConfig.from_dict(over, f"{where}: oversample"),
+            curriculum=curriculum,
         )
 
     def to_dict(self) -> dict[str, Any]:

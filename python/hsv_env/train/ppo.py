@@ -34,7 +34,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .config import OversampleConfig, TrainConfig
+from .config import CurriculumStage, OversampleConfig, TrainConfig
 from .config import load_config as _load_typed
 
 #: The shipped ``ppo`` configuration, relative to a checkout of the repository.
@@ -85,6 +85,8 @@ def check_config(cfg: dict[str, Any]) -> None:
                 "oversample"):  # fmt: skip
         if cfg.get(key) is not None and not isinstance(cfg[key], dict):
             raise ValueError(f"{key}: expected a mapping, got {type(cfg[key]).__name__}")
+    if cfg.get("curriculum") is not None and not isinstance(cfg["curriculum"], list | tuple):
+        raise ValueError(f"curriculum: expected a list, got {type(cfg['curriculum']).__name__}")
     feature_config(cfg.get("features"))
     residual_config(cfg.get("residual"))
     oversample_config(cfg.get("oversample"))
@@ -177,6 +179,28 @@ def make_training_venv(config: dict[str, Any] | TrainConfig) -> Any:
     venv = DummyVecEnv([make] * n)
     venv.seed(seed)
     return venv
+
+
+class Curriculum:
+    """Applies the ``curriculum`` stages of a configuration to the training batch: the stage
+    of the last ``timestep`` reached is set with ``HSVVecEnv.set_conditions`` (each sub-env
+    draws from it at its next autoreset), once per stage."""
+
+    def __init__(self, venv: Any, stages: tuple[CurriculumStage, ...]) -> None:
+        if stages and not hasattr(venv, "set_conditions"):
+            raise ValueError(
+                "curriculum: the training VecEnv has no set_conditions (not the Rust batch)"
+            )
+        self.venv, self.stages, self.current = venv, stages, -1
+
+    def update(self, timesteps: int) -> bool:
+        """Sets the stage of ``timesteps`` if it is not the current one; whether it did."""
+        reached = [i for i, s in enumerate(self.stages) if s.timestep <= timesteps]
+        if not reached or reached[-1] == self.current:
+            return False
+        self.current = reached[-1]
+        self.venv.set_conditions(self.stages[self.current].conditions)
+        return True
 
 
 VALIDATION_SEED_BASE = 900_000  # validation episodes: seeds 900000 + 1000·severity_index + k
@@ -383,6 +407,8 @@ def _run(
     best = {"score": -np.inf}
     ck = cfg.checkpoint_freq_steps
 
+    curriculum = Curriculum(venv, cfg.curriculum)
+
     class Callback(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
@@ -390,6 +416,9 @@ def _run(
             self.next_ck = ck or None
 
         def _on_step(self) -> bool:
+            if curriculum.update(self.num_timesteps):
+                print(f"[curriculum] steps={self.num_timesteps} stage={curriculum.current}",
+                      flush=True)  # fmt: skip
             if self.next_eval is not None and self.num_timesteps >= self.next_eval:
                 self.next_eval += ev_cfg.freq_steps
                 self._evaluate()
@@ -423,6 +452,7 @@ def _run(
     t_start = time.perf_counter()
     cb.init_callback(model)
     cb._evaluate()  # step 0: the untrained policy (for a residual, its base controller)
+    curriculum.update(0)  # a stage at timestep 0 sets the first episodes' distribution
     model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
     wall = time.perf_counter() - t_start
     cb._evaluate()
