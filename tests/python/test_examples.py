@@ -15,6 +15,7 @@ EXAMPLES = {
     "vector_env.py": (["--envs", "4", "--steps", "20"], "SB3 VecEnv: 4 sub-envs"),
     "score_policy.py": (["--per-severity", "1"], "| my policy |"),
     "compare_controllers.py": (["--per-severity", "1"], "| tsmc_smdo |"),
+    "training_distribution.py": (["--envs", "4", "--episodes", "2"], "stage 2 (realistic)"),
 }
 
 
