@@ -9,7 +9,7 @@
 
 use hsv_env::controllers::{normalise_action, NominalModel};
 use hsv_env::dynamics::{self, idx, StateVector, Uncertainty};
-use hsv_env::env::conditions::ConditionSet;
+use hsv_env::env::conditions::{ConditionSet, ConditionsSpec};
 use hsv_env::env::scenario::{ScenarioOptions, Severity};
 use hsv_env::env::{EnvConfig, HsvEnv};
 use hsv_env::lanes::{self, LaneJob, LaneResult};
@@ -222,7 +222,7 @@ fn lockstep_episode_against_the_scalar_reference() {
     // errors are set explicitly below.
     env.reset(&ScenarioOptions {
         severity: Some(Severity::Severe),
-        conditions: Some(ConditionSet::Ideal),
+        conditions: Some(ConditionsSpec::Named(ConditionSet::Ideal)),
         ..ScenarioOptions::default()
     })
     .unwrap();
@@ -283,7 +283,7 @@ fn lockstep_episode_against_the_scalar_reference() {
 fn a_simulator_and_an_env_fly_bit_identical_trajectories() {
     let mut env = HsvEnv::new(EnvConfig::default(), 3).unwrap();
     env.reset(&ScenarioOptions {
-        conditions: Some(ConditionSet::Ideal),
+        conditions: Some(ConditionsSpec::Named(ConditionSet::Ideal)),
         severity: Some(Severity::Severe),
         ..ScenarioOptions::default()
     })

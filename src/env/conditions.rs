@@ -85,6 +85,10 @@ impl ConditionSet {
 }
 
 /// The condition set of an env or an episode: a named one, or custom parameters.
+#[allow(
+    clippy::large_enum_variant,
+    reason = "Copy like the configuration and the scenario that hold it; one per env, copied at a reset"
+)]
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ConditionsSpec {
     /// One of the named sets.
@@ -316,7 +320,7 @@ impl Conditions {
             }
         }
         let b = self.sensors.rate_bias_max_deg_s;
-        if !(b >= 0.0) {
+        if b.is_nan() || b < 0.0 {
             return Err(SimError::invalid(
                 "conditions.rate_bias",
                 format!("the largest gyro bias must be >= 0 deg/s, got {b}"),
