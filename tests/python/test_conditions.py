@@ -217,3 +217,18 @@ def test_drawn_altitudes_lie_in_bins_of_positive_weight(bins, seed):
     for _ in range(20):
         h = env.reset(None, None)[1]["scenario"]["initial_altitude"]
         assert any(lo <= h <= hi and w > 0 for lo, hi, w in rows), (h, rows)
+
+
+def test_a_custom_set_survives_pickling_and_copies():
+    import copy
+    import pickle
+
+    env = HSVCentroidEnv(conditions=THIN_AIR)
+    env.reset(seed=7)
+    env.set_conditions({"base": "ideal", "rate_noise": 0.02})
+    clones = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
+    want = env.reset()[1]["scenario"]
+    for c in clones:
+        assert c.conditions == env.conditions
+        assert c.reset()[1]["scenario"] == want
+    assert want["initial"]["altitude"] == 33000.0 and want["sensors"]["rate_noise"] == 0.02
