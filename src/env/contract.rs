@@ -288,13 +288,7 @@ macro_rules! range_row {
 /// The keys of the `Simulator`'s `config` dict (docs/model.md §2, §5, §7), in documentation
 /// order. Ranges are checked by [`SimConfig::validate`].
 pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
-    float_row!(
-        SimKey,
-        "kappa",
-        "",
-        "shift mass fraction κ ∈ [0.001, 1] (docs/model.md §5.2)",
-        kappa
-    ),
+    float_row! { SimKey, "kappa", "", "shift mass fraction κ ∈ [0.001, 1] (docs/model.md §5.2)", kappa },
     SimKey {
         name: "substeps",
         kind: Kind::Int {
@@ -310,20 +304,8 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
             }
         },
     },
-    float_row!(
-        SimKey,
-        "ixz",
-        "kg·m²",
-        "product of inertia Ixz of J0 (docs/model.md §2)",
-        ixz_kg_m2
-    ),
-    float_row!(
-        SimKey,
-        "thrust",
-        "N",
-        "constant thrust along body x through O (docs/model.md §2)",
-        thrust_n
-    ),
+    float_row! { SimKey, "ixz", "kg·m²", "product of inertia Ixz of J0 (docs/model.md §2)", ixz_kg_m2 },
+    float_row! { SimKey, "thrust", "N", "constant thrust along body x through O (docs/model.md §2)", thrust_n },
     SimKey {
         name: "shift_profile",
         kind: Kind::Choice(&ShiftProfileKind::NAMES),
@@ -344,27 +326,9 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
         get: |c| Value::Floats(c.shift.vector_m.iter().copied().collect()),
         set: |c, v| c.shift.vector_m = v.array::<3>().into(),
     },
-    float_row!(
-        SimKey,
-        "shift_onset",
-        "s",
-        "onset t0 of the shift",
-        shift.onset_s
-    ),
-    float_row!(
-        SimKey,
-        "shift_ramp_time",
-        "s",
-        "ramp time T_ramp of the `ramp` profile",
-        shift.ramp_time_s
-    ),
-    float_row!(
-        SimKey,
-        "shift_frequency",
-        "Hz",
-        "frequency f of the `sine` profile, mean jump rate of `random`",
-        shift.frequency_hz
-    ),
+    float_row! { SimKey, "shift_onset", "s", "onset t0 of the shift", shift.onset_s },
+    float_row! { SimKey, "shift_ramp_time", "s", "ramp time T_ramp of the `ramp` profile", shift.ramp_time_s },
+    float_row! { SimKey, "shift_frequency", "Hz", "frequency f of the `sine` profile, mean jump rate of `random`", shift.frequency_hz },
     SimKey {
         name: "aero_scale",
         kind: Kind::Floats(6),
@@ -373,13 +337,7 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
         get: |c| Value::Floats(c.uncertainty.aero_scale.to_vec()),
         set: |c, v| c.uncertainty.aero_scale = v.array::<6>(),
     },
-    float_row!(
-        SimKey,
-        "density_scale",
-        "",
-        "factor on the USSA-76 density, in [0.1, 2]",
-        uncertainty.density_scale
-    ),
+    float_row! { SimKey, "density_scale", "", "factor on the USSA-76 density, in [0.1, 2]", uncertainty.density_scale },
     SimKey {
         name: "seed",
         kind: Kind::Int {
@@ -400,31 +358,13 @@ pub const SIMULATOR_CONFIG: &[SimKey<SimConfig>] = &[
 /// The keys of the `Simulator`'s `initial` dict (docs/model.md §7), SI units, angles in rad.
 /// Ranges are checked by [`InitialCondition::validate`].
 pub const SIMULATOR_INITIAL: &[SimKey<InitialCondition>] = &[
-    float_row!(
-        SimKey,
-        "altitude",
-        "m",
-        "altitude h, in [0, 86 000]",
-        altitude_m
-    ),
-    float_row!(
-        SimKey,
-        "velocity",
-        "m/s",
-        "airspeed V, in [100, 10 000]",
-        airspeed_m_s
-    ),
-    float_row!(SimKey, "alpha", "rad", "angle of attack α", alpha_rad),
-    float_row!(SimKey, "beta", "rad", "sideslip β", beta_rad),
-    float_row!(
-        SimKey,
-        "bank",
-        "rad",
-        "bank angle μ about the velocity",
-        mu_rad
-    ),
-    float_row!(SimKey, "gamma", "rad", "flight-path angle γ", gamma_rad),
-    float_row!(SimKey, "chi", "rad", "heading χ", chi_rad),
+    float_row! { SimKey, "altitude", "m", "altitude h, in [0, 86 000]", altitude_m },
+    float_row! { SimKey, "velocity", "m/s", "airspeed V, in [100, 10 000]", airspeed_m_s },
+    float_row! { SimKey, "alpha", "rad", "angle of attack α", alpha_rad },
+    float_row! { SimKey, "beta", "rad", "sideslip β", beta_rad },
+    float_row! { SimKey, "bank", "rad", "bank angle μ about the velocity", mu_rad },
+    float_row! { SimKey, "gamma", "rad", "flight-path angle γ", gamma_rad },
+    float_row! { SimKey, "chi", "rad", "heading χ", chi_rad },
     SimKey {
         name: "omega",
         kind: Kind::Floats(3),
@@ -434,6 +374,24 @@ pub const SIMULATOR_INITIAL: &[SimKey<InitialCondition>] = &[
         set: |c, v| c.omega_b = v.array::<3>().into(),
     },
 ];
+
+/// A [`CONDITION_FIELDS`] row of the speed range in `SpeedRange::$variant` (`None` when the set's
+/// speed range is of the other kind).
+macro_rules! speed_row {
+    ($name:literal, $unit:literal, $doc:literal, $variant:ident) => {
+        SimKey {
+            name: $name,
+            kind: Kind::Floats(2),
+            unit: $unit,
+            doc: $doc,
+            get: |c| match c.speed {
+                SpeedRange::$variant(r) => Value::Floats(r.to_vec()),
+                _ => Value::None,
+            },
+            set: |c, v| c.speed = SpeedRange::$variant(v.array()),
+        }
+    };
+}
 
 /// The key of a `conditions` dict that names the set its other keys override.
 pub const CONDITIONS_BASE_KEY: &str = "base";
@@ -445,7 +403,7 @@ pub const CONDITIONS_BASE_DOC: &str =
 /// (docs/env.md "Custom training distributions"). Ranges (lo, hi) with lo = hi are fixed values.
 /// Checked by [`Conditions::validate`] (errors name `conditions.<key>`).
 pub const CONDITION_FIELDS: &[SimKey<Conditions>] = &[
-    range_row!("altitude", "m", "initial altitude h0 range, within [20 000, 60 000]", altitude_m),
+    range_row! { "altitude", "m", "initial altitude h0 range, within [20 000, 60 000]", altitude_m },
     SimKey {
         name: "altitude_weights",
         kind: Kind::Bins {
@@ -460,38 +418,18 @@ pub const CONDITION_FIELDS: &[SimKey<Conditions>] = &[
             }
         },
     },
-    SimKey {
-        name: "mach",
-        kind: Kind::Floats(2),
-        unit: "",
-        doc: "initial Mach range, within [4, 24], V0 = M a(h0) (USSA-76); give mach or airspeed",
-        get: |c| match c.speed {
-            SpeedRange::Mach(r) => Value::Floats(r.to_vec()),
-            SpeedRange::Airspeed(_) => Value::None,
-        },
-        set: |c, v| c.speed = SpeedRange::Mach(v.array()),
-    },
-    SimKey {
-        name: "airspeed",
-        kind: Kind::Floats(2),
-        unit: "m/s",
-        doc: "initial airspeed range, within [100, 10 000] (instead of mach)",
-        get: |c| match c.speed {
-            SpeedRange::Airspeed(r) => Value::Floats(r.to_vec()),
-            SpeedRange::Mach(_) => Value::None,
-        },
-        set: |c, v| c.speed = SpeedRange::Airspeed(v.array()),
-    },
-    range_row!("alpha", "deg", "initial angle of attack range, within [-2, 12]", alpha_deg),
-    range_row!("beta", "deg", "initial sideslip range, within [-5, 5]", beta_deg),
-    range_row!("bank", "deg", "initial bank angle range, within [-80, 80]", bank_deg),
-    range_row!("aero_factor", "", "range of each factor on CL, CD, CY, Cl, Cm, Cn, within [0.5, 1.5]", aero_factor),
-    range_row!("density_factor", "", "range of the factor on the USSA-76 density, within [0.5, 1.5]", density_factor),
-    float_row!(SimKey, "rate_noise", "deg/s", "white-noise std of the rate gyros, in [0, 5]", sensors.rate_noise_deg_s),
-    float_row!(SimKey, "rate_bias", "deg/s", "largest gyro bias: each axis's bias is U(-b, b) per episode, b in [0, 5]", sensors.rate_bias_max_deg_s),
-    float_row!(SimKey, "angle_noise", "deg", "white-noise std of the measured alpha, beta and bank, in [0, 5]", sensors.angle_noise_deg),
-    float_row!(SimKey, "airspeed_noise", "m/s", "white-noise std of the measured airspeed, in [0, 500]", sensors.airspeed_noise_m_s),
-    float_row!(SimKey, "altitude_noise", "m", "white-noise std of the measured altitude, in [0, 5000]", sensors.altitude_noise_m),
+    speed_row! { "mach", "", "initial Mach range, within [4, 24], V0 = M a(h0) (USSA-76); give mach or airspeed", Mach },
+    speed_row! { "airspeed", "m/s", "initial airspeed range, within [100, 10 000] (instead of mach)", Airspeed },
+    range_row! { "alpha", "deg", "initial angle of attack range, within [-2, 12]", alpha_deg },
+    range_row! { "beta", "deg", "initial sideslip range, within [-5, 5]", beta_deg },
+    range_row! { "bank", "deg", "initial bank angle range, within [-80, 80]", bank_deg },
+    range_row! { "aero_factor", "", "range of each factor on CL, CD, CY, Cl, Cm, Cn, within [0.5, 1.5]", aero_factor },
+    range_row! { "density_factor", "", "range of the factor on the USSA-76 density, within [0.5, 1.5]", density_factor },
+    float_row! { SimKey, "rate_noise", "deg/s", "white-noise std of the rate gyros, in [0, 5]", sensors.rate_noise_deg_s },
+    float_row! { SimKey, "rate_bias", "deg/s", "largest gyro bias: each axis's bias is U(-b, b) per episode, b in [0, 5]", sensors.rate_bias_max_deg_s },
+    float_row! { SimKey, "angle_noise", "deg", "white-noise std of the measured alpha, beta and bank, in [0, 5]", sensors.angle_noise_deg },
+    float_row! { SimKey, "airspeed_noise", "m/s", "white-noise std of the measured airspeed, in [0, 500]", sensors.airspeed_noise_m_s },
+    float_row! { SimKey, "altitude_noise", "m", "white-noise std of the measured altitude, in [0, 5000]", sensors.altitude_noise_m },
 ];
 
 /// The key `name` of a `conditions` dict, if any.
@@ -685,7 +623,7 @@ pub const ENV_PARAMS: &[EnvParam] = &[
                 .map(|d| u32::try_from(d).unwrap_or(u32::MAX))
         },
     },
-    float_row!(EnvParam, "kappa", "", "shift mass fraction, in [0.001, 1]", kappa),
+    float_row! { EnvParam, "kappa", "", "shift mass fraction, in [0.001, 1]", kappa },
     EnvParam {
         name: "substeps",
         kind: Kind::Int {

@@ -50,6 +50,17 @@ def _mapping(where: str, value: Any) -> dict[str, Any]:
     return copy.deepcopy(dict(value))
 
 
+def _section(where: str, data: Any, cls: type, required: tuple[str, ...] = ()) -> dict[str, Any]:
+    """A copy of the mapping ``data`` of the dataclass ``cls``: only its keys, the ``required``
+    ones present."""
+    d = _mapping(where, data)
+    _known(where, d, cls)
+    for key in required:
+        if key not in d:
+            raise ValueError(f"{where}.{key}: required")
+    return d
+
+
 def _known(where: str, data: Mapping[str, Any], cls: type) -> None:
     names = [f.name for f in dataclasses.fields(cls)]
     unknown = sorted(set(data) - set(names))
@@ -120,11 +131,7 @@ class OversampleConfig:
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "oversample") -> OversampleConfig:
-        d = _mapping(where, data)
-        _known(where, d, cls)
-        for key in ("altitude", "fraction"):
-            if key not in d:
-                raise ValueError(f"{where}.{key}: required")
+        d = _section(where, data, cls, ("altitude", "fraction"))
         alt = d["altitude"]
         if not isinstance(alt, list | tuple) or len(alt) != 2:
             raise ValueError(f"{where}.altitude: expected [lo, hi] (m), got {alt!r}")
@@ -150,11 +157,7 @@ class CurriculumStage:
     def from_dict(cls, data: Any, where: str = "curriculum[0]") -> CurriculumStage:
         if isinstance(data, list | tuple) and len(data) == 2:
             data = {"timestep": data[0], "conditions": data[1]}
-        d = _mapping(where, data)
-        _known(where, d, cls)
-        for key in ("timestep", "conditions"):
-            if key not in d:
-                raise ValueError(f"{where}.{key}: required")
+        d = _section(where, data, cls, ("timestep", "conditions"))
         conditions = d["conditions"]
         if not isinstance(conditions, str | Mapping):
             raise ValueError(
