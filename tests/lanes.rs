@@ -9,7 +9,7 @@
 
 use hsv_env::controllers::{normalise_action, NominalModel};
 use hsv_env::dynamics::{self, idx, StateVector, Uncertainty};
-use hsv_env::env::conditions::ConditionSet;
+use hsv_env::env::conditions::{ConditionSet, ConditionsSpec};
 use hsv_env::env::scenario::{ScenarioOptions, Severity};
 use hsv_env::env::{EnvConfig, HsvEnv};
 use hsv_env::lanes::{self, LaneJob, LaneResult};
@@ -220,7 +220,7 @@ fn ideal_severe_env(seed: u64) -> HsvEnv {
     let mut env = HsvEnv::new(EnvConfig::default(), seed).unwrap();
     env.reset(&ScenarioOptions {
         severity: Some(Severity::Severe),
-        conditions: Some(ConditionSet::Ideal),
+        conditions: Some(ConditionsSpec::Named(ConditionSet::Ideal)),
         ..ScenarioOptions::default()
     })
     .unwrap();

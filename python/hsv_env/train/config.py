@@ -11,7 +11,10 @@ The sections passed through to other checkers keep their own checks: ``env`` (HS
 keywords, checked by the env), ``ppo``/``sac`` (Stable-Baselines3's keyword arguments, checked by
 SB3; ``ppo.learning_rate_schedule: linear`` anneals the rate to zero), ``features``, ``residual``
 and ``penalty`` (the policy pipeline's, :mod:`hsv_env.policies.pipeline`) and ``vec_normalize``
-(SB3's ``VecNormalize`` keywords).
+(SB3's ``VecNormalize`` keywords). ``env.conditions`` may be a custom condition set (a dict,
+docs/env.md "Custom training distributions"), and ``curriculum`` a list of stages
+``{timestep, conditions}`` that switch the training distribution on the Rust batch
+(``HSVVecEnv.set_conditions``) once the run has taken that many environment steps.
 """
 
 from __future__ import annotations
@@ -45,6 +48,17 @@ def _mapping(where: str, value: Any) -> dict[str, Any]:
     if not isinstance(value, Mapping):
         raise ValueError(f"{where}: expected a mapping, got {value!r}")
     return copy.deepcopy(dict(value))
+
+
+def _section(where: str, data: Any, cls: type, required: tuple[str, ...] = ()) -> dict[str, Any]:
+    """A copy of the mapping ``data`` of the dataclass ``cls``: only its keys, the ``required``
+    ones present."""
+    d = _mapping(where, data)
+    _known(where, d, cls)
+    for key in required:
+        if key not in d:
+            raise ValueError(f"{where}.{key}: required")
+    return d
 
 
 def _known(where: str, data: Mapping[str, Any], cls: type) -> None:
@@ -117,11 +131,7 @@ class OversampleConfig:
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "oversample") -> OversampleConfig:
-        d = _mapping(where, data)
-        _known(where, d, cls)
-        for key in ("altitude", "fraction"):
-            if key not in d:
-                raise ValueError(f"{where}.{key}: required")
+        d = _section(where, data, cls, ("altitude", "fraction"))
         alt = d["altitude"]
         if not isinstance(alt, list | tuple) or len(alt) != 2:
             raise ValueError(f"{where}.altitude: expected [lo, hi] (m), got {alt!r}")
@@ -132,6 +142,52 @@ class OversampleConfig:
         if not 0.0 < f <= 1.0:
             raise ValueError(f"{where}.fraction: must be in (0, 1], got {f}")
         return cls(altitude=(lo, hi), fraction=f)
+
+
+@dataclass(frozen=True)
+class CurriculumStage:
+    """From ``timestep`` environment steps on, the training episodes are drawn from
+    ``conditions`` (a condition-set name or a custom dict, checked by the core; kept in the
+    core's full form, so that a configuration reads back to itself)."""
+
+    timestep: int
+    conditions: str | dict[str, Any]
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "curriculum[0]") -> CurriculumStage:
+        if isinstance(data, list | tuple) and len(data) == 2:
+            data = {"timestep": data[0], "conditions": data[1]}
+        d = _section(where, data, cls, ("timestep", "conditions"))
+        conditions = d["conditions"]
+        if not isinstance(conditions, str | Mapping):
+            raise ValueError(
+                f"{where}.conditions: expected a condition-set name or a mapping, "
+                f"got {conditions!r}"
+            )
+        from hsv_env import _core
+
+        try:  # the core's check, once; its full form of the set
+            canonical = _core.Env(
+                {"conditions": dict(conditions) if isinstance(conditions, Mapping) else conditions},
+                0,
+            ).conditions()
+        except ValueError as e:
+            raise ValueError(f"{where}.conditions: {e}") from None
+        return cls(timestep=_int(f"{where}.timestep", d["timestep"]), conditions=canonical)
+
+
+def _curriculum(where: str, data: Any) -> tuple[CurriculumStage, ...]:
+    if data is None:
+        return ()
+    if not isinstance(data, list | tuple):
+        raise ValueError(
+            f"{where}: expected a list of stages {{timestep, conditions}}, got {data!r}"
+        )
+    stages = tuple(CurriculumStage.from_dict(s, f"{where}[{i}]") for i, s in enumerate(data))
+    steps = [s.timestep for s in stages]
+    if steps != sorted(set(steps)):
+        raise ValueError(f"{where}: the stages' timesteps must increase strictly, got {steps}")
+    return stages
 
 
 @dataclass(frozen=True)
@@ -166,6 +222,8 @@ class TrainConfig:
     #: Environment steps between checkpoints (0: none).
     checkpoint_freq_steps: int = 0
     oversample: OversampleConfig | None = None
+    #: Stages of the training distribution, by environment step (the Rust batch only).
+    curriculum: tuple[CurriculumStage, ...] = ()
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "config") -> TrainConfig:
@@ -183,6 +241,13 @@ class TrainConfig:
             return None if v is None or v == {} else _mapping(f"{where}: {key}", v)
 
         over = d.get("oversample")
+        curriculum = _curriculum(f"{where}: curriculum", d.get("curriculum"))
+        if curriculum and over:
+            raise ValueError(
+                f"{where}: curriculum: switches the distribution of the Rust batch, which an "
+                "oversample section replaces by a DummyVecEnv; use altitude_weights in the "
+                "stages' conditions instead of oversample"
+            )
         return cls(
             total_timesteps=_int(f"{where}: total_timesteps", d["total_timesteps"], lo=1),
             algorithm=algo,
@@ -205,6 +270,7 @@ class TrainConfig:
             oversample=None
             if not over
             else OversampleConfig.from_dict(over, f"{where}: oversample"),
+            curriculum=curriculum,
         )
 
     def to_dict(self) -> dict[str, Any]:
