@@ -34,19 +34,24 @@ pub struct LaneJob {
 }
 
 impl Default for LaneJob {
+    /// The nominal vehicle at rest at the origin with no shift, one sub-step (built once, then
+    /// copied: a batch step makes a group of these to write its jobs into).
     fn default() -> Self {
-        let vehicle = crate::vehicle::Vehicle::default();
-        Self {
-            x: StateVector::zeros(),
-            held: HeldInputs::new(
-                &vehicle,
-                nalgebra::Vector3::zeros(),
-                1.0,
-                nalgebra::Vector3::zeros(),
-            ),
-            unc: Uncertainty::default(),
-            substeps: 1,
-        }
+        static TEMPLATE: std::sync::OnceLock<LaneJob> = std::sync::OnceLock::new();
+        *TEMPLATE.get_or_init(|| {
+            let vehicle = crate::vehicle::Vehicle::default();
+            LaneJob {
+                x: StateVector::zeros(),
+                held: HeldInputs::new(
+                    &vehicle,
+                    nalgebra::Vector3::zeros(),
+                    1.0,
+                    nalgebra::Vector3::zeros(),
+                ),
+                unc: Uncertainty::default(),
+                substeps: 1,
+            }
+        })
     }
 }
 

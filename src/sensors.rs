@@ -28,6 +28,7 @@ use rand::Rng;
 use crate::atmosphere;
 use crate::dynamics::{self, AirData, AirState};
 use crate::error::SimError;
+use crate::num::{simd_path, Lhs, Real, SimdPath, V};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -144,9 +145,10 @@ impl Sensors {
         check("altitude_noise", self.altitude_noise_m, lh, false, "m")
     }
 
-    /// The measured state of the true rates ω (rad/s), air data and bank μ (rad); draws eight
-    /// normals from `rng`.
-    pub fn measure<R: Rng>(
+    /// The measured state of the true rates ω (rad/s), air data and bank μ (rad) with M_m and q̄_m
+    /// still zero (a batch fills those of many sub-envs in lanes: [`mach_and_qbar8`]); draws
+    /// eight normals from `rng`.
+    pub fn measure_without_air_data<R: Rng>(
         &self,
         omega_b: &Vector3<f64>,
         air: &AirData,
@@ -168,7 +170,7 @@ impl Sensors {
             noisy(biased, self.rate_noise_deg_s * DEG, i)
         });
         let sa = self.angle_noise_deg * DEG;
-        Measured::from_air_data(
+        Measured::without_air_data(
             omega,
             noisy(air.alpha_rad, sa, 3),
             noisy(air.beta_rad, sa, 4),
@@ -176,6 +178,21 @@ impl Sensors {
             noisy(air.airspeed_m_s, self.airspeed_noise_m_s, 6),
             noisy(air.altitude_m, self.altitude_noise_m, 7),
         )
+    }
+
+    /// The measured state of the true rates ω (rad/s), air data and bank μ (rad); draws eight
+    /// normals from `rng`: [`Self::measure_without_air_data`], then Mach and q̄ by
+    /// [`Measured::fill_air_data`].
+    pub fn measure<R: Rng>(
+        &self,
+        omega_b: &Vector3<f64>,
+        air: &AirData,
+        mu_rad: f64,
+        rng: &mut R,
+    ) -> Measured {
+        let mut m = self.measure_without_air_data(omega_b, air, mu_rad, rng);
+        m.fill_air_data();
+        m
     }
 }
 
@@ -201,12 +218,28 @@ impl Measured {
         airspeed_m_s: f64,
         altitude_m: f64,
     ) -> Self {
-        let atm = atmosphere::ussa76(altitude_m);
-        let (mach, qbar_pa) = dynamics::mach_and_dynamic_pressure(
+        let mut m = Self::without_air_data(
+            omega_b,
+            alpha_rad,
+            beta_rad,
+            mu_rad,
             airspeed_m_s,
-            atm.speed_of_sound_m_s,
-            atm.density_kg_m3,
+            altitude_m,
         );
+        m.fill_air_data();
+        m
+    }
+
+    /// [`Self::from_air_data`] with M_m and q̄_m left zero (for [`Self::fill_air_data`] or
+    /// [`mach_and_qbar8`]).
+    pub fn without_air_data(
+        omega_b: Vector3<f64>,
+        alpha_rad: f64,
+        beta_rad: f64,
+        mu_rad: f64,
+        airspeed_m_s: f64,
+        altitude_m: f64,
+    ) -> Self {
         Self {
             omega_b,
             air: AirState {
@@ -215,10 +248,81 @@ impl Measured {
                 mu_rad,
                 airspeed_m_s,
                 altitude_m,
-                mach,
-                qbar_pa,
+                mach: 0.0,
+                qbar_pa: 0.0,
             },
         }
+    }
+
+    /// Sets M_m and q̄_m from V_m and h_m ([`mach_and_qbar8`] with one vehicle: the same bits as
+    /// in any lane of a batch).
+    pub fn fill_air_data(&mut self) {
+        let (mach, qbar) = mach_and_qbar8(
+            [self.air.airspeed_m_s; 8],
+            [self.air.altitude_m; 8],
+        );
+        self.air.mach = mach[0];
+        self.air.qbar_pa = qbar[0];
+    }
+}
+
+/// M = V/a(h) and q̄ = ½ ρ(h) V² through the nominal USSA-76 (docs/model.md §1, §4), per lane.
+#[inline(always)]
+fn mach_and_qbar<T: Real>(airspeed_m_s: T, altitude_m: T) -> (T, T)
+where
+    f64: Lhs<T>,
+{
+    let atm = atmosphere::ussa76(altitude_m);
+    dynamics::mach_and_dynamic_pressure(airspeed_m_s, atm.speed_of_sound_m_s, atm.density_kg_m3)
+}
+
+/// Measured Mach and q̄ (Pa) of eight measured airspeeds V_m (m/s) and altitudes h_m (m) at once:
+/// one 8-lane evaluation of the atmosphere on [`simd_path`] (the lane algorithms of
+/// [`crate::num::math`], so the same bits on every path and in every lane as the `f64`
+/// arithmetic of [`atmosphere::ussa76`]).
+pub fn mach_and_qbar8(airspeed_m_s: [f64; 8], altitude_m: [f64; 8]) -> ([f64; 8], [f64; 8]) {
+    mach_and_qbar8_with(simd_path(), airspeed_m_s, altitude_m)
+}
+
+/// [`mach_and_qbar8`] on a given path (the best available one at or below it).
+pub fn mach_and_qbar8_with(
+    path: SimdPath,
+    airspeed_m_s: [f64; 8],
+    altitude_m: [f64; 8],
+) -> ([f64; 8], [f64; 8]) {
+    match path.at_most() {
+        // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx512 => unsafe { isa::mach_and_qbar8_v4(airspeed_m_s, altitude_m) },
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx2 => unsafe { isa::mach_and_qbar8_v3(airspeed_m_s, altitude_m) },
+        _ => {
+            let (mut m, mut q) = ([0.0; 8], [0.0; 8]);
+            for l in 0..8 {
+                (m[l], q[l]) = mach_and_qbar(airspeed_m_s[l], altitude_m[l]);
+            }
+            (m, q)
+        }
+    }
+}
+
+/// [`mach_and_qbar`] compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets).
+#[cfg(target_arch = "x86_64")]
+mod isa {
+    use super::{mach_and_qbar, V};
+
+    #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
+    pub(super) fn mach_and_qbar8_v3(v: [f64; 8], h: [f64; 8]) -> ([f64; 8], [f64; 8]) {
+        let (m, q) = mach_and_qbar(V(v), V(h));
+        (m.0, q.0)
+    }
+
+    #[target_feature(
+        enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
+    )]
+    pub(super) fn mach_and_qbar8_v4(v: [f64; 8], h: [f64; 8]) -> ([f64; 8], [f64; 8]) {
+        let (m, q) = mach_and_qbar(V(v), V(h));
+        (m.0, q.0)
     }
 }
 

@@ -353,17 +353,27 @@ impl Simulator {
     /// and the model errors. Checks the command as [`Self::step`] does and changes nothing;
     /// [`Self::finish_lane_step`] completes the step.
     pub fn lane_job(&self, command_rad: &Vector3<f64>) -> Result<LaneJob, SimError> {
+        let mut job = LaneJob::default();
+        self.write_lane_job(command_rad, &mut job)?;
+        Ok(job)
+    }
+
+    /// [`Self::lane_job`] written into `job` in place (a batch's group of jobs, not a copy of
+    /// each); on error `job` is unchanged.
+    pub fn write_lane_job(
+        &self,
+        command_rad: &Vector3<f64>,
+        job: &mut LaneJob,
+    ) -> Result<(), SimError> {
         if !command_rad.iter().all(|v| v.is_finite()) {
             return Err(SimError::invalid("command", "deflections must be finite"));
         }
-        let mut held = self.held;
-        held.actuators.command_rad = self.surface_commands(command_rad);
-        Ok(LaneJob {
-            x: self.x,
-            held,
-            unc: self.config.uncertainty,
-            substeps: self.config.substeps,
-        })
+        job.x = self.x;
+        job.held = self.held;
+        job.held.actuators.command_rad = self.surface_commands(command_rad);
+        job.unc = self.config.uncertainty;
+        job.substeps = self.config.substeps;
+        Ok(())
     }
 
     /// Completes a step whose physics ran in lanes: `x` is the state the lane kernel reached from

@@ -269,7 +269,8 @@ impl HsvEnvBatch {
 const LANE_GROUP: usize = 8;
 
 /// One batch step of up to [`LANE_GROUP`] sub-envs: resets and checks first, then the physics of
-/// every stepping sub-env in one lane call, then each sub-env's outputs and autoreset.
+/// every stepping sub-env in one lane call, the measured Mach and q̄ of the group in one 8-lane
+/// atmosphere, then each sub-env's outputs and autoreset.
 fn step_group(slots: &mut [Slot], outs: &mut [StepOutput], actions: &[f64], mode: AutoresetMode) {
     let mut jobs = [LaneJob::default(); LANE_GROUP];
     let mut which = [0usize; LANE_GROUP];
@@ -287,22 +288,37 @@ fn step_group(slots: &mut [Slot], outs: &mut [StepOutput], actions: &[f64], mode
             continue;
         }
         let action = [actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]];
-        match s.env.lane_job(&action) {
-            Ok(job) => {
-                jobs[n] = job;
+        match s.env.write_lane_job(&action, &mut jobs[n]) {
+            Ok(()) => {
                 which[n] = i;
                 n += 1;
             }
             Err(e) => s.error = Some(e),
         }
     }
+    if n == 0 {
+        return;
+    }
     let mut lane_out = [LaneResult::default(); LANE_GROUP];
     lanes::step(&jobs[..n], &mut lane_out[..n]);
-    for (&i, lane) in which[..n].iter().zip(&lane_out[..n]) {
+    // The measured Mach and q̄ of the group in one 8-lane atmosphere (padding: sub-env 0's).
+    let mut airspeed = [0.0; LANE_GROUP];
+    let mut altitude = [0.0; LANE_GROUP];
+    for (k, (&i, lane)) in which[..n].iter().zip(&lane_out[..n]).enumerate() {
+        let env = &mut slots[i].env;
+        let action = [actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]];
+        env.finish_step_without_air_data(&action, lane);
+        let air = &env.measured().air;
+        (airspeed[k], altitude[k]) = (air.airspeed_m_s, air.altitude_m);
+    }
+    for k in n..LANE_GROUP {
+        (airspeed[k], altitude[k]) = (airspeed[0], altitude[0]);
+    }
+    let (mach, qbar) = crate::sensors::mach_and_qbar8(airspeed, altitude);
+    for (k, &i) in which[..n].iter().enumerate() {
         let s = &mut slots[i];
         let o = &mut outs[i];
-        let action = [actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]];
-        s.env.finish_step(&action, lane);
+        s.env.set_measured_air_data(mach[k], qbar[k]);
         s.env.write_observation(&mut o.obs);
         s.record = s.env.record();
         o.reward = s.env.reward();

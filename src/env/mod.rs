@@ -238,9 +238,16 @@ impl HsvEnv {
 
     /// The physics of the step with `action` as a lane job (checked, nothing changes).
     pub fn lane_job(&self, action: &[f64; 3]) -> Result<LaneJob, SimError> {
+        let mut job = LaneJob::default();
+        self.write_lane_job(action, &mut job)?;
+        Ok(job)
+    }
+
+    /// [`Self::lane_job`] written into `job` in place; on error `job` is unchanged.
+    pub fn write_lane_job(&self, action: &[f64; 3], job: &mut LaneJob) -> Result<(), SimError> {
         Self::check_action(action)?;
         self.sim
-            .lane_job(&(self.applied(&clipped(action)) * SURFACE_LIMIT_RAD))
+            .write_lane_job(&(self.applied(&clipped(action)) * SURFACE_LIMIT_RAD), job)
     }
 
     /// The normalised virtual command applied over the current step k when the agent sends `a`
@@ -259,8 +266,16 @@ impl HsvEnv {
     }
 
     /// Completes the step with `action` whose physics the lane kernel ran from
-    /// [`Self::lane_job`]: time, reference, envelope, reward.
+    /// [`Self::lane_job`]: time, reference, measured state, envelope, reward.
     pub fn finish_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
+        self.finish_step_without_air_data(action, lane);
+        self.measured.fill_air_data();
+    }
+
+    /// [`Self::finish_step`] with the measured Mach and q̄ left zero: a batch computes those of
+    /// its sub-envs in lanes ([`crate::sensors::mach_and_qbar8`]) and sets them with
+    /// [`Self::set_measured_air_data`] before it reads the observation.
+    pub fn finish_step_without_air_data(&mut self, action: &[f64; 3], lane: &LaneResult) {
         let a = clipped(action);
         let t_prev = self.sim.time();
         let applied = self.applied(&a);
@@ -275,7 +290,7 @@ impl HsvEnv {
             air: lane.air,
             mu_rad: lane.mu_rad,
         };
-        self.measured = self.measure();
+        self.measured = self.measure_without_air_data();
         self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
         // Like Gymnasium's TimeLimit: the step that reaches the limit is truncated, whether or
         // not it also left the envelope.
@@ -303,13 +318,28 @@ impl HsvEnv {
 
     /// The measured state of the current state (draws the step's sensor noise).
     fn measure(&mut self) -> Measured {
+        let mut m = self.measure_without_air_data();
+        m.fill_air_data();
+        m
+    }
+
+    /// [`Self::measure`] with M_m and q̄_m left zero.
+    fn measure_without_air_data(&mut self) -> Measured {
         let omega = dynamics::block3(self.sim.state(), idx::OMEGA);
-        self.scenario.sensors.measure(
+        self.scenario.sensors.measure_without_air_data(
             &omega,
             &self.snapshot.air,
             self.snapshot.mu_rad,
             &mut self.sensor_rng,
         )
+    }
+
+    /// Sets the measured Mach and q̄ (Pa) of the current step (those
+    /// [`crate::sensors::mach_and_qbar8`] gives for the measured V and h), after
+    /// [`Self::finish_step_without_air_data`].
+    pub fn set_measured_air_data(&mut self, mach: f64, qbar_pa: f64) {
+        self.measured.air.mach = mach;
+        self.measured.air.qbar_pa = qbar_pa;
     }
 
     /// The measured state of the current step.
