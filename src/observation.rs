@@ -35,6 +35,54 @@ pub const OBS_DIM_PRIVILEGED: usize = 28;
 /// Symmetric bound of every scaled entry.
 pub const OBS_BOUND: f32 = 10.0;
 
+/// Every entry of `raw` divided by its scale, rounded to float32 and clipped to ±[`OBS_BOUND`],
+/// NaN mapped to 0 (the envelope check ends such an episode with `non_finite_state`): one
+/// fixed-length loop, compiled for the instruction set of [`crate::num::simd_path`] (the same
+/// IEEE operations per entry on every path, so the same bits).
+fn scaled_f32(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+    use crate::num::SimdPath;
+    match crate::num::simd_path().at_most() {
+        // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx512 => unsafe { isa::scaled_f32_v4(raw) },
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx2 => unsafe { isa::scaled_f32_v3(raw) },
+        _ => scale_entries(raw),
+    }
+}
+
+#[inline(always)]
+fn scale_entries(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+    let mut out = [0.0f32; OBS_DIM_PRIVILEGED];
+    for ((o, r), scale) in out.iter_mut().zip(raw).zip(&OBS_SCALES) {
+        let v = (r / scale) as f32;
+        *o = if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-OBS_BOUND, OBS_BOUND)
+        };
+    }
+    out
+}
+
+/// [`scale_entries`] compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets).
+#[cfg(target_arch = "x86_64")]
+mod isa {
+    use super::{scale_entries, OBS_DIM_PRIVILEGED};
+
+    #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
+    pub(super) fn scaled_f32_v3(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+        scale_entries(raw)
+    }
+
+    #[target_feature(
+        enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
+    )]
+    pub(super) fn scaled_f32_v4(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+        scale_entries(raw)
+    }
+}
+
 /// Names of the entries, in order.
 pub const OBS_NAMES: [&str; OBS_DIM_PRIVILEGED] = [
     "p",
@@ -204,16 +252,9 @@ impl Observation {
         if let Some(s) = self.shift_b {
             raw[25..28].copy_from_slice(s.as_slice());
         }
-        for (i, o) in out.iter_mut().enumerate().take(self.dim()) {
-            let v = (raw[i] / OBS_SCALES[i]) as f32;
-            // NaN maps to 0 so that the observation is always inside its space; the envelope
-            // check ends such an episode with `non_finite_state`.
-            *o = if v.is_nan() {
-                0.0
-            } else {
-                v.clamp(-OBS_BOUND, OBS_BOUND)
-            };
-        }
+        let scaled = scaled_f32(&raw);
+        let n = self.dim().min(out.len());
+        out[..n].copy_from_slice(&scaled[..n]);
     }
 
     /// Decodes a scaled vector of length 25 or 28.
