@@ -65,8 +65,8 @@ where
 
 /// Applies `f(a_chunk, b_chunk, rows)` to contiguous chunks of the batch, item i being `a[i]`,
 /// `b[i·bw .. (i+1)·bw]` (with `bw = 0`, `b` may be empty) and `rows[i·rw .. (i+1)·rw]`:
-/// [`TASKS_PER_THREAD`] chunks per thread of the [`SpinPool`], claimed by the calling thread and
-/// the workers. Each chunk is a multiple of `align` items (the last one excepted), so that no
+/// [`TASKS_PER_THREAD`] chunks per thread of the [`SpinPool`] and at most [`MAX_TASK_ITEMS`]
+/// items each (rounded up to `align`), claimed by the calling thread and the workers. Each chunk is a multiple of `align` items (the last one excepted), so that no
 /// lane group straddles two threads. Batches below [`CHUNK_PARALLEL_FROM`] run on the calling
 /// thread.
 pub fn for_each_chunk2<A: Send, B: Send, R: Sync, F>(
@@ -89,10 +89,12 @@ pub fn for_each_chunk2<A: Send, B: Send, R: Sync, F>(
         f(a, b, rows);
         return;
     }
+    let align = align.max(1);
     let per = n
         .div_ceil(threads * TASKS_PER_THREAD)
-        .div_ceil(align.max(1))
-        * align.max(1);
+        .min(MAX_TASK_ITEMS)
+        .div_ceil(align)
+        * align;
     let tasks = n.div_ceil(per);
     // Task t owns items [t·per, (t+1)·per): disjoint ranges of `a` and `b`, shared by pointer.
     let (pa, pb) = (SendPtr(a.as_mut_ptr()), SendPtr(b.as_mut_ptr()));
@@ -132,6 +134,12 @@ pub const SPIN_WINDOW: std::time::Duration = std::time::Duration::from_micros(2_
 /// Tasks per thread a batch is cut into: the threads claim tasks, so a thread that lost its core
 /// (a loaded machine) holds up at most one small task, never half the batch.
 pub const TASKS_PER_THREAD: usize = 2;
+
+/// Largest task of [`for_each_chunk2`] (items): 16 env-steps are ≈ 10 µs of work, so a large
+/// batch is cut into many tasks and a thread that loses its core while it holds one (a vCPU
+/// halted, another process scheduled) holds up the batch by at most that much while the other
+/// threads claim the rest; a claim is one compare-and-swap.
+pub const MAX_TASK_ITEMS: usize = 16;
 
 /// A fork–join pool for the batch steps: one worker per extra core, each polling for
 /// [`SPIN_WINDOW`] after its last task before it parks. The caller and the workers claim the
