@@ -40,8 +40,16 @@ pub const OBS_BOUND: f32 = 10.0;
 /// fixed-length loop, compiled for the instruction set of [`crate::num::simd_path`] (the same
 /// IEEE operations per entry on every path, so the same bits).
 fn scaled_f32(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+    scaled_f32_with(crate::num::simd_path(), raw)
+}
+
+/// [`scaled_f32`] on a given path (the best available one at or below it).
+fn scaled_f32_with(
+    path: crate::num::SimdPath,
+    raw: &[f64; OBS_DIM_PRIVILEGED],
+) -> [f32; OBS_DIM_PRIVILEGED] {
     use crate::num::SimdPath;
-    match crate::num::simd_path().at_most() {
+    match path.at_most() {
         // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
         #[cfg(target_arch = "x86_64")]
         SimdPath::Avx512 => unsafe { isa::scaled_f32_v4(raw) },
@@ -345,6 +353,42 @@ impl Observation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::num::SimdPath;
+
+    /// Every lane path scales, rounds and clips each entry with the bits of the scalar division
+    /// (values in range, on the bound, beyond it, infinite and NaN).
+    #[test]
+    fn scaling_is_the_same_on_every_path() {
+        let specials = [0.0, -0.0, 1e-310, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        for k in 0..200 {
+            let mut raw = [0.0; OBS_DIM_PRIVILEGED];
+            for (i, r) in raw.iter_mut().enumerate() {
+                let u = ((k * 31 + i * 17) % 97) as f64 / 97.0 - 0.5;
+                *r = if (k + i) % 13 == 0 {
+                    specials[(k + i) % specials.len()]
+                } else {
+                    u * OBS_SCALES[i] * [0.3, 3.0, 25.0][(k + i) % 3]
+                };
+            }
+            let want: Vec<u32> = raw
+                .iter()
+                .zip(&OBS_SCALES)
+                .map(|(r, s)| {
+                    let v = (r / s) as f32;
+                    if v.is_nan() {
+                        0.0f32
+                    } else {
+                        v.clamp(-OBS_BOUND, OBS_BOUND)
+                    }
+                    .to_bits()
+                })
+                .collect();
+            for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
+                let got: Vec<u32> = scaled_f32_with(path, &raw).map(f32::to_bits).to_vec();
+                assert_eq!(got, want, "{path:?}, case {k}");
+            }
+        }
+    }
 
     #[test]
     fn round_trip() {

@@ -19,6 +19,10 @@
 //! The true state is kept for everything that judges a controller (metrics, envelope,
 //! reward).
 //!
+//! M_m and q̄_m go through the nominal atmosphere in lanes: [`mach_and_qbar8`] evaluates eight
+//! measured (V_m, h_m) at once on the run-time lane path (a batch's lane group; the single env
+//! fills one), with the bits of the `f64` [`atmosphere::ussa76`] in every lane.
+//!
 //! Units of the parameters (also those of the `sensors` reset option): rate noise σ_ω and bias b
 //! in deg/s, angle noise σ_a in deg, airspeed noise σ_V in m/s, altitude noise σ_h in m.
 
@@ -383,6 +387,30 @@ mod tests {
         }
         let sd_h = (shh / n as f64 - (sh / n as f64).powi(2)).sqrt();
         assert!((sd_h / 5.0 - 1.0).abs() < 0.02);
+    }
+
+    /// M_m and q̄_m of eight sub-envs in lanes are, on every path and in every lane, the bits of
+    /// the `f64` atmosphere (every layer, the extrapolated ones below 0 and above 86 km included).
+    #[test]
+    fn mach_and_qbar_in_lanes_are_the_scalar_bits() {
+        use crate::num::SimdPath;
+        for k in 0..400 {
+            let h: [f64; 8] = std::array::from_fn(|l| -2_000.0 + (k * 8 + l) as f64 * 311.7);
+            let v: [f64; 8] = std::array::from_fn(|l| 1_500.0 + ((k + 3 * l) % 41) as f64 * 97.3);
+            for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
+                let (m, q) = mach_and_qbar8_with(path, v, h);
+                for l in 0..8 {
+                    let atm = atmosphere::ussa76(h[l]);
+                    let (mw, qw) = dynamics::mach_and_dynamic_pressure(
+                        v[l],
+                        atm.speed_of_sound_m_s,
+                        atm.density_kg_m3,
+                    );
+                    assert_eq!(m[l].to_bits(), mw.to_bits(), "{path:?} Mach at h = {}", h[l]);
+                    assert_eq!(q[l].to_bits(), qw.to_bits(), "{path:?} q̄ at h = {}", h[l]);
+                }
+            }
+        }
     }
 
     #[test]
