@@ -10,7 +10,7 @@
 - the speed-up from one to all of the batch pool's threads at 64 and 256 sub-envs (the one-thread
   figures come from a child process with ``HSV_ENV_THREADS=1``);
 - with ``--sweeps``, sliding-mode sweeps of the public suite in episodes/s.
-Each figure with a target is printed against it (``TARGETS``). The CPU model and the SIMD path of the lane kernel (``hsv_env._core.SIMD_PATH``) are printed with
+Each figure with a target is printed against it (``TARGETS``). The CPU model, the SIMD path of the lane kernel (``hsv_env._core.SIMD_PATH``) and the load average before and after are printed with
 the figures. Each figure is the median of ``--repeats`` runs, measured in this process on this machine.
 """
 
@@ -98,6 +98,14 @@ TARGETS: dict[str, float] = {
 def _verdict(value: float, target: float) -> str:
     shown = f"{target / 1e6:g} M" if target >= 1e6 else f"{target:g}"
     return f"≥ {shown}: {'met' if value >= target else 'missed'}"
+
+
+def _load_average() -> float:
+    """The 1-minute load average (NaN where the platform has none)."""
+    try:
+        return os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return float("nan")
 
 
 def cpu_model() -> str:
@@ -206,6 +214,7 @@ def _main(argv: list[str] | None = None) -> int:
         bounded(n, "--sizes", 1, _core.MAX_BATCH_SIZE)
     if a.json is not None:
         a.json = str(writable_file(Path(a.json), "--json"))
+    load_before = _load_average()
     rss = vector_env_rss_mb(256)  # first, on a fresh heap
     ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
     pend = _median_rate(lambda: single_env_rate("Pendulum-v1", a.single_steps), a.repeats)
@@ -221,6 +230,7 @@ def _main(argv: list[str] | None = None) -> int:
 
     res = {
         "cpu": cpu_model(),
+        "load_average": [load_before, _load_average()],
         "simd_path": _core.SIMD_PATH,
         "simd_lanes": _core.SIMD_LANES,
         "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} "
@@ -241,6 +251,10 @@ def _main(argv: list[str] | None = None) -> int:
     }
     print(f"CPU: {res['cpu']}; lane kernel: {res['simd_path']} ({res['simd_lanes']} lanes)")
     print(f"machine: {res['machine']}, {res['date']}, median of {a.repeats} runs")
+    print(
+        f"load average (1 min) before / after: {load_before:.2f} / {res['load_average'][1]:.2f} "
+        "(above 0.5 other work shares the cores: compare ratios of one run)"
+    )
     t = TARGETS
     print("| measurement | value | target (docs/benchmark.md §5) |")
     print("|---|---|---|")
