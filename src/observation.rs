@@ -359,7 +359,14 @@ mod tests {
     /// (values in range, on the bound, beyond it, infinite and NaN).
     #[test]
     fn scaling_is_the_same_on_every_path() {
-        let specials = [0.0, -0.0, 1e-310, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        let specials = [
+            0.0,
+            -0.0,
+            1e-310,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
         for k in 0..200 {
             let mut raw = [0.0; OBS_DIM_PRIVILEGED];
             for (i, r) in raw.iter_mut().enumerate() {

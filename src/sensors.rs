@@ -261,10 +261,7 @@ impl Measured {
     /// Sets M_m and q̄_m from V_m and h_m ([`mach_and_qbar8`] with one vehicle: the same bits as
     /// in any lane of a batch).
     pub fn fill_air_data(&mut self) {
-        let (mach, qbar) = mach_and_qbar8(
-            [self.air.airspeed_m_s; 8],
-            [self.air.altitude_m; 8],
-        );
+        let (mach, qbar) = mach_and_qbar8([self.air.airspeed_m_s; 8], [self.air.altitude_m; 8]);
         self.air.mach = mach[0];
         self.air.qbar_pa = qbar[0];
     }
@@ -406,7 +403,12 @@ mod tests {
                         atm.speed_of_sound_m_s,
                         atm.density_kg_m3,
                     );
-                    assert_eq!(m[l].to_bits(), mw.to_bits(), "{path:?} Mach at h = {}", h[l]);
+                    assert_eq!(
+                        m[l].to_bits(),
+                        mw.to_bits(),
+                        "{path:?} Mach at h = {}",
+                        h[l]
+                    );
                     assert_eq!(q[l].to_bits(), qw.to_bits(), "{path:?} q̄ at h = {}", h[l]);
                 }
             }
