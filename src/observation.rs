@@ -35,6 +35,62 @@ pub const OBS_DIM_PRIVILEGED: usize = 28;
 /// Symmetric bound of every scaled entry.
 pub const OBS_BOUND: f32 = 10.0;
 
+/// Every entry of `raw` divided by its scale, rounded to float32 and clipped to ±[`OBS_BOUND`],
+/// NaN mapped to 0 (the envelope check ends such an episode with `non_finite_state`): one
+/// fixed-length loop, compiled for the instruction set of [`crate::num::simd_path`] (the same
+/// IEEE operations per entry on every path, so the same bits).
+fn scaled_f32(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+    scaled_f32_with(crate::num::simd_path(), raw)
+}
+
+/// [`scaled_f32`] on a given path (the best available one at or below it).
+fn scaled_f32_with(
+    path: crate::num::SimdPath,
+    raw: &[f64; OBS_DIM_PRIVILEGED],
+) -> [f32; OBS_DIM_PRIVILEGED] {
+    use crate::num::SimdPath;
+    match path.at_most() {
+        // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx512 => unsafe { isa::scaled_f32_v4(raw) },
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx2 => unsafe { isa::scaled_f32_v3(raw) },
+        _ => scale_entries(raw),
+    }
+}
+
+#[inline(always)]
+fn scale_entries(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+    let mut out = [0.0f32; OBS_DIM_PRIVILEGED];
+    for ((o, r), scale) in out.iter_mut().zip(raw).zip(&OBS_SCALES) {
+        let v = (r / scale) as f32;
+        *o = if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-OBS_BOUND, OBS_BOUND)
+        };
+    }
+    out
+}
+
+/// [`scale_entries`] compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets).
+#[cfg(target_arch = "x86_64")]
+mod isa {
+    use super::{scale_entries, OBS_DIM_PRIVILEGED};
+
+    #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
+    pub(super) fn scaled_f32_v3(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+        scale_entries(raw)
+    }
+
+    #[target_feature(
+        enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
+    )]
+    pub(super) fn scaled_f32_v4(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+        scale_entries(raw)
+    }
+}
+
 /// Names of the entries, in order.
 pub const OBS_NAMES: [&str; OBS_DIM_PRIVILEGED] = [
     "p",
@@ -204,16 +260,9 @@ impl Observation {
         if let Some(s) = self.shift_b {
             raw[25..28].copy_from_slice(s.as_slice());
         }
-        for (i, o) in out.iter_mut().enumerate().take(self.dim()) {
-            let v = (raw[i] / OBS_SCALES[i]) as f32;
-            // NaN maps to 0 so that the observation is always inside its space; the envelope
-            // check ends such an episode with `non_finite_state`.
-            *o = if v.is_nan() {
-                0.0
-            } else {
-                v.clamp(-OBS_BOUND, OBS_BOUND)
-            };
-        }
+        let scaled = scaled_f32(&raw);
+        let n = self.dim().min(out.len());
+        out[..n].copy_from_slice(&scaled[..n]);
     }
 
     /// Decodes a scaled vector of length 25 or 28.
@@ -304,6 +353,49 @@ impl Observation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::num::SimdPath;
+
+    /// Every lane path scales, rounds and clips each entry with the bits of the scalar division
+    /// (values in range, on the bound, beyond it, infinite and NaN).
+    #[test]
+    fn scaling_is_the_same_on_every_path() {
+        let specials = [
+            0.0,
+            -0.0,
+            1e-310,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for k in 0..200 {
+            let mut raw = [0.0; OBS_DIM_PRIVILEGED];
+            for (i, r) in raw.iter_mut().enumerate() {
+                let u = ((k * 31 + i * 17) % 97) as f64 / 97.0 - 0.5;
+                *r = if (k + i) % 13 == 0 {
+                    specials[(k + i) % specials.len()]
+                } else {
+                    u * OBS_SCALES[i] * [0.3, 3.0, 25.0][(k + i) % 3]
+                };
+            }
+            let want: Vec<u32> = raw
+                .iter()
+                .zip(&OBS_SCALES)
+                .map(|(r, s)| {
+                    let v = (r / s) as f32;
+                    if v.is_nan() {
+                        0.0f32
+                    } else {
+                        v.clamp(-OBS_BOUND, OBS_BOUND)
+                    }
+                    .to_bits()
+                })
+                .collect();
+            for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
+                let got: Vec<u32> = scaled_f32_with(path, &raw).map(f32::to_bits).to_vec();
+                assert_eq!(got, want, "{path:?}, case {k}");
+            }
+        }
+    }
 
     #[test]
     fn round_trip() {

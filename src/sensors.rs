@@ -19,6 +19,10 @@
 //! The true state is kept for everything that judges a controller (metrics, envelope,
 //! reward).
 //!
+//! M_m and q̄_m go through the nominal atmosphere in lanes: [`mach_and_qbar8`] evaluates eight
+//! measured (V_m, h_m) at once on the run-time lane path (a batch's lane group; the single env
+//! fills one), with the bits of the `f64` [`atmosphere::ussa76`] in every lane.
+//!
 //! Units of the parameters (also those of the `sensors` reset option): rate noise σ_ω and bias b
 //! in deg/s, angle noise σ_a in deg, airspeed noise σ_V in m/s, altitude noise σ_h in m.
 
@@ -28,6 +32,7 @@ use rand::Rng;
 use crate::atmosphere;
 use crate::dynamics::{self, AirData, AirState};
 use crate::error::SimError;
+use crate::num::{simd_path, Lhs, Real, SimdPath, V};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -144,9 +149,10 @@ impl Sensors {
         check("altitude_noise", self.altitude_noise_m, lh, false, "m")
     }
 
-    /// The measured state of the true rates ω (rad/s), air data and bank μ (rad); draws eight
-    /// normals from `rng`.
-    pub fn measure<R: Rng>(
+    /// The measured state of the true rates ω (rad/s), air data and bank μ (rad) with M_m and q̄_m
+    /// still zero (a batch fills those of many sub-envs in lanes: [`mach_and_qbar8`]); draws
+    /// eight normals from `rng`.
+    pub fn measure_without_air_data<R: Rng>(
         &self,
         omega_b: &Vector3<f64>,
         air: &AirData,
@@ -168,7 +174,7 @@ impl Sensors {
             noisy(biased, self.rate_noise_deg_s * DEG, i)
         });
         let sa = self.angle_noise_deg * DEG;
-        Measured::from_air_data(
+        Measured::without_air_data(
             omega,
             noisy(air.alpha_rad, sa, 3),
             noisy(air.beta_rad, sa, 4),
@@ -176,6 +182,21 @@ impl Sensors {
             noisy(air.airspeed_m_s, self.airspeed_noise_m_s, 6),
             noisy(air.altitude_m, self.altitude_noise_m, 7),
         )
+    }
+
+    /// The measured state of the true rates ω (rad/s), air data and bank μ (rad); draws eight
+    /// normals from `rng`: [`Self::measure_without_air_data`], then Mach and q̄ by
+    /// [`Measured::fill_air_data`].
+    pub fn measure<R: Rng>(
+        &self,
+        omega_b: &Vector3<f64>,
+        air: &AirData,
+        mu_rad: f64,
+        rng: &mut R,
+    ) -> Measured {
+        let mut m = self.measure_without_air_data(omega_b, air, mu_rad, rng);
+        m.fill_air_data();
+        m
     }
 }
 
@@ -201,12 +222,28 @@ impl Measured {
         airspeed_m_s: f64,
         altitude_m: f64,
     ) -> Self {
-        let atm = atmosphere::ussa76(altitude_m);
-        let (mach, qbar_pa) = dynamics::mach_and_dynamic_pressure(
+        let mut m = Self::without_air_data(
+            omega_b,
+            alpha_rad,
+            beta_rad,
+            mu_rad,
             airspeed_m_s,
-            atm.speed_of_sound_m_s,
-            atm.density_kg_m3,
+            altitude_m,
         );
+        m.fill_air_data();
+        m
+    }
+
+    /// [`Self::from_air_data`] with M_m and q̄_m left zero (for [`Self::fill_air_data`] or
+    /// [`mach_and_qbar8`]).
+    pub fn without_air_data(
+        omega_b: Vector3<f64>,
+        alpha_rad: f64,
+        beta_rad: f64,
+        mu_rad: f64,
+        airspeed_m_s: f64,
+        altitude_m: f64,
+    ) -> Self {
         Self {
             omega_b,
             air: AirState {
@@ -215,10 +252,78 @@ impl Measured {
                 mu_rad,
                 airspeed_m_s,
                 altitude_m,
-                mach,
-                qbar_pa,
+                mach: 0.0,
+                qbar_pa: 0.0,
             },
         }
+    }
+
+    /// Sets M_m and q̄_m from V_m and h_m ([`mach_and_qbar8`] with one vehicle: the same bits as
+    /// in any lane of a batch).
+    pub fn fill_air_data(&mut self) {
+        let (mach, qbar) = mach_and_qbar8([self.air.airspeed_m_s; 8], [self.air.altitude_m; 8]);
+        self.air.mach = mach[0];
+        self.air.qbar_pa = qbar[0];
+    }
+}
+
+/// M = V/a(h) and q̄ = ½ ρ(h) V² through the nominal USSA-76 (docs/model.md §1, §4), per lane.
+#[inline(always)]
+fn mach_and_qbar<T: Real>(airspeed_m_s: T, altitude_m: T) -> (T, T)
+where
+    f64: Lhs<T>,
+{
+    let atm = atmosphere::ussa76(altitude_m);
+    dynamics::mach_and_dynamic_pressure(airspeed_m_s, atm.speed_of_sound_m_s, atm.density_kg_m3)
+}
+
+/// Measured Mach and q̄ (Pa) of eight measured airspeeds V_m (m/s) and altitudes h_m (m) at once:
+/// one 8-lane evaluation of the atmosphere on [`simd_path`] (the lane algorithms of
+/// [`crate::num::math`], so the same bits on every path and in every lane as the `f64`
+/// arithmetic of [`atmosphere::ussa76`]).
+pub fn mach_and_qbar8(airspeed_m_s: [f64; 8], altitude_m: [f64; 8]) -> ([f64; 8], [f64; 8]) {
+    mach_and_qbar8_with(simd_path(), airspeed_m_s, altitude_m)
+}
+
+/// [`mach_and_qbar8`] on a given path (the best available one at or below it).
+pub fn mach_and_qbar8_with(
+    path: SimdPath,
+    airspeed_m_s: [f64; 8],
+    altitude_m: [f64; 8],
+) -> ([f64; 8], [f64; 8]) {
+    match path.at_most() {
+        // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx512 => unsafe { isa::mach_and_qbar8_v4(airspeed_m_s, altitude_m) },
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx2 => unsafe { isa::mach_and_qbar8_v3(airspeed_m_s, altitude_m) },
+        _ => {
+            let (mut m, mut q) = ([0.0; 8], [0.0; 8]);
+            for l in 0..8 {
+                (m[l], q[l]) = mach_and_qbar(airspeed_m_s[l], altitude_m[l]);
+            }
+            (m, q)
+        }
+    }
+}
+
+/// [`mach_and_qbar`] compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets).
+#[cfg(target_arch = "x86_64")]
+mod isa {
+    use super::{mach_and_qbar, V};
+
+    #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
+    pub(super) fn mach_and_qbar8_v3(v: [f64; 8], h: [f64; 8]) -> ([f64; 8], [f64; 8]) {
+        let (m, q) = mach_and_qbar(V(v), V(h));
+        (m.0, q.0)
+    }
+
+    #[target_feature(
+        enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
+    )]
+    pub(super) fn mach_and_qbar8_v4(v: [f64; 8], h: [f64; 8]) -> ([f64; 8], [f64; 8]) {
+        let (m, q) = mach_and_qbar(V(v), V(h));
+        (m.0, q.0)
     }
 }
 
@@ -279,6 +384,35 @@ mod tests {
         }
         let sd_h = (shh / n as f64 - (sh / n as f64).powi(2)).sqrt();
         assert!((sd_h / 5.0 - 1.0).abs() < 0.02);
+    }
+
+    /// M_m and q̄_m of eight sub-envs in lanes are, on every path and in every lane, the bits of
+    /// the `f64` atmosphere (every layer, the extrapolated ones below 0 and above 86 km included).
+    #[test]
+    fn mach_and_qbar_in_lanes_are_the_scalar_bits() {
+        use crate::num::SimdPath;
+        for k in 0..400 {
+            let h: [f64; 8] = std::array::from_fn(|l| -2_000.0 + (k * 8 + l) as f64 * 311.7);
+            let v: [f64; 8] = std::array::from_fn(|l| 1_500.0 + ((k + 3 * l) % 41) as f64 * 97.3);
+            for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
+                let (m, q) = mach_and_qbar8_with(path, v, h);
+                for l in 0..8 {
+                    let atm = atmosphere::ussa76(h[l]);
+                    let (mw, qw) = dynamics::mach_and_dynamic_pressure(
+                        v[l],
+                        atm.speed_of_sound_m_s,
+                        atm.density_kg_m3,
+                    );
+                    assert_eq!(
+                        m[l].to_bits(),
+                        mw.to_bits(),
+                        "{path:?} Mach at h = {}",
+                        h[l]
+                    );
+                    assert_eq!(q[l].to_bits(), qw.to_bits(), "{path:?} q̄ at h = {}", h[l]);
+                }
+            }
+        }
     }
 
     #[test]
