@@ -40,6 +40,7 @@ use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
 
 mod filter;
 mod indi;
+mod inversion;
 mod oracle;
 mod rbf;
 mod rbf_fixed;
@@ -50,6 +51,7 @@ pub use filter::{FilterGains, Filtered};
 pub use indi::{
     regularised_inverse, BiquadState, Indi, IndiGains, IndiStep, SecondOrderFilter, INDI_RCOND,
 };
+pub use inversion::{invert_batch, model_batch, NU_MAX_RAD_S2};
 pub use oracle::{true_rate_model, PlantTruth, RateModel, ORACLE_NAME, TRUTH_DIM, TRUTH_FIELDS};
 pub use rbf::{RbfInput, RbfNetGains, TsmcRbf, CENTRE_BOX, RBF_D_HAT_MAX, RBF_UNITS, WIDTH_RANGE};
 pub use rbf_fixed::{RbfGains, TsmcRbfFixed, RBF_FIXED_SIZE};

@@ -307,3 +307,47 @@ pub fn restore_controller(name: &str, state: &[u8]) -> PyResult<Box<dyn RateCont
         Ok(c)
     })
 }
+
+/// Normalised actions (n, 3) float64 that realise the angular-acceleration commands `nu`
+/// ((n, 3) float64, rad/s²) through the nominal model at the observations `obs` ((n, dim)
+/// float32): clip(G⁻¹ (ν − f) / 20°, −1, 1) (docs/controllers.md, "Angular-acceleration
+/// actions"). Releases the GIL.
+#[pyfunction]
+pub fn nominal_inversion<'py>(
+    py: Python<'py>,
+    obs: PyReadonlyArray2<'py, f32>,
+    nu: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (n, dim) = (obs.shape()[0], obs.shape()[1]);
+    check_dim(dim)?;
+    if nu.shape() != [n, 3] {
+        return Err(invalid(
+            "nu",
+            format!("expected shape ({n}, 3), got {:?}", nu.shape()),
+        ));
+    }
+    let o = obs.as_slice()?;
+    let v = nu.as_slice()?;
+    let mut out = vec![0.0f64; n * 3];
+    guard_detached(py, || controllers::invert_batch(o, dim, v, &mut out))?;
+    PyArray1::from_vec(py, out).reshape([n, 3])
+}
+
+/// (f (n, 3) rad/s², G (n, 3, 3) rad/s² per rad) of the nominal model at the observations
+/// `obs` ((n, dim) float32), as the baselines evaluate it; NaN rows where it is not finite.
+#[pyfunction]
+pub fn nominal_model_batch<'py>(
+    py: Python<'py>,
+    obs: PyReadonlyArray2<'py, f32>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, numpy::PyArray3<f64>>)> {
+    let (n, dim) = (obs.shape()[0], obs.shape()[1]);
+    check_dim(dim)?;
+    let o = obs.as_slice()?;
+    let mut f = vec![0.0f64; n * 3];
+    let mut g = vec![0.0f64; n * 9];
+    guard_detached(py, || controllers::model_batch(o, dim, &mut f, &mut g))?;
+    Ok((
+        PyArray1::from_vec(py, f).reshape([n, 3])?,
+        PyArray1::from_vec(py, g).reshape([n, 3, 3])?,
+    ))
+}

@@ -76,7 +76,7 @@ def policy_entry(
 
 
 ENTRY_KEYS = ("algorithm", "policy_config", "obs_norm", "model")
-POLICY_CONFIG_KEYS = ("frame_stack", "features", "residual", "env_kwargs")
+POLICY_CONFIG_KEYS = ("frame_stack", "features", "residual", "env_kwargs", "action")
 OBS_NORM_KEYS = ("mean", "var", "clip_obs", "epsilon")
 
 
@@ -138,6 +138,10 @@ def check_policy_config(cfg: Any) -> dict[str, Any]:
     )
     feature_config(cfg.get("features"))
     residual_config(cfg.get("residual"))
+    from hsv_env.inversion import action_config
+
+    if action_config(cfg.get("action")) is not None and cfg.get("residual"):
+        raise InvalidInputError("policy_config.action: an angular-acceleration action takes no residual")
     kw = cfg.get("env_kwargs")
     if kw is not None and (not isinstance(kw, dict) or not all(isinstance(k, str) for k in kw)):
         raise InvalidInputError("policy_config.env_kwargs: expected an object of keyword -> value")
@@ -183,7 +187,9 @@ class LearnedPolicy:
 
     ``policy_config`` keys: ``frame_stack`` (int, default 1), ``features`` (see
     :data:`hsv_env.policies.pipeline.FEATURE_DEFAULTS`), ``residual`` (``None`` or
-    ``{"base", "k"}``), ``env_kwargs`` (the training env's, for the record and for
+    ``{"base", "k"}``), ``action`` (``None`` or ``{"space": "nu", "nu_max"}``: the output is a
+    normalised angular acceleration flown through the nominal inversion,
+    :mod:`hsv_env.inversion`), ``env_kwargs`` (the training env's, for the record and for
     ``hsv_env.evaluation``). Stateful per episode (history, integrals, residual base): ``reset()``
     starts an episode; ``batched(n)`` gives n independent episodes on (n, dim) observations.
     """
@@ -203,6 +209,9 @@ class LearnedPolicy:
         self.frame_stack = self.config["frame_stack"]
         self.features_cfg = feature_config(self.config.get("features"))
         self.residual = residual_config(self.config.get("residual"))
+        from hsv_env.inversion import action_config
+
+        self.action = action_config(self.config.get("action"))
         self.obs_norm = obs_norm
         if obs_norm is not None:
             self.mean = np.asarray(obs_norm["mean"], dtype=np.float32)
@@ -296,7 +305,14 @@ class LearnedPolicy:
         x = self._stack(feats(o2, b))
         pi, _ = self.model.predict(self.normalize(x), deterministic=True)
         pi = np.asarray(pi, dtype=np.float64).reshape(o2.shape[0], 3)
-        a = compose(None, pi, None) if base is None or base_a is None else base.apply(base_a, pi)
+        if self.action is not None:
+            from hsv_env.inversion import nu_action
+
+            a = nu_action(o2, pi, self.action)
+        elif base is None or base_a is None:
+            a = compose(None, pi, None)
+        else:
+            a = base.apply(base_a, pi)
         return a[0] if single else a
 
 

@@ -325,7 +325,9 @@ except ImportError:  # pragma: no cover - exercised only without SB3
 class PolicyInputVecEnv(VecEnvWrapper):
     """Training side of the pipeline: features (and the residual base) inside the VecEnv.
 
-    The agent's action is π's output; the wrapper applies :func:`compose` and adds to the env's
+    The agent's action is π's output; the wrapper applies :func:`compose` (or, with an
+    ``action`` section, the nominal inversion of :func:`hsv_env.inversion.nu_action` at the
+    current observations, on the whole batch) and adds to the env's
     reward a penalty on π alone: ``- size · mean(π²) - rate · mean((π_k − π_{k−1})²)``, so a
     residual that does not improve tracking is pushed back to zero and cannot chatter.
     ``terminal_observation`` is mapped into feature space before the state is reset.
@@ -337,8 +339,14 @@ class PolicyInputVecEnv(VecEnvWrapper):
         features: dict[str, Any] | None = None,
         residual: dict[str, Any] | None = None,
         penalty: dict[str, float] | None = None,
+        action: dict[str, Any] | None = None,
     ) -> None:
+        from hsv_env.inversion import action_config
+
         self.residual = residual_config(residual, pin_gains=True)
+        self.action = action_config(action)
+        if self.action is not None and self.residual is not None:
+            raise ValueError("action: an angular-acceleration action takes no residual base")
         feats = feature_config(features)
         n = venv.num_envs
         filtered = self.residual is not None and self.residual["filter"] < 1.0
@@ -397,6 +405,12 @@ class PolicyInputVecEnv(VecEnvWrapper):
         pi = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         self._pi = pi
         applied = self.base.apply(self._base_action(), pi) if self.base is not None else pi
+        if self.action is not None:
+            from hsv_env.inversion import nu_action
+
+            if self._raw is None:
+                raise RuntimeError("PolicyInputVecEnv: reset() before the first step")
+            applied = nu_action(self._raw, pi, self.action)
         self.venv.step_async(applied)
 
     def step_wait(self) -> Any:

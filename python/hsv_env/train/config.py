@@ -10,7 +10,8 @@ names the key (its dotted path) and the file.
 The sections passed through to other checkers keep their own checks: ``env`` (HSVCentroid-v0's
 keywords, checked by the env), ``ppo``/``sac`` (Stable-Baselines3's keyword arguments, checked by
 SB3; ``ppo.learning_rate_schedule: linear`` anneals the rate to zero), ``features``, ``residual``
-and ``penalty`` (the policy pipeline's, :mod:`hsv_env.policies.pipeline`) and ``vec_normalize``
+and ``penalty`` (the policy pipeline's, :mod:`hsv_env.policies.pipeline`), ``action`` (the
+angular-acceleration action space, :func:`hsv_env.inversion.action_config`) and ``vec_normalize``
 (SB3's ``VecNormalize`` keywords). ``env.conditions`` may be a custom condition set (a dict,
 docs/env.md "Custom training distributions"), and ``curriculum`` a list of stages
 ``{timestep, conditions}`` that switch the training distribution on the Rust batch
@@ -176,6 +177,20 @@ class CurriculumStage:
         return cls(timestep=_int(f"{where}.timestep", d["timestep"]), conditions=canonical)
 
 
+def _action(
+    where: str, data: dict[str, Any] | None, residual: dict[str, Any] | None
+) -> dict[str, Any] | None:
+    from hsv_env.inversion import action_config
+
+    try:
+        cfg = action_config(data)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
+    if cfg is not None and residual is not None:
+        raise ValueError(f"{where}: an angular-acceleration action takes no residual base")
+    return cfg
+
+
 def _curriculum(where: str, data: Any) -> tuple[CurriculumStage, ...]:
     if data is None:
         return ()
@@ -209,6 +224,10 @@ class TrainConfig:
     residual: dict[str, Any] | None = None
     #: Penalties on the residual (:class:`hsv_env.policies.pipeline.PolicyInputVecEnv`).
     penalty: dict[str, Any] | None = None
+    #: The policy's action space (:func:`hsv_env.inversion.action_config`): None, the env's
+    #: deflections, or ``{space: nu, nu_max}``, an angular acceleration through the nominal
+    #: inversion.
+    action: dict[str, Any] | None = None
     #: HSVCentroid-v0 keywords of the training env (``conditions`` among them).
     env: dict[str, Any] = field(default_factory=dict)
     #: SB3 ``VecNormalize`` keywords (None: no normalisation).
@@ -258,6 +277,7 @@ class TrainConfig:
             features=optional("features"),
             residual=optional("residual"),
             penalty=optional("penalty"),
+            action=_action(f"{where}: action", optional("action"), optional("residual")),
             env=_mapping(f"{where}: env", d.get("env") or {}),
             vec_normalize=optional("vec_normalize"),
             ppo=_mapping(f"{where}: ppo", d.get("ppo") or {}),

@@ -216,6 +216,7 @@ def policy_config(cfg: TrainConfig) -> dict[str, Any]:
         "features": dict(cfg.features or {}),
         "residual": residual_config(cfg.residual, pin_gains=True),
         "env_kwargs": dict(cfg.env),
+        "action": cfg.action,
     }
 
 
@@ -393,7 +394,7 @@ def _run(
     env_kwargs = dict(cfg.env)
     venv = make_training_venv(cfg)
     physics = _TimedEnv(venv)
-    piped = PolicyInputVecEnv(venv, cfg.features, cfg.residual, cfg.penalty)
+    piped = PolicyInputVecEnv(venv, cfg.features, cfg.residual, cfg.penalty, cfg.action)
     pipeline = _TimedEnv(piped)
     stack = cfg.frame_stack
     stacked = VecFrameStack(piped, stack) if stack > 1 else piped

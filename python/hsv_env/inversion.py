@@ -1,0 +1,131 @@
+"""Angular-acceleration actions through the nominal inversion (docs/controllers.md,
+"Angular-acceleration actions").
+
+A policy in this action space outputs a normalised command a ∈ [−1, 1]³; the commanded body
+angular acceleration is ν = a ⊙ ν_max (rad/s², per axis p, q, r; default
+``_core.NU_MAX_RAD_S2``), and the action sent to the env is the normalised virtual deflection
+clip(G⁻¹ (ν − f) / 20°, −1, 1), with (f, G) the nominal affine rate model of docs/model.md §6.4
+at the observation, the model every baseline inverts. The inversion runs in Rust on the whole
+batch (``_core.nominal_inversion``, the GIL released); :class:`NominalInversionAction` is the
+single-env wrapper, and the training pipeline (:class:`hsv_env.policies.pipeline.PolicyInputVecEnv`)
+and :class:`hsv_env.policies.LearnedPolicy` apply the same function to their batches.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from . import _core
+from .errors import InvalidInputError
+
+#: The action spaces of a learned policy: surfaces (``None``, the env's own) or ``"nu"``.
+ACTION_SPACES = ("nu",)
+
+
+def action_config(cfg: Any) -> dict[str, Any] | None:
+    """The checked ``action`` section: ``None`` (the env's normalised deflections) or
+    ``{"space": "nu", "nu_max": [p, q, r]}`` (rad/s², finite and > 0; default
+    ``_core.NU_MAX_RAD_S2``). Unknown keys and bad values raise ``InvalidInputError`` naming
+    the key."""
+    if cfg is None or cfg == {}:
+        return None
+    if not isinstance(cfg, dict):
+        raise InvalidInputError(f"action: expected a mapping or null, got {cfg!r}")
+    unknown = sorted(set(cfg) - {"space", "nu_max"})
+    if unknown:
+        raise InvalidInputError(f"action.{unknown[0]}: unknown key (known: space, nu_max)")
+    space = cfg.get("space", "nu")
+    if space not in ACTION_SPACES:
+        raise InvalidInputError(
+            f"action.space: {space!r} is not one of {', '.join(ACTION_SPACES)}"
+        )
+    nu_max = cfg.get("nu_max", list(_core.NU_MAX_RAD_S2))
+    if (
+        not isinstance(nu_max, list | tuple)
+        or len(nu_max) != 3
+        or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in nu_max)
+        or not all(np.isfinite(x) and x > 0 for x in nu_max)
+    ):
+        raise InvalidInputError(
+            f"action.nu_max: expected 3 finite numbers > 0 (rad/s², p q r), got {nu_max!r}"
+        )
+    return {"space": space, "nu_max": [float(x) for x in nu_max]}
+
+
+def _obs(obs: Any) -> np.ndarray:
+    a = np.asarray(obs)
+    if a.dtype.kind not in "fiu":
+        raise InvalidInputError(f"obs: expected real numbers, got dtype {a.dtype}")
+    return np.ascontiguousarray(a, dtype=np.float32)
+
+
+def invert(obs: Any, nu_rad_s2: Any) -> np.ndarray:
+    """Normalised actions that realise the angular accelerations ``nu_rad_s2`` (rad/s², shape
+    (3,) or (n, 3)) at the observations ``obs`` ((25|28,) or (n, 25|28)):
+    clip(G⁻¹ (ν − f) / 20°, −1, 1); a zero action where the nominal model is not finite."""
+    o = _obs(obs)
+    nu = np.ascontiguousarray(np.asarray(nu_rad_s2, dtype=np.float64))
+    single = o.ndim == 1
+    if single:
+        if nu.shape != (3,):
+            raise InvalidInputError(f"nu: expected shape (3,) for one observation, got {nu.shape}")
+        return np.asarray(_core.nominal_inversion(o[None, :], nu[None, :]))[0]
+    if o.ndim != 2:
+        raise InvalidInputError(f"obs: expected shape (dim,) or (n, dim), got {o.shape}")
+    return np.asarray(_core.nominal_inversion(o, nu))
+
+
+def nominal_model(obs: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(f (n, 3) rad/s², G (n, 3, 3) rad/s² per rad) of the nominal model at observations
+    (n, 25|28), as :func:`invert` and the baselines evaluate it."""
+    o = _obs(obs)
+    if o.ndim != 2:
+        raise InvalidInputError(f"obs: expected shape (n, dim), got {o.shape}")
+    f, g = _core.nominal_model_batch(o)
+    return np.asarray(f), np.asarray(g)
+
+
+def nu_action(obs: Any, policy_action: Any, cfg: dict[str, Any]) -> np.ndarray:
+    """The env action of a policy in the ``nu`` space: :func:`invert` of
+    ν = clip(a, −1, 1) ⊙ ``cfg["nu_max"]``."""
+    a = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
+    return invert(obs, a * np.asarray(cfg["nu_max"], dtype=np.float64))
+
+
+class NominalInversionAction(gym.Wrapper):
+    """HSVCentroid-v0 with its action in angular-acceleration space: ``step(a)`` sends
+    :func:`nu_action` of ``a`` at the latest observation. The action space stays
+    Box(−1, 1, (3,)) float32 (a normalised ν); observations, rewards and info are the env's."""
+
+    def __init__(self, env: gym.Env, nu_max: Any = None) -> None:
+        super().__init__(env)
+        self.cfg = action_config(
+            {"space": "nu"} if nu_max is None else {"space": "nu", "nu_max": list(nu_max)}
+        )
+        self._last: np.ndarray | None = None
+
+    @property
+    def nu_max_rad_s2(self) -> np.ndarray:
+        """ν_max per axis p, q, r (rad/s²)."""
+        assert self.cfg is not None
+        return np.asarray(self.cfg["nu_max"])
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._last = np.asarray(obs)
+        return obs, info
+
+    def action(self, action: Any) -> np.ndarray:
+        """The env action of the normalised ν ``action`` at the latest observation."""
+        if self._last is None:
+            raise RuntimeError("NominalInversionAction: reset() before the first step")
+        assert self.cfg is not None
+        return nu_action(self._last, action, self.cfg)
+
+    def step(self, action: Any) -> Any:
+        obs, rew, term, trunc, info = self.env.step(self.action(action))
+        self._last = np.asarray(obs)
+        return obs, rew, term, trunc, info
