@@ -56,6 +56,14 @@ class InternalError(HSVError, RuntimeError): ...
 def check_seed(seed: Any) -> int: ...
 def check_int(name: str, value: Any, min: int, max: int) -> int: ...
 def _restore(kind: str, state: Any) -> Any: ...
+def nominal_inversion(
+    obs: npt.NDArray[np.float32], nu: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]: ...  # (n, 3) normalised actions of ν (rad/s²)
+def nominal_model_batch(
+    obs: npt.NDArray[np.float32],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...  # f (n, 3), G (n, 3, 3)
+
+NU_MAX_RAD_S2: tuple[float, float, float]  # default ν_max per axis p, q, r (rad/s²)
 
 OBS_DIM_PRIVILEGED: int
 OBS_BOUND: float

@@ -39,9 +39,7 @@ def action_config(cfg: Any) -> dict[str, Any] | None:
         raise InvalidInputError(f"action.{unknown[0]}: unknown key (known: space, nu_max)")
     space = cfg.get("space", "nu")
     if space not in ACTION_SPACES:
-        raise InvalidInputError(
-            f"action.space: {space!r} is not one of {', '.join(ACTION_SPACES)}"
-        )
+        raise InvalidInputError(f"action.space: {space!r} is not one of {', '.join(ACTION_SPACES)}")
     nu_max = cfg.get("nu_max", list(_core.NU_MAX_RAD_S2))
     if (
         not isinstance(nu_max, list | tuple)

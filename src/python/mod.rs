@@ -252,7 +252,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_int, m)?)?;
     m.add_function(wrap_pyfunction!(controllers::nominal_inversion, m)?)?;
     m.add_function(wrap_pyfunction!(controllers::nominal_model_batch, m)?)?;
-    m.add("NU_MAX_RAD_S2", PyTuple::new(py, crate::controllers::NU_MAX_RAD_S2)?)?;
+    m.add(
+        "NU_MAX_RAD_S2",
+        PyTuple::new(py, crate::controllers::NU_MAX_RAD_S2)?,
+    )?;
     m.add_class::<simulator::PySimulator>()?;
     m.add_class::<env::PyEnv>()?;
     m.add_class::<env::PyEnvBatch>()?;

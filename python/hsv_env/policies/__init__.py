@@ -141,7 +141,9 @@ def check_policy_config(cfg: Any) -> dict[str, Any]:
     from hsv_env.inversion import action_config
 
     if action_config(cfg.get("action")) is not None and cfg.get("residual"):
-        raise InvalidInputError("policy_config.action: an angular-acceleration action takes no residual")
+        raise InvalidInputError(
+            "policy_config.action: an angular-acceleration action takes no residual"
+        )
     kw = cfg.get("env_kwargs")
     if kw is not None and (not isinstance(kw, dict) or not all(isinstance(k, str) for k in kw)):
         raise InvalidInputError("policy_config.env_kwargs: expected an object of keyword -> value")
