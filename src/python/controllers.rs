@@ -333,13 +333,16 @@ pub fn nominal_inversion<'py>(
     PyArray1::from_vec(py, out).reshape([n, 3])
 }
 
+/// f (n, 3) and G (n, 3, 3) of the nominal model at n observations.
+type ModelBatch<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, numpy::PyArray3<f64>>);
+
 /// (f (n, 3) rad/s², G (n, 3, 3) rad/s² per rad) of the nominal model at the observations
 /// `obs` ((n, dim) float32), as the baselines evaluate it; NaN rows where it is not finite.
 #[pyfunction]
 pub fn nominal_model_batch<'py>(
     py: Python<'py>,
     obs: PyReadonlyArray2<'py, f32>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, numpy::PyArray3<f64>>)> {
+) -> PyResult<ModelBatch<'py>> {
     let (n, dim) = (obs.shape()[0], obs.shape()[1]);
     check_dim(dim)?;
     let o = obs.as_slice()?;
