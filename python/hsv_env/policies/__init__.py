@@ -397,10 +397,10 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
         if not wpath.exists() or not meta_path.exists():
             raise FileNotFoundError(f"packaged policy {key!r} is not installed ({wpath})")
         meta = _read_json(meta_path)
-        entry = meta.get("policy") if isinstance(meta, dict) else None
-        if entry is None:
+        packaged = meta.get("policy") if isinstance(meta, dict) else None
+        if packaged is None:
             raise InvalidInputError(f"packaged policy {key!r}: metadata has no 'policy' entry")
-        return wpath, check_entry(entry, meta_path)
+        return wpath, check_entry(packaged, meta_path)
     p = Path(key)
     if p.is_dir():
         p = p / RUN_DIR_MODEL
