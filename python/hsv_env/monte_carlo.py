@@ -71,7 +71,10 @@ WORST_CASES = 10
 WORST_METRIC = "rms_after_onset" if "rms_after_onset" in ev.METRICS else "rms"
 #: The per-axis peak errors (p, q, r) of the evaluator, shown with each worst case.
 PEAKS = tuple(m for m in ev.METRICS if m.startswith("peak"))
-SPEC_VERSION = 1
+SPEC_VERSION = 2
+#: The controller key of a policy of one's own (``policy``): it flies beside the registry's
+#: entries (the shipped ``ppo`` among them) and its tables label it with its path.
+POLICY_ENTRY = "policy"
 #: Most episodes per controller: every result row (with its options) is kept for the tables.
 MAX_EPISODES = 10**7
 #: Seeds are unsigned 64-bit integers: episode i flies seed + i, so seed + episodes - 1 < 2**64.
@@ -96,7 +99,11 @@ class CampaignSpec:
     def __post_init__(self) -> None:
         if not self.controllers:
             raise InvalidInputError("controllers: give at least one controller")
+        if self.policy is not None and not isinstance(self.policy, str):
+            raise InvalidInputError(f"policy: expected a path or null, got {self.policy!r}")
         for c in self.controllers:
+            if c == POLICY_ENTRY and self.policy is not None:
+                continue
             if c not in CONTROLLERS:
                 raise InvalidInputError(
                     f"controllers: {c!r} is not one of {', '.join(CONTROLLERS)}"
@@ -127,8 +134,11 @@ class CampaignSpec:
                 f"seed: episode i flies seed + i, so seed + episodes - 1 must be below 2**64; "
                 f"use a seed of at most {SEED_LIMIT - self.episodes}"
             )
-        if self.policy is not None and not isinstance(self.policy, str):
-            raise InvalidInputError(f"policy: expected a path or null, got {self.policy!r}")
+        if self.policy is not None and POLICY_ENTRY not in self.controllers:
+            raise InvalidInputError(
+                f"controllers: a campaign with a policy flies it as the {POLICY_ENTRY!r} entry; "
+                f"add {POLICY_ENTRY!r} to the controllers"
+            )
         if self.chunk % self.batch:
             raise InvalidInputError(
                 f"chunk: must be a multiple of batch ({self.batch}), got {self.chunk}: the lockstep "
@@ -208,10 +218,18 @@ _POLICY_LOADS: dict[tuple[str, str | None], int] = {}
 
 @functools.lru_cache(maxsize=8)
 def _policy(name: str, policy_path: str | None) -> Any:
-    """The controller ``name``, built once per process (PPO: loaded once per worker)."""
+    """The controller ``name``, built once per process (PPO: loaded once per worker); the
+    :data:`POLICY_ENTRY` is the policy at ``policy_path``, every other name the registry's."""
     _POLICY_LOADS[(name, policy_path)] = _POLICY_LOADS.get((name, policy_path), 0) + 1
-    policy = make_policy(name, policy_path)
-    if name in LEARNED:
+    if name == POLICY_ENTRY:
+        if policy_path is None:
+            raise InvalidInputError(f"controllers: {POLICY_ENTRY!r} needs a policy path")
+        from .policies import load
+
+        policy = load(policy_path)
+    else:
+        policy = make_policy(name, None)
+    if name in LEARNED or name == POLICY_ENTRY:
         import torch
 
         torch.set_num_threads(1)
@@ -459,6 +477,13 @@ def _check_chunks(spec: CampaignSpec, out: Path, say: Any = None) -> list[tuple[
     return todo
 
 
+def _policy_key(policy: str | Path) -> str:
+    """A ``--policy`` as recorded: an existing path made absolute (so that a resume from another
+    folder finds it), a packaged policy name as given."""
+    p = Path(policy)
+    return str(p.resolve()) if p.exists() else str(policy)
+
+
 def run_campaign(
     controllers: Sequence[str] | str,
     episodes: int,
@@ -488,9 +513,12 @@ def run_campaign(
     runs one chunk at a time, i.e. one worker). ``tables=False`` skips the summary tables. Returns
     ``{"spec", "summary", "worst_cases", "timing"}``.
     """
+    names = parse_controllers(controllers)
+    if policy is not None and POLICY_ENTRY not in names:
+        names = (*names, POLICY_ENTRY)  # beside the registry's entries, never instead of one
     spec = CampaignSpec(
-        parse_controllers(controllers), episodes, parse_severities(severities), conditions, seed,
-        chunk, None if policy is None else str(Path(policy).resolve()), batch,
+        names, episodes, parse_severities(severities), conditions, seed,
+        chunk, None if policy is None else _policy_key(policy), batch,
     )  # fmt: skip
     if backend not in ("ray", "local"):
         raise InvalidInputError(f"backend: {backend!r} is not one of ray, local")
@@ -610,11 +638,11 @@ def _records(table: Any) -> list[dict[str, Any]]:
 
 
 def entry_labels(spec: CampaignSpec) -> dict[str, str]:
-    """The table label of every entry: the registry's, except the ``ppo`` entry flown with a
-    policy of one's own (``--policy``), which is labelled with that policy's path."""
+    """The table label of every entry: the registry's, and for a policy of one's own
+    (``--policy``, the :data:`POLICY_ENTRY`, flown beside the shipped ``ppo``) its path."""
     labels = dict(LABELS)
     if spec.policy is not None:
-        labels["ppo"] = spec.policy
+        labels[POLICY_ENTRY] = spec.policy
     return labels
 
 

@@ -266,21 +266,54 @@ def test_cli_joins_a_running_cluster(local_ray, clean, tmp_path):
 
 
 def test_own_policy_is_labelled_with_its_path(tmp_path):
-    """``--policy PATH`` flies as the ppo entry: the tables label it with PATH, never as PPO."""
+    """``--policy PATH`` flies as the entry ``policy`` labelled with PATH, never as PPO."""
     import dataclasses
 
     import pyarrow as pa
 
-    spec = cp.CampaignSpec(("ppo", "tsmc"), 4, ("mild",), COND, 0, 4, policy="/runs/mine", batch=4)
+    spec = cp.CampaignSpec(("ppo", "tsmc", cp.POLICY_ENTRY), 4, ("mild",), COND, 0, 4,
+                           policy="/runs/mine", batch=4)  # fmt: skip
     labels = cp.entry_labels(spec)
-    assert labels["ppo"] == "/runs/mine" and labels["tsmc"] == LABELS["tsmc"]
-    assert cp.entry_labels(dataclasses.replace(spec, policy=None))["ppo"] == LABELS["ppo"]
+    assert labels[cp.POLICY_ENTRY] == "/runs/mine"
+    assert labels["ppo"] == LABELS["ppo"] and labels["tsmc"] == LABELS["tsmc"]
+    plain = dataclasses.replace(spec, controllers=("ppo", "tsmc"), policy=None)
+    assert cp.POLICY_ENTRY not in cp.entry_labels(plain)
+    with pytest.raises(cp.InvalidInputError, match="controllers"):  # a policy needs its entry
+        cp.CampaignSpec(("ppo",), 4, ("mild",), COND, 0, 4, policy="/runs/mine", batch=4)
+    with pytest.raises(cp.InvalidInputError, match="controllers"):  # the entry needs a policy
+        cp.CampaignSpec((cp.POLICY_ENTRY,), 4, ("mild",), COND, 0, 4, batch=4)
     cp.run_campaign(controllers="tsmc", episodes=4, severities="mild", conditions=COND, seed=0,
                     out=tmp_path / "c", chunk=4, batch=4, backend="local", progress=False)  # fmt: skip
     t = cp.load_results(tmp_path / "c")
     t = t.set_column(t.schema.get_field_index("controller"), "controller",
-                     pa.array(["ppo"] * t.num_rows))  # fmt: skip
+                     pa.array([cp.POLICY_ENTRY] * t.num_rows))  # fmt: skip
     assert {r["controller"] for r in cp.aggregate(t, ["mild"], labels)} == {"/runs/mine"}
-    assert {r["controller"] for r in cp.aggregate(t, ["mild"])} == {LABELS["ppo"]}
     md = cp.worst_markdown(cp.worst_cases(t, 2), labels=labels)
     assert "| /runs/mine |" in md and f"| {LABELS['ppo']} |" not in md
+
+
+def test_own_policy_flies_beside_the_shipped_ppo(tmp_path):
+    """A campaign with ``--policy`` flies the shipped ``ppo`` and the policy side by side, on the
+    same episodes, each under its own label; the ``ppo`` rows are the shipped policy's."""
+    pytest.importorskip("torch")
+    kw = dict(episodes=4, severities="mild", conditions=COND, seed=3, chunk=4, batch=4,
+              backend="local", progress=False)  # fmt: skip
+    own = cp.run_campaign(controllers="ppo", out=tmp_path / "own", policy="ppo_residual", **kw)
+    assert own["spec"].controllers == ("ppo", cp.POLICY_ENTRY)
+    assert json.loads((tmp_path / "own" / "campaign.json").read_text())["policy"] == "ppo_residual"
+    assert {r["controller"] for r in own["summary"]} == {LABELS["ppo"], "ppo_residual"}
+    t = cp.load_results(tmp_path / "own")
+    rows = {c: [r for r in _rows(t) if r["controller"] == c] for c in ("ppo", cp.POLICY_ENTRY)}
+    assert [r["episode"] for r in rows["ppo"]] == [r["episode"] for r in rows[cp.POLICY_ENTRY]]
+    assert [r["rms"] for r in rows["ppo"]] != [r["rms"] for r in rows[cp.POLICY_ENTRY]]
+    cp.run_campaign(controllers="ppo", out=tmp_path / "shipped", **kw)
+    shipped = cp.load_results(tmp_path / "shipped")
+    assert [r["rms"] for r in _rows(shipped)] == [r["rms"] for r in rows["ppo"]]
+    summary = (tmp_path / "own" / "summary.md").read_text()
+    assert "ppo_residual" in summary and LABELS["ppo"] in summary
+
+
+def _rows(table):
+    d = table.to_pydict()
+    return [{k: d[k][i] for k in d} for i in range(table.num_rows)]
+

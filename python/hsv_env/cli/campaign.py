@@ -61,8 +61,9 @@ def _main(argv: list[str] | None = None) -> int:
                    help="run the chunks as Ray tasks, or in this process without Ray")  # fmt: skip
     p.add_argument("--workers", type=int, metavar="N", help="CPUs of the local Ray (default: all)")
     p.add_argument("--policy", metavar="PATH",
-                   help="the 'ppo' entry's policy: a run dir or model .zip (loaded without unpickling), labelled "
-                        "with PATH in summary.* and worst_cases.md, recorded in campaign.json (default: the shipped ppo)")  # fmt: skip
+                   help="a policy of one's own, flown beside the controllers (the shipped ppo among them) as the "
+                        "entry 'policy': a run dir or model .zip (loaded without unpickling), labelled with PATH "
+                        "in summary.* and worst_cases.md, recorded in campaign.json (default: none)")  # fmt: skip
     p.add_argument("--worst", type=int, default=WORST_CASES, metavar="N",
                    help="worst cases kept per controller")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
