@@ -316,4 +316,3 @@ def test_own_policy_flies_beside_the_shipped_ppo(tmp_path):
 def _rows(table):
     d = table.to_pydict()
     return [{k: d[k][i] for k in d} for i in range(table.num_rows)]
-
