@@ -539,3 +539,32 @@ def paired_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[str] | N
                 f"{ref.get('label', ref['entry'])})")  # fmt: skip
 
     return markdown(rows, PAIRED_COLUMNS, group_key, groups, heading)
+
+
+def _summary_cell(r: Mapping[str, Any]) -> str:
+    succ = fmt_ci(r["success_rate"], None, 1, scale=100.0)
+    mean = fmt_ci(r["mean"], None, 4)
+    if r.get("reference"):
+        return f"{succ} · {mean} · reference"
+    diff = fmt_ci(r["diff"], None, 4, signed=True)
+    return f"{succ} · {mean} · {diff}" + ("" if r.get("floor") else f" ({r['verdict']})")
+
+
+def summary_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[str],
+                     group_key: str = "severity") -> str:  # fmt: skip
+    """The compact form of :func:`paired_markdown`: one row per entry (in the order of ``rows``),
+    one cell per group: success %, the mean of the metric and the paired difference to the
+    reference with the verdict (``100.0 · 0.0554 · -0.0143 (better)``)."""
+    entries = list(dict.fromkeys(str(r["entry"]) for r in rows))
+    cell = {(str(r["entry"]), r[group_key]): r for r in rows}
+    present = [g for g in groups if any((e, g) in cell for e in entries)]
+
+    def column(g: str) -> Column:
+        return (
+            str(g),
+            lambda e: _summary_cell(cell[(e["entry"], g)]) if (e["entry"], g) in cell else "–",
+        )
+
+    first = {str(r["entry"]): r for r in reversed(rows)}
+    return markdown([first[e] for e in entries], [("entry", _entry_cell), *map(column, present)],
+                    group_key=None)  # fmt: skip

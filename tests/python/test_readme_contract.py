@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -73,15 +74,95 @@ def test_tables_cover_the_whole_contract():
             assert (f'["{section}"]["{key}"]' if section else f'["{key}"]') in reset
 
 
-def test_results_page_carries_the_readme_public_table():
-    """The bench's public table appears in the README and on the docs' results page, equal."""
-    block = re.compile(r"<!-- bench:start -->.*?<!-- bench:end -->", re.DOTALL)
-    readme = block.search((ROOT / "README.md").read_text())
-    page = block.search((ROOT / "docs" / "results.md").read_text())
-    assert readme and page, "the bench markers are missing"
-    assert readme.group(0) == page.group(0), (
-        "docs/results.md and README.md differ: run python -m hsv_env.bench --update-readme on both"
+def _bench_block(text: str, name: str) -> str:
+    m = re.search(rf"<!-- {name}:start -->\n(.*?)\n<!-- {name}:end -->", text, re.DOTALL)
+    assert m, f"the {name} markers are missing"
+    return m.group(1)
+
+
+def parse_paired_tables(block: str) -> list[dict[str, Any]]:
+    """The rows of the bench's full paired tables (as printed) back as paired-table rows."""
+    from hsv_env.entries import LABELS
+
+    entry_of = {v: k for k, v in LABELS.items()}
+
+    def value(cell: str) -> float:
+        return float("nan") if cell == "–" else float(cell.split(" [")[0])
+
+    def interval(cell: str) -> tuple[float, float]:
+        low, high = cell.split(" [")[1].rstrip("]").split(", ")
+        return (float(low), float(high))
+
+    rows: list[dict[str, Any]] = []
+    severity = None
+    for line in block.splitlines():
+        if m := re.match(r"\*\*(\w+)\*\* \(", line):
+            severity = m.group(1)
+        elif line.startswith("| ") and not line.startswith("| entry"):
+            entry, success, _iqm, mean, _p95, diff, _p, verdict, _excess = (
+                c.strip() for c in line.strip().strip("|").split("|")
+            )
+            floor, reference = (
+                entry.endswith(" (floor, not ranked)"),
+                entry.endswith(" (reference)"),
+            )
+            label = entry.removesuffix(" (floor, not ranked)").removesuffix(" (reference)")
+            rows.append({
+                "entry": entry_of.get(label, label), "label": label, "severity": severity,
+                "success_rate": value(success) / 100.0, "mean": value(mean), "mean_ci": interval(mean),
+                "diff": value(diff), "floor": floor, "reference": reference,
+                "verdict": "reference" if reference else "floor" if floor else verdict,
+            })  # fmt: skip
+    return rows
+
+
+def test_readme_results_follow_from_the_results_page():
+    """The README's compact table and "which controller when" box are what the bench makes of
+    the full public tables on the docs' results page (regenerate both with one run:
+    ``python -m hsv_env.bench --out bench_out --update-readme README.md --update-readme
+    docs/results.md``)."""
+    from hsv_env import evaluation as ev
+    from hsv_env.cli.bench import choice_markdown, summary_block
+
+    readme = (ROOT / "README.md").read_text()
+    full = _bench_block((ROOT / "docs" / "results.md").read_text(), "bench")
+    head = re.match(r"Suite `(\w+)` \((\d+) episodes, (\w+) conditions;.*?Made by `(.*?)`\.", full)
+    assert head, "the public table's heading changed"
+    rows = parse_paired_tables(full)
+    assert {r["severity"] for r in rows} == set(ev.SEVERITIES) and len(rows) >= 4 * 3
+    suite, episodes, conditions, cmd = head.groups()
+    assert "--update-readme README.md" in cmd and "--update-readme docs/results.md" in cmd
+    summary = summary_block(rows, suite, int(episodes), conditions, "tsmc", cmd)
+    assert _bench_block(readme, "bench-summary") == summary, (
+        "README.md's results table differs from docs/results.md: rerun the bench with both files"
     )
+    assert _bench_block(readme, "bench-choice") == choice_markdown(rows, "tsmc"), (
+        "README.md's 'which controller when' box differs from docs/results.md's figures"
+    )
+    assert "<!-- bench:start -->" not in readme, "the full tables live on docs/results.md"
+
+
+def test_choice_box_follows_the_figures():
+    """The box picks the lowest mean of the qualifying entries, and says so when one changes."""
+    from hsv_env.cli.bench import choice_markdown
+
+    full = _bench_block((ROOT / "docs" / "results.md").read_text(), "bench")
+    rows = parse_paired_tables(full)
+    box = choice_markdown(rows, "tsmc")
+    line = next(x for x in box.splitlines() if x.startswith("| a model-based law"))
+    best = re.search(r"\| `(\w+)` \|", line).group(1)
+    kinds = {"tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "indi"}
+    means = {r["entry"]: 0.0 for r in rows if r["entry"] in kinds}
+    for r in rows:
+        if r["entry"] in kinds and r["severity"] in ("moderate", "severe"):
+            means[r["entry"]] += round(r["mean"], 4)
+    assert best == min(means, key=lambda n: means[n])
+    other = next(n for n in sorted(means) if n != best)
+    for r in rows:  # make another sliding-mode law the best under a shift
+        if r["entry"] == other and r["severity"] in ("moderate", "severe"):
+            r["mean"], r["mean_ci"] = 0.001, (0.0005, 0.0015)
+    line = next(x for x in choice_markdown(rows, "tsmc").splitlines() if "model-based" in x)
+    assert f"| `{other}` |" in line and "0.0010 / 0.0010 on moderate / severe" in line
 
 
 def test_readme_stays_a_page_a_user_reads() -> None:

@@ -160,6 +160,96 @@ def fault_tables(
     return "\n".join(out)
 
 
+#: The rows of the "which controller when" box: what one wants, the entries that qualify (by
+#: kind of :data:`hsv_env.entries.ENTRIES`, or by name) and the severities that rank them.
+CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
+    ("the lowest tracking error under a shift", ("learned", "sliding_mode"), ("moderate", "severe")),
+    ("a model-based law, no network", ("sliding_mode",), ("moderate", "severe")),
+    ("no shift expected", ("learned", "sliding_mode"), ("nominal",)),
+    ("a learned policy with no model-based base", ("ppo",), ("moderate", "severe")),
+)  # fmt: skip
+
+
+def choice_markdown(rows: list[dict[str, Any]], reference: str = entries.REFERENCE) -> str:
+    """The "which controller when" box of the README, from the public suite's paired rows (of
+    :func:`hsv_env.statistics.paired_table`, or parsed back from its table): per row of
+    :data:`CHOICE_ROWS` the qualifying entry with the lowest mean over the ranking severities
+    (means as printed, 4 digits), its figures, its verdicts against the reference and how it
+    compares with the runner-up. Entries that fail an episode of those severities rank last."""
+    by = {(r["entry"], r["severity"]): r for r in rows}
+    names_ = list(dict.fromkeys(r["entry"] for r in rows))
+    sevs = [s for s in ev.SEVERITIES if any(r["severity"] == s for r in rows)]
+
+    def mean(n: str, s: str) -> float:
+        return round(float(by[(n, s)]["mean"]), 4)
+
+    def label(n: str) -> str:
+        return LABELS.get(n, n)
+
+    out = [
+        "| you want | use | the figures |",
+        "|---|---|---|",
+    ]
+    for want, kinds, rank in CHOICE_ROWS:
+        pool = [n for n in names_ if n in kinds or entries.ENTRIES.get(n) is not None
+                and entries.ENTRIES[n].kind in kinds]  # fmt: skip
+        pool = [n for n in pool if all((n, s) in by for s in rank)]
+        if not pool:
+            continue
+        key = {n: (any(by[(n, s)]["success_rate"] < 1 for s in rank),
+                   sum(mean(n, s) for s in rank)) for n in pool}  # fmt: skip
+        pool.sort(key=lambda n: key[n])
+        best = pool[0]
+        rates = sorted(
+            {round(100 * by[(best, s)]["success_rate"], 1) for s in sevs if (best, s) in by}
+        )
+        succ = f"{rates[0]:.1f}" if len(rates) == 1 else f"{rates[0]:.1f}–{rates[-1]:.1f}"
+        figs = " / ".join(f"{mean(best, s):.4f}" for s in rank) + " on " + " / ".join(rank)
+        figs += f", {succ} % success"
+        if best != reference:
+            verdicts = {v: [s for s in rank if by[(best, s)]["verdict"] == v]
+                        for v in ("better", "tie", "worse")}  # fmt: skip
+            figs += f"; vs {label(reference)}: " + ", ".join(
+                f"{v} on {' / '.join(ss)}" for v, ss in verdicts.items() if ss
+            )
+        if len(pool) > 1:
+            second = pool[1]
+            lower = [s for s in sevs if (second, s) in by and mean(best, s) < mean(second, s)]
+            overlap = all(not st.separated(tuple(by[(best, s)]["mean_ci"]), tuple(by[(second, s)]["mean_ci"]))
+                          for s in rank)  # fmt: skip
+            figs += (f"; next `{second}` ({' / '.join(f'{mean(second, s):.4f}' for s in rank)}): "
+                     f"lower mean on {len(lower)} of {len(sevs)} severities"
+                     + (", intervals overlap" if overlap else ""))  # fmt: skip
+        out.append(f"| {want} | `{best}` | {figs} |")
+    return "\n".join(out) + "\n"
+
+
+def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditions: str,
+                  reference: str, cmd: str) -> str:  # fmt: skip
+    """The compact results table (:func:`hsv_env.statistics.summary_markdown`) under its line."""
+    return (
+        f"Suite `{suite}` ({episodes} episodes, {conditions} conditions), every entry on the same "
+        "episodes; per severity: success %, mean `rms_after_onset` (°/s) and the paired difference "
+        f"to {LABELS.get(reference, reference)} with its verdict (better / worse: the 95 % "
+        f"interval of the difference excludes zero; tie: it does not). Made by `{cmd}`.\n\n"
+        + st.summary_markdown(rows, ev.SEVERITIES)
+    )
+
+
+def _markers(block: str) -> tuple[str, str]:
+    return f"<!-- {block}:start -->", f"<!-- {block}:end -->"
+
+
+def paste(text: str, generated: dict[str, str]) -> str:
+    """``text`` with each generated block pasted between its markers, where they are."""
+    for block, body in generated.items():
+        start, end = _markers(block)
+        if start in text and end in text:
+            i, j = text.index(start) + len(start), text.index(end)
+            text = text[:i] + "\n" + body + "\n" + text[j:]
+    return text
+
+
 def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
@@ -193,10 +283,12 @@ def _main(argv: list[str] | None = None) -> int:
                    help="run episodes one by one through the single env instead of the batch")  # fmt: skip
     p.add_argument("--track-episode", metavar="ID",
                    help="suite episode id for tracking.png (default: the first moderate one)")  # fmt: skip
-    p.add_argument("--update-readme", type=Path, metavar="README",
-                   help="replace the table between <!-- bench:start --> and <!-- bench:end --> "
-                        "in this file, or between the bench-ideal (ideal suite) or bench-faults "
-                        "(faults suite) markers (default: leave it)")  # fmt: skip
+    p.add_argument("--update-readme", type=Path, action="append", default=[], metavar="FILE",
+                   help="paste the tables into this file (repeatable): the full paired tables between "
+                        "<!-- bench:start --> and <!-- bench:end -->, the compact one between the "
+                        "bench-summary markers, the \"which controller when\" box between the "
+                        "bench-choice ones, each where its markers are (bench-ideal* for the ideal "
+                        "suite, bench-faults for the faults suite; default: no file)")  # fmt: skip
     a = p.parse_args(argv)
 
     # -- every user error is found here, before anything is computed or written
@@ -218,13 +310,20 @@ def _main(argv: list[str] | None = None) -> int:
             raise UsageError(f"--track-episode: no episode {a.track_episode!r} in the suite")
     else:
         track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
-    if a.update_readme is not None:
-        text = a.update_readme.read_text()
-        block = ("bench-faults" if suite.get("group_key") == "fault"
-                 else "bench-ideal" if conditions == "ideal" else "bench")  # fmt: skip
-        start, end = f"<!-- {block}:start -->", f"<!-- {block}:end -->"
-        if start not in text or end not in text:
-            raise UsageError(f"--update-readme: {a.update_readme} lacks {start} ... {end}")
+    block = ("bench-faults" if suite.get("group_key") == "fault"
+             else "bench-ideal" if conditions == "ideal" else "bench")  # fmt: skip
+    blocks = (block,) if block == "bench-faults" else (block, f"{block}-summary", f"{block}-choice")
+    texts: dict[Path, str] = {}
+    for path in a.update_readme:
+        try:
+            texts[path] = path.read_text()
+        except OSError as e:
+            raise UsageError(f"--update-readme: cannot read {path} ({e.strerror})") from None
+        if not [
+            b for b in blocks if _markers(b)[0] in texts[path] and _markers(b)[1] in texts[path]
+        ]:
+            raise UsageError(f"--update-readme: {path} lacks every pair of markers "
+                             f"{', '.join(' ... '.join(_markers(b)) for b in blocks)}")  # fmt: skip
     controllers = (
         names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
     )
@@ -294,6 +393,11 @@ def _main(argv: list[str] | None = None) -> int:
         paired_md = head + fault_tables(results, eps, a.reference, floor)
     else:
         paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
+    summary_md = summary_block(paired, name, len(eps), conditions, a.reference, cmd.strip())
+    generated = {block: paired_md}
+    if block != "bench-faults":
+        generated[f"{block}-summary"] = summary_md
+        generated[f"{block}-choice"] = choice_markdown(paired, a.reference)
     md = (
         paired_md
         + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
@@ -340,9 +444,8 @@ def _main(argv: list[str] | None = None) -> int:
             from ..policies import POLICY_NAME, _files
 
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
-        if a.update_readme is not None:
-            i, j = text.index(start) + len(start), text.index(end)
-            out.path(a.update_readme).write_text(text[:i] + "\n" + paired_md + "\n" + text[j:])
+        for path, text in texts.items():
+            out.path(path).write_text(paste(text, generated))
     print(md)
     print(f"wrote {a.out}/paired.md, paired.csv, paired.json, results.md, results.csv, results.json, "
           "entries.json, episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
