@@ -378,8 +378,8 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
         meta_path = _files() / f"{PACKAGED[key]}.json"
         if not wpath.exists() or not meta_path.exists():
             raise FileNotFoundError(f"packaged policy {key!r} is not installed ({wpath})")
-        meta = _read_json(meta_path)
-        entry = meta.get("policy") if isinstance(meta, dict) else None
+        packaged = _read_json(meta_path)
+        entry = packaged.get("policy") if isinstance(packaged, dict) else None
         if entry is None:
             raise InvalidInputError(f"packaged policy {key!r}: metadata has no 'policy' entry")
         return wpath, check_entry(entry, meta_path)
