@@ -379,10 +379,10 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
         if not wpath.exists() or not meta_path.exists():
             raise FileNotFoundError(f"packaged policy {key!r} is not installed ({wpath})")
         packaged = _read_json(meta_path)
-        entry = packaged.get("policy") if isinstance(packaged, dict) else None
-        if entry is None:
+        found = packaged.get("policy") if isinstance(packaged, dict) else None
+        if found is None:
             raise InvalidInputError(f"packaged policy {key!r}: metadata has no 'policy' entry")
-        return wpath, check_entry(entry, meta_path)
+        return wpath, check_entry(found, meta_path)
     p = Path(key)
     if p.is_dir():
         p = p / RUN_DIR_MODEL
