@@ -170,3 +170,19 @@ def test_readme_stays_a_page_a_user_reads() -> None:
     readme = Path(__file__).resolve().parents[2] / "README.md"
     lines = readme.read_text().splitlines()
     assert len(lines) <= 300, f"README.md has {len(lines)} lines (at most 300)"
+
+
+def test_bench_pastes_each_block_where_its_markers_are(tmp_path, capsys):
+    """``--update-readme`` fills the blocks a file has and refuses a file that has none."""
+    from hsv_env.cli.bench import main, paste
+
+    text = "a\n<!-- bench-summary:start -->\nold\n<!-- bench-summary:end -->\nb\n"
+    out = paste(text, {"bench": "FULL", "bench-summary": "SHORT", "bench-choice": "BOX"})
+    assert out == "a\n<!-- bench-summary:start -->\nSHORT\n<!-- bench-summary:end -->\nb\n"
+    plain = tmp_path / "plain.md"
+    plain.write_text("no markers\n")
+    assert (
+        main(["--episodes", "1", "--out", str(tmp_path / "o"), "--update-readme", str(plain)]) == 2
+    )
+    assert "lacks every pair of markers" in capsys.readouterr().err
+    assert plain.read_text() == "no markers\n" and not (tmp_path / "o").exists()

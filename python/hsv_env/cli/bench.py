@@ -288,7 +288,7 @@ def _main(argv: list[str] | None = None) -> int:
                         "<!-- bench:start --> and <!-- bench:end -->, the compact one between the "
                         "bench-summary markers, the \"which controller when\" box between the "
                         "bench-choice ones, each where its markers are (bench-ideal* for the ideal "
-                        "suite, bench-faults for the faults suite; default: no file)")  # fmt: skip
+                        "suite, bench-faults for the faults suite)")  # fmt: skip
     a = p.parse_args(argv)
 
     # -- every user error is found here, before anything is computed or written
