@@ -29,7 +29,13 @@ sets the env every episode runs in. Writes to ``--out``:
   every controller (axes clipped to the controllers' range: the trim hold diverges);
 - ``learning_curve.png``: the validation curve of ``--run-dir`` (a training run), or of the
   shipped policy's training metadata;
-- ``timing.json``: suite sweep speed (episodes/s) per controller.
+- ``timing.json``: suite sweep speed (episodes/s) per controller;
+- with ``--update-readme FILE`` (repeatable), into each FILE where its markers are: the full
+  paired tables (``bench``), the compact table of :func:`hsv_env.statistics.summary_markdown`
+  (``bench-summary``: one row per entry, one cell per severity) and the "which controller when"
+  box of :func:`choice_markdown` (``bench-choice``); ``bench-ideal*`` for the ideal suite,
+  ``bench-faults`` for the faults suite. The README carries the last two, docs/results.md the
+  first.
 """
 
 from __future__ import annotations
