@@ -424,14 +424,18 @@ def distribution_env_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, An
 def draw_suite(
     env_kwargs: dict[str, Any] | None, per_severity: int, seed_base: int, name: str = "drawn"
 ) -> dict[str, Any]:
-    """A suite of ``per_severity`` episodes per severity drawn from the env with these arguments;
-    episode k of severity j uses seed ``seed_base + 1000·j + k`` (fully resolved options stored)."""
+    """A suite of ``per_severity`` episodes per severity drawn from the env with these arguments
+    (the severities of positive weight in ``severity_weights``, when it is given); episode k of
+    severity j uses seed ``seed_base + 1000·j + k`` (fully resolved options stored)."""
     from .suites import check_per_group
 
     check_per_group(per_severity)
     kw = distribution_env_kwargs(env_kwargs)
+    weights = (env_kwargs or {}).get("severity_weights") or {}
     episodes = []
     for j, sev in enumerate(SEVERITIES):
+        if weights and not weights.get(sev, 0.0) > 0.0:
+            continue  # a severity the distribution never draws (the faults env: no nominal)
         env = HSVCentroidEnv(severity=sev, **kw)
         for k in range(int(per_severity)):
             seed = int(seed_base) + 1000 * j + k

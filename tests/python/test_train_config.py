@@ -200,3 +200,47 @@ def test_bad_curricula_name_the_stage(curriculum, message) -> None:
             {"total_timesteps": 10, "curriculum": [[0, "ideal"]],
              "oversample": {"altitude": [38000, 42000], "fraction": 0.5}}
         )  # fmt: skip
+
+
+def test_a_faults_config_trains_and_validates_on_the_faults_env() -> None:
+    from hsv_env import _core
+    from hsv_env.train.ppo import make_training_venv, policy_config, validation_suite
+
+    cfg = load_config(CONFIGS / "experiments" / "ppo_residual_faults.yaml")
+    assert cfg.env_id == "HSVCentroidFaults-v0"
+    assert TrainConfig.from_dict(cfg.to_dict()) == cfg
+    kw = cfg.env_kwargs()
+    faults = dict(_core.FAULTS_ENV_KWARGS)
+    # the faults env's keywords, the configuration's on top (its delays, the base's conditions)
+    assert kw["fault_weights"] == faults["fault_weights"]
+    assert kw["severity_weights"] == faults["severity_weights"]
+    assert kw["delay_steps"] == [0, 4] and kw["conditions"] == "realistic"
+    assert policy_config(cfg)["env_kwargs"] == kw
+    # the plain env's configuration has none of them
+    assert "fault_weights" not in cfg.replace(env_id="HSVCentroid-v0").env_kwargs()
+
+    venv = make_training_venv(cfg.replace(num_envs=64))  # the Rust batch of the faults env
+    venv.reset()
+    scen = [venv.scenario(i) for i in range(64)]
+    kinds = {s["fault"]["kind"] for s in scen}
+    assert kinds <= {"none", "effectiveness", "rate_limit"} and len(kinds) >= 2, kinds
+    assert {s["severity"] for s in scen} <= {"mild", "moderate", "severe"}
+    delays = {s["delay"] for s in scen}
+    assert delays <= set(range(5)) and max(delays) >= 2, delays  # beyond the suite's 0-1
+    assert all(s["sensors"]["rate_noise"] > 0 for s in scen)  # the realistic sensors
+
+    val = validation_suite(kw, 6)  # tuning seeds, drawn from the same distribution
+    eps = val["episodes"]
+    assert len(eps) == 18 and {e["severity"] for e in eps} == {"mild", "moderate", "severe"}
+    assert all(e["seed"] >= 900_000 for e in eps)
+    assert {e["options"]["fault"]["kind"] for e in eps} - {"none"}
+    assert any(e["options"]["delay"] >= 2 for e in eps)
+    # a plain configuration's validation keeps every severity and draws no fault
+    plain = validation_suite(load_config(CONFIGS / "ppo_residual.yaml").env_kwargs(), 2)
+    assert len(plain["episodes"]) == 8
+    assert {e["options"]["fault"]["kind"] for e in plain["episodes"]} == {"none"}
+
+
+def test_an_unknown_env_id_names_the_key() -> None:
+    with pytest.raises(ValueError, match="env_id: 'HSVCentroid-v9' is not one of"):
+        TrainConfig.from_dict({"total_timesteps": 10, "env_id": "HSVCentroid-v9"})

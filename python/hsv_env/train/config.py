@@ -7,7 +7,9 @@ a key of the base. :func:`load_config` resolves the chain and :meth:`TrainConfig
 checks every key: an unknown key, a wrong type or a value out of range is a ``ValueError`` that
 names the key (its dotted path) and the file.
 
-The sections passed through to other checkers keep their own checks: ``env`` (HSVCentroid-v0's
+``env_id`` names the training env (``HSVCentroid-v0``, the default, or ``HSVCentroidFaults-v0``,
+whose registered keywords ``env`` overrides key by key: :meth:`TrainConfig.env_kwargs`). The
+sections passed through to other checkers keep their own checks: ``env`` (the env's
 keywords, checked by the env), ``ppo``/``sac`` (Stable-Baselines3's keyword arguments, checked by
 SB3; ``ppo.learning_rate_schedule: linear`` anneals the rate to zero), ``features``, ``residual``
 and ``penalty`` (the policy pipeline's, :mod:`hsv_env.policies.pipeline`) and ``vec_normalize``
@@ -30,6 +32,9 @@ from typing import Any
 ALGORITHMS = ("ppo", "sac")
 #: The activations of ``policy.activation``.
 ACTIVATIONS = ("tanh", "relu")
+#: The env ids a configuration may train on (``env_id``): the task, and the task with the
+#: actuator faults and transport delay (its keywords under those of ``env``).
+ENV_IDS = ("HSVCentroid-v0", "HSVCentroidFaults-v0")
 
 
 def _int(where: str, value: Any, lo: int = 0) -> int:
@@ -209,6 +214,9 @@ class TrainConfig:
     residual: dict[str, Any] | None = None
     #: Penalties on the residual (:class:`hsv_env.policies.pipeline.PolicyInputVecEnv`).
     penalty: dict[str, Any] | None = None
+    #: The training env: ``HSVCentroid-v0`` or ``HSVCentroidFaults-v0`` (whose keywords,
+    #: ``_core.FAULTS_ENV_KWARGS``, sit under those of ``env``: :meth:`env_kwargs`).
+    env_id: str = "HSVCentroid-v0"
     #: HSVCentroid-v0 keywords of the training env (``conditions`` among them).
     env: dict[str, Any] = field(default_factory=dict)
     #: SB3 ``VecNormalize`` keywords (None: no normalisation).
@@ -240,6 +248,9 @@ class TrainConfig:
             v = d.get(key)
             return None if v is None or v == {} else _mapping(f"{where}: {key}", v)
 
+        env_id = d.get("env_id", "HSVCentroid-v0")
+        if env_id not in ENV_IDS:
+            raise ValueError(f"{where}: env_id: {env_id!r} is not one of {', '.join(ENV_IDS)}")
         over = d.get("oversample")
         curriculum = _curriculum(f"{where}: curriculum", d.get("curriculum"))
         if curriculum and over:
@@ -258,6 +269,7 @@ class TrainConfig:
             features=optional("features"),
             residual=optional("residual"),
             penalty=optional("penalty"),
+            env_id=env_id,
             env=_mapping(f"{where}: env", d.get("env") or {}),
             vec_normalize=optional("vec_normalize"),
             ppo=_mapping(f"{where}: ppo", d.get("ppo") or {}),
@@ -272,6 +284,20 @@ class TrainConfig:
             else OversampleConfig.from_dict(over, f"{where}: oversample"),
             curriculum=curriculum,
         )
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """The full keywords of the training env: those ``env_id`` registers with (the faults
+        env's ``_core.FAULTS_ENV_KWARGS``), overridden by ``env``'s; training, validation and
+        the saved policy all use these."""
+        base: dict[str, Any] = {}
+        if self.env_id == "HSVCentroidFaults-v0":
+            from hsv_env import _core
+
+            base = {k: copy.deepcopy(v) for k, v in dict(_core.FAULTS_ENV_KWARGS).items()}
+            for k, v in base.items():  # YAML-shaped values (lists for tuples)
+                if isinstance(v, tuple):
+                    base[k] = list(v)
+        return {**base, **copy.deepcopy(self.env)}
 
     def to_dict(self) -> dict[str, Any]:
         """A plain mapping (lists for tuples) that :meth:`from_dict` reads back to ``self``."""

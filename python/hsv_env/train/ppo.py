@@ -165,7 +165,7 @@ def make_training_venv(config: dict[str, Any] | TrainConfig) -> Any:
     from hsv_env.sb3 import HSVVecEnv
 
     cfg = as_config(config)
-    env_kwargs = dict(cfg.env)
+    env_kwargs = cfg.env_kwargs()
     n, seed = cfg.num_envs, cfg.seed
     over = cfg.oversample
     if over is None:
@@ -215,7 +215,7 @@ def policy_config(cfg: TrainConfig) -> dict[str, Any]:
         "frame_stack": cfg.frame_stack,
         "features": dict(cfg.features or {}),
         "residual": residual_config(cfg.residual, pin_gains=True),
-        "env_kwargs": dict(cfg.env),
+        "env_kwargs": cfg.env_kwargs(),
     }
 
 
@@ -268,7 +268,7 @@ def evaluate_model(
 def _eval_env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     from hsv_env.evaluation import evaluation_env_kwargs
 
-    return evaluation_env_kwargs(cfg.env)
+    return evaluation_env_kwargs(cfg.env_kwargs())
 
 
 def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | None = None) -> Any:
@@ -390,7 +390,7 @@ def _run(
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.seed)
 
-    env_kwargs = dict(cfg.env)
+    env_kwargs = cfg.env_kwargs()
     venv = make_training_venv(cfg)
     physics = _TimedEnv(venv)
     piped = PolicyInputVecEnv(venv, cfg.features, cfg.residual, cfg.penalty)
@@ -461,7 +461,7 @@ def _run(
     import stable_baselines3
 
     meta = {
-        "env_id": "HSVCentroid-v0",
+        "env_id": cfg.env_id,
         "algorithm": cfg.algorithm.upper(),
         "config": cfg.to_dict(),
         "policy_config": policy_config(cfg),
