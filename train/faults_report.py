@@ -111,15 +111,20 @@ def markdown(figures: dict[str, Any], entry: str, baselines: list[str]) -> str:
             for b in baselines:
                 d = r.get(f"vs_{b}")
                 cells.append(
-                    "–" if d is None else f"{d['mean']:+.4f} [{d['ci'][0]:+.4f}, "
+                    "–"
+                    if d is None
+                    else f"{d['mean']:+.4f} [{d['ci'][0]:+.4f}, "
                     f"{d['ci'][1]:+.4f}] ({d['relative_pct']:+.1f} %)"
                 )
             lines.append("| " + " | ".join(cells) + " |")
         closed = f["gap_closed"]
         lines.append(
             f"\nGap best baseline − oracle: {f['oracle_gap']:+.4f} °/s; "
-            + ("no gap to close (the oracle is not better)" if closed is None
-               else f"{entry} closes {100.0 * closed:.0f} % of it")  # fmt: skip
+            + (
+                "no gap to close (the oracle is not better)"
+                if closed is None
+                else f"{entry} closes {100.0 * closed:.0f} % of it"
+            )  # fmt: skip
         )
     return "\n".join(lines)
 

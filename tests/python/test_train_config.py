@@ -244,3 +244,45 @@ def test_a_faults_config_trains_and_validates_on_the_faults_env() -> None:
 def test_an_unknown_env_id_names_the_key() -> None:
     with pytest.raises(ValueError, match="env_id: 'HSVCentroid-v9' is not one of"):
         TrainConfig.from_dict({"total_timesteps": 10, "env_id": "HSVCentroid-v9"})
+
+
+def test_the_faults_report_scores_each_kind_where_the_oracle_flies(tmp_path: Path) -> None:
+    import csv
+    import importlib.util
+
+    from hsv_env.evaluation import load_suite
+
+    spec = importlib.util.spec_from_file_location(
+        "faults_report", ROOT / "train" / "faults_report.py"
+    )
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    eps = load_suite("faults")["episodes"]
+    first = {e["options"]["fault"]["kind"]: e["id"] for e in reversed(eps)}  # each kind's first
+    rows = []
+    for e in eps:
+        oracle_fails = e["id"] == first["effectiveness"]
+        for name, rms in (("mine", 0.06), ("tsmc_smdo", 0.1), ("indi", 0.2), ("oracle", 0.08)):
+            # mine fails the episode the oracle fails (not counted) and one of rate_limit (counted)
+            fails = (name in ("mine", "oracle") and oracle_fails) or (
+                name == "mine" and e["id"] == first["rate_limit"]
+            )
+            rows.append({"controller": name, "id": e["id"], "success": str(not fails),
+                         "rms_after_onset": "nan" if fails else str(rms)})  # fmt: skip
+    path = tmp_path / "episodes.csv"
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["controller", "id", "success", "rms_after_onset"])
+        w.writeheader()
+        w.writerows(rows)
+    fig = mod.report(path, "mine", ["tsmc_smdo", "indi"])
+    assert set(fig) == {"none", "effectiveness", "rate_limit"}
+    eff, rate = fig["effectiveness"], fig["rate_limit"]
+    assert eff["oracle_flies"] == eff["episodes"] - 1
+    assert eff["rows"]["mine"]["success_pct"] == 100.0
+    assert rate["rows"]["mine"]["success_where_oracle_flies"] == [249, 250]
+    d = eff["rows"]["mine"]["vs_tsmc_smdo"]
+    assert d["n"] == 249 and abs(d["mean"] + 0.04) < 1e-12 and abs(d["relative_pct"] + 40) < 1e-9
+    assert eff["best_baseline"] == "tsmc_smdo"
+    assert abs(eff["gap_closed"] - 2.0) < 1e-9  # 0.04 closed of a 0.02 gap
+    assert "closes 200 %" in mod.markdown(fig, "mine", ["tsmc_smdo", "indi"])
