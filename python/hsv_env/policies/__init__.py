@@ -396,11 +396,11 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
         meta_path = _files() / f"{PACKAGED[key]}.json"
         if not wpath.exists() or not meta_path.exists():
             raise FileNotFoundError(f"packaged policy {key!r} is not installed ({wpath})")
-        meta = _read_json(meta_path)
-        packaged = meta.get("policy") if isinstance(meta, dict) else None
-        if packaged is None:
+        packaged = _read_json(meta_path)
+        found = packaged.get("policy") if isinstance(packaged, dict) else None
+        if found is None:
             raise InvalidInputError(f"packaged policy {key!r}: metadata has no 'policy' entry")
-        return wpath, check_entry(packaged, meta_path)
+        return wpath, check_entry(found, meta_path)
     p = Path(key)
     if p.is_dir():
         p = p / RUN_DIR_MODEL
