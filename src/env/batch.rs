@@ -3,9 +3,16 @@
 //! (see [`crate::simulator::batch_seed`]); an autoreset draws its next scenario from that env's
 //! own generator exactly as a single env's `reset()` without a seed does. Outputs live in
 //! per-env slots (no allocation per step).
+//!
+//! A sub-env's [`StepRecord`] (what the full `info` reports) is built in the step only with
+//! `info = "full"`; with `"minimal"` it is built on demand from the sub-env's state, which does
+//! not change until its next step, except for a SAME_STEP episode end, whose record is built
+//! before the autoreset replaces that state. Either way [`Slot::record`] is the same value.
 
+use super::contract::InfoLevel;
 use super::scenario::{Scenario, ScenarioOptions};
 use super::{EnvConfig, HsvEnv, StepRecord};
+use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
 use crate::observation::OBS_DIM_PRIVILEGED;
@@ -27,8 +34,10 @@ pub struct Slot {
     pub needs_reset: bool,
     /// SAME_STEP: the final observation of an episode that ended in the last call.
     pub final_obs: [f32; OBS_DIM_PRIVILEGED],
-    /// The step's record (for SAME_STEP: of the final step, before the reset).
-    pub record: StepRecord,
+    /// The step's record (for SAME_STEP: of the final step, before the reset), when
+    /// `record_kept`; else the env's current state gives it ([`Slot::record`]).
+    record: StepRecord,
+    record_kept: bool,
     error: Option<SimError>,
 }
 
@@ -66,15 +75,82 @@ impl Default for StepOutput {
 }
 
 impl Slot {
+    fn new(env: HsvEnv, records: Records) -> Self {
+        let mut s = Self {
+            env,
+            needs_reset: false,
+            final_obs: [0.0; OBS_DIM_PRIVILEGED],
+            record: StepRecord::default(),
+            record_kept: false,
+            error: None,
+        };
+        s.keep_record(records);
+        s
+    }
+
+    /// The record of the last call (for SAME_STEP: of the episode's final step, before the
+    /// autoreset).
+    pub fn record(&self) -> StepRecord {
+        if self.record_kept {
+            self.record
+        } else {
+            self.env.record()
+        }
+    }
+
+    /// The termination reason of [`Self::record`], without building the record.
+    pub fn termination(&self) -> Option<TerminationReason> {
+        if self.record_kept {
+            self.record.termination
+        } else {
+            self.env.termination()
+        }
+    }
+
+    /// ω − ω_ref (rad/s) of [`Self::record`], without building the record.
+    pub fn rate_error(&self) -> [f64; 3] {
+        if self.record_kept {
+            self.record.rate_error
+        } else {
+            self.env.rate_error().into()
+        }
+    }
+
+    /// After a step or a reset: builds the record now if `records` is [`Records::EveryStep`].
+    fn keep_record(&mut self, records: Records) {
+        self.record_kept = records == Records::EveryStep;
+        if self.record_kept {
+            self.record = self.env.record();
+        }
+    }
+
     /// Outputs of a freshly reset sub-env: its first observation and record, no reward.
-    fn after_reset(&mut self, out: &mut StepOutput) {
+    fn after_reset(&mut self, out: &mut StepOutput, records: Records) {
         self.env.write_observation(&mut out.obs);
-        self.record = self.env.record();
+        self.keep_record(records);
         self.needs_reset = false;
         *out = StepOutput {
             obs: out.obs,
             ..StepOutput::default()
         };
+    }
+}
+
+/// When the batch builds its sub-envs' records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Records {
+    /// In every step (`info = "full"`: the info dict reads all of them).
+    EveryStep,
+    /// On demand (`info = "minimal"`), apart from a SAME_STEP episode end's.
+    OnDemand,
+}
+
+impl Records {
+    fn of(level: InfoLevel) -> Self {
+        match level {
+            InfoLevel::Full => Records::EveryStep,
+            InfoLevel::Minimal => Records::OnDemand,
+        }
     }
 }
 
@@ -85,6 +161,7 @@ pub struct HsvEnvBatch {
     outputs: Vec<StepOutput>,
     mode: AutoresetMode,
     obs_dim: usize,
+    records: Records,
 }
 
 /// `Ok` if the seeds seed + i of `n` sub-envs are all below 2⁶⁴ (no sub-env's seed wraps to
@@ -124,26 +201,19 @@ impl HsvEnvBatch {
         };
         config.validate()?;
         check_batch_seed(seed, n)?;
+        let records = Records::of(config.info);
         let slots = (0..n)
-            .map(|i| {
-                HsvEnv::new(config, batch_seed(seed, i)).map(|env| Slot {
-                    env,
-                    needs_reset: false,
-                    final_obs: [0.0; OBS_DIM_PRIVILEGED],
-                    record: StepRecord::default(),
-                    error: None,
-                })
-            })
+            .map(|i| HsvEnv::new(config, batch_seed(seed, i)).map(|env| Slot::new(env, records)))
             .collect::<Result<Vec<_>, _>>()?;
         let mut b = Self {
             outputs: vec![StepOutput::default(); slots.len()],
             slots,
             mode,
             obs_dim: config.obs_dim(),
+            records,
         };
         for (s, o) in b.slots.iter_mut().zip(b.outputs.iter_mut()) {
             s.env.write_observation(&mut o.obs);
-            s.record = s.env.record();
         }
         Ok(b)
     }
@@ -164,9 +234,18 @@ impl HsvEnvBatch {
     pub fn mode(&self) -> AutoresetMode {
         self.mode
     }
-    /// The sub-envs (with each one's record of the last call).
+    /// The sub-envs (with each one's record of the last call, [`Slot::record`]).
     pub fn slots(&self) -> &[Slot] {
         &self.slots
+    }
+    /// Every sub-env's record of the last call, borrowed: those left to be built on demand are
+    /// built (and kept until the sub-env's next step).
+    pub fn records(&mut self) -> Vec<&StepRecord> {
+        for s in self.slots.iter_mut().filter(|s| !s.record_kept) {
+            s.record = s.env.record();
+            s.record_kept = true;
+        }
+        self.slots.iter().map(|s| &s.record).collect()
     }
     /// The outputs of the last call, one per sub-env.
     pub fn outputs(&self) -> &[StepOutput] {
@@ -190,7 +269,7 @@ impl HsvEnvBatch {
                 s.env.seed(batch_seed(seed, i));
             }
             s.env.reset(opts)?;
-            s.after_reset(o);
+            s.after_reset(o, self.records);
         }
         self.slots = next;
         self.outputs = outs;
@@ -226,7 +305,7 @@ impl HsvEnvBatch {
         let mut outs = self.outputs.clone();
         for ((s, out), o) in next.iter_mut().zip(outs.iter_mut()).zip(opts) {
             s.env.reset(o)?;
-            s.after_reset(out);
+            s.after_reset(out, self.records);
         }
         self.slots = next;
         self.outputs = outs;
@@ -252,7 +331,7 @@ impl HsvEnvBatch {
                 format!("must be finite; sub-env {} has {}", k / 3, actions[k]),
             ));
         }
-        let mode = self.mode;
+        let (mode, records) = (self.mode, self.records);
         crate::parallel::for_each_chunk2(
             &mut self.slots,
             &mut self.outputs,
@@ -266,7 +345,7 @@ impl HsvEnvBatch {
                     .zip(outs.chunks_mut(LANE_GROUP))
                     .zip(acts.chunks(3 * LANE_GROUP))
                 {
-                    step_group(g, o, a, mode);
+                    step_group(g, o, a, mode, records);
                 }
             },
         );
@@ -284,7 +363,13 @@ const LANE_GROUP: usize = 8;
 /// One batch step of up to [`LANE_GROUP`] sub-envs: resets and checks first, then the physics of
 /// every stepping sub-env in one lane call, the measured Mach and q̄ of the group in one 8-lane
 /// atmosphere, then each sub-env's outputs and autoreset.
-fn step_group(slots: &mut [Slot], outs: &mut [StepOutput], actions: &[f64], mode: AutoresetMode) {
+fn step_group(
+    slots: &mut [Slot],
+    outs: &mut [StepOutput],
+    actions: &[f64],
+    mode: AutoresetMode,
+    records: Records,
+) {
     let mut jobs = [LaneJob::default(); LANE_GROUP];
     let mut which = [0usize; LANE_GROUP];
     let mut n = 0;
@@ -297,7 +382,7 @@ fn step_group(slots: &mut [Slot], outs: &mut [StepOutput], actions: &[f64], mode
                 s.error = Some(e);
                 continue;
             }
-            s.after_reset(o);
+            s.after_reset(o, records);
             continue;
         }
         let action = [actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]];
@@ -333,12 +418,18 @@ fn step_group(slots: &mut [Slot], outs: &mut [StepOutput], actions: &[f64], mode
         let o = &mut outs[i];
         s.env.set_measured_air_data(mach[k], qbar[k]);
         s.env.write_observation(&mut o.obs);
-        s.record = s.env.record();
         o.reward = s.env.reward();
         o.terminated = s.env.termination().is_some();
         o.truncated = s.env.truncated();
         let done = o.terminated || o.truncated;
-        if done && mode == AutoresetMode::SameStep {
+        let same_step_end = done && mode == AutoresetMode::SameStep;
+        // the reset below replaces the state the record is built from: keep it now
+        s.keep_record(if same_step_end {
+            Records::EveryStep
+        } else {
+            records
+        });
+        if same_step_end {
             s.final_obs = o.obs;
             o.has_final = true;
             if let Err(e) = s.env.reset(&ScenarioOptions::default()) {
@@ -349,6 +440,73 @@ fn step_group(slots: &mut [Slot], outs: &mut [StepOutput], actions: &[f64], mode
             o.was_reset = true;
         } else {
             s.needs_reset = done;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A batch built with `info = "minimal"` (records on demand) flies the `"full"` batch (records
+    /// every step) bit for bit, in both autoreset modes and across episode ends (terminations by
+    /// a hard-over action and truncations), and reports the same record of every sub-env after
+    /// every call: the final step's for a SAME_STEP end, whether read one at a time, through
+    /// [`HsvEnvBatch::records`] or field by field.
+    #[test]
+    fn records_on_demand_are_the_records_of_every_step() {
+        for mode in [AutoresetMode::SameStep, AutoresetMode::NextStep] {
+            let make = |info| {
+                let cfg = EnvConfig {
+                    info,
+                    ..EnvConfig::default()
+                };
+                HsvEnvBatch::new(cfg, 12, 7, 30, mode).unwrap()
+            };
+            let (mut full, mut lazy) = (make(InfoLevel::Full), make(InfoLevel::Minimal));
+            let (mut ends, mut terminations) = (0, 0);
+            for k in 0..95 {
+                let actions: Vec<f64> = (0..12 * 3)
+                    .map(|j| {
+                        // sub-envs 0 and 1 go hard over (they leave the envelope)
+                        if j < 6 && k % 30 > 4 {
+                            1.0
+                        } else {
+                            0.03 * (((k * 5 + j * 3) % 7) as f64 / 3.0 - 1.0)
+                        }
+                    })
+                    .collect();
+                full.step(&actions).unwrap();
+                lazy.step(&actions).unwrap();
+                for (i, (a, b)) in full.outputs().iter().zip(lazy.outputs()).enumerate() {
+                    assert_eq!(a.obs.map(f32::to_bits), b.obs.map(f32::to_bits), "{k} {i}");
+                    assert_eq!(a.reward.to_bits(), b.reward.to_bits());
+                    assert_eq!(
+                        (a.terminated, a.truncated, a.was_reset, a.has_final),
+                        (b.terminated, b.truncated, b.was_reset, b.has_final)
+                    );
+                    ends += usize::from(a.terminated || a.truncated);
+                    terminations += usize::from(a.terminated);
+                    let (sa, sb) = (&full.slots()[i], &lazy.slots()[i]);
+                    assert_eq!(
+                        sa.final_obs.map(f32::to_bits),
+                        sb.final_obs.map(f32::to_bits)
+                    );
+                    assert_eq!(sa.record(), sb.record(), "step {k}, sub-env {i}");
+                    assert_eq!(sa.termination(), sb.termination());
+                    assert_eq!(sa.rate_error(), sb.rate_error());
+                    assert_eq!(sb.termination().is_some(), a.terminated);
+                }
+                if k % 3 == 0 {
+                    let want: Vec<StepRecord> = full.records().into_iter().copied().collect();
+                    let got: Vec<StepRecord> = lazy.records().into_iter().copied().collect();
+                    assert_eq!(want, got, "step {k}");
+                }
+            }
+            assert!(
+                ends >= 12 * 3 && terminations >= 2,
+                "{ends} ends, {terminations}"
+            );
         }
     }
 }

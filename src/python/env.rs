@@ -517,7 +517,12 @@ fn matrix<'py, T: numpy::Element + Copy>(
 
 /// `info["termination_code"]` of a record: the index into `TERMINATION_REASONS`, or −1.
 fn termination_code(r: &StepRecord) -> i8 {
-    r.termination.map_or(-1, |t| t.code() as i8)
+    termination_code_of(r.termination)
+}
+
+/// The code of a termination reason: its index into `TERMINATION_REASONS`, or −1.
+fn termination_code_of(t: Option<crate::envelope::TerminationReason>) -> i8 {
+    t.map_or(-1, |t| t.code() as i8)
 }
 
 /// Names of the autoreset modes the batch supports (Gymnasium `AutoresetMode` values).
@@ -695,7 +700,7 @@ impl PyEnvBatch {
         let b = self.lock()?;
         let slots = b.slots();
         matrix(py, slots.len(), 3, |i, row| {
-            row.copy_from_slice(&slots[i].record.rate_error)
+            row.copy_from_slice(&slots[i].rate_error())
         })
     }
 
@@ -714,7 +719,9 @@ impl PyEnvBatch {
         let b = self.lock()?;
         Ok(PyArray1::from_iter(
             py,
-            b.slots().iter().map(|s| termination_code(&s.record)),
+            b.slots()
+                .iter()
+                .map(|s| termination_code_of(s.termination())),
         ))
     }
 
@@ -723,18 +730,15 @@ impl PyEnvBatch {
     /// included) has Gymnasium's vector-env mask `_k`, a fresh all-true array.
     #[pyo3(signature = (masks=false))]
     fn infos<'py>(&self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
-        let b = self.lock()?;
-        let slots = b.slots();
-        let n = slots.len();
+        let mut b = self.lock()?;
+        let records = b.records();
+        let n = records.len();
         let ones_buf = if masks { vec![true; n] } else { Vec::new() };
         let ones = masks.then_some(&ones_buf[..]);
-        let col = |get: fn(&StepRecord) -> f64| {
-            PyArray1::from_iter(py, slots.iter().map(|s| get(&s.record)))
-        };
+        let col =
+            |get: fn(&StepRecord) -> f64| PyArray1::from_iter(py, records.iter().map(|s| get(s)));
         let rows = |get: fn(&StepRecord) -> [f64; 3]| {
-            matrix(py, n, 3, |i, row| {
-                row.copy_from_slice(&get(&slots[i].record))
-            })
+            matrix(py, n, 3, |i, row| row.copy_from_slice(&get(records[i])))
         };
         let d = PyDict::new(py);
         put!(py, d, ones, "t", col(|r| r.t));
@@ -746,8 +750,8 @@ impl PyEnvBatch {
         let air_column = |k: usize, measured: bool| {
             PyArray1::from_iter(
                 py,
-                slots.iter().map(|s| {
-                    let r = &s.record;
+                records.iter().map(|s| {
+                    let r = *s;
                     if measured { r.measured.air } else { r.air }.values()[k]
                 }),
             )
@@ -757,10 +761,10 @@ impl PyEnvBatch {
         // made once per call), whether it acts
         let names = |get: fn(&StepRecord) -> &'static str| {
             let mut made: Vec<(&'static str, Bound<'py, PyString>)> = Vec::new();
-            let items: Vec<Py<PyAny>> = slots
+            let items: Vec<Py<PyAny>> = records
                 .iter()
                 .map(|s| {
-                    let name = get(&s.record);
+                    let name = get(s);
                     let obj = match made.iter().find(|(k, _)| *k == name) {
                         Some((_, o)) => o.clone(),
                         None => {
@@ -788,7 +792,7 @@ impl PyEnvBatch {
             fault,
             ones,
             "active",
-            PyArray1::from_iter(py, slots.iter().map(|s| s.record.fault_active))
+            PyArray1::from_iter(py, records.iter().map(|s| s.fault_active))
         );
         put!(py, d, ones, "fault", fault);
         // the measured state (what the observation is built from), as a dict of arrays
@@ -807,7 +811,7 @@ impl PyEnvBatch {
         for (k, (key, mask)) in reward_term_keys(py).iter().enumerate() {
             terms.set_item(
                 key.bind(py),
-                PyArray1::from_iter(py, slots.iter().map(|s| s.record.reward_terms[k])),
+                PyArray1::from_iter(py, records.iter().map(|s| s.reward_terms[k])),
             )?;
             if let Some(ones) = ones {
                 terms.set_item(mask.bind(py), PyArray1::<bool>::from_slice(py, ones))?;
@@ -819,7 +823,7 @@ impl PyEnvBatch {
             d,
             ones,
             "termination_code",
-            PyArray1::from_iter(py, slots.iter().map(|s| termination_code(&s.record)),)
+            PyArray1::from_iter(py, records.iter().map(|s| termination_code(s)),)
         );
         Ok(d)
     }

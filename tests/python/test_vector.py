@@ -418,6 +418,30 @@ def test_minimal_info_flies_the_full_env_and_reports_its_ends(mode):
     assert terminations > 0 and (ends > 0 or mode == AutoresetMode.NEXT_STEP)
 
 
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_minimal_info_core_builds_the_full_records_on_demand(mode):
+    # With info="minimal" the core builds a sub-env's record only when it is read; what it
+    # reports must be the full batch's record of the same call, a SAME_STEP episode's final
+    # step included (its state is replaced by the autoreset).
+    n = 6
+    kw = dict(severity="severe")
+    full = _core.EnvBatch(kw, n, 11, 25, mode)
+    minimal = _core.EnvBatch(dict(kw, info="minimal"), n, 11, 25, mode)
+    rng = np.random.default_rng(11)
+    ends = 0
+    for k in range(80):
+        a = rng.uniform(-1.0, 1.0, (n, 3))
+        f, m = full.step(a), minimal.step(a)
+        for x, y in zip(f, m, strict=True):
+            assert np.array_equal(x, y)
+        ends += int(f[2].sum() + f[3].sum())
+        assert np.array_equal(full.termination_codes(), minimal.termination_codes())
+        assert np.array_equal(full.rate_errors(), minimal.rate_errors())
+        if k % 2 == 0 or f[2].any() or f[3].any():
+            assert_same(full.infos(True), minimal.infos(True), f"step {k}")
+    assert ends >= n
+
+
 def test_info_level_is_checked_and_exported():
     assert _core.ENV_DEFAULTS["info"] == "full"
     assert HSVCentroidVectorEnv(num_envs=2)._core.info_level == "full"
