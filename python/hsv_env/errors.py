@@ -18,6 +18,17 @@ The classes are created once, by the Rust core (``hsv_env._core``), and re-expor
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from ._core import HSVError, InternalError, InvalidInputError, NumericalError
 
-__all__ = ["HSVError", "InvalidInputError", "NumericalError", "InternalError"]
+__all__ = ["HSVError", "InvalidInputError", "NumericalError", "InternalError", "reject_unknown"]
+
+
+def reject_unknown(keys: Iterable[str], known: Iterable[str], prefix: str = "") -> None:
+    """Raise :class:`InvalidInputError` naming the first key of ``keys`` (sorted) that is not in
+    ``known``, as ``{prefix}{key}: unknown key (known: ...)``."""
+    known = tuple(known)
+    unknown = sorted(set(keys) - set(known))
+    if unknown:
+        raise InvalidInputError(f"{prefix}{unknown[0]}: unknown key (known: {', '.join(known)})")

@@ -19,10 +19,12 @@ import gymnasium as gym
 import numpy as np
 
 from . import _core
-from .errors import InvalidInputError
+from .errors import InvalidInputError, reject_unknown
 
 #: The action spaces of a learned policy: surfaces (``None``, the env's own) or ``"nu"``.
 ACTION_SPACES = ("nu",)
+#: The keys of an ``action`` section.
+ACTION_KEYS = ("space", "nu_max")
 
 
 def action_config(cfg: Any) -> dict[str, Any] | None:
@@ -34,9 +36,7 @@ def action_config(cfg: Any) -> dict[str, Any] | None:
         return None
     if not isinstance(cfg, dict):
         raise InvalidInputError(f"action: expected a mapping or null, got {cfg!r}")
-    unknown = sorted(set(cfg) - {"space", "nu_max"})
-    if unknown:
-        raise InvalidInputError(f"action.{unknown[0]}: unknown key (known: space, nu_max)")
+    reject_unknown(cfg, ACTION_KEYS, "action.")
     space = cfg.get("space", "nu")
     if space not in ACTION_SPACES:
         raise InvalidInputError(f"action.space: {space!r} is not one of {', '.join(ACTION_SPACES)}")

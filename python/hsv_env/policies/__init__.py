@@ -37,7 +37,7 @@ import numpy as np
 
 from .. import _core
 from .. import entries as _entries
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, reject_unknown
 from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residual_config
 
 #: packaged policy name -> file stem in this package
@@ -125,11 +125,7 @@ def check_policy_config(cfg: Any) -> dict[str, Any]:
         cfg = {}
     if not isinstance(cfg, dict):
         raise InvalidInputError(f"policy_config: expected an object, got {type(cfg).__name__}")
-    unknown = sorted(set(cfg) - set(POLICY_CONFIG_KEYS))
-    if unknown:
-        raise InvalidInputError(
-            f"policy_config.{unknown[0]}: unknown key (known: {', '.join(POLICY_CONFIG_KEYS)})"
-        )
+    reject_unknown(cfg, POLICY_CONFIG_KEYS, "policy_config.")
     out = dict(cfg)
     out["frame_stack"] = int(
         _core.check_int(
@@ -158,9 +154,7 @@ def check_entry(entry: Any, source: Any = "policy") -> dict[str, Any]:
     try:
         if not isinstance(entry, dict):
             raise InvalidInputError(f"expected an object, got {type(entry).__name__}")
-        unknown = sorted(set(entry) - set(ENTRY_KEYS))
-        if unknown:
-            raise InvalidInputError(f"{unknown[0]}: unknown key (known: {', '.join(ENTRY_KEYS)})")
+        reject_unknown(entry, ENTRY_KEYS)
         algo = entry.get("algorithm", "PPO")
         if not isinstance(algo, str) or algo.upper() not in ALGORITHMS:
             raise InvalidInputError(f"algorithm: {algo!r} is not one of {', '.join(ALGORITHMS)}")
@@ -369,11 +363,7 @@ def variant(name: str) -> dict[str, Any]:
     over = meta.get("residual")
     if not isinstance(over, dict):
         raise InvalidInputError(f"{path}: residual: expected an object of overrides")
-    unknown = sorted(set(over) - set(VARIANT_KEYS))
-    if unknown:
-        raise InvalidInputError(
-            f"{path}: residual.{unknown[0]}: unknown key (known: {', '.join(VARIANT_KEYS)})"
-        )
+    reject_unknown(over, VARIANT_KEYS, f"{path}: residual.")
     return meta
 
 
