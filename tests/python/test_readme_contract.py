@@ -174,7 +174,8 @@ def test_readme_stays_a_page_a_user_reads() -> None:
 
 def test_bench_pastes_each_block_where_its_markers_are(tmp_path, capsys):
     """``--update-readme`` fills the blocks a file has and refuses a file that has none."""
-    from hsv_env.cli.bench import main, paste
+    from hsv_env.cli._common import paste
+    from hsv_env.cli.bench import main
 
     text = "a\n<!-- bench-summary:start -->\nold\n<!-- bench-summary:end -->\nb\n"
     out = paste(text, {"bench": "FULL", "bench-summary": "SHORT", "bench-choice": "BOX"})

@@ -169,3 +169,18 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         if isinstance(d, list | tuple):
             d = " ".join(str(x) for x in d) or "none"
         return f"{text} (default: {d})"
+
+
+def markers(block: str) -> tuple[str, str]:
+    """The start and end markers of a generated block of a Markdown file."""
+    return f"<!-- {block}:start -->", f"<!-- {block}:end -->"
+
+
+def paste(text: str, generated: dict[str, str]) -> str:
+    """``text`` with each generated block pasted between its markers, where they are."""
+    for block, body in generated.items():
+        start, end = markers(block)
+        if start in text and end in text:
+            i, j = text.index(start) + len(start), text.index(end)
+            text = text[:i] + "\n" + body + "\n" + text[j:]
+    return text

@@ -53,7 +53,17 @@ from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
 from ..policies import load
-from ._common import HelpFormatter, Outputs, UsageError, json_file, json_value, names, run
+from ._common import (
+    HelpFormatter,
+    Outputs,
+    UsageError,
+    json_file,
+    json_value,
+    markers,
+    names,
+    paste,
+    run,
+)
 
 #: Every entry of the registry, in table order (the oracle last).
 ALL_CONTROLLERS = entries.NAMES
@@ -242,20 +252,6 @@ def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditi
     )
 
 
-def _markers(block: str) -> tuple[str, str]:
-    return f"<!-- {block}:start -->", f"<!-- {block}:end -->"
-
-
-def paste(text: str, generated: dict[str, str]) -> str:
-    """``text`` with each generated block pasted between its markers, where they are."""
-    for block, body in generated.items():
-        start, end = _markers(block)
-        if start in text and end in text:
-            i, j = text.index(start) + len(start), text.index(end)
-            text = text[:i] + "\n" + body + "\n" + text[j:]
-    return text
-
-
 def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
@@ -325,11 +321,9 @@ def _main(argv: list[str] | None = None) -> int:
             texts[path] = path.read_text()
         except OSError as e:
             raise UsageError(f"--update-readme: cannot read {path} ({e.strerror})") from None
-        if not [
-            b for b in blocks if _markers(b)[0] in texts[path] and _markers(b)[1] in texts[path]
-        ]:
+        if not [b for b in blocks if markers(b)[0] in texts[path] and markers(b)[1] in texts[path]]:
             raise UsageError(f"--update-readme: {path} lacks every pair of markers "
-                             f"{', '.join(' ... '.join(_markers(b)) for b in blocks)}")  # fmt: skip
+                             f"{', '.join(' ... '.join(markers(b)) for b in blocks)}")  # fmt: skip
     controllers = (
         names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
     )

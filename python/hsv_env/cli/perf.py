@@ -34,7 +34,7 @@ import numpy as np
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
 from ..evaluation import cpu_model
-from ._common import HelpFormatter, Outputs, bounded, run, writable_file
+from ._common import HelpFormatter, Outputs, UsageError, bounded, markers, paste, run, writable_file
 
 
 def _rss_mb() -> float:
@@ -172,6 +172,73 @@ def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
 MAX_STEPS_PER_RUN = 10**9
 
 
+#: The figure columns of the speed table (``perf`` prints it; ``--update-readme`` pastes it).
+TABLE_HEADER = ("| measurement | value | target (docs/benchmark.md §5) |", "|---|---|---|")
+
+
+def table_lines(res: dict[str, Any]) -> list[str]:
+    """The speed table of one ``perf`` run (``res``: the figures of :func:`_main`'s JSON), each
+    figure with a target beside its verdict."""
+    t = res["targets"]
+    ours, pend = res["single_env_steps_per_s"], res["pendulum_steps_per_s"]
+    vec, one = res["vector_env_steps_per_s"], res["vector_env_one_thread_steps_per_s"]
+    cartpole, minimal = (
+        res["cartpole_vector_64_steps_per_s"],
+        res["vector_64_minimal_info_steps_per_s"],
+    )
+    anchor_n = 64
+    rows = [
+        *TABLE_HEADER,
+        f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s | |",
+        f"| Pendulum-v1 via gym.make | {pend:,.0f} steps/s | |",
+        f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} | "
+        f"{_verdict(ours / pend, t['single_over_pendulum'])} |",
+    ]
+    for n, v in vec.items():
+        goal = _verdict(v, t["vector_256_steps_per_s"]) if int(n) == 256 else ""
+        rows.append(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s | {goal} |")
+    rows.append(
+        f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s | |"
+    )
+    if anchor_n in vec:
+        rows.append(
+            f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
+            f"{vec[anchor_n] / cartpole:.2f} | "
+            f"{_verdict(vec[anchor_n] / cartpole, t['vector_64_over_cartpole_64'])} (moonshot 2) |"
+        )
+    rows.append(
+        f"| vector env, {anchor_n} sub-envs, info='minimal' | {minimal:,.0f} env-steps/s, "
+        f"{minimal / cartpole:.2f} × CartPoleVectorEnv | "
+        f"{_verdict(minimal / cartpole, t['vector_64_over_cartpole_64'])} |"
+    )
+    rows.append(f"| RSS added by a 256-sub-env vector env | {res['vector_256_rss_mb']:.1f} MB | |")
+    for n, v in one.items():
+        goal = _verdict(vec[n] / v, t["speedup_256_one_to_two_threads"]) if int(n) == 256 else ""
+        rows.append(
+            f"| vector env, {n} sub-envs, 1 thread / {res['batch_threads']} threads | {v:,.0f} / "
+            f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) | {goal} |"
+        )
+    for name, r in res.get("sweeps_episodes_per_s", {}).items():
+        rows.append(
+            f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
+            f"{r['batched']:.1f} batched | |"
+        )
+    return rows
+
+
+def readme_block(res: dict[str, Any], table: list[str]) -> str:
+    """The ``perf`` block of a Markdown file: the command, the machine and the table (no date:
+    the machine and the load are what a figure depends on)."""
+    load = res["load_average"]
+    return "\n".join([
+        f"`python -m hsv_env.perf --repeats {res['repeats']}` on {res['cpu']} "
+        f"({res['machine']}; lane kernel {res['simd_path']}, {res['simd_lanes']} lanes; "
+        f"load average {load[0]:.2f} before, {load[1]:.2f} after):",
+        "",
+        *table,
+    ])  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
     return run("python -m hsv_env.perf", _main, argv)
@@ -193,6 +260,9 @@ def _main(argv: list[str] | None = None) -> int:
                    help="numbers of sub-envs of the vector-env figures")  # fmt: skip
     p.add_argument("--json", type=str, metavar="PATH",
                    help="also write the figures here (default: stdout only)")  # fmt: skip
+    p.add_argument("--update-readme", type=Path, action="append", default=[], metavar="FILE",
+                   help="paste the speed table between <!-- perf:start --> and <!-- perf:end --> "
+                        "of this file (repeatable)")  # fmt: skip
     p.add_argument("--sweeps", action="store_true",
                    help="also time sliding-mode sweeps of the public suite (episodes/s)")  # fmt: skip
     a = p.parse_args(argv)
@@ -206,6 +276,15 @@ def _main(argv: list[str] | None = None) -> int:
         bounded(n, "--sizes", 1, _core.MAX_BATCH_SIZE)
     if a.json is not None:
         a.json = str(writable_file(Path(a.json), "--json"))
+    texts: dict[Path, str] = {}
+    for path in a.update_readme:
+        try:
+            texts[path] = path.read_text()
+        except OSError as e:
+            raise UsageError(f"--update-readme: cannot read {path} ({e.strerror})") from None
+        start, end = markers("perf")
+        if start not in texts[path] or end not in texts[path]:
+            raise UsageError(f"--update-readme: {path} lacks the markers {start} ... {end}")
     load_before = _load_average()
     rss = vector_env_rss_mb(256)  # first, on a fresh heap
     ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
@@ -247,47 +326,17 @@ def _main(argv: list[str] | None = None) -> int:
         f"load average (1 min) before / after: {load_before:.2f} / {res['load_average'][1]:.2f} "
         "(above 0.5 other work shares the cores: compare ratios of one run)"
     )
-    t = TARGETS
-    print("| measurement | value | target (docs/benchmark.md §5) |")
-    print("|---|---|---|")
-    print(f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s | |")
-    print(f"| Pendulum-v1 via gym.make | {pend:,.0f} steps/s | |")
-    print(
-        f"| ratio HSVCentroid / Pendulum | {ours / pend:.2f} | "
-        f"{_verdict(ours / pend, t['single_over_pendulum'])} |"
-    )
-    for n, v in vec.items():
-        goal = _verdict(v, t["vector_256_steps_per_s"]) if n == 256 else ""
-        print(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s | {goal} |")
-    print(
-        f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s | |"
-    )
     if anchor_n in vec:
         res["vector_64_over_cartpole_64"] = vec[anchor_n] / cartpole
-        print(
-            f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
-            f"{vec[anchor_n] / cartpole:.2f} | "
-            f"{_verdict(vec[anchor_n] / cartpole, t['vector_64_over_cartpole_64'])} (moonshot 2) |"
-        )
-    print(
-        f"| vector env, {anchor_n} sub-envs, info='minimal' | {minimal:,.0f} env-steps/s, "
-        f"{minimal / cartpole:.2f} × CartPoleVectorEnv | "
-        f"{_verdict(minimal / cartpole, t['vector_64_over_cartpole_64'])} |"
-    )
-    print(f"| RSS added by a 256-sub-env vector env | {rss:.1f} MB | |")
-    for n, v in one.items():
-        goal = _verdict(vec[n] / v, t["speedup_256_one_to_two_threads"]) if n == 256 else ""
-        print(
-            f"| vector env, {n} sub-envs, 1 thread / {_core.BATCH_THREADS} threads | {v:,.0f} / "
-            f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) | {goal} |"
-        )
     if a.sweeps:
-        res["sweeps_episodes_per_s"] = sweeps = sweep_rates(a.repeats)
-        for name, r in sweeps.items():
-            print(
-                f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
-                f"{r['batched']:.1f} batched |"
-            )
+        res["sweeps_episodes_per_s"] = sweep_rates(a.repeats)
+    table = table_lines(res)
+    print("\n".join(table))
+    if a.update_readme:
+        block = readme_block(res, table)
+        with Outputs() as out:
+            for path, text in texts.items():
+                out.path(path).write_text(paste(text, {"perf": block}))
     if a.json:
         with Outputs() as out:
             out.path(Path(a.json), "--json").write_text(json.dumps(res, indent=2))
