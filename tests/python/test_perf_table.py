@@ -96,3 +96,9 @@ def test_update_readme_pastes_the_block_and_refuses_a_file_without_markers(
     assert "old" not in text and text.endswith("<!-- perf:end -->\nb\n")
     rows = [r[0] for r in _rows(_block(text))]
     assert rows == [r[0] for r in _rows(perf.table_lines(_fake([64, 256])))]
+
+
+def test_performance_page_carries_the_readme_speed_table() -> None:
+    """One ``perf`` run fills both (``--update-readme README.md --update-readme docs/performance.md``)."""
+    readme = _block((ROOT / "README.md").read_text())
+    assert readme and _block((ROOT / "docs" / "performance.md").read_text()) == readme
