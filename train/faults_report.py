@@ -1,8 +1,8 @@
 """The targets of a learned controller on the ``faults`` suite, per fault kind, from a bench run.
 
     nice python -m hsv_env.bench --suite faults --controllers tsmc_smdo indi oracle ppo_residual \\
-        --reference tsmc_smdo --policy runs/ppo_residual_faults_s0 --out bench_out/faults_residual
-    python train/faults_report.py bench_out/faults_residual --entry runs/ppo_residual_faults_s0
+        --reference tsmc_smdo --policy runs/ppo_residual_faults_s1 --out bench_out/faults_residual
+    python train/faults_report.py bench_out/faults_residual --entry runs/ppo_residual_faults_s1
 
 reads ``<bench out>/episodes.csv`` and the packaged ``faults`` suite (the fault kind of each
 episode) and prints, per fault kind, a Markdown table of each entry's

@@ -206,7 +206,7 @@ def test_a_faults_config_trains_and_validates_on_the_faults_env() -> None:
     from hsv_env import _core
     from hsv_env.train.ppo import make_training_venv, policy_config, validation_suite
 
-    cfg = load_config(CONFIGS / "experiments" / "ppo_residual_faults.yaml")
+    cfg = load_config(CONFIGS / "experiments" / "ppo_residual_faults_delay04.yaml")
     assert cfg.env_id == "HSVCentroidFaults-v0"
     assert TrainConfig.from_dict(cfg.to_dict()) == cfg
     kw = cfg.env_kwargs()
