@@ -16,7 +16,7 @@ from typing import Any
 from . import _core
 
 #: Learned entries: shipped policies and their packaged variants (``hsv_env.policies``).
-LEARNED: tuple[str, ...] = ("ppo", "ppo_residual", "ppo_residual_small")
+LEARNED: tuple[str, ...] = ("ppo", "ppo_residual", "ppo_residual_small", "ppo_residual_faults")
 #: Sliding-mode entries, in the core's order.
 SLIDING_MODE: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
 #: The oracle floor.
@@ -29,7 +29,8 @@ REFERENCE = "tsmc"
 #: Display names (an entry without one shows its name).
 LABELS: dict[str, str] = {
     "ppo": "PPO", "ppo_residual": "PPO residual",
-    "ppo_residual_small": "PPO residual (small authority)", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
+    "ppo_residual_small": "PPO residual (small authority)",
+    "ppo_residual_faults": "PPO residual (faults)", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
     "indi": "INDI", "oracle": "oracle (TSMC, true model)",
 }  # fmt: skip

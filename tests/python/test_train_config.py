@@ -26,7 +26,7 @@ def test_shipped_configs_carry_the_policies_names_and_trained_them() -> None:
 
     from hsv_env.policies import PACKAGED, _files
 
-    for name in ("ppo", "ppo_residual"):
+    for name in PACKAGED:
         cfg = load_config(CONFIGS / f"{name}.yaml")
         shipped = json.loads((_files() / f"{PACKAGED[name]}.json").read_text())["config"]
         # the policy's recorded training config is this file's (the keys the run read)

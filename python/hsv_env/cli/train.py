@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..policies import PACKAGED
 from ..train.ppo import DEFAULT_CONFIG, VALIDATION_SEED_BASE, as_config, run
 from ._common import HelpFormatter
 from ._common import run as run_command
@@ -36,7 +37,7 @@ def _main(argv: list[str] | None = None) -> int:
                         f"distribution, seeds {VALIDATION_SEED_BASE}+ (default: the config's)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="NAME",
-                   help="copy the best model into the package as NAME (ppo, ppo_residual) "
+                   help=f"copy the best model into the package as NAME ({', '.join(PACKAGED)}) "
                         "(default: no export)")  # fmt: skip
     a = p.parse_args(argv)
     as_config(a.config)  # the whole configuration checked before anything is built

@@ -4,8 +4,8 @@
 controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised, shape (3,) or
 (n, 3) for a batch), plus ``batched(n)``. It accepts
 
-- a packaged name: ``"ppo"`` (the default, file stem ``ppo_hsvcentroid_v0``) or
-  ``"ppo_residual"``; each ships as ``<stem>.pth`` (the policy's weights, tensors only) and
+- a packaged name: ``"ppo"`` (the default, file stem ``ppo_hsvcentroid_v0``),
+  ``"ppo_residual"`` or ``"ppo_residual_faults"`` (the residual trained on the faults env); each ships as ``<stem>.pth`` (the policy's weights, tensors only) and
   ``<stem>.json`` (training metadata with a ``"policy"`` entry: algorithm, model architecture,
   policy config and observation normalisation);
 - a packaged variant (:data:`VARIANTS`, ``"ppo_residual_small"``): a packaged policy's weights
@@ -41,7 +41,11 @@ from ..errors import InvalidInputError, reject_unknown
 from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residual_config
 
 #: packaged policy name -> file stem in this package
-PACKAGED: dict[str, str] = {"ppo": "ppo_hsvcentroid_v0", "ppo_residual": "ppo_residual"}
+PACKAGED: dict[str, str] = {
+    "ppo": "ppo_hsvcentroid_v0",
+    "ppo_residual": "ppo_residual",
+    "ppo_residual_faults": "ppo_residual_faults",
+}
 #: packaged variants: name -> the stem of a sidecar ``<stem>.json`` in this package that flies a
 #: packaged policy's weights with its residual settings overridden (``{"policy": NAME,
 #: "residual": {...}}``: the authority ``k``, the base's pinned ``gains``, the error gate of
