@@ -54,9 +54,12 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    sizes: set[int] = set()
     for gi, (label, runs) in enumerate(groups.items()):
         for si, run in enumerate(runs):
-            c = training_metadata(run)["learning_curve"]
+            meta = training_metadata(run)
+            c = meta["learning_curve"]
+            sizes.add(int(meta.get("validation", {}).get("episodes", 16)))
             st = [e["timesteps"] for e in c]
             kw = {
                 "color": f"C{gi}",
@@ -74,7 +77,10 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
         a.set_xlabel("environment steps")
         a.grid(alpha=0.3)
     a2.legend(fontsize=8)
-    fig.suptitle("All seeds (one line per seed); validation: 16 drawn episodes, seeds 900000+")
+    shown = " or ".join(str(n) for n in sorted(sizes))
+    fig.suptitle(
+        f"All seeds (one line per seed); validation: {shown} drawn episodes, seeds 900000+"
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
