@@ -525,6 +525,192 @@ fn termination_code_of(t: Option<crate::envelope::TerminationReason>) -> i8 {
     t.map_or(-1, |t| t.code() as i8)
 }
 
+/// The arrays of `EnvBatch.infos` (first axis = sub-env), filled in one pass over the records
+/// (each record read once, whatever the number of keys). The float entries are rows of two fresh
+/// blocks and the masks rows of a third: a row is a view (no allocation of its own), and no two
+/// keys share an element, nor two calls a block.
+struct InfoColumns<'py> {
+    /// (20, n): t, the true air data ([`AirState::NAMES`] order), the measured air data, the
+    /// reward terms.
+    scalars: Bound<'py, PyArray2<f64>>,
+    /// (7, n, 3): rate, rate_ref, rate_error, shift, deflection, measured rate, measured
+    /// rate_error.
+    triples: Bound<'py, numpy::PyArray3<f64>>,
+    fault_kind: Vec<Py<PyAny>>,
+    fault_surface: Vec<Py<PyAny>>,
+    fault_active: Bound<'py, PyArray1<bool>>,
+    termination_code: Bound<'py, PyArray1<i8>>,
+}
+
+/// Rows of [`InfoColumns::scalars`].
+const INFO_T: usize = 0;
+const INFO_AIR: usize = 1;
+const INFO_MEASURED_AIR: usize = INFO_AIR + 7;
+const INFO_TERMS: usize = INFO_MEASURED_AIR + 7;
+const INFO_SCALARS: usize = INFO_TERMS + 5;
+/// Keys of `EnvBatch.infos` with a Gymnasium mask: t, 5 triples, 7 air data, the fault's
+/// kind, surface and active, fault, the measured rate, rate_error, 7 air data, measured, 5
+/// reward terms, reward_terms, termination_code.
+const INFO_MASKS: usize = 1 + 5 + 7 + 4 + 2 + 7 + 1 + 5 + 1 + 1;
+
+/// The fault kind and surface names as Python strings, made once (indexed by the enums).
+type FaultNames = ([Py<PyString>; 4], [Py<PyString>; 3]);
+
+fn fault_names(py: Python<'_>) -> &FaultNames {
+    static NAMES: PyOnceLock<FaultNames> = PyOnceLock::new();
+    NAMES.get_or_init(py, || {
+        (
+            crate::fault::FaultKind::NAMES.map(|n| PyString::intern(py, n).unbind()),
+            crate::fault::Surface::NAMES.map(|n| PyString::intern(py, n).unbind()),
+        )
+    })
+}
+
+/// Hands out the rows of a fresh block, in order, as views.
+struct Rows<'py> {
+    block: Bound<'py, PyAny>,
+    next: usize,
+}
+
+impl<'py> Rows<'py> {
+    fn new<A>(block: Bound<'py, A>) -> Self {
+        Self {
+            block: block.into_any(),
+            next: 0,
+        }
+    }
+
+    fn take(&mut self) -> PyResult<Bound<'py, PyAny>> {
+        self.next += 1;
+        self.block.get_item(self.next - 1)
+    }
+}
+
+impl<'py> InfoColumns<'py> {
+    fn new(py: Python<'py>, n: usize) -> Self {
+        Self {
+            scalars: PyArray2::<f64>::zeros(py, [INFO_SCALARS, n], false),
+            triples: numpy::PyArray3::<f64>::zeros(py, [7, n, 3], false),
+            fault_kind: Vec::with_capacity(n),
+            fault_surface: Vec::with_capacity(n),
+            fault_active: PyArray1::<bool>::zeros(py, n, false),
+            termination_code: PyArray1::<i8>::zeros(py, n, false),
+        }
+    }
+
+    fn fill(&mut self, py: Python<'py>, records: &[&StepRecord]) -> PyResult<()> {
+        let n = records.len();
+        // SAFETY: every array was just created by `new` and nothing else refers to it yet.
+        let (scalars, triples, active, code) = unsafe {
+            (
+                self.scalars.as_slice_mut()?,
+                self.triples.as_slice_mut()?,
+                self.fault_active.as_slice_mut()?,
+                self.termination_code.as_slice_mut()?,
+            )
+        };
+        let (kinds, surfaces) = fault_names(py);
+        for (i, r) in records.iter().enumerate() {
+            let m = &r.measured;
+            let three = [
+                r.rate,
+                r.rate_ref,
+                r.rate_error,
+                r.shift,
+                r.deflection,
+                m.rate,
+                m.rate_error,
+            ];
+            for (k, v) in three.iter().enumerate() {
+                triples[(k * n + i) * 3..(k * n + i) * 3 + 3].copy_from_slice(v);
+            }
+            scalars[INFO_T * n + i] = r.t;
+            for (k, v) in r.air.values().into_iter().enumerate() {
+                scalars[(INFO_AIR + k) * n + i] = v;
+            }
+            for (k, v) in m.air.values().into_iter().enumerate() {
+                scalars[(INFO_MEASURED_AIR + k) * n + i] = v;
+            }
+            for (k, v) in r.reward_terms.into_iter().enumerate() {
+                scalars[(INFO_TERMS + k) * n + i] = v;
+            }
+            self.fault_kind
+                .push(kinds[r.fault_kind as usize].clone_ref(py).into_any());
+            self.fault_surface
+                .push(surfaces[r.fault_surface as usize].clone_ref(py).into_any());
+            active[i] = r.fault_active;
+            code[i] = termination_code(r);
+        }
+        Ok(())
+    }
+
+    /// The dict of `EnvBatch.infos` (with Gymnasium's masks if `masks`).
+    fn into_dict(self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.fault_kind.len();
+        let mut ones = if masks {
+            let block = PyArray2::<bool>::zeros(py, [INFO_MASKS, n], false);
+            // SAFETY: just created; nothing else refers to it.
+            unsafe { block.as_slice_mut() }?.fill(true);
+            Some(Rows::new(block))
+        } else {
+            None
+        };
+        // d[key] = value and, with masks, d["_" + key] = the next row of the mask block
+        macro_rules! set {
+            ($d:expr, $key:expr, $mask:expr, $value:expr) => {{
+                $d.set_item($key, $value)?;
+                if let Some(ones) = ones.as_mut() {
+                    $d.set_item($mask, ones.take()?)?;
+                }
+            }};
+        }
+        macro_rules! put {
+            ($d:expr, $key:literal, $value:expr) => {
+                set!(
+                    $d,
+                    pyo3::intern!(py, $key),
+                    pyo3::intern!(py, concat!("_", $key)),
+                    $value
+                )
+            };
+        }
+        let mut scalars = Rows::new(self.scalars);
+        let mut triples = Rows::new(self.triples);
+        let d = PyDict::new(py);
+        put!(d, "t", scalars.take()?);
+        put!(d, "rate", triples.take()?);
+        put!(d, "rate_ref", triples.take()?);
+        put!(d, "rate_error", triples.take()?);
+        put!(d, "shift", triples.take()?);
+        put!(d, "deflection", triples.take()?);
+        for (key, mask) in air_keys(py) {
+            set!(d, key.bind(py), mask.bind(py), scalars.take()?);
+        }
+        let fault = PyDict::new(py);
+        put!(fault, "kind", PyArray1::from_vec(py, self.fault_kind));
+        put!(fault, "surface", PyArray1::from_vec(py, self.fault_surface));
+        put!(fault, "active", self.fault_active);
+        put!(d, "fault", fault);
+        // the measured state (what the observation is built from), as a dict of arrays
+        let measured = PyDict::new(py);
+        put!(measured, "rate", triples.take()?);
+        put!(measured, "rate_error", triples.take()?);
+        for (key, mask) in air_keys(py) {
+            set!(measured, key.bind(py), mask.bind(py), scalars.take()?);
+        }
+        put!(d, "measured", measured);
+        let terms = PyDict::new(py);
+        for (key, mask) in reward_term_keys(py) {
+            set!(terms, key.bind(py), mask.bind(py), scalars.take()?);
+        }
+        put!(d, "reward_terms", terms);
+        put!(d, "termination_code", self.termination_code);
+        debug_assert_eq!(scalars.next, INFO_SCALARS);
+        debug_assert!(ones.is_none_or(|o| o.next == INFO_MASKS));
+        Ok(d)
+    }
+}
+
 /// Names of the autoreset modes the batch supports (Gymnasium `AutoresetMode` values).
 pub const AUTORESET_MODES: [&str; 2] = ["NextStep", "SameStep"];
 
@@ -727,105 +913,15 @@ impl PyEnvBatch {
 
     /// The step records as a dict of arrays (first axis = sub-env); `termination_code` is the
     /// index into `TERMINATION_REASONS` or −1. With `masks`, every key `k` (nested ones
-    /// included) has Gymnasium's vector-env mask `_k`, a fresh all-true array.
+    /// included) has Gymnasium's vector-env mask `_k`, all true. Every array is fresh: its own
+    /// or a row of a block made for this call alone, so no two keys or calls share an element.
     #[pyo3(signature = (masks=false))]
     fn infos<'py>(&self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let mut b = self.lock()?;
         let records = b.records();
-        let n = records.len();
-        let ones_buf = if masks { vec![true; n] } else { Vec::new() };
-        let ones = masks.then_some(&ones_buf[..]);
-        let col =
-            |get: fn(&StepRecord) -> f64| PyArray1::from_iter(py, records.iter().map(|s| get(s)));
-        let rows = |get: fn(&StepRecord) -> [f64; 3]| {
-            matrix(py, n, 3, |i, row| row.copy_from_slice(&get(records[i])))
-        };
-        let d = PyDict::new(py);
-        put!(py, d, ones, "t", col(|r| r.t));
-        put!(py, d, ones, "rate", rows(|r| r.rate)?);
-        put!(py, d, ones, "rate_ref", rows(|r| r.rate_ref)?);
-        put!(py, d, ones, "rate_error", rows(|r| r.rate_error)?);
-        put!(py, d, ones, "shift", rows(|r| r.shift)?);
-        put!(py, d, ones, "deflection", rows(|r| r.deflection)?);
-        let air_column = |k: usize, measured: bool| {
-            PyArray1::from_iter(
-                py,
-                records.iter().map(|s| {
-                    let r = *s;
-                    if measured { r.measured.air } else { r.air }.values()[k]
-                }),
-            )
-        };
-        put_air(py, &d, ones, |k| air_column(k, false))?;
-        // the actuator fault: kind and surface names (object arrays of str, each distinct name
-        // made once per call), whether it acts
-        let names = |get: fn(&StepRecord) -> &'static str| {
-            let mut made: Vec<(&'static str, Bound<'py, PyString>)> = Vec::new();
-            let items: Vec<Py<PyAny>> = records
-                .iter()
-                .map(|s| {
-                    let name = get(s);
-                    let obj = match made.iter().find(|(k, _)| *k == name) {
-                        Some((_, o)) => o.clone(),
-                        None => {
-                            let o = PyString::intern(py, name);
-                            made.push((name, o.clone()));
-                            o
-                        }
-                    };
-                    obj.into_any().unbind()
-                })
-                .collect();
-            PyResult::Ok(PyArray1::from_vec(py, items))
-        };
-        let fault = PyDict::new(py);
-        put!(py, fault, ones, "kind", names(|r| r.fault_kind.name())?);
-        put!(
-            py,
-            fault,
-            ones,
-            "surface",
-            names(|r| r.fault_surface.name())?
-        );
-        put!(
-            py,
-            fault,
-            ones,
-            "active",
-            PyArray1::from_iter(py, records.iter().map(|s| s.fault_active))
-        );
-        put!(py, d, ones, "fault", fault);
-        // the measured state (what the observation is built from), as a dict of arrays
-        let measured = PyDict::new(py);
-        put!(py, measured, ones, "rate", rows(|r| r.measured.rate)?);
-        put!(
-            py,
-            measured,
-            ones,
-            "rate_error",
-            rows(|r| r.measured.rate_error)?
-        );
-        put_air(py, &measured, ones, |k| air_column(k, true))?;
-        put!(py, d, ones, "measured", measured);
-        let terms = PyDict::new(py);
-        for (k, (key, mask)) in reward_term_keys(py).iter().enumerate() {
-            terms.set_item(
-                key.bind(py),
-                PyArray1::from_iter(py, records.iter().map(|s| s.reward_terms[k])),
-            )?;
-            if let Some(ones) = ones {
-                terms.set_item(mask.bind(py), PyArray1::<bool>::from_slice(py, ones))?;
-            }
-        }
-        put!(py, d, ones, "reward_terms", terms);
-        put!(
-            py,
-            d,
-            ones,
-            "termination_code",
-            PyArray1::from_iter(py, records.iter().map(|s| termination_code(s)),)
-        );
-        Ok(d)
+        let mut c = InfoColumns::new(py, records.len());
+        c.fill(py, &records)?;
+        c.into_dict(py, masks)
     }
 
     /// The resolved scenario of sub-env i (flat dict).

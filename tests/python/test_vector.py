@@ -170,6 +170,33 @@ def test_make_vec_defaults_and_info_layout():
     assert all(s["severity"] == "moderate" for s in info["scenario"])
 
 
+def _arrays(d, path=""):
+    """Every numeric or boolean array of an info dict (nested dicts included), by key path."""
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _arrays(v, f"{path}{k}/")
+        elif isinstance(v, np.ndarray) and v.dtype != object:
+            yield f"{path}{k}", v
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_no_two_info_arrays_share_memory_within_or_across_steps(mode):
+    venv = HSVCentroidVectorEnv(num_envs=5, autoreset_mode=mode)
+    _, info = venv.reset(seed=0)
+    steps = [info] + [venv.step(np.zeros((5, 3), np.float32))[4] for _ in range(2)]
+    arrays = [(f"step {k}: {name}", a) for k, d in enumerate(steps) for name, a in _arrays(d)]
+    assert len(arrays) > 3 * 60
+    for i, (name_a, a) in enumerate(arrays):
+        assert a.flags.writeable and a.flags.c_contiguous, name_a
+        for name_b, b in arrays[i + 1 :]:
+            assert not np.shares_memory(a, b), f"{name_a} and {name_b}"
+    # writing every array of the last step leaves the one before it as it was
+    before = [a.copy() for _, a in _arrays(steps[1])]
+    for _, a in _arrays(steps[2]):
+        a[...] = 0
+    assert all(np.array_equal(a, b) for (_, a), b in zip(_arrays(steps[1]), before))
+
+
 def test_vector_env_truncates_itself_at_1000_steps():
     n = 3
     venv = gym.make_vec("HSVCentroid-v0", num_envs=n, severity="nominal", conditions="ideal")
