@@ -44,23 +44,27 @@ fn main() {
             med[2] / 1e3
         );
     }
-    let actions: Vec<f64> = (0..N).flat_map(|_| a).collect();
-    let mut med = vec![];
-    for _ in 0..5 {
-        let mut b = batch.clone();
-        let iters = 900;
-        let t = cpu_ns();
-        for _ in 0..iters {
-            b.step(black_box(&actions)).unwrap();
+    for n in [N, 256] {
+        let batch =
+            HsvEnvBatch::new(EnvConfig::default(), n, 0, 1000, AutoresetMode::NextStep).unwrap();
+        let actions: Vec<f64> = (0..n).flat_map(|_| a).collect();
+        let mut med = vec![];
+        for _ in 0..5 {
+            let mut b = batch.clone();
+            let iters = 900 * N / n;
+            let t = cpu_ns();
+            for _ in 0..iters {
+                b.step(black_box(&actions)).unwrap();
+            }
+            med.push((cpu_ns() - t) as f64 / (iters * n) as f64);
         }
-        med.push((cpu_ns() - t) as f64 / (iters * N) as f64);
+        med.sort_by(f64::total_cmp);
+        println!(
+            "HsvEnvBatch::step {n}, one core ({}): {:.3} µs CPU per env-step (median of 5)",
+            hsv_env::num::simd_path().name(),
+            med[2] / 1e3
+        );
     }
-    med.sort_by(f64::total_cmp);
-    println!(
-        "HsvEnvBatch::step 64, one core ({}): {:.3} µs CPU per env-step (median of 5)",
-        hsv_env::num::simd_path().name(),
-        med[2] / 1e3
-    );
     let mut env = hsv_env::env::HsvEnv::new(EnvConfig::default(), 0).unwrap();
     let mut med = vec![];
     for _ in 0..5 {
