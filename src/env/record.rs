@@ -76,3 +76,131 @@ impl HsvEnv {
         }
     }
 }
+
+impl StepRecord {
+    /// The termination code of `info["termination_code"]`: the index into the termination
+    /// reasons, or −1.
+    pub fn termination_code(&self) -> i8 {
+        self.termination.map_or(-1, |t| t.code() as i8)
+    }
+}
+
+/// Row of t in the scalar block of [`RecordColumns`].
+pub const COLUMN_T: usize = 0;
+/// First of the 7 rows of the true air data ([`AirState::values`] order).
+pub const COLUMN_AIR: usize = 1;
+/// First of the 7 rows of the measured air data.
+pub const COLUMN_MEASURED_AIR: usize = COLUMN_AIR + 7;
+/// First of the 5 rows of the reward terms.
+pub const COLUMN_TERMS: usize = COLUMN_MEASURED_AIR + 7;
+/// Rows of the scalar block.
+pub const COLUMN_SCALARS: usize = COLUMN_TERMS + 5;
+/// Blocks of three of the triple block: rate, rate_ref, rate_error, shift, deflection, measured
+/// rate, measured rate_error.
+pub const COLUMN_TRIPLES: usize = 7;
+
+/// The records of `n` sub-envs column by column, the layout of the vector env's `info` arrays:
+/// a scalar block of [`COLUMN_SCALARS`] rows of `n` (element `row·n + i`), a triple block of
+/// [`COLUMN_TRIPLES`] blocks of `n × 3` (element `(block·n + i)·3 + axis`), and one entry per
+/// sub-env of the fault kind and surface (the enums' indices), whether the fault acts and the
+/// termination code. It points into buffers borrowed for `'a`, so that the threads of a batch
+/// step can each write the records of their own sub-envs ([`Self::write`]).
+#[derive(Clone, Copy, Debug)]
+pub struct RecordColumns<'a> {
+    scalars: *mut f64,
+    triples: *mut f64,
+    fault_kind: *mut u8,
+    fault_surface: *mut u8,
+    fault_active: *mut bool,
+    termination_code: *mut i8,
+    n: usize,
+    _buffers: std::marker::PhantomData<&'a mut [f64]>,
+}
+
+// SAFETY: the pointers are only written through `write`, whose contract keeps threads to
+// distinct sub-envs.
+unsafe impl Send for RecordColumns<'_> {}
+unsafe impl Sync for RecordColumns<'_> {}
+
+impl<'a> RecordColumns<'a> {
+    /// Over the buffers of `n = fault_kind.len()` records; `None` if a length does not match.
+    pub fn new(
+        scalars: &'a mut [f64],
+        triples: &'a mut [f64],
+        fault_kind: &'a mut [u8],
+        fault_surface: &'a mut [u8],
+        fault_active: &'a mut [bool],
+        termination_code: &'a mut [i8],
+    ) -> Option<Self> {
+        let n = fault_kind.len();
+        let fits = scalars.len() == COLUMN_SCALARS * n
+            && triples.len() == COLUMN_TRIPLES * n * 3
+            && [
+                fault_surface.len(),
+                fault_active.len(),
+                termination_code.len(),
+            ] == [n; 3];
+        fits.then_some(Self {
+            scalars: scalars.as_mut_ptr(),
+            triples: triples.as_mut_ptr(),
+            fault_kind: fault_kind.as_mut_ptr(),
+            fault_surface: fault_surface.as_mut_ptr(),
+            fault_active: fault_active.as_mut_ptr(),
+            termination_code: termination_code.as_mut_ptr(),
+            n,
+            _buffers: std::marker::PhantomData,
+        })
+    }
+
+    /// Number of records.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Never true for a batch's columns.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Writes record `i` (panics if `i` is not below [`Self::len`]).
+    ///
+    /// # Safety
+    /// No other thread may write record `i` at the same time (distinct records touch distinct
+    /// elements).
+    pub unsafe fn write(&self, i: usize, r: &StepRecord) {
+        assert!(i < self.n, "record {i} of {}", self.n);
+        let n = self.n;
+        let m = &r.measured;
+        let triples = [
+            r.rate,
+            r.rate_ref,
+            r.rate_error,
+            r.shift,
+            r.deflection,
+            m.rate,
+            m.rate_error,
+        ];
+        // SAFETY: every offset is below the buffer's length checked in `new` (i < n), the
+        // buffers live for 'a, and the caller keeps other threads off record i.
+        unsafe {
+            for (k, v) in triples.iter().enumerate() {
+                std::ptr::copy_nonoverlapping(v.as_ptr(), self.triples.add((k * n + i) * 3), 3);
+            }
+            let s = |row: usize| self.scalars.add(row * n + i);
+            *s(COLUMN_T) = r.t;
+            for (k, v) in r.air.values().into_iter().enumerate() {
+                *s(COLUMN_AIR + k) = v;
+            }
+            for (k, v) in m.air.values().into_iter().enumerate() {
+                *s(COLUMN_MEASURED_AIR + k) = v;
+            }
+            for (k, v) in r.reward_terms.into_iter().enumerate() {
+                *s(COLUMN_TERMS + k) = v;
+            }
+            *self.fault_kind.add(i) = r.fault_kind as u8;
+            *self.fault_surface.add(i) = r.fault_surface as u8;
+            *self.fault_active.add(i) = r.fault_active;
+            *self.termination_code.add(i) = r.termination_code();
+        }
+    }
+}
