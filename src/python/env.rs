@@ -17,6 +17,7 @@ use crate::dynamics::AirState;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
 use crate::env::conditions::ConditionsSpec;
 use crate::env::contract::{self, InfoLevel, Kind, Value};
+use crate::env::record::{RecordColumns, COLUMN_SCALARS, COLUMN_TRIPLES};
 use crate::env::scenario::{Scenario, ScenarioOptions};
 use crate::env::{EnvConfig, HsvEnv, StepRecord, REWARD_TERM_NAMES};
 use crate::observation::OBS_DIM_PRIVILEGED;
@@ -270,6 +271,15 @@ type BatchStep<'py> = (
     Bound<'py, PyArray1<bool>>,
 );
 
+/// What `EnvBatch.step_with_infos` returns: [`BatchStep`] and the info dict.
+type BatchStepInfos<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyDict>,
+);
+
 /// The condition set of a `set_conditions` call (a name or a dict, as the keyword).
 fn conditions_arg(v: &Bound<'_, PyAny>) -> PyResult<ConditionsSpec> {
     let value = to_value("conditions", &Kind::Conditions, v)?;
@@ -515,20 +525,197 @@ fn matrix<'py, T: numpy::Element + Copy>(
     Ok(a)
 }
 
-/// `info["termination_code"]` of a record: the index into `TERMINATION_REASONS`, or −1.
-fn termination_code(r: &StepRecord) -> i8 {
-    termination_code_of(r.termination)
-}
-
 /// The code of a termination reason: its index into `TERMINATION_REASONS`, or −1.
 fn termination_code_of(t: Option<crate::envelope::TerminationReason>) -> i8 {
     t.map_or(-1, |t| t.code() as i8)
+}
+
+/// The arrays of `EnvBatch.infos` (first axis = sub-env) in the layout of
+/// [`RecordColumns`], written one record at a time: by the batch step's threads
+/// (`step_with_infos`) or in one pass over the records (`infos`). The float entries are rows of
+/// two fresh blocks and the masks rows of a third: a row is a view (no allocation of its own),
+/// and no two keys share an element, nor two calls a block.
+struct InfoColumns<'py> {
+    scalars: Bound<'py, PyArray2<f64>>,
+    triples: Bound<'py, numpy::PyArray3<f64>>,
+    fault_kind: Vec<u8>,
+    fault_surface: Vec<u8>,
+    fault_active: Bound<'py, PyArray1<bool>>,
+    termination_code: Bound<'py, PyArray1<i8>>,
+}
+
+/// Keys of `EnvBatch.infos` with a Gymnasium mask: t, 5 triples, 7 air data, the fault's
+/// kind, surface and active, fault, the measured rate, rate_error, 7 air data, measured, 5
+/// reward terms, reward_terms, termination_code.
+const INFO_MASKS: usize = 1 + 5 + 7 + 4 + 2 + 7 + 1 + 5 + 1 + 1;
+
+/// The fault kind and surface names as Python strings, made once (indexed by the enums).
+type FaultNames = ([Py<PyString>; 4], [Py<PyString>; 3]);
+
+fn fault_names(py: Python<'_>) -> &FaultNames {
+    static NAMES: PyOnceLock<FaultNames> = PyOnceLock::new();
+    NAMES.get_or_init(py, || {
+        (
+            crate::fault::FaultKind::NAMES.map(|n| PyString::intern(py, n).unbind()),
+            crate::fault::Surface::NAMES.map(|n| PyString::intern(py, n).unbind()),
+        )
+    })
+}
+
+/// Hands out the rows of a fresh block, in order, as views.
+struct Rows<'py> {
+    block: Bound<'py, PyAny>,
+    next: usize,
+}
+
+impl<'py> Rows<'py> {
+    fn new<A>(block: Bound<'py, A>) -> Self {
+        Self {
+            block: block.into_any(),
+            next: 0,
+        }
+    }
+
+    fn take(&mut self) -> PyResult<Bound<'py, PyAny>> {
+        self.next += 1;
+        self.block.get_item(self.next - 1)
+    }
+}
+
+impl<'py> InfoColumns<'py> {
+    fn new(py: Python<'py>, n: usize) -> Self {
+        Self {
+            scalars: PyArray2::<f64>::zeros(py, [COLUMN_SCALARS, n], false),
+            triples: numpy::PyArray3::<f64>::zeros(py, [COLUMN_TRIPLES, n, 3], false),
+            fault_kind: vec![0; n],
+            fault_surface: vec![0; n],
+            fault_active: PyArray1::<bool>::zeros(py, n, false),
+            termination_code: PyArray1::<i8>::zeros(py, n, false),
+        }
+    }
+
+    /// The columns to write the records into.
+    ///
+    /// # Safety
+    /// Nothing else may read or write the arrays while the columns live (true of arrays made
+    /// by [`Self::new`] and not yet handed out).
+    unsafe fn columns(&mut self) -> PyResult<RecordColumns<'_>> {
+        // SAFETY: by the contract of this function.
+        let c = unsafe {
+            RecordColumns::new(
+                self.scalars.as_slice_mut()?,
+                self.triples.as_slice_mut()?,
+                &mut self.fault_kind,
+                &mut self.fault_surface,
+                self.fault_active.as_slice_mut()?,
+                self.termination_code.as_slice_mut()?,
+            )
+        };
+        c.ok_or_else(|| super::convert::HSVError::new_err("info columns of mismatched lengths"))
+    }
+
+    /// The columns of `records`, written in one pass.
+    fn of(py: Python<'py>, records: &[&StepRecord]) -> PyResult<Self> {
+        let mut c = Self::new(py, records.len());
+        // SAFETY: `c` was just made; nothing else refers to its arrays.
+        let cols = unsafe { c.columns() }?;
+        for (i, r) in records.iter().enumerate() {
+            // SAFETY: one thread writes each record once.
+            unsafe { cols.write(i, r) };
+        }
+        Ok(c)
+    }
+
+    /// The dict of `EnvBatch.infos` (with Gymnasium's masks if `masks`).
+    fn into_dict(self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.fault_kind.len();
+        let (kinds, surfaces) = fault_names(py);
+        let names = |codes: &[u8], names: &[Py<PyString>]| {
+            let items: Vec<Py<PyAny>> = codes
+                .iter()
+                .map(|&c| names[c as usize].clone_ref(py).into_any())
+                .collect();
+            PyArray1::from_vec(py, items)
+        };
+        let mut ones = if masks {
+            let block = PyArray2::<bool>::zeros(py, [INFO_MASKS, n], false);
+            // SAFETY: just created; nothing else refers to it.
+            unsafe { block.as_slice_mut() }?.fill(true);
+            Some(Rows::new(block))
+        } else {
+            None
+        };
+        // d[key] = value and, with masks, d["_" + key] = the next row of the mask block
+        macro_rules! set {
+            ($d:expr, $key:expr, $mask:expr, $value:expr) => {{
+                $d.set_item($key, $value)?;
+                if let Some(ones) = ones.as_mut() {
+                    $d.set_item($mask, ones.take()?)?;
+                }
+            }};
+        }
+        macro_rules! put {
+            ($d:expr, $key:literal, $value:expr) => {
+                set!(
+                    $d,
+                    pyo3::intern!(py, $key),
+                    pyo3::intern!(py, concat!("_", $key)),
+                    $value
+                )
+            };
+        }
+        let mut scalars = Rows::new(self.scalars);
+        let mut triples = Rows::new(self.triples);
+        let d = PyDict::new(py);
+        put!(d, "t", scalars.take()?);
+        put!(d, "rate", triples.take()?);
+        put!(d, "rate_ref", triples.take()?);
+        put!(d, "rate_error", triples.take()?);
+        put!(d, "shift", triples.take()?);
+        put!(d, "deflection", triples.take()?);
+        for (key, mask) in air_keys(py) {
+            set!(d, key.bind(py), mask.bind(py), scalars.take()?);
+        }
+        let fault = PyDict::new(py);
+        put!(fault, "kind", names(&self.fault_kind, kinds));
+        put!(fault, "surface", names(&self.fault_surface, surfaces));
+        put!(fault, "active", self.fault_active);
+        put!(d, "fault", fault);
+        // the measured state (what the observation is built from), as a dict of arrays
+        let measured = PyDict::new(py);
+        put!(measured, "rate", triples.take()?);
+        put!(measured, "rate_error", triples.take()?);
+        for (key, mask) in air_keys(py) {
+            set!(measured, key.bind(py), mask.bind(py), scalars.take()?);
+        }
+        put!(d, "measured", measured);
+        let terms = PyDict::new(py);
+        for (key, mask) in reward_term_keys(py) {
+            set!(terms, key.bind(py), mask.bind(py), scalars.take()?);
+        }
+        put!(d, "reward_terms", terms);
+        put!(d, "termination_code", self.termination_code);
+        debug_assert_eq!(scalars.next, COLUMN_SCALARS);
+        debug_assert!(ones.is_none_or(|o| o.next == INFO_MASKS));
+        Ok(d)
+    }
 }
 
 /// Names of the autoreset modes the batch supports (Gymnasium `AutoresetMode` values).
 pub const AUTORESET_MODES: [&str; 2] = ["NextStep", "SameStep"];
 
 impl PyEnvBatch {
+    /// (obs, rewards, terminated, truncated) of the last call.
+    fn outputs_of<'py>(py: Python<'py>, batch: &HsvEnvBatch) -> PyResult<BatchStep<'py>> {
+        let outs = batch.outputs();
+        Ok((
+            Self::observations_of(py, batch)?,
+            PyArray1::from_iter(py, outs.iter().map(|o| o.reward)),
+            PyArray1::from_iter(py, outs.iter().map(|o| o.terminated)),
+            PyArray1::from_iter(py, outs.iter().map(|o| o.truncated)),
+        ))
+    }
+
     fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, HsvEnvBatch>> {
         lock(&self.batch, "env")
     }
@@ -656,12 +843,33 @@ impl PyEnvBatch {
         let a = matrix3("actions", actions, b.len())?;
         let batch = &mut *b;
         guard_detached(py, || batch.step(&a))?;
-        let outs = b.outputs();
+        Self::outputs_of(py, &b)
+    }
+
+    /// [`Self::step`] and then [`Self::infos`] in one call, the info arrays filled by the batch
+    /// step's threads (with the GIL released) rather than after the step: returns (obs,
+    /// rewards, terminated, truncated, infos).
+    #[pyo3(signature = (actions, masks=false))]
+    fn step_with_infos<'py>(
+        &self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+        masks: bool,
+    ) -> PyResult<BatchStepInfos<'py>> {
+        let mut b = self.lock()?;
+        let a = matrix3("actions", actions, b.len())?;
+        let mut info = InfoColumns::new(py, b.len());
+        // SAFETY: `info` was just made; nothing else refers to its arrays until the step ends.
+        let columns = unsafe { info.columns() }?;
+        let batch = &mut *b;
+        guard_detached(py, || batch.step_with_columns(&a, Some(columns)))?;
+        let (obs, rewards, terminated, truncated) = Self::outputs_of(py, &b)?;
         Ok((
-            Self::observations_of(py, &b)?,
-            PyArray1::from_iter(py, outs.iter().map(|o| o.reward)),
-            PyArray1::from_iter(py, outs.iter().map(|o| o.terminated)),
-            PyArray1::from_iter(py, outs.iter().map(|o| o.truncated)),
+            obs,
+            rewards,
+            terminated,
+            truncated,
+            info.into_dict(py, masks)?,
         ))
     }
 
@@ -727,105 +935,12 @@ impl PyEnvBatch {
 
     /// The step records as a dict of arrays (first axis = sub-env); `termination_code` is the
     /// index into `TERMINATION_REASONS` or −1. With `masks`, every key `k` (nested ones
-    /// included) has Gymnasium's vector-env mask `_k`, a fresh all-true array.
+    /// included) has Gymnasium's vector-env mask `_k`, all true. Every array is fresh: its own
+    /// or a row of a block made for this call alone, so no two keys or calls share an element.
     #[pyo3(signature = (masks=false))]
     fn infos<'py>(&self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let mut b = self.lock()?;
-        let records = b.records();
-        let n = records.len();
-        let ones_buf = if masks { vec![true; n] } else { Vec::new() };
-        let ones = masks.then_some(&ones_buf[..]);
-        let col =
-            |get: fn(&StepRecord) -> f64| PyArray1::from_iter(py, records.iter().map(|s| get(s)));
-        let rows = |get: fn(&StepRecord) -> [f64; 3]| {
-            matrix(py, n, 3, |i, row| row.copy_from_slice(&get(records[i])))
-        };
-        let d = PyDict::new(py);
-        put!(py, d, ones, "t", col(|r| r.t));
-        put!(py, d, ones, "rate", rows(|r| r.rate)?);
-        put!(py, d, ones, "rate_ref", rows(|r| r.rate_ref)?);
-        put!(py, d, ones, "rate_error", rows(|r| r.rate_error)?);
-        put!(py, d, ones, "shift", rows(|r| r.shift)?);
-        put!(py, d, ones, "deflection", rows(|r| r.deflection)?);
-        let air_column = |k: usize, measured: bool| {
-            PyArray1::from_iter(
-                py,
-                records.iter().map(|s| {
-                    let r = *s;
-                    if measured { r.measured.air } else { r.air }.values()[k]
-                }),
-            )
-        };
-        put_air(py, &d, ones, |k| air_column(k, false))?;
-        // the actuator fault: kind and surface names (object arrays of str, each distinct name
-        // made once per call), whether it acts
-        let names = |get: fn(&StepRecord) -> &'static str| {
-            let mut made: Vec<(&'static str, Bound<'py, PyString>)> = Vec::new();
-            let items: Vec<Py<PyAny>> = records
-                .iter()
-                .map(|s| {
-                    let name = get(s);
-                    let obj = match made.iter().find(|(k, _)| *k == name) {
-                        Some((_, o)) => o.clone(),
-                        None => {
-                            let o = PyString::intern(py, name);
-                            made.push((name, o.clone()));
-                            o
-                        }
-                    };
-                    obj.into_any().unbind()
-                })
-                .collect();
-            PyResult::Ok(PyArray1::from_vec(py, items))
-        };
-        let fault = PyDict::new(py);
-        put!(py, fault, ones, "kind", names(|r| r.fault_kind.name())?);
-        put!(
-            py,
-            fault,
-            ones,
-            "surface",
-            names(|r| r.fault_surface.name())?
-        );
-        put!(
-            py,
-            fault,
-            ones,
-            "active",
-            PyArray1::from_iter(py, records.iter().map(|s| s.fault_active))
-        );
-        put!(py, d, ones, "fault", fault);
-        // the measured state (what the observation is built from), as a dict of arrays
-        let measured = PyDict::new(py);
-        put!(py, measured, ones, "rate", rows(|r| r.measured.rate)?);
-        put!(
-            py,
-            measured,
-            ones,
-            "rate_error",
-            rows(|r| r.measured.rate_error)?
-        );
-        put_air(py, &measured, ones, |k| air_column(k, true))?;
-        put!(py, d, ones, "measured", measured);
-        let terms = PyDict::new(py);
-        for (k, (key, mask)) in reward_term_keys(py).iter().enumerate() {
-            terms.set_item(
-                key.bind(py),
-                PyArray1::from_iter(py, records.iter().map(|s| s.reward_terms[k])),
-            )?;
-            if let Some(ones) = ones {
-                terms.set_item(mask.bind(py), PyArray1::<bool>::from_slice(py, ones))?;
-            }
-        }
-        put!(py, d, ones, "reward_terms", terms);
-        put!(
-            py,
-            d,
-            ones,
-            "termination_code",
-            PyArray1::from_iter(py, records.iter().map(|s| termination_code(s)),)
-        );
-        Ok(d)
+        InfoColumns::of(py, &b.records())?.into_dict(py, masks)
     }
 
     /// The resolved scenario of sub-env i (flat dict).

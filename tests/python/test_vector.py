@@ -170,6 +170,33 @@ def test_make_vec_defaults_and_info_layout():
     assert all(s["severity"] == "moderate" for s in info["scenario"])
 
 
+def _arrays(d, path=""):
+    """Every numeric or boolean array of an info dict (nested dicts included), by key path."""
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _arrays(v, f"{path}{k}/")
+        elif isinstance(v, np.ndarray) and v.dtype != object:
+            yield f"{path}{k}", v
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_no_two_info_arrays_share_memory_within_or_across_steps(mode):
+    venv = HSVCentroidVectorEnv(num_envs=5, autoreset_mode=mode)
+    _, info = venv.reset(seed=0)
+    steps = [info] + [venv.step(np.zeros((5, 3), np.float32))[4] for _ in range(2)]
+    arrays = [(f"step {k}: {name}", a) for k, d in enumerate(steps) for name, a in _arrays(d)]
+    assert len(arrays) > 3 * 60
+    for i, (name_a, a) in enumerate(arrays):
+        assert a.flags.writeable and a.flags.c_contiguous, name_a
+        for name_b, b in arrays[i + 1 :]:
+            assert not np.shares_memory(a, b), f"{name_a} and {name_b}"
+    # writing every array of the last step leaves the one before it as it was
+    before = [a.copy() for _, a in _arrays(steps[1])]
+    for _, a in _arrays(steps[2]):
+        a[...] = 0
+    assert all(np.array_equal(a, b) for (_, a), b in zip(_arrays(steps[1]), before, strict=True))
+
+
 def test_vector_env_truncates_itself_at_1000_steps():
     n = 3
     venv = gym.make_vec("HSVCentroid-v0", num_envs=n, severity="nominal", conditions="ideal")
@@ -440,6 +467,32 @@ def test_minimal_info_core_builds_the_full_records_on_demand(mode):
         if k % 2 == 0 or f[2].any() or f[3].any():
             assert_same(full.infos(True), minimal.infos(True), f"step {k}")
     assert ends >= n
+
+
+@pytest.mark.parametrize("n", [6, 40])  # 40: the batch is split across the pool's threads
+@pytest.mark.parametrize("info", ["full", "minimal"])
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_step_with_infos_is_step_then_infos(n, info, mode):
+    # The info arrays that the batch step's threads fill are the ones `infos` builds after a
+    # `step`, bit for bit, across terminations, truncations and autoresets; a bad action
+    # raises and changes nothing.
+    kw = dict(severity="severe", info=info, **_core.FAULTS_ENV_KWARGS)
+    one, two = (_core.EnvBatch(kw, n, 5, 25, mode) for _ in range(2))
+    rng = np.random.default_rng(5)
+    ends = 0
+    for k in range(60):
+        a = rng.uniform(-1.0, 1.0, (n, 3)) * (1.0 if k % 20 > 8 else 0.05)
+        *outs, info_one = one.step_with_infos(a, masks=k % 2 == 0)
+        two_outs = two.step(a)
+        assert_same(list(outs), list(two_outs), f"step {k}")
+        assert_same(info_one, two.infos(k % 2 == 0), f"step {k}")
+        ends += int(outs[2].sum() + outs[3].sum())
+    assert ends >= n
+    bad = np.zeros((n, 3))
+    bad[n - 1, 1] = np.nan
+    with pytest.raises(InvalidInputError, match="actions"):
+        one.step_with_infos(bad, True)
+    assert_same(one.infos(True), two.infos(True), "after a bad action")
 
 
 def test_info_level_is_checked_and_exported():
