@@ -63,8 +63,7 @@ where
     }
 }
 
-/// Applies `f(first, a_chunk, b_chunk, rows)` to contiguous chunks of the batch (`first`: the
-/// index of the chunk's first item), item i being `a[i]`,
+/// Applies `f(a_chunk, b_chunk, rows)` to contiguous chunks of the batch, item i being `a[i]`,
 /// `b[i·bw .. (i+1)·bw]` (with `bw = 0`, `b` may be empty) and `rows[i·rw .. (i+1)·rw]`:
 /// [`TASKS_PER_THREAD`] chunks per thread of the [`SpinPool`] and at most [`MAX_TASK_ITEMS`]
 /// items each (rounded up to `align`), claimed by the calling thread and the workers. Each chunk is a multiple of `align` items (the last one excepted), so that no
@@ -79,7 +78,7 @@ pub fn for_each_chunk2<A: Send, B: Send, R: Sync, F>(
     align: usize,
     f: F,
 ) where
-    F: Fn(usize, &mut [A], &mut [B], &[R]) + Sync + Send,
+    F: Fn(&mut [A], &mut [B], &[R]) + Sync + Send,
 {
     let n = a.len();
     debug_assert_eq!(b.len(), n * bw);
@@ -87,7 +86,7 @@ pub fn for_each_chunk2<A: Send, B: Send, R: Sync, F>(
     let pool = SpinPool::global();
     let threads = pool.threads();
     if n < CHUNK_PARALLEL_FROM.max(2 * align) || threads == 1 {
-        f(0, a, b, rows);
+        f(a, b, rows);
         return;
     }
     let align = align.max(1);
@@ -111,7 +110,7 @@ pub fn for_each_chunk2<A: Send, B: Send, R: Sync, F>(
                 std::slice::from_raw_parts_mut(pb.0.add(lo * bw), (hi - lo) * bw),
             )
         };
-        f(lo, ca, cb, &rows[lo * rw..hi * rw]);
+        f(ca, cb, &rows[lo * rw..hi * rw]);
     };
     pool.run(tasks, &task);
 }
@@ -396,10 +395,9 @@ mod tests {
         let mut a: Vec<usize> = vec![0; 1000];
         let rows: Vec<f64> = (0..2000).map(|i| i as f64).collect();
         let mut none: [(); 0] = [];
-        for_each_chunk2(&mut a, &mut none, 0, &rows, 2, 8, |first, chunk, _, r| {
-            for (k, (x, row)) in chunk.iter_mut().zip(r.chunks(2)).enumerate() {
+        for_each_chunk2(&mut a, &mut none, 0, &rows, 2, 8, |chunk, _, r| {
+            for (x, row) in chunk.iter_mut().zip(r.chunks(2)) {
                 *x = row[0] as usize / 2 + 1;
-                assert_eq!(first + k + 1, *x);
             }
         });
         assert!(a.iter().enumerate().all(|(i, &x)| x == i + 1));

@@ -124,16 +124,13 @@ class HSVCentroidVectorEnv(VectorEnv):
             raise ClosedEnvironmentError(
                 "HSVCentroidVectorEnv: the env is closed; create a new one"
             )
-        # the actions are copied by the core
+        obs, rewards, terminated, truncated = self._core.step(actions)  # copied by the core
+        any_terminated = terminated.any()
         if self._minimal:
-            obs, rewards, terminated, truncated = self._core.step(actions)
-            any_terminated = terminated.any()
             info: dict[str, Any] = {}
             codes = self._core.termination_codes() if any_terminated else None
         else:
-            # the info arrays are filled by the batch step's threads, in the same call
-            obs, rewards, terminated, truncated, info = self._core.step_with_infos(actions, True)
-            any_terminated = terminated.any()
+            info = self._infos()
             codes = info["termination_code"]
         if any_terminated:
             assert codes is not None

@@ -71,7 +71,7 @@ pub fn invert_batch(
     }
     let model = NominalModel::new();
     let mut rows: Vec<usize> = (0..n).collect();
-    crate::parallel::for_each_chunk2(&mut rows, out, 3, obs, dim, 1, |_, idx, outs, os| {
+    crate::parallel::for_each_chunk2(&mut rows, out, 3, obs, dim, 1, |idx, outs, os| {
         for ((&i, o), a) in idx.iter().zip(os.chunks(dim)).zip(outs.chunks_mut(3)) {
             let nu = Vector3::new(nu_rad_s2[3 * i], nu_rad_s2[3 * i + 1], nu_rad_s2[3 * i + 2]);
             let act = match model.eval(&Observation::decode(o)) {

@@ -275,7 +275,7 @@ pub fn act_batch(
             a[k] = u[k];
         }
     };
-    crate::parallel::for_each_chunk2(ctrls, out, 3, obs, dim, 1, |_, cs, outs, os| {
+    crate::parallel::for_each_chunk2(ctrls, out, 3, obs, dim, 1, |cs, outs, os| {
         for ((c, o), a) in cs.iter_mut().zip(os.chunks(dim)).zip(outs.chunks_mut(3)) {
             run(c, o, a);
         }

@@ -10,7 +10,6 @@
 //! before the autoreset replaces that state. Either way [`Slot::record`] is the same value.
 
 use super::contract::InfoLevel;
-use super::record::RecordColumns;
 use super::scenario::{Scenario, ScenarioOptions};
 use super::{EnvConfig, HsvEnv, StepRecord};
 use crate::envelope::TerminationReason;
@@ -316,18 +315,6 @@ impl HsvEnvBatch {
     /// Steps every sub-env with its row of `actions` (n×3, row-major). All actions are checked
     /// before any is applied.
     pub fn step(&mut self, actions: &[f64]) -> Result<(), SimError> {
-        self.step_with_columns(actions, None)
-    }
-
-    /// [`Self::step`], also writing every sub-env's record of the call ([`Slot::record`]) into
-    /// `columns` (`None` if its length is not the batch's), each by the thread that stepped the
-    /// sub-env: the vector env's `info` arrays filled in the parallel step instead of after it.
-    pub fn step_with_columns(
-        &mut self,
-        actions: &[f64],
-        columns: Option<RecordColumns<'_>>,
-    ) -> Result<(), SimError> {
-        let columns = columns.filter(|c| c.len() == self.slots.len());
         if actions.len() != 3 * self.slots.len() {
             return Err(SimError::invalid(
                 "actions",
@@ -352,19 +339,13 @@ impl HsvEnvBatch {
             actions,
             3,
             LANE_GROUP,
-            |first, slots, outs, acts| {
+            |slots, outs, acts| {
                 for ((g, o), a) in slots
                     .chunks_mut(LANE_GROUP)
                     .zip(outs.chunks_mut(LANE_GROUP))
                     .zip(acts.chunks(3 * LANE_GROUP))
                 {
                     step_group(g, o, a, mode, records);
-                }
-                if let Some(c) = &columns {
-                    for (k, s) in slots.iter().enumerate() {
-                        // SAFETY: this task alone steps sub-envs first..first + slots.len().
-                        unsafe { c.write(first + k, &s.record()) };
-                    }
                 }
             },
         );

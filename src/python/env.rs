@@ -17,7 +17,6 @@ use crate::dynamics::AirState;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
 use crate::env::conditions::ConditionsSpec;
 use crate::env::contract::{self, InfoLevel, Kind, Value};
-use crate::env::record::{RecordColumns, COLUMN_SCALARS, COLUMN_TRIPLES};
 use crate::env::scenario::{Scenario, ScenarioOptions};
 use crate::env::{EnvConfig, HsvEnv, StepRecord, REWARD_TERM_NAMES};
 use crate::observation::OBS_DIM_PRIVILEGED;
@@ -271,15 +270,6 @@ type BatchStep<'py> = (
     Bound<'py, PyArray1<bool>>,
 );
 
-/// What `EnvBatch.step_with_infos` returns: [`BatchStep`] and the info dict.
-type BatchStepInfos<'py> = (
-    Bound<'py, PyArray2<f32>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<bool>>,
-    Bound<'py, PyArray1<bool>>,
-    Bound<'py, PyDict>,
-);
-
 /// The condition set of a `set_conditions` call (a name or a dict, as the keyword).
 fn conditions_arg(v: &Bound<'_, PyAny>) -> PyResult<ConditionsSpec> {
     let value = to_value("conditions", &Kind::Conditions, v)?;
@@ -525,25 +515,39 @@ fn matrix<'py, T: numpy::Element + Copy>(
     Ok(a)
 }
 
+/// `info["termination_code"]` of a record: the index into `TERMINATION_REASONS`, or −1.
+fn termination_code(r: &StepRecord) -> i8 {
+    termination_code_of(r.termination)
+}
+
 /// The code of a termination reason: its index into `TERMINATION_REASONS`, or −1.
 fn termination_code_of(t: Option<crate::envelope::TerminationReason>) -> i8 {
     t.map_or(-1, |t| t.code() as i8)
 }
 
-/// The arrays of `EnvBatch.infos` (first axis = sub-env) in the layout of
-/// [`RecordColumns`], written one record at a time: by the batch step's threads
-/// (`step_with_infos`) or in one pass over the records (`infos`). The float entries are rows of
-/// two fresh blocks and the masks rows of a third: a row is a view (no allocation of its own),
-/// and no two keys share an element, nor two calls a block.
+/// The arrays of `EnvBatch.infos` (first axis = sub-env), filled in one pass over the records
+/// (each record read once, whatever the number of keys). The float entries are rows of two fresh
+/// blocks and the masks rows of a third: a row is a view (no allocation of its own), and no two
+/// keys share an element, nor two calls a block.
 struct InfoColumns<'py> {
+    /// (20, n): t, the true air data ([`AirState::NAMES`] order), the measured air data, the
+    /// reward terms.
     scalars: Bound<'py, PyArray2<f64>>,
+    /// (7, n, 3): rate, rate_ref, rate_error, shift, deflection, measured rate, measured
+    /// rate_error.
     triples: Bound<'py, numpy::PyArray3<f64>>,
-    fault_kind: Vec<u8>,
-    fault_surface: Vec<u8>,
+    fault_kind: Vec<Py<PyAny>>,
+    fault_surface: Vec<Py<PyAny>>,
     fault_active: Bound<'py, PyArray1<bool>>,
     termination_code: Bound<'py, PyArray1<i8>>,
 }
 
+/// Rows of [`InfoColumns::scalars`].
+const INFO_T: usize = 0;
+const INFO_AIR: usize = 1;
+const INFO_MEASURED_AIR: usize = INFO_AIR + 7;
+const INFO_TERMS: usize = INFO_MEASURED_AIR + 7;
+const INFO_SCALARS: usize = INFO_TERMS + 5;
 /// Keys of `EnvBatch.infos` with a Gymnasium mask: t, 5 triples, 7 air data, the fault's
 /// kind, surface and active, fault, the measured rate, rate_error, 7 air data, measured, 5
 /// reward terms, reward_terms, termination_code.
@@ -585,58 +589,64 @@ impl<'py> Rows<'py> {
 impl<'py> InfoColumns<'py> {
     fn new(py: Python<'py>, n: usize) -> Self {
         Self {
-            scalars: PyArray2::<f64>::zeros(py, [COLUMN_SCALARS, n], false),
-            triples: numpy::PyArray3::<f64>::zeros(py, [COLUMN_TRIPLES, n, 3], false),
-            fault_kind: vec![0; n],
-            fault_surface: vec![0; n],
+            scalars: PyArray2::<f64>::zeros(py, [INFO_SCALARS, n], false),
+            triples: numpy::PyArray3::<f64>::zeros(py, [7, n, 3], false),
+            fault_kind: Vec::with_capacity(n),
+            fault_surface: Vec::with_capacity(n),
             fault_active: PyArray1::<bool>::zeros(py, n, false),
             termination_code: PyArray1::<i8>::zeros(py, n, false),
         }
     }
 
-    /// The columns to write the records into.
-    ///
-    /// # Safety
-    /// Nothing else may read or write the arrays while the columns live (true of arrays made
-    /// by [`Self::new`] and not yet handed out).
-    unsafe fn columns(&mut self) -> PyResult<RecordColumns<'_>> {
-        // SAFETY: by the contract of this function.
-        let c = unsafe {
-            RecordColumns::new(
+    fn fill(&mut self, py: Python<'py>, records: &[&StepRecord]) -> PyResult<()> {
+        let n = records.len();
+        // SAFETY: every array was just created by `new` and nothing else refers to it yet.
+        let (scalars, triples, active, code) = unsafe {
+            (
                 self.scalars.as_slice_mut()?,
                 self.triples.as_slice_mut()?,
-                &mut self.fault_kind,
-                &mut self.fault_surface,
                 self.fault_active.as_slice_mut()?,
                 self.termination_code.as_slice_mut()?,
             )
         };
-        c.ok_or_else(|| super::convert::HSVError::new_err("info columns of mismatched lengths"))
-    }
-
-    /// The columns of `records`, written in one pass.
-    fn of(py: Python<'py>, records: &[&StepRecord]) -> PyResult<Self> {
-        let mut c = Self::new(py, records.len());
-        // SAFETY: `c` was just made; nothing else refers to its arrays.
-        let cols = unsafe { c.columns() }?;
+        let (kinds, surfaces) = fault_names(py);
         for (i, r) in records.iter().enumerate() {
-            // SAFETY: one thread writes each record once.
-            unsafe { cols.write(i, r) };
+            let m = &r.measured;
+            let three = [
+                r.rate,
+                r.rate_ref,
+                r.rate_error,
+                r.shift,
+                r.deflection,
+                m.rate,
+                m.rate_error,
+            ];
+            for (k, v) in three.iter().enumerate() {
+                triples[(k * n + i) * 3..(k * n + i) * 3 + 3].copy_from_slice(v);
+            }
+            scalars[INFO_T * n + i] = r.t;
+            for (k, v) in r.air.values().into_iter().enumerate() {
+                scalars[(INFO_AIR + k) * n + i] = v;
+            }
+            for (k, v) in m.air.values().into_iter().enumerate() {
+                scalars[(INFO_MEASURED_AIR + k) * n + i] = v;
+            }
+            for (k, v) in r.reward_terms.into_iter().enumerate() {
+                scalars[(INFO_TERMS + k) * n + i] = v;
+            }
+            self.fault_kind
+                .push(kinds[r.fault_kind as usize].clone_ref(py).into_any());
+            self.fault_surface
+                .push(surfaces[r.fault_surface as usize].clone_ref(py).into_any());
+            active[i] = r.fault_active;
+            code[i] = termination_code(r);
         }
-        Ok(c)
+        Ok(())
     }
 
     /// The dict of `EnvBatch.infos` (with Gymnasium's masks if `masks`).
     fn into_dict(self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let n = self.fault_kind.len();
-        let (kinds, surfaces) = fault_names(py);
-        let names = |codes: &[u8], names: &[Py<PyString>]| {
-            let items: Vec<Py<PyAny>> = codes
-                .iter()
-                .map(|&c| names[c as usize].clone_ref(py).into_any())
-                .collect();
-            PyArray1::from_vec(py, items)
-        };
         let mut ones = if masks {
             let block = PyArray2::<bool>::zeros(py, [INFO_MASKS, n], false);
             // SAFETY: just created; nothing else refers to it.
@@ -677,8 +687,8 @@ impl<'py> InfoColumns<'py> {
             set!(d, key.bind(py), mask.bind(py), scalars.take()?);
         }
         let fault = PyDict::new(py);
-        put!(fault, "kind", names(&self.fault_kind, kinds));
-        put!(fault, "surface", names(&self.fault_surface, surfaces));
+        put!(fault, "kind", PyArray1::from_vec(py, self.fault_kind));
+        put!(fault, "surface", PyArray1::from_vec(py, self.fault_surface));
         put!(fault, "active", self.fault_active);
         put!(d, "fault", fault);
         // the measured state (what the observation is built from), as a dict of arrays
@@ -695,7 +705,7 @@ impl<'py> InfoColumns<'py> {
         }
         put!(d, "reward_terms", terms);
         put!(d, "termination_code", self.termination_code);
-        debug_assert_eq!(scalars.next, COLUMN_SCALARS);
+        debug_assert_eq!(scalars.next, INFO_SCALARS);
         debug_assert!(ones.is_none_or(|o| o.next == INFO_MASKS));
         Ok(d)
     }
@@ -705,17 +715,6 @@ impl<'py> InfoColumns<'py> {
 pub const AUTORESET_MODES: [&str; 2] = ["NextStep", "SameStep"];
 
 impl PyEnvBatch {
-    /// (obs, rewards, terminated, truncated) of the last call.
-    fn outputs_of<'py>(py: Python<'py>, batch: &HsvEnvBatch) -> PyResult<BatchStep<'py>> {
-        let outs = batch.outputs();
-        Ok((
-            Self::observations_of(py, batch)?,
-            PyArray1::from_iter(py, outs.iter().map(|o| o.reward)),
-            PyArray1::from_iter(py, outs.iter().map(|o| o.terminated)),
-            PyArray1::from_iter(py, outs.iter().map(|o| o.truncated)),
-        ))
-    }
-
     fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, HsvEnvBatch>> {
         lock(&self.batch, "env")
     }
@@ -843,33 +842,12 @@ impl PyEnvBatch {
         let a = matrix3("actions", actions, b.len())?;
         let batch = &mut *b;
         guard_detached(py, || batch.step(&a))?;
-        Self::outputs_of(py, &b)
-    }
-
-    /// [`Self::step`] and then [`Self::infos`] in one call, the info arrays filled by the batch
-    /// step's threads (with the GIL released) rather than after the step: returns (obs,
-    /// rewards, terminated, truncated, infos).
-    #[pyo3(signature = (actions, masks=false))]
-    fn step_with_infos<'py>(
-        &self,
-        py: Python<'py>,
-        actions: &Bound<'py, PyAny>,
-        masks: bool,
-    ) -> PyResult<BatchStepInfos<'py>> {
-        let mut b = self.lock()?;
-        let a = matrix3("actions", actions, b.len())?;
-        let mut info = InfoColumns::new(py, b.len());
-        // SAFETY: `info` was just made; nothing else refers to its arrays until the step ends.
-        let columns = unsafe { info.columns() }?;
-        let batch = &mut *b;
-        guard_detached(py, || batch.step_with_columns(&a, Some(columns)))?;
-        let (obs, rewards, terminated, truncated) = Self::outputs_of(py, &b)?;
+        let outs = b.outputs();
         Ok((
-            obs,
-            rewards,
-            terminated,
-            truncated,
-            info.into_dict(py, masks)?,
+            Self::observations_of(py, &b)?,
+            PyArray1::from_iter(py, outs.iter().map(|o| o.reward)),
+            PyArray1::from_iter(py, outs.iter().map(|o| o.terminated)),
+            PyArray1::from_iter(py, outs.iter().map(|o| o.truncated)),
         ))
     }
 
@@ -940,7 +918,10 @@ impl PyEnvBatch {
     #[pyo3(signature = (masks=false))]
     fn infos<'py>(&self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let mut b = self.lock()?;
-        InfoColumns::of(py, &b.records())?.into_dict(py, masks)
+        let records = b.records();
+        let mut c = InfoColumns::new(py, records.len());
+        c.fill(py, &records)?;
+        c.into_dict(py, masks)
     }
 
     /// The resolved scenario of sub-env i (flat dict).

@@ -194,7 +194,7 @@ def test_no_two_info_arrays_share_memory_within_or_across_steps(mode):
     before = [a.copy() for _, a in _arrays(steps[1])]
     for _, a in _arrays(steps[2]):
         a[...] = 0
-    assert all(np.array_equal(a, b) for (_, a), b in zip(_arrays(steps[1]), before, strict=True))
+    assert all(np.array_equal(a, b) for (_, a), b in zip(_arrays(steps[1]), before))
 
 
 def test_vector_env_truncates_itself_at_1000_steps():
@@ -467,32 +467,6 @@ def test_minimal_info_core_builds_the_full_records_on_demand(mode):
         if k % 2 == 0 or f[2].any() or f[3].any():
             assert_same(full.infos(True), minimal.infos(True), f"step {k}")
     assert ends >= n
-
-
-@pytest.mark.parametrize("n", [6, 40])  # 40: the batch is split across the pool's threads
-@pytest.mark.parametrize("info", ["full", "minimal"])
-@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
-def test_step_with_infos_is_step_then_infos(n, info, mode):
-    # The info arrays that the batch step's threads fill are the ones `infos` builds after a
-    # `step`, bit for bit, across terminations, truncations and autoresets; a bad action
-    # raises and changes nothing.
-    kw = dict(severity="severe", info=info, **_core.FAULTS_ENV_KWARGS)
-    one, two = (_core.EnvBatch(kw, n, 5, 25, mode) for _ in range(2))
-    rng = np.random.default_rng(5)
-    ends = 0
-    for k in range(60):
-        a = rng.uniform(-1.0, 1.0, (n, 3)) * (1.0 if k % 20 > 8 else 0.05)
-        *outs, info_one = one.step_with_infos(a, masks=k % 2 == 0)
-        two_outs = two.step(a)
-        assert_same(list(outs), list(two_outs), f"step {k}")
-        assert_same(info_one, two.infos(k % 2 == 0), f"step {k}")
-        ends += int(outs[2].sum() + outs[3].sum())
-    assert ends >= n
-    bad = np.zeros((n, 3))
-    bad[n - 1, 1] = np.nan
-    with pytest.raises(InvalidInputError, match="actions"):
-        one.step_with_infos(bad, True)
-    assert_same(one.infos(True), two.infos(True), "after a bad action")
 
 
 def test_info_level_is_checked_and_exported():
