@@ -194,7 +194,7 @@ def test_no_two_info_arrays_share_memory_within_or_across_steps(mode):
     before = [a.copy() for _, a in _arrays(steps[1])]
     for _, a in _arrays(steps[2]):
         a[...] = 0
-    assert all(np.array_equal(a, b) for (_, a), b in zip(_arrays(steps[1]), before))
+    assert all(np.array_equal(a, b) for (_, a), b in zip(_arrays(steps[1]), before, strict=True))
 
 
 def test_vector_env_truncates_itself_at_1000_steps():
