@@ -184,3 +184,20 @@ def paste(text: str, generated: dict[str, str]) -> str:
             i, j = text.index(start) + len(start), text.index(end)
             text = text[:i] + "\n" + body + "\n" + text[j:]
     return text
+
+
+def marked_files(paths: Sequence[Path], blocks: Sequence[str]) -> dict[Path, str]:
+    """The text of each ``--update-readme`` file, read before any work; a file that cannot be
+    read, or that has no pair of markers of ``blocks``, is a usage error."""
+    texts: dict[Path, str] = {}
+    for path in paths:
+        try:
+            texts[path] = path.read_text()
+        except OSError as e:
+            raise UsageError(f"--update-readme: cannot read {path} ({e.strerror})") from None
+        if not [b for b in blocks if all(m in texts[path] for m in markers(b))]:
+            raise UsageError(
+                f"--update-readme: {path} lacks every pair of markers "
+                f"{', '.join(' ... '.join(markers(b)) for b in blocks)}"
+            )
+    return texts

@@ -59,7 +59,7 @@ from ._common import (
     UsageError,
     json_file,
     json_value,
-    markers,
+    marked_files,
     names,
     paste,
     run,
@@ -315,15 +315,7 @@ def _main(argv: list[str] | None = None) -> int:
     block = ("bench-faults" if suite.get("group_key") == "fault"
              else "bench-ideal" if conditions == "ideal" else "bench")  # fmt: skip
     blocks = (block,) if block == "bench-faults" else (block, f"{block}-summary", f"{block}-choice")
-    texts: dict[Path, str] = {}
-    for path in a.update_readme:
-        try:
-            texts[path] = path.read_text()
-        except OSError as e:
-            raise UsageError(f"--update-readme: cannot read {path} ({e.strerror})") from None
-        if not [b for b in blocks if markers(b)[0] in texts[path] and markers(b)[1] in texts[path]]:
-            raise UsageError(f"--update-readme: {path} lacks every pair of markers "
-                             f"{', '.join(' ... '.join(markers(b)) for b in blocks)}")  # fmt: skip
+    texts = marked_files(a.update_readme, blocks)
     controllers = (
         names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
     )

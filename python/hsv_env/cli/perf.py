@@ -34,7 +34,7 @@ import numpy as np
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
 from ..evaluation import cpu_model
-from ._common import HelpFormatter, Outputs, UsageError, bounded, markers, paste, run, writable_file
+from ._common import HelpFormatter, Outputs, bounded, marked_files, paste, run, writable_file
 
 
 def _rss_mb() -> float:
@@ -276,15 +276,7 @@ def _main(argv: list[str] | None = None) -> int:
         bounded(n, "--sizes", 1, _core.MAX_BATCH_SIZE)
     if a.json is not None:
         a.json = str(writable_file(Path(a.json), "--json"))
-    texts: dict[Path, str] = {}
-    for path in a.update_readme:
-        try:
-            texts[path] = path.read_text()
-        except OSError as e:
-            raise UsageError(f"--update-readme: cannot read {path} ({e.strerror})") from None
-        start, end = markers("perf")
-        if start not in texts[path] or end not in texts[path]:
-            raise UsageError(f"--update-readme: {path} lacks the markers {start} ... {end}")
+    texts = marked_files(a.update_readme, ["perf"])
     load_before = _load_average()
     rss = vector_env_rss_mb(256)  # first, on a fresh heap
     ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
