@@ -90,6 +90,11 @@ def vector_env_rate(num_envs: int, steps: int, info: str = "full") -> float:
     return _vector_rate(env, actions, num_envs, steps)
 
 
+#: Sub-envs of the vectorised-anchor comparison (ours and CartPoleVectorEnv) and of the
+#: throughput, thread-speed-up and memory figures (docs/benchmark.md §5).
+ANCHOR_SUB_ENVS = 64
+TARGET_SUB_ENVS = 256
+
 #: The speed targets of docs/benchmark.md §5 that ``perf`` checks its figures against.
 TARGETS: dict[str, float] = {
     "single_over_pendulum": 2.0,  # single env via gym.make / Pendulum-v1
@@ -135,7 +140,7 @@ def one_thread_rates(sizes: list[int], steps: int, repeats: int) -> dict[int, fl
     return {int(k): float(v) for k, v in json.loads(out.stdout.strip().splitlines()[-1]).items()}
 
 
-def vector_env_rss_mb(num_envs: int = 256) -> float:
+def vector_env_rss_mb(num_envs: int = TARGET_SUB_ENVS) -> float:
     before = _rss_mb()
     env = gym.make_vec("HSVCentroid-v0", num_envs=num_envs)
     env.reset(seed=0)
@@ -186,7 +191,7 @@ def table_lines(res: dict[str, Any]) -> list[str]:
         res["cartpole_vector_64_steps_per_s"],
         res["vector_64_minimal_info_steps_per_s"],
     )
-    anchor_n = 64
+    anchor_n = ANCHOR_SUB_ENVS
     rows = [
         *TABLE_HEADER,
         f"| HSVCentroid-v0 via gym.make | {ours:,.0f} steps/s | |",
@@ -195,7 +200,7 @@ def table_lines(res: dict[str, Any]) -> list[str]:
         f"{_verdict(ours / pend, t['single_over_pendulum'])} |",
     ]
     for n, v in vec.items():
-        goal = _verdict(v, t["vector_256_steps_per_s"]) if int(n) == 256 else ""
+        goal = _verdict(v, t["vector_256_steps_per_s"]) if int(n) == TARGET_SUB_ENVS else ""
         rows.append(f"| vector env, {n} sub-envs | {v:,.0f} env-steps/s | {goal} |")
     rows.append(
         f"| gymnasium CartPoleVectorEnv (numpy), {anchor_n} sub-envs | {cartpole:,.0f} env-steps/s | |"
@@ -211,9 +216,15 @@ def table_lines(res: dict[str, Any]) -> list[str]:
         f"{minimal / cartpole:.2f} × CartPoleVectorEnv | "
         f"{_verdict(minimal / cartpole, t['vector_64_over_cartpole_64'])} |"
     )
-    rows.append(f"| RSS added by a 256-sub-env vector env | {res['vector_256_rss_mb']:.1f} MB | |")
+    rows.append(
+        f"| RSS added by a {TARGET_SUB_ENVS}-sub-env vector env | {res['vector_256_rss_mb']:.1f} MB | |"
+    )
     for n, v in one.items():
-        goal = _verdict(vec[n] / v, t["speedup_256_one_to_two_threads"]) if int(n) == 256 else ""
+        goal = (
+            _verdict(vec[n] / v, t["speedup_256_one_to_two_threads"])
+            if int(n) == TARGET_SUB_ENVS
+            else ""
+        )
         rows.append(
             f"| vector env, {n} sub-envs, 1 thread / {res['batch_threads']} threads | {v:,.0f} / "
             f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) | {goal} |"
@@ -256,7 +267,7 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--vector-steps", type=int, default=2_000_000,
                    help="env-steps (sub-envs × steps) per run of a vector-env figure "
                         "(a twentieth below 8 sub-envs)")  # fmt: skip
-    p.add_argument("--sizes", type=int, nargs="+", default=[1, 8, 64, 256],
+    p.add_argument("--sizes", type=int, nargs="+", default=[1, 8, ANCHOR_SUB_ENVS, TARGET_SUB_ENVS],
                    help="numbers of sub-envs of the vector-env figures")  # fmt: skip
     p.add_argument("--json", type=str, metavar="PATH",
                    help="also write the figures here (default: stdout only)")  # fmt: skip
@@ -278,14 +289,14 @@ def _main(argv: list[str] | None = None) -> int:
         a.json = str(writable_file(Path(a.json), "--json"))
     texts = marked_files(a.update_readme, ["perf"])
     load_before = _load_average()
-    rss = vector_env_rss_mb(256)  # first, on a fresh heap
+    rss = vector_env_rss_mb()  # first, on a fresh heap
     ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
     pend = _median_rate(lambda: single_env_rate("Pendulum-v1", a.single_steps), a.repeats)
     vec = {}
     for n in a.sizes:
         steps = a.vector_steps if n >= 8 else a.vector_steps // 20
         vec[n] = _median_rate(functools.partial(vector_env_rate, n, steps), a.repeats)
-    anchor_n = 64
+    anchor_n = ANCHOR_SUB_ENVS
     cartpole = _median_rate(lambda: cartpole_vector_rate(anchor_n, a.vector_steps), a.repeats)
     minimal = _median_rate(lambda: vector_env_rate(anchor_n, a.vector_steps, "minimal"), a.repeats)
     scale_sizes = [n for n in a.sizes if n >= 64]
