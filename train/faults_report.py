@@ -15,6 +15,11 @@ episode) and prints, per fault kind, a Markdown table of each entry's
 - the share of the gap between the best baseline and the oracle that ``--entry`` closes (the
   moonshot: half), stated as "no gap" where the oracle's mean is not below the baseline's.
 
+``--split BASELINE`` also prints, per fault kind, where the entry's gain over ``BASELINE`` sits
+(on the episodes both fly): the share of the baseline's summed error in its worst tenth of
+episodes, the entry's relative change there and on the rest, their median initial altitude and
+share of delayed episodes against the kind's, and the paired difference per delay.
+
 ``--json PATH`` also writes the figures.
 """
 
@@ -94,6 +99,41 @@ def report(
     return out
 
 
+def split(episodes_csv: Path, entry: str, baseline: str) -> str:
+    """Where ``entry``'s gain over ``baseline`` sits, per fault kind (see the module's docstring)."""
+    rows: dict[str, dict[str, dict[str, str]]] = {}
+    with episodes_csv.open() as f:
+        for row in csv.DictReader(f):
+            rows.setdefault(row["controller"], {})[row["id"]] = row
+    suite = {e["id"]: e for e in load_suite("faults")["episodes"]}
+    lines = [f"\nWhere {entry}'s gain over {baseline} sits (episodes both fly):\n",
+             "| fault kind | worst tenth's share of the baseline's error | change on it | change on the rest "
+             "| median h0, worst tenth / all (km) | delayed, worst tenth / all | per delay: Δ (relative), P(better) |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    kinds = sorted({e["options"]["fault"]["kind"] for e in suite.values()})
+    for kind in kinds:
+        ids = [i for i, e in suite.items() if e["options"]["fault"]["kind"] == kind
+               and rows[baseline][i]["success"] == "True" and rows[entry][i]["success"] == "True"]  # fmt: skip
+        b = np.array([float(rows[baseline][i][METRIC]) for i in ids])
+        x = np.array([float(rows[entry][i][METRIC]) for i in ids])
+        h0 = np.array([suite[i]["options"]["initial"]["altitude"] for i in ids]) / 1e3
+        delay = np.array([suite[i]["options"]["delay"] for i in ids])
+        order = np.argsort(-b)
+        top, rest = order[: len(order) // 10], order[len(order) // 10 :]
+        per_delay = []
+        for d in sorted(set(delay.tolist())):
+            m = delay == d
+            per_delay.append(f"{d}: {(x[m] - b[m]).mean():+.4f} ({(x[m] - b[m]).sum() / b[m].sum():+.1%}), "
+                             f"{np.mean(x[m] < b[m]):.2f}")  # fmt: skip
+        lines.append(
+            f"| {kind} | {b[top].sum() / b.sum():.2f} | {(x[top] - b[top]).sum() / b[top].sum():+.1%} | "
+            f"{(x[rest] - b[rest]).sum() / b[rest].sum():+.1%} | {np.median(h0[top]):.1f} / "
+            f"{np.median(h0):.1f} | {np.mean(delay[top] > 0):.2f} / {np.mean(delay > 0):.2f} | "
+            f"{'; '.join(per_delay)} |"
+        )
+    return "\n".join(lines)
+
+
 def markdown(figures: dict[str, Any], entry: str, baselines: list[str]) -> str:
     lines = []
     for kind, f in figures.items():
@@ -135,9 +175,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--entry", required=True, help="the learned entry, as the bench labels it")
     p.add_argument("--baselines", nargs="+", default=["tsmc_smdo", "indi"])
     p.add_argument("--json", type=Path, help="also write the figures here")
+    p.add_argument("--split", metavar="BASELINE", help="also print where the gain over it sits")
     a = p.parse_args(argv)
     figures = report(a.bench_out / "episodes.csv", a.entry, a.baselines)
     print(markdown(figures, a.entry, a.baselines))
+    if a.split:
+        print(split(a.bench_out / "episodes.csv", a.entry, a.split))
     if a.json:
         a.json.write_text(json.dumps(figures, indent=1))
     return 0

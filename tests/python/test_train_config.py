@@ -286,3 +286,11 @@ def test_the_faults_report_scores_each_kind_where_the_oracle_flies(tmp_path: Pat
     assert eff["best_baseline"] == "tsmc_smdo"
     assert abs(eff["gap_closed"] - 2.0) < 1e-9  # 0.04 closed of a 0.02 gap
     assert "closes 200 %" in mod.markdown(fig, "mine", ["tsmc_smdo", "indi"])
+    # a uniform 40 % gain: every tenth, every delay, every kind shows it, better on every episode
+    table = mod.split(path, "mine", "tsmc_smdo")
+    kind_rows = [ln for ln in table.splitlines() if ln.startswith(("| none", "| eff", "| rate"))]
+    assert len(kind_rows) == 3
+    for ln in kind_rows:
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        assert cells[2] == cells[3] == "-40.0%", ln
+        assert "0: -0.0400 (-40.0%), 1.00" in cells[6] and "1: -0.0400 (-40.0%), 1.00" in cells[6]
