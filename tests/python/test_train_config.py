@@ -294,3 +294,36 @@ def test_the_faults_report_scores_each_kind_where_the_oracle_flies(tmp_path: Pat
         cells = [c.strip() for c in ln.strip("|").split("|")]
         assert cells[2] == cells[3] == "-40.0%", ln
         assert "0: -0.0400 (-40.0%), 1.00" in cells[6] and "1: -0.0400 (-40.0%), 1.00" in cells[6]
+
+
+def test_the_median_seed_ships_and_commands_read_as_typed(tmp_path: Path) -> None:
+    import json
+
+    from hsv_env.train.ppo import median_seed, run_command
+
+    runs = []
+    for seed, score in ((0, 0.3), (1, 0.1), (2, 0.2)):
+        run = tmp_path / f"s{seed}"
+        run.mkdir()
+        meta = {
+            "best": {"score_rms": score},
+            "config": {"seed": seed},
+            "validation": {"episodes": 24},
+        }
+        (run / "metadata.json").write_text(json.dumps(meta))
+        runs.append(run)
+    chosen, record = median_seed(runs)
+    assert chosen == runs[2] and record["shipped"] == "seed 2"
+    assert record["validation_score_rms_after_onset_deg_s"] == {
+        "seed 0": 0.3,
+        "seed 1": 0.1,
+        "seed 2": 0.2,
+    }
+    assert "24 validation episodes" in record["rule"]
+    with pytest.raises(ValueError, match="odd number"):
+        median_seed(runs[:2])
+    assert (
+        run_command(["/x/hsv_env/train/__main__.py", "--seed", "1"])
+        == "python -m hsv_env.train --seed 1"
+    )
+    assert run_command(["train.py", "--seed", "1"]) == "train.py --seed 1"

@@ -488,7 +488,7 @@ def _run(
             "python": platform.python_version(),
         },  # fmt: skip
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
-        "command": " ".join(sys.argv),
+        "command": run_command(sys.argv),
     }
     (out / "metadata.json").write_text(json.dumps(meta, indent=2, default=str))
     if export:
@@ -496,16 +496,51 @@ def _run(
     return meta
 
 
-def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_model.zip") -> Path:
+def run_command(argv: list[str]) -> str:
+    """The command line of a training run as a user types it: ``python -m hsv_env.train ARGS``
+    when the module ran (not the absolute path of its ``__main__.py``), else ``argv`` as given."""
+    if argv and Path(argv[0]).as_posix().endswith("hsv_env/train/__main__.py"):
+        return " ".join(["python -m hsv_env.train", *argv[1:]])
+    return " ".join(argv)
+
+
+def median_seed(runs: list[str | Path]) -> tuple[Path, dict[str, Any]]:
+    """The run of ``runs`` (the seeds of one configuration) that ships: the median by validation
+    score (its best checkpoint's mean rms_after_onset), not the best (docs/benchmark.md §4); with
+    the ``seed_selection`` record of a packaged policy."""
+    if len(runs) % 2 == 0:
+        raise ValueError(f"median_seed: an odd number of runs, got {len(runs)}")
+    metas = {Path(r): json.loads((Path(r) / "metadata.json").read_text()) for r in runs}
+    score = {r: float(m["best"]["score_rms"]) for r, m in metas.items()}
+    order = sorted(score, key=score.__getitem__)
+    chosen = order[len(order) // 2]
+    seed = {r: m["config"]["seed"] for r, m in metas.items()}
+    episodes = metas[chosen]["validation"]["episodes"]
+    record = {
+        "rule": f"the median of {len(runs)} seeds by validation score (best-checkpoint "
+        f"rms_after_onset, {episodes} validation episodes, seeds {VALIDATION_SEED_BASE}+), not the best",
+        "validation_score_rms_after_onset_deg_s": {f"seed {seed[r]}": round(score[r], 4) for r in metas},
+        "shipped": f"seed {seed[chosen]}",
+    }  # fmt: skip
+    return chosen, record
+
+
+def export_policy(
+    run_dir: str | Path | list[str | Path], name: str = "ppo", model: str = "best_model.zip"
+) -> Path:
     """Copies a run's model into the package's policies folder as the packaged policy ``name``: its weights
     (``<stem>.pth``, the zip's ``policy.pth``: tensors only) and ``<stem>.json`` (the run's
-    metadata plus its ``"policy"`` entry, the architecture included)."""
+    metadata plus its ``"policy"`` entry, the architecture included). Given the runs of several
+    seeds, exports their :func:`median_seed` with its ``seed_selection`` record."""
     import zipfile
 
     from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX, weights
 
     if name not in PACKAGED:
         raise ValueError(f"export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")
+    selection = None
+    if isinstance(run_dir, list):
+        run_dir, selection = median_seed(run_dir)
     run_dir = Path(run_dir)
     src = run_dir / model
     dest = POLICIES_DIR
@@ -518,5 +553,7 @@ def export_policy(run_dir: str | Path, name: str = "ppo", model: str = "best_mod
         (dest / f"{stem}.pth").write_bytes(z.read(weights.WEIGHTS_MEMBER))
     meta["exported_model"] = model
     meta.pop("learning_curve_all_seeds", None)
+    if selection is not None:
+        meta["seed_selection"] = selection
     (dest / f"{stem}.json").write_text(json.dumps(meta, indent=1, default=str))
     return dest / f"{stem}.pth"
