@@ -38,6 +38,7 @@ worst episodes: failures first, then the largest RMS error, each with its option
 from __future__ import annotations
 
 import functools
+import io
 import json
 import math
 import os
@@ -53,6 +54,7 @@ import numpy as np
 from . import _core
 from . import evaluation as ev
 from .errors import InvalidInputError
+from .files import read_text, regular_file, write_target, write_text
 from .figures import LABELS
 from .policies import CONTROLLERS, LEARNED, make_policy
 
@@ -334,7 +336,7 @@ def _spec_from_json(d: Any, where: Any = "campaign.json") -> CampaignSpec:
 
 def _read_manifest(path: Path) -> Any:
     try:
-        return json.loads(path.read_text())
+        return json.loads(read_text(path, "campaign.json"))
     except RecursionError:
         raise InvalidInputError(f"{path}: JSON nested too deeply; not a campaign.json this "
                                 "command wrote: use another --out") from None  # fmt: skip
@@ -398,10 +400,23 @@ def _init_ray(address: str | None, num_cpus: int | None) -> bool:
     return cluster.init(address, num_cpus)
 
 
+#: The files a campaign writes in its folder besides ``chunks/``.
+OUT_FILES: tuple[str, ...] = ("campaign.json", "timing.json", "summary.md", "summary.json",
+                              "summary.csv", "worst_cases.json", "worst_cases.md")  # fmt: skip
+
+
+def _write(out: Path, name: str, text: str) -> None:
+    """Writes ``out/name`` (never onto a FIFO or device, never through a link out of ``out``)."""
+    write_text(out / name, text, name, folder=out)
+
+
 def _prepare_out(spec: CampaignSpec, out: Path) -> None:
     manifest = out / "campaign.json"
     if out.exists() and not out.is_dir():
         raise InvalidInputError(f"out: {out} exists and is not a directory")
+    if out.is_dir():  # every output checked before anything is written
+        for name in OUT_FILES:
+            write_target(out / name, name, folder=out)
     if manifest.exists():
         old = _read_manifest(manifest)
         _spec_from_json(old, manifest)
@@ -414,9 +429,7 @@ def _prepare_out(spec: CampaignSpec, out: Path) -> None:
                 )
     else:
         out.mkdir(parents=True, exist_ok=True)
-        tmp = manifest.with_name(".campaign.json.tmp")
-        tmp.write_text(json.dumps(spec.to_json(), indent=1))
-        os.replace(tmp, manifest)
+        _write(out, "campaign.json", json.dumps(spec.to_json(), indent=1))
     (out / "chunks").mkdir(exist_ok=True)
 
 
@@ -428,6 +441,10 @@ def chunk_problem(
     count), or ``None`` if it is."""
     import pyarrow.parquet as pq
 
+    try:
+        regular_file(path, "chunk")  # a FIFO would hang pyarrow
+    except InvalidInputError as e:
+        return str(e)
     try:
         schema = pq.read_schema(path)
         rows = pq.read_metadata(path).num_rows
@@ -555,7 +572,7 @@ def run_campaign(
         "per_controller": {c: {**v, "episodes_per_s_per_worker": v["episodes"] / v["compute_s"]}
                            for c, v in info.get("by_controller", {}).items() if v["compute_s"] > 0},
     }  # fmt: skip
-    (out / "timing.json").write_text(json.dumps(timing, indent=1))
+    _write(out, "timing.json", json.dumps(timing, indent=1))
     summary, worst_cases = report(out, worst) if tables else ([], [])
     return {"spec": spec, "summary": summary, "worst_cases": worst_cases, "timing": timing}
 
@@ -623,7 +640,7 @@ def load_results(out: str | Path) -> Any:
     ]
     if not files:
         return _schema().empty_table()
-    t = pa.concat_tables([pq.read_table(f) for f in files])
+    t = pa.concat_tables([pq.read_table(regular_file(f, "chunk")) for f in files])
     return t.sort_by([("controller", "ascending"), ("episode", "ascending")])
 
 
@@ -775,15 +792,18 @@ def report(
     rows = aggregate(table, spec.severities, labels)
     cases = worst_cases(table, worst)
     md = to_markdown(rows)
-    (out / "summary.md").write_text(md)
-    (out / "summary.json").write_text(json.dumps(rows, indent=1))
+    for name in OUT_FILES[2:]:  # all checked before any is written
+        write_target(out / name, name, folder=out)
+    _write(out, "summary.md", md)
+    _write(out, "summary.json", json.dumps(rows, indent=1))
     if rows:
-        with (out / "summary.csv").open("w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-    (out / "worst_cases.json").write_text(json.dumps(cases, indent=1))
-    (out / "worst_cases.md").write_text(worst_markdown(cases, labels=labels))
+        f = io.StringIO(newline="")
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+        _write(out, "summary.csv", f.getvalue())
+    _write(out, "worst_cases.json", json.dumps(cases, indent=1))
+    _write(out, "worst_cases.md", worst_markdown(cases, labels=labels))
     return rows, cases
 
 
@@ -869,5 +889,5 @@ def throughput(
             row["compute_s_all"] = [t["compute"] for t in ts]
         res["runs"].append(row)
         print(json.dumps(row), file=sys.stderr, flush=True)
-    (Path(out) / "throughput.json").write_text(json.dumps(res, indent=1))
+    _write(Path(out), "throughput.json", json.dumps(res, indent=1))
     return res

@@ -19,7 +19,8 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from ..errors import HSVError, InternalError
+from ..errors import HSVError, InternalError, InvalidInputError
+from ..files import write_target
 
 
 class UsageError(ValueError):
@@ -42,15 +43,13 @@ def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] 
 
 def writable_file(path: Path, what: str) -> Path:
     """Where to write ``path``: the file itself, or, for a symbolic link, the file it points to
-    (written through, the link kept). A :class:`UsageError` if that is a directory, exists but is
-    not a regular file (a FIFO, a device, a socket: never replaced), or cannot be created."""
-    path = Path(path)
-    if path.is_symlink():
-        path = Path(os.path.realpath(path))
-    if path.is_dir():
-        raise UsageError(f"{what}: {path} is a directory")
-    if path.exists() and not path.is_file():
-        raise UsageError(f"{what}: {path} exists and is not a regular file; give a file path")
+    (written through, the link kept: :func:`hsv_env.files.write_target`). A :class:`UsageError`
+    if that is a directory, exists but is not a regular file (a FIFO, a device, a socket: never
+    replaced), or cannot be created."""
+    try:
+        path = write_target(path, what)
+    except InvalidInputError as e:
+        raise UsageError(str(e)) from None
     parent = path.parent
     probe = parent
     while not probe.exists():

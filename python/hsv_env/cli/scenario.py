@@ -26,7 +26,6 @@ import argparse
 import json
 import os
 import sys
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -36,7 +35,7 @@ import numpy as np
 from .. import evaluation as ev
 from ..errors import HSVError
 from ..policies import CONTROLLERS, LEARNED, make_policy
-from ._common import HelpFormatter, UsageError, json_file, names, run
+from ._common import HelpFormatter, Outputs, UsageError, json_file, names, run, writable_file
 
 DEFAULT_CONTROLLERS = ("tsmc", "tsmc_rbf", "tsmc_smdo")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -76,6 +75,7 @@ def _check_output(flag: str, path: Path | None, suffixes: Sequence[str] | None =
         raise UsageError(f"{flag}: folder {parent} is not writable")
     if suffixes is not None and path.suffix.lower() not in suffixes:
         raise UsageError(f"{flag}: {path} must end in one of {', '.join(suffixes)}")
+    writable_file(path, flag)  # never a FIFO or a device, a link written through
 
 
 def resolve(options: Mapping[str, Any], seed: int) -> dict[str, Any]:
@@ -147,19 +147,6 @@ def default_title(scenario: Mapping[str, Any]) -> str:
     return f"{sh['profile']} shift r̄ = [{vec}] m from t0 = {sh['onset']:.3g} s, {ref} reference"
 
 
-def _atomic_write(path: Path, write: Any) -> Path:
-    """Writes through ``write(tmp)`` into a temporary file beside ``path``; returns it."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.chmod(tmp, 0o644)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return Path(tmp)
-
-
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.scenario",
@@ -210,26 +197,22 @@ def _main(argv: Sequence[str] | None = None) -> int:
     from ..figures import onset_of, tracking_figure
 
     onset = onset_of(scenario)
-    pending: list[tuple[Path, Path]] = []
+    written: list[Path] = []
     try:
-        if a.plot is not None:
-            title = a.title or default_title(scenario)
-            tmp = _atomic_write(a.plot, lambda p: tracking_figure(histories, p, title, onset))
-            pending.append((tmp, a.plot))
-        if a.csv is not None:
-            pending.append(
-                (_atomic_write(a.csv, lambda p: ev.write_tracking_csv(histories, p)), a.csv)
-            )
-    except OSError as e:
-        for tmp, _ in pending:
-            tmp.unlink(missing_ok=True)
+        with Outputs() as out:  # both files, or neither
+            if a.plot is not None:
+                title = a.title or default_title(scenario)
+                tracking_figure(histories, out.path(a.plot, "--plot"), title, onset)
+                written.append(a.plot)
+            if a.csv is not None:
+                ev.write_tracking_csv(histories, out.path(a.csv, "--csv"))
+                written.append(a.csv)
+    except (OSError, UsageError) as e:
         print(f"error: cannot write the output: {e}", file=sys.stderr)
         return 2
-    for tmp, dest in pending:
-        os.replace(tmp, dest)
     print(metrics_table(histories, onset))
     print(f"scenario: {json.dumps(scenario)}", file=sys.stderr)
-    for _, dest in pending:
+    for dest in written:
         print(f"wrote {dest}", file=sys.stderr)
     return 0
 

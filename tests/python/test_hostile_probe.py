@@ -1,0 +1,79 @@
+"""Inputs of a hostile probe: outputs that are devices, FIFOs or links out of their folder,
+snapshots of every reachable state, files that never end or never open, configurations that
+reach SB3 unchecked. Each one is a one-line error naming the key or path, within a second,
+with nothing written or lost. Each test failed before its fix."""
+
+from __future__ import annotations
+
+import copy
+import os
+import pickle
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hsv_env.errors import InvalidInputError
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _cli(module: str, *args: str, cwd: Path = ROOT, timeout: float = 300):
+    return subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=cwd)  # fmt: skip
+
+
+def _one_line_error(r: subprocess.CompletedProcess, key: str) -> None:
+    assert r.returncode == 2, (r.returncode, r.stdout[-1000:], r.stderr[-2000:])
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and "Traceback" not in r.stderr, r.stderr[-2000:]
+
+
+# --------------------------------------------------------------------------- A. data loss
+@pytest.mark.parametrize("flag,name", [("--csv", "out.csv"), ("--plot", "out.png")])
+def test_scenario_never_replaces_a_fifo_or_a_link_to_a_device(tmp_path, flag, name):
+    fifo = tmp_path / name
+    os.mkfifo(fifo)
+    r = _cli("hsv_env.scenario", "--options", "{}", "--controllers", "tsmc", flag, str(fifo), cwd=tmp_path,
+             timeout=60)  # fmt: skip
+    assert r.returncode == 2 and flag in r.stderr and "FIFO" in r.stderr, r.stderr[-2000:]
+    assert fifo.is_fifo()
+    fifo.unlink()
+    fifo.symlink_to("/dev/null")
+    r = _cli("hsv_env.scenario", "--options", "{}", "--controllers", "tsmc", flag, str(fifo), cwd=tmp_path,
+             timeout=60)  # fmt: skip
+    assert r.returncode == 2 and "device" in r.stderr, r.stderr[-2000:]
+    assert fifo.is_symlink() and os.readlink(fifo) == "/dev/null"
+
+
+def test_scenario_writes_through_a_link_to_a_file(tmp_path):
+    real = tmp_path / "real.csv"
+    real.write_text("old")
+    link = tmp_path / "link.csv"
+    link.symlink_to(real)
+    r = _cli("hsv_env.scenario", "--options", "{}", "--controllers", "tsmc", "--csv", str(link), cwd=tmp_path,
+             timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert link.is_symlink() and real.read_text().startswith("controller")
+
+
+def test_campaign_reports_never_leave_their_folder(tmp_path):
+    pytest.importorskip("pyarrow")
+    from hsv_env import monte_carlo as cp
+
+    out = tmp_path / "c"
+    out.mkdir()
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep")
+    (out / "timing.json").symlink_to(victim)
+    fifo = out / "summary.md"
+    os.mkfifo(fifo)
+    small = dict(controllers="tsmc", episodes=4, severities="moderate", conditions="ideal",
+                 chunk=4, batch=4, backend="local", progress=False)  # fmt: skip
+    with pytest.raises(InvalidInputError, match="timing.json"):
+        cp.run_campaign(**small, out=out)
+    assert victim.read_text() == "keep" and fifo.is_fifo()
+    assert not (out / "chunks").exists() or not list((out / "chunks").iterdir())
