@@ -319,6 +319,39 @@ impl FaultState {
         }
     }
 
+    /// `Ok` if this is the state that [`FaultState::new`] of `spec` and [`FaultState::sample`]
+    /// at the control steps up to `t_k` (s) produce: the same (valid) spec, active exactly when
+    /// it has a kind and t_k ≥ t_f, and a frozen command, within ±20°, only for an active
+    /// `stuck` fault (a snapshot from outside is checked with it).
+    pub fn check_consistent(&self, spec: &FaultSpec, t_k: f64) -> Result<(), SimError> {
+        if self.spec != *spec {
+            return Err(SimError::invalid(
+                "fault",
+                "the live fault differs from the configuration's",
+            ));
+        }
+        self.spec.validate()?;
+        let active = spec.kind != FaultKind::None && t_k >= spec.onset_s;
+        if self.active != active {
+            return Err(SimError::invalid(
+                "fault.active",
+                "disagrees with the onset and the time",
+            ));
+        }
+        let stuck = active && spec.kind == FaultKind::Stuck;
+        let ok = match self.stuck_target_rad {
+            None => !stuck,
+            Some(t) => stuck && t.is_finite() && t.abs() <= SURFACE_LIMIT_RAD,
+        };
+        if !ok {
+            return Err(SimError::invalid(
+                "fault.stuck_target",
+                "a frozen command in [-20°, 20°] exactly for an active stuck fault",
+            ));
+        }
+        Ok(())
+    }
+
     /// The surface commands [δR, δL, δr] (rad) with a stuck surface's frozen command in its
     /// place.
     #[inline]

@@ -326,9 +326,15 @@ impl Simulator {
             // inputs give identical bits).
             self.held = HeldInputs::new(&self.vehicle, r, self.config.kappa, Vector3::zeros());
         }
+        self.held.actuators = self.held_actuators();
+    }
+
+    /// The actuators' hold of the coming step: the surface commands of the last command, with
+    /// the fault of the step written in (§7.1).
+    fn held_actuators(&self) -> ActuatorHold {
         let mut actuators = ActuatorHold::nominal(self.surface_commands(&self.command_rad));
         self.fault.apply(&mut actuators);
-        self.held.actuators = actuators;
+        actuators
     }
 
     /// The surface commands [δR, δL, δr] (rad) held over the coming step for the virtual command
@@ -508,7 +514,8 @@ pub const MAX_STEP_INDEX: u64 = 1 << 53;
 
 impl crate::snapshot::Consistent for Simulator {
     /// The configuration's bounds (as [`Simulator::new`]), the vehicle, J0⁻¹ and held inputs
-    /// equal to what the configuration gives, a finite state with a unit quaternion, a finite
+    /// (with the fault of the step, itself consistent with the time) equal to what the
+    /// configuration gives, a finite state with a unit quaternion, a finite
     /// command and trim, and a step counter at most [`MAX_STEP_INDEX`].
     fn check_consistent(&self) -> Result<(), SimError> {
         self.config.validate()?;
@@ -539,12 +546,10 @@ impl crate::snapshot::Consistent for Simulator {
                 "the held shift exceeds the spec's vector",
             ));
         }
-        let held = HeldInputs::new(
-            &self.vehicle,
-            r,
-            self.config.kappa,
-            actuator::surface_commands(&self.command_rad),
-        );
+        self.fault
+            .check_consistent(&self.config.fault, self.time())?;
+        let mut held = HeldInputs::new(&self.vehicle, r, self.config.kappa, Vector3::zeros());
+        held.actuators = self.held_actuators();
         if held != self.held {
             return Err(SimError::invalid(
                 "held",

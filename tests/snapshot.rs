@@ -122,3 +122,80 @@ fn tampered_simulator_fields_are_refused() {
         );
     }
 }
+
+/// An env with a fault past its onset and a delay line in use, stepped after truncation.
+fn faulted_env(kind: hsv_env::fault::FaultKind) -> HsvEnv {
+    use hsv_env::env::scenario::ScenarioOptions;
+    use hsv_env::fault::Surface;
+    let config = EnvConfig {
+        max_episode_steps: Some(15),
+        ..EnvConfig::default()
+    };
+    let mut env = HsvEnv::new(config, 3).unwrap();
+    env.reset(&ScenarioOptions {
+        fault_kind: Some(kind),
+        fault_surface: Some(Surface::Rudder),
+        fault_onset_s: Some(0.1),
+        delay_steps: Some(3),
+        ..ScenarioOptions::default()
+    })
+    .unwrap();
+    for k in 0..20 {
+        env.step(&[0.01 * k as f64, -0.02, 0.05]).unwrap();
+    }
+    env
+}
+
+#[test]
+fn a_faulted_env_past_its_onset_and_its_truncation_round_trips() {
+    use hsv_env::fault::FaultKind;
+    for kind in [
+        FaultKind::Effectiveness,
+        FaultKind::Stuck,
+        FaultKind::RateLimit,
+    ] {
+        let mut env = faulted_env(kind);
+        let mut copy: HsvEnv = restore(&encode(&env)).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+        for _ in 0..5 {
+            env.step(&[0.1, 0.0, -0.1]).unwrap();
+            copy.step(&[0.1, 0.0, -0.1]).unwrap();
+            assert_eq!(env.observation(), copy.observation());
+        }
+    }
+}
+
+#[test]
+fn tampered_fault_and_delay_line_are_refused() {
+    use hsv_env::fault::FaultKind;
+    let env = faulted_env(FaultKind::Stuck);
+    let nan = Value::Float(f64::NAN);
+    let live = ["sim", "fault", "spec"];
+    let cases: Vec<(Vec<&str>, Value)> = vec![
+        (vec!["sent", "0", "0"], nan.clone()),
+        (vec!["sent", "4", "1"], Value::Float(3.0)),
+        (vec!["trim_action", "1"], nan.clone()),
+        (vec!["scenario", "delay_steps"], Value::from(u32::MAX)),
+        ([&live[..], &["effectiveness"]].concat(), Value::Float(5.0)),
+        ([&live[..], &["effectiveness"]].concat(), nan.clone()),
+        ([&live[..], &["kind"]].concat(), Value::from("None")),
+        (vec!["sim", "fault", "active"], Value::Bool(false)),
+        (vec!["sim", "fault", "stuck_target_rad"], Value::Float(1.0)),
+        (vec!["sim", "fault", "stuck_target_rad"], Value::Null),
+        (vec!["scenario", "fault", "kind"], Value::from("RateLimit")),
+    ];
+    for (path, value) in cases {
+        let bytes = tampered(&env, &path, value.clone());
+        assert!(
+            restore::<HsvEnv>(&bytes).is_err(),
+            "{path:?} = {value:?} was accepted"
+        );
+    }
+    // an unfaulted env whose live fault is made a stuck one
+    let plain = stepped_env();
+    let bytes = tampered(
+        &plain,
+        &["sim", "fault", "spec", "kind"],
+        Value::from("Stuck"),
+    );
+    assert!(restore::<HsvEnv>(&bytes).is_err());
+}

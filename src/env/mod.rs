@@ -467,9 +467,10 @@ impl HsvEnv {
 
 impl crate::snapshot::Consistent for HsvEnv {
     /// The configuration's bounds (as [`HsvEnv::new`]), a consistent simulator whose
-    /// configuration is the env's and the scenario's, a valid scenario and reference, a step
-    /// counter equal to the simulator's and within the episode limit, the truncation flag that
-    /// counter gives, finite actions in [−1, 1] and finite reward terms.
+    /// configuration (fault included) is the env's and the scenario's, a valid scenario (delay
+    /// included) and reference, a step counter equal to the simulator's (it may pass the episode
+    /// limit: an env stepped after truncation), the truncation flag that counter gives, finite
+    /// actions in [−1, 1] (the delay line's too) and finite reward terms.
     fn check_consistent(&self) -> Result<(), SimError> {
         use crate::snapshot::check_finite;
         self.config.validate()?;
@@ -480,7 +481,8 @@ impl crate::snapshot::Consistent for HsvEnv {
             && c.substeps == self.config.substeps
             && c.shift == sc.shift
             && c.uncertainty == sc.uncertainty
-            && c.seed == sc.episode_seed;
+            && c.seed == sc.episode_seed
+            && c.fault == sc.fault;
         if !same {
             return Err(SimError::invalid(
                 "sim",
@@ -489,6 +491,7 @@ impl crate::snapshot::Consistent for HsvEnv {
         }
         sc.initial.validate()?;
         sc.sensors.validate()?;
+        crate::fault::validate_delay(sc.delay_steps)?;
         self.reference.check_consistent()?;
         if *self.reference.spec() != sc.reference {
             return Err(SimError::invalid(
@@ -506,14 +509,6 @@ impl crate::snapshot::Consistent for HsvEnv {
                 ),
             ));
         }
-        if let Some(m) = self.config.max_episode_steps {
-            if self.steps > m {
-                return Err(SimError::invalid(
-                    "steps",
-                    format!("{} exceeds max_episode_steps = {m}", self.steps),
-                ));
-            }
-        }
         let truncated = self
             .config
             .max_episode_steps
@@ -529,6 +524,14 @@ impl crate::snapshot::Consistent for HsvEnv {
             return Err(SimError::invalid("action", "must be finite, in [-1, 1]"));
         }
         check_finite("action", actions)?;
+        // the delay line: every sent action and the trim command, as step() and start() write
+        let line = self.sent.iter().chain(std::iter::once(&self.trim_action));
+        if !line.flat_map(|a| a.iter()).all(|a| a.abs() <= 1.0) {
+            return Err(SimError::invalid(
+                "sent",
+                "the delay line's actions must be finite, in [-1, 1]",
+            ));
+        }
         check_finite("reward_terms", self.terms.as_array().iter())?;
         if self.rng_resets > 1 << 62 {
             return Err(SimError::invalid("rng_resets", "out of range"));

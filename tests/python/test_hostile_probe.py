@@ -77,3 +77,35 @@ def test_campaign_reports_never_leave_their_folder(tmp_path):
         cp.run_campaign(**small, out=out)
     assert victim.read_text() == "keep" and fifo.is_fifo()
     assert not (out / "chunks").exists() or not list((out / "chunks").iterdir())
+
+
+def _faulted_env():
+    import gymnasium as gym
+
+    import hsv_env  # noqa: F401 - registers the envs
+
+    env = gym.make("HSVCentroidFaults-v0").unwrapped
+    return env
+
+
+@pytest.mark.parametrize("kind", ["effectiveness", "stuck", "rate_limit"])
+def test_a_faulted_env_pickles_after_its_onset(kind):
+    env = _faulted_env()
+    env.reset(seed=3, options={"fault": {"kind": kind, "surface": "rudder", "onset": 0.1}})
+    for _ in range(10):
+        env.step(np.zeros(3, dtype=np.float32))
+    twin = pickle.loads(pickle.dumps(env))
+    a = env.step(np.full(3, 0.1, dtype=np.float32))[0]
+    b = twin.step(np.full(3, 0.1, dtype=np.float32))[0]
+    assert np.array_equal(a, b)
+
+
+def test_an_env_stepped_past_truncation_pickles():
+    from hsv_env.envs import HSVCentroidEnv
+
+    env = HSVCentroidEnv(max_episode_steps=50)
+    env.reset(seed=0)
+    for _ in range(51):
+        env.step(np.zeros(3, dtype=np.float32))
+    twin = pickle.loads(pickle.dumps(env))
+    assert copy.deepcopy(twin).step(np.zeros(3, dtype=np.float32))[3]
