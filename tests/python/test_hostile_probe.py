@@ -109,3 +109,26 @@ def test_an_env_stepped_past_truncation_pickles():
         env.step(np.zeros(3, dtype=np.float32))
     twin = pickle.loads(pickle.dumps(env))
     assert copy.deepcopy(twin).step(np.zeros(3, dtype=np.float32))[3]
+
+
+@pytest.mark.parametrize("suite,force", [("public", False), ("tune", True)])
+def test_suites_generate_never_writes_through_a_link_out_of_its_folder(
+    tmp_path, monkeypatch, capsys, suite, force
+):
+    from hsv_env.cli import suites as suites_cmd
+
+    # a stand-in for hsv_env/suites (the real one is never at risk): without --force a link to
+    # another file of the package, with --force a link of the tuning split to a shipped suite
+    package = tmp_path / "hsv_env" / "suites"
+    package.mkdir(parents=True)
+    victim = package / "public.json" if force else package.parent / "policy.json"
+    victim.write_text("shipped")
+    monkeypatch.setattr(suites_cmd, "PACKAGE_DIR", package)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / f"{suite}.json").symlink_to(victim)
+    rc = suites_cmd.main(["--suite", suite, "--per-severity", "1", "--out", str(out),
+                          *(["--force"] if force else [])])  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 2 and f"{suite}.json" in err and "outside" in err, err
+    assert victim.read_text() == "shipped"

@@ -41,13 +41,13 @@ def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] 
         return 2
 
 
-def writable_file(path: Path, what: str) -> Path:
+def writable_file(path: Path, what: str, folder: Path | None = None) -> Path:
     """Where to write ``path``: the file itself, or, for a symbolic link, the file it points to
     (written through, the link kept: :func:`hsv_env.files.write_target`). A :class:`UsageError`
     if that is a directory, exists but is not a regular file (a FIFO, a device, a socket: never
-    replaced), or cannot be created."""
+    replaced), is a link out of ``folder`` (when given), or cannot be created."""
     try:
-        path = write_target(path, what)
+        path = write_target(path, what, folder)
     except InvalidInputError as e:
         raise UsageError(str(e)) from None
     parent = path.parent

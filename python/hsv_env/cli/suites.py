@@ -53,7 +53,8 @@ def _main(argv: list[str] | None = None) -> int:
     names = [n for n, s in SUITES.items() if s.shipped] if a.suite == "all" else [a.suite]
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: not a directory")
-    targets = [writable_file(out / f"{n}.json", "--out") for n in names]
+    # a suite file in --out that links out of it is refused (it could name a packaged file)
+    targets = [writable_file(out / f"{n}.json", "--out", folder=out) for n in names]
     in_package = [
         t for t, n in zip(targets, names, strict=True) if t.resolve().parent == PACKAGE_DIR
     ]
