@@ -151,7 +151,7 @@ def write_target(path: Path | str, what: str, folder: Path | str | None = None) 
     except OSError as e:
         raise _error(what, p, e.strerror or str(e)) from None
     if not stat.S_ISREG(st.st_mode):
-        raise _error(what, p, f"exists and is {_kind(st.st_mode)}; not written")
+        raise _error(what, p, f"exists and is {_kind(st.st_mode)}, not a regular file; not written")
     return target
 
 
