@@ -132,3 +132,34 @@ def test_suites_generate_never_writes_through_a_link_out_of_its_folder(
     err = capsys.readouterr().err
     assert rc == 2 and f"{suite}.json" in err and "outside" in err, err
     assert victim.read_text() == "shipped"
+
+
+def test_an_interrupted_training_keeps_the_policy_it_reached(tmp_path):
+    import signal
+
+    import yaml
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_train_bench import _tiny_config
+
+    cfg = _tiny_config()
+    cfg.update(total_timesteps=10**7, checkpoint_freq_steps=0)
+    cfg["eval"] = {"freq_steps": 10**7, "per_severity": 1}
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "run"
+    p = subprocess.Popen([sys.executable, "-m", "hsv_env.train", "--config", str(tmp_path / "c.yaml"),
+                          "--out", str(out), "--no-progress"], cwd=tmp_path, text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    assert p.stdout is not None
+    for line in p.stdout:  # the untrained policy's validation, then training
+        if line.startswith("[eval] steps=0"):
+            break
+    time.sleep(4)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err[-3000:]
+    assert "Traceback" not in err and err.strip().splitlines()[-1].endswith("interrupted"), err
+    meta = __import__("json").loads((out / "metadata.json").read_text())
+    assert meta["interrupted"] and meta["timesteps"] > 0
+    assert (out / "final_model.zip").is_file()
+    assert meta["learning_curve"][-1]["timesteps"] == meta["timesteps"]

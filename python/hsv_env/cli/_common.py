@@ -2,7 +2,7 @@
 
 A user error (a bad argument, a missing or corrupt file, a bad path, an input the core rejects,
 a missing optional dependency) prints one line ``<prog>: error: <what>`` on stderr and exits
-with status 2, with no traceback. Commands check their arguments before they compute, and write
+with status 2, with no traceback; Ctrl-C prints ``<prog>: interrupted`` and exits with 130. Commands check their arguments before they compute, and write
 their files through :class:`Outputs`, which renames them into place only when everything
 succeeded, so a failed command leaves no partial output.
 """
@@ -28,9 +28,13 @@ class UsageError(ValueError):
 
 
 def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] | None) -> int:
-    """``main(argv)``, with user errors reported as one line and status 2."""
+    """``main(argv)``, with user errors reported as one line and status 2, and an interruption
+    (Ctrl-C, SIGINT) as one line and status 130."""
     try:
         return main(None if argv is None else list(argv))
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr, flush=True)
+        return 130
     except InternalError:
         raise
     except (UsageError, HSVError, ValueError, OSError, ModuleNotFoundError) as e:

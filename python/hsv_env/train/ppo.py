@@ -343,7 +343,10 @@ def run(
     eval_freq: int | None = None,
     export: str | bool | None = None,
 ) -> dict[str, Any]:
-    """Trains and returns the metadata dict (also written to ``<out>/metadata.json``). Runs
+    """Trains and returns the metadata dict (also written to ``<out>/metadata.json``). On Ctrl-C
+    the policy reached is saved (``final_model.zip``), validated (``best_model.zip`` if it is the
+    best so far; a second Ctrl-C skips this), the metadata written with ``"interrupted": true``,
+    and :class:`KeyboardInterrupt` raised again. Runs
     inside a tuning context (:mod:`hsv_env.tuning`): the checkpoint is chosen on validation
     episodes (tuning seeds), and reading a shipped suite fails."""
     from hsv_env.tuning import tuning
@@ -454,14 +457,25 @@ def _run(
     cb.init_callback(model)
     cb._evaluate()  # step 0: the untrained policy (for a residual, its base controller)
     curriculum.update(0)  # a stage at timestep 0 sets the first episodes' distribution
-    model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
+    interrupted = False
+    try:
+        model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
+    except KeyboardInterrupt:  # Ctrl-C: keep what was learnt, then stop (raised again below)
+        interrupted = True
     wall = time.perf_counter() - t_start
-    cb._evaluate()
+    if interrupted:  # saved first, so that a second Ctrl-C during the validation loses nothing
+        save_model(model, vecnorm, cfg, out / "final_model.zip")
+    try:
+        cb._evaluate()  # the policy reached; best_model.zip if it is the best so far
+    except KeyboardInterrupt:
+        if not interrupted:
+            raise
     save_model(model, vecnorm, cfg, out / "final_model.zip")
     import gymnasium
     import stable_baselines3
 
     meta = {
+        "interrupted": interrupted,
         "env_id": cfg.env_id,
         "algorithm": cfg.algorithm.upper(),
         "config": cfg.to_dict(),
@@ -491,6 +505,8 @@ def _run(
         "command": run_command(sys.argv),
     }
     (out / "metadata.json").write_text(json.dumps(meta, indent=2, default=str))
+    if interrupted:
+        raise KeyboardInterrupt
     if export:
         export_policy(out, export if isinstance(export, str) else "ppo")
     return meta
