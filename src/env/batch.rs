@@ -283,8 +283,11 @@ impl HsvEnvBatch {
         conditions: super::conditions::ConditionsSpec,
     ) -> Result<(), SimError> {
         // the sub-envs share one configuration: if the first accepts it, every one does
+        if let Some(first) = self.slots.first() {
+            first.env.check_conditions(&conditions)?;
+        }
         for s in self.slots.iter_mut() {
-            s.env.set_conditions(conditions)?;
+            s.env.set_checked_conditions(conditions)?;
         }
         Ok(())
     }

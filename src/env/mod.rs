@@ -113,6 +113,12 @@ impl HsvEnv {
     /// flies, and sub-env i of a batch what `reset(seed=seed + i)` flies).
     pub fn new(config: EnvConfig, seed: u64) -> Result<Self, SimError> {
         config.validate()?;
+        if let ConditionsSpec::Custom(_) = config.distribution.conditions {
+            let c = config
+                .distribution
+                .conditions_of(&config.distribution.conditions);
+            scenario::check_conditions_feasible(&c)?;
+        }
         let sim = Simulator::new(SimConfig {
             kappa: config.kappa,
             substeps: config.substeps,
@@ -176,7 +182,29 @@ impl HsvEnv {
     /// the current episode and the generator's position are unchanged, so the episodes drawn
     /// after the change are a function of the seed, the number of resets since seeding and the
     /// new set. On error nothing changes.
+    /// The set is checked as the constructor checks it: its ranges, and a trim inside the
+    /// envelope at each of its corners ([`scenario::check_conditions_feasible`]).
     pub fn set_conditions(&mut self, conditions: ConditionsSpec) -> Result<(), SimError> {
+        self.check_conditions(&conditions)?;
+        self.set_checked_conditions(conditions)
+    }
+
+    /// `Ok` if `conditions` can replace the set of this env (see [`Self::set_conditions`]).
+    pub fn check_conditions(&self, conditions: &ConditionsSpec) -> Result<(), SimError> {
+        if let ConditionsSpec::Custom(_) = conditions {
+            // the named sets are feasible (conditions.rs, trim_exists_on_the_corridor_grid)
+            scenario::check_conditions_feasible(
+                &self.config.distribution.conditions_of(conditions),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// [`Self::set_conditions`] of a set that [`Self::check_conditions`] accepted.
+    pub(crate) fn set_checked_conditions(
+        &mut self,
+        conditions: ConditionsSpec,
+    ) -> Result<(), SimError> {
         let mut config = self.config;
         config.distribution.conditions = conditions;
         config.validate()?;

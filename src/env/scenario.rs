@@ -638,6 +638,60 @@ fn resolve_fault(
 /// fails at −4° at every condition, at −3° at some); −2° trims at every condition of both sets.
 pub const INITIAL_ALPHA_MIN_RAD: f64 = -2.0 * DEG;
 
+/// `Ok` if a reset can start an episode anywhere in the condition set `c`: at each of its 128
+/// corners (h0, the speed, α0, β0 and μ0 at both ends of their ranges, the six aero factors
+/// together and the density factor at both ends) the initial condition is inside the envelope
+/// (docs/model.md §8: Mach in [4, 24] among others) and the trim exists (trim.rs). A set accepted
+/// here cannot fail a later reset inside a training run (the check of every surface that takes
+/// a set: the constructor, `set_conditions`, a curriculum stage, an oversampled band). The
+/// ranges are checked first ([`Conditions::validate`]).
+pub fn check_conditions_feasible(c: &Conditions) -> Result<(), SimError> {
+    use super::conditions::SpeedRange;
+    c.validate()?;
+    let vehicle = crate::vehicle::Vehicle::default();
+    let (speeds, mach) = match c.speed {
+        SpeedRange::Mach(r) => (r, true),
+        SpeedRange::Airspeed(r) => (r, false),
+    };
+    for corner in 0..128u32 {
+        let end = |bit: u32, r: [f64; 2]| r[((corner >> bit) & 1) as usize];
+        let h = end(0, c.altitude_m);
+        let speed = end(1, speeds);
+        let v = if mach {
+            speed * crate::atmosphere::ussa76(h).speed_of_sound_m_s
+        } else {
+            speed
+        };
+        let (alpha, beta, bank) = (end(2, c.alpha_deg), end(3, c.beta_deg), end(4, c.bank_deg));
+        let unc = Uncertainty {
+            aero_scale: [end(5, c.aero_factor); 6],
+            density_scale: end(6, c.density_factor),
+        };
+        let ic = InitialCondition {
+            altitude_m: h,
+            airspeed_m_s: v,
+            alpha_rad: alpha * DEG,
+            beta_rad: beta * DEG,
+            mu_rad: bank * DEG,
+            ..InitialCondition::default()
+        };
+        let at = || {
+            format!(
+                "no episode can start at the corner h0 = {h} m, {} = {speed}, alpha = {alpha}°, \
+                 beta = {beta}°, bank = {bank}°, aero factor {}, density factor {}",
+                if mach { "Mach" } else { "airspeed" },
+                unc.aero_scale[0],
+                unc.density_scale
+            )
+        };
+        ic.validate()
+            .and_then(|_| check_initial_in_envelope(&ic))
+            .and_then(|_| crate::trim::trim_elevator(&ic.state(&Vector3::zeros()), &vehicle, &unc))
+            .map_err(|e| SimError::invalid("conditions", format!("{}: {e}", at())))?;
+    }
+    Ok(())
+}
+
 fn check_initial_in_envelope(ic: &InitialCondition) -> Result<(), SimError> {
     use crate::envelope as e;
     if !(e::ALTITUDE_MIN_M..=e::ALTITUDE_MAX_M).contains(&ic.altitude_m) {

@@ -163,3 +163,45 @@ def test_an_interrupted_training_keeps_the_policy_it_reached(tmp_path):
     assert meta["interrupted"] and meta["timesteps"] > 0
     assert (out / "final_model.zip").is_file()
     assert meta["learning_curve"][-1]["timesteps"] == meta["timesteps"]
+
+
+# --------------------------------------------------------------------------- B. crashes
+BAD_SETS = [{"airspeed": [100, 200]}, {"mach": [18, 21]}]
+
+
+@pytest.mark.parametrize("bad", BAD_SETS)
+def test_set_conditions_is_as_strict_as_the_constructor(bad):
+    from hsv_env.envs import HSVCentroidEnv
+    from hsv_env.sb3 import HSVVecEnv
+    from hsv_env.vector import HSVCentroidVectorEnv
+
+    with pytest.raises(InvalidInputError, match="conditions"):
+        HSVCentroidEnv(conditions=bad)
+    single = HSVCentroidEnv()
+    single.reset(seed=0)
+    for env in (single, HSVVecEnv(num_envs=2), HSVCentroidVectorEnv(num_envs=2)):
+        t0 = time.perf_counter()
+        with pytest.raises(InvalidInputError, match="conditions"):
+            env.set_conditions(bad)
+        assert time.perf_counter() - t0 < 1.0
+        c = getattr(env, "conditions", "realistic")
+        assert (c() if callable(c) else c) == "realistic"
+    vec = HSVVecEnv(num_envs=2, max_episode_steps=3)
+    vec.reset()
+    with pytest.raises(InvalidInputError):
+        vec.set_conditions(bad)
+    for _ in range(10):  # autoresets keep working: the set was never taken
+        vec.step(np.zeros((2, 3), dtype=np.float32))
+
+
+@pytest.mark.parametrize("section", [
+    {"curriculum": [{"timestep": 100, "conditions": {"mach": [18, 21]}}]},
+    {"oversample": {"altitude": [0, 100], "fraction": 0.5}},
+    {"oversample": {"altitude": [50000, 70000], "fraction": 0.5}},
+])  # fmt: skip
+def test_training_distributions_are_checked_before_the_run(section):
+    from hsv_env.train.config import TrainConfig
+
+    key = next(iter(section))
+    with pytest.raises(ValueError, match=key):
+        TrainConfig.from_dict({"total_timesteps": 100, **section})

@@ -150,6 +150,23 @@ class OversampleConfig:
         return cls(altitude=(lo, hi), fraction=f)
 
 
+def _check_band(where: str, conditions: Any, band: tuple[float, float]) -> None:
+    """An oversampled altitude band is checked as a condition set is (the core's ranges, and a
+    trim inside the envelope at every corner): the env's set with its altitude range replaced
+    by ``band``."""
+    from hsv_env import _core
+
+    if conditions is None or isinstance(conditions, str):
+        conditions = {"base": conditions or "realistic"}
+    elif not isinstance(conditions, Mapping):
+        return  # the env section's own error comes when the env is built
+    banded = {**dict(conditions), "altitude": list(band), "altitude_weights": []}
+    try:
+        _core.Env({"conditions": banded}, 0)
+    except ValueError as e:
+        raise ValueError(f"{where}: {band} cannot start every episode: {e}") from None
+
+
 @dataclass(frozen=True)
 class CurriculumStage:
     """From ``timestep`` environment steps on, the training episodes are drawn from
@@ -278,6 +295,10 @@ class TrainConfig:
                 "oversample section replaces by a DummyVecEnv; use altitude_weights in the "
                 "stages' conditions instead of oversample"
             )
+        env = _mapping(f"{where}: env", d.get("env") or {})
+        oversample = OversampleConfig.from_dict(over, f"{where}: oversample") if over else None
+        if oversample is not None:
+            _check_band(f"{where}: oversample.altitude", env.get("conditions"), oversample.altitude)
         return cls(
             total_timesteps=_int(f"{where}: total_timesteps", d["total_timesteps"], lo=1),
             algorithm=algo,
@@ -290,7 +311,7 @@ class TrainConfig:
             penalty=optional("penalty"),
             action=_action(f"{where}: action", optional("action"), optional("residual")),
             env_id=env_id,
-            env=_mapping(f"{where}: env", d.get("env") or {}),
+            env=env,
             vec_normalize=optional("vec_normalize"),
             ppo=_mapping(f"{where}: ppo", d.get("ppo") or {}),
             sac=_mapping(f"{where}: sac", d.get("sac") or {}),
@@ -299,9 +320,7 @@ class TrainConfig:
             checkpoint_freq_steps=_int(
                 f"{where}: checkpoint_freq_steps", d.get("checkpoint_freq_steps", 0)
             ),
-            oversample=None
-            if not over
-            else OversampleConfig.from_dict(over, f"{where}: oversample"),
+            oversample=oversample,
             curriculum=curriculum,
         )
 
