@@ -48,6 +48,7 @@ import numpy as np
 from . import _core
 from .envs import HSVCentroidEnv
 from .errors import InvalidInputError
+from .files import read_text
 from .observation import PREVIOUS_ACTION
 from .options import SEVERITIES, flatten_reset_options
 
@@ -89,9 +90,9 @@ def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
     elif p.suffix != ".json":
         check_suite_name(str(suite))
     if p.suffix == ".json" or p.exists() or len(p.parts) > 1:
-        if not p.is_file():
+        if not p.exists():
             raise InvalidInputError(f"suite: no such file {p}")
-        text, where = p.read_text(), str(p)
+        text, where = read_text(p, "suite"), str(p)  # a regular file, bounded
     else:
         res = resources.files("hsv_env.suites").joinpath(f"{suite}.json")
         if not res.is_file():

@@ -32,6 +32,7 @@ __all__ = [
     "read_json",
     "open_regular",
     "regular_file",
+    "read_zip_member",
     "write_target",
     "write_text",
 ]
@@ -99,6 +100,39 @@ def read_bytes(path: Path | str, what: str, limit: int = MAX_TEXT_BYTES) -> byte
     if len(data) > limit:
         raise _error(what, path, f"larger than {limit} bytes")
     return data
+
+
+def read_zip_member(path: Path | str, member: str, what: str, limit: int) -> bytes | None:
+    """The bytes of ``member`` of the zip archive ``path`` (a regular file), at most ``limit``:
+    the bytes are counted as they are decompressed, whatever the archive's headers claim.
+    ``None`` if ``path`` is not a zip archive; a one-line :class:`InvalidInputError` if the
+    member is missing, too large or corrupt."""
+    import zipfile
+
+    with open_regular(path, what) as f:
+        if not zipfile.is_zipfile(f):
+            return None
+        f.seek(0)
+        try:
+            with zipfile.ZipFile(f) as z:
+                try:
+                    info = z.getinfo(member)
+                except KeyError:
+                    raise _error(what, path, f"has no {member}") from None
+                if info.file_size > limit:
+                    raise _error(what, path, f"{member} is larger than {limit} bytes")
+                parts, n = [], 0
+                with z.open(info) as m:
+                    while chunk := m.read(min(_CHUNK, limit + 1 - n)):
+                        parts.append(chunk)
+                        n += len(chunk)
+                        if n > limit:
+                            raise _error(what, path, f"{member} is larger than {limit} bytes")
+                return b"".join(parts)
+        except (zipfile.BadZipFile, OSError, EOFError, ValueError, NotImplementedError) as e:
+            if isinstance(e, InvalidInputError):
+                raise
+            raise _error(what, path, f"{member}: corrupt archive ({e})") from None
 
 
 def read_text(path: Path | str, what: str, limit: int = MAX_TEXT_BYTES) -> str:

@@ -205,3 +205,107 @@ def test_training_distributions_are_checked_before_the_run(section):
     key = next(iter(section))
     with pytest.raises(ValueError, match=key):
         TrainConfig.from_dict({"total_timesteps": 100, **section})
+
+
+# --------------------------------------------------------------------------- C. hangs, memory
+def _hostile(tmp_path: Path, name: str, kind: str) -> Path:
+    """A FIFO, or a link to /dev/zero, named ``name`` in ``tmp_path``."""
+    p = tmp_path / name
+    if kind == "fifo":
+        os.mkfifo(p)
+    else:
+        p.symlink_to("/dev/zero")
+    return p
+
+
+def _quick(fn, *args, match: str | None = None, **kw) -> InvalidInputError:
+    t0 = time.perf_counter()
+    with pytest.raises(InvalidInputError, match=match) as e:
+        fn(*args, **kw)
+    assert time.perf_counter() - t0 < 1.0
+    assert len(str(e.value).splitlines()) == 1
+    return e.value
+
+
+@pytest.mark.parametrize("kind", ["fifo", "zero"])
+def test_no_reader_hangs_or_reads_without_end(tmp_path, kind):
+    from hsv_env import files
+    from hsv_env.evaluation import load_suite
+    from hsv_env.policies import load, vecnorm
+    from hsv_env.train.config import load_config
+
+    from hsv_env.policies import weights
+
+    for name in ("m.zip", "m.pth"):  # the weights of a model, whatever its sidecar says
+        _quick(weights.read_weights, _hostile(tmp_path, name, kind), match="regular file")
+    _quick(weights.legacy_model_spec, tmp_path / "m.zip", match="regular file")
+    _quick(vecnorm.read, _hostile(tmp_path, "v_vecnormalize.json", kind), match="regular")
+    _quick(load_config, _hostile(tmp_path, "c.yaml", kind), match="c.yaml")
+    _quick(load_suite, _hostile(tmp_path, "s.json", kind), match="s.json")
+    # a sidecar that never ends, beside a real zip
+    z = tmp_path / "best_model.zip"
+    import zipfile
+
+    with zipfile.ZipFile(z, "w") as f:
+        f.writestr("data", "{}")
+    _hostile(tmp_path, "best_model.policy.json", kind)
+    _quick(load, z, match="regular file")
+    _quick(load, tmp_path, match="regular file")  # the run directory
+    _quick(files.read_text, _hostile(tmp_path, "t.md", kind), "--update-readme")
+
+
+def test_a_zip_member_is_bounded_by_what_is_read_not_what_the_header_says(tmp_path, monkeypatch):
+    import zipfile
+
+    from hsv_env import files
+
+    z = tmp_path / "m.zip"
+    with zipfile.ZipFile(z, "w", compression=zipfile.ZIP_DEFLATED) as f:
+        f.writestr("policy.pth", b"\0" * 5_000_000)
+    raw = bytearray(z.read_bytes())
+    # the central directory and the local header both claim 1000 bytes
+    for sig, off in ((b"PK\x03\x04", 22), (b"PK\x01\x02", 24)):
+        i = raw.index(sig)
+        raw[i + off : i + off + 4] = (1000).to_bytes(4, "little")
+    z.write_bytes(bytes(raw))
+    e = _quick(files.read_zip_member, z, "policy.pth", "policy", 100_000)
+    assert "larger than" in str(e) or "corrupt" in str(e)
+
+
+def test_cli_readers_refuse_fifos_in_one_line(tmp_path):
+    fifo = _hostile(tmp_path, "README.md", "fifo")
+    for module, args in [
+        ("hsv_env.bench", ["--suite", "ideal", "--controllers", "tsmc", "--update-readme", str(fifo),
+                           "--out", str(tmp_path / "b")]),
+        ("hsv_env.perf", ["--update-readme", str(fifo)]),
+        ("hsv_env.bench", ["--suite", str(_hostile(tmp_path, "s.json", "fifo")), "--controllers",
+                           "tsmc", "--out", str(tmp_path / "b")]),
+        ("hsv_env.train", ["--config", str(_hostile(tmp_path, "c.yaml", "fifo"))]),
+    ]:  # fmt: skip
+        _one_line_error(_cli(module, *args, cwd=tmp_path, timeout=30), "FIFO")
+
+
+@pytest.mark.parametrize("text,what", [
+    ("a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+     "c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]\nppo: {x: [*c, *c, *c, *c, *c, *c, *c]}\n", "aliases"),
+    ("ppo: " + "[" * 100_000 + "]" * 100_000 + "\n", "nested"),
+])  # fmt: skip
+def test_yaml_bombs_are_one_line_errors(tmp_path, text, what):
+    from hsv_env.train.config import load_config
+
+    p = tmp_path / "c.yaml"
+    p.write_text("total_timesteps: 10\n" + text)
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=what):
+        load_config(p)
+    assert time.perf_counter() - t0 < 1.0
+
+
+def test_a_long_extends_chain_is_a_one_line_error(tmp_path):
+    from hsv_env.train.config import load_config
+
+    (tmp_path / "c0.yaml").write_text("total_timesteps: 10\n")
+    for i in range(1, 3000):
+        (tmp_path / f"c{i}.yaml").write_text(f"extends: c{i - 1}.yaml\n")
+    with pytest.raises(ValueError, match="extends"):
+        load_config(tmp_path / "c2999.yaml")

@@ -20,7 +20,7 @@ from types import TracebackType
 from typing import Any
 
 from ..errors import HSVError, InternalError, InvalidInputError
-from ..files import write_target
+from ..files import read_text, write_target
 
 
 class UsageError(ValueError):
@@ -82,9 +82,9 @@ def json_value(text: str, what: str) -> Any:
 def json_file(path: Path, what: str) -> Any:
     """The JSON value of the file ``path``, or a one-line :class:`UsageError` naming it."""
     try:
-        text = Path(path).read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise UsageError(f"{what}: cannot read {path} ({e})") from None
+        text = read_text(path, what)  # a regular file, bounded
+    except InvalidInputError as e:
+        raise UsageError(str(e)) from None
     return json_value(text, f"{what} {path}")
 
 
@@ -195,9 +195,9 @@ def marked_files(paths: Sequence[Path], blocks: Sequence[str]) -> dict[Path, str
     texts: dict[Path, str] = {}
     for path in paths:
         try:
-            texts[path] = path.read_text()
-        except OSError as e:
-            raise UsageError(f"--update-readme: cannot read {path} ({e.strerror})") from None
+            texts[path] = read_text(path, "--update-readme")  # a regular file, bounded
+        except InvalidInputError as e:
+            raise UsageError(str(e)) from None
         if not [b for b in blocks if all(m in texts[path] for m in markers(b))]:
             raise UsageError(
                 f"--update-readme: {path} lacks every pair of markers "

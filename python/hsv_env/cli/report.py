@@ -21,6 +21,7 @@ import json
 import sys
 from pathlib import Path
 from typing import Any
+from ..files import read_json
 
 
 def _groups(specs: list[str]) -> dict[str, list[str]]:
@@ -44,7 +45,7 @@ def training_metadata(run: str) -> dict[str, Any]:
     path = run_dir / "metadata.json"
     if not path.exists():
         raise SystemExit(f"--curves: {run!r} is neither a packaged policy nor a run with {path}")
-    return json.loads(path.read_text())
+    return read_json(path, "--curves")
 
 
 def curves(groups: dict[str, list[str]], path: Path) -> None:

@@ -38,6 +38,7 @@ import numpy as np
 from .. import _core
 from .. import entries as _entries
 from ..errors import InvalidInputError, reject_unknown
+from ..files import read_json
 from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residual_config
 
 #: packaged policy name -> file stem in this package
@@ -174,12 +175,7 @@ def check_entry(entry: Any, source: Any = "policy") -> dict[str, Any]:
 def _read_json(path: Path) -> Any:
     """A JSON file's value, or a one-line ``InvalidInputError`` (unreadable, malformed, nested
     too deeply)."""
-    try:
-        return json.loads(Path(path).read_text())
-    except RecursionError:
-        raise InvalidInputError(f"{path}: JSON nested too deeply") from None
-    except (OSError, UnicodeDecodeError, ValueError) as e:
-        raise InvalidInputError(f"{path}: not readable JSON ({e})") from None
+    return read_json(path, "sidecar")  # a regular file, bounded (hsv_env.files)
 
 
 class LearnedPolicy:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..files import read_text
 
 SUFFIX = "_vecnormalize.json"
 SETTINGS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon")
@@ -62,7 +63,9 @@ def _check_rms(name: str, d: Any) -> dict[str, Any]:
 def read(path: str | Path) -> dict[str, Any]:
     """The checked contents of a file written by :func:`save`."""
     try:
-        d = json.loads(Path(path).read_text())
+        d = json.loads(read_text(path, "vecnorm"))  # a regular file, bounded
+    except InvalidInputError:
+        raise
     except (OSError, ValueError, RecursionError) as e:
         raise InvalidInputError(
             f"{path}: not a readable VecNormalize JSON ({type(e).__name__})"

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..files import read_bytes, read_zip_member
 
 if TYPE_CHECKING:
     from stable_baselines3.common.policies import BasePolicy
@@ -104,13 +105,12 @@ def legacy_model_spec(zpath: Path) -> dict[str, Any]:
     """The model entry of an SB3 zip whose sidecar predates it, from the plain-JSON text of its
     ``data`` member (nothing is unpickled)."""
     try:
-        with zipfile.ZipFile(zpath) as z:
-            info = z.getinfo("data")
-            if info.file_size > MAX_DATA_BYTES:
-                raise InvalidInputError(
-                    f"policy: {zpath}: 'data' is too large ({info.file_size} bytes)"
-                )
-            data = json.loads(z.read(info))
+        raw = read_zip_member(zpath, "data", "policy", MAX_DATA_BYTES)
+        if raw is None:
+            raise zipfile.BadZipFile("not a zip archive")
+        data = json.loads(raw)
+    except InvalidInputError:
+        raise
     except (KeyError, ValueError, RecursionError, OSError, zipfile.BadZipFile) as e:
         raise InvalidInputError(
             f"policy: {zpath}: no readable 'data' to take the architecture from ({type(e).__name__}); "
@@ -142,19 +142,11 @@ def read_weights(path: Path) -> dict[str, Any]:
 
     path = Path(path)
     try:
-        if zipfile.is_zipfile(path) and path.suffix == ".zip":
-            with zipfile.ZipFile(path) as z:
-                try:
-                    info = z.getinfo(WEIGHTS_MEMBER)
-                except KeyError:
-                    raise InvalidInputError(f"policy: {path} has no {WEIGHTS_MEMBER}") from None
-                if info.file_size > MAX_WEIGHTS_BYTES:
-                    raise InvalidInputError(f"policy: {path}: {WEIGHTS_MEMBER} is too large")
-                raw = z.read(info)
-        else:
-            if path.stat().st_size > MAX_WEIGHTS_BYTES:
-                raise InvalidInputError(f"policy: {path} is too large")
-            raw = path.read_bytes()
+        # a regular file only, read with a bound on the bytes actually read (hsv_env.files)
+        member = None
+        if path.suffix == ".zip":
+            member = read_zip_member(path, WEIGHTS_MEMBER, "policy", MAX_WEIGHTS_BYTES)
+        raw = read_bytes(path, "policy", MAX_WEIGHTS_BYTES) if member is None else member
         sd = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
     except InvalidInputError:
         raise

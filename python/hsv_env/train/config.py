@@ -370,19 +370,53 @@ def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any
     return out
 
 
-def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
-    """The mapping of a configuration file with its ``extends`` chain applied."""
+#: Bounds of a configuration file: its size, the length of its ``extends`` chain and the depth
+#: of its nesting (YAML aliases are refused: a few hundred bytes of them expand to billions).
+MAX_CONFIG_BYTES = 1024 * 1024
+MAX_EXTENDS = 16
+MAX_CONFIG_DEPTH = 32
+
+
+def _safe_yaml(text: str, where: Path) -> Any:
+    """``yaml.safe_load`` (plain data only) without aliases, nested at most
+    :data:`MAX_CONFIG_DEPTH` deep; a one-line ``ValueError`` otherwise."""
     import yaml
 
-    path = Path(path).resolve()
+    class Loader(yaml.SafeLoader):
+        depth = 0
+
+        def compose_node(self, parent: Any, index: Any) -> Any:
+            if self.check_event(yaml.AliasEvent):
+                raise ValueError(f"{where}: YAML aliases (*name) are not accepted")
+            self.depth += 1
+            if self.depth > MAX_CONFIG_DEPTH:
+                raise ValueError(f"{where}: nested deeper than {MAX_CONFIG_DEPTH} levels")
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self.depth -= 1
+
+    try:
+        return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader: plain data only
+    except yaml.YAMLError as e:
+        raise ValueError(f"{where}: not valid YAML ({' '.join(str(e).split())})") from None
+    except RecursionError:
+        raise ValueError(f"{where}: nested too deeply") from None
+
+
+def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The mapping of a configuration file with its ``extends`` chain applied (a regular file
+    of at most :data:`MAX_CONFIG_BYTES`, a chain of at most :data:`MAX_EXTENDS` files)."""
+    from hsv_env.files import read_text
+
+    given, path = Path(path), Path(path).resolve()
     if path in _chain:
         raise ValueError(
             f"{path}: extends: a cycle ({' -> '.join(p.name for p in (*_chain, path))})"
         )
-    try:
-        data = yaml.safe_load(path.read_text()) or {}  # plain data only
-    except yaml.YAMLError as e:
-        raise ValueError(f"{path}: not valid YAML ({' '.join(str(e).split())})") from None
+    if len(_chain) >= MAX_EXTENDS:
+        raise ValueError(f"{_chain[0]}: extends: a chain of more than {MAX_EXTENDS} files")
+    data = _safe_yaml(read_text(given, "config", MAX_CONFIG_BYTES), path) or {}
     if not isinstance(data, Mapping):
         raise ValueError(f"{path}: expected a mapping of configuration keys")
     data = dict(data)
@@ -392,7 +426,7 @@ def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     if not isinstance(parent, str):
         raise ValueError(f"{path}: extends: expected a file path, got {parent!r}")
     base_path = (path.parent / parent).resolve()
-    if not base_path.is_file():
+    if not base_path.exists():
         raise ValueError(f"{path}: extends: no configuration at {base_path}")
     return merge(resolve(base_path, (*_chain, path)), data)
 

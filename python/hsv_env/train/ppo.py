@@ -34,6 +34,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ..files import read_json
 from .config import CurriculumStage, OversampleConfig, TrainConfig
 from .config import load_config as _load_typed
 
@@ -526,7 +527,7 @@ def median_seed(runs: list[str | Path]) -> tuple[Path, dict[str, Any]]:
     the ``seed_selection`` record of a packaged policy."""
     if len(runs) % 2 == 0:
         raise ValueError(f"median_seed: an odd number of runs, got {len(runs)}")
-    metas = {Path(r): json.loads((Path(r) / "metadata.json").read_text()) for r in runs}
+    metas = {Path(r): read_json(Path(r) / "metadata.json", "metadata") for r in runs}
     score = {r: float(m["best"]["score_rms"]) for r, m in metas.items()}
     order = sorted(score, key=score.__getitem__)
     chosen = order[len(order) // 2]
@@ -561,8 +562,8 @@ def export_policy(
     src = run_dir / model
     dest = POLICIES_DIR
     stem = PACKAGED[name]
-    meta = json.loads((run_dir / "metadata.json").read_text())
-    meta["policy"] = json.loads(src.with_name(src.stem + SIDECAR_SUFFIX).read_text())
+    meta = read_json(run_dir / "metadata.json", "metadata")
+    meta["policy"] = read_json(src.with_name(src.stem + SIDECAR_SUFFIX), "sidecar")
     if meta["policy"].get("model") is None:
         meta["policy"]["model"] = weights.legacy_model_spec(src)
     with zipfile.ZipFile(src) as z:
