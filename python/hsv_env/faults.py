@@ -15,11 +15,13 @@ suite. :func:`run_grid` returns one row per cell and entry with its success coun
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from . import _core
+from .errors import InvalidInputError
 
 #: Seeds of the grid's episodes (tuning seeds: disjoint from every shipped suite).
 GRID_SEED_BASE = 850_000
@@ -55,18 +57,54 @@ class Cell:
         return f"{self.kind}/{self.surface}/{self.parameter}={self.value:g}@{self.altitude_km:g}km,M{self.mach:g}"
 
 
+#: Most parameter values of one kind in a grid.
+MAX_VALUES = 32
+
+
+def check_values(values: Any, kinds: Sequence[str]) -> dict[str, tuple[float, ...]]:
+    """``values`` (kind -> list of parameter values) checked: a mapping of the selected
+    ``kinds`` only, each a list of 1 to :data:`MAX_VALUES` finite numbers (not booleans),
+    whole numbers of control steps for ``delay``; each error names ``values.<kind>``."""
+    if values is None:
+        return {}
+    if not isinstance(values, Mapping):
+        raise InvalidInputError(f"values: expected a mapping of kind -> list, got {values!r:.80}")
+    out = {}
+    for kind, vals in values.items():
+        if kind not in kinds:
+            raise InvalidInputError(
+                f"values.{kind}: not a selected kind ({', '.join(kinds)})"[:300]
+            )
+        if not isinstance(vals, list | tuple) or not 1 <= len(vals) <= MAX_VALUES:
+            raise InvalidInputError(f"values.{kind}: expected a list of 1 to {MAX_VALUES} numbers")
+        for v in vals:
+            try:
+                f = float(v) if isinstance(v, int | float) and not isinstance(v, bool) else None
+            except OverflowError:
+                f = None
+            ok = f is not None and math.isfinite(f)
+            if not ok or (kind == "delay" and f != int(f)):
+                want = "a whole number of control steps" if kind == "delay" else "a finite number"
+                raise InvalidInputError(f"values.{kind}: {v!r:.40} is not {want}")
+        out[kind] = tuple(float(v) for v in vals)
+    return out
+
+
 def cells(
     kinds: Iterable[str] = tuple(PARAMETERS),
     surfaces: Iterable[str] = tuple(_core.SURFACES),
     conditions: Iterable[tuple[float, float]] = CONDITIONS,
     values: Mapping[str, Sequence[float]] | None = None,
 ) -> list[Cell]:
-    """Every cell of the grid, in order kind, surface, value, condition."""
+    """Every cell of the grid, in order kind, surface, value, condition. ``values`` are checked
+    (:func:`check_values`)."""
+    kinds = tuple(kinds)
+    values = check_values(values, kinds)
     out = []
     for kind in kinds:
         if kind not in PARAMETERS:
-            raise ValueError(f"kind: {kind!r} is not one of {', '.join(PARAMETERS)}")
-        vals = (values or {}).get(kind, PARAMETERS[kind][1])
+            raise InvalidInputError(f"kind: {kind!r} is not one of {', '.join(PARAMETERS)}")
+        vals = values.get(kind, PARAMETERS[kind][1])
         for surface in ("-",) if kind == "delay" else surfaces:
             if kind != "delay" and surface not in _core.SURFACES:
                 raise ValueError(f"surface: {surface!r} is not one of {', '.join(_core.SURFACES)}")

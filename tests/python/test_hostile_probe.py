@@ -309,3 +309,19 @@ def test_a_long_extends_chain_is_a_one_line_error(tmp_path):
         (tmp_path / f"c{i}.yaml").write_text(f"extends: c{i - 1}.yaml\n")
     with pytest.raises(ValueError, match="extends"):
         load_config(tmp_path / "c2999.yaml")
+
+
+@pytest.mark.parametrize("values,key", [
+    ("[" * 100_000, "--values"),
+    ('{"stuck": [' + ",".join(["1"] * 40_000) + "]}", "values.stuck"),
+    ('{"effectiveness": [true]}', "values.effectiveness"),
+    ('{"delay": [3.7]}', "values.delay"),
+    ('{"bogus": [1]}', "values.bogus"),
+    ('{"stuck": [1' + "0" * 400 + "]}", "values.stuck"),
+])  # fmt: skip
+def test_faults_grid_values_are_checked(tmp_path, values, key):
+    t0 = time.perf_counter()
+    r = _cli("hsv_env.faults_grid", "--values", values, "--out", str(tmp_path / "o"),
+             cwd=tmp_path, timeout=60)  # fmt: skip
+    _one_line_error(r, key)
+    assert time.perf_counter() - t0 < 20 and not (tmp_path / "o").exists()

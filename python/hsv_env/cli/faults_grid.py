@@ -20,7 +20,7 @@ from pathlib import Path
 from .. import entries
 from .. import faults as fg
 from ..evaluation import cpu_model
-from ._common import HelpFormatter, Outputs, UsageError, run
+from ._common import HelpFormatter, Outputs, UsageError, json_value, run
 
 DEFAULT_ENTRIES = ("oracle", "tsmc", "tsmc_smdo", "indi")
 
@@ -53,16 +53,13 @@ def _main(argv: list[str] | None = None) -> int:
             raise UsageError(f"--controllers: {n!r} is not one of {', '.join(entries.NAMES)}")
     values = None
     if a.values is not None:
-        try:
-            values = json.loads(a.values)
-        except json.JSONDecodeError as e:
-            raise UsageError(f"--values: not JSON ({e})") from None
-        if not isinstance(values, dict) or not all(isinstance(v, list) for v in values.values()):
-            raise UsageError("--values: expected a JSON object of lists")
+        if len(a.values) > 100_000:
+            raise UsageError("--values: longer than 100000 characters")
+        values = json_value(a.values, "--values")
     try:
         grid = fg.cells(a.kinds, values=values)
     except ValueError as e:
-        raise UsageError(str(e)) from None
+        raise UsageError(f"--{e}" if str(e).startswith("values") else str(e)) from None
     policies = {n: entries.make(n) for n in a.controllers}
     rows, _ = fg.run_grid(policies, grid, a.per_cell)
     cmd = "python -m hsv_env.faults_grid " + " ".join(argv if argv is not None else sys.argv[1:])
