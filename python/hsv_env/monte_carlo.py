@@ -79,6 +79,8 @@ SPEC_VERSION = 2
 POLICY_ENTRY = "policy"
 #: Most episodes per controller: every result row (with its options) is kept for the tables.
 MAX_EPISODES = 10**7
+#: Most chunks of a campaign (all controllers): its plan, its files and their checks stay small.
+MAX_CHUNKS = 100_000
 #: Seeds are unsigned 64-bit integers: episode i flies seed + i, so seed + episodes - 1 < 2**64.
 SEED_LIMIT = 2**64
 
@@ -140,6 +142,14 @@ class CampaignSpec:
             raise InvalidInputError(
                 f"controllers: a campaign with a policy flies it as the {POLICY_ENTRY!r} entry; "
                 f"add {POLICY_ENTRY!r} to the controllers"
+            )
+        n_chunks = -(-self.episodes // self.chunk) * len(self.controllers)
+        if n_chunks > MAX_CHUNKS:
+            raise InvalidInputError(
+                f"chunk: {self.episodes} episodes in chunks of {self.chunk} for "
+                f"{len(self.controllers)} controller(s) make {n_chunks} chunks, more than "
+                f"{MAX_CHUNKS}; use a chunk of at least "
+                f"{-(-self.episodes * len(self.controllers) // MAX_CHUNKS)}"
             )
         if self.chunk % self.batch:
             raise InvalidInputError(

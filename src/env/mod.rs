@@ -98,6 +98,9 @@ struct Snapshot {
     mu_rad: f64,
 }
 
+/// Most resets [`HsvEnv::set_rng_position`] replays.
+pub const MAX_RNG_REPLAY: u64 = 1 << 20;
+
 /// Length of the ring of sent actions (the longest delay plus the current step).
 const DELAY_RING: usize = crate::fault::MAX_DELAY_STEPS as usize + 1;
 
@@ -162,8 +165,15 @@ impl HsvEnv {
         (self.rng_seed, self.rng_resets)
     }
 
-    /// Moves the env generator to a position returned by [`Self::rng_position`].
+    /// Moves the env generator to a position returned by [`Self::rng_position`] (the draws are
+    /// replayed: at most [`MAX_RNG_REPLAY`] of them, about a third of a second).
     pub fn set_rng_position(&mut self, seed: u64, resets: u64) -> Result<(), SimError> {
+        if resets > MAX_RNG_REPLAY {
+            return Err(SimError::invalid(
+                "resets",
+                format!("must be at most {MAX_RNG_REPLAY} (each is replayed), got {resets}"),
+            ));
+        }
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         for _ in 0..resets {
             scenario::resolve(

@@ -458,7 +458,7 @@ impl PyEnv {
 
     fn set_rng_position(&self, seed: &Bound<'_, PyAny>, resets: &Bound<'_, PyAny>) -> PyResult<()> {
         let seed = integer("seed", seed, 0, u64::MAX)?;
-        let resets = integer("resets", resets, 0, contract::MAX_EPISODE_STEPS_LIMIT)?;
+        let resets = integer("resets", resets, 0, crate::env::MAX_RNG_REPLAY)?;
         let mut st = self.lock()?;
         guard(|| st.env.set_rng_position(seed, resets))
     }

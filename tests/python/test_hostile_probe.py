@@ -325,3 +325,21 @@ def test_faults_grid_values_are_checked(tmp_path, values, key):
              cwd=tmp_path, timeout=60)  # fmt: skip
     _one_line_error(r, key)
     assert time.perf_counter() - t0 < 20 and not (tmp_path / "o").exists()
+
+
+def test_plans_and_replays_are_bounded(tmp_path):
+    from hsv_env import _core
+
+    env = _core.Env({}, 0)
+    t0 = time.perf_counter()
+    with pytest.raises(InvalidInputError, match="resets"):
+        env.set_rng_position(0, 10**7)
+    assert time.perf_counter() - t0 < 0.5
+    env.set_rng_position(0, 1000)
+    assert env.rng_position() == (0, 1000)
+    t0 = time.perf_counter()
+    r = _cli("hsv_env.campaign", "--controllers", "tsmc", "--episodes", str(10**7), "--chunk", "1",
+             "--batch", "1", "--backend", "local", "--out", str(tmp_path / "c"), cwd=tmp_path,
+             timeout=120)  # fmt: skip
+    _one_line_error(r, "chunk")
+    assert time.perf_counter() - t0 < 15 and not (tmp_path / "c").exists()
