@@ -343,3 +343,40 @@ def test_plans_and_replays_are_bounded(tmp_path):
              timeout=120)  # fmt: skip
     _one_line_error(r, "chunk")
     assert time.perf_counter() - t0 < 15 and not (tmp_path / "c").exists()
+
+
+# --------------------------------------------------------------------------- D. SB3 sections
+@pytest.mark.parametrize("extra,key", [
+    ({"ppo": {"bogus": 1}}, "ppo.bogus"),
+    ({"ppo": {"seed": 3}}, "ppo.seed"),
+    ({"ppo": {"device": "cuda"}}, "ppo.device"),
+    ({"sac": {"policy_kwargs": {}}}, "sac.policy_kwargs"),
+    ({"ppo": {"tensorboard_log": "x"}}, "ppo.tensorboard_log"),
+    ({"vec_normalize": {"bogus": True}}, "vec_normalize.bogus"),
+    ({"vec_normalize": {"clip_obs": "big"}}, "vec_normalize.clip_obs"),
+    ({"ppo": {"learning_rate_schedule": "linear"}}, "learning_rate"),
+    ({"ppo": {"n_epochs": 0}}, "ppo.n_epochs"),
+    ({"ppo": {"gamma": 1 + 10**400}}, "ppo.gamma"),
+    ({1: 2}, "1"),
+    ({"bogus": 2}, "bogus"),
+    ({1: 2, "bogus": 2}, "unknown key"),
+    ({"ppo": {"n_steps": 10**9}}, "ppo.n_steps"),
+    ({"policy": {"net_arch": [10**7, 10**7]}}, "policy.net_arch"),
+    ({"sac": {"buffer_size": 10**12}}, "sac.buffer_size"),
+])  # fmt: skip
+def test_sb3_sections_are_checked_with_one_line_naming_the_key(extra, key):
+    from hsv_env.train.config import TrainConfig
+
+    with pytest.raises(ValueError) as e:
+        TrainConfig.from_dict({"total_timesteps": 100, **extra})
+    assert key in str(e.value) and len(str(e.value).splitlines()) == 1, e.value
+    assert type(e.value) is ValueError or isinstance(e.value, InvalidInputError)
+
+
+def test_shipped_sb3_sections_are_accepted():
+    from hsv_env.train.config import TrainConfig
+
+    cfg = TrainConfig.from_dict({"total_timesteps": 100, "algorithm": "sac",
+                                 "sac": {"ent_coef": "auto", "train_freq": 1},
+                                 "vec_normalize": {"norm_obs": True, "clip_obs": 10.0}})  # fmt: skip
+    assert cfg.sac["ent_coef"] == "auto"

@@ -69,9 +69,106 @@ def _section(where: str, data: Any, cls: type, required: tuple[str, ...] = ()) -
 
 def _known(where: str, data: Mapping[str, Any], cls: type) -> None:
     names = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(data) - set(names))
+    unknown = sorted(set(data) - set(names), key=repr)  # keys of any type (YAML ``1:``)
     if unknown:
         raise ValueError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(names)})")
+
+
+#: Keywords of SB3's constructors that the trainer sets itself (never from a configuration).
+TRAINER_KEYS = ("policy", "env", "venv", "seed", "device", "policy_kwargs", "tensorboard_log",
+                "verbose", "_init_setup_model", "training")  # fmt: skip
+#: Keywords of the ``ppo`` section that are the trainer's, not SB3's.
+PPO_EXTRA = {"learning_rate_schedule": ("constant", "linear")}
+#: Ranges of SB3's keywords that decide memory or that SB3 does not check (inclusive).
+SB3_RANGES: dict[str, tuple[float, float]] = {
+    "n_steps": (1, 2**16), "batch_size": (2, 2**16), "n_epochs": (1, 1000),
+    "buffer_size": (1, 2_000_000), "learning_starts": (0, 10**9), "train_freq": (1, 10**6),
+    "gradient_steps": (-1, 10**4), "target_update_interval": (1, 10**6),
+    "stats_window_size": (1, 10**6), "sde_sample_freq": (-1, 10**6),
+    "learning_rate": (0.0, 1.0), "gamma": (0.0, 1.0), "gae_lambda": (0.0, 1.0), "tau": (0.0, 1.0),
+    "clip_range": (0.0, 10.0), "clip_range_vf": (0.0, 10.0), "vf_coef": (0.0, 1e3),
+    "max_grad_norm": (0.0, 1e6), "target_kl": (0.0, 1e3), "clip_obs": (0.0, 1e6),
+    "clip_reward": (0.0, 1e6), "epsilon": (0.0, 1.0),
+}  # fmt: skip
+#: Keywords whose SB3 default is None that a configuration may set to a number.
+NUMBER_OR_NONE = ("clip_range_vf", "target_kl")
+#: Most transitions of one PPO rollout (n_steps x num_envs) and most layers and units of
+#: ``policy.net_arch``: what a configuration may ask to allocate.
+MAX_ROLLOUT = 2**20
+MAX_LAYERS, MAX_WIDTH = 16, 4096
+
+
+def _sb3_signature(name: str) -> dict[str, Any] | None:
+    """The keyword defaults of SB3's ``PPO``, ``SAC`` or ``VecNormalize`` (None without SB3)."""
+    import inspect
+
+    try:
+        if name == "vec_normalize":
+            from stable_baselines3.common.vec_env import VecNormalize as cls
+        else:
+            import stable_baselines3
+
+            cls = getattr(stable_baselines3, name.upper())
+    except ImportError:
+        return None
+    return {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()
+            if k != "self" and p.kind is p.POSITIONAL_OR_KEYWORD}  # fmt: skip
+
+
+def _number(where: str, v: Any, lo: float, hi: float, integer: bool) -> None:
+    if isinstance(v, bool) or not isinstance(v, int | float if not integer else int):
+        raise ValueError(f"{where}: expected {'an integer' if integer else 'a number'}, got {v!r:.60}")
+    try:
+        ok = lo <= float(v) <= hi
+    except OverflowError:
+        ok = False
+    if not ok:
+        raise ValueError(f"{where}: must be in [{lo:g}, {hi:g}], got {v!r:.60}")
+
+
+def sb3_section(where: str, name: str, data: Any) -> dict[str, Any]:
+    """The ``ppo``, ``sac`` or ``vec_normalize`` section checked against the keywords of SB3's
+    constructor (read with :func:`inspect.signature`): string keys it takes, not those the trainer
+    sets (:data:`TRAINER_KEYS`), each of its default's type (a number where SB3's default is a
+    number, a boolean for a boolean, ...), inside :data:`SB3_RANGES`; the ``ppo`` section's
+    ``learning_rate_schedule`` (``linear`` needs ``learning_rate``)."""
+    d = _mapping(where, data or {})
+    sig = _sb3_signature(name)
+    extra = PPO_EXTRA if name == "ppo" else {}
+    for key in sorted(d, key=repr):
+        v, at = d[key], f"{where}.{key}"
+        if not isinstance(key, str):
+            raise ValueError(f"{where}: unknown key {key!r}")
+        if key in TRAINER_KEYS:
+            raise ValueError(f"{at}: set by the trainer, not by the configuration")
+        if key in extra:
+            if v not in extra[key]:
+                raise ValueError(f"{at}: {v!r:.60} is not one of {', '.join(extra[key])}")
+            continue
+        if sig is None:
+            continue  # no SB3: training cannot start anyway; the types are checked when it can
+        if key not in sig:
+            raise ValueError(f"{at}: unknown key (known: {', '.join(k for k in sig if k not in TRAINER_KEYS)})")
+        default = sig[key]
+        lo, hi = SB3_RANGES.get(key, (-1e12, 1e12))
+        if isinstance(default, bool):
+            if not isinstance(v, bool):
+                raise ValueError(f"{at}: expected true or false, got {v!r:.60}")
+        elif isinstance(default, int) and key not in ("learning_rate",):
+            _number(at, v, lo, hi, integer=True)
+        elif isinstance(default, float):
+            _number(at, v, lo, hi, integer=False)
+        elif isinstance(default, str):  # SAC's ent_coef and target_entropy: "auto", "auto_0.1" or a number
+            if not isinstance(v, str):
+                _number(at, v, 0.0, 1e6, integer=False)
+        elif default is None and key in NUMBER_OR_NONE:
+            if v is not None:
+                _number(at, v, lo, hi, integer=False)
+        elif v is not None:
+            raise ValueError(f"{at}: not settable from a configuration (SB3 takes an object)")
+    if d.get("learning_rate_schedule") == "linear" and "learning_rate" not in d:
+        raise ValueError(f"{where}.learning_rate_schedule: linear needs {where}.learning_rate")
+    return d
 
 
 @dataclass(frozen=True)
@@ -109,8 +206,12 @@ class NetworkConfig:
         d = _mapping(where, data)
         _known(where, d, cls)
         arch = d.get("net_arch", [64, 64])
-        if not isinstance(arch, list | tuple) or not arch:
-            raise ValueError(f"{where}.net_arch: expected a list of layer sizes, got {arch!r}")
+        if not isinstance(arch, list | tuple) or not 1 <= len(arch) <= MAX_LAYERS:
+            raise ValueError(
+                f"{where}.net_arch: expected a list of 1 to {MAX_LAYERS} layer sizes, got {arch!r:.80}"
+            )
+        for n in arch:
+            _number(f"{where}.net_arch", n, 1, MAX_WIDTH, integer=True)
         act = d.get("activation", "tanh")
         if act not in ACTIVATIONS:
             raise ValueError(f"{where}.activation: {act!r} is not one of {', '.join(ACTIVATIONS)}")
@@ -296,6 +397,13 @@ class TrainConfig:
                 "stages' conditions instead of oversample"
             )
         env = _mapping(f"{where}: env", d.get("env") or {})
+        ppo = sb3_section(f"{where}: ppo", "ppo", d.get("ppo"))
+        num_envs = _int(f"{where}: num_envs", d.get("num_envs", 16), lo=1)
+        if algo == "ppo" and ppo.get("n_steps", 2048) * num_envs > MAX_ROLLOUT:
+            raise ValueError(
+                f"{where}: ppo.n_steps: n_steps x num_envs = {ppo.get('n_steps', 2048) * num_envs} "
+                f"transitions per rollout, more than {MAX_ROLLOUT}"
+            )
         oversample = OversampleConfig.from_dict(over, f"{where}: oversample") if over else None
         if oversample is not None:
             _check_band(f"{where}: oversample.altitude", env.get("conditions"), oversample.altitude)
@@ -303,7 +411,7 @@ class TrainConfig:
             total_timesteps=_int(f"{where}: total_timesteps", d["total_timesteps"], lo=1),
             algorithm=algo,
             seed=_int(f"{where}: seed", d.get("seed", 0)),
-            num_envs=_int(f"{where}: num_envs", d.get("num_envs", 16), lo=1),
+            num_envs=num_envs,
             torch_threads=_int(f"{where}: torch_threads", d.get("torch_threads", 1), lo=1),
             frame_stack=_int(f"{where}: frame_stack", d.get("frame_stack", 1), lo=1),
             features=optional("features"),
@@ -312,9 +420,11 @@ class TrainConfig:
             action=_action(f"{where}: action", optional("action"), optional("residual")),
             env_id=env_id,
             env=env,
-            vec_normalize=optional("vec_normalize"),
-            ppo=_mapping(f"{where}: ppo", d.get("ppo") or {}),
-            sac=_mapping(f"{where}: sac", d.get("sac") or {}),
+            vec_normalize=None
+            if optional("vec_normalize") is None
+            else sb3_section(f"{where}: vec_normalize", "vec_normalize", d["vec_normalize"]),
+            ppo=ppo,
+            sac=sb3_section(f"{where}: sac", "sac", d.get("sac")),
             policy=NetworkConfig.from_dict(d.get("policy") or {}, f"{where}: policy"),
             eval=EvalConfig.from_dict(d.get("eval") or {}, f"{where}: eval"),
             checkpoint_freq_steps=_int(
