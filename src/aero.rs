@@ -23,13 +23,22 @@
 //!
 //! Written once over [`Real`]: the fits and their assembly serve `f64` ([`coefficients`], the
 //! nominal model) and the lane vectors of the batch alike. Each surface's increments (its CL,
-//! CD, CY, Cl, Cm and Cn terms) are multiplied by that surface's effectiveness λ (1 = intact,
-//! exact; the actuator faults' input, held in [`crate::actuator::ActuatorHold`]). The powers of a and M
+//! CD, CY, Cl, Cm and Cn terms) are scaled by that surface's effectiveness λ from their
+//! undeflected value (docs/model.md §7.1, version 4; the actuator faults' input, held in
+//! [`crate::actuator::ActuatorHold`]):
+//!
+//! ```text
+//! C_j(α, M, δ_j) → C_j(α, M, 0) + λ_j (C_j(α, M, δ_j) − C_j(α, M, 0))
+//! ```
+//!
+//! evaluated, lane by lane, only where λ_j ≠ 1: a lane at λ_j = 1 keeps C_j(α, M, δ_j) itself
+//! (a select), so that an intact surface is the unfaulted assembly bit for bit, and the
+//! undeflected increments are computed only when some lane has a fault. The powers of a and M
 //! are computed once per evaluation (private `Pw`), with no allocation and no `powi`. Most fits
 //! share one of three polynomial forms (13 terms in a and M; bilinear in d; quadratic in d), each
 //! evaluated by one function over a coefficient table; CYβ, Cm_δr and Cnβ have forms of their own.
 
-use crate::num::{Lhs, Real};
+use crate::num::{Lhs, Mask, Real};
 
 /// Reference span b (m), chord c̄ (m), area S (m²) (docs/model.md §2)
 pub const SPAN_M: f64 = 18.288;
@@ -639,9 +648,67 @@ where
     )
 }
 
+/// The increments [CL, CD, CY, Cl, Cm, Cn] of one elevon at deflection d (deg), as fitted
+/// (docs/model.md §3.2), before the left elevon's lateral sign.
+#[inline(always)]
+fn elevon_increments<T: Real>(p: &Pw<T>, d: T) -> [T; 6]
+where
+    f64: Lhs<T>,
+{
+    [
+        CL_DELTA.at(p, d),
+        CD_DELTA.at(p, d),
+        CY_DELTA.at(p, d),
+        CROLL_DELTA.at(p, d),
+        CM_DELTA.at(p, d),
+        CN_DELTA.at(p, d),
+    ]
+}
+
+/// The increments [CL, CD, CY, Cl, Cm, Cn] of the rudder at deflection d (deg), as fitted
+/// (docs/model.md §3.2); the rudder has no lift term (0).
+#[inline(always)]
+fn rudder_increments<T: Real>(p: &Pw<T>, d: T) -> [T; 6]
+where
+    f64: Lhs<T>,
+{
+    [
+        T::splat(0.0),
+        CD_RUDDER.at(p, d),
+        CY_RUDDER.at(p, d),
+        CROLL_RUDDER.at(p, d),
+        cm_rudder_pw(p, d),
+        CN_RUDDER.at(p, d),
+    ]
+}
+
+/// Lanes whose effectiveness λ is not exactly 1 (a NaN λ counts as intact; the fault's
+/// validation rejects it before it reaches a hold).
+#[inline(always)]
+fn faulted_lanes<T: Real>(lambda: T) -> T::Mask {
+    let one = T::splat(1.0);
+    lambda.lt(one).or(lambda.gt(one))
+}
+
+/// docs/model.md §7.1 (version 4): the increments `inc` of a surface at effectiveness λ,
+/// C(0) + λ (C(δ) − C(0)) with `at_zero` = C(0), in the lanes of `hit`; the other lanes keep
+/// `inc` itself, so that λ = 1 is the unfaulted assembly bit for bit (C(0) + 1·(C(δ) − C(0)) is
+/// not C(δ) in floating point).
+#[inline(always)]
+fn scaled_from_zero<T: Real>(inc: [T; 6], at_zero: [T; 6], lambda: T, hit: T::Mask) -> [T; 6] {
+    let mut out = inc;
+    for i in 0..6 {
+        out[i] = T::select(hit, at_zero[i] + lambda * (inc[i] - at_zero[i]), inc[i]);
+    }
+    out
+}
+
 /// The six totals of docs/model.md §3.1 [CL, CD, CY, Cl, Cm, Cn] from the clamped powers, the
 /// deflections [δR, δL, δr] (deg), β (rad), the rates [p, q, r] (rad/s), the damping factors
-/// b/(2V), c̄/(2V) (s) and the effectiveness λ of each surface.
+/// b/(2V), c̄/(2V) (s) and the effectiveness λ of each surface (docs/model.md §7.1, version 4:
+/// each increment is scaled from its undeflected value). The undeflected increments are
+/// evaluated only when some lane has a λ ≠ 1, so that an unfaulted batch pays two comparisons
+/// per surface and nothing else.
 #[inline(always)]
 fn totals<T: Real>(
     p: &Pw<T>,
@@ -657,27 +724,35 @@ where
 {
     let [d_r, d_l, d_rud] = d;
     let [k_r, k_l, k_rud] = effectiveness;
+    let mut inc_r = elevon_increments(p, d_r);
+    let mut inc_l = elevon_increments(p, d_l);
+    let mut inc_rud = rudder_increments(p, d_rud);
+    let (hit_r, hit_l, hit_rud) = (faulted_lanes(k_r), faulted_lanes(k_l), faulted_lanes(k_rud));
+    if hit_r.or(hit_l).any() {
+        // both elevons use the same fits: one set of undeflected increments
+        let at_zero = elevon_increments(p, T::splat(0.0));
+        inc_r = scaled_from_zero(inc_r, at_zero, k_r, hit_r);
+        inc_l = scaled_from_zero(inc_l, at_zero, k_l, hit_l);
+    }
+    if hit_rud.any() {
+        let at_zero = rudder_increments(p, T::splat(0.0));
+        inc_rud = scaled_from_zero(inc_rud, at_zero, k_rud, hit_rud);
+    }
+    let [cl_r, cd_r, cy_r, croll_r, cm_r, cn_r] = inc_r;
+    let [cl_l, cd_l, cy_l, croll_l, cm_l, cn_l] = inc_l;
+    let [_, cd_rud, cy_rud, croll_rud, cm_rud, cn_rud] = inc_rud;
     // docs/model.md §3.1: left-elevon increments are the right-elevon fits at δL, with a minus sign
-    // in the lateral coefficients CY, Cl, Cn; each surface's increments times its λ.
-    let c_lift = CL_ALPHA.at(p) + k_r * CL_DELTA.at(p, d_r) + k_l * CL_DELTA.at(p, d_l);
-    let c_drag = CD_ALPHA.at(p)
-        + k_r * CD_DELTA.at(p, d_r)
-        + k_l * CD_DELTA.at(p, d_l)
-        + k_rud * CD_RUDDER.at(p, d_rud);
-    let c_side = cy_beta_pw(p) * beta + k_r * CY_DELTA.at(p, d_r) - k_l * CY_DELTA.at(p, d_l)
-        + k_rud * CY_RUDDER.at(p, d_rud);
-    let c_roll = CROLL_BETA.at(p) * beta + k_r * CROLL_DELTA.at(p, d_r)
-        - k_l * CROLL_DELTA.at(p, d_l)
-        + k_rud * CROLL_RUDDER.at(p, d_rud)
+    // in the lateral coefficients CY, Cl, Cn (summed in the order §3.1 writes them).
+    let c_lift = CL_ALPHA.at(p) + cl_r + cl_l;
+    let c_drag = CD_ALPHA.at(p) + cd_r + cd_l + cd_rud;
+    let c_side = cy_beta_pw(p) * beta + cy_r - cy_l + cy_rud;
+    let c_roll = CROLL_BETA.at(p) * beta + croll_r - croll_l
+        + croll_rud
         + CROLL_P.at(p) * w[0] * kb
         + CROLL_R.at(p) * w[2] * kb;
-    let c_pitch = CM_ALPHA.at(p)
-        + k_r * CM_DELTA.at(p, d_r)
-        + k_l * CM_DELTA.at(p, d_l)
-        + k_rud * cm_rudder_pw(p, d_rud)
-        + CM_Q.at(p) * w[1] * kc;
-    let c_yaw = cn_beta_pw(p) * beta + k_r * CN_DELTA.at(p, d_r) - k_l * CN_DELTA.at(p, d_l)
-        + k_rud * CN_RUDDER.at(p, d_rud)
+    let c_pitch = CM_ALPHA.at(p) + cm_r + cm_l + cm_rud + CM_Q.at(p) * w[1] * kc;
+    let c_yaw = cn_beta_pw(p) * beta + cn_r - cn_l
+        + cn_rud
         + CN_P.at(p) * w[0] * kb
         + CN_R.at(p) * w[2] * kb;
     [c_lift, c_drag, c_side, c_roll, c_pitch, c_yaw]
@@ -965,59 +1040,176 @@ mod tests {
         assert!((cd0 + 5e-4).abs() < 1e-4, "CD_δ(0) = {cd0:e}");
     }
 
-    /// A surface's effectiveness λ (the actuator faults) scales exactly its increments; λ = 1 is
-    /// the nominal assembly bit for bit.
-    #[test]
-    fn effectiveness_scales_one_surfaces_increments() {
-        let inp = full_point();
-        let at = |lambda: [f64; 3]| {
-            assemble(
-                inp.mach,
-                inp.alpha_rad,
-                inp.beta_rad,
-                [inp.p, inp.q, inp.r],
-                inp.airspeed,
-                1.0 / inp.airspeed,
-                [inp.delta_right, inp.delta_left, inp.delta_rudder],
-                lambda,
-            )
-        };
-        assert_eq!(at([1.0; 3]), as_array(&coefficients(&inp)));
-        let (a, m) = (2.0, 15.0);
-        let (dl, drud) = (-1.0, 0.5);
-        // Rudder at λ = 0.25: each rudder term keeps a quarter.
-        let full = at([1.0; 3]);
-        let part = at([1.0, 1.0, 0.25]);
-        let rudder = [
-            0.0,
-            cd_rudder(a, m, drud),
-            cy_rudder(a, m, drud),
-            croll_rudder(a, m, drud),
-            cm_rudder(a, m, drud),
-            cn_rudder(a, m, drud),
-        ];
-        for k in 0..6 {
-            let want = full[k] - 0.75 * rudder[k];
-            assert!(
-                (part[k] - want).abs() <= 1e-15 * full[k].abs().max(1e-3),
-                "coef {k}"
-            );
+    /// The assembly at `inp` with the effectiveness `lambda` of [δR, δL, δr].
+    fn assembled(inp: &AeroInput, lambda: [f64; 3]) -> [f64; 6] {
+        assemble(
+            inp.mach,
+            inp.alpha_rad,
+            inp.beta_rad,
+            [inp.p, inp.q, inp.r],
+            inp.airspeed,
+            1.0 / inp.airspeed,
+            [inp.delta_right, inp.delta_left, inp.delta_rudder],
+            lambda,
+        )
+    }
+
+    /// The increments [CL, CD, CY, Cl, Cm, Cn] of surface `j` (0 right elevon, 1 left elevon,
+    /// 2 rudder) at d (deg), by the public fits, the left elevon's lateral sign applied.
+    fn increments_by_hand(j: usize, a: f64, m: f64, d: f64) -> [f64; 6] {
+        match j {
+            0 | 1 => {
+                let s = if j == 0 { 1.0 } else { -1.0 };
+                [
+                    cl_delta(a, m, d),
+                    cd_delta(a, m, d),
+                    s * cy_delta(a, m, d),
+                    s * croll_delta(a, m, d),
+                    cm_delta(a, m, d),
+                    s * cn_delta(a, m, d),
+                ]
+            }
+            _ => [
+                0.0,
+                cd_rudder(a, m, d),
+                cy_rudder(a, m, d),
+                croll_rudder(a, m, d),
+                cm_rudder(a, m, d),
+                cn_rudder(a, m, d),
+            ],
         }
-        // The left elevon gone: its increments leave, with the lateral signs of §3.1.
-        let no_left = at([1.0, 0.0, 1.0]);
-        let left = [
-            cl_delta(a, m, dl),
-            cd_delta(a, m, dl),
-            -cy_delta(a, m, dl),
-            -croll_delta(a, m, dl),
-            cm_delta(a, m, dl),
-            -cn_delta(a, m, dl),
-        ];
-        for k in 0..6 {
-            let want = full[k] - left[k];
-            assert!(
-                (no_left[k] - want).abs() <= 1e-15 * full[k].abs().max(1e-3),
-                "coef {k}"
+    }
+
+    /// docs/model.md §7.1 (version 4): surface j at effectiveness λ changes each total by
+    /// (λ − 1)(C_j(δ_j) − C_j(0)), computed by hand from the public fits at δ_j and at 0, for
+    /// each surface over a grid of α, M, δ and λ (λ = 0 included); the other surfaces stay as
+    /// they are.
+    #[test]
+    fn effectiveness_scales_increments_from_the_undeflected_surface() {
+        let mut checked = 0;
+        for (mach, alpha_deg) in [
+            (5.0, -2.0),
+            (10.0, 0.0),
+            (15.0, 2.0),
+            (19.0, 5.0),
+            (23.0, 10.0),
+        ] {
+            for (dr, dl, drud) in [(1.0, -1.0, 0.5), (-7.0, 3.0, -4.0), (12.0, 12.0, 15.0)] {
+                let inp = AeroInput {
+                    mach,
+                    alpha_rad: f64::to_radians(alpha_deg),
+                    delta_right: f64::to_radians(dr),
+                    delta_left: f64::to_radians(dl),
+                    delta_rudder: f64::to_radians(drud),
+                    ..full_point()
+                };
+                // the fits' arguments as the assembly forms them (deg, through the radians)
+                let a = inp.alpha_rad * DEG_PER_RAD;
+                let defl = [
+                    inp.delta_right * DEG_PER_RAD,
+                    inp.delta_left * DEG_PER_RAD,
+                    inp.delta_rudder * DEG_PER_RAD,
+                ];
+                let full = assembled(&inp, [1.0; 3]);
+                for j in 0..3 {
+                    let at_d = increments_by_hand(j, a, mach, defl[j]);
+                    let at_0 = increments_by_hand(j, a, mach, 0.0);
+                    for lambda in [0.0, 0.3, 0.55, 0.8, 0.999] {
+                        let mut l = [1.0; 3];
+                        l[j] = lambda;
+                        let got = assembled(&inp, l);
+                        for k in 0..6 {
+                            let faulty = at_0[k] + lambda * (at_d[k] - at_0[k]);
+                            let want = full[k] - at_d[k] + faulty;
+                            let tol = 1e-14 * (full[k].abs() + at_d[k].abs() + at_0[k].abs());
+                            assert!(
+                                (got[k] - want).abs() <= tol,
+                                "M={mach} a={alpha_deg} surface {j} λ={lambda} coef {k}: \
+                                 {:e} vs {:e}",
+                                got[k],
+                                want
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 5 * 3 * 3 * 5 * 6);
+    }
+
+    /// λ = 1 on every surface is the nominal assembly bit for bit, at any deflection; and a λ
+    /// below 1 on one surface leaves the other surfaces' lanes of a batch bit-identical.
+    #[test]
+    fn unit_effectiveness_is_the_nominal_assembly_bit_for_bit() {
+        for (mach, alpha_deg) in [(4.0, -4.0), (15.0, 2.0), (19.0, 2.0), (24.0, 12.0)] {
+            for (dr, dl, drud) in [(0.0, 0.0, 0.0), (1.0, -1.0, 0.5), (-20.0, 20.0, -13.0)] {
+                let inp = AeroInput {
+                    mach,
+                    alpha_rad: f64::to_radians(alpha_deg),
+                    delta_right: f64::to_radians(dr),
+                    delta_left: f64::to_radians(dl),
+                    delta_rudder: f64::to_radians(drud),
+                    ..full_point()
+                };
+                let nominal = as_array(&coefficients(&inp));
+                let got = assembled(&inp, [1.0; 3]);
+                assert_eq!(got.map(f64::to_bits), nominal.map(f64::to_bits));
+                // A 4-lane batch: lane 0 intact, lanes 1-3 with a fault on one surface each.
+                use crate::num::V;
+                let splat = |x: f64| V::<4>([x; 4]);
+                let lam =
+                    |j: usize| V::<4>(std::array::from_fn(|l| if l == j + 1 { 0.4 } else { 1.0 }));
+                let lanes = assemble(
+                    splat(inp.mach),
+                    splat(inp.alpha_rad),
+                    splat(inp.beta_rad),
+                    [splat(inp.p), splat(inp.q), splat(inp.r)],
+                    splat(inp.airspeed),
+                    splat(1.0 / inp.airspeed),
+                    [
+                        splat(inp.delta_right),
+                        splat(inp.delta_left),
+                        splat(inp.delta_rudder),
+                    ],
+                    [lam(0), lam(1), lam(2)],
+                );
+                for k in 0..6 {
+                    assert_eq!(lanes[k].0[0].to_bits(), nominal[k].to_bits(), "coef {k}");
+                    for j in 0..3 {
+                        let mut l = [1.0; 3];
+                        l[j] = 0.4;
+                        let one = assembled(&inp, l);
+                        assert_eq!(lanes[k].0[j + 1].to_bits(), one[k].to_bits(), "coef {k}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// docs/model.md §7.1: at Mach 19, α = 2°, every surface at zero, the rudder gone (λ = 0)
+    /// changes nothing at its onset (version 3 dropped Cm from 0.00457 to 0.00189, the rudder's
+    /// Cm_δr(2°, 19, 0)); the moving surface then keeps only λ of its increment.
+    #[test]
+    fn a_fault_at_zero_deflection_changes_nothing() {
+        let inp = AeroInput {
+            mach: 19.0,
+            alpha_rad: 2.0_f64.to_radians(),
+            airspeed: 5800.0,
+            ..Default::default()
+        };
+        let intact = assembled(&inp, [1.0; 3]);
+        assert!((intact[4] - 0.00457).abs() < 5e-6, "Cm = {:e}", intact[4]);
+        // what version 3 did: Cm less the rudder's whole increment at zero deflection
+        let v3 = intact[4] - cm_rudder(2.0, 19.0, 0.0);
+        assert!((v3 - 0.00189).abs() < 5e-6, "v3 Cm = {v3:e}");
+        for lambda in [[1.0, 1.0, 0.0], [0.0, 1.0, 1.0], [1.0, 0.3, 1.0], [0.0; 3]] {
+            let got = assembled(&inp, lambda);
+            // C(0) + λ (C(0) − C(0)) is C(0) exactly
+            assert_eq!(
+                got.map(f64::to_bits),
+                intact.map(f64::to_bits),
+                "λ {lambda:?}"
             );
         }
     }

@@ -633,8 +633,8 @@ pub fn loads_at(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty) -> (AirDa
     loads_at_with_effectiveness(x, vehicle, unc, [1.0; 3])
 }
 
-/// [`loads_at`] with each surface's aerodynamic increments times its effectiveness λ_j
-/// (docs/model.md §7.1).
+/// [`loads_at`] with each surface's aerodynamic increments scaled by its effectiveness λ_j from
+/// their undeflected value (docs/model.md §7.1, version 4).
 pub fn loads_at_with_effectiveness(
     x: &StateVector,
     vehicle: &Vehicle,

@@ -4,9 +4,11 @@
 //! t_f on, unseen by the controller. It is sampled at the start of each control step and held
 //! over it (like the shift, §5.3): it acts over control step k when t_k ≥ t_f. Kinds:
 //! - `none`;
-//! - `effectiveness`: every aerodynamic increment of surface j in §3.1 (its CL, CD, CY, Cl, Cm
-//!   and Cn terms as fitted, the left elevon's lateral minus sign kept) is multiplied by
-//!   λ ∈ [0, 1]; the surface moves and is measured normally;
+//! - `effectiveness` (version 4): every aerodynamic increment of surface j in §3.1 (its CL, CD,
+//!   CY, Cl, Cm and Cn terms, the left elevon's lateral minus sign kept) is scaled by λ ∈ [0, 1]
+//!   from its undeflected value, C_j(α, M, δ_j) → C_j(α, M, 0) + λ (C_j(α, M, δ_j) − C_j(α, M, 0))
+//!   (`crate::aero`): a fault with the surface at zero changes nothing at its onset, and λ = 1
+//!   is the intact surface bit for bit; the surface moves and is measured normally;
 //! - `stuck`: surface j ignores its command and moves, with its normal lag and rate limit, to
 //!   clamp(δ_j(t_k*) + Δ, ±20°), δ_j(t_k*) its actual position at the start of the first faulted
 //!   step k*, and stays there;

@@ -1,7 +1,7 @@
 //! Actuator faults and transport delay (docs/model.md §7.1) against independent computations:
 //! a stuck surface reaches its frozen command δ_j(t_k*) + Δ with the normal rate limit and lag
-//! (the closed-form response of the first-order actuator), λ = 0 removes a surface's increments
-//! from the coefficients (the §3.2 fits assembled here, by hand), ρ scales the rate limit and
+//! (the closed-form response of the first-order actuator), λ scales a surface's increments from
+//! their undeflected value (version 4; the §3.2 fits assembled here, by hand), ρ scales the rate limit and
 //! the time constant, a delayed episode is the undelayed one flown with the shifted actions,
 //! and the fault and delay values never touch the env generator.
 
@@ -144,7 +144,8 @@ fn rate_factor_scales_the_rate_limit_and_the_time_constant() {
 }
 
 /// The six coefficients of docs/model.md §3.1 assembled here from the public §3.2 fits, with
-/// each surface's increments times λ (the left elevon's lateral terms with their minus sign).
+/// each surface's increments scaled by λ from their undeflected value (docs/model.md §7.1,
+/// version 4: C(0) + λ (C(δ) − C(0)); the left elevon's lateral terms with their minus sign).
 fn coefficients_by_hand(
     a: f64,
     m: f64,
@@ -157,27 +158,30 @@ fn coefficients_by_hand(
     let (kb, kc) = (SPAN_M / (2.0 * v), CHORD_M / (2.0 * v));
     let [dr, dl, dd] = d;
     let [lr, ll, lrud] = lam;
-    let cl = aero::cl_alpha(a, m) + lr * aero::cl_delta(a, m, dr) + ll * aero::cl_delta(a, m, dl);
+    // one increment of surface at deflection x and effectiveness l
+    let inc = |fit: fn(f64, f64, f64) -> f64, x: f64, l: f64| {
+        let c0 = fit(a, m, 0.0);
+        c0 + l * (fit(a, m, x) - c0)
+    };
+    let cl = aero::cl_alpha(a, m) + inc(aero::cl_delta, dr, lr) + inc(aero::cl_delta, dl, ll);
     let cd = aero::cd_alpha(a, m)
-        + lr * aero::cd_delta(a, m, dr)
-        + ll * aero::cd_delta(a, m, dl)
-        + lrud * aero::cd_rudder(a, m, dd);
-    let cy = aero::cy_beta(a, m) * beta + lr * aero::cy_delta(a, m, dr)
-        - ll * aero::cy_delta(a, m, dl)
-        + lrud * aero::cy_rudder(a, m, dd);
-    let croll = aero::croll_beta(a, m) * beta + lr * aero::croll_delta(a, m, dr)
-        - ll * aero::croll_delta(a, m, dl)
-        + lrud * aero::croll_rudder(a, m, dd)
+        + inc(aero::cd_delta, dr, lr)
+        + inc(aero::cd_delta, dl, ll)
+        + inc(aero::cd_rudder, dd, lrud);
+    let cy = aero::cy_beta(a, m) * beta + inc(aero::cy_delta, dr, lr) - inc(aero::cy_delta, dl, ll)
+        + inc(aero::cy_rudder, dd, lrud);
+    let croll = aero::croll_beta(a, m) * beta + inc(aero::croll_delta, dr, lr)
+        - inc(aero::croll_delta, dl, ll)
+        + inc(aero::croll_rudder, dd, lrud)
         + aero::croll_p(a, m) * w[0] * kb
         + aero::croll_r(a, m) * w[2] * kb;
     let cm = aero::cm_alpha(a, m)
-        + lr * aero::cm_delta(a, m, dr)
-        + ll * aero::cm_delta(a, m, dl)
-        + lrud * aero::cm_rudder(a, m, dd)
+        + inc(aero::cm_delta, dr, lr)
+        + inc(aero::cm_delta, dl, ll)
+        + inc(aero::cm_rudder, dd, lrud)
         + aero::cm_q(a, m) * w[1] * kc;
-    let cn = aero::cn_beta(a, m) * beta + lr * aero::cn_delta(a, m, dr)
-        - ll * aero::cn_delta(a, m, dl)
-        + lrud * aero::cn_rudder(a, m, dd)
+    let cn = aero::cn_beta(a, m) * beta + inc(aero::cn_delta, dr, lr) - inc(aero::cn_delta, dl, ll)
+        + inc(aero::cn_rudder, dd, lrud)
         + aero::cn_p(a, m) * w[0] * kb
         + aero::cn_r(a, m) * w[2] * kb;
     [cl, cd, cy, croll, cm, cn]

@@ -17,7 +17,9 @@
 //! derivatives of `aero.rs` with the true factors.
 //!
 //! Actuator faults (docs/model.md §7.1) are part of the truth: an `effectiveness` fault scales
-//! surface j's increments and its column of G by λ_j; a `stuck` surface's column is zero, and the
+//! surface j's increments from their undeflected value, C_j(0) + λ_j (C_j(δ_j) − C_j(0)), which
+//! the true ω̇ (and so f) contains through `dynamics::loads_at_with_effectiveness`, and its
+//! column of G by λ_j (the derivative of that form in δ_j); a `stuck` surface's column is zero, and the
 //! law then allocates by weighted least squares of the moment error, u = (I_C G)⁺ I_C v (why, and
 //! why it still cannot fly a stuck elevon: docs/controllers.md, "The oracle's allocation with a
 //! stuck surface"). A `rate_limit` fault changes no term of the rate model.
@@ -121,7 +123,8 @@ pub fn true_rate_model(
     let qs = air.qbar_pa * AREA_M2;
     let c_bw = dynamics::dcm_wb(air.alpha_rad, air.beta_rad).transpose();
     // columns j = δR, δL, δr: ∂M_O/∂δ_j and ∂F/∂δ_j (body axes), times λ_j (docs/model.md
-    // §7.1); a stuck surface does not answer its command: its column is zero.
+    // §7.1: ∂/∂δ_j of C_j(0) + λ_j (C_j(δ_j) − C_j(0)) is λ_j ∂C_j/∂δ_j); a stuck surface does
+    // not answer its command: its column is zero.
     let mut dw_dsurf = Matrix3::zeros();
     for j in 0..3 {
         let lam = if truth.stuck[j] {

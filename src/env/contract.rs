@@ -1015,7 +1015,7 @@ pub const RESET_OPTIONS: &[ResetOption] = &[
         flat: "fault_effectiveness",
         kind: Kind::Float,
         unit: "",
-        doc: "effectiveness: factor lambda on the surface's aerodynamic increments, in [0, 1] (default 1)",
+        doc: "effectiveness: factor lambda on the surface's aerodynamic increments from their undeflected value, in [0, 1] (default 1)",
         set: |o, v| o.fault_effectiveness = Some(v.f64()),
         get: |s| Value::Float(s.fault.effectiveness),
     },
