@@ -404,3 +404,95 @@ fn a_parameter_that_does_not_apply_is_accepted_at_its_default_only() {
         .to_string();
     assert!(e.starts_with("invalid delay:"), "{e}");
 }
+
+#[test]
+fn the_faults_benchmark_draws_the_version_4_distribution() {
+    // docs/benchmark.md §3.2 (version 4): kind 25 % each; surface uniform over the three for
+    // effectiveness and rate_limit, over the elevons for stuck; t_f U[1, 6] s, λ U[0.3, 0.8],
+    // Δ U[−3, 3]°, ρ U[0.2, 0.5]; delay uniform over 0…4 for every kind; severity mild,
+    // moderate or severe equally likely.
+    let dist = ScenarioDistribution::faults_benchmark();
+    let n = 8000;
+    let mut kinds = [0usize; 4];
+    let mut surfaces = [[0usize; 3]; 4];
+    let mut delays = [[0usize; 5]; 4];
+    let mut severities = [0usize; 4];
+    let mut range = |x: f64, lo: f64, hi: f64, what: &str| {
+        assert!((lo..=hi).contains(&x), "{what} {x} outside [{lo}, {hi}]");
+    };
+    for seed in 0..n {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let sc = scenario::resolve(&ScenarioOptions::default(), &dist, &mut rng).unwrap();
+        let f = sc.fault;
+        let k = f.kind as usize;
+        kinds[k] += 1;
+        surfaces[k][f.surface as usize] += 1;
+        delays[k][sc.delay_steps as usize] += 1;
+        severities[sc.severity as usize] += 1;
+        match f.kind {
+            FaultKind::None => assert_eq!(f, FaultSpec::none()),
+            FaultKind::Effectiveness => {
+                range(f.onset_s, 1.0, 6.0, "onset");
+                range(f.effectiveness, 0.3, 0.8, "λ");
+                assert_eq!((f.offset_deg, f.rate_factor), (0.0, 1.0));
+            }
+            FaultKind::Stuck => {
+                range(f.onset_s, 1.0, 6.0, "onset");
+                range(f.offset_deg, -3.0, 3.0, "Δ");
+                assert_ne!(
+                    f.surface,
+                    Surface::Rudder,
+                    "a stuck rudder is out of the draw"
+                );
+                assert_eq!((f.effectiveness, f.rate_factor), (1.0, 1.0));
+            }
+            FaultKind::RateLimit => {
+                range(f.onset_s, 1.0, 6.0, "onset");
+                range(f.rate_factor, 0.2, 0.5, "ρ");
+                assert_eq!((f.effectiveness, f.offset_deg), (1.0, 0.0));
+            }
+        }
+    }
+    // frequencies within 4.5 binomial standard deviations
+    let close = |count: usize, total: usize, p: f64, what: &str| {
+        let sd = (p * (1.0 - p) / total as f64).sqrt();
+        let f = count as f64 / total as f64;
+        assert!((f - p).abs() < 4.5 * sd, "{what}: {f} vs {p} (n {total})");
+    };
+    for (k, &c) in kinds.iter().enumerate() {
+        close(c, n as usize, 0.25, &format!("kind {k}"));
+        for d in 0..5 {
+            close(delays[k][d], c, 0.2, &format!("kind {k} delay {d}"));
+        }
+    }
+    for k in [FaultKind::Effectiveness, FaultKind::RateLimit] {
+        let k = k as usize;
+        for s in 0..3 {
+            close(
+                surfaces[k][s],
+                kinds[k],
+                1.0 / 3.0,
+                &format!("kind {k} surface {s}"),
+            );
+        }
+    }
+    let stuck = FaultKind::Stuck as usize;
+    assert_eq!(surfaces[stuck][Surface::Rudder as usize], 0);
+    close(surfaces[stuck][0], kinds[stuck], 0.5, "stuck right elevon");
+    assert_eq!(severities[0], 0, "no nominal episode");
+    for &c in &severities[1..] {
+        close(c, n as usize, 1.0 / 3.0, "severity");
+    }
+    // a stuck rudder stays available through the options
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let opts = ScenarioOptions {
+        fault_kind: Some(FaultKind::Stuck),
+        fault_surface: Some(Surface::Rudder),
+        ..ScenarioOptions::default()
+    };
+    let sc = scenario::resolve(&opts, &dist, &mut rng).unwrap();
+    assert_eq!(
+        (sc.fault.kind, sc.fault.surface),
+        (FaultKind::Stuck, Surface::Rudder)
+    );
+}

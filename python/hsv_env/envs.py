@@ -106,6 +106,11 @@ class HSVCentroidEnv(gym.Env):
     ``"human"`` or ``None`` (default).
 
     ## Version History
+    * v0 (benchmark v4 of the faults): an ``effectiveness`` fault scales the surface's
+      increments from their undeflected value (docs/model.md §7.1; λ = 1 and episodes without
+      such a fault unchanged, value for value); ``HSVCentroidFaults-v0`` draws every kind
+      (25 % each, a stuck fault on an elevon), λ U[0.3, 0.8] and delays of 0…4 steps
+      (docs/benchmark.md §3.2).
     * v0 (benchmark v3): actuator faults and transport delay, off by default (the episodes of
       v2 are unchanged): keywords ``fault_weights`` and ``delay_steps``, reset options ``fault``
       and ``delay``, ``info["fault"]``; ``HSVCentroidFaults-v0`` registered.

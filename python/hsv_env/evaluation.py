@@ -16,7 +16,9 @@ never the measured ones) over the steps flown (k = 1..N):
 - ``rms_after_onset``: RMS of |e| over the steps with t ≥ t0, the shift onset (what the shift
   does, without the start); the whole episode when there is no shift (nominal) and, **choice**,
   for an episode that left the envelope before its onset (so that such a failure keeps its large
-  error in every mean instead of dropping out as undefined);
+  error in every mean instead of dropping out as undefined); ``rms_after_onset_p``, ``_q``,
+  ``_r``: the RMS of e_i over the same steps (the per-axis figures of the faults tables,
+  docs/benchmark.md §3.2);
 - ``iae_p``, ``iae_q``, ``iae_r``: Σ |e_i| Δt (deg);
 - ``peak_error_after_onset_p``, ``_q``, ``_r``: max |e_i| over t ≥ t0 (over the steps flown
   when there is no shift or the episode ended before its onset);
@@ -24,6 +26,10 @@ never the measured ones) over the steps flown (k = 1..N):
   (clipped) virtual deflection, u_0 the trim at reset;
 - ``saturation``: fraction of steps in which a commanded surface (δe ± δa, δr) is at ±20°;
 - ``success``: the episode ran its full length without leaving the envelope.
+
+Each :class:`EpisodeResult` also names its episode's fault kind, faulty surface (``"none"``
+without a fault) and transport delay (control steps), the columns ``fault_kind``,
+``fault_surface`` and ``delay`` of the bench's ``episodes.csv``, to group by.
 
 A suite result gives, per severity, the success rate and, for every metric, the mean, the IQM
 and the 95th percentile with 95 % bootstrap intervals of the mean and the IQM
@@ -53,7 +59,7 @@ from .options import SEVERITIES, flatten_reset_options
 
 DT = _core.CONTROL_PERIOD_S
 METRICS = (
-    "rms", "rms_after_onset", "rms_p", "rms_q", "rms_r", "iae_p", "iae_q", "iae_r",
+    "rms", "rms_after_onset", "rms_after_onset_p", "rms_after_onset_q", "rms_after_onset_r", "rms_p", "rms_q", "rms_r", "iae_p", "iae_q", "iae_r",
     "peak_error_after_onset_p", "peak_error_after_onset_q", "peak_error_after_onset_r",
     "control_variation", "saturation",
 )  # fmt: skip
@@ -157,7 +163,8 @@ def select(
 # --------------------------------------------------------------------------- metrics
 @dataclass
 class EpisodeResult:
-    """Metrics of one episode plus, optionally, its time history."""
+    """Metrics of one episode plus, optionally, its time history, and the episode's fault
+    (kind, faulty surface: ``"none"`` without a fault) and transport delay (control steps)."""
 
     id: str
     severity: str
@@ -166,6 +173,23 @@ class EpisodeResult:
     termination_reason: str | None
     metrics: dict[str, float]
     trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
+    fault_kind: str = "none"
+    fault_surface: str = "none"
+    delay: int = 0
+
+
+#: The fields of :class:`EpisodeResult` that name an episode's fault and delay (the columns of
+#: ``episodes.csv`` to group by).
+FAULT_FIELDS = ("fault_kind", "fault_surface", "delay")
+
+
+def fault_fields(options: Mapping[str, Any]) -> dict[str, Any]:
+    """``fault_kind``, ``fault_surface`` (``"none"`` without a fault) and ``delay`` of an
+    episode's resolved options (``info["scenario"]``; defaults where the options name none)."""
+    f = options.get("fault") or {}
+    kind = str(f.get("kind", "none"))
+    surface = str(f.get("surface", "right_elevon")) if kind != "none" else "none"
+    return {"fault_kind": kind, "fault_surface": surface, "delay": int(options.get("delay", 0))}
 
 
 def episode_metrics(
@@ -185,6 +209,8 @@ def episode_metrics(
     if not after.any():
         after = np.ones(n, dtype=bool)
     out["rms_after_onset"] = float(np.sqrt(np.mean(np.sum(e[after] ** 2, axis=1))))
+    for i, ax in enumerate("pqr"):
+        out[f"rms_after_onset_{ax}"] = float(np.sqrt(np.mean(e[after, i] ** 2)))
     for i, ax in enumerate("pqr"):
         out[f"rms_{ax}"] = float(np.sqrt(np.mean(e[:, i] ** 2)))
         out[f"iae_{ax}"] = float(np.sum(np.abs(e[:, i])) * DT)
@@ -257,7 +283,7 @@ def run_episode(
     traj = {k: np.asarray(v) for k, v in hist.items()} if record else None
     return EpisodeResult(
         episode["id"], episode["severity"], reason is None and len(errs) == steps, len(errs),
-        reason, m, traj,
+        reason, m, traj, **fault_fields(episode["options"]),
     )  # fmt: skip
 
 
@@ -335,7 +361,15 @@ def run_batched(
             f = flown[i]
             m = episode_metrics(errs[:f, i], acts[:f, i], action0[i], ts[:f], _onset(ep["options"]))
             results.append(
-                EpisodeResult(ep["id"], ep["severity"], reasons[i] is None, int(f), reasons[i], m)
+                EpisodeResult(
+                    ep["id"],
+                    ep["severity"],
+                    reasons[i] is None,
+                    int(f),
+                    reasons[i],
+                    m,
+                    **fault_fields(ep["options"]),
+                )  # fmt: skip
             )
     return results
 

@@ -355,6 +355,27 @@ def verdict(ci: tuple[float, float]) -> str:
 
 
 # --------------------------------------------------------------------------- paired suite table
+def _flown(mat: np.ndarray, success: np.ndarray, only_flown: bool) -> np.ndarray:
+    """``mat`` with NaN where the episode failed (``only_flown``), else ``mat`` itself."""
+    return np.where(success > 0.5, mat, np.nan) if only_flown else mat
+
+
+def _paired_or_nan(x: np.ndarray, y: np.ndarray, kw: _BootstrapSettings) -> dict[str, Any]:
+    """:func:`paired_difference`, or NaN with ``n`` = 0 when no episode pairs (none both fly)."""
+    xp, _ = _pairs(x, y)
+    if xp.shape[1] == 0:
+        return {"n": 0, "mean": float("nan"), "ci": (float("nan"), float("nan"))}
+    return paired_difference(x, y, **kw)
+
+
+def _improvement_or_nan(x: np.ndarray, y: np.ndarray, kw: _BootstrapSettings) -> dict[str, Any]:
+    """:func:`probability_of_improvement`, or NaN with ``n`` = 0 when no episode pairs."""
+    xp, _ = _pairs(x, y)
+    if xp.shape[1] == 0:
+        return {"n": 0, "p": float("nan"), "ci": (float("nan"), float("nan"))}
+    return probability_of_improvement(x, y, **kw)
+
+
 def _records_by_id(
     rs: Sequence[Any], run_key: str, id_key: str
 ) -> tuple[list[Any], dict[Any, dict[Any, Any]]]:
@@ -385,13 +406,15 @@ def paired_table(
     reference: str,
     floor: str | None = None,
     metric: str = "rms_after_onset",
-    groups: Sequence[str] = (),
+    groups: Sequence[Any] = (),
     group_key: str = "severity",
     run_key: str = "run",
     id_key: str = "id",
     confidence: float = CONFIDENCE,
     n_resamples: int = N_RESAMPLES,
     seed: int = SEED,
+    flown_pairs: bool = False,
+    axes: Sequence[str] = (),
 ) -> list[dict[str, Any]]:
     """The paired suite table of docs/benchmark.md §4: one row per group and entry.
 
@@ -403,7 +426,16 @@ def paired_table(
     (``diff``, ``diff_ci``), P(X < reference) (``p_better``, ``p_better_ci``) and the verdict
     (``better`` / ``worse`` / ``tie`` / ``reference``); against ``floor`` (the oracle, listed but
     never ranked) the paired excess (``excess``, ``excess_ci``). Pooled over runs when an entry
-    has several (intervals of :func:`runs_episodes_ci`)."""
+    has several (intervals of :func:`runs_episodes_ci`).
+
+    ``flown_pairs`` (the faults tables, docs/benchmark.md §3.2): the paired difference, P(better),
+    the verdict and the excess are taken over the episodes **both** entries fly (every run of
+    each), and the row also gives their number (``pairs``; ``excess_pairs`` against the floor)
+    and the two means over them (``pair_mean``, ``pair_ref_mean``); the reference's own row
+    counts the episodes it flies. ``axes``: further metrics (``rms_after_onset_p``, …) whose
+    paired difference to the reference is given on the same pairs, ``diff_<axis>`` and
+    ``diff_<axis>_ci``. The success figures and the unpaired mean, IQM and p95 cover every
+    episode either way."""
     if reference not in results:
         raise ValueError(
             f"reference: {reference!r} is not an entry (entries: {', '.join(results)})"
@@ -421,6 +453,14 @@ def paired_table(
         ids = sorted({_get(r, id_key) for r in ref}, key=str)
         mats = {n: _matrix(rs, ids, metric, run_key, id_key) for n, rs in by_entry.items() if rs}
         succ = {n: _matrix(rs, ids, "success", run_key, id_key) for n, rs in by_entry.items() if rs}
+        # the matrices the pairs are taken on: with flown_pairs, NaN where an episode failed
+        # (_pairs leaves out every episode with a NaN in a run of either entry)
+        pm = {n: _flown(m, succ[n], flown_pairs) for n, m in mats.items()}
+        axis_pm = {
+            a: {n: _flown(_matrix(rs, ids, a, run_key, id_key), succ[n], flown_pairs)
+                for n, rs in by_entry.items() if rs}
+            for a in axes
+        }  # fmt: skip
         for name, m in mats.items():
             s = succ[name]
             k, n = int(s.sum()), int(s.size)
@@ -439,19 +479,37 @@ def paired_table(
                     p_better_ci=(0.5, 0.5),
                     verdict="reference",
                 )
+                for a in axes:
+                    row.update({f"diff_{a}": 0.0, f"diff_{a}_ci": (0.0, 0.0)})
+                if flown_pairs:
+                    own = pm[name][:, ~np.isnan(pm[name]).any(axis=0)]
+                    mean = float(np.mean(own)) if own.size else float("nan")
+                    row.update(pairs=int(own.shape[1]), pair_mean=mean, pair_ref_mean=mean)
             else:
-                pd = paired_difference(m, mats[reference], **kw)
-                pi = probability_of_improvement(m, mats[reference], **kw)
+                pd = _paired_or_nan(pm[name], pm[reference], kw)
+                pi = _improvement_or_nan(pm[name], pm[reference], kw)
                 row.update(diff=pd["mean"], diff_ci=pd["ci"], p_better=pi["p"], p_better_ci=pi["ci"],
                            verdict="floor" if name == floor else verdict(pd["ci"]))  # fmt: skip
+                for a in axes:
+                    da = _paired_or_nan(axis_pm[a][name], axis_pm[a][reference], kw)
+                    row.update({f"diff_{a}": da["mean"], f"diff_{a}_ci": da["ci"]})
+                if flown_pairs:
+                    xp, yp = _pairs(pm[name], pm[reference])
+                    row.update(pairs=pd["n"],
+                               pair_mean=float(np.mean(xp)) if xp.size else float("nan"),
+                               pair_ref_mean=float(np.mean(yp)) if yp.size else float("nan"))  # fmt: skip
             if floor is None or name == floor:
                 row.update(
                     excess=float("nan") if floor is None else 0.0,
                     excess_ci=nan2 if floor is None else (0.0, 0.0),
                 )
+                if flown_pairs:
+                    row["excess_pairs"] = 0 if floor is None else row.get("pairs", 0)
             else:
-                ex = paired_difference(m, mats[floor], **kw)
+                ex = _paired_or_nan(pm[name], pm[floor], kw)
                 row.update(excess=ex["mean"], excess_ci=ex["ci"])
+                if flown_pairs:
+                    row["excess_pairs"] = ex["n"]
             rows.append(row)
     return rows
 
@@ -477,8 +535,8 @@ def markdown(
     rows: Sequence[Mapping[str, Any]],
     columns: Sequence[Column],
     group_key: str | None = "severity",
-    groups: Sequence[str] | None = None,
-    heading: Callable[[str, Sequence[Mapping[str, Any]]], str] | None = None,
+    groups: Sequence[Any] | None = None,
+    heading: Callable[[Any, Sequence[Mapping[str, Any]]], str] | None = None,
 ) -> str:
     """Every table of the package: a markdown table of ``rows`` with ``columns``, one table per
     value of ``group_key`` (in the order of ``groups``, or of first appearance) under a bold
@@ -539,6 +597,59 @@ def paired_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[str] | N
                 f"{ref.get('label', ref['entry'])})")  # fmt: skip
 
     return markdown(rows, PAIRED_COLUMNS, group_key, groups, heading)
+
+
+def _pairs_cell(r: Mapping[str, Any]) -> str:
+    if r.get("reference"):
+        return f"{r['pairs']} flown"
+    return str(r["pairs"])
+
+
+def _axis_column(axis: str) -> Column:
+    return (f"Δ {axis[-1]} [95 % CI]",
+            lambda r: "–" if r.get("reference") else fmt_ci(r[f"diff_{axis}"], r[f"diff_{axis}_ci"], 4,
+                                                              signed=True))  # fmt: skip
+
+
+#: The per-axis metrics of the faults tables (docs/benchmark.md §3.2), beside ``rms_after_onset``.
+AFTER_ONSET_AXES: tuple[str, ...] = ("rms_after_onset_p", "rms_after_onset_q", "rms_after_onset_r")
+
+#: The faults headline (docs/benchmark.md §3.2) of :func:`paired_table` rows made with
+#: ``flown_pairs=True`` and ``axes=AFTER_ONSET_AXES``: success first, then the paired
+#: ``rms_after_onset`` (combined and per axis) over the episodes both the entry and the
+#: reference fly, with their number; errors in °/s.
+FLOWN_PAIRED_COLUMNS: tuple[Column, ...] = (
+    ("entry", _entry_cell),
+    ("success % [95 % Wilson]", lambda r: fmt_ci(r["success_rate"], r["success_ci"], 1, scale=100.0)),
+    ("pairs", _pairs_cell),
+    ("mean on pairs: entry / reference",
+     lambda r: f"{fmt_ci(r['pair_mean'], None, 4)} / {fmt_ci(r['pair_ref_mean'], None, 4)}"),
+    ("paired Δ vs reference [95 % CI]",
+     lambda r: "–" if r.get("reference") else fmt_ci(r["diff"], r["diff_ci"], 4, signed=True)),
+    *(_axis_column(a) for a in AFTER_ONSET_AXES),
+    ("P(better than reference) [95 % CI]",
+     lambda r: "–" if r.get("reference") else fmt_ci(r["p_better"], r["p_better_ci"], 2)),
+    ("verdict", lambda r: "–" if r.get("reference") or r.get("floor") or not r["pairs"] else str(r["verdict"])),
+    ("excess over oracle [95 % CI] (pairs)",
+     lambda r: "–" if r.get("floor") or np.isnan(r["excess"]) else
+     f"{fmt_ci(r['excess'], r['excess_ci'], 4, signed=True)} ({r['excess_pairs']})"),
+)  # fmt: skip
+
+
+def flown_paired_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[Any] | None = None,
+                          group_key: str = "fault",
+                          labels: Mapping[Any, str] | None = None) -> str:  # fmt: skip
+    """:func:`markdown` of :func:`paired_table` rows made with ``flown_pairs=True`` and
+    ``axes=AFTER_ONSET_AXES``, with :data:`FLOWN_PAIRED_COLUMNS` (the faults headline);
+    ``labels`` names the groups in the headings (default: the group itself)."""
+
+    def heading(g: Any, rs: Sequence[Mapping[str, Any]]) -> str:
+        ref = next((r for r in rs if r.get("reference")), rs[0])
+        name = (labels or {}).get(g, str(g))
+        return (f"**{name}** ({ref['episodes']} episodes; {ref['metric']} in °/s on the episodes both "
+                f"the entry and the reference {ref.get('label', ref['entry'])} fly)")  # fmt: skip
+
+    return markdown(rows, FLOWN_PAIRED_COLUMNS, group_key, groups, heading)
 
 
 def _summary_cell(r: Mapping[str, Any]) -> str:

@@ -16,8 +16,8 @@
 //! from a generator of their own, seeded from the episode seed (`episode_seed ^`
 //! [`FAULT_SEED_MIX`]), never from the env generator: the kind with `fault_weights` over [none,
 //! effectiveness, stuck, rate_limit], the surface (uniformly among those its kind may fail: no stuck
-//! rudder), then t_f ∈ U[1, 6] s, λ ∈ U[0.5, 0.8],
-//! Δ ∈ U[−3, 3]°, ρ ∈ U[0.2, 0.5] ([`FAULT_BOUNDS`]) and d uniform over `delay_steps`. With the
+//! rudder), then t_f ∈ U[1, 6] s, λ ∈ U[0.3, 0.8],
+//! Δ ∈ U[−3, 3]°, ρ ∈ U[0.2, 0.5] ([`FAULT_BOUNDS`], version 4) and d uniform over `delay_steps`. With the
 //! default distribution (no fault, no delay) the episodes of the env generator are those of the
 //! version-2 benchmark, value for value.
 
@@ -128,27 +128,24 @@ impl Default for ScenarioDistribution {
 }
 
 impl ScenarioDistribution {
-    /// The distribution of `HSVCentroidFaults-v0` (docs/benchmark.md §3.2 as narrowed by the
-    /// feasibility grid, docs/faults.md): fault kind none 10 %, effectiveness 30 %, rate_limit
-    /// 30 % and stuck 0 % (narrowed out: with one elevon stuck, 2 surfaces are left for 3 axes
-    /// and no entry, the oracle included, flies more than about 80 % of the episodes; a stuck
-    /// rudder none), parameters from [`FAULT_BOUNDS`]; delay uniform over 0…1 control steps
-    /// (narrowed from 0…4: with 20 ms or more the oracle, TSMC on the true model, leaves the
-    /// envelope in 35–60 % of the episodes without any fault); shift severity mild, moderate or
-    /// severe, equally likely; everything else as `HSVCentroid-v0`'s. A stuck fault stays
-    /// available through the options (`fault.kind = "stuck"`) and `fault_weights`.
+    /// The distribution of `HSVCentroidFaults-v0` (docs/benchmark.md §3.2, version 4): fault
+    /// kind none, effectiveness, stuck and rate_limit, 25 % each; the surface and the
+    /// parameters from [`FAULT_BOUNDS`] (a stuck fault on an elevon only); delay uniform over
+    /// 0…4 control steps (0–40 ms) for every kind; shift severity mild, moderate or severe,
+    /// equally likely; everything else as `HSVCentroid-v0`'s. Version 3 narrowed stuck out and
+    /// the delay to 0…1 with an oracle that was no floor (TSMC on the true model,
+    /// docs/faults.md); version 4 judges the bounds with the planner of docs/benchmark.md §4.
     pub fn faults_benchmark() -> Self {
         Self {
             severity_weights: Some([0.0, 1.0, 1.0, 1.0]),
-            fault_weights: [0.1, 0.3, 0.0, 0.3],
-            delay_steps: [0, 1],
+            fault_weights: [0.25; 4],
+            delay_steps: [0, 4],
             ..Self::default()
         }
     }
 }
 
-/// Draw bounds of the fault parameters (docs/benchmark.md §3.2, as narrowed by the
-/// feasibility grid of docs/faults.md).
+/// Draw bounds of the fault parameters (docs/benchmark.md §3.2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaultBounds {
     /// Weights of the surfaces [right elevon, left elevon, rudder] per fault kind
@@ -164,15 +161,17 @@ pub struct FaultBounds {
     pub rate_factor: [f64; 2],
 }
 
-/// The bounds every drawn fault comes from (docs/benchmark.md §3.2).
-/// Narrowed from docs/benchmark.md §3.2's starting bounds where even the oracle cannot fly
-/// (docs/faults.md): no stuck rudder (the vehicle is directionally unstable, Cnβ < 0, and the
-/// elevons' differential yaw moment cannot replace the rudder: no entry flies it, at any offset,
-/// anywhere in the corridor), λ ≥ 0.5 (at λ = 0.3 the oracle loses 5–22 % of the episodes).
+/// The bounds every drawn fault comes from (docs/benchmark.md §3.2, version 4): the surface
+/// uniform among right elevon, left elevon and rudder for `effectiveness` and `rate_limit`,
+/// among the two elevons for `stuck` (a stuck rudder is out of the draw: the vehicle is
+/// directionally unstable, Cnβ < 0, and the elevons' differential yaw moment is an order of
+/// magnitude too small to replace the rudder; it stays available as the explicit option
+/// `fault.surface = "rudder"`), t_f U[1, 6] s, λ U[0.3, 0.8] (the increment from the
+/// undeflected surface, docs/model.md §7.1), Δ U[−3, 3]°, ρ U[0.2, 0.5].
 pub const FAULT_BOUNDS: FaultBounds = FaultBounds {
     surface_weights: [[1.0, 1.0, 1.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0]],
     onset_s: [1.0, 6.0],
-    effectiveness: [0.5, 0.8],
+    effectiveness: [0.3, 0.8],
     offset_deg: [-3.0, 3.0],
     rate_factor: [0.2, 0.5],
 };

@@ -32,10 +32,19 @@ def test_checkers_pass_on_the_faults_env_without_warnings():
         sb3_check_env(gym.make(FAULTS))
 
 
+def _close(count: int, total: int, p: float) -> bool:
+    """``count / total`` within 4.5 binomial standard deviations of ``p``."""
+    return abs(count / total - p) < 4.5 * (p * (1 - p) / total) ** 0.5
+
+
 def test_the_faults_env_draws_the_documented_distribution():
+    """docs/benchmark.md §3.2, version 4: kind 25 % each; surface uniform (stuck: an elevon);
+    t_f U[1, 6] s, λ U[0.3, 0.8], Δ U[−3, 3]°, ρ U[0.2, 0.5]; delay uniform over 0…4 for every
+    kind; severity mild, moderate or severe."""
     env = gym.make(FAULTS)
-    kinds, surfaces, delays, sev = [], [], [], []
-    for seed in range(400):
+    n = 4000
+    kinds, surfaces, delays, sev, lam = [], [], [], [], []
+    for seed in range(n):
         _, info = env.reset(seed=seed)
         sc = info["scenario"]
         f = sc["fault"]
@@ -47,26 +56,64 @@ def test_the_faults_env_draws_the_documented_distribution():
         if f["kind"] != "none":
             assert 1.0 <= f["onset"] <= 6.0
         if f["kind"] == "effectiveness":
-            assert 0.5 <= f["effectiveness"] <= 0.8
+            assert 0.3 <= f["effectiveness"] <= 0.8
             assert f["offset"] == 0.0 and f["rate_factor"] == 1.0
+            lam.append(f["effectiveness"])
         elif f["kind"] == "stuck":
             assert -3.0 <= f["offset"] <= 3.0
-            assert f["surface"] != "rudder"  # narrowed out: no entry flies a stuck rudder
+            assert f["surface"] != "rudder"  # out of the distribution (docs/benchmark.md §3.2)
             assert f["effectiveness"] == 1.0 and f["rate_factor"] == 1.0
         elif f["kind"] == "rate_limit":
             assert 0.2 <= f["rate_factor"] <= 0.5
         assert info["fault"] == {"kind": f["kind"], "surface": f["surface"], "active": False}
-    frac = {k: kinds.count(k) / len(kinds) for k in _core.FAULT_KINDS}
-    # none 10 %, effectiveness 30 %, rate_limit 30 %: 1/7, 3/7, 3/7; stuck narrowed out
-    assert 0.09 < frac["none"] < 0.2 and frac["stuck"] == 0.0
-    assert all(0.35 < frac[k] < 0.51 for k in ("effectiveness", "rate_limit"))
-    assert set(delays) == {0, 1}
-    assert set(sev) == {"mild", "moderate", "severe"}
-    assert {s for s, k in zip(surfaces, kinds, strict=True) if k != "none"} == set(_core.SURFACES)
-    # an explicit stuck fault draws an elevon (the stuck rudder is narrowed out of the draw)
+    assert min(lam) < 0.35 and max(lam) > 0.75  # the whole of [0.3, 0.8] is drawn
+    for k in _core.FAULT_KINDS:
+        nk = kinds.count(k)
+        assert _close(nk, n, 0.25), (k, nk)
+        dk = [d for d, kk in zip(delays, kinds, strict=True) if kk == k]
+        assert all(_close(dk.count(d), nk, 0.2) for d in range(5)), (
+            k,
+            [dk.count(d) for d in range(5)],
+        )
+        sk = [s for s, kk in zip(surfaces, kinds, strict=True) if kk == k]
+        if k in ("effectiveness", "rate_limit"):
+            assert all(_close(sk.count(s), nk, 1 / 3) for s in _core.SURFACES), (k, sk)
+        elif k == "stuck":
+            assert sk.count("rudder") == 0 and _close(sk.count("left_elevon"), nk, 0.5)
+    assert all(_close(sev.count(s), n, 1 / 3) for s in ("mild", "moderate", "severe"))
+    assert sev.count("nominal") == 0
+    # an explicit stuck fault draws an elevon; a stuck rudder stays available as an option
     stuck = {env.reset(seed=s, options={"fault": {"kind": "stuck"}})[1]["scenario"]["fault"]["surface"]
              for s in range(60)}  # fmt: skip
     assert stuck == {"right_elevon", "left_elevon"}
+    _, info = env.reset(seed=0, options={"fault": {"kind": "stuck", "surface": "rudder"}})
+    assert info["scenario"]["fault"]["surface"] == "rudder"
+
+
+def test_the_faults_suite_is_version_4_with_250_episodes_per_kind():
+    """The packaged ``faults`` suite (docs/benchmark.md §3.3): version 4, 250 episodes of each
+    kind drawn from HSVCentroidFaults-v0 (the generator rebuilds them), seeds disjoint from the
+    other suites' and below the tuning split's."""
+    from hsv_env import suites
+
+    s = ev.load_suite("faults")
+    assert s["version"] == 4 and suites.SUITES["faults"].version == 4
+    assert ev.load_suite("public")["version"] == ev.load_suite("ideal")["version"] == 3
+    assert s["env_id"] == FAULTS and s["group_key"] == "fault"
+    assert s["groups"] == list(_core.FAULT_KINDS)
+    eps = s["episodes"]
+    assert len(eps) == 1000
+    for k in _core.FAULT_KINDS:
+        mine = [e for e in eps if e["fault"] == k]
+        assert len(mine) == 250 and all(e["options"]["fault"]["kind"] == k for e in mine)
+    assert {e["options"]["delay"] for e in eps} == {0, 1, 2, 3, 4}
+    assert {e["options"]["fault"]["surface"] for e in eps if e["fault"] == "stuck"} == {
+        "right_elevon", "left_elevon"}  # fmt: skip
+    seeds = {e["seed"] for e in eps}
+    assert len(seeds) == 1000 and max(seeds) < suites.TUNING_SEED_MIN
+    others = {e["seed"] for n in ("public", "ideal") for e in ev.load_suite(n)["episodes"]}
+    assert not seeds & others
+    assert suites.build("faults", 2) == {**s, "episodes": [e for e in eps if int(e["id"][-3:]) < 2]}
 
 
 def test_faults_episode_replays_bit_for_bit_and_the_fault_switches_on():
@@ -223,3 +270,62 @@ def test_feasibility_grid_sets_the_cell_and_counts_successes():
     assert [r["episodes"] for r in rows] == [2, 2]
     assert rows[0]["successes"] == sum(r.success for r in results["tsmc"][:2])
     assert "| left_elevon | 42 | 18 |" in fg.markdown(rows, ["tsmc"])
+
+
+def test_rms_after_onset_per_axis_by_hand():
+    """``rms_after_onset_p``, ``_q``, ``_r`` (docs/benchmark.md §3.2): the RMS of each axis's
+    error over the steps from the onset on, beside the combined one, on a four-step episode."""
+    e_deg = np.array([[1.0, 0.0, 0.0], [2.0, -1.0, 0.0], [0.0, 3.0, 4.0], [-2.0, 1.0, 0.0]])
+    t = np.array([0.01, 0.02, 0.03, 0.04])
+    acts = np.zeros((4, 3))
+    m = ev.episode_metrics(np.radians(e_deg), acts, np.zeros(3), t, onset=0.02)
+    # from t = 0.02 on: p 2, 0, −2; q −1, 3, 1; r 0, 4, 0
+    assert m["rms_after_onset_p"] == pytest.approx(np.sqrt(8 / 3))
+    assert m["rms_after_onset_q"] == pytest.approx(np.sqrt(11 / 3))
+    assert m["rms_after_onset_r"] == pytest.approx(np.sqrt(16 / 3))
+    assert m["rms_after_onset"] == pytest.approx(np.sqrt(35 / 3))
+    assert m["rms_p"] == pytest.approx(np.sqrt(9 / 4))  # the whole episode
+    assert {"rms_after_onset_p", "rms_after_onset_q", "rms_after_onset_r"} <= set(ev.METRICS)
+    # no shift: the whole episode
+    m0 = ev.episode_metrics(np.radians(e_deg), acts, np.zeros(3), t, onset=None)
+    assert m0["rms_after_onset_q"] == pytest.approx(np.sqrt(11 / 4))
+
+
+def test_episode_results_and_the_bench_name_the_fault_and_delay(tmp_path):
+    """``EpisodeResult`` and the bench's ``episodes.csv`` carry ``fault_kind``, ``fault_surface``
+    and ``delay``; the faults tables are per kind, surface and delay, paired on the episodes
+    both entries fly, combined and per axis."""
+    import csv
+    import subprocess
+    import sys
+
+    from hsv_env import entries
+
+    suite = ev.select(ev.load_suite("faults"), per_severity=1)
+    eps = suite["episodes"]
+    assert [e["fault"] for e in eps] == list(_core.FAULT_KINDS)
+    res = ev.run_batched(entries.make("tsmc"), eps, steps=50)
+    one = ev.run_episode(entries.make("tsmc"), eps[2], steps=50)
+    assert one.fault_kind == res[2].fault_kind == "stuck"
+    for e, r in zip(eps, res, strict=True):
+        f = e["options"]["fault"]
+        assert r.fault_kind == f["kind"] and r.delay == e["options"]["delay"]
+        assert r.fault_surface == (f["surface"] if f["kind"] != "none" else "none")
+    out = tmp_path / "b"
+    r = subprocess.run([sys.executable, "-m", "hsv_env.bench", "--suite", "faults", "--episodes", "1",
+                        "--controllers", "tsmc", "indi", "--out", str(out)],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    with (out / "episodes.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 8
+    by_id = {e["id"]: e for e in eps}
+    for row in rows:
+        e = by_id[row["id"]]
+        assert row["fault_kind"] == e["fault"] and int(row["delay"]) == e["options"]["delay"]
+        for ax in "pqr":
+            assert float(row[f"rms_after_onset_{ax}"]) >= 0.0
+    paired = (out / "paired.md").read_text()
+    for title in ("Per fault kind", "Per faulty surface", "Per transport delay"):
+        assert f"**{title}" in paired
+    assert "| pairs |" in paired and "Δ q [95 % CI]" in paired

@@ -161,3 +161,54 @@ def test_campaign_and_evaluate_tables_use_the_one_formatter() -> None:
     out = ev.pooled_markdown([pooled])
     assert "| ppo | nominal | 3 × 10 | 100 | – | 0.0123 [0.0100, 0.0150] | 0.0200 | 0.100 |" in out
     assert "nan" not in out
+
+
+def test_flown_pairs_take_the_episodes_both_entries_fly() -> None:
+    """The faults headline (docs/benchmark.md §3.2): success over every episode, the paired
+    difference (combined and per axis) and the excess over the floor only over the episodes both
+    entries fly, with their number, against a hand computation."""
+    ok = {"ref": [1, 1, 1, 0, 1, 1], "a": [1, 0, 1, 1, 1, 1], "floor": [1, 1, 1, 1, 0, 1]}
+    err = {"ref": [2.0, 3.0, 1.0, 9.0, 4.0, 2.5], "a": [1.0, 8.0, 1.5, 0.5, 3.0, 2.0],
+           "floor": [0.5, 0.5, 0.5, 0.5, 7.0, 0.5]}  # fmt: skip
+    q = {n: [2.0 * v for v in e] for n, e in err.items()}
+
+    def rec(n: str, i: int) -> dict:
+        return {"id": f"e{i}", "fault": "stuck", "success": bool(ok[n][i]),
+                "metrics": {"rms_after_onset": err[n][i], "rms_after_onset_p": 0.0,
+                            "rms_after_onset_q": q[n][i], "rms_after_onset_r": err[n][i] ** 2}}  # fmt: skip
+
+    results = {n: [rec(n, i) for i in range(6)] for n in ok}
+    rows = st.paired_table(results, "ref", "floor", groups=["stuck"], group_key="fault",
+                           n_resamples=200, flown_pairs=True, axes=st.AFTER_ONSET_AXES)  # fmt: skip
+    by = {r["entry"]: r for r in rows}
+    a, ref = by["a"], by["ref"]
+    both = [0, 2, 4, 5]  # a fails e1, the reference e3
+    assert a["pairs"] == 4 and ref["pairs"] == 5
+    assert a["successes"] == 5 and a["trials"] == 6  # success over every episode
+    d = [err["a"][i] - err["ref"][i] for i in both]
+    assert a["diff"] == pytest.approx(np.mean(d))
+    assert a["pair_mean"] == pytest.approx(np.mean([err["a"][i] for i in both]))
+    assert a["pair_ref_mean"] == pytest.approx(np.mean([err["ref"][i] for i in both]))
+    assert a["diff_rms_after_onset_q"] == pytest.approx(2.0 * np.mean(d))
+    assert a["diff_rms_after_onset_p"] == 0.0
+    assert a["diff_rms_after_onset_r"] == pytest.approx(
+        np.mean([err["a"][i] ** 2 - err["ref"][i] ** 2 for i in both]))  # fmt: skip
+    assert a["p_better"] == pytest.approx(np.mean([x < 0 for x in d]))
+    # the excess over the floor: the episodes a and the floor both fly (not e1, not e4)
+    ex = [0, 2, 3, 5]
+    assert a["excess_pairs"] == 4
+    assert a["excess"] == pytest.approx(np.mean([err["a"][i] - err["floor"][i] for i in ex]))
+    # the unpaired mean keeps every episode; without flown_pairs the pairs are every episode
+    assert a["mean"] == pytest.approx(np.mean(err["a"]))
+    plain = {r["entry"]: r for r in st.paired_table(results, "ref", "floor", groups=["stuck"],
+                                                    group_key="fault", n_resamples=200)}  # fmt: skip
+    assert plain["a"]["diff"] == pytest.approx(np.mean(np.subtract(err["a"], err["ref"])))
+    assert "pairs" not in plain["a"]
+    md = st.flown_paired_markdown(rows, ["stuck"], "fault", {"stuck": "stuck elevon"})
+    assert "**stuck elevon** (6 episodes;" in md and "| 5 flown |" in md
+    assert md.splitlines()[2].startswith("| entry | success % [95 % Wilson] | pairs |")
+    # no episode that both fly: NaN, not an error
+    never = {**results, "a": [{**r, "success": False} for r in results["a"]]}
+    r0 = next(r for r in st.paired_table(never, "ref", None, groups=["stuck"], group_key="fault",
+                                         n_resamples=200, flown_pairs=True) if r["entry"] == "a")  # fmt: skip
+    assert r0["pairs"] == 0 and np.isnan(r0["diff"]) and r0["verdict"] == "tie"

@@ -5,7 +5,9 @@ controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchm
 and any policy of one's own (``--policy PATH``, an entry labelled with its path), every entry
 batched on the Rust vector env: ``public`` by default (realistic conditions),
 ``--suite ideal`` for the paper's setting, ``--suite faults`` for the actuator faults and delay of
-HSVCentroidFaults-v0 (tables per fault kind and per faulty surface), or a JSON path. The sliding-mode controllers use the
+HSVCentroidFaults-v0 (tables per fault kind, per faulty surface and per delay: success first, then
+``rms_after_onset`` combined and per axis, paired over the episodes both entries fly, with the
+number of pairs), or a JSON path. The sliding-mode controllers use the
 gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
 ``--env-kwargs`` (a JSON object of HSVCentroid-v0 keywords, e.g. ``'{"observe_shift": true}'``)
 sets the env every episode runs in. Writes to ``--out``:
@@ -22,7 +24,8 @@ sets the env every episode runs in. Writes to ``--out``:
   with 95 % bootstrap intervals and p95, whole-episode RMS per axis, peak q error after the
   onset, control variation, saturation), also printed;
 - ``results.csv`` and ``results.json``: the same rows (every metric's mean, IQM, p95 and the
-  intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics; ``entries.json``:
+  intervals of the mean and IQM), and ``episodes.csv``: every episode's metrics, with its
+  ``fault_kind``, ``fault_surface`` (``none`` without a fault) and ``delay`` to group by; ``entries.json``:
   what each entry is (one of the registry's, or a ``--policy`` path as given);
 - ``rms_boxplot.png``: RMS rate error per severity and controller, with each one's success %;
 - ``tracking.png``: p, q, r tracking, rate errors, δa, δe, δr and the shift of one scenario for
@@ -144,35 +147,43 @@ def main(argv: list[str] | None = None) -> int:
     return run("python -m hsv_env.bench", _main, argv)
 
 
+#: The delays of the faults tables' per-delay groups (docs/benchmark.md §3.2: 0…4 control steps).
+FAULT_DELAYS: tuple[int, ...] = (0, 1, 2, 3, 4)
+
+
 def fault_tables(
     results: dict[str, list[ev.EpisodeResult]],
     episodes: list[dict[str, Any]],
     reference: str,
     floor: str | None,
 ) -> str:
-    """The paired tables of the ``faults`` suite: per fault kind, then per faulty surface (the
-    episodes with a fault), each against ``reference`` with the oracle's excess."""
-    kinds = {e["id"]: e["options"]["fault"]["kind"] for e in episodes}
-    surfaces = {e["id"]: e["options"]["fault"]["surface"] for e in episodes}
-    by = {
-        n: [{"id": r.id, "fault": kinds[r.id],
-             "surface": surfaces[r.id] if kinds[r.id] != "none" else "none",
+    """The paired tables of the ``faults`` suite (docs/benchmark.md §3.2): per fault kind, per
+    faulty surface (the episodes with a fault) and per delay, each entry against ``reference``:
+    success with its Wilson interval first, then ``rms_after_onset`` combined and per axis
+    (p, q, r) paired over the episodes both fly, with the number of pairs, and the oracle's
+    excess on the episodes both it and the entry fly (:data:`hsv_env.statistics.FLOWN_PAIRED_COLUMNS`).
+    The groups come from each result's ``fault_kind``, ``fault_surface`` and ``delay``; the
+    delays of the suite beyond :data:`FAULT_DELAYS` get groups of their own."""
+    del episodes  # the results carry their episode's fault and delay
+    by: dict[str, list[dict[str, Any]]] = {
+        n: [{"id": r.id, "fault": r.fault_kind, "surface": r.fault_surface, "delay": r.delay,
              "success": r.success, "metrics": r.metrics} for r in rs]
         for n, rs in results.items()
     }  # fmt: skip
+    kinds = [k for k in _core.FAULT_KINDS if any(r.fault_kind == k for r in results[reference])]
+    delays = sorted(set(FAULT_DELAYS) | {r.delay for r in results[reference]})
     out = []
-    for key, groups, title in (
-        (
-            "fault",
-            [k for k in _core.FAULT_KINDS if any(kinds[e] == k for e in kinds)],
-            "Per fault kind",
-        ),
-        ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)"),
-    ):
-        rows = st.paired_table(by, reference, floor, "rms_after_onset", groups, group_key=key)
+    for key, groups, title, labels in (
+        ("fault", kinds, "Per fault kind", None),
+        ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)", None),
+        ("delay", delays, "Per transport delay (every kind)",
+         {d: f"delay {d} ({d * 10} ms)" for d in delays}),
+    ):  # fmt: skip
+        rows = st.paired_table(by, reference, floor, "rms_after_onset", groups, group_key=key,
+                               flown_pairs=True, axes=st.AFTER_ONSET_AXES)  # fmt: skip
         for r in rows:
             r["label"] = LABELS.get(r["entry"], r["entry"])
-        out.append(f"**{title}**\n\n" + st.paired_markdown(rows, groups, key))
+        out.append(f"**{title}**\n\n" + st.flown_paired_markdown(rows, groups, key, labels))
     return "\n".join(out)
 
 
@@ -419,7 +430,8 @@ def _main(argv: list[str] | None = None) -> int:
             {"suite": name, "conditions": conditions, "preset": preset, "entries": kinds,
              "policies": list(a.policy)}, indent=1))  # fmt: skip
         ep_rows = [
-            {"controller": n, "id": r.id, "severity": r.severity, "success": r.success,
+            {"controller": n, "id": r.id, "severity": r.severity,
+             **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
              "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
             for n, rs in results.items() for r in rs
         ]  # fmt: skip

@@ -15,8 +15,11 @@ checkpoint and shipped seed is chosen on episodes with seeds of at least
 the suite runners refuse any other episode.
 
 Adding a suite is one entry of :data:`SUITES`: its groups, its env id and the env keywords that
-draw one group (``group_kwargs``). ``faults`` is one: 250 episodes per fault kind, grouped by
-kind (``group_key`` ``"fault"``), under HSVCentroidFaults-v0's distribution.
+draw one group (``group_kwargs``). ``faults`` is one: 250 episodes per fault kind (none,
+effectiveness, stuck, rate_limit: 1 000), grouped by kind (``group_key`` ``"fault"``), under
+HSVCentroidFaults-v0's distribution. Each suite file records the benchmark version it was drawn
+under (:attr:`SuiteSpec.version`): ``public`` and ``ideal`` are version 3's episodes, value for
+value; ``faults`` is version 4's (docs/benchmark.md §3.2).
 """
 
 from __future__ import annotations
@@ -61,7 +64,8 @@ def _severity_kwargs(conditions: str) -> Callable[[str], dict[str, Any]]:
 class SuiteSpec:
     """How a suite's episodes are drawn: ``per_group`` episodes of each of ``groups``, episode
     k of group j reset with seed ``seed_base + 1000·j + k`` in ``env_id`` made with
-    ``group_kwargs(group)``."""
+    ``group_kwargs(group)``; ``version`` is the benchmark version of its distribution, recorded
+    in the file."""
 
     name: str
     conditions: str
@@ -71,6 +75,7 @@ class SuiteSpec:
     groups: tuple[str, ...] = tuple(SEVERITIES)
     group_key: str = "severity"
     env_id: str = "HSVCentroid-v0"
+    version: int = 3
     group_kwargs: Callable[[str], dict[str, Any]] | None = field(default=None, compare=False)
 
     def kwargs(self, group: str) -> dict[str, Any]:
@@ -84,7 +89,7 @@ class SuiteSpec:
 
 
 #: The fault kinds of the ``faults`` suite: those HSVCentroidFaults-v0 draws (the core's
-#: ``FAULTS_ENV_KWARGS``; ``stuck`` is narrowed out of it, docs/faults.md).
+#: ``FAULTS_ENV_KWARGS``: every kind, 25 % each, docs/benchmark.md §3.2 version 4).
 FAULTS_SUITE_KINDS: tuple[str, ...] = tuple(
     k for k in FAULT_KINDS if FAULTS_ENV_KWARGS["fault_weights"][k] > 0
 )
@@ -110,6 +115,7 @@ SUITES: Mapping[str, SuiteSpec] = {
         groups=FAULTS_SUITE_KINDS,
         group_key="fault",
         env_id="HSVCentroidFaults-v0",
+        version=4,
         group_kwargs=_fault_kwargs,
     ),
     "tune": SuiteSpec("tune", "realistic", 100, TUNING_SEED_MIN, shipped=False),
@@ -144,7 +150,7 @@ def build(name: str, per_group: int | None = None) -> dict[str, Any]:
         env.close()
     return {
         "name": name,
-        "version": 3,
+        "version": spec.version,
         "conditions": spec.conditions,
         "env_id": spec.env_id,
         "groups": list(spec.groups),
