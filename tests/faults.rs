@@ -417,7 +417,7 @@ fn the_faults_benchmark_draws_the_version_4_distribution() {
     let mut surfaces = [[0usize; 3]; 4];
     let mut delays = [[0usize; 5]; 4];
     let mut severities = [0usize; 4];
-    let mut range = |x: f64, lo: f64, hi: f64, what: &str| {
+    let range = |x: f64, lo: f64, hi: f64, what: &str| {
         assert!((lo..=hi).contains(&x), "{what} {x} outside [{lo}, {hi}]");
     };
     for seed in 0..n {
@@ -461,19 +461,14 @@ fn the_faults_benchmark_draws_the_version_4_distribution() {
     };
     for (k, &c) in kinds.iter().enumerate() {
         close(c, n as usize, 0.25, &format!("kind {k}"));
-        for d in 0..5 {
-            close(delays[k][d], c, 0.2, &format!("kind {k} delay {d}"));
+        for (d, &cd) in delays[k].iter().enumerate() {
+            close(cd, c, 0.2, &format!("kind {k} delay {d}"));
         }
     }
     for k in [FaultKind::Effectiveness, FaultKind::RateLimit] {
         let k = k as usize;
-        for s in 0..3 {
-            close(
-                surfaces[k][s],
-                kinds[k],
-                1.0 / 3.0,
-                &format!("kind {k} surface {s}"),
-            );
+        for (s, &cs) in surfaces[k].iter().enumerate() {
+            close(cs, kinds[k], 1.0 / 3.0, &format!("kind {k} surface {s}"));
         }
     }
     let stuck = FaultKind::Stuck as usize;

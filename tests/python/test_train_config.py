@@ -223,10 +223,10 @@ def test_a_faults_config_trains_and_validates_on_the_faults_env() -> None:
     venv.reset()
     scen = [venv.scenario(i) for i in range(64)]
     kinds = {s["fault"]["kind"] for s in scen}
-    assert kinds <= {"none", "effectiveness", "rate_limit"} and len(kinds) >= 2, kinds
+    assert kinds <= set(_core.FAULT_KINDS) and len(kinds) >= 3, kinds
     assert {s["severity"] for s in scen} <= {"mild", "moderate", "severe"}
     delays = {s["delay"] for s in scen}
-    assert delays <= set(range(5)) and max(delays) >= 2, delays  # beyond the suite's 0-1
+    assert delays <= set(range(5)) and max(delays) >= 2, delays
     assert all(s["sensors"]["rate_noise"] > 0 for s in scen)  # the realistic sensors
 
     val = validation_suite(kw, 6)  # tuning seeds, drawn from the same distribution
@@ -276,7 +276,7 @@ def test_the_faults_report_scores_each_kind_where_the_oracle_flies(tmp_path: Pat
         w.writeheader()
         w.writerows(rows)
     fig = mod.report(path, "mine", ["tsmc_smdo", "indi"])
-    assert set(fig) == {"none", "effectiveness", "rate_limit"}
+    assert set(fig) == {"none", "effectiveness", "stuck", "rate_limit"}
     eff, rate = fig["effectiveness"], fig["rate_limit"]
     assert eff["oracle_flies"] == eff["episodes"] - 1
     assert eff["rows"]["mine"]["success_pct"] == 100.0
@@ -288,8 +288,9 @@ def test_the_faults_report_scores_each_kind_where_the_oracle_flies(tmp_path: Pat
     assert "closes 200 %" in mod.markdown(fig, "mine", ["tsmc_smdo", "indi"])
     # a uniform 40 % gain: every tenth, every delay, every kind shows it, better on every episode
     table = mod.split(path, "mine", "tsmc_smdo")
-    kind_rows = [ln for ln in table.splitlines() if ln.startswith(("| none", "| eff", "| rate"))]
-    assert len(kind_rows) == 3
+    kind_rows = [ln for ln in table.splitlines()
+                 if ln.startswith(("| none", "| eff", "| stuck", "| rate"))]  # fmt: skip
+    assert len(kind_rows) == 4
     for ln in kind_rows:
         cells = [c.strip() for c in ln.strip("|").split("|")]
         assert cells[2] == cells[3] == "-40.0%", ln
