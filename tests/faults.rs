@@ -1,7 +1,7 @@
 //! Actuator faults and transport delay (docs/model.md §7.1) against independent computations:
 //! a stuck surface reaches its frozen command δ_j(t_k*) + Δ with the normal rate limit and lag
-//! (the closed-form response of the first-order actuator), λ = 0 removes a surface's increments
-//! from the coefficients (the §3.2 fits assembled here, by hand), ρ scales the rate limit and
+//! (the closed-form response of the first-order actuator), λ scales a surface's increments from
+//! their undeflected value (version 4; the §3.2 fits assembled here, by hand), ρ scales the rate limit and
 //! the time constant, a delayed episode is the undelayed one flown with the shifted actions,
 //! and the fault and delay values never touch the env generator.
 
@@ -144,7 +144,8 @@ fn rate_factor_scales_the_rate_limit_and_the_time_constant() {
 }
 
 /// The six coefficients of docs/model.md §3.1 assembled here from the public §3.2 fits, with
-/// each surface's increments times λ (the left elevon's lateral terms with their minus sign).
+/// each surface's increments scaled by λ from their undeflected value (docs/model.md §7.1,
+/// version 4: C(0) + λ (C(δ) − C(0)); the left elevon's lateral terms with their minus sign).
 fn coefficients_by_hand(
     a: f64,
     m: f64,
@@ -157,27 +158,30 @@ fn coefficients_by_hand(
     let (kb, kc) = (SPAN_M / (2.0 * v), CHORD_M / (2.0 * v));
     let [dr, dl, dd] = d;
     let [lr, ll, lrud] = lam;
-    let cl = aero::cl_alpha(a, m) + lr * aero::cl_delta(a, m, dr) + ll * aero::cl_delta(a, m, dl);
+    // one increment of surface at deflection x and effectiveness l
+    let inc = |fit: fn(f64, f64, f64) -> f64, x: f64, l: f64| {
+        let c0 = fit(a, m, 0.0);
+        c0 + l * (fit(a, m, x) - c0)
+    };
+    let cl = aero::cl_alpha(a, m) + inc(aero::cl_delta, dr, lr) + inc(aero::cl_delta, dl, ll);
     let cd = aero::cd_alpha(a, m)
-        + lr * aero::cd_delta(a, m, dr)
-        + ll * aero::cd_delta(a, m, dl)
-        + lrud * aero::cd_rudder(a, m, dd);
-    let cy = aero::cy_beta(a, m) * beta + lr * aero::cy_delta(a, m, dr)
-        - ll * aero::cy_delta(a, m, dl)
-        + lrud * aero::cy_rudder(a, m, dd);
-    let croll = aero::croll_beta(a, m) * beta + lr * aero::croll_delta(a, m, dr)
-        - ll * aero::croll_delta(a, m, dl)
-        + lrud * aero::croll_rudder(a, m, dd)
+        + inc(aero::cd_delta, dr, lr)
+        + inc(aero::cd_delta, dl, ll)
+        + inc(aero::cd_rudder, dd, lrud);
+    let cy = aero::cy_beta(a, m) * beta + inc(aero::cy_delta, dr, lr) - inc(aero::cy_delta, dl, ll)
+        + inc(aero::cy_rudder, dd, lrud);
+    let croll = aero::croll_beta(a, m) * beta + inc(aero::croll_delta, dr, lr)
+        - inc(aero::croll_delta, dl, ll)
+        + inc(aero::croll_rudder, dd, lrud)
         + aero::croll_p(a, m) * w[0] * kb
         + aero::croll_r(a, m) * w[2] * kb;
     let cm = aero::cm_alpha(a, m)
-        + lr * aero::cm_delta(a, m, dr)
-        + ll * aero::cm_delta(a, m, dl)
-        + lrud * aero::cm_rudder(a, m, dd)
+        + inc(aero::cm_delta, dr, lr)
+        + inc(aero::cm_delta, dl, ll)
+        + inc(aero::cm_rudder, dd, lrud)
         + aero::cm_q(a, m) * w[1] * kc;
-    let cn = aero::cn_beta(a, m) * beta + lr * aero::cn_delta(a, m, dr)
-        - ll * aero::cn_delta(a, m, dl)
-        + lrud * aero::cn_rudder(a, m, dd)
+    let cn = aero::cn_beta(a, m) * beta + inc(aero::cn_delta, dr, lr) - inc(aero::cn_delta, dl, ll)
+        + inc(aero::cn_rudder, dd, lrud)
         + aero::cn_p(a, m) * w[0] * kb
         + aero::cn_r(a, m) * w[2] * kb;
     [cl, cd, cy, croll, cm, cn]
@@ -399,4 +403,91 @@ fn a_parameter_that_does_not_apply_is_accepted_at_its_default_only() {
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("invalid delay:"), "{e}");
+}
+
+#[test]
+fn the_faults_benchmark_draws_the_version_4_distribution() {
+    // docs/benchmark.md §3.2 (version 4): kind 25 % each; surface uniform over the three for
+    // effectiveness and rate_limit, over the elevons for stuck; t_f U[1, 6] s, λ U[0.3, 0.8],
+    // Δ U[−3, 3]°, ρ U[0.2, 0.5]; delay uniform over 0…4 for every kind; severity mild,
+    // moderate or severe equally likely.
+    let dist = ScenarioDistribution::faults_benchmark();
+    let n = 8000;
+    let mut kinds = [0usize; 4];
+    let mut surfaces = [[0usize; 3]; 4];
+    let mut delays = [[0usize; 5]; 4];
+    let mut severities = [0usize; 4];
+    let range = |x: f64, lo: f64, hi: f64, what: &str| {
+        assert!((lo..=hi).contains(&x), "{what} {x} outside [{lo}, {hi}]");
+    };
+    for seed in 0..n {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let sc = scenario::resolve(&ScenarioOptions::default(), &dist, &mut rng).unwrap();
+        let f = sc.fault;
+        let k = f.kind as usize;
+        kinds[k] += 1;
+        surfaces[k][f.surface as usize] += 1;
+        delays[k][sc.delay_steps as usize] += 1;
+        severities[sc.severity as usize] += 1;
+        match f.kind {
+            FaultKind::None => assert_eq!(f, FaultSpec::none()),
+            FaultKind::Effectiveness => {
+                range(f.onset_s, 1.0, 6.0, "onset");
+                range(f.effectiveness, 0.3, 0.8, "λ");
+                assert_eq!((f.offset_deg, f.rate_factor), (0.0, 1.0));
+            }
+            FaultKind::Stuck => {
+                range(f.onset_s, 1.0, 6.0, "onset");
+                range(f.offset_deg, -3.0, 3.0, "Δ");
+                assert_ne!(
+                    f.surface,
+                    Surface::Rudder,
+                    "a stuck rudder is out of the draw"
+                );
+                assert_eq!((f.effectiveness, f.rate_factor), (1.0, 1.0));
+            }
+            FaultKind::RateLimit => {
+                range(f.onset_s, 1.0, 6.0, "onset");
+                range(f.rate_factor, 0.2, 0.5, "ρ");
+                assert_eq!((f.effectiveness, f.offset_deg), (1.0, 0.0));
+            }
+        }
+    }
+    // frequencies within 4.5 binomial standard deviations
+    let close = |count: usize, total: usize, p: f64, what: &str| {
+        let sd = (p * (1.0 - p) / total as f64).sqrt();
+        let f = count as f64 / total as f64;
+        assert!((f - p).abs() < 4.5 * sd, "{what}: {f} vs {p} (n {total})");
+    };
+    for (k, &c) in kinds.iter().enumerate() {
+        close(c, n as usize, 0.25, &format!("kind {k}"));
+        for (d, &cd) in delays[k].iter().enumerate() {
+            close(cd, c, 0.2, &format!("kind {k} delay {d}"));
+        }
+    }
+    for k in [FaultKind::Effectiveness, FaultKind::RateLimit] {
+        let k = k as usize;
+        for (s, &cs) in surfaces[k].iter().enumerate() {
+            close(cs, kinds[k], 1.0 / 3.0, &format!("kind {k} surface {s}"));
+        }
+    }
+    let stuck = FaultKind::Stuck as usize;
+    assert_eq!(surfaces[stuck][Surface::Rudder as usize], 0);
+    close(surfaces[stuck][0], kinds[stuck], 0.5, "stuck right elevon");
+    assert_eq!(severities[0], 0, "no nominal episode");
+    for &c in &severities[1..] {
+        close(c, n as usize, 1.0 / 3.0, "severity");
+    }
+    // a stuck rudder stays available through the options
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let opts = ScenarioOptions {
+        fault_kind: Some(FaultKind::Stuck),
+        fault_surface: Some(Surface::Rudder),
+        ..ScenarioOptions::default()
+    };
+    let sc = scenario::resolve(&opts, &dist, &mut rng).unwrap();
+    assert_eq!(
+        (sc.fault.kind, sc.fault.surface),
+        (FaultKind::Stuck, Surface::Rudder)
+    );
 }
