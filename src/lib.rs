@@ -18,7 +18,8 @@
 //!   form, one control step; the §6.1, §6.3 and §6.4 forms), [`envelope`] (§8), [`trim`] (§7);
 //! - [`lanes`] (W vehicles per SIMD lane) and [`simulator`] (one configured vehicle, stepped
 //!   through `lanes`, alone or in a parallel batch), [`parallel`];
-//! - [`observation`] and [`controllers`];
+//! - [`observation`] and [`controllers`]; [`policy_net`] (the learned policies' network, on
+//!   [`num`] alone);
 //! - [`mod@env`] (the HSVCentroid-v0 task: config, reward, record, scenario, conditions, reference,
 //!   batch, contract), [`snapshot`];
 //! - the Python binding (feature `python`).
@@ -37,6 +38,7 @@ pub mod lanes;
 pub mod num;
 pub mod observation;
 pub mod parallel;
+pub mod policy_net;
 #[cfg(feature = "python")]
 mod python;
 pub mod sensors;

@@ -3,7 +3,8 @@
 //! width, `f64` ([`super::Real`] for one lane) included. The algorithms are the Cephes ones as ported to vectors by Agner Fog's
 //! vector class library (also the basis of the `wide` crate): atan by a rational minimax fit on
 //! a reduced octant, ln by frexp and a rational fit of log(1 + x), exp by a Cody–Waite split of
-//! x ln 2 and a degree-13 Taylor polynomial. Each is accurate to about one unit in the last
+//! x ln 2 and a degree-13 Taylor polynomial, tanh by Cephes' rational fit below 0.625 and
+//! 1 − 2/(e^{2|x|} + 1) above (the activation of the learned policies' networks). Each is accurate to about one unit in the last
 //! place over the ranges used here (α, β, μ, T/T_b ∈ [0.8, 1.4], exponents in [−5, 5]).
 
 // The coefficients are quoted as published; lanes are indexed by one index across arrays.
@@ -211,6 +212,37 @@ pub fn cos_turns<const W: usize>(u: V<W>) -> V<W> {
     negate.select(-v, v)
 }
 
+/// tanh x for every finite x (±1 exactly for |x| ≥ 22, tanh(±0) = ±0): Cephes' rational fit
+/// x + x³ P(x²)/Q(x²) for |x| < 0.625, 1 − 2/(e^{2|x|} + 1) with [`exp`] above, the sign of x
+/// put back by its bit.
+#[inline(always)]
+pub fn tanh<const W: usize>(x: V<W>) -> V<W> {
+    // P and Q lowest power first (Q is monic).
+    const P: [f64; 3] = [
+        -1.61468768441708447952E3,
+        -9.92877231001918586564E1,
+        -9.64399179425052238628E-1,
+    ];
+    const Q: [f64; 4] = [
+        4.84406305325125486048E3,
+        2.23548839060100448583E3,
+        1.12811678491632931402E2,
+        1.0,
+    ];
+    let a = x.abs();
+    let z = a * a;
+    let small = (horner(z, P) / horner(z, Q)).mul_add(a * z, a);
+    // e^{2|x|} at most e^44: 2/(e^44 + 1) < 2⁻⁶³, so 1 − it rounds to 1 exactly.
+    let large = 1.0 - 2.0 / (exp((a * 2.0).clamp(0.0, 44.0)) + 1.0);
+    let t = a.lt(V::splat(0.625)).select(small, large);
+    let sx = to_bits(x);
+    let mut b = to_bits(t);
+    for i in 0..W {
+        b[i] |= sx[i] & (1u64 << 63);
+    }
+    from_bits(b)
+}
+
 /// Standard normal draws by Box–Muller, one per lane: √(−2 ln u₁) · cos(2π u₂), for
 /// u₁ ∈ (0, 1] and u₂ ∈ [0, 1).
 #[inline(always)]
@@ -256,6 +288,26 @@ mod tests {
         assert!(we <= 2.0, "exp worst {we} ulp");
         assert!(wl <= 2.0, "ln worst {wl} ulp");
     }
+    #[test]
+    fn tanh_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in -40_000..=40_000 {
+            let x = i as f64 * 6.1e-4 + 1.3e-7;
+            worst = worst.max(ulps(tanh(V([x])).0[0], x.tanh()));
+        }
+        assert!(worst <= 3.0, "worst {worst} ulp");
+        for (x, want) in [
+            (22.0, 1.0),
+            (-400.0, -1.0),
+            (1e300, 1.0),
+            (0.625, 0.625f64.tanh()),
+        ] {
+            assert!(ulps(tanh(V([x])).0[0], want) <= 2.0, "x = {x}");
+        }
+        assert_eq!(tanh(V([-0.0])).0[0].to_bits(), (-0.0f64).to_bits());
+        assert_eq!(tanh(V([1e-300])).0[0], 1e-300);
+    }
+
     #[test]
     fn cos_turns_matches_libm() {
         let mut worst: f64 = 0.0;

@@ -13,6 +13,7 @@
 mod controllers;
 mod convert;
 mod env;
+mod policy_net;
 mod simulator;
 
 use pyo3::prelude::*;
@@ -261,6 +262,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::PyEnvBatch>()?;
     m.add_class::<controllers::PyController>()?;
     m.add_class::<controllers::PyControllerBatch>()?;
+    m.add_class::<policy_net::PyPolicyNet>()?;
+    m.add(
+        "POLICY_ACTIVATIONS",
+        PyTuple::new(py, crate::policy_net::Activation::NAMES)?,
+    )?;
+    m.add(
+        "POLICY_HEADS",
+        PyTuple::new(py, crate::policy_net::Head::NAMES)?,
+    )?;
+    m.add("POLICY_MAX_INPUT_DIM", crate::policy_net::MAX_INPUT_DIM)?;
+    m.add("POLICY_MAX_WIDTH", crate::policy_net::MAX_WIDTH)?;
+    m.add(
+        "POLICY_MAX_HIDDEN_LAYERS",
+        crate::policy_net::MAX_HIDDEN_LAYERS,
+    )?;
     m.add(
         "CONTROLLER_NAMES",
         PyTuple::new(py, crate::controllers::CONTROLLER_NAMES)?,

@@ -18,12 +18,14 @@ controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised,
 
 A model without its policy entry (frame history, features, residual base, normalisation) cannot
 act as it was trained, so loading one is an error, never a silent fallback. The pipeline from
-observation to action is :mod:`hsv_env.policies.pipeline`. Loading needs the ``train`` (or
-``test``) extra: stable-baselines3 and torch.
+observation to action is :mod:`hsv_env.policies.pipeline`. Loading needs torch (the weights
+are torch's files), the torch reference stable-baselines3 too: the ``train`` (or ``test``) extra.
 
 Loading executes nothing from the files: the weights are read with ``torch.load(...,
-weights_only=True)`` and the network is rebuilt from the sidecar (:mod:`hsv_env.policies.weights`);
-SB3's own ``load``, which unpickles parts of the zip, is never called (docs/security.md).
+weights_only=True)``, checked against the sidecar's architecture, and the actor is evaluated in
+the crate's own arithmetic (:mod:`hsv_env.policies.weights`, ``src/policy_net.rs``: the same
+actions on every CPU); SB3's own ``load``, which unpickles parts of the zip, is never called
+(docs/security.md). ``load(..., reference=True)`` acts through SB3's torch network instead.
 """
 
 from __future__ import annotations
@@ -117,9 +119,33 @@ def check_obs_norm(norm: Any) -> dict[str, Any] | None:
         raise InvalidInputError("obs_norm.var: entries must be >= 0")
     from .pipeline import _positive
 
-    return {"mean": norm["mean"], "var": norm["var"],
-            "clip_obs": _positive("obs_norm.clip_obs", norm["clip_obs"]),
-            "epsilon": _positive("obs_norm.epsilon", norm["epsilon"])}  # fmt: skip
+    out = {"mean": norm["mean"], "var": norm["var"],
+           "clip_obs": _positive("obs_norm.clip_obs", norm["clip_obs"]),
+           "epsilon": _positive("obs_norm.epsilon", norm["epsilon"])}  # fmt: skip
+    big = float(np.finfo(np.float32).max)
+    for key in ("mean", "var", "clip_obs", "epsilon"):
+        v = np.abs(np.asarray(out[key], dtype=np.float64))
+        if (v > big).any():
+            at = int(np.argmax(v > big)) if v.ndim else None
+            where = "" if at is None else f" at index {at}"
+            raise InvalidInputError(
+                f"obs_norm.{key}: must fit float32 (|x| <= {big:.4g}), got "
+                f"{np.ravel(out[key])[at or 0]}{where}"
+            )
+    std = norm_std(out)
+    if not (np.isfinite(std).all() and (std > 0).all()):
+        k = int(np.argmax(~(np.isfinite(std) & (std > 0))))
+        raise InvalidInputError(
+            f"obs_norm: the float32 sqrt(var + epsilon) must be finite and > 0, got {std[k]} at "
+            f"index {k}"
+        )
+    return out
+
+
+def norm_std(norm: dict[str, Any]) -> np.ndarray:
+    """The float32 standard deviations sqrt(var + epsilon) the observations are divided by."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.sqrt(np.asarray(norm["var"], dtype=np.float32) + float(norm["epsilon"]))
 
 
 def check_policy_config(cfg: Any) -> dict[str, Any]:
@@ -215,9 +241,7 @@ class LearnedPolicy:
         self.obs_norm = obs_norm
         if obs_norm is not None:
             self.mean = np.asarray(obs_norm["mean"], dtype=np.float32)
-            self.std = np.sqrt(
-                np.asarray(obs_norm["var"], dtype=np.float32) + float(obs_norm["epsilon"])
-            )
+            self.std = norm_std(obs_norm)
             self.clip_obs = float(obs_norm["clip_obs"])
         self.n = n
         self.stateless = False
@@ -327,10 +351,14 @@ def _files() -> Path:
 TRAIN_EXTRA_HINT = "pip install hsv_env[train]"
 
 
-def _require_sb3() -> None:
+def _require_sb3(sb3: bool = True) -> None:
+    """torch (which reads the weights) and, with ``sb3``, stable-baselines3, or the
+    ``ModuleNotFoundError`` that names the extra."""
     try:
-        import stable_baselines3  # noqa: F401
         import torch  # noqa: F401
+
+        if sb3:
+            import stable_baselines3  # noqa: F401
     except ImportError as e:
         raise ModuleNotFoundError(
             f"learned policies need stable-baselines3 and torch (the 'train' extra): {TRAIN_EXTRA_HINT}",
@@ -415,13 +443,18 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
     return p, check_entry(_read_json(side), side)
 
 
-def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
+def load(name_or_path: str | Path | None = None, reference: bool = False) -> LearnedPolicy:
     """Loads a packaged policy (default ``"ppo"``), a run directory or a saved model ``.zip``.
-    Nothing in the files is executed: the weights are tensors read with ``weights_only=True``,
-    the network is rebuilt from the sidecar's ``"model"`` entry."""
+    Nothing in the files is executed: the weights are tensors read with ``weights_only=True``
+    and checked against the sidecar's ``"model"`` entry
+    (:func:`hsv_env.policies.weights.check_weights`). The policy acts through
+    :class:`~hsv_env.policies.weights.PolicyNetwork` (the network in the crate's arithmetic: the
+    same actions, bit for bit, on every CPU); with ``reference=True``, through SB3's own torch
+    network on the same weights (:func:`~hsv_env.policies.weights.build`), whose last bits
+    depend on the CPU."""
     from . import weights
 
-    _require_sb3()
+    _require_sb3(sb3=bool(reference))
     wpath, entry = resolve(name_or_path)
     algo = str(entry.get("algorithm", "PPO")).upper()
     spec = entry.get("model")
@@ -429,7 +462,8 @@ def load(name_or_path: str | Path | None = None) -> LearnedPolicy:
         spec = weights.legacy_model_spec(wpath)
     if spec is None:
         raise InvalidInputError(f"policy: {wpath}: the policy entry has no 'model' (architecture)")
-    model = weights.build(algo, spec, weights.read_weights(wpath))
+    sd = weights.read_weights(wpath)
+    model = weights.build(algo, spec, sd) if reference else weights.PolicyNetwork(algo, spec, sd)
     return LearnedPolicy(model, entry.get("policy_config"), entry.get("obs_norm"), algorithm=algo)
 
 

@@ -11,10 +11,16 @@ module never does. It reads only
   (``policy_kwargs.net_arch``, the activation's class name, the observation shape), read as text
   and never unpickled;
 
-and rebuilds the SB3 policy network (``ActorCriticPolicy``, ``SACPolicy`` or
-:class:`~hsv_env.policies.asymmetric.AsymmetricActorCriticPolicy`) from them. The result acts
-exactly like the model SB3 would load (same weights, same ``predict``), but cannot be trained
-further: resuming training is a job for SB3 on files one trusts.
+and checks the weights against the architecture before anything is built (:func:`check_weights`:
+the exact key set and every shape the architecture implies, floating-point tensors only, every
+value finite and within float32). Acting is :class:`PolicyNetwork`: the actor's layers in the
+crate's own arithmetic (``hsv_env._core.PolicyNet``, ``src/policy_net.rs``), the same bits on
+every CPU, with SB3's ``predict`` signature. :func:`build` rebuilds SB3's own policy network
+(``ActorCriticPolicy``, ``SACPolicy`` or
+:class:`~hsv_env.policies.asymmetric.AsymmetricActorCriticPolicy`) from the same checked weights:
+the torch reference the Rust network is tested against (to a tolerance: torch's kernels round
+differently on different CPUs). Neither can be trained further: resuming training is a job for
+SB3 on files one trusts.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import _core
 from ..errors import InvalidInputError
 
 if TYPE_CHECKING:
@@ -38,10 +45,14 @@ WEIGHTS_MEMBER = "policy.pth"
 MAX_WEIGHTS_BYTES = 256 * 1024 * 1024
 #: largest ``data`` member read from a legacy zip (bytes)
 MAX_DATA_BYTES = 16 * 1024 * 1024
-ACTIVATIONS = ("tanh", "relu")
+ACTIVATIONS: tuple[str, ...] = tuple(_core.POLICY_ACTIVATIONS)
 POLICY_CLASSES = ("MlpPolicy", "AsymmetricActorCriticPolicy")
 ALGORITHMS = ("PPO", "SAC")
 MODEL_KEYS = ("policy", "obs_dim", "net_arch", "activation")
+#: entries of the action (the normalised virtual deflection)
+ACTION_DIM = 3
+#: the critics of SB3's SAC (its default ``n_critics``)
+SAC_CRITICS = 2
 
 
 def _err(key: str, msg: str) -> InvalidInputError:
@@ -50,8 +61,9 @@ def _err(key: str, msg: str) -> InvalidInputError:
 
 def check_model_spec(spec: Any, algorithm: str) -> dict[str, Any]:
     """The ``"model"`` entry of a sidecar, checked: ``policy`` (one of :data:`POLICY_CLASSES`),
-    ``obs_dim`` (int ≥ 1), ``net_arch`` (1 to 8 layer widths in 1..4096), ``activation`` (one of
-    :data:`ACTIVATIONS`)."""
+    ``obs_dim`` (int in 1..``POLICY_MAX_INPUT_DIM``), ``net_arch`` (1 to
+    ``POLICY_MAX_HIDDEN_LAYERS`` layer widths in 1..``POLICY_MAX_WIDTH``: the bounds of
+    ``hsv_env._core``), ``activation`` (one of :data:`ACTIVATIONS`)."""
     if not isinstance(spec, dict):
         raise InvalidInputError(f"model: expected an object, got {type(spec).__name__}")
     unknown = sorted(set(spec) - set(MODEL_KEYS))
@@ -66,15 +78,17 @@ def check_model_spec(spec: Any, algorithm: str) -> dict[str, Any]:
     if pol == "AsymmetricActorCriticPolicy" and algorithm != "PPO":
         raise _err("policy", "the asymmetric actor-critic is a PPO policy")
     dim = spec["obs_dim"]
-    if isinstance(dim, bool) or not isinstance(dim, int) or not 1 <= dim <= 1 << 16:
-        raise _err("obs_dim", f"expected an integer in [1, 65536], got {dim!r}")
+    max_dim, max_w, max_n = (_core.POLICY_MAX_INPUT_DIM, _core.POLICY_MAX_WIDTH,
+                             _core.POLICY_MAX_HIDDEN_LAYERS)  # fmt: skip
+    if isinstance(dim, bool) or not isinstance(dim, int) or not 1 <= dim <= max_dim:
+        raise _err("obs_dim", f"expected an integer in [1, {max_dim}], got {dim!r}")
     arch = spec["net_arch"]
     if (
         not isinstance(arch, list)
-        or not 1 <= len(arch) <= 8
-        or not all(isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= 4096 for w in arch)
+        or not 1 <= len(arch) <= max_n
+        or not all(isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= max_w for w in arch)
     ):
-        raise _err("net_arch", f"expected 1 to 8 layer widths in [1, 4096], got {arch!r}")
+        raise _err("net_arch", f"expected 1 to {max_n} layer widths in [1, {max_w}], got {arch!r}")
     act = spec["activation"]
     if act not in ACTIVATIONS:
         raise _err("activation", f"{act!r} is not one of {', '.join(ACTIVATIONS)}")
@@ -172,17 +186,170 @@ def read_weights(path: Path) -> dict[str, Any]:
     return sd
 
 
+def _algorithm(algorithm: str) -> str:
+    algo = str(algorithm).upper()
+    if algo not in ALGORITHMS:
+        raise InvalidInputError(f"algorithm: {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
+    return algo
+
+
+def _mlp(prefix: str, dims: list[int], out: dict[str, tuple[int, ...]]) -> None:
+    """The shapes of an SB3 ``create_mlp`` Sequential (Linear at even indices) of ``dims``."""
+    for i, (n_in, n_out) in enumerate(zip(dims, dims[1:])):
+        out[f"{prefix}.{2 * i}.weight"] = (n_out, n_in)
+        out[f"{prefix}.{2 * i}.bias"] = (n_out,)
+
+
+def expected_shapes(algorithm: str, spec: dict[str, Any]) -> dict[str, tuple[int, ...]]:
+    """Every tensor of the state dict of ``spec``'s SB3 policy, by key, with its shape: what
+    :func:`check_weights` holds the weights to (the keys of SB3's ``state_dict()``)."""
+    algo = _algorithm(algorithm)
+    spec = check_model_spec(spec, algo)
+    d, arch, a = spec["obs_dim"], spec["net_arch"], ACTION_DIM
+    out: dict[str, tuple[int, ...]] = {}
+    if algo == "SAC":
+        _mlp("actor.latent_pi", [d, *arch], out)
+        for head in ("mu", "log_std"):
+            out[f"actor.{head}.weight"] = (a, arch[-1])
+            out[f"actor.{head}.bias"] = (a,)
+        for net in ("critic", "critic_target"):
+            for q in range(SAC_CRITICS):
+                _mlp(f"{net}.qf{q}", [d + a, *arch, 1], out)
+        return out
+    out["log_std"] = (a,)
+    if spec["policy"] == "AsymmetricActorCriticPolicy":
+        out["features_extractor.mask"] = (d,)
+        out["pi_features_extractor.mask"] = (d,)
+    _mlp("mlp_extractor.policy_net", [d, *arch], out)
+    _mlp("mlp_extractor.value_net", [d, *arch], out)
+    out["action_net.weight"] = (a, arch[-1])
+    out["action_net.bias"] = (a,)
+    out["value_net.weight"] = (1, arch[-1])
+    out["value_net.bias"] = (1,)
+    return out
+
+
+def check_weights(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> None:
+    """``state_dict`` checked against ``spec`` before any network is built: exactly the keys of
+    :func:`expected_shapes` with those shapes, floating-point tensors only (no int, bool or
+    complex), every value finite and within float32 (what the networks compute in). A refusal
+    is one ``InvalidInputError`` line naming the tensor."""
+    import torch
+
+    want = expected_shapes(algorithm, spec)
+    got = set(state_dict)
+    if got != set(want):
+        missing, extra = sorted(set(want) - got), sorted(got - set(want))
+        what = f"missing {missing[0]!r}" if missing else f"unexpected {extra[0]!r}"
+        raise InvalidInputError(
+            f"policy: the weights do not fit the model entry {spec} ({what}; "
+            f"{len(missing)} missing, {len(extra)} unexpected)"
+        )
+    for key, shape in want.items():
+        t = state_dict[key]
+        if not isinstance(t, torch.Tensor) or not t.dtype.is_floating_point:
+            kind = t.dtype if isinstance(t, torch.Tensor) else type(t).__name__
+            raise InvalidInputError(
+                f"policy: weights: {key!r} is {kind}, expected a floating-point tensor"
+            )
+        if tuple(t.shape) != shape:
+            raise InvalidInputError(
+                f"policy: the weights do not fit the model entry {spec} ({key!r} has shape "
+                f"{tuple(t.shape)}, the entry implies {shape})"
+            )
+        v = t.detach().to(torch.float64)
+        bad = ~torch.isfinite(v) | (v.abs() > float(np.finfo(np.float32).max))
+        if bool(bad.any()):
+            at = tuple(int(i) for i in torch.nonzero(bad)[0])
+            raise InvalidInputError(
+                f"policy: weights: {key!r} must be finite and within float32, got "
+                f"{float(v[at])} at index {at}"
+            )
+
+
+def _f32(t: Any) -> np.ndarray:
+    import torch
+
+    return np.ascontiguousarray(t.detach().to(torch.float32).cpu().numpy())
+
+
+class PolicyNetwork:
+    """A policy's actor in the crate's arithmetic (``hsv_env._core.PolicyNet``) behind SB3's
+    ``predict``: ``predict(obs, deterministic=True) -> (actions, None)`` on one row ((d,) ->
+    (3,)) or a batch ((n, d) -> (n, 3)), float32, the same bits on every CPU.
+
+    ``algorithm``, ``spec`` (the checked model entry), ``net`` (the ``_core.PolicyNet``),
+    ``observation_space`` and ``action_space`` (Boxes like SB3's), :meth:`state_dict` (the
+    tensors it was built from) and :meth:`reference` (SB3's own network on them, torch).
+    """
+
+    def __init__(self, algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> None:
+        from gymnasium import spaces
+
+        self.algorithm = _algorithm(algorithm)
+        self.spec = check_model_spec(spec, self.algorithm)
+        check_weights(self.algorithm, self.spec, state_dict)
+        self._state_dict = dict(state_dict)
+        n = len(self.spec["net_arch"])
+        if self.algorithm == "SAC":
+            keys = [f"actor.latent_pi.{2 * i}" for i in range(n)] + ["actor.mu"]
+            head, mask = "tanh_squash", None
+        else:
+            keys = [f"mlp_extractor.policy_net.{2 * i}" for i in range(n)] + ["action_net"]
+            head = "clip"
+            asym = self.spec["policy"] == "AsymmetricActorCriticPolicy"
+            mask = _f32(state_dict["pi_features_extractor.mask"]) if asym else None
+        layers = [(_f32(state_dict[f"{k}.weight"]), _f32(state_dict[f"{k}.bias"])) for k in keys]
+        d = self.spec["obs_dim"]
+        self.net = _core.PolicyNet(d, layers, mask, self.spec["activation"], head)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (d,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """The deterministic actions of ``observation`` (float32; (d,) or (n, d)), as SB3's
+        ``predict`` gives them: PPO's mean clipped to [-1, 1], SAC's tanh-squashed mean."""
+        if not deterministic:
+            raise InvalidInputError(
+                "deterministic: the policy network acts deterministically only "
+                "(sampling is SB3's: policies.load(..., reference=True))"
+            )
+        x = np.asarray(observation, dtype=np.float32)
+        d = self.spec["obs_dim"]
+        single = x.shape == (d,)
+        if not single and (x.ndim != 2 or x.shape[1] != d):
+            raise InvalidInputError(f"obs: expected shape ({d},) or (n, {d}), got {x.shape}")
+        a = self.net.forward(np.ascontiguousarray(x.reshape(1, d) if single else x))
+        return (a[0] if single else a), None
+
+    def state_dict(self) -> dict[str, Any]:
+        """The checked tensors the network was built from."""
+        return dict(self._state_dict)
+
+    def reference(self) -> Any:
+        """SB3's own policy network on the same weights (:func:`build`): the torch reference."""
+        return build(self.algorithm, self.spec, self._state_dict)
+
+    def __repr__(self) -> str:
+        return f"PolicyNetwork({self.algorithm}, {self.spec['policy']}, {self.net!r})"
+
+
 def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> Any:
-    """The SB3 policy network of ``spec`` with ``state_dict`` loaded (strict), in eval mode."""
+    """The SB3 policy network of ``spec`` with ``state_dict`` loaded (strict), in eval mode,
+    after :func:`check_weights`: SB3's own ``predict``, the reference of :class:`PolicyNetwork`."""
     import torch
     from gymnasium import spaces
 
-    algorithm = algorithm.upper()
-    if algorithm not in ALGORITHMS:
-        raise InvalidInputError(f"algorithm: {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
+    algorithm = _algorithm(algorithm)
     spec = check_model_spec(spec, algorithm)
+    check_weights(algorithm, spec, state_dict)
     obs = spaces.Box(-np.inf, np.inf, (spec["obs_dim"],), np.float32)
-    act = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    act = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
     kw: dict[str, Any] = {
         "net_arch": spec["net_arch"],
         "activation_fn": {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[spec["activation"]],
@@ -198,11 +365,7 @@ def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> A
     elif spec["policy"] == "AsymmetricActorCriticPolicy":
         from .asymmetric import AsymmetricActorCriticPolicy
 
-        mask = state_dict.get("pi_features_extractor.mask")
-        if mask is None or tuple(mask.shape) != (spec["obs_dim"],):
-            raise InvalidInputError(
-                "policy: the asymmetric policy's weights have no actor mask of the right size"
-            )
+        mask = state_dict["pi_features_extractor.mask"]
         policy = AsymmetricActorCriticPolicy(obs, act, lr, actor_mask=mask.numpy(), **kw)
     else:
         from stable_baselines3.common.policies import ActorCriticPolicy
@@ -210,7 +373,7 @@ def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> A
         policy = ActorCriticPolicy(obs, act, lr, **kw)
     try:
         policy.load_state_dict(state_dict, strict=True)
-    except RuntimeError as e:
+    except (RuntimeError, ValueError) as e:
         first = str(e).strip().splitlines()
         raise InvalidInputError(
             f"policy: the weights do not fit the model entry {spec} ({first[0] if first else e})"
@@ -219,4 +382,14 @@ def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> A
     return policy
 
 
-__all__ = ["build", "check_model_spec", "legacy_model_spec", "model_spec", "read_weights"]
+__all__ = [
+    "ACTION_DIM",
+    "PolicyNetwork",
+    "build",
+    "check_model_spec",
+    "check_weights",
+    "expected_shapes",
+    "legacy_model_spec",
+    "model_spec",
+    "read_weights",
+]

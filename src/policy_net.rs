@@ -1,0 +1,740 @@
+//! The learned policies' network: the deterministic action of an SB3 actor, a multilayer
+//! perceptron, evaluated in the crate's own arithmetic so that it gives the same bits on every
+//! CPU and every instruction set (docs/learned.md, "How a learned policy acts").
+//!
+//! For an input row x ∈ ℝ^d (float32) and layers (W_i, b_i), i = 1…L:
+//!
+//!   h₀ = x ⊙ m (m the actor's 0/1 input mask of the asymmetric actor-critic, or 1),
+//!   h_i = σ(W_i h_{i−1} + b_i) for the hidden layers (σ = tanh or relu),
+//!   y = W_L h_{L−1} + b_L,
+//!
+//! and the action is the head of the algorithm: `Clip` (PPO: the Gaussian's mean clipped to
+//! [−1, 1], what SB3's `predict` does for a Box action space) or `TanhSquash` (SAC: tanh y,
+//! rounded to float32, then mapped back from [−1, 1] by SB3's `unscale_action`,
+//! −1 + (0.5 (a + 1)) · 2 in float32).
+//!
+//! Arithmetic: the float32 weights and inputs are widened to `f64` (exactly) and every layer is
+//! computed in `f64`: each neuron's sum starts at its bias and adds w_jk h_k for k = 0, 1, … in
+//! order, one fused multiply-add per term ([`crate::num::Real::mul_add`], fused on every path);
+//! tanh is [`crate::num::math::tanh`]. The action is rounded to float32 once, at the end. So the
+//! action is a fixed sequence of IEEE operations, the same on every CPU, with no libm call whose
+//! implementation could depend on the CPU. `f64` rather than `f32`: the result is then within an
+//! ulp of float32 of the exact network (an f32 sum of 128 terms carries ~1e-6 of relative error,
+//! about what separates torch's kernels on two CPUs), so the tolerance against torch measures
+//! torch's rounding, not ours.
+//!
+//! Vectorisation: the lanes of a vector hold W consecutive output neurons of one layer (the
+//! weights are stored transposed, neurons padded with zeros to a whole number of blocks), and a
+//! block of rows is evaluated together; every neuron of every row still runs the scalar order
+//! above, so every path ([`SimdPath`]) and every row blocking gives the same bits
+//! (`every_path_gives_the_scalar_bits`).
+
+use crate::error::SimError;
+use crate::num::{math, simd_path, SimdPath, V};
+
+/// Largest input width (features per row).
+pub const MAX_INPUT_DIM: usize = 1 << 16;
+/// Largest layer width.
+pub const MAX_WIDTH: usize = 4096;
+/// Largest number of hidden layers.
+pub const MAX_HIDDEN_LAYERS: usize = 8;
+
+/// The activation of the hidden layers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Activation {
+    /// tanh ([`math::tanh`]).
+    Tanh,
+    /// max(x, 0) (−0 and 0 give +0).
+    Relu,
+}
+
+impl Activation {
+    /// Every activation.
+    pub const ALL: [Activation; 2] = [Activation::Tanh, Activation::Relu];
+    /// Every name, in the order of [`Activation::ALL`].
+    pub const NAMES: [&'static str; 2] = ["tanh", "relu"];
+
+    /// Its name (`"tanh"`, `"relu"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Activation::Tanh => "tanh",
+            Activation::Relu => "relu",
+        }
+    }
+
+    /// The activation named `name`.
+    pub fn parse(name: &str) -> Result<Self, SimError> {
+        crate::error::parse_named("activation", "activation", name, &Self::ALL, Self::name)
+    }
+
+    #[inline(always)]
+    fn apply<const W: usize>(self, x: V<W>) -> V<W> {
+        match self {
+            Activation::Tanh => math::tanh(x),
+            Activation::Relu => x.gt(V::splat(0.0)).select(x, V::splat(0.0)),
+        }
+    }
+}
+
+/// How the last layer's output becomes the action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Head {
+    /// PPO: the output rounded to float32 and clipped to [−1, 1].
+    Clip,
+    /// SAC: tanh of the output, rounded to float32, then −1 + (0.5 (a + 1)) · 2 in float32.
+    TanhSquash,
+}
+
+impl Head {
+    /// Every head.
+    pub const ALL: [Head; 2] = [Head::Clip, Head::TanhSquash];
+    /// Every name, in the order of [`Head::ALL`].
+    pub const NAMES: [&'static str; 2] = ["clip", "tanh_squash"];
+
+    /// Its name (`"clip"`, `"tanh_squash"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Head::Clip => "clip",
+            Head::TanhSquash => "tanh_squash",
+        }
+    }
+
+    /// The head named `name`.
+    pub fn parse(name: &str) -> Result<Self, SimError> {
+        crate::error::parse_named("head", "head", name, &Self::ALL, Self::name)
+    }
+}
+
+/// One dense layer as torch stores it: `weight` (n_out × n_in, row-major) and `bias` (n_out).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayerWeights {
+    /// Inputs.
+    pub n_in: usize,
+    /// Outputs.
+    pub n_out: usize,
+    /// W[j][k] at j · n_in + k.
+    pub weight: Vec<f32>,
+    /// b[j].
+    pub bias: Vec<f32>,
+}
+
+/// Output neurons per block: a multiple of every path's lane count times its accumulators.
+const BLOCK: usize = 32;
+
+/// A layer ready for the kernel: Wᵀ in `f64`, n_in rows of `pad` neurons (zeros past n_out).
+#[derive(Clone, Debug)]
+struct Dense {
+    n_in: usize,
+    n_out: usize,
+    pad: usize,
+    wt: Vec<f64>,
+    bias: Vec<f64>,
+}
+
+/// A checked network ([`PolicyNet::new`]), immutable; [`PolicyNet::forward`] acts on rows.
+#[derive(Clone, Debug)]
+pub struct PolicyNet {
+    obs_dim: usize,
+    mask: Option<Vec<f64>>,
+    layers: Vec<Dense>,
+    activation: Activation,
+    head: Head,
+    width: usize,
+}
+
+fn finite(what: &str, i: usize, v: &[f32]) -> Result<(), SimError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(SimError::invalid(
+            format!("layers[{i}].{what}"),
+            format!("must be finite, got {} at index {k}", v[k]),
+        )),
+    }
+}
+
+impl PolicyNet {
+    /// The network of `layers` (hidden layers then the output layer) on inputs of `obs_dim`
+    /// entries, with the actor's input `mask` (0/1 per input) if any. Refused, before anything
+    /// is built, unless 1 ≤ `obs_dim` ≤ [`MAX_INPUT_DIM`], there are 1 to
+    /// [`MAX_HIDDEN_LAYERS`] + 1 layers, each 1 to [`MAX_WIDTH`] wide, whose shapes chain
+    /// (`layers[0].n_in == obs_dim`, `layers[i].n_in == layers[i − 1].n_out`) and match their
+    /// buffers, with every weight and bias finite.
+    pub fn new(
+        obs_dim: usize,
+        layers: Vec<LayerWeights>,
+        mask: Option<Vec<f32>>,
+        activation: Activation,
+        head: Head,
+    ) -> Result<Self, SimError> {
+        if !(1..=MAX_INPUT_DIM).contains(&obs_dim) {
+            return Err(SimError::invalid(
+                "obs_dim",
+                format!("expected 1 to {MAX_INPUT_DIM}, got {obs_dim}"),
+            ));
+        }
+        if layers.is_empty() || layers.len() > MAX_HIDDEN_LAYERS + 1 {
+            return Err(SimError::invalid(
+                "layers",
+                format!(
+                    "expected 1 to {} layers (hidden and output), got {}",
+                    MAX_HIDDEN_LAYERS + 1,
+                    layers.len()
+                ),
+            ));
+        }
+        let mut n_prev = obs_dim;
+        for (i, l) in layers.iter().enumerate() {
+            if l.n_in != n_prev {
+                return Err(SimError::invalid(
+                    format!("layers[{i}]"),
+                    format!("takes {} inputs, the layer before gives {n_prev}", l.n_in),
+                ));
+            }
+            if !(1..=MAX_WIDTH).contains(&l.n_out) {
+                return Err(SimError::invalid(
+                    format!("layers[{i}]"),
+                    format!("expected 1 to {MAX_WIDTH} outputs, got {}", l.n_out),
+                ));
+            }
+            if l.weight.len() != l.n_out * l.n_in || l.bias.len() != l.n_out {
+                return Err(SimError::invalid(
+                    format!("layers[{i}]"),
+                    format!(
+                        "a {}×{} layer needs {} weights and {} biases, got {} and {}",
+                        l.n_out,
+                        l.n_in,
+                        l.n_out * l.n_in,
+                        l.n_out,
+                        l.weight.len(),
+                        l.bias.len()
+                    ),
+                ));
+            }
+            finite("weight", i, &l.weight)?;
+            finite("bias", i, &l.bias)?;
+            n_prev = l.n_out;
+        }
+        if let Some(m) = &mask {
+            if m.len() != obs_dim {
+                return Err(SimError::invalid(
+                    "mask",
+                    format!("expected {obs_dim} entries, got {}", m.len()),
+                ));
+            }
+            if let Some(k) = m.iter().position(|&x| x != 0.0 && x != 1.0) {
+                return Err(SimError::invalid(
+                    "mask",
+                    format!("entries must be 0 or 1, got {} at index {k}", m[k]),
+                ));
+            }
+        }
+        let dense: Vec<Dense> = layers
+            .iter()
+            .map(|l| {
+                let pad = l.n_out.div_ceil(BLOCK) * BLOCK;
+                let mut wt = vec![0.0; l.n_in * pad];
+                for j in 0..l.n_out {
+                    for k in 0..l.n_in {
+                        wt[k * pad + j] = f64::from(l.weight[j * l.n_in + k]);
+                    }
+                }
+                let mut bias = vec![0.0; pad];
+                for (b, &x) in bias.iter_mut().zip(&l.bias) {
+                    *b = f64::from(x);
+                }
+                Dense {
+                    n_in: l.n_in,
+                    n_out: l.n_out,
+                    pad,
+                    wt,
+                    bias,
+                }
+            })
+            .collect();
+        let width = dense
+            .iter()
+            .map(|d| d.pad)
+            .max()
+            .unwrap_or(BLOCK)
+            .max(obs_dim);
+        Ok(PolicyNet {
+            obs_dim,
+            mask: mask.map(|m| m.into_iter().map(f64::from).collect()),
+            layers: dense,
+            activation,
+            head,
+            width,
+        })
+    }
+
+    /// Inputs per row.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Action entries per row.
+    pub fn action_dim(&self) -> usize {
+        self.layers.last().map_or(0, |l| l.n_out)
+    }
+
+    /// The hidden layers' widths.
+    pub fn hidden(&self) -> Vec<usize> {
+        self.layers[..self.layers.len() - 1]
+            .iter()
+            .map(|l| l.n_out)
+            .collect()
+    }
+
+    /// The hidden layers' activation.
+    pub fn activation(&self) -> Activation {
+        self.activation
+    }
+
+    /// The head.
+    pub fn head(&self) -> Head {
+        self.head
+    }
+
+    /// Whether the input is masked (the asymmetric actor-critic's actor).
+    pub fn masked(&self) -> bool {
+        self.mask.is_some()
+    }
+
+    /// The actions of the rows of `obs` (row-major, `obs_dim` entries per row) into `out`
+    /// ([`PolicyNet::action_dim`] per row), on [`simd_path`]. Refused (nothing written) unless
+    /// the lengths fit and every input is finite.
+    pub fn forward(&self, obs: &[f32], out: &mut [f32]) -> Result<(), SimError> {
+        self.forward_with(simd_path(), obs, out)
+    }
+
+    /// [`PolicyNet::forward`] on a given path (the best available one at or below it).
+    pub fn forward_with(
+        &self,
+        path: SimdPath,
+        obs: &[f32],
+        out: &mut [f32],
+    ) -> Result<(), SimError> {
+        let (d, a) = (self.obs_dim, self.action_dim());
+        if obs.len() % d != 0 || out.len() != obs.len() / d * a {
+            return Err(SimError::invalid(
+                "obs",
+                format!(
+                    "expected rows of {d} inputs and {a} actions per row, got {} inputs and \
+                     room for {} actions",
+                    obs.len(),
+                    out.len()
+                ),
+            ));
+        }
+        if let Some(k) = obs.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::invalid(
+                "obs",
+                format!(
+                    "must be finite, got {} at row {}, column {}",
+                    obs[k],
+                    k / d,
+                    k % d
+                ),
+            ));
+        }
+        match path.at_most() {
+            // SAFETY (both arms): `at_most` returns only a path whose features pulp found on this CPU.
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx512 => unsafe { isa::forward_v4(self, obs, out) },
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx2 => unsafe { isa::forward_v3(self, obs, out) },
+            _ => forward::<1, 4, 4, 8>(self, obs, out),
+        }
+        Ok(())
+    }
+}
+
+/// The kernels compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets).
+#[cfg(target_arch = "x86_64")]
+mod isa {
+    use super::{forward, PolicyNet};
+
+    #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
+    pub(super) fn forward_v3(net: &PolicyNet, obs: &[f32], out: &mut [f32]) {
+        forward::<4, 4, 2, 4>(net, obs, out)
+    }
+
+    #[target_feature(
+        enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
+    )]
+    pub(super) fn forward_v4(net: &PolicyNet, obs: &[f32], out: &mut [f32]) {
+        forward::<8, 4, 4, 4>(net, obs, out)
+    }
+}
+
+/// Every row of `obs` through the network: blocks of `R` rows with `NB` vectors of `W` neurons
+/// per accumulator block, the last rows one by one with `NB1` vectors.
+#[inline(always)]
+fn forward<const W: usize, const R: usize, const NB: usize, const NB1: usize>(
+    net: &PolicyNet,
+    obs: &[f32],
+    out: &mut [f32],
+) {
+    let (d, a) = (net.obs_dim, net.action_dim());
+    let rows = obs.len() / d;
+    let mut h = vec![0.0f64; R * net.width];
+    let mut g = vec![0.0f64; R * net.width];
+    let mut r0 = 0;
+    while r0 < rows {
+        if rows - r0 >= R {
+            rows_through::<W, R, NB>(net, &obs[r0 * d..(r0 + R) * d], &mut h, &mut g);
+            write_actions(net, &h, net.width, &mut out[r0 * a..(r0 + R) * a]);
+            r0 += R;
+        } else {
+            rows_through::<W, 1, NB1>(net, &obs[r0 * d..(r0 + 1) * d], &mut h, &mut g);
+            write_actions(net, &h, net.width, &mut out[r0 * a..(r0 + 1) * a]);
+            r0 += 1;
+        }
+    }
+}
+
+/// `R` rows through every layer; their outputs end in `h` (row r at r · width).
+#[inline(always)]
+fn rows_through<const W: usize, const R: usize, const NB: usize>(
+    net: &PolicyNet,
+    obs: &[f32],
+    h: &mut Vec<f64>,
+    g: &mut Vec<f64>,
+) {
+    let (d, s) = (net.obs_dim, net.width);
+    for r in 0..R {
+        let row = &obs[r * d..(r + 1) * d];
+        let hr = &mut h[r * s..r * s + d];
+        match &net.mask {
+            Some(m) => {
+                for ((o, &x), &k) in hr.iter_mut().zip(row).zip(m) {
+                    *o = f64::from(x) * k;
+                }
+            }
+            None => {
+                for (o, &x) in hr.iter_mut().zip(row) {
+                    *o = f64::from(x);
+                }
+            }
+        }
+    }
+    let last = net.layers.len() - 1;
+    for (i, layer) in net.layers.iter().enumerate() {
+        let act = if i < last { Some(net.activation) } else { None };
+        dense::<W, R, NB>(layer, act, h, g, s);
+        std::mem::swap(h, g);
+    }
+}
+
+#[inline(always)]
+fn load<const W: usize>(s: &[f64]) -> V<W> {
+    let mut o = [0.0; W];
+    o.copy_from_slice(&s[..W]);
+    V(o)
+}
+
+/// y = σ(W x + b) for `R` rows (row r of x at r · stride), by blocks of `NB · W` neurons.
+#[inline(always)]
+fn dense<const W: usize, const R: usize, const NB: usize>(
+    l: &Dense,
+    act: Option<Activation>,
+    x: &[f64],
+    y: &mut [f64],
+    stride: usize,
+) {
+    let step = NB * W;
+    debug_assert_eq!(l.pad % step, 0);
+    let mut j0 = 0;
+    while j0 < l.pad {
+        let mut acc = [[V::<W>::splat(0.0); NB]; R];
+        for row in acc.iter_mut() {
+            for (v, a) in row.iter_mut().enumerate() {
+                *a = load(&l.bias[j0 + v * W..]);
+            }
+        }
+        for k in 0..l.n_in {
+            let base = k * l.pad + j0;
+            let mut w = [V::<W>::splat(0.0); NB];
+            for (v, wv) in w.iter_mut().enumerate() {
+                *wv = load(&l.wt[base + v * W..]);
+            }
+            for (r, row) in acc.iter_mut().enumerate() {
+                let xs = V::<W>::splat(x[r * stride + k]);
+                for (a, wv) in row.iter_mut().zip(&w) {
+                    *a = xs.mul_add(*wv, *a);
+                }
+            }
+        }
+        for (r, row) in acc.iter().enumerate() {
+            for (v, a) in row.iter().enumerate() {
+                let o = match act {
+                    Some(f) => f.apply(*a),
+                    None => *a,
+                };
+                let at = r * stride + j0 + v * W;
+                y[at..at + W].copy_from_slice(&o.0);
+            }
+        }
+        j0 += step;
+    }
+}
+
+/// The head on the last layer's outputs (row r at r · stride of `y`).
+fn write_actions(net: &PolicyNet, y: &[f64], stride: usize, out: &mut [f32]) {
+    let a = net.action_dim();
+    for (r, o) in out.chunks_mut(a).enumerate() {
+        let yr = &y[r * stride..r * stride + a];
+        for (oj, &v) in o.iter_mut().zip(yr) {
+            *oj = match net.head {
+                Head::Clip => (v as f32).clamp(-1.0, 1.0),
+                Head::TanhSquash => {
+                    let t = math::tanh(V([v])).0[0] as f32;
+                    -1.0f32 + (0.5f32 * (t + 1.0f32)) * 2.0f32
+                }
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layer(n_out: usize, n_in: usize, weight: Vec<f32>, bias: Vec<f32>) -> LayerWeights {
+        LayerWeights {
+            n_in,
+            n_out,
+            weight,
+            bias,
+        }
+    }
+
+    /// A 2 → 2 → 1 network worked by hand: h = tanh(W₁ x + b₁), y = W₂ h + b₂.
+    #[test]
+    fn a_tiny_network_computed_by_hand() {
+        let l1 = layer(2, 2, vec![0.5, -1.0, 2.0, 0.25], vec![0.0, -0.5]);
+        let l2 = layer(1, 2, vec![1.0, -2.0], vec![0.25]);
+        let x = [1.0f32, 2.0];
+        // W₁ x + b₁ = (0.5 − 2, 2 + 0.5 − 0.5) = (−1.5, 2)
+        let h = [(-1.5f64).tanh(), 2.0f64.tanh()];
+        let want = h[0] - 2.0 * h[1] + 0.25; // −2.5834… : clipped to −1 by the PPO head
+        let net = PolicyNet::new(
+            2,
+            vec![l1.clone(), l2.clone()],
+            None,
+            Activation::Tanh,
+            Head::Clip,
+        )
+        .unwrap();
+        let mut out = [0.0f32];
+        net.forward(&x, &mut out).unwrap();
+        assert_eq!(out[0], -1.0);
+        // without the clip (a bias that brings it into range): the value itself
+        let l2b = layer(1, 2, vec![1.0, -2.0], vec![2.25]);
+        let net =
+            PolicyNet::new(2, vec![l1.clone(), l2b], None, Activation::Tanh, Head::Clip).unwrap();
+        net.forward(&x, &mut out).unwrap();
+        assert!(((out[0] as f64) - (want + 2.0)).abs() < 1e-7, "{}", out[0]);
+        // relu: h = (0, 2), y = −4 + 0.25; the SAC head: tanh, then SB3's unscale
+        let net = PolicyNet::new(
+            2,
+            vec![l1.clone(), l2],
+            None,
+            Activation::Relu,
+            Head::TanhSquash,
+        )
+        .unwrap();
+        net.forward(&x, &mut out).unwrap();
+        let t = (-3.75f64).tanh() as f32;
+        assert_eq!(out[0], -1.0 + 0.5 * (t + 1.0) * 2.0);
+        // a mask that drops the second input: W₁ x + b₁ = (0.5, 2 − 0.5)
+        let l2c = layer(1, 2, vec![1.0, 1.0], vec![0.0]);
+        let net = PolicyNet::new(
+            2,
+            vec![l1, l2c],
+            Some(vec![1.0, 0.0]),
+            Activation::Tanh,
+            Head::Clip,
+        )
+        .unwrap();
+        net.forward(&x, &mut out).unwrap();
+        let want = 0.5f64.tanh() + 1.5f64.tanh();
+        assert_eq!(out[0], (want as f32).clamp(-1.0, 1.0));
+    }
+
+    /// A deterministic pseudo-random float in [−s, s].
+    fn noise(i: usize, s: f32) -> f32 {
+        let x = ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as f32 / (1u64 << 24) as f32;
+        (2.0 * x - 1.0) * s
+    }
+
+    fn random_net(d: usize, hidden: &[usize], a: usize, act: Activation, head: Head) -> PolicyNet {
+        let mut dims = vec![d];
+        dims.extend_from_slice(hidden);
+        dims.push(a);
+        let mut seed = 0;
+        let layers = dims
+            .windows(2)
+            .map(|w| {
+                let (n_in, n_out) = (w[0], w[1]);
+                let s = 1.5 / (n_in as f32).sqrt();
+                let weight = (0..n_in * n_out).map(|i| noise(seed + i, s)).collect();
+                seed += n_in * n_out;
+                let bias = (0..n_out).map(|i| noise(seed + i, 0.3)).collect();
+                seed += n_out;
+                layer(n_out, n_in, weight, bias)
+            })
+            .collect();
+        let mask = (d > 3).then(|| (0..d).map(|i| if i % 5 == 3 { 0.0 } else { 1.0 }).collect());
+        PolicyNet::new(d, layers, mask, act, head).unwrap()
+    }
+
+    /// Every instruction set and every row blocking (1 row, blocks of 4 and the tail) gives the
+    /// bits of the scalar path.
+    #[test]
+    fn every_path_gives_the_scalar_bits() {
+        let cases = [
+            (7, vec![5], 3, Activation::Tanh, Head::Clip),
+            (124, vec![128, 128], 3, Activation::Tanh, Head::Clip),
+            (37, vec![33, 65, 1], 3, Activation::Relu, Head::TanhSquash),
+            (1, vec![1], 2, Activation::Tanh, Head::TanhSquash),
+        ];
+        for (d, hidden, a, act, head) in cases {
+            let net = random_net(d, &hidden, a, act, head);
+            for n in [1, 2, 3, 4, 5, 9, 33] {
+                let obs: Vec<f32> = (0..n * d).map(|i| noise(7_000_003 + i, 3.0)).collect();
+                let mut want = vec![0.0f32; n * a];
+                net.forward_with(SimdPath::Scalar, &obs, &mut want).unwrap();
+                // row by row: the same bits as in a batch
+                for r in 0..n {
+                    let mut one = vec![0.0f32; a];
+                    net.forward_with(SimdPath::Scalar, &obs[r * d..(r + 1) * d], &mut one)
+                        .unwrap();
+                    assert_eq!(
+                        bits(&one),
+                        bits(&want[r * a..(r + 1) * a]),
+                        "row {r} of {n}"
+                    );
+                }
+                for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
+                    let mut got = vec![0.0f32; n * a];
+                    net.forward_with(path, &obs, &mut got).unwrap();
+                    assert_eq!(bits(&got), bits(&want), "{} d={d} n={n}", path.name());
+                }
+                assert!(want.iter().all(|x| x.abs() <= 1.0));
+            }
+        }
+    }
+
+    fn bits(x: &[f32]) -> Vec<u32> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// The f64 forward agrees with a plain f64 evaluation with std's tanh (the check of the
+    /// kernel's indexing: any misplaced weight shows far above this bound).
+    #[test]
+    fn the_kernel_is_the_plain_forward() {
+        let (d, hidden, a) = (19, vec![40, 23], 3);
+        let net = random_net(d, &hidden, a, Activation::Tanh, Head::Clip);
+        let n = 6;
+        let obs: Vec<f32> = (0..n * d).map(|i| noise(99 + i, 2.0)).collect();
+        let mut got = vec![0.0f32; n * a];
+        net.forward(&obs, &mut got).unwrap();
+        for r in 0..n {
+            let mut h: Vec<f64> = obs[r * d..(r + 1) * d]
+                .iter()
+                .zip(net.mask.as_ref().unwrap())
+                .map(|(&x, &m)| f64::from(x) * m)
+                .collect();
+            for (i, l) in net.layers.iter().enumerate() {
+                let mut y = vec![0.0; l.n_out];
+                for (j, yj) in y.iter_mut().enumerate() {
+                    *yj = l.bias[j] + (0..l.n_in).map(|k| l.wt[k * l.pad + j] * h[k]).sum::<f64>();
+                    if i + 1 < net.layers.len() {
+                        *yj = yj.tanh();
+                    }
+                }
+                h = y;
+            }
+            for j in 0..a {
+                let want = (h[j] as f32).clamp(-1.0, 1.0);
+                assert!(
+                    (got[r * a + j] - want).abs() <= 2e-7,
+                    "row {r}: {} vs {want}",
+                    got[r * a + j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bad_networks_are_refused() {
+        let ok = || {
+            vec![
+                layer(2, 3, vec![0.1; 6], vec![0.0; 2]),
+                layer(1, 2, vec![1.0; 2], vec![0.0]),
+            ]
+        };
+        let new = |d, l, m| PolicyNet::new(d, l, m, Activation::Tanh, Head::Clip);
+        assert!(new(3, ok(), None).is_ok());
+        let cases: Vec<(usize, Vec<LayerWeights>, Option<Vec<f32>>, &str)> = vec![
+            (4, ok(), None, "takes 3 inputs"),
+            (0, ok(), None, "obs_dim"),
+            (3, vec![], None, "layers"),
+            (
+                3,
+                {
+                    let mut l = ok();
+                    l[0].weight[4] = f32::NAN;
+                    l
+                },
+                None,
+                "layers[0].weight",
+            ),
+            (
+                3,
+                {
+                    let mut l = ok();
+                    l[1].bias[0] = f32::INFINITY;
+                    l
+                },
+                None,
+                "layers[1].bias",
+            ),
+            (
+                3,
+                {
+                    let mut l = ok();
+                    l[1].n_in = 3;
+                    l
+                },
+                None,
+                "layers[1]",
+            ),
+            (
+                3,
+                {
+                    let mut l = ok();
+                    l[0].weight.pop();
+                    l
+                },
+                None,
+                "needs 6 weights",
+            ),
+            (3, ok(), Some(vec![1.0, 0.0]), "mask"),
+            (3, ok(), Some(vec![1.0, 0.5, 0.0]), "0 or 1"),
+        ];
+        for (d, l, m, what) in cases {
+            let e = new(d, l, m).unwrap_err().to_string();
+            assert!(e.contains(what), "{e} lacks {what}");
+        }
+        let net = new(3, ok(), None).unwrap();
+        let mut out = [0.0f32; 2];
+        assert!(net.forward(&[0.0; 5], &mut out).is_err());
+        let e = net
+            .forward(&[0.0, 1.0, f32::NAN, 0.0, 0.0, 0.0], &mut out)
+            .unwrap_err();
+        assert!(e.to_string().contains("row 0, column 2"), "{e}");
+        assert_eq!(out, [0.0, 0.0]);
+    }
+}
