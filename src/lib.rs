@@ -37,6 +37,7 @@ pub mod lanes;
 pub mod num;
 pub mod observation;
 pub mod parallel;
+pub mod planner;
 #[cfg(feature = "python")]
 mod python;
 pub mod sensors;
@@ -48,4 +49,8 @@ pub mod truth;
 pub mod vehicle;
 
 pub use error::SimError;
+
+/// The version of the model of docs/model.md that this crate implements: results recorded under
+/// another version (the oracle's results files) are not this physics's.
+pub const PHYSICS_VERSION: u32 = 4;
 pub use simulator::{InitialCondition, SimConfig, Simulator, SimulatorBatch};

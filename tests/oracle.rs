@@ -120,8 +120,8 @@ fn only_the_oracle_takes_the_truth_and_it_acts_on_it() {
     let truth = env.truth();
     let mut tsmc = controllers::make("tsmc").unwrap();
     assert!(tsmc.set_truth(&truth).is_err());
-    let mut oracle = controllers::make(controllers::ORACLE_NAME).unwrap();
-    assert_eq!(oracle.name(), controllers::ORACLE_NAME);
+    let mut oracle = controllers::make(controllers::TSMC_ORACLE_NAME).unwrap();
+    assert_eq!(oracle.name(), controllers::TSMC_ORACLE_NAME);
     // the same law and gains as TSMC
     assert_eq!(oracle.gains(), tsmc.gains());
     let obs = env.observation();
@@ -144,7 +144,7 @@ fn only_the_oracle_takes_the_truth_and_it_acts_on_it() {
         ..truth
     };
     let (mut o2, mut t2) = (
-        controllers::make("oracle").unwrap(),
+        controllers::make("tsmc_oracle").unwrap(),
         controllers::make("tsmc").unwrap(),
     );
     o2.set_truth(&nominal).unwrap();

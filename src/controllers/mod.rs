@@ -52,7 +52,9 @@ pub use indi::{
     regularised_inverse, BiquadState, Indi, IndiGains, IndiStep, SecondOrderFilter, INDI_RCOND,
 };
 pub use inversion::{invert_batch, model_batch, NU_MAX_RAD_S2};
-pub use oracle::{true_rate_model, PlantTruth, RateModel, ORACLE_NAME, TRUTH_DIM, TRUTH_FIELDS};
+pub use oracle::{
+    true_rate_model, PlantTruth, RateModel, TRUTH_DIM, TRUTH_FIELDS, TSMC_ORACLE_NAME,
+};
 pub use rbf::{RbfInput, RbfNetGains, TsmcRbf, CENTRE_BOX, RBF_D_HAT_MAX, RBF_UNITS, WIDTH_RANGE};
 pub use rbf_fixed::{RbfGains, TsmcRbfFixed, RBF_FIXED_SIZE};
 pub use smdo::{TsmcSmdo, D_HAT_MAX};
@@ -169,7 +171,7 @@ impl Preset {
     pub fn gains(self, controller: &str) -> &'static [(&'static str, f64)] {
         match (self, controller) {
             (Preset::Ideal, _) => &[],
-            (Preset::Realistic, "tsmc" | ORACLE_NAME) => REALISTIC_TSMC,
+            (Preset::Realistic, "tsmc" | TSMC_ORACLE_NAME) => REALISTIC_TSMC,
             (Preset::Realistic, "tsmc_rbf") => rbf::REALISTIC,
             (Preset::Realistic, "tsmc_rbf_fixed") => REALISTIC_TSMC_RBF_FIXED,
             (Preset::Realistic, "tsmc_smdo") => REALISTIC_TSMC_SMDO,
@@ -221,12 +223,12 @@ pub fn make_preset(name: &str, preset: Preset) -> Result<Box<dyn RateController>
         "tsmc_rbf_fixed" => Box::new(Filtered::new(TsmcRbfFixed::new(), FilterGains::default())),
         "tsmc_smdo" => Box::new(Filtered::new(TsmcSmdo::new(), FilterGains::default())),
         "indi" => Box::new(Filtered::new(Indi::new(), FilterGains::default())),
-        ORACLE_NAME => Box::new(Filtered::new(Tsmc::oracle(), FilterGains::default())),
+        TSMC_ORACLE_NAME => Box::new(Filtered::new(Tsmc::oracle(), FilterGains::default())),
         _ => {
             return Err(SimError::invalid(
                 "controller",
                 format!(
-                    "unknown controller {name:?}; valid: {}, {ORACLE_NAME}",
+                    "unknown controller {name:?}; valid: {}, {TSMC_ORACLE_NAME}",
                     CONTROLLER_NAMES.join(", ")
                 ),
             ))
@@ -469,7 +471,7 @@ pub(crate) fn no_truth(controller: &str) -> SimError {
     SimError::invalid(
         "truth",
         format!(
-            "{controller} flies the nominal model and takes no truth (only {ORACLE_NAME} does)"
+            "{controller} flies the nominal model and takes no truth (only {TSMC_ORACLE_NAME} does)"
         ),
     )
 }

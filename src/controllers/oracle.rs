@@ -36,9 +36,9 @@ use crate::observation::Observation;
 pub use crate::truth::{PlantTruth, TRUTH_DIM, TRUTH_FIELDS};
 use crate::vehicle::Vehicle;
 
-/// Name of the oracle controller (`make("oracle")`); it is not one of the ranked
-/// [`super::CONTROLLER_NAMES`].
-pub const ORACLE_NAME: &str = "oracle";
+/// Name of TSMC on the true model (`make("tsmc_oracle")`); it is not one of the ranked
+/// [`super::CONTROLLER_NAMES`] (the `oracle` floor is the planner of [`crate::planner`]).
+pub const TSMC_ORACLE_NAME: &str = "tsmc_oracle";
 
 /// The rate model a TSMC law inverts: the nominal one (every ranked controller) or the truth of
 /// the plant (the oracle; `None` until the env has supplied it, and then the law acts with zero).

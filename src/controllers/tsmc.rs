@@ -15,7 +15,7 @@
 
 use nalgebra::Vector3;
 
-use super::oracle::{PlantTruth, RateModel, ORACLE_NAME};
+use super::oracle::{PlantTruth, RateModel, TSMC_ORACLE_NAME};
 use super::{
     axis_key, check_range, normalise_action, saturation_flags, sig, unknown_gain, ModelPoint,
     NominalModel, RateController, DT_S, RATE_AXES,
@@ -290,7 +290,7 @@ impl TsmcCore {
 
 /// Integral terminal sliding-mode controller (no disturbance compensation), on the nominal
 /// model ([`Tsmc::new`], `"tsmc"`) or on the true model of the plant ([`Tsmc::oracle`],
-/// `"oracle"`, `oracle.rs`): the same law, only the model differs.
+/// `"tsmc_oracle"`, `oracle.rs`): the same law, only the model differs.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Tsmc {
     model: RateModel,
@@ -327,7 +327,7 @@ impl RateController for Tsmc {
     fn name(&self) -> &'static str {
         match self.model {
             RateModel::Nominal(_) => "tsmc",
-            RateModel::Truth(_) => ORACLE_NAME,
+            RateModel::Truth(_) => TSMC_ORACLE_NAME,
         }
     }
 

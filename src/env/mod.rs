@@ -289,6 +289,17 @@ impl HsvEnv {
     /// its sub-envs in lanes ([`crate::sensors::mach_and_qbar8`]) and sets them with
     /// [`Self::set_measured_air_data`] before it reads the observation.
     pub fn finish_step_without_air_data(&mut self, action: &[f64; 3], lane: &LaneResult) {
+        self.finish_plant_step(action, lane);
+        self.measured = self.measure_without_air_data();
+        self.terms = self.reward_terms();
+    }
+
+    /// The part of [`Self::finish_step`] that the plant's future depends on: the simulator, the
+    /// delay line, the step count, the reference, the actions, the air data, the envelope and
+    /// the time limit. The measured state (and its noise generator) and the reward terms are
+    /// left as they were: a copy of the plant stepped this way (the planner of
+    /// [`crate::planner`]) flies the true states that [`Self::step`] would, bit for bit.
+    pub fn finish_plant_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
         let a = clipped(action);
         let t_prev = self.sim.time();
         let applied = self.applied(&a);
@@ -303,7 +314,6 @@ impl HsvEnv {
             air: lane.air,
             mu_rad: lane.mu_rad,
         };
-        self.measured = self.measure_without_air_data();
         self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
         // Like Gymnasium's TimeLimit: the step that reaches the limit is truncated, whether or
         // not it also left the envelope.
@@ -311,7 +321,6 @@ impl HsvEnv {
             .config
             .max_episode_steps
             .is_some_and(|m| self.steps >= m);
-        self.terms = self.reward_terms();
     }
 
     fn reward_terms(&self) -> RewardTerms {
@@ -432,6 +441,10 @@ impl HsvEnv {
     /// ω_ref (rad/s).
     pub fn rate_ref(&self) -> Vector3<f64> {
         self.reference.value()
+    }
+    /// ω̇_ref (rad/s²).
+    pub fn rate_ref_derivative(&self) -> Vector3<f64> {
+        self.reference.rate()
     }
     /// ω − ω_ref (rad/s).
     pub fn rate_error(&self) -> Vector3<f64> {

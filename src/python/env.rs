@@ -291,7 +291,7 @@ fn conditions_object<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py,
 /// The state of one `_core.Env`.
 #[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct EnvState {
-    env: HsvEnv,
+    pub(super) env: HsvEnv,
     obs: [f32; OBS_DIM_PRIVILEGED],
     dim: usize,
 }
@@ -346,6 +346,11 @@ impl PyEnv {
 
     fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, EnvState>> {
         lock(&self.state, "env")
+    }
+
+    /// The env's state, locked (for the planner of `planner.rs`).
+    pub(super) fn lock_state(&self) -> PyResult<std::sync::MutexGuard<'_, EnvState>> {
+        self.lock()
     }
 }
 
@@ -717,6 +722,11 @@ pub const AUTORESET_MODES: [&str; 2] = ["NextStep", "SameStep"];
 impl PyEnvBatch {
     fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, HsvEnvBatch>> {
         lock(&self.batch, "env")
+    }
+
+    /// The batch, locked (for the planner of `planner.rs`).
+    pub(super) fn lock_batch(&self) -> PyResult<std::sync::MutexGuard<'_, HsvEnvBatch>> {
+        self.lock()
     }
 
     fn observations_of<'py>(

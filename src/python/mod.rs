@@ -13,6 +13,7 @@
 mod controllers;
 mod convert;
 mod env;
+mod planner;
 mod simulator;
 
 use pyo3::prelude::*;
@@ -261,11 +262,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::PyEnvBatch>()?;
     m.add_class::<controllers::PyController>()?;
     m.add_class::<controllers::PyControllerBatch>()?;
+    m.add_class::<planner::PyPlanner>()?;
+    m.add("PLANNER_KEYS", PyTuple::new(py, planner::PLANNER_KEYS)?)?;
     m.add(
         "CONTROLLER_NAMES",
         PyTuple::new(py, crate::controllers::CONTROLLER_NAMES)?,
     )?;
-    m.add("ORACLE_NAME", crate::controllers::ORACLE_NAME)?;
+    m.add("TSMC_ORACLE_NAME", crate::controllers::TSMC_ORACLE_NAME)?;
+    m.add("ORACLE_NAME", crate::planner::ORACLE_NAME)?;
+    m.add("PHYSICS_VERSION", crate::PHYSICS_VERSION)?;
     m.add("TRUTH_DIM", crate::controllers::TRUTH_DIM)?;
     m.add(
         "TRUTH_FIELDS",

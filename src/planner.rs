@@ -1,0 +1,528 @@
+//! The receding-horizon planner of docs/benchmark.md §4: the `oracle` floor when it plans on a
+//! copy of the plant it flies.
+//!
+//! At control step k the planner holds a plan of H normalised actions u_k … u_{k+H−1} (the last
+//! plan, shifted by one step) and improves it by damped Gauss–Newton over move-blocked
+//! corrections: the horizon is cut into blocks of lengths [`PlannerConfig::blocks`], and the
+//! correction Δ_b of block b is added to every action of the block, u_t = clip(ū_t + Δ_{b(t)}).
+//! The objective is the benchmark's own, over the horizon (docs/benchmark.md §4):
+//!
+//! ```text
+//! J(u) = Σ_t |ω(t+1) − ω_ref(t+1)|²   (°/s, true rates)
+//!      + w_u Σ_t |u_t|² + w_Δu Σ_t |u_t − u_{t−1}|²
+//!      + w_env Σ_t [soft margins of α, β and |ω| inside the envelope of docs/model.md §8]²
+//! ```
+//!
+//! Each rollout clones the env ([`HsvEnv`], the whole truth: true state and actuators, the
+//! shift's law and its future jumps, the model errors, the fault, the delay line with the
+//! commands still in it, the reference's future) and steps it with the one physics source; the
+//! clones of one iteration (the base plan, one per correction variable for the forward-difference
+//! Jacobian, the line-search candidates) are stepped together in the SIMD lanes of
+//! [`crate::lanes`], so a prediction is bit for bit the plant's own next state. A rollout that
+//! leaves the envelope stops there and keeps its last residuals (weighted by
+//! [`TERMINATION_WEIGHT`]) for the rest of the horizon; steps past the episode's end cost nothing.
+//! The first action of the best plan is applied; the plan is then shifted for the next step
+//! (warm start). Everything is deterministic: the same env gives the same action.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+
+use crate::env::HsvEnv;
+use crate::envelope::{ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD, RATE_MAX_RAD_S};
+use crate::error::SimError;
+use crate::lanes::{self, LaneJob, LaneResult};
+use crate::vehicle::SURFACE_LIMIT_RAD;
+
+/// Name of the planner with privileged information, the `oracle` floor (docs/benchmark.md §4).
+pub const ORACLE_NAME: &str = "oracle";
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+/// Residuals per horizon step: rate error (3), effort (3), variation (3), envelope (3).
+const RESIDUALS_PER_STEP: usize = 12;
+/// Factor on the frozen residuals of a rollout that left the envelope (per remaining step).
+pub const TERMINATION_WEIGHT: f64 = 10.0;
+/// Largest horizon (control steps).
+pub const MAX_HORIZON: usize = 200;
+
+/// The planner's settings (docs/benchmark.md §4).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PlannerConfig {
+    /// Move blocks: lengths (control steps) whose sum is the horizon H.
+    pub blocks: Vec<usize>,
+    /// The move blocks while a surface is stuck (the plant's truth): two surfaces are left for
+    /// three axes, and only a horizon that sees the sideslip build up can trade the axes.
+    pub stuck_blocks: Vec<usize>,
+    /// Gauss–Newton iterations per control step.
+    pub iterations: u32,
+    /// Forward-difference step on a normalised action.
+    pub fd_step: f64,
+    /// Weight w_u of the effort term (per normalised action squared).
+    pub effort_weight: f64,
+    /// Weight w_Δu of the variation term.
+    pub variation_weight: f64,
+    /// Weight w_env of the envelope margins (per degree, or °/s, squared).
+    pub envelope_weight: f64,
+    /// Margin (deg) kept inside the α and β limits, and (°/s) inside the rate limit.
+    pub envelope_margin_deg: f64,
+    /// Levenberg–Marquardt damping μ (relative to the diagonal of JᵀJ, plus μ·1e-6 absolute).
+    pub damping: f64,
+    /// Steps whose tracking error carries its full weight; past them the tracking, effort and
+    /// variation terms carry [`Self::tail_weight`] and the envelope margins keep theirs (a
+    /// terminal cost that sees the slow modes without chasing far open-loop errors).
+    pub tracking_horizon: usize,
+    /// Weight of the tracking, effort and variation terms past [`Self::tracking_horizon`].
+    pub tail_weight: f64,
+    /// Bandwidth k (1/s) of the stabilising rate feedback the plan is flown around:
+    /// u_t = clip(ū_t + k G⁻¹ (ω_ref − ω) / 20°), G of the nominal model at the step's start
+    /// (0: open-loop plans).
+    pub feedback_gain: f64,
+    /// Whether the feedback also carries the reference's feedforward G⁻¹ ω̇_ref / 20°.
+    pub feedforward: bool,
+    /// Dead band (°/s) of the tracking error past [`Self::tracking_horizon`]: there only the
+    /// part of |e| beyond it costs, so the tail sees a diverging mode, not the fine tracking.
+    pub tail_deadband_deg_s: f64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            blocks: vec![1, 2, 3, 5, 9],
+            stuck_blocks: vec![1, 2, 3, 5, 9, 15, 25, 40],
+            iterations: 3,
+            fd_step: 1e-3,
+            effort_weight: 1e-2,
+            variation_weight: 1e-1,
+            envelope_weight: 100.0,
+            envelope_margin_deg: 2.0,
+            damping: 1e-3,
+            tracking_horizon: 20,
+            tail_weight: 1.0,
+            feedback_gain: 10.0,
+            feedforward: true,
+            tail_deadband_deg_s: 0.0,
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// The horizon H (control steps) of the blocks in use.
+    pub fn horizon(&self) -> usize {
+        self.blocks.iter().sum()
+    }
+
+    /// The longest horizon (control steps) the planner may use.
+    pub fn max_horizon(&self) -> usize {
+        self.horizon().max(self.stuck_blocks.iter().sum())
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), SimError> {
+        for (key, blocks) in [
+            ("blocks", &self.blocks),
+            ("stuck_blocks", &self.stuck_blocks),
+        ] {
+            if blocks.is_empty() || blocks.contains(&0) || blocks.len() > MAX_HORIZON {
+                return Err(SimError::invalid(
+                    key,
+                    "expected a non-empty list of block lengths >= 1",
+                ));
+            }
+            let h: usize = blocks.iter().sum();
+            if h > MAX_HORIZON {
+                return Err(SimError::invalid(
+                    key,
+                    format!("the horizon {h} exceeds {MAX_HORIZON} steps"),
+                ));
+            }
+        }
+        if !(1..=50).contains(&self.iterations) {
+            return Err(SimError::invalid("iterations", "expected 1..=50"));
+        }
+        let positive = [
+            ("fd_step", self.fd_step),
+            ("envelope_margin_deg", self.envelope_margin_deg),
+        ];
+        for (k, v) in positive {
+            if !(v.is_finite() && v > 0.0 && v <= 1.0e3) {
+                return Err(SimError::invalid(
+                    k,
+                    format!("expected a number in (0, 1e3], got {v}"),
+                ));
+            }
+        }
+        let weights = [
+            ("effort_weight", self.effort_weight),
+            ("variation_weight", self.variation_weight),
+            ("envelope_weight", self.envelope_weight),
+            ("damping", self.damping),
+            ("tail_weight", self.tail_weight),
+            ("feedback_gain", self.feedback_gain),
+            ("tail_deadband_deg_s", self.tail_deadband_deg_s),
+        ];
+        for (k, v) in weights {
+            if !(v.is_finite() && (0.0..=1.0e6).contains(&v)) {
+                return Err(SimError::invalid(
+                    k,
+                    format!("expected a number in [0, 1e6], got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The receding-horizon planner of one episode: its settings and its warm-start plan.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Planner {
+    config: PlannerConfig,
+    /// The plan ū (normalised actions, length H), empty before the first step of an episode.
+    plan: Vec<Vector3<f64>>,
+    /// Rollouts and planning steps since the last reset (the cost record).
+    rollouts: u64,
+    steps: u64,
+}
+
+/// Statistics of the planner since its last reset.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlannerStats {
+    /// Planning steps (actions chosen).
+    pub steps: u64,
+    /// Rollouts of H steps simulated.
+    pub rollouts: u64,
+}
+
+impl Planner {
+    /// A planner with `config` (checked).
+    pub fn new(config: PlannerConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            plan: Vec::new(),
+            rollouts: 0,
+            steps: 0,
+        })
+    }
+
+    /// Its settings.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    /// The current plan (normalised actions; empty before the first step).
+    pub fn plan(&self) -> &[Vector3<f64>] {
+        &self.plan
+    }
+
+    /// Rollouts and planning steps since the last reset.
+    pub fn stats(&self) -> PlannerStats {
+        PlannerStats {
+            steps: self.steps,
+            rollouts: self.rollouts,
+        }
+    }
+
+    /// Starts a new episode: the next plan starts from the env's current action (the trim).
+    pub fn reset(&mut self) {
+        self.plan.clear();
+        self.rollouts = 0;
+        self.steps = 0;
+    }
+
+    /// The next normalised action for the plant `env` (its whole truth): the first action of
+    /// the improved plan. `env` is not changed.
+    pub fn act(&mut self, env: &HsvEnv) -> [f64; 3] {
+        let stuck = env.truth().stuck.iter().any(|&s| s);
+        let blocks = if stuck {
+            self.config.stuck_blocks.clone()
+        } else {
+            self.config.blocks.clone()
+        };
+        let h: usize = blocks.iter().sum();
+        if env.elapsed_steps() == 0 {
+            // A new episode: the warm start of the last one means nothing here.
+            self.plan.clear();
+        }
+        if self.plan.is_empty() {
+            self.plan.push(env.action());
+        }
+        // A change of horizon keeps the plan's start and holds its last action.
+        let last = *self.plan.last().unwrap_or(&env.action());
+        self.plan.resize(h, last);
+        let base = self.plan.clone();
+        let feedback = self.feedback(env);
+        let nvar = 3 * blocks.len();
+        let block_of = block_index(&blocks);
+        let seq_with = |base: &[Vector3<f64>], delta: &DVector<f64>| -> Vec<Vector3<f64>> {
+            (0..h)
+                .map(|t| {
+                    let b = block_of[t];
+                    Vector3::new(
+                        (base[t].x + delta[3 * b]).clamp(-1.0, 1.0),
+                        (base[t].y + delta[3 * b + 1]).clamp(-1.0, 1.0),
+                        (base[t].z + delta[3 * b + 2]).clamp(-1.0, 1.0),
+                    )
+                })
+                .collect()
+        };
+        let mut mu = self.config.damping;
+        // The base and one forward difference per variable, in one batch of rollouts: the
+        // residuals r(ū) and the Jacobian J of the corrections, once per control step.
+        let zero = DVector::zeros(nvar);
+        let steps: Vec<f64> = (0..nvar)
+            .map(|j| {
+                // Step away from the upper bound so that the difference sees the plant.
+                if base_component(&base, &block_of, j) > 1.0 - self.config.fd_step {
+                    -self.config.fd_step
+                } else {
+                    self.config.fd_step
+                }
+            })
+            .collect();
+        let mut seqs = Vec::with_capacity(nvar + 1);
+        seqs.push(seq_with(&base, &zero));
+        for (j, &step) in steps.iter().enumerate() {
+            let mut d = zero.clone();
+            d[j] = step;
+            seqs.push(seq_with(&base, &d));
+        }
+        let res = self.rollouts(env, &feedback, &seqs);
+        let mut r = DVector::from_column_slice(&res[0]);
+        let mut cost = r.norm_squared();
+        let mut jac = DMatrix::zeros(r.len(), nvar);
+        for (j, &step) in steps.iter().enumerate() {
+            let rj = DVector::from_column_slice(&res[j + 1]);
+            jac.set_column(j, &((rj - &r) / step));
+        }
+        let jtj = jac.transpose() * &jac;
+        // Damped Gauss–Newton steps on that Jacobian (a chord method), each with a line search
+        // over three candidates flown in one batch; the plan moves only when the cost falls.
+        let mut total = zero.clone();
+        for _ in 0..self.config.iterations {
+            let jtr = jac.transpose() * &r;
+            let mut cands = Vec::new();
+            let mut deltas = Vec::new();
+            for (scale, damp) in [(1.0, mu), (1.0, mu * 10.0), (0.5, mu)] {
+                let mut a = jtj.clone();
+                for i in 0..nvar {
+                    a[(i, i)] += damp * jtj[(i, i)] + damp * 1e-6 + 1e-12;
+                }
+                let Some(chol) = a.cholesky() else {
+                    continue;
+                };
+                let delta = &total + chol.solve(&(-&jtr)) * scale;
+                if !delta.iter().all(|v| v.is_finite()) {
+                    continue;
+                }
+                cands.push(seq_with(&base, &delta));
+                deltas.push(delta);
+            }
+            if cands.is_empty() {
+                break;
+            }
+            let res = self.rollouts(env, &feedback, &cands);
+            let best = res
+                .iter()
+                .map(|r| r.iter().map(|x| x * x).sum::<f64>())
+                .enumerate()
+                .fold(None, |acc: Option<(usize, f64)>, (i, c)| match acc {
+                    Some((_, cb)) if cb <= c => acc,
+                    _ if c < cost => Some((i, c)),
+                    _ => acc,
+                });
+            match best {
+                Some((i, c)) => {
+                    cost = c;
+                    r = DVector::from_column_slice(&res[i]);
+                    total = deltas.swap_remove(i);
+                    mu = (mu * 0.3).max(1e-9);
+                }
+                None => mu *= 10.0,
+            }
+        }
+        let mut base = seq_with(&base, &total);
+        self.steps += 1;
+        let first = feedback_action(&feedback, env, &base[0]);
+        // Warm start: the plan shifted by one step, its last action held.
+        base.remove(0);
+        let last = *base.last().unwrap_or(&first);
+        base.push(last);
+        self.plan = base;
+        [first.x, first.y, first.z]
+    }
+
+    /// The residual vectors of the action sequences `seqs` flown from `env` (each of length
+    /// H × [`RESIDUALS_PER_STEP`]), stepped together in lanes.
+    fn rollouts(
+        &mut self,
+        env: &HsvEnv,
+        feedback: &Feedback,
+        seqs: &[Vec<Vector3<f64>>],
+    ) -> Vec<Vec<f64>> {
+        self.rollouts += seqs.len() as u64;
+        rollout_residuals(&self.config, env, feedback, seqs)
+    }
+
+    /// The stabilising feedback u = ū + K (ω_ref − ω) + F ω̇_ref of this step: K = k G⁻¹ / 20°
+    /// and F = G⁻¹ / 20° with G of the nominal model at the env's current state (zero where G
+    /// is singular).
+    fn feedback(&self, env: &HsvEnv) -> Feedback {
+        let none = Feedback {
+            gain: Matrix3::zeros(),
+            feedforward: Matrix3::zeros(),
+        };
+        let (_, g) = env.simulator().nominal_model();
+        match g.try_inverse() {
+            Some(gi) if gi.iter().all(|v| v.is_finite()) => Feedback {
+                gain: gi * (self.config.feedback_gain / SURFACE_LIMIT_RAD),
+                feedforward: if self.config.feedforward {
+                    gi / SURFACE_LIMIT_RAD
+                } else {
+                    Matrix3::zeros()
+                },
+            },
+            _ => none,
+        }
+    }
+}
+
+/// The stabilising feedback of a control step: u = ū + K (ω_ref − ω) + F ω̇_ref.
+#[derive(Clone, Copy, Debug)]
+pub struct Feedback {
+    /// K (normalised action per rad/s).
+    pub gain: Matrix3<f64>,
+    /// F (normalised action per rad/s²).
+    pub feedforward: Matrix3<f64>,
+}
+
+/// clip(ū + K (ω_ref − ω) + F ω̇_ref) at the env's current state.
+fn feedback_action(k: &Feedback, env: &HsvEnv, u: &Vector3<f64>) -> Vector3<f64> {
+    let v = u + k.gain * (env.rate_ref() - env.rate()) + k.feedforward * env.rate_ref_derivative();
+    v.map(|x| {
+        if x.is_finite() {
+            x.clamp(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    })
+}
+
+/// The block of each horizon step.
+fn block_index(blocks: &[usize]) -> Vec<usize> {
+    blocks
+        .iter()
+        .enumerate()
+        .flat_map(|(b, &n)| std::iter::repeat_n(b, n))
+        .collect()
+}
+
+/// Component j (block j / 3, axis j % 3) of the base plan at the block's first step.
+fn base_component(base: &[Vector3<f64>], block_of: &[usize], j: usize) -> f64 {
+    let b = j / 3;
+    let t = block_of.iter().position(|&x| x == b).unwrap_or(0);
+    base[t][j % 3]
+}
+
+/// The residuals of each sequence of `seqs` flown from a clone of `env` (docs in the module).
+pub fn rollout_residuals(
+    config: &PlannerConfig,
+    env: &HsvEnv,
+    feedback: &Feedback,
+    seqs: &[Vec<Vector3<f64>>],
+) -> Vec<Vec<f64>> {
+    let n = seqs.len();
+    let h = seqs.first().map_or(0, Vec::len);
+    let mut envs: Vec<HsvEnv> = (0..n).map(|_| env.clone()).collect();
+    let mut res = vec![vec![0.0; h * RESIDUALS_PER_STEP]; n];
+    // 0: flying, 1: left the envelope at the step recorded, 2: the episode ended.
+    let mut ended: Vec<Option<(usize, bool)>> = vec![None; n];
+    let mut jobs: Vec<LaneJob> = Vec::with_capacity(n);
+    let mut who: Vec<usize> = Vec::with_capacity(n);
+    let mut out: Vec<LaneResult> = Vec::with_capacity(n);
+    // The actions flown (feedforward plus feedback), for the variation term.
+    let mut flown: Vec<Vector3<f64>> = vec![env.action(); n];
+    let mut prev: Vec<Vector3<f64>> = vec![env.action(); n];
+    let we = config.effort_weight.sqrt();
+    let wv = config.variation_weight.sqrt();
+    let wenv = config.envelope_weight.sqrt();
+    let margin = config.envelope_margin_deg;
+    let alpha_hi = ALPHA_MAX_RAD / DEG - margin;
+    let alpha_lo = ALPHA_MIN_RAD / DEG + margin;
+    let beta_hi = BETA_MAX_RAD / DEG - margin;
+    let rate_hi = RATE_MAX_RAD_S / DEG - margin;
+    let tail = config.tail_weight.sqrt();
+    for t in 0..h {
+        let wt = if t < config.tracking_horizon {
+            1.0
+        } else {
+            tail
+        };
+        jobs.clear();
+        who.clear();
+        for i in 0..n {
+            if ended[i].is_some() {
+                continue;
+            }
+            let a = feedback_action(feedback, &envs[i], &seqs[i][t]);
+            prev[i] = flown[i];
+            flown[i] = a;
+            match envs[i].lane_job(&[a.x, a.y, a.z]) {
+                Ok(job) => {
+                    jobs.push(job);
+                    who.push(i);
+                }
+                Err(_) => ended[i] = Some((t, true)),
+            }
+        }
+        out.clear();
+        out.resize(jobs.len(), LaneResult::default());
+        lanes::step(&jobs, &mut out);
+        for (k, &i) in who.iter().enumerate() {
+            let a = flown[i];
+            let prev = prev[i];
+            let e = &mut envs[i];
+            e.finish_plant_step(&[a.x, a.y, a.z], &out[k]);
+            let err = e.rate_error() / DEG;
+            let air = &out[k].air;
+            let w = e.rate() / DEG;
+            let r = &mut res[i][t * RESIDUALS_PER_STEP..(t + 1) * RESIDUALS_PER_STEP];
+            let band = if t < config.tracking_horizon {
+                0.0
+            } else {
+                config.tail_deadband_deg_s
+            };
+            let dead = |x: f64| x.signum() * (x.abs() - band).max(0.0);
+            r[0] = wt * dead(err.x);
+            r[1] = wt * dead(err.y);
+            r[2] = wt * dead(err.z);
+            for ax in 0..3 {
+                r[3 + ax] = wt * we * a[ax];
+                r[6 + ax] = wt * wv * (a[ax] - prev[ax]);
+            }
+            let alpha = air.alpha_rad / DEG;
+            let beta = air.beta_rad.abs() / DEG;
+            r[9] = wenv * ((alpha - alpha_hi).max(0.0) + (alpha_lo - alpha).max(0.0));
+            r[10] = wenv * (beta - beta_hi).max(0.0);
+            r[11] = wenv * (w.abs().max() - rate_hi).max(0.0);
+            if !r.iter().all(|v| v.is_finite()) {
+                r.iter_mut().for_each(|v| *v = 1.0e3);
+            }
+            if e.termination().is_some() {
+                ended[i] = Some((t, true));
+            } else if e.truncated() {
+                ended[i] = Some((t, false));
+            }
+        }
+    }
+    // A rollout that left the envelope keeps paying its last residuals, weighted.
+    for i in 0..n {
+        if let Some((t_end, true)) = ended[i] {
+            let last =
+                res[i][t_end * RESIDUALS_PER_STEP..(t_end + 1) * RESIDUALS_PER_STEP].to_vec();
+            for t in t_end + 1..h {
+                for (k, v) in last.iter().enumerate() {
+                    res[i][t * RESIDUALS_PER_STEP + k] = TERMINATION_WEIGHT * v;
+                }
+            }
+        }
+    }
+    res
+}
