@@ -30,6 +30,7 @@ use crate::env::HsvEnv;
 use crate::envelope::{ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD, RATE_MAX_RAD_S};
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
+use crate::simulator::CONTROL_PERIOD_S;
 use crate::vehicle::SURFACE_LIMIT_RAD;
 
 /// Name of the planner with privileged information, the `oracle` floor (docs/benchmark.md §4).
@@ -96,8 +97,8 @@ impl Default for PlannerConfig {
             damping: 1e-3,
             tracking_horizon: 20,
             tail_weight: 1.0,
-            feedback_gain: 10.0,
-            feedforward: true,
+            feedback_gain: 0.0,
+            feedforward: false,
             tail_deadband_deg_s: 0.0,
         }
     }
@@ -230,6 +231,11 @@ impl Planner {
     /// The next normalised action for the plant `env` (its whole truth): the first action of
     /// the improved plan. `env` is not changed.
     pub fn act(&mut self, env: &HsvEnv) -> [f64; 3] {
+        self.act_with(env, ReferenceSource::Plant)
+    }
+
+    /// [`Self::act`] with the reference taken from `reference`.
+    pub fn act_with(&mut self, env: &HsvEnv, reference: ReferenceSource) -> [f64; 3] {
         let stuck = env.truth().stuck.iter().any(|&s| s);
         let blocks = if stuck {
             self.config.stuck_blocks.clone()
@@ -284,7 +290,7 @@ impl Planner {
             d[j] = step;
             seqs.push(seq_with(&base, &d));
         }
-        let res = self.rollouts(env, &feedback, &seqs);
+        let res = self.rollouts(env, &feedback, reference, &seqs);
         let mut r = DVector::from_column_slice(&res[0]);
         let mut cost = r.norm_squared();
         let mut jac = DMatrix::zeros(r.len(), nvar);
@@ -318,7 +324,7 @@ impl Planner {
             if cands.is_empty() {
                 break;
             }
-            let res = self.rollouts(env, &feedback, &cands);
+            let res = self.rollouts(env, &feedback, reference, &cands);
             let best = res
                 .iter()
                 .map(|r| r.iter().map(|x| x * x).sum::<f64>())
@@ -340,7 +346,7 @@ impl Planner {
         }
         let mut base = seq_with(&base, &total);
         self.steps += 1;
-        let first = feedback_action(&feedback, env, &base[0]);
+        let first = feedback_action(&feedback, env, &base[0], reference.at(env, 0));
         // Warm start: the plan shifted by one step, its last action held.
         base.remove(0);
         let last = *base.last().unwrap_or(&first);
@@ -355,10 +361,11 @@ impl Planner {
         &mut self,
         env: &HsvEnv,
         feedback: &Feedback,
+        reference: ReferenceSource,
         seqs: &[Vec<Vector3<f64>>],
     ) -> Vec<Vec<f64>> {
         self.rollouts += seqs.len() as u64;
-        rollout_residuals(&self.config, env, feedback, seqs)
+        rollout_residuals(&self.config, env, feedback, reference, seqs)
     }
 
     /// The stabilising feedback u = ū + K (ω_ref − ω) + F ω̇_ref of this step: K = k G⁻¹ / 20°
@@ -393,9 +400,14 @@ pub struct Feedback {
     pub feedforward: Matrix3<f64>,
 }
 
-/// clip(ū + K (ω_ref − ω) + F ω̇_ref) at the env's current state.
-fn feedback_action(k: &Feedback, env: &HsvEnv, u: &Vector3<f64>) -> Vector3<f64> {
-    let v = u + k.gain * (env.rate_ref() - env.rate()) + k.feedforward * env.rate_ref_derivative();
+/// clip(ū + K (ω_ref − ω) + F ω̇_ref) at the env's current state, with (ω_ref, ω̇_ref) of `r`.
+fn feedback_action(
+    k: &Feedback,
+    env: &HsvEnv,
+    u: &Vector3<f64>,
+    r: (Vector3<f64>, Vector3<f64>),
+) -> Vector3<f64> {
+    let v = u + k.gain * (r.0 - env.rate()) + k.feedforward * r.1;
     v.map(|x| {
         if x.is_finite() {
             x.clamp(-1.0, 1.0)
@@ -421,18 +433,55 @@ fn base_component(base: &[Vector3<f64>], block_of: &[usize], j: usize) -> f64 {
     base[t][j % 3]
 }
 
-/// The residuals of each sequence of `seqs` flown from a clone of `env` (docs in the module).
-pub fn rollout_residuals(
-    config: &PlannerConfig,
+/// Where a rollout takes its reference ω_ref(t) from.
+#[derive(Clone, Copy, Debug)]
+pub enum ReferenceSource {
+    /// The plant's own reference: its future, known to the oracle.
+    Plant,
+    /// ω_ref,k + ω̇_ref,k (t_j − t_k) from the values observed at step k (rad/s, rad/s²): what
+    /// a controller that sees only the observation can know.
+    Extrapolated {
+        value: Vector3<f64>,
+        rate: Vector3<f64>,
+    },
+}
+
+impl ReferenceSource {
+    /// (ω_ref, ω̇_ref) at the start of step j of the rollout (j = 0: now) of `env`.
+    fn at(&self, env: &HsvEnv, j: usize) -> (Vector3<f64>, Vector3<f64>) {
+        match self {
+            Self::Plant => (env.rate_ref(), env.rate_ref_derivative()),
+            Self::Extrapolated { value, rate } => {
+                (value + rate * (j as f64 * CONTROL_PERIOD_S), *rate)
+            }
+        }
+    }
+}
+
+/// Flies every sequence of `seqs` (normalised feedforward actions ū, one per step) from a clone
+/// of `env`, all clones stepped together in the lanes, each with the feedback of `feedback`;
+/// `visit(i, t, env_i, u, u_prev, air, ω_ref)` sees sequence i after its step t (u: the action
+/// flown, ω_ref: the reference at the end of the step). A clone stops after the step that
+/// ends its episode (envelope or time limit); the returned flags say which left the envelope
+/// and when.
+pub fn fly(
     env: &HsvEnv,
     feedback: &Feedback,
+    reference: ReferenceSource,
     seqs: &[Vec<Vector3<f64>>],
-) -> Vec<Vec<f64>> {
+    mut visit: impl FnMut(
+        usize,
+        usize,
+        &HsvEnv,
+        &Vector3<f64>,
+        &Vector3<f64>,
+        &LaneResult,
+        &Vector3<f64>,
+    ),
+) -> Vec<Option<(usize, bool)>> {
     let n = seqs.len();
     let h = seqs.first().map_or(0, Vec::len);
     let mut envs: Vec<HsvEnv> = (0..n).map(|_| env.clone()).collect();
-    let mut res = vec![vec![0.0; h * RESIDUALS_PER_STEP]; n];
-    // 0: flying, 1: left the envelope at the step recorded, 2: the episode ended.
     let mut ended: Vec<Option<(usize, bool)>> = vec![None; n];
     let mut jobs: Vec<LaneJob> = Vec::with_capacity(n);
     let mut who: Vec<usize> = Vec::with_capacity(n);
@@ -440,28 +489,15 @@ pub fn rollout_residuals(
     // The actions flown (feedforward plus feedback), for the variation term.
     let mut flown: Vec<Vector3<f64>> = vec![env.action(); n];
     let mut prev: Vec<Vector3<f64>> = vec![env.action(); n];
-    let we = config.effort_weight.sqrt();
-    let wv = config.variation_weight.sqrt();
-    let wenv = config.envelope_weight.sqrt();
-    let margin = config.envelope_margin_deg;
-    let alpha_hi = ALPHA_MAX_RAD / DEG - margin;
-    let alpha_lo = ALPHA_MIN_RAD / DEG + margin;
-    let beta_hi = BETA_MAX_RAD / DEG - margin;
-    let rate_hi = RATE_MAX_RAD_S / DEG - margin;
-    let tail = config.tail_weight.sqrt();
     for t in 0..h {
-        let wt = if t < config.tracking_horizon {
-            1.0
-        } else {
-            tail
-        };
         jobs.clear();
         who.clear();
         for i in 0..n {
             if ended[i].is_some() {
                 continue;
             }
-            let a = feedback_action(feedback, &envs[i], &seqs[i][t]);
+            let r = reference.at(&envs[i], t);
+            let a = feedback_action(feedback, &envs[i], &seqs[i][t], r);
             prev[i] = flown[i];
             flown[i] = a;
             match envs[i].lane_job(&[a.x, a.y, a.z]) {
@@ -477,18 +513,55 @@ pub fn rollout_residuals(
         lanes::step(&jobs, &mut out);
         for (k, &i) in who.iter().enumerate() {
             let a = flown[i];
-            let prev = prev[i];
             let e = &mut envs[i];
             e.finish_plant_step(&[a.x, a.y, a.z], &out[k]);
-            let err = e.rate_error() / DEG;
-            let air = &out[k].air;
-            let w = e.rate() / DEG;
-            let r = &mut res[i][t * RESIDUALS_PER_STEP..(t + 1) * RESIDUALS_PER_STEP];
-            let band = if t < config.tracking_horizon {
-                0.0
+            let (r, _) = reference.at(e, t + 1);
+            visit(i, t, e, &a, &prev[i], &out[k], &r);
+            if e.termination().is_some() {
+                ended[i] = Some((t, true));
+            } else if e.truncated() {
+                ended[i] = Some((t, false));
+            }
+        }
+    }
+    ended
+}
+
+/// The residuals of each sequence of `seqs` flown from a clone of `env` (docs in the module),
+/// each of length H × 12.
+pub fn rollout_residuals(
+    config: &PlannerConfig,
+    env: &HsvEnv,
+    feedback: &Feedback,
+    reference: ReferenceSource,
+    seqs: &[Vec<Vector3<f64>>],
+) -> Vec<Vec<f64>> {
+    let n = seqs.len();
+    let h = seqs.first().map_or(0, Vec::len);
+    let mut res = vec![vec![0.0; h * RESIDUALS_PER_STEP]; n];
+    let we = config.effort_weight.sqrt();
+    let wv = config.variation_weight.sqrt();
+    let wenv = config.envelope_weight.sqrt();
+    let margin = config.envelope_margin_deg;
+    let alpha_hi = ALPHA_MAX_RAD / DEG - margin;
+    let alpha_lo = ALPHA_MIN_RAD / DEG + margin;
+    let beta_hi = BETA_MAX_RAD / DEG - margin;
+    let rate_hi = RATE_MAX_RAD_S / DEG - margin;
+    let tail = config.tail_weight.sqrt();
+    let ended = fly(
+        env,
+        feedback,
+        reference,
+        seqs,
+        |i, t, e, a, prev, lane, rref| {
+            let (wt, band) = if t < config.tracking_horizon {
+                (1.0, 0.0)
             } else {
-                config.tail_deadband_deg_s
+                (tail, config.tail_deadband_deg_s)
             };
+            let w = e.rate() / DEG;
+            let err = w - rref / DEG;
+            let r = &mut res[i][t * RESIDUALS_PER_STEP..(t + 1) * RESIDUALS_PER_STEP];
             let dead = |x: f64| x.signum() * (x.abs() - band).max(0.0);
             r[0] = wt * dead(err.x);
             r[1] = wt * dead(err.y);
@@ -497,21 +570,16 @@ pub fn rollout_residuals(
                 r[3 + ax] = wt * we * a[ax];
                 r[6 + ax] = wt * wv * (a[ax] - prev[ax]);
             }
-            let alpha = air.alpha_rad / DEG;
-            let beta = air.beta_rad.abs() / DEG;
+            let alpha = lane.air.alpha_rad / DEG;
+            let beta = lane.air.beta_rad.abs() / DEG;
             r[9] = wenv * ((alpha - alpha_hi).max(0.0) + (alpha_lo - alpha).max(0.0));
             r[10] = wenv * (beta - beta_hi).max(0.0);
             r[11] = wenv * (w.abs().max() - rate_hi).max(0.0);
             if !r.iter().all(|v| v.is_finite()) {
                 r.iter_mut().for_each(|v| *v = 1.0e3);
             }
-            if e.termination().is_some() {
-                ended[i] = Some((t, true));
-            } else if e.truncated() {
-                ended[i] = Some((t, false));
-            }
-        }
-    }
+        },
+    );
     // A rollout that left the envelope keeps paying its last residuals, weighted.
     for i in 0..n {
         if let Some((t_end, true)) = ended[i] {

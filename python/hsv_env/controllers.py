@@ -154,20 +154,50 @@ class INDI(SlidingModeController):
         super().__init__(None, preset, **gains)
 
 
-#: Name of the oracle (not one of the ranked :data:`NAMES`).
+#: Name of the oracle floor, the planner with privileged information (not ranked).
 ORACLE = _core.ORACLE_NAME
+#: Name of TSMC on the true model (privileged, not ranked).
+TSMC_ORACLE = _core.TSMC_ORACLE_NAME
+
+
+def _truth_source(env: Any, what: str) -> Any:
+    source = getattr(env, "unwrapped", env)
+    truth = getattr(source, "truth", None)
+    if not callable(truth):
+        raise InvalidInputError(f"env: {type(env).__name__} has no truth() accessor for {what}")
+    return source
+
+
+def _env_core(env: Any, what: str) -> Any:
+    """The core ``Env`` or ``EnvBatch`` behind ``env`` (a core object itself, an
+    :class:`~hsv_env.envs.HSVCentroidEnv` or :class:`~hsv_env.vector.HSVCentroidVectorEnv`, or
+    a wrapper of one)."""
+    if isinstance(env, (_core.Env, _core.EnvBatch)):
+        return env
+    core = getattr(getattr(env, "unwrapped", env), "_core", None)
+    if not isinstance(core, (_core.Env, _core.EnvBatch)):
+        raise InvalidInputError(
+            f"env: {what} plans on the plant of an HSVCentroidEnv, an HSVCentroidVectorEnv or a "
+            f"core Env/EnvBatch, got {type(env).__name__}"
+        )
+    return core
 
 
 class Oracle:
-    """The oracle floor of docs/benchmark.md §4: TSMC (the same law, preset and gains) whose
-    nominal model is replaced by the TRUE one of the plant it flies (true shift and I_C, true
-    aerodynamic and density factors), with the same sensors and observation as every entry.
+    """The oracle floor of docs/benchmark.md §4: a receding-horizon planner with privileged
+    information (``src/planner.rs``). At each control step it copies the plant it flies (the
+    true state and actuators, the shift's law and its future jumps, the model errors, the fault,
+    the delay line with the commands still in it, the reference's future), optimises the
+    benchmark's own objective over a horizon by Gauss–Newton on those copies, applies the
+    first action and plans again from the shifted plan. It sees no sensor noise. Listed in every
+    table, never ranked: each entry's excess over it is the room left to win.
 
-    It is built with the env it flies, whose truth it reads through one accessor,
-    ``env.truth()`` (never through the observation): an :class:`~hsv_env.envs.HSVCentroidEnv`
-    (or a wrapper of it), an :class:`~hsv_env.vector.HSVCentroidVectorEnv` or a core
-    ``EnvBatch``. Unbound (``Oracle()``), it is a recipe: :meth:`for_env` binds a copy, which is
-    what the suite runners of :mod:`hsv_env.evaluation` do with the env they create.
+    It is built with the env it flies: an :class:`~hsv_env.envs.HSVCentroidEnv` (or a wrapper
+    of it), an :class:`~hsv_env.vector.HSVCentroidVectorEnv` (one planner per sub-env, planned
+    in parallel with the GIL released) or a core ``Env``/``EnvBatch``. Unbound (``Oracle()``,
+    ``make("oracle")``), it is a recipe: :meth:`for_env` binds a copy, which is what the suite
+    runners of :mod:`hsv_env.evaluation` do with the env they create; calling an unbound oracle
+    raises. Keyword settings are those of ``_core.PLANNER_KEYS`` (:meth:`settings` lists them).
 
     >>> from hsv_env import controllers
     >>> from hsv_env.envs import HSVCentroidEnv
@@ -178,34 +208,29 @@ class Oracle:
     (3,)
     """
 
-    def __init__(self, env: Any = None, preset: str = DEFAULT_PRESET, **gains: float) -> None:
-        _core.Controller(ORACLE, gains, preset)  # the core checks the preset and the gains
+    def __init__(self, env: Any = None, **settings: Any) -> None:
+        _core.Planner(settings)  # the core checks the settings
         self.name = ORACLE
-        self.preset = preset
-        self._gains = dict(gains)
-        self._env = env
-        self._truth: Any = None
+        self._settings = dict(settings)
+        self._env: Any = None
         self._core: Any = None
         if env is not None:
-            source = getattr(env, "unwrapped", env)
-            truth = getattr(source, "truth", None)
-            if not callable(truth):
-                raise InvalidInputError(
-                    f"env: {type(env).__name__} has no truth() accessor for the oracle"
-                )
-            self._truth = truth
-            t = np.asarray(truth())
-            if t.ndim == 2:
-                self._core = _core.ControllerBatch(ORACLE, t.shape[0], gains, preset)
-            else:
-                self._core = _core.Controller(ORACLE, gains, preset)
+            core = _env_core(env, "the oracle")
+            n = core.num_envs if isinstance(core, _core.EnvBatch) else None
+            self._env = core
+            self._core = _core.Planner(settings, n)
 
     def for_env(self, env: Any) -> Oracle:
-        """A fresh oracle with this preset and gains, bound to ``env``."""
-        return Oracle(env, self.preset, **self._gains)
+        """A fresh oracle with these settings, bound to ``env``."""
+        return type(self)(env, **self._settings)
 
-    def gains(self) -> dict[str, float]:
-        return _core.Controller(ORACLE, self._gains, self.preset).gains()
+    def settings(self) -> dict[str, Any]:
+        """Every planner setting with its value."""
+        return dict(_core.Planner(self._settings).config())
+
+    def stats(self) -> tuple[int, int]:
+        """(planning steps, rollouts) since the last reset (the planner's cost)."""
+        return (0, 0) if self._core is None else tuple(self._core.stats())
 
     def reset(self) -> None:
         if self._core is not None:
@@ -213,28 +238,106 @@ class Oracle:
 
     def batched(self, n: int) -> Oracle:
         """Itself, when bound to an env of ``n`` sub-envs."""
-        if (
-            self._core is None
-            or not isinstance(self._core, _core.ControllerBatch)
-            or len(self._core) != n
-        ):
+        if not isinstance(self._env, _core.EnvBatch) or self._env.num_envs != n:
             raise InvalidInputError(
-                f"oracle: bind it to an env of {n} sub-envs first (Oracle(env) or for_env(env))"
+                f"{self.name}: bind it to an env of {n} sub-envs first "
+                f"(Oracle(env) or for_env(env))"
             )
         return self
 
     def __call__(self, obs: Any) -> np.ndarray:
         if self._core is None:
             raise InvalidInputError(
-                "oracle: it flies the truth of an env; build it with Oracle(env)"
+                f"{self.name}: it plans on the plant of an env; build it with "
+                f"{type(self).__name__}(env), or bind it with for_env(env)"
+            )
+        if isinstance(self._env, _core.EnvBatch):
+            return self._core.act_batch(self._env)
+        return self._core.act(self._env)
+
+    def __repr__(self) -> str:
+        args = [f"{k}={v!r}" for k, v in self._settings.items()]
+        return f"{type(self).__name__}({', '.join(args)})"
+
+
+class TSMCOracle:
+    """TSMC (the same law, preset and gains) whose nominal model is replaced by the TRUE one of
+    the plant it flies (true shift and I_C, true aerodynamic and density factors), with the
+    same sensors and observation as every entry: what a true model buys TSMC's law
+    (docs/benchmark.md §4). Privileged, so listed and never ranked; not a floor (the adaptive
+    entries beat it, and its static allocation cannot fly a stuck elevon).
+
+    It is built with the env it flies, whose truth it reads through one accessor,
+    ``env.truth()`` (never through the observation): an :class:`~hsv_env.envs.HSVCentroidEnv`
+    (or a wrapper of it), an :class:`~hsv_env.vector.HSVCentroidVectorEnv` or a core
+    ``EnvBatch``. Unbound (``TSMCOracle()``), it is a recipe: :meth:`for_env` binds a copy.
+
+    >>> from hsv_env import controllers
+    >>> from hsv_env.envs import HSVCentroidEnv
+    >>> env = HSVCentroidEnv(severity="severe")
+    >>> obs, _ = env.reset(seed=3)
+    >>> controllers.TSMCOracle(env)(obs).shape
+    (3,)
+    """
+
+    def __init__(self, env: Any = None, preset: str = DEFAULT_PRESET, **gains: float) -> None:
+        _core.Controller(TSMC_ORACLE, gains, preset)  # the core checks the preset and the gains
+        self.name = TSMC_ORACLE
+        self.preset = preset
+        self._gains = dict(gains)
+        self._env = env
+        self._truth: Any = None
+        self._core: Any = None
+        if env is not None:
+            truth = _truth_source(env, "tsmc_oracle").truth
+            self._truth = truth
+            t = np.asarray(truth())
+            if t.ndim == 2:
+                self._core = _core.ControllerBatch(TSMC_ORACLE, t.shape[0], gains, preset)
+            else:
+                self._core = _core.Controller(TSMC_ORACLE, gains, preset)
+
+    def for_env(self, env: Any) -> TSMCOracle:
+        """A fresh TSMC oracle with this preset and gains, bound to ``env``."""
+        return TSMCOracle(env, self.preset, **self._gains)
+
+    def gains(self) -> dict[str, float]:
+        return _core.Controller(TSMC_ORACLE, self._gains, self.preset).gains()
+
+    def reset(self) -> None:
+        if self._core is not None:
+            self._core.reset()
+
+    def batched(self, n: int) -> TSMCOracle:
+        """Itself, when bound to an env of ``n`` sub-envs."""
+        if (
+            self._core is None
+            or not isinstance(self._core, _core.ControllerBatch)
+            or len(self._core) != n
+        ):
+            raise InvalidInputError(
+                f"tsmc_oracle: bind it to an env of {n} sub-envs first "
+                "(TSMCOracle(env) or for_env(env))"
+            )
+        return self
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        if self._core is None:
+            raise InvalidInputError(
+                "tsmc_oracle: it flies the truth of an env; build it with TSMCOracle(env), or "
+                "bind it with for_env(env)"
             )
         o = np.ascontiguousarray(obs, dtype=np.float32)
         return self._core.act(o, np.ascontiguousarray(self._truth(), dtype=np.float64))
 
     def __repr__(self) -> str:
         args = [f"preset={self.preset!r}"] + [f"{k}={v}" for k, v in self._gains.items()]
-        return f"Oracle({', '.join(args)})"
+        return f"TSMCOracle({', '.join(args)})"
 
+
+#: Every name :func:`make` builds: the ranked controllers, then the privileged ones (the oracle
+#: planner and TSMC on the true model, both bound to the env they fly with ``for_env``).
+MAKE_NAMES: tuple[str, ...] = (*NAMES, ORACLE, TSMC_ORACLE)
 
 _CLASSES = {
     "tsmc": TSMC, "tsmc_rbf": TSMCRBF, "tsmc_rbf_fixed": TSMCRBFFixed, "tsmc_smdo": TSMCSMDO,
@@ -242,9 +345,11 @@ _CLASSES = {
 }  # fmt: skip
 
 
-def make(name: str, preset: str = DEFAULT_PRESET, **gains: float) -> SlidingModeController:
-    """A controller by name with a gain preset (``"realistic"`` or ``"ideal"``) and gain
-    overrides (the keys of ``gains()``), e.g.
+def make(
+    name: str, preset: str = DEFAULT_PRESET, **gains: Any
+) -> SlidingModeController | Oracle | TSMCOracle:
+    """A controller by name (one of :data:`MAKE_NAMES`) with a gain preset (``"realistic"`` or
+    ``"ideal"``) and gain overrides (the keys of ``gains()``), e.g.
 
     >>> from hsv_env import controllers
     >>> ctrl = controllers.make("tsmc_smdo", l_p=50.0)
@@ -253,15 +358,23 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: float) -> SlidingMode
     >>> controllers.make("tsmc_smdo", preset="ideal").gains()["eps0"]
     0.0013
     """
-    cls = _CLASSES.get(name) if isinstance(name, str) else None
+    if not isinstance(name, str) or name not in MAKE_NAMES:
+        raise InvalidInputError(f"controller: {name!r} is not one of {', '.join(MAKE_NAMES)}")
+    if preset not in PRESETS:
+        raise InvalidInputError(f"preset: {preset!r} is not one of {', '.join(PRESETS)}")
+    if name == ORACLE:
+        # the planner has no gains to preset: it plans on the plant itself (unbound until an
+        # env is given, see Oracle.for_env)
+        return Oracle(None, **gains)
+    if name == TSMC_ORACLE:
+        return TSMCOracle(None, preset, **gains)
+    cls = _CLASSES.get(name)
     if cls is None:
-        return SlidingModeController(
-            name, preset, **gains
-        )  # the core raises, naming the valid ones
+        return SlidingModeController(name, preset, **gains)
     return cls(preset, **gains)
 
 
 __all__ = [
-    "INDI", "NAMES", "ORACLE", "Oracle", "PRESETS", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO",
+    "INDI", "MAKE_NAMES", "NAMES", "ORACLE", "Oracle", "PRESETS", "TSMC_ORACLE", "TSMCOracle", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO",
     "BatchController", "SlidingModeController", "make",
 ]  # fmt: skip

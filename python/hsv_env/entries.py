@@ -19,8 +19,10 @@ from . import _core
 LEARNED: tuple[str, ...] = ("ppo", "ppo_residual", "ppo_residual_small", "ppo_residual_faults")
 #: Sliding-mode entries, in the core's order.
 SLIDING_MODE: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
-#: The oracle floor.
+#: The oracle floor: the planner with privileged information.
 ORACLE: str = _core.ORACLE_NAME
+#: TSMC on the true model (privileged: listed, never ranked).
+TSMC_ORACLE: str = _core.TSMC_ORACLE_NAME
 #: The zero-input reference.
 TRIM_HOLD = "trim_hold"
 #: The default reference of the paired comparisons.
@@ -32,14 +34,15 @@ LABELS: dict[str, str] = {
     "ppo_residual_small": "PPO residual (small authority)",
     "ppo_residual_faults": "PPO residual (faults)", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
-    "indi": "INDI", "oracle": "oracle (TSMC, true model)",
+    "indi": "INDI", "oracle": "oracle (planner, privileged)",
+    "tsmc_oracle": "TSMC, true model (privileged)",
 }  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Entry:
-    """A bench entry: its name, kind (``learned``, ``sliding_mode``, ``floor``, ``baseline``)
-    and how to build its policy."""
+    """A bench entry: its name, kind (``learned``, ``sliding_mode``, ``baseline``, ``floor``
+    or ``privileged``: the last two are listed, never ranked) and how to build its policy."""
 
     name: str
     kind: str
@@ -51,7 +54,7 @@ class Entry:
 
     @property
     def ranked(self) -> bool:
-        return self.kind != "floor"
+        return self.kind not in ("floor", "privileged")
 
 
 def _learned(name: str) -> Callable[[str, str | None], Any]:
@@ -75,7 +78,13 @@ def _sliding(name: str) -> Callable[[str, str | None], Any]:
 def _oracle(preset: str, policy: str | None) -> Any:
     from .controllers import Oracle
 
-    return Oracle(preset=preset)
+    return Oracle()
+
+
+def _tsmc_oracle(preset: str, policy: str | None) -> Any:
+    from .controllers import TSMCOracle
+
+    return TSMCOracle(preset=preset)
 
 
 def _trim_hold(preset: str, policy: str | None) -> Any:
@@ -84,11 +93,13 @@ def _trim_hold(preset: str, policy: str | None) -> Any:
     return TrimHold()
 
 
-#: Every entry, in table order: learned, sliding-mode, trim hold, then the oracle floor.
+#: Every entry, in table order: learned, sliding-mode, trim hold, TSMC on the true model, then
+#: the oracle floor.
 ENTRIES: dict[str, Entry] = {
     **{n: Entry(n, "learned", _learned(n)) for n in LEARNED},
     **{n: Entry(n, "sliding_mode", _sliding(n)) for n in SLIDING_MODE},
     TRIM_HOLD: Entry(TRIM_HOLD, "baseline", _trim_hold),
+    TSMC_ORACLE: Entry(TSMC_ORACLE, "privileged", _tsmc_oracle),
     ORACLE: Entry(ORACLE, "floor", _oracle),
 }
 NAMES: tuple[str, ...] = tuple(ENTRIES)
