@@ -180,6 +180,8 @@ pub struct Planner {
     /// Rollouts and planning steps since the last reset (the cost record).
     rollouts: u64,
     steps: u64,
+    /// The plant's step count at the last action (a lower count is a new episode).
+    last_elapsed: u32,
 }
 
 /// Statistics of the planner since its last reset.
@@ -200,6 +202,7 @@ impl Planner {
             plan: Vec::new(),
             rollouts: 0,
             steps: 0,
+            last_elapsed: 0,
         })
     }
 
@@ -226,6 +229,7 @@ impl Planner {
         self.plan.clear();
         self.rollouts = 0;
         self.steps = 0;
+        self.last_elapsed = 0;
     }
 
     /// The next normalised action for the plant `env` (its whole truth): the first action of
@@ -243,10 +247,11 @@ impl Planner {
             self.config.blocks.clone()
         };
         let h: usize = blocks.iter().sum();
-        if env.elapsed_steps() == 0 {
+        if env.elapsed_steps() < self.last_elapsed {
             // A new episode: the warm start of the last one means nothing here.
             self.plan.clear();
         }
+        self.last_elapsed = env.elapsed_steps();
         if self.plan.is_empty() {
             self.plan.push(env.action());
         }

@@ -18,6 +18,8 @@
 //!   estimate Ŵᵀh(α, β) driven by s alone (σ-modification and norm projection, see `rbf_fixed.rs`);
 //! - [`TsmcSmdo`] (`"tsmc_smdo"`): the same law minus the estimate d̂ of a super-twisting
 //!   sliding-mode disturbance observer per channel (see `smdo.rs`);
+//! - [`Mpc`] (`"mpc"`): the receding-horizon planner of [`crate::planner`] on the nominal plant
+//!   in the measured state (see `mpc.rs`);
 //! - [`Indi`] (`"indi"`): incremental nonlinear dynamic inversion,
 //!   u = u_f + G⁻¹ (ω̇_ref − ω̇_f) + clamp(−G⁻¹ K e, ±Δu_max), with ω̇_f and u_f the measured
 //!   rates and surfaces through one second-order filter (see `indi.rs`; it reads G only, never f).
@@ -41,6 +43,7 @@ use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
 mod filter;
 mod indi;
 mod inversion;
+mod mpc;
 mod oracle;
 mod rbf;
 mod rbf_fixed;
@@ -52,6 +55,7 @@ pub use indi::{
     regularised_inverse, BiquadState, Indi, IndiGains, IndiStep, SecondOrderFilter, INDI_RCOND,
 };
 pub use inversion::{invert_batch, model_batch, NU_MAX_RAD_S2};
+pub use mpc::{Mpc, MPC_NAME};
 pub use oracle::{
     true_rate_model, PlantTruth, RateModel, TRUTH_DIM, TRUTH_FIELDS, TSMC_ORACLE_NAME,
 };
@@ -67,7 +71,14 @@ pub const DT_S: f64 = crate::simulator::CONTROL_PERIOD_S;
 pub const ACTION_SCALE_RAD: f64 = SURFACE_LIMIT_RAD;
 
 /// Names accepted by [`make`], in a fixed order.
-pub const CONTROLLER_NAMES: [&str; 5] = ["tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "indi"];
+pub const CONTROLLER_NAMES: [&str; 6] = [
+    "tsmc",
+    "tsmc_rbf",
+    "tsmc_rbf_fixed",
+    "tsmc_smdo",
+    "indi",
+    MPC_NAME,
+];
 
 /// A body-rate controller: observation in, normalised action out.
 pub trait RateController: Send + Sync {
@@ -176,6 +187,7 @@ impl Preset {
             (Preset::Realistic, "tsmc_rbf_fixed") => REALISTIC_TSMC_RBF_FIXED,
             (Preset::Realistic, "tsmc_smdo") => REALISTIC_TSMC_SMDO,
             (Preset::Realistic, "indi") => indi::REALISTIC,
+            (Preset::Realistic, MPC_NAME) => REALISTIC_MPC,
             _ => &[],
         }
     }
@@ -209,6 +221,10 @@ const REALISTIC_TSMC_SMDO: &[(&str, f64)] = &[
     ("tau_air", 0.05),
 ];
 
+/// Realistic preset of the MPC (see `mpc.rs`): the air-data prefilter of TSMC + SMDO
+/// (τ_a = 0.05 s) under the noisy air data of docs/benchmark.md §2.
+const REALISTIC_MPC: &[(&str, f64)] = &[("tau_air", 0.05)];
+
 /// A controller by name, with the gains of the default (`realistic`) preset.
 pub fn make(name: &str) -> Result<Box<dyn RateController>, SimError> {
     make_preset(name, Preset::default())
@@ -223,6 +239,7 @@ pub fn make_preset(name: &str, preset: Preset) -> Result<Box<dyn RateController>
         "tsmc_rbf_fixed" => Box::new(Filtered::new(TsmcRbfFixed::new(), FilterGains::default())),
         "tsmc_smdo" => Box::new(Filtered::new(TsmcSmdo::new(), FilterGains::default())),
         "indi" => Box::new(Filtered::new(Indi::new(), FilterGains::default())),
+        MPC_NAME => Box::new(Filtered::new(Mpc::new(), FilterGains::default())),
         TSMC_ORACLE_NAME => Box::new(Filtered::new(Tsmc::oracle(), FilterGains::default())),
         _ => {
             return Err(SimError::invalid(

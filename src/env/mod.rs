@@ -42,7 +42,7 @@ use nalgebra::Vector3;
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::dynamics::{self, idx};
+use crate::dynamics::{self, idx, StateVector};
 use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
@@ -224,6 +224,28 @@ impl HsvEnv {
         self.truncated = false;
         self.snapshot = self.take_snapshot();
         self.measured = self.measure();
+        Ok(())
+    }
+
+    /// Overwrites the plant's state with `x` and the last action with `action` (normalised), as
+    /// if the episode had reached them: the model a planner builds from what it measures
+    /// (the `mpc` controller). The step count, the time and the reference stay; the delay line
+    /// holds `action`. On error nothing changes.
+    pub fn set_plant_state(
+        &mut self,
+        x: StateVector,
+        action: Vector3<f64>,
+    ) -> Result<(), SimError> {
+        if !action.iter().all(|a| a.is_finite()) {
+            return Err(SimError::invalid("action", "must be finite"));
+        }
+        self.sim.set_state(x)?;
+        let a = action.map(|v| v.clamp(-1.0, 1.0));
+        self.action = a;
+        self.prev_action = a;
+        self.sent = [a; DELAY_RING];
+        self.snapshot = self.take_snapshot();
+        self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
         Ok(())
     }
 
