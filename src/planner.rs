@@ -24,7 +24,7 @@
 //! The first action of the best plan is applied; the plan is then shifted for the next step
 //! (warm start). Everything is deterministic: the same env gives the same action.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::env::HsvEnv;
 use crate::envelope::{ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD, RATE_MAX_RAD_S};
@@ -262,7 +262,7 @@ impl Planner {
         let feedback = self.feedback(env);
         let nvar = 3 * blocks.len();
         let block_of = block_index(&blocks);
-        let seq_with = |base: &[Vector3<f64>], delta: &DVector<f64>| -> Vec<Vector3<f64>> {
+        let seq_with = |base: &[Vector3<f64>], delta: &[f64]| -> Vec<Vector3<f64>> {
             (0..h)
                 .map(|t| {
                     let b = block_of[t];
@@ -277,7 +277,7 @@ impl Planner {
         let mut mu = self.config.damping;
         // The base and one forward difference per variable, in one batch of rollouts: the
         // residuals r(ū) and the Jacobian J of the corrections, once per control step.
-        let zero = DVector::zeros(nvar);
+        let zero = vec![0.0; nvar];
         let steps: Vec<f64> = (0..nvar)
             .map(|j| {
                 // Step away from the upper bound so that the difference sees the plant.
@@ -296,30 +296,49 @@ impl Planner {
             seqs.push(seq_with(&base, &d));
         }
         let res = self.rollouts(env, &feedback, reference, &seqs);
-        let mut r = DVector::from_column_slice(&res[0]);
-        let mut cost = r.norm_squared();
-        let mut jac = DMatrix::zeros(r.len(), nvar);
-        for (j, &step) in steps.iter().enumerate() {
-            let rj = DVector::from_column_slice(&res[j + 1]);
-            jac.set_column(j, &((rj - &r) / step));
+        let mut r = res[0].clone();
+        let mut cost = sum_of_squares(&r);
+        // J column by column (column j = (r_j − r) / step_j), then JᵀJ, in one fixed order of
+        // summation (the planner's arithmetic is the same on every CPU).
+        let jac: Vec<Vec<f64>> = steps
+            .iter()
+            .enumerate()
+            .map(|(j, &step)| {
+                res[j + 1]
+                    .iter()
+                    .zip(&r)
+                    .map(|(a, b)| (a - b) / step)
+                    .collect()
+            })
+            .collect();
+        let mut jtj = vec![0.0; nvar * nvar];
+        for a in 0..nvar {
+            for b in 0..=a {
+                let v = dot(&jac[a], &jac[b]);
+                jtj[a * nvar + b] = v;
+                jtj[b * nvar + a] = v;
+            }
         }
-        let jtj = jac.transpose() * &jac;
         // Damped Gauss–Newton steps on that Jacobian (a chord method), each with a line search
         // over three candidates flown in one batch; the plan moves only when the cost falls.
         let mut total = zero.clone();
         for _ in 0..self.config.iterations {
-            let jtr = jac.transpose() * &r;
+            let neg_jtr: Vec<f64> = jac.iter().map(|c| -dot(c, &r)).collect();
             let mut cands = Vec::new();
             let mut deltas = Vec::new();
             for (scale, damp) in [(1.0, mu), (1.0, mu * 10.0), (0.5, mu)] {
                 let mut a = jtj.clone();
                 for i in 0..nvar {
-                    a[(i, i)] += damp * jtj[(i, i)] + damp * 1e-6 + 1e-12;
+                    a[i * nvar + i] += damp * jtj[i * nvar + i] + damp * 1e-6 + 1e-12;
                 }
-                let Some(chol) = a.cholesky() else {
+                let Some(step) = cholesky_solve(&mut a, nvar, &neg_jtr) else {
                     continue;
                 };
-                let delta = &total + chol.solve(&(-&jtr)) * scale;
+                let delta: Vec<f64> = total
+                    .iter()
+                    .zip(&step)
+                    .map(|(t, d)| t + d * scale)
+                    .collect();
                 if !delta.iter().all(|v| v.is_finite()) {
                     continue;
                 }
@@ -330,19 +349,18 @@ impl Planner {
                 break;
             }
             let res = self.rollouts(env, &feedback, reference, &cands);
-            let best = res
-                .iter()
-                .map(|r| r.iter().map(|x| x * x).sum::<f64>())
-                .enumerate()
-                .fold(None, |acc: Option<(usize, f64)>, (i, c)| match acc {
+            let best = res.iter().map(|r| sum_of_squares(r)).enumerate().fold(
+                None,
+                |acc: Option<(usize, f64)>, (i, c)| match acc {
                     Some((_, cb)) if cb <= c => acc,
                     _ if c < cost => Some((i, c)),
                     _ => acc,
-                });
+                },
+            );
             match best {
                 Some((i, c)) => {
                     cost = c;
-                    r = DVector::from_column_slice(&res[i]);
+                    r = res[i].clone();
                     total = deltas.swap_remove(i);
                     mu = (mu * 0.3).max(1e-9);
                 }
@@ -420,6 +438,56 @@ fn feedback_action(
             0.0
         }
     })
+}
+
+/// Σ a_i b_i, summed in index order.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y)
+}
+
+/// Σ a_i², summed in index order.
+fn sum_of_squares(a: &[f64]) -> f64 {
+    dot(a, a)
+}
+
+/// x with A x = b for a symmetric positive-definite `a` (n × n, row-major; overwritten by its
+/// Cholesky factor), or `None` when it is not positive definite. Plain loops in one order.
+fn cholesky_solve(a: &mut [f64], n: usize, b: &[f64]) -> Option<Vec<f64>> {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let l = d.sqrt();
+        a[j * n + j] = l;
+        for i in j + 1..n {
+            let mut v = a[i * n + j];
+            for k in 0..j {
+                v -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = v / l;
+        }
+    }
+    let mut y = vec![0.0; n];
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= a[i * n + k] * y[k];
+        }
+        y[i] = v / a[i * n + i];
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        let mut v = y[i];
+        for k in i + 1..n {
+            v -= a[k * n + i] * x[k];
+        }
+        x[i] = v / a[i * n + i];
+    }
+    Some(x)
 }
 
 /// The block of each horizon step.
