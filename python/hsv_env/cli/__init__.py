@@ -26,6 +26,7 @@ COMMANDS: dict[str, str] = {
     "tune": "sweep a grid of training configurations on Ray Tune (train and ray extras)",
     "report": "tables of trained runs against the sliding-mode baselines, learning curves",
     "gains": "retune the sliding-mode gain presets on the tuning split",
+    "oracle": "fly the oracle floor (the privileged planner) on a suite into its results file (Ray)",
     "faults_grid": "feasibility grid of the actuator faults: oracle and baselines per fault, surface and flight condition",
 }
 #: Command name -> the module ``python -m`` runs it as.

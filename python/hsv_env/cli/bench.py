@@ -48,7 +48,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .. import _core, entries, figures
+from .. import _core, entries, figures, oracle_results
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
@@ -281,6 +281,8 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--run-dir", type=Path, metavar="DIR",
                    help="a training run directory whose learning curve to plot "
                         "(default: the shipped policy's training metadata)")  # fmt: skip
+    p.add_argument("--fly-oracle", action="store_true",
+                   help="fly the oracle here instead of reading its results file (python -m hsv_env.oracle)")  # fmt: skip
     p.add_argument("--single", action="store_true",
                    help="run episodes one by one through the single env instead of the batch")  # fmt: skip
     p.add_argument("--track-episode", metavar="ID",
@@ -360,10 +362,18 @@ def _main(argv: list[str] | None = None) -> int:
     for name in controllers:
         pol = policies[name]
         t0 = time.perf_counter()
-        res = ev.run_suite(pol, suite, batched=not a.single, env_kwargs=env_kwargs)
+        shipped = None
+        if name == entries.ORACLE and not a.fly_oracle and not env_kwargs:
+            # the floor's results file (python -m hsv_env.oracle), when it holds these episodes
+            # under this physics; else the oracle flies them here
+            shipped = oracle_results.load(suite)
+        res = shipped if shipped is not None else ev.run_suite(
+            pol, suite, batched=not a.single, env_kwargs=env_kwargs
+        )
         dt = time.perf_counter() - t0
+        mode = "results file" if shipped is not None else "single" if a.single else "batched"
         timing[name] = {"episodes": len(res), "seconds": dt, "episodes_per_s": len(res) / dt,
-                        "mode": "single" if a.single else "batched"}  # fmt: skip
+                        "mode": mode}  # fmt: skip
         results[name] = res
         rows += ev.summarize(res, LABELS.get(name, name))
         print(f"{LABELS.get(name, name)}: {len(res)} episodes in {dt:.1f} s", file=sys.stderr)
@@ -378,8 +388,11 @@ def _main(argv: list[str] | None = None) -> int:
         f"`{preset}` preset), every entry on the same episodes. `rms_after_onset` in °/s; "
         "95 % intervals: Wilson for success, percentile bootstrap otherwise; verdict: the paired "
         f"interval against {LABELS.get(a.reference, a.reference)} excludes zero (better / worse) "
-        "or not (tie); excess: the paired difference to the oracle (TSMC on the true model), "
-        "which is listed, never ranked. Made by `" + cmd.strip() + "`.\n\n"
+        "or not (tie); excess: the paired difference to the oracle (the planner with privileged "
+        "information, docs/benchmark.md §4), which is listed, never ranked"
+        + (" (its results: `python -m hsv_env.oracle --suite " + str(name) + "`)"
+           if timing.get(entries.ORACLE, {}).get("mode") == "results file" else "")
+        + ". Made by `" + cmd.strip() + "`.\n\n"
     )
     if suite.get("group_key") == "fault":
         paired_md = head + fault_tables(results, eps, a.reference, floor)

@@ -1,0 +1,6 @@
+"""``python -m hsv_env.oracle``: the command :mod:`hsv_env.cli.oracle`."""
+
+from .cli.oracle import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())
