@@ -38,6 +38,7 @@ pub mod lanes;
 pub mod num;
 pub mod observation;
 pub mod parallel;
+pub mod planner;
 pub mod policy_net;
 #[cfg(feature = "python")]
 mod python;
@@ -50,4 +51,8 @@ pub mod truth;
 pub mod vehicle;
 
 pub use error::SimError;
+
+/// The version of the model of docs/model.md that this crate implements: results recorded under
+/// another version (the oracle's results files) are not this physics's.
+pub const PHYSICS_VERSION: u32 = 4;
 pub use simulator::{InitialCondition, SimConfig, Simulator, SimulatorBatch};

@@ -42,7 +42,7 @@ use nalgebra::Vector3;
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::dynamics::{self, idx};
+use crate::dynamics::{self, idx, StateVector};
 use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
@@ -265,6 +265,28 @@ impl HsvEnv {
         Ok(())
     }
 
+    /// Overwrites the plant's state with `x` and the last action with `action` (normalised), as
+    /// if the episode had reached them: the model a planner builds from what it measures
+    /// (the `mpc` controller). The step count, the time and the reference stay; the delay line
+    /// holds `action`. On error nothing changes.
+    pub fn set_plant_state(
+        &mut self,
+        x: StateVector,
+        action: Vector3<f64>,
+    ) -> Result<(), SimError> {
+        if !action.iter().all(|a| a.is_finite()) {
+            return Err(SimError::invalid("action", "must be finite"));
+        }
+        self.sim.set_state(x)?;
+        let a = action.map(|v| v.clamp(-1.0, 1.0));
+        self.action = a;
+        self.prev_action = a;
+        self.sent = [a; DELAY_RING];
+        self.snapshot = self.take_snapshot();
+        self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
+        Ok(())
+    }
+
     /// Checks an action without applying it.
     pub fn check_action(action: &[f64; 3]) -> Result<(), SimError> {
         if !action.iter().all(|a| a.is_finite()) {
@@ -327,6 +349,17 @@ impl HsvEnv {
     /// its sub-envs in lanes ([`crate::sensors::mach_and_qbar8`]) and sets them with
     /// [`Self::set_measured_air_data`] before it reads the observation.
     pub fn finish_step_without_air_data(&mut self, action: &[f64; 3], lane: &LaneResult) {
+        self.finish_plant_step(action, lane);
+        self.measured = self.measure_without_air_data();
+        self.terms = self.reward_terms();
+    }
+
+    /// The part of [`Self::finish_step`] that the plant's future depends on: the simulator, the
+    /// delay line, the step count, the reference, the actions, the air data, the envelope and
+    /// the time limit. The measured state (and its noise generator) and the reward terms are
+    /// left as they were: a copy of the plant stepped this way (the planner of
+    /// [`crate::planner`]) flies the true states that [`Self::step`] would, bit for bit.
+    pub fn finish_plant_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
         let a = clipped(action);
         let t_prev = self.sim.time();
         let applied = self.applied(&a);
@@ -341,7 +374,6 @@ impl HsvEnv {
             air: lane.air,
             mu_rad: lane.mu_rad,
         };
-        self.measured = self.measure_without_air_data();
         self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
         // Like Gymnasium's TimeLimit: the step that reaches the limit is truncated, whether or
         // not it also left the envelope.
@@ -349,7 +381,6 @@ impl HsvEnv {
             .config
             .max_episode_steps
             .is_some_and(|m| self.steps >= m);
-        self.terms = self.reward_terms();
     }
 
     fn reward_terms(&self) -> RewardTerms {
@@ -470,6 +501,10 @@ impl HsvEnv {
     /// ω_ref (rad/s).
     pub fn rate_ref(&self) -> Vector3<f64> {
         self.reference.value()
+    }
+    /// ω̇_ref (rad/s²).
+    pub fn rate_ref_derivative(&self) -> Vector3<f64> {
+        self.reference.rate()
     }
     /// ω − ω_ref (rad/s).
     pub fn rate_error(&self) -> Vector3<f64> {

@@ -13,6 +13,7 @@
 mod controllers;
 mod convert;
 mod env;
+mod planner;
 mod policy_net;
 mod simulator;
 
@@ -277,11 +278,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "POLICY_MAX_HIDDEN_LAYERS",
         crate::policy_net::MAX_HIDDEN_LAYERS,
     )?;
+    m.add_class::<planner::PyPlanner>()?;
+    m.add("PLANNER_KEYS", PyTuple::new(py, planner::PLANNER_KEYS)?)?;
     m.add(
         "CONTROLLER_NAMES",
         PyTuple::new(py, crate::controllers::CONTROLLER_NAMES)?,
     )?;
-    m.add("ORACLE_NAME", crate::controllers::ORACLE_NAME)?;
+    m.add("TSMC_ORACLE_NAME", crate::controllers::TSMC_ORACLE_NAME)?;
+    m.add("ORACLE_NAME", crate::planner::ORACLE_NAME)?;
+    m.add("PHYSICS_VERSION", crate::PHYSICS_VERSION)?;
     m.add("TRUTH_DIM", crate::controllers::TRUTH_DIM)?;
     m.add(
         "TRUTH_FIELDS",
