@@ -18,10 +18,12 @@
 //!   form, one control step; the §6.1, §6.3 and §6.4 forms), [`envelope`] (§8), [`trim`] (§7);
 //! - [`lanes`] (W vehicles per SIMD lane) and [`simulator`] (one configured vehicle, stepped
 //!   through `lanes`, alone or in a parallel batch), [`parallel`];
-//! - [`observation`] and [`controllers`]; [`policy_net`] (the learned policies' network, on
-//!   [`num`] alone);
+//! - [`observation`]; [`policy_net`] (the learned policies' network, on [`num`] alone);
 //! - [`mod@env`] (the HSVCentroid-v0 task: config, reward, record, scenario, conditions, reference,
 //!   batch, contract), [`snapshot`];
+//! - [`planner`] (the receding-horizon planner on copies of an env's plant: the oracle floor of
+//!   docs/benchmark.md §4) and [`controllers`] (the baselines, `mpc` among them, which plans on
+//!   the nominal plant);
 //! - the Python binding (feature `python`).
 
 pub mod actuator;

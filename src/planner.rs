@@ -24,6 +24,9 @@
 //! The first action of the best plan is applied; the plan is then shifted for the next step
 //! (warm start). Everything is deterministic: the same env gives the same action.
 
+// Rollout loops index the sequences, the clones and their flags by the same step or rollout.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Matrix3, Vector3};
 
 use crate::env::HsvEnv;

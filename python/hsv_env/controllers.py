@@ -19,7 +19,7 @@ ideal suite's results). Keyword gains override the preset's.
 from __future__ import annotations
 
 import copy
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -345,9 +345,13 @@ _CLASSES = {
 }  # fmt: skip
 
 
-def make(
-    name: str, preset: str = DEFAULT_PRESET, **gains: Any
-) -> SlidingModeController | Oracle | TSMCOracle:
+@overload
+def make(name: Literal["oracle"], preset: str = ..., **gains: Any) -> Oracle: ...
+@overload
+def make(name: Literal["tsmc_oracle"], preset: str = ..., **gains: Any) -> TSMCOracle: ...
+@overload
+def make(name: str, preset: str = ..., **gains: Any) -> SlidingModeController: ...
+def make(name: str, preset: str = DEFAULT_PRESET, **gains: Any) -> Any:
     """A controller by name (one of :data:`MAKE_NAMES`) with a gain preset (``"realistic"`` or
     ``"ideal"``) and gain overrides (the keys of ``gains()``), e.g.
 

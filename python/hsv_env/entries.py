@@ -2,9 +2,11 @@
 
 An entry is a named way to build a policy for a gain preset: the shipped learned policies, every
 sliding-mode controller of the Rust core (``_core.CONTROLLER_NAMES``, so a controller added to
-the core shows up here without a second list), the trim-hold reference and the oracle floor of
-docs/benchmark.md §4 (:class:`hsv_env.controllers.Oracle`, built with the env it flies; listed
-in every table, never ranked).
+the core shows up here without a second list, ``mpc`` included), the trim-hold reference, TSMC on
+the true model (:class:`hsv_env.controllers.TSMCOracle`) and the oracle floor of
+docs/benchmark.md §4 (:class:`hsv_env.controllers.Oracle`, the planner with privileged
+information, built with the env it flies); the two privileged entries are listed in every
+table, never ranked.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ LABELS: dict[str, str] = {
     "ppo_residual_small": "PPO residual (small authority)",
     "ppo_residual_faults": "PPO residual (faults)", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
-    "indi": "INDI", "oracle": "oracle (planner, privileged)",
+    "indi": "INDI", "mpc": "MPC (nominal model)", "oracle": "oracle (planner, privileged)",
     "tsmc_oracle": "TSMC, true model (privileged)",
 }  # fmt: skip
 

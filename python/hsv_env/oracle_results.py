@@ -157,9 +157,7 @@ def read(path: Path) -> dict[str, Any]:
     return doc
 
 
-def load(
-    suite: dict[str, Any], directory: Path | None = None
-) -> list[ev.EpisodeResult] | None:
+def load(suite: dict[str, Any], directory: Path | None = None) -> list[ev.EpisodeResult] | None:
     """The oracle's results on ``suite``'s episodes from its results file, or ``None`` when the
     file is missing, records another physics version, or lacks an episode (same id and
     options) of ``suite``."""

@@ -136,7 +136,7 @@ impl PyPlanner {
     fn new(config: Option<&Bound<'_, PyAny>>, n: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let c = planner_config(config)?;
         let n = match n.filter(|v| !v.is_none()) {
-            Some(v) => integer("n", v, 1, crate::env::contract::MAX_BATCH_SIZE as u64)? as usize,
+            Some(v) => integer("n", v, 1, crate::env::contract::MAX_BATCH_SIZE)? as usize,
             None => 1,
         };
         let p = Planner::new(c).map_err(|e| invalid("planner", e.to_string()))?;
@@ -217,6 +217,6 @@ impl PyPlanner {
         })?;
         let flat: Vec<f64> = actions.iter().flatten().copied().collect();
         let arr = PyArray1::from_vec(py, flat);
-        Ok(arr.reshape([actions.len(), 3])?)
+        arr.reshape([actions.len(), 3])
     }
 }

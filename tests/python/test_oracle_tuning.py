@@ -43,11 +43,12 @@ def test_the_observation_carries_no_truth() -> None:
     assert not set(_core.TRUTH_FIELDS) & set(_core.OBS_NAMES[: _core.OBS_DIM])
 
 
-def test_oracle_single_vector_and_batched_runs_agree() -> None:
+@pytest.mark.parametrize("name", [controllers.ORACLE, controllers.TSMC_ORACLE])
+def test_oracle_single_vector_and_batched_runs_agree(name: str) -> None:
     suite = ev.select(ev.load_suite("public"), severities=["severe"], per_severity=3)
     eps = suite["episodes"]
-    batched = ev.run_suite(controllers.Oracle(), suite)
-    single = [ev.run_episode(controllers.Oracle(), ep) for ep in eps]
+    batched = ev.run_suite(controllers.make(name), suite)
+    single = [ev.run_episode(controllers.make(name), ep) for ep in eps]
     for b, s in zip(batched, single, strict=True):
         assert b.metrics["rms_after_onset"] == s.metrics["rms_after_onset"]
     tsmc = ev.run_suite(controllers.make("tsmc"), suite)
@@ -55,6 +56,51 @@ def test_oracle_single_vector_and_batched_runs_agree() -> None:
     assert np.mean([r.metrics["rms_after_onset"] for r in batched]) < np.mean(
         [r.metrics["rms_after_onset"] for r in tsmc]
     )
+
+
+def test_the_floor_beats_every_baseline_on_tuning_episodes() -> None:
+    # tuning episodes (the split of docs/benchmark.md §3.3), a severe shift: the planner with
+    # privileged information is below every ranked controller, episode by episode
+    eps = [e for e in suites.build("tune", per_group=3)["episodes"] if e["severity"] == "severe"]
+    suite = {"name": "tune", "episodes": eps}
+    floor = ev.run_suite(controllers.make("oracle"), suite)
+    assert all(r.success for r in floor)
+    for name in ("tsmc", "tsmc_smdo", "indi", "mpc", "tsmc_oracle"):
+        other = ev.run_suite(controllers.make(name), suite)
+        for f, o in zip(floor, other, strict=True):
+            assert f.metrics["rms_after_onset"] < o.metrics["rms_after_onset"], (name, f.id)
+
+
+def test_make_builds_every_name_and_refuses_the_rest() -> None:
+    for name in controllers.MAKE_NAMES:
+        assert controllers.make(name).name == name
+    with pytest.raises(InvalidInputError, match="oracle.*tsmc_oracle"):
+        controllers.make("orcale")
+    # unbound, the oracle refuses to act instead of returning a silent zero
+    with pytest.raises(InvalidInputError, match="for_env"):
+        controllers.make("oracle")(np.zeros(_core.OBS_DIM, np.float32))
+    with pytest.raises(InvalidInputError, match="unknown key"):
+        controllers.Oracle(horizon=3)
+
+
+def test_oracle_batched_matches_single_in_the_vector_env() -> None:
+    venv = HSVCentroidVectorEnv(num_envs=3, severity="severe")
+    obs, _ = venv.reset(seed=11)
+    oracle = controllers.Oracle(venv)
+    singles = []
+    for i in range(3):
+        env = HSVCentroidEnv(severity="severe")
+        env.reset(seed=11 + i)
+        singles.append((env, controllers.Oracle(env)))
+    for _ in range(15):
+        a = oracle(obs)
+        for i, (env, o) in enumerate(singles):
+            ai = o(None)
+            assert np.array_equal(ai, a[i])
+            env.step(ai)
+        obs, *_ = venv.step(a)
+    steps, rollouts = oracle.stats()
+    assert steps == 45 and rollouts > steps
 
 
 def test_oracle_in_the_vector_env() -> None:
@@ -72,12 +118,16 @@ def test_oracle_in_the_vector_env() -> None:
 def test_oracle_needs_an_env_and_only_it_takes_the_truth() -> None:
     with pytest.raises(InvalidInputError, match="oracle"):
         controllers.Oracle()(np.zeros(_core.OBS_DIM, np.float32))
+    with pytest.raises(InvalidInputError, match="tsmc_oracle"):
+        controllers.TSMCOracle()(np.zeros(_core.OBS_DIM, np.float32))
+    with pytest.raises(InvalidInputError, match="env"):
+        controllers.Oracle(object())
     env = HSVCentroidEnv()
     obs, _ = env.reset(seed=1)
     with pytest.raises(hsv_env.HSVError, match="truth"):
         _core.Controller("tsmc").act(obs, env.truth())
     assert (
-        controllers.Oracle(preset="ideal").gains()
+        controllers.TSMCOracle(preset="ideal").gains()
         == controllers.make("tsmc", preset="ideal").gains()
     )
 
@@ -85,6 +135,7 @@ def test_oracle_needs_an_env_and_only_it_takes_the_truth() -> None:
 def test_entry_registry_lists_every_core_controller_and_the_oracle() -> None:
     assert set(_core.CONTROLLER_NAMES) <= set(entries.NAMES)
     assert entries.ORACLE in entries.NAMES and not entries.ENTRIES[entries.ORACLE].ranked
+    assert not entries.ENTRIES[entries.TSMC_ORACLE].ranked and entries.ENTRIES["mpc"].ranked
     assert entries.REFERENCE in entries.NAMES
 
 

@@ -235,7 +235,8 @@ def test_bench_cli_two_episode_suite(tmp_path):
     assert names == {LABELS[c] for c in CONTROLLERS}
     assert {"PPO", "PPO residual", "PPO residual (small authority)", "PPO residual (faults)",
             "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "INDI", "trim hold",
-            "oracle (TSMC, true model)"} == names  # fmt: skip
+            "MPC (nominal model)", "TSMC, true model (privileged)",
+            "oracle (planner, privileged)"} == names  # fmt: skip
     assert {row["severity"] for row in rows} == {e["severity"] for e in suite["episodes"]}
     assert all(0.0 <= row["success_rate"] <= 1.0 for row in rows)
 

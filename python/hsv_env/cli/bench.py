@@ -378,8 +378,10 @@ def _main(argv: list[str] | None = None) -> int:
             # the floor's results file (python -m hsv_env.oracle), when it holds these episodes
             # under this physics; else the oracle flies them here
             shipped = oracle_results.load(suite)
-        res = shipped if shipped is not None else ev.run_suite(
-            pol, suite, batched=not a.single, env_kwargs=env_kwargs
+        res = (
+            shipped
+            if shipped is not None
+            else ev.run_suite(pol, suite, batched=not a.single, env_kwargs=env_kwargs)
         )
         dt = time.perf_counter() - t0
         mode = "results file" if shipped is not None else "single" if a.single else "batched"
@@ -401,9 +403,14 @@ def _main(argv: list[str] | None = None) -> int:
         f"interval against {LABELS.get(a.reference, a.reference)} excludes zero (better / worse) "
         "or not (tie); excess: the paired difference to the oracle (the planner with privileged "
         "information, docs/benchmark.md §4), which is listed, never ranked"
-        + (" (its results: `python -m hsv_env.oracle --suite " + str(name) + "`)"
-           if timing.get(entries.ORACLE, {}).get("mode") == "results file" else "")
-        + ". Made by `" + cmd.strip() + "`.\n\n"
+        + (
+            " (its results: `python -m hsv_env.oracle --suite " + str(name) + "`)"
+            if timing.get(entries.ORACLE, {}).get("mode") == "results file"
+            else ""
+        )
+        + ". Made by `"
+        + cmd.strip()
+        + "`.\n\n"
     )
     if suite.get("group_key") == "fault":
         paired_md = head + fault_tables(results, eps, a.reference, floor)
