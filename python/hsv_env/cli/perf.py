@@ -102,6 +102,51 @@ TARGETS: dict[str, float] = {
     "vector_256_steps_per_s": 3e6,  # env-steps/s on 2 cores
     "speedup_256_one_to_two_threads": 1.8,
 }
+#: The planners' target (docs/benchmark.md §5): CPU time per control step on one core (ms).
+PLANNER_TARGET_MS = 2.0
+#: The episodes the planners' cost is measured on: tuning-split seeds (never a shipped suite's),
+#: a severe shift without a fault, and a stuck elevon (the oracle's long horizon) with a delay.
+PLANNER_EPISODES: dict[str, dict[str, Any]] = {
+    "severe shift": {"severity": "severe"},
+    "stuck elevon, 20 ms delay": {
+        "severity": "severe", "delay": 2,
+        "fault": {"kind": "stuck", "surface": "right_elevon", "onset": 1.0, "offset": 2.0},
+    },
+}  # fmt: skip
+
+
+def planner_ms_per_step(name: str, options: dict[str, Any], steps: int, seed: int) -> float:
+    """CPU time (ms, one thread) per control step of the planner entry ``name`` (``oracle`` or
+    ``mpc``) over ``steps`` steps of the episode ``options`` drawn with ``seed``."""
+    from .. import controllers
+    from ..envs import HSVCentroidEnv
+
+    env = HSVCentroidEnv()
+    obs, _ = env.reset(seed=seed, options=options)
+    policy = controllers.make(name)
+    policy = policy.for_env(env) if hasattr(policy, "for_env") else policy
+    t0 = time.process_time()
+    for _ in range(steps):
+        obs, _, term, trunc, _ = env.step(policy(obs))
+        if term or trunc:
+            obs, _ = env.reset(seed=seed, options=options)
+            policy.reset()
+    return (time.process_time() - t0) / steps * 1e3
+
+
+def planner_costs(steps: int, repeats: int) -> dict[str, dict[str, float]]:
+    """Median CPU ms per control step of ``oracle`` and ``mpc`` on :data:`PLANNER_EPISODES`."""
+    os.environ.setdefault("RAYON_NUM_THREADS", "1")
+    from ..suites import TUNING_SEED_MIN
+
+    out: dict[str, dict[str, float]] = {}
+    for name in ("oracle", "mpc"):
+        out[name] = {
+            label: float(np.median([planner_ms_per_step(name, opts, steps, TUNING_SEED_MIN + 7)
+                                    for _ in range(repeats)]))
+            for label, opts in PLANNER_EPISODES.items()
+        }  # fmt: skip
+    return out
 
 
 def _verdict(value: float, target: float) -> str:
@@ -229,6 +274,12 @@ def table_lines(res: dict[str, Any]) -> list[str]:
             f"| vector env, {n} sub-envs, 1 thread / {res['batch_threads']} threads | {v:,.0f} / "
             f"{vec[n]:,.0f} env-steps/s (speed-up {vec[n] / v:.2f}) | {goal} |"
         )
+    for name, costs in res.get("planner_ms_per_step", {}).items():
+        for label, ms in costs.items():
+            rows.append(
+                f"| {name}, CPU per control step on one core ({label}) | {ms:.2f} ms | "
+                f"≤ {PLANNER_TARGET_MS:g} ms: {'met' if ms <= PLANNER_TARGET_MS else 'missed'} |"
+            )
     for name, r in res.get("sweeps_episodes_per_s", {}).items():
         rows.append(
             f"| {name} sweep of the public suite | {r['single']:.1f} episodes/s single, "
@@ -274,6 +325,8 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--update-readme", type=Path, action="append", default=[], metavar="FILE",
                    help="paste the speed table between <!-- perf:start --> and <!-- perf:end --> "
                         "of this file (repeatable)")  # fmt: skip
+    p.add_argument("--planner-steps", type=int, default=300, metavar="N",
+                   help="control steps per run of the oracle's and mpc's cost (0: skip them)")  # fmt: skip
     p.add_argument("--sweeps", action="store_true",
                    help="also time sliding-mode sweeps of the public suite (episodes/s)")  # fmt: skip
     a = p.parse_args(argv)
@@ -283,6 +336,7 @@ def _main(argv: list[str] | None = None) -> int:
     bounded(a.repeats, "--repeats", 1, 1000)
     bounded(a.single_steps, "--single-steps", 1, MAX_STEPS_PER_RUN)
     bounded(a.vector_steps, "--vector-steps", 20, MAX_STEPS_PER_RUN)
+    bounded(a.planner_steps, "--planner-steps", 0, 100_000)
     for n in a.sizes:
         bounded(n, "--sizes", 1, _core.MAX_BATCH_SIZE)
     if a.json is not None:
@@ -331,6 +385,8 @@ def _main(argv: list[str] | None = None) -> int:
     )
     if anchor_n in vec:
         res["vector_64_over_cartpole_64"] = vec[anchor_n] / cartpole
+    if a.planner_steps:
+        res["planner_ms_per_step"] = planner_costs(a.planner_steps, a.repeats)
     if a.sweeps:
         res["sweeps_episodes_per_s"] = sweep_rates(a.repeats)
     table = table_lines(res)
