@@ -209,6 +209,13 @@ impl Planner {
         })
     }
 
+    /// Replaces its settings (checked), keeping the plan and the record.
+    pub fn set_config(&mut self, config: PlannerConfig) -> Result<(), SimError> {
+        config.validate()?;
+        self.config = config;
+        Ok(())
+    }
+
     /// Its settings.
     pub fn config(&self) -> &PlannerConfig {
         &self.config

@@ -116,8 +116,7 @@ impl RateController for Mpc {
             }
             _ => return Err(unknown_gain(MPC_NAME, key, &self.gains())),
         }
-        self.planner = Planner::new(c)?;
-        Ok(())
+        self.planner.set_config(c)
     }
 
     fn gains(&self) -> Vec<(&'static str, f64)> {
