@@ -220,7 +220,9 @@ class HSVVecEnv(VecEnv):
 
     def step_async(self, actions: np.ndarray) -> None:
         self._check_open()
-        self._actions = np.array(actions, copy=True)  # copied; the core checks dtype and shape
+        # copied (a masked array kept one, so that the core refuses its masked entries); the core
+        # checks dtype and shape
+        self._actions = np.array(actions, copy=True, subok=True)
 
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:
@@ -263,7 +265,18 @@ class HSVVecEnv(VecEnv):
     def _indices(self, indices: VecEnvIndices) -> list[int]:
         if indices is None:
             return list(range(self.num_envs))
-        idx = [indices] if isinstance(indices, (int, np.integer)) else list(indices)
+        if isinstance(indices, slice):  # a slice of the sub-envs, as for a list
+            return list(range(self.num_envs)[indices])
+        if isinstance(indices, (int, np.integer)):
+            idx = [indices]
+        else:
+            try:
+                idx = list(indices)
+            except TypeError:
+                raise InvalidInputError(
+                    f"indices: expected None, an index, a slice or a list of indices, "
+                    f"got {type(indices).__name__}"
+                ) from None
         out = []
         for i in idx:
             if (

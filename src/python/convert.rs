@@ -309,14 +309,8 @@ pub fn to_value(name: &str, kind: &Kind, v: &Bound<'_, PyAny>) -> PyResult<Value
                     ),
                 )
             };
-            if v.is_instance_of::<PyString>()
-                || v.is_instance_of::<PyDict>()
-                || !v.hasattr("__len__")?
-            {
-                return Err(bad());
-            }
-            let items: Vec<Bound<'_, PyAny>> =
-                v.try_iter()?.collect::<PyResult<_>>().map_err(|_| bad())?;
+            // an ordered pair only: a set ({5, 3}) has no order to take (low, high) from
+            let items = sequence_items(name, v, "(low, high)").map_err(|_| bad())?;
             if items.len() != 2 {
                 return Err(bad());
             }
@@ -555,7 +549,20 @@ fn typed<'py, T: numpy::Element>(
     shape: &[usize],
 ) -> Option<numpy::PyReadonlyArrayDyn<'py, T>> {
     let ro = v.cast::<numpy::PyArrayDyn<T>>().ok()?.try_readonly().ok()?;
-    (ro.shape() == shape).then_some(ro)
+    // a masked array (a subclass) takes the checked path, which refuses its masked entries
+    let masked = v.hasattr(pyo3::intern!(v.py(), "mask")).unwrap_or(true);
+    (ro.shape() == shape && !masked).then_some(ro)
+}
+
+/// An error if `v` is a numpy masked array with a masked entry (its data there is no value).
+fn refuse_masked(name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
+    if v.hasattr(pyo3::intern!(v.py(), "mask"))? {
+        let ma = v.py().import("numpy.ma")?;
+        if ma.call_method1("is_masked", (v,))?.is_truthy()? {
+            return Err(invalid(name, "has masked entries: give real numbers"));
+        }
+    }
+    Ok(())
 }
 
 /// A contiguous array of 3 `T` as f64.
@@ -586,6 +593,7 @@ pub fn vector3(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
             "expected 3 real numbers (shape (3,)), got None",
         ));
     }
+    refuse_masked(name, v)?;
     if let Ok(arr) = v.cast::<PyUntypedArray>() {
         check_real_dtype(name, arr)?;
         if arr.shape() != [3] {
@@ -605,6 +613,7 @@ pub fn matrix3(name: &str, v: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>>
     if let Some(x) = fast_rows::<f64>(v, n).or_else(|| fast_rows::<f32>(v, n)) {
         return Ok(x);
     }
+    refuse_masked(name, v)?;
     let np = v.py().import("numpy")?;
     let not_real = || invalid(name, format!("expected an ({n}, 3) array of real numbers"));
     let arr = match v.cast::<PyUntypedArray>() {

@@ -380,3 +380,32 @@ def test_shipped_sb3_sections_are_accepted():
                                  "sac": {"ent_coef": "auto", "train_freq": 1},
                                  "vec_normalize": {"norm_obs": True, "clip_obs": 10.0}})  # fmt: skip
     assert cfg.sac["ent_coef"] == "auto"
+
+
+# --------------------------------------------------------------------------- E. error classes
+def test_wrong_types_are_invalid_input_errors(tmp_path):
+    import json
+
+    from hsv_env.envs import HSVCentroidEnv
+    from hsv_env.policies import load, vecnorm
+    from hsv_env.sb3 import HSVVecEnv
+
+    good = {"norm_obs": True, "norm_reward": True, "clip_obs": 10.0, "clip_reward": 10.0,
+            "gamma": 0.99, "epsilon": 1e-8, "obs_rms": {"mean": [0.0], "var": [1.0], "count": 1.0},
+            "ret_rms": {"mean": 0.0, "var": 1.0, "count": 1.0}}  # fmt: skip
+    p = tmp_path / "v_vecnormalize.json"
+    for bad in ({**good, "obs_rms": {"mean": {"a": 1}, "var": [1.0], "count": 1.0}},
+                {**good, "clip_obs": 10**400},
+                {**good, "ret_rms": {"mean": 0.0, "var": 1.0, "count": 10**400}}):  # fmt: skip
+        p.write_text(json.dumps(bad))
+        _quick(vecnorm.read, p)
+    _quick(load, 123, match="policy")
+    _quick(HSVCentroidEnv, delay_steps={5, 3}, match="delay_steps")
+    env = HSVCentroidEnv()
+    env.reset(seed=0)
+    _quick(env.step, np.ma.masked_all(3), match="masked")
+    vec = HSVVecEnv(num_envs=3)
+    vec.reset()
+    _quick(vec.step, np.ma.masked_all((3, 3)), match="masked")
+    assert vec.get_attr("render_mode", indices=slice(0, 2)) == [None, None]
+    _quick(vec.get_attr, "render_mode", indices=object(), match="indices")

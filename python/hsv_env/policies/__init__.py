@@ -371,6 +371,8 @@ def resolve(name_or_path: str | Path | None = None) -> tuple[Path, dict[str, Any
     """The weights file (a packaged ``.pth`` or a model ``.zip``) and its ``"policy"`` entry
     for a packaged name or variant, run dir or model zip."""
     key = "ppo" if name_or_path is None else name_or_path
+    if not isinstance(key, str | Path):
+        raise InvalidInputError(f"policy: expected a name or a path, got {type(key).__name__}")
     if isinstance(key, str) and key in VARIANTS:
         meta = variant(key)
         wpath, entry = resolve(meta["policy"])

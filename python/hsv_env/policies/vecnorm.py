@@ -46,17 +46,28 @@ def save(vecnorm: Any, path: str | Path) -> Path:
     return path
 
 
+def _finite(v: float) -> bool:
+    """Whether ``v`` is finite as a float (an integer too large for a float is not)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
 def _check_rms(name: str, d: Any) -> dict[str, Any]:
     if not isinstance(d, dict) or set(d) != set(RMS_KEYS):
         raise InvalidInputError(f"{name}: expected the keys {', '.join(RMS_KEYS)}")
-    mean, var = np.asarray(d["mean"], np.float64), np.asarray(d["var"], np.float64)
+    try:
+        mean, var = np.asarray(d["mean"], np.float64), np.asarray(d["var"], np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError(f"{name}: mean and var must be lists of numbers") from None
     if mean.shape != var.shape or mean.ndim > 1:
         raise InvalidInputError(f"{name}: mean and var must be vectors of one length")
     if not (np.isfinite(mean).all() and np.isfinite(var).all() and (var >= 0).all()):
         raise InvalidInputError(f"{name}: mean and var must be finite, var >= 0")
     c = d["count"]
-    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and c > 0):
-        raise InvalidInputError(f"{name}.count: must be a finite number > 0, got {c!r}")
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (_finite(c) and c > 0):
+        raise InvalidInputError(f"{name}.count: must be a finite number > 0, got {c!r:.60}")
     return {"mean": mean, "var": var, "count": float(c)}
 
 
@@ -83,9 +94,9 @@ def read(path: str | Path) -> dict[str, Any]:
         elif (
             isinstance(v, bool)
             or not isinstance(v, (int, float))
-            or not (math.isfinite(v) and v > 0)
+            or not (_finite(v) and v > 0)
         ):
-            raise InvalidInputError(f"{k}: expected a finite number > 0, got {v!r}")
+            raise InvalidInputError(f"{k}: expected a finite number > 0, got {v!r:.60}")
     if d["gamma"] > 1:
         raise InvalidInputError(f"gamma: must be in (0, 1], got {d['gamma']}")
     return {**{k: d[k] for k in SETTINGS}, "obs_rms": _check_rms("obs_rms", d.get("obs_rms")),
