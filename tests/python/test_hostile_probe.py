@@ -409,3 +409,39 @@ def test_wrong_types_are_invalid_input_errors(tmp_path):
     _quick(vec.step, np.ma.masked_all((3, 3)), match="masked")
     assert vec.get_attr("render_mode", indices=slice(0, 2)) == [None, None]
     _quick(vec.get_attr, "render_mode", indices=object(), match="indices")
+
+
+@pytest.mark.parametrize("args,key", [
+    (["--throughput", "--repeats", "0"], "--repeats"),
+    (["--workers", "0"], "--workers"),
+])  # fmt: skip
+def test_campaign_counts_are_checked_before_ray(tmp_path, args, key):
+    r = _cli("hsv_env.campaign", "--controllers", "tsmc", "--episodes", "8", "--out",
+             str(tmp_path / "c"), *args, cwd=tmp_path, timeout=60)  # fmt: skip
+    _one_line_error(r, key)
+    assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize("module,args", [
+    ("hsv_env.bench", ["--suite", "public", "--controllers", "tsmc"]),
+    ("hsv_env.campaign", ["--controllers", "tsmc", "--episodes", "100000", "--backend", "local",
+                          "--no-progress"]),
+    ("hsv_env.perf", []),
+])  # fmt: skip
+def test_ctrl_c_is_one_line_and_status_130(tmp_path, module, args):
+    import signal
+
+    if module == "hsv_env.bench":
+        args = [*args, "--out", str(tmp_path / "o")]
+    elif module == "hsv_env.campaign":
+        args = [*args, "--out", str(tmp_path / "o")]
+    p = subprocess.Popen([sys.executable, "-m", module, *args], cwd=tmp_path, text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    time.sleep(6)  # imports done, work under way
+    p.send_signal(signal.SIGINT)
+    t0 = time.perf_counter()
+    _, err = p.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 5
+    assert p.returncode == 130, err[-2000:]
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert "Traceback" not in err and lines[-1].endswith("interrupted"), err[-2000:]

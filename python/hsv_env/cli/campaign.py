@@ -27,7 +27,7 @@ from ..monte_carlo import (
     to_markdown,
     worst_markdown,
 )
-from ._common import HelpFormatter, UsageError, names, run
+from ._common import HelpFormatter, UsageError, bounded, names, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,6 +75,9 @@ def _main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     a.controllers = names(a.controllers, "--controllers", CONTROLLERS)
     a.severity = names(a.severity, "--severity")
+    bounded(a.repeats, "--repeats", 1, 100)
+    if a.workers is not None:
+        bounded(a.workers, "--workers", 1, 4096)
     try:
         if a.throughput:
             ctrl = parse_controllers(a.controllers)[0]
