@@ -54,7 +54,7 @@ import numpy as np
 from . import _core
 from . import evaluation as ev
 from .errors import InvalidInputError
-from .files import read_text, regular_file, write_target, write_text
+from .files import open_regular, read_text, regular_file, write_target, write_text
 from .figures import LABELS
 from .policies import CONTROLLERS, LEARNED, make_policy
 
@@ -368,8 +368,52 @@ def _schema() -> Any:
     return pa.schema([(k, types.get(k, pa.float64())) for k in ROW_KEYS])
 
 
+#: The manifest of the chunks' digests (``chunks/digests.jsonl``): one line
+#: ``{"chunk": name, "sha256": hex}`` appended after each chunk is in place; the last line of a
+#: name wins. A chunk whose file does not have its recorded digest is not a result of this
+#: campaign (tampered, or written by something else) and is run again.
+DIGESTS = "digests.jsonl"
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    with open_regular(path, "chunk") as f:
+        while block := f.read(1 << 20):
+            h.update(block)
+    return h.hexdigest()
+
+
+def chunk_digests(out: Path) -> dict[str, str]:
+    """The recorded digest of each chunk of the campaign in ``out`` (an unreadable or partial
+    line, as a crash in the middle of an append leaves, is skipped)."""
+    path = out / "chunks" / DIGESTS
+    if not path.exists():
+        return {}
+    found: dict[str, str] = {}
+    for line in read_text(path, DIGESTS, 256 * 1024 * 1024).splitlines():
+        try:
+            d = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(d, dict) and isinstance(d.get("chunk"), str) and isinstance(d.get("sha256"), str):
+            found[d["chunk"]] = d["sha256"]
+    return found
+
+
+def _record_digest(out: Path, name: str, path: Path) -> None:
+    target = write_target(out / "chunks" / DIGESTS, DIGESTS, folder=out)
+    line = json.dumps({"chunk": name, "sha256": _sha256(path)}) + "\n"
+    fd = os.open(target, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NONBLOCK, 0o666)
+    try:
+        os.write(fd, line.encode())
+    finally:
+        os.close(fd)
+
+
 def _write_chunk(out: Path, result: dict[str, Any]) -> Path:
-    """Writes a chunk's rows atomically (temporary file, then rename)."""
+    """Writes a chunk's rows atomically (temporary file, then rename) and records its digest."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -382,6 +426,7 @@ def _write_chunk(out: Path, result: dict[str, Any]) -> Path:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     pq.write_table(table, tmp)
     os.replace(tmp, path)
+    _record_digest(out, path.name, path)
     return path
 
 
@@ -444,11 +489,16 @@ def _prepare_out(spec: CampaignSpec, out: Path) -> None:
 
 
 def chunk_problem(
-    spec: CampaignSpec, path: Path, controller: str, start: int, stop: int
+    spec: CampaignSpec,
+    path: Path,
+    controller: str,
+    start: int,
+    stop: int,
+    digests: Mapping[str, str] | None = None,
 ) -> str | None:
     """Why the chunk file ``path`` is not chunk (controller, start, stop) of ``spec`` (unreadable,
-    another schema, another controller, episode range, seeds, conditions, severities or row
-    count), or ``None`` if it is."""
+    not the digest ``digests`` records for it when given, another schema, another controller,
+    episode range, seeds, conditions, severities or row count), or ``None`` if it is."""
     import pyarrow.parquet as pq
 
     try:
@@ -476,6 +526,10 @@ def chunk_problem(
         return f"conditions {sorted(set(d['conditions']))}, expected {spec.conditions!r}"
     if d["severity"] != [episode_severity(spec, i) for i in episodes]:
         return "severities differ from the campaign's"
+    if digests is not None and digests.get(path.name) != _sha256(path):
+        # well formed and of this campaign, but not the file it wrote (e.g. results edited)
+        return ("no digest recorded in the manifest" if path.name not in digests
+                else "not the digest the manifest records (changed since it was written)")  # fmt: skip
     return None
 
 
@@ -491,12 +545,13 @@ def _check_chunks(spec: CampaignSpec, out: Path, say: Any = None) -> list[tuple[
         say(f"ignoring {len(stray)} file(s) in {chunks_dir} that are no chunk of this campaign: "
             f"{', '.join(stray[:5])}{' ...' if len(stray) > 5 else ''}")  # fmt: skip
     todo = []
+    digests = chunk_digests(out)
     for c in spec.chunks():
         path = chunks_dir / f"{chunk_name(*c)}.parquet"
         if not path.exists():
             todo.append(c)
             continue
-        why = chunk_problem(spec, path, *c)
+        why = chunk_problem(spec, path, *c, digests=digests)
         if why is not None:
             os.replace(path, path.with_name(path.name + ".invalid"))
             say(f"{path}: {why}; moved to {path.name}.invalid and run again")
@@ -650,7 +705,14 @@ def load_results(out: str | Path) -> Any:
     ]
     if not files:
         return _schema().empty_table()
-    t = pa.concat_tables([pq.read_table(regular_file(f, "chunk")) for f in files])
+    digests = chunk_digests(out)
+    for f in files:
+        if digests.get(f.name) != _sha256(f):
+            raise InvalidInputError(
+                f"chunk: {f}: not the digest recorded in {DIGESTS}; run the campaign again "
+                "(it runs that chunk again)"
+            )
+    t = pa.concat_tables([pq.read_table(f) for f in files])
     return t.sort_by([("controller", "ascending"), ("episode", "ascending")])
 
 

@@ -445,3 +445,25 @@ def test_ctrl_c_is_one_line_and_status_130(tmp_path, module, args):
     assert p.returncode == 130, err[-2000:]
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert "Traceback" not in err and lines[-1].endswith("interrupted"), err[-2000:]
+
+
+def test_a_well_formed_but_false_chunk_is_redone(tmp_path, capsys):
+    pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    from hsv_env import monte_carlo as cp
+
+    small = dict(controllers="tsmc", episodes=8, severities="moderate", conditions="ideal", seed=5,
+                 chunk=4, batch=4, backend="local", progress=False)  # fmt: skip
+    out = tmp_path / "c"
+    first = cp.run_campaign(**small, out=out)
+    chunk = sorted((out / "chunks").glob("*.parquet"))[0]
+    t = pq.read_table(chunk)
+    forged = t.set_column(t.schema.get_field_index("rms"), "rms", [[0.0] * t.num_rows])
+    pq.write_table(forged, chunk)  # same schema, rows, seeds: only the results are false
+    with pytest.raises(InvalidInputError, match="digest"):
+        cp.load_results(out)
+    again = cp.run_campaign(**small, out=out)
+    assert "digest" in capsys.readouterr().err
+    assert again["timing"]["chunks_run"] == 1
+    assert again["summary"] == first["summary"]
