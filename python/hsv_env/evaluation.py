@@ -116,15 +116,23 @@ def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
 
 def check_suite(data: Any, where: str = "suite") -> dict[str, Any]:
     """``data`` if it has the suite schema (a dict whose ``episodes`` is a non-empty list of
-    dicts with ``id``, ``severity`` and ``options``), else an ``InvalidInputError``."""
+    dicts with ``id`` (a string, each once), ``severity`` and ``options``), else an
+    ``InvalidInputError``."""
     eps = data.get("episodes") if isinstance(data, dict) else None
     if not isinstance(eps, list) or not eps:
         raise InvalidInputError(f"suite: {where} has no list 'episodes' (wrong schema)")
+    seen: set[str] = set()
     for i, ep in enumerate(eps):
         if not isinstance(ep, dict) or not {"id", "severity", "options"} <= set(ep):
             raise InvalidInputError(
                 f"suite: episode {i} of {where} lacks 'id', 'severity' or 'options' (wrong schema)"
             )
+        if not isinstance(ep["id"], str) or ep["id"] in seen:
+            raise InvalidInputError(
+                f"suite: episode {i} of {where}: id {ep['id']!r:.60} is "
+                + ("not a string" if not isinstance(ep["id"], str) else "given twice")
+            )
+        seen.add(ep["id"])
         if ep["severity"] not in SEVERITIES or not isinstance(ep["options"], dict):
             raise InvalidInputError(f"suite: episode {i} of {where} has a bad severity or options")
     from .tuning import check_episodes

@@ -27,6 +27,14 @@ ACTION_SPACES = ("nu",)
 ACTION_KEYS = ("space", "nu_max")
 
 
+def _positive(x: float) -> bool:
+    """Whether ``x`` is a finite float > 0 (an integer too large for a float is not)."""
+    try:
+        return bool(np.isfinite(float(x)) and x > 0)
+    except OverflowError:
+        return False
+
+
 def action_config(cfg: Any) -> dict[str, Any] | None:
     """The checked ``action`` section: ``None`` (the env's normalised deflections) or
     ``{"space": "nu", "nu_max": [p, q, r]}`` (rad/s², finite and > 0; default
@@ -45,10 +53,10 @@ def action_config(cfg: Any) -> dict[str, Any] | None:
         not isinstance(nu_max, list | tuple)
         or len(nu_max) != 3
         or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in nu_max)
-        or not all(np.isfinite(x) and x > 0 for x in nu_max)
+        or not all(_positive(x) for x in nu_max)
     ):
         raise InvalidInputError(
-            f"action.nu_max: expected 3 finite numbers > 0 (rad/s², p q r), got {nu_max!r}"
+            f"action.nu_max: expected 3 finite numbers > 0 (rad/s², p q r), got {nu_max!r:.120}"
         )
     return {"space": space, "nu_max": [float(x) for x in nu_max]}
 

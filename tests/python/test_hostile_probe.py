@@ -467,3 +467,16 @@ def test_a_well_formed_but_false_chunk_is_redone(tmp_path, capsys):
     assert "digest" in capsys.readouterr().err
     assert again["timing"]["chunks_run"] == 1
     assert again["summary"] == first["summary"]
+
+
+def test_silent_acceptances_are_errors(tmp_path):
+    import json
+
+    from hsv_env.evaluation import load_suite
+    from hsv_env.inversion import action_config
+
+    s = load_suite("ideal")
+    s = {**s, "episodes": [s["episodes"][0], s["episodes"][0]]}
+    (tmp_path / "dup.json").write_text(json.dumps(s))
+    _quick(load_suite, tmp_path / "dup.json", match="twice")
+    _quick(action_config, {"space": "nu", "nu_max": [10**400, 1.0, 1.0]}, match="nu_max")
