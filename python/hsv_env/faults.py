@@ -82,8 +82,7 @@ def check_values(values: Any, kinds: Sequence[str]) -> dict[str, tuple[float, ..
                 f = float(v) if isinstance(v, int | float) and not isinstance(v, bool) else None
             except OverflowError:
                 f = None
-            ok = f is not None and math.isfinite(f)
-            if not ok or (kind == "delay" and f != int(f)):
+            if f is None or not math.isfinite(f) or (kind == "delay" and f != int(f)):
                 want = "a whole number of control steps" if kind == "delay" else "a finite number"
                 raise InvalidInputError(f"values.{kind}: {v!r:.40} is not {want}")
         out[kind] = tuple(float(v) for v in vals)

@@ -54,8 +54,8 @@ import numpy as np
 from . import _core
 from . import evaluation as ev
 from .errors import InvalidInputError
-from .files import open_regular, read_text, regular_file, write_target, write_text
 from .figures import LABELS
+from .files import open_regular, read_text, regular_file, write_target, write_text
 from .policies import CONTROLLERS, LEARNED, make_policy
 
 #: Condition sets (docs/benchmark.md §2), from the core.
@@ -397,7 +397,11 @@ def chunk_digests(out: Path) -> dict[str, str]:
             d = json.loads(line)
         except ValueError:
             continue
-        if isinstance(d, dict) and isinstance(d.get("chunk"), str) and isinstance(d.get("sha256"), str):
+        if (
+            isinstance(d, dict)
+            and isinstance(d.get("chunk"), str)
+            and isinstance(d.get("sha256"), str)
+        ):
             found[d["chunk"]] = d["sha256"]
     return found
 

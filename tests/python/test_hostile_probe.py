@@ -231,10 +231,8 @@ def _quick(fn, *args, match: str | None = None, **kw) -> InvalidInputError:
 def test_no_reader_hangs_or_reads_without_end(tmp_path, kind):
     from hsv_env import files
     from hsv_env.evaluation import load_suite
-    from hsv_env.policies import load, vecnorm
+    from hsv_env.policies import load, vecnorm, weights
     from hsv_env.train.config import load_config
-
-    from hsv_env.policies import weights
 
     for name in ("m.zip", "m.pth"):  # the weights of a model, whatever its sidecar says
         _quick(weights.read_weights, _hostile(tmp_path, name, kind), match="regular file")

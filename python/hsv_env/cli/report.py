@@ -21,6 +21,7 @@ import json
 import sys
 from pathlib import Path
 from typing import Any
+
 from ..files import read_json
 
 

@@ -28,7 +28,6 @@ SB3's own ``load``, which unpickles parts of the zip, is never called (docs/secu
 
 from __future__ import annotations
 
-import json
 from importlib import resources
 from pathlib import Path
 from typing import Any

@@ -91,11 +91,7 @@ def read(path: str | Path) -> dict[str, Any]:
         if k.startswith("norm_"):
             if not isinstance(v, bool):
                 raise InvalidInputError(f"{k}: expected true or false, got {v!r}")
-        elif (
-            isinstance(v, bool)
-            or not isinstance(v, (int, float))
-            or not (_finite(v) and v > 0)
-        ):
+        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not (_finite(v) and v > 0):
             raise InvalidInputError(f"{k}: expected a finite number > 0, got {v!r:.60}")
     if d["gamma"] > 1:
         raise InvalidInputError(f"gamma: must be in (0, 1], got {d['gamma']}")

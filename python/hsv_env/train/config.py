@@ -103,12 +103,12 @@ def _sb3_signature(name: str) -> dict[str, Any] | None:
     import inspect
 
     try:
-        if name == "vec_normalize":
-            from stable_baselines3.common.vec_env import VecNormalize as cls
-        else:
-            import stable_baselines3
+        import stable_baselines3
+        from stable_baselines3.common.vec_env import VecNormalize
 
-            cls = getattr(stable_baselines3, name.upper())
+        cls: Any = (
+            VecNormalize if name == "vec_normalize" else getattr(stable_baselines3, name.upper())
+        )
     except ImportError:
         return None
     return {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()
@@ -117,7 +117,9 @@ def _sb3_signature(name: str) -> dict[str, Any] | None:
 
 def _number(where: str, v: Any, lo: float, hi: float, integer: bool) -> None:
     if isinstance(v, bool) or not isinstance(v, int | float if not integer else int):
-        raise ValueError(f"{where}: expected {'an integer' if integer else 'a number'}, got {v!r:.60}")
+        raise ValueError(
+            f"{where}: expected {'an integer' if integer else 'a number'}, got {v!r:.60}"
+        )
     try:
         ok = lo <= float(v) <= hi
     except OverflowError:
@@ -148,7 +150,9 @@ def sb3_section(where: str, name: str, data: Any) -> dict[str, Any]:
         if sig is None:
             continue  # no SB3: training cannot start anyway; the types are checked when it can
         if key not in sig:
-            raise ValueError(f"{at}: unknown key (known: {', '.join(k for k in sig if k not in TRAINER_KEYS)})")
+            raise ValueError(
+                f"{at}: unknown key (known: {', '.join(k for k in sig if k not in TRAINER_KEYS)})"
+            )
         default = sig[key]
         lo, hi = SB3_RANGES.get(key, (-1e12, 1e12))
         if isinstance(default, bool):
@@ -158,7 +162,9 @@ def sb3_section(where: str, name: str, data: Any) -> dict[str, Any]:
             _number(at, v, lo, hi, integer=True)
         elif isinstance(default, float):
             _number(at, v, lo, hi, integer=False)
-        elif isinstance(default, str):  # SAC's ent_coef and target_entropy: "auto", "auto_0.1" or a number
+        elif isinstance(
+            default, str
+        ):  # SAC's ent_coef and target_entropy: "auto", "auto_0.1" or a number
             if not isinstance(v, str):
                 _number(at, v, 0.0, 1e6, integer=False)
         elif default is None and key in NUMBER_OR_NONE:
