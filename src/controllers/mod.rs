@@ -239,11 +239,22 @@ pub fn make_preset(name: &str, preset: Preset) -> Result<Box<dyn RateController>
 }
 
 /// Batched: obs is n×dim row-major float32 (dim 25 or 28), out is n×3 float64 (the same
-/// values the single `act` returns).
+/// values the single `act` returns, through [`act_row`]).
 ///
 /// Row i of `obs` is decoded with [`Observation::decode`] and fed to `ctrls[i]`; its action is
 /// written to row i of `out`. Sizes are checked before anything runs. Large batches are split
 /// across the cores by [`crate::parallel::for_each_chunk2`].
+/// `c`'s action at the observation row `o`: a zero action, the controller's state unchanged,
+/// when an entry of the row is not finite (the convention of every `act`, enforced here for the
+/// whole row before the controller sees it: a controller's filters and observers never take in a
+/// NaN).
+pub fn act_row(c: &mut dyn RateController, o: &[f32]) -> Vector3<f64> {
+    if !o.iter().all(|v| v.is_finite()) {
+        return Vector3::zeros();
+    }
+    c.act(&Observation::decode(o))
+}
+
 pub fn act_batch(
     ctrls: &mut [Box<dyn RateController>],
     obs: &[f32],
@@ -270,7 +281,7 @@ pub fn act_batch(
         ));
     }
     let run = |c: &mut Box<dyn RateController>, o: &[f32], a: &mut [f64]| {
-        let u = c.act(&Observation::decode(o));
+        let u = act_row(&mut **c, o);
         for k in 0..3 {
             a[k] = u[k];
         }

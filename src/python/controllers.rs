@@ -12,7 +12,7 @@ use pyo3::types::{PyBytes, PyDict};
 use super::convert::{dict_arg, guard, guard_detached, integer, invalid, lock, real};
 use crate::controllers::{self, PlantTruth, RateController, TRUTH_DIM};
 use crate::env::contract::MAX_BATCH_SIZE;
-use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
+use crate::observation::{OBS_DIM, OBS_DIM_PRIVILEGED};
 
 fn check_dim(dim: usize) -> PyResult<()> {
     if dim != OBS_DIM && dim != OBS_DIM_PRIVILEGED {
@@ -139,7 +139,7 @@ impl PyController {
             let t = guard(|| PlantTruth::from_slice(v))?;
             guard(|| inner.set_truth(&t))?;
         }
-        let u = guard(|| Ok(inner.act(&Observation::decode(o))))?;
+        let u = guard(|| Ok(controllers::act_row(&mut **inner, o)))?;
         Ok(PyArray1::from_slice(py, u.as_slice()))
     }
 

@@ -478,3 +478,21 @@ def test_silent_acceptances_are_errors(tmp_path):
     (tmp_path / "dup.json").write_text(json.dumps(s))
     _quick(load_suite, tmp_path / "dup.json", match="twice")
     _quick(action_config, {"space": "nu", "nu_max": [10**400, 1.0, 1.0]}, match="nu_max")
+
+
+@pytest.mark.parametrize("name", ["tsmc_rbf", "tsmc_smdo", "tsmc"])
+@pytest.mark.parametrize("index", [3, 5, 8, 19, 21])
+def test_a_nan_observation_leaves_the_controller_unchanged(name, index):
+    from hsv_env import _core
+    from hsv_env.envs import HSVCentroidEnv
+
+    env = HSVCentroidEnv()
+    obs, _ = env.reset(seed=1)
+    c = _core.Controller(name, {}, "realistic")
+    for _ in range(5):
+        obs = env.step(c.act(obs))[0]
+    before = pickle.dumps(c)
+    bad = obs.copy()
+    bad[index] = np.nan
+    assert np.array_equal(c.act(bad), np.zeros(3))
+    assert pickle.dumps(c) == before  # no filter, observer or integral took the NaN in
