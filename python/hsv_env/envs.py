@@ -250,6 +250,11 @@ class HSVCentroidEnv(gym.Env):
             raise InvalidInputError(
                 "state: the pickled core does not match the pickled keywords (observation length)"
             )
+        if not self._core.same_config(core):
+            raise InvalidInputError(
+                "state: the pickled core does not match the pickled keywords (its configuration: "
+                "severity, weights, reward, limits or another keyword)"
+            )
         self._core = core
         self._history = list(state["history"])
         self._reset_done = state["reset_done"]

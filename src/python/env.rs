@@ -451,6 +451,16 @@ impl PyEnv {
         scenario_dict(py, self.lock()?.env.scenario())
     }
 
+    /// Whether `other` has this env's configuration, its condition set aside (`set_conditions`
+    /// changes that after construction): what a restored core is checked against, the
+    /// keywords it was pickled with.
+    fn same_config(&self, other: &Bound<'_, PyEnv>) -> PyResult<bool> {
+        let mut a = *self.lock()?.env.config();
+        let b = *other.get().lock()?.env.config();
+        a.distribution.conditions = b.distribution.conditions;
+        Ok(a == b)
+    }
+
     /// (seed, resets drawn since seeding) of the env generator.
     fn rng_position(&self) -> PyResult<(u64, u64)> {
         Ok(self.lock()?.env.rng_position())

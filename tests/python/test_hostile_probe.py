@@ -496,3 +496,16 @@ def test_a_nan_observation_leaves_the_controller_unchanged(name, index):
     bad[index] = np.nan
     assert np.array_equal(c.act(bad), np.zeros(3))
     assert pickle.dumps(c) == before  # no filter, observer or integral took the NaN in
+
+
+def test_setstate_refuses_a_core_of_other_keywords():
+    from hsv_env.envs import HSVCentroidEnv
+
+    a, b = HSVCentroidEnv(severity="mild"), HSVCentroidEnv(severity="severe")
+    state = a.__getstate__()
+    state["core"] = b._core
+    with pytest.raises(InvalidInputError, match="configuration"):
+        HSVCentroidEnv.__new__(HSVCentroidEnv).__setstate__(state)
+    a.set_conditions({"altitude": [30000, 35000]})  # the condition set may change after init
+    twin = pickle.loads(pickle.dumps(a))
+    assert twin._core.conditions() == a._core.conditions()
