@@ -9,6 +9,8 @@ A command imports the library only, never another command. Each one runs as
 from __future__ import annotations
 
 import importlib
+import os
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -38,6 +40,30 @@ ENTRY_MODULES: dict[str, str] = {
     "gains": "hsv_env.train.gains",
 }
 PROG = "hsv-env"
+
+
+def _interrupted_while_importing(signum: int, frame: object) -> None:
+    print(f"python -m {_RUNNING}: interrupted", file=sys.stderr, flush=True)
+    os._exit(130)
+
+
+def _quiet_ctrl_c_while_importing() -> None:
+    """Under ``python -m <entry module>``, Ctrl-C while the command's imports load (torch, SB3:
+    seconds) is one line and status 130, like Ctrl-C during the command
+    (:func:`hsv_env.cli._common.run`, which restores Python's handler). A library import of
+    :mod:`hsv_env.cli` changes nothing."""
+    global _RUNNING
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    name = getattr(spec, "name", None)
+    if name in {*ENTRY_MODULES.values(), "hsv_env.__main__"} and (
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    ):
+        _RUNNING = str(name).removesuffix(".__main__")
+        signal.signal(signal.SIGINT, _interrupted_while_importing)
+
+
+_RUNNING = ""
+_quiet_ctrl_c_while_importing()
 
 
 def usage() -> str:

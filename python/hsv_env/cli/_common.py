@@ -12,8 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import tempfile
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -30,6 +32,8 @@ class UsageError(ValueError):
 def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] | None) -> int:
     """``main(argv)``, with user errors reported as one line and status 2, and an interruption
     (Ctrl-C, SIGINT) as one line and status 130."""
+    if threading.current_thread() is threading.main_thread():  # (hsv_env.cli's, while importing)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return main(None if argv is None else list(argv))
     except KeyboardInterrupt:
