@@ -231,10 +231,8 @@ def _quick(fn, *args, match: str | None = None, **kw) -> InvalidInputError:
 def test_no_reader_hangs_or_reads_without_end(tmp_path, kind):
     from hsv_env import files
     from hsv_env.evaluation import load_suite
-    from hsv_env.policies import load, vecnorm
+    from hsv_env.policies import load, vecnorm, weights
     from hsv_env.train.config import load_config
-
-    from hsv_env.policies import weights
 
     for name in ("m.zip", "m.pth"):  # the weights of a model, whatever its sidecar says
         _quick(weights.read_weights, _hostile(tmp_path, name, kind), match="regular file")
@@ -380,3 +378,134 @@ def test_shipped_sb3_sections_are_accepted():
                                  "sac": {"ent_coef": "auto", "train_freq": 1},
                                  "vec_normalize": {"norm_obs": True, "clip_obs": 10.0}})  # fmt: skip
     assert cfg.sac["ent_coef"] == "auto"
+
+
+# --------------------------------------------------------------------------- E. error classes
+def test_wrong_types_are_invalid_input_errors(tmp_path):
+    import json
+
+    from hsv_env.envs import HSVCentroidEnv
+    from hsv_env.policies import load, vecnorm
+    from hsv_env.sb3 import HSVVecEnv
+
+    good = {"norm_obs": True, "norm_reward": True, "clip_obs": 10.0, "clip_reward": 10.0,
+            "gamma": 0.99, "epsilon": 1e-8, "obs_rms": {"mean": [0.0], "var": [1.0], "count": 1.0},
+            "ret_rms": {"mean": 0.0, "var": 1.0, "count": 1.0}}  # fmt: skip
+    p = tmp_path / "v_vecnormalize.json"
+    for bad in ({**good, "obs_rms": {"mean": {"a": 1}, "var": [1.0], "count": 1.0}},
+                {**good, "clip_obs": 10**400},
+                {**good, "ret_rms": {"mean": 0.0, "var": 1.0, "count": 10**400}}):  # fmt: skip
+        p.write_text(json.dumps(bad))
+        _quick(vecnorm.read, p)
+    _quick(load, 123, match="policy")
+    _quick(HSVCentroidEnv, delay_steps={5, 3}, match="delay_steps")
+    env = HSVCentroidEnv()
+    env.reset(seed=0)
+    _quick(env.step, np.ma.masked_all(3), match="masked")
+    vec = HSVVecEnv(num_envs=3)
+    vec.reset()
+    _quick(vec.step, np.ma.masked_all((3, 3)), match="masked")
+    assert vec.get_attr("render_mode", indices=slice(0, 2)) == [None, None]
+    _quick(vec.get_attr, "render_mode", indices=object(), match="indices")
+
+
+@pytest.mark.parametrize("args,key", [
+    (["--throughput", "--repeats", "0"], "--repeats"),
+    (["--workers", "0"], "--workers"),
+])  # fmt: skip
+def test_campaign_counts_are_checked_before_ray(tmp_path, args, key):
+    r = _cli("hsv_env.campaign", "--controllers", "tsmc", "--episodes", "8", "--out",
+             str(tmp_path / "c"), *args, cwd=tmp_path, timeout=60)  # fmt: skip
+    _one_line_error(r, key)
+    assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize("module,args", [
+    ("hsv_env.bench", ["--suite", "public", "--controllers", "tsmc"]),
+    ("hsv_env.campaign", ["--controllers", "tsmc", "--episodes", "100000", "--backend", "local",
+                          "--no-progress"]),
+    ("hsv_env.perf", []),
+])  # fmt: skip
+def test_ctrl_c_is_one_line_and_status_130(tmp_path, module, args):
+    import signal
+
+    if module == "hsv_env.bench":
+        args = [*args, "--out", str(tmp_path / "o")]
+    elif module == "hsv_env.campaign":
+        args = [*args, "--out", str(tmp_path / "o")]
+    p = subprocess.Popen([sys.executable, "-m", module, *args], cwd=tmp_path, text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    time.sleep(6)  # imports done, work under way
+    p.send_signal(signal.SIGINT)
+    t0 = time.perf_counter()
+    _, err = p.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 5
+    assert p.returncode == 130, err[-2000:]
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert "Traceback" not in err and lines[-1].endswith("interrupted"), err[-2000:]
+
+
+def test_a_well_formed_but_false_chunk_is_redone(tmp_path, capsys):
+    pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    from hsv_env import monte_carlo as cp
+
+    small = dict(controllers="tsmc", episodes=8, severities="moderate", conditions="ideal", seed=5,
+                 chunk=4, batch=4, backend="local", progress=False)  # fmt: skip
+    out = tmp_path / "c"
+    first = cp.run_campaign(**small, out=out)
+    chunk = sorted((out / "chunks").glob("*.parquet"))[0]
+    t = pq.read_table(chunk)
+    forged = t.set_column(t.schema.get_field_index("rms"), "rms", [[0.0] * t.num_rows])
+    pq.write_table(forged, chunk)  # same schema, rows, seeds: only the results are false
+    with pytest.raises(InvalidInputError, match="digest"):
+        cp.load_results(out)
+    again = cp.run_campaign(**small, out=out)
+    assert "digest" in capsys.readouterr().err
+    assert again["timing"]["chunks_run"] == 1
+    assert again["summary"] == first["summary"]
+
+
+def test_silent_acceptances_are_errors(tmp_path):
+    import json
+
+    from hsv_env.evaluation import load_suite
+    from hsv_env.inversion import action_config
+
+    s = load_suite("ideal")
+    s = {**s, "episodes": [s["episodes"][0], s["episodes"][0]]}
+    (tmp_path / "dup.json").write_text(json.dumps(s))
+    _quick(load_suite, tmp_path / "dup.json", match="twice")
+    _quick(action_config, {"space": "nu", "nu_max": [10**400, 1.0, 1.0]}, match="nu_max")
+
+
+@pytest.mark.parametrize("name", ["tsmc_rbf", "tsmc_smdo", "tsmc"])
+@pytest.mark.parametrize("index", [3, 5, 8, 19, 21])
+def test_a_nan_observation_leaves_the_controller_unchanged(name, index):
+    from hsv_env import _core
+    from hsv_env.envs import HSVCentroidEnv
+
+    env = HSVCentroidEnv()
+    obs, _ = env.reset(seed=1)
+    c = _core.Controller(name, {}, "realistic")
+    for _ in range(5):
+        obs = env.step(c.act(obs))[0]
+    before = pickle.dumps(c)
+    bad = obs.copy()
+    bad[index] = np.nan
+    assert np.array_equal(c.act(bad), np.zeros(3))
+    assert pickle.dumps(c) == before  # no filter, observer or integral took the NaN in
+
+
+def test_setstate_refuses_a_core_of_other_keywords():
+    from hsv_env.envs import HSVCentroidEnv
+
+    a, b = HSVCentroidEnv(severity="mild"), HSVCentroidEnv(severity="severe")
+    state = a.__getstate__()
+    state["core"] = b._core
+    with pytest.raises(InvalidInputError, match="configuration"):
+        HSVCentroidEnv.__new__(HSVCentroidEnv).__setstate__(state)
+    a.set_conditions({"altitude": [30000, 35000]})  # the condition set may change after init
+    twin = pickle.loads(pickle.dumps(a))
+    assert twin._core.conditions() == a._core.conditions()
