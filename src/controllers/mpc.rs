@@ -37,7 +37,7 @@ use crate::simulator::{InitialCondition, CONTROL_PERIOD_S};
 pub const MPC_NAME: &str = "mpc";
 
 /// Default gain β of the disturbance estimate (per control step).
-pub const DISTURBANCE_GAIN: f64 = 0.1;
+pub const DISTURBANCE_GAIN: f64 = 0.5;
 
 /// The planner on the nominal plant, from the observation.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
