@@ -20,9 +20,12 @@ def _rows(block: list[str]) -> list[list[str]]:
     return [[c.strip() for c in ln.strip("|").split("|")] for ln in block if ln.startswith("| ")]
 
 
-def _fake(sizes: list[int]) -> dict:
+def _fake(sizes: list[int], planners: bool = True) -> dict:
     vec = {n: 1000.0 * n for n in sizes}
+    costs = {"oracle": {"severe shift": 0.5, "stuck elevon, 20 ms delay": 2.5},
+             "mpc": {"severe shift": 0.4, "stuck elevon, 20 ms delay": 0.4}}  # fmt: skip
     return {
+        **({"planner_ms_per_step": costs} if planners else {}),
         "targets": perf.TARGETS, "single_env_steps_per_s": 2.0, "pendulum_steps_per_s": 1.0,
         "vector_env_steps_per_s": vec, "cartpole_vector_64_steps_per_s": 64_000.0,
         "vector_64_minimal_info_steps_per_s": 80_000.0, "vector_256_rss_mb": 1.0,
@@ -40,6 +43,14 @@ def test_verdicts_follow_the_figures() -> None:
     assert rows["ratio HSVCentroid / Pendulum"][1:] == ["2.00", "≥ 2: met"]
     assert rows["vector env, 256 sub-envs"][2] == "≥ 3 M: missed"
     assert rows["vector env, 256 sub-envs, 1 thread / 2 threads"][2] == "≥ 1.8: met"
+    assert rows["oracle, CPU per control step on one core (severe shift)"][1:] == [
+        "0.50 ms",
+        "≤ 2 ms: met",
+    ]
+    assert (
+        rows["oracle, CPU per control step on one core (stuck elevon, 20 ms delay)"][2]
+        == "≤ 2 ms: missed"
+    )
     res["pendulum_steps_per_s"] = 1.01
     assert perf.table_lines(res)[4].endswith("≥ 2: missed |")
 
@@ -53,7 +64,8 @@ def test_readme_speed_table_is_a_perf_table_with_its_machine() -> None:
         int(m.group(1)) for r in rows if (m := re.fullmatch(r"vector env, (\d+) sub-envs", r[0]))
     ]
     assert 64 in sizes and 256 in sizes
-    want = [r[0] for r in _rows(perf.table_lines(_fake(sizes)))]
+    planners = any(r[0].startswith("oracle, CPU per control step") for r in rows)
+    want = [r[0] for r in _rows(perf.table_lines(_fake(sizes, planners)))]
     sweeps = [r[0] for r in rows if r[0].endswith("sweep of the public suite")]
     assert [r[0] for r in rows if r[0] not in sweeps] == want
     # each verdict is the one its figure gives
@@ -89,6 +101,8 @@ def test_update_readme_pastes_the_block_and_refuses_a_file_without_markers(
         "--sizes",
         "64",
         "256",
+        "--planner-steps",
+        "20",
     ]
     assert perf.main([*args, "--update-readme", str(page)]) == 0
     text = page.read_text()
