@@ -343,77 +343,220 @@ impl PolicyNet {
             SimdPath::Avx512 => unsafe { isa::forward_v4(self, obs, out) },
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx2 => unsafe { isa::forward_v3(self, obs, out) },
-            _ => forward::<1, 4, 4, 8>(self, obs, out),
+            _ => forward(
+                self,
+                obs,
+                out,
+                4,
+                |l, a, x, y| dense::<Lanes<1>, 4, 4>(Lanes, l, a, x, y),
+                |l, a, x, y| dense::<Lanes<1>, 1, 8>(Lanes, l, a, x, y),
+            ),
         }
         Ok(())
     }
 }
 
-/// The kernels compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets).
+/// The vector operations a layer needs: `W` lanes of `f64`, a fused multiply-add.
+trait Fma: Copy {
+    /// One vector.
+    type Vec: Copy;
+    /// Lanes.
+    const W: usize;
+    /// The `W` values at `p`.
+    ///
+    /// # Safety
+    /// `p .. p + W` must be inside one allocation of initialised `f64`.
+    unsafe fn load(self, p: *const f64) -> Self::Vec;
+    /// Every lane `x`.
+    fn splat(self, x: f64) -> Self::Vec;
+    /// a · b + c with one rounding per lane.
+    fn mul_add(self, a: Self::Vec, b: Self::Vec, c: Self::Vec) -> Self::Vec;
+    /// The lanes of `v`, written to `out[lane · stride]`.
+    fn store(self, v: Self::Vec, out: &mut [f64], stride: usize);
+}
+
+/// The crate's lane vectors [`V`] (the scalar path: `W` = 1).
+#[derive(Clone, Copy)]
+struct Lanes<const W: usize>;
+
+#[inline(always)]
+fn store_lanes<const W: usize>(o: V<W>, out: &mut [f64], stride: usize) {
+    for (lane, &x) in o.0.iter().enumerate() {
+        out[lane * stride] = x;
+    }
+}
+
+impl<const W: usize> Fma for Lanes<W> {
+    type Vec = V<W>;
+    const W: usize = W;
+    #[inline(always)]
+    unsafe fn load(self, p: *const f64) -> V<W> {
+        // SAFETY: the caller's contract.
+        V(unsafe { std::ptr::read_unaligned(p.cast::<[f64; W]>()) })
+    }
+    #[inline(always)]
+    fn splat(self, x: f64) -> V<W> {
+        V::splat(x)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: V<W>, b: V<W>, c: V<W>) -> V<W> {
+        a.mul_add(b, c)
+    }
+    #[inline(always)]
+    fn store(self, v: V<W>, out: &mut [f64], stride: usize) {
+        store_lanes(v, out, stride)
+    }
+}
+
+/// The kernels compiled for x86-64-v3 and x86-64-v4 (pulp's `V3` and `V4` feature sets), with
+/// pulp's explicit vectors (the fused multiply-add of `f64::mul_add`, lane by lane).
 #[cfg(target_arch = "x86_64")]
 mod isa {
-    use super::{forward, PolicyNet};
+    use super::{dense, forward, store_lanes, Fma, Lanes, PolicyNet, V};
+    use pulp::x86::{V3, V4};
+    use pulp::{f64x4, f64x8};
+
+    impl Fma for V3 {
+        type Vec = f64x4;
+        const W: usize = 4;
+        #[inline(always)]
+        unsafe fn load(self, p: *const f64) -> f64x4 {
+            // SAFETY: the caller's contract.
+            pulp::cast(unsafe { std::ptr::read_unaligned(p.cast::<[f64; 4]>()) })
+        }
+        #[inline(always)]
+        fn splat(self, x: f64) -> f64x4 {
+            self.splat_f64x4(x)
+        }
+        #[inline(always)]
+        fn mul_add(self, a: f64x4, b: f64x4, c: f64x4) -> f64x4 {
+            self.mul_add_f64x4(a, b, c)
+        }
+        #[inline(always)]
+        fn store(self, v: f64x4, out: &mut [f64], stride: usize) {
+            store_lanes(V::<4>(pulp::cast(v)), out, stride)
+        }
+    }
+
+    impl Fma for V4 {
+        type Vec = f64x8;
+        const W: usize = 8;
+        #[inline(always)]
+        unsafe fn load(self, p: *const f64) -> f64x8 {
+            // SAFETY: the caller's contract.
+            pulp::cast(unsafe { std::ptr::read_unaligned(p.cast::<[f64; 8]>()) })
+        }
+        #[inline(always)]
+        fn splat(self, x: f64) -> f64x8 {
+            self.splat_f64x8(x)
+        }
+        #[inline(always)]
+        fn mul_add(self, a: f64x8, b: f64x8, c: f64x8) -> f64x8 {
+            self.mul_add_f64x8(a, b, c)
+        }
+        #[inline(always)]
+        fn store(self, v: f64x8, out: &mut [f64], stride: usize) {
+            store_lanes(V::<8>(pulp::cast(v)), out, stride)
+        }
+    }
 
     #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
     pub(super) fn forward_v3(net: &PolicyNet, obs: &[f32], out: &mut [f32]) {
-        forward::<4, 4, 2, 4>(net, obs, out)
+        match V3::try_new() {
+            Some(s) => forward(
+                net,
+                obs,
+                out,
+                4,
+                |l, a, x, y| dense::<V3, 4, 2>(s, l, a, x, y),
+                |l, a, x, y| dense::<V3, 1, 4>(s, l, a, x, y),
+            ),
+            None => forward(
+                net,
+                obs,
+                out,
+                4,
+                |l, a, x, y| dense::<Lanes<1>, 4, 4>(Lanes, l, a, x, y),
+                |l, a, x, y| dense::<Lanes<1>, 1, 8>(Lanes, l, a, x, y),
+            ),
+        }
     }
 
     #[target_feature(
         enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
     )]
     pub(super) fn forward_v4(net: &PolicyNet, obs: &[f32], out: &mut [f32]) {
-        forward::<8, 4, 4, 4>(net, obs, out)
-    }
-}
-
-/// Every row of `obs` through the network: blocks of `R` rows with `NB` vectors of `W` neurons
-/// per accumulator block, the last rows one by one with `NB1` vectors.
-#[inline(always)]
-fn forward<const W: usize, const R: usize, const NB: usize, const NB1: usize>(
-    net: &PolicyNet,
-    obs: &[f32],
-    out: &mut [f32],
-) {
-    let (d, a) = (net.obs_dim, net.action_dim());
-    let rows = obs.len() / d;
-    let mut h = vec![0.0f64; R * net.width];
-    let mut g = vec![0.0f64; R * net.width];
-    let mut r0 = 0;
-    while r0 < rows {
-        if rows - r0 >= R {
-            rows_through::<W, R, NB>(net, &obs[r0 * d..(r0 + R) * d], &mut h, &mut g);
-            write_actions(net, &h, net.width, &mut out[r0 * a..(r0 + R) * a]);
-            r0 += R;
-        } else {
-            rows_through::<W, 1, NB1>(net, &obs[r0 * d..(r0 + 1) * d], &mut h, &mut g);
-            write_actions(net, &h, net.width, &mut out[r0 * a..(r0 + 1) * a]);
-            r0 += 1;
+        match V4::try_new() {
+            Some(s) => forward(
+                net,
+                obs,
+                out,
+                8,
+                |l, a, x, y| dense::<V4, 8, 2>(s, l, a, x, y),
+                |l, a, x, y| dense::<V4, 1, 4>(s, l, a, x, y),
+            ),
+            None => forward(
+                net,
+                obs,
+                out,
+                4,
+                |l, a, x, y| dense::<Lanes<1>, 4, 4>(Lanes, l, a, x, y),
+                |l, a, x, y| dense::<Lanes<1>, 1, 8>(Lanes, l, a, x, y),
+            ),
         }
     }
 }
 
-/// `R` rows through every layer; their outputs end in `h` (row r at r · width).
+/// One layer on a block of rows: (layer, activation, input, output).
+type LayerFn<'a> = dyn Fn(&Dense, Option<Activation>, &[f64], &mut [f64]) + 'a;
+
+/// Every row of `obs` through the network: blocks of `r` rows through `block`, the last rows one
+/// by one through `one`.
 #[inline(always)]
-fn rows_through<const W: usize, const R: usize, const NB: usize>(
+fn forward<B, O>(net: &PolicyNet, obs: &[f32], out: &mut [f32], r: usize, block: B, one: O)
+where
+    B: Fn(&Dense, Option<Activation>, &[f64], &mut [f64]),
+    O: Fn(&Dense, Option<Activation>, &[f64], &mut [f64]),
+{
+    let (d, a) = (net.obs_dim, net.action_dim());
+    let rows = obs.len() / d;
+    let mut h = vec![0.0f64; r * net.width];
+    let mut g = vec![0.0f64; r * net.width];
+    let mut r0 = 0;
+    while r0 < rows {
+        let (n, f): (usize, &LayerFn<'_>) = if rows - r0 >= r {
+            (r, &block)
+        } else {
+            (1, &one)
+        };
+        rows_through(net, &obs[r0 * d..(r0 + n) * d], n, &mut h, &mut g, f);
+        write_actions(net, &h, n, &mut out[r0 * a..(r0 + n) * a]);
+        r0 += n;
+    }
+}
+
+/// `n` rows through every layer. The activations are stored input-major (entry k of row r at
+/// k · n + r), so that a layer reads the `n` entries of input k together; the outputs end in
+/// `h` in the same layout.
+fn rows_through(
     net: &PolicyNet,
     obs: &[f32],
+    n: usize,
     h: &mut Vec<f64>,
     g: &mut Vec<f64>,
+    layer_fn: &LayerFn<'_>,
 ) {
-    let (d, s) = (net.obs_dim, net.width);
-    for r in 0..R {
-        let row = &obs[r * d..(r + 1) * d];
-        let hr = &mut h[r * s..r * s + d];
+    let d = net.obs_dim;
+    for (r, row) in obs.chunks_exact(d).enumerate() {
         match &net.mask {
             Some(m) => {
-                for ((o, &x), &k) in hr.iter_mut().zip(row).zip(m) {
-                    *o = f64::from(x) * k;
+                for (k, (&x, &mk)) in row.iter().zip(m).enumerate() {
+                    h[k * n + r] = f64::from(x) * mk;
                 }
             }
             None => {
-                for (o, &x) in hr.iter_mut().zip(row) {
-                    *o = f64::from(x);
+                for (k, &x) in row.iter().enumerate() {
+                    h[k * n + r] = f64::from(x);
                 }
             }
         }
@@ -421,70 +564,106 @@ fn rows_through<const W: usize, const R: usize, const NB: usize>(
     let last = net.layers.len() - 1;
     for (i, layer) in net.layers.iter().enumerate() {
         let act = if i < last { Some(net.activation) } else { None };
-        dense::<W, R, NB>(layer, act, h, g, s);
+        layer_fn(layer, act, h, g);
         std::mem::swap(h, g);
     }
 }
 
+/// y = σ(W x + b) for `R` rows (input-major: x[k · R + r], y[j · R + r]), by blocks of
+/// `NB · W` neurons; each neuron's sum runs k = 0, 1, … from its bias, one fused multiply-add
+/// per term.
 #[inline(always)]
-fn load<const W: usize>(s: &[f64]) -> V<W> {
-    let mut o = [0.0; W];
-    o.copy_from_slice(&s[..W]);
-    V(o)
-}
-
-/// y = σ(W x + b) for `R` rows (row r of x at r · stride), by blocks of `NB · W` neurons.
-#[inline(always)]
-fn dense<const W: usize, const R: usize, const NB: usize>(
+fn dense<S: Fma, const R: usize, const NB: usize>(
+    s: S,
     l: &Dense,
     act: Option<Activation>,
     x: &[f64],
     y: &mut [f64],
-    stride: usize,
 ) {
-    let step = NB * W;
-    debug_assert_eq!(l.pad % step, 0);
+    let step = NB * S::W;
+    // What the unchecked reads below rely on (no bounds check, hence no panic path, inside the
+    // loop: the accumulators then stay in registers).
+    assert!(
+        l.pad % step == 0
+            && l.wt.len() == l.n_in * l.pad
+            && l.bias.len() == l.pad
+            && x.len() >= l.n_in * R
+            && y.len() >= l.pad * R,
+        "layer buffers"
+    );
     let mut j0 = 0;
     while j0 < l.pad {
-        let mut acc = [[V::<W>::splat(0.0); NB]; R];
-        for row in acc.iter_mut() {
-            for (v, a) in row.iter_mut().enumerate() {
-                *a = load(&l.bias[j0 + v * W..]);
-            }
-        }
-        for k in 0..l.n_in {
-            let base = k * l.pad + j0;
-            let mut w = [V::<W>::splat(0.0); NB];
-            for (v, wv) in w.iter_mut().enumerate() {
-                *wv = load(&l.wt[base + v * W..]);
-            }
-            for (r, row) in acc.iter_mut().enumerate() {
-                let xs = V::<W>::splat(x[r * stride + k]);
-                for (a, wv) in row.iter_mut().zip(&w) {
-                    *a = xs.mul_add(*wv, *a);
-                }
-            }
-        }
+        // SAFETY: the assertion above.
+        let acc = unsafe { block::<S, R, NB>(s, l, x, j0) };
         for (r, row) in acc.iter().enumerate() {
             for (v, a) in row.iter().enumerate() {
-                let o = match act {
-                    Some(f) => f.apply(*a),
-                    None => *a,
-                };
-                let at = r * stride + j0 + v * W;
-                y[at..at + W].copy_from_slice(&o.0);
+                s.store(*a, &mut y[(j0 + v * S::W) * R + r..], R);
             }
         }
         j0 += step;
     }
+    if let Some(f) = act {
+        activate(f, &mut y[..l.pad * R]);
+    }
 }
 
-/// The head on the last layer's outputs (row r at r · stride of `y`).
-fn write_actions(net: &PolicyNet, y: &[f64], stride: usize, out: &mut [f32]) {
+/// σ on every entry of `y` (a whole number of 8-lane vectors: pad is a multiple of 32), lane
+/// vectors of the crate ([`V`]), so that the same bits come out at every width.
+#[inline(always)]
+fn activate(f: Activation, y: &mut [f64]) {
+    for c in y.chunks_exact_mut(8) {
+        let mut v = [0.0; 8];
+        v.copy_from_slice(c);
+        c.copy_from_slice(&f.apply(V(v)).0);
+    }
+}
+
+/// The sums of neurons j0 .. j0 + NB · W of `R` rows (input-major x), returned by value so that
+/// the accumulators live in registers.
+///
+/// # Safety
+/// `j0 + NB · W ≤ pad`, `wt` and `bias` of the layer's size, `x.len() ≥ n_in · R`.
+#[inline(always)]
+unsafe fn block<S: Fma, const R: usize, const NB: usize>(
+    s: S,
+    l: &Dense,
+    x: &[f64],
+    j0: usize,
+) -> [[S::Vec; NB]; R] {
+    let mut acc = [[s.splat(0.0); NB]; R];
+    for row in acc.iter_mut() {
+        for (v, a) in row.iter_mut().enumerate() {
+            // SAFETY: j0 + (v + 1) W ≤ j0 + NB W ≤ pad = bias.len().
+            *a = unsafe { s.load(l.bias.as_ptr().add(j0 + v * S::W)) };
+        }
+    }
+    for k in 0..l.n_in {
+        // SAFETY: k < n_in and j0 + NB W ≤ pad: the lanes read are inside wt (n_in · pad) and x
+        // (≥ n_in · R).
+        let wp = unsafe { l.wt.as_ptr().add(k * l.pad + j0) };
+        let xp = unsafe { x.as_ptr().add(k * R) };
+        let mut w = [s.splat(0.0); NB];
+        for (v, wv) in w.iter_mut().enumerate() {
+            // SAFETY: see above.
+            *wv = unsafe { s.load(wp.add(v * S::W)) };
+        }
+        for r in 0..R {
+            // SAFETY: see above.
+            let xs = s.splat(unsafe { *xp.add(r) });
+            for v in 0..NB {
+                acc[r][v] = s.mul_add(xs, w[v], acc[r][v]);
+            }
+        }
+    }
+    acc
+}
+
+/// The head on the last layer's outputs (input-major: y[j · n + r]) of `n` rows.
+fn write_actions(net: &PolicyNet, y: &[f64], n: usize, out: &mut [f32]) {
     let a = net.action_dim();
-    for (r, o) in out.chunks_mut(a).enumerate() {
-        let yr = &y[r * stride..r * stride + a];
-        for (oj, &v) in o.iter_mut().zip(yr) {
+    for (r, o) in out.chunks_exact_mut(a).enumerate() {
+        for (j, oj) in o.iter_mut().enumerate() {
+            let v = y[j * n + r];
             *oj = match net.head {
                 Head::Clip => (v as f32).clamp(-1.0, 1.0),
                 Head::TanhSquash => {
