@@ -1,6 +1,8 @@
 """Loading a policy executes nothing from its files: weights through ``torch.load(...,
-weights_only=True)``, the network rebuilt from the JSON sidecar, no pickle ever run. The shipped
-policies act bit for bit as they did when SB3's own loader read them."""
+weights_only=True)``, checked against the JSON sidecar's architecture before anything is built,
+no pickle ever run. The packaged policies act through the Rust network (the crate's arithmetic):
+bit for bit the recorded actions on every CPU, and SB3's torch ``predict`` to a tolerance (torch's
+kernels round differently on different CPUs)."""
 
 from __future__ import annotations
 
@@ -16,20 +18,214 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+import torch  # noqa: E402
+
 from hsv_env import policies  # noqa: E402
 from hsv_env.errors import InvalidInputError  # noqa: E402
+from hsv_env.policies import golden, weights  # noqa: E402
 
 GOLDEN = Path(__file__).parent / "data" / "packaged_policy_actions.json"
+#: |Rust − torch| bound of an action: torch's float32 sums carry ~1e-6 of relative error
+TORCH_TOLERANCE = 1e-5
 
 
 @pytest.mark.parametrize("name", sorted(policies.PACKAGED))
-def test_packaged_policies_act_as_with_the_sb3_loader(name):
-    # the network's actions on fixed inputs, recorded once with SB3's PPO.load on the original zips
+def test_packaged_policies_act_bit_for_bit_as_recorded(name):
+    # recorded by python -m hsv_env.policies.golden (the Rust network: the same bits on every CPU)
     ref = json.loads(GOLDEN.read_text())[name]
     net = policies.load(name).model
     x = np.asarray(ref["inputs"], np.float32)
-    a, _ = net.predict(x, deterministic=True)
+    assert np.array_equal(x, golden.inputs(net.spec["obs_dim"]))  # the command's inputs
+    a, state = net.predict(x, deterministic=True)
+    assert state is None and a.dtype == np.float32 and a.shape == (len(x), 3)
     assert [[float(v).hex() for v in row] for row in a] == ref["actions_hex"]
+    # one row at a time: the same bits as in the batch
+    for row, want in zip(x, a):
+        one, _ = net.predict(row)
+        assert one.shape == (3,) and [float(v).hex() for v in one] == [float(v).hex() for v in want]
+
+
+@pytest.mark.parametrize("name", sorted(policies.PACKAGED))
+def test_packaged_policies_agree_with_sb3_to_a_tolerance(name):
+    rust = policies.load(name).model
+    ref = policies.load(name, reference=True).model
+    assert type(ref).__name__ == "ActorCriticPolicy"  # SB3's own network, torch
+    d = rust.spec["obs_dim"]
+    x = np.random.default_rng(1).normal(0.0, 3.0, (300, d)).astype(np.float32)
+    a, _ = rust.predict(x)
+    b, _ = ref.predict(x, deterministic=True)
+    assert np.abs(a - b).max() <= TORCH_TOLERANCE
+    assert np.abs(a).max() <= 1.0
+
+
+def _random_policy(kind: str, activation: str, obs_dim: int = 11, arch=(9, 7)):
+    """An SB3 policy of ``kind`` with random weights (large enough to saturate some actions),
+    with its model entry."""
+    from gymnasium import spaces
+
+    torch.manual_seed(3)
+    spec = {"policy": "AsymmetricActorCriticPolicy" if kind == "asym" else "MlpPolicy",
+            "obs_dim": obs_dim, "net_arch": list(arch), "activation": activation}  # fmt: skip
+    algo = "SAC" if kind == "sac" else "PPO"
+    obs = spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
+    act = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    fn = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[activation]
+    kw = {"net_arch": list(arch), "activation_fn": fn}
+    if kind == "sac":
+        from stable_baselines3.sac.policies import SACPolicy
+
+        pol = SACPolicy(obs, act, lambda _: 0.0, **kw)
+    elif kind == "asym":
+        from hsv_env.policies.asymmetric import AsymmetricActorCriticPolicy
+
+        mask = (np.arange(obs_dim) % 4 != 1).astype(np.float32)
+        pol = AsymmetricActorCriticPolicy(obs, act, lambda _: 0.0, actor_mask=mask, **kw)
+    else:
+        from stable_baselines3.common.policies import ActorCriticPolicy
+
+        pol = ActorCriticPolicy(obs, act, lambda _: 0.0, **kw)
+    with torch.no_grad():
+        for p in pol.parameters():
+            p.normal_(0.0, 0.8)
+    pol.set_training_mode(False)
+    return algo, spec, pol
+
+
+@pytest.mark.parametrize("kind", ["ppo", "asym", "sac"])
+@pytest.mark.parametrize("activation", ["tanh", "relu"])
+def test_every_policy_kind_acts_as_sb3_predicts(kind, activation):
+    algo, spec, pol = _random_policy(kind, activation)
+    net = weights.PolicyNetwork(algo, spec, pol.state_dict())
+    x = np.random.default_rng(2).normal(0.0, 2.0, (64, spec["obs_dim"])).astype(np.float32)
+    a, _ = net.predict(x)
+    b, _ = pol.predict(x, deterministic=True)
+    assert np.abs(a - b).max() <= TORCH_TOLERANCE, np.abs(a - b).max()
+    assert np.abs(a).max() > 0.5  # the weights are large enough to test the heads
+    if kind != "sac":
+        assert (np.abs(a) == 1.0).any()  # PPO's clip to the action space is in
+    if kind == "asym":  # the masked inputs do not move the action
+        y = x.copy()
+        y[:, 1::4] = 1e6
+        assert np.array_equal(net.predict(y)[0], a)
+    ref = net.reference()
+    assert np.abs(ref.predict(x, deterministic=True)[0] - b).max() == 0.0
+
+
+def test_sampling_is_refused_and_shapes_are_checked():
+    net = policies.load("ppo").model
+    with pytest.raises(InvalidInputError, match="deterministic"):
+        net.predict(np.zeros(124, np.float32), deterministic=False)
+    with pytest.raises(InvalidInputError, match=r"\(124,\) or \(n, 124\)"):
+        net.predict(np.zeros((2, 3, 124), np.float32))
+    with pytest.raises(InvalidInputError, match="finite"):
+        net.predict(np.full(124, np.nan, np.float32))
+
+
+def test_no_torch_network_is_built_to_act(monkeypatch):
+    from stable_baselines3.common import policies as sb3_policies
+
+    def refuse(*a, **k):
+        raise AssertionError("a torch network was built")
+
+    monkeypatch.setattr(sb3_policies.ActorCriticPolicy, "__init__", refuse)
+    pol = policies.load("ppo_residual")
+    assert pol(np.zeros(25, np.float32)).shape == (3,)
+
+
+def _packaged_sd():
+    return weights.read_weights(policies._files() / f"{policies.PACKAGED['ppo']}.pth")
+
+
+def _spec():
+    return dict(json.loads((policies._files() / f"{policies.PACKAGED['ppo']}.json").read_text())
+                ["policy"]["model"])  # fmt: skip
+
+
+@pytest.mark.parametrize("edit,match", [
+    (lambda sd: sd["mlp_extractor.policy_net.2.weight"].__setitem__((3, 4), float("nan")),
+     r"'mlp_extractor\.policy_net\.2\.weight' must be finite.*nan at index \(3, 4\)"),
+    (lambda sd: sd["action_net.bias"].__setitem__(1, float("inf")), r"'action_net\.bias' must be finite"),
+    (lambda sd: sd["value_net.bias"].__setitem__(0, float("-inf")), r"'value_net\.bias' must be finite"),
+    (lambda sd: sd.__setitem__("log_std", torch.zeros(3, dtype=torch.int64)), "is torch.int64, expected a floating"),
+    (lambda sd: sd.__setitem__("action_net.bias", torch.zeros(3, dtype=torch.bool)), "is torch.bool"),
+    (lambda sd: sd.__setitem__("action_net.bias", torch.zeros(3, dtype=torch.complex64)), "is torch.complex64"),
+    (lambda sd: sd.__setitem__("action_net.bias", torch.full((3,), 1e300, dtype=torch.float64)), "within float32"),
+    (lambda sd: sd.__setitem__("mlp_extractor.policy_net.2.weight", torch.zeros(128, 127)),
+     r"'mlp_extractor\.policy_net\.2\.weight' has shape \(128, 127\), the entry implies \(128, 128\)"),
+    (lambda sd: sd.pop("action_net.weight"), "missing 'action_net.weight'"),
+    (lambda sd: sd.__setitem__("extra.weight", torch.zeros(2)), "unexpected 'extra.weight'"),
+])  # fmt: skip
+def test_bad_weights_are_refused_before_anything_is_built(edit, match, monkeypatch):
+    sd = {k: v.clone() for k, v in _packaged_sd().items()}
+    edit(sd)
+    built = []
+    monkeypatch.setattr(weights._core, "PolicyNet", lambda *a, **k: built.append(a))
+    for make in (weights.PolicyNetwork, weights.build):
+        with pytest.raises(InvalidInputError, match=match) as e:
+            make("PPO", _spec(), sd)
+        assert "\n" not in str(e.value)
+    assert built == []
+
+
+@pytest.mark.parametrize("field,value,match", [
+    ("obs_dim", 125, r"'mlp_extractor\.policy_net\.0\.weight' has shape \(128, 124\), the entry implies \(128, 125\)"),
+    ("net_arch", [128, 64], r"has shape \(128, 128\), the entry implies \(64, 128\)"),
+    ("net_arch", [128], "unexpected 'mlp_extractor.policy_net.2.bias'"),
+])  # fmt: skip
+def test_weights_that_do_not_match_the_declared_architecture(field, value, match):
+    spec = {**_spec(), field: value}
+    with pytest.raises(InvalidInputError, match=match):
+        weights.PolicyNetwork("PPO", spec, _packaged_sd())
+
+
+def test_the_rust_network_refuses_what_does_not_chain():
+    from hsv_env import _core
+
+    w = np.zeros((4, 3), np.float32)
+    with pytest.raises(InvalidInputError, match="takes 5 inputs, the layer before gives 4"):
+        _core.PolicyNet(3, [(w, np.zeros(4, np.float32)), (np.zeros((3, 5), np.float32),
+                        np.zeros(3, np.float32))], None, "tanh", "clip")  # fmt: skip
+    with pytest.raises(InvalidInputError, match="activation"):
+        _core.PolicyNet(3, [(w, np.zeros(4, np.float32))], None, "sigmoid", "clip")
+    bad = w.copy()
+    bad[1, 2] = np.nan
+    with pytest.raises(InvalidInputError, match=r"layers\[0\]\.weight: must be finite"):
+        _core.PolicyNet(3, [(bad, np.zeros(4, np.float32))], None, "tanh", "clip")
+
+
+@pytest.mark.parametrize("key,value,match", [
+    ("mean", 1e308, "obs_norm.mean: must fit float32"),
+    ("var", 1e39, "obs_norm.var: must fit float32"),
+    ("clip_obs", 1e300, "obs_norm.clip_obs: must fit float32"),
+    ("epsilon", 1e-60, r"sqrt\(var \+ epsilon\) must be finite and > 0"),
+])  # fmt: skip
+def test_obs_norm_that_overflows_float32_is_refused(key, value, match):
+    norm = dict(json.loads((policies._files() / f"{policies.PACKAGED['ppo']}.json").read_text())
+                ["policy"]["obs_norm"])  # fmt: skip
+    if key in ("mean", "var"):
+        norm[key] = list(norm[key])
+        norm[key][5] = value
+    else:
+        norm[key] = value
+    if key == "epsilon":  # var 0: the float32 sqrt(0 + 1e-60) is 0
+        norm["var"] = [0.0] * len(norm["var"])
+    with pytest.raises(InvalidInputError, match=match):
+        policies.check_obs_norm(norm)
+
+
+def test_threads_share_one_network():
+    import threading
+
+    net = policies.load("ppo").model
+    x = np.random.default_rng(5).normal(0.0, 1.0, (512, 124)).astype(np.float32)
+    want, _ = net.predict(x)
+    got: list = []
+    ts = [threading.Thread(target=lambda: got.append(net.predict(x)[0])) for _ in range(4)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    assert len(got) == 4 and all(np.array_equal(g, want) for g in got)
 
 
 def test_packaged_policies_ship_weights_only():

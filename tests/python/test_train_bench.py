@@ -297,9 +297,9 @@ def test_asymmetric_critic_config_trains_saves_and_evaluates(tmp_path):
     meta = run(cfg, out_dir=tmp_path, progress_bar=False)
     assert meta["timesteps"] >= 512
     pol = load(tmp_path / "final_model.zip")
-    net = pol.model  # the network rebuilt from the sidecar (no SB3 model is unpickled)
-    assert type(net).__name__ == "AsymmetricActorCriticPolicy"
-    mask = net.pi_features_extractor.mask.numpy()
+    net = pol.model  # the network built from the sidecar (no SB3 model is unpickled)
+    assert net.spec["policy"] == "AsymmetricActorCriticPolicy" and net.net.masked
+    mask = net.state_dict()["pi_features_extractor.mask"].numpy()
     assert mask.size == pol.model.observation_space.shape[0] and mask.sum() == mask.size - 4 * 6
     res = ev.run_episode(pol, ev.load_suite("public")["episodes"][80], steps=40)
     assert res.steps == 40 and np.isfinite(res.metrics["rms"])

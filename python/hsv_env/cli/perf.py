@@ -34,7 +34,8 @@ import numpy as np
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
 from ..evaluation import cpu_model
-from ._common import HelpFormatter, Outputs, bounded, marked_files, paste, run, writable_file
+from ._common import (HelpFormatter, Outputs, UsageError, bounded, marked_files, paste, run,
+                      writable_file)
 
 
 def _rss_mb() -> float:
@@ -181,6 +182,39 @@ MAX_STEPS_PER_RUN = 10**9
 TABLE_HEADER = ("| measurement | value | target (docs/benchmark.md §5) |", "|---|---|---|")
 
 
+#: the batch sizes of the policy-network figures (one observation, a large vector env's batch)
+POLICY_BATCHES = (1, 256)
+
+
+def policy_net_times(name: str, repeats: int, calls: int = 200) -> dict[int, dict[str, float]]:
+    """µs per ``predict`` call of packaged policy ``name``: its network in the crate's arithmetic
+    (``"rust"``) and SB3's torch network on the same weights (``"torch"``, one torch thread),
+    for every batch size of :data:`POLICY_BATCHES`; the median of ``repeats`` runs of ``calls``
+    calls, on fixed normal inputs."""
+    import torch
+
+    from .. import policies
+
+    torch.set_num_threads(1)
+    rust, ref = policies.load(name).model, policies.load(name, reference=True).model
+    d = rust.spec["obs_dim"]
+    out: dict[int, dict[str, float]] = {}
+    for n in POLICY_BATCHES:
+        x = np.random.default_rng(n).normal(0.0, 1.0, (n, d)).astype(np.float32)
+        row: dict[str, float] = {}
+        for label, model in (("rust", rust), ("torch", ref)):
+            model.predict(x, deterministic=True)  # warm up
+            runs = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    model.predict(x, deterministic=True)
+                runs.append((time.perf_counter() - t0) / calls * 1e6)
+            row[label] = float(np.median(runs))
+        out[n] = row
+    return out
+
+
 def table_lines(res: dict[str, Any]) -> list[str]:
     """The speed table of one ``perf`` run (``res``: the figures of :func:`_main`'s JSON), each
     figure with a target beside its verdict."""
@@ -276,11 +310,26 @@ def _main(argv: list[str] | None = None) -> int:
                         "of this file (repeatable)")  # fmt: skip
     p.add_argument("--sweeps", action="store_true",
                    help="also time sliding-mode sweeps of the public suite (episodes/s)")  # fmt: skip
+    p.add_argument("--policy", type=str, metavar="NAME",
+                   help="time only the network of this packaged policy against SB3's torch "
+                        "network (µs per predict call, batches of 1 and 256; needs the train "
+                        "extra) (default: the env figures)")  # fmt: skip
     a = p.parse_args(argv)
     from .. import _core
 
     # bounds checked before any work (a figure is one run of each size, repeated)
     bounded(a.repeats, "--repeats", 1, 1000)
+    if a.policy is not None:
+        from ..policies import PACKAGED
+
+        if a.policy not in PACKAGED:
+            raise UsageError(f"--policy: {a.policy!r} is not one of {', '.join(PACKAGED)}")
+        print(f"CPU: {cpu_model()}; policy network on {_core.SIMD_PATH}; torch 1 thread; "
+              f"median of {a.repeats} runs, load average {_load_average():.2f}")  # fmt: skip
+        for n, row in policy_net_times(a.policy, a.repeats).items():
+            print(f"{a.policy} predict, batch {n:>3}: Rust {row['rust']:8.1f} µs, torch "
+                  f"{row['torch']:8.1f} µs per call ({row['torch'] / row['rust']:.1f}× faster)")  # fmt: skip
+        return 0
     bounded(a.single_steps, "--single-steps", 1, MAX_STEPS_PER_RUN)
     bounded(a.vector_steps, "--vector-steps", 20, MAX_STEPS_PER_RUN)
     for n in a.sizes:
