@@ -27,10 +27,10 @@
 //! weights are stored transposed, neurons padded with zeros to a whole number of blocks), and a
 //! block of rows is evaluated together; every neuron of every row still runs the scalar order
 //! above, so every path ([`SimdPath`]) and every row blocking gives the same bits
-//! (`every_path_gives_the_scalar_bits`).
+//! (`every_path_gives_the_scalar_bits`); [`net_path`] says which one runs.
 
 use crate::error::SimError;
-use crate::num::{math, simd_path, SimdPath, V};
+use crate::num::{math, simd_request, SimdPath, V};
 
 /// Largest input width (features per row).
 pub const MAX_INPUT_DIM: usize = 1 << 16;
@@ -38,6 +38,21 @@ pub const MAX_INPUT_DIM: usize = 1 << 16;
 pub const MAX_WIDTH: usize = 4096;
 /// Largest number of hidden layers.
 pub const MAX_HIDDEN_LAYERS: usize = 8;
+
+/// The instruction set of [`PolicyNet::forward`], fixed at its first call: the one
+/// `HSV_ENV_SIMD` names (the best available at or below it), else the widest available. Unlike
+/// the lane kernel's (`crate::simulator::lane_path`, timed), this is a rule: the network is a
+/// chain of fused multiply-adds and loads, whose throughput grows with the vector width
+/// (`cargo run --release --example policy_net_cpu`: on a 2-core AMD EPYC, 256 rows of the
+/// shipped PPO's shape take 364 µs with AVX-512 and 547 µs with AVX2, while the lane kernel is
+/// faster with AVX2 there). Every path gives the same bits.
+pub fn net_path() -> SimdPath {
+    static PATH: std::sync::OnceLock<SimdPath> = std::sync::OnceLock::new();
+    *PATH.get_or_init(|| match simd_request() {
+        Ok(Some(p)) => p.at_most(),
+        _ => SimdPath::Avx512.at_most(),
+    })
+}
 
 /// The activation of the hidden layers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -301,10 +316,10 @@ impl PolicyNet {
     }
 
     /// The actions of the rows of `obs` (row-major, `obs_dim` entries per row) into `out`
-    /// ([`PolicyNet::action_dim`] per row), on [`simd_path`]. Refused (nothing written) unless
+    /// ([`PolicyNet::action_dim`] per row), on [`net_path`]. Refused (nothing written) unless
     /// the lengths fit and every input is finite.
     pub fn forward(&self, obs: &[f32], out: &mut [f32]) -> Result<(), SimError> {
-        self.forward_with(simd_path(), obs, out)
+        self.forward_with(net_path(), obs, out)
     }
 
     /// [`PolicyNet::forward`] on a given path (the best available one at or below it).

@@ -242,8 +242,10 @@ pub struct Simulator {
 }
 
 impl Simulator {
-    /// A simulator at the trimmed default initial condition.
+    /// A simulator at the trimmed default initial condition. The first one fixes the lane
+    /// kernels' instruction set ([`lane_path`]): an unknown `HSV_ENV_SIMD` is refused here.
     pub fn new(config: SimConfig) -> Result<Self, SimError> {
+        lane_path()?;
         let mut sim = Self::unreset(config)?;
         sim.reset(&InitialCondition::default(), true)?;
         Ok(sim)
@@ -629,4 +631,52 @@ impl SimulatorBatch {
         });
         Ok(())
     }
+}
+
+/// Lanes of the calibration step (the vector env's anchor size).
+const CALIBRATION_LANES: usize = 64;
+
+/// The instruction set of every lane kernel of this process ([`crate::num::simd_path`]), fixed
+/// by the first call: the path `HSV_ENV_SIMD` names, else the fastest available one on this CPU
+/// (not the widest: on some CPUs AVX2 steps the lanes faster than AVX-512), timed on
+/// [`CALIBRATION_LANES`] trimmed vehicles, each path's best of five rounds of a few control
+/// steps (≈ 1 ms in all). Every path gives the same bits, so the choice changes speed only.
+/// An unknown `HSV_ENV_SIMD` is an `InvalidInput` error naming the valid values.
+pub fn lane_path() -> Result<crate::num::SimdPath, SimError> {
+    crate::num::choose_simd_path(fastest_lane_path)
+        .map_err(|m| SimError::invalid(crate::num::SIMD_ENV_VAR, m))
+}
+
+fn fastest_lane_path(paths: &[crate::num::SimdPath]) -> crate::num::SimdPath {
+    let widest = *paths.last().unwrap_or(&crate::num::SimdPath::Scalar);
+    if paths.len() < 2 {
+        return widest;
+    }
+    let job = Simulator::unreset(SimConfig::default()).and_then(|mut s| {
+        s.reset(&InitialCondition::default(), true)?;
+        s.lane_job(&Vector3::zeros())
+    });
+    let Ok(job) = job else {
+        return widest;
+    };
+    let jobs = vec![job; CALIBRATION_LANES];
+    let mut out = vec![LaneResult::default(); CALIBRATION_LANES];
+    let mut best = vec![f64::INFINITY; paths.len()];
+    for _ in 0..5 {
+        for (b, &p) in best.iter_mut().zip(paths) {
+            let t0 = std::time::Instant::now();
+            for _ in 0..3 {
+                lanes::step_with(p, std::hint::black_box(&jobs), &mut out);
+            }
+            *b = b.min(t0.elapsed().as_secs_f64());
+        }
+    }
+    let mut pick = widest;
+    let mut t_pick = f64::INFINITY;
+    for (&p, &t) in paths.iter().zip(&best) {
+        if t < t_pick {
+            (pick, t_pick) = (p, t);
+        }
+    }
+    pick
 }

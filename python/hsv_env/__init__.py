@@ -23,17 +23,16 @@ __version__: str = _core.__version__
 
 
 def _check_environment() -> None:
-    """Says so (a ``RuntimeWarning``) when ``HSV_ENV_SIMD`` or ``HSV_ENV_THREADS`` cannot be
-    honoured as written, instead of ignoring it without a word."""
+    """Says so (a ``RuntimeWarning``) when ``HSV_ENV_SIMD`` (a valid name) or ``HSV_ENV_THREADS``
+    cannot be honoured as written, instead of ignoring it without a word."""
     import os
     import warnings
 
     simd = os.environ.get("HSV_ENV_SIMD")
-    if simd is not None and simd != _core.SIMD_PATH:
-        why = ("is not available on this CPU" if simd in _core.SIMD_PATH_NAMES
-               else f"is not one of {', '.join(_core.SIMD_PATH_NAMES)}")  # fmt: skip
-        warnings.warn(f"HSV_ENV_SIMD={simd!r} {why}; the lanes take {_core.SIMD_PATH!r}",
-                      RuntimeWarning, stacklevel=3)  # fmt: skip
+    # an unknown name already failed the import of _core (InvalidInputError)
+    if simd and simd != _core.SIMD_PATH:
+        warnings.warn(f"HSV_ENV_SIMD={simd!r} is not available on this CPU; the lanes take "
+                      f"{_core.SIMD_PATH!r}", RuntimeWarning, stacklevel=3)  # fmt: skip
     threads = os.environ.get("HSV_ENV_THREADS")
     if threads is not None:
         try:

@@ -79,6 +79,39 @@ BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THRE
 __version__: str
 
 @final
+POLICY_ACTIVATIONS: tuple[str, ...]  # the hidden activations of a PolicyNet ("tanh", "relu")
+POLICY_HEADS: tuple[str, ...]  # "clip" (PPO: clipped to [-1, 1]), "tanh_squash" (SAC)
+POLICY_SIMD_PATH: str  # the instruction set of PolicyNet.forward (the widest, or HSV_ENV_SIMD's)
+POLICY_MAX_INPUT_DIM: int  # largest PolicyNet input width
+POLICY_MAX_WIDTH: int  # largest PolicyNet layer width
+POLICY_MAX_HIDDEN_LAYERS: int  # most PolicyNet hidden layers
+
+@final
+class PolicyNet:
+    """A learned policy's actor in the crate's arithmetic (same bits on every CPU)."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]],
+        mask: npt.NDArray[np.float32] | None,
+        activation: str,
+        head: str,
+    ) -> None: ...
+    def forward(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def action_dim(self) -> int: ...
+    @property
+    def hidden(self) -> list[int]: ...
+    @property
+    def activation(self) -> str: ...
+    @property
+    def head(self) -> str: ...
+    @property
+    def masked(self) -> bool: ...
+
 class Simulator:
     def __new__(cls, config: dict[str, Any] | None = None) -> Self: ...
     def __copy__(self) -> Self: ...

@@ -10,10 +10,12 @@
 //! instruction set: every operation is an IEEE operation of its own lane, `mul_add` is fused on
 //! every path, and nothing reassociates.
 //!
-//! Dispatch: the instruction set is detected once at run time through `pulp`; kernels compiled
+//! Dispatch: the instruction sets are detected at run time through `pulp`; kernels compiled
 //! inside `#[target_feature]` functions for x86-64-v3 (AVX2, FMA; 4 lanes) and x86-64-v4
-//! (AVX-512; 8 lanes) run on it, so that one build runs on any x86-64.
-//! `HSV_ENV_SIMD=scalar|avx2|avx512` selects a lower path (for measurements).
+//! (AVX-512; 8 lanes) run on the path of [`simd_path`], so that one build runs on any x86-64.
+//! The path is the fastest available one, not the widest (the first simulator times the lane
+//! kernel on each: [`choose_simd_path`]); `HSV_ENV_SIMD=scalar|avx2|avx512` names one instead
+//! (for measurements), and any other value is refused.
 
 pub mod math;
 pub mod vector;
@@ -325,21 +327,63 @@ impl SimdPath {
     }
 }
 
-/// The path every lane kernel of this process takes: the best available, or the one named by
-/// `HSV_ENV_SIMD` if it is available and lower. Chosen once, so that the single env and the
-/// batches always agree.
+/// The environment variable that names the path (for measurements).
+pub const SIMD_ENV_VAR: &str = "HSV_ENV_SIMD";
+
+/// The path `value` of [`SIMD_ENV_VAR`] names (`None`: unset or empty), or the message that
+/// refuses an unknown name ("unknown instruction set …; valid: scalar, avx2, avx512").
+pub fn parse_simd_request(value: Option<&str>) -> Result<Option<SimdPath>, String> {
+    match value.filter(|v| !v.is_empty()) {
+        None => Ok(None),
+        Some(v) => SimdPath::ALL
+            .into_iter()
+            .find(|p| p.name() == v)
+            .map(Some)
+            .ok_or_else(|| {
+                let names: Vec<&str> = SimdPath::ALL.iter().map(|p| p.name()).collect();
+                format!("unknown instruction set {v:?}; valid: {}", names.join(", "))
+            }),
+    }
+}
+
+/// The path [`SIMD_ENV_VAR`] asks for, read now.
+pub fn simd_request() -> Result<Option<SimdPath>, String> {
+    parse_simd_request(std::env::var(SIMD_ENV_VAR).ok().as_deref())
+}
+
+static PATH: OnceLock<SimdPath> = OnceLock::new();
+
+/// The path every lane kernel of this process takes, fixed once so that the single env and
+/// the batches always agree: the one [`choose_simd_path`] chose (the first simulator, env or
+/// batch chooses it: `crate::simulator::lane_path`, the fastest on this CPU), or, for a kernel
+/// run before any was built, the path `HSV_ENV_SIMD` names (the best available at or below it)
+/// or else the widest available. Every path gives the same bits: the choice is one of speed.
 pub fn simd_path() -> SimdPath {
-    static PATH: OnceLock<SimdPath> = OnceLock::new();
-    *PATH.get_or_init(|| {
-        let best = SimdPath::Avx512.at_most();
-        match std::env::var("HSV_ENV_SIMD") {
-            Ok(name) => SimdPath::ALL
-                .into_iter()
-                .find(|p| p.name() == name && *p <= best)
-                .unwrap_or(best),
-            Err(_) => best,
-        }
+    *PATH.get_or_init(|| match simd_request() {
+        Ok(Some(p)) => p.at_most(),
+        _ => SimdPath::Avx512.at_most(),
     })
+}
+
+/// Fixes [`simd_path`] if it is not fixed yet: the path `HSV_ENV_SIMD` names (the best available
+/// at or below it), else `pick` of the available paths (lowest first). An unknown name is
+/// refused (the message of [`parse_simd_request`]) and fixes nothing.
+pub fn choose_simd_path(pick: impl FnOnce(&[SimdPath]) -> SimdPath) -> Result<SimdPath, String> {
+    let request = simd_request()?;
+    if let Some(p) = PATH.get() {
+        return Ok(*p);
+    }
+    let chosen = match request {
+        Some(p) => p.at_most(),
+        None => {
+            let available: Vec<SimdPath> = SimdPath::ALL
+                .into_iter()
+                .filter(|p| p.available())
+                .collect();
+            pick(&available).at_most()
+        }
+    };
+    Ok(*PATH.get_or_init(|| chosen))
 }
 
 /// Eight standard normal draws from eight pairs (u₁ ∈ (0, 1], u₂ ∈ [0, 1)): [`math::box_muller`]
@@ -381,6 +425,21 @@ mod isa {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_simd_request_is_a_known_name_or_refused() {
+        assert_eq!(parse_simd_request(None), Ok(None));
+        assert_eq!(parse_simd_request(Some("")), Ok(None));
+        for p in SimdPath::ALL {
+            assert_eq!(parse_simd_request(Some(p.name())), Ok(Some(p)));
+        }
+        let e = parse_simd_request(Some("avx9000")).unwrap_err();
+        assert_eq!(
+            e,
+            "unknown instruction set \"avx9000\"; valid: scalar, avx2, avx512"
+        );
+        assert!(parse_simd_request(Some("AVX2")).is_err());
+    }
 
     /// `f64` is the one-lane vector: every operation, transcendentals included, gives the bits
     /// of lane 0 of a `V<1>` and of every lane of a `V<8>`.

@@ -271,6 +271,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "POLICY_HEADS",
         PyTuple::new(py, crate::policy_net::Head::NAMES)?,
     )?;
+    m.add("POLICY_SIMD_PATH", crate::policy_net::net_path().name())?;
     m.add("POLICY_MAX_INPUT_DIM", crate::policy_net::MAX_INPUT_DIM)?;
     m.add("POLICY_MAX_WIDTH", crate::policy_net::MAX_WIDTH)?;
     m.add(
@@ -361,10 +362,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         )?,
     )?;
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
-    m.add("SIMD_PATH", crate::num::simd_path().name())?;
+    // The lane kernels' instruction set, fixed here (an unknown HSV_ENV_SIMD fails the import
+    // with InvalidInputError).
+    let path = crate::simulator::lane_path()?;
+    m.add("SIMD_PATH", path.name())?;
     let simd_names: Vec<&str> = crate::num::SimdPath::ALL.iter().map(|p| p.name()).collect();
     m.add("SIMD_PATH_NAMES", PyTuple::new(py, simd_names)?)?;
-    m.add("SIMD_LANES", crate::num::simd_path().lanes())?;
+    m.add("SIMD_LANES", path.lanes())?;
     m.add(
         "BATCH_THREADS",
         crate::parallel::SpinPool::configured_threads(),

@@ -204,7 +204,6 @@ def test_the_documented_initial_alpha_range_is_flyable():
 @pytest.mark.parametrize("var,value,match", [
     ("HSV_ENV_THREADS", "99999", "HSV_ENV_THREADS=99999 exceeds"),  # started 256 threads
     ("HSV_ENV_THREADS", "many", "HSV_ENV_THREADS='many' is not a positive integer"),
-    ("HSV_ENV_SIMD", "avx9000", "HSV_ENV_SIMD='avx9000' is not one of"),  # ignored without a word
 ])  # fmt: skip
 def test_environment_settings_that_cannot_be_honoured_are_reported(var, value, match):
     import os
@@ -222,3 +221,33 @@ def test_environment_settings_that_cannot_be_honoured_are_reported(var, value, m
                        timeout=120, cwd=ROOT, env={**os.environ, var: value})  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
     assert match in r.stdout, r.stdout
+
+
+
+@pytest.mark.parametrize("value", ["avx9000", "AVX2", "sse"])
+def test_an_unknown_simd_path_is_refused_at_import(value):
+    import os
+
+    code = """
+    try:
+        import hsv_env
+    except ValueError as e:
+        print(type(e).__name__, e)
+    else:
+        print("imported", hsv_env._core.SIMD_PATH)
+    """
+    r = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT, env={**os.environ, "HSV_ENV_SIMD": value})  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    want = (f'InvalidInputError invalid HSV_ENV_SIMD: unknown instruction set "{value}"; '
+            "valid: scalar, avx2, avx512")  # fmt: skip
+    assert r.stdout.strip() == want, r.stdout
+
+
+def test_a_named_simd_path_is_taken_without_calibration():
+    import os
+
+    code = "import hsv_env; print(hsv_env._core.SIMD_PATH)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                       cwd=ROOT, env={**os.environ, "HSV_ENV_SIMD": "scalar"})  # fmt: skip
+    assert r.returncode == 0 and r.stdout.strip() == "scalar", r.stderr[-2000:]

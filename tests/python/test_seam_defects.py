@@ -430,7 +430,7 @@ def test_defect_cli_without_the_train_extra(tmp_path):
     import importlib.abc, sys
     class Block(importlib.abc.MetaPathFinder):
         def find_spec(self, name, path, target=None):
-            if name.split(".")[0] in ("stable_baselines3", "sb3_contrib"):
+            if name.split(".")[0] in ("stable_baselines3", "sb3_contrib", "torch"):
                 raise ModuleNotFoundError(f"No module named {name!r}", name=name)
     sys.meta_path.insert(0, Block())
     """
@@ -456,3 +456,25 @@ def test_defect_cli_without_the_train_extra(tmp_path):
     assert r.returncode == 0 and "ok" in r.stdout, r.stdout + r.stderr
     assert "pip install hsv_env[train]" in r.stderr  # bench names the extra when it skips PPO
     assert "TSMC" in (tmp_path / "b" / "results.md").read_text()
+
+
+def test_acting_needs_torch_for_the_weights_but_not_sb3():
+    code = """
+    import importlib.abc, sys
+    class Block(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path, target=None):
+            if name.split(".")[0] in ("stable_baselines3", "sb3_contrib"):
+                raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+    sys.meta_path.insert(0, Block())
+    import numpy as np
+    from hsv_env import policies
+    print(policies.load("ppo")(np.zeros(25, np.float32)).shape)
+    try:
+        policies.load("ppo", reference=True)
+    except ModuleNotFoundError as e:
+        print("reference:", "pip install hsv_env[train]" in str(e))
+    """
+    r = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                       text=True, timeout=300, cwd=ROOT)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split("\n")[:2] == ["(3,)", "reference: True"], r.stdout

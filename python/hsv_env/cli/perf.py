@@ -324,7 +324,7 @@ def _main(argv: list[str] | None = None) -> int:
 
         if a.policy not in PACKAGED:
             raise UsageError(f"--policy: {a.policy!r} is not one of {', '.join(PACKAGED)}")
-        print(f"CPU: {cpu_model()}; policy network on {_core.SIMD_PATH}; torch 1 thread; "
+        print(f"CPU: {cpu_model()}; policy network on {_core.POLICY_SIMD_PATH}; torch 1 thread; "
               f"median of {a.repeats} runs, load average {_load_average():.2f}")  # fmt: skip
         for n, row in policy_net_times(a.policy, a.repeats).items():
             print(f"{a.policy} predict, batch {n:>3}: Rust {row['rust']:8.1f} µs, torch "
