@@ -78,7 +78,6 @@ SIMD_LANES: int  # vehicles per SIMD group (8, 4 or 1)
 BATCH_THREADS: int  # threads of the batch pool (HSV_ENV_THREADS, RAYON_NUM_THREADS or the cores; at most the cores)
 __version__: str
 
-@final
 POLICY_ACTIVATIONS: tuple[str, ...]  # the hidden activations of a PolicyNet ("tanh", "relu")
 POLICY_HEADS: tuple[str, ...]  # "clip" (PPO: clipped to [-1, 1]), "tanh_squash" (SAC)
 POLICY_SIMD_PATH: str  # the instruction set of PolicyNet.forward (the widest, or HSV_ENV_SIMD's)
@@ -90,14 +89,14 @@ POLICY_MAX_HIDDEN_LAYERS: int  # most PolicyNet hidden layers
 class PolicyNet:
     """A learned policy's actor in the crate's arithmetic (same bits on every CPU)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         obs_dim: int,
         layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]],
         mask: npt.NDArray[np.float32] | None,
         activation: str,
         head: str,
-    ) -> None: ...
+    ) -> Self: ...
     def forward(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
     @property
     def obs_dim(self) -> int: ...
@@ -112,6 +111,7 @@ class PolicyNet:
     @property
     def masked(self) -> bool: ...
 
+@final
 class Simulator:
     def __new__(cls, config: dict[str, Any] | None = None) -> Self: ...
     def __copy__(self) -> Self: ...

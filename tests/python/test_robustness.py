@@ -223,7 +223,6 @@ def test_environment_settings_that_cannot_be_honoured_are_reported(var, value, m
     assert match in r.stdout, r.stdout
 
 
-
 @pytest.mark.parametrize("value", ["avx9000", "AVX2", "sse"])
 def test_an_unknown_simd_path_is_refused_at_import(value):
     import os

@@ -40,7 +40,7 @@ def test_packaged_policies_act_bit_for_bit_as_recorded(name):
     assert state is None and a.dtype == np.float32 and a.shape == (len(x), 3)
     assert [[float(v).hex() for v in row] for row in a] == ref["actions_hex"]
     # one row at a time: the same bits as in the batch
-    for row, want in zip(x, a):
+    for row, want in zip(x, a, strict=True):
         one, _ = net.predict(row)
         assert one.shape == (3,) and [float(v).hex() for v in one] == [float(v).hex() for v in want]
 

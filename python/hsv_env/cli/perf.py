@@ -34,8 +34,16 @@ import numpy as np
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
 from ..evaluation import cpu_model
-from ._common import (HelpFormatter, Outputs, UsageError, bounded, marked_files, paste, run,
-                      writable_file)
+from ._common import (
+    HelpFormatter,
+    Outputs,
+    UsageError,
+    bounded,
+    marked_files,
+    paste,
+    run,
+    writable_file,
+)
 
 
 def _rss_mb() -> float:

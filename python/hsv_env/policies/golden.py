@@ -39,7 +39,10 @@ def record() -> dict[str, Any]:
         net = load(name).model
         x = inputs(net.spec["obs_dim"])
         a, _ = net.predict(x, deterministic=True)
-        out[name] = {"inputs": x.tolist(), "actions_hex": [[float(v).hex() for v in row] for row in a]}
+        out[name] = {
+            "inputs": x.tolist(),
+            "actions_hex": [[float(v).hex() for v in row] for row in a],
+        }
     return out
 
 

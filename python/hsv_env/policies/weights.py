@@ -195,7 +195,7 @@ def _algorithm(algorithm: str) -> str:
 
 def _mlp(prefix: str, dims: list[int], out: dict[str, tuple[int, ...]]) -> None:
     """The shapes of an SB3 ``create_mlp`` Sequential (Linear at even indices) of ``dims``."""
-    for i, (n_in, n_out) in enumerate(zip(dims, dims[1:])):
+    for i, (n_in, n_out) in enumerate(zip(dims, dims[1:], strict=False)):
         out[f"{prefix}.{2 * i}.weight"] = (n_out, n_in)
         out[f"{prefix}.{2 * i}.bias"] = (n_out,)
 
