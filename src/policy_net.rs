@@ -127,9 +127,9 @@ pub struct LayerWeights {
     pub n_in: usize,
     /// Outputs.
     pub n_out: usize,
-    /// W[j][k] at j · n_in + k.
+    /// W_jk at j · n_in + k.
     pub weight: Vec<f32>,
-    /// b[j].
+    /// b_j.
     pub bias: Vec<f32>,
 }
 
@@ -329,6 +329,22 @@ impl PolicyNet {
         obs: &[f32],
         out: &mut [f32],
     ) -> Result<(), SimError> {
+        self.run(path, obs, Out::Actions(out))
+    }
+
+    /// The last layer's outputs y before the head, in `f64` (what the action is rounded from):
+    /// the check that every path computes the same sums, bit for bit, before a rounding to
+    /// float32 could hide a difference.
+    pub fn forward_raw_with(
+        &self,
+        path: SimdPath,
+        obs: &[f32],
+        out: &mut [f64],
+    ) -> Result<(), SimError> {
+        self.run(path, obs, Out::Raw(out))
+    }
+
+    fn run(&self, path: SimdPath, obs: &[f32], out: Out<'_>) -> Result<(), SimError> {
         let (d, a) = (self.obs_dim, self.action_dim());
         if obs.len() % d != 0 || out.len() != obs.len() / d * a {
             return Err(SimError::invalid(
@@ -427,7 +443,7 @@ impl<const W: usize> Fma for Lanes<W> {
 /// pulp's explicit vectors (the fused multiply-add of `f64::mul_add`, lane by lane).
 #[cfg(target_arch = "x86_64")]
 mod isa {
-    use super::{dense, forward, store_lanes, Fma, Lanes, PolicyNet, V};
+    use super::{dense, forward, store_lanes, Fma, Lanes, Out, PolicyNet, V};
     use pulp::x86::{V3, V4};
     use pulp::{f64x4, f64x8};
 
@@ -476,7 +492,7 @@ mod isa {
     }
 
     #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c")]
-    pub(super) fn forward_v3(net: &PolicyNet, obs: &[f32], out: &mut [f32]) {
+    pub(super) fn forward_v3(net: &PolicyNet, obs: &[f32], out: Out<'_>) {
         match V3::try_new() {
             Some(s) => forward(
                 net,
@@ -500,7 +516,7 @@ mod isa {
     #[target_feature(
         enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt,f16c,avx512f,avx512dq,avx512bw,avx512cd,avx512vl"
     )]
-    pub(super) fn forward_v4(net: &PolicyNet, obs: &[f32], out: &mut [f32]) {
+    pub(super) fn forward_v4(net: &PolicyNet, obs: &[f32], out: Out<'_>) {
         match V4::try_new() {
             Some(s) => forward(
                 net,
@@ -528,7 +544,7 @@ type LayerFn<'a> = dyn Fn(&Dense, Option<Activation>, &[f64], &mut [f64]) + 'a;
 /// Every row of `obs` through the network: blocks of `r` rows through `block`, the last rows one
 /// by one through `one`.
 #[inline(always)]
-fn forward<B, O>(net: &PolicyNet, obs: &[f32], out: &mut [f32], r: usize, block: B, one: O)
+fn forward<B, O>(net: &PolicyNet, obs: &[f32], mut out: Out<'_>, r: usize, block: B, one: O)
 where
     B: Fn(&Dense, Option<Activation>, &[f64], &mut [f64]),
     O: Fn(&Dense, Option<Activation>, &[f64], &mut [f64]),
@@ -545,7 +561,16 @@ where
             (1, &one)
         };
         rows_through(net, &obs[r0 * d..(r0 + n) * d], n, &mut h, &mut g, f);
-        write_actions(net, &h, n, &mut out[r0 * a..(r0 + n) * a]);
+        match &mut out {
+            Out::Actions(o) => write_actions(net, &h, n, &mut o[r0 * a..(r0 + n) * a]),
+            Out::Raw(o) => {
+                for (r, row) in o[r0 * a..(r0 + n) * a].chunks_exact_mut(a).enumerate() {
+                    for (j, v) in row.iter_mut().enumerate() {
+                        *v = h[j * n + r];
+                    }
+                }
+            }
+        }
         r0 += n;
     }
 }
@@ -638,6 +663,8 @@ fn activate(f: Activation, y: &mut [f64]) {
 ///
 /// # Safety
 /// `j0 + NB · W ≤ pad`, `wt` and `bias` of the layer's size, `x.len() ≥ n_in · R`.
+// Indexed loops of constant bounds: fully unrolled, the accumulators stay in registers.
+#[allow(clippy::needless_range_loop)]
 #[inline(always)]
 unsafe fn block<S: Fma, const R: usize, const NB: usize>(
     s: S,
@@ -671,6 +698,21 @@ unsafe fn block<S: Fma, const R: usize, const NB: usize>(
         }
     }
     acc
+}
+
+/// Where the rows' results go: the actions, or the last layer's outputs before the head.
+enum Out<'a> {
+    Actions(&'a mut [f32]),
+    Raw(&'a mut [f64]),
+}
+
+impl Out<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Out::Actions(o) => o.len(),
+            Out::Raw(o) => o.len(),
+        }
+    }
 }
 
 /// The head on the last layer's outputs (input-major: y[j · n + r]) of `n` rows.
@@ -810,10 +852,18 @@ mod tests {
                         "row {r} of {n}"
                     );
                 }
+                let mut raw = vec![0.0f64; n * a];
+                net.forward_raw_with(SimdPath::Scalar, &obs, &mut raw)
+                    .unwrap();
                 for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
                     let mut got = vec![0.0f32; n * a];
                     net.forward_with(path, &obs, &mut got).unwrap();
                     assert_eq!(bits(&got), bits(&want), "{} d={d} n={n}", path.name());
+                    // the f64 sums themselves, before the rounding to float32
+                    let mut got = vec![0.0f64; n * a];
+                    net.forward_raw_with(path, &obs, &mut got).unwrap();
+                    let b64 = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(b64(&got), b64(&raw), "{} raw d={d} n={n}", path.name());
                 }
                 assert!(want.iter().all(|x| x.abs() <= 1.0));
             }
@@ -834,29 +884,40 @@ mod tests {
         let obs: Vec<f32> = (0..n * d).map(|i| noise(99 + i, 2.0)).collect();
         let mut got = vec![0.0f32; n * a];
         net.forward(&obs, &mut got).unwrap();
+        let mut raw = vec![0.0f64; n * a];
+        net.forward_raw_with(net_path(), &obs, &mut raw).unwrap();
         for r in 0..n {
-            let mut h: Vec<f64> = obs[r * d..(r + 1) * d]
+            let x = obs[r * d..(r + 1) * d]
                 .iter()
-                .zip(net.mask.as_ref().unwrap())
-                .map(|(&x, &m)| f64::from(x) * m)
-                .collect();
+                .zip(net.mask.as_ref().unwrap());
+            let x: Vec<f64> = x.map(|(&x, &m)| f64::from(x) * m).collect();
+            // the documented order: from the bias, k = 0, 1, …, one fused multiply-add each
+            let (mut h, mut p) = (x.clone(), x);
             for (i, l) in net.layers.iter().enumerate() {
-                let mut y = vec![0.0; l.n_out];
-                for (j, yj) in y.iter_mut().enumerate() {
-                    *yj = l.bias[j] + (0..l.n_in).map(|k| l.wt[k * l.pad + j] * h[k]).sum::<f64>();
-                    if i + 1 < net.layers.len() {
-                        *yj = yj.tanh();
+                let last = i + 1 == net.layers.len();
+                let (mut y, mut q) = (vec![0.0; l.n_out], vec![0.0; l.n_out]);
+                for j in 0..l.n_out {
+                    let w = |k: usize| l.wt[k * l.pad + j];
+                    y[j] = (0..l.n_in).fold(l.bias[j], |acc, k| h[k].mul_add(w(k), acc));
+                    q[j] = l.bias[j] + (0..l.n_in).map(|k| w(k) * p[k]).sum::<f64>();
+                    if !last {
+                        y[j] = math::tanh(V([y[j]])).0[0];
+                        q[j] = q[j].tanh();
                     }
                 }
-                h = y;
+                (h, p) = (y, q);
             }
             for j in 0..a {
-                let want = (h[j] as f32).clamp(-1.0, 1.0);
-                assert!(
-                    (got[r * a + j] - want).abs() <= 2e-7,
-                    "row {r}: {} vs {want}",
-                    got[r * a + j]
+                // bit for bit the sums of the documented order …
+                assert_eq!(
+                    raw[r * a + j].to_bits(),
+                    h[j].to_bits(),
+                    "row {r}, action {j}"
                 );
+                // … and within rounding of a plain f64 evaluation with std's tanh
+                let want = (p[j] as f32).clamp(-1.0, 1.0);
+                let g = got[r * a + j];
+                assert!((g - want).abs() <= 2e-7, "row {r}: {g} vs {want}");
             }
         }
     }
@@ -871,7 +932,8 @@ mod tests {
         };
         let new = |d, l, m| PolicyNet::new(d, l, m, Activation::Tanh, Head::Clip);
         assert!(new(3, ok(), None).is_ok());
-        let cases: Vec<(usize, Vec<LayerWeights>, Option<Vec<f32>>, &str)> = vec![
+        type Case = (usize, Vec<LayerWeights>, Option<Vec<f32>>, &'static str);
+        let cases: Vec<Case> = vec![
             (4, ok(), None, "takes 3 inputs"),
             (0, ok(), None, "obs_dim"),
             (3, vec![], None, "layers"),

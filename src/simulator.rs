@@ -639,7 +639,7 @@ const CALIBRATION_LANES: usize = 64;
 /// The instruction set of every lane kernel of this process ([`crate::num::simd_path`]), fixed
 /// by the first call: the path `HSV_ENV_SIMD` names, else the fastest available one on this CPU
 /// (not the widest: on some CPUs AVX2 steps the lanes faster than AVX-512), timed on
-/// [`CALIBRATION_LANES`] trimmed vehicles, each path's best of five rounds of a few control
+/// 64 trimmed vehicles, each path's best of five rounds of a few control
 /// steps (≈ 1 ms in all). Every path gives the same bits, so the choice changes speed only.
 /// An unknown `HSV_ENV_SIMD` is an `InvalidInput` error naming the valid values.
 pub fn lane_path() -> Result<crate::num::SimdPath, SimError> {
