@@ -294,6 +294,16 @@ fn bounds(name: &str) -> [(f64, f64, f64); 5] {
             (0.031, 0.026, 0.11),
             (0.188, 0.152, 0.5),
         ],
+        // the planner on the nominal plant (mpc.rs); measured 0.2422/0.1745/0.209,
+        //          0.0119/0.0106/0.112, 0.0142/0.0097/0.229, 0.0239/0.0210/0.082,
+        //          0.1057/0.0785/0.504
+        "mpc" => [
+            (0.32, 0.23, 0.28),
+            (0.016, 0.014, 0.15),
+            (0.019, 0.013, 0.30),
+            (0.032, 0.028, 0.11),
+            (0.14, 0.105, 0.66),
+        ],
         _ => panic!("no regression bounds for {name}"),
     }
 }
@@ -420,7 +430,20 @@ fn gain_margin_on_worst_case_references() {
         scale_gains(base.as_mut(), 1.5);
         let mb = run(base.as_mut(), &ep);
         assert!(mb.success, "tsmc × 1.5 / {label}: left the envelope");
-        for name in controllers::CONTROLLER_NAMES {
+        // mpc has no loop gain to scale (its weights are the objective's, its margin the
+        // re-planning): it must fly the worst case as well as TSMC × 1.5, its variation aside
+        let mut mpc = make(controllers::MPC_NAME).unwrap();
+        let m = run(mpc.as_mut(), &ep);
+        if !m.success || m.rms_combined > 1.3 * mb.rms_combined {
+            failures.push(format!(
+                "mpc / {label}: ok {} rms {:.4}",
+                m.success, m.rms_combined
+            ));
+        }
+        for name in controllers::CONTROLLER_NAMES
+            .into_iter()
+            .filter(|n| *n != controllers::MPC_NAME)
+        {
             let mut c = make(name).unwrap();
             let nominal = run(c.as_mut(), &ep);
             scale_gains(c.as_mut(), 1.5);
@@ -853,7 +876,11 @@ fn set_gain_validates_and_make_rejects_unknown_names() {
             assert_eq!(c.gains(), before);
         }
         // A valid change is applied and reported.
-        let key = if name == "indi" { "k_q" } else { "k1_q" };
+        let key = match name {
+            "indi" => "k_q",
+            "mpc" => "effort_weight",
+            _ => "k1_q",
+        };
         c.set_gain(key, 3.25).unwrap();
         assert_eq!(c.gains().iter().find(|(k, _)| *k == key).unwrap().1, 3.25);
     }
