@@ -151,7 +151,9 @@ def test_choice_box_follows_the_figures():
     box = choice_markdown(rows, "tsmc")
     line = next(x for x in box.splitlines() if x.startswith("| a model-based law"))
     best = re.search(r"\| `(\w+)` \|", line).group(1)
-    kinds = {"tsmc", "tsmc_rbf", "tsmc_rbf_fixed", "tsmc_smdo", "indi"}
+    from hsv_env import _core
+
+    kinds = set(_core.CONTROLLER_NAMES)  # the model-based laws, mpc among them
     means = {r["entry"]: 0.0 for r in rows if r["entry"] in kinds}
     for r in rows:
         if r["entry"] in kinds and r["severity"] in ("moderate", "severe"):
