@@ -340,7 +340,7 @@ def test_defect_pickling_simulator_controllers_env():
     o3 = np.stack([obs] * 3)
 
     def gain_of(name):
-        return "k_p" if name == "indi" else "lambda_p"  # a gain of the controller's own law
+        return {"indi": "k_p", "mpc": "effort_weight"}.get(name, "lambda_p")  # its own law's gain
 
     def built(name):
         c = controllers.make(name, **{gain_of(name): 2.0})
