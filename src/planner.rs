@@ -409,6 +409,9 @@ impl Planner {
             gain: Matrix3::zeros(),
             feedforward: Matrix3::zeros(),
         };
+        if self.config.feedback_gain == 0.0 && !self.config.feedforward {
+            return none; // the default: open-loop plans, nothing to evaluate
+        }
         let (_, g) = env.simulator().nominal_model();
         match g.try_inverse() {
             Some(gi) if gi.iter().all(|v| v.is_finite()) => Feedback {

@@ -23,7 +23,7 @@ from typing import Any
 from . import _core
 from . import evaluation as ev
 from .errors import InvalidInputError
-from .files import read_text
+from .files import read_text, write_text
 from .suites import PACKAGE_DIR
 
 #: What the results file's ``format`` says.
@@ -187,7 +187,7 @@ def make(
     t0 = time.perf_counter()
     rows = fly(suite, **fly_kwargs)
     doc = document(suite, rows, command, time.perf_counter() - t0)
-    Path(out).write_text(json.dumps(doc, indent=0) + "\n")
+    write_text(Path(out), json.dumps(doc, indent=0) + "\n", "oracle results")
     return doc
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .. import evaluation as ev
 from .. import oracle_results
-from ._common import HelpFormatter, run
+from ._common import HelpFormatter, bounded, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,8 +40,8 @@ def _main(argv: list[str] | None = None) -> int:
                    help="episodes per Ray task")  # fmt: skip
     p.add_argument("--local", action="store_true", help="fly in this process, without Ray")
     a = p.parse_args(argv)
-    if a.workers is not None and not 1 <= a.workers <= 4096:
-        raise ValueError(f"--workers: expected an integer in [1, 4096], got {a.workers}")
+    if a.workers is not None:
+        bounded(a.workers, "--workers", 1, 4096)
     suite = ev.load_suite(a.suite)
     out = a.out if a.out is not None else oracle_results.path_of(str(suite["name"]))
     n = len(suite["episodes"])
