@@ -5,7 +5,6 @@ figures exactly; a changed episode or physics version is never read."""
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import pytest
@@ -36,7 +35,9 @@ def test_results_file_covers_the_suite_and_refly_matches(name: str) -> None:
     for i, r in zip(picks, again, strict=True):
         rec = loaded[i]
         assert (r.id, r.success, r.steps) == (rec.id, rec.success, rec.steps)
-        assert r.metrics == rec.metrics, r.id
+        # the flight is the project's arithmetic (the same bits on every CPU); the metrics are
+        # numpy reductions, whose summation order may follow the CPU's SIMD width: to 1e-12
+        assert r.metrics == pytest.approx(rec.metrics, rel=1e-12, abs=1e-15), r.id
 
 
 def test_a_changed_episode_or_physics_is_flown_again(tmp_path: Path) -> None:
@@ -63,4 +64,3 @@ def test_command_writes_a_results_file_the_bench_reads(tmp_path: Path) -> None:
     doc = oracle_results.read(out)
     assert [r["id"] for r in doc["episodes"]] == [e["id"] for e in suite["episodes"]]
     assert oracle_cli.main(["--suite", str(path), "--workers", "0"]) == 2
-    shutil.rmtree(tmp_path)
