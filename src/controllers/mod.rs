@@ -223,9 +223,8 @@ const REALISTIC_TSMC_SMDO: &[(&str, f64)] = &[
 
 /// Realistic preset of the MPC (see `mpc.rs`): the air-data prefilter of TSMC + SMDO
 /// (τ_a = 0.05 s) under the noisy air data of docs/benchmark.md §2, and a slower disturbance
-/// estimate (β = 0.3 instead of 0.5) under gyro noise; β chosen on tuning episodes (4 severe of
-/// the `tune` split: mean `rms_after_onset` 0.176 / 0.090 / 0.060 / 0.044 / 0.042 / 0.047 °/s at
-/// β = 0 / 0.05 / 0.1 / 0.2 / 0.3 / 0.5).
+/// estimate (β = 0.3 instead of 0.5) under gyro noise; β chosen by hand on severe-shift episodes
+/// of the `tune` split, never on a shipped suite.
 const REALISTIC_MPC: &[(&str, f64)] = &[("tau_air", 0.05), ("disturbance_gain", 0.3)];
 
 /// A controller by name, with the gains of the default (`realistic`) preset.
