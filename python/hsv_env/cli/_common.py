@@ -10,7 +10,6 @@ succeeded, so a failed command leaves no partial output.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import signal
 import sys
@@ -22,7 +21,7 @@ from types import TracebackType
 from typing import Any
 
 from ..errors import HSVError, InternalError, InvalidInputError
-from ..files import read_text, write_target
+from ..files import parse_json, read_text, write_target
 
 
 class UsageError(ValueError):
@@ -76,11 +75,9 @@ def json_value(text: str, what: str) -> Any:
     """The JSON value of ``text``, or a one-line :class:`UsageError` naming ``what`` (malformed,
     or nested too deeply for the parser)."""
     try:
-        return json.loads(text)
-    except RecursionError:
-        raise UsageError(f"{what}: JSON nested too deeply") from None
-    except ValueError as e:
-        raise UsageError(f"{what}: not JSON ({e})") from None
+        return parse_json(text, what)
+    except InvalidInputError as e:
+        raise UsageError(str(e)) from None
 
 
 def json_file(path: Path, what: str) -> Any:
