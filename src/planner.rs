@@ -55,6 +55,10 @@ pub struct PlannerConfig {
     /// The move blocks while a surface is stuck (the plant's truth): two surfaces are left for
     /// three axes, and only a horizon that sees the sideslip build up can trade the axes.
     pub stuck_blocks: Vec<usize>,
+    /// The effectiveness λ (docs/model.md §7.1) below which a damaged surface (the plant's truth)
+    /// also gets [`Self::stuck_blocks`]: a badly weakened elevon leaves the same trade of the
+    /// axes as a stuck one (0: only a stuck surface does).
+    pub weak_effectiveness: f64,
     /// Gauss–Newton iterations per control step.
     pub iterations: u32,
     /// Forward-difference step on a normalised action.
@@ -91,6 +95,7 @@ impl Default for PlannerConfig {
         Self {
             blocks: vec![1, 2, 3, 5, 9],
             stuck_blocks: vec![1, 2, 3, 5, 9, 15, 25, 40],
+            weak_effectiveness: 0.0,
             iterations: 3,
             fd_step: 1e-3,
             effort_weight: 1e-2,
@@ -162,6 +167,13 @@ impl PlannerConfig {
             ("feedback_gain", self.feedback_gain),
             ("tail_deadband_deg_s", self.tail_deadband_deg_s),
         ];
+        if !(self.weak_effectiveness.is_finite() && (0.0..=1.0).contains(&self.weak_effectiveness))
+        {
+            return Err(SimError::invalid(
+                "weak_effectiveness",
+                format!("expected a number in [0, 1], got {}", self.weak_effectiveness),
+            ));
+        }
         for (k, v) in weights {
             if !(v.is_finite() && (0.0..=1.0e6).contains(&v)) {
                 return Err(SimError::invalid(
@@ -250,7 +262,12 @@ impl Planner {
 
     /// [`Self::act`] with the reference taken from `reference`.
     pub fn act_with(&mut self, env: &HsvEnv, reference: ReferenceSource) -> [f64; 3] {
-        let stuck = env.truth().stuck.iter().any(|&s| s);
+        let truth = env.truth();
+        let weak = truth
+            .effectiveness
+            .iter()
+            .any(|&l| l < self.config.weak_effectiveness);
+        let stuck = truth.stuck.iter().any(|&s| s) || weak;
         let blocks = if stuck {
             self.config.stuck_blocks.clone()
         } else {

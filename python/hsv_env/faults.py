@@ -1,16 +1,18 @@
 """Feasibility of the actuator faults (docs/model.md §7.1, docs/benchmark.md §3.2): the grid of
-fault kind × surface × flight condition × parameter bound on which the oracle and the baselines
-are flown before the ``faults`` suite is fixed.
+fault kind × surface × parameter bound × delay × flight condition on which the oracle and the
+baselines are flown, and against which the ``faults`` suite's bounds are judged.
 
 A *cell* is one fault kind on one surface with one parameter value (a bound of §3.2: λ = 0.3,
-Δ ∈ {−3°, 0°, +3°}, ρ = 0.2, or any value given; ``delay``: the transport delay alone, d ∈ {0,
-1, 2, 4} steps, no fault) at one flight condition of the corridor (its
-corners and centre: h0 ∈ {26, 34, 42} km × Mach {11, 18}, and 34 km at Mach 14.5). Each cell
-flies ``per_cell`` episodes drawn from ``HSVCentroidFaults-v0`` (shift severity, reference,
-model error, sensors, fault onset and delay as drawn there) with the fault (or the delay) and the initial
-altitude and Mach set: episode k of cell c uses seed ``GRID_SEED_BASE + 100·c + k``, a tuning
-seed (at or above :data:`hsv_env.suites.TUNING_SEED_MIN`), so the grid never touches a shipped
-suite. :func:`run_grid` returns one row per cell and entry with its success count.
+λ = 0.5, Δ ∈ {−3°, 0°, +3°}, ρ = 0.2, or any value given; ``delay``: the transport delay alone,
+d ∈ {0, …, 4} steps, no fault) at one flight condition of the corridor (its corners and centre:
+h0 ∈ {26, 34, 42} km × Mach {11, 18}, and 34 km at Mach 14.5). Each cell flies ``per_cell``
+episodes drawn from ``HSVCentroidFaults-v0`` (shift severity, reference, model error, sensors and
+fault onset as drawn there) with the fault and the initial altitude and Mach set; the delay of a
+fault cell's episode k is ``DELAYS[k mod 5]``, so that every delay of the suite's range is
+flown equally often. Episode k of cell c uses seed ``GRID_SEED_BASE + 100·c + k``, a tuning seed
+(at or above :data:`hsv_env.suites.TUNING_SEED_MIN`), so the grid never touches a shipped suite.
+:func:`run_grid` returns one row per cell and entry with its success count, overall and per
+delay; :func:`markdown` and :func:`flyability` make the tables of docs/faults.md.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from typing import Any
 
 from . import _core
 from .errors import InvalidInputError
+from .registration import FAULTS_ENV_KWARGS
 
 #: Seeds of the grid's episodes (tuning seeds: disjoint from every shipped suite).
 GRID_SEED_BASE = 850_000
@@ -35,8 +38,16 @@ PARAMETERS: dict[str, tuple[str, tuple[float, ...]]] = {
     "effectiveness": ("effectiveness", (0.3, 0.5)),
     "stuck": ("offset", (-3.0, 0.0, 3.0)),
     "rate_limit": ("rate_factor", (0.2,)),
-    "delay": ("delay", (0.0, 1.0, 2.0, 4.0)),
+    "delay": ("delay", (0.0, 1.0, 2.0, 3.0, 4.0)),
 }
+#: The delays (control steps) the fault cells' episodes cycle through: the range of
+#: HSVCentroidFaults-v0's ``delay_steps`` (docs/benchmark.md §3.2).
+DELAYS: tuple[int, ...] = tuple(
+    range(int(FAULTS_ENV_KWARGS["delay_steps"][0]), int(FAULTS_ENV_KWARGS["delay_steps"][1]) + 1)
+)
+#: The least success rate of the oracle in a kind × surface × delay cell for the cell to count
+#: as flyable (docs/benchmark.md §3.2).
+FLYABLE_RATE = 0.98
 
 
 @dataclass(frozen=True)
@@ -123,7 +134,6 @@ def episodes(grid: Sequence[Cell], per_cell: int) -> list[dict[str, Any]]:
     """The episodes of the grid: drawn from HSVCentroidFaults-v0, the cell's fault and initial
     condition set (fully resolved options)."""
     from .envs import HSVCentroidEnv
-    from .registration import FAULTS_ENV_KWARGS
 
     env = HSVCentroidEnv(**FAULTS_ENV_KWARGS)
     sound: dict[float, float] = {}
@@ -132,14 +142,13 @@ def episodes(grid: Sequence[Cell], per_cell: int) -> list[dict[str, Any]]:
         h = cell.altitude_km * 1000.0
         if h not in sound:
             sound[h] = _speed_of_sound(env, h)
-        if cell.kind == "delay":
-            extra: dict[str, Any] = {"fault": {"kind": "none"}, "delay": int(cell.value)}
-        else:
-            extra = {
-                "fault": {"kind": cell.kind, "surface": cell.surface, cell.parameter: cell.value}
-            }
         for k in range(per_cell):
             seed = GRID_SEED_BASE + 100 * c + k
+            if cell.kind == "delay":
+                extra: dict[str, Any] = {"fault": {"kind": "none"}, "delay": int(cell.value)}
+            else:
+                fault = {"kind": cell.kind, "surface": cell.surface, cell.parameter: cell.value}
+                extra = {"fault": fault, "delay": DELAYS[k % len(DELAYS)]}
             opts = {**extra, "initial": {"altitude": h, "velocity": cell.mach * sound[h]}}
             _, info = env.reset(seed=seed, options=opts)
             sc = info["scenario"]
@@ -148,37 +157,164 @@ def episodes(grid: Sequence[Cell], per_cell: int) -> list[dict[str, Any]]:
     return out
 
 
-def run_grid(
-    policies: Mapping[str, Any], grid: Sequence[Cell], per_cell: int
-) -> tuple[list[dict[str, Any]], dict[str, list[Any]]]:
-    """Flies every entry of ``policies`` on the grid's episodes (batched): one row per cell and
-    entry (``kind``, ``surface``, ``parameter``, ``value``, ``altitude_km``, ``mach``, ``entry``,
-    ``episodes``, ``successes``, ``rate``, ``reasons``), and each entry's episode results."""
+def outcomes(
+    grid: Sequence[Cell], eps: Sequence[Mapping[str, Any]], results: Mapping[str, Sequence[Any]]
+) -> list[dict[str, Any]]:
+    """One record per episode of the grid: its cell (``cell``, ``kind``, ``surface``,
+    ``parameter``, ``value``, ``altitude_km``, ``mach``), ``id``, ``severity``, ``delay``, and per
+    entry its ``success``, ``reason`` (the termination reason of a failure) and
+    ``rms_after_onset`` (°/s, ``None`` when it failed)."""
+    out = []
+    for i, e in enumerate(eps):
+        cell = grid[int(e["cell"])]
+        rec: dict[str, Any] = {
+            "cell": int(e["cell"]), "id": e["id"], "kind": cell.kind, "surface": cell.surface,
+            "parameter": cell.parameter, "value": cell.value, "altitude_km": cell.altitude_km,
+            "mach": cell.mach, "severity": e["severity"], "delay": int(e["options"]["delay"]),
+            "success": {}, "reason": {}, "rms_after_onset": {},
+        }  # fmt: skip
+        for name, res in results.items():
+            r = res[i]
+            rec["success"][name] = bool(r.success)
+            rec["reason"][name] = None if r.success else (r.termination_reason or "?")
+            rms = r.metrics.get("rms_after_onset") if r.success else None
+            rec["rms_after_onset"][name] = None if rms is None else float(rms)
+        out.append(rec)
+    return out
+
+
+def tally(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """One row per cell and entry (``kind``, ``surface``, ``parameter``, ``value``,
+    ``altitude_km``, ``mach``, ``entry``, ``episodes``, ``successes``, ``rate``, ``reasons``, and
+    ``by_delay``: delay (control steps) -> [successes, episodes]) from :func:`outcomes`."""
+    rows = []
+    cells_seen: dict[int, list[Mapping[str, Any]]] = {}
+    for rec in records:
+        cells_seen.setdefault(int(rec["cell"]), []).append(rec)
+    for _, recs in sorted(cells_seen.items()):
+        first = recs[0]
+        for name in first["success"]:
+            ok = sum(r["success"][name] for r in recs)
+            reasons: dict[str, int] = {}
+            by_delay: dict[int, list[int]] = {}
+            for r in recs:
+                d = by_delay.setdefault(int(r["delay"]), [0, 0])
+                d[0] += int(r["success"][name])
+                d[1] += 1
+                if not r["success"][name]:
+                    reasons[r["reason"][name]] = reasons.get(r["reason"][name], 0) + 1
+            rows.append({**{k: first[k] for k in ("kind", "surface", "parameter", "value",
+                                                   "altitude_km", "mach")},
+                         "entry": name, "episodes": len(recs), "successes": ok,
+                         "rate": ok / len(recs), "reasons": reasons,
+                         "by_delay": dict(sorted(by_delay.items()))})  # fmt: skip
+    return rows
+
+
+def fly(policies: Mapping[str, Any], eps: Sequence[dict[str, Any]]) -> dict[str, list[Any]]:
+    """Each entry of ``policies`` flown on ``eps`` (batched): its episode results."""
     from . import evaluation as ev
     from .tuning import tuning
 
-    eps = episodes(grid, per_cell)
-    results: dict[str, list[Any]] = {}
     with tuning():
-        for name, pol in policies.items():
-            results[name] = ev.run_batched(pol, eps)
-    rows = []
-    for c, cell in enumerate(grid):
-        idx = [i for i, e in enumerate(eps) if e["cell"] == c]
-        for name, res in results.items():
-            rs = [res[i] for i in idx]
-            ok = sum(r.success for r in rs)
-            reasons: dict[str, int] = {}
-            for r in rs:
-                if not r.success:
-                    reasons[r.termination_reason or "?"] = (
-                        reasons.get(r.termination_reason or "?", 0) + 1
-                    )
-            rows.append({"kind": cell.kind, "surface": cell.surface, "parameter": cell.parameter,
-                         "value": cell.value, "altitude_km": cell.altitude_km, "mach": cell.mach,
-                         "entry": name, "episodes": len(rs), "successes": ok,
-                         "rate": ok / len(rs), "reasons": reasons})  # fmt: skip
-    return rows, results
+        return {name: ev.run_batched(pol, eps) for name, pol in policies.items()}
+
+
+def run_grid(
+    policies: Mapping[str, Any], grid: Sequence[Cell], per_cell: int
+) -> tuple[list[dict[str, Any]], dict[str, list[Any]]]:
+    """Flies every entry of ``policies`` on the grid's episodes: the rows of :func:`tally`, and
+    each entry's episode results."""
+    eps = episodes(grid, per_cell)
+    results = fly(policies, eps)
+    return tally(outcomes(grid, eps, results)), results
+
+
+def _fault_label(kind: str, surface: str) -> tuple[str, str]:
+    return ("none (delay alone)", "-") if kind == "delay" else (kind, surface)
+
+
+def _groups(
+    records: Sequence[Mapping[str, Any]], key: Any
+) -> dict[tuple[Any, ...], list[Mapping[str, Any]]]:
+    out: dict[tuple[Any, ...], list[Mapping[str, Any]]] = {}
+    for r in records:
+        out.setdefault(key(r), []).append(r)
+    return out
+
+
+def _rate(recs: Sequence[Mapping[str, Any]], name: str) -> str:
+    ok = sum(r["success"][name] for r in recs)
+    return f"{ok}/{len(recs)}"
+
+
+def _header(first: Sequence[str], entries: Sequence[str]) -> list[str]:
+    from .entries import LABELS
+
+    return [
+        "| " + " | ".join([*first, *(LABELS.get(e, e) for e in entries)]) + " |",
+        "|" + "---|" * (len(first) + len(entries)),
+    ]
+
+
+def summary(records: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str:
+    """Successes/episodes per fault kind, surface and parameter value, over the flight
+    conditions and delays (the delay-alone rows: per delay)."""
+    out = _header(("fault", "surface", "value"), entries)
+    groups = _groups(records, lambda r: (r["kind"], r["surface"], r["parameter"], r["value"]))
+    for (kind, surface, param, value), recs in groups.items():
+        k, srf = _fault_label(kind, surface)
+        v = f"{value:g} steps" if kind == "delay" else f"{param} = {value:g}"
+        out.append(f"| {k} | {srf} | {v} | " + " | ".join(_rate(recs, e) for e in entries) + " |")
+    return "\n".join(out) + "\n"
+
+
+def flyability(records: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str:
+    """Successes/episodes per fault kind × surface × delay (over parameter values and flight
+    conditions), the cells of the flyability rule of docs/benchmark.md §3.2: a cell where the
+    oracle flies less than :data:`FLYABLE_RATE` is marked."""
+    oracle = "oracle" if "oracle" in entries else None
+    out = _header(("fault", "surface", "delay (steps)"), entries)
+    if oracle is not None:
+        out[0] += " oracle ≥ 98 % |"
+        out[1] += "---|"
+    groups = _groups(records, lambda r: (r["kind"], r["surface"], r["delay"]))
+    for (kind, surface, delay), recs in sorted(groups.items(), key=lambda kv: _order(kv[0])):
+        k, srf = _fault_label(kind, surface)
+        line = f"| {k} | {srf} | {delay} | " + " | ".join(_rate(recs, e) for e in entries) + " |"
+        if oracle is not None:
+            rate = sum(r["success"][oracle] for r in recs) / len(recs)
+            line += " yes |" if rate >= FLYABLE_RATE else " **no** |"
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
+def _order(key: tuple[Any, ...]) -> tuple[Any, ...]:
+    kinds = tuple(PARAMETERS)
+    surfaces = ("-", *_core.SURFACES)
+    return (kinds.index(key[0]), surfaces.index(key[1]), *key[2:])
+
+
+def paired_success(
+    records: Sequence[Mapping[str, Any]], entries: Sequence[str], reference: str
+) -> str:
+    """The paired difference of success (percentage points, entry − ``reference``, on the same
+    episodes) per fault kind and surface, with its 95 % bootstrap interval."""
+    from .statistics import paired_difference
+
+    others = [e for e in entries if e != reference]
+    out = _header(("fault", "surface", "episodes"), others)
+    groups = _groups(records, lambda r: (r["kind"], r["surface"]))
+    for (kind, surface), recs in sorted(groups.items(), key=lambda kv: _order(kv[0])):
+        k, srf = _fault_label(kind, surface)
+        y = [float(r["success"][reference]) for r in recs]
+        cells = []
+        for e in others:
+            d = paired_difference([float(r["success"][e]) for r in recs], y)
+            lo, hi = d["ci"]
+            cells.append(f"{100 * d['mean']:+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}]")
+        out.append(f"| {k} | {srf} | {len(recs)} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
 
 
 def markdown(rows: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str:
@@ -231,6 +367,14 @@ __all__ = [
     "Cell",
     "cells",
     "episodes",
+    "DELAYS",
+    "FLYABLE_RATE",
+    "flyability",
+    "fly",
     "markdown",
+    "outcomes",
+    "paired_success",
     "run_grid",
+    "summary",
+    "tally",
 ]

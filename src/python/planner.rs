@@ -14,9 +14,10 @@ use super::env::{PyEnv, PyEnvBatch};
 use crate::planner::{Planner, PlannerConfig, MAX_HORIZON};
 
 /// The keys of a planner configuration dict.
-pub const PLANNER_KEYS: [&str; 14] = [
+pub const PLANNER_KEYS: [&str; 15] = [
     "blocks",
     "stuck_blocks",
+    "weak_effectiveness",
     "iterations",
     "fd_step",
     "effort_weight",
@@ -47,6 +48,9 @@ fn planner_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig> 
         match key.as_str() {
             "blocks" => c.blocks = blocks("planner.blocks", &v)?,
             "stuck_blocks" => c.stuck_blocks = blocks("planner.stuck_blocks", &v)?,
+            "weak_effectiveness" => {
+                c.weak_effectiveness = real("planner.weak_effectiveness", &v)?
+            }
             "iterations" => c.iterations = integer("planner.iterations", &v, 1, 50)? as u32,
             "fd_step" => c.fd_step = real("planner.fd_step", &v)?,
             "effort_weight" => c.effort_weight = real("planner.effort_weight", &v)?,
@@ -101,6 +105,7 @@ fn config_dict<'py>(py: Python<'py>, c: &PlannerConfig) -> PyResult<Bound<'py, P
     let d = PyDict::new(py);
     d.set_item("blocks", c.blocks.clone())?;
     d.set_item("stuck_blocks", c.stuck_blocks.clone())?;
+    d.set_item("weak_effectiveness", c.weak_effectiveness)?;
     d.set_item("iterations", c.iterations)?;
     d.set_item("fd_step", c.fd_step)?;
     d.set_item("effort_weight", c.effort_weight)?;

@@ -270,6 +270,68 @@ def test_feasibility_grid_sets_the_cell_and_counts_successes():
     assert [r["episodes"] for r in rows] == [2, 2]
     assert rows[0]["successes"] == sum(r.success for r in results["tsmc"][:2])
     assert "| left_elevon | 42 | 18 |" in fg.markdown(rows, ["tsmc"])
+    # the fault cells cycle through the delays of the faults env; the delay rows keep theirs
+    assert [e["options"]["delay"] for e in eps] == [fg.DELAYS[0], fg.DELAYS[1], 3, 3]
+    assert rows[0]["by_delay"] == {
+        d: [int(results["tsmc"][k].success), 1] for k, d in enumerate(fg.DELAYS[:2])
+    }
+
+
+def test_grid_tables_from_records_by_hand():
+    """The summary, flyability and paired-success tables of the grid, on records made by hand:
+    the counts, the 98 % mark and the paired difference (entry − reference)."""
+    from hsv_env import faults as fg
+
+    def rec(cell, kind, surface, delay, ok_oracle, ok_tsmc):
+        return {"cell": cell, "id": f"c{cell}-{delay}", "kind": kind, "surface": surface,
+                "parameter": fg.PARAMETERS[kind][0], "value": 0.0, "altitude_km": 34.0,
+                "mach": 14.5, "severity": "mild", "delay": delay,
+                "success": {"oracle": ok_oracle, "tsmc": ok_tsmc},
+                "reason": {"oracle": None if ok_oracle else "beta_out_of_range",
+                           "tsmc": None if ok_tsmc else "alpha_out_of_range"},
+                "rms_after_onset": {}}  # fmt: skip
+
+    records = [rec(0, "stuck", "left_elevon", d, True, d == 0) for d in (0, 0, 1, 1)]
+    records += [rec(1, "stuck", "rudder", 0, False, False)] * 2
+    flyable = fg.flyability(records, ["oracle", "tsmc"])
+    assert "| stuck | left_elevon | 0 | 2/2 | 2/2 | yes |" in flyable
+    assert "| stuck | left_elevon | 1 | 2/2 | 0/2 | yes |" in flyable
+    assert "| stuck | rudder | 0 | 0/2 | 0/2 | **no** |" in flyable
+    assert "| stuck | left_elevon | offset = 0 | 4/4 | 2/4 |" in fg.summary(
+        records, ["oracle", "tsmc"]
+    )
+    paired = fg.paired_success(records, ["oracle", "tsmc"], "oracle")
+    assert "| stuck | left_elevon | 4 | -50.0 [" in paired
+    assert "| stuck | rudder | 2 | +0.0 [+0.0, +0.0] |" in paired
+    rows = fg.tally(records)
+    assert [(r["entry"], r["successes"], r["episodes"]) for r in rows] == [
+        ("oracle", 4, 4), ("tsmc", 2, 4), ("oracle", 0, 2), ("tsmc", 0, 2)
+    ]  # fmt: skip
+    assert rows[1]["by_delay"] == {0: [2, 2], 1: [0, 2]}
+
+
+def test_grid_command_remakes_and_pastes_its_tables(tmp_path):
+    """``faults_grid --from`` makes the tables of an earlier run again without flying, and
+    ``--update-docs`` pastes them between the page's markers (the rest of the page kept)."""
+    from hsv_env.cli import faults_grid
+
+    run = tmp_path / "run"
+    args = ["--kinds", "delay", "--values", '{"delay": [2]}', "--per-cell", "1",
+            "--controllers", "tsmc", "--out", str(run)]  # fmt: skip
+    assert faults_grid.main(args) == 0
+    page = tmp_path / "faults.md"
+    page.write_text("intro\n<!-- faults-grid:start -->\nold\n<!-- faults-grid:end -->\nmiddle\n"
+                    "<!-- faults-grid-cells:start -->\n<!-- faults-grid-cells:end -->\nend\n")  # fmt: skip
+    again = tmp_path / "again"
+    assert (
+        faults_grid.main(["--from", str(run), "--out", str(again), "--update-docs", str(page)]) == 0
+    )
+    assert (again / "grid.md").read_text() == (run / "grid.md").read_text()
+    text = page.read_text()
+    assert "old" not in text and text.startswith("intro\n") and text.endswith("end\n")
+    assert "| none (delay alone) | - | 2 steps |" in text and "middle" in text
+    assert "--per-cell 1" in text  # the command that flew it, not the --from call
+    assert faults_grid.main(["--from", str(tmp_path / "nothing"), "--out", str(again)]) == 2
 
 
 def test_rms_after_onset_per_axis_by_hand():
