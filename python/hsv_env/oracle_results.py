@@ -24,7 +24,7 @@ from . import _core
 from . import evaluation as ev
 from .errors import InvalidInputError
 from .files import read_text, write_text
-from .suites import PACKAGE_DIR
+from .suites import PACKAGE_DIR, SUITES, build_spec, check_per_group
 
 #: What the results file's ``format`` says.
 FORMAT = "hsv_env oracle results"
@@ -191,7 +191,49 @@ def make(
     return doc
 
 
+#: Seeds of the planner's tuning episodes: fault kind j, episode k uses seed
+#: ``TUNING_SEED_BASE + 1000·j + k`` (tuning seeds, disjoint from every shipped suite and from
+#: the faults grid's).
+TUNING_SEED_BASE = 900_000
+
+
+def tuning_suite(kind: str, n: int) -> dict[str, Any]:
+    """``n`` tuning episodes of HSVCentroidFaults-v0 with the fault kind ``kind`` (the planner's
+    settings are chosen on these, never on a shipped suite)."""
+    spec = dataclasses.replace(SUITES["faults"], name="oracle-tuning", seed_base=TUNING_SEED_BASE,
+                               shipped=False, per_group=check_per_group(n, "--episodes"))  # fmt: skip
+    if kind not in spec.groups:
+        raise InvalidInputError(f"kind: {kind!r} is not one of {', '.join(spec.groups)}")
+    suite = build_spec(spec)
+    suite["episodes"] = [e for e in suite["episodes"] if e["fault"] == kind]
+    return suite
+
+
+def compare_settings(suite: dict[str, Any], variants: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The oracle with each of ``variants`` (planner settings) on ``suite``'s episodes: per
+    variant its ``settings``, ``successes``, ``episodes``, ``seconds``, the ids it fails
+    (``failed``) and ``mean_rms``, the mean ``rms_after_onset`` (°/s) over the episodes that
+    every variant flies."""
+    from .controllers import Oracle
+    from .tuning import tuning
+
+    runs = []
+    with tuning():
+        for v in variants:
+            t0 = time.perf_counter()
+            runs.append((v, ev.run_suite(Oracle(**v), suite), time.perf_counter() - t0))
+    both = [all(r[1][i].success for r in runs) for i in range(len(suite["episodes"]))]
+    out = []
+    for v, res, dt in runs:
+        rms = [r.metrics["rms_after_onset"] for r, b in zip(res, both, strict=True) if b]
+        out.append({"settings": v, "successes": sum(r.success for r in res),
+                    "episodes": len(res), "seconds": round(dt, 1),
+                    "failed": [r.id for r in res if not r.success],
+                    "mean_rms": sum(rms) / len(rms) if rms else float("nan")})  # fmt: skip
+    return out
+
+
 __all__ = [
-    "DEFAULT_CHUNK", "FORMAT", "document", "episode_digest", "fly", "load", "make", "path_of",
+    "DEFAULT_CHUNK", "FORMAT", "TUNING_SEED_BASE", "compare_settings", "tuning_suite", "document", "episode_digest", "fly", "load", "make", "path_of",
     "read", "suite_digest",
 ]  # fmt: skip

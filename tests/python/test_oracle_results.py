@@ -64,3 +64,31 @@ def test_command_writes_a_results_file_the_bench_reads(tmp_path: Path) -> None:
     doc = oracle_results.read(out)
     assert [r["id"] for r in doc["episodes"]] == [e["id"] for e in suite["episodes"]]
     assert oracle_cli.main(["--suite", str(path), "--workers", "0"]) == 2
+
+
+def test_tuning_episodes_are_tuning_seeds_of_one_kind() -> None:
+    """The planner's tuning episodes: HSVCentroidFaults-v0 with the kind asked for, on seeds at
+    or above the tuning split's, none of them a shipped suite's."""
+    suite = oracle_results.tuning_suite("stuck", 3)
+    assert [e["fault"] for e in suite["episodes"]] == ["stuck"] * 3
+    assert all(e["options"]["fault"]["kind"] == "stuck" for e in suite["episodes"])
+    assert min(e["seed"] for e in suite["episodes"]) >= suites.TUNING_SEED_MIN
+    shipped = {e["seed"] for n in suites.SHIPPED for e in ev.load_suite(n)["episodes"]}
+    assert not shipped & {e["seed"] for e in suite["episodes"]}
+
+
+def test_tune_compares_settings_on_the_same_episodes(capsys: pytest.CaptureFixture[str]) -> None:
+    """``python -m hsv_env.oracle --tune``: one row per variant, counted on the same episodes;
+    a bad setting is one line and exit 2, before anything flies."""
+    suite = oracle_results.tuning_suite("rate_limit", 1)
+    rows = oracle_results.compare_settings(suite, [{}, {"iterations": 1}])
+    assert [r["episodes"] for r in rows] == [1, 1]
+    assert rows[0]["settings"] == {} and rows[1]["settings"] == {"iterations": 1}
+    direct = ev.run_suite(controllers.Oracle(iterations=1), suite)
+    assert rows[1]["successes"] == sum(r.success for r in direct)
+    assert oracle_cli.main(["--tune", "rate_limit", "--episodes", "1", "--settings", "{}"]) == 0
+    out = capsys.readouterr().out
+    assert "| `{}` | " in out and "tuning episodes with fault kind rate_limit" in out
+    assert oracle_cli.main(["--tune", "stuck", "--settings", "{}", '{"blocks": 3}']) == 2
+    assert oracle_cli.main(["--tune", "sideways", "--episodes", "1"]) == 2
+    assert "sideways" in capsys.readouterr().err

@@ -37,8 +37,9 @@ sets the env every episode runs in. Writes to ``--out``:
   paired tables (``bench``), the compact table of :func:`hsv_env.statistics.summary_markdown`
   (``bench-summary``: one row per entry, one cell per severity) and the "which controller when"
   box of :func:`choice_markdown` (``bench-choice``); ``bench-ideal*`` for the ideal suite,
-  ``bench-faults`` for the faults suite. The README carries the last two, docs/results.md the
-  first.
+  ``bench-faults`` (the paired tables) and ``bench-faults-success`` (success per kind and per
+  delay, docs/faults.md) for the faults suite. The README carries the compact tables and the
+  box, docs/results.md the full ones.
 """
 
 from __future__ import annotations
@@ -187,6 +188,38 @@ def fault_tables(
     return "\n".join(out)
 
 
+def fault_success_markdown(results: dict[str, list[ev.EpisodeResult]]) -> str:
+    """The success of every entry on the ``faults`` suite, per fault kind (with its 95 % Wilson
+    interval) and per delay (the compact headline of docs/faults.md, success first)."""
+    first = next(iter(results.values()))
+    kinds = [k for k in _core.FAULT_KINDS if any(r.fault_kind == k for r in first)]
+    delays = sorted({r.delay for r in first})
+
+    def cell(rs: list[ev.EpisodeResult], wilson: bool) -> str:
+        ok = sum(r.success for r in rs)
+        if not rs:
+            return "–"
+        if not wilson:
+            return f"{100 * ok / len(rs):.1f}"
+        lo, hi = st.wilson_ci(ok, len(rs))
+        return f"{100 * ok / len(rs):.1f} [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+    out = []
+    for title, key, groups, wilson, name in (
+        ("Per fault kind: success % [95 % Wilson]", "fault_kind", kinds, True, str),
+        ("Per transport delay (every kind): success %", "delay", delays, False,
+         lambda d: f"{d} ({10 * d} ms)"),
+    ):  # fmt: skip
+        out += [f"**{title}**", "", "| entry | " + " | ".join(name(g) for g in groups) + " |",
+                "|---|" + "---|" * len(groups)]  # fmt: skip
+        for n, rs in results.items():
+            label = LABELS.get(n, n) + (" (floor, not ranked)" if n == entries.ORACLE else "")
+            cells = [cell([r for r in rs if getattr(r, key) == g], wilson) for g in groups]
+            out.append(f"| {label} | " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out)
+
+
 #: The rows of the "which controller when" box: what one wants, the entries that qualify (by
 #: kind of :data:`hsv_env.entries.ENTRIES`, or by name) and the severities that rank them.
 CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
@@ -327,7 +360,11 @@ def _main(argv: list[str] | None = None) -> int:
         track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
     block = ("bench-faults" if suite.get("group_key") == "fault"
              else "bench-ideal" if conditions == "ideal" else "bench")  # fmt: skip
-    blocks = (block,) if block == "bench-faults" else (block, f"{block}-summary", f"{block}-choice")
+    blocks = (
+        (block, f"{block}-success")
+        if block == "bench-faults"
+        else (block, f"{block}-summary", f"{block}-choice")
+    )
     texts = marked_files(a.update_readme, blocks)
     controllers = (
         names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
@@ -418,7 +455,9 @@ def _main(argv: list[str] | None = None) -> int:
         paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
     summary_md = summary_block(paired, name, len(eps), conditions, a.reference, cmd.strip())
     generated = {block: paired_md}
-    if block != "bench-faults":
+    if block == "bench-faults":
+        generated[f"{block}-success"] = head + fault_success_markdown(results)
+    else:
         generated[f"{block}-summary"] = summary_md
         generated[f"{block}-choice"] = choice_markdown(paired, a.reference)
     md = (

@@ -7,17 +7,26 @@ episodes on Ray workers (a local Ray on the loopback interface, or a cluster wit
 ``--address``), and writes ``oracle_<suite>.json`` into the package's suite folder (or
 ``--out``): the results that ``python -m hsv_env.bench`` reads for the oracle's row instead of
 flying it (:mod:`hsv_env.oracle_results`).
+
+    python -m hsv_env.oracle --tune stuck --episodes 100 --settings '{}' '{"iterations": 5}'
+
+compares planner settings on tuning episodes of HSVCentroidFaults-v0 with one fault kind (seeds
+from :data:`hsv_env.oracle_results.TUNING_SEED_BASE`, never a shipped suite): per variant its
+successes, the mean ``rms_after_onset`` over the episodes every variant flies, its CPU time and
+the episodes it fails. It writes nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
 from .. import evaluation as ev
 from .. import oracle_results
-from ._common import HelpFormatter, bounded, run
+from ..errors import InvalidInputError
+from ._common import HelpFormatter, UsageError, bounded, json_value, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,7 +48,15 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--chunk", type=int, default=oracle_results.DEFAULT_CHUNK, metavar="N",
                    help="episodes per Ray task")  # fmt: skip
     p.add_argument("--local", action="store_true", help="fly in this process, without Ray")
+    p.add_argument("--tune", metavar="KIND", default=None,
+                   help="compare --settings on tuning episodes with this fault kind instead")  # fmt: skip
+    p.add_argument("--episodes", type=int, default=100, metavar="N",
+                   help="tuning episodes of --tune")  # fmt: skip
+    p.add_argument("--settings", nargs="+", default=["{}"], metavar="JSON",
+                   help="planner settings to compare with --tune, one JSON object each")  # fmt: skip
     a = p.parse_args(argv)
+    if a.tune is not None:
+        return _tune(a.tune, bounded(a.episodes, "--episodes", 1, 1000), a.settings)
     if a.workers is not None:
         bounded(a.workers, "--workers", 1, 4096)
     suite = ev.load_suite(a.suite)
@@ -57,4 +74,32 @@ def _main(argv: list[str] | None = None) -> int:
     ok = sum(bool(r["success"]) for r in doc["episodes"])
     print(f"\n{out}: {len(doc['episodes'])} episodes, {ok} flown, {doc['seconds']} s",
           file=sys.stderr)  # fmt: skip
+    return 0
+
+
+def _tune(kind: str, n: int, settings: list[str]) -> int:
+    """``--tune``: the variants' table on the tuning episodes, printed."""
+    variants = []
+    for text in settings:
+        v = json_value(text, "--settings")
+        if not isinstance(v, dict):
+            raise UsageError(f"--settings: expected a JSON object, got {text!r:.60}")
+        variants.append(v)
+    from ..controllers import Oracle
+
+    for v in variants:  # every variant checked before any flies
+        Oracle(**v)
+    try:
+        suite = oracle_results.tuning_suite(kind, n)
+    except InvalidInputError as e:
+        raise UsageError(f"--tune: {e}") from None
+    print(f"oracle settings on {len(suite['episodes'])} tuning episodes with fault kind {kind} "
+          f"(seeds from {oracle_results.TUNING_SEED_BASE}), on {ev.cpu_model()}")  # fmt: skip
+    print(
+        "| settings | success | mean rms_after_onset on the episodes all fly (°/s) | wall s | failed |"
+    )
+    print("|---|---|---|---|---|")
+    for r in oracle_results.compare_settings(suite, variants):
+        print(f"| `{json.dumps(r['settings'])}` | {r['successes']}/{r['episodes']} | "
+              f"{r['mean_rms']:.4f} | {r['seconds']} | {', '.join(r['failed']) or '-'} |")  # fmt: skip
     return 0

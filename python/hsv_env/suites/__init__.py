@@ -24,6 +24,7 @@ value; ``faults`` is version 4's (docs/benchmark.md §3.2).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,16 +128,21 @@ SHIPPED: tuple[str, ...] = tuple(n for n, s in SUITES.items() if s.shipped)
 def build(name: str, per_group: int | None = None) -> dict[str, Any]:
     """The suite ``name`` of :data:`SUITES` (``per_group`` episodes per group, default the
     spec's), every episode with its fully resolved options (``info["scenario"]``)."""
+    if name not in SUITES:
+        raise ValueError(f"suite: {name!r} is not one of {', '.join(SUITES)}")
+    spec = SUITES[name]
+    n = spec.per_group if per_group is None else check_per_group(per_group)
+    return build_spec(dataclasses.replace(spec, per_group=n))
+
+
+def build_spec(spec: SuiteSpec) -> dict[str, Any]:
+    """The suite that ``spec`` describes, every episode with its fully resolved options."""
     import gymnasium as gym
 
     from ..registration import register
 
     register()
-
-    if name not in SUITES:
-        raise ValueError(f"suite: {name!r} is not one of {', '.join(SUITES)}")
-    spec = SUITES[name]
-    n = spec.per_group if per_group is None else check_per_group(per_group)
+    name, n = spec.name, spec.per_group
     episodes = []
     for j, group in enumerate(spec.groups):
         env = gym.make(spec.env_id, **spec.kwargs(group)).unwrapped
