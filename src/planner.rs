@@ -171,7 +171,10 @@ impl PlannerConfig {
         {
             return Err(SimError::invalid(
                 "weak_effectiveness",
-                format!("expected a number in [0, 1], got {}", self.weak_effectiveness),
+                format!(
+                    "expected a number in [0, 1], got {}",
+                    self.weak_effectiveness
+                ),
             ));
         }
         for (k, v) in weights {

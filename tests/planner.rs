@@ -179,6 +179,37 @@ fn flies_a_stuck_elevon() {
     assert_eq!(p.plan().len(), long);
 }
 
+/// An elevon weakened below `weak_effectiveness` gets the long horizon from the fault's onset
+/// on; one above it, or before the onset, keeps the short one.
+#[test]
+fn a_weak_surface_gets_the_long_horizon_from_its_onset() {
+    let config = PlannerConfig {
+        weak_effectiveness: 0.5,
+        ..Default::default()
+    };
+    let short: usize = config.blocks.iter().sum();
+    let long: usize = config.stuck_blocks.iter().sum();
+    for (lambda, want) in [(0.4, long), (0.6, short)] {
+        let opts = ScenarioOptions {
+            fault_kind: Some(FaultKind::Effectiveness),
+            fault_surface: Some(Surface::LeftElevon),
+            fault_onset_s: Some(0.05),
+            fault_effectiveness: Some(lambda),
+            ..Default::default()
+        };
+        let mut env = env_with(21, opts);
+        let mut p = Planner::new(config.clone()).unwrap();
+        let a = p.act(&env);
+        assert_eq!(p.plan().len(), short, "before the onset (λ = {lambda})");
+        env.step(&a).unwrap();
+        for _ in 0..10 {
+            let a = p.act(&env);
+            env.step(&a).unwrap();
+        }
+        assert_eq!(p.plan().len(), want, "after the onset (λ = {lambda})");
+    }
+}
+
 #[test]
 fn settings_are_checked() {
     let bad = [
@@ -192,6 +223,14 @@ fn settings_are_checked() {
         },
         PlannerConfig {
             stuck_blocks: vec![150, 100],
+            ..Default::default()
+        },
+        PlannerConfig {
+            weak_effectiveness: 1.5,
+            ..Default::default()
+        },
+        PlannerConfig {
+            weak_effectiveness: f64::NAN,
             ..Default::default()
         },
         PlannerConfig {

@@ -48,9 +48,7 @@ fn planner_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig> 
         match key.as_str() {
             "blocks" => c.blocks = blocks("planner.blocks", &v)?,
             "stuck_blocks" => c.stuck_blocks = blocks("planner.stuck_blocks", &v)?,
-            "weak_effectiveness" => {
-                c.weak_effectiveness = real("planner.weak_effectiveness", &v)?
-            }
+            "weak_effectiveness" => c.weak_effectiveness = real("planner.weak_effectiveness", &v)?,
             "iterations" => c.iterations = integer("planner.iterations", &v, 1, 50)? as u32,
             "fd_step" => c.fd_step = real("planner.fd_step", &v)?,
             "effort_weight" => c.effort_weight = real("planner.effort_weight", &v)?,
