@@ -119,3 +119,70 @@ def make(name: str, preset: str = "realistic", policy: str | None = None) -> Any
 
 def label(name: str) -> str:
     return LABELS.get(name, name)
+
+
+def _imported(spec: str) -> Any:
+    """The object ``module:attr`` names (a class: its no-argument instance)."""
+    import importlib
+    import inspect
+    import os
+    import sys
+
+    from .errors import InvalidInputError
+
+    module, _, attr = spec.partition(":")
+    try:
+        try:
+            obj: Any = importlib.import_module(module)
+        except ModuleNotFoundError as e:
+            if e.name != module.split(".")[0] or os.getcwd() in sys.path:
+                raise
+            sys.path.insert(0, os.getcwd())  # a module of one's own, beside the command (hsv-env)
+            obj = importlib.import_module(module)
+    except ImportError as e:
+        raise InvalidInputError(
+            f"policy: {spec!r}: cannot import module {module!r} ({e})"
+        ) from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise InvalidInputError(f"policy: {spec!r}: module {module!r} has no {attr!r}")
+        obj = getattr(obj, part)
+    if inspect.isclass(obj):
+        obj = obj()
+    if not callable(obj):
+        raise InvalidInputError(f"policy: {spec!r} is not callable (a policy is obs -> action)")
+    return obj
+
+
+def is_import_spec(spec: str) -> bool:
+    """Whether ``spec`` reads ``module:callable`` (dotted names on both sides, no path)."""
+    import re
+    from pathlib import Path
+
+    ident = r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*"
+    return re.fullmatch(f"{ident}:{ident}", spec) is not None and not Path(spec).exists()
+
+
+def resolve(spec: Any, preset: str = "realistic") -> Any:
+    """The policy a user names: a callable ``obs -> action`` as it is; an entry name of
+    :data:`NAMES` (sliding-mode gains of ``preset``); ``"module:callable"``, the object that
+    names, imported (a class: its no-argument instance); else a training run directory, a model
+    ``.zip`` with its sidecar or a packaged policy name (:func:`hsv_env.policies.load`)."""
+    from pathlib import Path
+
+    if callable(spec) and not isinstance(spec, (str, Path)):
+        return spec
+    if not isinstance(spec, (str, Path)):
+        from .errors import InvalidInputError
+
+        raise InvalidInputError(
+            f"policy: expected a callable, an entry name, 'module:callable' or a path, got {spec!r}"
+        )
+    text = str(spec)
+    if text in ENTRIES:
+        return make(text, preset)
+    if is_import_spec(text):
+        return _imported(text)
+    from .policies import load
+
+    return load(text)

@@ -639,3 +639,204 @@ class TrimHold:
         if self._a is None:
             self._a = o[..., PREVIOUS_ACTION].astype(np.float64).copy()
         return self._a
+
+
+# --------------------------------------------------------------------------- one call to compare
+#: The groups of a paired comparison per suite kind: by shift severity, or, on a suite grouped by
+#: fault (``faults``), by fault kind, by faulty surface and by transport delay (the bench's tables).
+PAIRED_GROUPINGS: dict[str, tuple[str, ...]] = {
+    "severity": ("severity",),
+    "fault": ("fault", "surface", "delay"),
+}
+
+#: The delays of the faults tables' per-delay groups (docs/benchmark.md §3.2: 0…4 control steps).
+FAULT_DELAYS: tuple[int, ...] = (0, 1, 2, 3, 4)
+
+
+def paired_groups(
+    results: Mapping[str, Sequence[EpisodeResult]],
+    reference: str,
+    floor: str | None = None,
+    by: str = "severity",
+) -> list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]]:
+    """The bench's paired tables of ``results`` (entry name → its results on the same episodes)
+    against ``reference``, with the excess over ``floor``: ``by="severity"``, one table per shift
+    severity (:func:`hsv_env.statistics.paired_table`); ``by="fault"`` (the ``faults`` suite,
+    docs/benchmark.md §3.2), per fault kind, per faulty surface (episodes with a fault) and per
+    transport delay, paired over the episodes both entries fly, per axis too. Returns, per
+    table, ``(group key, title, groups, group labels, rows)``; every row names its group key in
+    ``"by"``."""
+    from . import statistics as st
+
+    if reference not in results:
+        raise InvalidInputError(
+            f"reference: {reference!r} is not an entry (entries: {', '.join(results)})"
+        )
+    if by not in PAIRED_GROUPINGS:
+        raise InvalidInputError(f"by: {by!r} is not one of {', '.join(PAIRED_GROUPINGS)}")
+    out: list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]] = []
+    if by == "severity":
+        rows = st.paired_table(results, reference, floor, "rms_after_onset", SEVERITIES)
+        for r in rows:
+            r["by"] = "severity"
+        return [("severity", "Per shift severity", list(SEVERITIES), None, rows)]
+    recs = {
+        n: [{"id": r.id, "fault": r.fault_kind, "surface": r.fault_surface, "delay": r.delay,
+             "success": r.success, "metrics": r.metrics} for r in rs]
+        for n, rs in results.items()
+    }  # fmt: skip
+    ref = results[reference]
+    kinds = [k for k in _core.FAULT_KINDS if any(r.fault_kind == k for r in ref)]
+    delays = sorted(set(FAULT_DELAYS) | {r.delay for r in ref})
+    for key, groups, title, labels in (
+        ("fault", kinds, "Per fault kind", None),
+        ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)", None),
+        ("delay", delays, "Per transport delay (every kind)",
+         {d: f"delay {d} ({d * 10} ms)" for d in delays}),
+    ):  # fmt: skip
+        rows = st.paired_table(recs, reference, floor, "rms_after_onset", groups, group_key=key,
+                               flown_pairs=True, axes=st.AFTER_ONSET_AXES)  # fmt: skip
+        for r in rows:
+            r["by"] = key
+        out.append((key, title, list(groups), labels, rows))
+    return out
+
+
+@dataclass
+class Comparison:
+    """What :func:`compare` returns: the paired rows (``rows``, each naming its group key in
+    ``"by"`` and its entry in ``"entry"``, its display name in ``"label"``), per table
+    (``tables``: group key, title, groups, group labels, rows), and every entry's episode
+    results (``results``). ``str()`` and :meth:`markdown` give the bench's tables."""
+
+    suite: str
+    reference: str
+    floor: str | None
+    tables: list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]]
+    results: dict[str, list[EpisodeResult]] = field(repr=False)
+
+    @property
+    def rows(self) -> list[dict[str, Any]]:
+        return [r for t in self.tables for r in t[4]]
+
+    def table(self, by: str) -> list[dict[str, Any]]:
+        """The rows of one grouping (``"severity"``; ``"fault"``, ``"surface"``, ``"delay"``)."""
+        for key, _, _, _, rows in self.tables:
+            if key == by:
+                return rows
+        raise InvalidInputError(
+            f"by: {by!r} is not a grouping of this comparison ({', '.join(t[0] for t in self.tables)})"
+        )
+
+    def row(self, entry: str, group: Any, by: str | None = None) -> dict[str, Any]:
+        """The row of ``entry`` (its name or label) in ``group`` (of grouping ``by``, default
+        the first)."""
+        for r in self.table(by or self.tables[0][0]):
+            if entry in (r["entry"], r.get("label")) and r[r["by"]] == group:
+                return r
+        raise InvalidInputError(f"row: no row of {entry!r} in group {group!r}")
+
+    def markdown(self) -> str:
+        """The paired tables (:data:`hsv_env.statistics.PAIRED_COLUMNS` per severity, or
+        :data:`hsv_env.statistics.FLOWN_PAIRED_COLUMNS` per fault kind, surface and delay)."""
+        from . import statistics as st
+
+        if [t[0] for t in self.tables] == ["severity"]:
+            return st.paired_markdown(self.tables[0][4], SEVERITIES)
+        return "\n".join(
+            f"**{title}**\n\n" + st.flown_paired_markdown(rows, groups, key, labels)
+            for key, title, groups, labels, rows in self.tables
+        )
+
+    def __str__(self) -> str:
+        return self.markdown()
+
+
+def _policy_label(spec: Any) -> str:
+    if isinstance(spec, (str, Path)):
+        return str(spec)
+    return str(getattr(spec, "__name__", None) or type(spec).__name__)
+
+
+def compare(
+    policy: Any,
+    suite: str | Path | dict = "public",
+    reference: str = "tsmc",
+    *,
+    label: str | None = None,
+    others: Sequence[Any] = (),
+    floor: bool = True,
+    episodes: int | None = None,
+    preset: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    num_envs: int = 256,
+) -> Comparison:
+    """Scores ``policy`` on ``suite`` paired against ``reference`` in one call: the bench's
+    paired table (success with its Wilson interval, IQM, mean and p95 of ``rms_after_onset``,
+    the paired difference to the reference with its interval, P(better), the verdict and the
+    paired excess over the oracle floor), per shift severity, or on the ``faults`` suite per
+    fault kind, faulty surface and delay.
+
+    ``policy`` and each of ``others`` is anything :func:`hsv_env.entries.resolve` takes: a
+    callable ``obs -> action`` (with an optional ``reset()``; ``stateless = True`` to be called
+    on the whole batch), an entry name (``"tsmc_smdo"``), ``"module:callable"``, a training run
+    directory, a model ``.zip`` or a packaged policy name. ``reference`` is an entry name (TSMC
+    by default). ``floor``: list the oracle from its results file when that file holds these
+    episodes (``python -m hsv_env.oracle``; never flown here: it is slow), with each entry's
+    excess over it. ``episodes``: at most this many episodes per group (severity or fault
+    kind). ``preset``: the sliding-mode gains (default: the suite's conditions). Inference in
+    torch runs on one thread meanwhile (the bench's setting; restored after).
+
+    >>> from hsv_env import evaluation as ev
+    >>> def damp(obs):  # a rate-damping law: deflection against the rate error
+    ...     return -2.0 * obs[..., 9:12] * [1.0, -1.0, 1.0]
+    >>> cmp = ev.compare(damp, "public", episodes=2)  # doctest: +SKIP
+    >>> print(cmp)  # doctest: +SKIP
+    """
+    from . import entries
+    from . import oracle_results as orr
+
+    s = load_suite(suite)
+    if episodes is not None:
+        if episodes < 1:
+            raise InvalidInputError(f"episodes: must be >= 1, got {episodes}")
+        s = select(s, per_severity=episodes)
+    if reference not in entries.NAMES:
+        raise InvalidInputError(
+            f"reference: {reference!r} is not one of {', '.join(entries.NAMES)}"
+        )
+    conditions = s.get("conditions", "realistic")
+    preset = preset or ("ideal" if conditions == "ideal" else "realistic")
+    specs = [(label or _policy_label(policy), policy)]
+    specs += [(_policy_label(o), o) for o in others]
+    names = [n for n, _ in specs]
+    if reference in names or len(set(names)) != len(names):
+        raise InvalidInputError(
+            f"label: the entries' names must differ from each other and from the reference "
+            f"{reference!r}, got {', '.join(names)} (give label=...)"
+        )
+    built = {n: entries.resolve(p, preset) for n, p in specs}
+    built[reference] = entries.make(reference, preset)
+    torch = __import__("sys").modules.get("torch")
+    threads = torch.get_num_threads() if torch is not None else None
+    results: dict[str, list[EpisodeResult]] = {}
+    try:
+        if torch is not None:
+            torch.set_num_threads(1)
+        for n, p in built.items():
+            results[n] = run_suite(p, s, env_kwargs=env_kwargs, num_envs=num_envs)
+    finally:
+        if torch is not None and threads is not None:
+            torch.set_num_threads(threads)
+    floor_name = None
+    if floor and not env_kwargs:
+        shipped = orr.load(s)
+        if shipped is not None:
+            floor_name = entries.ORACLE
+            results[floor_name] = shipped
+    by = "fault" if s.get("group_key") == "fault" else "severity"
+    tables = paired_groups(results, reference, floor_name, by)
+    for t in tables:
+        for r in t[4]:
+            r["label"] = entries.LABELS.get(r["entry"], r["entry"])
+    return Comparison(str(s.get("name", suite)), reference, floor_name, tables, results)

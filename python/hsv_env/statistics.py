@@ -531,21 +531,48 @@ def fmt_ci(value: float, ci: tuple[float, float] | Sequence[float] | None = None
 Column = tuple[str, Callable[[Mapping[str, Any]], str]]
 
 
+def default_columns(rows: Sequence[Mapping[str, Any]]) -> Sequence[Column]:
+    """The columns :func:`markdown` uses when it is given none: :data:`PAIRED_COLUMNS` for
+    :func:`paired_table` rows (:data:`FLOWN_PAIRED_COLUMNS` for those made with
+    ``flown_pairs=True`` and the per-axis differences), the suite table of
+    :data:`hsv_env.evaluation.SUMMARY_COLUMNS` for :func:`hsv_env.evaluation.summarize` rows,
+    else one column per key of the first row."""
+    if not rows:
+        raise ValueError("markdown: no rows (and so no columns to infer)")
+    first = rows[0]
+    if not isinstance(first, Mapping):
+        raise ValueError(f"markdown: rows must be mappings, got {type(first).__name__}")
+    if {"diff", "diff_ci", "verdict", "excess"} <= set(first):
+        if "pairs" in first and all(f"diff_{a}" in first for a in AFTER_ONSET_AXES):
+            return FLOWN_PAIRED_COLUMNS
+        return PAIRED_COLUMNS
+    if {"controller", "success_rate", "rms_after_onset_mean_ci_low"} <= set(first):
+        from .evaluation import SUMMARY_COLUMNS
+
+        return SUMMARY_COLUMNS
+    return [(str(k), (lambda r, k=k: str(r.get(k, "")))) for k in first]
+
+
 def markdown(
     rows: Sequence[Mapping[str, Any]],
-    columns: Sequence[Column],
+    columns: Sequence[Column] | None = None,
     group_key: str | None = "severity",
     groups: Sequence[Any] | None = None,
     heading: Callable[[Any, Sequence[Mapping[str, Any]]], str] | None = None,
 ) -> str:
-    """Every table of the package: a markdown table of ``rows`` with ``columns``, one table per
-    value of ``group_key`` (in the order of ``groups``, or of first appearance) under a bold
-    heading (``heading(group, rows)``, default ``**group** (n episodes)``), or a single table
-    with ``group_key=None``."""
+    """Every table of the package: a markdown table of ``rows`` with ``columns`` (default: those
+    of :func:`default_columns`, which knows the paired and the suite rows), one table per value
+    of ``group_key`` (in the order of ``groups``, or of first appearance) under a bold heading
+    (``heading(group, rows)``, default ``**group** (n episodes)``), or a single table with
+    ``group_key=None`` or when the rows have no ``group_key``."""
+    cols: Sequence[Column] = default_columns(rows) if columns is None else columns
+    if group_key is not None and rows and group_key not in rows[0]:
+        # rows of hsv_env.evaluation.compare name their grouping; others make one table
+        group_key = str(rows[0]["by"]) if "by" in rows[0] else None
 
     def table(rs: Sequence[Mapping[str, Any]]) -> list[str]:
-        lines = ["| " + " | ".join(h for h, _ in columns) + " |", "|" + "---|" * len(columns)]
-        lines += ["| " + " | ".join(f(r) for _, f in columns) + " |" for r in rs]
+        lines = ["| " + " | ".join(h for h, _ in cols) + " |", "|" + "---|" * len(cols)]
+        lines += ["| " + " | ".join(f(r) for _, f in cols) + " |" for r in rs]
         return lines
 
     if group_key is None:

@@ -13,7 +13,8 @@ ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = {
     "quickstart.py": (["--steps", "50"], "steps flown: 50"),
     "vector_env.py": (["--envs", "4", "--steps", "20"], "SB3 VecEnv: 4 sub-envs"),
-    "score_policy.py": (["--per-severity", "1"], "| my policy |"),
+    "score_policy.py": (["--per-severity", "1"], "my policy flew 4 of 4 episodes"),
+    "rate_damper.py": (["--per-severity", "1"], "| RateDamper | 100.0"),
     "compare_controllers.py": (["--per-severity", "1"], "| tsmc_smdo |"),
     "training_distribution.py": (["--envs", "4", "--episodes", "2"], "stage 2 (realistic)"),
 }

@@ -55,7 +55,6 @@ from .. import _core, entries, figures, oracle_results
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
-from ..policies import load
 from ._common import (
     HelpFormatter,
     Outputs,
@@ -148,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 #: The delays of the faults tables' per-delay groups (docs/benchmark.md §3.2: 0…4 control steps).
-FAULT_DELAYS: tuple[int, ...] = (0, 1, 2, 3, 4)
+FAULT_DELAYS: tuple[int, ...] = ev.FAULT_DELAYS
 
 
 def fault_tables(
@@ -162,25 +161,12 @@ def fault_tables(
     success with its Wilson interval first, then ``rms_after_onset`` combined and per axis
     (p, q, r) paired over the episodes both fly, with the number of pairs, and the oracle's
     excess on the episodes both it and the entry fly (:data:`hsv_env.statistics.FLOWN_PAIRED_COLUMNS`).
-    The groups come from each result's ``fault_kind``, ``fault_surface`` and ``delay``; the
-    delays of the suite beyond :data:`FAULT_DELAYS` get groups of their own."""
+    The groups come from each result's ``fault_kind``, ``fault_surface`` and ``delay``
+    (:func:`hsv_env.evaluation.paired_groups`); the delays of the suite beyond
+    :data:`FAULT_DELAYS` get groups of their own."""
     del episodes  # the results carry their episode's fault and delay
-    by: dict[str, list[dict[str, Any]]] = {
-        n: [{"id": r.id, "fault": r.fault_kind, "surface": r.fault_surface, "delay": r.delay,
-             "success": r.success, "metrics": r.metrics} for r in rs]
-        for n, rs in results.items()
-    }  # fmt: skip
-    kinds = [k for k in _core.FAULT_KINDS if any(r.fault_kind == k for r in results[reference])]
-    delays = sorted(set(FAULT_DELAYS) | {r.delay for r in results[reference]})
     out = []
-    for key, groups, title, labels in (
-        ("fault", kinds, "Per fault kind", None),
-        ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)", None),
-        ("delay", delays, "Per transport delay (every kind)",
-         {d: f"delay {d} ({d * 10} ms)" for d in delays}),
-    ):  # fmt: skip
-        rows = st.paired_table(by, reference, floor, "rms_after_onset", groups, group_key=key,
-                               flown_pairs=True, axes=st.AFTER_ONSET_AXES)  # fmt: skip
+    for key, title, groups, labels, rows in ev.paired_groups(results, reference, floor, "fault"):
         for r in rows:
             r["label"] = LABELS.get(r["entry"], r["entry"])
         out.append(f"**{title}**\n\n" + st.flown_paired_markdown(rows, groups, key, labels))
@@ -283,10 +269,13 @@ def _main(argv: list[str] | None = None) -> int:
                    help=f"entry the paired differences are taken against (default: {entries.REFERENCE})")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
                    help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
-    p.add_argument("--policy", action="append", default=[], metavar="PATH",
+    p.add_argument("--policy", action="append", default=[], metavar="SPEC",
                    help="a policy of one's own, flown beside the controllers as an entry labelled "
-                        "with PATH in the tables and result files: a training run dir or a model "
-                        ".zip with its sidecar (repeatable)")  # fmt: skip
+                        "with SPEC in the tables and result files: a training run dir, a model "
+                        ".zip with its sidecar, or module:callable (a callable obs -> action, or "
+                        "a class whose no-argument instance is one; the module importable from "
+                        "the current directory) (repeatable; the learning curve is the first "
+                        "run dir's)")  # fmt: skip
     p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
                    help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
     p.add_argument("--run-dir", type=Path, metavar="DIR",
@@ -338,7 +327,11 @@ def _main(argv: list[str] | None = None) -> int:
 
     def build(name: str) -> Any:
         """The entry ``name``: one of the registry's, or a ``--policy`` path."""
-        return make_policy(name, None, preset) if name in entries.NAMES else load(name)
+        return (
+            make_policy(name, None, preset)
+            if name in entries.NAMES
+            else entries.resolve(name, preset)
+        )
 
     if a.reference not in entries.NAMES:
         raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
@@ -462,8 +455,9 @@ def _main(argv: list[str] | None = None) -> int:
             hist, out.path(o / "tracking.png"), f"Tracking, episode {track['id']}",
             figures.onset_of(track["options"]),
         )  # fmt: skip
-        if a.run_dir is not None:
-            learning_curve(a.run_dir, out.path(o / "learning_curve.png"))
+        runs = [Path(q) for q in a.policy if (Path(q) / "metadata.json").is_file()]
+        if a.run_dir is not None or runs:  # the run one names, else one's own policy's run
+            learning_curve(a.run_dir or runs[0], out.path(o / "learning_curve.png"))
         elif "ppo" in controllers:
             from ..policies import POLICY_NAME, _files
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from ..policies import PACKAGED
 from ..train.ppo import DEFAULT_CONFIG, VALIDATION_SEED_BASE, as_config, run
@@ -44,4 +45,19 @@ def _main(argv: list[str] | None = None) -> int:
     meta = run(a.config, a.out, a.timesteps, a.seed, not a.no_progress, a.eval_freq, a.export)
     print(json.dumps({k: meta[k] for k in ("timesteps", "wall_time_s", "env_steps_per_s",
                                            "env_time_share", "best")}, indent=2))  # fmt: skip
+    print(next_steps(a.out, meta), file=sys.stderr)
     return 0
+
+
+def next_steps(out: str, meta: dict) -> str:
+    """Where a run saved and what to run next (score it, beside the shipped entries)."""
+    best = meta.get("best", {})
+    return (
+        f"saved {out}/best_model.zip (the best validation checkpoint: step {best.get('timesteps')}, "
+        f"success {100 * float(best.get('success_rate', float('nan'))):.0f} %), "
+        f"{out}/final_model.zip and {out}/metadata.json (the learning curve)\n"
+        f"next: python -m hsv_env.evaluate {out}    # the public suite, one line per severity\n"
+        f"      python -m hsv_env.bench --policy {out} --episodes 25 --out runs/bench_mine"
+        "    # paired against TSMC beside every entry\n"
+        f'      or in Python: hsv_env.evaluation.compare(hsv_env.policies.load({out!r}), "public")'
+    )
