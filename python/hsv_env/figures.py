@@ -19,6 +19,59 @@ from .entries import LABELS
 #: Curves that may diverge and are therefore left out of the axis limits.
 UNBOUNDED = ("trim_hold",)
 
+#: Line styles that, with the ten colours of the tab10 cycle, tell up to 40 entries apart.
+LINE_STYLES: tuple[Any, ...] = ("-", "--", "-.", ":")
+
+
+def entry_styles(names: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """A distinct ``color`` and ``ls`` (line style) per entry: an entry of the registry
+    (:data:`hsv_env.entries.NAMES`) keeps the same style in every figure, the others (one's own
+    policies) follow; colour ``k mod 10`` of tab10 and line style ``k div 10``, so that the
+    eleventh entry is not a second solid blue."""
+    from .entries import NAMES
+
+    order = [*NAMES, *[n for n in names if n not in NAMES]]
+    out = {}
+    for n in names:
+        k = order.index(n)
+        out[n] = {"color": f"C{k % 10}", "ls": LINE_STYLES[(k // 10) % len(LINE_STYLES)]}
+    return out
+
+
+#: The physical surfaces of a trajectory's ``deflection`` [δR, δL, δr], as the faults name them.
+SURFACE_LABELS: tuple[tuple[str, str], ...] = (
+    ("right_elevon", "δR (right elevon)"),
+    ("left_elevon", "δL (left elevon)"),
+    ("rudder", "δr (rudder)"),
+)
+
+
+def fault_of(options: Mapping[str, Any]) -> dict[str, Any] | None:
+    """A scenario's actuator fault (its ``fault`` option with the onset and surface resolved),
+    or None without one."""
+    f = options.get("fault") or {}
+    if f.get("kind", "none") == "none":
+        return None
+    return {**f, "surface": f.get("surface", "right_elevon"), "onset": float(f.get("onset", 0.0))}
+
+
+def describe_fault(options: Mapping[str, Any]) -> str:
+    """``"stuck left_elevon (+5°) from t_f = 2 s, delay 3 steps (30 ms)"``: the fault and the
+    delay of a scenario, for a title; ``""`` with neither."""
+    parts = []
+    f = fault_of(options)
+    if f is not None:
+        detail = {
+            "effectiveness": f"λ = {f.get('effectiveness', 1.0):.3g}",
+            "stuck": f"offset {f.get('offset', 0.0):+.3g}°",
+            "rate_limit": f"ρ = {f.get('rate_factor', 1.0):.3g}",
+        }.get(str(f["kind"]), "")
+        parts.append(f"{f['kind']} {f['surface']} ({detail}) from t_f = {f['onset']:.3g} s")
+    d = int(options.get("delay", 0) or 0)
+    if d:
+        parts.append(f"delay {d} steps ({10 * d} ms)")
+    return ", ".join(parts)
+
 
 def _plt() -> Any:
     import matplotlib
@@ -53,32 +106,45 @@ def tracking_figure(
     path: str | Path,
     title: str,
     onset: float | None = None,
+    fault: Mapping[str, Any] | None = None,
 ) -> None:
     """Writes :func:`build_tracking_figure` to ``path`` (PNG, PDF or SVG by the suffix)."""
-    fig = build_tracking_figure(histories, title, onset)
+    fig = build_tracking_figure(histories, title, onset, fault)
     fig.savefig(path, dpi=110)
     _plt().close(fig)
 
 
 def build_tracking_figure(
-    histories: Mapping[str, Any], title: str, onset: float | None = None
+    histories: Mapping[str, Any],
+    title: str,
+    onset: float | None = None,
+    fault: Mapping[str, Any] | None = None,
 ) -> Any:
-    """p, q, r against their references, the rate errors, the commands and the shift.
+    """p, q, r against their references, the rate errors, the commands, the true surface
+    positions and the shift.
 
     ``histories`` maps a controller name to an :class:`~hsv_env.evaluation.EpisodeResult` with a
     trajectory, all of the same scenario. Columns: rate and reference (deg/s), error ω − ω_ref
-    (deg/s), command (deg); a bottom row shows the shift r(t) (m) and each controller's RMS error.
-    The onset t0 is marked in every panel. Curves of :data:`UNBOUNDED` controllers (the trim hold,
-    which diverges) are drawn but do not set the axis limits, unless nothing else is plotted.
+    (deg/s), command (deg); a fourth row shows the true positions of the three surfaces δR, δL,
+    δr (deg; the faulty one's panel titled with its fault), a bottom row the shift r(t) (m) and
+    each controller's RMS error. The shift onset t0 is marked in every panel (dotted), the fault
+    onset t_f of ``fault`` (the scenario's ``fault`` option, :func:`fault_of`) too (dash-dotted,
+    red). Curves of :data:`UNBOUNDED` controllers (the trim hold, which diverges) are drawn but
+    do not set the axis limits, unless nothing else is plotted.
     """
     plt = _plt()
     names = list(histories)
     bounded = [n for n in names if n not in UNBOUNDED] or names
-    first = histories[names[0]].trajectory
-    fig, axes = plt.subplots(
-        4, 3, figsize=(15, 10), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1, 0.8]}
+    # the reference and the shift from the longest flight (the others may end early)
+    first = max((histories[n].trajectory for n in names), key=lambda tr: len(tr["t"]))
+    fig, axes_all = plt.subplots(
+        5, 3, figsize=(15, 12.5), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1, 0.9, 0.8]}
     )
-    colors = {n: f"C{i}" for i, n in enumerate(names)}
+    styles = entry_styles(names)
+    colors = {n: styles[n]["color"] for n in names}
+    lstyle = {n: styles[n]["ls"] for n in names}
+    surf_axes = axes_all[3]
+    axes = np.vstack([axes_all[:3], axes_all[4:]])
     for i, axis in enumerate("pqr"):
         ref = np.degrees(first["rate_ref"][:, i])
         ax_r, ax_e, ax_u = axes[i]
@@ -88,9 +154,10 @@ def build_tracking_figure(
             label = LABELS.get(n, n)
             rate = np.degrees(tr["rate"][:, i])
             err = np.degrees(tr["rate"][:, i] - tr["rate_ref"][:, i])
-            ax_r.plot(tr["t"], rate, lw=1, color=colors[n], label=label)
-            ax_e.plot(tr["t"], err, lw=1, color=colors[n], label=label)
-            ax_u.plot(tr["t"], tr["action"][:, i] * 20.0, lw=1, color=colors[n], label=label)
+            ax_r.plot(tr["t"], rate, lw=1, color=colors[n], ls=lstyle[n], label=label)
+            ax_e.plot(tr["t"], err, lw=1, color=colors[n], ls=lstyle[n], label=label)
+            ax_u.plot(tr["t"], tr["action"][:, i] * 20.0, lw=1, color=colors[n], ls=lstyle[n],
+                      label=label)  # fmt: skip
         rates = [np.degrees(histories[n].trajectory["rate"][:, i]) for n in bounded]
         errs = [
             np.degrees(
@@ -106,6 +173,21 @@ def build_tracking_figure(
         ax_r.set_ylabel(f"{axis} (deg/s)")
         ax_e.set_ylabel(f"e_{axis} = {axis} − {axis}_ref (deg/s)")
         ax_u.set_ylabel(f"δ{'aer'[i]} command (deg)")
+    for j, (surface, name) in enumerate(SURFACE_LABELS):
+        ax = surf_axes[j]
+        for n in names:
+            tr = histories[n].trajectory
+            if "deflection" in tr:
+                ax.plot(tr["t"], np.degrees(tr["deflection"][:, j]), lw=1, color=colors[n],
+                        ls=lstyle[n], label=LABELS.get(n, n))  # fmt: skip
+        ax.set_ylim(*axis_limits([np.degrees(histories[n].trajectory["deflection"][:, j])
+                                  for n in bounded if "deflection" in histories[n].trajectory]))  # fmt: skip
+        ax.set_ylabel(f"{name.split()[0]} true position (deg)")
+        if fault is not None and fault.get("surface") == surface:
+            ax.set_title(f"{name}: {fault['kind']} from t_f = {float(fault['onset']):.3g} s",
+                         fontsize=9, color="tab:red")  # fmt: skip
+        else:
+            ax.set_title(name, fontsize=9)
     ax_s, ax_m, ax_blank = axes[3]
     for j, (comp, ls) in enumerate(zip(("Δx", "Δy", "Δz"), ("-", "--", ":"), strict=True)):
         ax_s.plot(first["t"], first["shift"][:, j], lw=1.4, ls=ls, label=comp)
@@ -117,7 +199,7 @@ def build_tracking_figure(
     }
     for n in names:
         ax_m.semilogy(histories[n].trajectory["t"], np.maximum(norms[n], 1e-5), lw=1,
-                      color=colors[n], label=LABELS.get(n, n))  # fmt: skip
+                      color=colors[n], ls=lstyle[n], label=LABELS.get(n, n))  # fmt: skip
     top = max(float(np.nanmax(norms[n])) for n in bounded)
     low = min(float(np.nanpercentile(norms[n], 5)) for n in bounded)
     ax_m.set_ylim(max(low / 2, 1e-5), max(2 * top, 1e-4))
@@ -138,56 +220,76 @@ def build_tracking_figure(
     if any(n in UNBOUNDED for n in names) and len(bounded) < len(names):
         lines.append("trim hold: axes clipped to the controllers' range")
     ax_blank.text(0.0, 1.0, "\n".join(lines), va="top", family="monospace", fontsize=9)
-    for ax in axes.ravel():
+    t_f = None if fault is None else float(fault["onset"])
+    for ax in axes_all.ravel():
         if ax is ax_blank:
             continue
         ax.grid(alpha=0.3)
         if onset is not None:
             ax.axvline(onset, color="k", ls=":", lw=1)
+        if t_f is not None:
+            ax.axvline(t_f, color="tab:red", ls="-.", lw=1)
     if onset is not None:
         axes[0, 0].annotate(
             f"shift onset t0 = {onset:.2f} s", xy=(onset, 1.0), xycoords=("data", "axes fraction"),
             xytext=(3, -10), textcoords="offset points", fontsize=8,
         )  # fmt: skip
+    if t_f is not None:
+        axes[0, 1].annotate(
+            f"fault onset t_f = {t_f:.2f} s", xy=(t_f, 1.0), xycoords=("data", "axes fraction"),
+            xytext=(3, -10), textcoords="offset points", fontsize=8, color="tab:red",
+        )  # fmt: skip
     axes[0, 0].legend(fontsize=7, loc="lower left")
     for ax in axes[3, :2]:
         ax.set_xlabel("t (s)")
-    axes[2, 2].set_xlabel("t (s)")
-    axes[2, 2].xaxis.set_tick_params(labelbottom=True)
+    ax_blank.set_xlabel("")
+    surf_axes[2].set_xlabel("t (s)")
+    surf_axes[2].xaxis.set_tick_params(labelbottom=True)
     fig.suptitle(title)
     fig.tight_layout()
     return fig
 
 
 def boxplot(
-    results: Mapping[str, Sequence[Any]], path: str | Path, severities: Sequence[str]
+    results: Mapping[str, Sequence[Any]],
+    path: str | Path,
+    severities: Sequence[str],
+    group: str = "severity",
 ) -> None:
     """Writes :func:`build_boxplot` to ``path``."""
-    fig = build_boxplot(results, severities)
+    fig = build_boxplot(results, severities, group)
     fig.savefig(path, dpi=110)
     _plt().close(fig)
 
 
-def build_boxplot(results: Mapping[str, Sequence[Any]], severities: Sequence[str]) -> Any:
-    """RMS rate error (deg/s, log scale) per severity and controller, with each box's success %.
+def build_boxplot(
+    results: Mapping[str, Sequence[Any]], severities: Sequence[str], group: str = "severity"
+) -> Any:
+    """RMS rate error (deg/s, log scale) per group and controller, with each box's success %.
 
     ``results`` maps a controller name to its episode results; failed episodes are included in the
     box with the metrics of the steps they flew, and counted in the success % written above it.
+    ``group``: the result attribute of the panels (``severity``; ``fault_kind`` on the faults
+    suite), in the order of ``severities``. The entries' names stand below the boxes, rotated
+    and right-aligned so that long names do not overlap.
     """
     plt = _plt()
-    sevs = [s for s in severities if any(r.severity == s for rs in results.values() for r in rs)]
-    fig, axes = plt.subplots(1, len(sevs), figsize=(4 * len(sevs), 4.4), squeeze=False)
+    sevs = [
+        s for s in severities if any(getattr(r, group) == s for rs in results.values() for r in rs)
+    ]
+    width = max(4.0, 0.42 * len(results) + 1.2)
+    fig, axes = plt.subplots(1, len(sevs), figsize=(width * len(sevs), 5.6), squeeze=False)
     for ax, sev in zip(axes[0], sevs, strict=True):
         data, success = [], []
         for rs in results.values():
-            eps = [r for r in rs if r.severity == sev]
+            eps = [r for r in rs if getattr(r, group) == sev]
             data.append([r.metrics["rms"] for r in eps])
             success.append(100.0 * sum(r.success for r in eps) / max(len(eps), 1))
         ax.boxplot(data, tick_labels=[LABELS.get(c, c) for c in results], showfliers=True)
         ax.set_yscale("log")
         ax.set_title(f"{sev} ({len(data[0])} episodes)", pad=16)
         ax.set_ylabel("RMS rate error (deg/s)")
-        ax.tick_params(axis="x", rotation=45)
+        plt.setp(ax.get_xticklabels(), rotation=40, ha="right", rotation_mode="anchor", fontsize=7)
         ax.grid(alpha=0.3)
         for k, s in enumerate(success, start=1):
             ax.text(
@@ -214,18 +316,24 @@ def performance_profile(
     metric: str = "rms_after_onset",
     labels: Mapping[str, str] | None = None,
     note: str | None = None,
+    group: str = "severity",
 ) -> None:
-    """Per severity, the fraction of episodes with ``metric`` ≤ τ against τ (log axis), one
-    curve per entry (the performance profile of Agarwal et al., NeurIPS 2021)."""
+    """Per severity (per ``group``, a result attribute: ``fault_kind`` on the faults suite),
+    the fraction of episodes with ``metric`` ≤ τ against τ (log axis), one curve per entry in a
+    style of its own (:func:`entry_styles`; the performance profile of Agarwal et al.,
+    NeurIPS 2021)."""
     plt = _plt()
     labels = labels or LABELS
-    sevs = [s for s in severities if any(r.severity == s for rs in results.values() for r in rs)]
+    styles = entry_styles(list(results))
+    sevs = [
+        s for s in severities if any(getattr(r, group) == s for rs in results.values() for r in rs)
+    ]
     fig, axes = plt.subplots(
         1, len(sevs), figsize=(3.6 * len(sevs), 3.4), sharey=True, squeeze=False
     )
     for ax, sev in zip(axes[0], sevs, strict=True):
         vals = {
-            n: np.sort([r.metrics[metric] for r in rs if r.severity == sev])
+            n: np.sort([r.metrics[metric] for r in rs if getattr(r, group) == sev])
             for n, rs in results.items()
         }
         finite = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in vals.values()])
@@ -233,7 +341,7 @@ def performance_profile(
         tau = np.geomspace(lo, hi, 300)
         for n, v in vals.items():
             frac = np.searchsorted(v, tau, side="right") / max(len(v), 1)
-            ax.plot(tau, frac, label=labels.get(n, n), lw=1.4, ls="--" if n == "oracle" else "-")
+            ax.plot(tau, frac, label=labels.get(n, n), lw=1.4, **styles[n])
         ax.set_xscale("log")
         ax.set_xlabel(f"τ ({metric}, °/s)")
         ax.set_title(sev)
@@ -253,16 +361,18 @@ def paired_difference_plot(
     severities: Sequence[str],
     title: str,
     note: str | None = None,
+    group: str = "severity",
 ) -> None:
-    """Per severity, each entry's paired difference to the reference (mean and 95 % interval;
-    rows of :func:`hsv_env.statistics.paired_table`), the oracle's marked as the floor."""
+    """Per severity (per ``group``, a row key: ``fault`` for the faults suite's rows), each
+    entry's paired difference to the reference (mean and 95 % interval; rows of
+    :func:`hsv_env.statistics.paired_table`), the oracle's marked as the floor."""
     plt = _plt()
-    sevs = [s for s in severities if any(r["severity"] == s for r in rows)]
+    sevs = [s for s in severities if any(r[group] == s for r in rows)]
     fig, axes = plt.subplots(
         1, len(sevs), figsize=(3.6 * len(sevs), 3.6), sharey=True, squeeze=False
     )
     for ax, sev in zip(axes[0], sevs, strict=True):
-        rs = [r for r in rows if r["severity"] == sev and not r.get("reference")]
+        rs = [r for r in rows if r[group] == sev and not r.get("reference")]
         y = np.arange(len(rs))
         for i, r in enumerate(rs):
             lo, hi = r["diff_ci"]
@@ -282,7 +392,7 @@ def paired_difference_plot(
         ax.axvline(0.0, color="k", lw=0.8)
         ax.set_yticks(y, [str(r.get("label", r["entry"])) + (" (floor)" if r.get("floor") else "") for r in rs],
                       fontsize=7)  # fmt: skip
-        ref = next((r for r in rows if r["severity"] == sev and r.get("reference")), None)
+        ref = next((r for r in rows if r[group] == sev and r.get("reference")), None)
         ax.set_xscale("symlog", linthresh=0.005)
         ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} (°/s)",
                       fontsize=8)  # fmt: skip

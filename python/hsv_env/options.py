@@ -71,6 +71,20 @@ __all__ = [
 ]
 
 
+def _options_help() -> str:
+    parts = []
+    for section, keys in RESET_OPTIONS.items():
+        items = ", ".join(f"{k} ({unit})" if unit and unit != "-" else k
+                          for k, (_f, _kind, unit, _doc) in keys.items())  # fmt: skip
+        parts.append(items if not section else f"{section} {{{items}}}")
+    return "; ".join(parts)
+
+
+#: Every ``reset(options=...)`` key with its unit, one line for a command's ``--help``:
+#: ``severity, conditions, delay (steps), ...; shift {profile, vector (m), ...}; fault {...}``.
+RESET_OPTIONS_HELP: str = _options_help()
+
+
 def reset_options_table() -> str:
     """The ``reset(options=...)`` keys as a Markdown table (the README's, generated)."""
     rows = ["| option | kind | unit | meaning |", "|---|---|---|---|"]

@@ -11,9 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hsv_env import entries, figures, open_loop
 from hsv_env import evaluation as ev
-from hsv_env import figures, open_loop
 from hsv_env.cli import scenario
+from hsv_env.options import RESET_OPTIONS
 
 ROOT = Path(__file__).resolve().parents[2]
 OPTIONS = {
@@ -132,7 +133,7 @@ def test_every_option_documents_its_default() -> None:
 def test_tracking_figure_has_error_panels_and_clips_the_trim_hold() -> None:
     hist = scenario.fly(scenario.resolve(DIVERGING, 0), ["tsmc", "trim_hold"])
     fig = figures.build_tracking_figure(hist, "test", onset=2.0)
-    axes = np.array(fig.axes).reshape(4, 3)
+    axes = np.array(fig.axes).reshape(5, 3)[[0, 1, 2, 4]]  # row 3: the surfaces
     tsmc, hold = hist["tsmc"].trajectory, hist["trim_hold"].trajectory
     for i in range(3):
         lo, hi = axes[i, 0].get_ylim()
@@ -151,6 +152,46 @@ def test_tracking_figure_has_error_panels_and_clips_the_trim_hold() -> None:
     assert "shift" in axes[3, 0].get_ylabel()
     text = " ".join(t.get_text() for t in axes[3, 2].texts)
     assert "trim hold" in text and "failed" in text
+
+
+FAULTED = {**OPTIONS, "fault": {"kind": "stuck", "surface": "left_elevon", "onset": 2.5,
+                                 "offset": 1.0}, "delay": 3}  # fmt: skip
+
+
+def test_fault_figure_marks_the_fault_and_plots_the_true_surfaces(tmp_path: Path) -> None:
+    sc = scenario.resolve(FAULTED, 0)
+    title = scenario.default_title(sc)
+    assert "stuck left_elevon (offset +1°) from t_f = 2.5 s" in title
+    assert "delay 3 steps (30 ms)" in title
+    hist = scenario.fly(sc, ["tsmc_smdo"])
+    fig = figures.build_tracking_figure(hist, title, figures.onset_of(sc), figures.fault_of(sc))
+    axes = np.array(fig.axes).reshape(5, 3)
+    surf = axes[3]
+    assert [a.get_title().split(":")[0] for a in surf] == [n for _, n in figures.SURFACE_LABELS]
+    assert "stuck" in surf[1].get_title() and "stuck" not in surf[0].get_title()
+    tr = hist["tsmc_smdo"].trajectory
+    dl = surf[1].get_lines()[0].get_ydata()
+    assert np.allclose(dl, np.degrees(tr["deflection"][:, 1]))  # the true position, not the command
+    late = tr["t"] >= 2.5 + 0.5  # after the lag (tau 0.02 s): the stuck surface holds one position
+    assert np.ptp(dl[late]) < 1e-3 < np.ptp(np.degrees(tr["deflection"][late, 0]))
+    for ax in axes.ravel()[:-1]:  # the fault onset in every panel but the text
+        assert any(np.allclose(ln.get_xdata(), 2.5) for ln in ax.get_lines()), ax.get_ylabel()
+
+
+def test_help_lists_every_reset_option() -> None:
+    text = " ".join(run_cli("--help").stdout.split())
+    for keys in RESET_OPTIONS.values():
+        for key in keys:
+            assert key in text, key
+    assert "fault {kind, surface, onset (s)" in text and "delay (steps)" in text
+
+
+def test_entry_styles_tell_every_entry_apart() -> None:
+    names = [*entries.NAMES, "runs/a", "runs/b", "mine:policy"]
+    styles = figures.entry_styles(names)
+    assert len(names) >= 14
+    assert len({(v["color"], v["ls"]) for v in styles.values()}) == len(names)
+    assert figures.entry_styles(["oracle"]) == {"oracle": styles["oracle"]}  # same in every figure
 
 
 def test_boxplot_shows_success_percent() -> None:

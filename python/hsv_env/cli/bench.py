@@ -101,10 +101,15 @@ def boxplot(results: dict[str, list[ev.EpisodeResult]], path: Path) -> None:
 
 
 def tracking_plot(
-    histories: dict[str, ev.EpisodeResult], path: Path, title: str, onset: float | None = None
+    histories: dict[str, ev.EpisodeResult],
+    path: Path,
+    title: str,
+    onset: float | None = None,
+    fault: dict[str, Any] | None = None,
 ) -> None:
-    """Tracking, errors, commands and shift of one scenario (:func:`hsv_env.figures.tracking_figure`)."""
-    figures.tracking_figure(histories, path, title, onset)
+    """Tracking, errors, commands, surfaces and shift of one scenario
+    (:func:`hsv_env.figures.tracking_figure`)."""
+    figures.tracking_figure(histories, path, title, onset, fault)
 
 
 def learning_curve(meta_path: Path, path: Path) -> bool:
@@ -286,7 +291,7 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--single", action="store_true",
                    help="run episodes one by one through the single env instead of the batch")  # fmt: skip
     p.add_argument("--track-episode", metavar="ID",
-                   help="suite episode id for tracking.png (default: the first moderate one)")  # fmt: skip
+                   help="suite episode id for tracking.png (default: the first moderate one; on the faults suite the first stuck surface)")  # fmt: skip
     p.add_argument("--update-readme", type=Path, action="append", default=[], metavar="FILE",
                    help="paste the tables into this file (repeatable): the full paired tables between "
                         "<!-- bench:start --> and <!-- bench:end -->, the compact one between the "
@@ -312,6 +317,9 @@ def _main(argv: list[str] | None = None) -> int:
         track = next((e for e in eps if e["id"] == a.track_episode), None)
         if track is None:
             raise UsageError(f"--track-episode: no episode {a.track_episode!r} in the suite")
+    elif suite.get("group_key") == "fault":  # a faulted episode: the fault is what it shows
+        track = next((e for e in eps if e.get("fault") == "stuck"),
+                     next((e for e in eps if e.get("fault", "none") != "none"), eps[0]))  # fmt: skip
     else:
         track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
     block = ("bench-faults" if suite.get("group_key") == "fault"
@@ -430,11 +438,20 @@ def _main(argv: list[str] | None = None) -> int:
         out.path(o / "paired.json").write_text(json.dumps(flat, indent=1))
         _write_rows([{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()} for r in flat],
                     out.path(o / "paired.csv"))  # fmt: skip
-        figures.performance_profile(results, out.path(o / "performance_profile.png"), ev.SEVERITIES,
-                                    f"Performance profile, {title}", note=note)  # fmt: skip
-        figures.paired_difference_plot(paired, out.path(o / "paired_difference.png"), ev.SEVERITIES,
-                                       f"Paired difference to {LABELS.get(a.reference, a.reference)}, {title}",
-                                       note=note)  # fmt: skip
+        by_fault = suite.get("group_key") == "fault"  # the faults suite: panels per fault kind
+        panels = list(_core.FAULT_KINDS) if by_fault else list(ev.SEVERITIES)
+        figures.performance_profile(results, out.path(o / "performance_profile.png"), panels,
+                                    f"Performance profile, {title}", note=note,
+                                    group="fault_kind" if by_fault else "severity")  # fmt: skip
+        paired_rows = (
+            ev.paired_groups(results, a.reference, floor, "fault")[0][4] if by_fault else paired
+        )
+        for r in paired_rows:
+            r.setdefault("label", LABELS.get(r["entry"], r["entry"]))
+        figures.paired_difference_plot(paired_rows, out.path(o / "paired_difference.png"), panels,
+                                       f"Paired difference to {LABELS.get(a.reference, a.reference)}"
+                                       + (" (on the episodes both fly)" if by_fault else "") + f", {title}",
+                                       note=note, group="fault" if by_fault else "severity")  # fmt: skip
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1))
         # what each entry is: one of the registry's, or a --policy path as given
@@ -450,10 +467,13 @@ def _main(argv: list[str] | None = None) -> int:
         ]  # fmt: skip
         _write_rows(ep_rows, out.path(o / "episodes.csv"))
         out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
-        boxplot(results, out.path(o / "rms_boxplot.png"))
+        figures.boxplot(results, out.path(o / "rms_boxplot.png"), panels,
+                        "fault_kind" if by_fault else "severity")  # fmt: skip
+        fault_text = figures.describe_fault(track["options"])
         tracking_plot(
-            hist, out.path(o / "tracking.png"), f"Tracking, episode {track['id']}",
-            figures.onset_of(track["options"]),
+            hist, out.path(o / "tracking.png"),
+            f"Tracking, episode {track['id']}" + (f": {fault_text}" if fault_text else ""),
+            figures.onset_of(track["options"]), figures.fault_of(track["options"]),
         )  # fmt: skip
         runs = [Path(q) for q in a.policy if (Path(q) / "metadata.json").is_file()]
         if a.run_dir is not None or runs:  # the run one names, else one's own policy's run

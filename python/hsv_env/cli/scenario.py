@@ -4,8 +4,9 @@
 as a JSON object or as the path of a JSON file; every key left out is drawn with ``--seed``. The
 scenario is resolved once and every controller flies exactly that episode. Output:
 
-- ``--plot PNG``: p, q, r against their references, the errors ω − ω_ref, the commands and the
-  shift r(t), with the onset marked (:func:`hsv_env.figures.tracking_figure`);
+- ``--plot PNG``: p, q, r against their references, the errors ω − ω_ref, the commands, the true
+  surface positions δR, δL, δr and the shift r(t), with the shift onset and the fault onset
+  marked and the fault and delay in the title (:func:`hsv_env.figures.tracking_figure`);
 - ``--csv CSV``: one row per controller and control step (t = 0 is the reset) with the columns
   ``controller,t,p,q,r,p_ref,q_ref,r_ref,da,de,dr,e_p,e_q,e_r,dx,dy,dz`` in SI units: t in s, rates
   and errors in rad/s, the commanded virtual deflections in rad, the shift in m;
@@ -139,26 +140,36 @@ def metrics_table(histories: Mapping[str, Any], onset: float | None) -> str:
 
 
 def default_title(scenario: Mapping[str, Any]) -> str:
+    """The shift, the reference, the actuator fault and the transport delay of a scenario."""
+    from ..figures import describe_fault
+
     sh = scenario.get("shift") or {}
     ref = (scenario.get("reference") or {}).get("kind", "?")
     if sh.get("profile", "none") == "none":
-        return f"No shift, {ref} reference"
-    vec = ", ".join(f"{v:.3g}" for v in sh["vector"])
-    return f"{sh['profile']} shift r̄ = [{vec}] m from t0 = {sh['onset']:.3g} s, {ref} reference"
+        text = f"No shift, {ref} reference"
+    else:
+        vec = ", ".join(f"{v:.3g}" for v in sh["vector"])
+        text = f"{sh['profile']} shift r̄ = [{vec}] m from t0 = {sh['onset']:.3g} s, {ref} reference"
+    fault = describe_fault(scenario)
+    return f"{text}\n{fault}" if fault else text
 
 
 def _parser() -> argparse.ArgumentParser:
+    from ..options import RESET_OPTIONS_HELP
+
     p = argparse.ArgumentParser(
         prog="python -m hsv_env.scenario",
         description="Fly one custom HSVCentroid-v0 scenario with several controllers and plot "
-        "p, q, r against their references, with error panels, the onset and the shift.",
-        formatter_class=HelpFormatter,
+        "p, q, r against their references, with error panels, the commands, the true surface "
+        "positions and the shift, the shift and fault onsets marked.",
+        epilog="example, a stuck left elevon and a 30 ms delay: python -m hsv_env.scenario "
+        "--options '{\"fault\": {\"kind\": \"stuck\", \"surface\": \"left_elevon\", \"onset\": 2.0, "
+        "\"offset\": 5.0}, \"delay\": 3}' --plot fault.png",
+        formatter_class=HelpFormatter, allow_abbrev=False,
     )  # fmt: skip
     p.add_argument("--options", required=True, metavar="JSON|FILE",
-                   help="reset options as a JSON object or the path of a JSON file: severity, "
-                        "shift {profile, vector (m), onset (s), ramp_time (s), frequency (Hz)}, "
-                        "reference {kind, amplitude (deg/s), frequency (Hz), phase (rad)}, initial, "
-                        "... (keys left out are drawn with --seed; required)")  # fmt: skip
+                   help="reset options as a JSON object or the path of a JSON file (keys left out "
+                        f"are drawn with --seed; required): {RESET_OPTIONS_HELP}")  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS), metavar="NAME",
                    help=f"controllers to fly, any of {', '.join(CONTROLLERS)}, space- or comma-separated "
                         f"({', '.join(LEARNED)} need the train extra)")  # fmt: skip
@@ -171,7 +182,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
                    help="a policy of one's own, flown as an entry labelled with PATH: a training run "
                         "dir or a model .zip with its sidecar (repeatable)")  # fmt: skip
-    p.add_argument("--title", help="figure title (default: a description of the shift)")
+    p.add_argument(
+        "--title", help="figure title (default: the shift, the reference, the fault and the delay)"
+    )
     return p
 
 
@@ -194,7 +207,7 @@ def _main(argv: Sequence[str] | None = None) -> int:
     except UsageError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    from ..figures import onset_of, tracking_figure
+    from ..figures import fault_of, onset_of, tracking_figure
 
     onset = onset_of(scenario)
     written: list[Path] = []
@@ -202,7 +215,8 @@ def _main(argv: Sequence[str] | None = None) -> int:
         with Outputs() as out:  # both files, or neither
             if a.plot is not None:
                 title = a.title or default_title(scenario)
-                tracking_figure(histories, out.path(a.plot, "--plot"), title, onset)
+                tracking_figure(histories, out.path(a.plot, "--plot"), title, onset,
+                                fault_of(scenario))  # fmt: skip
                 written.append(a.plot)
             if a.csv is not None:
                 ev.write_tracking_csv(histories, out.path(a.csv, "--csv"))
