@@ -27,6 +27,12 @@ nav:
   - Zero-input experiment: zero-input.md
   - API reference: api.md
   - Changelog: changelog.md
+exclude_docs: |
+  hooks.py
+hooks:
+  - docs/hooks.py
+extra_css:
+  - stylesheets/extra.css
 not_in_nav: |
   /campaigns/**
   /learned/**

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.bench``: the command :mod:`hsv_env.cli.bench`."""
+"""``python -m hsv_env.bench``: the command [`hsv_env.cli.bench`][hsv_env.cli.bench]."""
 
 from .cli.bench import main
 

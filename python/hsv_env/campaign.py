@@ -1,4 +1,4 @@
-"""``python -m hsv_env.campaign``: the command :mod:`hsv_env.cli.campaign`."""
+"""``python -m hsv_env.campaign``: the command [`hsv_env.cli.campaign`][hsv_env.cli.campaign]."""
 
 from .cli.campaign import main
 

@@ -1,11 +1,11 @@
 """Ray for the campaign and tuning commands: a local instance bound to the loopback interface, or
 a cluster the user runs.
 
-Ray has no authentication: anyone who reaches its ports can submit work. :func:`init` without an
+Ray has no authentication: anyone who reaches its ports can submit work. [`init`][hsv_env.cluster.init] without an
 address therefore starts a local Ray whose every server (GCS, raylet, workers, runtime-env agent)
 listens on 127.0.0.1 only, with no dashboard. Ray binds its servers to the node IP address, and
 on Linux it replaces a loopback ``_node_ip_address`` by the machine's routable address unless
-``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` (Ray's switch for single-machine instances); :func:`init`
+``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` (Ray's switch for single-machine instances); [`init`][hsv_env.cluster.init]
 sets both, for the Ray versions that ``pyproject.toml`` allows. A cluster joined with an address
 (``--address``) is the user's: its network exposure and access control are theirs to secure
 (docs/security.md).
@@ -25,7 +25,7 @@ _saved: list[tuple[str | None, Any]] = []
 
 
 def start_local(num_cpus: int | None = None, **kwargs: Any) -> None:
-    """Starts a local Ray of ``num_cpus`` CPUs (default: all) listening on :data:`LOOPBACK` only."""
+    """Starts a local Ray of ``num_cpus`` CPUs (default: all) listening on [`LOOPBACK`][hsv_env.cluster.LOOPBACK] only."""
     previous = os.environ.get(LOCAL_ONLY_ENV)
     os.environ[LOCAL_ONLY_ENV] = "0"  # inherited by the GCS, the raylet and every worker
     import ray
@@ -58,7 +58,7 @@ def _restore() -> None:
 
 def init(address: str | None = None, num_cpus: int | None = None, **kwargs: Any) -> bool:
     """Connects to Ray: to the cluster at ``address``, or a new local instance on the loopback
-    interface (:func:`start_local`). Returns whether this call started Ray (and :func:`shutdown`
+    interface ([`start_local`][hsv_env.cluster.start_local]). Returns whether this call started Ray (and [`shutdown`][hsv_env.cluster.shutdown]
     should stop it); an instance already running is used as it is."""
     import ray
 
@@ -72,7 +72,7 @@ def init(address: str | None = None, num_cpus: int | None = None, **kwargs: Any)
 
 
 def shutdown() -> None:
-    """Stops Ray and undoes :func:`start_local`'s settings."""
+    """Stops Ray and undoes [`start_local`][hsv_env.cluster.start_local]'s settings."""
     import ray
 
     ray.shutdown()

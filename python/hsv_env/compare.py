@@ -1,4 +1,4 @@
-"""``python -m hsv_env.compare``: the command :mod:`hsv_env.cli.compare`."""
+"""``python -m hsv_env.compare``: the command [`hsv_env.cli.compare`][hsv_env.cli.compare]."""
 
 from .cli.compare import main
 

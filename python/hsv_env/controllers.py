@@ -4,7 +4,7 @@ network, TSMC + sliding-mode disturbance observer, and incremental nonlinear dyn
 
 Each is a policy with the interface of a trained one: ``reset()`` and ``__call__(obs) -> action``
 (normalised [δa, δe, δr]/20° in [-1, 1]), plus ``batched(n)`` for the vector env. They decode the
-observation (:func:`hsv_env.decode_observation`) and use only it and the nominal affine model
+observation ([`hsv_env.decode_observation`][hsv_env.decode_observation]) and use only it and the nominal affine model
 f(x), G(x) of docs/model.md §6.4 computed from the observed state; they never see the true shift or
 inertia (a privileged observation's shift entries are ignored). Gains are keyword arguments;
 ``gains()`` lists them with their values; see the module docs of ``src/controllers/*.rs`` for
@@ -41,7 +41,7 @@ def _obs32(obs: Any, ndim: int) -> np.ndarray:
 
 
 class SlidingModeController:
-    """A Rust sliding-mode controller by name (one of :data:`NAMES`)."""
+    """A Rust sliding-mode controller by name (one of `NAMES`)."""
 
     kind: str = ""
 
@@ -170,7 +170,7 @@ def _truth_source(env: Any, what: str) -> Any:
 
 def _env_core(env: Any, what: str) -> Any:
     """The core ``Env`` or ``EnvBatch`` behind ``env`` (a core object itself, an
-    :class:`~hsv_env.envs.HSVCentroidEnv` or :class:`~hsv_env.vector.HSVCentroidVectorEnv`, or
+    [`HSVCentroidEnv`][hsv_env.envs.HSVCentroidEnv] or [`HSVCentroidVectorEnv`][hsv_env.vector.HSVCentroidVectorEnv], or
     a wrapper of one)."""
     if isinstance(env, (_core.Env, _core.EnvBatch)):
         return env
@@ -192,12 +192,12 @@ class Oracle:
     first action and plans again from the shifted plan. It sees no sensor noise. Listed in every
     table, never ranked: each entry's excess over it is the room left to win.
 
-    It is built with the env it flies: an :class:`~hsv_env.envs.HSVCentroidEnv` (or a wrapper
-    of it), an :class:`~hsv_env.vector.HSVCentroidVectorEnv` (one planner per sub-env, planned
+    It is built with the env it flies: an [`HSVCentroidEnv`][hsv_env.envs.HSVCentroidEnv] (or a wrapper
+    of it), an [`HSVCentroidVectorEnv`][hsv_env.vector.HSVCentroidVectorEnv] (one planner per sub-env, planned
     in parallel with the GIL released) or a core ``Env``/``EnvBatch``. Unbound (``Oracle()``,
-    ``make("oracle")``), it is a recipe: :meth:`for_env` binds a copy, which is what the suite
-    runners of :mod:`hsv_env.evaluation` do with the env they create; calling an unbound oracle
-    raises. Keyword settings are those of ``_core.PLANNER_KEYS`` (:meth:`settings` lists them).
+    ``make("oracle")``), it is a recipe: [`for_env`][hsv_env.controllers.Oracle.for_env] binds a copy, which is what the suite
+    runners of [`hsv_env.evaluation`][hsv_env.evaluation] do with the env they create; calling an unbound oracle
+    raises. Keyword settings are those of ``_core.PLANNER_KEYS`` ([`settings`][hsv_env.controllers.Oracle.settings] lists them).
 
     >>> from hsv_env import controllers
     >>> from hsv_env.envs import HSVCentroidEnv
@@ -268,9 +268,9 @@ class TSMCOracle:
     entries beat it, and its static allocation cannot fly a stuck elevon).
 
     It is built with the env it flies, whose truth it reads through one accessor,
-    ``env.truth()`` (never through the observation): an :class:`~hsv_env.envs.HSVCentroidEnv`
-    (or a wrapper of it), an :class:`~hsv_env.vector.HSVCentroidVectorEnv` or a core
-    ``EnvBatch``. Unbound (``TSMCOracle()``), it is a recipe: :meth:`for_env` binds a copy.
+    ``env.truth()`` (never through the observation): an [`HSVCentroidEnv`][hsv_env.envs.HSVCentroidEnv]
+    (or a wrapper of it), an [`HSVCentroidVectorEnv`][hsv_env.vector.HSVCentroidVectorEnv] or a core
+    ``EnvBatch``. Unbound (``TSMCOracle()``), it is a recipe: [`for_env`][hsv_env.controllers.TSMCOracle.for_env] binds a copy.
 
     >>> from hsv_env import controllers
     >>> from hsv_env.envs import HSVCentroidEnv
@@ -335,7 +335,7 @@ class TSMCOracle:
         return f"TSMCOracle({', '.join(args)})"
 
 
-#: Every name :func:`make` builds: the ranked controllers, then the privileged ones (the oracle
+#: Every name [`make`][hsv_env.controllers.make] builds: the ranked controllers, then the privileged ones (the oracle
 #: planner and TSMC on the true model, both bound to the env they fly with ``for_env``).
 MAKE_NAMES: tuple[str, ...] = (*NAMES, ORACLE, TSMC_ORACLE)
 
@@ -352,7 +352,7 @@ def make(name: Literal["tsmc_oracle"], preset: str = ..., **gains: Any) -> TSMCO
 @overload
 def make(name: str, preset: str = ..., **gains: Any) -> SlidingModeController: ...
 def make(name: str, preset: str = DEFAULT_PRESET, **gains: Any) -> Any:
-    """A controller by name (one of :data:`MAKE_NAMES`) with a gain preset (``"realistic"`` or
+    """A controller by name (one of `MAKE_NAMES`) with a gain preset (``"realistic"`` or
     ``"ideal"``) and gain overrides (the keys of ``gains()``), e.g.
 
     >>> from hsv_env import controllers

@@ -3,8 +3,8 @@
 An entry is a named way to build a policy for a gain preset: the shipped learned policies, every
 sliding-mode controller of the Rust core (``_core.CONTROLLER_NAMES``, so a controller added to
 the core shows up here without a second list, ``mpc`` included), the trim-hold reference, TSMC on
-the true model (:class:`hsv_env.controllers.TSMCOracle`) and the oracle floor of
-docs/benchmark.md §4 (:class:`hsv_env.controllers.Oracle`, the planner with privileged
+the true model ([`hsv_env.controllers.TSMCOracle`][hsv_env.controllers.TSMCOracle]) and the oracle floor of
+docs/benchmark.md §4 ([`hsv_env.controllers.Oracle`][hsv_env.controllers.Oracle], the planner with privileged
 information, built with the env it flies); the two privileged entries are listed in every
 table, never ranked.
 """
@@ -165,9 +165,9 @@ def is_import_spec(spec: str) -> bool:
 
 def resolve(spec: Any, preset: str = "realistic") -> Any:
     """The policy a user names: a callable ``obs -> action`` as it is; an entry name of
-    :data:`NAMES` (sliding-mode gains of ``preset``); ``"module:callable"``, the object that
+    `NAMES` (sliding-mode gains of ``preset``); ``"module:callable"``, the object that
     names, imported (a class: its no-argument instance); else a training run directory, a model
-    ``.zip`` with its sidecar or a packaged policy name (:func:`hsv_env.policies.load`)."""
+    ``.zip`` with its sidecar or a packaged policy name ([`hsv_env.policies.load`][hsv_env.policies.load])."""
     from pathlib import Path
 
     if callable(spec) and not isinstance(spec, (str, Path)):

@@ -36,14 +36,14 @@ class HSVCentroidEnv(gym.Env):
     ``Box(-1, 1, (3,), float32)``: virtual deflections [δa, δe, δr] / 20°, mixed into right and
     left elevons δR = δe + δa, δL = δe − δa and rudder δr, each limited to ±20° and driven through
     τ = 0.02 s actuators with a 100 °/s rate limit. Finite values outside [-1, 1] are clipped; a
-    NaN, an inf or a wrong shape raises :class:`~hsv_env.errors.InvalidInputError` and changes
+    NaN, an inf or a wrong shape raises [`InvalidInputError`][hsv_env.errors.InvalidInputError] and changes
     nothing.
 
     ## Observation Space
     ``Box(-10, 10, (25,), float32)`` (28 with ``observe_shift=True``): rates, references and their
     derivatives, rate errors, α, β, μ, V, h, Mach, q̄, actual deflections and the previous action,
-    each divided by a fixed scale (see :mod:`hsv_env.observation` for the table and
-    :func:`hsv_env.decode_observation` for the inverse). In the envelope every entry is within ±1.
+    each divided by a fixed scale (see [`hsv_env.observation`][hsv_env.observation] for the table and
+    [`hsv_env.decode_observation`][hsv_env.decode_observation] for the inverse). In the envelope every entry is within ±1.
     The observation is built from the **measured** state of the sensor model
     (docs/benchmark.md §2): noise and a per-episode gyro bias on p, q, r, noise on α, β, μ, V and
     h; Mach and q̄ from the measured V and h through the nominal atmosphere; rate errors =
@@ -63,7 +63,7 @@ class HSVCentroidEnv(gym.Env):
     ## Starting State
     Drawn from the condition set (``conditions``, docs/benchmark.md §2; a name, or a dict of
     custom ranges and sensor levels with altitude weights: docs/env.md "Custom training
-    distributions"; :meth:`set_conditions` changes it for later resets). ``"realistic"`` (the
+    distributions"; [`set_conditions`][hsv_env.envs.HSVCentroidEnv.set_conditions] changes it for later resets). ``"realistic"`` (the
     default): h0 ~ U[26, 42] km, Mach ~ U[11, 18] with V0 = M·a(h0) (USSA-76), α0 ~ U[0, 4]°,
     β0 = 0, μ0 ~ U[−5, 5]°, each of the six aerodynamic coefficient groups × U[0.9, 1.1],
     density × U[0.9, 1.1], gyro noise σ 0.02 °/s with a bias U[−0.01, 0.01] °/s per axis, α, β,
@@ -215,7 +215,7 @@ class HSVCentroidEnv(gym.Env):
         """Sets the condition set of the later resets whose options name none: a name or a
         custom dict, as the ``conditions`` keyword (docs/env.md "Custom training
         distributions"). The current episode and the generator are unchanged; a bad value
-        raises :class:`~hsv_env.errors.InvalidInputError` and changes nothing.
+        raises [`InvalidInputError`][hsv_env.errors.InvalidInputError] and changes nothing.
         ``reset(options={"conditions": ...})`` sets it for one episode instead."""
         self._core.set_conditions(conditions)
         self._kwargs["conditions"] = self._core.conditions()

@@ -1,16 +1,16 @@
 """Exceptions of hsv_env.
 
-Every error raised by the package derives from :class:`HSVError`:
+Every error raised by the package derives from [`HSVError`][hsv_env._core.HSVError]:
 
-- :class:`InvalidInputError` (also a :class:`ValueError`): a configuration value, an option, a
+- [`InvalidInputError`][hsv_env._core.InvalidInputError] (also a `ValueError`): a configuration value, an option, a
   command or an action is out of range, of the wrong type or shape, or unknown. Nothing changed.
-- :class:`NumericalError` (also a :class:`RuntimeError`): a numerical procedure failed, e.g. no
+- [`NumericalError`][hsv_env._core.NumericalError] (also a `RuntimeError`): a numerical procedure failed, e.g. no
   trim exists in the deflection range at the requested flight condition, or the input would make
   the state non-finite.
-- :class:`InternalError` (also a :class:`RuntimeError`): a bug (a Rust panic caught at the
+- [`InternalError`][hsv_env._core.InternalError] (also a `RuntimeError`): a bug (a Rust panic caught at the
   boundary). Please report it.
 
-:class:`HSVError` itself is raised when an object (env, simulator, controller) is used by two
+[`HSVError`][hsv_env._core.HSVError] itself is raised when an object (env, simulator, controller) is used by two
 threads at once: they are not thread-safe.
 
 The classes are created once, by the Rust core (``hsv_env._core``), and re-exported here.
@@ -26,7 +26,7 @@ __all__ = ["HSVError", "InvalidInputError", "NumericalError", "InternalError", "
 
 
 def reject_unknown(keys: Iterable[str], known: Iterable[str], prefix: str = "") -> None:
-    """Raise :class:`InvalidInputError` naming the first key of ``keys`` (sorted) that is not in
+    """Raise [`InvalidInputError`][hsv_env._core.InvalidInputError] naming the first key of ``keys`` (sorted) that is not in
     ``known``, as ``{prefix}{key}: unknown key (known: ...)``."""
     known = tuple(known)
     unknown = sorted(set(keys) - set(known))

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.evaluate``: the command :mod:`hsv_env.cli.evaluate`."""
+"""``python -m hsv_env.evaluate``: the command [`hsv_env.cli.evaluate`][hsv_env.cli.evaluate]."""
 
 from .cli.evaluate import main
 

@@ -2,8 +2,8 @@
 
 A *policy* is a callable ``obs -> action`` (normalised [δa, δe, δr]/20°) with an optional
 ``reset()`` called at the start of every episode. A policy with ``for_env(env)`` (the oracle,
-:class:`hsv_env.controllers.Oracle`) is built with the env it flies: the runners call it with
-their env or batch. Inside a tuning context (:mod:`hsv_env.tuning`) the runners refuse every
+[`hsv_env.controllers.Oracle`][hsv_env.controllers.Oracle]) is built with the env it flies: the runners call it with
+their env or batch. Inside a tuning context (`hsv_env.tuning`) the runners refuse every
 episode that is not a tuning episode. For the batched runner a policy may offer
 ``batched(n)``, returning an object with ``reset()`` and ``__call__(obs[n, dim]) -> actions[n, 3]``;
 otherwise a policy marked ``stateless = True`` is called on the whole batch, and any other policy
@@ -27,13 +27,13 @@ never the measured ones) over the steps flown (k = 1..N):
 - ``saturation``: fraction of steps in which a commanded surface (δe ± δa, δr) is at ±20°;
 - ``success``: the episode ran its full length without leaving the envelope.
 
-Each :class:`EpisodeResult` also names its episode's fault kind, faulty surface (``"none"``
+Each [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] also names its episode's fault kind, faulty surface (``"none"``
 without a fault) and transport delay (control steps), the columns ``fault_kind``,
 ``fault_surface`` and ``delay`` of the bench's ``episodes.csv``, to group by.
 
 A suite result gives, per severity, the success rate and, for every metric, the mean, the IQM
 and the 95th percentile with 95 % bootstrap intervals of the mean and the IQM
-(:mod:`hsv_env.statistics`, docs/benchmark.md §4); failed episodes keep their metrics over the
+([`hsv_env.statistics`][hsv_env.statistics], docs/benchmark.md §4); failed episodes keep their metrics over the
 steps flown.
 """
 
@@ -84,8 +84,8 @@ def cpu_model() -> str:
 
 def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
     """A suite by packaged name (``"public"``), by path to a JSON file, or as a dict; checked
-    (:func:`check_suite`). A missing, corrupt or malformed suite raises
-    :class:`~hsv_env.errors.InvalidInputError` naming it."""
+    ([`check_suite`][hsv_env.evaluation.check_suite]). A missing, corrupt or malformed suite raises
+    [`InvalidInputError`][hsv_env.errors.InvalidInputError] naming it."""
     from .tuning import check_suite_name
 
     if isinstance(suite, dict):
@@ -187,7 +187,7 @@ class EpisodeResult:
     delay: int = 0
 
 
-#: The fields of :class:`EpisodeResult` that name an episode's fault and delay (the columns of
+#: The fields of [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] that name an episode's fault and delay (the columns of
 #: ``episodes.csv`` to group by).
 FAULT_FIELDS = ("fault_kind", "fault_surface", "delay")
 
@@ -252,7 +252,7 @@ def run_episode(
     record: bool = False,
     steps: int = _core.MAX_EPISODE_STEPS,
 ) -> EpisodeResult:
-    """Runs one suite episode single-threaded through :class:`HSVCentroidEnv`."""
+    """Runs one suite episode single-threaded through [`HSVCentroidEnv`][hsv_env.envs.HSVCentroidEnv]."""
     from .tuning import check_episodes
 
     check_episodes([episode], "run_episode")
@@ -401,8 +401,8 @@ def run_suite(
 def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> list[dict[str, Any]]:
     """One row per severity: the success rate and, for every metric ``m``, ``m_mean``,
     ``m_mean_ci_low``/``_high``, ``m_iqm``, ``m_iqm_ci_low``/``_high`` and ``m_p95``
-    (:func:`hsv_env.statistics.group_table`; results with a ``run`` attribute from several
-    training seeds get the intervals of :func:`hsv_env.statistics.runs_episodes_ci`)."""
+    ([`hsv_env.statistics.group_table`][hsv_env.statistics.group_table]; results with a ``run`` attribute from several
+    training seeds get the intervals of [`hsv_env.statistics.runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci])."""
     from .statistics import group_table
 
     return group_table(list(results), METRICS, SEVERITIES, controller=controller)
@@ -414,7 +414,7 @@ def _ci(r: dict[str, Any], m: str, stat: str) -> str:
     return fmt_ci(r[f"{m}_{stat}"], (r[f"{m}_{stat}_ci_low"], r[f"{m}_{stat}_ci_high"]), 3)
 
 
-#: Columns of the per-entry suite table of :func:`summarize` rows (rates °/s, variation °/step).
+#: Columns of the per-entry suite table of [`summarize`][hsv_env.evaluation.summarize] rows (rates °/s, variation °/step).
 SUMMARY_COLUMNS = (
     ("controller", lambda r: str(r["controller"])),
     ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
@@ -431,8 +431,8 @@ SUMMARY_COLUMNS = (
 
 
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table per severity (:func:`hsv_env.statistics.markdown`, the one formatter,
-    with :data:`SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
+    """A markdown table per severity ([`hsv_env.statistics.markdown`][hsv_env.statistics.markdown], the one formatter,
+    with `SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
     bootstrap intervals, p95), the whole-episode RMS and its per-axis means, the peak q error
     after the onset, control variation, saturation."""
     from .statistics import markdown
@@ -540,8 +540,8 @@ def _pooled_ci(r: dict[str, Any], key: str, stat: str) -> str:
 
 
 def pooled_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table of :func:`pooled_rows` (the one formatter,
-    :func:`hsv_env.statistics.markdown`): success, the RMS after the onset (mean and IQM with 95 %
+    """A markdown table of [`pooled_rows`][hsv_env.evaluation.pooled_rows] (the one formatter,
+    [`hsv_env.statistics.markdown`][hsv_env.statistics.markdown]): success, the RMS after the onset (mean and IQM with 95 %
     intervals, p95) and the control variation."""
     from .statistics import markdown
 
@@ -601,7 +601,7 @@ TRACKING_COLUMNS: tuple[str, ...] = (
 
 
 def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
-    """Rows of :data:`TRACKING_COLUMNS` for recorded episode results (SI units)."""
+    """Rows of `TRACKING_COLUMNS` for recorded episode results (SI units)."""
     rows: list[list[Any]] = []
     for name, res in histories.items():
         tr = res.trajectory
@@ -616,7 +616,7 @@ def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
 
 
 def write_tracking_csv(histories: Mapping[str, Any], path: str | Path) -> None:
-    """Writes :func:`tracking_rows` with a header of :data:`TRACKING_COLUMNS`."""
+    """Writes [`tracking_rows`][hsv_env.evaluation.tracking_rows] with a header of `TRACKING_COLUMNS`."""
     with Path(path).open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(TRACKING_COLUMNS)
@@ -661,7 +661,7 @@ def paired_groups(
 ) -> list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]]:
     """The bench's paired tables of ``results`` (entry name → its results on the same episodes)
     against ``reference``, with the excess over ``floor``: ``by="severity"``, one table per shift
-    severity (:func:`hsv_env.statistics.paired_table`); ``by="fault"`` (the ``faults`` suite,
+    severity ([`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table]); ``by="fault"`` (the ``faults`` suite,
     docs/benchmark.md §3.2), per fault kind, per faulty surface (episodes with a fault) and per
     transport delay, paired over the episodes both entries fly, per axis too. Returns, per
     table, ``(group key, title, groups, group labels, rows)``; every row names its group key in
@@ -704,10 +704,10 @@ def paired_groups(
 
 @dataclass
 class Comparison:
-    """What :func:`compare` returns: the paired rows (``rows``, each naming its group key in
+    """What [`compare`][hsv_env.evaluation.compare] returns: the paired rows (``rows``, each naming its group key in
     ``"by"`` and its entry in ``"entry"``, its display name in ``"label"``), per table
     (``tables``: group key, title, groups, group labels, rows), and every entry's episode
-    results (``results``). ``str()`` and :meth:`markdown` give the bench's tables."""
+    results (``results``). ``str()`` and [`markdown`][hsv_env.evaluation.Comparison.markdown] give the bench's tables."""
 
     suite: str
     reference: str
@@ -737,8 +737,8 @@ class Comparison:
         raise InvalidInputError(f"row: no row of {entry!r} in group {group!r}")
 
     def markdown(self) -> str:
-        """The paired tables (:data:`hsv_env.statistics.PAIRED_COLUMNS` per severity, or
-        :data:`hsv_env.statistics.FLOWN_PAIRED_COLUMNS` per fault kind, surface and delay)."""
+        """The paired tables (`hsv_env.statistics.PAIRED_COLUMNS` per severity, or
+        `hsv_env.statistics.FLOWN_PAIRED_COLUMNS` per fault kind, surface and delay)."""
         from . import statistics as st
 
         if [t[0] for t in self.tables] == ["severity"]:
@@ -777,7 +777,7 @@ def compare(
     paired excess over the oracle floor), per shift severity, or on the ``faults`` suite per
     fault kind, faulty surface and delay.
 
-    ``policy`` and each of ``others`` is anything :func:`hsv_env.entries.resolve` takes: a
+    ``policy`` and each of ``others`` is anything `hsv_env.entries.resolve` takes: a
     callable ``obs -> action`` (with an optional ``reset()``; ``stateless = True`` to be called
     on the whole batch), an entry name (``"tsmc_smdo"``), ``"module:callable"``, a training run
     directory, a model ``.zip`` or a packaged policy name. ``reference`` is an entry name (TSMC

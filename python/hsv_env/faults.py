@@ -9,8 +9,8 @@ corners and centre: h0 ∈ {26, 34, 42} km × Mach {11, 18}, and 34 km at Mach 1
 flies ``per_cell`` episodes drawn from ``HSVCentroidFaults-v0`` (shift severity, reference,
 model error, sensors, fault onset and delay as drawn there) with the fault (or the delay) and the initial
 altitude and Mach set: episode k of cell c uses seed ``GRID_SEED_BASE + 100·c + k``, a tuning
-seed (at or above :data:`hsv_env.suites.TUNING_SEED_MIN`), so the grid never touches a shipped
-suite. :func:`run_grid` returns one row per cell and entry with its success count.
+seed (at or above `hsv_env.suites.TUNING_SEED_MIN`), so the grid never touches a shipped
+suite. [`run_grid`][hsv_env.faults.run_grid] returns one row per cell and entry with its success count.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ MAX_VALUES = 32
 
 def check_values(values: Any, kinds: Sequence[str]) -> dict[str, tuple[float, ...]]:
     """``values`` (kind -> list of parameter values) checked: a mapping of the selected
-    ``kinds`` only, each a list of 1 to :data:`MAX_VALUES` finite numbers (not booleans),
+    ``kinds`` only, each a list of 1 to [`MAX_VALUES`][hsv_env.faults.MAX_VALUES] finite numbers (not booleans),
     whole numbers of control steps for ``delay``; each error names ``values.<kind>``."""
     if values is None:
         return {}
@@ -96,7 +96,7 @@ def cells(
     values: Mapping[str, Sequence[float]] | None = None,
 ) -> list[Cell]:
     """Every cell of the grid, in order kind, surface, value, condition. ``values`` are checked
-    (:func:`check_values`)."""
+    ([`check_values`][hsv_env.faults.check_values])."""
     kinds = tuple(kinds)
     values = check_values(values, kinds)
     out = []

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.faults_grid``: the command :mod:`hsv_env.cli.faults_grid`."""
+"""``python -m hsv_env.faults_grid``: the command [`hsv_env.cli.faults_grid`][hsv_env.cli.faults_grid]."""
 
 from .cli.faults_grid import main
 

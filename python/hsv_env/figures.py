@@ -2,7 +2,7 @@
 
 Used by ``python -m hsv_env.bench`` (``tracking.png``, ``rms_boxplot.png``), ``python -m
 hsv_env.compare`` and ``python -m hsv_env.scenario``. Every function takes episode results of
-:mod:`hsv_env.evaluation` (recorded with ``record=True`` for the tracking figure) and writes a PNG.
+[`hsv_env.evaluation`][hsv_env.evaluation] (recorded with ``record=True`` for the tracking figure) and writes a PNG.
 Time histories are in SI units (rad/s, rad, m); the figures show degrees.
 """
 
@@ -25,7 +25,7 @@ LINE_STYLES: tuple[Any, ...] = ("-", "--", "-.", ":")
 
 def entry_styles(names: Sequence[str]) -> dict[str, dict[str, Any]]:
     """A distinct ``color`` and ``ls`` (line style) per entry: an entry of the registry
-    (:data:`hsv_env.entries.NAMES`) keeps the same style in every figure, the others (one's own
+    (`hsv_env.entries.NAMES`) keeps the same style in every figure, the others (one's own
     policies) follow; colour ``k mod 10`` of tab10 and line style ``k div 10``, so that the
     eleventh entry is not a second solid blue."""
     from .entries import NAMES
@@ -108,7 +108,7 @@ def tracking_figure(
     onset: float | None = None,
     fault: Mapping[str, Any] | None = None,
 ) -> None:
-    """Writes :func:`build_tracking_figure` to ``path`` (PNG, PDF or SVG by the suffix)."""
+    """Writes [`build_tracking_figure`][hsv_env.figures.build_tracking_figure] to ``path`` (PNG, PDF or SVG by the suffix)."""
     fig = build_tracking_figure(histories, title, onset, fault)
     fig.savefig(path, dpi=110)
     _plt().close(fig)
@@ -123,13 +123,13 @@ def build_tracking_figure(
     """p, q, r against their references, the rate errors, the commands, the true surface
     positions and the shift.
 
-    ``histories`` maps a controller name to an :class:`~hsv_env.evaluation.EpisodeResult` with a
+    ``histories`` maps a controller name to an [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] with a
     trajectory, all of the same scenario. Columns: rate and reference (deg/s), error ω − ω_ref
     (deg/s), command (deg); a fourth row shows the true positions of the three surfaces δR, δL,
     δr (deg; the faulty one's panel titled with its fault), a bottom row the shift r(t) (m) and
     each controller's RMS error. The shift onset t0 is marked in every panel (dotted), the fault
-    onset t_f of ``fault`` (the scenario's ``fault`` option, :func:`fault_of`) too (dash-dotted,
-    red). Curves of :data:`UNBOUNDED` controllers (the trim hold, which diverges) are drawn but
+    onset t_f of ``fault`` (the scenario's ``fault`` option, [`fault_of`][hsv_env.figures.fault_of]) too (dash-dotted,
+    red). Curves of `UNBOUNDED` controllers (the trim hold, which diverges) are drawn but
     do not set the axis limits, unless nothing else is plotted.
     """
     plt = _plt()
@@ -256,7 +256,7 @@ def boxplot(
     severities: Sequence[str],
     group: str = "severity",
 ) -> None:
-    """Writes :func:`build_boxplot` to ``path``."""
+    """Writes [`build_boxplot`][hsv_env.figures.build_boxplot] to ``path``."""
     fig = build_boxplot(results, severities, group)
     fig.savefig(path, dpi=110)
     _plt().close(fig)
@@ -320,7 +320,7 @@ def performance_profile(
 ) -> None:
     """Per severity (per ``group``, a result attribute: ``fault_kind`` on the faults suite),
     the fraction of episodes with ``metric`` ≤ τ against τ (log axis), one curve per entry in a
-    style of its own (:func:`entry_styles`; the performance profile of Agarwal et al.,
+    style of its own ([`entry_styles`][hsv_env.figures.entry_styles]; the performance profile of Agarwal et al.,
     NeurIPS 2021)."""
     plt = _plt()
     labels = labels or LABELS
@@ -365,7 +365,7 @@ def paired_difference_plot(
 ) -> None:
     """Per severity (per ``group``, a row key: ``fault`` for the faults suite's rows), each
     entry's paired difference to the reference (mean and 95 % interval; rows of
-    :func:`hsv_env.statistics.paired_table`), the oracle's marked as the floor."""
+    [`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table]), the oracle's marked as the floor."""
     plt = _plt()
     sevs = [s for s in severities if any(r[group] == s for r in rows)]
     fig, axes = plt.subplots(

@@ -1,16 +1,16 @@
 """Reading and writing files that may come from someone else: the one place that opens them.
 
-Reading: :func:`read_bytes` (and :func:`read_text`, :func:`read_json`, :func:`open_regular`)
+Reading: [`read_bytes`][hsv_env.files.read_bytes] (and [`read_text`][hsv_env.files.read_text], [`read_json`][hsv_env.files.read_json], [`open_regular`][hsv_env.files.open_regular])
 opens the file without blocking (``O_NONBLOCK``, so a FIFO never hangs the open), refuses
 anything that is not a regular file after the open (``fstat``: a FIFO, a device such as
 ``/dev/zero`` behind a symbolic link, a socket, a directory), and reads at most a byte bound,
 counting the bytes actually read (a device or a growing file reports a size of 0). Every refusal
-is an :class:`~hsv_env.errors.InvalidInputError` of one line naming the path.
+is an [`InvalidInputError`][hsv_env.errors.InvalidInputError] of one line naming the path.
 
-Writing: :func:`write_target` says where a file may be written: never over a directory, a
+Writing: [`write_target`][hsv_env.files.write_target] says where a file may be written: never over a directory, a
 FIFO, a device or a socket (they would be replaced by a regular file, or block), and, for a
 file inside a folder the command owns (``folder=``), never through a symbolic link that leaves
-that folder. :func:`write_text` writes through a temporary file renamed into place, so a
+that folder. [`write_text`][hsv_env.files.write_text] writes through a temporary file renamed into place, so a
 failure leaves the old file whole.
 """
 
@@ -60,8 +60,8 @@ def _error(what: str, path: Path | str, why: str) -> InvalidInputError:
 
 def regular_file(path: Path | str, what: str) -> Path:
     """``path`` if it names (directly or through links) an existing regular file, else a one-line
-    :class:`InvalidInputError` naming ``what`` and the path. For paths handed to a library that
-    opens them itself; prefer :func:`open_regular`, which also checks after the open."""
+    [`InvalidInputError`][hsv_env.errors.InvalidInputError] naming ``what`` and the path. For paths handed to a library that
+    opens them itself; prefer [`open_regular`][hsv_env.files.open_regular], which also checks after the open."""
     p = Path(path)
     try:
         st = os.stat(p)
@@ -105,7 +105,7 @@ def read_bytes(path: Path | str, what: str, limit: int = MAX_TEXT_BYTES) -> byte
 def read_zip_member(path: Path | str, member: str, what: str, limit: int) -> bytes | None:
     """The bytes of ``member`` of the zip archive ``path`` (a regular file), at most ``limit``:
     the bytes are counted as they are decompressed, whatever the archive's headers claim.
-    ``None`` if ``path`` is not a zip archive; a one-line :class:`InvalidInputError` if the
+    ``None`` if ``path`` is not a zip archive; a one-line [`InvalidInputError`][hsv_env.errors.InvalidInputError] if the
     member is missing, too large or corrupt."""
     import zipfile
 
@@ -136,7 +136,7 @@ def read_zip_member(path: Path | str, member: str, what: str, limit: int) -> byt
 
 
 def read_text(path: Path | str, what: str, limit: int = MAX_TEXT_BYTES) -> str:
-    """:func:`read_bytes` decoded as UTF-8."""
+    """[`read_bytes`][hsv_env.files.read_bytes] decoded as UTF-8."""
     try:
         return read_bytes(path, what, limit).decode()
     except UnicodeDecodeError as e:
@@ -145,7 +145,7 @@ def read_text(path: Path | str, what: str, limit: int = MAX_TEXT_BYTES) -> str:
 
 def parse_json(text: str, what: str) -> Any:
     """The JSON value of ``text``; malformed or too deeply nested text is an
-    :class:`InvalidInputError` naming ``what``."""
+    [`InvalidInputError`][hsv_env.errors.InvalidInputError] naming ``what``."""
     try:
         return json.loads(text)
     except RecursionError:
@@ -155,7 +155,7 @@ def parse_json(text: str, what: str) -> Any:
 
 
 def read_json(path: Path | str, what: str, limit: int = MAX_TEXT_BYTES) -> Any:
-    """The JSON value of the regular file ``path`` (:func:`read_text`, then :func:`parse_json`)."""
+    """The JSON value of the regular file ``path`` ([`read_text`][hsv_env.files.read_text], then [`parse_json`][hsv_env.files.parse_json])."""
     return parse_json(read_text(path, what, limit), f"{what}: {path}")
 
 
@@ -169,7 +169,7 @@ def _inside(path: Path, folder: Path) -> bool:
 
 def write_target(path: Path | str, what: str, folder: Path | str | None = None) -> Path:
     """Where writing ``path`` goes: the path itself, or for a symbolic link the file it points to
-    (written through, the link kept). Refused with a one-line :class:`InvalidInputError`: a
+    (written through, the link kept). Refused with a one-line [`InvalidInputError`][hsv_env.errors.InvalidInputError]: a
     directory, an existing file that is not regular (FIFO, device, socket), a link whose target
     is outside ``folder`` (when given: a file the command places in a folder it owns)."""
     p = Path(path)
@@ -190,7 +190,7 @@ def write_target(path: Path | str, what: str, folder: Path | str | None = None) 
 
 
 def write_text(path: Path | str, text: str, what: str, folder: Path | str | None = None) -> Path:
-    """Writes ``text`` to :func:`write_target` (``path``) through a temporary file in the same
+    """Writes ``text`` to [`write_target`][hsv_env.files.write_target] (``path``) through a temporary file in the same
     folder renamed into place; returns the file written."""
     target = write_target(path, what, folder)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")

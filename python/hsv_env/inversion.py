@@ -6,9 +6,9 @@ angular acceleration is ν = a ⊙ ν_max (rad/s², per axis p, q, r; default
 ``_core.NU_MAX_RAD_S2``), and the action sent to the env is the normalised virtual deflection
 clip(G⁻¹ (ν − f) / 20°, −1, 1), with (f, G) the nominal affine rate model of docs/model.md §6.4
 at the observation, the model every baseline inverts. The inversion runs in Rust on the whole
-batch (``_core.nominal_inversion``, the GIL released); :class:`NominalInversionAction` is the
-single-env wrapper, and the training pipeline (:class:`hsv_env.policies.pipeline.PolicyInputVecEnv`)
-and :class:`hsv_env.policies.LearnedPolicy` apply the same function to their batches.
+batch (``_core.nominal_inversion``, the GIL released); [`NominalInversionAction`][hsv_env.inversion.NominalInversionAction] is the
+single-env wrapper, and the training pipeline ([`hsv_env.policies.pipeline.PolicyInputVecEnv`][hsv_env.policies.pipeline.PolicyInputVecEnv])
+and [`hsv_env.policies.LearnedPolicy`][hsv_env.policies.LearnedPolicy] apply the same function to their batches.
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def invert(obs: Any, nu_rad_s2: Any) -> np.ndarray:
 
 def nominal_model(obs: Any) -> tuple[np.ndarray, np.ndarray]:
     """(f (n, 3) rad/s², G (n, 3, 3) rad/s² per rad) of the nominal model at observations
-    (n, 25|28), as :func:`invert` and the baselines evaluate it."""
+    (n, 25|28), as [`invert`][hsv_env.inversion.invert] and the baselines evaluate it."""
     o = _obs(obs)
     if o.ndim != 2:
         raise InvalidInputError(f"obs: expected shape (n, dim), got {o.shape}")
@@ -95,7 +95,7 @@ def nominal_model(obs: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def nu_action(obs: Any, policy_action: Any, cfg: dict[str, Any]) -> np.ndarray:
-    """The env action of a policy in the ``nu`` space: :func:`invert` of
+    """The env action of a policy in the ``nu`` space: [`invert`][hsv_env.inversion.invert] of
     ν = clip(a, −1, 1) ⊙ ``cfg["nu_max"]``."""
     a = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
     return invert(obs, a * np.asarray(cfg["nu_max"], dtype=np.float64))
@@ -103,7 +103,7 @@ def nu_action(obs: Any, policy_action: Any, cfg: dict[str, Any]) -> np.ndarray:
 
 class NominalInversionAction(gym.Wrapper):
     """HSVCentroid-v0 with its action in angular-acceleration space: ``step(a)`` sends
-    :func:`nu_action` of ``a`` at the latest observation. The action space stays
+    [`nu_action`][hsv_env.inversion.nu_action] of ``a`` at the latest observation. The action space stays
     Box(−1, 1, (3,)) float32 (a normalised ν); observations, rewards and info are the env's."""
 
     def __init__(self, env: gym.Env, nu_max: Any = None) -> None:

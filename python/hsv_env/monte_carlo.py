@@ -7,7 +7,7 @@
 ``severities[i % len(severities)]`` and the scenario that HSVCentroid-v0 (that severity, the
 campaign's conditions) draws when reset with ``seed = S + i``: its fully resolved
 ``info["scenario"]``, stored with every result so that the episode replays bit for bit
-(:func:`replay`). Every controller flies the same N episodes (a paired comparison). Episode i
+([`replay`][hsv_env.monte_carlo.replay]). Every controller flies the same N episodes (a paired comparison). Episode i
 depends on (S, i) only, so any chunk can be rerun alone and the result does not depend on how the
 campaign is split or on the number of workers.
 
@@ -18,7 +18,7 @@ RMS error), so fixing the batches by the index is what makes every result bit-id
 chunk size and any number of workers (the sliding-mode controllers are row-independent anyway).
 
 **Chunks.** The campaign is split into chunks of ``chunk`` consecutive episodes of one
-controller (a multiple of ``batch``). A chunk runs the batched Rust evaluator (:func:`hsv_env.evaluation.run_batched`, the
+controller (a multiple of ``batch``). A chunk runs the batched Rust evaluator ([`hsv_env.evaluation.run_batched`][hsv_env.evaluation.run_batched], the
 one the bench uses) and returns one row per episode (the metrics of docs/benchmark.md §4). On the
 ``ray`` backend a chunk is a Ray task (one CPU, retried by Ray when its worker dies:
 ``max_retries``); on the ``local`` backend the same function runs in this process. Each finished
@@ -30,7 +30,7 @@ per worker, not once per episode or chunk.
 **Outputs** in ``<out>``: ``campaign.json`` (the campaign's specification; a rerun must match it),
 ``chunks/*.parquet``, ``summary.md`` / ``summary.csv`` / ``summary.json`` (per controller and
 severity: success rate, mean, IQM and p95 of every metric with 95 % bootstrap intervals of the mean
-and IQM, :mod:`hsv_env.statistics`), ``worst_cases.json`` / ``worst_cases.md`` (per controller the
+and IQM, [`hsv_env.statistics`][hsv_env.statistics]), ``worst_cases.json`` / ``worst_cases.md`` (per controller the
 worst episodes: failures first, then the largest RMS error, each with its options) and
 ``timing.json``.
 """
@@ -231,7 +231,7 @@ _POLICY_LOADS: dict[tuple[str, str | None], int] = {}
 @functools.lru_cache(maxsize=8)
 def _policy(name: str, policy_path: str | None) -> Any:
     """The controller ``name``, built once per process (PPO: loaded once per worker); the
-    :data:`POLICY_ENTRY` is the policy at ``policy_path``, every other name the registry's."""
+    `POLICY_ENTRY` is the policy at ``policy_path``, every other name the registry's."""
     _POLICY_LOADS[(name, policy_path)] = _POLICY_LOADS.get((name, policy_path), 0) + 1
     if name == POLICY_ENTRY:
         if policy_path is None:
@@ -453,7 +453,7 @@ class _Progress:
 
 def _init_ray(address: str | None, num_cpus: int | None) -> bool:
     """Connects to Ray (a local instance on the loopback interface without ``address``: see
-    :mod:`hsv_env.cluster`); returns whether this call started it (and should shut it down)."""
+    [`hsv_env.cluster`][hsv_env.cluster]); returns whether this call started it (and should shut it down)."""
     from . import cluster
 
     return cluster.init(address, num_cpus)
@@ -732,7 +732,7 @@ def _records(table: Any) -> list[dict[str, Any]]:
 
 def entry_labels(spec: CampaignSpec) -> dict[str, str]:
     """The table label of every entry: the registry's, and for a policy of one's own
-    (``--policy``, the :data:`POLICY_ENTRY`, flown beside the shipped ``ppo``) its path."""
+    (``--policy``, the `POLICY_ENTRY`, flown beside the shipped ``ppo``) its path."""
     labels = dict(LABELS)
     if spec.policy is not None:
         labels[POLICY_ENTRY] = spec.policy
@@ -744,7 +744,7 @@ def aggregate(
 ) -> list[dict[str, Any]]:
     """The bench's suite table (docs/benchmark.md §4) per controller and severity: success rate,
     mean / IQM / p95 of every metric and 95 % bootstrap intervals of the mean and IQM
-    (:func:`hsv_env.statistics.group_table`), each controller under its ``labels`` entry
+    ([`hsv_env.statistics.group_table`][hsv_env.statistics.group_table]), each controller under its ``labels`` entry
     (default: the registry's labels)."""
     from . import statistics as st
 
@@ -805,8 +805,8 @@ def replay(out: str | Path, controller: str, episode: int) -> ev.EpisodeResult:
 
 
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """Per severity: the suite table of :func:`hsv_env.evaluation.to_markdown` (the one formatter,
-    :func:`hsv_env.statistics.markdown`, with :data:`hsv_env.evaluation.SUMMARY_COLUMNS`): success
+    """Per severity: the suite table of [`hsv_env.evaluation.to_markdown`][hsv_env.evaluation.to_markdown] (the one formatter,
+    [`hsv_env.statistics.markdown`][hsv_env.statistics.markdown], with `hsv_env.evaluation.SUMMARY_COLUMNS`): success
     %, ``rms_after_onset`` mean and IQM with 95 % intervals and p95, the whole-episode RMS, the
     peak q error, chattering and saturation."""
     from . import statistics as st
@@ -894,7 +894,7 @@ def throughput(
     conditions: str = "realistic",
     out: str | Path = "campaign_throughput",
 ) -> dict[str, Any]:
-    """Episodes/s of the in-process batched sweep (:func:`hsv_env.evaluation.run_batched` on the
+    """Episodes/s of the in-process batched sweep ([`hsv_env.evaluation.run_batched`][hsv_env.evaluation.run_batched] on the
     pre-drawn episodes, rayon on every core) against campaigns on a local Ray with
     ``max(workers)`` CPUs, at 1 and 2 chunks in flight (= 1 and 2 busy workers, one thread each),
     per chunk size. The runs are interleaved (every repeat runs every configuration), medians of

@@ -1,4 +1,4 @@
-"""Observation layout of HSVCentroid-v0 and :func:`decode_observation`.
+"""Observation layout of HSVCentroid-v0 and [`decode_observation`][hsv_env.observation.decode_observation].
 
 Every entry is a physical value (SI: rad, rad/s, rad/s², m/s, m, Pa) divided by a fixed scale,
 stored as float32 and clipped to ±10 (``OBS_BOUND``); nothing inside the flight envelope exceeds
@@ -78,7 +78,7 @@ def decode_observation(obs: Any) -> dict[str, Any]:
 
 
 def encode_observation(values: dict[str, Any], privileged: bool = False) -> np.ndarray:
-    """Inverse of :func:`decode_observation` for a single observation (float32, clipped)."""
+    """Inverse of [`decode_observation`][hsv_env.observation.decode_observation] for a single observation (float32, clipped)."""
     dim = OBS_DIM_PRIVILEGED if privileged else OBS_DIM
     raw = np.zeros(dim, dtype=np.float64)
     for name, sl in _GROUPS:

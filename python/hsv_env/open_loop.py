@@ -4,7 +4,7 @@ The surfaces are held at the trim of the *unshifted* vehicle at t = 0 (docs/mode
 starts at the default initial condition, the shift r(t) follows the chosen profile from the onset
 on, and the run is open loop with no envelope stop (the rates leave the §8 envelope).
 
-:func:`zero_input_response` runs it, :func:`write_csv` and :func:`plot` write it; the command is
+[`zero_input_response`][hsv_env.open_loop.zero_input_response] runs it, [`write_csv`][hsv_env.open_loop.write_csv] and [`plot`][hsv_env.open_loop.plot] write it; the command is
 ``python -m hsv_env.zero_input``. The CSV has a header and one row per control step from t = 0 to
 t = T inclusive, with the columns ``t,p,q,r,p_dot,q_dot,r_dot,alpha,beta,mu,gamma,chi,V,h,dR,dL,dr``
 in SI units (s, rad/s, rad/s², rad, m/s, m, rad).

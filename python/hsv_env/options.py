@@ -3,7 +3,7 @@
 The schema is the core's (``hsv_env._core.RESET_OPTIONS``: section -> key -> (flat key, kind,
 unit, doc), top-level keys under ``""``). This module only flattens and nests: every key, type,
 length and range is checked once, by the core, whose errors
-(:class:`~hsv_env.errors.InvalidInputError`, a ``ValueError``) name the option as
+([`InvalidInputError`][hsv_env.errors.InvalidInputError], a ``ValueError``) name the option as
 ``section.key``.
 """
 

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.oracle``: the command :mod:`hsv_env.cli.oracle`."""
+"""``python -m hsv_env.oracle``: the command [`hsv_env.cli.oracle`][hsv_env.cli.oracle]."""
 
 from .cli.oracle import main
 

@@ -6,7 +6,7 @@ suite costs minutes of CPU per thousand episodes, so ``python -m hsv_env.oracle 
 flies it (on Ray workers: a local instance on the loopback interface, or a cluster with
 ``--address``) and writes ``oracle_<suite>.json`` beside the suite files. The file records the
 command, the planner's settings, the physics version of the core (``_core.PHYSICS_VERSION``)
-and, per episode, a digest of its options with its metrics. :func:`load` returns the results of
+and, per episode, a digest of its options with its metrics. [`load`][hsv_env.oracle_results.load] returns the results of
 a suite's episodes only when every episode is in the file with the same options digest under the
 same physics version, so a changed suite, episode or physics is flown again, never read stale.
 """

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.perf``: the command :mod:`hsv_env.cli.perf`."""
+"""``python -m hsv_env.perf``: the command [`hsv_env.cli.perf`][hsv_env.cli.perf]."""
 
 from .cli.perf import main
 

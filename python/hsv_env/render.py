@@ -1,6 +1,6 @@
 """Rendering of an HSVCentroid-v0 episode with matplotlib (used by ``render_mode`` of the env).
 
-:func:`render_history` draws the ``info`` dicts of an episode (the one of ``reset`` followed by
+[`render_history`][hsv_env.render.render_history] draws the ``info`` dicts of an episode (the one of ``reset`` followed by
 one per step, see the env's ``info``) in three rows against time t [s]:
 
 1. body rates p, q, r (solid) and their references (dashed) [°/s];

@@ -63,12 +63,12 @@ class HSVVecEnv(VecEnv):
 
     Args:
         num_envs: number of sub-envs.
-        seed: if given, the first :meth:`reset` seeds sub-env i with ``seed + i`` (exactly as
+        seed: if given, the first [`reset`][hsv_env.sb3.HSVVecEnv.reset] seeds sub-env i with ``seed + i`` (exactly as
             ``venv.seed(seed)`` before it would).
         max_episode_steps: episode length before truncation (default ``MAX_EPISODE_STEPS`` =
             1000 = 10 s, at most ``MAX_EPISODE_STEPS_LIMIT``).
         render_mode: only ``None`` (the batch does not render; use the single env).
-        **env_kwargs: the keyword arguments of :class:`~hsv_env.envs.HSVCentroidEnv`
+        **env_kwargs: the keyword arguments of [`HSVCentroidEnv`][hsv_env.envs.HSVCentroidEnv]
             (``severity``, ``obs_noise``, ...), shared by every sub-env.
 
     ``get_attr(name)`` returns per-env values of ``render_mode`` (``None``), every constructor
@@ -78,14 +78,14 @@ class HSVVecEnv(VecEnv):
     ``set_attr``. ``set_attr`` on a constructor keyword is checked at once (a bad value raises
     and changes nothing), applies to every sub-env (the batch shares one configuration: passing
     a strict subset of indices raises; the value is validated by the core exactly as the
-    constructor does) and takes effect at the next :meth:`reset`, which
-    rebuilds the batch; if no seed was set with :meth:`seed` before that reset, the rebuilt
+    constructor does) and takes effect at the next [`reset`][hsv_env.sb3.HSVVecEnv.reset], which
+    rebuilds the batch; if no seed was set with [`seed`][hsv_env.sb3.HSVVecEnv.seed] before that reset, the rebuilt
     sub-envs are seeded from a seed derived deterministically from the previous one. Other
     names are stored per sub-env and returned by ``get_attr``. ``env_method`` supports
     ``scenario``, ``set_conditions``, ``get_wrapper_attr``, ``set_wrapper_attr``,
     ``has_wrapper_attr`` and ``render``.
 
-    :meth:`set_conditions` (also ``env_method("set_conditions", conditions)``, for every
+    [`set_conditions`][hsv_env.sb3.HSVVecEnv.set_conditions] (also ``env_method("set_conditions", conditions)``, for every
     sub-env) changes the condition set of the later episodes without a rebuild: it takes effect
     at each sub-env's next autoreset or reset, for a curriculum.
 
@@ -180,7 +180,7 @@ class HSVVecEnv(VecEnv):
             raise ClosedEnvironmentError("HSVVecEnv: the env is closed; create a new one")
 
     def reset(self) -> VecEnvObs:
-        """Resets every sub-env (with the seeds of :meth:`seed` and the options of
+        """Resets every sub-env (with the seeds of [`seed`][hsv_env.sb3.HSVVecEnv.seed] and the options of
         ``set_options``, used once: a reset that fails on them drops them, so that the next
         reset does not fail again) and returns the observations (num_envs, dim) float32."""
         self._check_open()
@@ -411,11 +411,11 @@ class HSVVecEnv(VecEnv):
         """Sets the condition set of the later episodes (for a curriculum): a name or a custom
         dict, as the ``conditions`` keyword (docs/env.md "Custom training distributions").
 
-        It takes effect at each sub-env's next autoreset or :meth:`reset` (options naming no
+        It takes effect at each sub-env's next autoreset or [`reset`][hsv_env.sb3.HSVVecEnv.reset] (options naming no
         ``conditions``), without rebuilding the batch: the running episodes and the generators
         are unchanged, so an episode drawn after the change is a function of the seed, the
         number of episodes the sub-env drew since seeding and the new set. A bad value raises
-        :class:`~hsv_env.errors.InvalidInputError` and changes nothing. ``get_attr("conditions")``
+        [`InvalidInputError`][hsv_env.errors.InvalidInputError] and changes nothing. ``get_attr("conditions")``
         then returns the new set.
         """
         self._core.set_conditions(conditions)

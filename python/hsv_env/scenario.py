@@ -1,4 +1,4 @@
-"""``python -m hsv_env.scenario``: the command :mod:`hsv_env.cli.scenario`."""
+"""``python -m hsv_env.scenario``: the command [`hsv_env.cli.scenario`][hsv_env.cli.scenario]."""
 
 from .cli.scenario import main
 

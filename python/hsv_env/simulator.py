@@ -19,7 +19,7 @@ class Simulator:
     m; |Δx| ≤ 2, |Δy|, |Δz| ≤ 0.5), ``shift_onset`` (s), ``shift_ramp_time`` (s),
     ``shift_frequency`` (Hz), ``aero_scale`` (6 factors on CL, CD, CY, Cl, Cm, Cn),
     ``density_scale`` and ``seed`` (of the random shift profile). Bad values raise
-    :class:`~hsv_env.errors.InvalidInputError`. The core's table of these keys, with kind, unit
+    [`InvalidInputError`][hsv_env.errors.InvalidInputError]. The core's table of these keys, with kind, unit
     and description, is ``hsv_env._core.SIMULATOR_PARAMS["config"]`` (defaults in
     ``SIMULATOR_DEFAULTS``); ``reset``'s ``initial`` keys are under ``"initial"``.
 

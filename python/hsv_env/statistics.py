@@ -9,9 +9,9 @@ Per group of episodes (a severity, usually) and per metric:
   (``mean_ci = (low, high)``, ``iqm_ci``).
 
 For a learned controller trained with several seeds, the scores form a matrix runs × episodes.
-Its intervals come from one resampling scheme, :func:`runs_episodes_ci`, used for the unpaired
-statistics (:func:`describe`, :func:`group_table`) and the paired ones (:func:`paired_difference`,
-:func:`probability_of_improvement`) alike: the **episodes are resampled with replacement, the same
+Its intervals come from one resampling scheme, [`runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci], used for the unpaired
+statistics ([`describe`][hsv_env.statistics.describe], [`group_table`][hsv_env.statistics.group_table]) and the paired ones ([`paired_difference`][hsv_env.statistics.paired_difference],
+[`probability_of_improvement`][hsv_env.statistics.probability_of_improvement]) alike: the **episodes are resampled with replacement, the same
 resampled episodes for every run, and every run is kept** (``scipy.stats.bootstrap`` with one
 sample per run and ``paired=True``); the statistic is taken over the whole resampled matrix. The
 episode is the sampling unit of a suite (it is a draw from the scenario distribution, and its
@@ -23,14 +23,14 @@ training budget a resample of runs has only a handful of distinct values. This i
 al.'s stratified bootstrap (NeurIPS 2021, rliable's ``StratifiedBootstrap``) with the roles set
 for this benchmark: their tasks are fixed and their runs are the sample; here the episodes are
 the sample, and the runs a fixed stratum present in every resample. With one run it is the
-ordinary bootstrap over episodes, exactly (:func:`bootstrap_ci`). (rliable itself is not
+ordinary bootstrap over episodes, exactly ([`bootstrap_ci`][hsv_env.statistics.bootstrap_ci]). (rliable itself is not
 imported: its ``arch`` dependency fails to import with current pandas.)
 
 Every interval is seeded (``numpy.random.default_rng(seed)``, PCG64), so a table is reproducible.
 NaN values (a metric undefined for an episode) are left out of that metric's statistics. Fewer
 than two values give a NaN interval.
 
-"A beats B" means that their intervals separate (:func:`separated`); otherwise it is a tie.
+"A beats B" means that their intervals separate ([`separated`][hsv_env.statistics.separated]); otherwise it is a tie.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def runs_episodes_ci(
     """Percentile-bootstrap interval of ``statistic`` ("mean" or "iqm") of a runs × episodes matrix
     (or of a 1-D sample: one run), pooled over the whole matrix: episodes resampled with
     replacement, the same ones in every run, every run kept (module doc). An episode with a NaN in
-    any run is left out. One run: :func:`bootstrap_ci`."""
+    any run is left out. One run: [`bootstrap_ci`][hsv_env.statistics.bootstrap_ci]."""
     s = _runs_matrix(scores, "scores")
     s = s[:, ~np.isnan(s).any(axis=0)]
     if s.shape[0] == 1:
@@ -154,7 +154,7 @@ def stratified_ci(
     n_resamples: int = N_RESAMPLES,
     seed: int = SEED,
 ) -> tuple[float, float]:
-    """The interval of a runs × episodes matrix: :func:`runs_episodes_ci` (the one scheme)."""
+    """The interval of a runs × episodes matrix: [`runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci] (the one scheme)."""
     return runs_episodes_ci(scores, statistic, confidence, n_resamples, seed)
 
 
@@ -167,7 +167,7 @@ def describe(
     """n, mean, IQM, p95 and the intervals of the mean and IQM of one metric.
 
     ``values`` is a 1-D sample (one run), or a runs × episodes matrix (intervals of
-    :func:`runs_episodes_ci`; an episode with a NaN in any run is left out).
+    [`runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci]; an episode with a NaN in any run is left out).
     """
     a = np.asarray(values, dtype=np.float64)
     if a.ndim == 2 and a.shape[0] > 1:
@@ -226,7 +226,7 @@ def group_table(
     ``results`` are episode results (mappings or objects) with ``group_key``, ``success``,
     ``metrics`` (a mapping) and, for several runs of a learned controller, ``run_key`` (results
     without it count as one run) and ``id_key``. With several runs, every run must have flown
-    the same episodes; the intervals are then :func:`runs_episodes_ci`'s over runs × episodes.
+    the same episodes; the intervals are then [`runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci]'s over runs × episodes.
     """
     rows: list[dict[str, Any]] = []
     for g in groups:
@@ -311,7 +311,7 @@ def stratified_mean_ci(
     n_resamples: int = N_RESAMPLES,
     seed: int = SEED,
 ) -> tuple[float, float]:
-    """The interval of the pooled mean of a runs × episodes matrix: :func:`runs_episodes_ci`."""
+    """The interval of the pooled mean of a runs × episodes matrix: [`runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci]."""
     return runs_episodes_ci(scores, "mean", confidence, n_resamples, seed)
 
 
@@ -321,7 +321,7 @@ def paired_difference(
     """The paired difference x − y on the same episodes: its mean and 95 % bootstrap interval
     (over episodes, every run kept). ``x``, ``y``: one value per episode, or
     runs × episodes; with several runs of x every run is paired with y on each episode and the
-    interval is :func:`runs_episodes_ci`'s. Lower is better for an error, so a negative
+    interval is [`runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci]'s. Lower is better for an error, so a negative
     difference favours x."""
     xp, yp = _pairs(x, y)
     d = xp - yp
@@ -361,7 +361,7 @@ def _flown(mat: np.ndarray, success: np.ndarray, only_flown: bool) -> np.ndarray
 
 
 def _paired_or_nan(x: np.ndarray, y: np.ndarray, kw: _BootstrapSettings) -> dict[str, Any]:
-    """:func:`paired_difference`, or NaN with ``n`` = 0 when no episode pairs (none both fly)."""
+    """[`paired_difference`][hsv_env.statistics.paired_difference], or NaN with ``n`` = 0 when no episode pairs (none both fly)."""
     xp, _ = _pairs(x, y)
     if xp.shape[1] == 0:
         return {"n": 0, "mean": float("nan"), "ci": (float("nan"), float("nan"))}
@@ -369,7 +369,7 @@ def _paired_or_nan(x: np.ndarray, y: np.ndarray, kw: _BootstrapSettings) -> dict
 
 
 def _improvement_or_nan(x: np.ndarray, y: np.ndarray, kw: _BootstrapSettings) -> dict[str, Any]:
-    """:func:`probability_of_improvement`, or NaN with ``n`` = 0 when no episode pairs."""
+    """[`probability_of_improvement`][hsv_env.statistics.probability_of_improvement], or NaN with ``n`` = 0 when no episode pairs."""
     xp, _ = _pairs(x, y)
     if xp.shape[1] == 0:
         return {"n": 0, "p": float("nan"), "ci": (float("nan"), float("nan"))}
@@ -426,7 +426,7 @@ def paired_table(
     (``diff``, ``diff_ci``), P(X < reference) (``p_better``, ``p_better_ci``) and the verdict
     (``better`` / ``worse`` / ``tie`` / ``reference``); against ``floor`` (the oracle, listed but
     never ranked) the paired excess (``excess``, ``excess_ci``). Pooled over runs when an entry
-    has several (intervals of :func:`runs_episodes_ci`).
+    has several (intervals of [`runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci]).
 
     ``flown_pairs`` (the faults tables, docs/benchmark.md §3.2): the paired difference, P(better),
     the verdict and the excess are taken over the episodes **both** entries fly (every run of
@@ -532,10 +532,10 @@ Column = tuple[str, Callable[[Mapping[str, Any]], str]]
 
 
 def default_columns(rows: Sequence[Mapping[str, Any]]) -> Sequence[Column]:
-    """The columns :func:`markdown` uses when it is given none: :data:`PAIRED_COLUMNS` for
-    :func:`paired_table` rows (:data:`FLOWN_PAIRED_COLUMNS` for those made with
+    """The columns [`markdown`][hsv_env.statistics.markdown] uses when it is given none: `PAIRED_COLUMNS` for
+    [`paired_table`][hsv_env.statistics.paired_table] rows (`FLOWN_PAIRED_COLUMNS` for those made with
     ``flown_pairs=True`` and the per-axis differences), the suite table of
-    :data:`hsv_env.evaluation.SUMMARY_COLUMNS` for :func:`hsv_env.evaluation.summarize` rows,
+    `hsv_env.evaluation.SUMMARY_COLUMNS` for [`hsv_env.evaluation.summarize`][hsv_env.evaluation.summarize] rows,
     else one column per key of the first row."""
     if not rows:
         raise ValueError("markdown: no rows (and so no columns to infer)")
@@ -561,7 +561,7 @@ def markdown(
     heading: Callable[[Any, Sequence[Mapping[str, Any]]], str] | None = None,
 ) -> str:
     """Every table of the package: a markdown table of ``rows`` with ``columns`` (default: those
-    of :func:`default_columns`, which knows the paired and the suite rows), one table per value
+    of [`default_columns`][hsv_env.statistics.default_columns], which knows the paired and the suite rows), one table per value
     of ``group_key`` (in the order of ``groups``, or of first appearance) under a bold heading
     (``heading(group, rows)``, default ``**group** (n episodes)``), or a single table with
     ``group_key=None`` or when the rows have no ``group_key``."""
@@ -597,7 +597,7 @@ def _entry_cell(r: Mapping[str, Any]) -> str:
     return name
 
 
-#: The paired headline table (docs/benchmark.md §4) of :func:`paired_table` rows; errors in °/s.
+#: The paired headline table (docs/benchmark.md §4) of [`paired_table`][hsv_env.statistics.paired_table] rows; errors in °/s.
 PAIRED_COLUMNS: tuple[Column, ...] = (
     ("entry", _entry_cell),
     ("success % [95 % Wilson]", lambda r: fmt_ci(r["success_rate"], r["success_ci"], 1, scale=100.0)),
@@ -616,7 +616,7 @@ PAIRED_COLUMNS: tuple[Column, ...] = (
 
 def paired_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[str] | None = None,
                     group_key: str = "severity") -> str:  # fmt: skip
-    """:func:`markdown` of :func:`paired_table` rows with :data:`PAIRED_COLUMNS`."""
+    """[`markdown`][hsv_env.statistics.markdown] of [`paired_table`][hsv_env.statistics.paired_table] rows with `PAIRED_COLUMNS`."""
 
     def heading(g: str, rs: Sequence[Mapping[str, Any]]) -> str:
         ref = next((r for r in rs if r.get("reference")), rs[0])
@@ -641,7 +641,7 @@ def _axis_column(axis: str) -> Column:
 #: The per-axis metrics of the faults tables (docs/benchmark.md §3.2), beside ``rms_after_onset``.
 AFTER_ONSET_AXES: tuple[str, ...] = ("rms_after_onset_p", "rms_after_onset_q", "rms_after_onset_r")
 
-#: The faults headline (docs/benchmark.md §3.2) of :func:`paired_table` rows made with
+#: The faults headline (docs/benchmark.md §3.2) of [`paired_table`][hsv_env.statistics.paired_table] rows made with
 #: ``flown_pairs=True`` and ``axes=AFTER_ONSET_AXES``: success first, then the paired
 #: ``rms_after_onset`` (combined and per axis) over the episodes both the entry and the
 #: reference fly, with their number; errors in °/s.
@@ -666,8 +666,8 @@ FLOWN_PAIRED_COLUMNS: tuple[Column, ...] = (
 def flown_paired_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[Any] | None = None,
                           group_key: str = "fault",
                           labels: Mapping[Any, str] | None = None) -> str:  # fmt: skip
-    """:func:`markdown` of :func:`paired_table` rows made with ``flown_pairs=True`` and
-    ``axes=AFTER_ONSET_AXES``, with :data:`FLOWN_PAIRED_COLUMNS` (the faults headline);
+    """[`markdown`][hsv_env.statistics.markdown] of [`paired_table`][hsv_env.statistics.paired_table] rows made with ``flown_pairs=True`` and
+    ``axes=AFTER_ONSET_AXES``, with `FLOWN_PAIRED_COLUMNS` (the faults headline);
     ``labels`` names the groups in the headings (default: the group itself)."""
 
     def heading(g: Any, rs: Sequence[Mapping[str, Any]]) -> str:
@@ -690,7 +690,7 @@ def _summary_cell(r: Mapping[str, Any]) -> str:
 
 def summary_markdown(rows: Sequence[Mapping[str, Any]], groups: Sequence[str],
                      group_key: str = "severity") -> str:  # fmt: skip
-    """The compact form of :func:`paired_markdown`: one row per entry (in the order of ``rows``),
+    """The compact form of [`paired_markdown`][hsv_env.statistics.paired_markdown]: one row per entry (in the order of ``rows``),
     one cell per group: success %, the mean of the metric and the paired difference to the
     reference with the verdict (``100.0 · 0.0554 · -0.0143 (better)``)."""
     entries = list(dict.fromkeys(str(r["entry"]) for r in rows))

@@ -3,15 +3,15 @@ sliding-mode presets.
 
 **Tuning contexts.** ``with tuning(): ...`` marks code that chooses something (gains,
 hyperparameters, checkpoints, seeds). While one is active, the suite runners of
-:mod:`hsv_env.evaluation` refuse every episode whose seed is not a tuning seed
-(≥ :data:`hsv_env.suites.TUNING_SEED_MIN`: the ``tune`` split, the training validation), and
-:func:`hsv_env.evaluation.load_suite` refuses the shipped suites by name or path: a shipped suite
-is a test set. ``python -m hsv_env.train``, ``python -m hsv_env.train.tune`` and :func:`tune_gains` run inside one.
+[`hsv_env.evaluation`][hsv_env.evaluation] refuse every episode whose seed is not a tuning seed
+(≥ `hsv_env.suites.TUNING_SEED_MIN`: the ``tune`` split, the training validation), and
+[`hsv_env.evaluation.load_suite`][hsv_env.evaluation.load_suite] refuses the shipped suites by name or path: a shipped suite
+is a test set. ``python -m hsv_env.train``, ``python -m hsv_env.train.tune`` and [`tune_gains`][hsv_env.tuning.tune_gains] run inside one.
 
-**Gain tuner.** :func:`tune_gains` retunes a sliding-mode controller's ``realistic`` preset on
+**Gain tuner.** [`tune_gains`][hsv_env.tuning.tune_gains] retunes a sliding-mode controller's ``realistic`` preset on
 the ``tune`` split by coordinate descent: each gain in turn is multiplied by each of
 ``factors``, a candidate is kept when it lowers the score (the mean ``rms_after_onset`` over
-the tuning episodes plus :data:`FAILURE_PENALTY` °/s per failed episode) and passes the 1.5×
+the tuning episodes plus [`FAILURE_PENALTY`][hsv_env.tuning.FAILURE_PENALTY] °/s per failed episode) and passes the 1.5×
 gain-margin rule of ``src/controllers/tsmc.rs``: with k1 and λ (INDI: K) multiplied by 1.5 it
 fails on no more tuning episodes than at its own gains, and its score stays finite.
 """
@@ -88,7 +88,7 @@ def check_suite_name(name: str) -> None:
 
 # --------------------------------------------------------------------------- gain tuner
 def tuning_episodes(per_severity: int | None = None) -> dict[str, Any]:
-    """The ``tune`` split (:data:`hsv_env.suites.SUITES`), drawn deterministically."""
+    """The ``tune`` split (`hsv_env.suites.SUITES`), drawn deterministically."""
     from .suites import build
 
     return build("tune", per_severity)

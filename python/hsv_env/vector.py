@@ -48,7 +48,7 @@ def _seed_arg(seed: Any, n: int) -> Any:
 class HSVCentroidVectorEnv(VectorEnv):
     """``num_envs`` HSVCentroid-v0 envs stepped together in Rust.
 
-    Arguments are those of :class:`~hsv_env.envs.HSVCentroidEnv` plus ``num_envs``,
+    Arguments are those of [`HSVCentroidEnv`][hsv_env.envs.HSVCentroidEnv] plus ``num_envs``,
     ``max_episode_steps`` (default ``MAX_EPISODE_STEPS`` = 1000: the vector env truncates itself;
     at most ``MAX_EPISODE_STEPS_LIMIT``), ``num_envs`` (at most ``MAX_BATCH_SIZE``) and
     ``autoreset_mode``
@@ -156,11 +156,11 @@ class HSVCentroidVectorEnv(VectorEnv):
         """Sets the condition set of the later episodes (for a curriculum): a name or a custom
         dict, as the ``conditions`` keyword (docs/env.md "Custom training distributions").
 
-        It takes effect at each sub-env's next reset (an autoreset, or :meth:`reset`) whose
+        It takes effect at each sub-env's next reset (an autoreset, or `reset`) whose
         options name no ``conditions``; the running episodes are unchanged, and so is each
         sub-env's generator: an episode drawn after the change is a function of the seed, the
         number of episodes the sub-env drew since seeding and the new set. A bad value raises
-        :class:`~hsv_env.errors.InvalidInputError` and changes nothing.
+        [`InvalidInputError`][hsv_env.errors.InvalidInputError] and changes nothing.
         """
         self._core.set_conditions(conditions)
         self._kwargs["conditions"] = self._core.conditions()

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.zero_input``: the command :mod:`hsv_env.cli.zero_input`."""
+"""``python -m hsv_env.zero_input``: the command [`hsv_env.cli.zero_input`][hsv_env.cli.zero_input]."""
 
 from .cli.zero_input import main
 

@@ -1,8 +1,8 @@
 """The command-line tools, apart from the library: one module per command, each with a
-``main(argv) -> int``, sharing :mod:`hsv_env.cli._common` (one error contract, one help format).
+``main(argv) -> int``, sharing [`hsv_env.cli._common`][hsv_env.cli._common] (one error contract, one help format).
 
 A command imports the library only, never another command. Each one runs as
-``python -m hsv_env.<command>`` (a two-line module beside the library, :data:`ENTRY_MODULES`) or as
+``python -m hsv_env.<command>`` (a two-line module beside the library, [`ENTRY_MODULES`][hsv_env.cli.ENTRY_MODULES]) or as
 ``hsv-env <command>`` / ``python -m hsv_env <command>``; ``hsv-env`` alone lists them.
 """
 
@@ -51,8 +51,8 @@ def _interrupted_while_importing(signum: int, frame: object) -> None:
 def _quiet_ctrl_c_while_importing() -> None:
     """Under ``python -m <entry module>``, Ctrl-C while the command's imports load (torch, SB3:
     seconds) is one line and status 130, like Ctrl-C during the command
-    (:func:`hsv_env.cli._common.run`, which restores Python's handler). A library import of
-    :mod:`hsv_env.cli` changes nothing."""
+    ([`hsv_env.cli._common.run`][hsv_env.cli._common.run], which restores Python's handler). A library import of
+    [`hsv_env.cli`][hsv_env.cli] changes nothing."""
     global _RUNNING
     spec = getattr(sys.modules.get("__main__"), "__spec__", None)
     name = getattr(spec, "name", None)

@@ -3,7 +3,7 @@
 A user error (a bad argument, a missing or corrupt file, a bad path, an input the core rejects,
 a missing optional dependency) prints one line ``<prog>: error: <what>`` on stderr and exits
 with status 2, with no traceback; Ctrl-C prints ``<prog>: interrupted`` and exits with 130. Commands check their arguments before they compute, and write
-their files through :class:`Outputs`, which renames them into place only when everything
+their files through [`Outputs`][hsv_env.cli._common.Outputs], which renames them into place only when everything
 succeeded, so a failed command leaves no partial output.
 """
 
@@ -50,7 +50,7 @@ def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] 
 
 def writable_file(path: Path, what: str, folder: Path | None = None) -> Path:
     """Where to write ``path``: the file itself, or, for a symbolic link, the file it points to
-    (written through, the link kept: :func:`hsv_env.files.write_target`). A :class:`UsageError`
+    (written through, the link kept: [`hsv_env.files.write_target`][hsv_env.files.write_target]). A [`UsageError`][hsv_env.cli._common.UsageError]
     if that is a directory, exists but is not a regular file (a FIFO, a device, a socket: never
     replaced), is a link out of ``folder`` (when given), or cannot be created."""
     try:
@@ -72,7 +72,7 @@ def writable_file(path: Path, what: str, folder: Path | None = None) -> Path:
 
 
 def json_value(text: str, what: str) -> Any:
-    """The JSON value of ``text``, or a one-line :class:`UsageError` naming ``what`` (malformed,
+    """The JSON value of ``text``, or a one-line [`UsageError`][hsv_env.cli._common.UsageError] naming ``what`` (malformed,
     or nested too deeply for the parser)."""
     try:
         return parse_json(text, what)
@@ -81,7 +81,7 @@ def json_value(text: str, what: str) -> Any:
 
 
 def json_file(path: Path, what: str) -> Any:
-    """The JSON value of the file ``path``, or a one-line :class:`UsageError` naming it."""
+    """The JSON value of the file ``path``, or a one-line [`UsageError`][hsv_env.cli._common.UsageError] naming it."""
     try:
         text = read_text(path, what)  # a regular file, bounded
     except InvalidInputError as e:
@@ -90,7 +90,7 @@ def json_file(path: Path, what: str) -> Any:
 
 
 def bounded(value: int, what: str, low: int, high: int) -> int:
-    """``value`` if ``low <= value <= high``, else a one-line :class:`UsageError` naming ``what``."""
+    """``value`` if ``low <= value <= high``, else a one-line [`UsageError`][hsv_env.cli._common.UsageError] naming ``what``."""
     if not low <= value <= high:
         raise UsageError(f"{what}: must be in [{low}, {high}], got {value}")
     return value

@@ -1,6 +1,6 @@
 """The benchmark: ``python -m hsv_env.bench`` (what ``make bench`` runs).
 
-Evaluates every entry of :mod:`hsv_env.entries` (the shipped learned policies, the sliding-mode
+Evaluates every entry of [`hsv_env.entries`][hsv_env.entries] (the shipped learned policies, the sliding-mode
 controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchmark.md §3–§4),
 and any policy of one's own (``--policy PATH``, an entry labelled with its path), every entry
 batched on the Rust vector env: ``public`` by default (realistic conditions),
@@ -34,9 +34,9 @@ sets the env every episode runs in. Writes to ``--out``:
   shipped policy's training metadata;
 - ``timing.json``: suite sweep speed (episodes/s) per controller;
 - with ``--update-readme FILE`` (repeatable), into each FILE where its markers are: the full
-  paired tables (``bench``), the compact table of :func:`hsv_env.statistics.summary_markdown`
+  paired tables (``bench``), the compact table of [`hsv_env.statistics.summary_markdown`][hsv_env.statistics.summary_markdown]
   (``bench-summary``: one row per entry, one cell per severity) and the "which controller when"
-  box of :func:`choice_markdown` (``bench-choice``); ``bench-ideal*`` for the ideal suite,
+  box of [`choice_markdown`][hsv_env.cli.bench.choice_markdown] (``bench-choice``); ``bench-ideal*`` for the ideal suite,
   ``bench-faults`` for the faults suite. The README carries the last two, docs/results.md the
   first.
 """
@@ -96,7 +96,7 @@ def _write_rows(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def boxplot(results: dict[str, list[ev.EpisodeResult]], path: Path) -> None:
-    """RMS error per severity and controller with success % (:func:`hsv_env.figures.boxplot`)."""
+    """RMS error per severity and controller with success % ([`hsv_env.figures.boxplot`][hsv_env.figures.boxplot])."""
     figures.boxplot(results, path, ev.SEVERITIES)
 
 
@@ -108,7 +108,7 @@ def tracking_plot(
     fault: dict[str, Any] | None = None,
 ) -> None:
     """Tracking, errors, commands, surfaces and shift of one scenario
-    (:func:`hsv_env.figures.tracking_figure`)."""
+    ([`hsv_env.figures.tracking_figure`][hsv_env.figures.tracking_figure])."""
     figures.tracking_figure(histories, path, title, onset, fault)
 
 
@@ -147,7 +147,7 @@ def learning_curve(meta_path: Path, path: Path) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.bench", _main, argv)
 
 
@@ -165,10 +165,10 @@ def fault_tables(
     faulty surface (the episodes with a fault) and per delay, each entry against ``reference``:
     success with its Wilson interval first, then ``rms_after_onset`` combined and per axis
     (p, q, r) paired over the episodes both fly, with the number of pairs, and the oracle's
-    excess on the episodes both it and the entry fly (:data:`hsv_env.statistics.FLOWN_PAIRED_COLUMNS`).
+    excess on the episodes both it and the entry fly (`hsv_env.statistics.FLOWN_PAIRED_COLUMNS`).
     The groups come from each result's ``fault_kind``, ``fault_surface`` and ``delay``
-    (:func:`hsv_env.evaluation.paired_groups`); the delays of the suite beyond
-    :data:`FAULT_DELAYS` get groups of their own."""
+    ([`hsv_env.evaluation.paired_groups`][hsv_env.evaluation.paired_groups]); the delays of the suite beyond
+    [`FAULT_DELAYS`][hsv_env.cli.bench.FAULT_DELAYS] get groups of their own."""
     del episodes  # the results carry their episode's fault and delay
     out = []
     for key, title, groups, labels, rows in ev.paired_groups(results, reference, floor, "fault"):
@@ -179,7 +179,7 @@ def fault_tables(
 
 
 #: The rows of the "which controller when" box: what one wants, the entries that qualify (by
-#: kind of :data:`hsv_env.entries.ENTRIES`, or by name) and the severities that rank them.
+#: kind of [`hsv_env.entries.ENTRIES`][hsv_env.entries.ENTRIES], or by name) and the severities that rank them.
 CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ("the lowest tracking error under a shift", ("learned", "sliding_mode"), ("moderate", "severe")),
     ("a model-based law, no network", ("sliding_mode",), ("moderate", "severe")),
@@ -190,8 +190,8 @@ CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
 
 def choice_markdown(rows: list[dict[str, Any]], reference: str = entries.REFERENCE) -> str:
     """The "which controller when" box of the README, from the public suite's paired rows (of
-    :func:`hsv_env.statistics.paired_table`, or parsed back from its table): per row of
-    :data:`CHOICE_ROWS` the qualifying entry with the lowest mean over the ranking severities
+    [`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table], or parsed back from its table): per row of
+    [`CHOICE_ROWS`][hsv_env.cli.bench.CHOICE_ROWS] the qualifying entry with the lowest mean over the ranking severities
     (means as printed, 4 digits), its figures, its verdicts against the reference and how it
     compares with the runner-up. Entries that fail an episode of those severities rank last."""
     by = {(r["entry"], r["severity"]): r for r in rows}
@@ -244,7 +244,7 @@ def choice_markdown(rows: list[dict[str, Any]], reference: str = entries.REFEREN
 
 def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditions: str,
                   reference: str, cmd: str) -> str:  # fmt: skip
-    """The compact results table (:func:`hsv_env.statistics.summary_markdown`) under its line."""
+    """The compact results table ([`hsv_env.statistics.summary_markdown`][hsv_env.statistics.summary_markdown]) under its line."""
     return (
         f"Suite `{suite}` ({episodes} episodes, {conditions} conditions), every entry on the same "
         "episodes; per severity: success %, mean `rms_after_onset` (°/s) and the paired difference "

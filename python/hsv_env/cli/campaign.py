@@ -3,7 +3,7 @@
     python -m hsv_env.campaign --controllers tsmc,tsmc_smdo,ppo --episodes 10000 --out campaign_out
 
 The campaign itself (chunks, Ray, resume, summaries, worst cases, throughput) is
-:mod:`hsv_env.monte_carlo`'s; ``hsv_env.monte_carlo.run_campaign(...)`` is the library call.
+[`hsv_env.monte_carlo`][hsv_env.monte_carlo]'s; ``hsv_env.monte_carlo.run_campaign(...)`` is the library call.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from ._common import HelpFormatter, UsageError, bounded, names, run
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.campaign", _main, argv)
 
 

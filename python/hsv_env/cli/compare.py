@@ -5,7 +5,7 @@ tracking sine references (2, 1, 0.5 °/s at 0.2 Hz) — with TSMC, TSMC + RBF an
 with ``--with-ppo``, the shipped PPO policy), under the ``ideal`` conditions of the paper unless
 ``--conditions realistic`` is given, and writes p, q, r tracking, the rate errors, δa, δe,
 δr and the shift to a PNG, the time histories to a CSV (the columns of
-:data:`hsv_env.evaluation.TRACKING_COLUMNS`, SI units) and the metrics to stdout.
+`hsv_env.evaluation.TRACKING_COLUMNS`, SI units) and the metrics to stdout.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ SCENARIOS = {"paper": PAPER_SCENARIO}
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.compare", _main, argv)
 
 

@@ -3,14 +3,14 @@
     python -m hsv_env.evaluate RUN_DIR_OR_ZIP [RUN2 ...] [--suite public] [--env-kwargs JSON]
                                [--episodes N] [--unseen N] [--name LABEL] [--out DIR]
 
-Each argument is anything :func:`hsv_env.policies.load` takes: a training run directory (its
+Each argument is anything [`hsv_env.policies.load`][hsv_env.policies.load] takes: a training run directory (its
 ``best_model.zip``), a saved model ``.zip`` (final, best or a checkpoint, with its sidecar) or a
 packaged policy name. The model acts with its own frame history, features, residual base and
-normalisation. Episodes run on the Rust batch (:func:`hsv_env.evaluation.evaluate_policies`).
+normalisation. Episodes run on the Rust batch ([`hsv_env.evaluation.evaluate_policies`][hsv_env.evaluation.evaluate_policies]).
 
 Several arguments are several seeds of one configuration: their results are pooled, and the
 intervals are bootstrap intervals over seeds × episodes: episodes resampled, the same for every
-seed, every seed kept (docs/benchmark.md §4, through :mod:`hsv_env.statistics`). Arguments whose
+seed, every seed kept (docs/benchmark.md §4, through [`hsv_env.statistics`][hsv_env.statistics]). Arguments whose
 policies differ in anything but their weights (the algorithm, the frame history, the features,
 the residual base and its gains, the training env) are not seeds of one configuration and are
 refused; score them one by one, or side by side with
@@ -22,7 +22,7 @@ refused; score them one by one, or side by side with
   ``UNSEEN_SEED_BASE + 1000·severity_index + k``, disjoint from every shipped suite and from
   training validation;
 - ``--env-kwargs``: JSON of env arguments for the evaluation env (default: the structural part of
-  the training env's arguments stored with the model, :data:`hsv_env.evaluation.STRUCTURAL_KEYS`, so a run trained
+  the training env's arguments stored with the model, [`hsv_env.evaluation.STRUCTURAL_KEYS`][hsv_env.evaluation.STRUCTURAL_KEYS], so a run trained
   with ``observe_shift`` or ``substeps`` is evaluated under them; a suite's episode options fix
   every drawn quantity);
 - ``--episodes N``: at most N episodes per severity;
@@ -44,7 +44,7 @@ from ._common import HelpFormatter, Outputs, UsageError, bounded, json_value, ru
 
 
 def check_one_configuration(targets: list[str]) -> None:
-    """A :class:`UsageError` unless every target is a seed of one configuration: the same
+    """A [`UsageError`][hsv_env.cli._common.UsageError] unless every target is a seed of one configuration: the same
     algorithm and policy configuration in their sidecars (only the weights differ)."""
     from ..policies import resolve
 
@@ -63,7 +63,7 @@ def check_one_configuration(targets: list[str]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.evaluate", _main, argv)
 
 

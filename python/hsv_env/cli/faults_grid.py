@@ -1,7 +1,7 @@
 """The feasibility grid of the actuator faults (docs/faults.md): ``python -m hsv_env.faults_grid``.
 
 Flies the oracle and the baselines on every cell of fault kind × surface × parameter bound ×
-flight condition (the corridor's corners and centre) of :mod:`hsv_env.faults`, ``--per-cell``
+flight condition (the corridor's corners and centre) of [`hsv_env.faults`][hsv_env.faults], ``--per-cell``
 episodes each, drawn from HSVCentroidFaults-v0 with tuning seeds (never a shipped suite), and
 writes to ``--out``:
 
@@ -26,7 +26,7 @@ DEFAULT_ENTRIES = ("oracle", "tsmc", "tsmc_smdo", "indi")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.faults_grid", _main, argv)
 
 

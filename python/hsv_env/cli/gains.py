@@ -3,7 +3,7 @@
     python -m hsv_env.train.gains --controllers tsmc tsmc_smdo tsmc_rbf [--per-severity 100] \\
         [--out runs/tune_gains]
 
-Coordinate descent of :func:`hsv_env.tuning.tune_gains` on the ``tune`` split (realistic
+Coordinate descent of [`hsv_env.tuning.tune_gains`][hsv_env.tuning.tune_gains] on the ``tune`` split (realistic
 conditions, seeds 800000 + 1000·j + k: never a shipped suite), with the 1.5× gain-margin rule;
 the whole run is a tuning context, so reading a shipped suite fails. Writes
 ``<out>/<controller>.json`` (start and final gains, scores, every candidate) and prints the

@@ -6,7 +6,7 @@ flies the planner with privileged information on every episode of the suite, as 
 episodes on Ray workers (a local Ray on the loopback interface, or a cluster with
 ``--address``), and writes ``oracle_<suite>.json`` into the package's suite folder (or
 ``--out``): the results that ``python -m hsv_env.bench`` reads for the oracle's row instead of
-flying it (:mod:`hsv_env.oracle_results`).
+flying it ([`hsv_env.oracle_results`][hsv_env.oracle_results]).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from ._common import HelpFormatter, bounded, run
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.oracle", _main, argv)
 
 

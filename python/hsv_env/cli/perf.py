@@ -144,7 +144,7 @@ def planner_ms_per_step(name: str, options: dict[str, Any], steps: int, seed: in
 
 
 def planner_costs(steps: int, repeats: int) -> dict[str, dict[str, float]]:
-    """Median CPU ms per control step of ``oracle`` and ``mpc`` on :data:`PLANNER_EPISODES`."""
+    """Median CPU ms per control step of ``oracle`` and ``mpc`` on [`PLANNER_EPISODES`][hsv_env.cli.perf.PLANNER_EPISODES]."""
     os.environ.setdefault("RAYON_NUM_THREADS", "1")
     from ..suites import TUNING_SEED_MIN
 
@@ -242,7 +242,7 @@ POLICY_BATCHES = (1, 256)
 def policy_net_times(name: str, repeats: int, calls: int = 200) -> dict[int, dict[str, float]]:
     """µs per ``predict`` call of packaged policy ``name``: its network in the crate's arithmetic
     (``"rust"``) and SB3's torch network on the same weights (``"torch"``, one torch thread),
-    for every batch size of :data:`POLICY_BATCHES`; the median of ``repeats`` runs of ``calls``
+    for every batch size of [`POLICY_BATCHES`][hsv_env.cli.perf.POLICY_BATCHES]; the median of ``repeats`` runs of ``calls``
     calls, on fixed normal inputs."""
     import torch
 
@@ -269,7 +269,7 @@ def policy_net_times(name: str, repeats: int, calls: int = 200) -> dict[int, dic
 
 
 def table_lines(res: dict[str, Any]) -> list[str]:
-    """The speed table of one ``perf`` run (``res``: the figures of :func:`_main`'s JSON), each
+    """The speed table of one ``perf`` run (``res``: the figures of [`_main`][hsv_env.cli.perf._main]'s JSON), each
     figure with a target beside its verdict."""
     t = res["targets"]
     ours, pend = res["single_env_steps_per_s"], res["pendulum_steps_per_s"]
@@ -344,7 +344,7 @@ def readme_block(res: dict[str, Any], table: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.perf", _main, argv)
 
 

@@ -8,7 +8,7 @@ Every controller runs on the same episodes with the same env arguments (``--env-
 ``env`` section of ``--config`` without its distribution-only keys), so the rows compare. A group
 is the seeds of one configuration, pooled with bootstrap intervals over seeds × episodes
 (episodes resampled, the same for every seed, every seed kept; docs/benchmark.md §4;
-:func:`hsv_env.evaluation.pooled_rows`); a sliding-mode controller is one run. ``--unseen N``
+[`hsv_env.evaluation.pooled_rows`][hsv_env.evaluation.pooled_rows]); a sliding-mode controller is one run. ``--unseen N``
 draws N episodes per severity from that env's distribution (seeds 700000+, never used in training
 or validation). Writes ``<out>/<name>.md`` and ``<out>/<name>.json``; ``--curves`` plots the validation curves of
 every seed of every group in one figure.

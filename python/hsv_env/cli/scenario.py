@@ -6,7 +6,7 @@ scenario is resolved once and every controller flies exactly that episode. Outpu
 
 - ``--plot PNG``: p, q, r against their references, the errors ω − ω_ref, the commands, the true
   surface positions δR, δL, δr and the shift r(t), with the shift onset and the fault onset
-  marked and the fault and delay in the title (:func:`hsv_env.figures.tracking_figure`);
+  marked and the fault and delay in the title ([`hsv_env.figures.tracking_figure`][hsv_env.figures.tracking_figure]);
 - ``--csv CSV``: one row per controller and control step (t = 0 is the reset) with the columns
   ``controller,t,p,q,r,p_ref,q_ref,r_ref,da,de,dr,e_p,e_q,e_r,dx,dy,dz`` in SI units: t in s, rates
   and errors in rad/s, the commanded virtual deflections in rad, the shift in m;
@@ -93,7 +93,7 @@ def resolve(options: Mapping[str, Any], seed: int) -> dict[str, Any]:
 def fly(
     scenario: Mapping[str, Any], controllers: Sequence[str], policies: Sequence[str] = ()
 ) -> dict[str, Any]:
-    """Each entry's recorded :class:`~hsv_env.evaluation.EpisodeResult` on ``scenario``: the
+    """Each entry's recorded [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] on ``scenario``: the
     controllers by name, then each policy path of ``policies`` (keyed and labelled by its path)."""
     from ..policies import load
 
@@ -189,7 +189,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.scenario", _main, argv)
 
 

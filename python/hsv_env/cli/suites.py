@@ -1,7 +1,7 @@
-"""Rebuilds the scenario suites (:func:`hsv_env.suites.build`): ``python -m hsv_env.suites.generate [--suite public|ideal|tune|all]
+"""Rebuilds the scenario suites ([`hsv_env.suites.build`][hsv_env.suites.build]): ``python -m hsv_env.suites.generate [--suite public|ideal|tune|all]
 [--per-severity N] [--out DIR] [--force]``.
 
-The suites are those of the registry :data:`hsv_env.suites.SUITES` (docs/benchmark.md §3.3):
+The suites are those of the registry `hsv_env.suites.SUITES` (docs/benchmark.md §3.3):
 ``public`` (250 episodes per severity, ``realistic``: the benchmark), ``ideal`` (100 per
 severity, ``ideal``: the paper's setting; its seeds are those of the version-1 public suite,
 value for value) and ``tune`` (the tuning split, 100 per severity, seeds 800000+, not shipped).
@@ -28,7 +28,7 @@ DEFAULT_OUT = Path("suites")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.suites.generate", _main, argv)
 
 

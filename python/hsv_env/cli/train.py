@@ -1,6 +1,6 @@
 """One training run: ``python -m hsv_env.train`` (``hsv-env train``).
 
-The run itself is :func:`hsv_env.train.ppo.run` (the library); this command parses the options,
+The run itself is [`hsv_env.train.ppo.run`][hsv_env.train.ppo.run] (the library); this command parses the options,
 checks the configuration (one line naming the key on a bad one) and prints the run's summary.
 """
 

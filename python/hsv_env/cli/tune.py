@@ -1,6 +1,6 @@
 """Training sweeps on Ray Tune: ``python -m hsv_env.train.tune`` (``hsv-env tune``).
 
-The sweep itself is :func:`hsv_env.train.sweep.sweep` (the library; Ray runs its trials).
+The sweep itself is [`hsv_env.train.sweep.sweep`][hsv_env.train.sweep.sweep] (the library; Ray runs its trials).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@
         --csv out.csv --plot out.png
     python -m hsv_env.zero_input --paper            # Δx = 0.5, Δy = 0.1, Δz = 0.1 m, one figure each
 
-The experiment, the CSV columns and the figure are :mod:`hsv_env.open_loop`'s.
+The experiment, the CSV columns and the figure are [`hsv_env.open_loop`][hsv_env.open_loop]'s.
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def _summary(axis: str, res: dict[str, np.ndarray], onset: float) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.zero_input", _main, argv)
 
 

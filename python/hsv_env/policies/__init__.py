@@ -1,6 +1,6 @@
 """Learned policies of HSVCentroid-v0: the shipped ones, and loading any saved training run.
 
-``hsv_env.policies.load(name_or_path)`` returns a deterministic :class:`LearnedPolicy` with the
+``hsv_env.policies.load(name_or_path)`` returns a deterministic [`LearnedPolicy`][hsv_env.policies.LearnedPolicy] with the
 controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised, shape (3,) or
 (n, 3) for a batch), plus ``batched(n)``. It accepts
 
@@ -8,7 +8,7 @@ controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised,
   ``"ppo_residual"`` or ``"ppo_residual_faults"`` (the residual trained on the faults env); each ships as ``<stem>.pth`` (the policy's weights, tensors only) and
   ``<stem>.json`` (training metadata with a ``"policy"`` entry: algorithm, model architecture,
   policy config and observation normalisation);
-- a packaged variant (:data:`VARIANTS`, ``"ppo_residual_small"``): a packaged policy's weights
+- a packaged variant (`VARIANTS`, ``"ppo_residual_small"``): a packaged policy's weights
   flown with residual settings of its own (authority, base gains, error gate), from a small
   sidecar;
 - a training run directory (``python -m hsv_env.train --out DIR``): its ``best_model.zip``;
@@ -18,12 +18,12 @@ controllers' interface: ``reset()`` and ``__call__(obs) -> action`` (normalised,
 
 A model without its policy entry (frame history, features, residual base, normalisation) cannot
 act as it was trained, so loading one is an error, never a silent fallback. The pipeline from
-observation to action is :mod:`hsv_env.policies.pipeline`. Loading needs torch (the weights
+observation to action is [`hsv_env.policies.pipeline`][hsv_env.policies.pipeline]. Loading needs torch (the weights
 are torch's files), the torch reference stable-baselines3 too: the ``train`` (or ``test``) extra.
 
 Loading executes nothing from the files: the weights are read with ``torch.load(...,
 weights_only=True)``, checked against the sidecar's architecture, and the actor is evaluated in
-the crate's own arithmetic (:mod:`hsv_env.policies.weights`, ``src/policy_net.rs``: the same
+the crate's own arithmetic ([`hsv_env.policies.weights`][hsv_env.policies.weights], ``src/policy_net.rs``: the same
 actions on every CPU); SB3's own ``load``, which unpickles parts of the zip, is never called
 (docs/security.md). ``load(..., reference=True)`` acts through SB3's torch network instead.
 """
@@ -51,7 +51,7 @@ PACKAGED: dict[str, str] = {
 #: packaged variants: name -> the stem of a sidecar ``<stem>.json`` in this package that flies a
 #: packaged policy's weights with its residual settings overridden (``{"policy": NAME,
 #: "residual": {...}}``: the authority ``k``, the base's pinned ``gains``, the error gate of
-#: :mod:`hsv_env.policies.gate`)
+#: `hsv_env.policies.gate`)
 VARIANTS: dict[str, str] = {"ppo_residual_small": "ppo_residual_small"}
 #: the residual keys a variant may override
 VARIANT_KEYS = ("k", "gate", "gains")
@@ -64,7 +64,7 @@ def policy_entry(
     algorithm: str, policy_config: dict[str, Any], vecnorm: Any | None, model: Any | None = None
 ) -> dict[str, Any]:
     """The ``"policy"`` entry saved beside every model: what acting needs besides the weights
-    (with ``model``, the SB3 model, its architecture: :func:`hsv_env.policies.weights.model_spec`)."""
+    (with ``model``, the SB3 model, its architecture: [`hsv_env.policies.weights.model_spec`][hsv_env.policies.weights.model_spec])."""
     norm = None
     if vecnorm is not None and getattr(vecnorm, "norm_obs", True):
         norm = {
@@ -207,10 +207,10 @@ class LearnedPolicy:
     """A trained SB3 model as a deterministic controller on raw observations.
 
     ``policy_config`` keys: ``frame_stack`` (int, default 1), ``features`` (see
-    :data:`hsv_env.policies.pipeline.FEATURE_DEFAULTS`), ``residual`` (``None`` or
+    `hsv_env.policies.pipeline.FEATURE_DEFAULTS`), ``residual`` (``None`` or
     ``{"base", "k"}``), ``action`` (``None`` or ``{"space": "nu", "nu_max"}``: the output is a
     normalised angular acceleration flown through the nominal inversion,
-    :mod:`hsv_env.inversion`), ``env_kwargs`` (the training env's, for the record and for
+    [`hsv_env.inversion`][hsv_env.inversion]), ``env_kwargs`` (the training env's, for the record and for
     ``hsv_env.evaluation``). Stateful per episode (history, integrals, residual base): ``reset()``
     starts an episode; ``batched(n)`` gives n independent episodes on (n, dim) observations.
     """
@@ -371,9 +371,9 @@ def metadata(name: str = "ppo") -> dict[str, Any]:
 
 
 def variant(name: str) -> dict[str, Any]:
-    """The sidecar of a packaged variant (:data:`VARIANTS`), checked: the packaged policy it
+    """The sidecar of a packaged variant (`VARIANTS`), checked: the packaged policy it
     flies (``"policy"``, a residual one) and its residual overrides (``"residual"``: keys of
-    :data:`VARIANT_KEYS`); other keys (``"selection"``: how it was chosen) are the record."""
+    `VARIANT_KEYS`); other keys (``"selection"``: how it was chosen) are the record."""
     if name not in VARIANTS:
         raise InvalidInputError(
             f"policy: {name!r} is not a packaged variant ({', '.join(VARIANTS)})"
@@ -444,10 +444,10 @@ def load(name_or_path: str | Path | None = None, reference: bool = False) -> Lea
     """Loads a packaged policy (default ``"ppo"``), a run directory or a saved model ``.zip``.
     Nothing in the files is executed: the weights are tensors read with ``weights_only=True``
     and checked against the sidecar's ``"model"`` entry
-    (:func:`hsv_env.policies.weights.check_weights`). The policy acts through
-    :class:`~hsv_env.policies.weights.PolicyNetwork` (the network in the crate's arithmetic: the
+    ([`hsv_env.policies.weights.check_weights`][hsv_env.policies.weights.check_weights]). The policy acts through
+    [`PolicyNetwork`][hsv_env.policies.weights.PolicyNetwork] (the network in the crate's arithmetic: the
     same actions, bit for bit, on every CPU); with ``reference=True``, through SB3's own torch
-    network on the same weights (:func:`~hsv_env.policies.weights.build`), whose last bits
+    network on the same weights ([`build`][hsv_env.policies.weights.build]), whose last bits
     depend on the CPU."""
     from . import weights
 
@@ -465,16 +465,16 @@ def load(name_or_path: str | Path | None = None, reference: bool = False) -> Lea
 
 
 #: Every controller the benchmark flies by name: the packaged learned policies, the sliding-mode
-#: controllers (:data:`hsv_env.controllers.NAMES`) and the trim hold (zero input).
-#: Every bench entry: the one registry :mod:`hsv_env.entries` (learned, sliding-mode, trim hold,
+#: controllers (`hsv_env.controllers.NAMES`) and the trim hold (zero input).
+#: Every bench entry: the one registry [`hsv_env.entries`][hsv_env.entries] (learned, sliding-mode, trim hold,
 #: the oracle floor).
 CONTROLLERS: tuple[str, ...] = _entries.NAMES
-#: The entries of :data:`CONTROLLERS` that need the ``train`` extra.
+#: The entries of `CONTROLLERS` that need the ``train`` extra.
 LEARNED: tuple[str, ...] = (*PACKAGED, *VARIANTS)
 
 
 def make_policy(name: str, policy_path: str | Path | None = None, preset: str = "realistic") -> Any:
-    """The policy of entry ``name`` of :data:`CONTROLLERS` (:func:`hsv_env.entries.make`): a
+    """The policy of entry ``name`` of `CONTROLLERS` (`hsv_env.entries.make`): a
     packaged learned policy (the ``"ppo"`` entry is ``policy_path`` when given: a run dir, model
     .zip or packaged name), a sliding-mode controller with the gain ``preset``, the trim hold or
     the oracle."""

@@ -1,8 +1,8 @@
 """An asymmetric actor-critic for SB3 PPO: the critic sees privileged inputs, the actor does not.
 
 The observation the network receives is the pipeline's (stacked) feature vector
-(:mod:`hsv_env.policies.pipeline`), whose ``privileged`` block (the true shift and the true
-rate error) is filled during training only. :class:`AsymmetricActorCriticPolicy` is SB3's
+([`hsv_env.policies.pipeline`][hsv_env.policies.pipeline]), whose ``privileged`` block (the true shift and the true
+rate error) is filled during training only. `AsymmetricActorCriticPolicy` is SB3's
 ``ActorCriticPolicy`` with separate feature extractors, the actor's multiplying its input by a
 fixed 0/1 mask (``actor_mask``, a buffer saved with the weights) that zeroes every privileged
 entry. The action therefore does not depend on those entries in any way (their gradient into

@@ -1,6 +1,6 @@
 """The error gate of a residual policy: a correction that vanishes at the sensor floor.
 
-A residual policy applies clip(SMC(obs) + g · k · r, −1, 1) (:mod:`hsv_env.policies.pipeline`,
+A residual policy applies clip(SMC(obs) + g · k · r, −1, 1) ([`hsv_env.policies.pipeline`][hsv_env.policies.pipeline],
 item 5), where r is the low-passed residual and g ∈ [0, 1] the gate. Without a gate g = 1. With
 one, g is a smooth function of how far the tracking error the policy observes stands above the
 floor that gyro noise and bias leave under the base controller:

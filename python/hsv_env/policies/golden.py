@@ -6,8 +6,8 @@ regenerate it with
 
     python -m hsv_env.policies.golden --out tests/python/data/packaged_policy_actions.json
 
-The inputs are normal draws (numpy's PCG64, seed :data:`SEED`, scale :data:`SCALE`: the range of
-normalised observations, clipped at ±10) of :data:`ROWS` rows per policy.
+The inputs are normal draws (numpy's PCG64, seed [`SEED`][hsv_env.policies.golden.SEED], scale [`SCALE`][hsv_env.policies.golden.SCALE]: the range of
+normalised observations, clipped at ±10) of [`ROWS`][hsv_env.policies.golden.ROWS] rows per policy.
 """
 
 from __future__ import annotations

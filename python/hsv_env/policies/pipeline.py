@@ -1,10 +1,10 @@
 """What stands between the env's observation and a learned policy's network, in one place.
 
 A learned controller of HSVCentroid-v0 is a pipeline, used identically in training
-(:class:`PolicyInputVecEnv`, an SB3 ``VecEnvWrapper``) and at evaluation
-(:class:`hsv_env.policies.LearnedPolicy`):
+([`PolicyInputVecEnv`][hsv_env.policies.pipeline.PolicyInputVecEnv], an SB3 ``VecEnvWrapper``) and at evaluation
+([`hsv_env.policies.LearnedPolicy`][hsv_env.policies.LearnedPolicy]):
 
-1. **features** (:class:`ObsFeatures`), computed from the env's 25-entry observation only (the
+1. **features** ([`ObsFeatures`][hsv_env.policies.pipeline.ObsFeatures]), computed from the env's 25-entry observation only (the
    env's observation contract is unchanged; entries 25–27 of a privileged observation are
    dropped, so a learned policy is as blind to the shift as the sliding-mode controllers):
 
@@ -20,8 +20,8 @@ A learned controller of HSVCentroid-v0 is a pipeline, used identically in traini
    - ``privileged`` (**the critic's only**, an asymmetric actor-critic): the true shift (the
      privileged observation's entries 25–27, so the training env needs ``observe_shift=True``)
      and tanh(e_true / s) of the TRUE rate error (the env's record, not the gyros), s as
-     ``fine_error_scale``. Training fills them; :class:`~hsv_env.policies.LearnedPolicy` fills
-     zeros, and the actor of :class:`~hsv_env.policies.asymmetric.AsymmetricActorCriticPolicy`
+     ``fine_error_scale``. Training fills them; [`LearnedPolicy`][hsv_env.policies.LearnedPolicy] fills
+     zeros, and the actor of `AsymmetricActorCriticPolicy`
      multiplies them by zero, so the acting policy never sees them.
 
 2. **frame history** (``frame_stack`` k: the last k feature vectors, oldest first, zeros before
@@ -35,7 +35,7 @@ A learned controller of HSVCentroid-v0 is a pipeline, used identically in traini
    r_k = r_{k−1} + β (π_k − r_{k−1}) (β = 1: no filter). With a filter, ``base_action`` features
    also carry r_{k−1}, so the policy's input stays Markov. An optional ``"gate": {"tau", "lo",
    "hi"}`` scales the correction by g ∈ [0, 1], a smooth function of the low-passed observed
-   rate error (:mod:`hsv_env.policies.gate`): clip(SMC(obs) + g·k·r, −1, 1).
+   rate error (`hsv_env.policies.gate`): clip(SMC(obs) + g·k·r, −1, 1).
 
 The *policy config* (``policy_config`` in every saved model's sidecar) holds items 1, 2 and 5 plus
 the training env kwargs, so a saved model always carries what it needs to act.
@@ -199,7 +199,7 @@ class ObsFeatures:
         privileged: np.ndarray | None = None,
     ) -> np.ndarray:
         """Features of obs (n, ≥25); ``advance=False`` computes without updating the integrals.
-        ``privileged`` is the critic-only block (:meth:`privileged_block`); zeros when absent."""
+        ``privileged`` is the critic-only block ([`privileged_block`][hsv_env.policies.pipeline.ObsFeatures.privileged_block]); zeros when absent."""
         o = np.asarray(obs, dtype=np.float32)[:, :OBS_DIM]
         parts = [o]
         e = o[:, RATE_ERROR].astype(np.float64) * RATE_ERROR_SCALE_DEG
@@ -245,7 +245,7 @@ class ResidualBase:
         self.n = int(n)
         self.r = np.zeros((self.n, 3))
         gate = residual.get("gate")
-        #: the error gate (:mod:`hsv_env.policies.gate`), or ``None`` (g = 1)
+        #: the error gate (`hsv_env.policies.gate`), or ``None`` (g = 1)
         self.gate = ErrorGate(gate, self.n) if gate is not None else None
         if per_env_reset:
             self._singles = [controllers.make(name, preset=preset, **gains) for _ in range(self.n)]
@@ -325,8 +325,8 @@ except ImportError:  # pragma: no cover - exercised only without SB3
 class PolicyInputVecEnv(VecEnvWrapper):
     """Training side of the pipeline: features (and the residual base) inside the VecEnv.
 
-    The agent's action is π's output; the wrapper applies :func:`compose` (or, with an
-    ``action`` section, the nominal inversion of :func:`hsv_env.inversion.nu_action` at the
+    The agent's action is π's output; the wrapper applies [`compose`][hsv_env.policies.pipeline.compose] (or, with an
+    ``action`` section, the nominal inversion of [`hsv_env.inversion.nu_action`][hsv_env.inversion.nu_action] at the
     current observations, on the whole batch) and adds to the env's
     reward a penalty on π alone: ``- size · mean(π²) - rate · mean((π_k − π_{k−1})²)``, so a
     residual that does not improve tracking is pushed back to zero and cannot chatter.

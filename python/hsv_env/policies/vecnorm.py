@@ -1,10 +1,10 @@
 """VecNormalize statistics as JSON, not a pickle: what resuming training needs.
 
 SB3's ``VecNormalize.save`` pickles the whole wrapper; loading such a file runs whatever it
-contains. Training writes ``<stem>_vecnormalize.json`` instead (:func:`save`): the running mean,
+contains. Training writes ``<stem>_vecnormalize.json`` instead ([`save`][hsv_env.policies.vecnorm.save]): the running mean,
 variance and count of the observations and of the returns, and the settings (``norm_obs``,
 ``norm_reward``, ``clip_obs``, ``clip_reward``, ``gamma``, ``epsilon``), every float exactly
-(JSON's shortest round-trip form). :func:`read` checks a file field by field; :func:`load` wraps a
+(JSON's shortest round-trip form). [`read`][hsv_env.policies.vecnorm.read] checks a file field by field; `load` wraps a
 VecEnv in a ``VecNormalize`` with those statistics.
 """
 
@@ -72,7 +72,7 @@ def _check_rms(name: str, d: Any) -> dict[str, Any]:
 
 
 def read(path: str | Path) -> dict[str, Any]:
-    """The checked contents of a file written by :func:`save`."""
+    """The checked contents of a file written by [`save`][hsv_env.policies.vecnorm.save]."""
     try:
         d = json.loads(read_text(path, "vecnorm"))  # a regular file, bounded
     except InvalidInputError:

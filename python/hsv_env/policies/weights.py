@@ -6,18 +6,18 @@ module never does. It reads only
 
 - the weights: ``policy.pth`` (inside a model zip, or a packaged ``<stem>.pth``) through
   ``torch.load(..., weights_only=True)``, which accepts tensors and plain containers only;
-- the architecture: the ``"model"`` entry of the JSON sidecar (:func:`model_spec`), checked field
+- the architecture: the ``"model"`` entry of the JSON sidecar ([`model_spec`][hsv_env.policies.weights.model_spec]), checked field
   by field; for a zip saved before sidecars had it, the plain-JSON fields of the zip's ``data``
   (``policy_kwargs.net_arch``, the activation's class name, the observation shape), read as text
   and never unpickled;
 
-and checks the weights against the architecture before anything is built (:func:`check_weights`:
+and checks the weights against the architecture before anything is built ([`check_weights`][hsv_env.policies.weights.check_weights]:
 the exact key set and every shape the architecture implies, floating-point tensors only, every
-value finite and within float32). Acting is :class:`PolicyNetwork`: the actor's layers in the
+value finite and within float32). Acting is [`PolicyNetwork`][hsv_env.policies.weights.PolicyNetwork]: the actor's layers in the
 crate's own arithmetic (``hsv_env._core.PolicyNet``, ``src/policy_net.rs``), the same bits on
-every CPU, with SB3's ``predict`` signature. :func:`build` rebuilds SB3's own policy network
+every CPU, with SB3's ``predict`` signature. [`build`][hsv_env.policies.weights.build] rebuilds SB3's own policy network
 (``ActorCriticPolicy``, ``SACPolicy`` or
-:class:`~hsv_env.policies.asymmetric.AsymmetricActorCriticPolicy`) from the same checked weights:
+`AsymmetricActorCriticPolicy`) from the same checked weights:
 the torch reference the Rust network is tested against (to a tolerance: torch's kernels round
 differently on different CPUs). Neither can be trained further: resuming training is a job for
 SB3 on files one trusts.
@@ -61,10 +61,10 @@ def _err(key: str, msg: str) -> InvalidInputError:
 
 
 def check_model_spec(spec: Any, algorithm: str) -> dict[str, Any]:
-    """The ``"model"`` entry of a sidecar, checked: ``policy`` (one of :data:`POLICY_CLASSES`),
+    """The ``"model"`` entry of a sidecar, checked: ``policy`` (one of `POLICY_CLASSES`),
     ``obs_dim`` (int in 1..``POLICY_MAX_INPUT_DIM``), ``net_arch`` (1 to
     ``POLICY_MAX_HIDDEN_LAYERS`` layer widths in 1..``POLICY_MAX_WIDTH``: the bounds of
-    ``hsv_env._core``), ``activation`` (one of :data:`ACTIVATIONS`)."""
+    ``hsv_env._core``), ``activation`` (one of `ACTIVATIONS`)."""
     if not isinstance(spec, dict):
         raise InvalidInputError(f"model: expected an object, got {type(spec).__name__}")
     unknown = sorted(set(spec) - set(MODEL_KEYS))
@@ -194,7 +194,7 @@ def _mlp(prefix: str, dims: list[int], out: dict[str, tuple[int, ...]]) -> None:
 
 def expected_shapes(algorithm: str, spec: dict[str, Any]) -> dict[str, tuple[int, ...]]:
     """Every tensor of the state dict of ``spec``'s SB3 policy, by key, with its shape: what
-    :func:`check_weights` holds the weights to (the keys of SB3's ``state_dict()``)."""
+    [`check_weights`][hsv_env.policies.weights.check_weights] holds the weights to (the keys of SB3's ``state_dict()``)."""
     algo = _algorithm(algorithm)
     spec = check_model_spec(spec, algo)
     d, arch, a = spec["obs_dim"], spec["net_arch"], ACTION_DIM
@@ -223,7 +223,7 @@ def expected_shapes(algorithm: str, spec: dict[str, Any]) -> dict[str, tuple[int
 
 def check_weights(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> None:
     """``state_dict`` checked against ``spec`` before any network is built: exactly the keys of
-    :func:`expected_shapes` with those shapes, floating-point tensors only (no int, bool or
+    [`expected_shapes`][hsv_env.policies.weights.expected_shapes] with those shapes, floating-point tensors only (no int, bool or
     complex), every value finite and within float32 (what the networks compute in). A refusal
     is one ``InvalidInputError`` line naming the tensor."""
     import torch
@@ -271,8 +271,8 @@ class PolicyNetwork:
     (3,)) or a batch ((n, d) -> (n, 3)), float32, the same bits on every CPU.
 
     ``algorithm``, ``spec`` (the checked model entry), ``net`` (the ``_core.PolicyNet``),
-    ``observation_space`` and ``action_space`` (Boxes like SB3's), :meth:`state_dict` (the
-    tensors it was built from) and :meth:`reference` (SB3's own network on them, torch).
+    ``observation_space`` and ``action_space`` (Boxes like SB3's), [`state_dict`][hsv_env.policies.weights.PolicyNetwork.state_dict] (the
+    tensors it was built from) and [`reference`][hsv_env.policies.weights.PolicyNetwork.reference] (SB3's own network on them, torch).
     """
 
     def __init__(self, algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> None:
@@ -324,7 +324,7 @@ class PolicyNetwork:
         return dict(self._state_dict)
 
     def reference(self) -> Any:
-        """SB3's own policy network on the same weights (:func:`build`): the torch reference."""
+        """SB3's own policy network on the same weights ([`build`][hsv_env.policies.weights.build]): the torch reference."""
         return build(self.algorithm, self.spec, self._state_dict)
 
     def __repr__(self) -> str:
@@ -333,7 +333,7 @@ class PolicyNetwork:
 
 def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> Any:
     """The SB3 policy network of ``spec`` with ``state_dict`` loaded (strict), in eval mode,
-    after :func:`check_weights`: SB3's own ``predict``, the reference of :class:`PolicyNetwork`."""
+    after [`check_weights`][hsv_env.policies.weights.check_weights]: SB3's own ``predict``, the reference of [`PolicyNetwork`][hsv_env.policies.weights.PolicyNetwork]."""
     import torch
     from gymnasium import spaces
 

@@ -1,24 +1,24 @@
 """Scenario suites: fixed lists of fully specified episodes (docs/benchmark.md §3.3).
 
-:data:`SUITES` is the one registry of the suites: each :class:`SuiteSpec` says how its episodes
+`SUITES` is the one registry of the suites: each [`SuiteSpec`][hsv_env.suites.SuiteSpec] says how its episodes
 are drawn (condition set, groups, episodes per group, seeds). The shipped ones (``public``,
 ``ideal``) are test sets, stored as ``<name>.json`` in this package; ``tune`` is the tuning
-split, drawn with seeds of its own and never shipped. :func:`build` draws any of them
+split, drawn with seeds of its own and never shipped. [`build`][hsv_env.suites.build] draws any of them
 deterministically; ``python -m hsv_env.suites.generate`` rebuilds the files.
 
 **Seeds** (the tuning split of docs/benchmark.md §3.3). Episode k of group j (severities in the
 order nominal, mild, moderate, severe) uses the seed ``base + 1000·j + k``: base 1000 for the
-shipped suites (seeds below :data:`TUNING_SEED_MIN`), 800 000 for ``tune``; the training
+shipped suites (seeds below `TUNING_SEED_MIN`), 800 000 for ``tune``; the training
 validation of ``python -m hsv_env.train`` uses base 900 000. Every gain preset, hyperparameter,
 checkpoint and shipped seed is chosen on episodes with seeds of at least
-:data:`TUNING_SEED_MIN`, and while a tuning context is active (:func:`hsv_env.tuning.tuning`)
+`TUNING_SEED_MIN`, and while a tuning context is active (`hsv_env.tuning.tuning`)
 the suite runners refuse any other episode.
 
-Adding a suite is one entry of :data:`SUITES`: its groups, its env id and the env keywords that
+Adding a suite is one entry of `SUITES`: its groups, its env id and the env keywords that
 draw one group (``group_kwargs``). ``faults`` is one: 250 episodes per fault kind (none,
 effectiveness, stuck, rate_limit: 1 000), grouped by kind (``group_key`` ``"fault"``), under
 HSVCentroidFaults-v0's distribution. Each suite file records the benchmark version it was drawn
-under (:attr:`SuiteSpec.version`): ``public`` and ``ideal`` are version 3's episodes, value for
+under (`SuiteSpec.version`): ``public`` and ``ideal`` are version 3's episodes, value for
 value; ``faults`` is version 4's (docs/benchmark.md §3.2).
 """
 
@@ -44,7 +44,7 @@ MAX_PER_GROUP = 1000
 
 
 def check_per_group(n: Any, what: str = "per_group") -> int:
-    """``n`` if it is an integer in [1, :data:`MAX_PER_GROUP`], else ``InvalidInputError``
+    """``n`` if it is an integer in [1, `MAX_PER_GROUP`], else ``InvalidInputError``
     (checked before anything is drawn)."""
     from ..errors import InvalidInputError
 
@@ -125,7 +125,7 @@ SHIPPED: tuple[str, ...] = tuple(n for n, s in SUITES.items() if s.shipped)
 
 
 def build(name: str, per_group: int | None = None) -> dict[str, Any]:
-    """The suite ``name`` of :data:`SUITES` (``per_group`` episodes per group, default the
+    """The suite ``name`` of `SUITES` (``per_group`` episodes per group, default the
     spec's), every episode with its fully resolved options (``info["scenario"]``)."""
     import gymnasium as gym
 

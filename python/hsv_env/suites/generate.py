@@ -1,4 +1,4 @@
-"""``python -m hsv_env.suites.generate``: the command :mod:`hsv_env.cli.suites`."""
+"""``python -m hsv_env.suites.generate``: the command [`hsv_env.cli.suites`][hsv_env.cli.suites]."""
 
 from ..cli.suites import main
 

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.train``: the command :mod:`hsv_env.cli.train`."""
+"""``python -m hsv_env.train``: the command [`hsv_env.cli.train`][hsv_env.cli.train]."""
 
 from ..cli.train import main
 

@@ -3,17 +3,17 @@
 A configuration is a YAML file (``train/configs/``; ``train/README.md`` lists them all). A file
 may start from another with ``extends: <path>`` (relative to the file) and give only the keys
 that differ: mappings merge key by key, any other value replaces the base's, and ``null`` removes
-a key of the base. :func:`load_config` resolves the chain and :meth:`TrainConfig.from_dict`
+a key of the base. [`load_config`][hsv_env.train.config.load_config] resolves the chain and [`TrainConfig.from_dict`][hsv_env.train.config.TrainConfig.from_dict]
 checks every key: an unknown key, a wrong type or a value out of range is a ``ValueError`` that
 names the key (its dotted path) and the file.
 
 ``env_id`` names the training env (``HSVCentroid-v0``, the default, or ``HSVCentroidFaults-v0``,
-whose registered keywords ``env`` overrides key by key: :meth:`TrainConfig.env_kwargs`). The
+whose registered keywords ``env`` overrides key by key: [`TrainConfig.env_kwargs`][hsv_env.train.config.TrainConfig.env_kwargs]). The
 sections passed through to other checkers keep their own checks: ``env`` (the env's
 keywords, checked by the env), ``ppo``/``sac`` (Stable-Baselines3's keyword arguments, checked by
 SB3; ``ppo.learning_rate_schedule: linear`` anneals the rate to zero), ``features``, ``residual``
-and ``penalty`` (the policy pipeline's, :mod:`hsv_env.policies.pipeline`), ``action`` (the
-angular-acceleration action space, :func:`hsv_env.inversion.action_config`) and ``vec_normalize``
+and ``penalty`` (the policy pipeline's, [`hsv_env.policies.pipeline`][hsv_env.policies.pipeline]), ``action`` (the
+angular-acceleration action space, [`hsv_env.inversion.action_config`][hsv_env.inversion.action_config]) and ``vec_normalize``
 (SB3's ``VecNormalize`` keywords). ``env.conditions`` may be a custom condition set (a dict,
 docs/env.md "Custom training distributions"), and ``curriculum`` a list of stages
 ``{timestep, conditions}`` that switch the training distribution on the Rust batch
@@ -130,9 +130,9 @@ def _number(where: str, v: Any, lo: float, hi: float, integer: bool) -> None:
 
 def sb3_section(where: str, name: str, data: Any) -> dict[str, Any]:
     """The ``ppo``, ``sac`` or ``vec_normalize`` section checked against the keywords of SB3's
-    constructor (read with :func:`inspect.signature`): string keys it takes, not those the trainer
-    sets (:data:`TRAINER_KEYS`), each of its default's type (a number where SB3's default is a
-    number, a boolean for a boolean, ...), inside :data:`SB3_RANGES`; the ``ppo`` section's
+    constructor (read with `inspect.signature`): string keys it takes, not those the trainer
+    sets (`TRAINER_KEYS`), each of its default's type (a number where SB3's default is a
+    number, a boolean for a boolean, ...), inside `SB3_RANGES`; the ``ppo`` section's
     ``learning_rate_schedule`` (``linear`` needs ``learning_rate``)."""
     d = _mapping(where, data or {})
     sig = _sb3_signature(name)
@@ -347,18 +347,18 @@ class TrainConfig:
     torch_threads: int = 1
     #: Observation frames stacked as the policy's input.
     frame_stack: int = 1
-    #: Observation features (:func:`hsv_env.policies.pipeline.feature_config`).
+    #: Observation features ([`hsv_env.policies.pipeline.feature_config`][hsv_env.policies.pipeline.feature_config]).
     features: dict[str, Any] | None = None
-    #: Residual base controller (:func:`hsv_env.policies.pipeline.residual_config`).
+    #: Residual base controller ([`hsv_env.policies.pipeline.residual_config`][hsv_env.policies.pipeline.residual_config]).
     residual: dict[str, Any] | None = None
-    #: Penalties on the residual (:class:`hsv_env.policies.pipeline.PolicyInputVecEnv`).
+    #: Penalties on the residual ([`hsv_env.policies.pipeline.PolicyInputVecEnv`][hsv_env.policies.pipeline.PolicyInputVecEnv]).
     penalty: dict[str, Any] | None = None
-    #: The policy's action space (:func:`hsv_env.inversion.action_config`): None, the env's
+    #: The policy's action space ([`hsv_env.inversion.action_config`][hsv_env.inversion.action_config]): None, the env's
     #: deflections, or ``{space: nu, nu_max}``, an angular acceleration through the nominal
     #: inversion.
     action: dict[str, Any] | None = None
     #: The training env: ``HSVCentroid-v0`` or ``HSVCentroidFaults-v0`` (whose keywords,
-    #: ``_core.FAULTS_ENV_KWARGS``, sit under those of ``env``: :meth:`env_kwargs`).
+    #: ``_core.FAULTS_ENV_KWARGS``, sit under those of ``env``: [`env_kwargs`][hsv_env.train.config.TrainConfig.env_kwargs]).
     env_id: str = "HSVCentroid-v0"
     #: HSVCentroid-v0 keywords of the training env (``conditions`` among them).
     env: dict[str, Any] = field(default_factory=dict)
@@ -455,7 +455,7 @@ class TrainConfig:
         return {**base, **copy.deepcopy(self.env)}
 
     def to_dict(self) -> dict[str, Any]:
-        """A plain mapping (lists for tuples) that :meth:`from_dict` reads back to ``self``."""
+        """A plain mapping (lists for tuples) that [`from_dict`][hsv_env.train.config.TrainConfig.from_dict] reads back to ``self``."""
 
         def plain(v: Any) -> Any:
             if isinstance(v, tuple):
@@ -495,7 +495,7 @@ MAX_CONFIG_DEPTH = 32
 
 def _safe_yaml(text: str, where: Path) -> Any:
     """``yaml.safe_load`` (plain data only) without aliases, nested at most
-    :data:`MAX_CONFIG_DEPTH` deep; a one-line ``ValueError`` otherwise."""
+    [`MAX_CONFIG_DEPTH`][hsv_env.train.config.MAX_CONFIG_DEPTH] deep; a one-line ``ValueError`` otherwise."""
     import yaml
 
     class Loader(yaml.SafeLoader):
@@ -522,7 +522,7 @@ def _safe_yaml(text: str, where: Path) -> Any:
 
 def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     """The mapping of a configuration file with its ``extends`` chain applied (a regular file
-    of at most :data:`MAX_CONFIG_BYTES`, a chain of at most :data:`MAX_EXTENDS` files)."""
+    of at most `MAX_CONFIG_BYTES`, a chain of at most `MAX_EXTENDS` files)."""
     from hsv_env.files import read_text
 
     given, path = Path(path), Path(path).resolve()

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.train.gains``: the command :mod:`hsv_env.cli.gains`."""
+"""``python -m hsv_env.train.gains``: the command [`hsv_env.cli.gains`][hsv_env.cli.gains]."""
 
 from ..cli.gains import main
 

@@ -2,22 +2,22 @@
 
     python -m hsv_env.train --config train/configs/ppo.yaml --out runs/ppo [--timesteps N]
 
-The configuration is a :class:`hsv_env.train.config.TrainConfig` (a YAML file, ``extends:``
+The configuration is a [`hsv_env.train.config.TrainConfig`][hsv_env.train.config.TrainConfig] (a YAML file, ``extends:``
 resolved, every key checked; ``train/README.md`` lists the shipped ones and the experiments).
 
-SB3 PPO (or SAC: ``algorithm: sac``) over :class:`hsv_env.sb3.HSVVecEnv` (the Rust batch),
-``torch.set_num_threads(1)``, the policy pipeline of :mod:`hsv_env.policies.pipeline` (features,
+SB3 PPO (or SAC: ``algorithm: sac``) over [`hsv_env.sb3.HSVVecEnv`][hsv_env.sb3.HSVVecEnv] (the Rust batch),
+``torch.set_num_threads(1)``, the policy pipeline of [`hsv_env.policies.pipeline`][hsv_env.policies.pipeline] (features,
 residual base controller, penalties on the residual) inside the VecEnv, frame history,
 VecNormalize (with an ``oversample`` section, SB3's ``DummyVecEnv`` of ``gym.make`` envs whose
-resets start a fraction of the episodes in an altitude band: :func:`make_training_venv`), a progress bar, TensorBoard logs in ``<out>/tb``, periodic validation on episodes
+resets start a fraction of the episodes in an altitude band: [`make_training_venv`][hsv_env.train.ppo.make_training_venv]), a progress bar, TensorBoard logs in ``<out>/tb``, periodic validation on episodes
 drawn from the training distribution (seeds disjoint from every shipped suite) with the best model
 kept, checkpoints and ``<out>/metadata.json`` (package versions, config, steps, wall time,
 env-steps/s, share of time in the environment).
 
 Every saved model ``X.zip`` (``final_model``, ``best_model``, ``checkpoints/ckpt_<steps>``) has
 beside it ``X.policy.json`` (algorithm, policy config, observation normalisation: what
-:func:`hsv_env.policies.load` needs, the network's architecture included) and ``X_vecnormalize.json`` (the VecNormalize
-statistics, to resume training: :func:`hsv_env.policies.vecnorm.load`; no pickle). A run
+[`hsv_env.policies.load`][hsv_env.policies.load] needs, the network's architecture included) and ``X_vecnormalize.json`` (the VecNormalize
+statistics, to resume training: `hsv_env.policies.vecnorm.load`; no pickle). A run
 directory evaluates itself: ``python -m hsv_env.evaluate <out>``. ``--export NAME`` copies the
 best model into the package as a packaged policy.
 """
@@ -46,12 +46,12 @@ POLICIES_DIR = Path(__file__).resolve().parents[1] / "policies"
 
 def load_config(path: str | Path) -> dict[str, Any]:
     """A configuration file as a plain mapping: its ``extends`` chain resolved, every key checked
-    and every default filled in (:meth:`TrainConfig.to_dict`); edit it and pass it to :func:`run`."""
+    and every default filled in ([`TrainConfig.to_dict`][hsv_env.train.config.TrainConfig.to_dict]); edit it and pass it to [`run`][hsv_env.train.ppo.run]."""
     return _load_typed(path).to_dict()
 
 
 def as_config(config: str | Path | dict[str, Any] | TrainConfig) -> TrainConfig:
-    """The typed configuration of a file path, a mapping or a :class:`TrainConfig`."""
+    """The typed configuration of a file path, a mapping or a [`TrainConfig`][hsv_env.train.config.TrainConfig]."""
     if isinstance(config, TrainConfig):
         return config
     if isinstance(config, dict):
@@ -152,7 +152,7 @@ class CornerOversampling(gym.Wrapper):
 
 
 def oversample_config(cfg: dict[str, Any] | None) -> OversampleConfig | None:
-    """The checked ``oversample`` section (:class:`OversampleConfig`): ``{"altitude": [lo, hi]
+    """The checked ``oversample`` section ([`OversampleConfig`][hsv_env.train.config.OversampleConfig]): ``{"altitude": [lo, hi]
     (m), "fraction": f}``; the bounds of an initial altitude are the core's, which checks each draw."""
     return OversampleConfig.from_dict(cfg) if cfg else None
 
@@ -274,7 +274,7 @@ def _eval_env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
 
 
 def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | None = None) -> Any:
-    """The SB3 model; ``actor_mask`` (the pipeline's :meth:`ObsFeatures.actor_mask`, stacked) is
+    """The SB3 model; ``actor_mask`` (the pipeline's `ObsFeatures.actor_mask`, stacked) is
     required with ``features.privileged``."""
     import torch
     from stable_baselines3 import PPO, SAC
@@ -347,8 +347,8 @@ def run(
     """Trains and returns the metadata dict (also written to ``<out>/metadata.json``). On Ctrl-C
     the policy reached is saved (``final_model.zip``), validated (``best_model.zip`` if it is the
     best so far; a second Ctrl-C skips this), the metadata written with ``"interrupted": true``,
-    and :class:`KeyboardInterrupt` raised again. Runs
-    inside a tuning context (:mod:`hsv_env.tuning`): the checkpoint is chosen on validation
+    and `KeyboardInterrupt` raised again. Runs
+    inside a tuning context (`hsv_env.tuning`): the checkpoint is chosen on validation
     episodes (tuning seeds), and reading a shipped suite fails."""
     from hsv_env.tuning import tuning
 
@@ -548,7 +548,7 @@ def export_policy(
     """Copies a run's model into the package's policies folder as the packaged policy ``name``: its weights
     (``<stem>.pth``, the zip's ``policy.pth``: tensors only) and ``<stem>.json`` (the run's
     metadata plus its ``"policy"`` entry, the architecture included). Given the runs of several
-    seeds, exports their :func:`median_seed` with its ``seed_selection`` record."""
+    seeds, exports their [`median_seed`][hsv_env.train.ppo.median_seed] with its ``seed_selection`` record."""
     import zipfile
 
     from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX, weights

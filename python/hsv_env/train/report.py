@@ -1,4 +1,4 @@
-"""``python -m hsv_env.train.report``: the command :mod:`hsv_env.cli.report`."""
+"""``python -m hsv_env.train.report``: the command [`hsv_env.cli.report`][hsv_env.cli.report]."""
 
 from ..cli.report import main
 

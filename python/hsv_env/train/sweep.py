@@ -8,7 +8,7 @@ The grid's keys are dotted paths into the training config (``ppo.learning_rate``
 with ``--seeds`` seeds (the config's seed + 0, 1, ...). ``--set`` fixes further keys the same way
 (for instance ``'{"num_envs": 8}'``).
 
-Each trial is :func:`hsv_env.train.ppo.run` with one CPU (``tune.with_resources``) and one torch
+Each trial is [`hsv_env.train.ppo.run`][hsv_env.train.ppo.run] with one CPU (``tune.with_resources``) and one torch
 thread, writing its run directory and ``metadata.json`` exactly as ``python -m hsv_env.train`` does, to
 ``<out>/trials/c<k>/seed<s>``. It is scored with the training script's validation metric: the
 score of its kept (best) model, 100 · success rate − mean RMS error (°/s) on the validation
@@ -22,7 +22,7 @@ summary: training did not improve on the starting policy (for a residual, on its
 
 Without ``--address`` a local Ray with ``--cpus`` CPUs (default all) runs the trials; with
 ``--address auto`` or ``ray://host:port`` they run on a cluster (every node needs hsv_env installed,
-the same version: the trials import :mod:`hsv_env.train`).
+the same version: the trials import `hsv_env.train`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""``python -m hsv_env.train.tune``: the command :mod:`hsv_env.cli.tune`."""
+"""``python -m hsv_env.train.tune``: the command [`hsv_env.cli.tune`][hsv_env.cli.tune]."""
 
 from ..cli.tune import main
 
