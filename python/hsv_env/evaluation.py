@@ -566,8 +566,13 @@ def evaluate_policies(
     episodes: int | None = None,
     unseen: int | None = None,
     label: str | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[list[dict[str, Any]], list[list[EpisodeResult]]]:
-    """Scores each target on the same episodes; returns pooled rows and per-target results."""
+    """Scores each target on the same episodes; returns pooled rows and per-target results.
+    Inference runs on one torch thread meanwhile (restored after); ``progress`` receives a line
+    before and after each target (``"[1/3] runs/a: 1000 episodes ..."``)."""
+    import time
+
     from .policies import load
 
     if not targets:
@@ -586,7 +591,18 @@ def evaluate_policies(
         if episodes < 1:
             raise ValueError(f"episodes: must be >= 1, got {episodes}")
         s = select(s, per_severity=episodes)
-    results = [run_suite(p, s, batched=True, env_kwargs=kw) for p in policies]
+    say = progress or (lambda line: None)
+    results = []
+    with _one_torch_thread():
+        for i, (t, p) in enumerate(zip(targets, policies, strict=True), start=1):
+            say(
+                f"[{i}/{len(targets)}] {t}: {len(s['episodes'])} episodes of {s.get('name', 'suite')} ..."
+            )
+            t0 = time.perf_counter()
+            results.append(run_suite(p, s, batched=True, env_kwargs=kw))
+            ok = sum(r.success for r in results[-1])
+            say(f"[{i}/{len(targets)}] {t}: done in {time.perf_counter() - t0:.1f} s, "
+                f"{ok} of {len(results[-1])} flown")  # fmt: skip
     name = label or (Path(str(targets[0])).name if len(targets) == 1 else "pooled")
     return pooled_rows(results, name), results
 
@@ -752,6 +768,24 @@ class Comparison:
         return self.markdown()
 
 
+class _one_torch_thread:
+    """A context in which torch (when imported) runs on one thread, restored after: batched
+    inference of small networks is several times faster so than on threads that contend with
+    the Rust pool stepping the batch."""
+
+    def __enter__(self) -> None:
+        import sys
+
+        self._torch = sys.modules.get("torch")
+        if self._torch is not None:
+            self._threads = self._torch.get_num_threads()
+            self._torch.set_num_threads(1)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._torch is not None:
+            self._torch.set_num_threads(self._threads)
+
+
 def _policy_label(spec: Any) -> str:
     if isinstance(spec, (str, Path)):
         return str(spec)
@@ -817,17 +851,10 @@ def compare(
         )
     built = {n: entries.resolve(p, preset) for n, p in specs}
     built[reference] = entries.make(reference, preset)
-    torch = __import__("sys").modules.get("torch")
-    threads = torch.get_num_threads() if torch is not None else None
     results: dict[str, list[EpisodeResult]] = {}
-    try:
-        if torch is not None:
-            torch.set_num_threads(1)
+    with _one_torch_thread():
         for n, p in built.items():
             results[n] = run_suite(p, s, env_kwargs=env_kwargs, num_envs=num_envs)
-    finally:
-        if torch is not None and threads is not None:
-            torch.set_num_threads(threads)
     floor_name = None
     if floor and not env_kwargs:
         shipped = orr.load(s)

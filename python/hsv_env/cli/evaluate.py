@@ -26,7 +26,11 @@ refused; score them one by one, or side by side with
   with ``observe_shift`` or ``substeps`` is evaluated under them; a suite's episode options fix
   every drawn quantity);
 - ``--episodes N``: at most N episodes per severity;
-- ``--out DIR``: write ``results.json`` (rows) and ``episodes.csv`` there.
+- ``--out DIR``: write ``results.json`` (rows) and ``episodes.csv`` (every episode's metrics
+  with its ``fault_kind``, ``fault_surface`` and ``delay``) there.
+
+Inference runs on one torch thread (the bench's setting: small networks on a batch, beside the
+Rust pool); a line per target on stderr says how far it is.
 """
 
 from __future__ import annotations
@@ -51,15 +55,40 @@ def check_one_configuration(targets: list[str]) -> None:
     first: tuple[str, Any] | None = None
     for t in targets:
         _, entry = resolve(t)
-        key = (str(entry.get("algorithm", "PPO")).upper(), entry.get("policy_config"))
+        key = {"algorithm": str(entry.get("algorithm", "PPO")).upper(),
+               "policy_config": entry.get("policy_config")}  # fmt: skip
         if first is None:
             first = (t, key)
-        elif key != first[1]:
+            continue
+        field = config_difference(first[1], key)
+        if field is not None:
             raise UsageError(
-                f"{t} and {first[0]} are not seeds of one configuration (their algorithm or policy "
-                "configuration differ), so they cannot be pooled; evaluate them one at a time or "
-                "side by side with python -m hsv_env.bench --policy A --policy B"
+                f"{t} and {first[0]} are not seeds of one configuration ({field} differs: "
+                f"{_at(first[1], field)!r} against {_at(key, field)!r}), so they cannot be pooled; "
+                "evaluate them one at a time or side by side with "
+                "python -m hsv_env.bench --policy A --policy B"
             )
+
+
+def _at(d: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        d = d.get(part) if isinstance(d, dict) else None
+    return d
+
+
+def config_difference(a: Any, b: Any, where: str = "") -> str | None:
+    """The first dotted key in which two policy configurations differ, or None; a key that is
+    ``None`` on one side and absent on the other (an unset option, such as ``"action": null``
+    of a sidecar written before that option existed) is no difference."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b), key=str):
+            field = config_difference(a.get(k), b.get(k), f"{where}.{k}" if where else str(k))
+            if field is not None:
+                return field
+        return None
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return None if list(a) == list(b) else (where or "the configuration")
+    return None if a == b else (where or "the configuration")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m hsv_env.evaluate", description=__doc__,
-                                formatter_class=HelpFormatter)  # fmt: skip
+                                formatter_class=HelpFormatter, allow_abbrev=False)  # fmt: skip
     p.add_argument("targets", nargs="+", help="run directories, model .zip files or packaged policy names; "
                    "several = seeds of one configuration, pooled")  # fmt: skip
     p.add_argument("--suite", default="public", metavar="NAME|JSON",
@@ -101,8 +130,9 @@ def _main(argv: list[str] | None = None) -> int:
     if len(a.targets) > 1:
         check_one_configuration(a.targets)
     rows, results = ev.evaluate_policies(
-        a.targets, a.suite, env_kwargs, a.episodes, a.unseen, a.name
-    )
+        a.targets, a.suite, env_kwargs, a.episodes, a.unseen, a.name,
+        progress=lambda line: print(line, file=sys.stderr, flush=True),
+    )  # fmt: skip
     print(ev.pooled_markdown(rows))
     if a.out is not None:
         with Outputs() as out:
@@ -110,12 +140,12 @@ def _main(argv: list[str] | None = None) -> int:
             with out.path(a.out / "episodes.csv", "--out").open("w", newline="") as f:
                 w = csv.writer(f)
                 keys = list(results[0][0].metrics)
-                w.writerow(
-                    ["target", "id", "severity", "success", "steps", "termination_reason", *keys]
-                )
+                w.writerow(["target", "id", "severity", *ev.FAULT_FIELDS, "success", "steps",
+                            "termination_reason", *keys])  # fmt: skip
                 for t, rs in zip(a.targets, results, strict=True):
                     for r in rs:
-                        w.writerow([t, r.id, r.severity, r.success, r.steps, r.termination_reason or "",
+                        w.writerow([t, r.id, r.severity, *[getattr(r, k) for k in ev.FAULT_FIELDS],
+                                    r.success, r.steps, r.termination_reason or "",
                                     *[r.metrics[k] for k in keys]])  # fmt: skip
         print(f"wrote {a.out}/results.json, episodes.csv", file=sys.stderr)
     return 0
