@@ -135,3 +135,50 @@ class NominalInversionAction(gym.Wrapper):
         obs, rew, term, trunc, info = self.env.step(self.action(action))
         self._last = np.asarray(obs)
         return obs, rew, term, trunc, info
+
+
+#: The inputs and the outputs of the control-sign table, in the order of G's columns and rows.
+SIGN_INPUTS: tuple[str, ...] = ("δa", "δe", "δr")
+SIGN_OUTPUTS: tuple[str, ...] = ("ṗ", "q̇", "ṙ")
+
+
+def control_effectiveness(
+    conditions: str = "realistic", starts: int = 200, seed_base: int | None = None
+) -> np.ndarray:
+    """G (starts, 3, 3) of the nominal model (docs/model.md §6.4, rad/s² per rad of [δa, δe,
+    δr]) at the trimmed initial states of ``starts`` episodes of ``conditions`` drawn with
+    seeds ``seed_base + k`` (default: the tuning seeds, ``hsv_env.suites.TUNING_SEED_MIN``)."""
+    from .envs import HSVCentroidEnv
+    from .suites import TUNING_SEED_MIN
+
+    base = TUNING_SEED_MIN if seed_base is None else int(seed_base)
+    env = HSVCentroidEnv(conditions=conditions)
+    obs = np.array([env.reset(seed=base + k)[0] for k in range(int(starts))])
+    return nominal_model(obs)[1]
+
+
+def _sign_cell(g: np.ndarray) -> str:
+    if np.all(g == 0.0):
+        return "0"
+    sign = "+" if np.all(g > 0) else "−" if np.all(g < 0) else "±"
+    return (
+        f"{sign} ({g.min():.3g} … {g.max():.3g})"
+        if g.min() != g.max()
+        else f"{sign} ({g.min():.3g})"
+    )
+
+
+def control_sign_table(starts: int = 200) -> str:
+    """The markdown table of control signs: which sign of ṗ, q̇, ṙ a positive δa, δe, δr gives,
+    with the range of G's entry (rad/s² per rad) over the realistic corridor's trimmed starts
+    (:func:`control_effectiveness`) and at the paper's point (``ideal``); ``±``: the sign
+    changes over the corridor, ``0``: no effect in the model."""
+    real = control_effectiveness("realistic", starts)
+    ideal = control_effectiveness("ideal", 1)
+    rows = ["| positive input | " + " | ".join(SIGN_OUTPUTS) + " |", "|---|---|---|---|"]
+    for j, name in enumerate(SIGN_INPUTS):
+        cells = [
+            f"{_sign_cell(real[:, i, j])}; ideal {_sign_cell(ideal[:, i, j])}" for i in range(3)
+        ]
+        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(rows) + "\n"
