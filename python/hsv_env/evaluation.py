@@ -2,8 +2,8 @@
 
 A *policy* is a callable ``obs -> action`` (normalised [δa, δe, δr]/20°) with an optional
 ``reset()`` called at the start of every episode. A policy with ``for_env(env)`` (the oracle,
-:class:`hsv_env.controllers.Oracle`) is built with the env it flies: the runners call it with
-their env or batch. Inside a tuning context (:mod:`hsv_env.tuning`) the runners refuse every
+[`hsv_env.controllers.Oracle`][hsv_env.controllers.Oracle]) is built with the env it flies: the runners call it with
+their env or batch. Inside a tuning context (`hsv_env.tuning`) the runners refuse every
 episode that is not a tuning episode. For the batched runner a policy may offer
 ``batched(n)``, returning an object with ``reset()`` and ``__call__(obs[n, dim]) -> actions[n, 3]``;
 otherwise a policy marked ``stateless = True`` is called on the whole batch, and any other policy
@@ -27,13 +27,13 @@ never the measured ones) over the steps flown (k = 1..N):
 - ``saturation``: fraction of steps in which a commanded surface (δe ± δa, δr) is at ±20°;
 - ``success``: the episode ran its full length without leaving the envelope.
 
-Each :class:`EpisodeResult` also names its episode's fault kind, faulty surface (``"none"``
+Each [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] also names its episode's fault kind, faulty surface (``"none"``
 without a fault) and transport delay (control steps), the columns ``fault_kind``,
 ``fault_surface`` and ``delay`` of the bench's ``episodes.csv``, to group by.
 
 A suite result gives, per severity, the success rate and, for every metric, the mean, the IQM
 and the 95th percentile with 95 % bootstrap intervals of the mean and the IQM
-(:mod:`hsv_env.statistics`, docs/benchmark.md §4); failed episodes keep their metrics over the
+([`hsv_env.statistics`][hsv_env.statistics], docs/benchmark.md §4); failed episodes keep their metrics over the
 steps flown.
 """
 
@@ -84,8 +84,8 @@ def cpu_model() -> str:
 
 def load_suite(suite: str | Path | dict = "public") -> dict[str, Any]:
     """A suite by packaged name (``"public"``), by path to a JSON file, or as a dict; checked
-    (:func:`check_suite`). A missing, corrupt or malformed suite raises
-    :class:`~hsv_env.errors.InvalidInputError` naming it."""
+    ([`check_suite`][hsv_env.evaluation.check_suite]). A missing, corrupt or malformed suite raises
+    [`InvalidInputError`][hsv_env.errors.InvalidInputError] naming it."""
     from .tuning import check_suite_name
 
     if isinstance(suite, dict):
@@ -187,7 +187,7 @@ class EpisodeResult:
     delay: int = 0
 
 
-#: The fields of :class:`EpisodeResult` that name an episode's fault and delay (the columns of
+#: The fields of [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] that name an episode's fault and delay (the columns of
 #: ``episodes.csv`` to group by).
 FAULT_FIELDS = ("fault_kind", "fault_surface", "delay")
 
@@ -252,7 +252,7 @@ def run_episode(
     record: bool = False,
     steps: int = _core.MAX_EPISODE_STEPS,
 ) -> EpisodeResult:
-    """Runs one suite episode single-threaded through :class:`HSVCentroidEnv`."""
+    """Runs one suite episode single-threaded through [`HSVCentroidEnv`][hsv_env.envs.HSVCentroidEnv]."""
     from .tuning import check_episodes
 
     check_episodes([episode], "run_episode")
@@ -401,8 +401,8 @@ def run_suite(
 def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> list[dict[str, Any]]:
     """One row per severity: the success rate and, for every metric ``m``, ``m_mean``,
     ``m_mean_ci_low``/``_high``, ``m_iqm``, ``m_iqm_ci_low``/``_high`` and ``m_p95``
-    (:func:`hsv_env.statistics.group_table`; results with a ``run`` attribute from several
-    training seeds get the intervals of :func:`hsv_env.statistics.runs_episodes_ci`)."""
+    ([`hsv_env.statistics.group_table`][hsv_env.statistics.group_table]; results with a ``run`` attribute from several
+    training seeds get the intervals of [`hsv_env.statistics.runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci])."""
     from .statistics import group_table
 
     return group_table(list(results), METRICS, SEVERITIES, controller=controller)
@@ -414,7 +414,7 @@ def _ci(r: dict[str, Any], m: str, stat: str) -> str:
     return fmt_ci(r[f"{m}_{stat}"], (r[f"{m}_{stat}_ci_low"], r[f"{m}_{stat}_ci_high"]), 3)
 
 
-#: Columns of the per-entry suite table of :func:`summarize` rows (rates °/s, variation °/step).
+#: Columns of the per-entry suite table of [`summarize`][hsv_env.evaluation.summarize] rows (rates °/s, variation °/step).
 SUMMARY_COLUMNS = (
     ("controller", lambda r: str(r["controller"])),
     ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
@@ -431,8 +431,8 @@ SUMMARY_COLUMNS = (
 
 
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table per severity (:func:`hsv_env.statistics.markdown`, the one formatter,
-    with :data:`SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
+    """A markdown table per severity ([`hsv_env.statistics.markdown`][hsv_env.statistics.markdown], the one formatter,
+    with `SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
     bootstrap intervals, p95), the whole-episode RMS and its per-axis means, the peak q error
     after the onset, control variation, saturation."""
     from .statistics import markdown
@@ -540,8 +540,8 @@ def _pooled_ci(r: dict[str, Any], key: str, stat: str) -> str:
 
 
 def pooled_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table of :func:`pooled_rows` (the one formatter,
-    :func:`hsv_env.statistics.markdown`): success, the RMS after the onset (mean and IQM with 95 %
+    """A markdown table of [`pooled_rows`][hsv_env.evaluation.pooled_rows] (the one formatter,
+    [`hsv_env.statistics.markdown`][hsv_env.statistics.markdown]): success, the RMS after the onset (mean and IQM with 95 %
     intervals, p95) and the control variation."""
     from .statistics import markdown
 
@@ -566,8 +566,13 @@ def evaluate_policies(
     episodes: int | None = None,
     unseen: int | None = None,
     label: str | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[list[dict[str, Any]], list[list[EpisodeResult]]]:
-    """Scores each target on the same episodes; returns pooled rows and per-target results."""
+    """Scores each target on the same episodes; returns pooled rows and per-target results.
+    Inference runs on one torch thread meanwhile (restored after); ``progress`` receives a line
+    before and after each target (``"[1/3] runs/a: 1000 episodes ..."``)."""
+    import time
+
     from .policies import load
 
     if not targets:
@@ -586,7 +591,18 @@ def evaluate_policies(
         if episodes < 1:
             raise ValueError(f"episodes: must be >= 1, got {episodes}")
         s = select(s, per_severity=episodes)
-    results = [run_suite(p, s, batched=True, env_kwargs=kw) for p in policies]
+    say = progress or (lambda line: None)
+    results = []
+    with _one_torch_thread():
+        for i, (t, p) in enumerate(zip(targets, policies, strict=True), start=1):
+            say(
+                f"[{i}/{len(targets)}] {t}: {len(s['episodes'])} episodes of {s.get('name', 'suite')} ..."
+            )
+            t0 = time.perf_counter()
+            results.append(run_suite(p, s, batched=True, env_kwargs=kw))
+            ok = sum(r.success for r in results[-1])
+            say(f"[{i}/{len(targets)}] {t}: done in {time.perf_counter() - t0:.1f} s, "
+                f"{ok} of {len(results[-1])} flown")  # fmt: skip
     name = label or (Path(str(targets[0])).name if len(targets) == 1 else "pooled")
     return pooled_rows(results, name), results
 
@@ -601,7 +617,7 @@ TRACKING_COLUMNS: tuple[str, ...] = (
 
 
 def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
-    """Rows of :data:`TRACKING_COLUMNS` for recorded episode results (SI units)."""
+    """Rows of `TRACKING_COLUMNS` for recorded episode results (SI units)."""
     rows: list[list[Any]] = []
     for name, res in histories.items():
         tr = res.trajectory
@@ -616,7 +632,7 @@ def tracking_rows(histories: Mapping[str, Any]) -> list[list[Any]]:
 
 
 def write_tracking_csv(histories: Mapping[str, Any], path: str | Path) -> None:
-    """Writes :func:`tracking_rows` with a header of :data:`TRACKING_COLUMNS`."""
+    """Writes [`tracking_rows`][hsv_env.evaluation.tracking_rows] with a header of `TRACKING_COLUMNS`."""
     with Path(path).open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(TRACKING_COLUMNS)
@@ -639,3 +655,215 @@ class TrimHold:
         if self._a is None:
             self._a = o[..., PREVIOUS_ACTION].astype(np.float64).copy()
         return self._a
+
+
+# --------------------------------------------------------------------------- one call to compare
+#: The groups of a paired comparison per suite kind: by shift severity, or, on a suite grouped by
+#: fault (``faults``), by fault kind, by faulty surface and by transport delay (the bench's tables).
+PAIRED_GROUPINGS: dict[str, tuple[str, ...]] = {
+    "severity": ("severity",),
+    "fault": ("fault", "surface", "delay"),
+}
+
+#: The delays of the faults tables' per-delay groups (docs/benchmark.md §3.2: 0…4 control steps).
+FAULT_DELAYS: tuple[int, ...] = (0, 1, 2, 3, 4)
+
+
+def paired_groups(
+    results: Mapping[str, Sequence[EpisodeResult]],
+    reference: str,
+    floor: str | None = None,
+    by: str = "severity",
+) -> list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]]:
+    """The bench's paired tables of ``results`` (entry name → its results on the same episodes)
+    against ``reference``, with the excess over ``floor``: ``by="severity"``, one table per shift
+    severity ([`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table]); ``by="fault"`` (the ``faults`` suite,
+    docs/benchmark.md §3.2), per fault kind, per faulty surface (episodes with a fault) and per
+    transport delay, paired over the episodes both entries fly, per axis too. Returns, per
+    table, ``(group key, title, groups, group labels, rows)``; every row names its group key in
+    ``"by"``."""
+    from . import statistics as st
+
+    if reference not in results:
+        raise InvalidInputError(
+            f"reference: {reference!r} is not an entry (entries: {', '.join(results)})"
+        )
+    if by not in PAIRED_GROUPINGS:
+        raise InvalidInputError(f"by: {by!r} is not one of {', '.join(PAIRED_GROUPINGS)}")
+    out: list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]] = []
+    if by == "severity":
+        rows = st.paired_table(results, reference, floor, "rms_after_onset", SEVERITIES)
+        for r in rows:
+            r["by"] = "severity"
+        return [("severity", "Per shift severity", list(SEVERITIES), None, rows)]
+    recs = {
+        n: [{"id": r.id, "fault": r.fault_kind, "surface": r.fault_surface, "delay": r.delay,
+             "success": r.success, "metrics": r.metrics} for r in rs]
+        for n, rs in results.items()
+    }  # fmt: skip
+    ref = results[reference]
+    kinds = [k for k in _core.FAULT_KINDS if any(r.fault_kind == k for r in ref)]
+    delays = sorted(set(FAULT_DELAYS) | {r.delay for r in ref})
+    for key, groups, title, labels in (
+        ("fault", kinds, "Per fault kind", None),
+        ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)", None),
+        ("delay", delays, "Per transport delay (every kind)",
+         {d: f"delay {d} ({d * 10} ms)" for d in delays}),
+    ):  # fmt: skip
+        rows = st.paired_table(recs, reference, floor, "rms_after_onset", groups, group_key=key,
+                               flown_pairs=True, axes=st.AFTER_ONSET_AXES)  # fmt: skip
+        for r in rows:
+            r["by"] = key
+        out.append((key, title, list(groups), labels, rows))
+    return out
+
+
+@dataclass
+class Comparison:
+    """What [`compare`][hsv_env.evaluation.compare] returns: the paired rows (``rows``, each naming its group key in
+    ``"by"`` and its entry in ``"entry"``, its display name in ``"label"``), per table
+    (``tables``: group key, title, groups, group labels, rows), and every entry's episode
+    results (``results``). ``str()`` and [`markdown`][hsv_env.evaluation.Comparison.markdown] give the bench's tables."""
+
+    suite: str
+    reference: str
+    floor: str | None
+    tables: list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]]
+    results: dict[str, list[EpisodeResult]] = field(repr=False)
+
+    @property
+    def rows(self) -> list[dict[str, Any]]:
+        return [r for t in self.tables for r in t[4]]
+
+    def table(self, by: str) -> list[dict[str, Any]]:
+        """The rows of one grouping (``"severity"``; ``"fault"``, ``"surface"``, ``"delay"``)."""
+        for key, _, _, _, rows in self.tables:
+            if key == by:
+                return rows
+        raise InvalidInputError(
+            f"by: {by!r} is not a grouping of this comparison ({', '.join(t[0] for t in self.tables)})"
+        )
+
+    def row(self, entry: str, group: Any, by: str | None = None) -> dict[str, Any]:
+        """The row of ``entry`` (its name or label) in ``group`` (of grouping ``by``, default
+        the first)."""
+        for r in self.table(by or self.tables[0][0]):
+            if entry in (r["entry"], r.get("label")) and r[r["by"]] == group:
+                return r
+        raise InvalidInputError(f"row: no row of {entry!r} in group {group!r}")
+
+    def markdown(self) -> str:
+        """The paired tables (`hsv_env.statistics.PAIRED_COLUMNS` per severity, or
+        `hsv_env.statistics.FLOWN_PAIRED_COLUMNS` per fault kind, surface and delay)."""
+        from . import statistics as st
+
+        if [t[0] for t in self.tables] == ["severity"]:
+            return st.paired_markdown(self.tables[0][4], SEVERITIES)
+        return "\n".join(
+            f"**{title}**\n\n" + st.flown_paired_markdown(rows, groups, key, labels)
+            for key, title, groups, labels, rows in self.tables
+        )
+
+    def __str__(self) -> str:
+        return self.markdown()
+
+
+class _one_torch_thread:
+    """A context in which torch (when imported) runs on one thread, restored after: batched
+    inference of small networks is several times faster so than on threads that contend with
+    the Rust pool stepping the batch."""
+
+    def __enter__(self) -> None:
+        import sys
+
+        self._torch = sys.modules.get("torch")
+        if self._torch is not None:
+            self._threads = self._torch.get_num_threads()
+            self._torch.set_num_threads(1)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._torch is not None:
+            self._torch.set_num_threads(self._threads)
+
+
+def _policy_label(spec: Any) -> str:
+    if isinstance(spec, (str, Path)):
+        return str(spec)
+    return str(getattr(spec, "__name__", None) or type(spec).__name__)
+
+
+def compare(
+    policy: Any,
+    suite: str | Path | dict = "public",
+    reference: str = "tsmc",
+    *,
+    label: str | None = None,
+    others: Sequence[Any] = (),
+    floor: bool = True,
+    episodes: int | None = None,
+    preset: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    num_envs: int = 256,
+) -> Comparison:
+    """Scores ``policy`` on ``suite`` paired against ``reference`` in one call: the bench's
+    paired table (success with its Wilson interval, IQM, mean and p95 of ``rms_after_onset``,
+    the paired difference to the reference with its interval, P(better), the verdict and the
+    paired excess over the oracle floor), per shift severity, or on the ``faults`` suite per
+    fault kind, faulty surface and delay.
+
+    ``policy`` and each of ``others`` is anything `hsv_env.entries.resolve` takes: a
+    callable ``obs -> action`` (with an optional ``reset()``; ``stateless = True`` to be called
+    on the whole batch), an entry name (``"tsmc_smdo"``), ``"module:callable"``, a training run
+    directory, a model ``.zip`` or a packaged policy name. ``reference`` is an entry name (TSMC
+    by default). ``floor``: list the oracle from its results file when that file holds these
+    episodes (``python -m hsv_env.oracle``; never flown here: it is slow), with each entry's
+    excess over it. ``episodes``: at most this many episodes per group (severity or fault
+    kind). ``preset``: the sliding-mode gains (default: the suite's conditions). Inference in
+    torch runs on one thread meanwhile (the bench's setting; restored after).
+
+    >>> from hsv_env import evaluation as ev
+    >>> def damp(obs):  # a rate-damping law: deflection against the rate error
+    ...     return -2.0 * obs[..., 9:12] * [1.0, -1.0, 1.0]
+    >>> cmp = ev.compare(damp, "public", episodes=2)  # doctest: +SKIP
+    >>> print(cmp)  # doctest: +SKIP
+    """
+    from . import entries
+    from . import oracle_results as orr
+
+    s = load_suite(suite)
+    if episodes is not None:
+        if episodes < 1:
+            raise InvalidInputError(f"episodes: must be >= 1, got {episodes}")
+        s = select(s, per_severity=episodes)
+    if reference not in entries.NAMES:
+        raise InvalidInputError(
+            f"reference: {reference!r} is not one of {', '.join(entries.NAMES)}"
+        )
+    conditions = s.get("conditions", "realistic")
+    preset = preset or ("ideal" if conditions == "ideal" else "realistic")
+    specs = [(label or _policy_label(policy), policy)]
+    specs += [(_policy_label(o), o) for o in others]
+    names = [n for n, _ in specs]
+    if reference in names or len(set(names)) != len(names):
+        raise InvalidInputError(
+            f"label: the entries' names must differ from each other and from the reference "
+            f"{reference!r}, got {', '.join(names)} (give label=...)"
+        )
+    built = {n: entries.resolve(p, preset) for n, p in specs}
+    built[reference] = entries.make(reference, preset)
+    results: dict[str, list[EpisodeResult]] = {}
+    with _one_torch_thread():
+        for n, p in built.items():
+            results[n] = run_suite(p, s, env_kwargs=env_kwargs, num_envs=num_envs)
+    floor_name = None
+    if floor and not env_kwargs:
+        shipped = orr.load(s)
+        if shipped is not None:
+            floor_name = entries.ORACLE
+            results[floor_name] = shipped
+    by = "fault" if s.get("group_key") == "fault" else "severity"
+    tables = paired_groups(results, reference, floor_name, by)
+    for t in tables:
+        for r in t[4]:
+            r["label"] = entries.LABELS.get(r["entry"], r["entry"])
+    return Comparison(str(s.get("name", suite)), reference, floor_name, tables, results)

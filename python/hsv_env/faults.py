@@ -10,9 +10,9 @@ episodes drawn from ``HSVCentroidFaults-v0`` (shift severity, reference, model e
 fault onset as drawn there) with the fault and the initial altitude and Mach set; the delay of a
 fault cell's episode k is ``DELAYS[k mod 5]``, so that every delay of the suite's range is
 flown equally often. Episode k of cell c uses seed ``GRID_SEED_BASE + 100·c + k``, a tuning seed
-(at or above :data:`hsv_env.suites.TUNING_SEED_MIN`), so the grid never touches a shipped suite.
-:func:`run_grid` returns one row per cell and entry with its success count, overall and per
-delay; :func:`markdown` and :func:`flyability` make the tables of docs/faults.md.
+(at or above ``hsv_env.suites.TUNING_SEED_MIN``), so the grid never touches a shipped suite.
+``run_grid`` returns one row per cell and entry with its success count, overall and per
+delay; ``markdown`` and ``flyability`` make the tables of docs/faults.md.
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ MAX_VALUES = 32
 
 def check_values(values: Any, kinds: Sequence[str]) -> dict[str, tuple[float, ...]]:
     """``values`` (kind -> list of parameter values) checked: a mapping of the selected
-    ``kinds`` only, each a list of 1 to :data:`MAX_VALUES` finite numbers (not booleans),
+    ``kinds`` only, each a list of 1 to [`MAX_VALUES`][hsv_env.faults.MAX_VALUES] finite numbers (not booleans),
     whole numbers of control steps for ``delay``; each error names ``values.<kind>``."""
     if values is None:
         return {}
@@ -107,7 +107,7 @@ def cells(
     values: Mapping[str, Sequence[float]] | None = None,
 ) -> list[Cell]:
     """Every cell of the grid, in order kind, surface, value, condition. ``values`` are checked
-    (:func:`check_values`)."""
+    ([`check_values`][hsv_env.faults.check_values])."""
     kinds = tuple(kinds)
     values = check_values(values, kinds)
     out = []
@@ -186,7 +186,7 @@ def outcomes(
 def tally(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """One row per cell and entry (``kind``, ``surface``, ``parameter``, ``value``,
     ``altitude_km``, ``mach``, ``entry``, ``episodes``, ``successes``, ``rate``, ``reasons``, and
-    ``by_delay``: delay (control steps) -> [successes, episodes]) from :func:`outcomes`."""
+    ``by_delay``: delay (control steps) -> [successes, episodes]) from ``outcomes``."""
     rows = []
     cells_seen: dict[int, list[Mapping[str, Any]]] = {}
     for rec in records:
@@ -223,7 +223,7 @@ def fly(policies: Mapping[str, Any], eps: Sequence[dict[str, Any]]) -> dict[str,
 def run_grid(
     policies: Mapping[str, Any], grid: Sequence[Cell], per_cell: int
 ) -> tuple[list[dict[str, Any]], dict[str, list[Any]]]:
-    """Flies every entry of ``policies`` on the grid's episodes: the rows of :func:`tally`, and
+    """Flies every entry of ``policies`` on the grid's episodes: the rows of ``tally``, and
     each entry's episode results."""
     eps = episodes(grid, per_cell)
     results = fly(policies, eps)
@@ -272,7 +272,7 @@ def summary(records: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str
 def flyability(records: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str:
     """Successes/episodes per fault kind × surface × delay (over parameter values and flight
     conditions), the cells of the flyability rule of docs/benchmark.md §3.2: a cell where the
-    oracle flies less than :data:`FLYABLE_RATE` is marked."""
+    oracle flies less than ``FLYABLE_RATE`` is marked."""
     oracle = "oracle" if "oracle" in entries else None
     out = _header(("fault", "surface", "delay (steps)"), entries)
     if oracle is not None:

@@ -6,9 +6,9 @@ angular acceleration is ν = a ⊙ ν_max (rad/s², per axis p, q, r; default
 ``_core.NU_MAX_RAD_S2``), and the action sent to the env is the normalised virtual deflection
 clip(G⁻¹ (ν − f) / 20°, −1, 1), with (f, G) the nominal affine rate model of docs/model.md §6.4
 at the observation, the model every baseline inverts. The inversion runs in Rust on the whole
-batch (``_core.nominal_inversion``, the GIL released); :class:`NominalInversionAction` is the
-single-env wrapper, and the training pipeline (:class:`hsv_env.policies.pipeline.PolicyInputVecEnv`)
-and :class:`hsv_env.policies.LearnedPolicy` apply the same function to their batches.
+batch (``_core.nominal_inversion``, the GIL released); [`NominalInversionAction`][hsv_env.inversion.NominalInversionAction] is the
+single-env wrapper, and the training pipeline ([`hsv_env.policies.pipeline.PolicyInputVecEnv`][hsv_env.policies.pipeline.PolicyInputVecEnv])
+and [`hsv_env.policies.LearnedPolicy`][hsv_env.policies.LearnedPolicy] apply the same function to their batches.
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def invert(obs: Any, nu_rad_s2: Any) -> np.ndarray:
 
 def nominal_model(obs: Any) -> tuple[np.ndarray, np.ndarray]:
     """(f (n, 3) rad/s², G (n, 3, 3) rad/s² per rad) of the nominal model at observations
-    (n, 25|28), as :func:`invert` and the baselines evaluate it."""
+    (n, 25|28), as [`invert`][hsv_env.inversion.invert] and the baselines evaluate it."""
     o = _obs(obs)
     if o.ndim != 2:
         raise InvalidInputError(f"obs: expected shape (n, dim), got {o.shape}")
@@ -95,7 +95,7 @@ def nominal_model(obs: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def nu_action(obs: Any, policy_action: Any, cfg: dict[str, Any]) -> np.ndarray:
-    """The env action of a policy in the ``nu`` space: :func:`invert` of
+    """The env action of a policy in the ``nu`` space: [`invert`][hsv_env.inversion.invert] of
     ν = clip(a, −1, 1) ⊙ ``cfg["nu_max"]``."""
     a = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
     return invert(obs, a * np.asarray(cfg["nu_max"], dtype=np.float64))
@@ -103,7 +103,7 @@ def nu_action(obs: Any, policy_action: Any, cfg: dict[str, Any]) -> np.ndarray:
 
 class NominalInversionAction(gym.Wrapper):
     """HSVCentroid-v0 with its action in angular-acceleration space: ``step(a)`` sends
-    :func:`nu_action` of ``a`` at the latest observation. The action space stays
+    [`nu_action`][hsv_env.inversion.nu_action] of ``a`` at the latest observation. The action space stays
     Box(−1, 1, (3,)) float32 (a normalised ν); observations, rewards and info are the env's."""
 
     def __init__(self, env: gym.Env, nu_max: Any = None) -> None:
@@ -135,3 +135,50 @@ class NominalInversionAction(gym.Wrapper):
         obs, rew, term, trunc, info = self.env.step(self.action(action))
         self._last = np.asarray(obs)
         return obs, rew, term, trunc, info
+
+
+#: The inputs and the outputs of the control-sign table, in the order of G's columns and rows.
+SIGN_INPUTS: tuple[str, ...] = ("δa", "δe", "δr")
+SIGN_OUTPUTS: tuple[str, ...] = ("ṗ", "q̇", "ṙ")
+
+
+def control_effectiveness(
+    conditions: str = "realistic", starts: int = 200, seed_base: int | None = None
+) -> np.ndarray:
+    """G (starts, 3, 3) of the nominal model (docs/model.md §6.4, rad/s² per rad of [δa, δe,
+    δr]) at the trimmed initial states of ``starts`` episodes of ``conditions`` drawn with
+    seeds ``seed_base + k`` (default: the tuning seeds, ``hsv_env.suites.TUNING_SEED_MIN``)."""
+    from .envs import HSVCentroidEnv
+    from .suites import TUNING_SEED_MIN
+
+    base = TUNING_SEED_MIN if seed_base is None else int(seed_base)
+    env = HSVCentroidEnv(conditions=conditions)
+    obs = np.array([env.reset(seed=base + k)[0] for k in range(int(starts))])
+    return nominal_model(obs)[1]
+
+
+def _sign_cell(g: np.ndarray) -> str:
+    if np.all(g == 0.0):
+        return "0"
+    sign = "+" if np.all(g > 0) else "−" if np.all(g < 0) else "±"
+    return (
+        f"{sign} ({g.min():.3g} … {g.max():.3g})"
+        if g.min() != g.max()
+        else f"{sign} ({g.min():.3g})"
+    )
+
+
+def control_sign_table(starts: int = 200) -> str:
+    """The markdown table of control signs: which sign of ṗ, q̇, ṙ a positive δa, δe, δr gives,
+    with the range of G's entry (rad/s² per rad) over the realistic corridor's trimmed starts
+    (:func:`control_effectiveness`) and at the paper's point (``ideal``); ``±``: the sign
+    changes over the corridor, ``0``: no effect in the model."""
+    real = control_effectiveness("realistic", starts)
+    ideal = control_effectiveness("ideal", 1)
+    rows = ["| positive input | " + " | ".join(SIGN_OUTPUTS) + " |", "|---|---|---|---|"]
+    for j, name in enumerate(SIGN_INPUTS):
+        cells = [
+            f"{_sign_cell(real[:, i, j])}; ideal {_sign_cell(ideal[:, i, j])}" for i in range(3)
+        ]
+        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(rows) + "\n"

@@ -3,7 +3,7 @@
 The schema is the core's (``hsv_env._core.RESET_OPTIONS``: section -> key -> (flat key, kind,
 unit, doc), top-level keys under ``""``). This module only flattens and nests: every key, type,
 length and range is checked once, by the core, whose errors
-(:class:`~hsv_env.errors.InvalidInputError`, a ``ValueError``) name the option as
+([`InvalidInputError`][hsv_env.errors.InvalidInputError], a ``ValueError``) name the option as
 ``section.key``.
 """
 
@@ -69,6 +69,20 @@ __all__ = [
     "flatten_reset_options",
     "nest_scenario",
 ]
+
+
+def _options_help() -> str:
+    parts = []
+    for section, keys in RESET_OPTIONS.items():
+        items = ", ".join(f"{k} ({unit})" if unit and unit != "-" else k
+                          for k, (_f, _kind, unit, _doc) in keys.items())  # fmt: skip
+        parts.append(items if not section else f"{section} {{{items}}}")
+    return "; ".join(parts)
+
+
+#: Every ``reset(options=...)`` key with its unit, one line for a command's ``--help``:
+#: ``severity, conditions, delay (steps), ...; shift {profile, vector (m), ...}; fault {...}``.
+RESET_OPTIONS_HELP: str = _options_help()
 
 
 def reset_options_table() -> str:

@@ -1,6 +1,6 @@
 """The benchmark: ``python -m hsv_env.bench`` (what ``make bench`` runs).
 
-Evaluates every entry of :mod:`hsv_env.entries` (the shipped learned policies, the sliding-mode
+Evaluates every entry of [`hsv_env.entries`][hsv_env.entries] (the shipped learned policies, the sliding-mode
 controllers, a trim-hold reference and the oracle floor) on a suite (docs/benchmark.md §3–§4),
 and any policy of one's own (``--policy PATH``, an entry labelled with its path), every entry
 batched on the Rust vector env: ``public`` by default (realistic conditions),
@@ -34,9 +34,9 @@ sets the env every episode runs in. Writes to ``--out``:
   shipped policy's training metadata;
 - ``timing.json``: suite sweep speed (episodes/s) per controller;
 - with ``--update-readme FILE`` (repeatable), into each FILE where its markers are: the full
-  paired tables (``bench``), the compact table of :func:`hsv_env.statistics.summary_markdown`
+  paired tables (``bench``), the compact table of [`hsv_env.statistics.summary_markdown`][hsv_env.statistics.summary_markdown]
   (``bench-summary``: one row per entry, one cell per severity) and the "which controller when"
-  box of :func:`choice_markdown` (``bench-choice``); ``bench-ideal*`` for the ideal suite,
+  box of [`choice_markdown`][hsv_env.cli.bench.choice_markdown] (``bench-choice``); ``bench-ideal*`` for the ideal suite,
   ``bench-faults`` (the paired tables) and ``bench-faults-success`` (success per kind and per
   delay, docs/faults.md) for the faults suite. The README carries the compact tables and the
   box, docs/results.md the full ones.
@@ -56,7 +56,6 @@ from .. import _core, entries, figures, oracle_results
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
-from ..policies import load
 from ._common import (
     HelpFormatter,
     Outputs,
@@ -98,15 +97,20 @@ def _write_rows(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def boxplot(results: dict[str, list[ev.EpisodeResult]], path: Path) -> None:
-    """RMS error per severity and controller with success % (:func:`hsv_env.figures.boxplot`)."""
+    """RMS error per severity and controller with success % ([`hsv_env.figures.boxplot`][hsv_env.figures.boxplot])."""
     figures.boxplot(results, path, ev.SEVERITIES)
 
 
 def tracking_plot(
-    histories: dict[str, ev.EpisodeResult], path: Path, title: str, onset: float | None = None
+    histories: dict[str, ev.EpisodeResult],
+    path: Path,
+    title: str,
+    onset: float | None = None,
+    fault: dict[str, Any] | None = None,
 ) -> None:
-    """Tracking, errors, commands and shift of one scenario (:func:`hsv_env.figures.tracking_figure`)."""
-    figures.tracking_figure(histories, path, title, onset)
+    """Tracking, errors, commands, surfaces and shift of one scenario
+    ([`hsv_env.figures.tracking_figure`][hsv_env.figures.tracking_figure])."""
+    figures.tracking_figure(histories, path, title, onset, fault)
 
 
 def learning_curve(meta_path: Path, path: Path) -> bool:
@@ -144,12 +148,12 @@ def learning_curve(meta_path: Path, path: Path) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.bench", _main, argv)
 
 
 #: The delays of the faults tables' per-delay groups (docs/benchmark.md §3.2: 0…4 control steps).
-FAULT_DELAYS: tuple[int, ...] = (0, 1, 2, 3, 4)
+FAULT_DELAYS: tuple[int, ...] = ev.FAULT_DELAYS
 
 
 def fault_tables(
@@ -162,26 +166,13 @@ def fault_tables(
     faulty surface (the episodes with a fault) and per delay, each entry against ``reference``:
     success with its Wilson interval first, then ``rms_after_onset`` combined and per axis
     (p, q, r) paired over the episodes both fly, with the number of pairs, and the oracle's
-    excess on the episodes both it and the entry fly (:data:`hsv_env.statistics.FLOWN_PAIRED_COLUMNS`).
-    The groups come from each result's ``fault_kind``, ``fault_surface`` and ``delay``; the
-    delays of the suite beyond :data:`FAULT_DELAYS` get groups of their own."""
+    excess on the episodes both it and the entry fly (`hsv_env.statistics.FLOWN_PAIRED_COLUMNS`).
+    The groups come from each result's ``fault_kind``, ``fault_surface`` and ``delay``
+    ([`hsv_env.evaluation.paired_groups`][hsv_env.evaluation.paired_groups]); the delays of the suite beyond
+    [`FAULT_DELAYS`][hsv_env.cli.bench.FAULT_DELAYS] get groups of their own."""
     del episodes  # the results carry their episode's fault and delay
-    by: dict[str, list[dict[str, Any]]] = {
-        n: [{"id": r.id, "fault": r.fault_kind, "surface": r.fault_surface, "delay": r.delay,
-             "success": r.success, "metrics": r.metrics} for r in rs]
-        for n, rs in results.items()
-    }  # fmt: skip
-    kinds = [k for k in _core.FAULT_KINDS if any(r.fault_kind == k for r in results[reference])]
-    delays = sorted(set(FAULT_DELAYS) | {r.delay for r in results[reference]})
     out = []
-    for key, groups, title, labels in (
-        ("fault", kinds, "Per fault kind", None),
-        ("surface", list(_core.SURFACES), "Per faulty surface (episodes with a fault)", None),
-        ("delay", delays, "Per transport delay (every kind)",
-         {d: f"delay {d} ({d * 10} ms)" for d in delays}),
-    ):  # fmt: skip
-        rows = st.paired_table(by, reference, floor, "rms_after_onset", groups, group_key=key,
-                               flown_pairs=True, axes=st.AFTER_ONSET_AXES)  # fmt: skip
+    for key, title, groups, labels, rows in ev.paired_groups(results, reference, floor, "fault"):
         for r in rows:
             r["label"] = LABELS.get(r["entry"], r["entry"])
         out.append(f"**{title}**\n\n" + st.flown_paired_markdown(rows, groups, key, labels))
@@ -221,7 +212,7 @@ def fault_success_markdown(results: dict[str, list[ev.EpisodeResult]]) -> str:
 
 
 #: The rows of the "which controller when" box: what one wants, the entries that qualify (by
-#: kind of :data:`hsv_env.entries.ENTRIES`, or by name) and the severities that rank them.
+#: kind of [`hsv_env.entries.ENTRIES`][hsv_env.entries.ENTRIES], or by name) and the severities that rank them.
 CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ("the lowest tracking error under a shift", ("learned", "sliding_mode"), ("moderate", "severe")),
     ("a model-based law, no network", ("sliding_mode",), ("moderate", "severe")),
@@ -232,8 +223,8 @@ CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
 
 def choice_markdown(rows: list[dict[str, Any]], reference: str = entries.REFERENCE) -> str:
     """The "which controller when" box of the README, from the public suite's paired rows (of
-    :func:`hsv_env.statistics.paired_table`, or parsed back from its table): per row of
-    :data:`CHOICE_ROWS` the qualifying entry with the lowest mean over the ranking severities
+    [`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table], or parsed back from its table): per row of
+    [`CHOICE_ROWS`][hsv_env.cli.bench.CHOICE_ROWS] the qualifying entry with the lowest mean over the ranking severities
     (means as printed, 4 digits), its figures, its verdicts against the reference and how it
     compares with the runner-up. Entries that fail an episode of those severities rank last."""
     by = {(r["entry"], r["severity"]): r for r in rows}
@@ -286,7 +277,7 @@ def choice_markdown(rows: list[dict[str, Any]], reference: str = entries.REFEREN
 
 def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditions: str,
                   reference: str, cmd: str) -> str:  # fmt: skip
-    """The compact results table (:func:`hsv_env.statistics.summary_markdown`) under its line."""
+    """The compact results table ([`hsv_env.statistics.summary_markdown`][hsv_env.statistics.summary_markdown]) under its line."""
     return (
         f"Suite `{suite}` ({episodes} episodes, {conditions} conditions), every entry on the same "
         "episodes; per severity: success %, mean `rms_after_onset` (°/s) and the paired difference "
@@ -316,10 +307,13 @@ def _main(argv: list[str] | None = None) -> int:
                    help=f"entry the paired differences are taken against (default: {entries.REFERENCE})")  # fmt: skip
     p.add_argument("--episodes", type=int, metavar="N",
                    help="at most N episodes per severity (default: every episode of the suite)")  # fmt: skip
-    p.add_argument("--policy", action="append", default=[], metavar="PATH",
+    p.add_argument("--policy", action="append", default=[], metavar="SPEC",
                    help="a policy of one's own, flown beside the controllers as an entry labelled "
-                        "with PATH in the tables and result files: a training run dir or a model "
-                        ".zip with its sidecar (repeatable)")  # fmt: skip
+                        "with SPEC in the tables and result files: a training run dir, a model "
+                        ".zip with its sidecar, or module:callable (a callable obs -> action, or "
+                        "a class whose no-argument instance is one; the module importable from "
+                        "the current directory) (repeatable; the learning curve is the first "
+                        "run dir's)")  # fmt: skip
     p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
                    help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
     p.add_argument("--run-dir", type=Path, metavar="DIR",
@@ -330,7 +324,7 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--single", action="store_true",
                    help="run episodes one by one through the single env instead of the batch")  # fmt: skip
     p.add_argument("--track-episode", metavar="ID",
-                   help="suite episode id for tracking.png (default: the first moderate one)")  # fmt: skip
+                   help="suite episode id for tracking.png (default: the first moderate one; on the faults suite the first stuck surface)")  # fmt: skip
     p.add_argument("--update-readme", type=Path, action="append", default=[], metavar="FILE",
                    help="paste the tables into this file (repeatable): the full paired tables between "
                         "<!-- bench:start --> and <!-- bench:end -->, the compact one between the "
@@ -356,6 +350,9 @@ def _main(argv: list[str] | None = None) -> int:
         track = next((e for e in eps if e["id"] == a.track_episode), None)
         if track is None:
             raise UsageError(f"--track-episode: no episode {a.track_episode!r} in the suite")
+    elif suite.get("group_key") == "fault":  # a faulted episode: the fault is what it shows
+        track = next((e for e in eps if e.get("fault") == "stuck"),
+                     next((e for e in eps if e.get("fault", "none") != "none"), eps[0]))  # fmt: skip
     else:
         track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
     block = ("bench-faults" if suite.get("group_key") == "fault"
@@ -375,7 +372,11 @@ def _main(argv: list[str] | None = None) -> int:
 
     def build(name: str) -> Any:
         """The entry ``name``: one of the registry's, or a ``--policy`` path."""
-        return make_policy(name, None, preset) if name in entries.NAMES else load(name)
+        return (
+            make_policy(name, None, preset)
+            if name in entries.NAMES
+            else entries.resolve(name, preset)
+        )
 
     if a.reference not in entries.NAMES:
         raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
@@ -476,11 +477,20 @@ def _main(argv: list[str] | None = None) -> int:
         out.path(o / "paired.json").write_text(json.dumps(flat, indent=1))
         _write_rows([{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()} for r in flat],
                     out.path(o / "paired.csv"))  # fmt: skip
-        figures.performance_profile(results, out.path(o / "performance_profile.png"), ev.SEVERITIES,
-                                    f"Performance profile, {title}", note=note)  # fmt: skip
-        figures.paired_difference_plot(paired, out.path(o / "paired_difference.png"), ev.SEVERITIES,
-                                       f"Paired difference to {LABELS.get(a.reference, a.reference)}, {title}",
-                                       note=note)  # fmt: skip
+        by_fault = suite.get("group_key") == "fault"  # the faults suite: panels per fault kind
+        panels = list(_core.FAULT_KINDS) if by_fault else list(ev.SEVERITIES)
+        figures.performance_profile(results, out.path(o / "performance_profile.png"), panels,
+                                    f"Performance profile, {title}", note=note,
+                                    group="fault_kind" if by_fault else "severity")  # fmt: skip
+        paired_rows = (
+            ev.paired_groups(results, a.reference, floor, "fault")[0][4] if by_fault else paired
+        )
+        for r in paired_rows:
+            r.setdefault("label", LABELS.get(r["entry"], r["entry"]))
+        figures.paired_difference_plot(paired_rows, out.path(o / "paired_difference.png"), panels,
+                                       f"Paired difference to {LABELS.get(a.reference, a.reference)}"
+                                       + (" (on the episodes both fly)" if by_fault else "") + f", {title}",
+                                       note=note, group="fault" if by_fault else "severity")  # fmt: skip
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1))
         # what each entry is: one of the registry's, or a --policy path as given
@@ -496,13 +506,17 @@ def _main(argv: list[str] | None = None) -> int:
         ]  # fmt: skip
         _write_rows(ep_rows, out.path(o / "episodes.csv"))
         out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
-        boxplot(results, out.path(o / "rms_boxplot.png"))
+        figures.boxplot(results, out.path(o / "rms_boxplot.png"), panels,
+                        "fault_kind" if by_fault else "severity")  # fmt: skip
+        fault_text = figures.describe_fault(track["options"])
         tracking_plot(
-            hist, out.path(o / "tracking.png"), f"Tracking, episode {track['id']}",
-            figures.onset_of(track["options"]),
+            hist, out.path(o / "tracking.png"),
+            f"Tracking, episode {track['id']}" + (f": {fault_text}" if fault_text else ""),
+            figures.onset_of(track["options"]), figures.fault_of(track["options"]),
         )  # fmt: skip
-        if a.run_dir is not None:
-            learning_curve(a.run_dir, out.path(o / "learning_curve.png"))
+        runs = [Path(q) for q in a.policy if (Path(q) / "metadata.json").is_file()]
+        if a.run_dir is not None or runs:  # the run one names, else one's own policy's run
+            learning_curve(a.run_dir or runs[0], out.path(o / "learning_curve.png"))
         elif "ppo" in controllers:
             from ..policies import POLICY_NAME, _files
 

@@ -6,12 +6,12 @@ flies the planner with privileged information on every episode of the suite, as 
 episodes on Ray workers (a local Ray on the loopback interface, or a cluster with
 ``--address``), and writes ``oracle_<suite>.json`` into the package's suite folder (or
 ``--out``): the results that ``python -m hsv_env.bench`` reads for the oracle's row instead of
-flying it (:mod:`hsv_env.oracle_results`).
+flying it (``hsv_env.oracle_results``).
 
     python -m hsv_env.oracle --tune stuck --episodes 100 --settings '{}' '{"iterations": 5}'
 
 compares planner settings on tuning episodes of HSVCentroidFaults-v0 with one fault kind (seeds
-from :data:`hsv_env.oracle_results.TUNING_SEED_BASE`, never a shipped suite): per variant its
+from ``hsv_env.oracle_results.TUNING_SEED_BASE``, never a shipped suite): per variant its
 successes, the mean ``rms_after_onset`` over the episodes every variant flies, its CPU time and
 the episodes it fails. It writes nothing.
 """
@@ -30,7 +30,7 @@ from ._common import HelpFormatter, UsageError, bounded, json_value, run
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command; a user error prints one line and returns 2 (see :mod:`hsv_env.cli._common`)."""
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
     return run("python -m hsv_env.oracle", _main, argv)
 
 
