@@ -56,9 +56,9 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--values", metavar="JSON",
                    help='parameter values per kind instead of the bounds, e.g. \'{"stuck": [-1.5, 1.5]}\' (default: the bounds of each kind)')  # fmt: skip
     p.add_argument("--from", dest="from_dir", type=Path, metavar="DIR",
-                   help="make the tables from DIR/episodes.json of an earlier run, without flying")  # fmt: skip
+                   help="make the tables from DIR/episodes.json of an earlier run, without flying (default: fly the grid)")  # fmt: skip
     p.add_argument("--update-docs", type=Path, metavar="FILE",
-                   help="paste the tables between <!-- faults-grid:start --> / <!-- faults-grid:end --> and <!-- faults-grid-cells:start --> / <!-- faults-grid-cells:end --> of FILE")  # fmt: skip
+                   help="paste the tables between <!-- faults-grid:start --> / <!-- faults-grid:end --> and <!-- faults-grid-cells:start --> / <!-- faults-grid-cells:end --> of FILE (default: none)")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("faults_grid_out"), metavar="DIR",
                    help="output folder for grid.md and grid.json (default: ./faults_grid_out)")  # fmt: skip
     a = p.parse_args(argv)

@@ -49,7 +49,7 @@ def _main(argv: list[str] | None = None) -> int:
                    help="episodes per Ray task")  # fmt: skip
     p.add_argument("--local", action="store_true", help="fly in this process, without Ray")
     p.add_argument("--tune", metavar="KIND", default=None,
-                   help="compare --settings on tuning episodes with this fault kind instead")  # fmt: skip
+                   help="compare --settings on tuning episodes with this fault kind instead of flying a suite (default: off)")  # fmt: skip
     p.add_argument("--episodes", type=int, default=100, metavar="N",
                    help="tuning episodes of --tune")  # fmt: skip
     p.add_argument("--settings", nargs="+", default=["{}"], metavar="JSON",
