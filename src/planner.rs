@@ -52,8 +52,9 @@ pub const MAX_HORIZON: usize = 200;
 pub struct PlannerConfig {
     /// Move blocks: lengths (control steps) whose sum is the horizon H.
     pub blocks: Vec<usize>,
-    /// The move blocks while a surface is stuck (the plant's truth): two surfaces are left for
-    /// three axes, and only a horizon that sees the sideslip build up can trade the axes.
+    /// The move blocks while a surface is stuck or weakened below [`Self::weak_effectiveness`]
+    /// (the plant's truth): two surfaces (or a weak third) are left for three axes, and only a
+    /// horizon that sees the sideslip and α build up can trade the axes.
     pub stuck_blocks: Vec<usize>,
     /// The effectiveness λ (docs/model.md §7.1) below which a damaged surface (the plant's truth)
     /// also gets [`Self::stuck_blocks`]: a badly weakened elevon leaves the same trade of the
@@ -94,8 +95,8 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
             blocks: vec![1, 2, 3, 5, 9],
-            stuck_blocks: vec![1, 2, 3, 5, 9, 15, 25, 40],
-            weak_effectiveness: 0.0,
+            stuck_blocks: vec![1, 2, 3, 5, 9, 15, 25, 40, 50],
+            weak_effectiveness: 0.5,
             iterations: 3,
             fd_step: 1e-3,
             effort_weight: 1e-2,
