@@ -8,7 +8,7 @@ import argparse
 from hsv_env import controllers
 from hsv_env import evaluation as ev
 
-p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
 p.add_argument("--per-severity", type=int, default=2, help="episodes per severity (default: 2)")
 p.add_argument(
     "--controllers",

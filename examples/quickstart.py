@@ -10,7 +10,7 @@ import numpy as np
 
 import hsv_env  # registers HSVCentroid-v0
 
-p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
 p.add_argument("--steps", type=int, default=1000, help="steps to fly (default: a whole episode)")
 a = p.parse_args()
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from hsv_env.sb3 import HSVVecEnv
 
-p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
 p.add_argument("--envs", type=int, default=8, help="sub-environments (default: 8)")
 p.add_argument(
     "--episodes", type=int, default=3, help="episodes per sub-env and stage (default: 3)"

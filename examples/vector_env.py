@@ -11,7 +11,7 @@ import numpy as np
 import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 from hsv_env.sb3 import HSVVecEnv
 
-p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
 p.add_argument("--envs", type=int, default=16, help="sub-environments (default: 16)")
 p.add_argument("--steps", type=int, default=100, help="steps (default: 100)")
 a = p.parse_args()

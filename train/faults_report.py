@@ -170,7 +170,7 @@ def markdown(figures: dict[str, Any], entry: str, baselines: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
     p.add_argument("bench_out", type=Path, help="a bench run's output folder (episodes.csv)")
     p.add_argument("--entry", required=True, help="the learned entry, as the bench labels it")
     p.add_argument("--baselines", nargs="+", default=["tsmc_smdo", "indi"])

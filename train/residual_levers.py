@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     from hsv_env import evaluation as ev
     from hsv_env.suites import build
 
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
     p.add_argument("--split", choices=("tune", "public", "unseen"), default="tune")
     p.add_argument(
         "--per-severity", type=int, default=250, help="episodes per severity (tune, unseen)"

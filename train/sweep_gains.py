@@ -116,7 +116,7 @@ def score(
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     p.add_argument("--controller", default="indi")
     p.add_argument("--preset", default="realistic")
     p.add_argument("--conditions", default="realistic")

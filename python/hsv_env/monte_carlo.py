@@ -576,7 +576,7 @@ def run_campaign(
     severities: Sequence[str] | str = "all",
     conditions: str = "realistic",
     seed: int = 0,
-    out: str | Path = "campaign_out",
+    out: str | Path = "runs/campaign",
     address: str | None = None,
     chunk: int = DEFAULT_CHUNK,
     backend: str = "ray",

@@ -140,7 +140,7 @@ def test_subcommand_runs_the_command(capsys: pytest.CaptureFixture[str]) -> None
     with pytest.raises(SystemExit) as e:
         cli.main(["zero-input", "--help"])
     assert e.value.code == 0
-    assert "usage: python -m hsv_env.zero_input" in capsys.readouterr().out
+    assert "usage: hsv-env zero-input" in capsys.readouterr().out  # named as it was typed
     assert cli.main(["no_such_command"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no_such_command" in err[0] and "bench" in err[0]
@@ -157,3 +157,27 @@ def test_one_usage_error() -> None:
     defined = [m for m, p in MODULES.items()
                if any(isinstance(n, ast.ClassDef) and n.name == "UsageError" for n in ast.walk(ast.parse(p.read_text())))]  # fmt: skip
     assert defined == ["hsv_env.cli._common"] and issubclass(UsageError, ValueError)
+
+
+@pytest.mark.parametrize("name", sorted(cli.COMMANDS))
+def test_every_command_names_itself_and_refuses_abbreviations(
+    name: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit):
+        cli.main([name, "--help"])
+    assert capsys.readouterr().out.startswith(f"usage: hsv-env {name}")
+    # an abbreviation of --help (or of any option) is an error in one line, not a silent match
+    assert cli.main([name, "--hel"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"hsv-env {name}: error: "), err
+    assert err[0].endswith(f"(see hsv-env {name} --help)")
+    from hsv_env.cli import _common
+
+    assert _common.INVOKED_AS is None  # restored: a library call keeps the parsers' own names
+
+
+def test_an_abbreviated_option_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["bench", "--episode", "3"]) == 2  # not --episodes 3
+    assert capsys.readouterr().err == (
+        "hsv-env bench: error: unrecognized arguments: --episode 3 (see hsv-env bench --help)\n"
+    )

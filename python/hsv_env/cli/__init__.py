@@ -97,4 +97,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    return int(importlib.import_module(f"{__name__}.{name}").main(args[1:]))
+    from . import _common
+
+    _common.INVOKED_AS = f"{PROG} {args[0]}"  # its usage and error lines name what was typed
+    try:
+        return int(importlib.import_module(f"{__name__}.{name}").main(args[1:]))
+    finally:
+        _common.INVOKED_AS = None

@@ -18,14 +18,50 @@ import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, NoReturn
 
 from ..errors import HSVError, InternalError, InvalidInputError
 from ..files import parse_json, read_text, write_target
 
+#: Where the commands write by default: ``runs/<command>`` under the current directory, never
+#: into the repository's docs (which are written only when a command is told to).
+OUT_ROOT = Path("runs")
+
+
+def default_out(command: str) -> Path:
+    """The default ``--out`` folder of ``command``: ``runs/<command>``."""
+    return OUT_ROOT / command
+
 
 class UsageError(ValueError):
     """A user error of a command: reported in one line, exit status 2."""
+
+
+#: The name a command runs under when ``hsv-env COMMAND`` started it (set by
+#: [`hsv_env.cli.main`][hsv_env.cli.main]); None under ``python -m``, which keeps each parser's own.
+INVOKED_AS: str | None = None
+
+
+def prog_name(prog: str) -> str:
+    """The name of the running command in its usage and error lines: ``hsv-env bench`` when
+    ``hsv-env bench`` runs it, else ``prog`` (``python -m hsv_env.bench``)."""
+    return INVOKED_AS or prog
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """Every command's parser: named as it was invoked ([`prog_name`][hsv_env.cli._common.prog_name]), no
+    abbreviated options (``--episode 3`` is an error, not ``--episodes 3``), the options'
+    defaults in the help ([`HelpFormatter`][hsv_env.cli._common.HelpFormatter])."""
+
+    def __init__(self, prog: str | None = None, **kwargs: Any) -> None:
+        kwargs["allow_abbrev"] = False
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(prog=prog_name(prog) if prog else INVOKED_AS, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        """A bad command line is a user error like any other: one line, ``<prog>: error: ...``,
+        status 2 (through [`run`][hsv_env.cli._common.run]), not argparse's usage block."""
+        raise UsageError(f"{message} (see {self.prog} --help)")
 
 
 def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] | None) -> int:
@@ -36,7 +72,7 @@ def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] 
     try:
         return main(None if argv is None else list(argv))
     except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr, flush=True)
+        print(f"{prog_name(prog)}: interrupted", file=sys.stderr, flush=True)
         return 130
     except InternalError:
         raise
@@ -44,7 +80,7 @@ def run(prog: str, main: Callable[[list[str] | None], int], argv: Sequence[str] 
         msg = str(e)
         if isinstance(e, OSError) and e.filename is not None:
             msg = f"{e.strerror or e}: {e.filename}"
-        print(f"{prog}: error: {' '.join(msg.split())}", file=sys.stderr)
+        print(f"{prog_name(prog)}: error: {' '.join(msg.split())}", file=sys.stderr)
         return 2
 
 

@@ -43,7 +43,6 @@ sets the env every episode runs in. Writes to ``--out``:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import sys
@@ -56,9 +55,11 @@ from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
 from ._common import (
+    ArgumentParser,
     HelpFormatter,
     Outputs,
     UsageError,
+    default_out,
     json_file,
     json_value,
     marked_files,
@@ -255,7 +256,7 @@ def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditi
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
     )  # fmt: skip
@@ -281,7 +282,7 @@ def _main(argv: list[str] | None = None) -> int:
                         "a class whose no-argument instance is one; the module importable from "
                         "the current directory) (repeatable; the learning curve is the first "
                         "run dir's)")  # fmt: skip
-    p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
+    p.add_argument("--out", default=default_out("bench"), type=Path, metavar="DIR",
                    help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
     p.add_argument("--run-dir", type=Path, metavar="DIR",
                    help="a training run directory whose learning curve to plot "

@@ -1,6 +1,6 @@
 """Monte-Carlo campaigns on Ray: ``python -m hsv_env.campaign`` (docs/benchmark.md §4–§5).
 
-    python -m hsv_env.campaign --controllers tsmc,tsmc_smdo,ppo --episodes 10000 --out campaign_out
+    python -m hsv_env.campaign --controllers tsmc,tsmc_smdo,ppo --episodes 10000 --out runs/campaign
 
 The campaign itself (chunks, Ray, resume, summaries, worst cases, throughput) is
 [`hsv_env.monte_carlo`][hsv_env.monte_carlo]'s; ``hsv_env.monte_carlo.run_campaign(...)`` is the library call.
@@ -8,7 +8,6 @@ The campaign itself (chunks, Ray, resume, summaries, worst cases, throughput) is
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -27,7 +26,7 @@ from ..monte_carlo import (
     to_markdown,
     worst_markdown,
 )
-from ._common import HelpFormatter, UsageError, bounded, names, run
+from ._common import ArgumentParser, HelpFormatter, UsageError, bounded, default_out, names, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hsv_env.campaign", description=__doc__.splitlines()[0],
+    p = ArgumentParser(prog="python -m hsv_env.campaign", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "ppo"], metavar="NAME",
                    help=f"controllers to fly, any of {', '.join(CONTROLLERS)} (space- or comma-separated)")  # fmt: skip
@@ -48,7 +47,7 @@ def _main(argv: list[str] | None = None) -> int:
                    help="condition set of the episodes (docs/benchmark.md §2)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="campaign seed: episode i is the env's reset(seed=S + i)")  # fmt: skip
-    p.add_argument("--out", type=Path, default=Path("campaign_out"), metavar="DIR",
+    p.add_argument("--out", type=Path, default=default_out("campaign"), metavar="DIR",
                    help="output folder (chunks, summaries, worst cases; a rerun resumes it)")  # fmt: skip
     p.add_argument(
         "--address", help="join a Ray cluster: 'auto' or 'ray://host:port' (default: a local Ray)"

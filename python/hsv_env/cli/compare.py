@@ -10,13 +10,12 @@ with ``--with-ppo``, the shipped PPO policy), under the ``ideal`` conditions of 
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import Any
 
 from .. import evaluation as ev
-from ._common import HelpFormatter, Outputs, UsageError, run, writable_file
+from ._common import ArgumentParser, HelpFormatter, Outputs, UsageError, run, writable_file
 
 #: The fixed scenario of the comparison (a moderate-severity episode).
 PAPER_SCENARIO: dict[str, Any] = {
@@ -46,7 +45,7 @@ def _main(argv: list[str] | None = None) -> int:
     from .. import controllers
     from ..figures import LABELS, onset_of, tracking_figure
 
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.compare", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
     )  # fmt: skip

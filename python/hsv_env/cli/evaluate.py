@@ -35,7 +35,6 @@ Rust pool); a line per target on stderr says how far it is.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import sys
@@ -44,7 +43,16 @@ from typing import Any
 
 from .. import evaluation as ev
 from ..suites import MAX_PER_GROUP
-from ._common import HelpFormatter, Outputs, UsageError, bounded, json_value, run, writable_file
+from ._common import (
+    ArgumentParser,
+    HelpFormatter,
+    Outputs,
+    UsageError,
+    bounded,
+    json_value,
+    run,
+    writable_file,
+)
 
 
 def check_one_configuration(targets: list[str]) -> None:
@@ -97,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hsv_env.evaluate", description=__doc__,
+    p = ArgumentParser(prog="python -m hsv_env.evaluate", description=__doc__,
                                 formatter_class=HelpFormatter, allow_abbrev=False)  # fmt: skip
     p.add_argument("targets", nargs="+", help="run directories, model .zip files or packaged policy names; "
                    "several = seeds of one configuration, pooled")  # fmt: skip

@@ -12,7 +12,6 @@ writes to ``--out``:
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -20,7 +19,7 @@ from pathlib import Path
 from .. import entries
 from .. import faults as fg
 from ..evaluation import cpu_model
-from ._common import HelpFormatter, Outputs, UsageError, json_value, run
+from ._common import ArgumentParser, HelpFormatter, Outputs, UsageError, json_value, run
 
 DEFAULT_ENTRIES = ("oracle", "tsmc", "tsmc_smdo", "indi")
 
@@ -31,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.faults_grid", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
     )  # fmt: skip

@@ -13,7 +13,6 @@ moved gains there.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -39,11 +38,18 @@ KEYS = {
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
+    from ._common import run
+
+    return run("python -m hsv_env.train.gains", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
     from hsv_env.tuning import tune_gains, tuning
 
-    from ._common import HelpFormatter, names
+    from ._common import ArgumentParser, HelpFormatter, names
 
-    p = argparse.ArgumentParser(prog="python -m hsv_env.train.gains", description=__doc__.splitlines()[0],
+    p = ArgumentParser(prog="python -m hsv_env.train.gains", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument(
         "--controllers",

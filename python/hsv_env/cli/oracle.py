@@ -11,13 +11,12 @@ flying it ([`hsv_env.oracle_results`][hsv_env.oracle_results]).
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 from .. import evaluation as ev
 from .. import oracle_results
-from ._common import HelpFormatter, bounded, run
+from ._common import ArgumentParser, HelpFormatter, bounded, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -26,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hsv_env.oracle", description=__doc__.splitlines()[0],
+    p = ArgumentParser(prog="python -m hsv_env.oracle", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--suite", default="public", metavar="NAME",
                    help="a shipped suite (public, ideal, faults) or a suite JSON file")  # fmt: skip

@@ -16,7 +16,6 @@ the figures. Each figure is the median of ``--repeats`` runs, measured in this p
 
 from __future__ import annotations
 
-import argparse
 import functools
 import json
 import os
@@ -35,6 +34,7 @@ import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
 
 from ..evaluation import cpu_model
 from ._common import (
+    ArgumentParser,
     HelpFormatter,
     Outputs,
     UsageError,
@@ -349,7 +349,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.perf", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
     )  # fmt: skip

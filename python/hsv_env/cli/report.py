@@ -16,7 +16,6 @@ every seed of every group in one figure.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -89,6 +88,13 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
+    from ._common import run
+
+    return run("python -m hsv_env.train.report", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
     from hsv_env import controllers
     from hsv_env import evaluation as ev
     from hsv_env.evaluation import (
@@ -100,9 +106,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     from hsv_env.policies import load
 
-    from ._common import HelpFormatter
+    from ._common import ArgumentParser, HelpFormatter, default_out
 
-    p = argparse.ArgumentParser(prog="python -m hsv_env.train.report", description=__doc__.splitlines()[0],
+    p = ArgumentParser(prog="python -m hsv_env.train.report", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--group", action="append", default=[],
                    help="LABEL=RUN[,RUN...]: seeds of one config; a RUN is a run directory, a model "
@@ -135,8 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--episodes", type=int, metavar="N", help="at most N episodes per severity (default: all)"
     )
-    p.add_argument("--out", type=Path, default=Path("docs/learned"), metavar="DIR",
-                   help="output folder (default: docs/learned)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=default_out("report"), metavar="DIR",
+                   help="output folder (default: runs/report; the records of docs/learned.md were "
+                        "written with --out docs/learned)")  # fmt: skip
     p.add_argument("--name", default="results", metavar="STEM",
                    help="write DIR/STEM.md and DIR/STEM.json (default: results)")  # fmt: skip
     p.add_argument(

@@ -36,7 +36,16 @@ import numpy as np
 from .. import evaluation as ev
 from ..errors import HSVError
 from ..policies import CONTROLLERS, LEARNED, make_policy
-from ._common import HelpFormatter, Outputs, UsageError, json_file, names, run, writable_file
+from ._common import (
+    ArgumentParser,
+    HelpFormatter,
+    Outputs,
+    UsageError,
+    json_file,
+    names,
+    run,
+    writable_file,
+)
 
 DEFAULT_CONTROLLERS = ("tsmc", "tsmc_rbf", "tsmc_smdo")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -157,7 +166,7 @@ def default_title(scenario: Mapping[str, Any]) -> str:
 def _parser() -> argparse.ArgumentParser:
     from ..options import RESET_OPTIONS_HELP
 
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.scenario",
         description="Fly one custom HSVCentroid-v0 scenario with several controllers and plot "
         "p, q, r against their references, with error panels, the commands, the true surface "
@@ -195,18 +204,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None = None) -> int:
     a = _parser().parse_args(argv)
-    try:
-        controllers = names(a.controllers, "--controllers", CONTROLLERS)
-        options = load_options(a.options)
-        _check_output("--plot", a.plot, PLOT_SUFFIXES)
-        _check_output("--csv", a.csv)
-        if a.plot is not None and a.csv is not None and a.plot.resolve() == a.csv.resolve():
-            raise UsageError("--plot and --csv name the same file")
-        scenario = resolve(options, a.seed)
-        histories = fly(scenario, controllers, a.policy)
-    except UsageError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    controllers = names(a.controllers, "--controllers", CONTROLLERS)
+    options = load_options(a.options)
+    _check_output("--plot", a.plot, PLOT_SUFFIXES)
+    _check_output("--csv", a.csv)
+    if a.plot is not None and a.csv is not None and a.plot.resolve() == a.csv.resolve():
+        raise UsageError("--plot and --csv name the same file")
+    scenario = resolve(options, a.seed)
+    histories = fly(scenario, controllers, a.policy)
     from ..figures import fault_of, onset_of, tracking_figure
 
     onset = onset_of(scenario)
@@ -222,8 +227,7 @@ def _main(argv: Sequence[str] | None = None) -> int:
                 ev.write_tracking_csv(histories, out.path(a.csv, "--csv"))
                 written.append(a.csv)
     except (OSError, UsageError) as e:
-        print(f"error: cannot write the output: {e}", file=sys.stderr)
-        return 2
+        raise UsageError(f"cannot write the output: {e}") from None
     print(metrics_table(histories, onset))
     print(f"scenario: {json.dumps(scenario)}", file=sys.stderr)
     for dest in written:

@@ -16,13 +16,12 @@ the shipped suites and is refused unless ``--force`` is given; ``tune`` is never
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
 from ..suites import MAX_PER_GROUP, PACKAGE_DIR, SUITES, build
-from ._common import HelpFormatter, Outputs, UsageError, bounded, run, writable_file
+from ._common import ArgumentParser, HelpFormatter, Outputs, UsageError, bounded, run, writable_file
 
 DEFAULT_OUT = Path("suites")
 
@@ -33,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.suites.generate",
         description="Rebuild the scenario suites (public: realistic, ideal: ideal, tune: the tuning split).",
         formatter_class=HelpFormatter,

@@ -6,13 +6,12 @@ checks the configuration (one line naming the key on a bad one) and prints the r
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 
 from ..policies import PACKAGED
 from ..train.ppo import DEFAULT_CONFIG, VALIDATION_SEED_BASE, as_config, run
-from ._common import HelpFormatter
+from ._common import ArgumentParser, HelpFormatter
 from ._common import run as run_command
 
 
@@ -22,7 +21,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.train", description="Train PPO (or SAC) on HSVCentroid-v0",
         formatter_class=HelpFormatter,
     )  # fmt: skip

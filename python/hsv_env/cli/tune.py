@@ -5,15 +5,21 @@ The sweep itself is [`hsv_env.train.sweep.sweep`][hsv_env.train.sweep.sweep] (th
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from ..train.sweep import DEFAULT_CONFIG, sweep
-from ._common import HelpFormatter
+from ._common import ArgumentParser, HelpFormatter
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hsv_env.train.tune", description=__doc__.splitlines()[0],
+    """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
+    from ._common import run
+
+    return run("python -m hsv_env.train.tune", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    p = ArgumentParser(prog="python -m hsv_env.train.tune", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument(
         "--config", default=str(DEFAULT_CONFIG), metavar="YAML", help="training config YAML"

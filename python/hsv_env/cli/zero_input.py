@@ -18,11 +18,19 @@ from typing import Any
 import numpy as np
 
 from ..open_loop import PAPER_CASES, PROFILES, plot, write_csv, zero_input_response
-from ._common import HelpFormatter, Outputs, UsageError, run, writable_file
+from ._common import (
+    ArgumentParser,
+    HelpFormatter,
+    Outputs,
+    UsageError,
+    default_out,
+    run,
+    writable_file,
+)
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.zero_input",
         description="Zero-input response of the HSV to a centroid shift (surfaces held at trim).",
         formatter_class=HelpFormatter,
@@ -47,7 +55,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="write the figure here (default: no figure; with --paper, one per case)")  # fmt: skip
     p.add_argument("--paper", action="store_true",
                    help="the three single-axis cases of Figures 4-6 (dx = 0.5, dy = 0.1, dz = 0.1 m)")  # fmt: skip
-    p.add_argument("--out", type=Path, default=Path("zero_input_out"), metavar="DIR",
+    p.add_argument("--out", type=Path, default=default_out("zero_input"), metavar="DIR",
                    help="output folder of the --paper files when --csv/--plot are not given")  # fmt: skip
     return p
 

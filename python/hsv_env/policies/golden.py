@@ -47,7 +47,7 @@ def record() -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hsv_env.policies.golden", description=__doc__,
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m hsv_env.policies.golden", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     ap.add_argument("--out", type=Path, required=True, help="the JSON file to write (required)")
     args = ap.parse_args(argv)
