@@ -22,6 +22,19 @@ $(STAMP): $(VPY) pyproject.toml Cargo.toml
 
 venv: $(STAMP)
 
+# What the benchmark needs and nothing more: the build tools, torch for CPU (from PyTorch's CPU
+# index: no CUDA libraries), the package with its bench extra. Says what it does meanwhile.
+BENCH_STAMP := $(VENV)/.bench-installed
+TORCH_CPU_INDEX ?= https://download.pytorch.org/whl/cpu
+$(BENCH_STAMP): $(VPY) pyproject.toml Cargo.toml
+	@echo "make bench: installing the build tools (maturin, zig) into $(VENV)"
+	$(PIP) install -q "maturin>=1.9.4,<2" "ziglang>=0.13"
+	@echo "make bench: installing torch for CPU ($(TORCH_CPU_INDEX))"
+	$(PIP) install -q "torch>=2.2" --index-url $(TORCH_CPU_INDEX)
+	@echo "make bench: compiling the Rust core (release, a few minutes on 2 cores) and installing hsv_env[bench]"
+	set -o pipefail; $(PIP) install -v -e ".[bench]" 2>&1 | awk '/^ *(Compiling|Finished|Successfully installed)/ {sub(/^ */, "  "); print; fflush()}'
+	touch $@
+
 # Rebuild the extension in place (after Rust changes).
 install: $(STAMP)
 	$(PIP) install -q --no-deps --no-build-isolation -e .
@@ -73,7 +86,8 @@ wheel: $(STAMP)
 wheel-test: wheel
 	HSV_WHEEL_DIR=$(WHEEL_DIR) $(VENV)/bin/pytest -q tests/wheel
 
-bench: install
+bench: $(BENCH_STAMP)
+	@echo "make bench: the public suite (1000 episodes per entry), then ideal and faults"
 	$(VPY) -m hsv_env.bench --out bench_out
 	$(VPY) -m hsv_env.bench --suite ideal --out bench_out/ideal
 	$(VPY) -m hsv_env.bench --suite faults --out bench_out/faults
