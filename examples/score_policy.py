@@ -4,8 +4,8 @@
 
 Any callable ``policy(obs) -> action`` is scored by the benchmark's runner on the benchmark's
 episodes, paired against TSMC, in one call (``hsv_env.evaluation.compare``). Here the 20-line PI
-law of ``rate_damper.py`` stands in for your network, and flies every episode: if it does not,
-the install is broken. For an SB3 model, pass ``lambda obs: model.predict(obs,
+law of ``rate_damper.py`` stands in for your network, and flies every episode of the default
+2 per severity (98.8–99.6 % of all of ``public``): if it does not, the install is broken. For an SB3 model, pass ``lambda obs: model.predict(obs,
 deterministic=True)[0]`` (apply its observation normalisation or frame stack inside the
 callable; a policy trained here: ``hsv_env.policies.load("runs/mine")``); a callable that takes
 a batch of observations, shape (n, 25), and says so with ``stateless = True`` flies every

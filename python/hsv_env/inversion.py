@@ -171,7 +171,7 @@ def _sign_cell(g: np.ndarray) -> str:
 def control_sign_table(starts: int = 200) -> str:
     """The markdown table of control signs: which sign of ṗ, q̇, ṙ a positive δa, δe, δr gives,
     with the range of G's entry (rad/s² per rad) over the realistic corridor's trimmed starts
-    (:func:`control_effectiveness`) and at the paper's point (``ideal``); ``±``: the sign
+    ([`control_effectiveness`][hsv_env.inversion.control_effectiveness]) and at the paper's point (``ideal``); ``±``: the sign
     changes over the corridor, ``0``: no effect in the model."""
     real = control_effectiveness("realistic", starts)
     ideal = control_effectiveness("ideal", 1)

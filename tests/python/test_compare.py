@@ -108,3 +108,20 @@ def test_markdown_without_columns() -> None:
     assert st.markdown([{"a": 1, "b": "x"}]) == "| a | b |\n|---|---|\n| 1 | x |\n"
     with pytest.raises(ValueError, match="no rows"):
         st.markdown([])
+
+
+def test_the_readme_comparison_runs(monkeypatch: pytest.MonkeyPatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    """The README's "Comparing a controller of your own" block runs as written (on 2 episodes
+    per group here) and prints the paired tables of public and faults."""
+    import functools
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    block = next(
+        b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "class RateDamper" in b
+    )
+    assert len(block.split("class RateDamper")[1].split("\n\n\n")[0].splitlines()) <= 20
+    monkeypatch.setattr(ev, "compare", functools.partial(ev.compare, episodes=2))
+    exec(compile(block, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "| RateDamper |" in out and "**Per fault kind**" in out and "reference TSMC" in out

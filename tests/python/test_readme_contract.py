@@ -20,11 +20,11 @@ ROOT = Path(__file__).resolve().parents[2]
 DOCUMENTS = (ROOT / "README.md", ROOT / "docs" / "env.md")
 SECTIONS = {
     "observation-layout": layout_table,
-    "reset-options": reset_options_table,
-    "env-options": env_options_table,
 }
 #: Tables that only some documents carry (the README stays short): name -> (make, documents).
 EXTRA_SECTIONS = {
+    "reset-options": (reset_options_table, (ROOT / "docs" / "env.md",)),
+    "env-options": (env_options_table, (ROOT / "docs" / "env.md",)),
     "condition-fields": (condition_fields_table, (ROOT / "docs" / "env.md",)),
 }
 

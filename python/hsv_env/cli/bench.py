@@ -476,7 +476,9 @@ def _main(argv: list[str] | None = None) -> int:
             f"Tracking, episode {track['id']}" + (f": {fault_text}" if fault_text else ""),
             figures.onset_of(track["options"]), figures.fault_of(track["options"]),
         )  # fmt: skip
-        runs = [Path(q) for q in a.policy if (Path(q) / "metadata.json").is_file()]
+        # one's own policy's training run: a run dir, or the dir of a run's model .zip
+        runs = [d for d in (Path(q) if Path(q).is_dir() else Path(q).parent for q in a.policy)
+                if (d / "metadata.json").is_file()]  # fmt: skip
         if a.run_dir is not None or runs:  # the run one names, else one's own policy's run
             learning_curve(a.run_dir or runs[0], out.path(o / "learning_curve.png"))
         elif "ppo" in controllers:
