@@ -403,3 +403,57 @@ def paired_difference_plot(
     _footer(fig, note)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def corridor_points(suite: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The initial altitude (m), Mach number and severity of every episode of ``suite`` (as the
+    env resolves them at reset: ``info["altitude"]``, ``info["mach"]``)."""
+    from .envs import HSVCentroidEnv
+
+    env = HSVCentroidEnv()
+    h, m, sev = [], [], []
+    for ep in suite["episodes"]:
+        _, info = env.reset(options=ep["options"])
+        h.append(float(info["altitude"]))
+        m.append(float(info["mach"]))
+        sev.append(str(ep["severity"]))
+    return {"altitude": np.array(h), "mach": np.array(m), "severity": np.array(sev)}
+
+
+def corridor_figure(suites: Mapping[str, Mapping[str, Any]], path: str | Path,
+                    note: str | None = None) -> None:  # fmt: skip
+    """The flight-condition corridor: initial altitude (km) against Mach of every episode of
+    each suite (one marker per suite, one colour per shift severity), over the box of the
+    ``realistic`` condition set (``_core.CONDITION_SETS``: altitude and Mach ranges) and the
+    paper's point (``ideal``)."""
+    from . import _core
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    real, ideal = _core.CONDITION_SETS["realistic"], _core.CONDITION_SETS["ideal"]
+    (h0, h1), (m0, m1) = real["altitude"], real["mach"]
+    ax.add_patch(plt.Rectangle((m0, h0 / 1e3), m1 - m0, (h1 - h0) / 1e3, fill=False, ls="--",
+                               color="0.3", label="realistic corridor"))  # fmt: skip
+    markers = ("o", "x", "^", "s")
+    sev_color = {s: f"C{i}" for i, s in enumerate(("nominal", "mild", "moderate", "severe"))}
+    for (name, suite), marker in zip(suites.items(), markers, strict=False):
+        pts = corridor_points(suite)
+        for sev, color in sev_color.items():
+            k = pts["severity"] == sev
+            if k.any():
+                ax.scatter(pts["mach"][k], pts["altitude"][k] / 1e3, s=9, marker=marker,
+                           color=color, alpha=0.6, label=f"{name}: {sev} ({int(k.sum())})")  # fmt: skip
+    point = corridor_points(
+        {"episodes": [{"severity": "nominal", "options": {"conditions": "ideal"}}]}
+    )
+    ax.plot(point["mach"], point["altitude"] / 1e3, "k*", ms=14, label="ideal: the paper's point")
+    ax.set_xlabel("initial Mach number")
+    ax.set_ylabel("initial altitude h0 (km)")
+    ax.set_title("Flight conditions of the suites' episodes")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    del ideal
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _footer(fig, note)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -32,7 +32,8 @@ per worker, not once per episode or chunk.
 severity: success rate, mean, IQM and p95 of every metric with 95 % bootstrap intervals of the mean
 and IQM, [`hsv_env.statistics`][hsv_env.statistics]), ``worst_cases.json`` / ``worst_cases.md`` (per controller the
 worst episodes: failures first, then the largest RMS error, each with its options) and
-``timing.json``.
+``timing.json`` (the speed of the run that flew the chunks; a resume that flies the rest records
+the former runs under ``previous``, and a resume with nothing left to fly leaves it as it was).
 """
 
 from __future__ import annotations
@@ -641,9 +642,25 @@ def run_campaign(
         "per_controller": {c: {**v, "episodes_per_s_per_worker": v["episodes"] / v["compute_s"]}
                            for c, v in info.get("by_controller", {}).items() if v["compute_s"] > 0},
     }  # fmt: skip
-    _write(out, "timing.json", json.dumps(timing, indent=1))
+    previous = _previous_timing(out)
+    if n_run or previous is None:  # a resume with nothing left to fly keeps the file as it was
+        if previous is not None:  # the runs before this resume, oldest first
+            timing["previous"] = [*previous.pop("previous", []), previous]
+        _write(out, "timing.json", json.dumps(timing, indent=1))
     summary, worst_cases = report(out, worst) if tables else ([], [])
     return {"spec": spec, "summary": summary, "worst_cases": worst_cases, "timing": timing}
+
+
+def _previous_timing(out: Path) -> dict[str, Any] | None:
+    """The ``timing.json`` a former run of this campaign left (None if none, or unreadable)."""
+    path = out / "timing.json"
+    if not path.is_file():
+        return None
+    try:
+        value = json.loads(read_text(path, "timing.json"))
+    except (InvalidInputError, ValueError):
+        return None
+    return value if isinstance(value, dict) else None
 
 
 def _finish(out: Path, res: dict[str, Any], bar: _Progress, info: dict[str, Any]) -> None:

@@ -93,8 +93,12 @@ def test_resume_skips_finished_chunks(tmp_path, clean):
     assert victim.exists()
     assert all(f.stat().st_mtime_ns == m for f, m in mtimes.items())
     assert _same(cp.load_results(out), clean)
+    timing = json.loads((out / "timing.json").read_text())
+    assert timing["chunks_run"] == 1 and timing["previous"][0]["chunks_run"] == 6
     again = cp.run_campaign(**BASE, out=out, chunk=8, backend="local")
     assert again["timing"]["chunks_run"] == 0
+    # nothing left to fly: timing.json keeps the speed of the runs that flew the chunks
+    assert json.loads((out / "timing.json").read_text()) == timing
 
 
 def test_resume_rejects_another_campaign(tmp_path):

@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "report": "tables of trained runs against the sliding-mode baselines, learning curves",
     "gains": "retune the sliding-mode gain presets on the tuning split",
     "oracle": "fly the oracle floor (the privileged planner) on a suite into its results file (Ray)",
+    "corridor": "the flight-condition corridor of the suites: altitude and Mach of their episodes",
     "faults_grid": "feasibility grid of the actuator faults: oracle and baselines per fault, surface and flight condition",
 }
 #: Command name -> the module ``python -m`` runs it as.
