@@ -74,7 +74,10 @@ WORST_CASES = 10
 WORST_METRIC = "rms_after_onset" if "rms_after_onset" in ev.METRICS else "rms"
 #: The per-axis peak errors (p, q, r) of the evaluator, shown with each worst case.
 PEAKS = tuple(m for m in ev.METRICS if m.startswith("peak"))
-SPEC_VERSION = 2
+SPEC_VERSION = 3
+#: The envs a campaign flies: ``HSVCentroid-v0`` (no fault) and ``HSVCentroidFaults-v0`` (its
+#: actuator faults and delays, ``_core.FAULTS_ENV_KWARGS``; the shift severities in turn as given).
+ENV_IDS: tuple[str, ...] = ("HSVCentroid-v0", "HSVCentroidFaults-v0")
 #: The controller key of a policy of one's own (``policy``): it flies beside the registry's
 #: entries (the shipped ``ppo`` among them) and its tables label it with its path.
 POLICY_ENTRY = "policy"
@@ -100,8 +103,18 @@ class CampaignSpec:
     policy: str | None = None
     batch: int = DEFAULT_BATCH
     version: int = field(default=SPEC_VERSION)
+    env_id: str = ENV_IDS[0]
+    suite: str | None = None
 
     def __post_init__(self) -> None:
+        if self.env_id not in ENV_IDS:
+            raise InvalidInputError(f"env: {self.env_id!r} is not one of {', '.join(ENV_IDS)}")
+        if self.suite is not None:
+            n = len(_suite_episodes(self.suite))
+            if isinstance(self.episodes, int) and not 1 <= self.episodes <= n:
+                raise InvalidInputError(
+                    f"episodes: suite {self.suite!r} has {n} episodes, got {self.episodes}"
+                )
         if not self.controllers:
             raise InvalidInputError("controllers: give at least one controller")
         if self.policy is not None and not isinstance(self.policy, str):
@@ -203,15 +216,35 @@ def _scenario_env(severity: str, conditions: str) -> Any:
     return HSVCentroidEnv(severity=severity, **conditions_kwargs(conditions))
 
 
+@functools.lru_cache(maxsize=4)
+def _faults_env(severity: str, conditions: str) -> Any:
+    from .envs import HSVCentroidEnv
+
+    kw = {k: v for k, v in _core.FAULTS_ENV_KWARGS.items() if k != "severity_weights"}
+    return HSVCentroidEnv(severity=severity, **kw, **conditions_kwargs(conditions))
+
+
+@functools.lru_cache(maxsize=4)
+def _suite_episodes(name: str) -> tuple[dict[str, Any], ...]:
+    """The episodes of a packaged suite, in order (a campaign's ``suite``)."""
+    return tuple(ev.load_suite(name)["episodes"])
+
+
 def episode_severity(spec: CampaignSpec, i: int) -> str:
+    if spec.suite is not None:
+        return str(_suite_episodes(spec.suite)[i]["severity"])
     return spec.severities[i % len(spec.severities)]
 
 
 def episode_options(spec: CampaignSpec, i: int) -> dict[str, Any]:
-    """The fully resolved reset options of episode ``i`` (a function of (seed, i) only)."""
+    """The fully resolved reset options of episode ``i``: episode ``i`` of the campaign's suite,
+    or drawn with seed ``seed + i`` from its env (a function of (seed, i) only)."""
     if not 0 <= i < spec.episodes:
         raise InvalidInputError(f"episode: must be in [0, {spec.episodes}), got {i}")
-    env = _scenario_env(episode_severity(spec, i), spec.conditions)
+    if spec.suite is not None:
+        return dict(_suite_episodes(spec.suite)[i]["options"])
+    make = _faults_env if spec.env_id == ENV_IDS[1] else _scenario_env
+    env = make(episode_severity(spec, i), spec.conditions)
     _, info = env.reset(seed=spec.seed + i)
     return info["scenario"]
 
@@ -292,6 +325,7 @@ def run_chunk(
             "controller": controller, "episode": ep["episode"], "seed": ep["seed"],
             "severity": r.severity, "conditions": spec.conditions, "success": bool(r.success),
             "steps": int(r.steps), "termination_reason": r.termination_reason or "",
+            "fault_kind": r.fault_kind, "fault_surface": r.fault_surface, "delay": int(r.delay),
             **{m: float(r.metrics[m]) for m in ev.METRICS},
             "options": json.dumps(ep["options"], sort_keys=True),
         }  # fmt: skip
@@ -307,7 +341,7 @@ def run_chunk(
 #: Columns of the per-episode result, in order.
 ROW_KEYS: tuple[str, ...] = (
     "controller", "episode", "seed", "severity", "conditions", "success", "steps",
-    "termination_reason", *ev.METRICS, "options",
+    "termination_reason", *ev.FAULT_FIELDS, *ev.METRICS, "options",
 )  # fmt: skip
 
 
@@ -318,7 +352,7 @@ def _ray_task(spec_json: dict[str, Any], controller: str, start: int, stop: int,
 
 
 SPEC_KEYS = ("controllers", "episodes", "severities", "conditions", "seed", "chunk", "policy",
-             "batch", "version")  # fmt: skip
+             "batch", "version", "env_id", "suite")  # fmt: skip
 
 
 def _spec_from_json(d: Any, where: Any = "campaign.json") -> CampaignSpec:
@@ -365,7 +399,8 @@ def _schema() -> Any:
 
     types = {"controller": pa.string(), "episode": pa.int64(), "seed": pa.uint64(),
              "severity": pa.string(), "conditions": pa.string(), "success": pa.bool_(),
-             "steps": pa.int64(), "termination_reason": pa.string(), "options": pa.string()}  # fmt: skip
+             "steps": pa.int64(), "termination_reason": pa.string(), "options": pa.string(),
+             "fault_kind": pa.string(), "fault_surface": pa.string(), "delay": pa.int64()}  # fmt: skip
     return pa.schema([(k, types.get(k, pa.float64())) for k in ROW_KEYS])
 
 
@@ -590,6 +625,8 @@ def run_campaign(
     max_in_flight: int | None = None,
     tables: bool = True,
     _fault: tuple[str, str] | None = None,
+    env_id: str = ENV_IDS[0],
+    suite: str | None = None,
 ) -> dict[str, Any]:
     """Runs (or resumes) a campaign; writes the chunk files and the tables into ``out``.
 
@@ -597,15 +634,26 @@ def run_campaign(
     unless ``address`` joins a cluster: ``"auto"`` or ``"ray://host:port"``; an already
     initialised Ray is used as it is) or ``"local"`` (the same chunks in this process).
     ``max_in_flight`` bounds the chunks submitted at once (default: twice the cluster's CPUs; 1
-    runs one chunk at a time, i.e. one worker). ``tables=False`` skips the summary tables. Returns
+    runs one chunk at a time, i.e. one worker). ``tables=False`` skips the summary tables.
+    ``env_id``: ``HSVCentroidFaults-v0`` draws each episode's actuator fault and delay too (the
+    severities in turn as given; ``all`` is the faults env's, without nominal). ``suite``: fly
+    the first ``episodes`` episodes of a packaged suite (``public``, ``faults``, ...) instead of
+    drawing them (its conditions; ``severities`` and ``seed`` unused). Returns
     ``{"spec", "summary", "worst_cases", "timing"}``.
     """
     names = parse_controllers(controllers)
     if policy is not None and POLICY_ENTRY not in names:
         names = (*names, POLICY_ENTRY)  # beside the registry's entries, never instead of one
+    sevs = parse_severities(severities)
+    if env_id == ENV_IDS[1] and sevs == tuple(ev.SEVERITIES):  # "all" of the faults env
+        weights = _core.FAULTS_ENV_KWARGS["severity_weights"]
+        sevs = tuple(s for s in ev.SEVERITIES if weights.get(s, 0.0) > 0.0)
+    if suite is not None:
+        conditions = str(ev.load_suite(suite).get("conditions", conditions))
+        sevs = tuple(dict.fromkeys(e["severity"] for e in _suite_episodes(suite)))
     spec = CampaignSpec(
-        names, episodes, parse_severities(severities), conditions, seed,
-        chunk, None if policy is None else _policy_key(policy), batch,
+        names, episodes, sevs, conditions, seed,
+        chunk, None if policy is None else _policy_key(policy), batch, SPEC_VERSION, env_id, suite,
     )  # fmt: skip
     if backend not in ("ray", "local"):
         raise InvalidInputError(f"backend: {backend!r} is not one of ray, local")

@@ -18,6 +18,7 @@ import pytest
 ray = pytest.importorskip("ray")
 pytest.importorskip("pyarrow")
 
+from hsv_env import evaluation as ev  # noqa: E402
 from hsv_env import monte_carlo as cp  # noqa: E402
 from hsv_env.cli.campaign import main as campaign_main  # noqa: E402
 from hsv_env.envs import HSVCentroidEnv  # noqa: E402
@@ -320,3 +321,33 @@ def test_own_policy_flies_beside_the_shipped_ppo(tmp_path):
 def _rows(table):
     d = table.to_pydict()
     return [{k: d[k][i] for k in d} for i in range(table.num_rows)]
+
+
+def test_faults_env_campaign_records_each_episodes_fault(tmp_path):
+    out = tmp_path / "f"
+    cp.run_campaign(["tsmc"], 8, "all", "realistic", 3, out, chunk=4, batch=4, backend="local",
+                    progress=False, env_id="HSVCentroidFaults-v0")  # fmt: skip
+    rows = cp.load_results(out).to_pylist()
+    assert {r["severity"] for r in rows} <= {"mild", "moderate", "severe"}  # the faults env's
+    for r in rows:
+        f = ev.fault_fields(json.loads(r["options"]))
+        assert (r["fault_kind"], r["fault_surface"], r["delay"]) == tuple(f.values())
+    assert {r["fault_kind"] for r in rows} - {"none"}  # faults are drawn
+    assert json.loads((out / "campaign.json").read_text())["env_id"] == "HSVCentroidFaults-v0"
+
+
+def test_suite_campaign_flies_the_suites_episodes(tmp_path):
+    out = tmp_path / "s"
+    cp.run_campaign(["tsmc"], 8, out=out, chunk=8, batch=8, backend="local", progress=False,
+                    suite="faults")  # fmt: skip
+    rows = cp.load_results(out).to_pylist()
+    suite = ev.load_suite("faults")
+    direct = ev.run_suite(
+        cp.make_policy("tsmc", None), {**suite, "episodes": suite["episodes"][:8]}
+    )
+    for r, d, ep in zip(rows, direct, suite["episodes"][:8], strict=True):
+        assert json.loads(r["options"]) == ep["options"] and r["severity"] == ep["severity"]
+        assert r["rms_after_onset"] == d.metrics["rms_after_onset"] and r["success"] == d.success
+        assert r["fault_kind"] == d.fault_kind and r["delay"] == d.delay
+    with pytest.raises(InvalidInputError, match="has 1000 episodes"):
+        cp.run_campaign(["tsmc"], 1001, out=tmp_path / "x", backend="local", suite="faults")

@@ -17,6 +17,7 @@ from ..monte_carlo import (
     CONTROLLERS,
     DEFAULT_BATCH,
     DEFAULT_CHUNK,
+    ENV_IDS,
     WORST_CASES,
     entry_labels,
     parse_controllers,
@@ -45,6 +46,13 @@ def _main(argv: list[str] | None = None) -> int:
                    help="severities of the episodes in turn, space- or comma-separated, or all")  # fmt: skip
     p.add_argument("--conditions", default="realistic", choices=CONDITIONS,
                    help="condition set of the episodes (docs/benchmark.md §2)")  # fmt: skip
+    p.add_argument("--env", default=ENV_IDS[0], choices=ENV_IDS,
+                   help="env the episodes are drawn from: HSVCentroidFaults-v0 adds its actuator "
+                        "faults and delays (--severity all: its severities, no nominal)")  # fmt: skip
+    p.add_argument("--suite", metavar="NAME",
+                   help="fly the first --episodes episodes of this packaged suite (public, ideal, "
+                        "faults) instead of drawing them; its conditions, --severity and --seed unused "
+                        "(default: draw)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="campaign seed: episode i is the env's reset(seed=S + i)")  # fmt: skip
     p.add_argument("--out", type=Path, default=default_out("campaign"), metavar="DIR",
@@ -86,7 +94,7 @@ def _main(argv: list[str] | None = None) -> int:
             return 0
         r = run_campaign(a.controllers, a.episodes, a.severity, a.conditions, a.seed, a.out,
                          a.address, a.chunk, a.backend, a.batch, a.workers, a.policy,
-                         not a.no_progress, a.worst)  # fmt: skip
+                         not a.no_progress, a.worst, env_id=a.env, suite=a.suite)  # fmt: skip
     except InvalidInputError as e:  # one line, not the usage block
         raise UsageError(str(e)) from None
     print(to_markdown(r["summary"]))
