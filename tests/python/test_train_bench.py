@@ -393,3 +393,27 @@ def test_shipped_residual_policy_flies_its_pinned_base_not_the_current_preset():
         a = base(obs[None, :])[0]
         assert np.array_equal(a, np.asarray(own(obs), dtype=np.float64))
         obs, *_ = env.step(a)
+
+
+def test_bench_draws_the_learning_curve_of_ones_own_run(tiny_run, tmp_path, monkeypatch):
+    """``bench --policy RUN`` (or a model .zip of the run) draws that run's curve, not the
+    shipped policy's."""
+    from hsv_env.cli import bench
+
+    run_dir, _ = tiny_run
+    drawn = []
+    monkeypatch.setattr(bench, "learning_curve", lambda meta, path: drawn.append(Path(meta)))
+    for target in (run_dir, run_dir / "final_model.zip"):
+        assert bench.main(["--controllers", "tsmc", "ppo", "--policy", str(target), "--episodes",
+                           "1", "--out", str(tmp_path / "b")]) == 0  # fmt: skip
+    assert drawn == [run_dir, run_dir]
+
+
+def test_training_says_where_it_saved_and_what_to_run_next(tiny_run):
+    from hsv_env.cli.train import next_steps
+
+    run_dir, meta = tiny_run
+    text = next_steps(str(run_dir), meta)
+    assert f"saved {run_dir}/best_model.zip" in text and f"{run_dir}/metadata.json" in text
+    assert f"python -m hsv_env.evaluate {run_dir}" in text
+    assert f"python -m hsv_env.bench --policy {run_dir}" in text
