@@ -278,8 +278,12 @@ def build_boxplot(
         s for s in severities if any(getattr(r, group) == s for rs in results.values() for r in rs)
     ]
     width = max(4.0, 0.42 * len(results) + 1.2)
-    fig, axes = plt.subplots(1, len(sevs), figsize=(width * len(sevs), 5.6), squeeze=False)
-    for ax, sev in zip(axes[0], sevs, strict=True):
+    cols = 2 if len(sevs) > 2 else len(sevs)  # two panels a row: wide enough for every label
+    rows = -(-len(sevs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, 5.6 * rows), squeeze=False)
+    for ax in axes.ravel()[len(sevs) :]:
+        ax.axis("off")
+    for ax, sev in zip(axes.ravel(), sevs, strict=False):
         data, success = [], []
         for rs in results.values():
             eps = [r for r in rs if getattr(r, group) == sev]
@@ -347,7 +351,8 @@ def performance_profile(
         ax.set_title(sev)
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("fraction of episodes ≤ τ")
-    axes[0][-1].legend(fontsize=7, loc="lower right")
+    # beside the panels, never over a curve
+    axes[0][-1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     _footer(fig, note)
