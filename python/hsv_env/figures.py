@@ -399,6 +399,11 @@ def paired_difference_plot(
                       fontsize=7)  # fmt: skip
         ref = next((r for r in rows if r[group] == sev and r.get("reference")), None)
         ax.set_xscale("symlog", linthresh=0.005)
+        # decades only, and none inside the linear band: the labels near zero never collide
+        lo_x, hi_x = ax.get_xlim()
+        ticks = [0.0] + [s * 10.0**k for k in range(-2, 3) for s in (-1.0, 1.0)
+                         if lo_x <= s * 10.0**k <= hi_x]  # fmt: skip
+        ax.set_xticks(sorted(ticks), [f"{t:+g}" if t else "0" for t in sorted(ticks)], fontsize=7)
         ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} (°/s)",
                       fontsize=8)  # fmt: skip
         ax.set_title(sev)
