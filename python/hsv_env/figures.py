@@ -278,8 +278,12 @@ def build_boxplot(
         s for s in severities if any(getattr(r, group) == s for rs in results.values() for r in rs)
     ]
     width = max(4.0, 0.42 * len(results) + 1.2)
-    fig, axes = plt.subplots(1, len(sevs), figsize=(width * len(sevs), 5.6), squeeze=False)
-    for ax, sev in zip(axes[0], sevs, strict=True):
+    cols = 2 if len(sevs) > 2 else len(sevs)  # two panels a row: wide enough for every label
+    rows = -(-len(sevs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, 5.6 * rows), squeeze=False)
+    for ax in axes.ravel()[len(sevs) :]:
+        ax.axis("off")
+    for ax, sev in zip(axes.ravel(), sevs, strict=False):
         data, success = [], []
         for rs in results.values():
             eps = [r for r in rs if getattr(r, group) == sev]
@@ -347,7 +351,8 @@ def performance_profile(
         ax.set_title(sev)
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("fraction of episodes ≤ τ")
-    axes[0][-1].legend(fontsize=7, loc="lower right")
+    # beside the panels, never over a curve
+    axes[0][-1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     _footer(fig, note)
@@ -394,11 +399,70 @@ def paired_difference_plot(
                       fontsize=7)  # fmt: skip
         ref = next((r for r in rows if r[group] == sev and r.get("reference")), None)
         ax.set_xscale("symlog", linthresh=0.005)
+        # decades only, and none inside the linear band: the labels near zero never collide
+        lo_x, hi_x = ax.get_xlim()
+        ticks = [0.0] + [s * 10.0**k for k in range(-2, 3) for s in (-1.0, 1.0)
+                         if lo_x <= s * 10.0**k <= hi_x]  # fmt: skip
+        ax.set_xticks(sorted(ticks), [f"{t:+g}" if t else "0" for t in sorted(ticks)], fontsize=7)
         ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} (°/s)",
                       fontsize=8)  # fmt: skip
         ax.set_title(sev)
         ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _footer(fig, note)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def corridor_points(suite: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The initial altitude (m), Mach number and severity of every episode of ``suite`` (as the
+    env resolves them at reset: ``info["altitude"]``, ``info["mach"]``)."""
+    from .envs import HSVCentroidEnv
+
+    env = HSVCentroidEnv()
+    h, m, sev = [], [], []
+    for ep in suite["episodes"]:
+        _, info = env.reset(options=ep["options"])
+        h.append(float(info["altitude"]))
+        m.append(float(info["mach"]))
+        sev.append(str(ep["severity"]))
+    return {"altitude": np.array(h), "mach": np.array(m), "severity": np.array(sev)}
+
+
+def corridor_figure(suites: Mapping[str, Mapping[str, Any]], path: str | Path,
+                    note: str | None = None) -> None:  # fmt: skip
+    """The flight-condition corridor: initial altitude (km) against Mach of every episode of
+    each suite (one marker per suite, one colour per shift severity), over the box of the
+    ``realistic`` condition set (``_core.CONDITION_SETS``: altitude and Mach ranges) and the
+    paper's point (``ideal``)."""
+    from . import _core
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    real, ideal = _core.CONDITION_SETS["realistic"], _core.CONDITION_SETS["ideal"]
+    (h0, h1), (m0, m1) = real["altitude"], real["mach"]
+    ax.add_patch(plt.Rectangle((m0, h0 / 1e3), m1 - m0, (h1 - h0) / 1e3, fill=False, ls="--",
+                               color="0.3", label="realistic corridor"))  # fmt: skip
+    markers = ("o", "x", "^", "s")
+    sev_color = {s: f"C{i}" for i, s in enumerate(("nominal", "mild", "moderate", "severe"))}
+    for (name, suite), marker in zip(suites.items(), markers, strict=False):
+        pts = corridor_points(suite)
+        for sev, color in sev_color.items():
+            k = pts["severity"] == sev
+            if k.any():
+                ax.scatter(pts["mach"][k], pts["altitude"][k] / 1e3, s=9, marker=marker,
+                           color=color, alpha=0.6, label=f"{name}: {sev} ({int(k.sum())})")  # fmt: skip
+    point = corridor_points(
+        {"episodes": [{"severity": "nominal", "options": {"conditions": "ideal"}}]}
+    )
+    ax.plot(point["mach"], point["altitude"] / 1e3, "k*", ms=14, label="ideal: the paper's point")
+    ax.set_xlabel("initial Mach number")
+    ax.set_ylabel("initial altitude h0 (km)")
+    ax.set_title("Flight conditions of the suites' episodes")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    del ideal
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     _footer(fig, note)
     fig.savefig(path, dpi=110)

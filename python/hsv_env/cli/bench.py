@@ -44,7 +44,6 @@ sets the env every episode runs in. Writes to ``--out``:
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import sys
@@ -57,9 +56,11 @@ from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import LABELS, LEARNED
 from ._common import (
+    ArgumentParser,
     HelpFormatter,
     Outputs,
     UsageError,
+    default_out,
     json_file,
     json_value,
     marked_files,
@@ -288,7 +289,7 @@ def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditi
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
     )  # fmt: skip
@@ -314,7 +315,7 @@ def _main(argv: list[str] | None = None) -> int:
                         "a class whose no-argument instance is one; the module importable from "
                         "the current directory) (repeatable; the learning curve is the first "
                         "run dir's)")  # fmt: skip
-    p.add_argument("--out", default="bench_out", type=Path, metavar="DIR",
+    p.add_argument("--out", default=default_out("bench"), type=Path, metavar="DIR",
                    help="output folder for results.*, episodes.csv and the figures")  # fmt: skip
     p.add_argument("--run-dir", type=Path, metavar="DIR",
                    help="a training run directory whose learning curve to plot "
@@ -514,7 +515,9 @@ def _main(argv: list[str] | None = None) -> int:
             f"Tracking, episode {track['id']}" + (f": {fault_text}" if fault_text else ""),
             figures.onset_of(track["options"]), figures.fault_of(track["options"]),
         )  # fmt: skip
-        runs = [Path(q) for q in a.policy if (Path(q) / "metadata.json").is_file()]
+        # one's own policy's training run: a run dir, or the dir of a run's model .zip
+        runs = [d for d in (Path(q) if Path(q).is_dir() else Path(q).parent for q in a.policy)
+                if (d / "metadata.json").is_file()]  # fmt: skip
         if a.run_dir is not None or runs:  # the run one names, else one's own policy's run
             learning_curve(a.run_dir or runs[0], out.path(o / "learning_curve.png"))
         elif "ppo" in controllers:

@@ -1,6 +1,6 @@
 """Monte-Carlo campaigns on Ray: ``python -m hsv_env.campaign`` (docs/benchmark.md §4–§5).
 
-    python -m hsv_env.campaign --controllers tsmc,tsmc_smdo,ppo --episodes 10000 --out campaign_out
+    python -m hsv_env.campaign --controllers tsmc,tsmc_smdo,ppo --episodes 10000 --out runs/campaign
 
 The campaign itself (chunks, Ray, resume, summaries, worst cases, throughput) is
 [`hsv_env.monte_carlo`][hsv_env.monte_carlo]'s; ``hsv_env.monte_carlo.run_campaign(...)`` is the library call.
@@ -8,7 +8,6 @@ The campaign itself (chunks, Ray, resume, summaries, worst cases, throughput) is
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from ..monte_carlo import (
     CONTROLLERS,
     DEFAULT_BATCH,
     DEFAULT_CHUNK,
+    ENV_IDS,
     WORST_CASES,
     entry_labels,
     parse_controllers,
@@ -27,7 +27,7 @@ from ..monte_carlo import (
     to_markdown,
     worst_markdown,
 )
-from ._common import HelpFormatter, UsageError, bounded, names, run
+from ._common import ArgumentParser, HelpFormatter, UsageError, bounded, default_out, names, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hsv_env.campaign", description=__doc__.splitlines()[0],
+    p = ArgumentParser(prog="python -m hsv_env.campaign", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "ppo"], metavar="NAME",
                    help=f"controllers to fly, any of {', '.join(CONTROLLERS)} (space- or comma-separated)")  # fmt: skip
@@ -46,9 +46,16 @@ def _main(argv: list[str] | None = None) -> int:
                    help="severities of the episodes in turn, space- or comma-separated, or all")  # fmt: skip
     p.add_argument("--conditions", default="realistic", choices=CONDITIONS,
                    help="condition set of the episodes (docs/benchmark.md §2)")  # fmt: skip
+    p.add_argument("--env", default=ENV_IDS[0], choices=ENV_IDS,
+                   help="env the episodes are drawn from: HSVCentroidFaults-v0 adds its actuator "
+                        "faults and delays (--severity all: its severities, no nominal)")  # fmt: skip
+    p.add_argument("--suite", metavar="NAME",
+                   help="fly the first --episodes episodes of this packaged suite (public, ideal, "
+                        "faults) instead of drawing them; its conditions, --severity and --seed unused "
+                        "(default: draw)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="campaign seed: episode i is the env's reset(seed=S + i)")  # fmt: skip
-    p.add_argument("--out", type=Path, default=Path("campaign_out"), metavar="DIR",
+    p.add_argument("--out", type=Path, default=default_out("campaign"), metavar="DIR",
                    help="output folder (chunks, summaries, worst cases; a rerun resumes it)")  # fmt: skip
     p.add_argument(
         "--address", help="join a Ray cluster: 'auto' or 'ray://host:port' (default: a local Ray)"
@@ -87,7 +94,7 @@ def _main(argv: list[str] | None = None) -> int:
             return 0
         r = run_campaign(a.controllers, a.episodes, a.severity, a.conditions, a.seed, a.out,
                          a.address, a.chunk, a.backend, a.batch, a.workers, a.policy,
-                         not a.no_progress, a.worst)  # fmt: skip
+                         not a.no_progress, a.worst, env_id=a.env, suite=a.suite)  # fmt: skip
     except InvalidInputError as e:  # one line, not the usage block
         raise UsageError(str(e)) from None
     print(to_markdown(r["summary"]))

@@ -18,7 +18,6 @@ tuning seeds (never a shipped suite), and writes to ``--out``:
 
 from __future__ import annotations
 
-import argparse
 import json
 import shlex
 import sys
@@ -30,7 +29,16 @@ from .. import faults as fg
 from ..errors import InvalidInputError
 from ..evaluation import cpu_model
 from ..files import parse_json, read_text
-from ._common import HelpFormatter, Outputs, UsageError, json_value, marked_files, paste, run
+from ._common import (
+    ArgumentParser,
+    HelpFormatter,
+    Outputs,
+    UsageError,
+    json_value,
+    marked_files,
+    paste,
+    run,
+)
 
 DEFAULT_ENTRIES = ("oracle", "mpc", "tsmc", "tsmc_smdo", "tsmc_rbf", "indi")
 #: The reference of the paired success table: the best sliding-mode baseline.
@@ -43,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
+    p = ArgumentParser(
         prog="python -m hsv_env.faults_grid", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
     )  # fmt: skip

@@ -18,7 +18,6 @@ the episodes it fails. It writes nothing.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 from .. import evaluation as ev
 from .. import oracle_results
 from ..errors import InvalidInputError
-from ._common import HelpFormatter, UsageError, bounded, json_value, run
+from ._common import ArgumentParser, HelpFormatter, UsageError, bounded, json_value, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hsv_env.oracle", description=__doc__.splitlines()[0],
+    p = ArgumentParser(prog="python -m hsv_env.oracle", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--suite", default="public", metavar="NAME",
                    help="a shipped suite (public, ideal, faults) or a suite JSON file")  # fmt: skip
