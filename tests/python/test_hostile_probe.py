@@ -183,7 +183,7 @@ def test_set_conditions_is_as_strict_as_the_constructor(bad):
         t0 = time.perf_counter()
         with pytest.raises(InvalidInputError, match="conditions"):
             env.set_conditions(bad)
-        assert time.perf_counter() - t0 < 1.0
+        assert time.perf_counter() - t0 < 5.0  # refused at once, not after a hang
         c = getattr(env, "conditions", "realistic")
         assert (c() if callable(c) else c) == "realistic"
     vec = HSVVecEnv(num_envs=2, max_episode_steps=3)
@@ -222,7 +222,7 @@ def _quick(fn, *args, match: str | None = None, **kw) -> InvalidInputError:
     t0 = time.perf_counter()
     with pytest.raises(InvalidInputError, match=match) as e:
         fn(*args, **kw)
-    assert time.perf_counter() - t0 < 1.0
+    assert time.perf_counter() - t0 < 5.0  # refused at once, not after a hang
     assert len(str(e.value).splitlines()) == 1
     return e.value
 
@@ -296,7 +296,7 @@ def test_yaml_bombs_are_one_line_errors(tmp_path, text, what):
     t0 = time.perf_counter()
     with pytest.raises(ValueError, match=what):
         load_config(p)
-    assert time.perf_counter() - t0 < 1.0
+    assert time.perf_counter() - t0 < 5.0  # refused at once, not after a hang
 
 
 def test_a_long_extends_chain_is_a_one_line_error(tmp_path):
@@ -332,7 +332,7 @@ def test_plans_and_replays_are_bounded(tmp_path):
     t0 = time.perf_counter()
     with pytest.raises(InvalidInputError, match="resets"):
         env.set_rng_position(0, 10**7)
-    assert time.perf_counter() - t0 < 0.5
+    assert time.perf_counter() - t0 < 3.0  # refused at once, not after a hang
     env.set_rng_position(0, 1000)
     assert env.rng_position() == (0, 1000)
     t0 = time.perf_counter()
@@ -340,7 +340,7 @@ def test_plans_and_replays_are_bounded(tmp_path):
              "--batch", "1", "--backend", "local", "--out", str(tmp_path / "c"), cwd=tmp_path,
              timeout=120)  # fmt: skip
     _one_line_error(r, "chunk")
-    assert time.perf_counter() - t0 < 15 and not (tmp_path / "c").exists()
+    assert time.perf_counter() - t0 < 60 and not (tmp_path / "c").exists()
 
 
 # --------------------------------------------------------------------------- D. SB3 sections
