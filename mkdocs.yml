@@ -22,6 +22,7 @@ nav:
   - Learned controllers: learned.md
   - Performance: performance.md
   - Faults and delay: faults.md
+  - Attitude task: attitude.md
   - Campaigns: campaigns.md
   - Security: security.md
   - Zero-input experiment: zero-input.md

@@ -43,6 +43,15 @@ fn scaled_f32(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
     scaled_f32_with(crate::num::simd_path(), raw)
 }
 
+/// [`scaled_f32`] with the scales of another task's layout (the attitude task's,
+/// `crate::env::attitude`), compiled as portable code: the same IEEE operations per entry.
+fn scaled_f32_by(
+    raw: &[f64; OBS_DIM_PRIVILEGED],
+    scales: &[f64; OBS_DIM_PRIVILEGED],
+) -> [f32; OBS_DIM_PRIVILEGED] {
+    scale_entries_by(raw, scales)
+}
+
 /// [`scaled_f32`] on a given path (the best available one at or below it).
 fn scaled_f32_with(
     path: crate::num::SimdPath,
@@ -61,8 +70,16 @@ fn scaled_f32_with(
 
 #[inline(always)]
 fn scale_entries(raw: &[f64; OBS_DIM_PRIVILEGED]) -> [f32; OBS_DIM_PRIVILEGED] {
+    scale_entries_by(raw, &OBS_SCALES)
+}
+
+#[inline(always)]
+fn scale_entries_by(
+    raw: &[f64; OBS_DIM_PRIVILEGED],
+    scales: &[f64; OBS_DIM_PRIVILEGED],
+) -> [f32; OBS_DIM_PRIVILEGED] {
     let mut out = [0.0f32; OBS_DIM_PRIVILEGED];
-    for ((o, r), scale) in out.iter_mut().zip(raw).zip(&OBS_SCALES) {
+    for ((o, r), scale) in out.iter_mut().zip(raw).zip(scales) {
         let v = (r / scale) as f32;
         *o = if v.is_nan() {
             0.0
@@ -242,6 +259,20 @@ impl Observation {
 
     /// Writes the scaled, clipped float32 encoding into `out` (length `dim()`).
     pub fn encode(&self, out: &mut [f32]) {
+        let scaled = scaled_f32(&self.raw());
+        let n = self.dim().min(out.len());
+        out[..n].copy_from_slice(&scaled[..n]);
+    }
+
+    /// [`Self::encode`] with the scales of another layout (the attitude task's).
+    pub fn encode_by(&self, scales: &[f64; OBS_DIM_PRIVILEGED], out: &mut [f32]) {
+        let scaled = scaled_f32_by(&self.raw(), scales);
+        let n = self.dim().min(out.len());
+        out[..n].copy_from_slice(&scaled[..n]);
+    }
+
+    /// The entries in physical units, in layout order (zeros past `dim()`).
+    fn raw(&self) -> [f64; OBS_DIM_PRIVILEGED] {
         let mut raw = [0.0f64; OBS_DIM_PRIVILEGED];
         raw[0..3].copy_from_slice(self.omega_b.as_slice());
         raw[3..6].copy_from_slice(self.omega_ref.as_slice());
@@ -260,14 +291,17 @@ impl Observation {
         if let Some(s) = self.shift_b {
             raw[25..28].copy_from_slice(s.as_slice());
         }
-        let scaled = scaled_f32(&raw);
-        let n = self.dim().min(out.len());
-        out[..n].copy_from_slice(&scaled[..n]);
+        raw
     }
 
     /// Decodes a scaled vector of length 25 or 28.
     pub fn decode(obs: &[f32]) -> Self {
-        let v = |i: usize| obs[i] as f64 * OBS_SCALES[i];
+        Self::decode_by(obs, &OBS_SCALES)
+    }
+
+    /// [`Self::decode`] with the scales of another layout (the attitude task's).
+    pub fn decode_by(obs: &[f32], scales: &[f64; OBS_DIM_PRIVILEGED]) -> Self {
+        let v = |i: usize| obs[i] as f64 * scales[i];
         let v3 = |i: usize| Vector3::new(v(i), v(i + 1), v(i + 2));
         Self {
             omega_b: v3(0),

@@ -10,6 +10,14 @@ OBS_DIM: int
 ENV_DEFAULTS: dict[str, Any]
 ENV_PARAMS: dict[str, tuple[str, str, str]]
 RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]]
+ATTITUDE_RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]]
+TASKS: tuple[str, ...]
+ATTITUDE_KINDS: tuple[str, ...]
+ATTITUDE_EPISODE_STEPS: int
+ANGLE_ERROR_WEIGHTS: tuple[float, ...]
+ATTITUDE_OBSERVATION_LAYOUT: tuple[dict[str, Any], ...]
+ATTITUDE_OBS_NAMES: tuple[str, ...]
+ATTITUDE_OBS_SCALES: tuple[float, ...]
 #: The keys of ``Simulator(config)`` and ``Simulator.reset(initial)``:
 #: ``{"config" | "initial": {key: (kind, unit, doc)}}``.
 SIMULATOR_PARAMS: dict[str, dict[str, tuple[str, str, str]]]
@@ -197,11 +205,13 @@ class EnvBatch:
     def reset_mask(self) -> npt.NDArray[np.bool_]: ...
     def infos(self, masks: bool = False) -> dict[str, Any]: ...
     def rate_errors(self) -> npt.NDArray[np.float64]: ...
+    def angle_errors(self) -> npt.NDArray[np.float64]: ...
     def truth(self) -> npt.NDArray[np.float64]: ...
     def termination_codes(self) -> npt.NDArray[np.int8]: ...
     def scenario(self, i: int) -> dict[str, Any]: ...
 
 CONTROLLER_NAMES: tuple[str, ...]
+TWO_LOOP_NAMES: tuple[str, ...]
 ORACLE_NAME: str  # the planner with privileged information (the floor)
 TSMC_ORACLE_NAME: str  # TSMC on the true model
 PHYSICS_VERSION: int  # the docs/model.md version the core implements

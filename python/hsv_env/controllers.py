@@ -337,7 +337,11 @@ class TSMCOracle:
 
 #: Every name :func:`make` builds: the ranked controllers, then the privileged ones (the oracle
 #: planner and TSMC on the true model, both bound to the env they fly with ``for_env``).
-MAKE_NAMES: tuple[str, ...] = (*NAMES, ORACLE, TSMC_ORACLE)
+#: The two-loop attitude controllers of HSVCentroidAttitude-v0 (docs/attitude.md): an outer
+#: loop (``attitude:`` terminal sliding mode, ``attitude_p:`` proportional) through the inverse
+#: of the wind-axis kinematics over an inner rate controller (``src/controllers/attitude.rs``).
+TWO_LOOP_NAMES: tuple[str, ...] = tuple(_core.TWO_LOOP_NAMES)
+MAKE_NAMES: tuple[str, ...] = (*NAMES, ORACLE, TSMC_ORACLE, *TWO_LOOP_NAMES)
 
 _CLASSES = {
     "tsmc": TSMC, "tsmc_rbf": TSMCRBF, "tsmc_rbf_fixed": TSMCRBFFixed, "tsmc_smdo": TSMCSMDO,
@@ -379,6 +383,6 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: Any) -> Any:
 
 
 __all__ = [
-    "INDI", "MAKE_NAMES", "NAMES", "ORACLE", "Oracle", "PRESETS", "TSMC_ORACLE", "TSMCOracle", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO",
+    "INDI", "MAKE_NAMES", "NAMES", "TWO_LOOP_NAMES", "ORACLE", "Oracle", "PRESETS", "TSMC_ORACLE", "TSMCOracle", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO",
     "BatchController", "SlidingModeController", "make",
 ]  # fmt: skip

@@ -65,6 +65,30 @@ METRICS = (
     "control_variation", "saturation",
 )  # fmt: skip
 TERMINATION_REASONS = tuple(_core.TERMINATION_REASONS)
+#: The attitude task's env (docs/attitude.md): its suites name it as their ``env_id``.
+ATTITUDE_ENV_ID = "HSVCentroidAttitude-v0"
+#: Metrics of the attitude task (docs/attitude.md), with e = [α − α_ref, β − β_ref, μ − μ_ref]
+#: in degrees from the TRUE angles and the weights w = ``_core.ANGLE_ERROR_WEIGHTS`` (1, 4,
+#: 0.25): ``angle_rms_after_onset`` is the RMS of |w ⊙ e| over t ≥ t0 (the rate task's onset
+#: rule), ``angle_rms_after_onset_alpha``, ``_beta``, ``_mu`` the unweighted RMS of each axis
+#: over the same steps, ``angle_rms`` the RMS of |w ⊙ e| over the whole episode, ``effort`` the
+#: mean of a² (the normalised action, over axes and steps), and the rate task's
+#: ``control_variation`` and ``saturation``.
+ATTITUDE_METRICS = (
+    "angle_rms_after_onset", "angle_rms_after_onset_alpha", "angle_rms_after_onset_beta",
+    "angle_rms_after_onset_mu", "angle_rms", "effort", "control_variation", "saturation",
+)  # fmt: skip
+ANGLE_ERROR_WEIGHTS = np.asarray(_core.ANGLE_ERROR_WEIGHTS, dtype=np.float64)
+
+
+def is_attitude(env_kwargs: Mapping[str, Any] | None) -> bool:
+    """Whether env keywords fly the attitude task (``task="attitude"``)."""
+    return (env_kwargs or {}).get("task") == "attitude"
+
+
+def episode_steps(env_kwargs: Mapping[str, Any] | None) -> int:
+    """The episode length of the task these env keywords fly (control steps)."""
+    return _core.ATTITUDE_EPISODE_STEPS if is_attitude(env_kwargs) else _core.MAX_EPISODE_STEPS
 
 
 # --------------------------------------------------------------------------- suites
@@ -233,6 +257,35 @@ def episode_metrics(
     return out
 
 
+def attitude_episode_metrics(
+    angle_error_rad: np.ndarray,
+    actions: np.ndarray,
+    action0: np.ndarray,
+    t: np.ndarray,
+    onset: float | None,
+) -> dict[str, float]:
+    """The attitude task's metrics (:data:`ATTITUDE_METRICS`) from per-step true angle errors
+    [rad] and applied actions."""
+    e = np.degrees(np.asarray(angle_error_rad, dtype=np.float64))
+    n = len(e)
+    if n == 0:
+        return {m: float("nan") for m in ATTITUDE_METRICS}
+    ew = e * ANGLE_ERROR_WEIGHTS
+    after = np.asarray(t) >= (onset if onset is not None else -math.inf)
+    if not after.any():
+        after = np.ones(n, dtype=bool)
+    out = {"angle_rms_after_onset": float(np.sqrt(np.mean(np.sum(ew[after] ** 2, axis=1))))}
+    for i, ax in enumerate(("alpha", "beta", "mu")):
+        out[f"angle_rms_after_onset_{ax}"] = float(np.sqrt(np.mean(e[after, i] ** 2)))
+    out["angle_rms"] = float(np.sqrt(np.mean(np.sum(ew**2, axis=1))))
+    a = np.clip(np.asarray(actions, dtype=np.float64), -1, 1)
+    out["effort"] = float(np.mean(a**2))
+    rate = episode_metrics(np.zeros_like(e), actions, action0, t, onset)
+    out["control_variation"] = rate["control_variation"]
+    out["saturation"] = rate["saturation"]
+    return out
+
+
 def _onset(options: dict[str, Any]) -> float | None:
     sh = options.get("shift", {})
     return None if sh.get("profile", "none") == "none" else float(sh["onset"])
@@ -250,12 +303,17 @@ def run_episode(
     episode: dict[str, Any],
     env_kwargs: dict[str, Any] | None = None,
     record: bool = False,
-    steps: int = _core.MAX_EPISODE_STEPS,
+    steps: int | None = None,
 ) -> EpisodeResult:
-    """Runs one suite episode single-threaded through :class:`HSVCentroidEnv`."""
+    """Runs one suite episode single-threaded through :class:`HSVCentroidEnv` (``steps``
+    default: the task's episode length; the attitude task's metrics with ``task="attitude"``)."""
     from .tuning import check_episodes
 
     check_episodes([episode], "run_episode")
+    attitude = is_attitude(env_kwargs)
+    steps = episode_steps(env_kwargs) if steps is None else steps
+    error_key = "angle_error" if attitude else "rate_error"
+    metrics = attitude_episode_metrics if attitude else episode_metrics
     env = HSVCentroidEnv(max_episode_steps=steps, **(env_kwargs or {}))
     obs, info = env.reset(options=episode["options"])
     if hasattr(policy, "for_env"):  # built with the env it flies (the oracle)
@@ -274,7 +332,7 @@ def run_episode(
     for _ in range(steps):
         a = np.clip(np.asarray(policy(obs), dtype=np.float64).reshape(3), -1, 1)
         obs, _, term, trunc, info = env.step(a)
-        errs.append(info["rate_error"])
+        errs.append(info[error_key])
         acts.append(a)
         ts.append(info["t"])
         if record:
@@ -286,9 +344,7 @@ def run_episode(
             break
         if trunc:
             break
-    m = episode_metrics(
-        np.array(errs), np.array(acts), action0, np.array(ts), _onset(episode["options"])
-    )
+    m = metrics(np.array(errs), np.array(acts), action0, np.array(ts), _onset(episode["options"]))
     traj = {k: np.asarray(v) for k, v in hist.items()} if record else None
     return EpisodeResult(
         episode["id"], episode["severity"], reason is None and len(errs) == steps, len(errs),
@@ -324,13 +380,17 @@ def run_batched(
     episodes: Sequence[dict[str, Any]],
     env_kwargs: dict[str, Any] | None = None,
     num_envs: int = 256,
-    steps: int = _core.MAX_EPISODE_STEPS,
+    steps: int | None = None,
 ) -> list[EpisodeResult]:
-    """Runs the episodes on the Rust batch, ``num_envs`` at a time, in lockstep."""
+    """Runs the episodes on the Rust batch, ``num_envs`` at a time, in lockstep (``steps``
+    default: the task's episode length)."""
     from .tuning import check_episodes
 
     check_episodes(episodes, "run_batched")
     cfg = dict(env_kwargs or {})
+    attitude = is_attitude(cfg)
+    steps = episode_steps(cfg) if steps is None else steps
+    metrics = attitude_episode_metrics if attitude else episode_metrics
     results: list[EpisodeResult] = []
     for start in range(0, len(episodes), num_envs):
         chunk = list(episodes[start : start + num_envs])
@@ -355,7 +415,7 @@ def run_batched(
                 term,
                 trunc,
             ) = batch.step(np.ascontiguousarray(a))
-            errs[k] = batch.rate_errors()
+            errs[k] = batch.angle_errors() if attitude else batch.rate_errors()
             acts[k] = a
             newly = alive & term
             if newly.any():
@@ -368,7 +428,7 @@ def run_batched(
                 break
         for i, ep in enumerate(chunk):
             f = flown[i]
-            m = episode_metrics(errs[:f, i], acts[:f, i], action0[i], ts[:f], _onset(ep["options"]))
+            m = metrics(errs[:f, i], acts[:f, i], action0[i], ts[:f], _onset(ep["options"]))
             results.append(
                 EpisodeResult(
                     ep["id"],
@@ -390,8 +450,11 @@ def run_suite(
     env_kwargs: dict[str, Any] | None = None,
     num_envs: int = 256,
 ) -> list[EpisodeResult]:
-    """Every episode of a suite, on the vector batch (default) or one by one."""
+    """Every episode of a suite, on the vector batch (default) or one by one (an attitude suite,
+    ``env_id`` :data:`ATTITUDE_ENV_ID`, on the attitude task)."""
     s = load_suite(suite)
+    if s.get("env_id") == ATTITUDE_ENV_ID:
+        env_kwargs = {"task": "attitude", **(env_kwargs or {})}
     if batched:
         return run_batched(policy, s["episodes"], env_kwargs, num_envs)
     return [run_episode(policy, ep, env_kwargs) for ep in s["episodes"]]
@@ -405,7 +468,10 @@ def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> l
     training seeds get the intervals of :func:`hsv_env.statistics.runs_episodes_ci`)."""
     from .statistics import group_table
 
-    return group_table(list(results), METRICS, SEVERITIES, controller=controller)
+    rs = list(results)
+    attitude = bool(rs) and "angle_rms_after_onset" in rs[0].metrics
+    metrics = ATTITUDE_METRICS if attitude else METRICS
+    return group_table(rs, metrics, SEVERITIES, controller=controller)
 
 
 def _ci(r: dict[str, Any], m: str, stat: str) -> str:
@@ -430,6 +496,22 @@ SUMMARY_COLUMNS = (
 )  # fmt: skip
 
 
+#: Columns of the attitude task's per-entry table (angles in degrees, docs/attitude.md).
+ATTITUDE_SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("angle RMS after onset [°]: mean [95 % CI]", lambda r: _ci(r, "angle_rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _ci(r, "angle_rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['angle_rms_after_onset_p95']:.3f}"),
+    ("α / β / μ RMS after onset [°]",
+     lambda r: f"{r['angle_rms_after_onset_alpha_mean']:.3f} / {r['angle_rms_after_onset_beta_mean']:.3f} / "
+               f"{r['angle_rms_after_onset_mu_mean']:.3f}"),
+    ("effort", lambda r: f"{r['effort_mean']:.4f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
+
+
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """A markdown table per severity (:func:`hsv_env.statistics.markdown`, the one formatter,
     with :data:`SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
@@ -437,7 +519,9 @@ def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
     after the onset, control variation, saturation."""
     from .statistics import markdown
 
-    return "\n" + markdown(rows, SUMMARY_COLUMNS, "severity", SEVERITIES)
+    attitude = bool(rows) and "angle_rms_after_onset_mean" in rows[0]
+    columns = ATTITUDE_SUMMARY_COLUMNS if attitude else SUMMARY_COLUMNS
+    return "\n" + markdown(rows, columns, "severity", SEVERITIES)
 
 
 # --------------------------------------------------------------------------- scoring trained models

@@ -35,13 +35,27 @@ def _index_text(start: int, stop: int) -> str:
     return str(start) if stop - start == 1 else f"{start}–{stop - 1}"
 
 
-def layout_table() -> str:
-    """The layout as a Markdown table (the README's, generated)."""
+#: The attitude task's layout (``HSVCentroidAttitude-v0``, docs/attitude.md): the rate task's,
+#: with the angle references, their rates and the angle errors at 3–11.
+ATTITUDE_OBSERVATION_LAYOUT: tuple[dict[str, Any], ...] = tuple(
+    dict(g) for g in _core.ATTITUDE_OBSERVATION_LAYOUT
+)
+ATTITUDE_OBS_NAMES: tuple[str, ...] = tuple(_core.ATTITUDE_OBS_NAMES)
+ATTITUDE_OBS_SCALES: np.ndarray = np.asarray(_core.ATTITUDE_OBS_SCALES, dtype=np.float64)
+#: Group name -> slice of an attitude observation.
+ATTITUDE_SLICES: dict[str, slice] = {
+    g["name"]: slice(g["start"], g["stop"]) for g in ATTITUDE_OBSERVATION_LAYOUT
+}
+
+
+def layout_table(layout: tuple[dict[str, Any], ...] | None = None) -> str:
+    """The layout as a Markdown table (the README's, generated; of ``layout``, default the rate
+    task's)."""
     rows = [
         "| index | group | entries | unit | scale (physical value of 1.0) |",
         "|---|---|---|---|---|",
     ]
-    for g in OBSERVATION_LAYOUT:
+    for g in OBSERVATION_LAYOUT if layout is None else layout:
         rows.append(
             f"| {_index_text(g['start'], g['stop'])} | `{g['name']}` | {', '.join(g['entries'])} "
             f"| {g['unit']} | {g['scale_text']} |"
@@ -94,6 +108,10 @@ def encode_observation(values: dict[str, Any], privileged: bool = False) -> np.n
 __doc__ = (__doc__ or "") + "\n" + layout_table()
 
 __all__ = [
+    "ATTITUDE_OBSERVATION_LAYOUT",
+    "ATTITUDE_OBS_NAMES",
+    "ATTITUDE_OBS_SCALES",
+    "ATTITUDE_SLICES",
     "OBSERVATION_LAYOUT",
     "PREVIOUS_ACTION",
     "SLICES",

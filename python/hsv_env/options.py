@@ -24,6 +24,12 @@ RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]] = {
     s: dict(keys) for s, keys in _core.RESET_OPTIONS.items()
 }
 _TOP = RESET_OPTIONS[""]
+#: The attitude task's schema (``HSVCentroidAttitude-v0``, docs/attitude.md): the rate task's,
+#: with its own ``reference`` section (kind, amplitude, times, levels, frequency).
+ATTITUDE_RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]] = {
+    s: dict(keys) for s, keys in _core.ATTITUDE_RESET_OPTIONS.items()
+}
+ATTITUDE_KINDS: tuple[str, ...] = tuple(_core.ATTITUDE_KINDS)
 
 
 def flatten_reset_options(options: Any) -> Any:
@@ -40,8 +46,10 @@ def flatten_reset_options(options: Any) -> Any:
             flat[_TOP[key][0]] = value
         elif key in RESET_OPTIONS and isinstance(value, Mapping):
             section = RESET_OPTIONS[key]
+            other = ATTITUDE_RESET_OPTIONS.get(key, {})  # the attitude task's own keys
             for sub, v in value.items():
-                flat[section[sub][0] if sub in section else f"{key}.{sub}"] = v
+                spec = section.get(sub) or other.get(sub)
+                flat[spec[0] if spec else f"{key}.{sub}"] = v
         elif key in RESET_OPTIONS and value is None:
             continue
         else:
@@ -50,9 +58,11 @@ def flatten_reset_options(options: Any) -> Any:
 
 
 def nest_scenario(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """The core's flat resolved scenario as the nested dict accepted by ``reset(options=...)``."""
+    """The core's flat resolved scenario as the nested dict accepted by ``reset(options=...)``
+    (of the attitude task when it holds the attitude reference's step times)."""
+    schema = ATTITUDE_RESET_OPTIONS if "reference_times" in flat else RESET_OPTIONS
     out: dict[str, Any] = {}
-    for section, keys in RESET_OPTIONS.items():
+    for section, keys in schema.items():
         if section == "":
             continue
         out[section] = {k: flat[spec[0]] for k, spec in keys.items()}
@@ -61,6 +71,8 @@ def nest_scenario(flat: Mapping[str, Any]) -> dict[str, Any]:
 
 
 __all__ = [
+    "ATTITUDE_KINDS",
+    "ATTITUDE_RESET_OPTIONS",
     "PROFILE_ORDER",
     "REFERENCE_KINDS",
     "RESET_OPTIONS",
@@ -71,10 +83,11 @@ __all__ = [
 ]
 
 
-def reset_options_table() -> str:
-    """The ``reset(options=...)`` keys as a Markdown table (the README's, generated)."""
+def reset_options_table(schema: Mapping[str, Any] | None = None) -> str:
+    """The ``reset(options=...)`` keys as a Markdown table (the README's, generated; of
+    ``schema``, default the rate task's ``RESET_OPTIONS``)."""
     rows = ["| option | kind | unit | meaning |", "|---|---|---|---|"]
-    for section, keys in RESET_OPTIONS.items():
+    for section, keys in (RESET_OPTIONS if schema is None else schema).items():
         for key, (_flat, kind, unit, doc) in keys.items():
             name = f'["{section}"]["{key}"]' if section else f'["{key}"]'
             rows.append(f"| `{name}` | {kind} | {unit or '-'} | {doc} |")

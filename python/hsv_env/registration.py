@@ -1,4 +1,5 @@
-"""Registration of ``HSVCentroid-v0`` and ``HSVCentroidFaults-v0`` with Gymnasium.
+"""Registration of ``HSVCentroid-v0``, ``HSVCentroidFaults-v0`` and ``HSVCentroidAttitude-v0``
+with Gymnasium.
 
 ``HSVCentroidFaults-v0`` is ``HSVCentroid-v0`` with the actuator faults and transport delay of
 docs/benchmark.md §3.2 switched on: its keywords are the core's ``_core.FAULTS_ENV_KWARGS``
@@ -13,6 +14,8 @@ from . import _core
 
 ENV_ID = "HSVCentroid-v0"
 FAULTS_ENV_ID = "HSVCentroidFaults-v0"
+#: The attitude task (docs/attitude.md): the same env core with ``task="attitude"``.
+ATTITUDE_ENV_ID = "HSVCentroidAttitude-v0"
 #: The keywords that turn ``HSVCentroid-v0`` into ``HSVCentroidFaults-v0`` (from the core).
 FAULTS_ENV_KWARGS: dict = dict(_core.FAULTS_ENV_KWARGS)
 
@@ -28,3 +31,10 @@ def register() -> None:
                 max_episode_steps=_core.MAX_EPISODE_STEPS,
                 kwargs=dict(kwargs),
             )
+    if ATTITUDE_ENV_ID not in gym.registry:
+        gym.register(
+            id=ATTITUDE_ENV_ID,
+            entry_point="hsv_env.envs:HSVCentroidAttitudeEnv",
+            vector_entry_point="hsv_env.vector:HSVCentroidAttitudeVectorEnv",
+            max_episode_steps=_core.ATTITUDE_EPISODE_STEPS,
+        )

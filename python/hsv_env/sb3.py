@@ -65,7 +65,7 @@ class HSVVecEnv(VecEnv):
         num_envs: number of sub-envs.
         seed: if given, the first :meth:`reset` seeds sub-env i with ``seed + i`` (exactly as
             ``venv.seed(seed)`` before it would).
-        max_episode_steps: episode length before truncation (default ``MAX_EPISODE_STEPS`` =
+        max_episode_steps: episode length before truncation (default: the task's, ``MAX_EPISODE_STEPS`` =
             1000 = 10 s, at most ``MAX_EPISODE_STEPS_LIMIT``).
         render_mode: only ``None`` (the batch does not render; use the single env).
         **env_kwargs: the keyword arguments of :class:`~hsv_env.envs.HSVCentroidEnv`
@@ -100,10 +100,15 @@ class HSVVecEnv(VecEnv):
         self,
         num_envs: int = 1,
         seed: int | None = None,
-        max_episode_steps: int = _core.MAX_EPISODE_STEPS,
+        max_episode_steps: int | None = None,
         render_mode: str | None = None,
         **env_kwargs: Any,
     ) -> None:
+        if max_episode_steps is None:  # the task's episode length (10 s rates, 20 s angles)
+            attitude = env_kwargs.get("task") == "attitude"
+            max_episode_steps = (
+                _core.ATTITUDE_EPISODE_STEPS if attitude else _core.MAX_EPISODE_STEPS
+            )
         if render_mode is not None:
             raise InvalidInputError("render_mode: HSVVecEnv does not render; use a single env")
         self._kwargs: dict[str, Any] = dict(env_kwargs)

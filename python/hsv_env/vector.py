@@ -177,3 +177,27 @@ class HSVCentroidVectorEnv(VectorEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         raise TypeError("HSVCentroidVectorEnv cannot be pickled; pickle its arguments instead")
+
+
+class HSVCentroidAttitudeVectorEnv(HSVCentroidVectorEnv):
+    """``num_envs`` ``HSVCentroidAttitude-v0`` envs stepped together in Rust (docs/attitude.md):
+    :class:`HSVCentroidVectorEnv` with ``task="attitude"`` and ``max_episode_steps`` =
+    ``ATTITUDE_EPISODE_STEPS`` (2000) by default; sub-env i flies exactly what
+    ``gym.make("HSVCentroidAttitude-v0").reset(seed=seed + i)`` flies."""
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int = _core.ATTITUDE_EPISODE_STEPS,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        task = kwargs.pop("task", "attitude")
+        if task != "attitude":
+            raise InvalidInputError(
+                f"task: HSVCentroidAttitude-v0 flies the attitude task, got {task!r}"
+            )
+        super().__init__(
+            num_envs, max_episode_steps, autoreset_mode, render_mode, task="attitude", **kwargs
+        )

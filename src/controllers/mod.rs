@@ -40,6 +40,7 @@ use crate::error::SimError;
 use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
 use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
 
+mod attitude;
 mod filter;
 mod indi;
 mod inversion;
@@ -50,6 +51,10 @@ mod rbf_fixed;
 mod smdo;
 mod tsmc;
 
+pub use attitude::{
+    invert_kinematics, wind_turn_rates, OuterGains, OuterLaw, TwoLoop, INNER_NAMES, P_PREFIX,
+    RATE_LIMIT_DEG_S, TSM_PREFIX, TWO_LOOP_NAMES,
+};
 pub use filter::{FilterGains, Filtered};
 pub use indi::{
     regularised_inverse, BiquadState, Indi, IndiGains, IndiStep, SecondOrderFilter, INDI_RCOND,
@@ -88,6 +93,12 @@ pub trait RateController: Send + Sync {
     fn reset(&mut self);
     /// Normalised action [δa, δe, δr]/20° in [-1, 1] for this observation; advances internal state by dt.
     fn act(&mut self, obs: &Observation) -> Vector3<f64>;
+    /// The observation of a float32 row in the layout this controller flies: the rate task's
+    /// ([`Observation::decode`]) unless it flies another task (the two-loop attitude
+    /// controllers of `attitude.rs` read the attitude task's).
+    fn decode(&self, o: &[f32]) -> Observation {
+        Observation::decode(o)
+    }
     /// Set a gain by name (unknown name or out-of-range value → Err(SimError::invalid(...)) and nothing changes).
     fn set_gain(&mut self, key: &str, value: f64) -> Result<(), SimError>;
     /// Every gain, by name, in a fixed order.
@@ -235,6 +246,9 @@ pub fn make(name: &str) -> Result<Box<dyn RateController>, SimError> {
 /// A controller by name with the gains of `preset`. Every controller sits behind the
 /// measurement prefilter of `filter.rs` (disabled, τ = 0, in the ideal preset).
 pub fn make_preset(name: &str, preset: Preset) -> Result<Box<dyn RateController>, SimError> {
+    if name.starts_with(TSM_PREFIX) || name.starts_with(P_PREFIX) {
+        return Ok(Box::new(TwoLoop::new(name, preset)?));
+    }
     let mut c: Box<dyn RateController> = match name {
         "tsmc" => Box::new(Filtered::new(Tsmc::new(), FilterGains::default())),
         "tsmc_rbf" => Box::new(Filtered::new(TsmcRbf::new(), FilterGains::default())),
@@ -273,7 +287,7 @@ pub fn act_row(c: &mut dyn RateController, o: &[f32]) -> Vector3<f64> {
     if !o.iter().all(|v| v.is_finite()) {
         return Vector3::zeros();
     }
-    c.act(&Observation::decode(o))
+    c.act(&c.decode(o))
 }
 
 pub fn act_batch(

@@ -116,6 +116,16 @@ impl Slot {
         }
     }
 
+    /// The true angle error (rad) of [`Self::record`] (the attitude task), without building
+    /// the record.
+    pub fn angle_error(&self) -> [f64; 3] {
+        if self.record_kept {
+            self.record.angle_error
+        } else {
+            self.env.angle_error().into()
+        }
+    }
+
     /// After a step or a reset: builds the record now if `records` is [`Records::EveryStep`].
     fn keep_record(&mut self, records: Records) {
         self.record_kept = records == Records::EveryStep;

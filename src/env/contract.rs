@@ -15,6 +15,7 @@
 use super::conditions::{ConditionSet, Conditions, ConditionsSpec, SpeedRange, MAX_ALTITUDE_BINS};
 use super::scenario::{Scenario, ScenarioOptions, Severity};
 use super::EnvConfig;
+use crate::env::attitude::{AttitudeKind, AttitudeSpec, Task};
 use crate::env::reference::ReferenceKind;
 use crate::fault::{FaultKind, Surface, MAX_DELAY_STEPS};
 use crate::observation::OBS_DIM_PRIVILEGED;
@@ -693,6 +694,18 @@ pub const ENV_PARAMS: &[EnvParam] = &[
         set: |c, v| c.max_episode_steps = v.u64().map(|n| n as u32),
     },
     EnvParam {
+        name: "task",
+        kind: Kind::Choice(&Task::NAMES),
+        unit: "",
+        doc: "what the env tracks: rate (body rates, HSVCentroid-v0) or attitude (aerodynamic angles, HSVCentroidAttitude-v0; docs/attitude.md)",
+        get: |c| Value::Str(c.distribution.task.name().into()),
+        set: |c, v| {
+            if let Ok(t) = Task::parse(v.str()) {
+                c.distribution.task = t;
+            }
+        },
+    },
+    EnvParam {
         name: "info",
         kind: Kind::Choice(&InfoLevel::NAMES),
         unit: "",
@@ -1072,6 +1085,95 @@ pub fn reset_option(flat: &str) -> Option<&'static ResetOption> {
     RESET_OPTIONS.iter().find(|o| o.flat == flat)
 }
 
+/// The attitude task's `reference` section (docs/attitude.md), in place of the rate
+/// reference's: the same flat keys for kind, amplitude and frequency, and its own times and
+/// levels.
+pub const ATTITUDE_REFERENCE_OPTIONS: &[ResetOption] = &[
+    ResetOption {
+        section: "reference",
+        key: "kind",
+        flat: "reference_kind",
+        kind: Kind::Choice(&AttitudeKind::NAMES),
+        unit: "",
+        doc: "shape of the unit angle signal: step (one to three filtered steps), sine or hold",
+        set: |o, v| o.attitude.kind = AttitudeKind::parse(v.str()).ok(),
+        get: |s| Value::Str(attitude_of(s).kind.name().into()),
+    },
+    ResetOption {
+        section: "reference",
+        key: "amplitude",
+        flat: "reference_amplitude",
+        kind: Kind::Floats(3),
+        unit: "deg",
+        doc: "signed amplitude [alpha, beta, bank] about the trimmed alpha0, 0 and mu0; abs at most 3, 0.5, 20; alpha_ref inside [-2, 12]",
+        set: |o, v| o.attitude.amplitude_deg = Some(v.array()),
+        get: |s| Value::Floats(attitude_of(s).amplitude_deg.to_vec()),
+    },
+    ResetOption {
+        section: "reference",
+        key: "times",
+        flat: "reference_times",
+        kind: Kind::Floats(3),
+        unit: "s",
+        doc: "step times, ordered, in [0, 1e5] (step)",
+        set: |o, v| o.attitude.times_s = Some(v.array()),
+        get: |s| Value::Floats(attitude_of(s).times_s.to_vec()),
+    },
+    ResetOption {
+        section: "reference",
+        key: "levels",
+        flat: "reference_levels",
+        kind: Kind::Floats(3),
+        unit: "",
+        doc: "level of the unit signal after each step, in [-1, 1] (step; a repeated level is no step)",
+        set: |o, v| o.attitude.levels = Some(v.array()),
+        get: |s| Value::Floats(attitude_of(s).levels.to_vec()),
+    },
+    ResetOption {
+        section: "reference",
+        key: "frequency",
+        flat: "reference_frequency",
+        kind: Kind::Floats(3),
+        unit: "Hz",
+        doc: "frequency per axis, in [0.05, 0.3] (sine)",
+        set: |o, v| o.attitude.frequency_hz = Some(v.array()),
+        get: |s| Value::Floats(attitude_of(s).frequency_hz.to_vec()),
+    },
+];
+
+fn attitude_of(s: &Scenario) -> AttitudeSpec {
+    s.attitude.unwrap_or_default()
+}
+
+/// Every reset option of `task`, in documentation order: [`RESET_OPTIONS`], with the attitude
+/// task's `reference` section ([`ATTITUDE_REFERENCE_OPTIONS`]) in place of the rate one's.
+pub fn reset_options_of(task: Task) -> Vec<&'static ResetOption> {
+    match task {
+        Task::Rate => RESET_OPTIONS.iter().collect(),
+        Task::Attitude => {
+            let mut out = Vec::new();
+            for o in RESET_OPTIONS {
+                if o.section == "reference" {
+                    if o.key == "kind" {
+                        out.extend(ATTITUDE_REFERENCE_OPTIONS.iter());
+                    }
+                } else {
+                    out.push(o);
+                }
+            }
+            out
+        }
+    }
+}
+
+/// The reset option of `task` whose flat key is `flat`, if any.
+pub fn reset_option_of(task: Task, flat: &str) -> Option<&'static ResetOption> {
+    match task {
+        Task::Rate => reset_option(flat),
+        Task::Attitude => reset_options_of(task).into_iter().find(|o| o.flat == flat),
+    }
+}
+
 /// The sections of the reset options, in order (`""` excluded).
 pub fn reset_sections() -> Vec<&'static str> {
     let mut out: Vec<&'static str> = Vec::new();
@@ -1160,6 +1262,27 @@ mod tests {
             (r.set)(&mut o, &(r.get)(&s));
         }
         assert_eq!(o, s.to_options());
+        // the attitude task's options round-trip its scenario
+        let a = Scenario {
+            attitude: Some(AttitudeSpec {
+                kind: AttitudeKind::Step,
+                amplitude_deg: [1.0, -0.25, 10.0],
+                ..AttitudeSpec::default()
+            }),
+            ..Scenario::default()
+        };
+        let mut o = ScenarioOptions::default();
+        for r in reset_options_of(Task::Attitude) {
+            (r.set)(&mut o, &(r.get)(&a));
+        }
+        let mut want = a.to_options();
+        (
+            want.reference_kind,
+            want.reference_amplitude_deg_s,
+            want.reference_frequency_hz,
+            want.reference_phase_rad,
+        ) = (None, None, None, None);
+        assert_eq!(o, want);
         let flats: Vec<&str> = RESET_OPTIONS.iter().map(|r| r.flat).collect();
         let mut dedup = flats.clone();
         dedup.sort();

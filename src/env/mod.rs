@@ -25,6 +25,7 @@
 //! mixes (and what a stuck surface then overrides). The reward's effort and variation terms and
 //! the observation's previous action are the action the agent sent.
 
+pub mod attitude;
 pub mod batch;
 pub mod conditions;
 pub mod config;
@@ -384,9 +385,14 @@ impl HsvEnv {
     }
 
     fn reward_terms(&self) -> RewardTerms {
+        let error = match self.task() {
+            attitude::Task::Rate => self.rate_error(),
+            // the weighted angle error (rad) in the place of the rate error (docs/attitude.md)
+            attitude::Task::Attitude => attitude::weighted(&self.angle_error()),
+        };
         reward_terms(
             &self.config.reward,
-            &self.rate_error(),
+            &error,
             &self.action,
             &self.prev_action,
             self.termination.is_some(),
@@ -429,22 +435,78 @@ impl HsvEnv {
         &self.measured
     }
 
-    /// The observation (physical units, from the measured state, without `obs_noise`).
+    /// The observation (physical units, from the measured state, without `obs_noise`). On the
+    /// attitude task the reference entries hold the angle reference, its rate and the measured
+    /// angle error (docs/attitude.md).
     pub fn observation(&self) -> Observation {
-        Observation::from_measured(
-            &self.measured,
-            dynamics::block3(self.sim.state(), idx::DELTA),
-            self.reference.value(),
-            self.reference.rate(),
-            self.action,
-            self.config.observe_shift.then(|| self.sim.shift_b()),
-        )
+        let shift = self.config.observe_shift.then(|| self.sim.shift_b());
+        let delta = dynamics::block3(self.sim.state(), idx::DELTA);
+        match self.task() {
+            attitude::Task::Rate => Observation::from_measured(
+                &self.measured,
+                delta,
+                self.reference.value(),
+                self.reference.rate(),
+                self.action,
+                shift,
+            ),
+            attitude::Task::Attitude => {
+                let (angle_ref, angle_ref_dot) = self.angle_reference();
+                let mut o = Observation::from_measured(
+                    &self.measured,
+                    delta,
+                    angle_ref,
+                    angle_ref_dot,
+                    self.action,
+                    shift,
+                );
+                o.rate_error = self.measured_angle_error();
+                o
+            }
+        }
+    }
+
+    /// The task of this env.
+    pub fn task(&self) -> attitude::Task {
+        self.config.distribution.task
+    }
+
+    /// [α_ref, β_ref, μ_ref] (rad) and their rates (rad/s) now (zeros on the rate task).
+    pub fn angle_reference(&self) -> (Vector3<f64>, Vector3<f64>) {
+        match self.scenario.attitude {
+            Some(a) => a.value(self.time(), self.scenario.initial_angles_deg),
+            None => (Vector3::zeros(), Vector3::zeros()),
+        }
+    }
+
+    /// The true [α, β, μ] (rad).
+    pub fn angles(&self) -> Vector3<f64> {
+        let a = &self.snapshot.air;
+        Vector3::new(a.alpha_rad, a.beta_rad, self.snapshot.mu_rad)
+    }
+
+    /// The true angle error [α − α_ref, β − β_ref, wrap(μ − μ_ref)] (rad) (the attitude task's
+    /// metrics and reward).
+    pub fn angle_error(&self) -> Vector3<f64> {
+        attitude::angle_error(&self.angles(), &self.angle_reference().0)
+    }
+
+    /// The measured angle error (rad) (the observation's).
+    pub fn measured_angle_error(&self) -> Vector3<f64> {
+        let a = &self.measured.air;
+        let m = Vector3::new(a.alpha_rad, a.beta_rad, a.mu_rad);
+        attitude::angle_error(&m, &self.angle_reference().0)
     }
 
     /// Writes the float32 observation (with noise, if configured) into `out` (length obs_dim).
     /// Draws noise from the episode generator: call once per step.
     pub fn write_observation(&mut self, out: &mut [f32]) {
-        self.observation().encode(out);
+        match self.task() {
+            attitude::Task::Rate => self.observation().encode(out),
+            attitude::Task::Attitude => self
+                .observation()
+                .encode_by(&attitude::ATTITUDE_OBS_SCALES, out),
+        }
         let n = self.config.obs_dim();
         if self.config.obs_noise.iter().take(n).any(|s| *s > 0.0) {
             for (i, o) in out.iter_mut().enumerate().take(n) {
@@ -775,5 +837,99 @@ mod tests {
             assert_eq!(a.observation(), b.observation());
             assert_eq!(a.record(), b.record());
         }
+    }
+
+    fn attitude_env(seed: u64) -> HsvEnv {
+        let mut config = EnvConfig::default();
+        config.distribution.task = attitude::Task::Attitude;
+        HsvEnv::new(config, seed).unwrap()
+    }
+
+    /// The attitude task draws the rate task's episodes from the env generator (the same
+    /// shift, conditions and episode seed), with a zero rate reference and its own angle
+    /// reference, and replays bit for bit from its options.
+    #[test]
+    fn attitude_task_shares_the_rate_task_stream_and_replays() {
+        let mut r = env(ConditionSet::Realistic, 17);
+        let mut a = attitude_env(17);
+        for _ in 0..20 {
+            r.reset(&ScenarioOptions::default()).unwrap();
+            a.reset(&ScenarioOptions::default()).unwrap();
+            let (sr, sa) = (r.scenario(), a.scenario());
+            assert_eq!(sr.shift, sa.shift);
+            assert_eq!(sr.initial, sa.initial);
+            assert_eq!(sr.episode_seed, sa.episode_seed);
+            assert_eq!(sr.sensors, sa.sensors);
+            assert!(sr.attitude.is_none());
+            assert_eq!(sa.reference.kind, reference::ReferenceKind::Zero);
+            let spec = sa.attitude.unwrap();
+            spec.check_alpha_range(sa.initial_angles_deg[0]).unwrap();
+        }
+        let opts = a.scenario().to_options();
+        let mut b = attitude_env(999);
+        b.reset(&opts).unwrap();
+        assert_eq!(a.scenario(), b.scenario());
+        let (mut oa, mut ob) = ([0.0f32; 25], [0.0f32; 25]);
+        for k in 0..300 {
+            let u = [0.01 * (k as f64 * 0.1).sin(), -0.02, 0.005];
+            a.step(&u).unwrap();
+            b.step(&u).unwrap();
+            a.write_observation(&mut oa);
+            b.write_observation(&mut ob);
+            assert_eq!(oa, ob);
+            assert_eq!(a.record(), b.record());
+            assert_eq!(a.reward().to_bits(), b.reward().to_bits());
+        }
+        // an attitude reference on the rate task, a rate reference on the attitude task: refused
+        let mut o = ScenarioOptions::default();
+        o.attitude.kind = Some(attitude::AttitudeKind::Step);
+        assert!(r.reset(&o).is_err());
+        let o = ScenarioOptions {
+            reference_kind: Some(reference::ReferenceKind::Sine),
+            ..Default::default()
+        };
+        assert!(a.reset(&o).is_err());
+    }
+
+    /// The attitude observation holds the angle reference, its rate and the measured angle
+    /// error at 3–11, in the attitude scales; the record the true error.
+    #[test]
+    fn attitude_observation_holds_the_angle_reference_and_error() {
+        let mut e = attitude_env(4);
+        let mut o = ScenarioOptions::default();
+        o.attitude = attitude::AttitudeOptions {
+            kind: Some(attitude::AttitudeKind::Step),
+            amplitude_deg: Some([1.0, 0.2, 10.0]),
+            times_s: Some([0.05, 3.0, 3.0]),
+            levels: Some([1.0, 1.0, 1.0]),
+            frequency_hz: None,
+        };
+        e.reset(&o).unwrap();
+        let mut out = [0.0f32; 25];
+        for _ in 0..20 {
+            e.step(&[0.0, 0.0, 0.0]).unwrap();
+        }
+        e.write_observation(&mut out);
+        let d = Observation::decode_by(&out, &attitude::ATTITUDE_OBS_SCALES);
+        let (r, rd) = e.angle_reference();
+        for i in 0..3 {
+            assert!(
+                (d.omega_ref[i] - r[i]).abs() < 1e-6 * r[i].abs().max(1e-3),
+                "{i}"
+            );
+            assert!((d.omega_ref_dot[i] - rd[i]).abs() < 1e-6, "{i}");
+            let m = e.measured_angle_error()[i];
+            assert!(
+                (d.rate_error[i] - m).abs() < 1e-6 * m.abs().max(1e-2),
+                "{i}"
+            );
+        }
+        let t = e.time();
+        let alpha0 = e.scenario().initial_angles_deg[0];
+        let want = (alpha0 + 1.0 * (1.0 - (-(t - 0.05) / 0.5f64).exp())) * DEG;
+        assert!((r.x - want).abs() < 1e-12);
+        let rec = e.record();
+        assert_eq!(rec.angle_error, <[f64; 3]>::from(e.angle_error()));
+        assert!(rec.angle_error[0] < 0.0, "alpha lags its stepped reference");
     }
 }

@@ -35,6 +35,10 @@ pub struct StepRecord {
     pub termination: Option<TerminationReason>,
     /// The measured state (what the observation is built from).
     pub measured: MeasuredRecord,
+    /// [α_ref, β_ref, μ_ref] (rad) (the attitude task; zeros on the rate task).
+    pub angle_ref: [f64; 3],
+    /// The true angle error (rad) (the attitude task; zeros on the rate task).
+    pub angle_error: [f64; 3],
 }
 
 /// The measured values of a step for `info["measured"]`, in SI units.
@@ -46,6 +50,8 @@ pub struct MeasuredRecord {
     pub rate_error: [f64; 3],
     /// α_m, β_m, μ_m, M_m, h_m, V_m, q̄_m.
     pub air: AirState,
+    /// The measured angle error (rad) (the attitude task; zeros on the rate task).
+    pub angle_error: [f64; 3],
 }
 
 impl HsvEnv {
@@ -55,6 +61,16 @@ impl HsvEnv {
         let rate = dynamics::block3(x, idx::OMEGA);
         let r = self.reference.value();
         let m = &self.measured;
+        let attitude = self.task() == super::attitude::Task::Attitude;
+        let (angle_ref, angle_error, measured_angle_error) = if attitude {
+            (
+                self.angle_reference().0.into(),
+                self.angle_error().into(),
+                self.measured_angle_error().into(),
+            )
+        } else {
+            ([0.0; 3], [0.0; 3], [0.0; 3])
+        };
         StepRecord {
             t: self.time(),
             rate: rate.into(),
@@ -72,7 +88,10 @@ impl HsvEnv {
                 rate: m.omega_b.into(),
                 rate_error: (m.omega_b - r).into(),
                 air: m.air,
+                angle_error: measured_angle_error,
             },
+            angle_ref,
+            angle_error,
         }
     }
 }

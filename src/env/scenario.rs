@@ -26,6 +26,7 @@ use rand::{Rng, RngCore};
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use super::attitude::{self, AttitudeOptions, AttitudeSpec, Task};
 use super::conditions::{ConditionSet, Conditions, ConditionsSpec};
 use super::reference::{self, ReferenceKind, ReferenceSpec};
 use crate::dynamics::Uncertainty;
@@ -107,6 +108,10 @@ pub struct ScenarioDistribution {
     pub fault_weights: [f64; 4],
     /// Range (low, high) of the transport delay (whole control steps; default (0, 0)).
     pub delay_steps: [u32; 2],
+    /// The task (`attitude.rs`): with [`Task::Attitude`] the rate reference is `zero` and an
+    /// attitude reference is resolved.
+    #[serde(default)]
+    pub task: Task,
 }
 
 impl Default for ScenarioDistribution {
@@ -123,6 +128,7 @@ impl Default for ScenarioDistribution {
             density_uncertainty: None,
             fault_weights: [1.0, 0.0, 0.0, 0.0],
             delay_steps: [0, 0],
+            task: Task::Rate,
         }
     }
 }
@@ -325,6 +331,8 @@ pub struct ScenarioOptions {
     pub fault_rate_factor: Option<f64>,
     /// Transport delay (whole control steps).
     pub delay_steps: Option<u32>,
+    /// The attitude reference (the attitude task only, `attitude.rs`).
+    pub attitude: AttitudeOptions,
 }
 
 /// A fully resolved scenario: replaying it gives the same episode.
@@ -347,6 +355,10 @@ pub struct Scenario {
     pub fault: FaultSpec,
     /// The transport delay (whole control steps) (docs/model.md §7.1).
     pub delay_steps: u32,
+    /// The attitude reference of an attitude-task episode (`attitude.rs`); `None` on the rate
+    /// task.
+    #[serde(default)]
+    pub attitude: Option<AttitudeSpec>,
 }
 
 impl Default for Scenario {
@@ -363,13 +375,29 @@ impl Default for Scenario {
             sensors: Sensors::default(),
             fault: FaultSpec::none(),
             delay_steps: 0,
+            attitude: None,
         }
     }
 }
 
 impl Scenario {
-    /// The options that replay this scenario exactly.
+    /// The options that replay this scenario exactly (on the attitude task its angle reference,
+    /// and no rate reference).
     pub fn to_options(&self) -> ScenarioOptions {
+        let o = self.to_options_of_both();
+        match self.attitude {
+            None => o,
+            Some(_) => ScenarioOptions {
+                reference_kind: None,
+                reference_amplitude_deg_s: None,
+                reference_frequency_hz: None,
+                reference_phase_rad: None,
+                ..o
+            },
+        }
+    }
+
+    fn to_options_of_both(&self) -> ScenarioOptions {
         ScenarioOptions {
             severity: Some(self.severity),
             shift_profile: Some(self.shift.kind),
@@ -402,6 +430,7 @@ impl Scenario {
             fault_offset_deg: Some(self.fault.offset_deg),
             fault_rate_factor: Some(self.fault.rate_factor),
             delay_steps: Some(self.delay_steps),
+            attitude: self.attitude.map(|a| a.to_options()).unwrap_or_default(),
         }
     }
 }
@@ -472,7 +501,10 @@ pub fn resolve<R: Rng + RngCore>(
     // --- reference (docs/benchmark.md §1)
     let rkinds = ReferenceKind::ALL;
     let drawn_rkind = rkinds[pick(rng, &dist.reference_weights)];
-    let rkind = opts.reference_kind.unwrap_or(drawn_rkind);
+    let rkind = match dist.task {
+        Task::Rate => opts.reference_kind.unwrap_or(drawn_rkind),
+        Task::Attitude => ReferenceKind::Zero,
+    };
     let [f_lo, f_hi] = dist.reference_frequency_hz;
     let drawn_f: [f64; 3] = std::array::from_fn(|_| uniform(rng, f_lo, f_hi));
     let frequency = opts.reference_frequency_hz.unwrap_or(drawn_f);
@@ -496,13 +528,17 @@ pub fn resolve<R: Rng + RngCore>(
         let cap = reference::max_amplitude_deg_s(rkind, i, frequency[i].max(1e-9));
         fraction[i] * dist.reference_amplitude_deg_s[i].min(cap)
     });
-    let reference = ReferenceSpec {
-        kind: rkind,
-        amplitude_deg_s: opts.reference_amplitude_deg_s.unwrap_or(drawn_amp),
-        frequency_hz: frequency,
-        phase_rad: opts.reference_phase_rad.unwrap_or(drawn_phase),
+    let reference = match dist.task {
+        Task::Rate => ReferenceSpec {
+            kind: rkind,
+            amplitude_deg_s: opts.reference_amplitude_deg_s.unwrap_or(drawn_amp),
+            frequency_hz: frequency,
+            phase_rad: opts.reference_phase_rad.unwrap_or(drawn_phase),
+        },
+        Task::Attitude => ReferenceSpec::default(),
     };
     reference.validate()?;
+    check_task_options(opts, dist.task)?;
     // --- conditions (docs/benchmark.md §2): initial condition, model error, sensors
     let set = opts.conditions.unwrap_or(dist.conditions);
     let cond = dist.conditions_of(&set);
@@ -550,6 +586,27 @@ pub fn resolve<R: Rng + RngCore>(
     sensors.validate()?;
     let episode_seed = opts.episode_seed.unwrap_or(drawn_seed);
     let (fault, delay_steps) = resolve_fault(opts, dist, episode_seed)?;
+    let attitude = match dist.task {
+        Task::Rate => None,
+        Task::Attitude => {
+            let vehicle = crate::vehicle::Vehicle::default();
+            let trims = |alpha_deg: f64| {
+                let ic = InitialCondition {
+                    alpha_rad: alpha_deg * DEG,
+                    ..initial
+                };
+                crate::trim::trim_elevator(&ic.state(&Vector3::zeros()), &vehicle, &uncertainty)
+                    .is_ok()
+            };
+            Some(attitude::resolve(
+                &opts.attitude,
+                angles_deg[0],
+                episode_seed,
+                &attitude::KIND_WEIGHTS,
+                trims,
+            )?)
+        }
+    };
     Ok(Scenario {
         severity,
         shift,
@@ -562,7 +619,32 @@ pub fn resolve<R: Rng + RngCore>(
         sensors,
         fault,
         delay_steps,
+        attitude,
     })
+}
+
+/// `Ok` unless `opts` give a reference of the other task: a rate reference (other than
+/// `zero`) on the attitude task, or an attitude reference on the rate task.
+fn check_task_options(opts: &ScenarioOptions, task: Task) -> Result<(), SimError> {
+    match task {
+        Task::Rate if opts.attitude.any() => Err(SimError::invalid(
+            "reference",
+            "an attitude reference (times, levels) applies to the attitude task only \
+             (HSVCentroidAttitude-v0)",
+        )),
+        Task::Attitude
+            if opts
+                .reference_kind
+                .is_some_and(|k| k != ReferenceKind::Zero) =>
+        {
+            Err(SimError::invalid(
+                "reference",
+                "the attitude task has no rate reference; give its angle reference \
+                 (kind step, sine or hold)",
+            ))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The fault and the delay of an episode (docs/benchmark.md §3.2): every value is drawn, in a

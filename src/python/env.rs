@@ -14,10 +14,16 @@ use super::convert::{
 };
 use crate::controllers::TRUTH_DIM;
 use crate::dynamics::AirState;
+use crate::env::attitude::Task;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
 use crate::env::conditions::ConditionsSpec;
 use crate::env::contract::{self, InfoLevel, Kind, Value};
 use crate::env::scenario::{Scenario, ScenarioOptions};
+
+/// The task of a batch's sub-envs (all share one configuration).
+fn batch_task(b: &HsvEnvBatch) -> Task {
+    b.slots().first().map_or(Task::Rate, |s| s.env.task())
+}
 use crate::env::{EnvConfig, HsvEnv, StepRecord, REWARD_TERM_NAMES};
 use crate::observation::OBS_DIM_PRIVILEGED;
 
@@ -67,16 +73,16 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     Ok(c)
 }
 
-/// Reads the flat reset options through [`contract::RESET_OPTIONS`].
-pub fn scenario_options(d: Option<&Bound<'_, PyAny>>) -> PyResult<ScenarioOptions> {
+/// Reads the flat reset options of `task` through [`contract::reset_options_of`].
+pub fn scenario_options_of(d: Option<&Bound<'_, PyAny>>, task: Task) -> PyResult<ScenarioOptions> {
     let mut o = ScenarioOptions::default();
     let Some(d) = d.filter(|d| !d.is_none()) else {
         return Ok(o);
     };
     for (k, v) in dict_arg("options", d)?.iter() {
         let key = key_str(&k)?;
-        let Some(opt) = contract::reset_option(&key) else {
-            return Err(unknown_option(&key));
+        let Some(opt) = contract::reset_option_of(task, &key) else {
+            return Err(unknown_option(&key, task));
         };
         let value = to_value(&opt.display(), &opt.kind, &v)?;
         if value != Value::None {
@@ -86,11 +92,11 @@ pub fn scenario_options(d: Option<&Bound<'_, PyAny>>) -> PyResult<ScenarioOption
     Ok(o)
 }
 
-fn unknown_option(key: &str) -> PyErr {
+fn unknown_option(key: &str, task: Task) -> PyErr {
     let sections = contract::reset_sections();
     let keys_of = |sec: &str| -> Vec<&str> {
-        contract::RESET_OPTIONS
-            .iter()
+        contract::reset_options_of(task)
+            .into_iter()
             .filter(|o| o.section == sec)
             .map(|o| o.key)
             .collect()
@@ -123,10 +129,15 @@ fn unknown_option(key: &str) -> PyErr {
     )
 }
 
-/// A resolved scenario as a flat dict (the Python layer nests it).
+/// A resolved scenario as a flat dict (the Python layer nests it): the options of its task.
 fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for o in contract::RESET_OPTIONS {
+    let task = if s.attitude.is_some() {
+        Task::Attitude
+    } else {
+        Task::Rate
+    };
+    for o in contract::reset_options_of(task) {
         d.set_item(o.flat, from_value(py, &(o.get)(s), false)?)?;
     }
     Ok(d)
@@ -196,6 +207,7 @@ fn record_dict<'py>(
     py: Python<'py>,
     r: &StepRecord,
     level: InfoLevel,
+    attitude: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let no: Option<&[bool]> = None;
@@ -242,12 +254,37 @@ fn record_dict<'py>(
     );
     let air = m.air.values();
     put_air(py, &measured, no, |k| air[k])?;
+    if attitude {
+        put!(
+            py,
+            measured,
+            no,
+            "angle_error",
+            PyArray1::from_slice(py, &m.angle_error)
+        );
+    }
     put!(py, d, no, "measured", measured);
     let terms = PyDict::new(py);
     for ((k, _), v) in reward_term_keys(py).iter().zip(r.reward_terms.iter()) {
         terms.set_item(k.bind(py), *v)?;
     }
     put!(py, d, no, "reward_terms", terms);
+    if attitude {
+        put!(
+            py,
+            d,
+            no,
+            "angle_ref",
+            PyArray1::from_slice(py, &r.angle_ref)
+        );
+        put!(
+            py,
+            d,
+            no,
+            "angle_error",
+            PyArray1::from_slice(py, &r.angle_error)
+        );
+    }
     if let Some(reason) = r.termination {
         put!(py, d, no, "termination_reason", reason.as_str());
     }
@@ -381,8 +418,8 @@ impl PyEnv {
         options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
         let seed = seed_arg(seed)?;
-        let opts = scenario_options(options)?;
         let mut st = self.lock()?;
+        let opts = scenario_options_of(options, st.env.task())?;
         let mut next = st.env.clone();
         if let Some(s) = seed {
             next.seed(s);
@@ -391,7 +428,8 @@ impl PyEnv {
         let st = &mut *st;
         st.env = next;
         st.env.write_observation(&mut st.obs);
-        let info = record_dict(py, &st.env.record(), InfoLevel::Full)?;
+        let attitude = st.env.task() == Task::Attitude;
+        let info = record_dict(py, &st.env.record(), InfoLevel::Full, attitude)?;
         info.set_item("scenario", scenario_dict(py, st.env.scenario())?)?;
         Ok((PyArray1::from_slice(py, &st.obs[..st.dim]), info))
     }
@@ -403,7 +441,8 @@ impl PyEnv {
         let st = &mut *st;
         guard(|| st.env.step(&a))?;
         st.env.write_observation(&mut st.obs);
-        let info = record_dict(py, &st.env.record(), st.env.config().info)?;
+        let attitude = st.env.task() == Task::Attitude;
+        let info = record_dict(py, &st.env.record(), st.env.config().info, attitude)?;
         Ok((
             PyArray1::from_slice(py, &st.obs[..st.dim]),
             st.env.reward(),
@@ -816,8 +855,8 @@ impl PyEnvBatch {
         options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let seed = seed_arg(seed)?;
-        let opts = scenario_options(options)?;
         let mut b = self.lock()?;
+        let opts = scenario_options_of(options, batch_task(&b))?;
         guard(|| b.reset(seed, &opts))?;
         Self::observations_of(py, &b)
     }
@@ -846,11 +885,12 @@ impl PyEnvBatch {
         py: Python<'py>,
         options: Vec<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let mut b = self.lock()?;
+        let task = batch_task(&b);
         let opts = options
             .iter()
-            .map(|d| scenario_options(Some(d)))
+            .map(|d| scenario_options_of(Some(d), task))
             .collect::<PyResult<Vec<_>>>()?;
-        let mut b = self.lock()?;
         guard(|| b.reset_each(&opts))?;
         Self::observations_of(py, &b)
     }
@@ -907,6 +947,16 @@ impl PyEnvBatch {
         let slots = b.slots();
         matrix(py, slots.len(), 3, |i, row| {
             row.copy_from_slice(&slots[i].rate_error())
+        })
+    }
+
+    /// The true angle error [α − α_ref, β − β_ref, wrap(μ − μ_ref)] of every sub-env (n, 3),
+    /// rad (the attitude task's metric input; zeros on the rate task).
+    fn angle_errors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let b = self.lock()?;
+        let slots = b.slots();
+        matrix(py, slots.len(), 3, |i, row| {
+            row.copy_from_slice(&slots[i].angle_error())
         })
     }
 

@@ -20,6 +20,7 @@ mod simulator;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use crate::env::attitude::{self, Task};
 use crate::env::contract;
 use crate::observation::{
     OBS_BOUND, OBS_DIM, OBS_DIM_PRIVILEGED, OBS_LAYOUT, OBS_NAMES, OBS_SCALES,
@@ -117,10 +118,13 @@ fn condition_tables<'py>(py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, Bound
     Ok((fields, sets))
 }
 
-/// `{section: {key: (flat key, kind, unit, doc)}}`, top-level keys under `""`.
-fn reset_options<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+/// `{section: {key: (flat key, kind, unit, doc)}}`, top-level keys under `""`, of `task`.
+fn reset_options<'py>(
+    py: Python<'py>,
+    task: crate::env::attitude::Task,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for o in contract::RESET_OPTIONS {
+    for o in contract::reset_options_of(task) {
         let sec = match d.get_item(o.section)? {
             Some(s) => s.cast_into::<PyDict>()?,
             None => {
@@ -136,17 +140,22 @@ fn reset_options<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
 
 /// The observation groups as a tuple of dicts (name, start, stop, unit, scale, scale_text,
 /// entries).
-fn observation_layout<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+fn observation_layout<'py>(
+    py: Python<'py>,
+    layout: &[crate::observation::ObsGroup],
+    names: &[&str],
+    scales: &[f64],
+) -> PyResult<Bound<'py, PyTuple>> {
     let mut out = Vec::new();
-    for g in OBS_LAYOUT {
+    for g in layout {
         let d = PyDict::new(py);
         d.set_item("name", g.name)?;
         d.set_item("start", g.start)?;
         d.set_item("stop", g.stop)?;
         d.set_item("unit", g.unit)?;
-        d.set_item("scale", PyTuple::new(py, &OBS_SCALES[g.start..g.stop])?)?;
+        d.set_item("scale", PyTuple::new(py, &scales[g.start..g.stop])?)?;
         d.set_item("scale_text", g.scale)?;
-        d.set_item("entries", PyTuple::new(py, &OBS_NAMES[g.start..g.stop])?)?;
+        d.set_item("entries", PyTuple::new(py, &names[g.start..g.stop])?)?;
         out.push(d);
     }
     PyTuple::new(py, out)
@@ -285,6 +294,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "CONTROLLER_NAMES",
         PyTuple::new(py, crate::controllers::CONTROLLER_NAMES)?,
     )?;
+    m.add(
+        "TWO_LOOP_NAMES",
+        PyTuple::new(py, crate::controllers::TWO_LOOP_NAMES)?,
+    )?;
     m.add("TSMC_ORACLE_NAME", crate::controllers::TSMC_ORACLE_NAME)?;
     m.add("ORACLE_NAME", crate::planner::ORACLE_NAME)?;
     m.add("PHYSICS_VERSION", crate::PHYSICS_VERSION)?;
@@ -330,7 +343,35 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ENV_DEFAULTS", env_defaults(py)?)?;
     m.add("ENV_PARAMS", env_params(py)?)?;
     m.add("FAULTS_ENV_KWARGS", faults_env_kwargs(py)?)?;
-    m.add("RESET_OPTIONS", reset_options(py)?)?;
+    m.add("RESET_OPTIONS", reset_options(py, Task::Rate)?)?;
+    m.add("ATTITUDE_RESET_OPTIONS", reset_options(py, Task::Attitude)?)?;
+    m.add("TASKS", PyTuple::new(py, Task::NAMES)?)?;
+    m.add(
+        "ATTITUDE_KINDS",
+        PyTuple::new(py, attitude::AttitudeKind::NAMES)?,
+    )?;
+    m.add("ATTITUDE_EPISODE_STEPS", attitude::ATTITUDE_EPISODE_STEPS)?;
+    m.add(
+        "ANGLE_ERROR_WEIGHTS",
+        PyTuple::new(py, attitude::ANGLE_ERROR_WEIGHTS)?,
+    )?;
+    m.add(
+        "ATTITUDE_OBSERVATION_LAYOUT",
+        observation_layout(
+            py,
+            &attitude::ATTITUDE_OBS_LAYOUT,
+            &attitude::ATTITUDE_OBS_NAMES,
+            &attitude::ATTITUDE_OBS_SCALES,
+        )?,
+    )?;
+    m.add(
+        "ATTITUDE_OBS_NAMES",
+        PyTuple::new(py, attitude::ATTITUDE_OBS_NAMES)?,
+    )?;
+    m.add(
+        "ATTITUDE_OBS_SCALES",
+        PyTuple::new(py, attitude::ATTITUDE_OBS_SCALES)?,
+    )?;
     let (condition_fields, condition_sets) = condition_tables(py)?;
     m.add("CONDITION_FIELDS", condition_fields)?;
     m.add("CONDITION_SETS", condition_sets)?;
@@ -341,7 +382,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let (sim_params, sim_defaults) = simulator_tables(py)?;
     m.add("SIMULATOR_PARAMS", sim_params)?;
     m.add("SIMULATOR_DEFAULTS", sim_defaults)?;
-    m.add("OBSERVATION_LAYOUT", observation_layout(py)?)?;
+    m.add(
+        "OBSERVATION_LAYOUT",
+        observation_layout(py, &OBS_LAYOUT, &OBS_NAMES, &OBS_SCALES)?,
+    )?;
     m.add("MAX_EPISODE_STEPS", crate::env::MAX_EPISODE_STEPS)?;
     m.add("MAX_EPISODE_STEPS_LIMIT", contract::MAX_EPISODE_STEPS_LIMIT)?;
     m.add("MAX_BATCH_SIZE", contract::MAX_BATCH_SIZE)?;

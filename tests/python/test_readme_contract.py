@@ -12,12 +12,15 @@ from typing import Any
 import pytest
 
 from hsv_env.config import condition_fields_table, env_options_table
-from hsv_env.observation import layout_table
-from hsv_env.options import reset_options_table
+from hsv_env.observation import ATTITUDE_OBSERVATION_LAYOUT, layout_table
+from hsv_env.options import ATTITUDE_RESET_OPTIONS, reset_options_table
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Every file that carries the generated contract tables.
-DOCUMENTS = (ROOT / "README.md", ROOT / "docs" / "env.md")
+#: The documents of the rate task's contract tables (:data:`SECTIONS`); the attitude task's
+#: page carries its own (in :data:`EXTRA_SECTIONS`).
+RATE_DOCUMENTS = (ROOT / "README.md", ROOT / "docs" / "env.md")
+DOCUMENTS = (*RATE_DOCUMENTS, ROOT / "docs" / "attitude.md")
 SECTIONS = {
     "observation-layout": layout_table,
     "reset-options": reset_options_table,
@@ -26,6 +29,14 @@ SECTIONS = {
 #: Tables that only some documents carry (the README stays short): name -> (make, documents).
 EXTRA_SECTIONS = {
     "condition-fields": (condition_fields_table, (ROOT / "docs" / "env.md",)),
+    "attitude-observation-layout": (
+        lambda: layout_table(ATTITUDE_OBSERVATION_LAYOUT),
+        (ROOT / "docs" / "attitude.md",),
+    ),
+    "attitude-reset-options": (
+        lambda: reset_options_table(ATTITUDE_RESET_OPTIONS),
+        (ROOT / "docs" / "attitude.md",),
+    ),
 }
 
 
@@ -39,7 +50,7 @@ def _block(name: str) -> re.Pattern[str]:
 def test_readme_tables_are_generated_from_the_core(document: Path):
     text = document.read_text()
     updated = text
-    sections = dict(SECTIONS)
+    sections = dict(SECTIONS) if document in RATE_DOCUMENTS else {}
     sections.update({n: m for n, (m, docs) in EXTRA_SECTIONS.items() if document in docs})
     for name, make in sections.items():
         pattern = _block(name)
