@@ -77,6 +77,8 @@ bench: install
 	$(VPY) -m hsv_env.bench --out bench_out
 	$(VPY) -m hsv_env.bench --suite ideal --out bench_out/ideal
 	$(VPY) -m hsv_env.bench --suite faults --out bench_out/faults
+	$(VPY) -m hsv_env.bench --suite attitude --out bench_out/attitude --update-readme docs/attitude.md
+	$(VPY) -m hsv_env.bench --suite attitude_faults --out bench_out/attitude_faults --update-readme docs/attitude.md
 
 zero-input: install
 	$(VPY) -m hsv_env.zero_input --paper --plot docs/zero_input.png --csv bench_out/zero_input.csv

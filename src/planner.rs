@@ -23,6 +23,13 @@
 //! [`TERMINATION_WEIGHT`]) for the rest of the horizon; steps past the episode's end cost nothing.
 //! The first action of the best plan is applied; the plan is then shifted for the next step
 //! (warm start). Everything is deterministic: the same env gives the same action.
+//!
+//! On the attitude task (docs/attitude.md) the objective is that task's own, seen through the
+//! kinematics of docs/model.md §6.3 ([`Objective::Angles`]): ω_ref(t) is the rate command of a
+//! proportional outer loop, ω_cmd = M⁻¹(ẋ_ref − k e), from the true angles and the true
+//! future angle reference at each step of the rollout
+//! (`crate::env::attitude::outer_rate_command`), so that driving ω to it drives the angle
+//! errors e to zero at the rates k; the rest of J is unchanged.
 
 // Rollout loops index the sequences, the clones and their flags by the same step or rollout.
 #![allow(clippy::needless_range_loop)]
@@ -46,6 +53,25 @@ const RESIDUALS_PER_STEP: usize = 12;
 pub const TERMINATION_WEIGHT: f64 = 10.0;
 /// Largest horizon (control steps).
 pub const MAX_HORIZON: usize = 200;
+/// What a rollout tracks: the objective of the env's task.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Objective {
+    /// The rate reference ω_ref (the rate task's).
+    Rates,
+    /// The rate command of a proportional outer loop on the true angles and the true angle
+    /// reference (the attitude task's, `crate::env::attitude::outer_rate_command`).
+    Angles,
+}
+
+impl Objective {
+    /// The objective of `env`'s task.
+    pub fn of(env: &HsvEnv) -> Self {
+        match env.task() {
+            crate::env::attitude::Task::Rate => Self::Rates,
+            crate::env::attitude::Task::Attitude => Self::Angles,
+        }
+    }
+}
 
 /// The planner's settings (docs/benchmark.md §4).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -536,7 +562,18 @@ impl ReferenceSource {
     /// (ω_ref, ω̇_ref) at the start of step j of the rollout (j = 0: now) of `env`.
     fn at(&self, env: &HsvEnv, j: usize) -> (Vector3<f64>, Vector3<f64>) {
         match self {
-            Self::Plant => (env.rate_ref(), env.rate_ref_derivative()),
+            Self::Plant => match Objective::of(env) {
+                Objective::Rates => (env.rate_ref(), env.rate_ref_derivative()),
+                // the attitude task: the rates a proportional outer loop commands
+                Objective::Angles => (
+                    crate::env::attitude::outer_rate_command(
+                        &env.angles(),
+                        &env.angle_error(),
+                        &env.angle_reference().1,
+                    ),
+                    Vector3::zeros(),
+                ),
+            },
             Self::Extrapolated { value, rate } => {
                 (value + rate * (j as f64 * CONTROL_PERIOD_S), *rate)
             }

@@ -106,15 +106,33 @@ ENTRIES: dict[str, Entry] = {
 }
 NAMES: tuple[str, ...] = tuple(ENTRIES)
 
+#: The attitude task's entries (HSVCentroidAttitude-v0, docs/attitude.md): the two-loop
+#: controllers of the core (``_core.TWO_LOOP_NAMES``: terminal-sliding-mode then proportional
+#: outer law over each inner rate controller), flown on the ``attitude`` suites only.
+TWO_LOOP: tuple[str, ...] = tuple(_core.TWO_LOOP_NAMES)
+#: The reference of the attitude suites' paired comparisons: TSMC two-loop.
+ATTITUDE_REFERENCE = "attitude:tsmc"
+_INNER_LABELS = {"tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN", "tsmc_smdo": "TSMC+SMDO", "indi": "INDI"}
+for _n in TWO_LOOP:
+    _law, _inner = _n.split(":")
+    LABELS[_n] = (
+        f"{_INNER_LABELS.get(_inner, _inner)} two-loop ({'TSM' if _law == 'attitude' else 'P'} outer)"
+    )
+ATTITUDE_ENTRIES: dict[str, Entry] = {n: Entry(n, "sliding_mode", _sliding(n)) for n in TWO_LOOP}
+ATTITUDE_NAMES: tuple[str, ...] = tuple(ATTITUDE_ENTRIES)
+
 
 def make(name: str, preset: str = "realistic", policy: str | None = None) -> Any:
     """The policy of entry ``name`` (sliding-mode gains of ``preset``; ``policy``: the ``ppo``
-    entry's run dir, model or packaged name)."""
-    if name not in ENTRIES:
+    entry's run dir, model or packaged name), of the rate task or the attitude task."""
+    entry = ENTRIES.get(name) or ATTITUDE_ENTRIES.get(name)
+    if entry is None:
         from .errors import InvalidInputError
 
-        raise InvalidInputError(f"entry: {name!r} is not one of {', '.join(NAMES)}")
-    return ENTRIES[name].build(preset, policy)
+        raise InvalidInputError(
+            f"entry: {name!r} is not one of {', '.join(NAMES + ATTITUDE_NAMES)}"
+        )
+    return entry.build(preset, policy)
 
 
 def label(name: str) -> str:

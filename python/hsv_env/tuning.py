@@ -34,6 +34,8 @@ FAILURE_PENALTY = 10.0
 MARGIN = 1.5
 #: Prefixes of the loop gains the margin rule scales: TSMC's k1 and λ, INDI's K.
 MARGIN_KEYS = ("k1_", "lambda_", "k_")
+#: The two-loop attitude controllers' (docs/attitude.md): the outer loop's gains.
+OUTER_MARGIN_KEYS = ("outer_k_", "outer_k2_")
 #: Multiplicative steps of the coordinate descent.
 FACTORS = (0.5, 0.7, 1.4, 2.0)
 
@@ -87,16 +89,25 @@ def check_suite_name(name: str) -> None:
 
 
 # --------------------------------------------------------------------------- gain tuner
-def tuning_episodes(per_severity: int | None = None) -> dict[str, Any]:
-    """The ``tune`` split (:data:`hsv_env.suites.SUITES`), drawn deterministically."""
-    from .suites import build
+def tuning_episodes(per_severity: int | None = None, suite: str = "tune") -> dict[str, Any]:
+    """A tuning split (``tune``, or the attitude task's ``attitude_tune``; never a shipped
+    suite) of :data:`hsv_env.suites.SUITES`, drawn deterministically."""
+    from .suites import SUITES, build
 
-    return build("tune", per_severity)
+    if suite not in SUITES or SUITES[suite].shipped:
+        raise InvalidInputError(f"suite: {suite!r} is not a tuning split of hsv_env.suites.SUITES")
+    return build(suite, per_severity)
 
 
 def score(results: Sequence[Any]) -> dict[str, float]:
-    """Mean ``rms_after_onset`` (°/s), failures and the tuning score of a set of episode results."""
-    rms = np.array([r.metrics["rms_after_onset"] for r in results], dtype=np.float64)
+    """Mean ``rms_after_onset`` (°/s; the attitude task's ``angle_rms_after_onset``, °),
+    failures and the tuning score of a set of episode results."""
+    key = (
+        "angle_rms_after_onset"
+        if results and "angle_rms_after_onset" in results[0].metrics
+        else "rms_after_onset"
+    )
+    rms = np.array([r.metrics[key] for r in results], dtype=np.float64)
     fails = sum(not r.success for r in results)
     mean = float(np.nanmean(rms)) if np.isfinite(rms).any() else float("inf")
     return {"rms": mean, "failures": float(fails),
@@ -104,7 +115,8 @@ def score(results: Sequence[Any]) -> dict[str, float]:
 
 
 def _margin_gains(base: Mapping[str, float], gains: Mapping[str, float]) -> dict[str, float]:
-    keys = [k for k in base if k.startswith(MARGIN_KEYS)]
+    outer = any(k.startswith("outer_") for k in base)  # a two-loop controller: its outer loop
+    keys = [k for k in base if k.startswith(OUTER_MARGIN_KEYS if outer else MARGIN_KEYS)]
     return {**gains, **{k: MARGIN * gains.get(k, base[k]) for k in keys}}
 
 
@@ -116,14 +128,16 @@ def tune_gains(
     rounds: int = 1,
     start: Mapping[str, float] | None = None,
     log: Any = None,
+    suite_name: str = "tune",
 ) -> dict[str, Any]:
     """Coordinate descent of the ``realistic`` preset of controller ``name`` over ``keys`` on
-    the ``tune`` split (see the module doc). Returns the start and final gains, their scores and
-    the history of every candidate."""
+    the tuning split ``suite_name`` (see the module doc; a two-loop attitude controller on
+    ``attitude_tune``, its margin rule on the outer gains). Returns the start and final gains,
+    their scores and the history of every candidate."""
     from . import controllers
     from . import evaluation as ev
 
-    suite = tuning_episodes(per_severity)
+    suite = tuning_episodes(per_severity, suite_name)
     base = controllers.make(name).gains()
     for k in keys:
         if k not in base:

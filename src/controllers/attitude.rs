@@ -15,13 +15,14 @@
 //! α̇ = q − tanβ p_s − q_w/cosβ, β̇ = −r_s + r_w,
 //! μ̇ = p_s/cosβ + q_w (tanβ + tanγ sinμ) + r_w tanγ cosμ, so
 //! p_s = cosβ (μ̇ − q_w (tanβ + tanγ sinμ) − r_w tanγ cosμ), q = α̇ + tanβ p_s + q_w/cosβ,
-//! r_s = r_w − β̇, and p = p_s cosα − r_s sinα, r = p_s sinα + r_s cosα ([`invert_kinematics`]).
+//! r_s = r_w − β̇, and p = p_s cosα − r_s sinα, r = p_s sinα + r_s cosα ([`invert_kinematics`],
+//! in `crate::env::attitude` beside the task).
 //! The wind-frame turn rates q_w = −(Z_w/m + g cosγ cosμ)/V and r_w = (Y_w/m + g cosγ sinμ)/V
 //! come from the nominal lift and side force (docs/model.md §3, no shift, no model error) at
 //! the measured state; γ is not measured and is taken as 0 (a glide's γ stays within a few
 //! degrees over an episode; the loop's feedback absorbs the rest).
 //!
-//! The commanded rates are clamped to ±[`RATE_LIMIT_DEG_S`] per axis (inside the 30 °/s envelope
+//! The commanded rates are clamped to ±[`RATE_LIMIT_DEG_S`] per axis (gains) (inside the 30 °/s envelope
 //! of docs/model.md §8) and their rate ω̇_cmd is a filtered difference (time constant τ_d); the
 //! inner controller sees the observation with ω_cmd, ω̇_cmd and ω_m − ω_cmd in the place of the
 //! rate reference entries.
@@ -30,6 +31,7 @@ use nalgebra::Vector3;
 
 use super::{sig, Preset, RateController};
 use crate::env::attitude::ATTITUDE_OBS_SCALES;
+pub use crate::env::attitude::{invert_kinematics, wind_turn_rates};
 use crate::error::SimError;
 use crate::observation::Observation;
 
@@ -53,8 +55,48 @@ pub const TWO_LOOP_NAMES: [&str; 8] = [
     "attitude_p:tsmc_smdo",
     "attitude_p:indi",
 ];
-/// Largest commanded |p|, |q|, |r| (deg/s).
+/// Default largest commanded |p|, |q|, |r| (deg/s) (gains `outer_p_max`, `outer_q_max`,
+/// `outer_r_max`, each at most 25 °/s: inside the 30 °/s envelope).
 pub const RATE_LIMIT_DEG_S: [f64; 3] = [20.0, 10.0, 10.0];
+
+/// The `realistic` preset of the outer loops: the gains that the coordinate descent of
+/// `python -m hsv_env.train.gains --controllers <the two-loop names> --per-severity 50` moved
+/// from [`OuterGains::default`] on the attitude task's tuning split `attitude_tune` (seeds of
+/// at least 810 000, never a shipped suite), with its 1.5× margin rule on the outer gains;
+/// the other two-loop controllers keep the defaults (the rule refused every move).
+const REALISTIC_OUTER: &[(&str, &[(&str, f64)])] = &[
+    (
+        "attitude:indi",
+        &[
+            ("outer_k_alpha", 1.4),
+            ("outer_k2_mu", 0.07),
+            ("outer_tau_d", 0.14),
+        ],
+    ),
+    (
+        "attitude:tsmc_rbf",
+        &[
+            ("outer_k_alpha", 1.4),
+            ("outer_k_mu", 1.05),
+            ("outer_k2_alpha", 0.28),
+            ("outer_k2_beta", 0.025),
+            ("outer_k2_mu", 0.05),
+            ("outer_tau_d", 0.035),
+        ],
+    ),
+    (
+        "attitude_p:tsmc_smdo",
+        &[("outer_k_mu", 0.525), ("outer_tau_d", 0.035)],
+    ),
+    (
+        "attitude_p:indi",
+        &[
+            ("outer_k_alpha", 2.8),
+            ("outer_k_beta", 2.8),
+            ("outer_tau_d", 0.14),
+        ],
+    ),
+];
 
 /// The outer law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -74,6 +116,13 @@ pub struct OuterGains {
     pub gamma: f64,
     /// τ_d of the filtered difference ω̇_cmd (s).
     pub tau_d: f64,
+    /// Largest commanded |p|, |q|, |r| (deg/s).
+    #[serde(default = "default_rate_limit")]
+    pub rate_limit_deg_s: [f64; 3],
+}
+
+fn default_rate_limit() -> [f64; 3] {
+    RATE_LIMIT_DEG_S
 }
 
 impl Default for OuterGains {
@@ -83,12 +132,13 @@ impl Default for OuterGains {
             k2: [0.1, 0.05, 0.1],
             gamma: 0.7,
             tau_d: 0.05,
+            rate_limit_deg_s: RATE_LIMIT_DEG_S,
         }
     }
 }
 
 /// Keys of the outer gains, in the order of [`RateController::gains`].
-const OUTER_KEYS: [&str; 8] = [
+const OUTER_KEYS: [&str; 11] = [
     "outer_k_alpha",
     "outer_k_beta",
     "outer_k_mu",
@@ -97,45 +147,10 @@ const OUTER_KEYS: [&str; 8] = [
     "outer_k2_mu",
     "outer_gamma",
     "outer_tau_d",
+    "outer_p_max",
+    "outer_q_max",
+    "outer_r_max",
 ];
-
-/// q_w and r_w (rad/s) of docs/model.md §6.3 from the non-gravity force in wind axes
-/// `force_w` (N), mass (kg), gravity g (m/s²), airspeed V (m/s), bank μ and flight-path angle γ.
-pub fn wind_turn_rates(
-    mass_kg: f64,
-    gravity_m_s2: f64,
-    airspeed_m_s: f64,
-    mu: f64,
-    gamma: f64,
-    force_w: &Vector3<f64>,
-) -> (f64, f64) {
-    let g = gravity_m_s2;
-    let q_w = -(force_w.z / mass_kg + g * gamma.cos() * mu.cos()) / airspeed_m_s;
-    let r_w = (force_w.y / mass_kg + g * gamma.cos() * mu.sin()) / airspeed_m_s;
-    (q_w, r_w)
-}
-
-/// The body rates [p, q, r] (rad/s) that give the angle rates `angle_rate` = [α̇, β̇, μ̇]
-/// (rad/s) through docs/model.md §6.3 at α, β, μ, γ (rad) with wind-frame turn rates q_w, r_w
-/// (rad/s) (the module doc's inversion; |β| < 90°).
-pub fn invert_kinematics(
-    alpha: f64,
-    beta: f64,
-    mu: f64,
-    gamma: f64,
-    q_w: f64,
-    r_w: f64,
-    angle_rate: &Vector3<f64>,
-) -> Vector3<f64> {
-    let (sa, ca) = alpha.sin_cos();
-    let (tb, cb) = (beta.tan(), beta.cos());
-    let (sm, cm) = mu.sin_cos();
-    let tg = gamma.tan();
-    let p_s = cb * (angle_rate.z - q_w * (tb + tg * sm) - r_w * tg * cm);
-    let q = angle_rate.x + tb * p_s + q_w / cb;
-    let r_s = r_w - angle_rate.y;
-    Vector3::new(p_s * ca - r_s * sa, q, p_s * sa + r_s * ca)
-}
 
 /// The nominal wind-frame force [−D, Y, −L] (N) of docs/model.md §3 at the measured state of
 /// `obs` (no shift, no model error).
@@ -211,14 +226,21 @@ impl TwoLoop {
         } else {
             (OuterLaw::Proportional, &name[P_PREFIX.len()..])
         };
-        Ok(Self {
+        let mut c = Self {
             name: full,
             law,
             gains: OuterGains::default(),
             inner: super::make_preset(inner, preset)?,
             last_cmd: None,
             cmd_rate: Vector3::zeros(),
-        })
+        };
+        if preset == Preset::Realistic {
+            let moved = REALISTIC_OUTER.iter().find(|(n, _)| *n == name);
+            for (k, v) in moved.map_or(&[][..], |(_, g)| *g) {
+                c.set_gain(k, *v)?;
+            }
+        }
+        Ok(c)
     }
 
     /// The outer law.
@@ -239,8 +261,7 @@ impl TwoLoop {
         })
     }
 
-    /// ω_cmd (rad/s) at the decoded attitude observation `obs`, clamped to
-    /// [`RATE_LIMIT_DEG_S`].
+    /// ω_cmd (rad/s) at the decoded attitude observation `obs`, clamped to the rate limits.
     pub fn rate_command(&self, obs: &Observation) -> Vector3<f64> {
         let des = self.angle_rate_command(&obs.rate_error, &obs.omega_ref_dot);
         let a = &obs.air;
@@ -256,7 +277,7 @@ impl TwoLoop {
         );
         let w = invert_kinematics(a.alpha_rad, a.beta_rad, a.mu_rad, 0.0, q_w, r_w, &des);
         Vector3::from_fn(|i, _| {
-            let l = RATE_LIMIT_DEG_S[i] * DEG;
+            let l = self.gains.rate_limit_deg_s[i] * DEG;
             w[i].clamp(-l, l)
         })
     }
@@ -304,7 +325,8 @@ impl RateController for TwoLoop {
             0..=2 => ((0.0..=50.0).contains(&value), "[0, 50]"),
             3..=5 => ((0.0..=10.0).contains(&value), "[0, 10]"),
             6 => (value > 0.0 && value < 1.0, "(0, 1)"),
-            _ => ((0.0..=1.0).contains(&value), "[0, 1]"),
+            7 => ((0.0..=1.0).contains(&value), "[0, 1]"),
+            _ => (value > 0.0 && value <= 25.0, "(0, 25] deg/s"),
         };
         if !ok {
             return Err(SimError::invalid(
@@ -317,7 +339,8 @@ impl RateController for TwoLoop {
             0..=2 => g.k[i] = value,
             3..=5 => g.k2[i - 3] = value,
             6 => g.gamma = value,
-            _ => g.tau_d = value,
+            7 => g.tau_d = value,
+            _ => g.rate_limit_deg_s[i - 8] = value,
         }
         Ok(())
     }
@@ -327,7 +350,13 @@ impl RateController for TwoLoop {
         let mut out: Vec<(&'static str, f64)> = OUTER_KEYS
             .iter()
             .copied()
-            .zip(g.k.iter().chain(&g.k2).chain([&g.gamma, &g.tau_d]).copied())
+            .zip(
+                g.k.iter()
+                    .chain(&g.k2)
+                    .chain([&g.gamma, &g.tau_d])
+                    .chain(&g.rate_limit_deg_s)
+                    .copied(),
+            )
             .collect();
         out.extend(self.inner.gains());
         out

@@ -288,6 +288,64 @@ impl AttitudeSpec {
     }
 }
 
+/// q_w and r_w (rad/s) of docs/model.md §6.3 from the non-gravity force in wind axes
+/// `force_w` (N), mass (kg), gravity g (m/s²), airspeed V (m/s), bank μ and flight-path angle γ.
+pub fn wind_turn_rates(
+    mass_kg: f64,
+    gravity_m_s2: f64,
+    airspeed_m_s: f64,
+    mu: f64,
+    gamma: f64,
+    force_w: &Vector3<f64>,
+) -> (f64, f64) {
+    let g = gravity_m_s2;
+    let q_w = -(force_w.z / mass_kg + g * gamma.cos() * mu.cos()) / airspeed_m_s;
+    let r_w = (force_w.y / mass_kg + g * gamma.cos() * mu.sin()) / airspeed_m_s;
+    (q_w, r_w)
+}
+
+/// The body rates [p, q, r] (rad/s) that give the angle rates `angle_rate` = [α̇, β̇, μ̇]
+/// (rad/s) through docs/model.md §6.3 at α, β, μ, γ (rad) with wind-frame turn rates q_w, r_w
+/// (rad/s) (the module doc's inversion; |β| < 90°).
+pub fn invert_kinematics(
+    alpha: f64,
+    beta: f64,
+    mu: f64,
+    gamma: f64,
+    q_w: f64,
+    r_w: f64,
+    angle_rate: &Vector3<f64>,
+) -> Vector3<f64> {
+    let (sa, ca) = alpha.sin_cos();
+    let (tb, cb) = (beta.tan(), beta.cos());
+    let (sm, cm) = mu.sin_cos();
+    let tg = gamma.tan();
+    let p_s = cb * (angle_rate.z - q_w * (tb + tg * sm) - r_w * tg * cm);
+    let q = angle_rate.x + tb * p_s + q_w / cb;
+    let r_s = r_w - angle_rate.y;
+    Vector3::new(p_s * ca - r_s * sa, q, p_s * sa + r_s * ca)
+}
+
+/// Gains k (1/s) per axis [α, β, μ] of the proportional outer loop the planner's rollouts fly
+/// their plans around on the attitude task (`crate::planner`).
+pub const PLANNER_OUTER_GAINS: [f64; 3] = [2.0, 2.0, 1.5];
+/// Largest |p|, |q|, |r| (rad/s) that outer loop commands (15, 10, 10 °/s).
+pub const PLANNER_RATE_LIMIT_RAD_S: [f64; 3] = [15.0 * DEG, 10.0 * DEG, 10.0 * DEG];
+
+/// The rate command [p, q, r] (rad/s) of a proportional outer loop at the angles [α, β, μ]
+/// (rad) with angle error `error` (rad) and reference rate `ref_rate` (rad/s): the inversion
+/// of docs/model.md §6.3 of ẋ_ref − k e with q_w = r_w = 0 and γ = 0, clamped to
+/// [`PLANNER_RATE_LIMIT_RAD_S`].
+pub fn outer_rate_command(
+    angles: &Vector3<f64>,
+    error: &Vector3<f64>,
+    ref_rate: &Vector3<f64>,
+) -> Vector3<f64> {
+    let des = Vector3::from_fn(|i, _| ref_rate[i] - PLANNER_OUTER_GAINS[i] * error[i]);
+    let w = invert_kinematics(angles.x, angles.y, angles.z, 0.0, 0.0, 0.0, &des);
+    Vector3::from_fn(|i, _| w[i].clamp(-PLANNER_RATE_LIMIT_RAD_S[i], PLANNER_RATE_LIMIT_RAD_S[i]))
+}
+
 /// Wraps an angle (rad) into (−π, π].
 pub fn wrap_angle(x: f64) -> f64 {
     let tau = std::f64::consts::TAU;

@@ -196,3 +196,58 @@ def test_two_loop_names_and_errors():
     d = pickle.loads(pickle.dumps(c))
     assert np.array_equal(c(obs), d(obs))
     assert hsv_env.registration.ATTITUDE_ENV_ID == ID
+
+
+def test_attitude_suites_ship_rebuild_and_keep_the_tuning_split_apart():
+    from hsv_env import suites
+
+    for name, key, groups in (
+        ("attitude", "severity", ("nominal", "mild", "moderate", "severe")),
+        ("attitude_faults", "fault", ("none", "effectiveness", "stuck", "rate_limit")),
+    ):
+        s = ev.load_suite(name)
+        assert s["env_id"] == ID and s["episode_steps"] == 2000 and s["group_key"] == key
+        for g in groups:
+            assert sum(e[key] == g for e in s["episodes"]) == 250
+        assert all(e["seed"] < suites.SHIPPED_SEED_MAX for e in s["episodes"])
+        assert suites.build(name, 2) == {
+            **s,
+            "episodes": [e for e in s["episodes"] if int(e["id"][-3:]) < 2],
+        }
+        assert name in suites.SHIPPED
+    faults = ev.load_suite("attitude_faults")["episodes"]
+    assert {e["options"]["fault"]["kind"] for e in faults} == {
+        "none",
+        "effectiveness",
+        "stuck",
+        "rate_limit",
+    }
+    assert max(e["options"]["delay"] for e in faults) == 4
+    for split in ("attitude_tune", "attitude_faults_tune"):
+        spec = suites.SUITES[split]
+        assert not spec.shipped and spec.seed(0, 0) >= suites.TUNING_SEED_MIN
+    from hsv_env.tuning import tuning, tuning_episodes
+
+    with tuning("test"), pytest.raises(InvalidInputError):
+        ev.load_suite("attitude")
+    with pytest.raises(InvalidInputError):
+        tuning_episodes(1, "attitude")
+
+
+def test_bench_flies_an_attitude_suite(tmp_path):
+    from hsv_env.cli import bench
+
+    suite = ev.select(ev.load_suite("attitude"), per_severity=2)
+    path = tmp_path / "s.json"
+    import json
+
+    path.write_text(json.dumps(suite))
+    doc = tmp_path / "doc.md"
+    doc.write_text("x\n<!-- bench-attitude:start -->\n<!-- bench-attitude:end -->\n")
+    out = tmp_path / "out"
+    rc = bench.main(["--suite", str(path), "--controllers", "attitude:indi", "--out", str(out),
+                     "--update-readme", str(doc)])  # fmt: skip
+    assert rc == 0
+    text = doc.read_text()
+    assert "TSMC two-loop (TSM outer) (reference)" in text and "INDI two-loop" in text
+    assert "angle_rms_after_onset" in (out / "paired.md").read_text()

@@ -7,7 +7,9 @@ batched on the Rust vector env: ``public`` by default (realistic conditions),
 ``--suite ideal`` for the paper's setting, ``--suite faults`` for the actuator faults and delay of
 HSVCentroidFaults-v0 (tables per fault kind, per faulty surface and per delay: success first, then
 ``rms_after_onset`` combined and per axis, paired over the episodes both entries fly, with the
-number of pairs), or a JSON path. The sliding-mode controllers use the
+number of pairs), ``--suite attitude`` and ``--suite attitude_faults`` for the attitude task
+(HSVCentroidAttitude-v0, :mod:`hsv_env.cli.attitude_bench`: the two-loop entries against TSMC
+two-loop), or a JSON path. The sliding-mode controllers use the
 gain preset of the suite's conditions (``realistic`` or ``ideal``; ``--preset`` overrides), and
 ``--env-kwargs`` (a JSON object of HSVCentroid-v0 keywords, e.g. ``'{"observe_shift": true}'``)
 sets the env every episode runs in. Writes to ``--out``:
@@ -269,7 +271,8 @@ def _main(argv: list[str] | None = None) -> int:
         formatter_class=HelpFormatter,
     )  # fmt: skip
     p.add_argument("--suite", default="public",
-                   help="packaged suite (public: realistic, the benchmark; ideal: the paper's setting; faults: actuator faults and delay) "
+                   help="packaged suite (public: realistic, the benchmark; ideal: the paper's setting; faults: actuator faults and delay; "
+                        "attitude, attitude_faults: the attitude task, docs/attitude.md) "
                         "or a JSON path (default: public)")  # fmt: skip
     p.add_argument("--preset", choices=_core.PRESETS,
                    help="gain preset of the sliding-mode controllers (default: the suite's conditions)")  # fmt: skip
@@ -312,6 +315,10 @@ def _main(argv: list[str] | None = None) -> int:
     suite = ev.load_suite(a.suite)
     if a.episodes is not None:
         suite = ev.select(suite, per_severity=a.episodes)
+    if suite.get("env_id") == ev.ATTITUDE_ENV_ID:  # the attitude task (docs/attitude.md)
+        from .attitude_bench import run_attitude
+
+        return run_attitude(a, suite, argv)
     try:
         env_kwargs = _env_kwargs(a.env_kwargs)
     except ValueError as e:

@@ -36,6 +36,16 @@ KEYS = {
     "tsmc_rbf_fixed": ("gamma_w_p", "gamma_w_q", "gamma_w_r", "sigma"),
     "indi": ("k_p", "k_q", "k_r", "omega_n"),
 }
+#: The outer-loop gains of the two-loop attitude controllers (docs/attitude.md), tuned on the
+#: attitude task's split ``attitude_tune`` over their inner loop's preset.
+OUTER_KEYS = {
+    "attitude_p": ("outer_k_alpha", "outer_k_beta", "outer_k_mu", "outer_tau_d"),
+    "attitude": ("outer_k_alpha", "outer_k_beta", "outer_k_mu", "outer_k2_alpha",
+                 "outer_k2_beta", "outer_k2_mu", "outer_tau_d"),
+}  # fmt: skip
+for _inner in ("tsmc", "tsmc_rbf", "tsmc_smdo", "indi"):
+    for _law, _keys in OUTER_KEYS.items():
+        KEYS[f"{_law}:{_inner}"] = _keys
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,8 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     a.out.mkdir(parents=True, exist_ok=True)
     with tuning("python -m hsv_env.train.gains"):
         for name in a.controllers:
+            split = "attitude_tune" if name.startswith("attitude") else "tune"
             r = tune_gains(name, KEYS[name], a.per_severity, rounds=a.rounds,
-                           log=lambda m: print(m, file=sys.stderr, flush=True))  # fmt: skip
+                           log=lambda m: print(m, file=sys.stderr, flush=True),
+                           suite_name=split)  # fmt: skip
             (a.out / f"{name}.json").write_text(json.dumps(r, indent=1))
             s, f = r["start"], r["final"]
             print(f"{name}: score {s['score']:.5f} -> {f['score']:.5f} (rms_after_onset {s['rms']:.5f} -> "

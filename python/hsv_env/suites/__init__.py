@@ -30,7 +30,13 @@ from pathlib import Path
 from typing import Any
 
 #: Severities, in the order of the core (the groups of the severity suites).
-from .._core import FAULT_KINDS, FAULTS_ENV_KWARGS, MAX_EPISODE_STEPS, SEVERITIES
+from .._core import (
+    ATTITUDE_EPISODE_STEPS,
+    FAULT_KINDS,
+    FAULTS_ENV_KWARGS,
+    MAX_EPISODE_STEPS,
+    SEVERITIES,
+)
 
 #: The packaged suites' directory.
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -77,6 +83,8 @@ class SuiteSpec:
     env_id: str = "HSVCentroid-v0"
     version: int = 3
     group_kwargs: Callable[[str], dict[str, Any]] | None = field(default=None, compare=False)
+    #: Control steps of an episode (the task's: 1000 rates, 2000 attitude).
+    episode_steps: int = MAX_EPISODE_STEPS
 
     def kwargs(self, group: str) -> dict[str, Any]:
         f = self.group_kwargs or _severity_kwargs(self.conditions)
@@ -100,6 +108,16 @@ def _fault_kwargs(group: str) -> dict[str, Any]:
     return {"fault_weights": {group: 1.0}}
 
 
+#: The attitude task's env (docs/attitude.md).
+ATTITUDE_ENV_ID = "HSVCentroidAttitude-v0"
+
+
+def _attitude_fault_kwargs(group: str) -> dict[str, Any]:
+    """HSVCentroidFaults-v0's distribution (shift severities, delay) with the fault kind fixed
+    to ``group``, on the attitude task."""
+    return {**dict(FAULTS_ENV_KWARGS), "fault_weights": {group: 1.0}}
+
+
 #: The suites, by name: the shipped test sets and the tuning split. ``faults`` groups its
 #: episodes by fault kind (docs/benchmark.md §3.2), each drawn from HSVCentroidFaults-v0 with
 #: that kind; its seeds (base 10 000) are disjoint from the severity suites'.
@@ -119,7 +137,26 @@ SUITES: Mapping[str, SuiteSpec] = {
         group_kwargs=_fault_kwargs,
     ),
     "tune": SuiteSpec("tune", "realistic", 100, TUNING_SEED_MIN, shipped=False),
-}
+    # the attitude task (docs/attitude.md): its own seeds, disjoint from the rate suites'
+    "attitude": SuiteSpec(
+        "attitude", "realistic", 250, 20_000, shipped=True, env_id=ATTITUDE_ENV_ID, version=4,
+        episode_steps=ATTITUDE_EPISODE_STEPS,
+    ),
+    "attitude_faults": SuiteSpec(
+        "attitude_faults", "realistic", 250, 30_000, shipped=True, groups=FAULTS_SUITE_KINDS,
+        group_key="fault", env_id=ATTITUDE_ENV_ID, version=4,
+        group_kwargs=_attitude_fault_kwargs, episode_steps=ATTITUDE_EPISODE_STEPS,
+    ),
+    "attitude_tune": SuiteSpec(
+        "attitude_tune", "realistic", 50, TUNING_SEED_MIN + 10_000, shipped=False,
+        env_id=ATTITUDE_ENV_ID, version=4, episode_steps=ATTITUDE_EPISODE_STEPS,
+    ),
+    "attitude_faults_tune": SuiteSpec(
+        "attitude_faults_tune", "realistic", 50, TUNING_SEED_MIN + 20_000, shipped=False,
+        groups=FAULTS_SUITE_KINDS, group_key="fault", env_id=ATTITUDE_ENV_ID, version=4,
+        group_kwargs=_attitude_fault_kwargs, episode_steps=ATTITUDE_EPISODE_STEPS,
+    ),
+}  # fmt: skip
 #: Names of the suites that ship with the package (test sets: never tuned on).
 SHIPPED: tuple[str, ...] = tuple(n for n, s in SUITES.items() if s.shipped)
 
@@ -156,6 +193,6 @@ def build(name: str, per_group: int | None = None) -> dict[str, Any]:
         "groups": list(spec.groups),
         "group_key": spec.group_key,
         "generator": "python -m hsv_env.suites.generate",
-        "episode_steps": MAX_EPISODE_STEPS,
+        "episode_steps": spec.episode_steps,
         "episodes": episodes,
     }
