@@ -112,14 +112,19 @@ NAMES: tuple[str, ...] = tuple(ENTRIES)
 TWO_LOOP: tuple[str, ...] = tuple(_core.TWO_LOOP_NAMES)
 #: The reference of the attitude suites' paired comparisons: TSMC two-loop.
 ATTITUDE_REFERENCE = "attitude:tsmc"
-_INNER_LABELS = {"tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN", "tsmc_smdo": "TSMC+SMDO", "indi": "INDI"}
+_INNER_LABELS = {"tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN", "tsmc_smdo": "TSMC+SMDO", "indi": "INDI",
+                 "mpc": "MPC"}  # fmt: skip
 for _n in TWO_LOOP:
     _law, _inner = _n.split(":")
     LABELS[_n] = (
         f"{_INNER_LABELS.get(_inner, _inner)} two-loop ({'TSM' if _law == 'attitude' else 'P'} outer)"
     )
 ATTITUDE_ENTRIES: dict[str, Entry] = {n: Entry(n, "sliding_mode", _sliding(n)) for n in TWO_LOOP}
-ATTITUDE_NAMES: tuple[str, ...] = tuple(ATTITUDE_ENTRIES)
+#: The two-loop entry over the planner (``attitude_p:mpc``): about 1 ms per control step, flown
+#: only when named.
+ATTITUDE_PLANNER: str = _core.TWO_LOOP_NAMES[-1]
+#: The attitude entries a bench flies by default (every two-loop entry but the planner's).
+ATTITUDE_NAMES: tuple[str, ...] = tuple(n for n in ATTITUDE_ENTRIES if n != ATTITUDE_PLANNER)
 
 
 def make(name: str, preset: str = "realistic", policy: str | None = None) -> Any:

@@ -43,9 +43,13 @@ pub const TSM_PREFIX: &str = "attitude:";
 pub const P_PREFIX: &str = "attitude_p:";
 /// The inner-loop rate controllers a two-loop controller wraps.
 pub const INNER_NAMES: [&str; 4] = ["tsmc", "tsmc_rbf", "tsmc_smdo", "indi"];
+/// The planner without privileges (`mpc`) under the proportional outer loop: it plans on the
+/// nominal model for the outer loop's rate command, the angle objective as the oracle's
+/// rollouts see it (`crate::planner`, [`crate::env::attitude::outer_rate_command`]).
+pub const PLANNER_TWO_LOOP: &str = "attitude_p:mpc";
 /// Every two-loop controller: the terminal-sliding-mode law then the proportional law over
-/// each of [`INNER_NAMES`].
-pub const TWO_LOOP_NAMES: [&str; 8] = [
+/// each of [`INNER_NAMES`], then [`PLANNER_TWO_LOOP`].
+pub const TWO_LOOP_NAMES: [&str; 9] = [
     "attitude:tsmc",
     "attitude:tsmc_rbf",
     "attitude:tsmc_smdo",
@@ -54,6 +58,7 @@ pub const TWO_LOOP_NAMES: [&str; 8] = [
     "attitude_p:tsmc_rbf",
     "attitude_p:tsmc_smdo",
     "attitude_p:indi",
+    PLANNER_TWO_LOOP,
 ];
 /// Default largest commanded |p|, |q|, |r| (deg/s) (gains `outer_p_max`, `outer_q_max`,
 /// `outer_r_max`, each at most 25 °/s: inside the 30 °/s envelope).

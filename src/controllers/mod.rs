@@ -52,8 +52,8 @@ mod smdo;
 mod tsmc;
 
 pub use attitude::{
-    invert_kinematics, wind_turn_rates, OuterGains, OuterLaw, TwoLoop, INNER_NAMES, P_PREFIX,
-    RATE_LIMIT_DEG_S, TSM_PREFIX, TWO_LOOP_NAMES,
+    invert_kinematics, wind_turn_rates, OuterGains, OuterLaw, TwoLoop, INNER_NAMES,
+    PLANNER_TWO_LOOP, P_PREFIX, RATE_LIMIT_DEG_S, TSM_PREFIX, TWO_LOOP_NAMES,
 };
 pub use filter::{FilterGains, Filtered};
 pub use indi::{

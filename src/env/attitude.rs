@@ -185,9 +185,8 @@ impl AttitudeSpec {
     /// the amplitude caps, ordered step times in [0, 1e5] s, levels in [−1, 1], frequencies in
     /// [0.05, 0.3] Hz.
     pub fn validate(&self) -> Result<(), SimError> {
-        for i in 0..3 {
-            let a = self.amplitude_deg[i];
-            if !(a.is_finite() && a.abs() <= AMPLITUDE_CAPS_DEG[i]) {
+        for (a, cap) in self.amplitude_deg.iter().zip(AMPLITUDE_CAPS_DEG) {
+            if !(a.is_finite() && a.abs() <= cap) {
                 return Err(SimError::invalid(
                     "reference.amplitude",
                     format!(

@@ -881,8 +881,13 @@ mod tests {
             assert_eq!(a.reward().to_bits(), b.reward().to_bits());
         }
         // an attitude reference on the rate task, a rate reference on the attitude task: refused
-        let mut o = ScenarioOptions::default();
-        o.attitude.kind = Some(attitude::AttitudeKind::Step);
+        let o = ScenarioOptions {
+            attitude: attitude::AttitudeOptions {
+                kind: Some(attitude::AttitudeKind::Step),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
         assert!(r.reset(&o).is_err());
         let o = ScenarioOptions {
             reference_kind: Some(reference::ReferenceKind::Sine),
@@ -896,13 +901,15 @@ mod tests {
     #[test]
     fn attitude_observation_holds_the_angle_reference_and_error() {
         let mut e = attitude_env(4);
-        let mut o = ScenarioOptions::default();
-        o.attitude = attitude::AttitudeOptions {
-            kind: Some(attitude::AttitudeKind::Step),
-            amplitude_deg: Some([1.0, 0.2, 10.0]),
-            times_s: Some([0.05, 3.0, 3.0]),
-            levels: Some([1.0, 1.0, 1.0]),
-            frequency_hz: None,
+        let o = ScenarioOptions {
+            attitude: attitude::AttitudeOptions {
+                kind: Some(attitude::AttitudeKind::Step),
+                amplitude_deg: Some([1.0, 0.2, 10.0]),
+                times_s: Some([0.05, 3.0, 3.0]),
+                levels: Some([1.0, 1.0, 1.0]),
+                frequency_hz: None,
+            },
+            ..Default::default()
         };
         e.reset(&o).unwrap();
         let mut out = [0.0f32; 25];

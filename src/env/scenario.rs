@@ -384,7 +384,7 @@ impl Scenario {
     /// The options that replay this scenario exactly (on the attitude task its angle reference,
     /// and no rate reference).
     pub fn to_options(&self) -> ScenarioOptions {
-        let o = self.to_options_of_both();
+        let o = self.options_of_both();
         match self.attitude {
             None => o,
             Some(_) => ScenarioOptions {
@@ -397,7 +397,7 @@ impl Scenario {
         }
     }
 
-    fn to_options_of_both(&self) -> ScenarioOptions {
+    fn options_of_both(&self) -> ScenarioOptions {
         ScenarioOptions {
             severity: Some(self.severity),
             shift_profile: Some(self.shift.kind),

@@ -182,7 +182,7 @@ def test_metrics_and_faults_and_delay():
 def test_two_loop_names_and_errors():
     assert set(controllers.TWO_LOOP_NAMES) == {
         f"{law}:{inner}" for law in ("attitude", "attitude_p")
-        for inner in ("tsmc", "tsmc_rbf", "tsmc_smdo", "indi")}  # fmt: skip
+        for inner in ("tsmc", "tsmc_rbf", "tsmc_smdo", "indi")} | {"attitude_p:mpc"}  # fmt: skip
     c = controllers.make("attitude:tsmc", outer_k_alpha=3.0)
     assert c.gains()["outer_k_alpha"] == 3.0
     with pytest.raises(InvalidInputError):
@@ -251,3 +251,20 @@ def test_bench_flies_an_attitude_suite(tmp_path):
     text = doc.read_text()
     assert "TSMC two-loop (TSM outer) (reference)" in text and "INDI two-loop" in text
     assert "angle_rms_after_onset" in (out / "paired.md").read_text()
+
+
+def test_the_planners_fly_the_angle_objective():
+    # the oracle on an attitude env plans on its angles (its rollouts track the outer loop's
+    # rate command from the true angles), and mpc flies under the proportional outer loop
+    env = HSVCentroidAttitudeEnv(conditions="ideal")
+    opts = {"reference": {"kind": "step", "amplitude": [1.0, 0.0, 5.0], "times": [0.2, 9.0, 9.0],
+                          "levels": [1.0, 1.0, 1.0]}}  # fmt: skip
+    for pol in (controllers.Oracle(env), controllers.make("attitude_p:mpc")):
+        obs, info = env.reset(seed=0, options=opts)
+        pol.reset()
+        for _ in range(250):
+            obs, _, term, _, info = env.step(pol(obs).astype(np.float32))
+            assert not term
+        # 2.3 s in: alpha and bank have followed most of their steps (1 and 5 deg)
+        e = np.degrees(info["angle_error"])
+        assert abs(e[0]) < 0.3 and abs(e[2]) < 1.5, e

@@ -4,7 +4,8 @@ HSVCentroidAttitude-v0.
 
 Every entry of :data:`hsv_env.entries.ATTITUDE_NAMES` (the two-loop controllers) flies the
 suite batched on the Rust vector env (``--controllers`` picks some; ``oracle``, the planner on
-the angle objective, flies only when named: it costs about 1 ms per control step). The paired
+the angle objective, and ``attitude_p:mpc``, the planner on the nominal model under the
+proportional outer loop, fly only when named: each costs about 1 ms per control step). The paired
 tables are those of docs/benchmark.md §4 on ``angle_rms_after_onset`` (the weighted angle error
 after the onset, degrees), against TSMC two-loop (``attitude:tsmc``) unless ``--reference``
 names another two-loop entry: per severity on ``attitude``; on ``attitude_faults`` per fault
@@ -30,11 +31,11 @@ import numpy as np
 from .. import _core, entries
 from .. import evaluation as ev
 from .. import statistics as st
-from ..entries import ATTITUDE_NAMES, ATTITUDE_REFERENCE, LABELS
+from ..entries import ATTITUDE_NAMES, ATTITUDE_PLANNER, ATTITUDE_REFERENCE, LABELS
 from ._common import Outputs, UsageError, marked_files, names, paste
 
 #: What the attitude suites may fly: the two-loop entries and the oracle (by name only).
-CHOICES: tuple[str, ...] = (*ATTITUDE_NAMES, entries.ORACLE)
+CHOICES: tuple[str, ...] = (*ATTITUDE_NAMES, ATTITUDE_PLANNER, entries.ORACLE)
 #: The combined metric and its axes (docs/attitude.md).
 METRIC = "angle_rms_after_onset"
 AXES: tuple[str, ...] = tuple(f"{METRIC}_{a}" for a in ("alpha", "beta", "mu"))
