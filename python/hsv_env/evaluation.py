@@ -529,11 +529,11 @@ def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
 #: every shipped suite and from training validation.
 UNSEEN_SEED_BASE = 700_000
 #: training env arguments a model is evaluated under by default: those that change what the
-#: policy observes or how the vehicle is simulated, and that a suite's episode options cannot
-#: express. Everything else (severity and reward weights, model-error ranges, the retired
+#: policy observes or how the vehicle is simulated (``task``: the rate or the attitude task),
+#: and that a suite's episode options cannot express. Everything else (severity and reward weights, model-error ranges, the retired
 #: ``randomize_initial``, ``obs_noise`` used as training-time noise augmentation) shaped the
 #: training distribution only; the suite's options fix every drawn quantity.
-STRUCTURAL_KEYS = ("observe_shift", "substeps", "kappa")
+STRUCTURAL_KEYS = ("observe_shift", "substeps", "kappa", "task")
 
 
 def evaluation_env_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:

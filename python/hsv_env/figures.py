@@ -214,9 +214,10 @@ def performance_profile(
     metric: str = "rms_after_onset",
     labels: Mapping[str, str] | None = None,
     note: str | None = None,
+    unit: str = "°/s",
 ) -> None:
-    """Per severity, the fraction of episodes with ``metric`` ≤ τ against τ (log axis), one
-    curve per entry (the performance profile of Agarwal et al., NeurIPS 2021)."""
+    """Per severity, the fraction of episodes with ``metric`` (in ``unit``) ≤ τ against τ (log
+    axis), one curve per entry (the performance profile of Agarwal et al., NeurIPS 2021)."""
     plt = _plt()
     labels = labels or LABELS
     sevs = [s for s in severities if any(r.severity == s for rs in results.values() for r in rs)]
@@ -235,7 +236,7 @@ def performance_profile(
             frac = np.searchsorted(v, tau, side="right") / max(len(v), 1)
             ax.plot(tau, frac, label=labels.get(n, n), lw=1.4, ls="--" if n == "oracle" else "-")
         ax.set_xscale("log")
-        ax.set_xlabel(f"τ ({metric}, °/s)")
+        ax.set_xlabel(f"τ ({metric}, {unit})")
         ax.set_title(sev)
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("fraction of episodes ≤ τ")
@@ -253,9 +254,11 @@ def paired_difference_plot(
     severities: Sequence[str],
     title: str,
     note: str | None = None,
+    unit: str = "°/s",
 ) -> None:
     """Per severity, each entry's paired difference to the reference (mean and 95 % interval;
-    rows of :func:`hsv_env.statistics.paired_table`), the oracle's marked as the floor."""
+    rows of :func:`hsv_env.statistics.paired_table`, in ``unit``), the oracle's marked as the
+    floor."""
     plt = _plt()
     sevs = [s for s in severities if any(r["severity"] == s for r in rows)]
     fig, axes = plt.subplots(
@@ -284,7 +287,7 @@ def paired_difference_plot(
                       fontsize=7)  # fmt: skip
         ref = next((r for r in rows if r["severity"] == sev and r.get("reference")), None)
         ax.set_xscale("symlog", linthresh=0.005)
-        ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} (°/s)",
+        ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} ({unit})",
                       fontsize=8)  # fmt: skip
         ax.set_title(sev)
         ax.grid(alpha=0.3)

@@ -588,8 +588,11 @@ struct InfoColumns<'py> {
     /// reward terms.
     scalars: Bound<'py, PyArray2<f64>>,
     /// (7, n, 3): rate, rate_ref, rate_error, shift, deflection, measured rate, measured
-    /// rate_error.
+    /// rate_error; (10, n, 3) on the attitude task, with the measured angle_error, angle_ref and
+    /// angle_error.
     triples: Bound<'py, numpy::PyArray3<f64>>,
+    /// Whether the records are the attitude task's (its three angle keys).
+    attitude: bool,
     fault_kind: Vec<Py<PyAny>>,
     fault_surface: Vec<Py<PyAny>>,
     fault_active: Bound<'py, PyArray1<bool>>,
@@ -606,6 +609,8 @@ const INFO_SCALARS: usize = INFO_TERMS + 5;
 /// kind, surface and active, fault, the measured rate, rate_error, 7 air data, measured, 5
 /// reward terms, reward_terms, termination_code.
 const INFO_MASKS: usize = 1 + 5 + 7 + 4 + 2 + 7 + 1 + 5 + 1 + 1;
+/// The attitude task's keys beside them: angle_ref, angle_error, the measured angle_error.
+const INFO_ATTITUDE_KEYS: usize = 3;
 
 /// The fault kind and surface names as Python strings, made once (indexed by the enums).
 type FaultNames = ([Py<PyString>; 4], [Py<PyString>; 3]);
@@ -641,10 +646,12 @@ impl<'py> Rows<'py> {
 }
 
 impl<'py> InfoColumns<'py> {
-    fn new(py: Python<'py>, n: usize) -> Self {
+    fn new(py: Python<'py>, n: usize, attitude: bool) -> Self {
+        let rows = if attitude { 7 + INFO_ATTITUDE_KEYS } else { 7 };
         Self {
             scalars: PyArray2::<f64>::zeros(py, [INFO_SCALARS, n], false),
-            triples: numpy::PyArray3::<f64>::zeros(py, [7, n, 3], false),
+            triples: numpy::PyArray3::<f64>::zeros(py, [rows, n, 3], false),
+            attitude,
             fault_kind: Vec::with_capacity(n),
             fault_surface: Vec::with_capacity(n),
             fault_active: PyArray1::<bool>::zeros(py, n, false),
@@ -678,6 +685,15 @@ impl<'py> InfoColumns<'py> {
             for (k, v) in three.iter().enumerate() {
                 triples[(k * n + i) * 3..(k * n + i) * 3 + 3].copy_from_slice(v);
             }
+            if self.attitude {
+                for (j, v) in [m.angle_error, r.angle_ref, r.angle_error]
+                    .iter()
+                    .enumerate()
+                {
+                    let k = 7 + j;
+                    triples[(k * n + i) * 3..(k * n + i) * 3 + 3].copy_from_slice(v);
+                }
+            }
             scalars[INFO_T * n + i] = r.t;
             for (k, v) in r.air.values().into_iter().enumerate() {
                 scalars[(INFO_AIR + k) * n + i] = v;
@@ -701,8 +717,9 @@ impl<'py> InfoColumns<'py> {
     /// The dict of `EnvBatch.infos` (with Gymnasium's masks if `masks`).
     fn into_dict(self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let n = self.fault_kind.len();
+        let extra = if self.attitude { INFO_ATTITUDE_KEYS } else { 0 };
         let mut ones = if masks {
-            let block = PyArray2::<bool>::zeros(py, [INFO_MASKS, n], false);
+            let block = PyArray2::<bool>::zeros(py, [INFO_MASKS + extra, n], false);
             // SAFETY: just created; nothing else refers to it.
             unsafe { block.as_slice_mut() }?.fill(true);
             Some(Rows::new(block))
@@ -752,15 +769,22 @@ impl<'py> InfoColumns<'py> {
         for (key, mask) in air_keys(py) {
             set!(measured, key.bind(py), mask.bind(py), scalars.take()?);
         }
+        if self.attitude {
+            put!(measured, "angle_error", triples.take()?);
+        }
         put!(d, "measured", measured);
         let terms = PyDict::new(py);
         for (key, mask) in reward_term_keys(py) {
             set!(terms, key.bind(py), mask.bind(py), scalars.take()?);
         }
         put!(d, "reward_terms", terms);
+        if self.attitude {
+            put!(d, "angle_ref", triples.take()?);
+            put!(d, "angle_error", triples.take()?);
+        }
         put!(d, "termination_code", self.termination_code);
         debug_assert_eq!(scalars.next, INFO_SCALARS);
-        debug_assert!(ones.is_none_or(|o| o.next == INFO_MASKS));
+        debug_assert!(ones.is_none_or(|o| o.next == INFO_MASKS + extra));
         Ok(d)
     }
 }
@@ -988,8 +1012,9 @@ impl PyEnvBatch {
     #[pyo3(signature = (masks=false))]
     fn infos<'py>(&self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let mut b = self.lock()?;
+        let attitude = batch_task(&b) == Task::Attitude;
         let records = b.records();
-        let mut c = InfoColumns::new(py, records.len());
+        let mut c = InfoColumns::new(py, records.len(), attitude);
         c.fill(py, &records)?;
         c.into_dict(py, masks)
     }

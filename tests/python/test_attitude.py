@@ -251,6 +251,7 @@ def test_bench_flies_an_attitude_suite(tmp_path):
     text = doc.read_text()
     assert "TSMC two-loop (TSM outer) (reference)" in text and "INDI two-loop" in text
     assert "angle_rms_after_onset" in (out / "paired.md").read_text()
+    assert (out / "performance_profile.png").stat().st_size > 0
 
 
 def test_the_planners_fly_the_angle_objective():
@@ -268,3 +269,20 @@ def test_the_planners_fly_the_angle_objective():
         # 2.3 s in: alpha and bank have followed most of their steps (1 and 5 deg)
         e = np.degrees(info["angle_error"])
         assert abs(e[0]) < 0.3 and abs(e[2]) < 1.5, e
+
+
+def test_vector_infos_carry_the_angle_keys_of_the_single_env():
+    venv = gym.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point")
+    venv.reset(seed=11)
+    single = HSVCentroidAttitudeEnv()
+    single.reset(seed=11)
+    act = np.tile(np.array([0.0, 0.01, 0.0], np.float32), (2, 1))
+    for _ in range(5):
+        _, _, _, _, vinfo = venv.step(act)
+        _, _, _, _, info = single.step(act[0])
+    for key in ("angle_ref", "angle_error"):
+        assert np.array_equal(vinfo[key][0], info[key]) and vinfo[f"_{key}"].all()
+    assert np.array_equal(vinfo["measured"]["angle_error"][0], info["measured"]["angle_error"])
+    rate = gym.make_vec("HSVCentroid-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    rate.reset(seed=11)
+    assert "angle_error" not in rate.step(act)[4]

@@ -11,7 +11,9 @@ after the onset, degrees), against TSMC two-loop (``attitude:tsmc``) unless ``--
 names another two-loop entry: per severity on ``attitude``; on ``attitude_faults`` per fault
 kind, per faulty surface and per delay, success first, then the paired metric combined and per
 axis (α, β, μ) over the episodes both entries fly. Writes ``paired.md``, ``paired.json``,
-``results.md``, ``results.csv``, ``episodes.csv`` and ``timing.json`` to ``--out``, and with
+``results.md``, ``results.csv``, ``episodes.csv``, ``timing.json`` and, on ``attitude``, the
+``performance_profile.png`` and ``paired_difference.png`` figures to ``--out`` (``--policy
+PATH``: a policy trained on the attitude task flies beside them, labelled with its path), and with
 ``--update-readme FILE`` pastes the paired tables between the ``bench-attitude`` (or
 ``bench-attitude-faults``) markers of FILE.
 """
@@ -28,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core, entries
+from .. import _core, entries, figures
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import ATTITUDE_NAMES, ATTITUDE_PLANNER, ATTITUDE_REFERENCE, LABELS
@@ -125,10 +127,20 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
     reference = ATTITUDE_REFERENCE if a.reference == entries.REFERENCE else a.reference
     if reference not in ATTITUDE_NAMES:
         raise UsageError(f"--reference: {reference!r} is not one of {', '.join(ATTITUDE_NAMES)}")
-    if a.policy:
-        raise UsageError("--policy: the attitude suites fly the two-loop entries only")
     if reference not in controllers:
         controllers.insert(0, reference)
+    learned: dict[str, Any] = {}
+    for path in a.policy:  # a policy trained on the attitude task, an entry labelled by its path
+        from ..policies import load
+
+        try:
+            learned[path] = load(path)
+        except (ValueError, OSError) as e:
+            raise UsageError(f"--policy {path}: {e}") from None
+    if learned:
+        import torch
+
+        torch.set_num_threads(1)
     preset = a.preset or "realistic"
     name = suite.get("name", a.suite)
     eps = suite["episodes"]
@@ -136,8 +148,8 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
     results: dict[str, list[ev.EpisodeResult]] = {}
     timing: dict[str, Any] = {}
     rows: list[dict[str, Any]] = []
-    for n in controllers:
-        pol = entries.make(n, preset)
+    for n in [*controllers, *learned]:
+        pol = learned[n] if n in learned else entries.make(n, preset)
         t0 = time.perf_counter()
         res = ev.run_suite(pol, suite, batched=not a.single)
         dt = time.perf_counter() - t0
@@ -169,6 +181,19 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
         ]  # fmt: skip
         _write_rows(ep_rows, out.path(o / "episodes.csv"))
         out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
+        if not faults:  # the figures of docs/benchmark.md §4, per severity
+            title = f"suite {name}: {len(eps)} episodes, attitude task"
+            note = f"{cmd.strip()} on {ev.cpu_model()}"
+            figures.performance_profile(results, out.path(o / "performance_profile.png"),
+                                        ev.SEVERITIES, f"Performance profile, {title}", METRIC,
+                                        note=note, unit="° weighted")  # fmt: skip
+            rows_p = st.paired_table(_by(results), reference, None, METRIC, ev.SEVERITIES)
+            for r in rows_p:
+                r["label"] = LABELS.get(r["entry"], r["entry"])
+            figures.paired_difference_plot(rows_p, out.path(o / "paired_difference.png"),
+                                           ev.SEVERITIES,
+                                           f"Paired difference to {LABELS.get(reference, reference)}, {title}",
+                                           note=note, unit="° weighted")  # fmt: skip
         for path, text in texts.items():
             out.path(path).write_text(paste(text, {block: paired_md}))
     print(md)

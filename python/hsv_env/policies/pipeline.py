@@ -75,7 +75,8 @@ FEATURE_DEFAULTS: dict[str, Any] = {
 #: width of the critic-only ``privileged`` block (true shift, true fine rate error); it is the
 #: last block of a feature vector
 PRIVILEGED_DIM = 6
-RESIDUAL_BASES = ("tsmc", "tsmc_smdo")
+#: the attitude task's two-loop controllers (docs/attitude.md) are bases too, but the planner's
+RESIDUAL_BASES = ("tsmc", "tsmc_smdo", *_core.TWO_LOOP_NAMES[:-1])
 
 
 def _positive(key: str, v: Any) -> float:

@@ -251,16 +251,19 @@ def evaluate_model(
         model, entry["policy_config"], entry["obs_norm"], algorithm=entry["algorithm"]
     )
     res = ev.run_suite(policy, suite, batched=True, env_kwargs=_eval_env_kwargs(cfg))
-    key = "rms_after_onset" if "rms_after_onset" in res[0].metrics else "rms"
+    m0 = res[0].metrics
+    # the attitude task's metrics (docs/attitude.md) where the episodes fly it
+    whole = "angle_rms" if "angle_rms" in m0 else "rms"
+    key = next((k for k in ("angle_rms_after_onset", "rms_after_onset") if k in m0), whole)
     return {
         "success_rate": float(np.mean([r.success for r in res])),
-        "rms_mean": float(np.mean([r.metrics["rms"] for r in res])),
+        "rms_mean": float(np.mean([r.metrics[whole] for r in res])),
         "score_metric": key,
         # an episode that ended before the onset has no rms_after_onset (NaN): its whole-episode
         # RMS stands in, so a failing policy still gets a finite, comparable score
         "score_rms": float(
             np.mean(
-                [r.metrics[key] if np.isfinite(r.metrics[key]) else r.metrics["rms"] for r in res]
+                [r.metrics[key] if np.isfinite(r.metrics[key]) else r.metrics[whole] for r in res]
             )
         ),
         "control_variation": float(np.mean([r.metrics["control_variation"] for r in res])),
