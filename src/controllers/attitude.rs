@@ -443,8 +443,12 @@ mod tests {
         let mut c = TwoLoop::new("attitude:tsmc_smdo", Preset::Realistic).unwrap();
         assert_eq!(c.law(), OuterLaw::TerminalSlidingMode);
         assert_eq!(c.name(), "attitude:tsmc_smdo");
-        let p = TwoLoop::new("attitude_p:indi", Preset::Realistic).unwrap();
+        let p = TwoLoop::new("attitude_p:indi", Preset::Ideal).unwrap();
         assert_eq!(p.law(), OuterLaw::Proportional);
+        // the realistic preset moves the tuned outer gains, the ideal one keeps the defaults
+        let tuned = TwoLoop::new("attitude_p:indi", Preset::Realistic).unwrap();
+        assert_eq!(tuned.gains()[0], ("outer_k_alpha", 2.8));
+        assert_eq!(p.gains()[0], ("outer_k_alpha", OuterGains::default().k[0]));
         assert!(TwoLoop::new("attitude:mpc", Preset::Realistic).is_err());
         // the proportional law is the linear part of the TSM law
         let e = Vector3::new(0.01, -0.002, 0.1);
