@@ -14,7 +14,7 @@ from hsv_env import evaluation as ev
 from hsv_env.cli import oracle as oracle_cli
 
 
-@pytest.mark.parametrize("name", suites.SHIPPED)
+@pytest.mark.parametrize("name", suites.ORACLE_SUITES)
 def test_results_file_covers_the_suite_and_refly_matches(name: str) -> None:
     suite = ev.load_suite(name)
     doc = oracle_results.read(oracle_results.path_of(name))

@@ -39,13 +39,15 @@ KEYS = {
 #: The outer-loop gains of the two-loop attitude controllers (docs/attitude.md), tuned on the
 #: attitude task's split ``attitude_tune`` over their inner loop's preset.
 OUTER_KEYS = {
-    "attitude_p": ("outer_k_alpha", "outer_k_beta", "outer_k_mu", "outer_tau_d"),
-    "attitude": ("outer_k_alpha", "outer_k_beta", "outer_k_mu", "outer_k2_alpha",
-                 "outer_k2_beta", "outer_k2_mu", "outer_tau_d"),
+    "attitude_p:": ("outer_k_alpha", "outer_k_beta", "outer_k_mu", "outer_tau_d"),
+    "attitude:": ("outer_k_alpha", "outer_k_beta", "outer_k_mu", "outer_k2_alpha",
+                  "outer_k2_beta", "outer_k2_mu", "outer_tau_d"),
 }  # fmt: skip
 for _inner in ("tsmc", "tsmc_rbf", "tsmc_smdo", "indi"):
     for _law, _keys in OUTER_KEYS.items():
-        KEYS[f"{_law}:{_inner}"] = _keys
+        KEYS[f"{_law}{_inner}"] = _keys
+#: The tuning split of each controller: the attitude task's for the two-loop ones.
+SPLITS = {name: "attitude_tune" if ":" in name else "tune" for name in KEYS}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,10 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     a.out.mkdir(parents=True, exist_ok=True)
     with tuning("python -m hsv_env.train.gains"):
         for name in a.controllers:
-            split = "attitude_tune" if name.startswith("attitude") else "tune"
             r = tune_gains(name, KEYS[name], a.per_severity, rounds=a.rounds,
                            log=lambda m: print(m, file=sys.stderr, flush=True),
-                           suite_name=split)  # fmt: skip
+                           suite_name=SPLITS[name])  # fmt: skip
             (a.out / f"{name}.json").write_text(json.dumps(r, indent=1))
             s, f = r["start"], r["final"]
             print(f"{name}: score {s['score']:.5f} -> {f['score']:.5f} (rms_after_onset {s['rms']:.5f} -> "

@@ -159,6 +159,10 @@ SUITES: Mapping[str, SuiteSpec] = {
 }  # fmt: skip
 #: Names of the suites that ship with the package (test sets: never tuned on).
 SHIPPED: tuple[str, ...] = tuple(n for n, s in SUITES.items() if s.shipped)
+#: The shipped suites of the rate task, whose oracle results file ships beside them
+#: (``oracle_<name>.json``, docs/benchmark.md §4); the attitude suites have none: the oracle is
+#: no floor on that task yet (docs/attitude.md).
+ORACLE_SUITES: tuple[str, ...] = tuple(n for n in SHIPPED if SUITES[n].env_id != ATTITUDE_ENV_ID)
 
 
 def build(name: str, per_group: int | None = None) -> dict[str, Any]:
