@@ -497,7 +497,7 @@ def _main(argv: list[str] | None = None) -> int:
 # after the onset, degrees), against TSMC two-loop (``attitude:tsmc``) unless ``--reference``
 # names another two-loop entry: per severity on ``attitude``; on ``attitude_faults`` per fault
 # kind, per faulty surface and per delay, success first, then the paired metric combined and per
-# axis (α, β, μ) over the episodes both entries fly. Writes ``paired.md``, ``paired.json``,
+# axis (α, β, μ) over the episodes both entries fly. Writes ``paired.md``,
 # ``results.md``, ``results.csv``, ``episodes.csv``, ``timing.json`` and, on ``attitude``, the
 # ``performance_profile.png`` and ``paired_difference.png`` figures to ``--out`` (``--policy
 # PATH``: a policy trained on the attitude task flies beside them, labelled with its path), and with
