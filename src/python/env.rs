@@ -14,10 +14,16 @@ use super::convert::{
 };
 use crate::controllers::TRUTH_DIM;
 use crate::dynamics::AirState;
+use crate::env::attitude::Task;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
 use crate::env::conditions::ConditionsSpec;
 use crate::env::contract::{self, InfoLevel, Kind, Value};
 use crate::env::scenario::{Scenario, ScenarioOptions};
+
+/// The task of a batch's sub-envs (all share one configuration).
+fn batch_task(b: &HsvEnvBatch) -> Task {
+    b.slots().first().map_or(Task::Rate, |s| s.env.task())
+}
 use crate::env::{EnvConfig, HsvEnv, StepRecord, REWARD_TERM_NAMES};
 use crate::observation::OBS_DIM_PRIVILEGED;
 
@@ -67,16 +73,16 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     Ok(c)
 }
 
-/// Reads the flat reset options through [`contract::RESET_OPTIONS`].
-pub fn scenario_options(d: Option<&Bound<'_, PyAny>>) -> PyResult<ScenarioOptions> {
+/// Reads the flat reset options of `task` through [`contract::reset_options_of`].
+pub fn scenario_options_of(d: Option<&Bound<'_, PyAny>>, task: Task) -> PyResult<ScenarioOptions> {
     let mut o = ScenarioOptions::default();
     let Some(d) = d.filter(|d| !d.is_none()) else {
         return Ok(o);
     };
     for (k, v) in dict_arg("options", d)?.iter() {
         let key = key_str(&k)?;
-        let Some(opt) = contract::reset_option(&key) else {
-            return Err(unknown_option(&key));
+        let Some(opt) = contract::reset_option_of(task, &key) else {
+            return Err(unknown_option(&key, task));
         };
         let value = to_value(&opt.display(), &opt.kind, &v)?;
         if value != Value::None {
@@ -86,11 +92,11 @@ pub fn scenario_options(d: Option<&Bound<'_, PyAny>>) -> PyResult<ScenarioOption
     Ok(o)
 }
 
-fn unknown_option(key: &str) -> PyErr {
+fn unknown_option(key: &str, task: Task) -> PyErr {
     let sections = contract::reset_sections();
     let keys_of = |sec: &str| -> Vec<&str> {
-        contract::RESET_OPTIONS
-            .iter()
+        contract::reset_options_of(task)
+            .into_iter()
             .filter(|o| o.section == sec)
             .map(|o| o.key)
             .collect()
@@ -123,10 +129,15 @@ fn unknown_option(key: &str) -> PyErr {
     )
 }
 
-/// A resolved scenario as a flat dict (the Python layer nests it).
+/// A resolved scenario as a flat dict (the Python layer nests it): the options of its task.
 fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for o in contract::RESET_OPTIONS {
+    let task = if s.attitude.is_some() {
+        Task::Attitude
+    } else {
+        Task::Rate
+    };
+    for o in contract::reset_options_of(task) {
         d.set_item(o.flat, from_value(py, &(o.get)(s), false)?)?;
     }
     Ok(d)
@@ -196,6 +207,7 @@ fn record_dict<'py>(
     py: Python<'py>,
     r: &StepRecord,
     level: InfoLevel,
+    attitude: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let no: Option<&[bool]> = None;
@@ -242,12 +254,37 @@ fn record_dict<'py>(
     );
     let air = m.air.values();
     put_air(py, &measured, no, |k| air[k])?;
+    if attitude {
+        put!(
+            py,
+            measured,
+            no,
+            "angle_error",
+            PyArray1::from_slice(py, &m.angle_error)
+        );
+    }
     put!(py, d, no, "measured", measured);
     let terms = PyDict::new(py);
     for ((k, _), v) in reward_term_keys(py).iter().zip(r.reward_terms.iter()) {
         terms.set_item(k.bind(py), *v)?;
     }
     put!(py, d, no, "reward_terms", terms);
+    if attitude {
+        put!(
+            py,
+            d,
+            no,
+            "angle_ref",
+            PyArray1::from_slice(py, &r.angle_ref)
+        );
+        put!(
+            py,
+            d,
+            no,
+            "angle_error",
+            PyArray1::from_slice(py, &r.angle_error)
+        );
+    }
     if let Some(reason) = r.termination {
         put!(py, d, no, "termination_reason", reason.as_str());
     }
@@ -381,8 +418,8 @@ impl PyEnv {
         options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
         let seed = seed_arg(seed)?;
-        let opts = scenario_options(options)?;
         let mut st = self.lock()?;
+        let opts = scenario_options_of(options, st.env.task())?;
         let mut next = st.env.clone();
         if let Some(s) = seed {
             next.seed(s);
@@ -391,7 +428,8 @@ impl PyEnv {
         let st = &mut *st;
         st.env = next;
         st.env.write_observation(&mut st.obs);
-        let info = record_dict(py, &st.env.record(), InfoLevel::Full)?;
+        let attitude = st.env.task() == Task::Attitude;
+        let info = record_dict(py, &st.env.record(), InfoLevel::Full, attitude)?;
         info.set_item("scenario", scenario_dict(py, st.env.scenario())?)?;
         Ok((PyArray1::from_slice(py, &st.obs[..st.dim]), info))
     }
@@ -403,7 +441,8 @@ impl PyEnv {
         let st = &mut *st;
         guard(|| st.env.step(&a))?;
         st.env.write_observation(&mut st.obs);
-        let info = record_dict(py, &st.env.record(), st.env.config().info)?;
+        let attitude = st.env.task() == Task::Attitude;
+        let info = record_dict(py, &st.env.record(), st.env.config().info, attitude)?;
         Ok((
             PyArray1::from_slice(py, &st.obs[..st.dim]),
             st.env.reward(),
@@ -549,8 +588,11 @@ struct InfoColumns<'py> {
     /// reward terms.
     scalars: Bound<'py, PyArray2<f64>>,
     /// (7, n, 3): rate, rate_ref, rate_error, shift, deflection, measured rate, measured
-    /// rate_error.
+    /// rate_error; (10, n, 3) on the attitude task, with the measured angle_error, angle_ref and
+    /// angle_error.
     triples: Bound<'py, numpy::PyArray3<f64>>,
+    /// Whether the records are the attitude task's (its three angle keys).
+    attitude: bool,
     fault_kind: Vec<Py<PyAny>>,
     fault_surface: Vec<Py<PyAny>>,
     fault_active: Bound<'py, PyArray1<bool>>,
@@ -567,6 +609,8 @@ const INFO_SCALARS: usize = INFO_TERMS + 5;
 /// kind, surface and active, fault, the measured rate, rate_error, 7 air data, measured, 5
 /// reward terms, reward_terms, termination_code.
 const INFO_MASKS: usize = 1 + 5 + 7 + 4 + 2 + 7 + 1 + 5 + 1 + 1;
+/// The attitude task's keys beside them: angle_ref, angle_error, the measured angle_error.
+const INFO_ATTITUDE_KEYS: usize = 3;
 
 /// The fault kind and surface names as Python strings, made once (indexed by the enums).
 type FaultNames = ([Py<PyString>; 4], [Py<PyString>; 3]);
@@ -602,10 +646,12 @@ impl<'py> Rows<'py> {
 }
 
 impl<'py> InfoColumns<'py> {
-    fn new(py: Python<'py>, n: usize) -> Self {
+    fn new(py: Python<'py>, n: usize, attitude: bool) -> Self {
+        let rows = if attitude { 7 + INFO_ATTITUDE_KEYS } else { 7 };
         Self {
             scalars: PyArray2::<f64>::zeros(py, [INFO_SCALARS, n], false),
-            triples: numpy::PyArray3::<f64>::zeros(py, [7, n, 3], false),
+            triples: numpy::PyArray3::<f64>::zeros(py, [rows, n, 3], false),
+            attitude,
             fault_kind: Vec::with_capacity(n),
             fault_surface: Vec::with_capacity(n),
             fault_active: PyArray1::<bool>::zeros(py, n, false),
@@ -639,6 +685,15 @@ impl<'py> InfoColumns<'py> {
             for (k, v) in three.iter().enumerate() {
                 triples[(k * n + i) * 3..(k * n + i) * 3 + 3].copy_from_slice(v);
             }
+            if self.attitude {
+                for (j, v) in [m.angle_error, r.angle_ref, r.angle_error]
+                    .iter()
+                    .enumerate()
+                {
+                    let k = 7 + j;
+                    triples[(k * n + i) * 3..(k * n + i) * 3 + 3].copy_from_slice(v);
+                }
+            }
             scalars[INFO_T * n + i] = r.t;
             for (k, v) in r.air.values().into_iter().enumerate() {
                 scalars[(INFO_AIR + k) * n + i] = v;
@@ -662,8 +717,9 @@ impl<'py> InfoColumns<'py> {
     /// The dict of `EnvBatch.infos` (with Gymnasium's masks if `masks`).
     fn into_dict(self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let n = self.fault_kind.len();
+        let extra = if self.attitude { INFO_ATTITUDE_KEYS } else { 0 };
         let mut ones = if masks {
-            let block = PyArray2::<bool>::zeros(py, [INFO_MASKS, n], false);
+            let block = PyArray2::<bool>::zeros(py, [INFO_MASKS + extra, n], false);
             // SAFETY: just created; nothing else refers to it.
             unsafe { block.as_slice_mut() }?.fill(true);
             Some(Rows::new(block))
@@ -713,15 +769,22 @@ impl<'py> InfoColumns<'py> {
         for (key, mask) in air_keys(py) {
             set!(measured, key.bind(py), mask.bind(py), scalars.take()?);
         }
+        if self.attitude {
+            put!(measured, "angle_error", triples.take()?);
+        }
         put!(d, "measured", measured);
         let terms = PyDict::new(py);
         for (key, mask) in reward_term_keys(py) {
             set!(terms, key.bind(py), mask.bind(py), scalars.take()?);
         }
         put!(d, "reward_terms", terms);
+        if self.attitude {
+            put!(d, "angle_ref", triples.take()?);
+            put!(d, "angle_error", triples.take()?);
+        }
         put!(d, "termination_code", self.termination_code);
         debug_assert_eq!(scalars.next, INFO_SCALARS);
-        debug_assert!(ones.is_none_or(|o| o.next == INFO_MASKS));
+        debug_assert!(ones.is_none_or(|o| o.next == INFO_MASKS + extra));
         Ok(d)
     }
 }
@@ -816,8 +879,8 @@ impl PyEnvBatch {
         options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let seed = seed_arg(seed)?;
-        let opts = scenario_options(options)?;
         let mut b = self.lock()?;
+        let opts = scenario_options_of(options, batch_task(&b))?;
         guard(|| b.reset(seed, &opts))?;
         Self::observations_of(py, &b)
     }
@@ -846,11 +909,12 @@ impl PyEnvBatch {
         py: Python<'py>,
         options: Vec<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let mut b = self.lock()?;
+        let task = batch_task(&b);
         let opts = options
             .iter()
-            .map(|d| scenario_options(Some(d)))
+            .map(|d| scenario_options_of(Some(d), task))
             .collect::<PyResult<Vec<_>>>()?;
-        let mut b = self.lock()?;
         guard(|| b.reset_each(&opts))?;
         Self::observations_of(py, &b)
     }
@@ -910,6 +974,16 @@ impl PyEnvBatch {
         })
     }
 
+    /// The true angle error [α − α_ref, β − β_ref, wrap(μ − μ_ref)] of every sub-env (n, 3),
+    /// rad (the attitude task's metric input; zeros on the rate task).
+    fn angle_errors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let b = self.lock()?;
+        let slots = b.slots();
+        matrix(py, slots.len(), 3, |i, row| {
+            row.copy_from_slice(&slots[i].angle_error())
+        })
+    }
+
     /// The truth of every sub-env's plant for the coming step, (n, `TRUTH_DIM`) float64 in the
     /// order of `TRUTH_FIELDS` (the oracle's one accessor, docs/benchmark.md §4).
     fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -938,8 +1012,9 @@ impl PyEnvBatch {
     #[pyo3(signature = (masks=false))]
     fn infos<'py>(&self, py: Python<'py>, masks: bool) -> PyResult<Bound<'py, PyDict>> {
         let mut b = self.lock()?;
+        let attitude = batch_task(&b) == Task::Attitude;
         let records = b.records();
-        let mut c = InfoColumns::new(py, records.len());
+        let mut c = InfoColumns::new(py, records.len(), attitude);
         c.fill(py, &records)?;
         c.into_dict(py, masks)
     }
