@@ -321,11 +321,12 @@ def performance_profile(
     labels: Mapping[str, str] | None = None,
     note: str | None = None,
     group: str = "severity",
+    unit: str = "°/s",
 ) -> None:
     """Per severity (per ``group``, a result attribute: ``fault_kind`` on the faults suite),
-    the fraction of episodes with ``metric`` ≤ τ against τ (log axis), one curve per entry in a
-    style of its own ([`entry_styles`][hsv_env.figures.entry_styles]; the performance profile of Agarwal et al.,
-    NeurIPS 2021)."""
+    the fraction of episodes with ``metric`` (in ``unit``) ≤ τ against τ (log axis), one curve
+    per entry in a style of its own ([`entry_styles`][hsv_env.figures.entry_styles]; the
+    performance profile of Agarwal et al., NeurIPS 2021)."""
     plt = _plt()
     labels = labels or LABELS
     styles = entry_styles(list(results))
@@ -347,7 +348,7 @@ def performance_profile(
             frac = np.searchsorted(v, tau, side="right") / max(len(v), 1)
             ax.plot(tau, frac, label=labels.get(n, n), lw=1.4, **styles[n])
         ax.set_xscale("log")
-        ax.set_xlabel(f"τ ({metric}, °/s)")
+        ax.set_xlabel(f"τ ({metric}, {unit})")
         ax.set_title(sev)
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("fraction of episodes ≤ τ")
@@ -367,9 +368,10 @@ def paired_difference_plot(
     title: str,
     note: str | None = None,
     group: str = "severity",
+    unit: str = "°/s",
 ) -> None:
     """Per severity (per ``group``, a row key: ``fault`` for the faults suite's rows), each
-    entry's paired difference to the reference (mean and 95 % interval; rows of
+    entry's paired difference to the reference (mean and 95 % interval, in ``unit``; rows of
     [`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table]), the oracle's marked as the floor."""
     plt = _plt()
     sevs = [s for s in severities if any(r[group] == s for r in rows)]
@@ -404,7 +406,7 @@ def paired_difference_plot(
         ticks = [0.0] + [s * 10.0**k for k in range(-2, 3) for s in (-1.0, 1.0)
                          if lo_x <= s * 10.0**k <= hi_x]  # fmt: skip
         ax.set_xticks(sorted(ticks), [f"{t:+g}" if t else "0" for t in sorted(ticks)], fontsize=7)
-        ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} (°/s)",
+        ax.set_xlabel(f"paired Δ {rows[0]['metric']} vs {ref.get('label', ref['entry']) if ref else 'reference'} ({unit})",
                       fontsize=8)  # fmt: skip
         ax.set_title(sev)
         ax.grid(alpha=0.3)
