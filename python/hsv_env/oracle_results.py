@@ -191,6 +191,24 @@ def make(
     return doc
 
 
+#: The planner settings that act only while a surface is faulty (the truth says it is stuck, or
+#: weaker than ``weak_effectiveness``): on a suite without faults they change no action.
+FAULT_SETTINGS = ("stuck_blocks", "weak_effectiveness")
+
+
+def acting_settings(settings: dict[str, Any], suite: dict[str, Any]) -> dict[str, Any]:
+    """The planner ``settings`` that act on ``suite``'s episodes: all of them, or, when no
+    episode has a fault, all but :data:`FAULT_SETTINGS` (so that results flown before a change
+    of those still stand for a suite they cannot touch)."""
+    faulty = any(
+        (e.get("options", {}).get("fault") or {}).get("kind", "none") != "none"
+        for e in suite["episodes"]
+    )
+    return (
+        dict(settings) if faulty else {k: v for k, v in settings.items() if k not in FAULT_SETTINGS}
+    )
+
+
 #: Seeds of the planner's tuning episodes: fault kind j, episode k uses seed
 #: ``TUNING_SEED_BASE + 1000·j + k`` (tuning seeds, disjoint from every shipped suite and from
 #: the faults grid's).
@@ -234,6 +252,6 @@ def compare_settings(suite: dict[str, Any], variants: list[dict[str, Any]]) -> l
 
 
 __all__ = [
-    "DEFAULT_CHUNK", "FORMAT", "TUNING_SEED_BASE", "compare_settings", "tuning_suite", "document", "episode_digest", "fly", "load", "make", "path_of",
+    "DEFAULT_CHUNK", "FAULT_SETTINGS", "FORMAT", "TUNING_SEED_BASE", "acting_settings", "compare_settings", "tuning_suite", "document", "episode_digest", "fly", "load", "make", "path_of",
     "read", "suite_digest",
 ]  # fmt: skip

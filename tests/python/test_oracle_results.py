@@ -21,7 +21,10 @@ def test_results_file_covers_the_suite_and_refly_matches(name: str) -> None:
     assert doc["physics_version"] == _core.PHYSICS_VERSION
     assert doc["suite_sha256"] == oracle_results.suite_digest(suite)
     assert doc["command"].startswith("python -m hsv_env.oracle")
-    assert doc["planner"] == controllers.Oracle().settings()
+    # the settings that act on these episodes are today's (a fault-only setting changed since
+    # cannot touch a suite without faults; the flights below check it)
+    acting = oracle_results.acting_settings
+    assert acting(doc["planner"], suite) == acting(controllers.Oracle().settings(), suite)
     loaded = oracle_results.load(suite)
     assert loaded is not None and len(loaded) == len(suite["episodes"])
     # two episodes per group (the first and the last), flown again
