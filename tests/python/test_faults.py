@@ -391,3 +391,29 @@ def test_episode_results_and_the_bench_name_the_fault_and_delay(tmp_path):
     for title in ("Per fault kind", "Per faulty surface", "Per transport delay"):
         assert f"**{title}" in paired
     assert "| pairs |" in paired and "Δ q [95 % CI]" in paired
+
+
+def test_faults_success_block_by_hand():
+    """The faults bench's success-first block (docs/faults.md): per kind with its Wilson
+    interval, per delay in percent, the oracle marked as the floor."""
+    from hsv_env import statistics as st
+    from hsv_env.cli.bench import fault_success_markdown
+    from hsv_env.evaluation import EpisodeResult
+
+    def res(i, kind, delay, ok):
+        return EpisodeResult(id=f"e{i}", severity="mild", success=ok, steps=1000,
+                             termination_reason=None if ok else "beta_out_of_range", metrics={},
+                             fault_kind=kind, fault_surface="left_elevon", delay=delay)  # fmt: skip
+
+    tsmc = [res(0, "none", 0, True), res(1, "stuck", 0, False), res(2, "stuck", 2, True),
+            res(3, "stuck", 2, True)]  # fmt: skip
+    oracle = [res(k, r.fault_kind, r.delay, True) for k, r in enumerate(tsmc)]
+    md = fault_success_markdown({"tsmc": tsmc, "oracle": oracle})
+    lo, hi = st.wilson_ci(2, 3)
+    assert (
+        f"| TSMC | 100.0 [{100 * st.wilson_ci(1, 1)[0]:.1f}, 100.0] | {200 / 3:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] |"
+        in md
+    )
+    assert "| entry | 0 (0 ms) | 2 (20 ms) |" in md
+    assert "| TSMC | 50.0 | 100.0 |" in md
+    assert "| oracle (planner, privileged) (floor, not ranked) | 100.0 | 100.0 |" in md
