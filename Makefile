@@ -87,7 +87,7 @@ wheel-test: wheel
 	HSV_WHEEL_DIR=$(WHEEL_DIR) $(VENV)/bin/pytest -q tests/wheel
 
 bench: $(BENCH_STAMP)
-	@echo "make bench: the public suite (1000 episodes per entry), then ideal and faults"
+	@echo "make bench: the public suite (1000 episodes per entry), then ideal, faults, attitude and attitude_faults"
 	$(VPY) -m hsv_env.bench --out bench_out
 	$(VPY) -m hsv_env.bench --suite ideal --out bench_out/ideal
 	$(VPY) -m hsv_env.bench --suite faults --out bench_out/faults
