@@ -21,6 +21,7 @@ nav:
   - Controllers: controllers.md
   - Learned controllers: learned.md
   - Performance: performance.md
+  - Performance history: performance-history.md
   - Faults and delay: faults.md
   - Attitude task: attitude.md
   - Campaigns: campaigns.md

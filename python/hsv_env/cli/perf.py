@@ -107,7 +107,7 @@ TARGET_SUB_ENVS = 256
 #: The speed targets of docs/benchmark.md §5 that ``perf`` checks its figures against.
 TARGETS: dict[str, float] = {
     "single_over_pendulum": 2.0,  # single env via gym.make / Pendulum-v1
-    "vector_64_over_cartpole_64": 1.2,  # vector env x64 / CartPoleVectorEnv x64 (moonshot 2)
+    "vector_64_over_cartpole_64": 1.2,  # vector env x64 / CartPoleVectorEnv x64 (stretch target)
     "vector_256_steps_per_s": 3e6,  # env-steps/s on 2 cores
     "speedup_256_one_to_two_threads": 1.8,
 }
@@ -296,7 +296,7 @@ def table_lines(res: dict[str, Any]) -> list[str]:
         rows.append(
             f"| ratio HSVCentroid vector / CartPoleVectorEnv at {anchor_n} | "
             f"{vec[anchor_n] / cartpole:.2f} | "
-            f"{_verdict(vec[anchor_n] / cartpole, t['vector_64_over_cartpole_64'])} (moonshot 2) |"
+            f"{_verdict(vec[anchor_n] / cartpole, t['vector_64_over_cartpole_64'])} (stretch target) |"
         )
     rows.append(
         f"| vector env, {anchor_n} sub-envs, info='minimal' | {minimal:,.0f} env-steps/s, "
