@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[2]
 #: page -> the figures it must show (a figure where a reader would rather look than read)
 FIGURES = {
     "env.md": ("corridor.png", "fault_episode.png"),
-    "faults.md": ("fault_episode.png",),
+    "faults.md": ("fault_episode.png", "faults_profile.png"),
+    "benchmark.md": ("faults_profile.png",),
     "results.md": ("performance_profile.png", "paired_difference.png", "rms_boxplot.png"),
 }
 COMMAND = re.compile(r"`(python -m hsv_env\.[a-z_]+[^`]*|make bench)`")
