@@ -198,7 +198,7 @@ FAULT_SETTINGS = ("stuck_blocks", "weak_effectiveness")
 
 def acting_settings(settings: dict[str, Any], suite: dict[str, Any]) -> dict[str, Any]:
     """The planner ``settings`` that act on ``suite``'s episodes: all of them, or, when no
-    episode has a fault, all but :data:`FAULT_SETTINGS` (so that results flown before a change
+    episode has a fault, all but ``FAULT_SETTINGS`` (so that results flown before a change
     of those still stand for a suite they cannot touch)."""
     faulty = any(
         (e.get("options", {}).get("fault") or {}).get("kind", "none") != "none"
