@@ -239,14 +239,19 @@ def build_tracking_figure(
             f"fault onset t_f = {t_f:.2f} s", xy=(t_f, 1.0), xycoords=("data", "axes fraction"),
             xytext=(3, -10), textcoords="offset points", fontsize=8, color="tab:red",
         )  # fmt: skip
-    axes[0, 0].legend(fontsize=7, loc="lower left")
+    # one legend above the panels (as many entries as a bench has, none over a curve)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    top = 0.995 - 0.02 * (title.count("\n") + 1)  # below the title's lines
+    fig.legend(handles, labels, loc="upper center", ncol=min(len(labels), 7), fontsize=8,
+               bbox_to_anchor=(0.5, top), frameon=False)  # fmt: skip
     for ax in axes[3, :2]:
         ax.set_xlabel("t (s)")
     ax_blank.set_xlabel("")
     surf_axes[2].set_xlabel("t (s)")
     surf_axes[2].xaxis.set_tick_params(labelbottom=True)
-    fig.suptitle(title)
-    fig.tight_layout()
+    fig.suptitle(title, y=0.995, va="top")
+    rows = -(-len(labels) // 7)
+    fig.tight_layout(rect=(0, 0, 1, top - 0.016 * rows - 0.005))
     return fig
 
 

@@ -94,7 +94,6 @@ def test_cli_entry_and_bad_grid(tmp_path):
     r = subprocess.run([sys.executable, "-m", "hsv_env.train.tune", "--help"], capture_output=True,
                        text=True, timeout=120)  # fmt: skip
     assert r.returncode == 0 and "--grid" in r.stdout and "--seeds" in r.stdout
-    with pytest.raises(SystemExit) as e:
-        tune_main(["--grid", '{"ppo.learning_rate": 3}', "--out", str(tmp_path / "bad")])
-    assert e.value.code == 2
+    # a bad grid is a user error like any other: one line, status 2, nothing written
+    assert tune_main(["--grid", '{"ppo.learning_rate": 3}', "--out", str(tmp_path / "bad")]) == 2
     assert not (tmp_path / "bad").exists()
