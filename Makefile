@@ -87,6 +87,8 @@ wheel-test: wheel
 	HSV_WHEEL_DIR=$(WHEEL_DIR) $(VENV)/bin/pytest -q tests/wheel
 
 bench: $(BENCH_STAMP)
+	@echo "make bench: rebuilding the extension if the Rust sources changed"
+	$(PIP) install -q --no-deps --no-build-isolation -e .
 	@echo "make bench: the public suite (1000 episodes per entry), then ideal and faults"
 	$(VPY) -m hsv_env.bench --out bench_out
 	$(VPY) -m hsv_env.bench --suite ideal --out bench_out/ideal
