@@ -108,7 +108,8 @@ def test_every_policy_kind_acts_as_sb3_predicts(kind, activation):
         y[:, 1::4] = 1e6
         assert np.array_equal(net.predict(y)[0], a)
     ref = net.reference()
-    assert np.abs(ref.predict(x, deterministic=True)[0] - b).max() == 0.0
+    # two torch paths: their kernels (and roundings) may follow the CPU kind, so to a tolerance
+    assert np.abs(ref.predict(x, deterministic=True)[0] - b).max() <= TORCH_TOLERANCE
 
 
 def test_sampling_is_refused_and_shapes_are_checked():
