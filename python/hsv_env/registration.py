@@ -21,20 +21,20 @@ FAULTS_ENV_KWARGS: dict = dict(_core.FAULTS_ENV_KWARGS)
 
 
 def register() -> None:
-    """Registers both ids (once): the same entry points, the faults id with its keywords."""
-    for env_id, kwargs in ((ENV_ID, {}), (FAULTS_ENV_ID, FAULTS_ENV_KWARGS)):
+    """Registers every id (once): id, env and vector-env classes, episode length, keywords."""
+    specs: tuple[tuple[str, str, str, int, dict], ...] = (
+        (ENV_ID, "HSVCentroidEnv", "HSVCentroidVectorEnv", _core.MAX_EPISODE_STEPS, {}),
+        (FAULTS_ENV_ID, "HSVCentroidEnv", "HSVCentroidVectorEnv", _core.MAX_EPISODE_STEPS,
+         FAULTS_ENV_KWARGS),
+        (ATTITUDE_ENV_ID, "HSVCentroidAttitudeEnv", "HSVCentroidAttitudeVectorEnv",
+         _core.ATTITUDE_EPISODE_STEPS, {}),
+    )  # fmt: skip
+    for env_id, env_class, vector_class, steps, kwargs in specs:
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,
-                entry_point="hsv_env.envs:HSVCentroidEnv",
-                vector_entry_point="hsv_env.vector:HSVCentroidVectorEnv",
-                max_episode_steps=_core.MAX_EPISODE_STEPS,
+                entry_point=f"hsv_env.envs:{env_class}",
+                vector_entry_point=f"hsv_env.vector:{vector_class}",
+                max_episode_steps=steps,
                 kwargs=dict(kwargs),
             )
-    if ATTITUDE_ENV_ID not in gym.registry:
-        gym.register(
-            id=ATTITUDE_ENV_ID,
-            entry_point="hsv_env.envs:HSVCentroidAttitudeEnv",
-            vector_entry_point="hsv_env.vector:HSVCentroidAttitudeVectorEnv",
-            max_episode_steps=_core.ATTITUDE_EPISODE_STEPS,
-        )
