@@ -29,8 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-#: The learning algorithms a configuration may name.
-ALGORITHMS = ("ppo", "sac")
+#: The learning algorithms a configuration may name: ``dagger`` distils the oracle into a PPO
+#: network ([`hsv_env.train.distill`][hsv_env.train.distill]; its ``distill`` section).
+ALGORITHMS = ("ppo", "sac", "dagger")
 #: The activations of ``policy.activation``.
 ACTIVATIONS = ("tanh", "relu")
 #: The env ids a configuration may train on (``env_id``): the task, and the task with the
@@ -234,6 +235,61 @@ class NetworkConfig:
 
 
 @dataclass(frozen=True)
+class DistillConfig:
+    """Distillation of the oracle by DAgger (``distill`` section; ``algorithm: dagger``).
+
+    ``total_timesteps`` environment steps are split evenly over ``iterations``; in iteration
+    i the teacher's action is applied with probability ``beta_decay``^i per step (i = 0 is
+    behaviour cloning), the student's otherwise, and the teacher labels every visited state."""
+
+    #: Planner settings of the teacher (``_core.PLANNER_KEYS``; empty: the oracle's defaults).
+    teacher: dict[str, Any] = field(default_factory=dict)
+    #: DAgger iterations (data collection, then a fit on everything collected so far).
+    iterations: int = 6
+    #: β_i = beta_decay^i: the probability that the teacher's action is the one applied.
+    beta_decay: float = 0.5
+    #: Passes over the aggregated data set at each fit.
+    epochs: int = 8
+    #: Samples per gradient step.
+    batch_size: int = 2048
+    #: Adam's learning rate of the fits.
+    learning_rate: float = 1e-3
+    #: PPO environment steps after the distillation, from the distilled weights (0: none).
+    fine_tune_steps: int = 0
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "distill") -> DistillConfig:
+        d = _mapping(where, data)
+        _known(where, d, cls)
+        teacher = _mapping(f"{where}.teacher", d.get("teacher") or {})
+        if teacher:
+            from hsv_env import _core
+
+            try:
+                _core.Planner(teacher)
+            except Exception as e:  # the core's one-line message, with the key's path
+                raise ValueError(f"{where}.teacher: {e}") from None
+        decay = _float(f"{where}.beta_decay", d.get("beta_decay", 0.5))
+        if not 0.0 <= decay <= 1.0:
+            raise ValueError(f"{where}.beta_decay: must be in [0, 1], got {decay}")
+        lr = _float(f"{where}.learning_rate", d.get("learning_rate", 1e-3))
+        if not 0.0 < lr <= 1.0:
+            raise ValueError(f"{where}.learning_rate: must be in (0, 1], got {lr}")
+        _number(f"{where}.iterations", d.get("iterations", 6), 1, 1000, integer=True)
+        _number(f"{where}.epochs", d.get("epochs", 8), 1, 1000, integer=True)
+        _number(f"{where}.batch_size", d.get("batch_size", 2048), 2, 2**20, integer=True)
+        return cls(
+            teacher=teacher,
+            iterations=_int(f"{where}.iterations", d.get("iterations", 6), lo=1),
+            beta_decay=decay,
+            epochs=_int(f"{where}.epochs", d.get("epochs", 8), lo=1),
+            batch_size=_int(f"{where}.batch_size", d.get("batch_size", 2048), lo=2),
+            learning_rate=lr,
+            fine_tune_steps=_int(f"{where}.fine_tune_steps", d.get("fine_tune_steps", 0)),
+        )
+
+
+@dataclass(frozen=True)
 class OversampleConfig:
     """Start a ``fraction`` of the training episodes at an altitude drawn from ``altitude``."""
 
@@ -375,6 +431,8 @@ class TrainConfig:
     oversample: OversampleConfig | None = None
     #: Stages of the training distribution, by environment step (the Rust batch only).
     curriculum: tuple[CurriculumStage, ...] = ()
+    #: The distillation of ``algorithm: dagger`` (None for PPO and SAC).
+    distill: DistillConfig | None = None
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "config") -> TrainConfig:
@@ -411,6 +469,17 @@ class TrainConfig:
                 f"transitions per rollout, more than {MAX_ROLLOUT}"
             )
         oversample = OversampleConfig.from_dict(over, f"{where}: oversample") if over else None
+        if d.get("distill") is not None and algo != "dagger":
+            raise ValueError(f"{where}: distill: only with algorithm: dagger, not {algo}")
+        distill = (
+            DistillConfig.from_dict(d.get("distill") or {}, f"{where}: distill")
+            if algo == "dagger"
+            else None
+        )
+        if distill is not None and (over or curriculum):
+            raise ValueError(
+                f"{where}: distill: flies the Rust batch without oversample or curriculum"
+            )
         if oversample is not None:
             _check_band(f"{where}: oversample.altitude", env.get("conditions"), oversample.altitude)
         return cls(
@@ -438,6 +507,7 @@ class TrainConfig:
             ),
             oversample=oversample,
             curriculum=curriculum,
+            distill=distill,
         )
 
     def env_kwargs(self) -> dict[str, Any]:

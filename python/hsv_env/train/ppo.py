@@ -73,9 +73,13 @@ def check_config(cfg: dict[str, Any]) -> None:
     from hsv_env import _core
     from hsv_env.policies.pipeline import feature_config, residual_config
 
+    from .config import ALGORITHMS
+
     algo = str(cfg.get("algorithm", "ppo")).lower()
-    if algo not in ("ppo", "sac"):
-        raise ValueError(f"algorithm: {cfg.get('algorithm')!r} is not one of ppo, sac")
+    if algo not in ALGORITHMS:
+        raise ValueError(
+            f"algorithm: {cfg.get('algorithm')!r} is not one of {', '.join(ALGORITHMS)}"
+        )
     _int(cfg, "seed", 0, 2**32 - 1)
     _int(cfg, "num_envs", 1, _core.MAX_BATCH_SIZE)
     _int(cfg, "total_timesteps", 1, 10**12)
@@ -221,6 +225,11 @@ def policy_config(cfg: TrainConfig) -> dict[str, Any]:
     }
 
 
+def acting_algorithm(cfg: TrainConfig) -> str:
+    """The SB3 model that acts: SAC's, or PPO's (also the network a ``dagger`` run distils)."""
+    return "sac" if cfg.algorithm == "sac" else "ppo"
+
+
 def save_model(model: Any, vecnorm: Any, cfg: TrainConfig, path: Path) -> None:
     """Saves ``path`` (.zip) with its sidecar ``<stem>.policy.json`` and ``<stem>_vecnormalize.json``."""
     from hsv_env.policies import SIDECAR_SUFFIX, policy_entry
@@ -228,7 +237,7 @@ def save_model(model: Any, vecnorm: Any, cfg: TrainConfig, path: Path) -> None:
 
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
-    entry = policy_entry(cfg.algorithm, policy_config(cfg), vecnorm, model)
+    entry = policy_entry(acting_algorithm(cfg), policy_config(cfg), vecnorm, model)
     path.with_name(path.stem + SIDECAR_SUFFIX).write_text(json.dumps(entry))
     if vecnorm is not None:
         vn.save(vecnorm, path.with_name(path.stem + vn.SUFFIX))
@@ -246,7 +255,7 @@ def evaluate_model(
     from hsv_env import evaluation as ev
     from hsv_env.policies import LearnedPolicy, policy_entry
 
-    entry = policy_entry(cfg.algorithm, policy_config(cfg), vecnorm)
+    entry = policy_entry(acting_algorithm(cfg), policy_config(cfg), vecnorm)
     policy = LearnedPolicy(
         model, entry["policy_config"], entry["obs_norm"], algorithm=entry["algorithm"]
     )
@@ -284,7 +293,7 @@ def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | 
 
     from hsv_env.policies.pipeline import feature_config
 
-    algo = cfg.algorithm
+    algo = acting_algorithm(cfg)
     pol = cfg.policy
     act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[pol.activation]
     policy_kwargs: dict[str, Any] = {"net_arch": list(pol.net_arch), "activation_fn": act}
@@ -462,8 +471,14 @@ def _run(
     cb._evaluate()  # step 0: the untrained policy (for a residual, its base controller)
     curriculum.update(0)  # a stage at timestep 0 sets the first episodes' distribution
     interrupted = False
+    distilled: dict[str, Any] | None = None
     try:
-        model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
+        if cfg.algorithm == "dagger":
+            from .distill import learn as distill
+
+            distilled = distill(model, env, piped, venv, cfg, cb)
+        else:
+            model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
     except KeyboardInterrupt:  # Ctrl-C: keep what was learnt, then stop (raised again below)
         interrupted = True
     wall = time.perf_counter() - t_start
@@ -497,6 +512,7 @@ def _run(
         },  # fmt: skip
         "best": {k: v for k, v in best.items() if k != "score"},
         "learning_curve": curve,
+        **({"distillation": distilled} if distilled is not None else {}),
         "versions": {
             "hsv_env": hsv_env.__version__,
             "stable_baselines3": stable_baselines3.__version__,
@@ -506,6 +522,7 @@ def _run(
             "python": platform.python_version(),
         },  # fmt: skip
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "cpu": _cpu_model(),
         "command": run_command(sys.argv),
     }
     (out / "metadata.json").write_text(json.dumps(meta, indent=2, default=str))
@@ -514,6 +531,12 @@ def _run(
     if export:
         export_policy(out, export if isinstance(export, str) else "ppo")
     return meta
+
+
+def _cpu_model() -> str:
+    from hsv_env.evaluation import cpu_model
+
+    return cpu_model()
 
 
 def run_command(argv: list[str]) -> str:
