@@ -215,8 +215,13 @@ def learn(model: Any, env: Any, piped: Any, venv: Any, cfg: Any, callback: Any) 
             x = vecnorm.normalize_obs(x).astype(np.float32)
         loss = fit(model, x, data.y[: data.n], dc.epochs, dc.batch_size, dc.learning_rate, rng)
         fit_s += time.perf_counter() - t0
-        iterations.append({"iteration": i, "beta": beta, "labels": data.n, "loss": loss})
-        print(f"[dagger] iteration {i} beta={beta:.3f} labels={data.n} loss={loss:.5f}", flush=True)
+        # the labels' variance about their mean: the loss of the best constant student
+        spread = float(np.mean(np.var(data.y[: data.n], axis=0)))
+        iterations.append(
+            {"iteration": i, "beta": beta, "labels": data.n, "loss": loss, "label_var": spread}
+        )
+        print(f"[dagger] iteration {i} beta={beta:.3f} labels={data.n} loss={loss:.5f} "
+              f"label variance={spread:.5f}", flush=True)  # fmt: skip
         callback._evaluate()
         model.logger.record("distill/loss", loss)
         model.logger.dump(model.num_timesteps)
