@@ -25,6 +25,7 @@ import numpy as np
 
 from . import _core
 from .errors import InvalidInputError
+from .observation import PREVIOUS_ACTION
 
 #: Controller names, in the order of the Rust core's ``CONTROLLER_NAMES`` (the one source).
 NAMES: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
@@ -152,6 +153,24 @@ class INDI(SlidingModeController):
 
     def __init__(self, preset: str = DEFAULT_PRESET, **gains: float) -> None:
         super().__init__(None, preset, **gains)
+
+
+class TrimHold:
+    """The zero-input reference: holds the trim deflection of the reset observation."""
+
+    stateless = False
+
+    def __init__(self) -> None:
+        self._a: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._a = None
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs)
+        if self._a is None:
+            self._a = o[..., PREVIOUS_ACTION].astype(np.float64).copy()
+        return self._a
 
 
 #: Name of the oracle floor, the planner with privileged information (not ranked).
@@ -384,5 +403,5 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: Any) -> Any:
 
 __all__ = [
     "INDI", "MAKE_NAMES", "NAMES", "TWO_LOOP_NAMES", "ORACLE", "Oracle", "PRESETS", "TSMC_ORACLE", "TSMCOracle", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO",
-    "BatchController", "SlidingModeController", "make",
+    "BatchController", "SlidingModeController", "TrimHold", "make",
 ]  # fmt: skip

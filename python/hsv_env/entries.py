@@ -11,14 +11,31 @@ table, never ranked.
 
 from __future__ import annotations
 
+import importlib
+import inspect
+import os
+import re
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-from . import _core
+from . import _core, controllers
+from .errors import InvalidInputError
+from .policies import PACKAGED, VARIANTS, load, variant
 
-#: Learned entries: shipped policies and their packaged variants (``hsv_env.policies``).
-LEARNED: tuple[str, ...] = ("ppo", "ppo_residual", "ppo_residual_small", "ppo_residual_faults")
+
+def _learned_names() -> tuple[str, ...]:
+    """The packaged policies (`hsv_env.policies.PACKAGED`), each followed by the packaged
+    variants that fly its weights (`hsv_env.policies.VARIANTS`)."""
+    bases = {v: variant(v)["policy"] for v in VARIANTS}
+    return tuple(n for p in PACKAGED for n in (p, *(v for v, b in bases.items() if b == p)))
+
+
+#: Learned entries: shipped policies and their packaged variants (``hsv_env.policies``); they
+#: need the ``train`` extra.
+LEARNED: tuple[str, ...] = _learned_names()
 #: Sliding-mode entries, in the core's order.
 SLIDING_MODE: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
 #: The oracle floor: the planner with privileged information.
@@ -61,8 +78,6 @@ class Entry:
 
 def _learned(name: str) -> Callable[[str, str | None], Any]:
     def build(preset: str, policy: str | None) -> Any:
-        from .policies import load
-
         return load(policy if name == "ppo" and policy is not None else name)
 
     return build
@@ -70,29 +85,21 @@ def _learned(name: str) -> Callable[[str, str | None], Any]:
 
 def _sliding(name: str) -> Callable[[str, str | None], Any]:
     def build(preset: str, policy: str | None) -> Any:
-        from . import controllers
-
         return controllers.make(name, preset=preset)
 
     return build
 
 
 def _oracle(preset: str, policy: str | None) -> Any:
-    from .controllers import Oracle
-
-    return Oracle()
+    return controllers.Oracle()
 
 
 def _tsmc_oracle(preset: str, policy: str | None) -> Any:
-    from .controllers import TSMCOracle
-
-    return TSMCOracle(preset=preset)
+    return controllers.TSMCOracle(preset=preset)
 
 
 def _trim_hold(preset: str, policy: str | None) -> Any:
-    from .evaluation import TrimHold
-
-    return TrimHold()
+    return controllers.TrimHold()
 
 
 #: Every entry, in table order: learned, sliding-mode, trim hold, TSMC on the true model, then
@@ -132,8 +139,6 @@ def make(name: str, preset: str = "realistic", policy: str | None = None) -> Any
     entry's run dir, model or packaged name), of the rate task or the attitude task."""
     entry = ENTRIES.get(name) or ATTITUDE_ENTRIES.get(name)
     if entry is None:
-        from .errors import InvalidInputError
-
         raise InvalidInputError(
             f"entry: {name!r} is not one of {', '.join(NAMES + ATTITUDE_NAMES)}"
         )
@@ -146,13 +151,6 @@ def label(name: str) -> str:
 
 def _imported(spec: str) -> Any:
     """The object ``module:attr`` names (a class: its no-argument instance)."""
-    import importlib
-    import inspect
-    import os
-    import sys
-
-    from .errors import InvalidInputError
-
     module, _, attr = spec.partition(":")
     try:
         try:
@@ -179,9 +177,6 @@ def _imported(spec: str) -> Any:
 
 def is_import_spec(spec: str) -> bool:
     """Whether ``spec`` reads ``module:callable`` (dotted names on both sides, no path)."""
-    import re
-    from pathlib import Path
-
     ident = r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*"
     return re.fullmatch(f"{ident}:{ident}", spec) is not None and not Path(spec).exists()
 
@@ -191,13 +186,9 @@ def resolve(spec: Any, preset: str = "realistic") -> Any:
     `NAMES` (sliding-mode gains of ``preset``); ``"module:callable"``, the object that
     names, imported (a class: its no-argument instance); else a training run directory, a model
     ``.zip`` with its sidecar or a packaged policy name ([`hsv_env.policies.load`][hsv_env.policies.load])."""
-    from pathlib import Path
-
     if callable(spec) and not isinstance(spec, (str, Path)):
         return spec
     if not isinstance(spec, (str, Path)):
-        from .errors import InvalidInputError
-
         raise InvalidInputError(
             f"policy: expected a callable, an entry name, 'module:callable' or a path, got {spec!r}"
         )
@@ -206,6 +197,4 @@ def resolve(spec: Any, preset: str = "realistic") -> Any:
         return make(text, preset)
     if is_import_spec(text):
         return _imported(text)
-    from .policies import load
-
     return load(text)

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .controllers import TrimHold as TrimHold  # re-exported: the zero-input reference
 from .envs import HSVCentroidEnv
 from .errors import InvalidInputError
 from .files import read_text
@@ -722,24 +723,6 @@ def write_tracking_csv(histories: Mapping[str, Any], path: str | Path) -> None:
         w = csv.writer(f)
         w.writerow(TRACKING_COLUMNS)
         w.writerows(tracking_rows(histories))
-
-
-class TrimHold:
-    """The zero-input reference: holds the trim deflection of the reset observation."""
-
-    stateless = False
-
-    def __init__(self) -> None:
-        self._a: np.ndarray | None = None
-
-    def reset(self) -> None:
-        self._a = None
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        o = np.asarray(obs)
-        if self._a is None:
-            self._a = o[..., PREVIOUS_ACTION].astype(np.float64).copy()
-        return self._a
 
 
 # --------------------------------------------------------------------------- one call to compare

@@ -54,10 +54,11 @@ import numpy as np
 
 from . import _core
 from . import evaluation as ev
+from .entries import LEARNED, NAMES, make
 from .errors import InvalidInputError
 from .figures import LABELS
 from .files import open_regular, read_text, regular_file, write_target, write_text
-from .policies import CONTROLLERS, LEARNED, make_policy
+from .policies import load
 
 #: Condition sets (docs/benchmark.md §2), from the core.
 CONDITIONS: tuple[str, ...] = tuple(_core.CONDITIONS)
@@ -122,10 +123,8 @@ class CampaignSpec:
         for c in self.controllers:
             if c == POLICY_ENTRY and self.policy is not None:
                 continue
-            if c not in CONTROLLERS:
-                raise InvalidInputError(
-                    f"controllers: {c!r} is not one of {', '.join(CONTROLLERS)}"
-                )
+            if c not in NAMES:
+                raise InvalidInputError(f"controllers: {c!r} is not one of {', '.join(NAMES)}")
         if len(set(self.controllers)) != len(self.controllers):
             raise InvalidInputError(f"controllers: duplicate in {', '.join(self.controllers)}")
         if not self.severities:
@@ -270,11 +269,9 @@ def _policy(name: str, policy_path: str | None) -> Any:
     if name == POLICY_ENTRY:
         if policy_path is None:
             raise InvalidInputError(f"controllers: {POLICY_ENTRY!r} needs a policy path")
-        from .policies import load
-
         policy = load(policy_path)
     else:
-        policy = make_policy(name, None)
+        policy = make(name)
     if name in LEARNED or name == POLICY_ENTRY:
         import torch
 

@@ -18,6 +18,7 @@ import pytest
 ray = pytest.importorskip("ray")
 pytest.importorskip("pyarrow")
 
+from hsv_env import entries  # noqa: E402
 from hsv_env import evaluation as ev  # noqa: E402
 from hsv_env import monte_carlo as cp  # noqa: E402
 from hsv_env.cli.campaign import main as campaign_main  # noqa: E402
@@ -342,9 +343,7 @@ def test_suite_campaign_flies_the_suites_episodes(tmp_path):
                     suite="faults")  # fmt: skip
     rows = cp.load_results(out).to_pylist()
     suite = ev.load_suite("faults")
-    direct = ev.run_suite(
-        cp.make_policy("tsmc", None), {**suite, "episodes": suite["episodes"][:8]}
-    )
+    direct = ev.run_suite(entries.make("tsmc"), {**suite, "episodes": suite["episodes"][:8]})
     for r, d, ep in zip(rows, direct, suite["episodes"][:8], strict=True):
         assert json.loads(r["options"]) == ep["options"] and r["severity"] == ep["severity"]
         assert r["rms_after_onset"] == d.metrics["rms_after_onset"] and r["success"] == d.success

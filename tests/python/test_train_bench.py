@@ -229,10 +229,10 @@ def test_bench_cli_two_episode_suite(tmp_path):
         assert (out / f).exists(), f
     rows = json.loads((out / "results.json").read_text())
     names = {row["controller"] for row in rows}
+    from hsv_env.entries import NAMES
     from hsv_env.figures import LABELS
-    from hsv_env.policies import CONTROLLERS
 
-    assert names == {LABELS[c] for c in CONTROLLERS}
+    assert names == {LABELS[c] for c in NAMES}
     assert {"PPO", "PPO residual", "PPO residual (small authority)", "PPO residual (faults)",
             "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "INDI", "trim hold",
             "MPC (nominal model)", "TSMC, true model (privileged)",

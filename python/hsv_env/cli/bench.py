@@ -77,12 +77,6 @@ from ._common import (
 
 #: Every entry of the registry, in table order (the oracle last).
 ALL_CONTROLLERS = entries.NAMES
-CHOICES = ALL_CONTROLLERS
-
-
-def make_policy(name: str, policy_path: str | None = None, preset: str = "realistic") -> Any:
-    """The policy of a bench entry (sliding-mode controllers with the gain ``preset``)."""
-    return entries.make(name, preset, policy_path)
 
 
 def _env_kwargs(text: str | None) -> dict[str, Any]:
@@ -308,7 +302,7 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="HSVCentroid-v0 keywords as a JSON object, e.g. '{\"observe_shift\": true}' (default: none)")  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
-                   help=f"controllers to evaluate, any of {', '.join(CHOICES)}, space- or comma-separated "
+                   help=f"controllers to evaluate, any of {', '.join(ALL_CONTROLLERS)}, space- or comma-separated "
                         f"(default: {' '.join(ALL_CONTROLLERS)}; the learned ones are skipped with a "
                         "note when the train extra is missing)")  # fmt: skip
     p.add_argument("--reference", default=entries.REFERENCE, metavar="NAME",
@@ -374,7 +368,9 @@ def _main(argv: list[str] | None = None) -> int:
     )
     texts = marked_files(a.update_readme, blocks)
     controllers = (
-        names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
+        names(a.controllers, "--controllers", ALL_CONTROLLERS)
+        if a.controllers
+        else list(ALL_CONTROLLERS)
     )
     for path in a.policy:
         if path in entries.NAMES:
@@ -383,9 +379,7 @@ def _main(argv: list[str] | None = None) -> int:
     def build(name: str) -> Any:
         """The entry ``name``: one of the registry's, or a ``--policy`` path."""
         return (
-            make_policy(name, None, preset)
-            if name in entries.NAMES
-            else entries.resolve(name, preset)
+            entries.make(name, preset) if name in entries.NAMES else entries.resolve(name, preset)
         )
 
     if a.reference not in entries.NAMES:
@@ -563,7 +557,7 @@ def _main(argv: list[str] | None = None) -> int:
 # ``bench-attitude-faults``) markers of FILE.
 
 #: What the attitude suites may fly: the two-loop entries and the oracle (by name only).
-ATTITUDE_CHOICES: tuple[str, ...] = (*ATTITUDE_NAMES, ATTITUDE_PLANNER, entries.ORACLE)
+ATTITUDE_ALL_CONTROLLERS: tuple[str, ...] = (*ATTITUDE_NAMES, ATTITUDE_PLANNER, entries.ORACLE)
 #: The combined metric and its axes (docs/attitude.md).
 ATTITUDE_METRIC = "angle_rms_after_onset"
 ATTITUDE_AXES: tuple[str, ...] = tuple(f"{ATTITUDE_METRIC}_{a}" for a in ("alpha", "beta", "mu"))
@@ -640,7 +634,7 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
     block = "bench-attitude-faults" if faults else "bench-attitude"
     texts = marked_files(a.update_readme, (block,))
     controllers = (
-        names(a.controllers, "--controllers", ATTITUDE_CHOICES)
+        names(a.controllers, "--controllers", ATTITUDE_ALL_CONTROLLERS)
         if a.controllers
         else list(ATTITUDE_NAMES)
     )

@@ -11,10 +11,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..entries import NAMES
 from ..errors import InvalidInputError
 from ..monte_carlo import (
     CONDITIONS,
-    CONTROLLERS,
     DEFAULT_BATCH,
     DEFAULT_CHUNK,
     ENV_IDS,
@@ -39,7 +39,7 @@ def _main(argv: list[str] | None = None) -> int:
     p = ArgumentParser(prog="python -m hsv_env.campaign", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=["tsmc", "tsmc_smdo", "ppo"], metavar="NAME",
-                   help=f"controllers to fly, any of {', '.join(CONTROLLERS)} (space- or comma-separated)")  # fmt: skip
+                   help=f"controllers to fly, any of {', '.join(NAMES)} (space- or comma-separated)")  # fmt: skip
     p.add_argument("--episodes", type=int, default=1000, metavar="N",
                    help="episodes per controller (the same episodes for every controller)")  # fmt: skip
     p.add_argument("--severity", nargs="+", default=["all"], metavar="NAME",
@@ -80,7 +80,7 @@ def _main(argv: list[str] | None = None) -> int:
         "--repeats", type=int, default=3, metavar="N", help="with --throughput: runs per figure"
     )
     a = p.parse_args(argv)
-    a.controllers = names(a.controllers, "--controllers", CONTROLLERS)
+    a.controllers = names(a.controllers, "--controllers", NAMES)
     a.severity = names(a.severity, "--severity")
     bounded(a.repeats, "--repeats", 1, 100)
     if a.workers is not None:

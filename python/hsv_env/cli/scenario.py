@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 
 from .. import evaluation as ev
+from ..entries import LEARNED, NAMES, make
 from ..errors import HSVError
-from ..policies import CONTROLLERS, LEARNED, make_policy
 from ._common import (
     ArgumentParser,
     HelpFormatter,
@@ -115,7 +115,7 @@ def fly(
     for name in [*controllers, *policies]:
         option = "--controllers" if name in controllers else "--policy"
         try:
-            pol = make_policy(name) if name in controllers else load(name)
+            pol = make(name) if name in controllers else load(name)
         except ModuleNotFoundError as e:
             raise UsageError(
                 f"{option} {name}: needs {e.name}, install the train extra (pip install 'hsv_env[train]')"
@@ -180,7 +180,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="reset options as a JSON object or the path of a JSON file (keys left out "
                         f"are drawn with --seed; required): {RESET_OPTIONS_HELP}")  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS), metavar="NAME",
-                   help=f"controllers to fly, any of {', '.join(CONTROLLERS)}, space- or comma-separated "
+                   help=f"controllers to fly, any of {', '.join(NAMES)}, space- or comma-separated "
                         f"({', '.join(LEARNED)} need the train extra)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0,
                    help="seed that draws every option left out of --options")  # fmt: skip
@@ -204,7 +204,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None = None) -> int:
     a = _parser().parse_args(argv)
-    controllers = names(a.controllers, "--controllers", CONTROLLERS)
+    controllers = names(a.controllers, "--controllers", NAMES)
     options = load_options(a.options)
     _check_output("--plot", a.plot, PLOT_SUFFIXES)
     _check_output("--csv", a.csv)

@@ -37,7 +37,6 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .. import entries as _entries
 from ..errors import InvalidInputError, reject_unknown
 from ..files import read_json
 from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residual_config
@@ -464,32 +463,12 @@ def load(name_or_path: str | Path | None = None, reference: bool = False) -> Lea
     return LearnedPolicy(model, entry.get("policy_config"), entry.get("obs_norm"), algorithm=algo)
 
 
-#: Every controller the benchmark flies by name: the packaged learned policies, the sliding-mode
-#: controllers (`hsv_env.controllers.NAMES`) and the trim hold (zero input).
-#: Every bench entry: the one registry [`hsv_env.entries`][hsv_env.entries] (learned, sliding-mode, trim hold,
-#: the oracle floor).
-CONTROLLERS: tuple[str, ...] = _entries.NAMES
-#: The entries of `CONTROLLERS` that need the ``train`` extra.
-LEARNED: tuple[str, ...] = (*PACKAGED, *VARIANTS)
-
-
-def make_policy(name: str, policy_path: str | Path | None = None, preset: str = "realistic") -> Any:
-    """The policy of entry ``name`` of `CONTROLLERS` (`hsv_env.entries.make`): a
-    packaged learned policy (the ``"ppo"`` entry is ``policy_path`` when given: a run dir, model
-    .zip or packaged name), a sliding-mode controller with the gain ``preset``, the trim hold or
-    the oracle."""
-    return _entries.make(name, preset, None if policy_path is None else str(policy_path))
-
-
 __all__ = [
-    "CONTROLLERS",
-    "LEARNED",
     "PACKAGED",
     "VARIANTS",
     "LearnedPolicy",
     "PPOPolicy",
     "load",
-    "make_policy",
     "metadata",
     "policy_entry",
     "resolve",
