@@ -14,10 +14,13 @@ the actuator faults and transport delay of docs/benchmark.md §3.2):
 from __future__ import annotations
 
 from . import _core
+from .envs import HSVCentroidEnv
 from .errors import HSVError, InternalError, InvalidInputError, NumericalError
 from .observation import OBS_DIM, OBS_DIM_PRIVILEGED, decode_observation, encode_observation
+from .open_loop import zero_input_response
 from .registration import ENV_ID, FAULTS_ENV_ID, register
 from .simulator import Simulator
+from .vector import HSVCentroidVectorEnv
 
 __version__: str = _core.__version__
 
@@ -55,23 +58,11 @@ register()
 _SUBMODULES = ("controllers", "evaluation", "policies", "sb3", "envs", "vector", "open_loop")
 
 
-def __getattr__(name: str):  # lazy imports of the heavier parts
+def __getattr__(name: str):  # the heavier submodules, imported when first named
     if name in _SUBMODULES:
         import importlib
 
         return importlib.import_module(f"{__name__}.{name}")
-    if name == "HSVCentroidEnv":
-        from .envs import HSVCentroidEnv
-
-        return HSVCentroidEnv
-    if name == "HSVCentroidVectorEnv":
-        from .vector import HSVCentroidVectorEnv
-
-        return HSVCentroidVectorEnv
-    if name == "zero_input_response":
-        from .open_loop import zero_input_response
-
-        return zero_input_response
     raise AttributeError(f"module 'hsv_env' has no attribute {name!r}")
 
 

@@ -15,6 +15,7 @@ from .config import ENV_DEFAULTS, arguments_doc
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
 from .options import flatten_reset_options, nest_scenario
+from .render import render_history
 
 #: The render history keeps at most this many info dicts (the last ones: ten default episodes).
 #: Nothing else is kept per step.
@@ -189,8 +190,6 @@ class HSVCentroidEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode")
             return None
-        from .render import render_history
-
         if self.render_mode == "rgb_array":
             return render_history(self._history)
         self._figure = render_history(self._history, figure=self._figure, show=True)

@@ -23,8 +23,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from . import _core
+from . import evaluation as ev
+from .entries import LABELS
+from .envs import HSVCentroidEnv
 from .errors import InvalidInputError
 from .registration import FAULTS_ENV_KWARGS
+from .statistics import paired_difference
+from .tuning import tuning
 
 #: Seeds of the grid's episodes (tuning seeds: disjoint from every shipped suite).
 GRID_SEED_BASE = 850_000
@@ -133,8 +138,6 @@ def _speed_of_sound(env: Any, altitude_m: float) -> float:
 def episodes(grid: Sequence[Cell], per_cell: int) -> list[dict[str, Any]]:
     """The episodes of the grid: drawn from HSVCentroidFaults-v0, the cell's fault and initial
     condition set (fully resolved options)."""
-    from .envs import HSVCentroidEnv
-
     env = HSVCentroidEnv(**FAULTS_ENV_KWARGS)
     sound: dict[float, float] = {}
     out = []
@@ -213,9 +216,6 @@ def tally(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 def fly(policies: Mapping[str, Any], eps: Sequence[dict[str, Any]]) -> dict[str, list[Any]]:
     """Each entry of ``policies`` flown on ``eps`` (batched): its episode results."""
-    from . import evaluation as ev
-    from .tuning import tuning
-
     with tuning():
         return {name: ev.run_batched(pol, eps) for name, pol in policies.items()}
 
@@ -249,8 +249,6 @@ def _rate(recs: Sequence[Mapping[str, Any]], name: str) -> str:
 
 
 def _header(first: Sequence[str], entries: Sequence[str]) -> list[str]:
-    from .entries import LABELS
-
     return [
         "| " + " | ".join([*first, *(LABELS.get(e, e) for e in entries)]) + " |",
         "|" + "---|" * (len(first) + len(entries)),
@@ -300,8 +298,6 @@ def paired_success(
 ) -> str:
     """The paired difference of success (percentage points, entry − ``reference``, on the same
     episodes) per fault kind and surface, with its 95 % bootstrap interval."""
-    from .statistics import paired_difference
-
     others = [e for e in entries if e != reference]
     out = _header(("fault", "surface", "episodes"), others)
     groups = _groups(records, lambda r: (r["kind"], r["surface"]))
@@ -320,8 +316,6 @@ def paired_success(
 def markdown(rows: Sequence[Mapping[str, Any]], entries: Sequence[str]) -> str:
     """The grid as Markdown: one table per fault kind and parameter value; rows = surface ×
     flight condition, columns = entries, each cell ``successes/episodes``."""
-    from .entries import LABELS
-
     out = []
     keys = []
     for r in rows:

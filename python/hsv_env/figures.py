@@ -14,7 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from .entries import LABELS
+from . import _core
+from .entries import LABELS, NAMES
+from .envs import HSVCentroidEnv
 
 #: Curves that may diverge and are therefore left out of the axis limits.
 UNBOUNDED = ("trim_hold",)
@@ -28,8 +30,6 @@ def entry_styles(names: Sequence[str]) -> dict[str, dict[str, Any]]:
     (`hsv_env.entries.NAMES`) keeps the same style in every figure, the others (one's own
     policies) follow; colour ``k mod 10`` of tab10 and line style ``k div 10``, so that the
     eleventh entry is not a second solid blue."""
-    from .entries import NAMES
-
     order = [*NAMES, *[n for n in names if n not in NAMES]]
     out = {}
     for n in names:
@@ -425,8 +425,6 @@ def paired_difference_plot(
 def corridor_points(suite: Mapping[str, Any]) -> dict[str, np.ndarray]:
     """The initial altitude (m), Mach number and severity of every episode of ``suite`` (as the
     env resolves them at reset: ``info["altitude"]``, ``info["mach"]``)."""
-    from .envs import HSVCentroidEnv
-
     env = HSVCentroidEnv()
     h, m, sev = [], [], []
     for ep in suite["episodes"]:
@@ -443,8 +441,6 @@ def corridor_figure(suites: Mapping[str, Mapping[str, Any]], path: str | Path,
     each suite (one marker per suite, one colour per shift severity), over the box of the
     ``realistic`` condition set (``_core.CONDITION_SETS``: altitude and Mach ranges) and the
     paper's point (``ideal``)."""
-    from . import _core
-
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     real, ideal = _core.CONDITION_SETS["realistic"], _core.CONDITION_SETS["ideal"]

@@ -19,7 +19,9 @@ import gymnasium as gym
 import numpy as np
 
 from . import _core
+from .envs import HSVCentroidEnv
 from .errors import InvalidInputError, reject_unknown
+from .suites import TUNING_SEED_MIN
 
 #: The action spaces of a learned policy: surfaces (``None``, the env's own) or ``"nu"``.
 ACTION_SPACES = ("nu",)
@@ -148,9 +150,6 @@ def control_effectiveness(
     """G (starts, 3, 3) of the nominal model (docs/model.md §6.4, rad/s² per rad of [δa, δe,
     δr]) at the trimmed initial states of ``starts`` episodes of ``conditions`` drawn with
     seeds ``seed_base + k`` (default: the tuning seeds, ``hsv_env.suites.TUNING_SEED_MIN``)."""
-    from .envs import HSVCentroidEnv
-    from .suites import TUNING_SEED_MIN
-
     base = TUNING_SEED_MIN if seed_base is None else int(seed_base)
     env = HSVCentroidEnv(conditions=conditions)
     obs = np.array([env.reset(seed=base + k)[0] for k in range(int(starts))])

@@ -52,9 +52,11 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, cluster
 from . import evaluation as ev
+from . import statistics as st
 from .entries import LEARNED, NAMES, make
+from .envs import HSVCentroidEnv
 from .errors import InvalidInputError
 from .figures import LABELS
 from .files import open_regular, read_text, regular_file, write_target, write_text
@@ -210,15 +212,11 @@ def conditions_kwargs(conditions: str) -> dict[str, Any]:
 
 @functools.lru_cache(maxsize=16)
 def _scenario_env(severity: str, conditions: str) -> Any:
-    from .envs import HSVCentroidEnv
-
     return HSVCentroidEnv(severity=severity, **conditions_kwargs(conditions))
 
 
 @functools.lru_cache(maxsize=4)
 def _faults_env(severity: str, conditions: str) -> Any:
-    from .envs import HSVCentroidEnv
-
     kw = {k: v for k, v in _core.FAULTS_ENV_KWARGS.items() if k != "severity_weights"}
     return HSVCentroidEnv(severity=severity, **kw, **conditions_kwargs(conditions))
 
@@ -487,8 +485,6 @@ class _Progress:
 def _init_ray(address: str | None, num_cpus: int | None) -> bool:
     """Connects to Ray (a local instance on the loopback interface without ``address``: see
     [`hsv_env.cluster`][hsv_env.cluster]); returns whether this call started it (and should shut it down)."""
-    from . import cluster
-
     return cluster.init(address, num_cpus)
 
 
@@ -752,8 +748,6 @@ def _run_on_ray(
                 _finish(out, ray.get(ref), bar, info)
     finally:
         if started:
-            from . import cluster
-
             cluster.shutdown()
 
 
@@ -808,8 +802,6 @@ def aggregate(
     mean / IQM / p95 of every metric and 95 % bootstrap intervals of the mean and IQM
     ([`hsv_env.statistics.group_table`][hsv_env.statistics.group_table]), each controller under its ``labels`` entry
     (default: the registry's labels)."""
-    from . import statistics as st
-
     labels = LABELS if labels is None else labels
 
     sevs = list(severities) if severities is not None else list(ev.SEVERITIES)
@@ -871,7 +863,6 @@ def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
     [`hsv_env.statistics.markdown`][hsv_env.statistics.markdown], with `hsv_env.evaluation.SUMMARY_COLUMNS`): success
     %, ``rms_after_onset`` mean and IQM with 95 % intervals and p95, the whole-episode RMS, the
     peak q error, chattering and saturation."""
-    from . import statistics as st
 
     def heading(sev: str, rs: Sequence[Mapping[str, Any]]) -> str:
         return f"**{sev}** ({rs[0]['episodes']} episodes per controller)"
@@ -992,8 +983,6 @@ def throughput(
             shutil.rmtree(d, ignore_errors=True)
 
     times: dict[tuple[Any, ...], list[dict[str, float]]] = {}
-    from . import cluster
-
     cluster.start_local(max(workers))
     try:
         sweep()

@@ -20,11 +20,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import _core
-from . import evaluation as ev
+from . import _core, cluster, rollout
+from .controllers import Oracle
 from .errors import InvalidInputError
 from .files import read_text, write_text
-from .suites import PACKAGE_DIR, SUITES, build_spec, check_per_group
+from .suites import PACKAGE_DIR, SUITES, build_spec, check_per_group, tuning
 
 #: What the results file's ``format`` says.
 FORMAT = "hsv_env oracle results"
@@ -55,24 +55,22 @@ def suite_digest(suite: dict[str, Any]) -> str:
     return h.hexdigest()
 
 
-def _row(r: ev.EpisodeResult, digest: str) -> dict[str, Any]:
+def _row(r: rollout.EpisodeResult, digest: str) -> dict[str, Any]:
     d = dataclasses.asdict(r)
     d.pop("trajectory", None)
     d["digest"] = digest
     return d
 
 
-def _result(row: dict[str, Any]) -> ev.EpisodeResult:
-    names = {f.name for f in dataclasses.fields(ev.EpisodeResult)} - {"trajectory"}
-    return ev.EpisodeResult(**{k: v for k, v in row.items() if k in names})
+def _result(row: dict[str, Any]) -> rollout.EpisodeResult:
+    names = {f.name for f in dataclasses.fields(rollout.EpisodeResult)} - {"trajectory"}
+    return rollout.EpisodeResult(**{k: v for k, v in row.items() if k in names})
 
 
 def _fly_chunk(episodes: list[dict[str, Any]], suite: dict[str, Any]) -> list[dict[str, Any]]:
     """One Ray task: the oracle on a chunk of a suite's episodes (batched, one thread)."""
-    from .controllers import Oracle
-
     part = {**suite, "episodes": episodes}
-    results = ev.run_suite(Oracle(), part)
+    results = rollout.run_suite(Oracle(), part)
     return [_row(r, episode_digest(e)) for r, e in zip(results, episodes, strict=True)]
 
 
@@ -102,8 +100,6 @@ def fly(
 
     import ray
 
-    from . import cluster
-
     os.environ.setdefault("RAYON_NUM_THREADS", "1")
     started = cluster.init(address, num_cpus)
     try:
@@ -127,8 +123,6 @@ def document(
     suite: dict[str, Any], rows: list[dict[str, Any]], command: str, seconds: float
 ) -> dict[str, Any]:
     """The results file's content."""
-    from .controllers import Oracle
-
     return {
         "format": FORMAT,
         "suite": suite.get("name"),
@@ -136,7 +130,7 @@ def document(
         "physics_version": _core.PHYSICS_VERSION,
         "planner": Oracle().settings(),
         "command": command,
-        "cpu": ev.cpu_model(),
+        "cpu": rollout.cpu_model(),
         "seconds": round(seconds, 1),
         "episodes": rows,
     }
@@ -157,7 +151,9 @@ def read(path: Path) -> dict[str, Any]:
     return doc
 
 
-def load(suite: dict[str, Any], directory: Path | None = None) -> list[ev.EpisodeResult] | None:
+def load(
+    suite: dict[str, Any], directory: Path | None = None
+) -> list[rollout.EpisodeResult] | None:
     """The oracle's results on ``suite``'s episodes from its results file, or ``None`` when the
     file is missing, records another physics version, or lacks an episode (same id and
     options) of ``suite``."""
@@ -232,14 +228,11 @@ def compare_settings(suite: dict[str, Any], variants: list[dict[str, Any]]) -> l
     variant its ``settings``, ``successes``, ``episodes``, ``seconds``, the ids it fails
     (``failed``) and ``mean_rms``, the mean ``rms_after_onset`` (°/s) over the episodes that
     every variant flies."""
-    from .controllers import Oracle
-    from .tuning import tuning
-
     runs = []
     with tuning():
         for v in variants:
             t0 = time.perf_counter()
-            runs.append((v, ev.run_suite(Oracle(**v), suite), time.perf_counter() - t0))
+            runs.append((v, rollout.run_suite(Oracle(**v), suite), time.perf_counter() - t0))
     both = [all(r[1][i].success for r in runs) for i in range(len(suite["episodes"]))]
     out = []
     for v, res, dt in runs:

@@ -531,11 +531,47 @@ def fmt_ci(value: float, ci: tuple[float, float] | Sequence[float] | None = None
 Column = tuple[str, Callable[[Mapping[str, Any]], str]]
 
 
+def _summary_ci(r: dict[str, Any], m: str, stat: str) -> str:
+    return fmt_ci(r[f"{m}_{stat}"], (r[f"{m}_{stat}_ci_low"], r[f"{m}_{stat}_ci_high"]), 3)
+
+
+#: Columns of the per-entry suite table of [`summarize`][hsv_env.evaluation.summarize] rows (rates °/s, variation °/step).
+SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("RMS after onset: mean [95 % CI]", lambda r: _summary_ci(r, "rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _summary_ci(r, "rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['rms_after_onset_p95']:.3f}"),
+    ("RMS mean (p / q / r)", lambda r: f"{r['rms_mean']:.3f} ({r['rms_p_mean']:.3f} / {r['rms_q_mean']:.3f} / "
+                                       f"{r['rms_r_mean']:.3f})"),
+    ("peak q after onset mean / p95",
+     lambda r: f"{r['peak_error_after_onset_q_mean']:.3f} / {r['peak_error_after_onset_q_p95']:.3f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
+
+
+#: Columns of the attitude task's per-entry table (angles in degrees, docs/attitude.md).
+ATTITUDE_SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("angle RMS after onset [°]: mean [95 % CI]", lambda r: _summary_ci(r, "angle_rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _summary_ci(r, "angle_rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['angle_rms_after_onset_p95']:.3f}"),
+    ("α / β / μ RMS after onset [°]",
+     lambda r: f"{r['angle_rms_after_onset_alpha_mean']:.3f} / {r['angle_rms_after_onset_beta_mean']:.3f} / "
+               f"{r['angle_rms_after_onset_mu_mean']:.3f}"),
+    ("effort", lambda r: f"{r['effort_mean']:.4f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
+
+
 def default_columns(rows: Sequence[Mapping[str, Any]]) -> Sequence[Column]:
     """The columns [`markdown`][hsv_env.statistics.markdown] uses when it is given none: `PAIRED_COLUMNS` for
     [`paired_table`][hsv_env.statistics.paired_table] rows (`FLOWN_PAIRED_COLUMNS` for those made with
     ``flown_pairs=True`` and the per-axis differences), the suite table of
-    `hsv_env.evaluation.SUMMARY_COLUMNS` for [`hsv_env.evaluation.summarize`][hsv_env.evaluation.summarize] rows,
+    `SUMMARY_COLUMNS` for [`hsv_env.evaluation.summarize`][hsv_env.evaluation.summarize] rows,
     else one column per key of the first row."""
     if not rows:
         raise ValueError("markdown: no rows (and so no columns to infer)")
@@ -547,8 +583,6 @@ def default_columns(rows: Sequence[Mapping[str, Any]]) -> Sequence[Column]:
             return FLOWN_PAIRED_COLUMNS
         return PAIRED_COLUMNS
     if {"controller", "success_rate", "rms_after_onset_mean_ci_low"} <= set(first):
-        from .evaluation import SUMMARY_COLUMNS
-
         return SUMMARY_COLUMNS
     return [(str(k), (lambda r, k=k: str(r.get(k, "")))) for k in first]
 

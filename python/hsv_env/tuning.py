@@ -18,16 +18,15 @@ fails on no more tuning episodes than at its own gains, and its score stays fini
 
 from __future__ import annotations
 
-import contextlib
-import threading
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from . import controllers, rollout
 from .errors import InvalidInputError
+from .suites import SUITES, active, build, check_episodes, check_suite_name, tuning
 
-_STATE = threading.local()
 #: Score penalty of a failed episode (°/s added to the mean error, per failed episode's share).
 FAILURE_PENALTY = 10.0
 #: Gain-margin rule: k1 and λ scaled by this must not add failures.
@@ -40,60 +39,10 @@ OUTER_MARGIN_KEYS = ("outer_k_", "outer_k2_")
 FACTORS = (0.5, 0.7, 1.4, 2.0)
 
 
-def active() -> str | None:
-    """The name of the active tuning context, or ``None``."""
-    stack = getattr(_STATE, "stack", [])
-    return stack[-1] if stack else None
-
-
-@contextlib.contextmanager
-def tuning(name: str = "tuning") -> Iterator[None]:
-    """A tuning context (nested ones stack): shipped suites are refused inside it."""
-    stack = getattr(_STATE, "stack", None)
-    if stack is None:
-        stack = _STATE.stack = []
-    stack.append(name)
-    try:
-        yield
-    finally:
-        stack.pop()
-
-
-def check_episodes(episodes: Sequence[Mapping[str, Any]], where: str = "suite") -> None:
-    """Inside a tuning context, refuses any episode without a tuning seed."""
-    ctx = active()
-    if ctx is None:
-        return
-    from .suites import TUNING_SEED_MIN
-
-    for ep in episodes:
-        seed = ep.get("seed") if isinstance(ep, Mapping) else None
-        if not isinstance(seed, int) or seed < TUNING_SEED_MIN:
-            raise InvalidInputError(
-                f"suite: {where} episode {ep.get('id', '?') if isinstance(ep, Mapping) else '?'} (seed {seed}) "
-                f"is not a tuning episode, and {ctx} may only fly seeds >= {TUNING_SEED_MIN} "
-                "(docs/benchmark.md §3.3: a shipped suite is a test set; tune on the 'tune' split)"
-            )
-
-
-def check_suite_name(name: str) -> None:
-    """Inside a tuning context, refuses a shipped suite by name."""
-    ctx = active()
-    from .suites import SHIPPED
-
-    if ctx is not None and name in SHIPPED:
-        raise InvalidInputError(
-            f"suite: {name!r} is a shipped test suite and cannot be read inside {ctx} "
-            "(docs/benchmark.md §3.3); tune on the 'tune' split"
-        )
-
-
 # --------------------------------------------------------------------------- gain tuner
 def tuning_episodes(per_severity: int | None = None, suite: str = "tune") -> dict[str, Any]:
     """A tuning split (``tune``, or the attitude task's ``attitude_tune``; never a shipped
     suite) of `hsv_env.suites.SUITES`, drawn deterministically."""
-    from .suites import SUITES, build
-
     if suite not in SUITES or SUITES[suite].shipped:
         raise InvalidInputError(f"suite: {suite!r} is not a tuning split of hsv_env.suites.SUITES")
     return build(suite, per_severity)
@@ -134,9 +83,6 @@ def tune_gains(
     the tuning split ``suite_name`` (see the module doc; a two-loop attitude controller on
     ``attitude_tune``, its margin rule on the outer gains). Returns the start and final gains,
     their scores and the history of every candidate."""
-    from . import controllers
-    from . import evaluation as ev
-
     suite = tuning_episodes(per_severity, suite_name)
     base = controllers.make(name).gains()
     for k in keys:
@@ -146,7 +92,7 @@ def tune_gains(
 
     def evaluate(g: Mapping[str, float]) -> dict[str, float]:
         with tuning(f"the gain tuner of {name}"):
-            res = ev.run_suite(controllers.make(name, controllers.DEFAULT_PRESET, **g), suite)
+            res = rollout.run_suite(controllers.make(name, controllers.DEFAULT_PRESET, **g), suite)
         return score(res)
 
     def admissible(g: Mapping[str, float], s: Mapping[str, float]) -> tuple[bool, dict[str, float]]:
@@ -180,3 +126,19 @@ def tune_gains(
                     gains, cur, cur_margin = cand, s, m
     return {"controller": name, "episodes": len(suite["episodes"]), "start": first,
             "final": {"gains": gains, **cur, "margin": cur_margin}, "history": history}  # fmt: skip
+
+
+__all__ = [
+    "FACTORS",
+    "FAILURE_PENALTY",
+    "MARGIN",
+    "MARGIN_KEYS",
+    "OUTER_MARGIN_KEYS",
+    "active",
+    "check_episodes",
+    "check_suite_name",
+    "score",
+    "tune_gains",
+    "tuning",
+    "tuning_episodes",
+]

@@ -14,6 +14,8 @@ import signal
 import sys
 from collections.abc import Sequence
 
+from . import _common
+
 #: Command name -> what it does, in one line.
 COMMANDS: dict[str, str] = {
     "bench": "the benchmark: shipped policies and baselines on a suite, tables and figures (make bench)",
@@ -98,8 +100,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    from . import _common
-
     _common.INVOKED_AS = f"{PROG} {args[0]}"  # its usage and error lines name what was typed
     try:
         return int(importlib.import_module(f"{__name__}.{name}").main(args[1:]))

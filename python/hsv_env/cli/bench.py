@@ -60,7 +60,7 @@ from .. import _core, entries, figures, oracle_results
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import ATTITUDE_NAMES, ATTITUDE_PLANNER, ATTITUDE_REFERENCE, LABELS, LEARNED
-from ..policies import load
+from ..policies import POLICY_NAME, _files, load
 from ._common import (
     ArgumentParser,
     HelpFormatter,
@@ -524,8 +524,6 @@ def _main(argv: list[str] | None = None) -> int:
         if a.run_dir is not None or runs:  # the run one names, else one's own policy's run
             learning_curve(a.run_dir or runs[0], out.path(o / "learning_curve.png"))
         elif "ppo" in controllers:
-            from ..policies import POLICY_NAME, _files
-
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
         for path, text in texts.items():
             out.path(path).write_text(paste(text, generated))

@@ -14,7 +14,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .. import controllers
 from .. import evaluation as ev
+from ..figures import LABELS, onset_of, tracking_figure
+from ..policies import load
 from ._common import ArgumentParser, HelpFormatter, Outputs, UsageError, run, writable_file
 
 #: The fixed scenario of the comparison (a moderate-severity episode).
@@ -42,9 +45,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None = None) -> int:
-    from .. import controllers
-    from ..figures import LABELS, onset_of, tracking_figure
-
     p = ArgumentParser(
         prog="python -m hsv_env.compare", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
@@ -70,8 +70,6 @@ def _main(argv: list[str] | None = None) -> int:
     ep = {**base, "options": {**base["options"], "conditions": a.conditions}}
     policies: dict[str, Any] = {n: controllers.make(n) for n in controllers.NAMES}
     if a.with_ppo:
-        from ..policies import load
-
         policies["ppo"] = load()
     hist = {n: ev.run_episode(pol, ep, record=True) for n, pol in policies.items()}
     with Outputs() as out:  # both files, or neither

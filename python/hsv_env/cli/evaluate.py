@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import evaluation as ev
+from ..policies import resolve
 from ..suites import MAX_PER_GROUP
 from ._common import (
     ArgumentParser,
@@ -58,8 +59,6 @@ from ._common import (
 def check_one_configuration(targets: list[str]) -> None:
     """A [`UsageError`][hsv_env.cli._common.UsageError] unless every target is a seed of one configuration: the same
     algorithm and policy configuration in their sidecars (only the weights differ)."""
-    from ..policies import resolve
-
     first: tuple[str, Any] | None = None
     for t in targets:
         _, entry = resolve(t)

@@ -17,6 +17,10 @@ import json
 import sys
 from pathlib import Path
 
+from hsv_env.tuning import tune_gains, tuning
+
+from ._common import ArgumentParser, HelpFormatter, names, run
+
 #: The gains swept per controller (the laws' gains; the prefilter and structural keys stay).
 KEYS = {
     "tsmc": ("gamma", "lambda_p", "lambda_q", "lambda_r", "k1_p", "k1_q", "k1_r", "k2_p", "k2_q"),
@@ -51,16 +55,10 @@ SPLITS = {name: "attitude_tune" if ":" in name else "tune" for name in KEYS}
 
 def main(argv: list[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
-    from ._common import run
-
     return run("python -m hsv_env.train.gains", _main, argv)
 
 
 def _main(argv: list[str] | None = None) -> int:
-    from hsv_env.tuning import tune_gains, tuning
-
-    from ._common import ArgumentParser, HelpFormatter, names
-
     p = ArgumentParser(prog="python -m hsv_env.train.gains", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument(

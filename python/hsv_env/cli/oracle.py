@@ -24,6 +24,7 @@ from pathlib import Path
 
 from .. import evaluation as ev
 from .. import oracle_results
+from ..controllers import Oracle
 from ..errors import InvalidInputError
 from ._common import ArgumentParser, HelpFormatter, UsageError, bounded, json_value, run
 
@@ -84,8 +85,6 @@ def _tune(kind: str, n: int, settings: list[str]) -> int:
         if not isinstance(v, dict):
             raise UsageError(f"--settings: expected a JSON object, got {text!r:.60}")
         variants.append(v)
-    from ..controllers import Oracle
-
     for v in variants:  # every variant checked before any flies
         Oracle(**v)
     try:

@@ -30,9 +30,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import hsv_env  # noqa: F401  (registers HSVCentroid-v0)
-
+from .. import _core, controllers, policies
+from .. import evaluation as ev
+from ..envs import HSVCentroidEnv
 from ..evaluation import cpu_model
+from ..policies import PACKAGED
+from ..suites import TUNING_SEED_MIN
 from ._common import (
     ArgumentParser,
     HelpFormatter,
@@ -127,9 +130,6 @@ PLANNER_EPISODES: dict[str, dict[str, Any]] = {
 def planner_ms_per_step(name: str, options: dict[str, Any], steps: int, seed: int) -> float:
     """CPU time (ms, one thread) per control step of the planner entry ``name`` (``oracle`` or
     ``mpc``) over ``steps`` steps of the episode ``options`` drawn with ``seed``."""
-    from .. import controllers
-    from ..envs import HSVCentroidEnv
-
     env = HSVCentroidEnv()
     obs, _ = env.reset(seed=seed, options=options)
     policy = controllers.make(name)
@@ -146,8 +146,6 @@ def planner_ms_per_step(name: str, options: dict[str, Any], steps: int, seed: in
 def planner_costs(steps: int, repeats: int) -> dict[str, dict[str, float]]:
     """Median CPU ms per control step of ``oracle`` and ``mpc`` on [`PLANNER_EPISODES`][hsv_env.cli.perf.PLANNER_EPISODES]."""
     os.environ.setdefault("RAYON_NUM_THREADS", "1")
-    from ..suites import TUNING_SEED_MIN
-
     out: dict[str, dict[str, float]] = {}
     for name in ("oracle", "mpc"):
         out[name] = {
@@ -208,9 +206,6 @@ def vector_env_rss_mb(num_envs: int = TARGET_SUB_ENVS) -> float:
 
 def sweep_rates(repeats: int) -> dict[str, dict[str, float]]:
     """Episodes/s of the public suite for each sliding-mode controller, one by one and batched."""
-    from .. import controllers
-    from .. import evaluation as ev
-
     suite = ev.load_suite("public")
     out: dict[str, dict[str, float]] = {}
     for name in controllers.NAMES:
@@ -245,8 +240,6 @@ def policy_net_times(name: str, repeats: int, calls: int = 200) -> dict[int, dic
     for every batch size of [`POLICY_BATCHES`][hsv_env.cli.perf.POLICY_BATCHES]; the median of ``repeats`` runs of ``calls``
     calls, on fixed normal inputs."""
     import torch
-
-    from .. import policies
 
     torch.set_num_threads(1)
     rust, ref = policies.load(name).model, policies.load(name, reference=True).model
@@ -376,13 +369,9 @@ def _main(argv: list[str] | None = None) -> int:
                         "network (µs per predict call, batches of 1 and 256; needs the train "
                         "extra) (default: the env figures)")  # fmt: skip
     a = p.parse_args(argv)
-    from .. import _core
-
     # bounds checked before any work (a figure is one run of each size, repeated)
     bounded(a.repeats, "--repeats", 1, 1000)
     if a.policy is not None:
-        from ..policies import PACKAGED
-
         if a.policy not in PACKAGED:
             raise UsageError(f"--policy: {a.policy!r} is not one of {', '.join(PACKAGED)}")
         print(f"CPU: {cpu_model()}; policy network on {_core.POLICY_SIMD_PATH}; torch 1 thread; "

@@ -21,7 +21,20 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hsv_env import controllers
+from hsv_env import evaluation as ev
+from hsv_env.evaluation import (
+    UNSEEN_SEED_BASE,
+    draw_suite,
+    evaluation_env_kwargs,
+    pooled_markdown,
+    pooled_rows,
+)
+from hsv_env.policies import PACKAGED, load, metadata
+
 from ..files import read_json
+from ..train.config import load_config
+from ._common import ArgumentParser, HelpFormatter, default_out, run
 
 
 def _groups(specs: list[str]) -> dict[str, list[str]]:
@@ -37,8 +50,6 @@ def _groups(specs: list[str]) -> dict[str, list[str]]:
 def training_metadata(run: str) -> dict[str, Any]:
     """The training metadata of a group entry: a packaged policy name (``ppo``, ``ppo_residual``:
     the metadata shipped with it), a run directory or one of its model zips."""
-    from hsv_env.policies import PACKAGED, metadata
-
     if run in PACKAGED:
         return metadata(run)
     run_dir = Path(run) if Path(run).is_dir() else Path(run).parent  # a run or one of its models
@@ -57,8 +68,8 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
     sizes: set[int] = set()
     for gi, (label, runs) in enumerate(groups.items()):
-        for si, run in enumerate(runs):
-            meta = training_metadata(run)
+        for si, run_dir in enumerate(runs):
+            meta = training_metadata(run_dir)
             c = meta["learning_curve"]
             sizes.add(int(meta.get("validation", {}).get("episodes", 16)))
             st = [e["timesteps"] for e in c]
@@ -89,25 +100,10 @@ def curves(groups: dict[str, list[str]], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
-    from ._common import run
-
     return run("python -m hsv_env.train.report", _main, argv)
 
 
 def _main(argv: list[str] | None = None) -> int:
-    from hsv_env import controllers
-    from hsv_env import evaluation as ev
-    from hsv_env.evaluation import (
-        UNSEEN_SEED_BASE,
-        draw_suite,
-        evaluation_env_kwargs,
-        pooled_markdown,
-        pooled_rows,
-    )
-    from hsv_env.policies import load
-
-    from ._common import ArgumentParser, HelpFormatter, default_out
-
     p = ArgumentParser(prog="python -m hsv_env.train.report", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--group", action="append", default=[],
@@ -159,8 +155,6 @@ def _main(argv: list[str] | None = None) -> int:
     kw: dict[str, Any] = {}
     dist: dict[str, Any] = {}
     if a.config:
-        from ..train.config import load_config
-
         dist = load_config(a.config).env
         kw = evaluation_env_kwargs(dist)
     if a.env_kwargs is not None:

@@ -35,7 +35,11 @@ import numpy as np
 
 from .. import evaluation as ev
 from ..entries import LEARNED, NAMES, make
+from ..envs import HSVCentroidEnv
 from ..errors import HSVError
+from ..figures import LABELS, describe_fault, fault_of, onset_of, tracking_figure
+from ..options import RESET_OPTIONS_HELP
+from ..policies import load
 from ._common import (
     ArgumentParser,
     HelpFormatter,
@@ -90,8 +94,6 @@ def _check_output(flag: str, path: Path | None, suffixes: Sequence[str] | None =
 
 def resolve(options: Mapping[str, Any], seed: int) -> dict[str, Any]:
     """The fully resolved scenario (``info["scenario"]``) of ``options`` drawn with ``seed``."""
-    from ..envs import HSVCentroidEnv
-
     try:
         _, info = HSVCentroidEnv().reset(seed=seed, options=dict(options))
     except (HSVError, ValueError, TypeError) as e:
@@ -104,8 +106,6 @@ def fly(
 ) -> dict[str, Any]:
     """Each entry's recorded [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] on ``scenario``: the
     controllers by name, then each policy path of ``policies`` (keyed and labelled by its path)."""
-    from ..policies import load
-
     episode = {
         "id": "scenario",
         "severity": scenario.get("severity", "custom"),
@@ -128,8 +128,6 @@ def fly(
 
 def metrics_table(histories: Mapping[str, Any], onset: float | None) -> str:
     """A markdown table: success, RMS |e|, RMS per axis (deg/s), peak |e| after the onset."""
-    from ..figures import LABELS
-
     lines = [
         "| controller | success | RMS (deg/s) | RMS p / q / r (deg/s) | peak after onset p / q / r (deg/s) |",
         "|---|---|---|---|---|",
@@ -150,8 +148,6 @@ def metrics_table(histories: Mapping[str, Any], onset: float | None) -> str:
 
 def default_title(scenario: Mapping[str, Any]) -> str:
     """The shift, the reference, the actuator fault and the transport delay of a scenario."""
-    from ..figures import describe_fault
-
     sh = scenario.get("shift") or {}
     ref = (scenario.get("reference") or {}).get("kind", "?")
     if sh.get("profile", "none") == "none":
@@ -164,8 +160,6 @@ def default_title(scenario: Mapping[str, Any]) -> str:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from ..options import RESET_OPTIONS_HELP
-
     p = ArgumentParser(
         prog="python -m hsv_env.scenario",
         description="Fly one custom HSVCentroid-v0 scenario with several controllers and plot "
@@ -212,8 +206,6 @@ def _main(argv: Sequence[str] | None = None) -> int:
         raise UsageError("--plot and --csv name the same file")
     scenario = resolve(options, a.seed)
     histories = fly(scenario, controllers, a.policy)
-    from ..figures import fault_of, onset_of, tracking_figure
-
     onset = onset_of(scenario)
     written: list[Path] = []
     try:

@@ -8,13 +8,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..train.sweep import DEFAULT_CONFIG, sweep
-from ._common import ArgumentParser, HelpFormatter
+from ._common import ArgumentParser, HelpFormatter, run
 
 
 def main(argv: list[str] | None = None) -> int:
     """The command; a user error prints one line and returns 2 (see [`hsv_env.cli._common`][hsv_env.cli._common])."""
-    from ._common import run
-
     return run("python -m hsv_env.train.tune", _main, argv)
 
 

@@ -36,10 +36,14 @@ from typing import Any
 
 import numpy as np
 
+from hsv_env.inversion import action_config, nu_action
+
 from .. import _core
 from ..errors import InvalidInputError, reject_unknown
 from ..files import read_json
-from .pipeline import ObsFeatures, ResidualBase, compose, feature_config, residual_config
+from . import weights
+from .pipeline import ObsFeatures, ResidualBase, _positive, compose, feature_config, residual_config
+from .weights import ALGORITHMS, check_model_spec, model_spec
 
 #: packaged policy name -> file stem in this package
 PACKAGED: dict[str, str] = {
@@ -74,8 +78,6 @@ def policy_entry(
         }
     entry = {"algorithm": algorithm.upper(), "policy_config": policy_config, "obs_norm": norm}
     if model is not None:
-        from .weights import model_spec
-
         entry["model"] = model_spec(model)
     return entry
 
@@ -116,8 +118,6 @@ def check_obs_norm(norm: Any) -> dict[str, Any] | None:
         raise InvalidInputError(f"obs_norm.var: has {var.size} entries, mean {mean.size}")
     if (var < 0).any():
         raise InvalidInputError("obs_norm.var: entries must be >= 0")
-    from .pipeline import _positive
-
     out = {"mean": norm["mean"], "var": norm["var"],
            "clip_obs": _positive("obs_norm.clip_obs", norm["clip_obs"]),
            "epsilon": _positive("obs_norm.epsilon", norm["epsilon"])}  # fmt: skip
@@ -163,8 +163,6 @@ def check_policy_config(cfg: Any) -> dict[str, Any]:
     )
     feature_config(cfg.get("features"))
     residual_config(cfg.get("residual"))
-    from hsv_env.inversion import action_config
-
     if action_config(cfg.get("action")) is not None and cfg.get("residual"):
         raise InvalidInputError(
             "policy_config.action: an angular-acceleration action takes no residual"
@@ -178,8 +176,6 @@ def check_policy_config(cfg: Any) -> dict[str, Any]:
 def check_entry(entry: Any, source: Any = "policy") -> dict[str, Any]:
     """A sidecar's ``"policy"`` entry checked field by field; an error names the field and
     ``source``."""
-    from .weights import ALGORITHMS, check_model_spec
-
     try:
         if not isinstance(entry, dict):
             raise InvalidInputError(f"expected an object, got {type(entry).__name__}")
@@ -229,8 +225,6 @@ class LearnedPolicy:
         self.frame_stack = self.config["frame_stack"]
         self.features_cfg = feature_config(self.config.get("features"))
         self.residual = residual_config(self.config.get("residual"))
-        from hsv_env.inversion import action_config
-
         self.action = action_config(self.config.get("action"))
         self.obs_norm = obs_norm
         if obs_norm is not None:
@@ -324,8 +318,6 @@ class LearnedPolicy:
         pi, _ = self.model.predict(self.normalize(x), deterministic=True)
         pi = np.asarray(pi, dtype=np.float64).reshape(o2.shape[0], 3)
         if self.action is not None:
-            from hsv_env.inversion import nu_action
-
             a = nu_action(o2, pi, self.action)
         elif base is None or base_a is None:
             a = compose(None, pi, None)
@@ -448,8 +440,6 @@ def load(name_or_path: str | Path | None = None, reference: bool = False) -> Lea
     same actions, bit for bit, on every CPU); with ``reference=True``, through SB3's own torch
     network on the same weights ([`build`][hsv_env.policies.weights.build]), whose last bits
     depend on the CPU."""
-    from . import weights
-
     _require_sb3(sb3=bool(reference))
     wpath, entry = resolve(name_or_path)
     algo = str(entry.get("algorithm", "PPO")).upper()

@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from . import PACKAGED, load
+
 SEED = 20240611
 ROWS = 8
 SCALE = 2.0
@@ -32,8 +34,6 @@ def inputs(obs_dim: int, seed: int = SEED) -> np.ndarray:
 
 def record() -> dict[str, Any]:
     """``{name: {"inputs": [...], "actions_hex": [...]}}`` for every packaged policy."""
-    from . import PACKAGED, load
-
     out: dict[str, Any] = {}
     for name in sorted(PACKAGED):
         net = load(name).model

@@ -48,7 +48,9 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from .. import _core
+from hsv_env.inversion import action_config, nu_action
+
+from .. import _core, controllers
 from ..errors import InvalidInputError
 from ..observation import OBS_BOUND, OBS_DIM, OBSERVATION_LAYOUT, SLICES
 from .gate import ErrorGate, gate_config
@@ -132,8 +134,6 @@ def residual_config(cfg: dict[str, Any] | None, pin_gains: bool = False) -> dict
     beta = _positive("residual.filter", cfg.get("filter", 1.0))
     if not 0.0 < beta <= 1.0:
         raise InvalidInputError(f"residual.filter: must be in (0, 1], got {beta}")
-    from .. import controllers
-
     gains = cfg.get("gains")
     if gains is not None and (
         not isinstance(gains, dict) or not all(isinstance(g, str) for g in gains)
@@ -235,8 +235,6 @@ class ResidualBase:
     together (evaluation, batched in Rust), and the low-pass state r of the residual."""
 
     def __init__(self, residual: dict[str, Any], n: int, per_env_reset: bool) -> None:
-        from .. import controllers
-
         name, gains = residual["base"], residual.get("gains") or {}
         preset = residual.get("preset", controllers.DEFAULT_PRESET)
         self.name = name
@@ -342,8 +340,6 @@ class PolicyInputVecEnv(VecEnvWrapper):
         penalty: dict[str, float] | None = None,
         action: dict[str, Any] | None = None,
     ) -> None:
-        from hsv_env.inversion import action_config
-
         self.residual = residual_config(residual, pin_gains=True)
         self.action = action_config(action)
         if self.action is not None and self.residual is not None:
@@ -407,8 +403,6 @@ class PolicyInputVecEnv(VecEnvWrapper):
         self._pi = pi
         applied = self.base.apply(self._base_action(), pi) if self.base is not None else pi
         if self.action is not None:
-            from hsv_env.inversion import nu_action
-
             if self._raw is None:
                 raise RuntimeError("PolicyInputVecEnv: reset() before the first step")
             applied = nu_action(self._raw, pi, self.action)

@@ -24,11 +24,15 @@ value; ``faults`` is version 4's (docs/benchmark.md §3.2).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-from collections.abc import Callable, Mapping
+import threading
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import gymnasium as gym
 
 #: Severities, in the order of the core (the groups of the severity suites).
 from .._core import (
@@ -38,6 +42,8 @@ from .._core import (
     MAX_EPISODE_STEPS,
     SEVERITIES,
 )
+from ..errors import InvalidInputError
+from ..registration import register
 
 #: The packaged suites' directory.
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -53,8 +59,6 @@ MAX_PER_GROUP = 1000
 def check_per_group(n: Any, what: str = "per_group") -> int:
     """``n`` if it is an integer in [1, `MAX_PER_GROUP`], else ``InvalidInputError``
     (checked before anything is drawn)."""
-    from ..errors import InvalidInputError
-
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PER_GROUP:
         raise InvalidInputError(
             f"{what}: expected an integer in [1, {MAX_PER_GROUP}] (the groups' seed blocks are 1000 "
@@ -166,6 +170,55 @@ SHIPPED: tuple[str, ...] = tuple(n for n, s in SUITES.items() if s.shipped)
 ORACLE_SUITES: tuple[str, ...] = tuple(n for n in SHIPPED if SUITES[n].env_id != ATTITUDE_ENV_ID)
 
 
+# --------------------------------------------------------------------------- the tuning guard
+_STATE = threading.local()
+
+
+def active() -> str | None:
+    """The name of the active tuning context, or ``None``."""
+    stack = getattr(_STATE, "stack", [])
+    return stack[-1] if stack else None
+
+
+@contextlib.contextmanager
+def tuning(name: str = "tuning") -> Iterator[None]:
+    """A tuning context (nested ones stack): shipped suites are refused inside it."""
+    stack = getattr(_STATE, "stack", None)
+    if stack is None:
+        stack = _STATE.stack = []
+    stack.append(name)
+    try:
+        yield
+    finally:
+        stack.pop()
+
+
+def check_episodes(episodes: Sequence[Mapping[str, Any]], where: str = "suite") -> None:
+    """Inside a tuning context, refuses any episode without a tuning seed."""
+    ctx = active()
+    if ctx is None:
+        return
+    for ep in episodes:
+        seed = ep.get("seed") if isinstance(ep, Mapping) else None
+        if not isinstance(seed, int) or seed < TUNING_SEED_MIN:
+            raise InvalidInputError(
+                f"suite: {where} episode {ep.get('id', '?') if isinstance(ep, Mapping) else '?'} (seed {seed}) "
+                f"is not a tuning episode, and {ctx} may only fly seeds >= {TUNING_SEED_MIN} "
+                "(docs/benchmark.md §3.3: a shipped suite is a test set; tune on the 'tune' split)"
+            )
+
+
+def check_suite_name(name: str) -> None:
+    """Inside a tuning context, refuses a shipped suite by name."""
+    ctx = active()
+    if ctx is not None and name in SHIPPED:
+        raise InvalidInputError(
+            f"suite: {name!r} is a shipped test suite and cannot be read inside {ctx} "
+            "(docs/benchmark.md §3.3); tune on the 'tune' split"
+        )
+
+
+# --------------------------------------------------------------------------- drawing
 def build(name: str, per_group: int | None = None) -> dict[str, Any]:
     """The suite ``name`` of `SUITES` (``per_group`` episodes per group, default the
     spec's), every episode with its fully resolved options (``info["scenario"]``)."""
@@ -178,10 +231,6 @@ def build(name: str, per_group: int | None = None) -> dict[str, Any]:
 
 def build_spec(spec: SuiteSpec) -> dict[str, Any]:
     """The suite that ``spec`` describes, every episode with its fully resolved options."""
-    import gymnasium as gym
-
-    from ..registration import register
-
     register()
     name, n = spec.name, spec.per_group
     episodes = []

@@ -372,7 +372,7 @@ def _run(
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
-    import hsv_env
+    from hsv_env import _core
     from hsv_env.policies.pipeline import PolicyInputVecEnv
 
     cfg = as_config(config)
@@ -498,7 +498,7 @@ def _run(
         "best": {k: v for k, v in best.items() if k != "score"},
         "learning_curve": curve,
         "versions": {
-            "hsv_env": hsv_env.__version__,
+            "hsv_env": _core.__version__,
             "stable_baselines3": stable_baselines3.__version__,
             "torch": torch.__version__,
             "gymnasium": gymnasium.__version__,

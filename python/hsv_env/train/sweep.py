@@ -37,6 +37,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .ppo import DEFAULT_CONFIG
 
 
@@ -215,8 +217,6 @@ def summarize(
     trials: Sequence[Mapping[str, Any]], combos: Sequence[Mapping[str, Any]]
 ) -> list[dict[str, Any]]:
     """One row per configuration with its seeds pooled, sorted by mean score (best first)."""
-    import numpy as np
-
     rows: list[dict[str, Any]] = []
     for k, combo in enumerate(combos):
         ts = [t for t in trials if t["combo"] == k]
