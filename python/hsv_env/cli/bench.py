@@ -288,7 +288,7 @@ def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditi
     )
 
 
-def _main(argv: list[str] | None = None) -> int:
+def _parser() -> ArgumentParser:
     p = ArgumentParser(
         prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
@@ -333,40 +333,41 @@ def _main(argv: list[str] | None = None) -> int:
                         "bench-summary markers, the \"which controller when\" box between the "
                         "bench-choice ones, each where its markers are (bench-ideal* for the ideal "
                         "suite, bench-faults for the faults suite)")  # fmt: skip
-    a = p.parse_args(argv)
+    return p
 
-    # -- every user error is found here, before anything is computed or written
-    if a.episodes is not None and a.episodes < 1:
-        raise UsageError(f"--episodes: must be >= 1, got {a.episodes}")
-    suite = ev.load_suite(a.suite)
-    if a.episodes is not None:
-        suite = ev.select(suite, per_severity=a.episodes)
-    if suite.get("env_id") == ev.ATTITUDE_ENV_ID:  # the attitude task (docs/attitude.md)
-        return run_attitude(a, suite, argv)
-    try:
-        env_kwargs = _env_kwargs(a.env_kwargs)
-    except ValueError as e:
-        raise UsageError(f"--env-kwargs: {e}") from e
-    conditions = suite.get("conditions", "realistic")
-    preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
+
+def _track_episode(a: argparse.Namespace, suite: dict[str, Any]) -> dict[str, Any]:
+    """The episode of tracking.png: ``--track-episode``, else the first moderate one (on the
+    faults suite the first stuck surface: the fault is what it shows)."""
     eps = suite["episodes"]
     if a.track_episode is not None:
         track = next((e for e in eps if e["id"] == a.track_episode), None)
         if track is None:
             raise UsageError(f"--track-episode: no episode {a.track_episode!r} in the suite")
-    elif suite.get("group_key") == "fault":  # a faulted episode: the fault is what it shows
-        track = next((e for e in eps if e.get("fault") == "stuck"),
-                     next((e for e in eps if e.get("fault", "none") != "none"), eps[0]))  # fmt: skip
-    else:
-        track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
+        return track
+    if suite.get("group_key") == "fault":
+        return next((e for e in eps if e.get("fault") == "stuck"),
+                    next((e for e in eps if e.get("fault", "none") != "none"), eps[0]))  # fmt: skip
+    return next((e for e in eps if e["severity"] == "moderate"), eps[0])
+
+
+def _readme_blocks(suite: dict[str, Any], conditions: str) -> tuple[str, tuple[str, ...]]:
+    """The README block this suite's tables go to, and every marker name of it."""
     block = ("bench-faults" if suite.get("group_key") == "fault"
              else "bench-ideal" if conditions == "ideal" else "bench")  # fmt: skip
-    blocks = (
-        (block, f"{block}-success")
-        if block == "bench-faults"
-        else (block, f"{block}-summary", f"{block}-choice")
-    )
-    texts = marked_files(a.update_readme, blocks)
+    if block == "bench-faults":
+        return block, (block, f"{block}-success")
+    return block, (block, f"{block}-summary", f"{block}-choice")
+
+
+def _build(name: str, preset: str) -> Any:
+    """The entry ``name``: one of the registry's, or a ``--policy`` path."""
+    return entries.make(name, preset) if name in entries.NAMES else entries.resolve(name, preset)
+
+
+def _entries_to_fly(a: argparse.Namespace, preset: str) -> tuple[list[str], dict[str, Any]]:
+    """The entries in table order (the reference first when not named) and their policies;
+    a learned entry whose extra is missing is skipped with a note unless named."""
     controllers = (
         names(a.controllers, "--controllers", ALL_CONTROLLERS)
         if a.controllers
@@ -375,13 +376,6 @@ def _main(argv: list[str] | None = None) -> int:
     for path in a.policy:
         if path in entries.NAMES:
             raise UsageError(f"--policy: {path!r} is an entry name; use --controllers {path}")
-
-    def build(name: str) -> Any:
-        """The entry ``name``: one of the registry's, or a ``--policy`` path."""
-        return (
-            entries.make(name, preset) if name in entries.NAMES else entries.resolve(name, preset)
-        )
-
     if a.reference not in entries.NAMES:
         raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
     if a.reference not in controllers:
@@ -389,14 +383,14 @@ def _main(argv: list[str] | None = None) -> int:
     policies: dict[str, Any] = {}
     for name in controllers:
         try:
-            policies[name] = build(name)
+            policies[name] = _build(name, preset)
         except ModuleNotFoundError as e:
             if a.controllers is not None or name not in LEARNED:
                 raise
             print(f"note: {name} skipped ({e})", file=sys.stderr)
     for path in a.policy:
         try:
-            policies[path] = build(path)
+            policies[path] = _build(path, preset)
         except (ValueError, OSError) as e:
             raise UsageError(f"--policy {path}: {e}") from None
     controllers = [n for n in [*controllers, *a.policy] if n in policies]
@@ -406,12 +400,21 @@ def _main(argv: list[str] | None = None) -> int:
         # batched inference of small networks: one torch thread is ~10x faster than two that
         # contend with the Rust pool stepping the batch
         torch.set_num_threads(1)
+    return controllers, policies
 
+
+def _fly(
+    a: argparse.Namespace,
+    suite: dict[str, Any],
+    controllers: list[str],
+    policies: dict[str, Any],
+    env_kwargs: dict[str, Any],
+) -> tuple[dict[str, list[ev.EpisodeResult]], list[dict[str, Any]], dict[str, Any]]:
+    """Every entry's results on the suite, the summary rows and the timing (the oracle's
+    from its results file when that holds these episodes under this physics)."""
     results: dict[str, list[ev.EpisodeResult]] = {}
     rows: list[dict[str, Any]] = []
     timing: dict[str, Any] = {}
-    print(f"suite {suite.get('name', a.suite)} ({conditions} conditions), "
-          f"sliding-mode preset {preset}", file=sys.stderr)  # fmt: skip
     for name in controllers:
         pol = policies[name]
         t0 = time.perf_counter()
@@ -432,47 +435,49 @@ def _main(argv: list[str] | None = None) -> int:
         results[name] = res
         rows += ev.summarize(res, LABELS.get(name, name))
         print(f"{LABELS.get(name, name)}: {len(res)} episodes in {dt:.1f} s", file=sys.stderr)
-    name = suite.get("name", a.suite)
-    floor = entries.ORACLE if entries.ORACLE in results else None
-    paired = st.paired_table(results, a.reference, floor, "rms_after_onset", ev.SEVERITIES)
-    for r in paired:
-        r["label"] = LABELS.get(r["entry"], r["entry"])
-    cmd = "python -m hsv_env.bench " + " ".join(argv if argv is not None else sys.argv[1:])
-    head = (
-        f"Suite `{name}` ({len(eps)} episodes, {conditions} conditions; sliding-mode gains: "
+    return results, rows, timing
+
+
+def _heading(name: str, n: int, conditions: str, preset: str, reference: str, from_file: bool,
+             cmd: str) -> str:  # fmt: skip
+    """The paragraph above the paired tables: what was flown, the statistics, the command."""
+    return (
+        f"Suite `{name}` ({n} episodes, {conditions} conditions; sliding-mode gains: "
         f"`{preset}` preset), every entry on the same episodes. `rms_after_onset` in °/s; "
         "95 % intervals: Wilson for success, percentile bootstrap otherwise; verdict: the paired "
-        f"interval against {LABELS.get(a.reference, a.reference)} excludes zero (better / worse) "
+        f"interval against {LABELS.get(reference, reference)} excludes zero (better / worse) "
         "or not (tie); excess: the paired difference to the oracle (the planner with privileged "
         "information, docs/benchmark.md §4), which is listed, never ranked"
         + (
             " (its results: `python -m hsv_env.oracle --suite " + str(name) + "`)"
-            if timing.get(entries.ORACLE, {}).get("mode") == "results file"
+            if from_file
             else ""
         )
         + ". Made by `"
-        + cmd.strip()
+        + cmd
         + "`.\n\n"
     )
-    if suite.get("group_key") == "fault":
-        paired_md = head + fault_tables(results, eps, a.reference, floor)
-    else:
-        paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
-    summary_md = summary_block(paired, name, len(eps), conditions, a.reference, cmd.strip())
-    generated = {block: paired_md}
-    if block == "bench-faults":
-        generated[f"{block}-success"] = head + fault_success_markdown(results)
-    else:
-        generated[f"{block}-summary"] = summary_md
-        generated[f"{block}-choice"] = choice_markdown(paired, a.reference)
-    md = (
-        paired_md
-        + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
-        + ev.to_markdown(rows)
-    )
-    title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"
-    note = f"{cmd.strip()} on {ev.cpu_model()}"
-    hist = {n: ev.run_episode(build(n), track, env_kwargs, record=True) for n in controllers}
+
+
+def _write_outputs(
+    a: argparse.Namespace,
+    suite: dict[str, Any],
+    results: dict[str, list[ev.EpisodeResult]],
+    rows: list[dict[str, Any]],
+    paired: list[dict[str, Any]],
+    floor: str | None,
+    timing: dict[str, Any],
+    texts: dict[Path, str],
+    generated: dict[str, str],
+    md: str,
+    paired_md: str,
+    meta: dict[str, Any],
+) -> None:
+    """Every result file and figure of the bench, together or not at all (``meta``: the
+    suite's name, conditions, preset, the figures' title and note, the tracked episode, its
+    histories and the entries flown)."""
+    name, title, note, track = meta["name"], meta["title"], meta["note"], meta["track"]
+    controllers = meta["controllers"]
     with Outputs() as out:  # the files appear together, or not at all
         o = a.out
         out.path(o / "results.md").write_text(md)
@@ -500,8 +505,8 @@ def _main(argv: list[str] | None = None) -> int:
         # what each entry is: one of the registry's, or a --policy path as given
         kinds = {LABELS.get(n, n): ("policy" if n in a.policy else "entry") for n in controllers}
         out.path(o / "entries.json").write_text(json.dumps(
-            {"suite": name, "conditions": conditions, "preset": preset, "entries": kinds,
-             "policies": list(a.policy)}, indent=1))  # fmt: skip
+            {"suite": name, "conditions": meta["conditions"], "preset": meta["preset"],
+             "entries": kinds, "policies": list(a.policy)}, indent=1))  # fmt: skip
         ep_rows = [
             {"controller": n, "id": r.id, "severity": r.severity,
              **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
@@ -514,7 +519,7 @@ def _main(argv: list[str] | None = None) -> int:
                         "fault_kind" if by_fault else "severity")  # fmt: skip
         fault_text = figures.describe_fault(track["options"])
         tracking_plot(
-            hist, out.path(o / "tracking.png"),
+            meta["histories"], out.path(o / "tracking.png"),
             f"Tracking, episode {track['id']}" + (f": {fault_text}" if fault_text else ""),
             figures.onset_of(track["options"]), figures.fault_of(track["options"]),
         )  # fmt: skip
@@ -527,6 +532,67 @@ def _main(argv: list[str] | None = None) -> int:
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
         for path, text in texts.items():
             out.path(path).write_text(paste(text, generated))
+
+
+def _main(argv: list[str] | None = None) -> int:
+    a = _parser().parse_args(argv)
+
+    # -- every user error is found here, before anything is computed or written
+    if a.episodes is not None and a.episodes < 1:
+        raise UsageError(f"--episodes: must be >= 1, got {a.episodes}")
+    suite = ev.load_suite(a.suite)
+    if a.episodes is not None:
+        suite = ev.select(suite, per_severity=a.episodes)
+    if suite.get("env_id") == ev.ATTITUDE_ENV_ID:  # the attitude task (docs/attitude.md)
+        return run_attitude(a, suite, argv)
+    try:
+        env_kwargs = _env_kwargs(a.env_kwargs)
+    except ValueError as e:
+        raise UsageError(f"--env-kwargs: {e}") from e
+    conditions = suite.get("conditions", "realistic")
+    preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
+    eps = suite["episodes"]
+    track = _track_episode(a, suite)
+    block, blocks = _readme_blocks(suite, conditions)
+    texts = marked_files(a.update_readme, blocks)
+    controllers, policies = _entries_to_fly(a, preset)
+
+    print(f"suite {suite.get('name', a.suite)} ({conditions} conditions), "
+          f"sliding-mode preset {preset}", file=sys.stderr)  # fmt: skip
+    results, rows, timing = _fly(a, suite, controllers, policies, env_kwargs)
+    name = suite.get("name", a.suite)
+    floor = entries.ORACLE if entries.ORACLE in results else None
+    paired = st.paired_table(results, a.reference, floor, "rms_after_onset", ev.SEVERITIES)
+    for r in paired:
+        r["label"] = LABELS.get(r["entry"], r["entry"])
+    cmd = "python -m hsv_env.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    from_file = timing.get(entries.ORACLE, {}).get("mode") == "results file"
+    head = _heading(name, len(eps), conditions, preset, a.reference, from_file, cmd.strip())
+    if suite.get("group_key") == "fault":
+        paired_md = head + fault_tables(results, eps, a.reference, floor)
+    else:
+        paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
+    summary_md = summary_block(paired, name, len(eps), conditions, a.reference, cmd.strip())
+    generated = {block: paired_md}
+    if block == "bench-faults":
+        generated[f"{block}-success"] = head + fault_success_markdown(results)
+    else:
+        generated[f"{block}-summary"] = summary_md
+        generated[f"{block}-choice"] = choice_markdown(paired, a.reference)
+    md = (
+        paired_md
+        + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
+        + ev.to_markdown(rows)
+    )
+    hist = {
+        n: ev.run_episode(_build(n, preset), track, env_kwargs, record=True) for n in controllers
+    }
+    meta = {"name": name, "conditions": conditions, "preset": preset, "track": track,
+            "title": f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains",
+            "note": f"{cmd.strip()} on {ev.cpu_model()}", "histories": hist,
+            "controllers": controllers}  # fmt: skip
+    _write_outputs(a, suite, results, rows, paired, floor, timing, texts, generated, md, paired_md,
+                   meta)  # fmt: skip
     print(md)
     print(f"wrote {a.out}/paired.md, paired.csv, paired.json, results.md, results.csv, results.json, "
           "entries.json, episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
