@@ -1,5 +1,6 @@
-"""The observation table and option lists of the README and of the docs' env page are generated
-from the core's contract (``hsv_env._core``); this test fails when they differ. Regenerate with
+"""The contract tables (the observation layout and the option lists) are generated from the
+core's contract (``hsv_env._core``) into the docs' env page and the attitude page only (the README
+links to the env page); this test fails when they differ. Regenerate with
 ``HSV_UPDATE_README=1 pytest tests/python/test_readme_contract.py``."""
 
 from __future__ import annotations
@@ -16,15 +17,14 @@ from hsv_env.observation import ATTITUDE_OBSERVATION_LAYOUT, layout_table
 from hsv_env.options import ATTITUDE_RESET_OPTIONS, reset_options_table
 
 ROOT = Path(__file__).resolve().parents[2]
-#: Every file that carries the generated contract tables.
-#: The documents of the rate task's contract tables (:data:`SECTIONS`); the attitude task's
+#: The document of the rate task's contract tables (:data:`SECTIONS`); the attitude task's
 #: page carries its own (in :data:`EXTRA_SECTIONS`).
-RATE_DOCUMENTS = (ROOT / "README.md", ROOT / "docs" / "env.md")
+RATE_DOCUMENTS = (ROOT / "docs" / "env.md",)
 DOCUMENTS = (*RATE_DOCUMENTS, ROOT / "docs" / "attitude.md")
 SECTIONS = {
     "observation-layout": layout_table,
 }
-#: Tables that only some documents carry (the README stays short): name -> (make, documents).
+#: Tables that only some documents carry: name -> (make, documents).
 EXTRA_SECTIONS = {
     "reset-options": (reset_options_table, (ROOT / "docs" / "env.md",)),
     "env-options": (env_options_table, (ROOT / "docs" / "env.md",)),
@@ -62,6 +62,16 @@ def test_readme_tables_are_generated_from_the_core(document: Path):
     assert updated == text, (
         f"{document.name}'s generated tables differ from hsv_env._core; regenerate"
     )
+
+
+def test_the_readme_links_to_the_contract_instead_of_copying_it():
+    """Docs once: no generated table in the README, and its contract section links to the env
+    page, whose section it names exists."""
+    readme = (ROOT / "README.md").read_text()
+    assert "<!-- generated:" not in readme
+    assert "| observation |" not in readme and "| index | group |" not in readme
+    assert "(docs/env.md#the-contract)" in readme
+    assert "\n## The contract\n" in (ROOT / "docs" / "env.md").read_text()
 
 
 def test_tables_cover_the_whole_contract():

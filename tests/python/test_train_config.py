@@ -44,6 +44,37 @@ def test_shipped_configs_carry_the_policies_names_and_trained_them() -> None:
             assert (got or None) == (want or None), (name, key, got, want)
 
 
+#: Settings of a run that the command line gives and the file's defaults do not: the seed
+#: (``--seed``: the shipped faults residual is seed 2) and how often checkpoints are written.
+RUN_SETTINGS = ("seed", "checkpoint_freq_steps")
+
+
+@pytest.mark.parametrize("name", ["ppo", "ppo_residual", "ppo_residual_faults"])
+def test_a_shipped_config_resolves_to_the_config_its_policy_recorded(name: str) -> None:
+    """Every key of the resolved file (through ``base.yaml``) is the one the packaged policy's
+    training recorded, defaults filled on both sides, but the run settings."""
+    import json
+
+    from hsv_env.policies import PACKAGED, _files
+
+    recorded = json.loads((_files() / f"{PACKAGED[name]}.json").read_text())["config"]
+    want = TrainConfig.from_dict(recorded).to_dict()
+    got = load_config(CONFIGS / f"{name}.yaml").to_dict()
+    assert set(got) == set(want)
+    assert {k: v for k, v in got.items() if k not in RUN_SETTINGS} == {
+        k: v for k, v in want.items() if k not in RUN_SETTINGS
+    }
+
+
+def test_the_shipped_configs_share_one_base() -> None:
+    import yaml
+
+    for name in ("ppo", "ppo_residual"):
+        raw = yaml.safe_load((CONFIGS / f"{name}.yaml").read_text())
+        assert raw["extends"] == "base.yaml", name
+        assert "env" not in raw and "vec_normalize" not in raw, name  # said once, in the base
+
+
 def test_experiments_are_small_overrides_and_archives_pin_their_conditions() -> None:
     import yaml
 
