@@ -145,6 +145,27 @@ def choose(rows: list[dict[str, Any]]) -> str:
     return str(min(rows, key=lambda r: r["worst"])["lever"])
 
 
+def _print_table(split: str, n: int, rows: list[dict[str, Any]]) -> None:
+    """The levers' table (markdown): per severity the paired difference to the reference."""
+    print(f"_Split `{split}`, {n} episodes; paired difference of rms_after_onset "
+          f"(°/s) against {REFERENCE}, mean [95 % CI], P(better)_\n")  # fmt: skip
+    print(
+        "| lever | "
+        + " | ".join(SEVERITIES)
+        + " | target | failures | control variation (°/step) |"
+    )
+    print("|---|" + "---|" * (len(SEVERITIES) + 3))
+    for r in rows:
+        cells = [f"{r[s]['mean']:+.4f} [{r[s]['ci'][0]:+.4f}, {r[s]['ci'][1]:+.4f}], {r[s]['p_better']:.2f}"
+                 for s in SEVERITIES]  # fmt: skip
+        met = "met" if r["meets_target"] else "missed"
+        print(
+            f"| `{r['lever']}` | "
+            + " | ".join(cells)
+            + f" | {met} | {r['failures']} | {r['control_variation']:.3f} |"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     import torch
 
@@ -206,23 +227,7 @@ def main(argv: list[str] | None = None) -> int:
         out["chosen"] = choose(rows)
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / f"{a.split}.json").write_text(json.dumps(out, indent=1))
-    print(f"_Split `{a.split}`, {len(suite['episodes'])} episodes; paired difference of rms_after_onset "
-          f"(°/s) against {REFERENCE}, mean [95 % CI], P(better)_\n")  # fmt: skip
-    print(
-        "| lever | "
-        + " | ".join(SEVERITIES)
-        + " | target | failures | control variation (°/step) |"
-    )
-    print("|---|" + "---|" * (len(SEVERITIES) + 3))
-    for r in rows:
-        cells = [f"{r[s]['mean']:+.4f} [{r[s]['ci'][0]:+.4f}, {r[s]['ci'][1]:+.4f}], {r[s]['p_better']:.2f}"
-                 for s in SEVERITIES]  # fmt: skip
-        met = "met" if r["meets_target"] else "missed"
-        print(
-            f"| `{r['lever']}` | "
-            + " | ".join(cells)
-            + f" | {met} | {r['failures']} | {r['control_variation']:.3f} |"
-        )
+    _print_table(a.split, len(suite["episodes"]), rows)
     if "chosen" in out:
         print(f"\nchosen (meets the target, lowest summed mean difference): {out['chosen']}")
     return 0

@@ -41,8 +41,9 @@ def _obs32(obs: Any, ndim: int) -> np.ndarray:
     return o
 
 
-class SlidingModeController:
-    """A Rust sliding-mode controller by name (one of `NAMES`)."""
+class CoreController:
+    """A controller of the Rust core by name (one of `NAMES` or `TWO_LOOP_NAMES`): the
+    sliding-mode laws, INDI, the nominal-model MPC and the two-loop attitude controllers."""
 
     kind: str = ""
 
@@ -56,7 +57,7 @@ class SlidingModeController:
         self.preset = preset
         self._gains = dict(gains)
 
-    def __copy__(self) -> SlidingModeController:
+    def __copy__(self) -> CoreController:
         """An independent copy with the same state (pickle and deepcopy are exact too)."""
         return copy.deepcopy(self)
 
@@ -105,6 +106,10 @@ class BatchController:
         return len(self._core)
 
 
+class SlidingModeController(CoreController):
+    """A controller of the terminal-sliding-mode family (TSMC and its disturbance estimators)."""
+
+
 class TSMC(SlidingModeController):
     """Integral terminal sliding-mode control on the nominal model."""
 
@@ -144,7 +149,7 @@ class TSMCSMDO(SlidingModeController):
         super().__init__(None, preset, **gains)
 
 
-class INDI(SlidingModeController):
+class INDI(CoreController):
     """Incremental nonlinear dynamic inversion: u = u_f + G⁻¹(ω̇_ref − K e − ω̇_f), with the
     measured rates and surfaces through one second-order filter (``src/controllers/indi.rs``,
     docs/controllers.md). It inverts only the nominal effectiveness G and measures the rest."""
@@ -373,7 +378,7 @@ def make(name: Literal["oracle"], preset: str = ..., **gains: Any) -> Oracle: ..
 @overload
 def make(name: Literal["tsmc_oracle"], preset: str = ..., **gains: Any) -> TSMCOracle: ...
 @overload
-def make(name: str, preset: str = ..., **gains: Any) -> SlidingModeController: ...
+def make(name: str, preset: str = ..., **gains: Any) -> CoreController: ...
 def make(name: str, preset: str = DEFAULT_PRESET, **gains: Any) -> Any:
     """A controller by name (one of `MAKE_NAMES`) with a gain preset (``"realistic"`` or
     ``"ideal"``) and gain overrides (the keys of ``gains()``), e.g.
@@ -397,11 +402,11 @@ def make(name: str, preset: str = DEFAULT_PRESET, **gains: Any) -> Any:
         return TSMCOracle(None, preset, **gains)
     cls = _CLASSES.get(name)
     if cls is None:
-        return SlidingModeController(name, preset, **gains)
+        return CoreController(name, preset, **gains)
     return cls(preset, **gains)
 
 
 __all__ = [
     "INDI", "MAKE_NAMES", "NAMES", "TWO_LOOP_NAMES", "ORACLE", "Oracle", "PRESETS", "TSMC_ORACLE", "TSMCOracle", "TSMC", "TSMCRBF", "TSMCRBFFixed", "TSMCSMDO",
-    "BatchController", "SlidingModeController", "TrimHold", "make",
+    "BatchController", "CoreController", "SlidingModeController", "TrimHold", "make",
 ]  # fmt: skip

@@ -114,37 +114,11 @@ def tracking_figure(
     _plt().close(fig)
 
 
-def build_tracking_figure(
-    histories: Mapping[str, Any],
-    title: str,
-    onset: float | None = None,
-    fault: Mapping[str, Any] | None = None,
-) -> Any:
-    """p, q, r against their references, the rate errors, the commands, the true surface
-    positions and the shift.
-
-    ``histories`` maps a controller name to an [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] with a
-    trajectory, all of the same scenario. Columns: rate and reference (deg/s), error ω − ω_ref
-    (deg/s), command (deg); a fourth row shows the true positions of the three surfaces δR, δL,
-    δr (deg; the faulty one's panel titled with its fault), a bottom row the shift r(t) (m) and
-    each controller's RMS error. The shift onset t0 is marked in every panel (dotted), the fault
-    onset t_f of ``fault`` (the scenario's ``fault`` option, [`fault_of`][hsv_env.figures.fault_of]) too (dash-dotted,
-    red). Curves of `UNBOUNDED` controllers (the trim hold, which diverges) are drawn but
-    do not set the axis limits, unless nothing else is plotted.
-    """
-    plt = _plt()
-    names = list(histories)
-    bounded = [n for n in names if n not in UNBOUNDED] or names
-    # the reference and the shift from the longest flight (the others may end early)
-    first = max((histories[n].trajectory for n in names), key=lambda tr: len(tr["t"]))
-    fig, axes_all = plt.subplots(
-        5, 3, figsize=(15, 12.5), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1, 0.9, 0.8]}
-    )
-    styles = entry_styles(names)
+def _tracking_rate_rows(axes: Any, histories: Mapping[str, Any], names: list[str],
+                        bounded: list[str], first: Any, styles: Mapping[str, Any]) -> None:  # fmt: skip
+    """The rows of p, q, r: rate and reference, error, command (deg/s, deg/s, deg)."""
     colors = {n: styles[n]["color"] for n in names}
     lstyle = {n: styles[n]["ls"] for n in names}
-    surf_axes = axes_all[3]
-    axes = np.vstack([axes_all[:3], axes_all[4:]])
     for i, axis in enumerate("pqr"):
         ref = np.degrees(first["rate_ref"][:, i])
         ax_r, ax_e, ax_u = axes[i]
@@ -173,6 +147,14 @@ def build_tracking_figure(
         ax_r.set_ylabel(f"{axis} (deg/s)")
         ax_e.set_ylabel(f"e_{axis} = {axis} − {axis}_ref (deg/s)")
         ax_u.set_ylabel(f"δ{'aer'[i]} command (deg)")
+
+
+def _tracking_surface_row(surf_axes: Any, histories: Mapping[str, Any], names: list[str],
+                          bounded: list[str], styles: Mapping[str, Any],
+                          fault: Mapping[str, Any] | None) -> None:  # fmt: skip
+    """The row of the true surface positions δR, δL, δr (deg; the faulty one titled)."""
+    colors = {n: styles[n]["color"] for n in names}
+    lstyle = {n: styles[n]["ls"] for n in names}
     for j, (surface, name) in enumerate(SURFACE_LABELS):
         ax = surf_axes[j]
         for n in names:
@@ -188,7 +170,16 @@ def build_tracking_figure(
                          fontsize=9, color="tab:red")  # fmt: skip
         else:
             ax.set_title(name, fontsize=9)
-    ax_s, ax_m, ax_blank = axes[3]
+
+
+def _tracking_bottom_row(row: Any, histories: Mapping[str, Any], names: list[str],
+                         bounded: list[str], first: Any, styles: Mapping[str, Any],
+                         onset: float | None) -> Any:  # fmt: skip
+    """The bottom row: the shift r(t), |e| on a log scale, each entry's RMS error as text;
+    returns the text's (blank) axes."""
+    colors = {n: styles[n]["color"] for n in names}
+    lstyle = {n: styles[n]["ls"] for n in names}
+    ax_s, ax_m, ax_blank = row
     for j, (comp, ls) in enumerate(zip(("Δx", "Δy", "Δz"), ("-", "--", ":"), strict=True)):
         ax_s.plot(first["t"], first["shift"][:, j], lw=1.4, ls=ls, label=comp)
     ax_s.set_ylabel("shift r(t) (m)")
@@ -220,6 +211,12 @@ def build_tracking_figure(
     if any(n in UNBOUNDED for n in names) and len(bounded) < len(names):
         lines.append("trim hold: axes clipped to the controllers' range")
     ax_blank.text(0.0, 1.0, "\n".join(lines), va="top", family="monospace", fontsize=9)
+    return ax_blank
+
+
+def _mark_onsets(axes_all: Any, axes: Any, ax_blank: Any, onset: float | None,
+                 fault: Mapping[str, Any] | None) -> None:  # fmt: skip
+    """The shift onset t0 (dotted) and the fault onset t_f (dash-dotted, red) in every panel."""
     t_f = None if fault is None else float(fault["onset"])
     for ax in axes_all.ravel():
         if ax is ax_blank:
@@ -239,6 +236,41 @@ def build_tracking_figure(
             f"fault onset t_f = {t_f:.2f} s", xy=(t_f, 1.0), xycoords=("data", "axes fraction"),
             xytext=(3, -10), textcoords="offset points", fontsize=8, color="tab:red",
         )  # fmt: skip
+
+
+def build_tracking_figure(
+    histories: Mapping[str, Any],
+    title: str,
+    onset: float | None = None,
+    fault: Mapping[str, Any] | None = None,
+) -> Any:
+    """p, q, r against their references, the rate errors, the commands, the true surface
+    positions and the shift.
+
+    ``histories`` maps a controller name to an [`EpisodeResult`][hsv_env.evaluation.EpisodeResult] with a
+    trajectory, all of the same scenario. Columns: rate and reference (deg/s), error ω − ω_ref
+    (deg/s), command (deg); a fourth row shows the true positions of the three surfaces δR, δL,
+    δr (deg; the faulty one's panel titled with its fault), a bottom row the shift r(t) (m) and
+    each controller's RMS error. The shift onset t0 is marked in every panel (dotted), the fault
+    onset t_f of ``fault`` (the scenario's ``fault`` option, [`fault_of`][hsv_env.figures.fault_of]) too (dash-dotted,
+    red). Curves of `UNBOUNDED` controllers (the trim hold, which diverges) are drawn but
+    do not set the axis limits, unless nothing else is plotted.
+    """
+    plt = _plt()
+    names = list(histories)
+    bounded = [n for n in names if n not in UNBOUNDED] or names
+    # the reference and the shift from the longest flight (the others may end early)
+    first = max((histories[n].trajectory for n in names), key=lambda tr: len(tr["t"]))
+    fig, axes_all = plt.subplots(
+        5, 3, figsize=(15, 12.5), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1, 0.9, 0.8]}
+    )
+    styles = entry_styles(names)
+    surf_axes = axes_all[3]
+    axes = np.vstack([axes_all[:3], axes_all[4:]])
+    _tracking_rate_rows(axes, histories, names, bounded, first, styles)
+    _tracking_surface_row(surf_axes, histories, names, bounded, styles, fault)
+    ax_blank = _tracking_bottom_row(axes[3], histories, names, bounded, first, styles, onset)
+    _mark_onsets(axes_all, axes, ax_blank, onset, fault)
     # one legend above the panels (as many entries as a bench has, none over a curve)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     top = 0.995 - 0.02 * (title.count("\n") + 1)  # below the title's lines

@@ -401,6 +401,58 @@ def _matrix(
     )
 
 
+def _against_reference(row: dict[str, Any], name: str, reference: str, floor: str | None,
+                       pm: Mapping[str, np.ndarray], axis_pm: Mapping[str, Mapping[str, np.ndarray]],
+                       axes: Sequence[str], flown_pairs: bool, kw: _BootstrapSettings) -> None:  # fmt: skip
+    """A paired-table row's figures against the reference: the paired difference (per axis too),
+    P(better), the verdict and, with ``flown_pairs``, the pairs and their means."""
+    if name == reference:
+        row.update(
+            diff=0.0,
+            diff_ci=(0.0, 0.0),
+            p_better=0.5,
+            p_better_ci=(0.5, 0.5),
+            verdict="reference",
+        )
+        for a in axes:
+            row.update({f"diff_{a}": 0.0, f"diff_{a}_ci": (0.0, 0.0)})
+        if flown_pairs:
+            own = pm[name][:, ~np.isnan(pm[name]).any(axis=0)]
+            mean = float(np.mean(own)) if own.size else float("nan")
+            row.update(pairs=int(own.shape[1]), pair_mean=mean, pair_ref_mean=mean)
+    else:
+        pd = _paired_or_nan(pm[name], pm[reference], kw)
+        pi = _improvement_or_nan(pm[name], pm[reference], kw)
+        row.update(diff=pd["mean"], diff_ci=pd["ci"], p_better=pi["p"], p_better_ci=pi["ci"],
+                   verdict="floor" if name == floor else verdict(pd["ci"]))  # fmt: skip
+        for a in axes:
+            da = _paired_or_nan(axis_pm[a][name], axis_pm[a][reference], kw)
+            row.update({f"diff_{a}": da["mean"], f"diff_{a}_ci": da["ci"]})
+        if flown_pairs:
+            xp, yp = _pairs(pm[name], pm[reference])
+            row.update(pairs=pd["n"],
+                       pair_mean=float(np.mean(xp)) if xp.size else float("nan"),
+                       pair_ref_mean=float(np.mean(yp)) if yp.size else float("nan"))  # fmt: skip
+
+
+def _against_floor(row: dict[str, Any], name: str, floor: str | None,
+                   pm: Mapping[str, np.ndarray], flown_pairs: bool, kw: _BootstrapSettings) -> None:  # fmt: skip
+    """A paired-table row's excess over the floor (NaN without one, zero for the floor's own)."""
+    nan2 = (float("nan"), float("nan"))
+    if floor is None or name == floor:
+        row.update(
+            excess=float("nan") if floor is None else 0.0,
+            excess_ci=nan2 if floor is None else (0.0, 0.0),
+        )
+        if flown_pairs:
+            row["excess_pairs"] = 0 if floor is None else row.get("pairs", 0)
+    else:
+        ex = _paired_or_nan(pm[name], pm[floor], kw)
+        row.update(excess=ex["mean"], excess_ci=ex["ci"])
+        if flown_pairs:
+            row["excess_pairs"] = ex["n"]
+
+
 def paired_table(
     results: Mapping[str, Sequence[Any]],
     reference: str,
@@ -443,7 +495,6 @@ def paired_table(
     if floor is not None and floor not in results:
         raise ValueError(f"floor: {floor!r} is not an entry (entries: {', '.join(results)})")
     kw: _BootstrapSettings = {"confidence": confidence, "n_resamples": n_resamples, "seed": seed}
-    nan2 = (float("nan"), float("nan"))
     rows: list[dict[str, Any]] = []
     for g in groups:
         by_entry = {n: [r for r in rs if _get(r, group_key) == g] for n, rs in results.items()}
@@ -471,45 +522,8 @@ def paired_table(
                 "metric": metric, "mean": d["mean"], "mean_ci": d["mean_ci"], "iqm": d["iqm"],
                 "iqm_ci": d["iqm_ci"], "p95": d["p95"], "floor": name == floor, "reference": name == reference,
             }  # fmt: skip
-            if name == reference:
-                row.update(
-                    diff=0.0,
-                    diff_ci=(0.0, 0.0),
-                    p_better=0.5,
-                    p_better_ci=(0.5, 0.5),
-                    verdict="reference",
-                )
-                for a in axes:
-                    row.update({f"diff_{a}": 0.0, f"diff_{a}_ci": (0.0, 0.0)})
-                if flown_pairs:
-                    own = pm[name][:, ~np.isnan(pm[name]).any(axis=0)]
-                    mean = float(np.mean(own)) if own.size else float("nan")
-                    row.update(pairs=int(own.shape[1]), pair_mean=mean, pair_ref_mean=mean)
-            else:
-                pd = _paired_or_nan(pm[name], pm[reference], kw)
-                pi = _improvement_or_nan(pm[name], pm[reference], kw)
-                row.update(diff=pd["mean"], diff_ci=pd["ci"], p_better=pi["p"], p_better_ci=pi["ci"],
-                           verdict="floor" if name == floor else verdict(pd["ci"]))  # fmt: skip
-                for a in axes:
-                    da = _paired_or_nan(axis_pm[a][name], axis_pm[a][reference], kw)
-                    row.update({f"diff_{a}": da["mean"], f"diff_{a}_ci": da["ci"]})
-                if flown_pairs:
-                    xp, yp = _pairs(pm[name], pm[reference])
-                    row.update(pairs=pd["n"],
-                               pair_mean=float(np.mean(xp)) if xp.size else float("nan"),
-                               pair_ref_mean=float(np.mean(yp)) if yp.size else float("nan"))  # fmt: skip
-            if floor is None or name == floor:
-                row.update(
-                    excess=float("nan") if floor is None else 0.0,
-                    excess_ci=nan2 if floor is None else (0.0, 0.0),
-                )
-                if flown_pairs:
-                    row["excess_pairs"] = 0 if floor is None else row.get("pairs", 0)
-            else:
-                ex = _paired_or_nan(pm[name], pm[floor], kw)
-                row.update(excess=ex["mean"], excess_ci=ex["ci"])
-                if flown_pairs:
-                    row["excess_pairs"] = ex["n"]
+            _against_reference(row, name, reference, floor, pm, axis_pm, axes, flown_pairs, kw)
+            _against_floor(row, name, floor, pm, flown_pairs, kw)
             rows.append(row)
     return rows
 

@@ -18,9 +18,12 @@ Two rules:
 
 Imports inside functions are kept for optional or heavy third-party dependencies only (the
 extras ``train``, ``bench`` and ``ray``: torch, stable-baselines3, ray, pyarrow, tensorboard;
-matplotlib, whose pyplot import costs a second and which only the figures need), plus the
-standard library. `LOCAL_INTERNAL_IMPORTS` is the number of the package's own modules still
-imported inside a function: it may only go down.
+matplotlib, whose pyplot import costs a second and which only the figures need), the
+standard library, and the package's own modules that import an extra at module level
+(`heavy_modules`: ``hsv_env.sb3``, ``hsv_env.policies.asymmetric``), which no module imports at
+module level but another such one (``import hsv_env.policies`` works without torch).
+`LOCAL_INTERNAL_IMPORTS` is the number of the package's other modules still imported inside a
+function: it may only go down.
 """
 
 from __future__ import annotations
@@ -67,9 +70,11 @@ LAZY_THIRD_PARTY = frozenset(
     {"torch", "stable_baselines3", "sb3_contrib", "ray", "pyarrow", "matplotlib", "tensorboard",
      "yaml", "tqdm", "rich", "hypothesis", "gymnasium"}
 )  # fmt: skip
+#: The extras' packages: a module of the package that imports one at module level is heavy.
+EXTRAS = frozenset({"torch", "stable_baselines3", "sb3_contrib", "ray", "pyarrow"})
 #: The package's own modules still imported inside a function (a ratchet: only down): the
 #: trainer's (``hsv_env.train``), which imports the learned-policy stack per run.
-LOCAL_INTERNAL_IMPORTS = 31
+LOCAL_INTERNAL_IMPORTS = 29
 
 
 def modules() -> dict[str, Path]:
@@ -95,17 +100,30 @@ def _function_nodes(tree: ast.AST) -> set[int]:
     return inside
 
 
+def _type_checking_nodes(tree: ast.AST) -> set[int]:
+    """The nodes under ``if TYPE_CHECKING:`` (read by type checkers, never run)."""
+    out: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and ast.unparse(node.test).endswith("TYPE_CHECKING"):
+            for stmt in node.body:
+                out |= {id(n) for n in ast.walk(stmt)}
+    return out
+
+
 def imports(name: str, path: Path, known: set[str]) -> Iterator[tuple[str, bool, int]]:
-    """``(imported module, inside a function, line)`` for every import of module ``name``:
-    absolute names as written, relative ones resolved, ``from P import x`` as ``P.x`` when that
-    is a module of ``known``."""
+    """``(imported module, inside a function, line)`` for every import of module ``name`` that
+    runs (not those under ``if TYPE_CHECKING:``): absolute names as written, relative ones
+    resolved, ``from P import x`` as ``P.x`` when that is a module of ``known``."""
     if path.suffix == ".pyi":
         return
     tree = ast.parse(path.read_text(), str(path))
     inside = _function_nodes(tree)
+    typing_only = _type_checking_nodes(tree)
     package = _package_of(name, path)
     for node in ast.walk(tree):
         targets: list[str] = []
+        if id(node) in typing_only:
+            continue
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -119,6 +137,42 @@ def imports(name: str, path: Path, known: set[str]) -> Iterator[tuple[str, bool,
                 targets.append(full if full in known else base)
         for t in targets:
             yield t, id(node) in inside, node.lineno
+
+
+def _guarded_nodes(tree: ast.AST) -> set[int]:
+    """The nodes of a ``try:`` whose handler catches a failed import (an optional import)."""
+    out: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Try) and any(
+            h.type is not None and "ImportError" in ast.unparse(h.type) for h in node.handlers
+        ):
+            for stmt in node.body:
+                out |= {id(n) for n in ast.walk(stmt)}
+    return out
+
+
+def heavy_modules(mods: dict[str, Path] | None = None) -> set[str]:
+    """The package's modules that need a package of `EXTRAS` to import: one imported at module
+    level, outside a function and a ``try`` that catches its absence."""
+    mods = modules() if mods is None else mods
+    heavy = set()
+    for m, p in mods.items():
+        if p.suffix == ".pyi":
+            continue
+        tree = ast.parse(p.read_text(), str(p))
+        lazy = _function_nodes(tree) | _guarded_nodes(tree) | _type_checking_nodes(tree)
+        for node in ast.walk(tree):
+            if id(node) in lazy:
+                continue
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                names = [node.module or ""]
+            else:
+                continue
+            if any(n.split(".")[0] in EXTRAS for n in names):
+                heavy.add(m)
+    return heavy
 
 
 def _ancestors(name: str) -> list[str]:
@@ -210,6 +264,7 @@ def test_every_import_goes_down_the_layers() -> None:
 def test_imports_inside_functions_are_of_optional_dependencies() -> None:
     mods = modules()
     known = set(mods)
+    heavy = heavy_modules(mods)
     internal, other = [], []
     for m, p in mods.items():
         for t, inside, line in imports(m, p, known):
@@ -217,11 +272,26 @@ def test_imports_inside_functions_are_of_optional_dependencies() -> None:
                 continue
             top = t.split(".")[0]
             if top == ROOT_NAME:
-                internal.append(f"{m}:{line} imports {t}")
+                if t not in heavy:
+                    internal.append(f"{m}:{line} imports {t}")
             elif top not in LAZY_THIRD_PARTY and top not in _stdlib():
                 other.append(f"{m}:{line} imports {t}")
     assert other == []
     assert len(internal) <= LOCAL_INTERNAL_IMPORTS, "\n".join(internal)
+
+
+def test_a_module_needing_an_extra_is_imported_lazily() -> None:
+    mods = modules()
+    heavy = heavy_modules(mods)
+    assert {"hsv_env.sb3", "hsv_env.policies.asymmetric"} <= heavy
+    eager = [
+        f"{m}:{line} imports {t} at module level"
+        for m, p in mods.items()
+        if m not in heavy
+        for t, inside, line in imports(m, p, set(mods))
+        if t in heavy and not inside
+    ]
+    assert eager == []
 
 
 def _stdlib() -> frozenset[str]:

@@ -181,3 +181,21 @@ def test_an_abbreviated_option_is_refused(capsys: pytest.CaptureFixture[str]) ->
     assert capsys.readouterr().err == (
         "hsv-env bench: error: unrecognized arguments: --episode 3 (see hsv-env bench --help)\n"
     )
+
+
+#: The longest function the library and the training scripts may have (lines, signature and
+#: docstring included): a longer one does more than one thing.
+MAX_FUNCTION_LINES = 80
+
+
+def test_no_function_is_longer_than_the_limit() -> None:
+    files = [*PACKAGE.rglob("*.py"), *(ROOT / "train").glob("*.py")]
+    long = []
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                start = min([node.lineno, *(d.lineno for d in node.decorator_list)])
+                n = (node.end_lineno or node.lineno) - start + 1
+                if n > MAX_FUNCTION_LINES:
+                    long.append(f"{path.relative_to(ROOT)}::{node.name} {n} lines")
+    assert long == []

@@ -79,6 +79,16 @@ from ._common import (
 ALL_CONTROLLERS = entries.NAMES
 
 
+def _episode_rows(results: dict[str, list[ev.EpisodeResult]]) -> list[dict[str, Any]]:
+    """The rows of ``episodes.csv``: one per entry and episode, every metric."""
+    return [
+        {"controller": n, "id": r.id, "severity": r.severity,
+         **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
+         "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
+        for n, rs in results.items() for r in rs
+    ]  # fmt: skip
+
+
 def _env_kwargs(text: str | None) -> dict[str, Any]:
     """``--env-kwargs``: a JSON object (checked here for its shape; the env checks the keys)."""
     if text is None:
@@ -507,13 +517,7 @@ def _write_outputs(
         out.path(o / "entries.json").write_text(json.dumps(
             {"suite": name, "conditions": meta["conditions"], "preset": meta["preset"],
              "entries": kinds, "policies": list(a.policy)}, indent=1))  # fmt: skip
-        ep_rows = [
-            {"controller": n, "id": r.id, "severity": r.severity,
-             **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
-             "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
-            for n, rs in results.items() for r in rs
-        ]  # fmt: skip
-        _write_rows(ep_rows, out.path(o / "episodes.csv"))
+        _write_rows(_episode_rows(results), out.path(o / "episodes.csv"))
         out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
         figures.boxplot(results, out.path(o / "rms_boxplot.png"), panels,
                         "fault_kind" if by_fault else "severity")  # fmt: skip
@@ -692,11 +696,9 @@ def attitude_tables(
     return "\n".join(out)
 
 
-def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] | None) -> int:
-    """Flies an attitude suite with the parsed ``python -m hsv_env.bench`` arguments ``a``."""
-    faults = suite.get("group_key") == "fault"
-    block = "bench-attitude-faults" if faults else "bench-attitude"
-    texts = marked_files(a.update_readme, (block,))
+def _attitude_entries(a: argparse.Namespace) -> tuple[list[str], str, dict[str, Any]]:
+    """The two-loop entries an attitude suite flies (the reference first when not named), the
+    reference, and the ``--policy`` policies (trained on the attitude task) by path."""
     controllers = (
         names(a.controllers, "--controllers", ATTITUDE_ALL_CONTROLLERS)
         if a.controllers
@@ -717,6 +719,15 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
         import torch
 
         torch.set_num_threads(1)
+    return controllers, reference, learned
+
+
+def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] | None) -> int:
+    """Flies an attitude suite with the parsed ``python -m hsv_env.bench`` arguments ``a``."""
+    faults = suite.get("group_key") == "fault"
+    block = "bench-attitude-faults" if faults else "bench-attitude"
+    texts = marked_files(a.update_readme, (block,))
+    controllers, reference, learned = _attitude_entries(a)
     preset = a.preset or "realistic"
     name = suite.get("name", a.suite)
     eps = suite["episodes"]
@@ -749,13 +760,7 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
         out.path(o / "results.md").write_text(md)
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1, default=float))
-        ep_rows = [
-            {"controller": n, "id": r.id, "severity": r.severity,
-             **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
-             "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
-            for n, rs in results.items() for r in rs
-        ]  # fmt: skip
-        _write_rows(ep_rows, out.path(o / "episodes.csv"))
+        _write_rows(_episode_rows(results), out.path(o / "episodes.csv"))
         out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
         if not faults:  # the figures of docs/benchmark.md §4, per severity
             title = f"suite {name}: {len(eps)} episodes, attitude task"

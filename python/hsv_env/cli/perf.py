@@ -16,6 +16,7 @@ the figures. Each figure is the median of ``--repeats`` runs, measured in this p
 
 from __future__ import annotations
 
+import argparse
 import functools
 import json
 import os
@@ -341,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     return run("python -m hsv_env.perf", _main, argv)
 
 
-def _main(argv: list[str] | None = None) -> int:
+def _parser() -> ArgumentParser:
     p = ArgumentParser(
         prog="python -m hsv_env.perf", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
@@ -368,26 +369,22 @@ def _main(argv: list[str] | None = None) -> int:
                    help="time only the network of this packaged policy against SB3's torch "
                         "network (µs per predict call, batches of 1 and 256; needs the train "
                         "extra) (default: the env figures)")  # fmt: skip
-    a = p.parse_args(argv)
-    # bounds checked before any work (a figure is one run of each size, repeated)
-    bounded(a.repeats, "--repeats", 1, 1000)
-    if a.policy is not None:
-        if a.policy not in PACKAGED:
-            raise UsageError(f"--policy: {a.policy!r} is not one of {', '.join(PACKAGED)}")
-        print(f"CPU: {cpu_model()}; policy network on {_core.POLICY_SIMD_PATH}; torch 1 thread; "
-              f"median of {a.repeats} runs, load average {_load_average():.2f}")  # fmt: skip
-        for n, row in policy_net_times(a.policy, a.repeats).items():
-            print(f"{a.policy} predict, batch {n:>3}: Rust {row['rust']:8.1f} µs, torch "
-                  f"{row['torch']:8.1f} µs per call ({row['torch'] / row['rust']:.1f}× faster)")  # fmt: skip
-        return 0
-    bounded(a.single_steps, "--single-steps", 1, MAX_STEPS_PER_RUN)
-    bounded(a.vector_steps, "--vector-steps", 20, MAX_STEPS_PER_RUN)
-    bounded(a.planner_steps, "--planner-steps", 0, 100_000)
-    for n in a.sizes:
-        bounded(n, "--sizes", 1, _core.MAX_BATCH_SIZE)
-    if a.json is not None:
-        a.json = str(writable_file(Path(a.json), "--json"))
-    texts = marked_files(a.update_readme, ["perf"])
+    return p
+
+
+def _policy_figures(a: argparse.Namespace) -> None:
+    """``--policy``: the packaged policy's network, Rust against SB3's torch, per batch size."""
+    if a.policy not in PACKAGED:
+        raise UsageError(f"--policy: {a.policy!r} is not one of {', '.join(PACKAGED)}")
+    print(f"CPU: {cpu_model()}; policy network on {_core.POLICY_SIMD_PATH}; torch 1 thread; "
+          f"median of {a.repeats} runs, load average {_load_average():.2f}")  # fmt: skip
+    for n, row in policy_net_times(a.policy, a.repeats).items():
+        print(f"{a.policy} predict, batch {n:>3}: Rust {row['rust']:8.1f} µs, torch "
+              f"{row['torch']:8.1f} µs per call ({row['torch'] / row['rust']:.1f}× faster)")  # fmt: skip
+
+
+def _measure(a: argparse.Namespace) -> dict[str, Any]:
+    """Every env figure (medians of ``--repeats`` runs), with the machine they were taken on."""
     load_before = _load_average()
     rss = vector_env_rss_mb()  # first, on a fresh heap
     ours = _median_rate(lambda: single_env_rate("HSVCentroid-v0", a.single_steps), a.repeats)
@@ -423,6 +420,28 @@ def _main(argv: list[str] | None = None) -> int:
         "batch_threads": _core.BATCH_THREADS,
         "vector_env_one_thread_steps_per_s": one,
     }
+    return res
+
+
+def _main(argv: list[str] | None = None) -> int:
+    a = _parser().parse_args(argv)
+    # bounds checked before any work (a figure is one run of each size, repeated)
+    bounded(a.repeats, "--repeats", 1, 1000)
+    if a.policy is not None:
+        _policy_figures(a)
+        return 0
+    bounded(a.single_steps, "--single-steps", 1, MAX_STEPS_PER_RUN)
+    bounded(a.vector_steps, "--vector-steps", 20, MAX_STEPS_PER_RUN)
+    bounded(a.planner_steps, "--planner-steps", 0, 100_000)
+    for n in a.sizes:
+        bounded(n, "--sizes", 1, _core.MAX_BATCH_SIZE)
+    if a.json is not None:
+        a.json = str(writable_file(Path(a.json), "--json"))
+    texts = marked_files(a.update_readme, ["perf"])
+    res = _measure(a)
+    load_before = res["load_average"][0]
+    anchor_n = ANCHOR_SUB_ENVS
+    vec, cartpole = res["vector_env_steps_per_s"], res["cartpole_vector_64_steps_per_s"]
     print(f"CPU: {res['cpu']}; lane kernel: {res['simd_path']} ({res['simd_lanes']} lanes)")
     print(f"machine: {res['machine']}, {res['date']}, median of {a.repeats} runs")
     print(

@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     return run("python -m hsv_env.train.report", _main, argv)
 
 
-def _main(argv: list[str] | None = None) -> int:
+def _parser() -> ArgumentParser:
     p = ArgumentParser(prog="python -m hsv_env.train.report", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     p.add_argument("--group", action="append", default=[],
@@ -150,7 +150,11 @@ def _main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--preset", choices=controllers.PRESETS,
                    help="gain preset of the sliding-mode rows (default: the suite's conditions, as the bench)")  # fmt: skip
-    a = p.parse_args(argv)
+    return p
+
+
+def _main(argv: list[str] | None = None) -> int:
+    a = _parser().parse_args(argv)
     groups = _groups(a.group)
     kw: dict[str, Any] = {}
     dist: dict[str, Any] = {}

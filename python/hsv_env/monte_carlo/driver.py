@@ -167,6 +167,58 @@ def _policy_key(policy: str | Path) -> str:
     return str(p.resolve()) if p.exists() else str(policy)
 
 
+def _campaign_spec(
+    controllers: Sequence[str] | str,
+    episodes: int,
+    severities: Sequence[str] | str,
+    conditions: str,
+    seed: int,
+    chunk: int,
+    batch: int,
+    policy: str | None,
+    env_id: str,
+    suite: str | None,
+) -> CampaignSpec:
+    """The checked specification of `run_campaign`'s arguments (the faults env's ``all``
+    without nominal; a suite's conditions and severities)."""
+    names = parse_controllers(controllers)
+    if policy is not None and POLICY_ENTRY not in names:
+        names = (*names, POLICY_ENTRY)  # beside the registry's entries, never instead of one
+    sevs = parse_severities(severities)
+    if env_id == ENV_IDS[1] and sevs == tuple(ev.SEVERITIES):  # "all" of the faults env
+        weights = _core.FAULTS_ENV_KWARGS["severity_weights"]
+        sevs = tuple(s for s in ev.SEVERITIES if weights.get(s, 0.0) > 0.0)
+    if suite is not None:
+        conditions = str(ev.load_suite(suite).get("conditions", conditions))
+        sevs = tuple(dict.fromkeys(e["severity"] for e in _suite_episodes(suite)))
+    spec = CampaignSpec(
+        names, episodes, sevs, conditions, seed,
+        chunk, None if policy is None else _policy_key(policy), batch, SPEC_VERSION, env_id, suite,
+    )  # fmt: skip
+    return spec
+
+
+def _record_timing(out: Path, spec: CampaignSpec, backend: str, address: str | None,
+                   todo: list[tuple[str, int, int]], info: dict[str, Any], wall: float) -> dict[str, Any]:  # fmt: skip
+    """The speed of this run, written to ``timing.json`` (former runs under ``previous``; a
+    resume with nothing left to fly keeps the file as it was)."""
+    n_run = sum(b - a for _, a, b in todo)
+    timing = {
+        "backend": backend, "address": address, "chunk": spec.chunk, "chunks_run": len(todo),
+        "episodes_run": n_run, "seconds": wall, "episodes_per_s": n_run / wall if wall > 0 else 0.0,
+        "workers": len(info["workers"]), "policy_loads": info["workers"],
+        "cluster_cpus": info.get("cluster_cpus"), "chunk_compute_s": info["compute_s"],
+        "per_controller": {c: {**v, "episodes_per_s_per_worker": v["episodes"] / v["compute_s"]}
+                           for c, v in info.get("by_controller", {}).items() if v["compute_s"] > 0},
+    }  # fmt: skip
+    previous = _previous_timing(out)
+    if n_run or previous is None:  # a resume with nothing left to fly keeps the file as it was
+        if previous is not None:  # the runs before this resume, oldest first
+            timing["previous"] = [*previous.pop("previous", []), previous]
+        _write(out, "timing.json", json.dumps(timing, indent=1))
+    return timing
+
+
 def run_campaign(
     controllers: Sequence[str] | str,
     episodes: int,
@@ -202,20 +254,8 @@ def run_campaign(
     drawing them (its conditions; ``severities`` and ``seed`` unused). Returns
     ``{"spec", "summary", "worst_cases", "timing"}``.
     """
-    names = parse_controllers(controllers)
-    if policy is not None and POLICY_ENTRY not in names:
-        names = (*names, POLICY_ENTRY)  # beside the registry's entries, never instead of one
-    sevs = parse_severities(severities)
-    if env_id == ENV_IDS[1] and sevs == tuple(ev.SEVERITIES):  # "all" of the faults env
-        weights = _core.FAULTS_ENV_KWARGS["severity_weights"]
-        sevs = tuple(s for s in ev.SEVERITIES if weights.get(s, 0.0) > 0.0)
-    if suite is not None:
-        conditions = str(ev.load_suite(suite).get("conditions", conditions))
-        sevs = tuple(dict.fromkeys(e["severity"] for e in _suite_episodes(suite)))
-    spec = CampaignSpec(
-        names, episodes, sevs, conditions, seed,
-        chunk, None if policy is None else _policy_key(policy), batch, SPEC_VERSION, env_id, suite,
-    )  # fmt: skip
+    spec = _campaign_spec(controllers, episodes, severities, conditions, seed, chunk, batch,
+                          policy, env_id, suite)  # fmt: skip
     if backend not in ("ray", "local"):
         raise InvalidInputError(f"backend: {backend!r} is not one of ray, local")
     if backend == "local" and address is not None:
@@ -241,21 +281,7 @@ def run_campaign(
                         _fault)  # fmt: skip
     finally:
         bar.close()
-    wall = time.perf_counter() - t0
-    n_run = sum(b - a for _, a, b in todo)
-    timing = {
-        "backend": backend, "address": address, "chunk": spec.chunk, "chunks_run": len(todo),
-        "episodes_run": n_run, "seconds": wall, "episodes_per_s": n_run / wall if wall > 0 else 0.0,
-        "workers": len(info["workers"]), "policy_loads": info["workers"],
-        "cluster_cpus": info.get("cluster_cpus"), "chunk_compute_s": info["compute_s"],
-        "per_controller": {c: {**v, "episodes_per_s_per_worker": v["episodes"] / v["compute_s"]}
-                           for c, v in info.get("by_controller", {}).items() if v["compute_s"] > 0},
-    }  # fmt: skip
-    previous = _previous_timing(out)
-    if n_run or previous is None:  # a resume with nothing left to fly keeps the file as it was
-        if previous is not None:  # the runs before this resume, oldest first
-            timing["previous"] = [*previous.pop("previous", []), previous]
-        _write(out, "timing.json", json.dumps(timing, indent=1))
+    timing = _record_timing(out, spec, backend, address, todo, info, time.perf_counter() - t0)
     summary, worst_cases = report(out, worst) if tables else ([], [])
     return {"spec": spec, "summary": summary, "worst_cases": worst_cases, "timing": timing}
 

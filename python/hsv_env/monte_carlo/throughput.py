@@ -20,6 +20,28 @@ from .spec import DEFAULT_BATCH, CampaignSpec, campaign_episodes, conditions_kwa
 from .store import _write
 
 
+def _throughput_rows(times: dict[tuple[Any, ...], list[dict[str, float]]], episodes: int) -> list[dict[str, Any]]:  # fmt: skip
+    """One row per configuration: the median time and rate (per worker and the overhead per
+    chunk on Ray), printed as it is made."""
+    rows: list[dict[str, Any]] = []
+    for key, ts in times.items():
+        med = float(np.median([t["seconds"] for t in ts]))
+        row: dict[str, Any] = {"kind": "in-process batched sweep" if key[0] == "sweep" else "ray campaign",
+                               "workers": None if key[0] == "sweep" else key[1],
+                               "chunk": None if key[0] == "sweep" else key[2],
+                               "seconds_median": med, "episodes_per_s": episodes / med,
+                               "seconds_all": [t["seconds"] for t in ts]}  # fmt: skip
+        if key[0] == "ray":
+            w = key[1]
+            row["episodes_per_s_per_worker"] = episodes / med / w
+            row["overhead_per_chunk_s"] = float(np.median(
+                [(w * t["seconds"] - t["compute"]) / t["chunks"] for t in ts]))  # fmt: skip
+            row["compute_s_all"] = [t["compute"] for t in ts]
+        rows.append(row)
+        print(json.dumps(row), file=sys.stderr, flush=True)
+    return rows
+
+
 def throughput(
     episodes: int = 1024,
     chunks: Sequence[int] = (64, 256, 1024),
@@ -84,20 +106,6 @@ def throughput(
     res: dict[str, Any] = {"episodes": episodes, "controller": controller, "severity": severity,
                            "conditions": conditions, "repeats": repeats, "cpu": ev.cpu_model(),
                            "load_average_1_5_15": load, "runs": []}  # fmt: skip
-    for key, ts in times.items():
-        med = float(np.median([t["seconds"] for t in ts]))
-        row: dict[str, Any] = {"kind": "in-process batched sweep" if key[0] == "sweep" else "ray campaign",
-                               "workers": None if key[0] == "sweep" else key[1],
-                               "chunk": None if key[0] == "sweep" else key[2],
-                               "seconds_median": med, "episodes_per_s": episodes / med,
-                               "seconds_all": [t["seconds"] for t in ts]}  # fmt: skip
-        if key[0] == "ray":
-            w = key[1]
-            row["episodes_per_s_per_worker"] = episodes / med / w
-            row["overhead_per_chunk_s"] = float(np.median(
-                [(w * t["seconds"] - t["compute"]) / t["chunks"] for t in ts]))  # fmt: skip
-            row["compute_s_all"] = [t["compute"] for t in ts]
-        res["runs"].append(row)
-        print(json.dumps(row), file=sys.stderr, flush=True)
+    res["runs"] = _throughput_rows(times, episodes)
     _write(Path(out), "throughput.json", json.dumps(res, indent=1))
     return res

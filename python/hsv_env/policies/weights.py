@@ -36,7 +36,6 @@ import numpy as np
 from .. import _core
 from ..errors import InvalidInputError
 from ..files import read_bytes, read_zip_member
-from .asymmetric import AsymmetricActorCriticPolicy
 
 if TYPE_CHECKING:
     from stable_baselines3.common.policies import BasePolicy
@@ -356,6 +355,8 @@ def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> A
 
         policy: BasePolicy = SACPolicy(obs, act, lr, **kw)
     elif spec["policy"] == "AsymmetricActorCriticPolicy":
+        from .asymmetric import AsymmetricActorCriticPolicy  # a torch module: with the extra only
+
         mask = state_dict["pi_features_extractor.mask"]
         policy = AsymmetricActorCriticPolicy(obs, act, lr, actor_mask=mask.numpy(), **kw)
     else:

@@ -359,22 +359,15 @@ def run(
         return _run(config, out_dir, total_timesteps, seed, progress_bar, eval_freq, export)
 
 
-def _run(
+def _checked_config(
     config: str | Path | dict[str, Any] | TrainConfig,
-    out_dir: str | Path,
     total_timesteps: int | None,
     seed: int | None,
-    progress_bar: bool,
     eval_freq: int | None,
     export: str | bool | None,
-) -> dict[str, Any]:
-    import torch
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
-
-    from hsv_env import _core
-    from hsv_env.policies.pipeline import PolicyInputVecEnv
-
+) -> TrainConfig:
+    """The configuration with the command line's overrides, checked with the ``--export``
+    name before anything is built or trained."""
     cfg = as_config(config)
     if total_timesteps is not None:
         cfg = cfg.replace(total_timesteps=int(total_timesteps))
@@ -391,31 +384,19 @@ def _run(
             raise ValueError(
                 f"--export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})"
             )
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out: {out} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(cfg.torch_threads)
-    torch.manual_seed(cfg.seed)
+    return cfg
 
-    env_kwargs = cfg.env_kwargs()
-    venv = make_training_venv(cfg)
-    physics = _TimedEnv(venv)
-    piped = PolicyInputVecEnv(venv, cfg.features, cfg.residual, cfg.penalty, cfg.action)
-    pipeline = _TimedEnv(piped)
-    stack = cfg.frame_stack
-    stacked = VecFrameStack(piped, stack) if stack > 1 else piped
-    vn_cfg = cfg.vec_normalize
-    env = VecNormalize(stacked, **vn_cfg) if vn_cfg else stacked
-    vecnorm = env if vn_cfg else None
-    model = _make_model(cfg, env, out, piped.features.actor_mask(stack))
-    curve: list[dict[str, Any]] = []
+
+def _validation_callback(cfg: TrainConfig, vecnorm: Any, out: Path, val_suite: dict[str, Any],
+                         curriculum: Curriculum, curve: list[dict[str, Any]],
+                         best: dict[str, Any], clock: dict[str, float]) -> Any:  # fmt: skip
+    """The SB3 callback of a run: the curriculum's stages, the periodic validation (into
+    ``curve``; ``best_model.zip`` when it beats ``best``) and the checkpoints; ``clock["start"]``
+    is when training started."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
     ev_cfg = cfg.eval
-    val_suite = validation_suite(env_kwargs, ev_cfg.per_severity)
-    best = {"score": -np.inf}
     ck = cfg.checkpoint_freq_steps
-
-    curriculum = Curriculum(venv, cfg.curriculum)
 
     class Callback(BaseCallback):
         def __init__(self) -> None:
@@ -442,7 +423,7 @@ def _run(
             score = r["success_rate"] * 100.0 - r["score_rms"]
             entry = {
                 "timesteps": int(self.num_timesteps),
-                "wall_s": time.perf_counter() - t_start,
+                "wall_s": time.perf_counter() - clock["start"],
                 **r,
             }
             curve.append(entry)
@@ -456,29 +437,20 @@ def _run(
                   f"{r['score_metric']}={r['score_rms']:.4f} rms={r['rms_mean']:.4f} deg/s "
                   f"var={r['control_variation']:.3f}", flush=True)  # fmt: skip
 
-    cb = Callback()
-    t_start = time.perf_counter()
-    cb.init_callback(model)
-    cb._evaluate()  # step 0: the untrained policy (for a residual, its base controller)
-    curriculum.update(0)  # a stage at timestep 0 sets the first episodes' distribution
-    interrupted = False
-    try:
-        model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
-    except KeyboardInterrupt:  # Ctrl-C: keep what was learnt, then stop (raised again below)
-        interrupted = True
-    wall = time.perf_counter() - t_start
-    if interrupted:  # saved first, so that a second Ctrl-C during the validation loses nothing
-        save_model(model, vecnorm, cfg, out / "final_model.zip")
-    try:
-        cb._evaluate()  # the policy reached; best_model.zip if it is the best so far
-    except KeyboardInterrupt:
-        if not interrupted:
-            raise
-    save_model(model, vecnorm, cfg, out / "final_model.zip")
+    return Callback()
+
+
+def _metadata(cfg: TrainConfig, model: Any, wall: float, physics: Any, pipeline: Any,
+              val_suite: dict[str, Any], curve: list[dict[str, Any]], best: dict[str, Any],
+              interrupted: bool) -> dict[str, Any]:  # fmt: skip
+    """``metadata.json`` of a run: what was trained, how fast, its validation and versions."""
     import gymnasium
     import stable_baselines3
+    import torch
 
-    meta = {
+    from hsv_env import _core
+
+    return {
         "interrupted": interrupted,
         "env_id": cfg.env_id,
         "algorithm": cfg.algorithm.upper(),
@@ -508,6 +480,68 @@ def _run(
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         "command": run_command(sys.argv),
     }
+
+
+def _run(
+    config: str | Path | dict[str, Any] | TrainConfig,
+    out_dir: str | Path,
+    total_timesteps: int | None,
+    seed: int | None,
+    progress_bar: bool,
+    eval_freq: int | None,
+    export: str | bool | None,
+) -> dict[str, Any]:
+    import torch
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+
+    from hsv_env.policies.pipeline import PolicyInputVecEnv
+
+    cfg = _checked_config(config, total_timesteps, seed, eval_freq, export)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: {out} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(cfg.torch_threads)
+    torch.manual_seed(cfg.seed)
+
+    env_kwargs = cfg.env_kwargs()
+    venv = make_training_venv(cfg)
+    physics = _TimedEnv(venv)
+    piped = PolicyInputVecEnv(venv, cfg.features, cfg.residual, cfg.penalty, cfg.action)
+    pipeline = _TimedEnv(piped)
+    stack = cfg.frame_stack
+    stacked = VecFrameStack(piped, stack) if stack > 1 else piped
+    vn_cfg = cfg.vec_normalize
+    env = VecNormalize(stacked, **vn_cfg) if vn_cfg else stacked
+    vecnorm = env if vn_cfg else None
+    model = _make_model(cfg, env, out, piped.features.actor_mask(stack))
+    curve: list[dict[str, Any]] = []
+    val_suite = validation_suite(env_kwargs, cfg.eval.per_severity)
+    best: dict[str, Any] = {"score": -np.inf}
+
+    curriculum = Curriculum(venv, cfg.curriculum)
+
+    clock = {"start": 0.0}
+    cb = _validation_callback(cfg, vecnorm, out, val_suite, curriculum, curve, best, clock)
+    clock["start"] = t_start = time.perf_counter()
+    cb.init_callback(model)
+    cb._evaluate()  # step 0: the untrained policy (for a residual, its base controller)
+    curriculum.update(0)  # a stage at timestep 0 sets the first episodes' distribution
+    interrupted = False
+    try:
+        model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
+    except KeyboardInterrupt:  # Ctrl-C: keep what was learnt, then stop (raised again below)
+        interrupted = True
+    wall = time.perf_counter() - t_start
+    if interrupted:  # saved first, so that a second Ctrl-C during the validation loses nothing
+        save_model(model, vecnorm, cfg, out / "final_model.zip")
+    try:
+        cb._evaluate()  # the policy reached; best_model.zip if it is the best so far
+    except KeyboardInterrupt:
+        if not interrupted:
+            raise
+    save_model(model, vecnorm, cfg, out / "final_model.zip")
+    meta = _metadata(cfg, model, wall, physics, pipeline, val_suite, curve, best, interrupted)
     (out / "metadata.json").write_text(json.dumps(meta, indent=2, default=str))
     if interrupted:
         raise KeyboardInterrupt
