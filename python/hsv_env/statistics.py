@@ -401,6 +401,58 @@ def _matrix(
     )
 
 
+def _against_reference(row: dict[str, Any], name: str, reference: str, floor: str | None,
+                       pm: Mapping[str, np.ndarray], axis_pm: Mapping[str, Mapping[str, np.ndarray]],
+                       axes: Sequence[str], flown_pairs: bool, kw: _BootstrapSettings) -> None:  # fmt: skip
+    """A paired-table row's figures against the reference: the paired difference (per axis too),
+    P(better), the verdict and, with ``flown_pairs``, the pairs and their means."""
+    if name == reference:
+        row.update(
+            diff=0.0,
+            diff_ci=(0.0, 0.0),
+            p_better=0.5,
+            p_better_ci=(0.5, 0.5),
+            verdict="reference",
+        )
+        for a in axes:
+            row.update({f"diff_{a}": 0.0, f"diff_{a}_ci": (0.0, 0.0)})
+        if flown_pairs:
+            own = pm[name][:, ~np.isnan(pm[name]).any(axis=0)]
+            mean = float(np.mean(own)) if own.size else float("nan")
+            row.update(pairs=int(own.shape[1]), pair_mean=mean, pair_ref_mean=mean)
+    else:
+        pd = _paired_or_nan(pm[name], pm[reference], kw)
+        pi = _improvement_or_nan(pm[name], pm[reference], kw)
+        row.update(diff=pd["mean"], diff_ci=pd["ci"], p_better=pi["p"], p_better_ci=pi["ci"],
+                   verdict="floor" if name == floor else verdict(pd["ci"]))  # fmt: skip
+        for a in axes:
+            da = _paired_or_nan(axis_pm[a][name], axis_pm[a][reference], kw)
+            row.update({f"diff_{a}": da["mean"], f"diff_{a}_ci": da["ci"]})
+        if flown_pairs:
+            xp, yp = _pairs(pm[name], pm[reference])
+            row.update(pairs=pd["n"],
+                       pair_mean=float(np.mean(xp)) if xp.size else float("nan"),
+                       pair_ref_mean=float(np.mean(yp)) if yp.size else float("nan"))  # fmt: skip
+
+
+def _against_floor(row: dict[str, Any], name: str, floor: str | None,
+                   pm: Mapping[str, np.ndarray], flown_pairs: bool, kw: _BootstrapSettings) -> None:  # fmt: skip
+    """A paired-table row's excess over the floor (NaN without one, zero for the floor's own)."""
+    nan2 = (float("nan"), float("nan"))
+    if floor is None or name == floor:
+        row.update(
+            excess=float("nan") if floor is None else 0.0,
+            excess_ci=nan2 if floor is None else (0.0, 0.0),
+        )
+        if flown_pairs:
+            row["excess_pairs"] = 0 if floor is None else row.get("pairs", 0)
+    else:
+        ex = _paired_or_nan(pm[name], pm[floor], kw)
+        row.update(excess=ex["mean"], excess_ci=ex["ci"])
+        if flown_pairs:
+            row["excess_pairs"] = ex["n"]
+
+
 def paired_table(
     results: Mapping[str, Sequence[Any]],
     reference: str,
@@ -443,7 +495,6 @@ def paired_table(
     if floor is not None and floor not in results:
         raise ValueError(f"floor: {floor!r} is not an entry (entries: {', '.join(results)})")
     kw: _BootstrapSettings = {"confidence": confidence, "n_resamples": n_resamples, "seed": seed}
-    nan2 = (float("nan"), float("nan"))
     rows: list[dict[str, Any]] = []
     for g in groups:
         by_entry = {n: [r for r in rs if _get(r, group_key) == g] for n, rs in results.items()}
@@ -471,45 +522,8 @@ def paired_table(
                 "metric": metric, "mean": d["mean"], "mean_ci": d["mean_ci"], "iqm": d["iqm"],
                 "iqm_ci": d["iqm_ci"], "p95": d["p95"], "floor": name == floor, "reference": name == reference,
             }  # fmt: skip
-            if name == reference:
-                row.update(
-                    diff=0.0,
-                    diff_ci=(0.0, 0.0),
-                    p_better=0.5,
-                    p_better_ci=(0.5, 0.5),
-                    verdict="reference",
-                )
-                for a in axes:
-                    row.update({f"diff_{a}": 0.0, f"diff_{a}_ci": (0.0, 0.0)})
-                if flown_pairs:
-                    own = pm[name][:, ~np.isnan(pm[name]).any(axis=0)]
-                    mean = float(np.mean(own)) if own.size else float("nan")
-                    row.update(pairs=int(own.shape[1]), pair_mean=mean, pair_ref_mean=mean)
-            else:
-                pd = _paired_or_nan(pm[name], pm[reference], kw)
-                pi = _improvement_or_nan(pm[name], pm[reference], kw)
-                row.update(diff=pd["mean"], diff_ci=pd["ci"], p_better=pi["p"], p_better_ci=pi["ci"],
-                           verdict="floor" if name == floor else verdict(pd["ci"]))  # fmt: skip
-                for a in axes:
-                    da = _paired_or_nan(axis_pm[a][name], axis_pm[a][reference], kw)
-                    row.update({f"diff_{a}": da["mean"], f"diff_{a}_ci": da["ci"]})
-                if flown_pairs:
-                    xp, yp = _pairs(pm[name], pm[reference])
-                    row.update(pairs=pd["n"],
-                               pair_mean=float(np.mean(xp)) if xp.size else float("nan"),
-                               pair_ref_mean=float(np.mean(yp)) if yp.size else float("nan"))  # fmt: skip
-            if floor is None or name == floor:
-                row.update(
-                    excess=float("nan") if floor is None else 0.0,
-                    excess_ci=nan2 if floor is None else (0.0, 0.0),
-                )
-                if flown_pairs:
-                    row["excess_pairs"] = 0 if floor is None else row.get("pairs", 0)
-            else:
-                ex = _paired_or_nan(pm[name], pm[floor], kw)
-                row.update(excess=ex["mean"], excess_ci=ex["ci"])
-                if flown_pairs:
-                    row["excess_pairs"] = ex["n"]
+            _against_reference(row, name, reference, floor, pm, axis_pm, axes, flown_pairs, kw)
+            _against_floor(row, name, floor, pm, flown_pairs, kw)
             rows.append(row)
     return rows
 
@@ -531,11 +545,47 @@ def fmt_ci(value: float, ci: tuple[float, float] | Sequence[float] | None = None
 Column = tuple[str, Callable[[Mapping[str, Any]], str]]
 
 
+def _summary_ci(r: dict[str, Any], m: str, stat: str) -> str:
+    return fmt_ci(r[f"{m}_{stat}"], (r[f"{m}_{stat}_ci_low"], r[f"{m}_{stat}_ci_high"]), 3)
+
+
+#: Columns of the per-entry suite table of [`summarize`][hsv_env.evaluation.summarize] rows (rates °/s, variation °/step).
+SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("RMS after onset: mean [95 % CI]", lambda r: _summary_ci(r, "rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _summary_ci(r, "rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['rms_after_onset_p95']:.3f}"),
+    ("RMS mean (p / q / r)", lambda r: f"{r['rms_mean']:.3f} ({r['rms_p_mean']:.3f} / {r['rms_q_mean']:.3f} / "
+                                       f"{r['rms_r_mean']:.3f})"),
+    ("peak q after onset mean / p95",
+     lambda r: f"{r['peak_error_after_onset_q_mean']:.3f} / {r['peak_error_after_onset_q_p95']:.3f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
+
+
+#: Columns of the attitude task's per-entry table (angles in degrees, docs/attitude.md).
+ATTITUDE_SUMMARY_COLUMNS = (
+    ("controller", lambda r: str(r["controller"])),
+    ("success %", lambda r: f"{100 * r['success_rate']:.0f}"),
+    ("angle RMS after onset [°]: mean [95 % CI]", lambda r: _summary_ci(r, "angle_rms_after_onset", "mean")),
+    ("IQM [95 % CI]", lambda r: _summary_ci(r, "angle_rms_after_onset", "iqm")),
+    ("p95", lambda r: f"{r['angle_rms_after_onset_p95']:.3f}"),
+    ("α / β / μ RMS after onset [°]",
+     lambda r: f"{r['angle_rms_after_onset_alpha_mean']:.3f} / {r['angle_rms_after_onset_beta_mean']:.3f} / "
+               f"{r['angle_rms_after_onset_mu_mean']:.3f}"),
+    ("effort", lambda r: f"{r['effort_mean']:.4f}"),
+    ("control variation [°/step]", lambda r: f"{r['control_variation_mean']:.3f}"),
+    ("saturation", lambda r: f"{r['saturation_mean']:.3f}"),
+)  # fmt: skip
+
+
 def default_columns(rows: Sequence[Mapping[str, Any]]) -> Sequence[Column]:
     """The columns [`markdown`][hsv_env.statistics.markdown] uses when it is given none: `PAIRED_COLUMNS` for
     [`paired_table`][hsv_env.statistics.paired_table] rows (`FLOWN_PAIRED_COLUMNS` for those made with
     ``flown_pairs=True`` and the per-axis differences), the suite table of
-    `hsv_env.evaluation.SUMMARY_COLUMNS` for [`hsv_env.evaluation.summarize`][hsv_env.evaluation.summarize] rows,
+    `SUMMARY_COLUMNS` for [`hsv_env.evaluation.summarize`][hsv_env.evaluation.summarize] rows,
     else one column per key of the first row."""
     if not rows:
         raise ValueError("markdown: no rows (and so no columns to infer)")
@@ -547,8 +597,6 @@ def default_columns(rows: Sequence[Mapping[str, Any]]) -> Sequence[Column]:
             return FLOWN_PAIRED_COLUMNS
         return PAIRED_COLUMNS
     if {"controller", "success_rate", "rms_after_onset_mean_ci_low"} <= set(first):
-        from .evaluation import SUMMARY_COLUMNS
-
         return SUMMARY_COLUMNS
     return [(str(k), (lambda r, k=k: str(r.get(k, "")))) for k in first]
 

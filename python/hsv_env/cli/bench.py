@@ -60,7 +60,7 @@ from .. import _core, entries, figures, oracle_results
 from .. import evaluation as ev
 from .. import statistics as st
 from ..entries import ATTITUDE_NAMES, ATTITUDE_PLANNER, ATTITUDE_REFERENCE, LABELS, LEARNED
-from ..policies import load
+from ..policies import POLICY_NAME, _files, load
 from ._common import (
     ArgumentParser,
     HelpFormatter,
@@ -77,12 +77,16 @@ from ._common import (
 
 #: Every entry of the registry, in table order (the oracle last).
 ALL_CONTROLLERS = entries.NAMES
-CHOICES = ALL_CONTROLLERS
 
 
-def make_policy(name: str, policy_path: str | None = None, preset: str = "realistic") -> Any:
-    """The policy of a bench entry (sliding-mode controllers with the gain ``preset``)."""
-    return entries.make(name, preset, policy_path)
+def _episode_rows(results: dict[str, list[ev.EpisodeResult]]) -> list[dict[str, Any]]:
+    """The rows of ``episodes.csv``: one per entry and episode, every metric."""
+    return [
+        {"controller": n, "id": r.id, "severity": r.severity,
+         **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
+         "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
+        for n, rs in results.items() for r in rs
+    ]  # fmt: skip
 
 
 def _env_kwargs(text: str | None) -> dict[str, Any]:
@@ -294,7 +298,7 @@ def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditi
     )
 
 
-def _main(argv: list[str] | None = None) -> int:
+def _parser() -> ArgumentParser:
     p = ArgumentParser(
         prog="python -m hsv_env.bench", description=__doc__.splitlines()[0],
         formatter_class=HelpFormatter,
@@ -308,7 +312,7 @@ def _main(argv: list[str] | None = None) -> int:
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="HSVCentroid-v0 keywords as a JSON object, e.g. '{\"observe_shift\": true}' (default: none)")  # fmt: skip
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
-                   help=f"controllers to evaluate, any of {', '.join(CHOICES)}, space- or comma-separated "
+                   help=f"controllers to evaluate, any of {', '.join(ALL_CONTROLLERS)}, space- or comma-separated "
                         f"(default: {' '.join(ALL_CONTROLLERS)}; the learned ones are skipped with a "
                         "note when the train extra is missing)")  # fmt: skip
     p.add_argument("--reference", default=entries.REFERENCE, metavar="NAME",
@@ -339,55 +343,49 @@ def _main(argv: list[str] | None = None) -> int:
                         "bench-summary markers, the \"which controller when\" box between the "
                         "bench-choice ones, each where its markers are (bench-ideal* for the ideal "
                         "suite, bench-faults for the faults suite)")  # fmt: skip
-    a = p.parse_args(argv)
+    return p
 
-    # -- every user error is found here, before anything is computed or written
-    if a.episodes is not None and a.episodes < 1:
-        raise UsageError(f"--episodes: must be >= 1, got {a.episodes}")
-    suite = ev.load_suite(a.suite)
-    if a.episodes is not None:
-        suite = ev.select(suite, per_severity=a.episodes)
-    if suite.get("env_id") == ev.ATTITUDE_ENV_ID:  # the attitude task (docs/attitude.md)
-        return run_attitude(a, suite, argv)
-    try:
-        env_kwargs = _env_kwargs(a.env_kwargs)
-    except ValueError as e:
-        raise UsageError(f"--env-kwargs: {e}") from e
-    conditions = suite.get("conditions", "realistic")
-    preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
+
+def _track_episode(a: argparse.Namespace, suite: dict[str, Any]) -> dict[str, Any]:
+    """The episode of tracking.png: ``--track-episode``, else the first moderate one (on the
+    faults suite the first stuck surface: the fault is what it shows)."""
     eps = suite["episodes"]
     if a.track_episode is not None:
         track = next((e for e in eps if e["id"] == a.track_episode), None)
         if track is None:
             raise UsageError(f"--track-episode: no episode {a.track_episode!r} in the suite")
-    elif suite.get("group_key") == "fault":  # a faulted episode: the fault is what it shows
-        track = next((e for e in eps if e.get("fault") == "stuck"),
-                     next((e for e in eps if e.get("fault", "none") != "none"), eps[0]))  # fmt: skip
-    else:
-        track = next((e for e in eps if e["severity"] == "moderate"), eps[0])
+        return track
+    if suite.get("group_key") == "fault":
+        return next((e for e in eps if e.get("fault") == "stuck"),
+                    next((e for e in eps if e.get("fault", "none") != "none"), eps[0]))  # fmt: skip
+    return next((e for e in eps if e["severity"] == "moderate"), eps[0])
+
+
+def _readme_blocks(suite: dict[str, Any], conditions: str) -> tuple[str, tuple[str, ...]]:
+    """The README block this suite's tables go to, and every marker name of it."""
     block = ("bench-faults" if suite.get("group_key") == "fault"
              else "bench-ideal" if conditions == "ideal" else "bench")  # fmt: skip
-    blocks = (
-        (block, f"{block}-success")
-        if block == "bench-faults"
-        else (block, f"{block}-summary", f"{block}-choice")
-    )
-    texts = marked_files(a.update_readme, blocks)
+    if block == "bench-faults":
+        return block, (block, f"{block}-success")
+    return block, (block, f"{block}-summary", f"{block}-choice")
+
+
+def _build(name: str, preset: str) -> Any:
+    """The entry ``name``: one of the registry's, or a ``--policy`` path."""
+    return entries.make(name, preset) if name in entries.NAMES else entries.resolve(name, preset)
+
+
+def _entries_to_fly(a: argparse.Namespace, preset: str) -> tuple[list[str], dict[str, Any]]:
+    """The entries in table order (the reference first when not named) and their policies;
+    a learned entry whose extra is missing is skipped with a note unless named."""
     controllers = (
-        names(a.controllers, "--controllers", CHOICES) if a.controllers else list(ALL_CONTROLLERS)
+        names(a.controllers, "--controllers", ALL_CONTROLLERS)
+        if a.controllers
+        else list(ALL_CONTROLLERS)
     )
     for path in a.policy:
         if path in entries.NAMES:
             raise UsageError(f"--policy: {path!r} is an entry name; use --controllers {path}")
-
-    def build(name: str) -> Any:
-        """The entry ``name``: one of the registry's, or a ``--policy`` path."""
-        return (
-            make_policy(name, None, preset)
-            if name in entries.NAMES
-            else entries.resolve(name, preset)
-        )
-
     if a.reference not in entries.NAMES:
         raise UsageError(f"--reference: {a.reference!r} is not one of {', '.join(entries.NAMES)}")
     if a.reference not in controllers:
@@ -395,14 +393,14 @@ def _main(argv: list[str] | None = None) -> int:
     policies: dict[str, Any] = {}
     for name in controllers:
         try:
-            policies[name] = build(name)
+            policies[name] = _build(name, preset)
         except ModuleNotFoundError as e:
             if a.controllers is not None or name not in LEARNED:
                 raise
             print(f"note: {name} skipped ({e})", file=sys.stderr)
     for path in a.policy:
         try:
-            policies[path] = build(path)
+            policies[path] = _build(path, preset)
         except (ValueError, OSError) as e:
             raise UsageError(f"--policy {path}: {e}") from None
     controllers = [n for n in [*controllers, *a.policy] if n in policies]
@@ -412,12 +410,21 @@ def _main(argv: list[str] | None = None) -> int:
         # batched inference of small networks: one torch thread is ~10x faster than two that
         # contend with the Rust pool stepping the batch
         torch.set_num_threads(1)
+    return controllers, policies
 
+
+def _fly(
+    a: argparse.Namespace,
+    suite: dict[str, Any],
+    controllers: list[str],
+    policies: dict[str, Any],
+    env_kwargs: dict[str, Any],
+) -> tuple[dict[str, list[ev.EpisodeResult]], list[dict[str, Any]], dict[str, Any]]:
+    """Every entry's results on the suite, the summary rows and the timing (the oracle's
+    from its results file when that holds these episodes under this physics)."""
     results: dict[str, list[ev.EpisodeResult]] = {}
     rows: list[dict[str, Any]] = []
     timing: dict[str, Any] = {}
-    print(f"suite {suite.get('name', a.suite)} ({conditions} conditions), "
-          f"sliding-mode preset {preset}", file=sys.stderr)  # fmt: skip
     for name in controllers:
         pol = policies[name]
         t0 = time.perf_counter()
@@ -438,47 +445,49 @@ def _main(argv: list[str] | None = None) -> int:
         results[name] = res
         rows += ev.summarize(res, LABELS.get(name, name))
         print(f"{LABELS.get(name, name)}: {len(res)} episodes in {dt:.1f} s", file=sys.stderr)
-    name = suite.get("name", a.suite)
-    floor = entries.ORACLE if entries.ORACLE in results else None
-    paired = st.paired_table(results, a.reference, floor, "rms_after_onset", ev.SEVERITIES)
-    for r in paired:
-        r["label"] = LABELS.get(r["entry"], r["entry"])
-    cmd = "python -m hsv_env.bench " + " ".join(argv if argv is not None else sys.argv[1:])
-    head = (
-        f"Suite `{name}` ({len(eps)} episodes, {conditions} conditions; sliding-mode gains: "
+    return results, rows, timing
+
+
+def _heading(name: str, n: int, conditions: str, preset: str, reference: str, from_file: bool,
+             cmd: str) -> str:  # fmt: skip
+    """The paragraph above the paired tables: what was flown, the statistics, the command."""
+    return (
+        f"Suite `{name}` ({n} episodes, {conditions} conditions; sliding-mode gains: "
         f"`{preset}` preset), every entry on the same episodes. `rms_after_onset` in °/s; "
         "95 % intervals: Wilson for success, percentile bootstrap otherwise; verdict: the paired "
-        f"interval against {LABELS.get(a.reference, a.reference)} excludes zero (better / worse) "
+        f"interval against {LABELS.get(reference, reference)} excludes zero (better / worse) "
         "or not (tie); excess: the paired difference to the oracle (the planner with privileged "
         "information, docs/benchmark.md §4), which is listed, never ranked"
         + (
             " (its results: `python -m hsv_env.oracle --suite " + str(name) + "`)"
-            if timing.get(entries.ORACLE, {}).get("mode") == "results file"
+            if from_file
             else ""
         )
         + ". Made by `"
-        + cmd.strip()
+        + cmd
         + "`.\n\n"
     )
-    if suite.get("group_key") == "fault":
-        paired_md = head + fault_tables(results, eps, a.reference, floor)
-    else:
-        paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
-    summary_md = summary_block(paired, name, len(eps), conditions, a.reference, cmd.strip())
-    generated = {block: paired_md}
-    if block == "bench-faults":
-        generated[f"{block}-success"] = head + fault_success_markdown(results)
-    else:
-        generated[f"{block}-summary"] = summary_md
-        generated[f"{block}-choice"] = choice_markdown(paired, a.reference)
-    md = (
-        paired_md
-        + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
-        + ev.to_markdown(rows)
-    )
-    title = f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains"
-    note = f"{cmd.strip()} on {ev.cpu_model()}"
-    hist = {n: ev.run_episode(build(n), track, env_kwargs, record=True) for n in controllers}
+
+
+def _write_outputs(
+    a: argparse.Namespace,
+    suite: dict[str, Any],
+    results: dict[str, list[ev.EpisodeResult]],
+    rows: list[dict[str, Any]],
+    paired: list[dict[str, Any]],
+    floor: str | None,
+    timing: dict[str, Any],
+    texts: dict[Path, str],
+    generated: dict[str, str],
+    md: str,
+    paired_md: str,
+    meta: dict[str, Any],
+) -> None:
+    """Every result file and figure of the bench, together or not at all (``meta``: the
+    suite's name, conditions, preset, the figures' title and note, the tracked episode, its
+    histories and the entries flown)."""
+    name, title, note, track = meta["name"], meta["title"], meta["note"], meta["track"]
+    controllers = meta["controllers"]
     with Outputs() as out:  # the files appear together, or not at all
         o = a.out
         out.path(o / "results.md").write_text(md)
@@ -506,21 +515,15 @@ def _main(argv: list[str] | None = None) -> int:
         # what each entry is: one of the registry's, or a --policy path as given
         kinds = {LABELS.get(n, n): ("policy" if n in a.policy else "entry") for n in controllers}
         out.path(o / "entries.json").write_text(json.dumps(
-            {"suite": name, "conditions": conditions, "preset": preset, "entries": kinds,
-             "policies": list(a.policy)}, indent=1))  # fmt: skip
-        ep_rows = [
-            {"controller": n, "id": r.id, "severity": r.severity,
-             **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
-             "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
-            for n, rs in results.items() for r in rs
-        ]  # fmt: skip
-        _write_rows(ep_rows, out.path(o / "episodes.csv"))
+            {"suite": name, "conditions": meta["conditions"], "preset": meta["preset"],
+             "entries": kinds, "policies": list(a.policy)}, indent=1))  # fmt: skip
+        _write_rows(_episode_rows(results), out.path(o / "episodes.csv"))
         out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
         figures.boxplot(results, out.path(o / "rms_boxplot.png"), panels,
                         "fault_kind" if by_fault else "severity")  # fmt: skip
         fault_text = figures.describe_fault(track["options"])
         tracking_plot(
-            hist, out.path(o / "tracking.png"),
+            meta["histories"], out.path(o / "tracking.png"),
             f"Tracking, episode {track['id']}" + (f": {fault_text}" if fault_text else ""),
             figures.onset_of(track["options"]), figures.fault_of(track["options"]),
         )  # fmt: skip
@@ -530,11 +533,70 @@ def _main(argv: list[str] | None = None) -> int:
         if a.run_dir is not None or runs:  # the run one names, else one's own policy's run
             learning_curve(a.run_dir or runs[0], out.path(o / "learning_curve.png"))
         elif "ppo" in controllers:
-            from ..policies import POLICY_NAME, _files
-
             learning_curve(_files() / f"{POLICY_NAME}.json", out.path(o / "learning_curve.png"))
         for path, text in texts.items():
             out.path(path).write_text(paste(text, generated))
+
+
+def _main(argv: list[str] | None = None) -> int:
+    a = _parser().parse_args(argv)
+
+    # -- every user error is found here, before anything is computed or written
+    if a.episodes is not None and a.episodes < 1:
+        raise UsageError(f"--episodes: must be >= 1, got {a.episodes}")
+    suite = ev.load_suite(a.suite)
+    if a.episodes is not None:
+        suite = ev.select(suite, per_severity=a.episodes)
+    if suite.get("env_id") == ev.ATTITUDE_ENV_ID:  # the attitude task (docs/attitude.md)
+        return run_attitude(a, suite, argv)
+    try:
+        env_kwargs = _env_kwargs(a.env_kwargs)
+    except ValueError as e:
+        raise UsageError(f"--env-kwargs: {e}") from e
+    conditions = suite.get("conditions", "realistic")
+    preset = a.preset or ("ideal" if conditions == "ideal" else "realistic")
+    eps = suite["episodes"]
+    track = _track_episode(a, suite)
+    block, blocks = _readme_blocks(suite, conditions)
+    texts = marked_files(a.update_readme, blocks)
+    controllers, policies = _entries_to_fly(a, preset)
+
+    print(f"suite {suite.get('name', a.suite)} ({conditions} conditions), "
+          f"sliding-mode preset {preset}", file=sys.stderr)  # fmt: skip
+    results, rows, timing = _fly(a, suite, controllers, policies, env_kwargs)
+    name = suite.get("name", a.suite)
+    floor = entries.ORACLE if entries.ORACLE in results else None
+    paired = st.paired_table(results, a.reference, floor, "rms_after_onset", ev.SEVERITIES)
+    for r in paired:
+        r["label"] = LABELS.get(r["entry"], r["entry"])
+    cmd = "python -m hsv_env.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    from_file = timing.get(entries.ORACLE, {}).get("mode") == "results file"
+    head = _heading(name, len(eps), conditions, preset, a.reference, from_file, cmd.strip())
+    if suite.get("group_key") == "fault":
+        paired_md = head + fault_tables(results, eps, a.reference, floor)
+    else:
+        paired_md = head + st.paired_markdown(paired, ev.SEVERITIES)
+    summary_md = summary_block(paired, name, len(eps), conditions, a.reference, cmd.strip())
+    generated = {block: paired_md}
+    if block == "bench-faults":
+        generated[f"{block}-success"] = head + fault_success_markdown(results)
+    else:
+        generated[f"{block}-summary"] = summary_md
+        generated[f"{block}-choice"] = choice_markdown(paired, a.reference)
+    md = (
+        paired_md
+        + "\n**All metrics** (per entry, unpaired; intervals of the mean and IQM)\n"
+        + ev.to_markdown(rows)
+    )
+    hist = {
+        n: ev.run_episode(_build(n, preset), track, env_kwargs, record=True) for n in controllers
+    }
+    meta = {"name": name, "conditions": conditions, "preset": preset, "track": track,
+            "title": f"suite {name}: {len(eps)} episodes, {conditions} conditions, {preset} gains",
+            "note": f"{cmd.strip()} on {ev.cpu_model()}", "histories": hist,
+            "controllers": controllers}  # fmt: skip
+    _write_outputs(a, suite, results, rows, paired, floor, timing, texts, generated, md, paired_md,
+                   meta)  # fmt: skip
     print(md)
     print(f"wrote {a.out}/paired.md, paired.csv, paired.json, results.md, results.csv, results.json, "
           "entries.json, episodes.csv, performance_profile.png, paired_difference.png, rms_boxplot.png, tracking.png",
@@ -563,7 +625,7 @@ def _main(argv: list[str] | None = None) -> int:
 # ``bench-attitude-faults``) markers of FILE.
 
 #: What the attitude suites may fly: the two-loop entries and the oracle (by name only).
-ATTITUDE_CHOICES: tuple[str, ...] = (*ATTITUDE_NAMES, ATTITUDE_PLANNER, entries.ORACLE)
+ATTITUDE_ALL_CONTROLLERS: tuple[str, ...] = (*ATTITUDE_NAMES, ATTITUDE_PLANNER, entries.ORACLE)
 #: The combined metric and its axes (docs/attitude.md).
 ATTITUDE_METRIC = "angle_rms_after_onset"
 ATTITUDE_AXES: tuple[str, ...] = tuple(f"{ATTITUDE_METRIC}_{a}" for a in ("alpha", "beta", "mu"))
@@ -634,13 +696,11 @@ def attitude_tables(
     return "\n".join(out)
 
 
-def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] | None) -> int:
-    """Flies an attitude suite with the parsed ``python -m hsv_env.bench`` arguments ``a``."""
-    faults = suite.get("group_key") == "fault"
-    block = "bench-attitude-faults" if faults else "bench-attitude"
-    texts = marked_files(a.update_readme, (block,))
+def _attitude_entries(a: argparse.Namespace) -> tuple[list[str], str, dict[str, Any]]:
+    """The two-loop entries an attitude suite flies (the reference first when not named), the
+    reference, and the ``--policy`` policies (trained on the attitude task) by path."""
     controllers = (
-        names(a.controllers, "--controllers", ATTITUDE_CHOICES)
+        names(a.controllers, "--controllers", ATTITUDE_ALL_CONTROLLERS)
         if a.controllers
         else list(ATTITUDE_NAMES)
     )
@@ -659,6 +719,15 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
         import torch
 
         torch.set_num_threads(1)
+    return controllers, reference, learned
+
+
+def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] | None) -> int:
+    """Flies an attitude suite with the parsed ``python -m hsv_env.bench`` arguments ``a``."""
+    faults = suite.get("group_key") == "fault"
+    block = "bench-attitude-faults" if faults else "bench-attitude"
+    texts = marked_files(a.update_readme, (block,))
+    controllers, reference, learned = _attitude_entries(a)
     preset = a.preset or "realistic"
     name = suite.get("name", a.suite)
     eps = suite["episodes"]
@@ -691,13 +760,7 @@ def run_attitude(a: argparse.Namespace, suite: dict[str, Any], argv: list[str] |
         out.path(o / "results.md").write_text(md)
         _write_rows(rows, out.path(o / "results.csv"))
         out.path(o / "results.json").write_text(json.dumps(rows, indent=1, default=float))
-        ep_rows = [
-            {"controller": n, "id": r.id, "severity": r.severity,
-             **{k: getattr(r, k) for k in ev.FAULT_FIELDS}, "success": r.success,
-             "steps": r.steps, "termination_reason": r.termination_reason or "", **r.metrics}
-            for n, rs in results.items() for r in rs
-        ]  # fmt: skip
-        _write_rows(ep_rows, out.path(o / "episodes.csv"))
+        _write_rows(_episode_rows(results), out.path(o / "episodes.csv"))
         out.path(o / "timing.json").write_text(json.dumps(timing, indent=1))
         if not faults:  # the figures of docs/benchmark.md §4, per severity
             title = f"suite {name}: {len(eps)} episodes, attitude task"

@@ -355,7 +355,7 @@ def build(algorithm: str, spec: dict[str, Any], state_dict: dict[str, Any]) -> A
 
         policy: BasePolicy = SACPolicy(obs, act, lr, **kw)
     elif spec["policy"] == "AsymmetricActorCriticPolicy":
-        from .asymmetric import AsymmetricActorCriticPolicy
+        from .asymmetric import AsymmetricActorCriticPolicy  # a torch module: with the extra only
 
         mask = state_dict["pi_features_extractor.mask"]
         policy = AsymmetricActorCriticPolicy(obs, act, lr, actor_mask=mask.numpy(), **kw)
