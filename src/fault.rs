@@ -20,8 +20,8 @@
 //! ([`ActuatorHold`]: command, 1/τ, δ̇_max and λ per surface, run by the one actuator model and
 //! the one aerodynamic assembly); with no active fault the hold is the nominal one (λ = 1, 1/τ,
 //! 100 °/s), so that an unfaulted episode is bit for bit the model of §7. The transport delay of d whole control
-//! steps (d ≤ [`MAX_DELAY_STEPS`]) is the env's (`crate::env`): it acts on the virtual command,
-//! before the mixing and before a stuck surface's override.
+//! steps (d ≤ [`MAX_DELAY_STEPS`]) is the simulator's command path (`crate::command`): it acts on
+//! the virtual command, before the mixing and before a stuck surface's override.
 
 use nalgebra::Vector3;
 

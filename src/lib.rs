@@ -12,7 +12,9 @@
 //! - [`num`]: the real-number arithmetic [`num::Real`] (`f64` and the lane vectors), the lane
 //!   transcendentals and the SIMD path chosen at run time; it imports nothing of the physics;
 //! - the model, written once over `num::Real`: [`atmosphere`] (§4), [`aero`] (§3), [`vehicle`]
-//!   (§2, §5.2), [`shift`] (§5.1), [`actuator`] (§7, with the inputs of the faults), [`integrator`]
+//!   (§2, §5.2), [`shift`] (§5.1), [`actuator`] (§7, with the inputs of the faults), [`fault`] and
+//!   [`command`] (§7.1: the faults, and the command path of delay line, mixing and override),
+//!   [`integrator`]
 //!   (RK4 and the control period, §7), [`sensors`] (the measured state, docs/benchmark.md §2);
 //! - the physics: [`dynamics`] (§1, §6: state, air data, frames, loads, the integrated §6.2
 //!   form, one control step; the §6.1, §6.3 and §6.4 forms), [`envelope`] (§8), [`trim`] (§7);
@@ -29,6 +31,7 @@
 pub mod actuator;
 pub mod aero;
 pub mod atmosphere;
+pub mod command;
 pub mod controllers;
 pub mod dynamics;
 pub mod env;

@@ -12,6 +12,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::actuator::{self, ActuatorHold};
+use crate::command::DelayLine;
 use crate::dynamics::{self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty};
 use crate::envelope::{self, TerminationReason};
 use crate::error::SimError;
@@ -51,6 +52,9 @@ pub struct SimConfig {
     pub seed: u64,
     /// The actuator fault (docs/model.md §7.1; none by default).
     pub fault: FaultSpec,
+    /// The transport delay of the virtual command, in whole control steps (docs/model.md §7.1;
+    /// at most [`crate::fault::MAX_DELAY_STEPS`], none by default).
+    pub delay_steps: u32,
 }
 
 impl Default for SimConfig {
@@ -64,6 +68,7 @@ impl Default for SimConfig {
             uncertainty: Uncertainty::default(),
             seed: 0,
             fault: FaultSpec::none(),
+            delay_steps: 0,
         }
     }
 }
@@ -95,6 +100,7 @@ impl SimConfig {
         }
         self.shift.validate()?;
         self.fault.validate()?;
+        crate::fault::validate_delay(self.delay_steps)?;
         let u = &self.uncertainty;
         if !u.aero_scale.iter().all(|k| SCALE_RANGE.contains(k)) {
             return Err(SimError::invalid(
@@ -239,6 +245,8 @@ pub struct Simulator {
     trim_elevator_rad: f64,
     /// The actuator fault, sampled with the shift at the start of each step (§7.1).
     fault: FaultState,
+    /// The transport delay line of the virtual command (§7.1).
+    delay: DelayLine,
 }
 
 impl Simulator {
@@ -270,6 +278,7 @@ impl Simulator {
             command_rad: Vector3::zeros(),
             trim_elevator_rad: 0.0,
             fault: FaultState::new(config.fault),
+            delay: DelayLine::new(Vector3::zeros()),
         })
     }
 
@@ -305,6 +314,7 @@ impl Simulator {
         self.shift = ShiftProcess::new(self.config.shift, self.config.seed);
         self.fault = FaultState::new(self.config.fault);
         self.command_rad = Vector3::new(0.0, de, 0.0);
+        self.delay = DelayLine::new(crate::command::on_action_grid(&self.command_rad));
         self.resample_held();
         // Inputs inside their ranges can still make the model singular (e.g. a coefficient
         // factor that removes the pitch moment): never start from a non-finite trim or state.
@@ -339,15 +349,24 @@ impl Simulator {
         actuators
     }
 
-    /// The surface commands [δR, δL, δr] (rad) held over the coming step for the virtual command
-    /// `command_rad`: the mixing of §2, then a stuck surface's frozen command in its place (§7.1).
+    /// The virtual command (rad) applied over the coming step when `sent_rad` is sent: the
+    /// delay line's ([`DelayLine::applied`], §7.1).
+    pub fn applied_command(&self, sent_rad: &Vector3<f64>) -> Vector3<f64> {
+        self.delay
+            .applied(self.config.delay_steps, self.step_index, sent_rad)
+    }
+
+    /// The surface commands [δR, δL, δr] (rad) held over the coming step for the applied virtual
+    /// command `command_rad`: the mixing of §2, then a stuck surface's frozen command in its
+    /// place (§7.1).
     fn surface_commands(&self, command_rad: &Vector3<f64>) -> [f64; 3] {
         self.fault
             .override_commands(actuator::surface_commands(command_rad).into())
     }
 
-    /// Advances one control period Δt with the virtual command [δa, δe, δr] (rad) held: the
-    /// lane step of [`crate::lanes::step`] with one vehicle.
+    /// Advances one control period Δt with the virtual command [δa, δe, δr] (rad) sent: the
+    /// command path of [`crate::command`] (delay, mixing, fault), then the lane step of
+    /// [`crate::lanes::step`] with one vehicle.
     pub fn step(&mut self, command_rad: &Vector3<f64>) -> Result<(), SimError> {
         let job = self.lane_job(command_rad)?;
         let mut out = [LaneResult::default()];
@@ -356,9 +375,9 @@ impl Simulator {
         Ok(())
     }
 
-    /// The lane job of a step with the virtual command `command_rad` (rad), for
-    /// [`crate::lanes::step`]: the state, the held inputs with the command's surface commands
-    /// and the model errors. Checks the command as [`Self::step`] does and changes nothing;
+    /// The lane job of a step with the virtual command `command_rad` (rad) sent, for
+    /// [`crate::lanes::step`]: the state, the held inputs with the surface commands of the
+    /// applied command ([`Self::applied_command`]) and the model errors. Checks the command as [`Self::step`] does and changes nothing;
     /// [`Self::finish_lane_step`] completes the step.
     pub fn lane_job(&self, command_rad: &Vector3<f64>) -> Result<LaneJob, SimError> {
         let mut job = LaneJob::default();
@@ -378,17 +397,18 @@ impl Simulator {
         }
         job.x = self.x;
         job.held = self.held;
-        job.held.actuators.command_rad = self.surface_commands(command_rad);
+        job.held.actuators.command_rad = self.surface_commands(&self.applied_command(command_rad));
         job.unc = self.config.uncertainty;
         job.substeps = self.config.substeps;
         Ok(())
     }
 
     /// Completes a step whose physics ran in lanes: `x` is the state the lane kernel reached from
-    /// [`Self::lane_job`] with the same `command_rad`. Time advances and r(t_k+1) is sampled, as
-    /// in [`Self::step`].
+    /// [`Self::lane_job`] with the same `command_rad` (sent). The delay line records it, time
+    /// advances and r(t_k+1) is sampled, as in [`Self::step`].
     pub fn finish_lane_step(&mut self, command_rad: &Vector3<f64>, x: &StateVector) {
-        self.command_rad = *command_rad;
+        self.command_rad = self.applied_command(command_rad);
+        self.delay.push(self.step_index, command_rad);
         self.x = *x;
         self.step_index += 1;
         self.resample_held();
@@ -446,7 +466,23 @@ impl Simulator {
         self.held.inertia_c
     }
 
-    /// Last virtual command (rad).
+    /// The transport delay line (§7.1).
+    pub fn delay_line(&self) -> &DelayLine {
+        &self.delay
+    }
+
+    /// Fills the delay line with `command_rad`, as if it had been sent at every past step (a
+    /// plant set to a state reached under a constant command). Non-finite values are refused and
+    /// change nothing.
+    pub fn hold_delay_line(&mut self, command_rad: &Vector3<f64>) -> Result<(), SimError> {
+        if !command_rad.iter().all(|v| v.is_finite()) {
+            return Err(SimError::invalid("command", "deflections must be finite"));
+        }
+        self.delay.hold(command_rad);
+        Ok(())
+    }
+
+    /// Last applied virtual command (rad): the sent one after the delay line.
     pub fn command_rad(&self) -> Vector3<f64> {
         self.command_rad
     }
@@ -550,6 +586,7 @@ impl crate::snapshot::Consistent for Simulator {
         }
         self.fault
             .check_consistent(&self.config.fault, self.time())?;
+        self.delay.check_consistent()?;
         let mut held = HeldInputs::new(&self.vehicle, r, self.config.kappa, Vector3::zeros());
         held.actuators = self.held_actuators();
         if held != self.held {

@@ -171,9 +171,10 @@ fn tampered_fault_and_delay_line_are_refused() {
     let nan = Value::Float(f64::NAN);
     let live = ["sim", "fault", "spec"];
     let cases: Vec<(Vec<&str>, Value)> = vec![
-        (vec!["sent", "0", "0"], nan.clone()),
-        (vec!["sent", "4", "1"], Value::Float(3.0)),
-        (vec!["trim_action", "1"], nan.clone()),
+        (vec!["sim", "delay", "sent", "0", "0"], nan.clone()),
+        (vec!["sim", "delay", "sent", "4", "1"], Value::Float(3.0)),
+        (vec!["sim", "delay", "fill_rad", "1"], nan.clone()),
+        (vec!["sim", "config", "delay_steps"], Value::from(2)),
         (vec!["scenario", "delay_steps"], Value::from(u32::MAX)),
         ([&live[..], &["effectiveness"]].concat(), Value::Float(5.0)),
         ([&live[..], &["effectiveness"]].concat(), nan.clone()),

@@ -121,7 +121,12 @@ class PolicyNet:
 
 @final
 class Simulator:
-    def __new__(cls, config: dict[str, Any] | None = None) -> Self: ...
+    def __new__(
+        cls,
+        config: dict[str, Any] | None = None,
+        fault: dict[str, Any] | None = None,
+        delay: int | None = None,
+    ) -> Self: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, _memo: dict[int, Any]) -> Self: ...
     def reset(

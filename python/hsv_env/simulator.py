@@ -23,12 +23,32 @@ class Simulator:
     and description, is ``hsv_env._core.SIMULATOR_PARAMS["config"]`` (defaults in
     ``SIMULATOR_DEFAULTS``); ``reset``'s ``initial`` keys are under ``"initial"``.
 
+    ``fault`` and ``delay`` take the form of the env's reset options ``options["fault"]`` and
+    ``options["delay"]`` (docs/model.md §7.1; nothing is drawn): ``fault`` = {``kind``: none,
+    effectiveness, stuck or rate_limit, ``surface``, ``onset`` (s), ``effectiveness``,
+    ``offset`` (deg), ``rate_factor``}, a key left out at its default (kind none), and
+    ``delay`` the transport delay in whole control steps: the command applied over step k is
+    the one sent at step k − d, the trim command of the reset before. ``command`` is the
+    applied command.
+
     The simulator starts trimmed at the default initial condition of docs/model.md §7.
     """
 
-    def __init__(self, **config: Any) -> None:
-        self._core = _core.Simulator(config)  # the core validates every keyword
+    def __init__(
+        self,
+        *,
+        fault: Mapping[str, Any] | None = None,
+        delay: int | None = None,
+        **config: Any,
+    ) -> None:
+        # the core validates every keyword, the fault and the delay
+        fault_arg: Any = dict(fault) if isinstance(fault, Mapping) else fault
+        self._core = _core.Simulator(config, fault_arg, delay)
         self._config = dict(config)
+        if fault is not None:
+            self._config["fault"] = fault_arg
+        if delay is not None:
+            self._config["delay"] = delay
 
     def __copy__(self) -> Simulator:
         """An independent copy (pickle and deepcopy are exact too)."""
@@ -69,7 +89,8 @@ class Simulator:
 
     @property
     def command(self) -> np.ndarray:
-        """The command held (δa, δe, δr) (rad)."""
+        """The command applied over the last step (δa, δe, δr) (rad): the sent one after the
+        delay line (the trim command at reset)."""
         return self._core.command
 
     @property

@@ -20,10 +20,11 @@
 //!
 //! Transport delay (docs/model.md §7.1): with a delay of d control steps the virtual command
 //! applied over step k is the action of step k − d, and the trim command of the reset
-//! (δa = δr = 0, δe = the trim) over steps 0 … d − 1. The env keeps the last actions in a ring
-//! of [`crate::fault::MAX_DELAY_STEPS`] + 1 entries; the delayed command is what the simulator
-//! mixes (and what a stuck surface then overrides). The reward's effort and variation terms and
-//! the observation's previous action are the action the agent sent.
+//! (δa = δr = 0, δe = the trim) over steps 0 … d − 1. The delay line is the simulator's
+//! ([`crate::command`]: delay, mixing, a stuck surface's override): the env sends it the clipped
+//! action times the surface limit, and its fill command is the trim action's. The reward's
+//! effort and variation terms and the observation's previous action are the action the agent
+//! sent.
 
 pub mod attitude;
 pub mod batch;
@@ -77,10 +78,6 @@ pub struct HsvEnv {
     reference: Reference,
     action: Vector3<f64>,
     prev_action: Vector3<f64>,
-    /// The last actions (clipped, normalised): action k at `sent[k % DELAY_RING]`.
-    sent: [Vector3<f64>; DELAY_RING],
-    /// The trim command of the reset (normalised), applied while the delay line fills.
-    trim_action: Vector3<f64>,
     steps: u32,
     terms: RewardTerms,
     termination: Option<TerminationReason>,
@@ -101,9 +98,6 @@ struct Snapshot {
 
 /// Most resets [`HsvEnv::set_rng_position`] replays.
 pub const MAX_RNG_REPLAY: u64 = 1 << 20;
-
-/// Length of the ring of sent actions (the longest delay plus the current step).
-const DELAY_RING: usize = crate::fault::MAX_DELAY_STEPS as usize + 1;
 
 /// Mixed into the episode seed for the observation-noise generator.
 const OBS_NOISE_SEED_MIX: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -140,8 +134,6 @@ impl HsvEnv {
             reference: Reference::new(Default::default()),
             action: Vector3::zeros(),
             prev_action: Vector3::zeros(),
-            sent: [Vector3::zeros(); DELAY_RING],
-            trim_action: Vector3::zeros(),
             steps: 0,
             terms: RewardTerms::default(),
             termination: None,
@@ -242,10 +234,10 @@ impl HsvEnv {
             uncertainty: scenario.uncertainty,
             seed: scenario.episode_seed,
             fault: scenario.fault,
+            delay_steps: scenario.delay_steps,
             ..SimConfig::default()
         };
         scenario.reference.validate()?;
-        crate::fault::validate_delay(scenario.delay_steps)?;
         self.sim.reconfigure(cfg, &scenario.initial, true)?;
         self.scenario = scenario;
         self.noise_rng =
@@ -255,8 +247,6 @@ impl HsvEnv {
         self.reference = Reference::new(scenario.reference);
         self.action = self.sim.command_rad() / SURFACE_LIMIT_RAD;
         self.prev_action = self.action;
-        self.trim_action = self.action;
-        self.sent = [self.action; DELAY_RING];
         self.steps = 0;
         self.terms = RewardTerms::default();
         self.termination = None;
@@ -280,9 +270,9 @@ impl HsvEnv {
         }
         self.sim.set_state(x)?;
         let a = action.map(|v| v.clamp(-1.0, 1.0));
+        self.sim.hold_delay_line(&(a * SURFACE_LIMIT_RAD))?;
         self.action = a;
         self.prev_action = a;
-        self.sent = [a; DELAY_RING];
         self.snapshot = self.take_snapshot();
         self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
         Ok(())
@@ -321,22 +311,7 @@ impl HsvEnv {
     pub fn write_lane_job(&self, action: &[f64; 3], job: &mut LaneJob) -> Result<(), SimError> {
         Self::check_action(action)?;
         self.sim
-            .write_lane_job(&(self.applied(&clipped(action)) * SURFACE_LIMIT_RAD), job)
-    }
-
-    /// The normalised virtual command applied over the current step k when the agent sends `a`
-    /// (clipped): `a` itself without delay, else the action of step k − d, or the trim command
-    /// while k < d (docs/model.md §7.1).
-    fn applied(&self, a: &Vector3<f64>) -> Vector3<f64> {
-        let d = self.scenario.delay_steps as usize;
-        let k = self.steps as usize;
-        if d == 0 {
-            *a
-        } else if k < d {
-            self.trim_action
-        } else {
-            self.sent[(k - d) % DELAY_RING]
-        }
+            .write_lane_job(&(clipped(action) * SURFACE_LIMIT_RAD), job)
     }
 
     /// Completes the step with `action` whose physics the lane kernel ran from
@@ -363,10 +338,7 @@ impl HsvEnv {
     pub fn finish_plant_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
         let a = clipped(action);
         let t_prev = self.sim.time();
-        let applied = self.applied(&a);
-        self.sim
-            .finish_lane_step(&(applied * SURFACE_LIMIT_RAD), &lane.x);
-        self.sent[self.steps as usize % DELAY_RING] = a;
+        self.sim.finish_lane_step(&(a * SURFACE_LIMIT_RAD), &lane.x);
         self.steps += 1;
         self.reference.advance(t_prev, self.sim.time());
         self.prev_action = self.action;
@@ -617,7 +589,8 @@ impl crate::snapshot::Consistent for HsvEnv {
             && c.shift == sc.shift
             && c.uncertainty == sc.uncertainty
             && c.seed == sc.episode_seed
-            && c.fault == sc.fault;
+            && c.fault == sc.fault
+            && c.delay_steps == sc.delay_steps;
         if !same {
             return Err(SimError::invalid(
                 "sim",
@@ -660,11 +633,14 @@ impl crate::snapshot::Consistent for HsvEnv {
         }
         check_finite("action", actions)?;
         // the delay line: every sent action and the trim command, as step() and start() write
-        let line = self.sent.iter().chain(std::iter::once(&self.trim_action));
-        if !line.flat_map(|a| a.iter()).all(|a| a.abs() <= 1.0) {
+        let line = self.sim.delay_line().commands();
+        if !line
+            .flat_map(|a| a.iter())
+            .all(|a| a.abs() <= SURFACE_LIMIT_RAD)
+        {
             return Err(SimError::invalid(
                 "sent",
-                "the delay line's actions must be finite, in [-1, 1]",
+                "the delay line's commands must be finite, within the surface limit",
             ));
         }
         check_finite("reward_terms", self.terms.as_array().iter())?;

@@ -683,35 +683,53 @@ fn resolve_fault(
     };
     raw.validate()?;
     if let Some(kind) = opts.fault_kind {
-        let given = FaultSpec {
-            kind,
-            surface: opts.fault_surface.unwrap_or(FaultSpec::none().surface),
-            onset_s: opts.fault_onset_s.unwrap_or(FaultSpec::none().onset_s),
-            effectiveness: opts
-                .fault_effectiveness
-                .unwrap_or(FaultSpec::none().effectiveness),
-            offset_deg: opts
-                .fault_offset_deg
-                .unwrap_or(FaultSpec::none().offset_deg),
-            rate_factor: opts
-                .fault_rate_factor
-                .unwrap_or(FaultSpec::none().rate_factor),
-        };
-        for p in FaultParam::ALL {
-            if !p.applies_to(kind) && !given.is_default(p) {
-                return Err(SimError::invalid(
-                    format!("fault.{}", p.key()),
-                    format!(
-                        "does not apply to kind {:?}; leave it out or give its default",
-                        kind.name()
-                    ),
-                ));
-            }
-        }
+        check_fault_params(&given_fault_of(kind, opts))?;
     }
     let delay = opts.delay_steps.unwrap_or(drawn_delay);
     fault::validate_delay(delay)?;
     Ok((raw.normalized(), delay))
+}
+
+/// The fault the options give with kind `kind`, every parameter left out at its default
+/// ([`FaultSpec::none`]).
+fn given_fault_of(kind: FaultKind, opts: &ScenarioOptions) -> FaultSpec {
+    let d = FaultSpec::none();
+    FaultSpec {
+        kind,
+        surface: opts.fault_surface.unwrap_or(d.surface),
+        onset_s: opts.fault_onset_s.unwrap_or(d.onset_s),
+        effectiveness: opts.fault_effectiveness.unwrap_or(d.effectiveness),
+        offset_deg: opts.fault_offset_deg.unwrap_or(d.offset_deg),
+        rate_factor: opts.fault_rate_factor.unwrap_or(d.rate_factor),
+    }
+}
+
+/// `Ok` unless a parameter that does not apply to the fault's kind holds another value than
+/// its default (an error naming it).
+fn check_fault_params(given: &FaultSpec) -> Result<(), SimError> {
+    for p in FaultParam::ALL {
+        if !p.applies_to(given.kind) && !given.is_default(p) {
+            return Err(SimError::invalid(
+                format!("fault.{}", p.key()),
+                format!(
+                    "does not apply to kind {:?}; leave it out or give its default",
+                    given.kind.name()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The fault that the options' `fault` section gives with nothing drawn (a `Simulator`'s, in
+/// the form of the env's reset option): the kind `none` unless given, every parameter left out
+/// at its default, checked as [`resolve`] checks an episode's (ranges, and no parameter that
+/// does not apply to the kind).
+pub fn given_fault(opts: &ScenarioOptions) -> Result<FaultSpec, SimError> {
+    let given = given_fault_of(opts.fault_kind.unwrap_or(FaultKind::None), opts);
+    given.validate()?;
+    check_fault_params(&given)?;
+    Ok(given.normalized())
 }
 
 /// Lowest initial angle of attack (rad) accepted: the envelope's −4° would be, but below about

@@ -84,12 +84,23 @@ pub fn scenario_options_of(d: Option<&Bound<'_, PyAny>>, task: Task) -> PyResult
         let Some(opt) = contract::reset_option_of(task, &key) else {
             return Err(unknown_option(&key, task));
         };
-        let value = to_value(&opt.display(), &opt.kind, &v)?;
-        if value != Value::None {
-            (opt.set)(&mut o, &value);
-        }
+        set_reset_option(&mut o, opt, &v)?;
     }
     Ok(o)
+}
+
+/// Converts `v` to the kind of the reset option `opt` and stores it in `o` (`None` keeps what
+/// `o` holds): the one reader of a reset option's value, the env's and the `Simulator`'s.
+pub fn set_reset_option(
+    o: &mut ScenarioOptions,
+    opt: &contract::ResetOption,
+    v: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    let value = to_value(&opt.display(), &opt.kind, v)?;
+    if value != Value::None {
+        (opt.set)(o, &value);
+    }
+    Ok(())
 }
 
 fn unknown_option(key: &str, task: Task) -> PyErr {

@@ -10,11 +10,15 @@ use pyo3::types::{PyBytes, PyDict};
 use super::convert::{
     dict_arg, guard, guard_detached, integer, invalid, key_str, lock, to_value, vector3,
 };
+use super::env::set_reset_option;
 use crate::dynamics::{self, idx};
 use crate::env::contract::{
-    Kind, SimKey, Value, MAX_RUN_STEPS, SIMULATOR_CONFIG, SIMULATOR_INITIAL,
+    Kind, ResetOption, SimKey, Value, MAX_RUN_STEPS, RESET_OPTIONS, SIMULATOR_CONFIG,
+    SIMULATOR_INITIAL,
 };
+use crate::env::scenario::{self, ScenarioOptions};
 use crate::error::SimError;
+use crate::fault::FaultSpec;
 use crate::simulator::{InitialCondition, SimConfig, Simulator};
 
 /// Reads `d` against the keys `keys` of `C` into `C::default()`: unknown keys are rejected with
@@ -45,11 +49,53 @@ fn read<C: Default>(
     Ok(out)
 }
 
-/// Reads the flat simulator configuration dict ([`SIMULATOR_CONFIG`]).
-fn sim_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<SimConfig> {
-    let cfg: SimConfig = read("config", d, SIMULATOR_CONFIG)?;
+/// Reads the flat simulator configuration dict ([`SIMULATOR_CONFIG`]) with the fault and the
+/// delay ([`fault_and_delay`]).
+fn sim_config(
+    d: Option<&Bound<'_, PyAny>>,
+    fault: Option<&Bound<'_, PyAny>>,
+    delay: Option<&Bound<'_, PyAny>>,
+) -> PyResult<SimConfig> {
+    let mut cfg: SimConfig = read("config", d, SIMULATOR_CONFIG)?;
+    (cfg.fault, cfg.delay_steps) = fault_and_delay(fault, delay)?;
     cfg.validate()?;
     Ok(cfg)
+}
+
+/// The actuator fault and the transport delay of a `Simulator` in the form of the env's reset
+/// options (docs/model.md §7.1): `fault` a dict of the keys of `options["fault"]`, `delay` the
+/// value of `options["delay"]`, read by the same entries of [`RESET_OPTIONS`] and checked as an
+/// episode's ([`scenario::given_fault`]); nothing is drawn (no fault and no delay by default).
+fn fault_and_delay(
+    fault: Option<&Bound<'_, PyAny>>,
+    delay: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(FaultSpec, u32)> {
+    let mut o = ScenarioOptions::default();
+    if let Some(d) = fault.filter(|d| !d.is_none()) {
+        let keys: Vec<&ResetOption> = RESET_OPTIONS
+            .iter()
+            .filter(|o| o.section == "fault")
+            .collect();
+        for (k, v) in dict_arg("fault", d)?.iter() {
+            let name = key_str(&k)?;
+            let Some(opt) = keys.iter().find(|o| o.key == name) else {
+                let valid: Vec<&str> = keys.iter().map(|o| o.key).collect();
+                return Err(invalid(
+                    &format!("fault.{name}"),
+                    format!("unknown key of fault; valid: {}", valid.join(", ")),
+                ));
+            };
+            set_reset_option(&mut o, opt, &v)?;
+        }
+    }
+    if let Some(v) = delay.filter(|d| !d.is_none()) {
+        let opt = RESET_OPTIONS
+            .iter()
+            .find(|o| o.section.is_empty() && o.key == "delay")
+            .ok_or_else(|| invalid("delay", "no such reset option"))?;
+        set_reset_option(&mut o, opt, v)?;
+    }
+    Ok((scenario::given_fault(&o)?, o.delay_steps.unwrap_or(0)))
 }
 
 /// Reads an initial-condition dict ([`SIMULATOR_INITIAL`]; SI units, angles in rad).
@@ -75,9 +121,13 @@ impl PySimulator {
 #[pymethods]
 impl PySimulator {
     #[new]
-    #[pyo3(signature = (config=None))]
-    fn new(config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let cfg = sim_config(config)?;
+    #[pyo3(signature = (config=None, fault=None, delay=None))]
+    fn new(
+        config: Option<&Bound<'_, PyAny>>,
+        fault: Option<&Bound<'_, PyAny>>,
+        delay: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let cfg = sim_config(config, fault, delay)?;
         let sim = guard(|| Simulator::new(cfg))?;
         Ok(Self {
             sim: Mutex::new(sim),
