@@ -2,8 +2,8 @@
 //! per SIMD lane, on the instruction set chosen at run time ([`crate::num::simd_path`]).
 //!
 //! A control step of a lane is the control step of docs/model.md §5.3 and §7 as
-//! [`crate::dynamics::control_step`] writes it, once, over [`crate::num::Real`]: the inputs held,
-//! `substeps` RK4 sub-steps of the §6.2 right-hand side [`crate::dynamics::derivative`], the
+//! [`crate::physics::dynamics::control_step`] writes it, once, over [`crate::num::Real`]: the inputs held,
+//! `substeps` RK4 sub-steps of the §6.2 right-hand side [`crate::physics::dynamics::derivative`], the
 //! quaternion renormalised after each. [`step`] gathers the vehicles' states and held inputs
 //! into lanes of W (8 with AVX-512, 4 with AVX2 + FMA, 1 otherwise), runs that step and scatters
 //! the new states back, with the air data and the bank angle of the end of the step for the
@@ -17,8 +17,8 @@
 //! at every width and in every lane, alone or in a batch, and the same as the `f64` physics of
 //! the `Simulator` (which steps through here).
 
-use crate::dynamics::{self, AirData, Held, HeldInputs, State, StateVector, Uncertainty};
 use crate::num::{simd_path, Real, SimdPath, V};
+use crate::physics::dynamics::{self, AirData, Held, HeldInputs, State, StateVector, Uncertainty};
 
 /// One vehicle's control step: its state, what is held over the step, and its model errors.
 #[derive(Clone, Copy, Debug)]
@@ -39,7 +39,7 @@ impl Default for LaneJob {
     fn default() -> Self {
         static TEMPLATE: std::sync::OnceLock<LaneJob> = std::sync::OnceLock::new();
         *TEMPLATE.get_or_init(|| {
-            let vehicle = crate::vehicle::Vehicle::default();
+            let vehicle = crate::physics::vehicle::Vehicle::default();
             LaneJob {
                 x: StateVector::zeros(),
                 held: HeldInputs::new(

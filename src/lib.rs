@@ -7,55 +7,48 @@
 //! and `docs/benchmark.md` the task, conditions, metrics and speed protocol; every module cites
 //! their sections.
 //!
-//! The modules form layers that the imports follow (checked by `tests/module_graph.rs`), bottom
-//! up:
+//! The modules form layers that the imports follow, bottom up; `tests/module_graph.rs` reads
+//! this list and checks that every import of a module names its own layer or one below:
+//! - [`error`]: the one error type [`SimError`];
 //! - [`num`]: the real-number arithmetic [`num::Real`] (`f64` and the lane vectors), the lane
 //!   transcendentals and the SIMD path chosen at run time; it imports nothing of the physics;
-//! - the model, written once over `num::Real`: [`atmosphere`] (§4), [`aero`] (§3), [`vehicle`]
-//!   (§2, §5.2), [`shift`] (§5.1), [`actuator`] (§7, with the inputs of the faults), [`fault`] and
-//!   [`command`] (§7.1: the faults, and the command path of delay line, mixing and override),
-//!   [`integrator`]
-//!   (RK4 and the control period, §7), [`sensors`] (the measured state, docs/benchmark.md §2);
-//! - the physics: [`dynamics`] (§1, §6: state, air data, frames, loads, the integrated §6.2
-//!   form, one control step; the §6.1, §6.3 and §6.4 forms), [`envelope`] (§8), [`trim`] (§7);
-//! - [`lanes`] (W vehicles per SIMD lane) and [`simulator`] (one configured vehicle, stepped
-//!   through `lanes`, alone or in a parallel batch), [`parallel`];
+//! - [`physics`]: the model of docs/model.md, written once over `num::Real`, one module per
+//!   concern (vehicle, atmosphere, aerodynamics, shift, actuators, faults, the command path,
+//!   integrator, dynamics, envelope, trim; re-exported here: [`dynamics`], [`aero`], …);
+//! - [`sensors`] (the measured state, docs/benchmark.md §2), [`truth`] (what the oracle reads of
+//!   the plant), [`parallel`] (the thread pool), [`snapshot`] (exact bytes of an object);
+//! - [`lanes`] (W vehicles per SIMD lane) and [`simulator`] (one configured vehicle with its
+//!   command path, stepped through `lanes`, alone or in a parallel batch);
 //! - [`observation`]; [`policy_net`] (the learned policies' network, on [`num`] alone);
 //! - [`mod@env`] (the HSVCentroid-v0 task: config, reward, record, scenario, conditions, reference,
-//!   batch, contract), [`snapshot`];
+//!   batch, contract);
 //! - [`planner`] (the receding-horizon planner on copies of an env's plant: the oracle floor of
 //!   docs/benchmark.md §4) and [`controllers`] (the baselines, `mpc` among them, which plans on
 //!   the nominal plant);
-//! - the Python binding (feature `python`).
+//! - the Python binding (feature `python`), which nothing imports.
 
-pub mod actuator;
-pub mod aero;
-pub mod atmosphere;
-pub mod command;
 pub mod controllers;
-pub mod dynamics;
 pub mod env;
-pub mod envelope;
 pub mod error;
-pub mod fault;
-pub mod integrator;
 pub mod lanes;
 pub mod num;
 pub mod observation;
 pub mod parallel;
+pub mod physics;
 pub mod planner;
 pub mod policy_net;
 #[cfg(feature = "python")]
 mod python;
 pub mod sensors;
-pub mod shift;
 pub mod simulator;
 pub mod snapshot;
-pub mod trim;
 pub mod truth;
-pub mod vehicle;
 
 pub use error::SimError;
+pub use physics::{
+    actuator, aero, atmosphere, command, dynamics, envelope, fault, integrator, shift, trim,
+    vehicle,
+};
 
 /// The version of the model of docs/model.md that this crate implements: results recorded under
 /// another version (the oracle's results files) are not this physics's.

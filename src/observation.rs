@@ -23,7 +23,7 @@
 
 use nalgebra::Vector3;
 
-use crate::dynamics::{self, idx, AirData, AirState, FlightCondition, StateVector};
+use crate::physics::dynamics::{self, idx, AirData, AirState, FlightCondition, StateVector};
 use crate::sensors::Measured;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;

@@ -37,11 +37,11 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::env::HsvEnv;
-use crate::envelope::{ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD, RATE_MAX_RAD_S};
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
+use crate::physics::envelope::{ALPHA_MAX_RAD, ALPHA_MIN_RAD, BETA_MAX_RAD, RATE_MAX_RAD_S};
+use crate::physics::vehicle::SURFACE_LIMIT_RAD;
 use crate::simulator::CONTROL_PERIOD_S;
-use crate::vehicle::SURFACE_LIMIT_RAD;
 
 /// Name of the planner with privileged information, the `oracle` floor (docs/benchmark.md §4).
 pub const ORACLE_NAME: &str = "oracle";
@@ -292,46 +292,11 @@ impl Planner {
 
     /// [`Self::act`] with the reference taken from `reference`.
     pub fn act_with(&mut self, env: &HsvEnv, reference: ReferenceSource) -> [f64; 3] {
-        let truth = env.truth();
-        let weak = truth
-            .effectiveness
-            .iter()
-            .any(|&l| l < self.config.weak_effectiveness);
-        let stuck = truth.stuck.iter().any(|&s| s) || weak;
-        let blocks = if stuck {
-            self.config.stuck_blocks.clone()
-        } else {
-            self.config.blocks.clone()
-        };
-        let h: usize = blocks.iter().sum();
-        if env.elapsed_steps() < self.last_elapsed {
-            // A new episode: the warm start of the last one means nothing here.
-            self.plan.clear();
-        }
-        self.last_elapsed = env.elapsed_steps();
-        if self.plan.is_empty() {
-            self.plan.push(env.action());
-        }
-        // A change of horizon keeps the plan's start and holds its last action.
-        let last = *self.plan.last().unwrap_or(&env.action());
-        self.plan.resize(h, last);
-        let base = self.plan.clone();
+        let blocks = self.blocks_for(env);
+        let base = self.start_plan(env, blocks.iter().sum());
         let feedback = self.feedback(env);
         let nvar = 3 * blocks.len();
         let block_of = block_index(&blocks);
-        let seq_with = |base: &[Vector3<f64>], delta: &[f64]| -> Vec<Vector3<f64>> {
-            (0..h)
-                .map(|t| {
-                    let b = block_of[t];
-                    Vector3::new(
-                        (base[t].x + delta[3 * b]).clamp(-1.0, 1.0),
-                        (base[t].y + delta[3 * b + 1]).clamp(-1.0, 1.0),
-                        (base[t].z + delta[3 * b + 2]).clamp(-1.0, 1.0),
-                    )
-                })
-                .collect()
-        };
-        let mut mu = self.config.damping;
         // The base and one forward difference per variable, in one batch of rollouts: the
         // residuals r(ū) and the Jacobian J of the corrections, once per control step.
         let zero = vec![0.0; nvar];
@@ -346,45 +311,87 @@ impl Planner {
             })
             .collect();
         let mut seqs = Vec::with_capacity(nvar + 1);
-        seqs.push(seq_with(&base, &zero));
+        seqs.push(sequence_with(&base, &zero, &block_of));
         for (j, &step) in steps.iter().enumerate() {
             let mut d = zero.clone();
             d[j] = step;
-            seqs.push(seq_with(&base, &d));
+            seqs.push(sequence_with(&base, &d, &block_of));
         }
         let res = self.rollouts(env, &feedback, reference, &seqs);
-        let mut r = res[0].clone();
-        let mut cost = sum_of_squares(&r);
-        // J column by column (column j = (r_j − r) / step_j), then JᵀJ, in one fixed order of
-        // summation (the planner's arithmetic is the same on every CPU).
-        let jac: Vec<Vec<f64>> = steps
+        let (jac, jtj) = jacobian(&res, &steps);
+        let chord = Chord {
+            base: &base,
+            block_of: &block_of,
+            jac: &jac,
+            jtj: &jtj,
+        };
+        let total = self.gauss_newton(env, &feedback, reference, &chord, res[0].clone());
+        let mut base = sequence_with(&base, &total, &block_of);
+        self.steps += 1;
+        let first = feedback_action(&feedback, env, &base[0], reference.at(env, 0));
+        // Warm start: the plan shifted by one step, its last action held.
+        base.remove(0);
+        let last = *base.last().unwrap_or(&first);
+        base.push(last);
+        self.plan = base;
+        [first.x, first.y, first.z]
+    }
+
+    /// The blocks of the horizon for the plant `env`: the stuck ones when a surface is stuck or
+    /// weaker than `weak_effectiveness`, else the normal ones.
+    fn blocks_for(&self, env: &HsvEnv) -> Vec<usize> {
+        let truth = env.truth();
+        let weak = truth
+            .effectiveness
             .iter()
-            .enumerate()
-            .map(|(j, &step)| {
-                res[j + 1]
-                    .iter()
-                    .zip(&r)
-                    .map(|(a, b)| (a - b) / step)
-                    .collect()
-            })
-            .collect();
-        let mut jtj = vec![0.0; nvar * nvar];
-        for a in 0..nvar {
-            for b in 0..=a {
-                let v = dot(&jac[a], &jac[b]);
-                jtj[a * nvar + b] = v;
-                jtj[b * nvar + a] = v;
-            }
+            .any(|&l| l < self.config.weak_effectiveness);
+        let stuck = truth.stuck.iter().any(|&s| s) || weak;
+        if stuck {
+            self.config.stuck_blocks.clone()
+        } else {
+            self.config.blocks.clone()
         }
-        // Damped Gauss–Newton steps on that Jacobian (a chord method), each with a line search
-        // over three candidates flown in one batch; the plan moves only when the cost falls.
-        let mut total = zero.clone();
+    }
+
+    /// The plan of `h` steps to improve: the warm start (cleared at a new episode, started at
+    /// the env's action), its last action held over a longer horizon.
+    fn start_plan(&mut self, env: &HsvEnv, h: usize) -> Vec<Vector3<f64>> {
+        if env.elapsed_steps() < self.last_elapsed {
+            // A new episode: the warm start of the last one means nothing here.
+            self.plan.clear();
+        }
+        self.last_elapsed = env.elapsed_steps();
+        if self.plan.is_empty() {
+            self.plan.push(env.action());
+        }
+        // A change of horizon keeps the plan's start and holds its last action.
+        let last = *self.plan.last().unwrap_or(&env.action());
+        self.plan.resize(h, last);
+        self.plan.clone()
+    }
+
+    /// Damped Gauss–Newton steps on the Jacobian of `chord` (a chord method) from the base
+    /// residuals `r`, each with a line search over three candidates flown in one batch; the
+    /// plan moves only when the cost falls. The total correction of the blocks.
+    fn gauss_newton(
+        &mut self,
+        env: &HsvEnv,
+        feedback: &Feedback,
+        reference: ReferenceSource,
+        chord: &Chord<'_>,
+        mut r: Vec<f64>,
+    ) -> Vec<f64> {
+        let (jac, jtj) = (chord.jac, chord.jtj);
+        let nvar = jac.len();
+        let mut mu = self.config.damping;
+        let mut cost = sum_of_squares(&r);
+        let mut total = vec![0.0; nvar];
         for _ in 0..self.config.iterations {
             let neg_jtr: Vec<f64> = jac.iter().map(|c| -dot(c, &r)).collect();
             let mut cands = Vec::new();
             let mut deltas = Vec::new();
             for (scale, damp) in [(1.0, mu), (1.0, mu * 10.0), (0.5, mu)] {
-                let mut a = jtj.clone();
+                let mut a = jtj.to_vec();
                 for i in 0..nvar {
                     a[i * nvar + i] += damp * jtj[i * nvar + i] + damp * 1e-6 + 1e-12;
                 }
@@ -399,13 +406,13 @@ impl Planner {
                 if !delta.iter().all(|v| v.is_finite()) {
                     continue;
                 }
-                cands.push(seq_with(&base, &delta));
+                cands.push(sequence_with(chord.base, &delta, chord.block_of));
                 deltas.push(delta);
             }
             if cands.is_empty() {
                 break;
             }
-            let res = self.rollouts(env, &feedback, reference, &cands);
+            let res = self.rollouts(env, feedback, reference, &cands);
             let best = res.iter().map(|r| sum_of_squares(r)).enumerate().fold(
                 None,
                 |acc: Option<(usize, f64)>, (i, c)| match acc {
@@ -424,15 +431,7 @@ impl Planner {
                 None => mu *= 10.0,
             }
         }
-        let mut base = seq_with(&base, &total);
-        self.steps += 1;
-        let first = feedback_action(&feedback, env, &base[0], reference.at(env, 0));
-        // Warm start: the plan shifted by one step, its last action held.
-        base.remove(0);
-        let last = *base.last().unwrap_or(&first);
-        base.push(last);
-        self.plan = base;
-        [first.x, first.y, first.z]
+        total
     }
 
     /// The residual vectors of the action sequences `seqs` flown from `env` (each of length
@@ -557,6 +556,58 @@ fn block_index(blocks: &[usize]) -> Vec<usize> {
         .enumerate()
         .flat_map(|(b, &n)| std::iter::repeat_n(b, n))
         .collect()
+}
+
+/// The base plan, the blocks of its steps and the Jacobian of its residuals (with JᵀJ) that
+/// the Gauss–Newton steps of one control step share.
+struct Chord<'a> {
+    base: &'a [Vector3<f64>],
+    block_of: &'a [usize],
+    jac: &'a [Vec<f64>],
+    jtj: &'a [f64],
+}
+
+/// The plan `base` with the block corrections `delta` added (block b of step t moves by
+/// delta[3b..3b + 3]), clipped to [−1, 1].
+fn sequence_with(base: &[Vector3<f64>], delta: &[f64], block_of: &[usize]) -> Vec<Vector3<f64>> {
+    (0..block_of.len())
+        .map(|t| {
+            let b = block_of[t];
+            Vector3::new(
+                (base[t].x + delta[3 * b]).clamp(-1.0, 1.0),
+                (base[t].y + delta[3 * b + 1]).clamp(-1.0, 1.0),
+                (base[t].z + delta[3 * b + 2]).clamp(-1.0, 1.0),
+            )
+        })
+        .collect()
+}
+
+/// J column by column (column j = (r_j − r) / step_j, r = `res[0]`, r_j = `res[j + 1]`), then
+/// JᵀJ row-major, in one fixed order of summation (the planner's arithmetic is the same on
+/// every CPU).
+fn jacobian(res: &[Vec<f64>], steps: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let r = &res[0];
+    let jac: Vec<Vec<f64>> = steps
+        .iter()
+        .enumerate()
+        .map(|(j, &step)| {
+            res[j + 1]
+                .iter()
+                .zip(r)
+                .map(|(a, b)| (a - b) / step)
+                .collect()
+        })
+        .collect();
+    let nvar = steps.len();
+    let mut jtj = vec![0.0; nvar * nvar];
+    for a in 0..nvar {
+        for b in 0..=a {
+            let v = dot(&jac[a], &jac[b]);
+            jtj[a * nvar + b] = v;
+            jtj[b * nvar + a] = v;
+        }
+    }
+    (jac, jtj)
 }
 
 /// Component j (block j / 3, axis j % 3) of the base plan at the block's first step.

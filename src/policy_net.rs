@@ -167,6 +167,81 @@ fn finite(what: &str, i: usize, v: &[f32]) -> Result<(), SimError> {
     }
 }
 
+/// `Ok` if layer `i` takes the `n_prev` outputs of the layer before, is 1 to [`MAX_WIDTH`]
+/// wide, has the buffers of its shape and finite weights and biases.
+fn check_layer(i: usize, l: &LayerWeights, n_prev: usize) -> Result<(), SimError> {
+    if l.n_in != n_prev {
+        return Err(SimError::invalid(
+            format!("layers[{i}]"),
+            format!("takes {} inputs, the layer before gives {n_prev}", l.n_in),
+        ));
+    }
+    if !(1..=MAX_WIDTH).contains(&l.n_out) {
+        return Err(SimError::invalid(
+            format!("layers[{i}]"),
+            format!("expected 1 to {MAX_WIDTH} outputs, got {}", l.n_out),
+        ));
+    }
+    if l.weight.len() != l.n_out * l.n_in || l.bias.len() != l.n_out {
+        return Err(SimError::invalid(
+            format!("layers[{i}]"),
+            format!(
+                "a {}×{} layer needs {} weights and {} biases, got {} and {}",
+                l.n_out,
+                l.n_in,
+                l.n_out * l.n_in,
+                l.n_out,
+                l.weight.len(),
+                l.bias.len()
+            ),
+        ));
+    }
+    finite("weight", i, &l.weight)?;
+    finite("bias", i, &l.bias)?;
+    Ok(())
+}
+
+/// `Ok` if the input mask has one 0/1 entry per input.
+fn check_mask(m: &[f32], obs_dim: usize) -> Result<(), SimError> {
+    if m.len() != obs_dim {
+        return Err(SimError::invalid(
+            "mask",
+            format!("expected {obs_dim} entries, got {}", m.len()),
+        ));
+    }
+    if let Some(k) = m.iter().position(|&x| x != 0.0 && x != 1.0) {
+        return Err(SimError::invalid(
+            "mask",
+            format!("entries must be 0 or 1, got {} at index {k}", m[k]),
+        ));
+    }
+    Ok(())
+}
+
+impl Dense {
+    /// The layer `l` in the kernel's form: Wᵀ column-padded to a multiple of the block, in f64.
+    fn of(l: &LayerWeights) -> Self {
+        let pad = l.n_out.div_ceil(BLOCK) * BLOCK;
+        let mut wt = vec![0.0; l.n_in * pad];
+        for j in 0..l.n_out {
+            for k in 0..l.n_in {
+                wt[k * pad + j] = f64::from(l.weight[j * l.n_in + k]);
+            }
+        }
+        let mut bias = vec![0.0; pad];
+        for (b, &x) in bias.iter_mut().zip(&l.bias) {
+            *b = f64::from(x);
+        }
+        Dense {
+            n_in: l.n_in,
+            n_out: l.n_out,
+            pad,
+            wt,
+            bias,
+        }
+    }
+}
+
 impl PolicyNet {
     /// The network of `layers` (hidden layers then the output layer) on inputs of `obs_dim`
     /// entries, with the actor's input `mask` (0/1 per input) if any. Refused, before anything
@@ -199,73 +274,13 @@ impl PolicyNet {
         }
         let mut n_prev = obs_dim;
         for (i, l) in layers.iter().enumerate() {
-            if l.n_in != n_prev {
-                return Err(SimError::invalid(
-                    format!("layers[{i}]"),
-                    format!("takes {} inputs, the layer before gives {n_prev}", l.n_in),
-                ));
-            }
-            if !(1..=MAX_WIDTH).contains(&l.n_out) {
-                return Err(SimError::invalid(
-                    format!("layers[{i}]"),
-                    format!("expected 1 to {MAX_WIDTH} outputs, got {}", l.n_out),
-                ));
-            }
-            if l.weight.len() != l.n_out * l.n_in || l.bias.len() != l.n_out {
-                return Err(SimError::invalid(
-                    format!("layers[{i}]"),
-                    format!(
-                        "a {}×{} layer needs {} weights and {} biases, got {} and {}",
-                        l.n_out,
-                        l.n_in,
-                        l.n_out * l.n_in,
-                        l.n_out,
-                        l.weight.len(),
-                        l.bias.len()
-                    ),
-                ));
-            }
-            finite("weight", i, &l.weight)?;
-            finite("bias", i, &l.bias)?;
+            check_layer(i, l, n_prev)?;
             n_prev = l.n_out;
         }
         if let Some(m) = &mask {
-            if m.len() != obs_dim {
-                return Err(SimError::invalid(
-                    "mask",
-                    format!("expected {obs_dim} entries, got {}", m.len()),
-                ));
-            }
-            if let Some(k) = m.iter().position(|&x| x != 0.0 && x != 1.0) {
-                return Err(SimError::invalid(
-                    "mask",
-                    format!("entries must be 0 or 1, got {} at index {k}", m[k]),
-                ));
-            }
+            check_mask(m, obs_dim)?;
         }
-        let dense: Vec<Dense> = layers
-            .iter()
-            .map(|l| {
-                let pad = l.n_out.div_ceil(BLOCK) * BLOCK;
-                let mut wt = vec![0.0; l.n_in * pad];
-                for j in 0..l.n_out {
-                    for k in 0..l.n_in {
-                        wt[k * pad + j] = f64::from(l.weight[j * l.n_in + k]);
-                    }
-                }
-                let mut bias = vec![0.0; pad];
-                for (b, &x) in bias.iter_mut().zip(&l.bias) {
-                    *b = f64::from(x);
-                }
-                Dense {
-                    n_in: l.n_in,
-                    n_out: l.n_out,
-                    pad,
-                    wt,
-                    bias,
-                }
-            })
-            .collect();
+        let dense: Vec<Dense> = layers.iter().map(Dense::of).collect();
         let width = dense
             .iter()
             .map(|d| d.pad)

@@ -29,10 +29,10 @@
 use nalgebra::Vector3;
 use rand::Rng;
 
-use crate::atmosphere;
-use crate::dynamics::{self, AirData, AirState};
 use crate::error::SimError;
 use crate::num::{simd_path, Lhs, Real, SimdPath, V};
+use crate::physics::atmosphere;
+use crate::physics::dynamics::{self, AirData, AirState};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -330,7 +330,7 @@ mod isa {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics;
+    use crate::physics::dynamics;
     use rand_xoshiro::rand_core::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;
 

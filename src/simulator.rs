@@ -4,27 +4,29 @@
 //! A control step k starts at t_k = k Δt (by multiplication). The command and the shift r(t_k)
 //! are sampled there and held over `substeps` RK4 sub-steps (zero-order hold); I_C and I_C⁻¹ are
 //! computed once per step. The quaternion is renormalised after every sub-step (docs/model.md §1).
-//! The physics of a step is the one source of [`crate::dynamics`], run in one lane of
+//! The physics of a step is the one source of [`crate::physics::dynamics`], run in one lane of
 //! [`crate::lanes`] exactly as every env step runs it, so a `Simulator` and an env given the same
 //! start, shift and commands fly bit-identical states. Invalid input is rejected with a
 //! `SimError` and leaves the simulator unchanged.
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::actuator::{self, ActuatorHold};
-use crate::command::DelayLine;
-use crate::dynamics::{self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty};
-use crate::envelope::{self, TerminationReason};
 use crate::error::SimError;
-use crate::fault::{FaultSpec, FaultState};
 use crate::lanes::{self, LaneJob, LaneResult};
-use crate::shift::{ShiftProcess, ShiftSpec};
-use crate::trim;
-use crate::vehicle::Vehicle;
+use crate::physics::actuator::{self, ActuatorHold};
+use crate::physics::command::DelayLine;
+use crate::physics::dynamics::{
+    self, idx, AirData, FlightCondition, HeldInputs, StateVector, Uncertainty,
+};
+use crate::physics::envelope::{self, TerminationReason};
+use crate::physics::fault::{FaultSpec, FaultState};
+use crate::physics::shift::{ShiftProcess, ShiftSpec};
+use crate::physics::trim;
+use crate::physics::vehicle::Vehicle;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-pub use crate::integrator::CONTROL_PERIOD_S;
+pub use crate::physics::integrator::CONTROL_PERIOD_S;
 
 /// Smallest shift mass fraction κ accepted (a smaller κ makes the shifted inertia singular in
 /// floating point; docs/model.md §5.2 asks κ ∈ (0, 1]).
@@ -53,7 +55,7 @@ pub struct SimConfig {
     /// The actuator fault (docs/model.md §7.1; none by default).
     pub fault: FaultSpec,
     /// The transport delay of the virtual command, in whole control steps (docs/model.md §7.1;
-    /// at most [`crate::fault::MAX_DELAY_STEPS`], none by default).
+    /// at most [`crate::physics::fault::MAX_DELAY_STEPS`], none by default).
     pub delay_steps: u32,
 }
 
@@ -100,7 +102,7 @@ impl SimConfig {
         }
         self.shift.validate()?;
         self.fault.validate()?;
-        crate::fault::validate_delay(self.delay_steps)?;
+        crate::physics::fault::validate_delay(self.delay_steps)?;
         let u = &self.uncertainty;
         if !u.aero_scale.iter().all(|k| SCALE_RANGE.contains(k)) {
             return Err(SimError::invalid(
@@ -314,7 +316,7 @@ impl Simulator {
         self.shift = ShiftProcess::new(self.config.shift, self.config.seed);
         self.fault = FaultState::new(self.config.fault);
         self.command_rad = Vector3::new(0.0, de, 0.0);
-        self.delay = DelayLine::new(crate::command::on_action_grid(&self.command_rad));
+        self.delay = DelayLine::new(crate::physics::command::on_action_grid(&self.command_rad));
         self.resample_held();
         // Inputs inside their ranges can still make the model singular (e.g. a coefficient
         // factor that removes the pitch moment): never start from a non-finite trim or state.
@@ -365,7 +367,7 @@ impl Simulator {
     }
 
     /// Advances one control period Δt with the virtual command [δa, δe, δr] (rad) sent: the
-    /// command path of [`crate::command`] (delay, mixing, fault), then the lane step of
+    /// command path of [`crate::physics::command`] (delay, mixing, fault), then the lane step of
     /// [`crate::lanes::step`] with one vehicle.
     pub fn step(&mut self, command_rad: &Vector3<f64>) -> Result<(), SimError> {
         let job = self.lane_job(command_rad)?;

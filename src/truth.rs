@@ -6,8 +6,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::dynamics::Uncertainty;
 use crate::error::SimError;
+use crate::physics::dynamics::Uncertainty;
 
 /// Number of values of a flattened [`PlantTruth`].
 pub const TRUTH_DIM: usize = 27;

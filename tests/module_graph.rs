@@ -110,9 +110,14 @@ fn is_ident(c: char) -> bool {
 
 /// The top-level modules that `src` (one file, comments included) names through `crate::`.
 fn crate_paths(src: &str) -> BTreeSet<String> {
+    paths_after(src, "crate::")
+}
+
+/// The names that follow `needle` (a path prefix ending in `::`, e.g. `crate::physics::`) in
+/// `src`, comments and literals removed.
+fn paths_after(src: &str, needle: &str) -> BTreeSet<String> {
     let code = strip(src);
     let mut found = BTreeSet::new();
-    let needle = "crate::";
     let mut from = 0;
     while let Some(at) = code[from..].find(needle) {
         let start = from + at;
@@ -171,6 +176,12 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 /// The module graph of the crate rooted at `src`: top-level module → the top-level modules it
 /// names (itself excluded). Every top-level module is a key.
 fn module_graph(src: &Path) -> Graph {
+    graph_under(src, "lib.rs", "crate::")
+}
+
+/// The graph of the modules of the folder `src` (its files and sub-folders, `root` left out)
+/// whose paths are named after `prefix`.
+fn graph_under(src: &Path, root: &str, prefix: &str) -> Graph {
     let mut files = Vec::new();
     rust_files(src, &mut files);
     let mut graph = Graph::new();
@@ -182,13 +193,13 @@ fn module_graph(src: &Path) -> Graph {
             .unwrap()
             .as_os_str()
             .to_string_lossy();
-        if first == "lib.rs" {
+        if first == root {
             continue;
         }
         let module = first.trim_end_matches(".rs").to_string();
         let text = std::fs::read_to_string(&file).unwrap();
         let deps = graph.entry(module.clone()).or_default();
-        for dep in crate_paths(&text) {
+        for dep in paths_after(&text, prefix) {
             if dep != module {
                 deps.insert(dep);
             }
@@ -257,7 +268,7 @@ fn the_crate_modules_form_a_dag() {
     let graph = module_graph(&src);
     assert!(graph.len() > 10, "read too few modules: {graph:?}");
     // The reader sees the real edges (a sample that the layering makes certain).
-    assert!(graph["simulator"].contains("dynamics"), "{graph:?}");
+    assert!(graph["simulator"].contains("physics"), "{graph:?}");
     assert!(graph["env"].contains("simulator"), "{graph:?}");
     if let Some(cycle) = find_cycle(&graph) {
         panic!("module cycle: {}", cycle.join(" → "));
@@ -306,4 +317,109 @@ fn the_path_reader_sees_every_form_and_ignores_comments() {
     "##;
     let got: Vec<String> = crate_paths(src).into_iter().collect();
     assert_eq!(got, ["alpha", "beta", "eta", "gamma", "theta", "zeta"]);
+}
+
+/// The layers that the `//!` doc of `file` lists, bottom up: one bullet (`- …`) each, after the
+/// line naming "layers"; a bullet's modules are the names of `modules` it puts in backticks
+/// (`` [`name`] ``, `` [`mod@name`] ``, `` `name` ``) that no lower bullet names first.
+fn documented_layers(file: &Path, modules: &BTreeSet<String>) -> Vec<BTreeSet<String>> {
+    let text = std::fs::read_to_string(file).unwrap();
+    let doc: Vec<&str> = text
+        .lines()
+        .take_while(|l| l.starts_with("//!"))
+        .map(|l| l.trim_start_matches("//!").trim())
+        .collect();
+    let start = doc
+        .iter()
+        .position(|l| l.contains("layers"))
+        .unwrap_or_else(|| panic!("{} names no layers", file.display()));
+    let mut bullets: Vec<String> = Vec::new();
+    for line in &doc[start + 1..] {
+        if let Some(b) = line.strip_prefix("- ") {
+            bullets.push(b.to_string());
+        } else if line.is_empty() {
+            if !bullets.is_empty() {
+                break;
+            }
+        } else if let Some(last) = bullets.last_mut() {
+            last.push(' ');
+            last.push_str(line);
+        }
+    }
+    let mut seen = BTreeSet::new();
+    bullets
+        .iter()
+        .map(|b| {
+            let layer: BTreeSet<String> = b
+                .split('`')
+                .skip(1)
+                .step_by(2)
+                .map(|name| name.trim_start_matches("mod@").to_string())
+                .filter(|name| modules.contains(name) && !seen.contains(name))
+                .collect();
+            seen.extend(layer.iter().cloned());
+            layer
+        })
+        .collect()
+}
+
+/// Every module of `graph` is in one documented layer, and every edge goes to the same layer
+/// or a lower one.
+fn check_layers(what: &str, graph: &Graph, layers: &[BTreeSet<String>]) {
+    let level = |m: &str| layers.iter().position(|l| l.contains(m));
+    for m in graph.keys() {
+        assert!(
+            level(m).is_some(),
+            "{what}: module {m} is in no documented layer: {layers:?}"
+        );
+    }
+    for (m, deps) in graph {
+        for d in deps {
+            assert!(
+                level(d) <= level(m),
+                "{what}: {m} (layer {:?}) imports {d} of a higher layer ({:?}): {layers:?}",
+                level(m),
+                level(d)
+            );
+        }
+    }
+}
+
+#[test]
+fn the_imports_follow_the_layers_that_lib_rs_documents() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let graph = module_graph(&src);
+    let modules: BTreeSet<String> = graph.keys().cloned().collect();
+    let layers = documented_layers(&src.join("lib.rs"), &modules);
+    assert!(layers.len() > 5, "read too few layers: {layers:?}");
+    check_layers("crate", &graph, &layers);
+    // the physics floor is one layer above the arithmetic, and below every user of the model
+    let level = |m: &str| layers.iter().position(|l| l.contains(m)).unwrap();
+    assert!(level("num") < level("physics") && level("physics") < level("simulator"));
+    // and its own modules follow the layers that src/physics/mod.rs documents
+    let physics = graph_under(&src.join("physics"), "mod.rs", "crate::physics::");
+    let names: BTreeSet<String> = physics.keys().cloned().collect();
+    assert!(
+        names.contains("dynamics") && names.contains("command"),
+        "{names:?}"
+    );
+    assert!(physics["dynamics"].contains("aero"), "{physics:?}");
+    let layers = documented_layers(&src.join("physics/mod.rs"), &names);
+    check_layers("physics", &physics, &layers);
+    if let Some(cycle) = find_cycle(&physics) {
+        panic!("physics module cycle: {}", cycle.join(" → "));
+    }
+}
+
+#[test]
+fn the_layer_check_refuses_an_import_from_above() {
+    let graph = graph_of(&[("top", "bottom"), ("bottom", "top")]);
+    let layers = vec![
+        BTreeSet::from(["bottom".to_string()]),
+        BTreeSet::from(["top".to_string()]),
+    ];
+    let caught = std::panic::catch_unwind(|| check_layers("test", &graph, &layers));
+    assert!(caught.is_err());
+    let down = graph_of(&[("top", "bottom")]);
+    check_layers("test", &down, &layers);
 }

@@ -161,7 +161,7 @@ const OUTER_KEYS: [&str; 11] = [
 /// `obs` (no shift, no model error).
 fn nominal_force_w(obs: &Observation) -> Vector3<f64> {
     let a = &obs.air;
-    let inp = crate::aero::AeroInput {
+    let inp = crate::physics::aero::AeroInput {
         mach: a.mach.clamp(4.0, 24.0),
         alpha_rad: a.alpha_rad,
         beta_rad: a.beta_rad,
@@ -173,8 +173,8 @@ fn nominal_force_w(obs: &Observation) -> Vector3<f64> {
         delta_left: obs.delta.y,
         delta_rudder: obs.delta.z,
     };
-    let c = crate::aero::coefficients(&inp);
-    let qs = a.qbar_pa * crate::aero::AREA_M2;
+    let c = crate::physics::aero::coefficients(&inp);
+    let qs = a.qbar_pa * crate::physics::aero::AREA_M2;
     Vector3::new(-qs * c.c_drag, qs * c.c_side, -qs * c.c_lift)
 }
 
@@ -270,8 +270,8 @@ impl TwoLoop {
     pub fn rate_command(&self, obs: &Observation) -> Vector3<f64> {
         let des = self.angle_rate_command(&obs.rate_error, &obs.omega_ref_dot);
         let a = &obs.air;
-        let mass = crate::vehicle::Vehicle::default().mass_kg;
-        let g = crate::atmosphere::gravity(a.altitude_m.max(0.0));
+        let mass = crate::physics::vehicle::Vehicle::default().mass_kg;
+        let g = crate::physics::atmosphere::gravity(a.altitude_m.max(0.0));
         let (q_w, r_w) = wind_turn_rates(
             mass,
             g,
@@ -409,11 +409,11 @@ impl RateController for TwoLoop {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::wind_axis_rates;
+    use crate::physics::dynamics::wind_axis_rates;
 
     /// The inversion against docs/model.md §6.3: at random states, forces and desired angle
     /// rates, the body rates it returns give those angle rates through
-    /// [`crate::dynamics::wind_axis_rates`] (the §6.3 equations as the model implements them).
+    /// [`crate::physics::dynamics::wind_axis_rates`] (the §6.3 equations as the model implements them).
     #[test]
     fn kinematic_inversion_satisfies_the_wind_axis_equations() {
         use rand::Rng;

@@ -28,9 +28,9 @@
 use nalgebra::Vector3;
 
 use super::{check_range, RateController, DT_S};
-use crate::dynamics::AirState;
 use crate::error::SimError;
 use crate::observation::Observation;
+use crate::physics::dynamics::AirState;
 
 /// Time constants of the prefilter (s); 0 disables a filter.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]

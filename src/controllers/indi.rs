@@ -34,9 +34,9 @@ use super::{
     axis_key, check_range, normalise_action, unknown_gain, NominalModel, RateController, DT_S,
     RATE_AXES,
 };
-use crate::actuator;
 use crate::error::SimError;
 use crate::observation::Observation;
+use crate::physics::actuator;
 
 /// Floor of the singular values of G in [`regularised_inverse`], relative to the largest.
 pub const INDI_RCOND: f64 = 1e-3;

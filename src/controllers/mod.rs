@@ -34,11 +34,11 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::actuator;
-use crate::dynamics::{self, FlightCondition};
 use crate::error::SimError;
 use crate::observation::{Observation, OBS_DIM, OBS_DIM_PRIVILEGED};
-use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
+use crate::physics::actuator;
+use crate::physics::dynamics::{self, FlightCondition};
+use crate::physics::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
 
 mod attitude;
 mod filter;

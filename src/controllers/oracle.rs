@@ -31,12 +31,12 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::{ModelPoint, NominalModel};
-use crate::actuator;
-use crate::aero::{self, AREA_M2, CHORD_M, SPAN_M};
-use crate::dynamics::{self, idx, StateVector, STATE_DIM};
 use crate::observation::Observation;
+use crate::physics::actuator;
+use crate::physics::aero::{self, AREA_M2, CHORD_M, SPAN_M};
+use crate::physics::dynamics::{self, idx, StateVector, STATE_DIM};
+use crate::physics::vehicle::Vehicle;
 pub use crate::truth::{PlantTruth, TRUTH_DIM, TRUTH_FIELDS};
-use crate::vehicle::Vehicle;
 
 /// Name of TSMC on the true model (`make("tsmc_oracle")`); it is not one of the ranked
 /// [`super::CONTROLLER_NAMES`] (the `oracle` floor is the planner of [`crate::planner`]).

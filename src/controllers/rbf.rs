@@ -186,6 +186,98 @@ impl Net {
     }
 }
 
+/// A scalar gain of the network: (key, low, high, low excluded, the field).
+type ScalarGain = (
+    &'static str,
+    f64,
+    f64,
+    bool,
+    fn(&mut RbfNetGains) -> &mut f64,
+);
+
+/// The scalar gains of [`RbfNetGains`] with their ranges (`input` and the per-axis gains are
+/// read apart).
+const SCALAR_GAINS: [ScalarGain; 13] = [
+    ("k_zeta", 0.0, 1000.0, false, |g| &mut g.k_zeta),
+    ("gamma_c", 0.0, 1e6, false, |g| &mut g.gamma_c),
+    ("gamma_b", 0.0, 1e6, false, |g| &mut g.gamma_b),
+    ("sigma", 0.0, 100.0, false, |g| &mut g.sigma),
+    ("sigma_c", 0.0, 100.0, false, |g| &mut g.sigma_c),
+    ("w_max", 0.0, 100.0, true, |g| &mut g.w_max),
+    ("beta", 0.0, 1e5, false, |g| &mut g.beta),
+    ("eta", 0.0, 1e4, false, |g| &mut g.eta),
+    ("eps_max", 0.0, RBF_D_HAT_MAX, false, |g| &mut g.eps_max),
+    ("phi_eps", 0.0, 1.0, true, |g| &mut g.phi_eps),
+    ("e_scale", 0.0, 1.0, true, |g| &mut g.e_scale),
+    ("edot_scale", 0.0, 10.0, true, |g| &mut g.edot_scale),
+    ("tau_f", 0.0, 1.0, false, |g| &mut g.tau_f),
+];
+
+/// Keeps the networks inside a new bound: ‖Ŵ‖ ≤ `w_max`, ε̂ ≤ `eps_max`.
+fn bound_nets(nets: &mut [Net; 3], key: &str, value: f64) {
+    match key {
+        "w_max" => {
+            for net in nets {
+                let n = net.w_norm();
+                if n > value {
+                    net.w.iter_mut().for_each(|w| *w *= value / n);
+                }
+            }
+        }
+        "eps_max" => {
+            for net in nets {
+                net.eps_hat = net.eps_hat.min(value);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// One adaptation step of a channel's network (the laws of the module doc) with the learning
+/// signal `x` and the basis `hi` at the input `xi`: the centres and widths by their gradient
+/// forms with leakage towards the grid, Ŵ̇ = Γ_w (h χ − σ Ŵ) with ‖Ŵ‖ ≤ W_max, and
+/// ε̂̇ = η (|χ| − φ_ε) with ε̂ ∈ [0, ε_max].
+fn adapt(net: &mut Net, g: &RbfNetGains, xi: &[f64; 2], hi: &[f64; RBF_UNITS], x: f64, rate: f64) {
+    // Gradient forms (∂(Ŵᵀh)/∂c_j, ∂(Ŵᵀh)/∂b_j) with the weights before the update.
+    if g.gamma_c > 0.0 || g.gamma_b > 0.0 {
+        let leak = 1.0 / (1.0 + DT_S * g.sigma_c);
+        for ((((c, b), w), hj), c0) in net
+            .c
+            .iter_mut()
+            .zip(net.b.iter_mut())
+            .zip(net.w.iter())
+            .zip(hi.iter())
+            .zip(GRID.iter())
+        {
+            let d0 = xi[0] - c[0];
+            let d1 = xi[1] - c[1];
+            let common = x * w * hj;
+            let dc = DT_S * g.gamma_c * common / (*b * *b);
+            let db = DT_S * g.gamma_b * common * (d0 * d0 + d1 * d1) / (*b * *b * *b);
+            // explicit gradient step, implicit leakage towards the grid (c0, b0 = 1)
+            let c_new = [
+                c0[0] + (c[0] + dc * d0 - c0[0]) * leak,
+                c0[1] + (c[1] + dc * d1 - c0[1]) * leak,
+            ];
+            c[0] = c_new[0].clamp(-CENTRE_BOX[0], CENTRE_BOX[0]);
+            c[1] = c_new[1].clamp(-CENTRE_BOX[1], CENTRE_BOX[1]);
+            *b = (1.0 + (*b + db - 1.0) * leak).clamp(WIDTH_RANGE[0], WIDTH_RANGE[1]);
+        }
+    }
+    // Ŵ̇ = Γ_w (h χ − σ Ŵ), implicit in the leakage; then ‖Ŵ‖ ≤ W_max.
+    let shrink = 1.0 / (1.0 + DT_S * rate * g.sigma);
+    for (w, hj) in net.w.iter_mut().zip(hi.iter()) {
+        *w = (*w + DT_S * rate * hj * x) * shrink;
+    }
+    let n = net.w_norm();
+    if n > g.w_max {
+        let k = g.w_max / n;
+        net.w.iter_mut().for_each(|w| *w *= k);
+    }
+    // ε̂̇ = η (|χ| − φ_ε): grows outside the layer, decays inside; ε̂ ∈ [0, ε_max].
+    net.eps_hat = (net.eps_hat + DT_S * g.eta * (x.abs() - g.phi_eps)).clamp(0.0, g.eps_max);
+}
+
 /// TSMC + RBF neural-network disturbance observer (`tsmc_rbf`).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct TsmcRbf {
@@ -341,48 +433,7 @@ impl RateController for TsmcRbf {
                 st.s[i]
             };
             let x = s_part + g.beta * zeta[i];
-            let net = &mut self.nets[i];
-            let hi = &h[i];
-            let rate = g.gamma_w[i];
-            // Gradient forms (∂(Ŵᵀh)/∂c_j, ∂(Ŵᵀh)/∂b_j) with the weights before the update.
-            if g.gamma_c > 0.0 || g.gamma_b > 0.0 {
-                let leak = 1.0 / (1.0 + DT_S * g.sigma_c);
-                for ((((c, b), w), hj), c0) in net
-                    .c
-                    .iter_mut()
-                    .zip(net.b.iter_mut())
-                    .zip(net.w.iter())
-                    .zip(hi.iter())
-                    .zip(GRID.iter())
-                {
-                    let d0 = xi[i][0] - c[0];
-                    let d1 = xi[i][1] - c[1];
-                    let common = x * w * hj;
-                    let dc = DT_S * g.gamma_c * common / (*b * *b);
-                    let db = DT_S * g.gamma_b * common * (d0 * d0 + d1 * d1) / (*b * *b * *b);
-                    // explicit gradient step, implicit leakage towards the grid (c0, b0 = 1)
-                    let c_new = [
-                        c0[0] + (c[0] + dc * d0 - c0[0]) * leak,
-                        c0[1] + (c[1] + dc * d1 - c0[1]) * leak,
-                    ];
-                    c[0] = c_new[0].clamp(-CENTRE_BOX[0], CENTRE_BOX[0]);
-                    c[1] = c_new[1].clamp(-CENTRE_BOX[1], CENTRE_BOX[1]);
-                    *b = (1.0 + (*b + db - 1.0) * leak).clamp(WIDTH_RANGE[0], WIDTH_RANGE[1]);
-                }
-            }
-            // Ŵ̇ = Γ_w (h χ − σ Ŵ), implicit in the leakage; then ‖Ŵ‖ ≤ W_max.
-            let shrink = 1.0 / (1.0 + DT_S * rate * g.sigma);
-            for (w, hj) in net.w.iter_mut().zip(hi.iter()) {
-                *w = (*w + DT_S * rate * hj * x) * shrink;
-            }
-            let n = net.w_norm();
-            if n > g.w_max {
-                let k = g.w_max / n;
-                net.w.iter_mut().for_each(|w| *w *= k);
-            }
-            // ε̂̇ = η (|χ| − φ_ε): grows outside the layer, decays inside; ε̂ ∈ [0, ε_max].
-            net.eps_hat =
-                (net.eps_hat + DT_S * g.eta * (x.abs() - g.phi_eps)).clamp(0.0, g.eps_max);
+            adapt(&mut self.nets[i], &g, &xi[i], &h[i], x, g.gamma_w[i]);
         }
         self.omega_hat = omega_hat;
         self.zeta = zeta;
@@ -421,68 +472,16 @@ impl RateController for TsmcRbf {
                         ));
                     }
                 }
-                "k_zeta" => {
-                    check_range(key, value, 0.0, 1000.0, false, false)?;
-                    g.k_zeta = value;
+                _ => {
+                    let Some((_, lo, hi, open, field)) =
+                        SCALAR_GAINS.iter().find(|(name, ..)| *name == key)
+                    else {
+                        return Err(unknown_gain("tsmc_rbf", key, &self.gains()));
+                    };
+                    check_range(key, value, *lo, *hi, *open, false)?;
+                    *field(g) = value;
+                    bound_nets(&mut self.nets, key, value);
                 }
-                "gamma_c" => {
-                    check_range(key, value, 0.0, 1e6, false, false)?;
-                    g.gamma_c = value;
-                }
-                "gamma_b" => {
-                    check_range(key, value, 0.0, 1e6, false, false)?;
-                    g.gamma_b = value;
-                }
-                "sigma" => {
-                    check_range(key, value, 0.0, 100.0, false, false)?;
-                    g.sigma = value;
-                }
-                "sigma_c" => {
-                    check_range(key, value, 0.0, 100.0, false, false)?;
-                    g.sigma_c = value;
-                }
-                "w_max" => {
-                    check_range(key, value, 0.0, 100.0, true, false)?;
-                    g.w_max = value;
-                    for net in &mut self.nets {
-                        let n = net.w_norm();
-                        if n > value {
-                            net.w.iter_mut().for_each(|w| *w *= value / n);
-                        }
-                    }
-                }
-                "beta" => {
-                    check_range(key, value, 0.0, 1e5, false, false)?;
-                    g.beta = value;
-                }
-                "eta" => {
-                    check_range(key, value, 0.0, 1e4, false, false)?;
-                    g.eta = value;
-                }
-                "eps_max" => {
-                    check_range(key, value, 0.0, RBF_D_HAT_MAX, false, false)?;
-                    g.eps_max = value;
-                    for net in &mut self.nets {
-                        net.eps_hat = net.eps_hat.min(value);
-                    }
-                }
-                "phi_eps" => {
-                    check_range(key, value, 0.0, 1.0, true, false)?;
-                    g.phi_eps = value;
-                }
-                "e_scale" => {
-                    check_range(key, value, 0.0, 1.0, true, false)?;
-                    g.e_scale = value;
-                }
-                "edot_scale" => {
-                    check_range(key, value, 0.0, 10.0, true, false)?;
-                    g.edot_scale = value;
-                }
-                "tau_f" => {
-                    check_range(key, value, 0.0, 1.0, false, false)?;
-                    g.tau_f = value;
-                }
-                _ => return Err(unknown_gain("tsmc_rbf", key, &self.gains())),
             }
         }
         Ok(())

@@ -12,10 +12,10 @@
 use super::contract::InfoLevel;
 use super::scenario::{Scenario, ScenarioOptions};
 use super::{EnvConfig, HsvEnv, StepRecord};
-use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
 use crate::observation::OBS_DIM_PRIVILEGED;
+use crate::physics::envelope::TerminationReason;
 use crate::simulator::batch_seed;
 
 /// When a finished sub-env is reset (Gymnasium `AutoresetMode`).

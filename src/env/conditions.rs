@@ -43,8 +43,8 @@
 
 use rand::Rng;
 
-use crate::atmosphere;
 use crate::error::SimError;
+use crate::physics::atmosphere;
 use crate::sensors::SensorSpec;
 
 /// The named condition sets.
@@ -426,10 +426,10 @@ impl Conditions {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::Uncertainty;
+    use crate::physics::dynamics::Uncertainty;
+    use crate::physics::trim;
+    use crate::physics::vehicle::Vehicle;
     use crate::simulator::InitialCondition;
-    use crate::trim;
-    use crate::vehicle::Vehicle;
     use rand_xoshiro::rand_core::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;
 

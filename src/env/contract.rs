@@ -17,9 +17,9 @@ use super::scenario::{Scenario, ScenarioOptions, Severity};
 use super::EnvConfig;
 use crate::env::attitude::{AttitudeKind, AttitudeSpec, Task};
 use crate::env::reference::ReferenceKind;
-use crate::fault::{FaultKind, Surface, MAX_DELAY_STEPS};
 use crate::observation::OBS_DIM_PRIVILEGED;
-use crate::shift::ShiftProfileKind;
+use crate::physics::fault::{FaultKind, Surface, MAX_DELAY_STEPS};
+use crate::physics::shift::ShiftProfileKind;
 use crate::simulator::{InitialCondition, SimConfig};
 
 /// Largest `max_episode_steps` (10⁷ control steps = 10⁵ s of flight).

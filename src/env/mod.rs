@@ -21,7 +21,7 @@
 //! Transport delay (docs/model.md §7.1): with a delay of d control steps the virtual command
 //! applied over step k is the action of step k − d, and the trim command of the reset
 //! (δa = δr = 0, δe = the trim) over steps 0 … d − 1. The delay line is the simulator's
-//! ([`crate::command`]: delay, mixing, a stuck surface's override): the env sends it the clipped
+//! ([`crate::physics::command`]: delay, mixing, a stuck surface's override): the env sends it the clipped
 //! action times the surface limit, and its fill command is the trim action's. The reward's
 //! effort and variation terms and the observation's previous action are the action the agent
 //! sent.
@@ -44,14 +44,14 @@ use nalgebra::Vector3;
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::dynamics::{self, idx, StateVector};
-use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
 use crate::observation::Observation;
+use crate::physics::dynamics::{self, idx, StateVector};
+use crate::physics::envelope::TerminationReason;
+use crate::physics::vehicle::SURFACE_LIMIT_RAD;
 use crate::sensors::{normal, Measured};
 use crate::simulator::{SimConfig, Simulator, CONTROL_PERIOD_S};
-use crate::vehicle::SURFACE_LIMIT_RAD;
 use conditions::ConditionsSpec;
 use reference::Reference;
 use scenario::{Scenario, ScenarioOptions};
@@ -92,7 +92,7 @@ pub struct HsvEnv {
 /// share (computed once per step).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Snapshot {
-    air: crate::dynamics::AirData,
+    air: crate::physics::dynamics::AirData,
     mu_rad: f64,
 }
 
@@ -274,7 +274,7 @@ impl HsvEnv {
         self.action = a;
         self.prev_action = a;
         self.snapshot = self.take_snapshot();
-        self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
+        self.termination = crate::physics::envelope::check(self.sim.state(), &self.snapshot.air);
         Ok(())
     }
 
@@ -347,7 +347,7 @@ impl HsvEnv {
             air: lane.air,
             mu_rad: lane.mu_rad,
         };
-        self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
+        self.termination = crate::physics::envelope::check(self.sim.state(), &self.snapshot.air);
         // Like Gymnasium's TimeLimit: the step that reaches the limit is truncated, whether or
         // not it also left the envelope.
         self.truncated = self
@@ -563,7 +563,7 @@ impl HsvEnv {
             stuck: {
                 let f = self.sim.fault();
                 let mut stuck = [false; 3];
-                if f.active() && f.spec().kind == crate::fault::FaultKind::Stuck {
+                if f.active() && f.spec().kind == crate::physics::fault::FaultKind::Stuck {
                     stuck[f.spec().surface.index()] = true;
                 }
                 stuck
@@ -599,7 +599,7 @@ impl crate::snapshot::Consistent for HsvEnv {
         }
         sc.initial.validate()?;
         sc.sensors.validate()?;
-        crate::fault::validate_delay(sc.delay_steps)?;
+        crate::physics::fault::validate_delay(sc.delay_steps)?;
         self.reference.check_consistent()?;
         if *self.reference.spec() != sc.reference {
             return Err(SimError::invalid(
@@ -656,7 +656,7 @@ mod tests {
     use super::*;
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
-    use crate::atmosphere;
+    use crate::physics::atmosphere;
     use conditions::ConditionSet;
 
     fn env(set: ConditionSet, seed: u64) -> HsvEnv {
@@ -728,7 +728,10 @@ mod tests {
         let sc = e.scenario();
         assert_eq!(sc.initial.altitude_m, 33_000.0);
         assert_eq!(sc.initial.airspeed_m_s, 4590.0);
-        assert_eq!(sc.uncertainty, crate::dynamics::Uncertainty::default());
+        assert_eq!(
+            sc.uncertainty,
+            crate::physics::dynamics::Uncertainty::default()
+        );
         let o = e.observation();
         let t = Observation::of_state(
             e.simulator().state(),

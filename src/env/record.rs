@@ -3,8 +3,8 @@
 //! measured state the observation was built from (docs/benchmark.md §2), in SI units.
 
 use super::HsvEnv;
-use crate::dynamics::{self, idx, AirState};
-use crate::envelope::TerminationReason;
+use crate::physics::dynamics::{self, idx, AirState};
+use crate::physics::envelope::TerminationReason;
 
 /// What `info` reports after a step (or at reset), in SI units.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -24,9 +24,9 @@ pub struct StepRecord {
     /// True surface positions [δR, δL, δr] (rad).
     pub deflection: [f64; 3],
     /// The episode's actuator fault (docs/model.md §7.1).
-    pub fault_kind: crate::fault::FaultKind,
+    pub fault_kind: crate::physics::fault::FaultKind,
     /// Its surface.
-    pub fault_surface: crate::fault::Surface,
+    pub fault_surface: crate::physics::fault::Surface,
     /// Whether it acts over the coming step.
     pub fault_active: bool,
     /// Reward terms in [`super::REWARD_TERM_NAMES`] order.

@@ -29,11 +29,11 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::attitude::{self, AttitudeOptions, AttitudeSpec, Task};
 use super::conditions::{ConditionSet, Conditions, ConditionsSpec};
 use super::reference::{self, ReferenceKind, ReferenceSpec};
-use crate::dynamics::Uncertainty;
 use crate::error::SimError;
-use crate::fault::{self, FaultKind, FaultParam, FaultSpec, Surface};
+use crate::physics::dynamics::Uncertainty;
+use crate::physics::fault::{self, FaultKind, FaultParam, FaultSpec, Surface};
+use crate::physics::shift::{ShiftProfileKind, ShiftSpec};
 use crate::sensors::Sensors;
-use crate::shift::{ShiftProfileKind, ShiftSpec};
 use crate::simulator::InitialCondition;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -451,34 +451,91 @@ fn pick<R: Rng>(rng: &mut R, weights: &[f64]) -> usize {
     weights.iter().rposition(|w| *w > 0.0).unwrap_or(0)
 }
 
+/// The shift draws of the benchmark (docs/benchmark.md §3): U ranges (low, high) of the onset
+/// (s), the ramp time (s) and the sine frequency (Hz); the vector is U[−b, b] of the severity's
+/// bounds b.
+pub const SHIFT_ONSET_RANGE_S: [f64; 2] = [1.0, 6.0];
+/// See [`SHIFT_ONSET_RANGE_S`].
+pub const SHIFT_RAMP_RANGE_S: [f64; 2] = [0.5, 3.0];
+/// See [`SHIFT_ONSET_RANGE_S`].
+pub const SHIFT_FREQUENCY_RANGE_HZ: [f64; 2] = [0.1, 1.0];
+/// The shift profiles that `profile_weights` weigh, in order.
+pub const DRAWN_SHIFT_PROFILES: [ShiftProfileKind; 4] = [
+    ShiftProfileKind::Step,
+    ShiftProfileKind::Ramp,
+    ShiftProfileKind::Sine,
+    ShiftProfileKind::Random,
+];
+/// U range of a drawn reference amplitude, as a fraction of the distribution's (capped) one.
+pub const REFERENCE_AMPLITUDE_FRACTION: [f64; 2] = [0.3, 1.0];
+
 /// Resolves `opts` against `dist`, drawing every missing value from `rng` in a fixed order (every
 /// draw is made whether or not the option is given, so that the stream does not depend on which
-/// options were given). Validates the result.
+/// options were given), section by section: severity, shift, reference, conditions (with the
+/// episode seed), then the fault and the delay and the attitude reference from generators
+/// seeded by the episode seed. Validates the result.
 pub fn resolve<R: Rng + RngCore>(
     opts: &ScenarioOptions,
     dist: &ScenarioDistribution,
     rng: &mut R,
 ) -> Result<Scenario, SimError> {
+    let severity = resolve_severity(opts, dist, rng);
+    let shift = resolve_shift(opts, dist, severity, rng)?;
+    let reference = resolve_reference(opts, dist, rng)?;
+    check_task_options(opts, dist.task)?;
+    let c = resolve_conditions(opts, dist, rng)?;
+    let episode_seed = opts.episode_seed.unwrap_or(c.drawn_seed);
+    let (fault, delay_steps) = resolve_fault(opts, dist, episode_seed)?;
+    let attitude = resolve_attitude(opts, dist.task, &c, episode_seed)?;
+    Ok(Scenario {
+        severity,
+        shift,
+        reference,
+        initial: c.initial,
+        uncertainty: c.uncertainty,
+        episode_seed,
+        initial_angles_deg: c.angles_deg,
+        conditions: c.set,
+        sensors: c.sensors,
+        fault,
+        delay_steps,
+        attitude,
+    })
+}
+
+/// The severity of the episode: given, else drawn by `severity_weights` when the distribution
+/// has them, else the distribution's (the draw is made in every case).
+fn resolve_severity<R: Rng + RngCore>(
+    opts: &ScenarioOptions,
+    dist: &ScenarioDistribution,
+    rng: &mut R,
+) -> Severity {
     let drawn_severity = Severity::ALL[pick(rng, &dist.severity_weights.unwrap_or([1.0; 4]))];
     let default_severity = if dist.severity_weights.is_some() {
         drawn_severity
     } else {
         dist.severity
     };
-    let severity = opts.severity.unwrap_or(default_severity);
-    // --- shift (docs/benchmark.md §3)
-    let kinds = [
-        ShiftProfileKind::Step,
-        ShiftProfileKind::Ramp,
-        ShiftProfileKind::Sine,
-        ShiftProfileKind::Random,
-    ];
-    let drawn_kind = kinds[pick(rng, &dist.profile_weights)];
+    opts.severity.unwrap_or(default_severity)
+}
+
+/// The shift of the episode (docs/benchmark.md §3): none at the nominal severity, else a drawn
+/// profile with a vector within the severity's bounds and the ranges above.
+fn resolve_shift<R: Rng + RngCore>(
+    opts: &ScenarioOptions,
+    dist: &ScenarioDistribution,
+    severity: Severity,
+    rng: &mut R,
+) -> Result<ShiftSpec, SimError> {
+    let drawn_kind = DRAWN_SHIFT_PROFILES[pick(rng, &dist.profile_weights)];
     let bounds = severity.shift_bounds_m();
     let drawn_vec: [f64; 3] = std::array::from_fn(|i| uniform(rng, -bounds[i], bounds[i]));
-    let drawn_onset = uniform(rng, 1.0, 6.0);
-    let drawn_ramp = uniform(rng, 0.5, 3.0);
-    let drawn_freq = uniform(rng, 0.1, 1.0);
+    let [o0, o1] = SHIFT_ONSET_RANGE_S;
+    let drawn_onset = uniform(rng, o0, o1);
+    let [r0, r1] = SHIFT_RAMP_RANGE_S;
+    let drawn_ramp = uniform(rng, r0, r1);
+    let [f0, f1] = SHIFT_FREQUENCY_RANGE_HZ;
+    let drawn_freq = uniform(rng, f0, f1);
     let default_kind = if severity == Severity::Nominal {
         ShiftProfileKind::None
     } else {
@@ -498,9 +555,17 @@ pub fn resolve<R: Rng + RngCore>(
         frequency_hz: opts.shift_frequency_hz.unwrap_or(drawn_freq),
     };
     shift.validate()?;
-    // --- reference (docs/benchmark.md §1)
-    let rkinds = ReferenceKind::ALL;
-    let drawn_rkind = rkinds[pick(rng, &dist.reference_weights)];
+    Ok(shift)
+}
+
+/// The rate reference of the episode (docs/benchmark.md §1; the zero reference on the attitude
+/// task, whose draws are made all the same).
+fn resolve_reference<R: Rng + RngCore>(
+    opts: &ScenarioOptions,
+    dist: &ScenarioDistribution,
+    rng: &mut R,
+) -> Result<ReferenceSpec, SimError> {
+    let drawn_rkind = ReferenceKind::ALL[pick(rng, &dist.reference_weights)];
     let rkind = match dist.task {
         Task::Rate => opts.reference_kind.unwrap_or(drawn_rkind),
         Task::Attitude => ReferenceKind::Zero,
@@ -508,7 +573,8 @@ pub fn resolve<R: Rng + RngCore>(
     let [f_lo, f_hi] = dist.reference_frequency_hz;
     let drawn_f: [f64; 3] = std::array::from_fn(|_| uniform(rng, f_lo, f_hi));
     let frequency = opts.reference_frequency_hz.unwrap_or(drawn_f);
-    let fraction: [f64; 3] = std::array::from_fn(|_| uniform(rng, 0.3, 1.0));
+    let [a0, a1] = REFERENCE_AMPLITUDE_FRACTION;
+    let fraction: [f64; 3] = std::array::from_fn(|_| uniform(rng, a0, a1));
     // **choice**: a drawn sine starts at ω_ref(0) = 0 (phase 0 or π, i.e. a random initial
     // direction), so that the reference is continuous with the trimmed initial state ω = 0 and
     // the tracking error measures the shift's effect rather than an initial reference step.
@@ -538,8 +604,28 @@ pub fn resolve<R: Rng + RngCore>(
         Task::Attitude => ReferenceSpec::default(),
     };
     reference.validate()?;
-    check_task_options(opts, dist.task)?;
-    // --- conditions (docs/benchmark.md §2): initial condition, model error, sensors
+    Ok(reference)
+}
+
+/// What the condition set of an episode gives (docs/benchmark.md §2), with the drawn episode
+/// seed that its stream carries.
+struct ResolvedConditions {
+    set: ConditionsSpec,
+    initial: InitialCondition,
+    angles_deg: [f64; 3],
+    uncertainty: Uncertainty,
+    sensors: Sensors,
+    drawn_seed: u64,
+}
+
+/// The initial condition, the model error and the sensors of the episode from its condition
+/// set (the episode seed is drawn between the set's early and late draws: version-1 stream
+/// positions).
+fn resolve_conditions<R: Rng + RngCore>(
+    opts: &ScenarioOptions,
+    dist: &ScenarioDistribution,
+    rng: &mut R,
+) -> Result<ResolvedConditions, SimError> {
     let set = opts.conditions.unwrap_or(dist.conditions);
     let cond = dist.conditions_of(&set);
     cond.validate()?;
@@ -584,43 +670,43 @@ pub fn resolve<R: Rng + RngCore>(
             .unwrap_or(spec.altitude_noise_m),
     };
     sensors.validate()?;
-    let episode_seed = opts.episode_seed.unwrap_or(drawn_seed);
-    let (fault, delay_steps) = resolve_fault(opts, dist, episode_seed)?;
-    let attitude = match dist.task {
-        Task::Rate => None,
-        Task::Attitude => {
-            let vehicle = crate::vehicle::Vehicle::default();
-            let trims = |alpha_deg: f64| {
-                let ic = InitialCondition {
-                    alpha_rad: alpha_deg * DEG,
-                    ..initial
-                };
-                crate::trim::trim_elevator(&ic.state(&Vector3::zeros()), &vehicle, &uncertainty)
-                    .is_ok()
-            };
-            Some(attitude::resolve(
-                &opts.attitude,
-                angles_deg[0],
-                episode_seed,
-                &attitude::KIND_WEIGHTS,
-                trims,
-            )?)
-        }
-    };
-    Ok(Scenario {
-        severity,
-        shift,
-        reference,
+    Ok(ResolvedConditions {
+        set,
         initial,
+        angles_deg,
         uncertainty,
-        episode_seed,
-        initial_angles_deg: angles_deg,
-        conditions: set,
         sensors,
-        fault,
-        delay_steps,
-        attitude,
+        drawn_seed,
     })
+}
+
+/// The attitude reference of the episode (none on the rate task): drawn from the episode seed,
+/// its α levels kept where the vehicle trims.
+fn resolve_attitude(
+    opts: &ScenarioOptions,
+    task: Task,
+    c: &ResolvedConditions,
+    episode_seed: u64,
+) -> Result<Option<AttitudeSpec>, SimError> {
+    if task == Task::Rate {
+        return Ok(None);
+    }
+    let vehicle = crate::physics::vehicle::Vehicle::default();
+    let trims = |alpha_deg: f64| {
+        let ic = InitialCondition {
+            alpha_rad: alpha_deg * DEG,
+            ..c.initial
+        };
+        crate::physics::trim::trim_elevator(&ic.state(&Vector3::zeros()), &vehicle, &c.uncertainty)
+            .is_ok()
+    };
+    Ok(Some(attitude::resolve(
+        &opts.attitude,
+        c.angles_deg[0],
+        episode_seed,
+        &attitude::KIND_WEIGHTS,
+        trims,
+    )?))
 }
 
 /// `Ok` unless `opts` give a reference of the other task: a rate reference (other than
@@ -747,7 +833,7 @@ pub const INITIAL_ALPHA_MIN_RAD: f64 = -2.0 * DEG;
 pub fn check_conditions_feasible(c: &Conditions) -> Result<(), SimError> {
     use super::conditions::SpeedRange;
     c.validate()?;
-    let vehicle = crate::vehicle::Vehicle::default();
+    let vehicle = crate::physics::vehicle::Vehicle::default();
     let (speeds, mach) = match c.speed {
         SpeedRange::Mach(r) => (r, true),
         SpeedRange::Airspeed(r) => (r, false),
@@ -757,7 +843,7 @@ pub fn check_conditions_feasible(c: &Conditions) -> Result<(), SimError> {
         let h = end(0, c.altitude_m);
         let speed = end(1, speeds);
         let v = if mach {
-            speed * crate::atmosphere::ussa76(h).speed_of_sound_m_s
+            speed * crate::physics::atmosphere::ussa76(h).speed_of_sound_m_s
         } else {
             speed
         };
@@ -785,14 +871,16 @@ pub fn check_conditions_feasible(c: &Conditions) -> Result<(), SimError> {
         };
         ic.validate()
             .and_then(|_| check_initial_in_envelope(&ic))
-            .and_then(|_| crate::trim::trim_elevator(&ic.state(&Vector3::zeros()), &vehicle, &unc))
+            .and_then(|_| {
+                crate::physics::trim::trim_elevator(&ic.state(&Vector3::zeros()), &vehicle, &unc)
+            })
             .map_err(|e| SimError::invalid("conditions", format!("{}: {e}", at())))?;
     }
     Ok(())
 }
 
 fn check_initial_in_envelope(ic: &InitialCondition) -> Result<(), SimError> {
-    use crate::envelope as e;
+    use crate::physics::envelope as e;
     if !(e::ALTITUDE_MIN_M..=e::ALTITUDE_MAX_M).contains(&ic.altitude_m) {
         return Err(SimError::invalid(
             "initial.altitude",
@@ -818,7 +906,8 @@ fn check_initial_in_envelope(ic: &InitialCondition) -> Result<(), SimError> {
             "must be in [-80, 80] deg",
         ));
     }
-    let mach = ic.airspeed_m_s / crate::atmosphere::ussa76(ic.altitude_m).speed_of_sound_m_s;
+    let mach =
+        ic.airspeed_m_s / crate::physics::atmosphere::ussa76(ic.altitude_m).speed_of_sound_m_s;
     if !(e::MACH_MIN..=e::MACH_MAX).contains(&mach) {
         return Err(SimError::invalid(
             "initial.velocity",

@@ -273,138 +273,152 @@ pub fn to_value(name: &str, kind: &Kind, v: &Bound<'_, PyAny>) -> PyResult<Value
         return Ok(Value::None);
     }
     Ok(match kind {
-        Kind::Bool => {
-            if !is_boolish(v) {
-                return Err(invalid(
-                    name,
-                    format!("expected a bool, got {} {}", type_name(v), v.repr()?),
-                ));
-            }
-            Value::Bool(v.is_truthy()?)
-        }
+        Kind::Bool => Value::Bool(boolean(name, v)?),
         Kind::Float | Kind::OptFloat => Value::Float(real(name, v)?),
         Kind::Int { min, max } | Kind::OptInt { min, max } => {
             Value::Int(integer(name, v, *min, *max)?)
         }
-        Kind::Choice(names) => {
-            let s: Option<String> = v.extract().ok();
-            match s {
-                Some(s) if names.contains(&s.as_str()) => Value::Str(s),
-                _ => {
-                    return Err(invalid(
-                        name,
-                        format!("{} is not one of {}", v.repr()?, names.join(", ")),
-                    ))
-                }
-            }
-        }
+        Kind::Choice(names) => Value::Str(choice(name, v, names)?),
         Kind::Floats(n) => Value::Floats(reals(name, v, Some(*n))?),
-        Kind::IntRange { min, max } => {
-            let bad = || {
-                invalid(
-                    name,
-                    format!(
-                        "expected (low, high) integers with {min} <= low <= high <= {max}, got {}",
-                        v.repr().map(|r| r.to_string()).unwrap_or_default()
-                    ),
-                )
-            };
-            // an ordered pair only: a set ({5, 3}) has no order to take (low, high) from
-            let items = sequence_items(name, v, "(low, high)").map_err(|_| bad())?;
-            if items.len() != 2 {
-                return Err(bad());
-            }
-            let lo = integer(&format!("{name}[0]"), &items[0], *min, *max)?;
-            let hi = integer(&format!("{name}[1]"), &items[1], *min, *max)?;
-            if lo > hi {
-                return Err(bad());
-            }
-            Value::Ints(vec![lo, hi])
-        }
-        Kind::Weights(names) | Kind::OptWeights(names) => {
-            let w = if let Ok(d) = v.cast::<PyDict>() {
-                let mut w = vec![0.0; names.len()];
-                for (k, x) in d.iter() {
-                    let key: String = k.extract().unwrap_or_default();
-                    let Some(i) = names.iter().position(|n| *n == key) else {
-                        return Err(invalid(
-                            name,
-                            format!("unknown key {}; valid: {}", k.repr()?, names.join(", ")),
-                        ));
-                    };
-                    w[i] = real(&format!("{name}[{key:?}]"), &x)?;
-                }
-                w
-            } else {
-                reals(name, v, Some(names.len()))?
-            };
-            Value::Map(names.iter().copied().zip(w).collect())
-        }
-        Kind::Noise => {
-            if v.hasattr("__len__")? && !v.is_instance_of::<PyString>() {
-                let r = reals(name, v, None)?;
-                if r.len() != crate::observation::OBS_DIM
-                    && r.len() != crate::observation::OBS_DIM_PRIVILEGED
-                {
-                    return Err(invalid(
-                        name,
-                        format!(
-                            "expected one std or {} or {} values, got {}",
-                            crate::observation::OBS_DIM,
-                            crate::observation::OBS_DIM_PRIVILEGED,
-                            r.len()
-                        ),
-                    ));
-                }
-                Value::Floats(r)
-            } else {
-                Value::Float(real(name, v)?)
-            }
-        }
-        Kind::Map(keys) => {
-            let d = v.cast::<PyDict>().map_err(|_| {
-                invalid(
-                    name,
-                    format!("expected a dict with keys among {}", keys.join(", ")),
-                )
-            })?;
-            let mut out = Vec::new();
-            for (k, x) in d.iter() {
-                let key: String = k.extract().unwrap_or_default();
-                let Some(known) = keys.iter().find(|n| **n == key) else {
-                    return Err(invalid(
-                        name,
-                        format!("unknown key {}; valid: {}", k.repr()?, keys.join(", ")),
-                    ));
-                };
-                if !x.is_none() {
-                    out.push((*known, real(&format!("{name}[{key:?}]"), &x)?));
-                }
-            }
-            Value::Map(out)
-        }
+        Kind::IntRange { min, max } => int_range(name, v, *min, *max)?,
+        Kind::Weights(names) | Kind::OptWeights(names) => weights(name, v, names)?,
+        Kind::Noise => noise(name, v)?,
+        Kind::Map(keys) => named_reals(name, v, keys)?,
         Kind::Bins { max } => Value::Bins(bins(name, v, *max)?),
-        Kind::Conditions => {
-            if let Ok(d) = v.cast::<PyDict>() {
-                Value::Conditions(Box::new(custom_conditions(d)?))
-            } else {
-                let s: Option<String> = v.extract().ok();
-                match s {
-                    Some(s) if ConditionSet::NAMES.contains(&s.as_str()) => Value::Str(s),
-                    _ => {
-                        return Err(invalid(
-                            name,
-                            format!(
-                                "{} is not one of {}, or a dict of condition fields",
-                                v.repr()?,
-                                ConditionSet::NAMES.join(", ")
-                            ),
-                        ))
-                    }
-                }
-            }
-        }
+        Kind::Conditions => conditions(name, v)?,
     })
+}
+
+/// A bool (`True`/`False` or a NumPy bool) of [`Kind::Bool`].
+fn boolean(name: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if !is_boolish(v) {
+        return Err(invalid(
+            name,
+            format!("expected a bool, got {} {}", type_name(v), v.repr()?),
+        ));
+    }
+    v.is_truthy()
+}
+
+/// One of `names` ([`Kind::Choice`]).
+fn choice(name: &str, v: &Bound<'_, PyAny>, names: &[&str]) -> PyResult<String> {
+    let s: Option<String> = v.extract().ok();
+    match s {
+        Some(s) if names.contains(&s.as_str()) => Ok(s),
+        _ => Err(invalid(
+            name,
+            format!("{} is not one of {}", v.repr()?, names.join(", ")),
+        )),
+    }
+}
+
+/// An ordered pair (low, high) of integers in [min, max], low ≤ high ([`Kind::IntRange`]).
+fn int_range(name: &str, v: &Bound<'_, PyAny>, min: u64, max: u64) -> PyResult<Value> {
+    let bad = || {
+        invalid(
+            name,
+            format!(
+                "expected (low, high) integers with {min} <= low <= high <= {max}, got {}",
+                v.repr().map(|r| r.to_string()).unwrap_or_default()
+            ),
+        )
+    };
+    // an ordered pair only: a set ({5, 3}) has no order to take (low, high) from
+    let items = sequence_items(name, v, "(low, high)").map_err(|_| bad())?;
+    if items.len() != 2 {
+        return Err(bad());
+    }
+    let lo = integer(&format!("{name}[0]"), &items[0], min, max)?;
+    let hi = integer(&format!("{name}[1]"), &items[1], min, max)?;
+    if lo > hi {
+        return Err(bad());
+    }
+    Ok(Value::Ints(vec![lo, hi]))
+}
+
+/// Weights over `names` ([`Kind::Weights`]): a dict `{name: w}` (missing names weigh 0) or a
+/// sequence in order.
+fn weights(name: &str, v: &Bound<'_, PyAny>, names: &'static [&'static str]) -> PyResult<Value> {
+    let w = if let Ok(d) = v.cast::<PyDict>() {
+        let mut w = vec![0.0; names.len()];
+        for (k, x) in d.iter() {
+            let key: String = k.extract().unwrap_or_default();
+            let Some(i) = names.iter().position(|n| *n == key) else {
+                return Err(invalid(
+                    name,
+                    format!("unknown key {}; valid: {}", k.repr()?, names.join(", ")),
+                ));
+            };
+            w[i] = real(&format!("{name}[{key:?}]"), &x)?;
+        }
+        w
+    } else {
+        reals(name, v, Some(names.len()))?
+    };
+    Ok(Value::Map(names.iter().copied().zip(w).collect()))
+}
+
+/// The observation noise ([`Kind::Noise`]): one std, or one per observation entry.
+fn noise(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if !(v.hasattr("__len__")? && !v.is_instance_of::<PyString>()) {
+        return Ok(Value::Float(real(name, v)?));
+    }
+    let r = reals(name, v, None)?;
+    if r.len() != crate::observation::OBS_DIM && r.len() != crate::observation::OBS_DIM_PRIVILEGED {
+        return Err(invalid(
+            name,
+            format!(
+                "expected one std or {} or {} values, got {}",
+                crate::observation::OBS_DIM,
+                crate::observation::OBS_DIM_PRIVILEGED,
+                r.len()
+            ),
+        ));
+    }
+    Ok(Value::Floats(r))
+}
+
+/// A dict of reals whose keys are among `keys` ([`Kind::Map`]; `None` values are left out).
+fn named_reals(name: &str, v: &Bound<'_, PyAny>, keys: &'static [&'static str]) -> PyResult<Value> {
+    let d = v.cast::<PyDict>().map_err(|_| {
+        invalid(
+            name,
+            format!("expected a dict with keys among {}", keys.join(", ")),
+        )
+    })?;
+    let mut out = Vec::new();
+    for (k, x) in d.iter() {
+        let key: String = k.extract().unwrap_or_default();
+        let Some(known) = keys.iter().find(|n| **n == key) else {
+            return Err(invalid(
+                name,
+                format!("unknown key {}; valid: {}", k.repr()?, keys.join(", ")),
+            ));
+        };
+        if !x.is_none() {
+            out.push((*known, real(&format!("{name}[{key:?}]"), &x)?));
+        }
+    }
+    Ok(Value::Map(out))
+}
+
+/// A condition set ([`Kind::Conditions`]): a named set, or a dict of condition fields.
+fn conditions(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if let Ok(d) = v.cast::<PyDict>() {
+        return Ok(Value::Conditions(Box::new(custom_conditions(d)?)));
+    }
+    let s: Option<String> = v.extract().ok();
+    match s {
+        Some(s) if ConditionSet::NAMES.contains(&s.as_str()) => Ok(Value::Str(s)),
+        _ => Err(invalid(
+            name,
+            format!(
+                "{} is not one of {}, or a dict of condition fields",
+                v.repr()?,
+                ConditionSet::NAMES.join(", ")
+            ),
+        )),
+    }
 }
 
 /// A sequence (list, tuple or (n, 3) array) of at most `max` bins (lo, hi, weight).

@@ -13,12 +13,12 @@ use super::convert::{
     to_value, vector3,
 };
 use crate::controllers::TRUTH_DIM;
-use crate::dynamics::AirState;
 use crate::env::attitude::Task;
 use crate::env::batch::{AutoresetMode, HsvEnvBatch};
 use crate::env::conditions::ConditionsSpec;
 use crate::env::contract::{self, InfoLevel, Kind, Value};
 use crate::env::scenario::{Scenario, ScenarioOptions};
+use crate::physics::dynamics::AirState;
 
 /// The task of a batch's sub-envs (all share one configuration).
 fn batch_task(b: &HsvEnvBatch) -> Task {
@@ -253,28 +253,13 @@ fn record_dict<'py>(
     put!(py, fault, no, "surface", r.fault_surface.name());
     put!(py, fault, no, "active", r.fault_active);
     put!(py, d, no, "fault", fault);
-    let m = &r.measured;
-    let measured = PyDict::new(py);
-    put!(py, measured, no, "rate", PyArray1::from_slice(py, &m.rate));
     put!(
         py,
-        measured,
+        d,
         no,
-        "rate_error",
-        PyArray1::from_slice(py, &m.rate_error)
+        "measured",
+        measured_dict(py, &r.measured, attitude)?
     );
-    let air = m.air.values();
-    put_air(py, &measured, no, |k| air[k])?;
-    if attitude {
-        put!(
-            py,
-            measured,
-            no,
-            "angle_error",
-            PyArray1::from_slice(py, &m.angle_error)
-        );
-    }
-    put!(py, d, no, "measured", measured);
     let terms = PyDict::new(py);
     for ((k, _), v) in reward_term_keys(py).iter().zip(r.reward_terms.iter()) {
         terms.set_item(k.bind(py), *v)?;
@@ -300,6 +285,37 @@ fn record_dict<'py>(
         put!(py, d, no, "termination_reason", reason.as_str());
     }
     Ok(d)
+}
+
+/// `info["measured"]` of a single env: the measured rate, rate error and air data (and the
+/// measured angle error on the attitude task).
+fn measured_dict<'py>(
+    py: Python<'py>,
+    m: &crate::env::MeasuredRecord,
+    attitude: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let no: Option<&[bool]> = None;
+    let measured = PyDict::new(py);
+    put!(py, measured, no, "rate", PyArray1::from_slice(py, &m.rate));
+    put!(
+        py,
+        measured,
+        no,
+        "rate_error",
+        PyArray1::from_slice(py, &m.rate_error)
+    );
+    let air = m.air.values();
+    put_air(py, &measured, no, |k| air[k])?;
+    if attitude {
+        put!(
+            py,
+            measured,
+            no,
+            "angle_error",
+            PyArray1::from_slice(py, &m.angle_error)
+        );
+    }
+    Ok(measured)
 }
 
 /// What `Env.step` returns: (obs, reward, terminated, truncated, info).
@@ -586,7 +602,7 @@ fn termination_code(r: &StepRecord) -> i8 {
 }
 
 /// The code of a termination reason: its index into `TERMINATION_REASONS`, or −1.
-fn termination_code_of(t: Option<crate::envelope::TerminationReason>) -> i8 {
+fn termination_code_of(t: Option<crate::physics::envelope::TerminationReason>) -> i8 {
     t.map_or(-1, |t| t.code() as i8)
 }
 
@@ -630,8 +646,8 @@ fn fault_names(py: Python<'_>) -> &FaultNames {
     static NAMES: PyOnceLock<FaultNames> = PyOnceLock::new();
     NAMES.get_or_init(py, || {
         (
-            crate::fault::FaultKind::NAMES.map(|n| PyString::intern(py, n).unbind()),
-            crate::fault::Surface::NAMES.map(|n| PyString::intern(py, n).unbind()),
+            crate::physics::fault::FaultKind::NAMES.map(|n| PyString::intern(py, n).unbind()),
+            crate::physics::fault::Surface::NAMES.map(|n| PyString::intern(py, n).unbind()),
         )
     })
 }

@@ -254,8 +254,9 @@ fn check_seed(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
     convert::integer("seed", seed, 0, u64::MAX)
 }
 
-#[pymodule]
-fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+/// The functions, the classes and the exceptions of the module, with the controllers' and
+/// the policy network's names and bounds.
+fn add_classes(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     convert::add_exceptions(m)?;
     m.add_function(wrap_pyfunction!(check_seed, m)?)?;
@@ -306,13 +307,20 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "TRUTH_FIELDS",
         PyTuple::new(py, crate::controllers::TRUTH_FIELDS)?,
     )?;
+    Ok(())
+}
+
+/// The names and tables of the env: severities, shift profiles, references, condition sets,
+/// faults, presets, reward keys and the keyword and reset-option tables of the contract.
+fn add_env_names(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
     m.add(
         "SEVERITIES",
         PyTuple::new(py, crate::env::scenario::Severity::NAMES)?,
     )?;
     m.add(
         "SHIFT_PROFILES",
-        PyTuple::new(py, crate::shift::ShiftProfileKind::NAMES)?,
+        PyTuple::new(py, crate::physics::shift::ShiftProfileKind::NAMES)?,
     )?;
     m.add(
         "REFERENCE_KINDS",
@@ -325,10 +333,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONDITIONS", PyTuple::new(py, conditions)?)?;
     m.add(
         "FAULT_KINDS",
-        PyTuple::new(py, crate::fault::FaultKind::NAMES)?,
+        PyTuple::new(py, crate::physics::fault::FaultKind::NAMES)?,
     )?;
-    m.add("SURFACES", PyTuple::new(py, crate::fault::Surface::NAMES)?)?;
-    m.add("MAX_DELAY_STEPS", crate::fault::MAX_DELAY_STEPS)?;
+    m.add(
+        "SURFACES",
+        PyTuple::new(py, crate::physics::fault::Surface::NAMES)?,
+    )?;
+    m.add("MAX_DELAY_STEPS", crate::physics::fault::MAX_DELAY_STEPS)?;
     let presets: Vec<&str> = crate::controllers::Preset::ALL
         .iter()
         .map(|p| p.name())
@@ -345,6 +356,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FAULTS_ENV_KWARGS", faults_env_kwargs(py)?)?;
     m.add("RESET_OPTIONS", reset_options(py, Task::Rate)?)?;
     m.add("ATTITUDE_RESET_OPTIONS", reset_options(py, Task::Attitude)?)?;
+    Ok(())
+}
+
+/// The attitude task's names, weights and observation layout (docs/attitude.md).
+fn add_attitude_names(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
     m.add("TASKS", PyTuple::new(py, Task::NAMES)?)?;
     m.add(
         "ATTITUDE_KINDS",
@@ -372,6 +389,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "ATTITUDE_OBS_SCALES",
         PyTuple::new(py, attitude::ATTITUDE_OBS_SCALES)?,
     )?;
+    Ok(())
+}
+
+/// The condition and simulator tables, the observation layout, and the size and time bounds.
+fn add_layouts_and_bounds(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
     let (condition_fields, condition_sets) = condition_tables(py)?;
     m.add("CONDITION_FIELDS", condition_fields)?;
     m.add("CONDITION_SETS", condition_sets)?;
@@ -405,11 +428,18 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "TERMINATION_REASONS",
         PyTuple::new(
             py,
-            crate::envelope::TerminationReason::ALL
+            crate::physics::envelope::TerminationReason::ALL
                 .iter()
                 .map(|r| r.as_str()),
         )?,
     )?;
+    Ok(())
+}
+
+/// The control period and what this process runs on: the lane kernels' instruction set (fixed
+/// here: an unknown HSV_ENV_SIMD fails the import with InvalidInputError) and the batch threads.
+fn add_runtime(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
     m.add("CONTROL_PERIOD_S", crate::simulator::CONTROL_PERIOD_S)?;
     // The lane kernels' instruction set, fixed here (an unknown HSV_ENV_SIMD fails the import
     // with InvalidInputError).
@@ -422,6 +452,16 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "BATCH_THREADS",
         crate::parallel::SpinPool::configured_threads(),
     )?;
+    Ok(())
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    add_classes(m)?;
+    add_env_names(m)?;
+    add_attitude_names(m)?;
+    add_layouts_and_bounds(m)?;
+    add_runtime(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

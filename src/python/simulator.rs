@@ -11,14 +11,14 @@ use super::convert::{
     dict_arg, guard, guard_detached, integer, invalid, key_str, lock, to_value, vector3,
 };
 use super::env::set_reset_option;
-use crate::dynamics::{self, idx};
 use crate::env::contract::{
     Kind, ResetOption, SimKey, Value, MAX_RUN_STEPS, RESET_OPTIONS, SIMULATOR_CONFIG,
     SIMULATOR_INITIAL,
 };
 use crate::env::scenario::{self, ScenarioOptions};
 use crate::error::SimError;
-use crate::fault::FaultSpec;
+use crate::physics::dynamics::{self, idx};
+use crate::physics::fault::FaultSpec;
 use crate::simulator::{InitialCondition, SimConfig, Simulator};
 
 /// Reads `d` against the keys `keys` of `C` into `C::default()`: unknown keys are rejected with

@@ -1,13 +1,13 @@
 //! Longitudinal trim at reset (docs/model.md §7): the symmetric elevon δe (δ_R = δ_L = δe,
 //! δa = δr = 0) that makes q̇ = 0 at the initial state of the **unshifted** vehicle (r = 0,
 //! I_C = J0), found by a bracketed root search (Illinois regula falsi) on [−20°, 20°]. q̇ is the
-//! one right-hand side of [`crate::dynamics`], run as `f64`.
+//! one right-hand side of [`crate::physics::dynamics`], run as `f64`.
 
 use nalgebra::Vector3;
 
-use crate::dynamics::{self, idx, HeldInputs, StateVector, Uncertainty};
 use crate::error::SimError;
-use crate::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
+use crate::physics::dynamics::{self, idx, HeldInputs, StateVector, Uncertainty};
+use crate::physics::vehicle::{Vehicle, SURFACE_LIMIT_RAD};
 
 /// q̇ (rad/s²) of the unshifted vehicle at `x` with both elevons at `de` and the rudder at 0.
 pub fn pitch_acceleration(x: &StateVector, vehicle: &Vehicle, unc: &Uncertainty, de: f64) -> f64 {

@@ -8,7 +8,7 @@
 //! vectors alike. What a control step holds for the three physical surfaces [δR, δL, δr] is an
 //! [`ActuatorHold`]: the command, 1/τ and δ̇_max of each surface, and the aerodynamic
 //! effectiveness λ of each (the actuator faults: a factor on that surface's increments, measured
-//! from its undeflected value, in every coefficient of §3.1, applied in [`crate::aero`]). The nominal hold is λ = 1, 1/τ, δ̇_max; the
+//! from its undeflected value, in every coefficient of §3.1, applied in [`crate::physics::aero`]). The nominal hold is λ = 1, 1/τ, δ̇_max; the
 //! actuator faults are other values of the same fields, held lane by lane: a
 //! `rate_limit` fault scales 1/τ and δ̇_max by ρ, an `effectiveness` fault sets λ, a `stuck`
 //! surface holds a frozen command. The transport delay acts on the virtual command before
@@ -17,7 +17,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::num::Real;
-use crate::vehicle::SURFACE_LIMIT_RAD;
+use crate::physics::vehicle::SURFACE_LIMIT_RAD;
 
 /// Actuator time constant τ (s) (docs/model.md §7).
 pub const TAU_S: f64 = 0.02;

@@ -25,7 +25,7 @@
 //! nominal model) and the lane vectors of the batch alike. Each surface's increments (its CL,
 //! CD, CY, Cl, Cm and Cn terms) are scaled by that surface's effectiveness λ from their
 //! undeflected value (docs/model.md §7.1, version 4; the actuator faults' input, held in
-//! [`crate::actuator::ActuatorHold`]):
+//! [`crate::physics::actuator::ActuatorHold`]):
 //!
 //! ```text
 //! C_j(α, M, δ_j) → C_j(α, M, 0) + λ_j (C_j(α, M, δ_j) − C_j(α, M, 0))

@@ -4,8 +4,8 @@
 //!   over step k is the one sent at step k − d, and the fill command (the trim command of the
 //!   reset, δa = δr = 0, δe = the trim, on the grid of normalised actions: [`on_action_grid`])
 //!   over steps 0 … d − 1 ([`DelayLine`]);
-//! - the mixing of §2 into the surface commands [δR, δL, δr] ([`crate::actuator::surface_commands`]);
-//! - a stuck surface's frozen command in the place of its own ([`crate::fault::FaultState`]).
+//! - the mixing of §2 into the surface commands [δR, δL, δr] ([`crate::physics::actuator::surface_commands`]);
+//! - a stuck surface's frozen command in the place of its own ([`crate::physics::fault::FaultState`]).
 //!
 //! The [`crate::simulator::Simulator`] holds the whole path (the delay line with the fault), so
 //! that the env, its batch, the lanes and every copy of the plant a planner flies step the same
@@ -14,8 +14,8 @@
 use nalgebra::Vector3;
 
 use crate::error::SimError;
-use crate::fault::MAX_DELAY_STEPS;
-use crate::vehicle::SURFACE_LIMIT_RAD;
+use crate::physics::fault::MAX_DELAY_STEPS;
+use crate::physics::vehicle::SURFACE_LIMIT_RAD;
 
 /// Length of the ring of sent commands (the longest delay plus the current step).
 pub const DELAY_RING: usize = MAX_DELAY_STEPS as usize + 1;

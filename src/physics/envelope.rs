@@ -1,7 +1,7 @@
 //! The flight envelope that ends an episode (docs/model.md §8): α ∈ [−4°, 12°], |β| ≤ 5°, every body
 //! rate ≤ 30°/s in magnitude, h ∈ [20 km, 60 km], M ∈ [4, 24], and a finite state.
 
-use crate::dynamics::{AirData, StateVector};
+use crate::physics::dynamics::{AirData, StateVector};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 /// Lowest α (rad).
@@ -78,7 +78,7 @@ pub fn check(x: &StateVector, air: &AirData) -> Option<TerminationReason> {
     if air.beta_rad.abs() > BETA_MAX_RAD {
         return Some(TerminationReason::BetaOutOfRange);
     }
-    let omega = x.fixed_rows::<3>(crate::dynamics::idx::OMEGA);
+    let omega = x.fixed_rows::<3>(crate::physics::dynamics::idx::OMEGA);
     if omega.iter().any(|w| w.abs() > RATE_MAX_RAD_S) {
         return Some(TerminationReason::RateLimitExceeded);
     }

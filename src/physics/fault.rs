@@ -7,7 +7,7 @@
 //! - `effectiveness` (version 4): every aerodynamic increment of surface j in §3.1 (its CL, CD,
 //!   CY, Cl, Cm and Cn terms, the left elevon's lateral minus sign kept) is scaled by λ ∈ [0, 1]
 //!   from its undeflected value, C_j(α, M, δ_j) → C_j(α, M, 0) + λ (C_j(α, M, δ_j) − C_j(α, M, 0))
-//!   (`crate::aero`): a fault with the surface at zero changes nothing at its onset, and λ = 1
+//!   (`crate::physics::aero`): a fault with the surface at zero changes nothing at its onset, and λ = 1
 //!   is the intact surface bit for bit; the surface moves and is measured normally;
 //! - `stuck`: surface j ignores its command and moves, with its normal lag and rate limit, to
 //!   clamp(δ_j(t_k*) + Δ, ±20°), δ_j(t_k*) its actual position at the start of the first faulted
@@ -20,14 +20,14 @@
 //! ([`ActuatorHold`]: command, 1/τ, δ̇_max and λ per surface, run by the one actuator model and
 //! the one aerodynamic assembly); with no active fault the hold is the nominal one (λ = 1, 1/τ,
 //! 100 °/s), so that an unfaulted episode is bit for bit the model of §7. The transport delay of d whole control
-//! steps (d ≤ [`MAX_DELAY_STEPS`]) is the simulator's command path (`crate::command`): it acts on
+//! steps (d ≤ [`MAX_DELAY_STEPS`]) is the simulator's command path (`crate::physics::command`): it acts on
 //! the virtual command, before the mixing and before a stuck surface's override.
 
 use nalgebra::Vector3;
 
-use crate::actuator::{ActuatorHold, RATE_LIMIT_RAD_S, TAU_S};
 use crate::error::SimError;
-use crate::vehicle::SURFACE_LIMIT_RAD;
+use crate::physics::actuator::{ActuatorHold, RATE_LIMIT_RAD_S, TAU_S};
+use crate::physics::vehicle::SURFACE_LIMIT_RAD;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
