@@ -360,7 +360,7 @@ fn weights(name: &str, v: &Bound<'_, PyAny>, names: &'static [&'static str]) -> 
 
 /// The observation noise ([`Kind::Noise`]): one std, or one per observation entry.
 fn noise(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
-    if !(v.hasattr("__len__")? && !v.is_instance_of::<PyString>()) {
+    if !v.hasattr("__len__")? || v.is_instance_of::<PyString>() {
         return Ok(Value::Float(real(name, v)?));
     }
     let r = reals(name, v, None)?;

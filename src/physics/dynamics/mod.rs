@@ -1,5 +1,5 @@
 //! Equations of motion of a rigid body referenced to a point O that is not its centre of mass
-//! (docs/model.md §1, §6), written once over [`Real`]: run as `f64` by the `Simulator`, trim and
+//! (docs/model.md §1, §6), written once over [`crate::num::Real`]: run as `f64` by the `Simulator`, trim and
 //! the nominal model, and in lane vectors by the batch (see [`crate::lanes`]), with the same bits.
 //!
 //! - §1, frames and air data: C_nb(q); V = |V_b|, α = atan2(w, u), β = atan2(v, √(u² + w²))

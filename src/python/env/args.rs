@@ -1,0 +1,153 @@
+//! The arguments of `_core.Env` and `_core.EnvBatch`: the constructor keywords, the reset
+//! options and the condition sets, read through the contract's tables (`crate::env::contract`),
+//! and the resolved scenario as the flat dict of `info["scenario"]`.
+
+use super::*;
+
+/// Reads the constructor keywords (a dict name -> value) through [`contract::ENV_PARAMS`].
+pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
+    let mut c = EnvConfig::default();
+    let Some(d) = d.filter(|d| !d.is_none()) else {
+        return Ok(c);
+    };
+    let mut noise_len = None;
+    for (k, v) in dict_arg("config", d)?.iter() {
+        let name = key_str(&k)?;
+        if let Some((_, why)) = contract::RETIRED_PARAMS.iter().find(|(n, _)| *n == name) {
+            return Err(invalid(&name, *why));
+        }
+        let Some(p) = contract::env_param(&name) else {
+            let valid: Vec<&str> = contract::ENV_PARAMS.iter().map(|p| p.name).collect();
+            return Err(invalid(
+                &name,
+                format!("unknown argument; valid: {}", valid.join(", ")),
+            ));
+        };
+        let value = to_value(p.name, &p.kind, &v)?;
+        if let (Kind::Noise, Value::Floats(f)) = (&p.kind, &value) {
+            noise_len = Some(f.len());
+        }
+        let optional = matches!(
+            p.kind,
+            Kind::OptInt { .. } | Kind::OptWeights(_) | Kind::OptFloat
+        );
+        if value != Value::None || optional {
+            (p.set)(&mut c, &value);
+        }
+    }
+    c.validate()?;
+    // One std per observation entry: a list longer than the observation would be ignored in part.
+    if let Some(n) = noise_len.filter(|n| *n != c.obs_dim()) {
+        return Err(invalid(
+            "obs_noise",
+            format!(
+                "{n} values given, but the observation has {} entries (observe_shift = {})",
+                c.obs_dim(),
+                c.observe_shift
+            ),
+        ));
+    }
+    Ok(c)
+}
+
+/// Reads the flat reset options of `task` through [`contract::reset_options_of`].
+pub fn scenario_options_of(d: Option<&Bound<'_, PyAny>>, task: Task) -> PyResult<ScenarioOptions> {
+    let mut o = ScenarioOptions::default();
+    let Some(d) = d.filter(|d| !d.is_none()) else {
+        return Ok(o);
+    };
+    for (k, v) in dict_arg("options", d)?.iter() {
+        let key = key_str(&k)?;
+        let Some(opt) = contract::reset_option_of(task, &key) else {
+            return Err(unknown_option(&key, task));
+        };
+        set_reset_option(&mut o, opt, &v)?;
+    }
+    Ok(o)
+}
+
+/// Converts `v` to the kind of the reset option `opt` and stores it in `o` (`None` keeps what
+/// `o` holds): the one reader of a reset option's value, the env's and the `Simulator`'s.
+pub fn set_reset_option(
+    o: &mut ScenarioOptions,
+    opt: &contract::ResetOption,
+    v: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    let value = to_value(&opt.display(), &opt.kind, v)?;
+    if value != Value::None {
+        (opt.set)(o, &value);
+    }
+    Ok(())
+}
+
+pub(super) fn unknown_option(key: &str, task: Task) -> PyErr {
+    let sections = contract::reset_sections();
+    let keys_of = |sec: &str| -> Vec<&str> {
+        contract::reset_options_of(task)
+            .into_iter()
+            .filter(|o| o.section == sec)
+            .map(|o| o.key)
+            .collect()
+    };
+    if sections.contains(&key) {
+        return invalid(
+            key,
+            format!(
+                "expected a dict with keys among {}",
+                keys_of(key).join(", ")
+            ),
+        );
+    }
+    if let Some((sec, sub)) = key.split_once('.') {
+        if sections.contains(&sec) {
+            return invalid(
+                key,
+                format!(
+                    "unknown key {sub:?} of options[{sec:?}]; valid: {}",
+                    keys_of(sec).join(", ")
+                ),
+            );
+        }
+    }
+    let mut top = keys_of("");
+    top.extend(sections);
+    invalid(
+        key,
+        format!("unknown option {key:?}; valid keys: {}", top.join(", ")),
+    )
+}
+
+/// A resolved scenario as a flat dict (the Python layer nests it): the options of its task.
+pub(super) fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let task = if s.attitude.is_some() {
+        Task::Attitude
+    } else {
+        Task::Rate
+    };
+    for o in contract::reset_options_of(task) {
+        d.set_item(o.flat, from_value(py, &(o.get)(s), false)?)?;
+    }
+    Ok(d)
+}
+
+/// The condition set of a `set_conditions` call (a name or a dict, as the keyword).
+pub(super) fn conditions_arg(v: &Bound<'_, PyAny>) -> PyResult<ConditionsSpec> {
+    let value = to_value("conditions", &Kind::Conditions, v)?;
+    contract::conditions_spec(&value).ok_or_else(|| {
+        invalid(
+            "conditions",
+            "expected one of realistic, ideal, or a dict of condition fields; got None",
+        )
+    })
+}
+
+/// The `conditions` of a configuration as the keyword takes it (a name or the custom dict).
+pub(super) fn conditions_object<'py>(
+    py: Python<'py>,
+    c: &EnvConfig,
+) -> PyResult<Bound<'py, PyAny>> {
+    let p = contract::env_param("conditions")
+        .ok_or_else(|| invalid("conditions", "no such keyword"))?;
+    from_value(py, &(p.get)(c), false)
+}
