@@ -20,10 +20,11 @@
 //!
 //! Transport delay (docs/model.md §7.1): with a delay of d control steps the virtual command
 //! applied over step k is the action of step k − d, and the trim command of the reset
-//! (δa = δr = 0, δe = the trim) over steps 0 … d − 1. The env keeps the last actions in a ring
-//! of [`crate::fault::MAX_DELAY_STEPS`] + 1 entries; the delayed command is what the simulator
-//! mixes (and what a stuck surface then overrides). The reward's effort and variation terms and
-//! the observation's previous action are the action the agent sent.
+//! (δa = δr = 0, δe = the trim) over steps 0 … d − 1. The delay line is the simulator's
+//! ([`crate::physics::command`]: delay, mixing, a stuck surface's override): the env sends it the clipped
+//! action times the surface limit, and its fill command is the trim action's. The reward's
+//! effort and variation terms and the observation's previous action are the action the agent
+//! sent.
 
 pub mod attitude;
 pub mod batch;
@@ -43,14 +44,14 @@ use nalgebra::Vector3;
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::dynamics::{self, idx, StateVector};
-use crate::envelope::TerminationReason;
 use crate::error::SimError;
 use crate::lanes::{self, LaneJob, LaneResult};
 use crate::observation::Observation;
+use crate::physics::dynamics::{self, idx, StateVector};
+use crate::physics::envelope::TerminationReason;
+use crate::physics::vehicle::SURFACE_LIMIT_RAD;
 use crate::sensors::{normal, Measured};
 use crate::simulator::{SimConfig, Simulator, CONTROL_PERIOD_S};
-use crate::vehicle::SURFACE_LIMIT_RAD;
 use conditions::ConditionsSpec;
 use reference::Reference;
 use scenario::{Scenario, ScenarioOptions};
@@ -77,10 +78,6 @@ pub struct HsvEnv {
     reference: Reference,
     action: Vector3<f64>,
     prev_action: Vector3<f64>,
-    /// The last actions (clipped, normalised): action k at `sent[k % DELAY_RING]`.
-    sent: [Vector3<f64>; DELAY_RING],
-    /// The trim command of the reset (normalised), applied while the delay line fills.
-    trim_action: Vector3<f64>,
     steps: u32,
     terms: RewardTerms,
     termination: Option<TerminationReason>,
@@ -95,15 +92,12 @@ pub struct HsvEnv {
 /// share (computed once per step).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Snapshot {
-    air: crate::dynamics::AirData,
+    air: crate::physics::dynamics::AirData,
     mu_rad: f64,
 }
 
 /// Most resets [`HsvEnv::set_rng_position`] replays.
 pub const MAX_RNG_REPLAY: u64 = 1 << 20;
-
-/// Length of the ring of sent actions (the longest delay plus the current step).
-const DELAY_RING: usize = crate::fault::MAX_DELAY_STEPS as usize + 1;
 
 /// Mixed into the episode seed for the observation-noise generator.
 const OBS_NOISE_SEED_MIX: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -140,8 +134,6 @@ impl HsvEnv {
             reference: Reference::new(Default::default()),
             action: Vector3::zeros(),
             prev_action: Vector3::zeros(),
-            sent: [Vector3::zeros(); DELAY_RING],
-            trim_action: Vector3::zeros(),
             steps: 0,
             terms: RewardTerms::default(),
             termination: None,
@@ -242,10 +234,10 @@ impl HsvEnv {
             uncertainty: scenario.uncertainty,
             seed: scenario.episode_seed,
             fault: scenario.fault,
+            delay_steps: scenario.delay_steps,
             ..SimConfig::default()
         };
         scenario.reference.validate()?;
-        crate::fault::validate_delay(scenario.delay_steps)?;
         self.sim.reconfigure(cfg, &scenario.initial, true)?;
         self.scenario = scenario;
         self.noise_rng =
@@ -255,8 +247,6 @@ impl HsvEnv {
         self.reference = Reference::new(scenario.reference);
         self.action = self.sim.command_rad() / SURFACE_LIMIT_RAD;
         self.prev_action = self.action;
-        self.trim_action = self.action;
-        self.sent = [self.action; DELAY_RING];
         self.steps = 0;
         self.terms = RewardTerms::default();
         self.termination = None;
@@ -280,11 +270,11 @@ impl HsvEnv {
         }
         self.sim.set_state(x)?;
         let a = action.map(|v| v.clamp(-1.0, 1.0));
+        self.sim.hold_delay_line(&(a * SURFACE_LIMIT_RAD))?;
         self.action = a;
         self.prev_action = a;
-        self.sent = [a; DELAY_RING];
         self.snapshot = self.take_snapshot();
-        self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
+        self.termination = crate::physics::envelope::check(self.sim.state(), &self.snapshot.air);
         Ok(())
     }
 
@@ -321,22 +311,7 @@ impl HsvEnv {
     pub fn write_lane_job(&self, action: &[f64; 3], job: &mut LaneJob) -> Result<(), SimError> {
         Self::check_action(action)?;
         self.sim
-            .write_lane_job(&(self.applied(&clipped(action)) * SURFACE_LIMIT_RAD), job)
-    }
-
-    /// The normalised virtual command applied over the current step k when the agent sends `a`
-    /// (clipped): `a` itself without delay, else the action of step k − d, or the trim command
-    /// while k < d (docs/model.md §7.1).
-    fn applied(&self, a: &Vector3<f64>) -> Vector3<f64> {
-        let d = self.scenario.delay_steps as usize;
-        let k = self.steps as usize;
-        if d == 0 {
-            *a
-        } else if k < d {
-            self.trim_action
-        } else {
-            self.sent[(k - d) % DELAY_RING]
-        }
+            .write_lane_job(&(clipped(action) * SURFACE_LIMIT_RAD), job)
     }
 
     /// Completes the step with `action` whose physics the lane kernel ran from
@@ -363,10 +338,7 @@ impl HsvEnv {
     pub fn finish_plant_step(&mut self, action: &[f64; 3], lane: &LaneResult) {
         let a = clipped(action);
         let t_prev = self.sim.time();
-        let applied = self.applied(&a);
-        self.sim
-            .finish_lane_step(&(applied * SURFACE_LIMIT_RAD), &lane.x);
-        self.sent[self.steps as usize % DELAY_RING] = a;
+        self.sim.finish_lane_step(&(a * SURFACE_LIMIT_RAD), &lane.x);
         self.steps += 1;
         self.reference.advance(t_prev, self.sim.time());
         self.prev_action = self.action;
@@ -375,7 +347,7 @@ impl HsvEnv {
             air: lane.air,
             mu_rad: lane.mu_rad,
         };
-        self.termination = crate::envelope::check(self.sim.state(), &self.snapshot.air);
+        self.termination = crate::physics::envelope::check(self.sim.state(), &self.snapshot.air);
         // Like Gymnasium's TimeLimit: the step that reaches the limit is truncated, whether or
         // not it also left the envelope.
         self.truncated = self
@@ -591,7 +563,7 @@ impl HsvEnv {
             stuck: {
                 let f = self.sim.fault();
                 let mut stuck = [false; 3];
-                if f.active() && f.spec().kind == crate::fault::FaultKind::Stuck {
+                if f.active() && f.spec().kind == crate::physics::fault::FaultKind::Stuck {
                     stuck[f.spec().surface.index()] = true;
                 }
                 stuck
@@ -617,7 +589,8 @@ impl crate::snapshot::Consistent for HsvEnv {
             && c.shift == sc.shift
             && c.uncertainty == sc.uncertainty
             && c.seed == sc.episode_seed
-            && c.fault == sc.fault;
+            && c.fault == sc.fault
+            && c.delay_steps == sc.delay_steps;
         if !same {
             return Err(SimError::invalid(
                 "sim",
@@ -626,7 +599,7 @@ impl crate::snapshot::Consistent for HsvEnv {
         }
         sc.initial.validate()?;
         sc.sensors.validate()?;
-        crate::fault::validate_delay(sc.delay_steps)?;
+        crate::physics::fault::validate_delay(sc.delay_steps)?;
         self.reference.check_consistent()?;
         if *self.reference.spec() != sc.reference {
             return Err(SimError::invalid(
@@ -660,11 +633,14 @@ impl crate::snapshot::Consistent for HsvEnv {
         }
         check_finite("action", actions)?;
         // the delay line: every sent action and the trim command, as step() and start() write
-        let line = self.sent.iter().chain(std::iter::once(&self.trim_action));
-        if !line.flat_map(|a| a.iter()).all(|a| a.abs() <= 1.0) {
+        let line = self.sim.delay_line().commands();
+        if !line
+            .flat_map(|a| a.iter())
+            .all(|a| a.abs() <= SURFACE_LIMIT_RAD)
+        {
             return Err(SimError::invalid(
                 "sent",
-                "the delay line's actions must be finite, in [-1, 1]",
+                "the delay line's commands must be finite, within the surface limit",
             ));
         }
         check_finite("reward_terms", self.terms.as_array().iter())?;
@@ -680,7 +656,7 @@ mod tests {
     use super::*;
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
-    use crate::atmosphere;
+    use crate::physics::atmosphere;
     use conditions::ConditionSet;
 
     fn env(set: ConditionSet, seed: u64) -> HsvEnv {
@@ -752,7 +728,10 @@ mod tests {
         let sc = e.scenario();
         assert_eq!(sc.initial.altitude_m, 33_000.0);
         assert_eq!(sc.initial.airspeed_m_s, 4590.0);
-        assert_eq!(sc.uncertainty, crate::dynamics::Uncertainty::default());
+        assert_eq!(
+            sc.uncertainty,
+            crate::physics::dynamics::Uncertainty::default()
+        );
         let o = e.observation();
         let t = Observation::of_state(
             e.simulator().state(),
