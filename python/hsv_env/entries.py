@@ -51,7 +51,8 @@ REFERENCE = "tsmc"
 LABELS: dict[str, str] = {
     "ppo": "PPO", "ppo_residual": "PPO residual",
     "ppo_residual_small": "PPO residual (small authority)",
-    "ppo_residual_faults": "PPO residual (faults)", "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
+    "ppo_residual_faults": "PPO residual (faults)", "student": "student (distilled oracle)",
+    "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
     "indi": "INDI", "mpc": "MPC (nominal model)", "oracle": "oracle (planner, privileged)",
     "tsmc_oracle": "TSMC, true model (privileged)",

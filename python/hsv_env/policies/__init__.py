@@ -50,6 +50,7 @@ PACKAGED: dict[str, str] = {
     "ppo": "ppo_hsvcentroid_v0",
     "ppo_residual": "ppo_residual",
     "ppo_residual_faults": "ppo_residual_faults",
+    "student": "student",
 }
 #: packaged variants: name -> the stem of a sidecar ``<stem>.json`` in this package that flies a
 #: packaged policy's weights with its residual settings overridden (``{"policy": NAME,
