@@ -29,6 +29,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import _core
+from ..files import read_text
+from ..inversion import action_config
+
 #: The learning algorithms a configuration may name: ``dagger`` distils the oracle into a PPO
 #: network ([`hsv_env.train.distill`][hsv_env.train.distill]; its ``distill`` section).
 ALGORITHMS = ("ppo", "sac", "dagger")
@@ -263,8 +267,6 @@ class DistillConfig:
         _known(where, d, cls)
         teacher = _mapping(f"{where}.teacher", d.get("teacher") or {})
         if teacher:
-            from hsv_env import _core
-
             try:
                 _core.Planner(teacher)
             except Exception as e:  # the core's one-line message, with the key's path
@@ -317,8 +319,6 @@ def _check_band(where: str, conditions: Any, band: tuple[float, float]) -> None:
     """An oversampled altitude band is checked as a condition set is (the core's ranges, and a
     trim inside the envelope at every corner): the env's set with its altitude range replaced
     by ``band``."""
-    from hsv_env import _core
-
     if conditions is None or isinstance(conditions, str):
         conditions = {"base": conditions or "realistic"}
     elif not isinstance(conditions, Mapping):
@@ -350,8 +350,6 @@ class CurriculumStage:
                 f"{where}.conditions: expected a condition-set name or a mapping, "
                 f"got {conditions!r}"
             )
-        from hsv_env import _core
-
         try:  # the core's check, once; its full form of the set
             canonical = _core.Env(
                 {"conditions": dict(conditions) if isinstance(conditions, Mapping) else conditions},
@@ -365,8 +363,6 @@ class CurriculumStage:
 def _action(
     where: str, data: dict[str, Any] | None, residual: dict[str, Any] | None
 ) -> dict[str, Any] | None:
-    from hsv_env.inversion import action_config
-
     try:
         cfg = action_config(data)
     except ValueError as e:
@@ -516,8 +512,6 @@ class TrainConfig:
         the saved policy all use these."""
         base: dict[str, Any] = {}
         if self.env_id == "HSVCentroidFaults-v0":
-            from hsv_env import _core
-
             base = {k: copy.deepcopy(v) for k, v in dict(_core.FAULTS_ENV_KWARGS).items()}
             for k, v in base.items():  # YAML-shaped values (lists for tuples)
                 if isinstance(v, tuple):
@@ -593,8 +587,6 @@ def _safe_yaml(text: str, where: Path) -> Any:
 def resolve(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     """The mapping of a configuration file with its ``extends`` chain applied (a regular file
     of at most `MAX_CONFIG_BYTES`, a chain of at most `MAX_EXTENDS` files)."""
-    from hsv_env.files import read_text
-
     given, path = Path(path), Path(path).resolve()
     if path in _chain:
         raise ValueError(

@@ -34,9 +34,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from .. import _core
+from .. import evaluation as ev
 from ..files import read_json
-from .config import CurriculumStage, OversampleConfig, TrainConfig
+from ..policies import PACKAGED, SIDECAR_SUFFIX, LearnedPolicy, policy_entry, weights
+from ..policies import vecnorm as vn
+from ..policies.pipeline import PolicyInputVecEnv, feature_config, residual_config
+from ..tuning import tuning
+from .config import ALGORITHMS, CurriculumStage, OversampleConfig, TrainConfig
 from .config import load_config as _load_typed
+from .distill import learn as distill
 
 #: The shipped ``ppo`` configuration, relative to a checkout of the repository.
 DEFAULT_CONFIG = Path("train") / "configs" / "ppo.yaml"
@@ -70,11 +77,6 @@ def check_config(cfg: dict[str, Any]) -> None:
     """Checks what training needs before anything starts: ``algorithm``, ``seed``, ``num_envs``,
     ``total_timesteps`` (>= 1), ``frame_stack``, the ``features``/``residual``/``oversample``
     sections, and the section types."""
-    from hsv_env import _core
-    from hsv_env.policies.pipeline import feature_config, residual_config
-
-    from .config import ALGORITHMS
-
     algo = str(cfg.get("algorithm", "ppo")).lower()
     if algo not in ALGORITHMS:
         raise ValueError(
@@ -95,9 +97,9 @@ def check_config(cfg: dict[str, Any]) -> None:
     feature_config(cfg.get("features"))
     residual_config(cfg.get("residual"))
     oversample_config(cfg.get("oversample"))
-    ev = cfg.get("eval") or {}
-    _int(ev, "freq_steps", 0, 10**12, 0)
-    _int(ev, "per_severity", 1, 1000, 4)
+    eval_cfg = cfg.get("eval") or {}
+    _int(eval_cfg, "freq_steps", 0, 10**12, 0)
+    _int(eval_cfg, "per_severity", 1, 1000, 4)
 
 
 class _TimedEnv:
@@ -214,8 +216,6 @@ VALIDATION_SEED_BASE = 900_000  # validation episodes: seeds 900000 + 1000·seve
 def policy_config(cfg: TrainConfig) -> dict[str, Any]:
     """The part of a training config that acting needs (saved beside every model); a residual
     base's gains are pinned to their values at training time."""
-    from hsv_env.policies.pipeline import residual_config
-
     return {
         "frame_stack": cfg.frame_stack,
         "features": dict(cfg.features or {}),
@@ -232,9 +232,6 @@ def acting_algorithm(cfg: TrainConfig) -> str:
 
 def save_model(model: Any, vecnorm: Any, cfg: TrainConfig, path: Path) -> None:
     """Saves ``path`` (.zip) with its sidecar ``<stem>.policy.json`` and ``<stem>_vecnormalize.json``."""
-    from hsv_env.policies import SIDECAR_SUFFIX, policy_entry
-    from hsv_env.policies import vecnorm as vn
-
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
     entry = policy_entry(acting_algorithm(cfg), policy_config(cfg), vecnorm, model)
@@ -244,17 +241,12 @@ def save_model(model: Any, vecnorm: Any, cfg: TrainConfig, path: Path) -> None:
 
 
 def validation_suite(env_kwargs: dict[str, Any], per_severity: int) -> dict[str, Any]:
-    from hsv_env.evaluation import draw_suite
-
-    return draw_suite(env_kwargs, per_severity, VALIDATION_SEED_BASE, name="validation")
+    return ev.draw_suite(env_kwargs, per_severity, VALIDATION_SEED_BASE, name="validation")
 
 
 def evaluate_model(
     model: Any, vecnorm: Any, cfg: TrainConfig, suite: dict[str, Any]
 ) -> dict[str, Any]:
-    from hsv_env import evaluation as ev
-    from hsv_env.policies import LearnedPolicy, policy_entry
-
     entry = policy_entry(acting_algorithm(cfg), policy_config(cfg), vecnorm)
     policy = LearnedPolicy(
         model, entry["policy_config"], entry["obs_norm"], algorithm=entry["algorithm"]
@@ -280,9 +272,7 @@ def evaluate_model(
 
 
 def _eval_env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
-    from hsv_env.evaluation import evaluation_env_kwargs
-
-    return evaluation_env_kwargs(cfg.env_kwargs())
+    return ev.evaluation_env_kwargs(cfg.env_kwargs())
 
 
 def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | None = None) -> Any:
@@ -290,8 +280,6 @@ def _make_model(cfg: TrainConfig, env: Any, out: Path, actor_mask: np.ndarray | 
     required with ``features.privileged``."""
     import torch
     from stable_baselines3 import PPO, SAC
-
-    from hsv_env.policies.pipeline import feature_config
 
     algo = acting_algorithm(cfg)
     pol = cfg.policy
@@ -362,8 +350,6 @@ def run(
     and `KeyboardInterrupt` raised again. Runs
     inside a tuning context (`hsv_env.tuning`): the checkpoint is chosen on validation
     episodes (tuning seeds), and reading a shipped suite fails."""
-    from hsv_env.tuning import tuning
-
     with tuning("python -m hsv_env.train"):
         return _run(config, out_dir, total_timesteps, seed, progress_bar, eval_freq, export)
 
@@ -386,8 +372,6 @@ def _checked_config(
         cfg = cfg.replace(eval={**cfg.to_dict()["eval"], "freq_steps": int(eval_freq)})
     check_config(cfg.to_dict())  # everything checked before anything is built or trained
     if export:
-        from hsv_env.policies import PACKAGED
-
         name = export if isinstance(export, str) else "ppo"
         if name not in PACKAGED:
             raise ValueError(
@@ -458,8 +442,6 @@ def _metadata(cfg: TrainConfig, model: Any, wall: float, physics: Any, pipeline:
     import stable_baselines3
     import torch
 
-    from hsv_env import _core
-
     return {
         "interrupted": interrupted,
         "env_id": cfg.env_id,
@@ -506,8 +488,6 @@ def _run(
     import torch
     from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
-    from hsv_env.policies.pipeline import PolicyInputVecEnv
-
     cfg = _checked_config(config, total_timesteps, seed, eval_freq, export)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -543,8 +523,6 @@ def _run(
     distilled: dict[str, Any] | None = None
     try:
         if cfg.algorithm == "dagger":
-            from .distill import learn as distill
-
             distilled = distill(model, env, piped, venv, cfg, cb)
         else:
             model.learn(cfg.total_timesteps, callback=cb, progress_bar=progress_bar)
@@ -571,9 +549,7 @@ def _run(
 
 
 def _cpu_model() -> str:
-    from hsv_env.evaluation import cpu_model
-
-    return cpu_model()
+    return ev.cpu_model()
 
 
 def run_command(argv: list[str]) -> str:
@@ -613,8 +589,6 @@ def export_policy(
     metadata plus its ``"policy"`` entry, the architecture included). Given the runs of several
     seeds, exports their [`median_seed`][hsv_env.train.ppo.median_seed] with its ``seed_selection`` record."""
     import zipfile
-
-    from hsv_env.policies import PACKAGED, SIDECAR_SUFFIX, weights
 
     if name not in PACKAGED:
         raise ValueError(f"export: {name!r} is not a packaged policy name ({', '.join(PACKAGED)})")

@@ -39,7 +39,10 @@ from typing import Any
 
 import numpy as np
 
-from .ppo import DEFAULT_CONFIG
+from .. import cluster
+from ..tuning import tuning  # train_ppo.run tunes inside one too; `trial` says so explicitly
+from . import ppo as train_ppo
+from .ppo import DEFAULT_CONFIG, load_config
 
 
 # --------------------------------------------------------------------------- configurations
@@ -117,10 +120,7 @@ def trial(
     os.environ.setdefault("RAYON_NUM_THREADS", "1")  # one CPU: the Rust batch runs inline
     import torch
 
-    from . import ppo as train_ppo
-
     torch.set_num_threads(1)
-    from hsv_env.tuning import tuning  # train_ppo.run tunes inside one too; explicit here
 
     k, seed = int(config["combo"]), int(config["seed"])
     cfg = apply_overrides(base, combos[k])
@@ -161,8 +161,6 @@ def sweep(
     """Runs the sweep on Ray Tune; returns ``{"trials": [...], "summary": [...]}``."""
     from ray import tune
 
-    from .ppo import load_config
-
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise ValueError(f"seeds: expected an integer >= 1, got {seeds!r}")
     g = parse_grid(grid)
@@ -175,8 +173,6 @@ def sweep(
     seed_list = [int(base.get("seed", 0)) + s for s in range(seeds)]
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-
-    from hsv_env import cluster
 
     if address is None:
         started = cluster.init(None, num_cpus)  # local: the loopback interface only
