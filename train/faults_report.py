@@ -10,7 +10,7 @@ episode) and prints, per fault kind, a Markdown table of each entry's
 - success % with its 95 % Wilson interval on the episodes the oracle flies (the target: 100 %);
 - mean ``rms_after_onset`` (°/s) and the paired difference to each baseline (``--baselines``,
   default TSMC+SMDO and INDI) on the episodes both fly past the onset: mean, 95 % bootstrap
-  interval (:func:`hsv_env.statistics.paired_difference`) and the relative change of the mean
+  interval (:func:`hsv_env.analysis.statistics.paired_difference`) and the relative change of the mean
   (the target: at least 20 % below the best non-oracle baseline, the interval below zero);
 - the share of the gap between the best baseline and the oracle that ``--entry`` closes (the
   moonshot: half), stated as "no gap" where the oracle's mean is not below the baseline's.
@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from hsv_env import statistics as st
+from hsv_env.analysis import statistics as st
 from hsv_env.evaluation import load_suite
 
 METRIC = "rms_after_onset"

@@ -6,7 +6,7 @@
 
 Each lever flies the packaged ``ppo_residual`` weights with one change, on the Rust batch, and
 is scored per severity by the paired difference of ``rms_after_onset`` (°/s) against
-``tsmc_smdo`` on the same episodes (mean and 95 % bootstrap interval, ``hsv_env.statistics``;
+``tsmc_smdo`` on the same episodes (mean and 95 % bootstrap interval, ``hsv_env.analysis.statistics``;
 negative: the lever is better):
 
 - ``shipped``: the policy as it ships (k = 0.15, no gate, its base's gains pinned at training);
@@ -169,8 +169,9 @@ def _print_table(split: str, n: int, rows: list[dict[str, Any]]) -> None:
 def main(argv: list[str] | None = None) -> int:
     import torch
 
-    from hsv_env import entries, statistics, tuning
+    from hsv_env import entries, tuning
     from hsv_env import evaluation as ev
+    from hsv_env.analysis import statistics
     from hsv_env.suites import build
 
     p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])

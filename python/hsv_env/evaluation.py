@@ -5,7 +5,7 @@ The metrics and the runners are [`hsv_env.rollout`][hsv_env.rollout]'s (re-expor
 ``hsv_env.evaluation.run_suite``, ``EpisodeResult`` and the rest keep their names). A suite
 result gives, per severity, the success rate and, for every metric, the mean, the IQM
 and the 95th percentile with 95 % bootstrap intervals of the mean and the IQM
-([`hsv_env.statistics`][hsv_env.statistics], docs/benchmark.md §4); failed episodes keep their metrics over the
+([`hsv_env.analysis.statistics`][hsv_env.analysis.statistics], docs/benchmark.md §4); failed episodes keep their metrics over the
 steps flown.
 """
 
@@ -23,7 +23,14 @@ import numpy as np
 
 from . import _core, entries
 from . import oracle_results as orr
-from . import statistics as st
+from .analysis import statistics as st
+from .analysis.statistics import (
+    ATTITUDE_SUMMARY_COLUMNS,
+    SUMMARY_COLUMNS,
+    fmt_ci,
+    group_table,
+    markdown,
+)
 from .controllers import TrimHold
 from .envs import HSVCentroidEnv
 from .errors import InvalidInputError
@@ -51,7 +58,6 @@ from .rollout import (
     run_suite,
     select,
 )
-from .statistics import ATTITUDE_SUMMARY_COLUMNS, SUMMARY_COLUMNS, fmt_ci, group_table, markdown
 from .suites import check_per_group
 
 
@@ -59,8 +65,8 @@ from .suites import check_per_group
 def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> list[dict[str, Any]]:
     """One row per severity: the success rate and, for every metric ``m``, ``m_mean``,
     ``m_mean_ci_low``/``_high``, ``m_iqm``, ``m_iqm_ci_low``/``_high`` and ``m_p95``
-    ([`hsv_env.statistics.group_table`][hsv_env.statistics.group_table]; results with a ``run`` attribute from several
-    training seeds get the intervals of [`hsv_env.statistics.runs_episodes_ci`][hsv_env.statistics.runs_episodes_ci])."""
+    ([`hsv_env.analysis.statistics.group_table`][hsv_env.analysis.statistics.group_table]; results with a ``run`` attribute from several
+    training seeds get the intervals of [`hsv_env.analysis.statistics.runs_episodes_ci`][hsv_env.analysis.statistics.runs_episodes_ci])."""
     rs = list(results)
     attitude = bool(rs) and "angle_rms_after_onset" in rs[0].metrics
     metrics = ATTITUDE_METRICS if attitude else METRICS
@@ -68,7 +74,7 @@ def summarize(results: Sequence[EpisodeResult], controller: str = "policy") -> l
 
 
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown table per severity ([`hsv_env.statistics.markdown`][hsv_env.statistics.markdown], the one formatter,
+    """A markdown table per severity ([`hsv_env.analysis.statistics.markdown`][hsv_env.analysis.statistics.markdown], the one formatter,
     with `SUMMARY_COLUMNS`): success, ``rms_after_onset`` (mean and IQM with 95 %
     bootstrap intervals, p95), the whole-episode RMS and its per-axis means, the peak q error
     after the onset, control variation, saturation."""
@@ -172,7 +178,7 @@ def _pooled_ci(r: dict[str, Any], key: str, stat: str) -> str:
 
 def pooled_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """A markdown table of [`pooled_rows`][hsv_env.evaluation.pooled_rows] (the one formatter,
-    [`hsv_env.statistics.markdown`][hsv_env.statistics.markdown]): success, the RMS after the onset (mean and IQM with 95 %
+    [`hsv_env.analysis.statistics.markdown`][hsv_env.analysis.statistics.markdown]): success, the RMS after the onset (mean and IQM with 95 %
     intervals, p95) and the control variation."""
     key = "rms_after_onset" if rows and "rms_after_onset_mean" in rows[0] else "rms"
     columns = (
@@ -282,7 +288,7 @@ def paired_groups(
 ) -> list[tuple[str, str, list[Any], dict[Any, str] | None, list[dict[str, Any]]]]:
     """The bench's paired tables of ``results`` (entry name → its results on the same episodes)
     against ``reference``, with the excess over ``floor``: ``by="severity"``, one table per shift
-    severity ([`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table]); ``by="fault"`` (the ``faults`` suite,
+    severity ([`hsv_env.analysis.statistics.paired_table`][hsv_env.analysis.statistics.paired_table]); ``by="fault"`` (the ``faults`` suite,
     docs/benchmark.md §3.2), per fault kind, per faulty surface (episodes with a fault) and per
     transport delay, paired over the episodes both entries fly, per axis too. Returns, per
     table, ``(group key, title, groups, group labels, rows)``; every row names its group key in
@@ -356,8 +362,8 @@ class Comparison:
         raise InvalidInputError(f"row: no row of {entry!r} in group {group!r}")
 
     def markdown(self) -> str:
-        """The paired tables (`hsv_env.statistics.PAIRED_COLUMNS` per severity, or
-        `hsv_env.statistics.FLOWN_PAIRED_COLUMNS` per fault kind, surface and delay)."""
+        """The paired tables (`hsv_env.analysis.statistics.PAIRED_COLUMNS` per severity, or
+        `hsv_env.analysis.statistics.FLOWN_PAIRED_COLUMNS` per fault kind, surface and delay)."""
         if [t[0] for t in self.tables] == ["severity"]:
             return st.paired_markdown(self.tables[0][4], SEVERITIES)
         return "\n".join(

@@ -24,11 +24,11 @@ from typing import Any
 
 from . import _core
 from . import evaluation as ev
+from .analysis.statistics import paired_difference
 from .entries import LABELS
 from .envs import HSVCentroidEnv
 from .errors import InvalidInputError
 from .registration import FAULTS_ENV_KWARGS
-from .statistics import paired_difference
 from .tuning import tuning
 
 #: Seeds of the grid's episodes (tuning seeds: disjoint from every shipped suite).

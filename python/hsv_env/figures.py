@@ -409,7 +409,7 @@ def paired_difference_plot(
 ) -> None:
     """Per severity (per ``group``, a row key: ``fault`` for the faults suite's rows), each
     entry's paired difference to the reference (mean and 95 % interval, in ``unit``; rows of
-    [`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table]), the oracle's marked as the floor."""
+    [`hsv_env.analysis.statistics.paired_table`][hsv_env.analysis.statistics.paired_table]), the oracle's marked as the floor."""
     plt = _plt()
     sevs = [s for s in severities if any(r[group] == s for r in rows)]
     fig, axes = plt.subplots(

@@ -35,7 +35,7 @@ without a fault) and transport delay (control steps), the columns ``fault_kind``
 
 A suite result gives, per severity, the success rate and, for every metric, the mean, the IQM
 and the 95th percentile with 95 % bootstrap intervals of the mean and the IQM
-([`hsv_env.statistics`][hsv_env.statistics], docs/benchmark.md §4); failed episodes keep their metrics over the
+([`hsv_env.analysis.statistics`][hsv_env.analysis.statistics], docs/benchmark.md §4); failed episodes keep their metrics over the
 steps flown.
 """
 

@@ -12,7 +12,7 @@ import pytest
 
 from hsv_env import _core, controllers, entries
 from hsv_env import evaluation as ev
-from hsv_env import statistics as st
+from hsv_env.analysis import statistics as st
 from hsv_env.errors import InvalidInputError
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -396,7 +396,7 @@ def test_episode_results_and_the_bench_name_the_fault_and_delay(tmp_path):
 def test_faults_success_block_by_hand():
     """The faults bench's success-first block (docs/faults.md): per kind with its Wilson
     interval, per delay in percent, the oracle marked as the floor."""
-    from hsv_env import statistics as st
+    from hsv_env.analysis import statistics as st
     from hsv_env.cli.bench import fault_success_markdown
     from hsv_env.evaluation import EpisodeResult
 

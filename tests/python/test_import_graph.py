@@ -51,8 +51,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # the envs and what flies in them
     ("hsv_env.envs", "hsv_env.vector", "hsv_env.render", "hsv_env.open_loop",
      "hsv_env.controllers", "hsv_env.inversion", "hsv_env.sb3"),
-    # the learned policies and the episode runner; the statistics
-    ("hsv_env.policies.*", "hsv_env.policies", "hsv_env.rollout", "hsv_env.statistics"),
+    # the learned policies and the episode runner; the statistics (and their old path)
+    ("hsv_env.policies.*", "hsv_env.policies", "hsv_env.rollout", "hsv_env.analysis",
+     "hsv_env.analysis.statistics", "hsv_env.statistics"),
     # the registry of entries and what scores them; training
     ("hsv_env.entries", "hsv_env.tuning", "hsv_env.oracle_results", "hsv_env.evaluation",
      "hsv_env.figures", "hsv_env.faults", "hsv_env.monte_carlo", "hsv_env.monte_carlo.*",

@@ -199,3 +199,20 @@ def test_no_function_is_longer_than_the_limit() -> None:
                 if n > MAX_FUNCTION_LINES:
                     long.append(f"{path.relative_to(ROOT)}::{node.name} {n} lines")
     assert long == []
+
+
+#: A module moved into a folder by role, kept at its old path because the README or the docs
+#: name it there: old path -> the module it re-exports.
+OLD_PATHS = {"hsv_env.statistics": "hsv_env.analysis.statistics"}
+
+
+@pytest.mark.parametrize("old", sorted(OLD_PATHS))
+def test_an_old_path_re_exports_the_module_and_nothing_else(old: str) -> None:
+    import importlib
+
+    moved, kept = importlib.import_module(OLD_PATHS[old]), importlib.import_module(old)
+    public = {n for n in vars(moved) if not n.startswith("_")}
+    assert public and all(getattr(kept, n) is getattr(moved, n) for n in public)
+    assert {n for n in vars(kept) if not n.startswith("_")} == public
+    # the old file only re-exports (its docstring and one import)
+    assert len(MODULES[old].read_text().splitlines()) <= 6

@@ -1,11 +1,11 @@
-"""Known-answer tests of the paired statistics of docs/benchmark.md §4 (hsv_env.statistics)."""
+"""Known-answer tests of the paired statistics of docs/benchmark.md §4 (hsv_env.analysis.statistics)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from hsv_env import statistics as st
+from hsv_env.analysis import statistics as st
 
 
 def test_wilson_interval_published_values() -> None:

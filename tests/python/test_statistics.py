@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from hsv_env import statistics as st
+from hsv_env.analysis import statistics as st
 
 
 def test_point_statistics_known_values() -> None:

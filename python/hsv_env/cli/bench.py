@@ -36,7 +36,7 @@ sets the env every episode runs in. Writes to ``--out``:
   shipped policy's training metadata;
 - ``timing.json``: suite sweep speed (episodes/s) per controller;
 - with ``--update-readme FILE`` (repeatable), into each FILE where its markers are: the full
-  paired tables (``bench``), the compact table of [`hsv_env.statistics.summary_markdown`][hsv_env.statistics.summary_markdown]
+  paired tables (``bench``), the compact table of [`hsv_env.analysis.statistics.summary_markdown`][hsv_env.analysis.statistics.summary_markdown]
   (``bench-summary``: one row per entry, one cell per severity) and the "which controller when"
   box of [`choice_markdown`][hsv_env.cli.bench.choice_markdown] (``bench-choice``); ``bench-ideal*`` for the ideal suite,
   ``bench-faults`` (the paired tables) and ``bench-faults-success`` (success per kind and per
@@ -58,7 +58,7 @@ import numpy as np
 
 from .. import _core, entries, figures, oracle_results
 from .. import evaluation as ev
-from .. import statistics as st
+from ..analysis import statistics as st
 from ..entries import ATTITUDE_NAMES, ATTITUDE_PLANNER, ATTITUDE_REFERENCE, LABELS, LEARNED
 from ..policies import POLICY_NAME, _files, load
 from ._common import (
@@ -177,7 +177,7 @@ def fault_tables(
     faulty surface (the episodes with a fault) and per delay, each entry against ``reference``:
     success with its Wilson interval first, then ``rms_after_onset`` combined and per axis
     (p, q, r) paired over the episodes both fly, with the number of pairs, and the oracle's
-    excess on the episodes both it and the entry fly (`hsv_env.statistics.FLOWN_PAIRED_COLUMNS`).
+    excess on the episodes both it and the entry fly (`hsv_env.analysis.statistics.FLOWN_PAIRED_COLUMNS`).
     The groups come from each result's ``fault_kind``, ``fault_surface`` and ``delay``
     ([`hsv_env.evaluation.paired_groups`][hsv_env.evaluation.paired_groups]); the delays of the suite beyond
     [`FAULT_DELAYS`][hsv_env.cli.bench.FAULT_DELAYS] get groups of their own."""
@@ -234,7 +234,7 @@ CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
 
 def choice_markdown(rows: list[dict[str, Any]], reference: str = entries.REFERENCE) -> str:
     """The "which controller when" box of the README, from the public suite's paired rows (of
-    [`hsv_env.statistics.paired_table`][hsv_env.statistics.paired_table], or parsed back from its table): per row of
+    [`hsv_env.analysis.statistics.paired_table`][hsv_env.analysis.statistics.paired_table], or parsed back from its table): per row of
     [`CHOICE_ROWS`][hsv_env.cli.bench.CHOICE_ROWS] the qualifying entry with the lowest mean over the ranking severities
     (means as printed, 4 digits), its figures, its verdicts against the reference and how it
     compares with the runner-up. Entries that fail an episode of those severities rank last."""
@@ -288,7 +288,7 @@ def choice_markdown(rows: list[dict[str, Any]], reference: str = entries.REFEREN
 
 def summary_block(rows: list[dict[str, Any]], suite: str, episodes: int, conditions: str,
                   reference: str, cmd: str) -> str:  # fmt: skip
-    """The compact results table ([`hsv_env.statistics.summary_markdown`][hsv_env.statistics.summary_markdown]) under its line."""
+    """The compact results table ([`hsv_env.analysis.statistics.summary_markdown`][hsv_env.analysis.statistics.summary_markdown]) under its line."""
     return (
         f"Suite `{suite}` ({episodes} episodes, {conditions} conditions), every entry on the same "
         "episodes; per severity: success %, mean `rms_after_onset` (°/s) and the paired difference "
@@ -650,7 +650,7 @@ def _attitude_axis_column(axis: str) -> st.Column:
                                                                  signed=True))  # fmt: skip
 
 
-#: The faults columns of ``hsv_env.statistics.FLOWN_PAIRED_COLUMNS``, with the angle axes.
+#: The faults columns of ``hsv_env.analysis.statistics.FLOWN_PAIRED_COLUMNS``, with the angle axes.
 ATTITUDE_FLOWN_COLUMNS: tuple[st.Column, ...] = tuple(
     c for c in st.FLOWN_PAIRED_COLUMNS if not c[0].startswith("Δ ")
 )[:5] + tuple(_attitude_axis_column(a) for a in ATTITUDE_AXES) + tuple(

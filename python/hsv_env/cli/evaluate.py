@@ -10,7 +10,7 @@ normalisation. Episodes run on the Rust batch ([`hsv_env.evaluation.evaluate_pol
 
 Several arguments are several seeds of one configuration: their results are pooled, and the
 intervals are bootstrap intervals over seeds × episodes: episodes resampled, the same for every
-seed, every seed kept (docs/benchmark.md §4, through [`hsv_env.statistics`][hsv_env.statistics]). Arguments whose
+seed, every seed kept (docs/benchmark.md §4, through [`hsv_env.analysis.statistics`][hsv_env.analysis.statistics]). Arguments whose
 policies differ in anything but their weights (the algorithm, the frame history, the features,
 the residual base and its gains, the training env) are not seeds of one configuration and are
 refused; score them one by one, or side by side with

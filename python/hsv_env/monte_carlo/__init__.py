@@ -30,7 +30,7 @@ per worker, not once per episode or chunk.
 **Outputs** in ``<out>``: ``campaign.json`` (the campaign's specification; a rerun must match it),
 ``chunks/*.parquet``, ``summary.md`` / ``summary.csv`` / ``summary.json`` (per controller and
 severity: success rate, mean, IQM and p95 of every metric with 95 % bootstrap intervals of the mean
-and IQM, [`hsv_env.statistics`][hsv_env.statistics]), ``worst_cases.json`` / ``worst_cases.md`` (per controller the
+and IQM, [`hsv_env.analysis.statistics`][hsv_env.analysis.statistics]), ``worst_cases.json`` / ``worst_cases.md`` (per controller the
 worst episodes: failures first, then the largest RMS error, each with its options) and
 ``timing.json`` (the speed of the run that flew the chunks; a resume that flies the rest records
 the former runs under ``previous``, and a resume with nothing left to fly leaves it as it was).

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import evaluation as ev
-from .. import statistics as st
+from ..analysis import statistics as st
 from ..errors import InvalidInputError
 from ..figures import LABELS
 from ..files import write_target
@@ -78,7 +78,7 @@ def aggregate(
 ) -> list[dict[str, Any]]:
     """The bench's suite table (docs/benchmark.md §4) per controller and severity: success rate,
     mean / IQM / p95 of every metric and 95 % bootstrap intervals of the mean and IQM
-    ([`hsv_env.statistics.group_table`][hsv_env.statistics.group_table]), each controller under its ``labels`` entry
+    ([`hsv_env.analysis.statistics.group_table`][hsv_env.analysis.statistics.group_table]), each controller under its ``labels`` entry
     (default: the registry's labels)."""
     labels = LABELS if labels is None else labels
 
@@ -138,7 +138,7 @@ def replay(out: str | Path, controller: str, episode: int) -> ev.EpisodeResult:
 
 def to_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """Per severity: the suite table of [`hsv_env.evaluation.to_markdown`][hsv_env.evaluation.to_markdown] (the one formatter,
-    [`hsv_env.statistics.markdown`][hsv_env.statistics.markdown], with `hsv_env.evaluation.SUMMARY_COLUMNS`): success
+    [`hsv_env.analysis.statistics.markdown`][hsv_env.analysis.statistics.markdown], with `hsv_env.evaluation.SUMMARY_COLUMNS`): success
     %, ``rms_after_onset`` mean and IQM with 95 % intervals and p95, the whole-episode RMS, the
     peak q error, chattering and saturation."""
 
