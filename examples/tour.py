@@ -13,7 +13,7 @@ from rate_damper import RateDamper  # examples/rate_damper.py: a 20-line PI law 
 
 import hsv_env  # registers HSVCentroid-v0 and HSVCentroidFaults-v0
 from hsv_env import evaluation as ev
-from hsv_env import figures
+from hsv_env.analysis import figures
 
 p = argparse.ArgumentParser(description="the hsv_env tour", allow_abbrev=False)
 p.add_argument("--episodes", type=int, default=25, help="episodes per group (default: 25)")

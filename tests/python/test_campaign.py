@@ -21,10 +21,10 @@ pytest.importorskip("pyarrow")
 from hsv_env import entries  # noqa: E402
 from hsv_env import evaluation as ev  # noqa: E402
 from hsv_env import monte_carlo as cp  # noqa: E402
+from hsv_env.analysis.figures import LABELS  # noqa: E402
 from hsv_env.cli.campaign import main as campaign_main  # noqa: E402
 from hsv_env.envs import HSVCentroidEnv  # noqa: E402
 from hsv_env.errors import InvalidInputError  # noqa: E402
-from hsv_env.figures import LABELS  # noqa: E402
 
 COND = "realistic"
 BASE = dict(controllers="tsmc,tsmc_smdo", episodes=24, severities="moderate,severe",

@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hsv_env import _core, figures
+from hsv_env import _core
 from hsv_env import evaluation as ev
+from hsv_env.analysis import figures
 from hsv_env.cli import corridor
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hsv_env import entries, figures, open_loop
+from hsv_env import entries, open_loop
 from hsv_env import evaluation as ev
+from hsv_env.analysis import figures
 from hsv_env.cli import scenario
 from hsv_env.options import RESET_OPTIONS
 

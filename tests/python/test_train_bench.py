@@ -229,8 +229,8 @@ def test_bench_cli_two_episode_suite(tmp_path):
         assert (out / f).exists(), f
     rows = json.loads((out / "results.json").read_text())
     names = {row["controller"] for row in rows}
+    from hsv_env.analysis.figures import LABELS
     from hsv_env.entries import NAMES
-    from hsv_env.figures import LABELS
 
     assert names == {LABELS[c] for c in NAMES}
     assert {"PPO", "PPO residual", "PPO residual (small authority)", "PPO residual (faults)",

@@ -56,8 +56,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core, entries, figures, oracle_results
+from .. import _core, entries, oracle_results
 from .. import evaluation as ev
+from ..analysis import figures
 from ..analysis import statistics as st
 from ..entries import ATTITUDE_NAMES, ATTITUDE_PLANNER, ATTITUDE_REFERENCE, LABELS, LEARNED
 from ..policies import POLICY_NAME, _files, load
@@ -108,7 +109,7 @@ def _write_rows(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def boxplot(results: dict[str, list[ev.EpisodeResult]], path: Path) -> None:
-    """RMS error per severity and controller with success % ([`hsv_env.figures.boxplot`][hsv_env.figures.boxplot])."""
+    """RMS error per severity and controller with success % ([`hsv_env.analysis.figures.boxplot`][hsv_env.analysis.figures.boxplot])."""
     figures.boxplot(results, path, ev.SEVERITIES)
 
 
@@ -120,7 +121,7 @@ def tracking_plot(
     fault: dict[str, Any] | None = None,
 ) -> None:
     """Tracking, errors, commands, surfaces and shift of one scenario
-    ([`hsv_env.figures.tracking_figure`][hsv_env.figures.tracking_figure])."""
+    ([`hsv_env.analysis.figures.tracking_figure`][hsv_env.analysis.figures.tracking_figure])."""
     figures.tracking_figure(histories, path, title, onset, fault)
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 from .. import controllers
 from .. import evaluation as ev
-from ..figures import LABELS, onset_of, tracking_figure
+from ..analysis.figures import LABELS, onset_of, tracking_figure
 from ..policies import load
 from ._common import ArgumentParser, HelpFormatter, Outputs, UsageError, run, writable_file
 

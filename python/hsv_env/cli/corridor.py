@@ -2,7 +2,7 @@
 
 Draws the initial altitude and Mach number of every episode of each ``--suite`` (packaged names
 or JSON paths) over the box of the ``realistic`` condition set, with the paper's point
-([`hsv_env.figures.corridor_figure`][hsv_env.figures.corridor_figure]; the env page's figure:
+([`hsv_env.analysis.figures.corridor_figure`][hsv_env.analysis.figures.corridor_figure]; the env page's figure:
 ``python -m hsv_env.corridor --suite public faults --plot docs/corridor.png``).
 """
 
@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import evaluation as ev
-from ..figures import corridor_figure
+from ..analysis.figures import corridor_figure
 from ._common import ArgumentParser, Outputs, run
 
 

@@ -6,7 +6,7 @@ scenario is resolved once and every controller flies exactly that episode. Outpu
 
 - ``--plot PNG``: p, q, r against their references, the errors ω − ω_ref, the commands, the true
   surface positions δR, δL, δr and the shift r(t), with the shift onset and the fault onset
-  marked and the fault and delay in the title ([`hsv_env.figures.tracking_figure`][hsv_env.figures.tracking_figure]);
+  marked and the fault and delay in the title ([`hsv_env.analysis.figures.tracking_figure`][hsv_env.analysis.figures.tracking_figure]);
 - ``--csv CSV``: one row per controller and control step (t = 0 is the reset) with the columns
   ``controller,t,p,q,r,p_ref,q_ref,r_ref,da,de,dr,e_p,e_q,e_r,dx,dy,dz`` in SI units: t in s, rates
   and errors in rad/s, the commanded virtual deflections in rad, the shift in m;
@@ -34,10 +34,10 @@ from typing import Any
 import numpy as np
 
 from .. import evaluation as ev
+from ..analysis.figures import LABELS, describe_fault, fault_of, onset_of, tracking_figure
 from ..entries import LEARNED, NAMES, make
 from ..envs import HSVCentroidEnv
 from ..errors import HSVError
-from ..figures import LABELS, describe_fault, fault_of, onset_of, tracking_figure
 from ..options import RESET_OPTIONS_HELP
 from ..policies import load
 from ._common import (

@@ -12,8 +12,8 @@ from typing import Any
 
 from .. import evaluation as ev
 from ..analysis import statistics as st
+from ..analysis.figures import LABELS
 from ..errors import InvalidInputError
-from ..figures import LABELS
 from ..files import write_target
 from .chunks import _policy
 from .spec import PEAKS, POLICY_ENTRY, WORST_CASES, WORST_METRIC, CampaignSpec, conditions_kwargs

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .entries import LABELS, NAMES
-from .envs import HSVCentroidEnv
+from .. import _core
+from ..entries import LABELS, NAMES
+from ..envs import HSVCentroidEnv
 
 #: Curves that may diverge and are therefore left out of the axis limits.
 UNBOUNDED = ("trim_hold",)
@@ -108,7 +108,7 @@ def tracking_figure(
     onset: float | None = None,
     fault: Mapping[str, Any] | None = None,
 ) -> None:
-    """Writes [`build_tracking_figure`][hsv_env.figures.build_tracking_figure] to ``path`` (PNG, PDF or SVG by the suffix)."""
+    """Writes [`build_tracking_figure`][hsv_env.analysis.figures.build_tracking_figure] to ``path`` (PNG, PDF or SVG by the suffix)."""
     fig = build_tracking_figure(histories, title, onset, fault)
     fig.savefig(path, dpi=110)
     _plt().close(fig)
@@ -252,7 +252,7 @@ def build_tracking_figure(
     (deg/s), command (deg); a fourth row shows the true positions of the three surfaces δR, δL,
     δr (deg; the faulty one's panel titled with its fault), a bottom row the shift r(t) (m) and
     each controller's RMS error. The shift onset t0 is marked in every panel (dotted), the fault
-    onset t_f of ``fault`` (the scenario's ``fault`` option, [`fault_of`][hsv_env.figures.fault_of]) too (dash-dotted,
+    onset t_f of ``fault`` (the scenario's ``fault`` option, [`fault_of`][hsv_env.analysis.figures.fault_of]) too (dash-dotted,
     red). Curves of `UNBOUNDED` controllers (the trim hold, which diverges) are drawn but
     do not set the axis limits, unless nothing else is plotted.
     """
@@ -293,7 +293,7 @@ def boxplot(
     severities: Sequence[str],
     group: str = "severity",
 ) -> None:
-    """Writes [`build_boxplot`][hsv_env.figures.build_boxplot] to ``path``."""
+    """Writes [`build_boxplot`][hsv_env.analysis.figures.build_boxplot] to ``path``."""
     fig = build_boxplot(results, severities, group)
     fig.savefig(path, dpi=110)
     _plt().close(fig)
@@ -362,7 +362,7 @@ def performance_profile(
 ) -> None:
     """Per severity (per ``group``, a result attribute: ``fault_kind`` on the faults suite),
     the fraction of episodes with ``metric`` (in ``unit``) ≤ τ against τ (log axis), one curve
-    per entry in a style of its own ([`entry_styles`][hsv_env.figures.entry_styles]; the
+    per entry in a style of its own ([`entry_styles`][hsv_env.analysis.figures.entry_styles]; the
     performance profile of Agarwal et al., NeurIPS 2021)."""
     plt = _plt()
     labels = labels or LABELS
