@@ -248,7 +248,7 @@ def test_shipped_suites_replay_value_for_value(name):
 
 def test_feasibility_grid_sets_the_cell_and_counts_successes():
     from hsv_env import entries
-    from hsv_env import faults as fg
+    from hsv_env.analysis import fault_feasibility as fg
     from hsv_env.suites import TUNING_SEED_MIN
 
     grid = fg.cells(["stuck", "delay"], surfaces=["left_elevon"], conditions=[(42.0, 18.0)],
@@ -280,7 +280,7 @@ def test_feasibility_grid_sets_the_cell_and_counts_successes():
 def test_grid_tables_from_records_by_hand():
     """The summary, flyability and paired-success tables of the grid, on records made by hand:
     the counts, the 98 % mark and the paired difference (entry − reference)."""
-    from hsv_env import faults as fg
+    from hsv_env.analysis import fault_feasibility as fg
 
     def rec(cell, kind, surface, delay, ok_oracle, ok_tsmc):
         return {"cell": cell, "id": f"c{cell}-{delay}", "kind": kind, "surface": surface,

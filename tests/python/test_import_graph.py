@@ -56,7 +56,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "hsv_env.analysis.statistics", "hsv_env.statistics"),
     # the registry of entries and what scores them; training
     ("hsv_env.entries", "hsv_env.tuning", "hsv_env.oracle_results", "hsv_env.evaluation",
-     "hsv_env.analysis.figures", "hsv_env.faults", "hsv_env.monte_carlo", "hsv_env.monte_carlo.*",
+     "hsv_env.analysis.figures", "hsv_env.analysis.fault_feasibility", "hsv_env.monte_carlo", "hsv_env.monte_carlo.*",
      "hsv_env.train.*",
      "hsv_env.train"),
     # the commands, and the entry modules of python -m hsv_env.<command>

@@ -1,7 +1,7 @@
 """The feasibility grid of the actuator faults (docs/faults.md): ``python -m hsv_env.faults_grid``.
 
 Flies the oracle and the baselines on every cell of fault kind × surface × parameter bound ×
-flight condition (the corridor's corners and centre) of ``hsv_env.faults``, ``--per-cell``
+flight condition (the corridor's corners and centre) of ``hsv_env.analysis.fault_feasibility``, ``--per-cell``
 episodes each (cycling through the delays 0…4 steps), drawn from HSVCentroidFaults-v0 with
 tuning seeds (never a shipped suite), and writes to ``--out``:
 
@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import entries
-from .. import faults as fg
+from ..analysis import fault_feasibility as fg
 from ..errors import InvalidInputError
 from ..evaluation import cpu_model
 from ..files import parse_json, read_text

@@ -22,14 +22,14 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from . import _core
-from . import evaluation as ev
-from .analysis.statistics import paired_difference
-from .entries import LABELS
-from .envs import HSVCentroidEnv
-from .errors import InvalidInputError
-from .registration import FAULTS_ENV_KWARGS
-from .tuning import tuning
+from .. import _core
+from .. import evaluation as ev
+from ..entries import LABELS
+from ..envs import HSVCentroidEnv
+from ..errors import InvalidInputError
+from ..registration import FAULTS_ENV_KWARGS
+from ..tuning import tuning
+from .statistics import paired_difference
 
 #: Seeds of the grid's episodes (tuning seeds: disjoint from every shipped suite).
 GRID_SEED_BASE = 850_000
@@ -79,7 +79,7 @@ MAX_VALUES = 32
 
 def check_values(values: Any, kinds: Sequence[str]) -> dict[str, tuple[float, ...]]:
     """``values`` (kind -> list of parameter values) checked: a mapping of the selected
-    ``kinds`` only, each a list of 1 to [`MAX_VALUES`][hsv_env.faults.MAX_VALUES] finite numbers (not booleans),
+    ``kinds`` only, each a list of 1 to [`MAX_VALUES`][hsv_env.analysis.fault_feasibility.MAX_VALUES] finite numbers (not booleans),
     whole numbers of control steps for ``delay``; each error names ``values.<kind>``."""
     if values is None:
         return {}
@@ -112,7 +112,7 @@ def cells(
     values: Mapping[str, Sequence[float]] | None = None,
 ) -> list[Cell]:
     """Every cell of the grid, in order kind, surface, value, condition. ``values`` are checked
-    ([`check_values`][hsv_env.faults.check_values])."""
+    ([`check_values`][hsv_env.analysis.fault_feasibility.check_values])."""
     kinds = tuple(kinds)
     values = check_values(values, kinds)
     out = []
