@@ -54,11 +54,11 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # the learned policies and the episode runner; the statistics (and their old path)
     ("hsv_env.policies.*", "hsv_env.policies", "hsv_env.rollout", "hsv_env.analysis",
      "hsv_env.analysis.statistics", "hsv_env.statistics"),
-    # the registry of entries and what scores them; training
+    # the registry of entries and what scores them (the figures and the faults' feasibility grid
+    # of hsv_env.analysis, the campaigns of hsv_env.monte_carlo); training
     ("hsv_env.entries", "hsv_env.tuning", "hsv_env.oracle_results", "hsv_env.evaluation",
-     "hsv_env.analysis.figures", "hsv_env.analysis.fault_feasibility", "hsv_env.monte_carlo", "hsv_env.monte_carlo.*",
-     "hsv_env.train.*",
-     "hsv_env.train"),
+     "hsv_env.analysis.figures", "hsv_env.analysis.fault_feasibility",
+     "hsv_env.monte_carlo", "hsv_env.monte_carlo.*", "hsv_env.train.*", "hsv_env.train"),
     # the commands, and the entry modules of python -m hsv_env.<command>
     ("hsv_env.cli._common", "hsv_env.cli.*", "hsv_env.cli", "hsv_env.__main__",
      *cli.ENTRY_MODULES.values()),
