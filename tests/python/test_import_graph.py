@@ -51,13 +51,14 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # the envs and what flies in them
     ("hsv_env.envs", "hsv_env.vector", "hsv_env.render", "hsv_env.open_loop",
      "hsv_env.controllers", "hsv_env.inversion", "hsv_env.sb3"),
-    # the learned policies and the episode runner; the statistics
-    ("hsv_env.policies.*", "hsv_env.policies", "hsv_env.rollout", "hsv_env.statistics"),
-    # the registry of entries and what scores them; training
+    # the learned policies and the episode runner; the statistics (and their old path)
+    ("hsv_env.policies.*", "hsv_env.policies", "hsv_env.rollout", "hsv_env.analysis",
+     "hsv_env.analysis.statistics", "hsv_env.statistics"),
+    # the registry of entries and what scores them (the figures and the faults' feasibility grid
+    # of hsv_env.analysis, the campaigns of hsv_env.monte_carlo); training
     ("hsv_env.entries", "hsv_env.tuning", "hsv_env.oracle_results", "hsv_env.evaluation",
-     "hsv_env.figures", "hsv_env.faults", "hsv_env.monte_carlo", "hsv_env.monte_carlo.*",
-     "hsv_env.train.*",
-     "hsv_env.train"),
+     "hsv_env.analysis.figures", "hsv_env.analysis.fault_feasibility",
+     "hsv_env.monte_carlo", "hsv_env.monte_carlo.*", "hsv_env.train.*", "hsv_env.train"),
     # the commands, and the entry modules of python -m hsv_env.<command>
     ("hsv_env.cli._common", "hsv_env.cli.*", "hsv_env.cli", "hsv_env.__main__",
      *cli.ENTRY_MODULES.values()),
@@ -73,8 +74,8 @@ LAZY_THIRD_PARTY = frozenset(
 #: The extras' packages: a module of the package that imports one at module level is heavy.
 EXTRAS = frozenset({"torch", "stable_baselines3", "sb3_contrib", "ray", "pyarrow"})
 #: The package's own modules still imported inside a function (a ratchet: only down): the
-#: trainer's (``hsv_env.train``), which imports the learned-policy stack per run.
-LOCAL_INTERNAL_IMPORTS = 34
+#: distillation's teacher (``hsv_env.train.distill`` imports the oracle per run).
+LOCAL_INTERNAL_IMPORTS = 1
 
 
 def modules() -> dict[str, Path]:
