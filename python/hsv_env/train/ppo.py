@@ -450,6 +450,8 @@ def _metadata(cfg: TrainConfig, model: Any, wall: float, physics: Any, pipeline:
         "policy_config": policy_config(cfg),
         "timesteps": int(model.num_timesteps),
         "wall_time_s": wall,
+        # the whole process's CPU time (every thread, the teacher's planning included)
+        "cpu_time_s": time.process_time(),
         "env_steps_per_s": model.num_timesteps / wall,
         "env_time_s": physics.seconds,
         "env_time_share": physics.seconds / wall,
