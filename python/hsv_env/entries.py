@@ -23,7 +23,7 @@ from typing import Any
 
 from . import _core, controllers
 from .errors import InvalidInputError
-from .policies import PACKAGED, VARIANTS, load, variant
+from .policies import PACKAGED, VARIANTS, load, metadata, variant
 
 
 def _learned_names() -> tuple[str, ...]:
@@ -36,6 +36,11 @@ def _learned_names() -> tuple[str, ...]:
 #: Learned entries: shipped policies and their packaged variants (``hsv_env.policies``); they
 #: need the ``train`` extra.
 LEARNED: tuple[str, ...] = _learned_names()
+#: The learned entries with no model-based controller inside: the packaged policies whose
+#: sidecar has no residual base (a variant always flies a residual one).
+BASE_FREE: tuple[str, ...] = tuple(
+    n for n in PACKAGED if metadata(n)["policy"]["policy_config"].get("residual") is None
+)
 #: Sliding-mode entries, in the core's order.
 SLIDING_MODE: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
 #: The oracle floor: the planner with privileged information.

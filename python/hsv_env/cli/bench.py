@@ -229,7 +229,7 @@ CHOICE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ("the lowest tracking error under a shift", ("learned", "sliding_mode"), ("moderate", "severe")),
     ("a model-based law, no network", ("sliding_mode",), ("moderate", "severe")),
     ("no shift expected", ("learned", "sliding_mode"), ("nominal",)),
-    ("a learned policy with no model-based base", ("ppo",), ("moderate", "severe")),
+    ("a learned policy with no model-based base", entries.BASE_FREE, ("moderate", "severe")),
 )  # fmt: skip
 
 
