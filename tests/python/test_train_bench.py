@@ -234,7 +234,7 @@ def test_bench_cli_two_episode_suite(tmp_path):
 
     assert names == {LABELS[c] for c in NAMES}
     assert {"PPO", "PPO residual", "PPO residual (small authority)", "PPO residual (faults)",
-            "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "INDI", "trim hold",
+            "student (distilled oracle)", "TSMC", "TSMC+RBFNN", "TSMC+RBF (fixed)", "TSMC+SMDO", "INDI", "trim hold",
             "MPC (nominal model)", "TSMC, true model (privileged)",
             "oracle (planner, privileged)"} == names  # fmt: skip
     assert {row["severity"] for row in rows} == {e["severity"] for e in suite["episodes"]}
