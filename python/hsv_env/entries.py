@@ -26,21 +26,36 @@ from .errors import InvalidInputError
 from .policies import PACKAGED, VARIANTS, load, metadata, variant
 
 
-def _learned_names() -> tuple[str, ...]:
-    """The packaged policies (`hsv_env.policies.PACKAGED`), each followed by the packaged
-    variants that fly its weights (`hsv_env.policies.VARIANTS`)."""
+def policy_task(name: str) -> str:
+    """The task a packaged policy was trained on (``"rate"`` or ``"attitude"``), from its
+    sidecar's training env keywords (``task``, docs/attitude.md)."""
+    kwargs = metadata(name)["policy"]["policy_config"].get("env_kwargs") or {}
+    return str(kwargs.get("task", "rate"))
+
+
+def _learned_names(task: str) -> tuple[str, ...]:
+    """The packaged policies (`hsv_env.policies.PACKAGED`) of ``task``, each followed by the
+    packaged variants that fly its weights (`hsv_env.policies.VARIANTS`)."""
     bases = {v: variant(v)["policy"] for v in VARIANTS}
-    return tuple(n for p in PACKAGED for n in (p, *(v for v, b in bases.items() if b == p)))
+    return tuple(
+        n
+        for p in PACKAGED
+        if policy_task(p) == task
+        for n in (p, *(v for v, b in bases.items() if b == p))
+    )
 
 
-#: Learned entries: shipped policies and their packaged variants (``hsv_env.policies``); they
-#: need the ``train`` extra.
-LEARNED: tuple[str, ...] = _learned_names()
-#: The learned entries with no model-based controller inside: the packaged policies whose
-#: sidecar has no residual base (a variant always flies a residual one).
+#: Learned entries of the rate task: shipped policies and their packaged variants
+#: (``hsv_env.policies``); they need the ``train`` extra.
+LEARNED: tuple[str, ...] = _learned_names("rate")
+#: Learned entries of the attitude task (HSVCentroidAttitude-v0): flown on the attitude suites.
+ATTITUDE_LEARNED: tuple[str, ...] = _learned_names("attitude")
+#: The learned entries of the rate task with no model-based controller inside: the packaged
+#: policies whose sidecar has no residual base (a variant always flies a residual one).
 BASE_FREE: tuple[str, ...] = tuple(
-    n for n in PACKAGED if metadata(n)["policy"]["policy_config"].get("residual") is None
-)
+    n for n in LEARNED
+    if n in PACKAGED and metadata(n)["policy"]["policy_config"].get("residual") is None
+)  # fmt: skip
 #: Sliding-mode entries, in the core's order.
 SLIDING_MODE: tuple[str, ...] = tuple(_core.CONTROLLER_NAMES)
 #: The oracle floor: the planner with privileged information.
@@ -57,6 +72,7 @@ LABELS: dict[str, str] = {
     "ppo": "PPO", "ppo_residual": "PPO residual",
     "ppo_residual_small": "PPO residual (small authority)",
     "ppo_residual_faults": "PPO residual (faults)", "student": "student (distilled oracle)",
+    "attitude_residual": "PPO residual (INDI two-loop base)",
     "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
     "indi": "INDI", "mpc": "MPC (nominal model)", "oracle": "oracle (planner, privileged)",
@@ -132,7 +148,10 @@ for _n in TWO_LOOP:
     LABELS[_n] = (
         f"{_INNER_LABELS.get(_inner, _inner)} two-loop ({'TSM' if _law == 'attitude' else 'P'} outer)"
     )
-ATTITUDE_ENTRIES: dict[str, Entry] = {n: Entry(n, "sliding_mode", _sliding(n)) for n in TWO_LOOP}
+ATTITUDE_ENTRIES: dict[str, Entry] = {
+    **{n: Entry(n, "learned", _learned(n)) for n in ATTITUDE_LEARNED},
+    **{n: Entry(n, "sliding_mode", _sliding(n)) for n in TWO_LOOP},
+}
 #: The two-loop entry over the planner (``attitude_p:mpc``): about 1 ms per control step, flown
 #: only when named.
 ATTITUDE_PLANNER: str = _core.TWO_LOOP_NAMES[-1]

@@ -716,7 +716,7 @@ def _attitude_entries(a: argparse.Namespace) -> tuple[list[str], str, dict[str, 
             learned[path] = load(path)
         except (ValueError, OSError) as e:
             raise UsageError(f"--policy {path}: {e}") from None
-    if learned:
+    if learned or any(n in entries.ATTITUDE_LEARNED for n in controllers):
         import torch
 
         torch.set_num_threads(1)

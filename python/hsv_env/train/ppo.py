@@ -473,7 +473,7 @@ def _metadata(cfg: TrainConfig, model: Any, wall: float, physics: Any, pipeline:
             "python": platform.python_version(),
         },  # fmt: skip
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
-        "cpu": _cpu_model(),
+        "cpu": ev.cpu_model(),
         "command": run_command(sys.argv),
     }
 
@@ -550,10 +550,6 @@ def _run(
     return meta
 
 
-def _cpu_model() -> str:
-    return ev.cpu_model()
-
-
 def run_command(argv: list[str]) -> str:
     """The command line of a training run as a user types it: ``python -m hsv_env.train ARGS``
     when the module ran (not the absolute path of its ``__main__.py``), else ``argv`` as given."""
@@ -574,10 +570,14 @@ def median_seed(runs: list[str | Path]) -> tuple[Path, dict[str, Any]]:
     chosen = order[len(order) // 2]
     seed = {r: m["config"]["seed"] for r, m in metas.items()}
     episodes = metas[chosen]["validation"]["episodes"]
+    # the score's metric: rms_after_onset (°/s) on the rate task, angle_rms_after_onset (°) on
+    # the attitude task (docs/attitude.md)
+    metric = metas[chosen]["best"].get("score_metric", "rms_after_onset")
+    unit = "deg" if metric.startswith("angle_") else "deg_s"
     record = {
         "rule": f"the median of {len(runs)} seeds by validation score (best-checkpoint "
-        f"rms_after_onset, {episodes} validation episodes, seeds {VALIDATION_SEED_BASE}+), not the best",
-        "validation_score_rms_after_onset_deg_s": {f"seed {seed[r]}": round(score[r], 4) for r in metas},
+        f"{metric}, {episodes} validation episodes, seeds {VALIDATION_SEED_BASE}+), not the best",
+        f"validation_score_{metric}_{unit}": {f"seed {seed[r]}": round(score[r], 4) for r in metas},
         "shipped": f"seed {seed[chosen]}",
     }  # fmt: skip
     return chosen, record
