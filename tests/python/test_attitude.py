@@ -254,6 +254,40 @@ def test_bench_flies_an_attitude_suite(tmp_path):
     assert (out / "performance_profile.png").stat().st_size > 0
 
 
+def test_packaged_attitude_policies_are_entries_of_the_attitude_suites_only(tmp_path):
+    import json
+
+    from hsv_env import entries
+    from hsv_env.cli import bench
+    from hsv_env.policies import PACKAGED, metadata
+
+    # a packaged policy trained on the attitude task is an entry of the attitude suites (flown
+    # by default), never of the rate task's, and the rate task's learned entries are not flown
+    # on the attitude suites
+    att = {n for n in PACKAGED
+           if metadata(n)["policy"]["policy_config"]["env_kwargs"].get("task") == "attitude"}  # fmt: skip
+    assert att and set(entries.ATTITUDE_LEARNED) == att
+    assert not att & set(entries.LEARNED) and not att & set(entries.NAMES)
+    assert att <= set(entries.ATTITUDE_NAMES) and not set(entries.LEARNED) & set(
+        entries.ATTITUDE_NAMES
+    )
+    assert not att & set(entries.BASE_FREE)
+    suite = ev.select(ev.load_suite("attitude"), per_severity=1)
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(suite))
+    out = tmp_path / "out"
+    name = sorted(att)[0]
+    rc = bench.main(["--suite", str(path), "--controllers", name, "--out", str(out)])
+    assert rc == 0
+    rows = json.loads((out / "results.json").read_text())
+    flown = {r["controller"] for r in rows}
+    assert {entries.label(name), entries.label("attitude:tsmc")} <= flown, flown
+    # a rate-task policy is no entry of an attitude suite: a usage error (exit status 2)
+    assert (
+        bench.main(["--suite", str(path), "--controllers", "ppo_residual", "--out", str(out)]) == 2
+    )
+
+
 def test_the_planners_fly_the_angle_objective():
     # the oracle on an attitude env plans on its angles (its rollouts track the outer loop's
     # rate command from the true angles), and mpc flies under the proportional outer loop
