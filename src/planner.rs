@@ -49,6 +49,9 @@ pub const ORACLE_NAME: &str = "oracle";
 const DEG: f64 = std::f64::consts::PI / 180.0;
 /// Residuals per horizon step: rate error (3), effort (3), variation (3), envelope (3).
 const RESIDUALS_PER_STEP: usize = 12;
+/// Residuals per horizon step on the attitude task: those of the rate task, then the weighted
+/// angle error (3).
+const ANGLE_RESIDUALS_PER_STEP: usize = RESIDUALS_PER_STEP + 3;
 /// Factor on the frozen residuals of a rollout that left the envelope (per remaining step).
 pub const TERMINATION_WEIGHT: f64 = 10.0;
 /// Largest horizon (control steps).
@@ -73,8 +76,9 @@ impl Objective {
     }
 }
 
-/// The planner's settings (docs/benchmark.md §4).
+/// The planner's settings (docs/benchmark.md §4; a snapshot without a field reads its default).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct PlannerConfig {
     /// Move blocks: lengths (control steps) whose sum is the horizon H.
     pub blocks: Vec<usize>,
@@ -115,6 +119,32 @@ pub struct PlannerConfig {
     /// Dead band (°/s) of the tracking error past [`Self::tracking_horizon`]: there only the
     /// part of |e| beyond it costs, so the tail sees a diverging mode, not the fine tracking.
     pub tail_deadband_deg_s: f64,
+    /// Attitude task ([`Objective::Angles`]): gains k (1/s) per axis [α, β, μ] of the outer
+    /// loop whose rate command ω_cmd the rollouts track.
+    pub outer_gains: [f64; 3],
+    /// Attitude task: the largest |p|, |q|, |r| (°/s) that outer loop commands.
+    pub outer_rate_limit_deg_s: [f64; 3],
+    /// Attitude task: whether that loop inverts the kinematics of docs/model.md §6.3 at the
+    /// plant's true γ, q_w and r_w ([`HsvEnv::turn_rates`], privileged) or at zero.
+    pub turn_rates: bool,
+    /// Attitude task: weight of the weighted angle error |w ⊙ e|² (deg², w of
+    /// `crate::env::attitude::ANGLE_ERROR_WEIGHTS`) at each step of the rollout, beside the
+    /// rate command's tracking error.
+    pub angle_weight: f64,
+    /// Attitude task: the move blocks in the place of [`Self::blocks`] (empty: the same).
+    pub angle_blocks: Vec<usize>,
+    /// Attitude task: the bandwidth (1/s) of the rate feedback in the place of
+    /// [`Self::feedback_gain`]: the rollouts fly their plans around it, each a two-loop
+    /// controller on the true plant whose corrections the planner optimises.
+    pub angle_feedback_gain: f64,
+}
+
+fn default_outer_gains() -> [f64; 3] {
+    crate::env::attitude::PLANNER_OUTER_GAINS
+}
+
+fn default_outer_rate_limit() -> [f64; 3] {
+    crate::env::attitude::PLANNER_RATE_LIMIT_RAD_S.map(|v| v / DEG)
 }
 
 impl Default for PlannerConfig {
@@ -135,6 +165,12 @@ impl Default for PlannerConfig {
             feedback_gain: 0.0,
             feedforward: false,
             tail_deadband_deg_s: 0.0,
+            outer_gains: default_outer_gains(),
+            outer_rate_limit_deg_s: default_outer_rate_limit(),
+            turn_rates: true,
+            angle_weight: 4.0,
+            angle_blocks: vec![1, 2, 3, 5, 9, 20],
+            angle_feedback_gain: 10.0,
         }
     }
 }
@@ -147,7 +183,10 @@ impl PlannerConfig {
 
     /// The longest horizon (control steps) the planner may use.
     pub fn max_horizon(&self) -> usize {
-        self.horizon().max(self.stuck_blocks.iter().sum())
+        let angle: usize = self.angle_blocks.iter().sum();
+        self.horizon()
+            .max(self.stuck_blocks.iter().sum())
+            .max(angle)
     }
 
     /// Checks every field.
@@ -155,8 +194,11 @@ impl PlannerConfig {
         for (key, blocks) in [
             ("blocks", &self.blocks),
             ("stuck_blocks", &self.stuck_blocks),
+            ("angle_blocks", &self.angle_blocks),
         ] {
-            if blocks.is_empty() || blocks.contains(&0) || blocks.len() > MAX_HORIZON {
+            let empty_ok = key == "angle_blocks" && blocks.is_empty();
+            if !empty_ok && (blocks.is_empty() || blocks.contains(&0) || blocks.len() > MAX_HORIZON)
+            {
                 return Err(SimError::invalid(
                     key,
                     "expected a non-empty list of block lengths >= 1",
@@ -193,6 +235,8 @@ impl PlannerConfig {
             ("tail_weight", self.tail_weight),
             ("feedback_gain", self.feedback_gain),
             ("tail_deadband_deg_s", self.tail_deadband_deg_s),
+            ("angle_weight", self.angle_weight),
+            ("angle_feedback_gain", self.angle_feedback_gain),
         ];
         if !(self.weak_effectiveness.is_finite() && (0.0..=1.0).contains(&self.weak_effectiveness))
         {
@@ -211,6 +255,29 @@ impl PlannerConfig {
                     format!("expected a number in [0, 1e6], got {v}"),
                 ));
             }
+        }
+        if !self
+            .outer_gains
+            .iter()
+            .all(|v| v.is_finite() && (0.0..=50.0).contains(v))
+        {
+            return Err(SimError::invalid(
+                "outer_gains",
+                format!("expected 3 numbers in [0, 50], got {:?}", self.outer_gains),
+            ));
+        }
+        if !self
+            .outer_rate_limit_deg_s
+            .iter()
+            .all(|v| v.is_finite() && *v > 0.0 && *v <= 30.0)
+        {
+            return Err(SimError::invalid(
+                "outer_rate_limit_deg_s",
+                format!(
+                    "expected 3 numbers in (0, 30], got {:?}",
+                    self.outer_rate_limit_deg_s
+                ),
+            ));
         }
         Ok(())
     }
@@ -328,7 +395,12 @@ impl Planner {
         let total = self.gauss_newton(env, &feedback, reference, &chord, res[0].clone());
         let mut base = sequence_with(&base, &total, &block_of);
         self.steps += 1;
-        let first = feedback_action(&feedback, env, &base[0], reference.at(env, 0));
+        let first = feedback_action(
+            &feedback,
+            env,
+            &base[0],
+            reference.at(&AngleLoop::new(&self.config, env), env, 0),
+        );
         // Warm start: the plan shifted by one step, its last action held.
         base.remove(0);
         let last = *base.last().unwrap_or(&first);
@@ -348,6 +420,8 @@ impl Planner {
         let stuck = truth.stuck.iter().any(|&s| s) || weak;
         if stuck {
             self.config.stuck_blocks.clone()
+        } else if Objective::of(env) == Objective::Angles && !self.config.angle_blocks.is_empty() {
+            self.config.angle_blocks.clone()
         } else {
             self.config.blocks.clone()
         }
@@ -455,13 +529,17 @@ impl Planner {
             gain: Matrix3::zeros(),
             feedforward: Matrix3::zeros(),
         };
-        if self.config.feedback_gain == 0.0 && !self.config.feedforward {
-            return none; // the default: open-loop plans, nothing to evaluate
+        let k = match Objective::of(env) {
+            Objective::Rates => self.config.feedback_gain,
+            Objective::Angles => self.config.angle_feedback_gain,
+        };
+        if k == 0.0 && !self.config.feedforward {
+            return none; // the rate task's default: open-loop plans, nothing to evaluate
         }
         let (_, g) = env.simulator().nominal_model();
         match g.try_inverse() {
             Some(gi) if gi.iter().all(|v| v.is_finite()) => Feedback {
-                gain: gi * (self.config.feedback_gain / SURFACE_LIMIT_RAD),
+                gain: gi * (k / SURFACE_LIMIT_RAD),
                 feedforward: if self.config.feedforward {
                     gi / SURFACE_LIMIT_RAD
                 } else {
@@ -617,6 +695,51 @@ fn base_component(base: &[Vector3<f64>], block_of: &[usize], j: usize) -> f64 {
     base[t][j % 3]
 }
 
+/// The outer loop whose rate command the rollouts of one control step track on the attitude
+/// task: the proportional law of [`PlannerConfig::outer_gains`] on the true angles, angle error
+/// and reference rate, inverted through docs/model.md §6.3 at the γ, q_w and r_w of the plant
+/// at the step's start ([`HsvEnv::turn_rates`], privileged; held over the horizon) when
+/// [`PlannerConfig::turn_rates`], else at zero, clamped to
+/// [`PlannerConfig::outer_rate_limit_deg_s`].
+#[derive(Clone, Copy, Debug)]
+pub struct AngleLoop {
+    /// k (1/s) per axis [α, β, μ].
+    pub gains: [f64; 3],
+    /// The largest |p|, |q|, |r| (rad/s).
+    pub rate_limit_rad_s: [f64; 3],
+    /// γ, q_w and r_w of the inversion.
+    pub turn: crate::env::attitude::TurnRates,
+}
+
+impl AngleLoop {
+    /// The loop of `config` at the plant `env` (the turn rates are read only on the attitude
+    /// task with [`PlannerConfig::turn_rates`]).
+    pub fn new(config: &PlannerConfig, env: &HsvEnv) -> Self {
+        let turn = if config.turn_rates && Objective::of(env) == Objective::Angles {
+            env.turn_rates()
+        } else {
+            crate::env::attitude::TurnRates::default()
+        };
+        Self {
+            gains: config.outer_gains,
+            rate_limit_rad_s: config.outer_rate_limit_deg_s.map(|v| v * DEG),
+            turn,
+        }
+    }
+
+    /// ω_cmd (rad/s) at the state of `env` (the plant or a rollout's clone of it).
+    pub fn rate_command(&self, env: &HsvEnv) -> Vector3<f64> {
+        crate::env::attitude::outer_rate_command(
+            &env.angles(),
+            &env.angle_error(),
+            &env.angle_reference().1,
+            &self.gains,
+            &self.turn,
+            &self.rate_limit_rad_s,
+        )
+    }
+}
+
 /// Where a rollout takes its reference ω_ref(t) from.
 #[derive(Clone, Copy, Debug)]
 pub enum ReferenceSource {
@@ -631,20 +754,14 @@ pub enum ReferenceSource {
 }
 
 impl ReferenceSource {
-    /// (ω_ref, ω̇_ref) at the start of step j of the rollout (j = 0: now) of `env`.
-    fn at(&self, env: &HsvEnv, j: usize) -> (Vector3<f64>, Vector3<f64>) {
+    /// (ω_ref, ω̇_ref) at the start of step j of the rollout (j = 0: now) of `env`, with the
+    /// attitude task's outer loop `outer`.
+    fn at(&self, outer: &AngleLoop, env: &HsvEnv, j: usize) -> (Vector3<f64>, Vector3<f64>) {
         match self {
             Self::Plant => match Objective::of(env) {
                 Objective::Rates => (env.rate_ref(), env.rate_ref_derivative()),
                 // the attitude task: the rates a proportional outer loop commands
-                Objective::Angles => (
-                    crate::env::attitude::outer_rate_command(
-                        &env.angles(),
-                        &env.angle_error(),
-                        &env.angle_reference().1,
-                    ),
-                    Vector3::zeros(),
-                ),
+                Objective::Angles => (outer.rate_command(env), Vector3::zeros()),
             },
             Self::Extrapolated { value, rate } => {
                 (value + rate * (j as f64 * CONTROL_PERIOD_S), *rate)
@@ -654,12 +771,14 @@ impl ReferenceSource {
 }
 
 /// Flies every sequence of `seqs` (normalised feedforward actions ū, one per step) from a clone
-/// of `env`, all clones stepped together in the lanes, each with the feedback of `feedback`;
+/// of `env`, all clones stepped together in the lanes, each with the feedback of `feedback`
+/// (on the attitude task around the rate command of the [`AngleLoop`] of `config` at `env`);
 /// `visit(i, t, env_i, u, u_prev, air, ω_ref)` sees sequence i after its step t (u: the action
 /// flown, ω_ref: the reference at the end of the step). A clone stops after the step that
 /// ends its episode (envelope or time limit); the returned flags say which left the envelope
 /// and when.
 pub fn fly(
+    config: &PlannerConfig,
     env: &HsvEnv,
     feedback: &Feedback,
     reference: ReferenceSource,
@@ -676,6 +795,7 @@ pub fn fly(
 ) -> Vec<Option<(usize, bool)>> {
     let n = seqs.len();
     let h = seqs.first().map_or(0, Vec::len);
+    let outer = AngleLoop::new(config, env);
     let mut envs: Vec<HsvEnv> = (0..n).map(|_| env.clone()).collect();
     let mut ended: Vec<Option<(usize, bool)>> = vec![None; n];
     let mut jobs: Vec<LaneJob> = Vec::with_capacity(n);
@@ -691,7 +811,7 @@ pub fn fly(
             if ended[i].is_some() {
                 continue;
             }
-            let r = reference.at(&envs[i], t);
+            let r = reference.at(&outer, &envs[i], t);
             let a = feedback_action(feedback, &envs[i], &seqs[i][t], r);
             prev[i] = flown[i];
             flown[i] = a;
@@ -710,7 +830,7 @@ pub fn fly(
             let a = flown[i];
             let e = &mut envs[i];
             e.finish_plant_step(&[a.x, a.y, a.z], &out[k]);
-            let (r, _) = reference.at(e, t + 1);
+            let (r, _) = reference.at(&outer, e, t + 1);
             visit(i, t, e, &a, &prev[i], &out[k], &r);
             if e.termination().is_some() {
                 ended[i] = Some((t, true));
@@ -723,7 +843,7 @@ pub fn fly(
 }
 
 /// The residuals of each sequence of `seqs` flown from a clone of `env` (docs in the module),
-/// each of length H × 12.
+/// each of length H × 12 (H × 15 on the attitude task: the weighted angle error after them).
 pub fn rollout_residuals(
     config: &PlannerConfig,
     env: &HsvEnv,
@@ -733,7 +853,14 @@ pub fn rollout_residuals(
 ) -> Vec<Vec<f64>> {
     let n = seqs.len();
     let h = seqs.first().map_or(0, Vec::len);
-    let mut res = vec![vec![0.0; h * RESIDUALS_PER_STEP]; n];
+    let angles = Objective::of(env) == Objective::Angles;
+    let per = if angles {
+        ANGLE_RESIDUALS_PER_STEP
+    } else {
+        RESIDUALS_PER_STEP
+    };
+    let mut res = vec![vec![0.0; h * per]; n];
+    let wa = config.angle_weight.sqrt();
     let we = config.effort_weight.sqrt();
     let wv = config.variation_weight.sqrt();
     let wenv = config.envelope_weight.sqrt();
@@ -744,6 +871,7 @@ pub fn rollout_residuals(
     let rate_hi = RATE_MAX_RAD_S / DEG - margin;
     let tail = config.tail_weight.sqrt();
     let ended = fly(
+        config,
         env,
         feedback,
         reference,
@@ -756,7 +884,7 @@ pub fn rollout_residuals(
             };
             let w = e.rate() / DEG;
             let err = w - rref / DEG;
-            let r = &mut res[i][t * RESIDUALS_PER_STEP..(t + 1) * RESIDUALS_PER_STEP];
+            let r = &mut res[i][t * per..(t + 1) * per];
             let dead = |x: f64| x.signum() * (x.abs() - band).max(0.0);
             r[0] = wt * dead(err.x);
             r[1] = wt * dead(err.y);
@@ -770,6 +898,12 @@ pub fn rollout_residuals(
             r[9] = wenv * ((alpha - alpha_hi).max(0.0) + (alpha_lo - alpha).max(0.0));
             r[10] = wenv * (beta - beta_hi).max(0.0);
             r[11] = wenv * (w.abs().max() - rate_hi).max(0.0);
+            if angles {
+                let ea = crate::env::attitude::weighted(&e.angle_error()) / DEG;
+                for ax in 0..3 {
+                    r[RESIDUALS_PER_STEP + ax] = wt * wa * ea[ax];
+                }
+            }
             if !r.iter().all(|v| v.is_finite()) {
                 r.iter_mut().for_each(|v| *v = 1.0e3);
             }
@@ -778,11 +912,10 @@ pub fn rollout_residuals(
     // A rollout that left the envelope keeps paying its last residuals, weighted.
     for i in 0..n {
         if let Some((t_end, true)) = ended[i] {
-            let last =
-                res[i][t_end * RESIDUALS_PER_STEP..(t_end + 1) * RESIDUALS_PER_STEP].to_vec();
+            let last = res[i][t_end * per..(t_end + 1) * per].to_vec();
             for t in t_end + 1..h {
                 for (k, v) in last.iter().enumerate() {
-                    res[i][t * RESIDUALS_PER_STEP + k] = TERMINATION_WEIGHT * v;
+                    res[i][t * per + k] = TERMINATION_WEIGHT * v;
                 }
             }
         }

@@ -54,6 +54,7 @@ fn prediction_equals_the_plant_bit_for_bit() {
         .collect();
     let mut predicted = vec![Vec::new(); seqs.len()];
     fly(
+        &PlannerConfig::default(),
         &env,
         &no_feedback(),
         ReferenceSource::Plant,
@@ -84,6 +85,7 @@ fn one_step_prediction_of_the_chosen_action() {
     let mut predicted = None;
     let seq = vec![vec![Vector3::from(a)]];
     fly(
+        &PlannerConfig::default(),
         &env,
         &no_feedback(),
         ReferenceSource::Plant,
@@ -268,4 +270,100 @@ fn mpc_acts_on_the_observation_alone() {
     let mut bad = o;
     bad.air.airspeed_m_s = f64::NAN;
     assert_eq!(a.act(&bad), Vector3::zeros());
+}
+
+fn attitude_env(seed: u64, severity: Severity) -> HsvEnv {
+    let mut config = EnvConfig::default();
+    config.distribution.task = hsv_env::env::attitude::Task::Attitude;
+    let mut env = HsvEnv::new(config, seed).unwrap();
+    env.reset(&ScenarioOptions {
+        severity: Some(severity),
+        shift_onset_s: Some(0.05),
+        ..Default::default()
+    })
+    .unwrap();
+    // off the trim: rates, sideslip and bank moving
+    for k in 0..60 {
+        let s = (k as f64 * 0.2).sin();
+        env.step(&[0.03 * s, -0.02 + 0.02 * s, -0.02 * s]).unwrap();
+    }
+    env
+}
+
+/// The attitude oracle's rollouts track the exact inversion of docs/model.md §6.3 at the
+/// plant's TRUE flight-path angle and wind-frame turn rates (`HsvEnv::turn_rates`, privileged):
+/// its rate command is `invert_kinematics` of ẋ_ref − k e at them, and flying that command
+/// gives the plant the commanded α̇ and β̇ (its own ẋ, through the chain rule of the §6.3
+/// angles), where the inversion at q_w = r_w = γ = 0 of the old objective misses them.
+#[test]
+fn attitude_objective_inverts_the_kinematics_at_the_true_turn_rates() {
+    use hsv_env::controllers::invert_kinematics;
+    use hsv_env::physics::dynamics::{self, idx};
+    use hsv_env::planner::AngleLoop;
+    let config = PlannerConfig::default();
+    assert!(config.turn_rates);
+    for (seed, severity) in [
+        (1, Severity::Nominal),
+        (2, Severity::Moderate),
+        (3, Severity::Severe),
+    ] {
+        let env = attitude_env(seed, severity);
+        let outer = AngleLoop::new(&config, &env);
+        let t = env.turn_rates();
+        assert_eq!(outer.turn, t);
+        assert!(t.q_w.abs() > 1e-4 || t.r_w.abs() > 1e-4, "{t:?}");
+        let (ang, e, rr) = (env.angles(), env.angle_error(), env.angle_reference().1);
+        let des = Vector3::from_fn(|i, _| rr[i] - config.outer_gains[i] * e[i]);
+        let exact = invert_kinematics(ang.x, ang.y, ang.z, t.gamma, t.q_w, t.r_w, &des);
+        let cmd = outer.rate_command(&env);
+        for i in 0..3 {
+            let l = config.outer_rate_limit_deg_s[i].to_radians();
+            assert_eq!(
+                cmd[i].to_bits(),
+                exact[i].clamp(-l, l).to_bits(),
+                "axis {i}"
+            );
+        }
+        // the plant with ω = the command: its α̇ and β̇ are the commanded ones
+        let miss = |w: &Vector3<f64>| {
+            let mut probe = env.clone();
+            let mut x = *probe.simulator().state();
+            x.fixed_rows_mut::<3>(idx::OMEGA).copy_from(w);
+            probe.set_plant_state(x, env.action()).unwrap();
+            let dx = probe.simulator().derivative();
+            let r = dynamics::wind_axis_rates_chain_rule(probe.simulator().state(), &dx);
+            (r.alpha_dot - des.x).abs().max((r.beta_dot - des.y).abs())
+        };
+        let zero = invert_kinematics(ang.x, ang.y, ang.z, 0.0, 0.0, 0.0, &des);
+        let (m_true, m_zero) = (miss(&exact), miss(&zero));
+        println!("seed {seed}: miss true {m_true:.3e}, zero {m_zero:.3e}, {t:?}");
+        assert!(
+            m_true < 2e-5 && m_true < 0.05 * m_zero,
+            "{m_true} vs {m_zero}"
+        );
+    }
+}
+
+/// The attitude task's settings change nothing on the rate task: a planner with every one of
+/// them moved chooses the default planner's bits there.
+#[test]
+fn attitude_settings_leave_the_rate_task_alone() {
+    let mut env = env_with(9, ScenarioOptions::default());
+    let mut a = Planner::new(PlannerConfig::default()).unwrap();
+    let mut b = Planner::new(PlannerConfig {
+        outer_gains: [5.0, 1.0, 3.0],
+        outer_rate_limit_deg_s: [5.0, 5.0, 5.0],
+        turn_rates: false,
+        angle_weight: 100.0,
+        angle_blocks: vec![4, 4],
+        angle_feedback_gain: 0.0,
+        ..PlannerConfig::default()
+    })
+    .unwrap();
+    for _ in 0..25 {
+        let ua = a.act(&env);
+        assert_eq!(ua.map(f64::to_bits), b.act(&env).map(f64::to_bits));
+        env.step(&ua).unwrap();
+    }
+    assert_eq!(a.stats(), b.stats());
 }

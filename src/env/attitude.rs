@@ -325,24 +325,42 @@ pub fn invert_kinematics(
     Vector3::new(p_s * ca - r_s * sa, q, p_s * sa + r_s * ca)
 }
 
-/// Gains k (1/s) per axis [α, β, μ] of the proportional outer loop the planner's rollouts fly
-/// their plans around on the attitude task (`crate::planner`).
+/// Default gains k (1/s) per axis [α, β, μ] of the proportional outer loop whose rate command
+/// the planner's rollouts track on the attitude task (`crate::planner`, its `outer_gains`).
 pub const PLANNER_OUTER_GAINS: [f64; 3] = [2.0, 2.0, 1.5];
-/// Largest |p|, |q|, |r| (rad/s) that outer loop commands (15, 10, 10 °/s).
-pub const PLANNER_RATE_LIMIT_RAD_S: [f64; 3] = [15.0 * DEG, 10.0 * DEG, 10.0 * DEG];
+/// Default largest |p|, |q|, |r| (rad/s) that outer loop commands (20, 12, 12 °/s; the
+/// planner's `outer_rate_limit_deg_s`).
+pub const PLANNER_RATE_LIMIT_RAD_S: [f64; 3] = [20.0 * DEG, 12.0 * DEG, 12.0 * DEG];
 
-/// The rate command [p, q, r] (rad/s) of a proportional outer loop at the angles [α, β, μ]
-/// (rad) with angle error `error` (rad) and reference rate `ref_rate` (rad/s): the inversion
-/// of docs/model.md §6.3 of ẋ_ref − k e with q_w = r_w = 0 and γ = 0, clamped to
-/// [`PLANNER_RATE_LIMIT_RAD_S`].
+/// The flight-path angle γ and the wind-frame turn rates q_w, r_w of docs/model.md §6.3 (rad,
+/// rad/s) that an outer loop inverts the kinematics with.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TurnRates {
+    /// γ (rad).
+    pub gamma: f64,
+    /// q_w (rad/s).
+    pub q_w: f64,
+    /// r_w (rad/s).
+    pub r_w: f64,
+}
+
+/// The rate command [p, q, r] (rad/s) of a proportional outer loop with gains `gains` (1/s) at
+/// the angles [α, β, μ] (rad) with angle error `error` (rad) and reference rate `ref_rate`
+/// (rad/s): the inversion of docs/model.md §6.3 of ẋ_ref − k e at `turn` (γ, q_w, r_w; all
+/// zero: the kinematics of the body rates alone), clamped to ±`limit` (rad/s) per axis.
 pub fn outer_rate_command(
     angles: &Vector3<f64>,
     error: &Vector3<f64>,
     ref_rate: &Vector3<f64>,
+    gains: &[f64; 3],
+    turn: &TurnRates,
+    limit: &[f64; 3],
 ) -> Vector3<f64> {
-    let des = Vector3::from_fn(|i, _| ref_rate[i] - PLANNER_OUTER_GAINS[i] * error[i]);
-    let w = invert_kinematics(angles.x, angles.y, angles.z, 0.0, 0.0, 0.0, &des);
-    Vector3::from_fn(|i, _| w[i].clamp(-PLANNER_RATE_LIMIT_RAD_S[i], PLANNER_RATE_LIMIT_RAD_S[i]))
+    let des = Vector3::from_fn(|i, _| ref_rate[i] - gains[i] * error[i]);
+    let w = invert_kinematics(
+        angles.x, angles.y, angles.z, turn.gamma, turn.q_w, turn.r_w, &des,
+    );
+    Vector3::from_fn(|i, _| w[i].clamp(-limit[i], limit[i]))
 }
 
 /// Wraps an angle (rad) into (−π, π].

@@ -457,6 +457,28 @@ impl HsvEnv {
         Vector3::new(a.alpha_rad, a.beta_rad, self.snapshot.mu_rad)
     }
 
+    /// The plant's true flight-path angle γ and wind-frame turn rates q_w, r_w (docs/model.md
+    /// §6.3) at its current state: γ of the state, and the q_w, r_w for which §6.3's
+    /// α̇ = q − tanβ p_s − q_w/cosβ and β̇ = −r_s + r_w are the plant's own α̇ and β̇
+    /// (`dynamics::wind_axis_rates_chain_rule` of the true ẋ: the true forces, shift, model
+    /// errors and fault), q_w = cosβ (q − tanβ p_s − α̇), r_w = β̇ + r_s. Privileged: the
+    /// attitude oracle's kinematic inversion reads them (`crate::planner`).
+    pub fn turn_rates(&self) -> attitude::TurnRates {
+        use crate::physics::dynamics::{self, idx};
+        let x = self.sim.state();
+        let rates = dynamics::wind_axis_rates_chain_rule(x, &self.sim.derivative());
+        let (_, alpha, beta, _, gamma, _) = dynamics::wind_axis_angles(x);
+        let w = dynamics::block3(x, idx::OMEGA);
+        let (sa, ca) = alpha.sin_cos();
+        let p_s = w.x * ca + w.z * sa;
+        let r_s = -w.x * sa + w.z * ca;
+        attitude::TurnRates {
+            gamma,
+            q_w: beta.cos() * (w.y - beta.tan() * p_s - rates.alpha_dot),
+            r_w: rates.beta_dot + r_s,
+        }
+    }
+
     /// The true angle error [α − α_ref, β − β_ref, wrap(μ − μ_ref)] (rad) (the attitude task's
     /// metrics and reward).
     pub fn angle_error(&self) -> Vector3<f64> {

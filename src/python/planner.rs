@@ -9,12 +9,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 
-use super::convert::{guard_detached, integer, invalid, lock, real};
+use super::convert::{guard_detached, integer, invalid, lock, real, reals};
 use super::env::{PyEnv, PyEnvBatch};
 use crate::planner::{Planner, PlannerConfig, MAX_HORIZON};
 
 /// The keys of a planner configuration dict.
-pub const PLANNER_KEYS: [&str; 15] = [
+pub const PLANNER_KEYS: [&str; 21] = [
     "blocks",
     "stuck_blocks",
     "weak_effectiveness",
@@ -30,6 +30,12 @@ pub const PLANNER_KEYS: [&str; 15] = [
     "feedback_gain",
     "feedforward",
     "tail_deadband_deg_s",
+    "outer_gains",
+    "outer_rate_limit_deg_s",
+    "turn_rates",
+    "angle_weight",
+    "angle_blocks",
+    "angle_feedback_gain",
 ];
 
 /// A [`PlannerConfig`] from a dict of [`PLANNER_KEYS`] (missing keys keep their defaults).
@@ -67,11 +73,16 @@ fn planner_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig> 
             "tail_deadband_deg_s" => {
                 c.tail_deadband_deg_s = real("planner.tail_deadband_deg_s", &v)?
             }
-            "feedforward" => {
-                c.feedforward = v
-                    .cast::<pyo3::types::PyBool>()
-                    .map_err(|_| invalid("planner.feedforward", "expected a bool"))?
-                    .is_true()
+            "feedforward" => c.feedforward = boolean("planner.feedforward", &v)?,
+            "turn_rates" => c.turn_rates = boolean("planner.turn_rates", &v)?,
+            "angle_weight" => c.angle_weight = real("planner.angle_weight", &v)?,
+            "angle_feedback_gain" => {
+                c.angle_feedback_gain = real("planner.angle_feedback_gain", &v)?
+            }
+            "angle_blocks" => c.angle_blocks = angle_blocks(&v)?,
+            "outer_gains" => c.outer_gains = three("planner.outer_gains", &v)?,
+            "outer_rate_limit_deg_s" => {
+                c.outer_rate_limit_deg_s = three("planner.outer_rate_limit_deg_s", &v)?
             }
             _ => {
                 return Err(invalid(
@@ -84,6 +95,27 @@ fn planner_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig> 
     c.validate()
         .map_err(|e| invalid("planner", e.to_string()))?;
     Ok(c)
+}
+
+/// A bool.
+fn boolean(key: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
+    Ok(v.cast::<pyo3::types::PyBool>()
+        .map_err(|_| invalid(key, "expected a bool"))?
+        .is_true())
+}
+
+/// Three reals.
+fn three(key: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
+    let r = reals(key, v, Some(3))?;
+    Ok([r[0], r[1], r[2]])
+}
+
+/// The attitude task's blocks: empty (the blocks of `blocks`) or a list of block lengths.
+fn angle_blocks(v: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    match v.cast::<PyList>() {
+        Ok(l) if l.is_empty() => Ok(Vec::new()),
+        _ => blocks("planner.angle_blocks", v),
+    }
 }
 
 /// A list of block lengths in [1, `MAX_HORIZON`].
@@ -116,6 +148,12 @@ fn config_dict<'py>(py: Python<'py>, c: &PlannerConfig) -> PyResult<Bound<'py, P
     d.set_item("feedback_gain", c.feedback_gain)?;
     d.set_item("feedforward", c.feedforward)?;
     d.set_item("tail_deadband_deg_s", c.tail_deadband_deg_s)?;
+    d.set_item("outer_gains", c.outer_gains.to_vec())?;
+    d.set_item("outer_rate_limit_deg_s", c.outer_rate_limit_deg_s.to_vec())?;
+    d.set_item("turn_rates", c.turn_rates)?;
+    d.set_item("angle_weight", c.angle_weight)?;
+    d.set_item("angle_blocks", c.angle_blocks.clone())?;
+    d.set_item("angle_feedback_gain", c.angle_feedback_gain)?;
     Ok(d)
 }
 
