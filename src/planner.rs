@@ -25,11 +25,22 @@
 //! (warm start). Everything is deterministic: the same env gives the same action.
 //!
 //! On the attitude task (docs/attitude.md) the objective is that task's own, seen through the
-//! kinematics of docs/model.md §6.3 ([`Objective::Angles`]): ω_ref(t) is the rate command of a
-//! proportional outer loop, ω_cmd = M⁻¹(ẋ_ref − k e), from the true angles and the true
-//! future angle reference at each step of the rollout
-//! (`crate::env::attitude::outer_rate_command`), so that driving ω to it drives the angle
-//! errors e to zero at the rates k; the rest of J is unchanged.
+//! kinematics of docs/model.md §6.3 ([`Objective::Angles`], [`AngleLoop`]): ω_ref(t) is the rate
+//! command of a proportional outer loop, ω_cmd = M⁻¹(ẋ_ref − k e) clamped to
+//! [`PlannerConfig::outer_rate_limit_deg_s`], from the true angles and the true future angle
+//! reference at each step of the rollout, inverted at the plant's true γ, q_w and r_w
+//! ([`crate::env::HsvEnv::turn_rates`], read at the step's start and held over the horizon), so
+//! that driving ω to it drives the angle errors e to zero at the rates k; J gains the weighted
+//! angle error itself,
+//!
+//! ```text
+//! J_att(u) = J(u) + w_a Σ_t |w ⊙ e(t+1)|²   (deg, w = 1, 4, 0.25 for α, β, μ)
+//! ```
+//!
+//! over the horizon of [`PlannerConfig::angle_blocks`], and the plans are flown around the rate
+//! feedback of [`PlannerConfig::angle_feedback_gain`] (each rollout a two-loop controller on the
+//! true plant whose corrections the planner optimises). These settings are read on the
+//! attitude task only: the rate task's plans are those of the settings above, bit for bit.
 
 // Rollout loops index the sequences, the clones and their flags by the same step or rollout.
 #![allow(clippy::needless_range_loop)]
@@ -62,7 +73,7 @@ pub enum Objective {
     /// The rate reference ω_ref (the rate task's).
     Rates,
     /// The rate command of a proportional outer loop on the true angles and the true angle
-    /// reference (the attitude task's, `crate::env::attitude::outer_rate_command`).
+    /// reference ([`AngleLoop`]), and the weighted angle error itself (the attitude task's).
     Angles,
 }
 

@@ -133,11 +133,16 @@ for _n in TWO_LOOP:
         f"{_INNER_LABELS.get(_inner, _inner)} two-loop ({'TSM' if _law == 'attitude' else 'P'} outer)"
     )
 ATTITUDE_ENTRIES: dict[str, Entry] = {n: Entry(n, "sliding_mode", _sliding(n)) for n in TWO_LOOP}
-#: The two-loop entry over the planner (``attitude_p:mpc``): about 1 ms per control step, flown
-#: only when named.
+#: The two-loop entry over the planner (``attitude_p:mpc``: the planner on the nominal model under
+#: the proportional outer loop, docs/attitude.md).
 ATTITUDE_PLANNER: str = _core.TWO_LOOP_NAMES[-1]
-#: The attitude entries a bench flies by default (every two-loop entry but the planner's).
+#: The two-loop entries with a sliding-mode or INDI inner loop (every two-loop entry but the
+#: planner's): the candidates of the attitude suites' paired reference.
 ATTITUDE_NAMES: tuple[str, ...] = tuple(n for n in ATTITUDE_ENTRIES if n != ATTITUDE_PLANNER)
+#: The attitude entries a bench flies by default: the two-loop entries, the planner's, and the
+#: oracle floor (the planner on the true plant and the angle objective, listed, never ranked:
+#: the excess over it is the room left to win).
+ATTITUDE_DEFAULT: tuple[str, ...] = (*ATTITUDE_NAMES, ATTITUDE_PLANNER, ORACLE)
 
 
 def make(name: str, preset: str = "realistic", policy: str | None = None) -> Any:

@@ -44,8 +44,8 @@ pub const P_PREFIX: &str = "attitude_p:";
 /// The inner-loop rate controllers a two-loop controller wraps.
 pub const INNER_NAMES: [&str; 4] = ["tsmc", "tsmc_rbf", "tsmc_smdo", "indi"];
 /// The planner without privileges (`mpc`) under the proportional outer loop: it plans on the
-/// nominal model for the outer loop's rate command, the angle objective as the oracle's
-/// rollouts see it (`crate::planner`, [`crate::env::attitude::outer_rate_command`]).
+/// nominal model for the outer loop's rate command (the oracle's outer law, k = 2, 2, 1.5 1/s,
+/// inverted at the nominal forces and γ = 0, without the oracle's angle cost: `crate::planner`).
 pub const PLANNER_TWO_LOOP: &str = "attitude_p:mpc";
 /// Every two-loop controller: the terminal-sliding-mode law then the proportional law over
 /// each of [`INNER_NAMES`], then [`PLANNER_TWO_LOOP`].

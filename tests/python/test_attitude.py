@@ -286,3 +286,32 @@ def test_vector_infos_carry_the_angle_keys_of_the_single_env():
     rate = gym.make_vec("HSVCentroid-v0", num_envs=2, vectorization_mode="vector_entry_point")
     rate.reset(seed=11)
     assert "angle_error" not in rate.step(act)[4]
+
+
+def test_attitude_bench_flies_the_planners_by_default_and_fills_the_excess():
+    import argparse
+    import dataclasses
+
+    from hsv_env import entries
+    from hsv_env.cli import bench
+
+    a = argparse.Namespace(controllers=None, reference=entries.REFERENCE, policy=[])
+    names, reference, _ = bench._attitude_entries(a)
+    assert reference == "attitude:tsmc" and names[0] == reference
+    assert {"oracle", "attitude_p:mpc", *entries.ATTITUDE_NAMES} == set(names)
+    # the excess column of every entry is filled when the oracle is among them (its results
+    # stand in here: the two-loop entry's, each episode a tenth better)
+    from hsv_env import suites
+
+    suite = suites.build("attitude_tune", per_group=2)
+    res = {n: ev.run_suite(entries.make(n), suite) for n in ("attitude:tsmc", "attitude:indi")}
+    m = bench.ATTITUDE_METRIC
+    res["oracle"] = [dataclasses.replace(r, metrics={**r.metrics, m: 0.9 * r.metrics[m]})
+                     for r in res["attitude:indi"]]  # fmt: skip
+    rows = [ln for ln in bench.attitude_tables(res, reference, False).splitlines()
+            if ln.startswith("| INDI two-loop")]  # fmt: skip
+    assert len(rows) == 4 and all(not r.rstrip(" |").endswith("–") for r in rows), rows
+    without = bench.attitude_tables({k: v for k, v in res.items() if k != "oracle"}, reference,
+                                    False)  # fmt: skip
+    assert all(ln.rstrip(" |").endswith("–") for ln in without.splitlines()
+               if ln.startswith("| INDI two-loop"))  # fmt: skip

@@ -60,7 +60,7 @@ from .. import _core, entries, oracle_results
 from .. import evaluation as ev
 from ..analysis import figures
 from ..analysis import statistics as st
-from ..entries import ATTITUDE_NAMES, ATTITUDE_PLANNER, ATTITUDE_REFERENCE, LABELS, LEARNED
+from ..entries import ATTITUDE_NAMES, ATTITUDE_REFERENCE, LABELS, LEARNED
 from ..policies import POLICY_NAME, _files, load
 from ._common import (
     ArgumentParser,
@@ -610,10 +610,11 @@ def _main(argv: list[str] | None = None) -> int:
 # (250 episodes per severity) and ``--suite attitude_faults`` (250 per fault kind), flown on
 # HSVCentroidAttitude-v0.
 #
-# Every entry of ``hsv_env.entries.ATTITUDE_NAMES`` (the two-loop controllers) flies the
-# suite batched on the Rust vector env (``--controllers`` picks some; ``oracle``, the planner on
-# the angle objective, and ``attitude_p:mpc``, the planner on the nominal model under the
-# proportional outer loop, fly only when named: each costs about 1 ms per control step). The paired
+# Every entry of ``hsv_env.entries.ATTITUDE_DEFAULT`` flies the suite batched on the Rust
+# vector env (``--controllers`` picks some): the two-loop controllers, ``attitude_p:mpc`` (the
+# planner on the nominal model under the proportional outer loop) and ``oracle`` (the planner on
+# the true plant and the angle objective, the floor whose excess column the tables fill; the
+# two planners cost milliseconds per control step where a two-loop entry costs microseconds). The paired
 # tables are those of docs/benchmark.md §4 on ``angle_rms_after_onset`` (the weighted angle error
 # after the onset, degrees), against TSMC two-loop (``attitude:tsmc``) unless ``--reference``
 # names another two-loop entry: per severity on ``attitude``; on ``attitude_faults`` per fault
@@ -625,8 +626,8 @@ def _main(argv: list[str] | None = None) -> int:
 # ``--update-readme FILE`` pastes the paired tables between the ``bench-attitude`` (or
 # ``bench-attitude-faults``) markers of FILE.
 
-#: What the attitude suites may fly: the two-loop entries and the oracle (by name only).
-ATTITUDE_ALL_CONTROLLERS: tuple[str, ...] = (*ATTITUDE_NAMES, ATTITUDE_PLANNER, entries.ORACLE)
+#: What the attitude suites may fly, and fly by default: the two-loop entries and the oracle.
+ATTITUDE_ALL_CONTROLLERS: tuple[str, ...] = entries.ATTITUDE_DEFAULT
 #: The combined metric and its axes (docs/attitude.md).
 ATTITUDE_METRIC = "angle_rms_after_onset"
 ATTITUDE_AXES: tuple[str, ...] = tuple(f"{ATTITUDE_METRIC}_{a}" for a in ("alpha", "beta", "mu"))
@@ -703,7 +704,7 @@ def _attitude_entries(a: argparse.Namespace) -> tuple[list[str], str, dict[str, 
     controllers = (
         names(a.controllers, "--controllers", ATTITUDE_ALL_CONTROLLERS)
         if a.controllers
-        else list(ATTITUDE_NAMES)
+        else list(ATTITUDE_ALL_CONTROLLERS)
     )
     reference = ATTITUDE_REFERENCE if a.reference == entries.REFERENCE else a.reference
     if reference not in ATTITUDE_NAMES:

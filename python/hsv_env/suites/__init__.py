@@ -165,8 +165,8 @@ SUITES: Mapping[str, SuiteSpec] = {
 #: Names of the suites that ship with the package (test sets: never tuned on).
 SHIPPED: tuple[str, ...] = tuple(n for n, s in SUITES.items() if s.shipped)
 #: The shipped suites of the rate task, whose oracle results file ships beside them
-#: (``oracle_<name>.json``, docs/benchmark.md §4); the attitude suites have none: the oracle is
-#: no floor on that task yet (docs/attitude.md).
+#: (``oracle_<name>.json``, docs/benchmark.md §4); the attitude suites have none: their bench
+#: flies the oracle beside the other entries (docs/attitude.md).
 ORACLE_SUITES: tuple[str, ...] = tuple(n for n in SHIPPED if SUITES[n].env_id != ATTITUDE_ENV_ID)
 
 
