@@ -73,6 +73,7 @@ LABELS: dict[str, str] = {
     "ppo_residual_small": "PPO residual (small authority)",
     "ppo_residual_faults": "PPO residual (faults)", "student": "student (distilled oracle)",
     "attitude_residual": "PPO residual (INDI two-loop base)",
+    "attitude_student": "student (distilled attitude oracle)",
     "tsmc": "TSMC", "tsmc_rbf": "TSMC+RBFNN",
     "tsmc_rbf_fixed": "TSMC+RBF (fixed)", "tsmc_smdo": "TSMC+SMDO", "trim_hold": "trim hold",
     "indi": "INDI", "mpc": "MPC (nominal model)", "oracle": "oracle (planner, privileged)",

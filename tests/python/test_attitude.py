@@ -268,9 +268,8 @@ def test_packaged_attitude_policies_are_entries_of_the_attitude_suites_only(tmp_
            if metadata(n)["policy"]["policy_config"]["env_kwargs"].get("task") == "attitude"}  # fmt: skip
     assert att and set(entries.ATTITUDE_LEARNED) == att
     assert not att & set(entries.LEARNED) and not att & set(entries.NAMES)
-    assert att <= set(entries.ATTITUDE_NAMES) and not set(entries.LEARNED) & set(
-        entries.ATTITUDE_NAMES
-    )
+    default = set(entries.ATTITUDE_DEFAULT)
+    assert att <= default and not set(entries.LEARNED) & default
     assert not att & set(entries.BASE_FREE)
     suite = ev.select(ev.load_suite("attitude"), per_severity=1)
     path = tmp_path / "s.json"
@@ -332,7 +331,9 @@ def test_attitude_bench_flies_the_planners_by_default_and_fills_the_excess():
     a = argparse.Namespace(controllers=None, reference=entries.REFERENCE, policy=[])
     names, reference, _ = bench._attitude_entries(a)
     assert reference == "attitude:tsmc" and names[0] == reference
-    assert {"oracle", "attitude_p:mpc", *entries.ATTITUDE_NAMES} == set(names)
+    assert {"oracle", "attitude_p:mpc", *entries.ATTITUDE_NAMES, *entries.ATTITUDE_LEARNED} == set(
+        names
+    )
     # the excess column of every entry is filled when the oracle is among them (its results
     # stand in here: the two-loop entry's, each episode a tenth better)
     from hsv_env import suites

@@ -701,7 +701,7 @@ def attitude_tables(
 
 
 def _attitude_entries(a: argparse.Namespace) -> tuple[list[str], str, dict[str, Any]]:
-    """The two-loop entries an attitude suite flies (the reference first when not named), the
+    """The two-loop entries an attitude suite flies (the reference first), the
     reference, and the ``--policy`` policies (trained on the attitude task) by path."""
     controllers = (
         names(a.controllers, "--controllers", ATTITUDE_ALL_CONTROLLERS)
@@ -711,8 +711,7 @@ def _attitude_entries(a: argparse.Namespace) -> tuple[list[str], str, dict[str, 
     reference = ATTITUDE_REFERENCE if a.reference == entries.REFERENCE else a.reference
     if reference not in ATTITUDE_NAMES:
         raise UsageError(f"--reference: {reference!r} is not one of {', '.join(ATTITUDE_NAMES)}")
-    if reference not in controllers:
-        controllers.insert(0, reference)
+    controllers = [reference, *(c for c in controllers if c != reference)]  # the reference first
     learned: dict[str, Any] = {}
     for path in a.policy:  # a policy trained on the attitude task, an entry labelled by its path
         try:

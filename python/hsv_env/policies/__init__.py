@@ -52,6 +52,7 @@ PACKAGED: dict[str, str] = {
     "ppo_residual_faults": "ppo_residual_faults",
     "student": "student",
     "attitude_residual": "attitude_residual",
+    "attitude_student": "attitude_student",
 }
 #: packaged variants: name -> the stem of a sidecar ``<stem>.json`` in this package that flies a
 #: packaged policy's weights with its residual settings overridden (``{"policy": NAME,
