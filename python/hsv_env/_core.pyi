@@ -220,6 +220,7 @@ TWO_LOOP_NAMES: tuple[str, ...]
 ORACLE_NAME: str  # the planner with privileged information (the floor)
 TSMC_ORACLE_NAME: str  # TSMC on the true model
 PHYSICS_VERSION: int  # the docs/model.md version the core implements
+PLANNER_ATTITUDE_KEYS: tuple[str, ...]
 PLANNER_KEYS: tuple[str, ...]
 TRUTH_DIM: int
 TRUTH_FIELDS: tuple[str, ...]

@@ -190,19 +190,24 @@ def make(
 #: The planner settings that act only while a surface is faulty (the truth says it is stuck, or
 #: weaker than ``weak_effectiveness``): on a suite without faults they change no action.
 FAULT_SETTINGS = ("stuck_blocks", "weak_effectiveness")
+#: The planner settings read on the attitude task only (the core's): on a rate-task suite they
+#: change no action.
+ATTITUDE_SETTINGS: tuple[str, ...] = tuple(_core.PLANNER_ATTITUDE_KEYS)
 
 
 def acting_settings(settings: dict[str, Any], suite: dict[str, Any]) -> dict[str, Any]:
-    """The planner ``settings`` that act on ``suite``'s episodes: all of them, or, when no
-    episode has a fault, all but ``FAULT_SETTINGS`` (so that results flown before a change
-    of those still stand for a suite they cannot touch)."""
+    """The planner ``settings`` that act on ``suite``'s episodes: all of them but
+    ``ATTITUDE_SETTINGS`` on a rate-task suite, and but ``FAULT_SETTINGS`` too when no episode
+    has a fault (so that results flown before a change of those still stand for a suite they
+    cannot touch)."""
     faulty = any(
         (e.get("options", {}).get("fault") or {}).get("kind", "none") != "none"
         for e in suite["episodes"]
     )
-    return (
-        dict(settings) if faulty else {k: v for k, v in settings.items() if k not in FAULT_SETTINGS}
-    )
+    idle = () if suite.get("env_id") == rollout.ATTITUDE_ENV_ID else ATTITUDE_SETTINGS
+    if not faulty:
+        idle = (*idle, *FAULT_SETTINGS)
+    return {k: v for k, v in settings.items() if k not in idle}
 
 
 #: Seeds of the planner's tuning episodes: fault kind j, episode k uses seed
@@ -245,6 +250,6 @@ def compare_settings(suite: dict[str, Any], variants: list[dict[str, Any]]) -> l
 
 
 __all__ = [
-    "DEFAULT_CHUNK", "FAULT_SETTINGS", "FORMAT", "TUNING_SEED_BASE", "acting_settings", "compare_settings", "tuning_suite", "document", "episode_digest", "fly", "load", "make", "path_of",
+    "ATTITUDE_SETTINGS", "DEFAULT_CHUNK", "FAULT_SETTINGS", "FORMAT", "TUNING_SEED_BASE", "acting_settings", "compare_settings", "tuning_suite", "document", "episode_digest", "fly", "load", "make", "path_of",
     "read", "suite_digest",
 ]  # fmt: skip

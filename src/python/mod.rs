@@ -292,6 +292,10 @@ fn add_classes(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<planner::PyPlanner>()?;
     m.add("PLANNER_KEYS", PyTuple::new(py, planner::PLANNER_KEYS)?)?;
     m.add(
+        "PLANNER_ATTITUDE_KEYS",
+        PyTuple::new(py, planner::PLANNER_ATTITUDE_KEYS)?,
+    )?;
+    m.add(
         "CONTROLLER_NAMES",
         PyTuple::new(py, crate::controllers::CONTROLLER_NAMES)?,
     )?;

@@ -38,6 +38,17 @@ pub const PLANNER_KEYS: [&str; 21] = [
     "angle_feedback_gain",
 ];
 
+/// The keys of [`PLANNER_KEYS`] that the planner reads on the attitude task only
+/// (docs/attitude.md): on the rate task they change no action.
+pub const PLANNER_ATTITUDE_KEYS: [&str; 6] = [
+    "outer_gains",
+    "outer_rate_limit_deg_s",
+    "turn_rates",
+    "angle_weight",
+    "angle_blocks",
+    "angle_feedback_gain",
+];
+
 /// A [`PlannerConfig`] from a dict of [`PLANNER_KEYS`] (missing keys keep their defaults).
 fn planner_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig> {
     let mut c = PlannerConfig::default();
