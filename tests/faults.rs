@@ -7,7 +7,7 @@
 
 use hsv_env::aero::{self, AREA_M2, CHORD_M, SPAN_M};
 use hsv_env::dynamics::{self, idx};
-use hsv_env::env::scenario::{self, ScenarioDistribution, ScenarioOptions};
+use hsv_env::env::scenario::{self, FaultOptions, ScenarioDistribution, ScenarioOptions};
 use hsv_env::env::{EnvConfig, HsvEnv};
 use hsv_env::fault::{FaultKind, FaultSpec, Surface};
 use hsv_env::{SimConfig, Simulator};
@@ -379,17 +379,23 @@ fn default_distribution_draws_nothing_from_the_env_generator() {
 fn a_parameter_that_does_not_apply_is_accepted_at_its_default_only() {
     let mut env = HsvEnv::new(EnvConfig::default(), 1).unwrap();
     let ok = ScenarioOptions {
-        fault_kind: Some(FaultKind::Stuck),
-        fault_effectiveness: Some(1.0),
-        fault_rate_factor: Some(1.0),
-        fault_offset_deg: Some(2.0),
+        fault: FaultOptions {
+            kind: Some(FaultKind::Stuck),
+            effectiveness: Some(1.0),
+            rate_factor: Some(1.0),
+            offset_deg: Some(2.0),
+            ..Default::default()
+        },
         ..ScenarioOptions::default()
     };
     env.reset(&ok).unwrap();
     assert_eq!(env.scenario().fault.offset_deg, 2.0);
     let before = *env.scenario();
     let bad = ScenarioOptions {
-        fault_rate_factor: Some(0.5),
+        fault: FaultOptions {
+            rate_factor: Some(0.5),
+            ..ok.fault
+        },
         ..ok
     };
     let e = env.reset(&bad).unwrap_err().to_string();
@@ -481,8 +487,11 @@ fn the_faults_benchmark_draws_the_version_4_distribution() {
     // a stuck rudder stays available through the options
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
     let opts = ScenarioOptions {
-        fault_kind: Some(FaultKind::Stuck),
-        fault_surface: Some(Surface::Rudder),
+        fault: FaultOptions {
+            kind: Some(FaultKind::Stuck),
+            surface: Some(Surface::Rudder),
+            ..Default::default()
+        },
         ..ScenarioOptions::default()
     };
     let sc = scenario::resolve(&opts, &dist, &mut rng).unwrap();

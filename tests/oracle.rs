@@ -7,7 +7,7 @@
 use hsv_env::actuator;
 use hsv_env::controllers::{self, true_rate_model, PlantTruth, TRUTH_DIM};
 use hsv_env::dynamics::{self, idx};
-use hsv_env::env::scenario::{ScenarioOptions, Severity};
+use hsv_env::env::scenario::{FaultOptions, ScenarioOptions, Severity, ShiftOptions};
 use hsv_env::env::{EnvConfig, HsvEnv};
 use hsv_env::fault::{FaultKind, Surface};
 use hsv_env::observation::Observation;
@@ -24,7 +24,10 @@ fn flown_env_with(seed: u64, steps: usize, extra: ScenarioOptions) -> HsvEnv {
     let mut env = HsvEnv::new(EnvConfig::default(), seed).unwrap();
     env.reset(&ScenarioOptions {
         severity: Some(Severity::Severe),
-        shift_onset_s: Some(1.0),
+        shift: ShiftOptions {
+            onset_s: Some(1.0),
+            ..extra.shift
+        },
         ..extra
     })
     .unwrap();
@@ -73,10 +76,13 @@ fn oracle_model_equals_the_true_rate_dynamics_under_an_effectiveness_fault() {
             seed,
             250,
             ScenarioOptions {
-                fault_kind: Some(FaultKind::Effectiveness),
-                fault_surface: Some(surface),
-                fault_onset_s: Some(0.5),
-                fault_effectiveness: Some(lambda),
+                fault: FaultOptions {
+                    kind: Some(FaultKind::Effectiveness),
+                    surface: Some(surface),
+                    onset_s: Some(0.5),
+                    effectiveness: Some(lambda),
+                    ..Default::default()
+                },
                 ..Default::default()
             },
         );

@@ -4,7 +4,7 @@
 //! plant) flies from the observation alone.
 
 use hsv_env::controllers;
-use hsv_env::env::scenario::{ScenarioOptions, Severity};
+use hsv_env::env::scenario::{FaultOptions, ScenarioOptions, Severity, ShiftOptions};
 use hsv_env::env::{EnvConfig, HsvEnv};
 use hsv_env::fault::{FaultKind, Surface};
 use hsv_env::observation::Observation;
@@ -15,7 +15,10 @@ fn env_with(seed: u64, extra: ScenarioOptions) -> HsvEnv {
     let mut env = HsvEnv::new(EnvConfig::default(), seed).unwrap();
     env.reset(&ScenarioOptions {
         severity: Some(Severity::Severe),
-        shift_onset_s: Some(0.05),
+        shift: ShiftOptions {
+            onset_s: Some(0.05),
+            ..extra.shift
+        },
         ..extra
     })
     .unwrap();
@@ -38,10 +41,13 @@ fn prediction_equals_the_plant_bit_for_bit() {
         3,
         ScenarioOptions {
             delay_steps: Some(2),
-            fault_kind: Some(FaultKind::Effectiveness),
-            fault_surface: Some(Surface::LeftElevon),
-            fault_onset_s: Some(0.04),
-            fault_effectiveness: Some(0.4),
+            fault: FaultOptions {
+                kind: Some(FaultKind::Effectiveness),
+                surface: Some(Surface::LeftElevon),
+                onset_s: Some(0.04),
+                effectiveness: Some(0.4),
+                ..Default::default()
+            },
             ..Default::default()
         },
     );
@@ -164,11 +170,14 @@ fn floor_beats_the_best_baseline_with_a_delay() {
 #[test]
 fn flies_a_stuck_elevon() {
     let opts = ScenarioOptions {
-        fault_kind: Some(FaultKind::Stuck),
-        fault_surface: Some(Surface::RightElevon),
-        fault_onset_s: Some(0.1),
-        fault_offset_deg: Some(2.0),
         delay_steps: Some(1),
+        fault: FaultOptions {
+            kind: Some(FaultKind::Stuck),
+            surface: Some(Surface::RightElevon),
+            onset_s: Some(0.1),
+            offset_deg: Some(2.0),
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut env = env_with(13, opts);
@@ -191,10 +200,13 @@ fn a_weak_surface_gets_the_long_horizon_from_its_onset() {
     let long: usize = config.stuck_blocks.iter().sum();
     for (lambda, want) in [(0.4, long), (0.6, short)] {
         let opts = ScenarioOptions {
-            fault_kind: Some(FaultKind::Effectiveness),
-            fault_surface: Some(Surface::LeftElevon),
-            fault_onset_s: Some(0.05),
-            fault_effectiveness: Some(lambda),
+            fault: FaultOptions {
+                kind: Some(FaultKind::Effectiveness),
+                surface: Some(Surface::LeftElevon),
+                onset_s: Some(0.05),
+                effectiveness: Some(lambda),
+                ..Default::default()
+            },
             ..Default::default()
         };
         let mut env = env_with(21, opts);

@@ -8,7 +8,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use hsv_env::env::reference::ReferenceKind;
-use hsv_env::env::scenario::{ScenarioOptions, Severity};
+use hsv_env::env::scenario::{
+    InitialOptions, ReferenceOptions, ScenarioOptions, Severity, ShiftOptions, UncertaintyOptions,
+};
 use hsv_env::env::{EnvConfig, HsvEnv};
 use hsv_env::observation::{OBS_BOUND, OBS_DIM_PRIVILEGED};
 use hsv_env::shift::ShiftProfileKind;
@@ -149,17 +151,29 @@ fn options() -> impl Strategy<Value = ScenarioOptions> {
         .prop_map(
             |(sev, prof, vec, onset, ramp, f, rk, amp, rf, alt, aero, rho)| ScenarioOptions {
                 severity: sev,
-                shift_profile: prof,
-                shift_vector_m: vec,
-                shift_onset_s: onset,
-                shift_ramp_time_s: ramp,
-                shift_frequency_hz: f,
-                reference_kind: rk,
-                reference_amplitude_deg_s: amp,
-                reference_frequency_hz: rf,
-                initial_altitude_m: alt.map(|h| 33_000.0 + 1e4 * h),
-                aero_scale: aero,
-                density_scale: rho,
+                shift: ShiftOptions {
+                    profile: prof,
+                    vector_m: vec,
+                    onset_s: onset,
+                    ramp_time_s: ramp,
+                    frequency_hz: f,
+                    ..Default::default()
+                },
+                reference: ReferenceOptions {
+                    kind: rk,
+                    amplitude_deg_s: amp,
+                    frequency_hz: rf,
+                    ..Default::default()
+                },
+                initial: InitialOptions {
+                    altitude_m: alt.map(|h| 33_000.0 + 1e4 * h),
+                    ..Default::default()
+                },
+                uncertainty: UncertaintyOptions {
+                    aero_scale: aero,
+                    density_scale: rho,
+                    ..Default::default()
+                },
                 ..ScenarioOptions::default()
             },
         )

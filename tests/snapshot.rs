@@ -125,7 +125,7 @@ fn tampered_simulator_fields_are_refused() {
 
 /// An env with a fault past its onset and a delay line in use, stepped after truncation.
 fn faulted_env(kind: hsv_env::fault::FaultKind) -> HsvEnv {
-    use hsv_env::env::scenario::ScenarioOptions;
+    use hsv_env::env::scenario::{FaultOptions, ScenarioOptions};
     use hsv_env::fault::Surface;
     let config = EnvConfig {
         max_episode_steps: Some(15),
@@ -133,10 +133,13 @@ fn faulted_env(kind: hsv_env::fault::FaultKind) -> HsvEnv {
     };
     let mut env = HsvEnv::new(config, 3).unwrap();
     env.reset(&ScenarioOptions {
-        fault_kind: Some(kind),
-        fault_surface: Some(Surface::Rudder),
-        fault_onset_s: Some(0.1),
         delay_steps: Some(3),
+        fault: FaultOptions {
+            kind: Some(kind),
+            surface: Some(Surface::Rudder),
+            onset_s: Some(0.1),
+            ..Default::default()
+        },
         ..ScenarioOptions::default()
     })
     .unwrap();

@@ -9,8 +9,8 @@ from typing_extensions import Self
 OBS_DIM: int
 ENV_DEFAULTS: dict[str, Any]
 ENV_PARAMS: dict[str, tuple[str, str, str]]
-RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]]
-ATTITUDE_RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str, str]]]
+RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str]]]
+ATTITUDE_RESET_OPTIONS: dict[str, dict[str, tuple[str, str, str]]]
 TASKS: tuple[str, ...]
 ATTITUDE_KINDS: tuple[str, ...]
 ATTITUDE_EPISODE_STEPS: int

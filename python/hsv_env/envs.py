@@ -14,7 +14,6 @@ from . import _core
 from .config import ENV_DEFAULTS, arguments_doc
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
-from .options import flatten_reset_options, nest_scenario
 from .render import render_history
 
 #: The render history keeps at most this many info dicts (the last ones: ten default episodes).
@@ -161,9 +160,8 @@ class HSVCentroidEnv(gym.Env):
         self._check_open()
         if seed is not None:
             seed = int(_core.check_seed(seed))  # numpy integers too; checked before the core resets
-        obs, info = self._core.reset(seed, flatten_reset_options(options))
+        obs, info = self._core.reset(seed, options)
         super().reset(seed=seed)
-        info["scenario"] = nest_scenario(info["scenario"])
         self._reset_done = True
         if self.render_mode is not None:
             self._history = [info]
@@ -208,7 +206,7 @@ class HSVCentroidEnv(gym.Env):
     @property
     def scenario(self) -> dict[str, Any]:
         """The resolved scenario of the current episode (nested options)."""
-        return nest_scenario(self._core.scenario())
+        return self._core.scenario()
 
     def set_conditions(self, conditions: str | dict[str, Any]) -> None:
         """Sets the condition set of the later resets whose options name none: a name or a

@@ -57,7 +57,7 @@ from .envs import HSVCentroidEnv
 from .errors import InvalidInputError
 from .files import read_text
 from .observation import PREVIOUS_ACTION
-from .options import SEVERITIES, flatten_reset_options
+from .options import SEVERITIES
 from .suites import check_episodes, check_suite_name
 
 DT = _core.CONTROL_PERIOD_S
@@ -391,7 +391,7 @@ def run_batched(
         chunk = list(episodes[start : start + num_envs])
         n = len(chunk)
         batch = _core.EnvBatch(cfg, n, 0, steps)
-        obs = batch.reset_each([flatten_reset_options(ep["options"]) for ep in chunk])
+        obs = batch.reset_each([ep["options"] for ep in chunk])
         # a policy built with the env it flies (the oracle) is bound to this batch
         pol = _batched_policy(policy.for_env(batch) if hasattr(policy, "for_env") else policy, n)
         _reset(pol)

@@ -50,7 +50,6 @@ from . import _core
 from .config import ENV_DEFAULTS
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
-from .options import flatten_reset_options, nest_scenario
 
 TERMINATION_REASONS: tuple[str, ...] = tuple(_core.TERMINATION_REASONS)
 
@@ -161,23 +160,23 @@ class HSVVecEnv(VecEnv):
         return first
 
     def _pending_options(self, seeded: bool) -> dict[str, Any] | list[dict[str, Any]]:
-        """One flat dict for every sub-env, or a list of them (one per sub-env)."""
+        """One options dict for every sub-env, or a list of them (one per sub-env)."""
         opts = [o or {} for o in self._options]
         first = opts[0]
         if all(o == first for o in opts[1:]):
-            return flatten_reset_options(first)
+            return first
         if seeded or not hasattr(self._core, "reset_each"):
             raise InvalidInputError(
                 "options: different options per sub-env cannot be combined with a seed (or a "
                 "configuration change); pass one dict to set_options() or reset without seeding"
             )
-        return [flatten_reset_options(o) for o in opts]
+        return opts
 
     @staticmethod
-    def _reset_core(core: Any, seed: int | None, flat: Any) -> np.ndarray:
-        if isinstance(flat, list):
-            return core.reset_each(flat)
-        return core.reset(seed, flat)
+    def _reset_core(core: Any, seed: int | None, options: Any) -> np.ndarray:
+        if isinstance(options, list):
+            return core.reset_each(options)
+        return core.reset(seed, options)
 
     # -- VecEnv API --------------------------------------------------------------------------
     def _check_open(self) -> None:
@@ -197,7 +196,7 @@ class HSVVecEnv(VecEnv):
 
     def _reset(self) -> VecEnvObs:
         seed = self._pending_seed()
-        flat = self._pending_options(seeded=seed is not None or self._rebuild)
+        options = self._pending_options(seeded=seed is not None or self._rebuild)
         if self._rebuild:
             if seed is None:
                 seed = int(
@@ -207,13 +206,13 @@ class HSVVecEnv(VecEnv):
                     >> np.uint64(1)
                 )
             core = _core.EnvBatch(self._kwargs, self.num_envs, seed, self._max_steps, "SameStep")
-            obs = self._reset_core(core, seed, flat)
+            obs = self._reset_core(core, seed, options)
             self._core = core
             self._rebuild = False
             self._rebuilds += 1
             self._base_seed = seed
         else:
-            obs = self._reset_core(self._core, seed, flat)
+            obs = self._reset_core(self._core, seed, options)
             if seed is not None:
                 self._base_seed = seed
         self._ep_return[:] = 0.0
@@ -255,7 +254,7 @@ class HSVVecEnv(VecEnv):
                 if terminated[i] and codes is not None and codes[i] >= 0:
                     info["termination_reason"] = TERMINATION_REASONS[codes[i]]
                 infos[i] = info
-                self.reset_infos[i] = {"scenario": nest_scenario(self._core.scenario(int(i)))}
+                self.reset_infos[i] = {"scenario": self._core.scenario(int(i))}
             self._ep_return[dones] = 0.0
             self._ep_length[dones] = 0
         return obs, rewards, dones, infos
@@ -294,7 +293,7 @@ class HSVVecEnv(VecEnv):
         return out
 
     def _scenarios(self, indices: Iterable[int]) -> list[dict[str, Any]]:
-        return [nest_scenario(self._core.scenario(i)) for i in indices]
+        return [self._core.scenario(i) for i in indices]
 
     def _config_value(self, name: str) -> Any:
         if name == "max_episode_steps":

@@ -20,7 +20,6 @@ from gymnasium.vector.utils import batch_space
 from . import _core
 from .errors import InvalidInputError
 from .observation import OBS_BOUND
-from .options import flatten_reset_options, nest_scenario
 
 TERMINATION_REASONS: tuple[str, ...] = tuple(_core.TERMINATION_REASONS)
 #: ``TERMINATION_REASONS`` then ``None``, as an object array indexed by a termination code (−1: None).
@@ -105,14 +104,14 @@ class HSVCentroidVectorEnv(VectorEnv):
                 "HSVCentroidVectorEnv: the env is closed; create a new one"
             )
         s = _seed_arg(seed, self.num_envs)
-        obs = self._core.reset(s, flatten_reset_options(options))
+        obs = self._core.reset(s, options)
         if s is not None:
             self._np_random_seed = s
             self._np_random = np.random.default_rng(s)
         info = self._infos()
         scen = np.empty(self.num_envs, dtype=object)
         for i in range(self.num_envs):
-            scen[i] = nest_scenario(self._core.scenario(i))
+            scen[i] = self._core.scenario(i)
         info["scenario"] = scen
         info["_scenario"] = np.ones(self.num_envs, dtype=bool)
         return obs, info
@@ -150,7 +149,7 @@ class HSVCentroidVectorEnv(VectorEnv):
 
     def scenario(self, i: int) -> dict[str, Any]:
         """The resolved scenario of sub-env ``i`` (nested options)."""
-        return nest_scenario(self._core.scenario(i))
+        return self._core.scenario(i)
 
     def set_conditions(self, conditions: str | dict[str, Any]) -> None:
         """Sets the condition set of the later episodes (for a curriculum): a name or a custom

@@ -149,8 +149,9 @@ impl Default for AttitudeSpec {
     }
 }
 
-/// Explicit attitude reference options (`None`: draw it).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// Explicit attitude reference options, the attitude task's `reference` section (`None`: draw
+/// it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct AttitudeOptions {
     pub kind: Option<AttitudeKind>,
     /// (deg)

@@ -869,7 +869,10 @@ mod tests {
         };
         assert!(r.reset(&o).is_err());
         let o = ScenarioOptions {
-            reference_kind: Some(reference::ReferenceKind::Sine),
+            reference: scenario::ReferenceOptions {
+                kind: Some(reference::ReferenceKind::Sine),
+                ..Default::default()
+            },
             ..Default::default()
         };
         assert!(a.reset(&o).is_err());

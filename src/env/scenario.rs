@@ -26,7 +26,7 @@ use rand::{Rng, RngCore};
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::attitude::{self, AttitudeOptions, AttitudeSpec, Task};
+use super::attitude::{self, AttitudeSpec, Task};
 use super::conditions::{ConditionSet, Conditions, ConditionsSpec};
 use super::reference::{self, ReferenceKind, ReferenceSpec};
 use crate::error::SimError;
@@ -35,6 +35,10 @@ use crate::physics::fault::{self, FaultKind, FaultParam, FaultSpec, Surface};
 use crate::physics::shift::{ShiftProfileKind, ShiftSpec};
 use crate::sensors::Sensors;
 use crate::simulator::InitialCondition;
+
+mod options;
+
+pub use options::*;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -270,71 +274,6 @@ impl ScenarioDistribution {
     }
 }
 
-/// Explicit reset options; `None` means "draw it".
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ScenarioOptions {
-    pub severity: Option<Severity>,
-    pub shift_profile: Option<ShiftProfileKind>,
-    /// (m)
-    pub shift_vector_m: Option<[f64; 3]>,
-    /// (s)
-    pub shift_onset_s: Option<f64>,
-    /// (s)
-    pub shift_ramp_time_s: Option<f64>,
-    /// (Hz)
-    pub shift_frequency_hz: Option<f64>,
-    pub reference_kind: Option<ReferenceKind>,
-    /// (deg/s)
-    pub reference_amplitude_deg_s: Option<[f64; 3]>,
-    /// (Hz)
-    pub reference_frequency_hz: Option<[f64; 3]>,
-    /// (rad)
-    pub reference_phase_rad: Option<[f64; 3]>,
-    /// (m)
-    pub initial_altitude_m: Option<f64>,
-    /// (m/s)
-    pub initial_velocity_m_s: Option<f64>,
-    /// (deg)
-    pub initial_alpha_deg: Option<f64>,
-    /// (deg)
-    pub initial_beta_deg: Option<f64>,
-    /// (deg)
-    pub initial_bank_deg: Option<f64>,
-    /// Factors on [CL, CD, CY, Cl, Cm, Cn].
-    pub aero_scale: Option<[f64; 6]>,
-    pub density_scale: Option<f64>,
-    /// Seed of the episode's own generator (random shift jumps, sensor and observation noise).
-    pub episode_seed: Option<u64>,
-    /// The condition set of the episode (draws every value below that is not given).
-    pub conditions: Option<ConditionsSpec>,
-    /// σ of the rate-gyro noise (deg/s).
-    pub sensor_rate_noise_deg_s: Option<f64>,
-    /// Gyro bias per axis (deg/s).
-    pub sensor_rate_bias_deg_s: Option<[f64; 3]>,
-    /// σ of the α, β, μ noise (deg).
-    pub sensor_angle_noise_deg: Option<f64>,
-    /// σ of the airspeed noise (m/s).
-    pub sensor_airspeed_noise_m_s: Option<f64>,
-    /// σ of the altitude noise (m).
-    pub sensor_altitude_noise_m: Option<f64>,
-    /// The fault's kind (docs/model.md §7.1).
-    pub fault_kind: Option<FaultKind>,
-    /// The faulty surface.
-    pub fault_surface: Option<Surface>,
-    /// Fault onset t_f (s).
-    pub fault_onset_s: Option<f64>,
-    /// λ.
-    pub fault_effectiveness: Option<f64>,
-    /// Δ (deg).
-    pub fault_offset_deg: Option<f64>,
-    /// ρ.
-    pub fault_rate_factor: Option<f64>,
-    /// Transport delay (whole control steps).
-    pub delay_steps: Option<u32>,
-    /// The attitude reference (the attitude task only, `attitude.rs`).
-    pub attitude: AttitudeOptions,
-}
-
 /// A fully resolved scenario: replaying it gives the same episode.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Scenario {
@@ -376,61 +315,6 @@ impl Default for Scenario {
             fault: FaultSpec::none(),
             delay_steps: 0,
             attitude: None,
-        }
-    }
-}
-
-impl Scenario {
-    /// The options that replay this scenario exactly (on the attitude task its angle reference,
-    /// and no rate reference).
-    pub fn to_options(&self) -> ScenarioOptions {
-        let o = self.options_of_both();
-        match self.attitude {
-            None => o,
-            Some(_) => ScenarioOptions {
-                reference_kind: None,
-                reference_amplitude_deg_s: None,
-                reference_frequency_hz: None,
-                reference_phase_rad: None,
-                ..o
-            },
-        }
-    }
-
-    fn options_of_both(&self) -> ScenarioOptions {
-        ScenarioOptions {
-            severity: Some(self.severity),
-            shift_profile: Some(self.shift.kind),
-            shift_vector_m: Some(self.shift.vector_m.into()),
-            shift_onset_s: Some(self.shift.onset_s),
-            shift_ramp_time_s: Some(self.shift.ramp_time_s),
-            shift_frequency_hz: Some(self.shift.frequency_hz),
-            reference_kind: Some(self.reference.kind),
-            reference_amplitude_deg_s: Some(self.reference.amplitude_deg_s),
-            reference_frequency_hz: Some(self.reference.frequency_hz),
-            reference_phase_rad: Some(self.reference.phase_rad),
-            initial_altitude_m: Some(self.initial.altitude_m),
-            initial_velocity_m_s: Some(self.initial.airspeed_m_s),
-            initial_alpha_deg: Some(self.initial_angles_deg[0]),
-            initial_beta_deg: Some(self.initial_angles_deg[1]),
-            initial_bank_deg: Some(self.initial_angles_deg[2]),
-            aero_scale: Some(self.uncertainty.aero_scale),
-            density_scale: Some(self.uncertainty.density_scale),
-            episode_seed: Some(self.episode_seed),
-            conditions: Some(self.conditions),
-            sensor_rate_noise_deg_s: Some(self.sensors.rate_noise_deg_s),
-            sensor_rate_bias_deg_s: Some(self.sensors.rate_bias_deg_s),
-            sensor_angle_noise_deg: Some(self.sensors.angle_noise_deg),
-            sensor_airspeed_noise_m_s: Some(self.sensors.airspeed_noise_m_s),
-            sensor_altitude_noise_m: Some(self.sensors.altitude_noise_m),
-            fault_kind: Some(self.fault.kind),
-            fault_surface: Some(self.fault.surface),
-            fault_onset_s: Some(self.fault.onset_s),
-            fault_effectiveness: Some(self.fault.effectiveness),
-            fault_offset_deg: Some(self.fault.offset_deg),
-            fault_rate_factor: Some(self.fault.rate_factor),
-            delay_steps: Some(self.delay_steps),
-            attitude: self.attitude.map(|a| a.to_options()).unwrap_or_default(),
         }
     }
 }
@@ -541,18 +425,18 @@ fn resolve_shift<R: Rng + RngCore>(
     } else {
         drawn_kind
     };
-    let kind = opts.shift_profile.unwrap_or(default_kind);
+    let kind = opts.shift.profile.unwrap_or(default_kind);
     let vector = if kind == ShiftProfileKind::None {
-        opts.shift_vector_m.unwrap_or([0.0; 3])
+        opts.shift.vector_m.unwrap_or([0.0; 3])
     } else {
-        opts.shift_vector_m.unwrap_or(drawn_vec)
+        opts.shift.vector_m.unwrap_or(drawn_vec)
     };
     let shift = ShiftSpec {
         kind,
         vector_m: Vector3::from(vector),
-        onset_s: opts.shift_onset_s.unwrap_or(drawn_onset),
-        ramp_time_s: opts.shift_ramp_time_s.unwrap_or(drawn_ramp),
-        frequency_hz: opts.shift_frequency_hz.unwrap_or(drawn_freq),
+        onset_s: opts.shift.onset_s.unwrap_or(drawn_onset),
+        ramp_time_s: opts.shift.ramp_time_s.unwrap_or(drawn_ramp),
+        frequency_hz: opts.shift.frequency_hz.unwrap_or(drawn_freq),
     };
     shift.validate()?;
     Ok(shift)
@@ -567,12 +451,12 @@ fn resolve_reference<R: Rng + RngCore>(
 ) -> Result<ReferenceSpec, SimError> {
     let drawn_rkind = ReferenceKind::ALL[pick(rng, &dist.reference_weights)];
     let rkind = match dist.task {
-        Task::Rate => opts.reference_kind.unwrap_or(drawn_rkind),
+        Task::Rate => opts.reference.kind.unwrap_or(drawn_rkind),
         Task::Attitude => ReferenceKind::Zero,
     };
     let [f_lo, f_hi] = dist.reference_frequency_hz;
     let drawn_f: [f64; 3] = std::array::from_fn(|_| uniform(rng, f_lo, f_hi));
-    let frequency = opts.reference_frequency_hz.unwrap_or(drawn_f);
+    let frequency = opts.reference.frequency_hz.unwrap_or(drawn_f);
     let [a0, a1] = REFERENCE_AMPLITUDE_FRACTION;
     let fraction: [f64; 3] = std::array::from_fn(|_| uniform(rng, a0, a1));
     // **choice**: a drawn sine starts at ω_ref(0) = 0 (phase 0 or π, i.e. a random initial
@@ -597,9 +481,9 @@ fn resolve_reference<R: Rng + RngCore>(
     let reference = match dist.task {
         Task::Rate => ReferenceSpec {
             kind: rkind,
-            amplitude_deg_s: opts.reference_amplitude_deg_s.unwrap_or(drawn_amp),
+            amplitude_deg_s: opts.reference.amplitude_deg_s.unwrap_or(drawn_amp),
             frequency_hz: frequency,
-            phase_rad: opts.reference_phase_rad.unwrap_or(drawn_phase),
+            phase_rad: opts.reference.phase_rad.unwrap_or(drawn_phase),
         },
         Task::Attitude => ReferenceSpec::default(),
     };
@@ -633,16 +517,17 @@ fn resolve_conditions<R: Rng + RngCore>(
     // (version-1 stream positions: the episode seed follows; β0, μ0 and the biases after it)
     let drawn_seed = rng.next_u64();
     cond.draw_late(rng, &mut drawn);
-    let altitude_m = opts.initial_altitude_m.unwrap_or(drawn.altitude_m);
+    let altitude_m = opts.initial.altitude_m.unwrap_or(drawn.altitude_m);
     let angles_deg = [
-        opts.initial_alpha_deg.unwrap_or(drawn.alpha_deg),
-        opts.initial_beta_deg.unwrap_or(drawn.beta_deg),
-        opts.initial_bank_deg.unwrap_or(drawn.bank_deg),
+        opts.initial.alpha_deg.unwrap_or(drawn.alpha_deg),
+        opts.initial.beta_deg.unwrap_or(drawn.beta_deg),
+        opts.initial.bank_deg.unwrap_or(drawn.bank_deg),
     ];
     let initial = InitialCondition {
         altitude_m,
         airspeed_m_s: opts
-            .initial_velocity_m_s
+            .initial
+            .velocity_m_s
             .unwrap_or_else(|| drawn.airspeed_at(&cond.speed, altitude_m)),
         alpha_rad: angles_deg[0] * DEG,
         beta_rad: angles_deg[1] * DEG,
@@ -652,21 +537,30 @@ fn resolve_conditions<R: Rng + RngCore>(
     initial.validate()?;
     check_initial_in_envelope(&initial)?;
     let uncertainty = Uncertainty {
-        aero_scale: opts.aero_scale.unwrap_or(drawn.aero_scale),
-        density_scale: opts.density_scale.unwrap_or(drawn.density_scale),
+        aero_scale: opts.uncertainty.aero_scale.unwrap_or(drawn.aero_scale),
+        density_scale: opts
+            .uncertainty
+            .density_scale
+            .unwrap_or(drawn.density_scale),
     };
     let spec = cond.sensors;
     let sensors = Sensors {
         rate_noise_deg_s: opts
-            .sensor_rate_noise_deg_s
+            .sensors
+            .rate_noise_deg_s
             .unwrap_or(spec.rate_noise_deg_s),
-        rate_bias_deg_s: opts.sensor_rate_bias_deg_s.unwrap_or(drawn.rate_bias_deg_s),
-        angle_noise_deg: opts.sensor_angle_noise_deg.unwrap_or(spec.angle_noise_deg),
+        rate_bias_deg_s: opts
+            .sensors
+            .rate_bias_deg_s
+            .unwrap_or(drawn.rate_bias_deg_s),
+        angle_noise_deg: opts.sensors.angle_noise_deg.unwrap_or(spec.angle_noise_deg),
         airspeed_noise_m_s: opts
-            .sensor_airspeed_noise_m_s
+            .sensors
+            .airspeed_noise_m_s
             .unwrap_or(spec.airspeed_noise_m_s),
         altitude_noise_m: opts
-            .sensor_altitude_noise_m
+            .sensors
+            .altitude_noise_m
             .unwrap_or(spec.altitude_noise_m),
     };
     sensors.validate()?;
@@ -720,7 +614,8 @@ fn check_task_options(opts: &ScenarioOptions, task: Task) -> Result<(), SimError
         )),
         Task::Attitude
             if opts
-                .reference_kind
+                .reference
+                .kind
                 .is_some_and(|k| k != ReferenceKind::Zero) =>
         {
             Err(SimError::invalid(
@@ -746,7 +641,7 @@ fn resolve_fault(
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(episode_seed ^ FAULT_SEED_MIX);
     let b = FAULT_BOUNDS;
     let drawn_kind = FaultKind::ALL[pick(&mut rng, &dist.fault_weights)];
-    let kind = opts.fault_kind.unwrap_or(drawn_kind);
+    let kind = opts.fault.kind.unwrap_or(drawn_kind);
     let surface_weights = match kind {
         FaultKind::None => [1.0; 3],
         k => b.surface_weights[k as usize - 1],
@@ -761,14 +656,14 @@ fn resolve_fault(
     let drawn_delay = (d0 + (rng.random::<f64>() * span) as u32).min(d1);
     let raw = FaultSpec {
         kind,
-        surface: opts.fault_surface.unwrap_or(drawn_surface),
-        onset_s: opts.fault_onset_s.unwrap_or(drawn_onset),
-        effectiveness: opts.fault_effectiveness.unwrap_or(drawn_lambda),
-        offset_deg: opts.fault_offset_deg.unwrap_or(drawn_offset),
-        rate_factor: opts.fault_rate_factor.unwrap_or(drawn_rho),
+        surface: opts.fault.surface.unwrap_or(drawn_surface),
+        onset_s: opts.fault.onset_s.unwrap_or(drawn_onset),
+        effectiveness: opts.fault.effectiveness.unwrap_or(drawn_lambda),
+        offset_deg: opts.fault.offset_deg.unwrap_or(drawn_offset),
+        rate_factor: opts.fault.rate_factor.unwrap_or(drawn_rho),
     };
     raw.validate()?;
-    if let Some(kind) = opts.fault_kind {
+    if let Some(kind) = opts.fault.kind {
         check_fault_params(&given_fault_of(kind, opts))?;
     }
     let delay = opts.delay_steps.unwrap_or(drawn_delay);
@@ -782,11 +677,11 @@ fn given_fault_of(kind: FaultKind, opts: &ScenarioOptions) -> FaultSpec {
     let d = FaultSpec::none();
     FaultSpec {
         kind,
-        surface: opts.fault_surface.unwrap_or(d.surface),
-        onset_s: opts.fault_onset_s.unwrap_or(d.onset_s),
-        effectiveness: opts.fault_effectiveness.unwrap_or(d.effectiveness),
-        offset_deg: opts.fault_offset_deg.unwrap_or(d.offset_deg),
-        rate_factor: opts.fault_rate_factor.unwrap_or(d.rate_factor),
+        surface: opts.fault.surface.unwrap_or(d.surface),
+        onset_s: opts.fault.onset_s.unwrap_or(d.onset_s),
+        effectiveness: opts.fault.effectiveness.unwrap_or(d.effectiveness),
+        offset_deg: opts.fault.offset_deg.unwrap_or(d.offset_deg),
+        rate_factor: opts.fault.rate_factor.unwrap_or(d.rate_factor),
     }
 }
 
@@ -812,7 +707,7 @@ fn check_fault_params(given: &FaultSpec) -> Result<(), SimError> {
 /// at its default, checked as [`resolve`] checks an episode's (ranges, and no parameter that
 /// does not apply to the kind).
 pub fn given_fault(opts: &ScenarioOptions) -> Result<FaultSpec, SimError> {
-    let given = given_fault_of(opts.fault_kind.unwrap_or(FaultKind::None), opts);
+    let given = given_fault_of(opts.fault.kind.unwrap_or(FaultKind::None), opts);
     given.validate()?;
     check_fault_params(&given)?;
     Ok(given.normalized())

@@ -11,7 +11,7 @@ use std::sync::{Mutex, MutexGuard, TryLockError};
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString, PyTuple, PyType};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyMapping, PyString, PyTuple, PyType};
 
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyUntypedArray};
@@ -531,16 +531,37 @@ fn dict_key(name: &str, k: &Bound<'_, PyAny>) -> PyResult<String> {
 
 /// A dict argument, or an `InvalidInputError` naming `name`.
 pub fn dict_arg<'a, 'py>(name: &str, v: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyDict>> {
-    v.cast::<PyDict>().map_err(|_| {
-        invalid(
-            name,
-            format!(
-                "expected a dict, got {} {}",
-                type_name(v),
-                v.repr().map(|r| r.to_string()).unwrap_or_default()
-            ),
-        )
-    })
+    v.cast::<PyDict>().map_err(|_| not_a_dict(name, v))
+}
+
+/// The `InvalidInputError` of a value `v` of `name` that is no dict.
+fn not_a_dict(name: &str, v: &Bound<'_, PyAny>) -> PyErr {
+    invalid(
+        name,
+        format!(
+            "expected a dict, got {} {}",
+            type_name(v),
+            v.repr().map(|r| r.to_string()).unwrap_or_default()
+        ),
+    )
+}
+
+/// The (key, value) pairs of a dict or any other mapping, or an `InvalidInputError` naming
+/// `name`.
+pub fn mapping_items<'py>(
+    name: &str,
+    v: &Bound<'py, PyAny>,
+) -> PyResult<Vec<(Bound<'py, PyAny>, Bound<'py, PyAny>)>> {
+    if let Ok(d) = v.cast::<PyDict>() {
+        return Ok(d.iter().collect());
+    }
+    let Ok(m) = v.cast::<PyMapping>() else {
+        return Err(not_a_dict(name, v));
+    };
+    m.items()?
+        .iter()
+        .map(|kv| kv.extract::<(Bound<'py, PyAny>, Bound<'py, PyAny>)>())
+        .collect()
 }
 
 fn check_real_dtype(name: &str, arr: &Bound<'_, PyUntypedArray>) -> PyResult<()> {

@@ -1,6 +1,6 @@
 //! The private Python module `hsv_env._core` (PyO3). This folder is the only place that touches
-//! pyo3 and numpy; the public surface is the `hsv_env` Python package, which only nests and
-//! flattens option dicts: every value is validated here, once, through the tables of
+//! pyo3 and numpy; the public surface is the `hsv_env` Python package, which passes the nested
+//! option dicts through as they are: every value is validated here, once, through the tables of
 //! `crate::env::contract`, which this module also exports (`ENV_DEFAULTS`, `RESET_OPTIONS`,
 //! `SIMULATOR_PARAMS`, `SIMULATOR_DEFAULTS`, `CONDITION_FIELDS`, `CONDITION_SETS`,
 //! `OBSERVATION_LAYOUT`, the enum names and the
@@ -118,7 +118,7 @@ fn condition_tables<'py>(py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, Bound
     Ok((fields, sets))
 }
 
-/// `{section: {key: (flat key, kind, unit, doc)}}`, top-level keys under `""`, of `task`.
+/// `{section: {key: (kind, unit, doc)}}`, top-level keys under `""`, of `task`.
 fn reset_options<'py>(
     py: Python<'py>,
     task: crate::env::attitude::Task,
@@ -133,7 +133,7 @@ fn reset_options<'py>(
                 s
             }
         };
-        sec.set_item(o.key, (o.flat, o.kind.describe(), o.unit, o.doc))?;
+        sec.set_item(o.key, (o.kind.describe(), o.unit, o.doc))?;
     }
     Ok(d)
 }

@@ -191,7 +191,7 @@ def test_unpickled_env_core_must_match_its_keywords():
 
 
 def test_the_documented_initial_alpha_range_is_flyable():
-    doc = _core.RESET_OPTIONS["initial"]["alpha"][3]
+    doc = _core.RESET_OPTIONS["initial"]["alpha"][2]
     lo, hi = (float(x) for x in doc.split("[", 1)[1].split("]", 1)[0].split(","))
     env = hsv_env.HSVCentroidEnv()
     for alpha in (lo, hi):

@@ -1,6 +1,6 @@
 //! The public contract of HSVCentroid-v0, written once: every constructor keyword with its kind,
 //! unit and default (read from [`EnvConfig::default`]), every `reset(options=...)` key with its
-//! section, flat key and kind, the keys of the `Simulator`'s `config` and `initial` dicts
+//! (section, key) and kind, the keys of the `Simulator`'s `config` and `initial` dicts
 //! ([`SIMULATOR_CONFIG`], [`SIMULATOR_INITIAL`]), the enum names and the size and time bounds
 //! (docs/benchmark.md §1–§3). One file per table: `simulator_keys.rs`, `condition_fields.rs`,
 //! `env_params.rs`, `reset_options.rs`; this file holds the kinds and values that cross the seam.
@@ -388,18 +388,18 @@ mod tests {
         for r in reset_options_of(Task::Attitude) {
             (r.set)(&mut o, &(r.get)(&a));
         }
-        let mut want = a.to_options();
-        (
-            want.reference_kind,
-            want.reference_amplitude_deg_s,
-            want.reference_frequency_hz,
-            want.reference_phase_rad,
-        ) = (None, None, None, None);
-        assert_eq!(o, want);
-        let flats: Vec<&str> = RESET_OPTIONS.iter().map(|r| r.flat).collect();
-        let mut dedup = flats.clone();
-        dedup.sort();
-        dedup.dedup();
-        assert_eq!(dedup.len(), flats.len());
+        assert_eq!(o, a.to_options());
+        assert_eq!(a.to_options().reference, Default::default());
+        // (section, key) names one entry
+        for task in [Task::Rate, Task::Attitude] {
+            let keys: Vec<(&str, &str)> = reset_options_of(task)
+                .iter()
+                .map(|r| (r.section, r.key))
+                .collect();
+            let mut dedup = keys.clone();
+            dedup.sort();
+            dedup.dedup();
+            assert_eq!(dedup.len(), keys.len());
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! The arguments of `_core.Env` and `_core.EnvBatch`: the constructor keywords, the reset
 //! options and the condition sets, read through the contract's tables (`crate::env::contract`),
-//! and the resolved scenario as the flat dict of `info["scenario"]`.
+//! and the resolved scenario as the nested dict of `info["scenario"]` (the form that
+//! `reset(options=...)` takes back).
 
 use super::*;
 
@@ -50,20 +51,69 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     Ok(c)
 }
 
-/// Reads the flat reset options of `task` through [`contract::reset_options_of`].
+/// Reads the nested reset options of `task` (`{key: value, section: {key: value}}`) through
+/// [`contract::reset_options_of`]; a section given as `None` is left out, errors name
+/// `section.key`.
 pub fn scenario_options_of(d: Option<&Bound<'_, PyAny>>, task: Task) -> PyResult<ScenarioOptions> {
     let mut o = ScenarioOptions::default();
     let Some(d) = d.filter(|d| !d.is_none()) else {
         return Ok(o);
     };
-    for (k, v) in dict_arg("options", d)?.iter() {
+    for (k, v) in mapping_items("options", d)? {
         let key = key_str(&k)?;
-        let Some(opt) = contract::reset_option_of(task, &key) else {
+        if let Some(opt) = contract::reset_option_of(task, "", &key) {
+            set_reset_option(&mut o, opt, &v)?;
+        } else if contract::reset_sections().contains(&key.as_str()) {
+            read_section(&mut o, task, &key, &v)?;
+        } else {
             return Err(unknown_option(&key, task));
-        };
-        set_reset_option(&mut o, opt, &v)?;
+        }
     }
     Ok(o)
+}
+
+/// Reads the section `section` of the reset options (a dict of its keys, or `None`) into `o`.
+fn read_section(
+    o: &mut ScenarioOptions,
+    task: Task,
+    section: &str,
+    v: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    if v.is_none() {
+        return Ok(());
+    }
+    let Ok(items) = mapping_items(section, v) else {
+        return Err(invalid(
+            section,
+            format!(
+                "expected a dict with keys among {}",
+                section_keys(task, section).join(", ")
+            ),
+        ));
+    };
+    for (k, x) in items {
+        let key = key_str(&k)?;
+        let Some(opt) = contract::reset_option_of(task, section, &key) else {
+            return Err(invalid(
+                &format!("{section}.{key}"),
+                format!(
+                    "unknown key {key:?} of options[{section:?}]; valid: {}",
+                    section_keys(task, section).join(", ")
+                ),
+            ));
+        };
+        set_reset_option(o, opt, &x)?;
+    }
+    Ok(())
+}
+
+/// The keys of `section` (`""`: the top-level ones) of the reset options of `task`, in order.
+fn section_keys(task: Task, section: &str) -> Vec<&'static str> {
+    contract::reset_options_of(task)
+        .into_iter()
+        .filter(|o| o.section == section)
+        .map(|o| o.key)
+        .collect()
 }
 
 /// Converts `v` to the kind of the reset option `opt` and stores it in `o` (`None` keeps what
@@ -80,44 +130,18 @@ pub fn set_reset_option(
     Ok(())
 }
 
-pub(super) fn unknown_option(key: &str, task: Task) -> PyErr {
-    let sections = contract::reset_sections();
-    let keys_of = |sec: &str| -> Vec<&str> {
-        contract::reset_options_of(task)
-            .into_iter()
-            .filter(|o| o.section == sec)
-            .map(|o| o.key)
-            .collect()
-    };
-    if sections.contains(&key) {
-        return invalid(
-            key,
-            format!(
-                "expected a dict with keys among {}",
-                keys_of(key).join(", ")
-            ),
-        );
-    }
-    if let Some((sec, sub)) = key.split_once('.') {
-        if sections.contains(&sec) {
-            return invalid(
-                key,
-                format!(
-                    "unknown key {sub:?} of options[{sec:?}]; valid: {}",
-                    keys_of(sec).join(", ")
-                ),
-            );
-        }
-    }
-    let mut top = keys_of("");
-    top.extend(sections);
+/// The error of an unknown top-level key of the reset options.
+fn unknown_option(key: &str, task: Task) -> PyErr {
+    let mut top = section_keys(task, "");
+    top.extend(contract::reset_sections());
     invalid(
         key,
         format!("unknown option {key:?}; valid keys: {}", top.join(", ")),
     )
 }
 
-/// A resolved scenario as a flat dict (the Python layer nests it): the options of its task.
+/// A resolved scenario as the nested dict that `reset(options=...)` takes back: the options
+/// of its task, in the order of the contract's table.
 pub(super) fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let task = if s.attitude.is_some() {
@@ -126,7 +150,20 @@ pub(super) fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Boun
         Task::Rate
     };
     for o in contract::reset_options_of(task) {
-        d.set_item(o.flat, from_value(py, &(o.get)(s), false)?)?;
+        let v = from_value(py, &(o.get)(s), false)?;
+        if o.section.is_empty() {
+            d.set_item(o.key, v)?;
+            continue;
+        }
+        let section = match d.get_item(o.section)? {
+            Some(sec) => sec.cast_into::<PyDict>()?,
+            None => {
+                let sec = PyDict::new(py);
+                d.set_item(o.section, &sec)?;
+                sec
+            }
+        };
+        section.set_item(o.key, v)?;
     }
     Ok(d)
 }

@@ -103,7 +103,7 @@ impl PyEnvBatch {
             .name())
     }
 
-    /// Resets every sub-env (sub-env i seeded with seed + i) with the same flat options.
+    /// Resets every sub-env (sub-env i seeded with seed + i) with the same (nested) options.
     #[pyo3(signature = (seed=None, options=None))]
     fn reset<'py>(
         &self,
@@ -136,7 +136,7 @@ impl PyEnvBatch {
         }
     }
 
-    /// Resets sub-env i with the flat options `options[i]` (one dict per sub-env).
+    /// Resets sub-env i with the (nested) options `options[i]` (one dict per sub-env).
     fn reset_each<'py>(
         &self,
         py: Python<'py>,
@@ -255,7 +255,7 @@ impl PyEnvBatch {
         c.into_dict(py, masks)
     }
 
-    /// The resolved scenario of sub-env i (flat dict).
+    /// The resolved scenario of sub-env i (the nested dict of `info["scenario"]`).
     fn scenario<'py>(
         &self,
         py: Python<'py>,

@@ -13,8 +13,8 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBytes, PyDict, PyString};
 
 use super::convert::{
-    dict_arg, from_value, guard, guard_detached, integer, invalid, key_str, lock, matrix3,
-    to_value, vector3,
+    dict_arg, from_value, guard, guard_detached, integer, invalid, key_str, lock, mapping_items,
+    matrix3, to_value, vector3,
 };
 use crate::controllers::TRUTH_DIM;
 use crate::env::attitude::Task;
@@ -142,8 +142,8 @@ impl PyEnv {
         })
     }
 
-    /// Starts an episode: reseeds the generator if `seed` is given, resolves `options` (flat
-    /// dict) and returns (obs, info) with info = record + `scenario` (flat).
+    /// Starts an episode: reseeds the generator if `seed` is given, resolves `options` (the
+    /// nested dict) and returns (obs, info) with info = record + `scenario` (nested).
     #[pyo3(signature = (seed=None, options=None))]
     fn reset<'py>(
         &self,
@@ -224,7 +224,7 @@ impl PyEnv {
         Ok(PyArray1::from_slice(py, &st.obs[..st.dim]))
     }
 
-    /// The resolved scenario (flat dict).
+    /// The resolved scenario (the nested dict of `info["scenario"]`).
     fn scenario<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         scenario_dict(py, self.lock()?.env.scenario())
     }
