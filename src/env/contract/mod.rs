@@ -402,4 +402,93 @@ mod tests {
             assert_eq!(dedup.len(), keys.len());
         }
     }
+
+    /// The (section, field) of every leaf of `o` that is given (`None`-valued leaves left out
+    /// unless `all`), read off its serde form: top-level fields under `""`, a section struct's
+    /// under its field name (`attitude` for the attitude task's reference section). A section
+    /// is a field that is a map in the default options (a given value may be a map too: a
+    /// custom condition set).
+    fn option_leaves(o: &ScenarioOptions, all: bool) -> Vec<(String, String)> {
+        use ciborium::Value as V;
+        let text = |k: &V| k.as_text().expect("a field name").to_string();
+        let map = |o: &ScenarioOptions| match V::serialized(o).unwrap() {
+            V::Map(m) => m,
+            _ => panic!("ScenarioOptions serializes as a map"),
+        };
+        let sections: Vec<String> = map(&ScenarioOptions::default())
+            .iter()
+            .filter(|(_, v)| v.is_map())
+            .map(|(k, _)| text(k))
+            .collect();
+        let mut out = Vec::new();
+        for (k, v) in &map(o) {
+            match v.as_map() {
+                Some(fields) if sections.contains(&text(k)) => {
+                    for (f, x) in fields {
+                        if all || !x.is_null() {
+                            out.push((text(k), text(f)));
+                        }
+                    }
+                }
+                _ if all || !v.is_null() => out.push((String::new(), text(k))),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    /// A value of `kind` that its setter accepts.
+    fn sample(kind: &Kind) -> Value {
+        match kind {
+            Kind::Float => Value::Float(1.0),
+            Kind::Floats(n) => Value::Floats(vec![1.0; *n]),
+            Kind::Int { min, .. } => Value::Int(*min),
+            Kind::Choice(names) => Value::Str(names[0].into()),
+            Kind::Conditions => Value::Str(ConditionSet::NAMES[0].into()),
+            other => panic!("no reset option has the kind {other:?}: give it a sample here"),
+        }
+    }
+
+    /// Adding a reset option is one entry in the table: every field of every section struct
+    /// of [`ScenarioOptions`] has exactly one entry of [`RESET_OPTIONS`] or
+    /// [`ATTITUDE_REFERENCE_OPTIONS`] (in the section of that name) whose setter stores into it,
+    /// and every entry stores into exactly one field. A field without an entry (an option the
+    /// binding could not read) or an entry without its own field fails here.
+    #[test]
+    fn every_option_field_has_exactly_one_entry_and_every_entry_one_field() {
+        let fields = option_leaves(&ScenarioOptions::default(), true);
+        assert!(fields.len() >= 30, "{fields:?}");
+        let tables = [
+            (RESET_OPTIONS, None),
+            (ATTITUDE_REFERENCE_OPTIONS, Some("attitude")),
+        ];
+        let mut hit: Vec<(String, String)> = Vec::new();
+        for (table, struct_field) in tables {
+            for r in table {
+                let mut o = ScenarioOptions::default();
+                (r.set)(&mut o, &sample(&r.kind));
+                let set = option_leaves(&o, false);
+                assert_eq!(set.len(), 1, "{} stores into {set:?}", r.display());
+                let (section, field) = set[0].clone();
+                assert_eq!(
+                    section,
+                    struct_field.unwrap_or(r.section),
+                    "{} stores into {section}.{field}",
+                    r.display()
+                );
+                assert!(
+                    !hit.contains(&set[0]),
+                    "{section}.{field} has a second entry, {}",
+                    r.display()
+                );
+                hit.push(set[0].clone());
+            }
+        }
+        let missing: Vec<_> = fields.iter().filter(|f| !hit.contains(f)).collect();
+        assert!(
+            missing.is_empty(),
+            "fields without a reset option: {missing:?}"
+        );
+        assert_eq!(hit.len(), fields.len());
+    }
 }
