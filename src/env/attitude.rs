@@ -61,6 +61,33 @@ pub const ATTITUDE_SEED_MIX: u64 = 0xBB67_AE85_84CA_A73B;
 /// Default weights of the reference kinds [step, sine, hold].
 pub const KIND_WEIGHTS: [f64; 3] = [0.45, 0.35, 0.2];
 
+/// Draw ranges of the attitude reference (every value U(low, high) of its range, the
+/// amplitudes and the levels with a random sign).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttitudeDraws {
+    /// |ΔA| as a fraction of the cap ([`AMPLITUDE_CAPS_DEG`]).
+    pub amplitude_fraction: [f64; 2],
+    /// The first step time t_1 (s).
+    pub first_step_s: [f64; 2],
+    /// The gap between two steps (s).
+    pub step_gap_s: [f64; 2],
+    /// |l| of a step's level.
+    pub level: [f64; 2],
+    /// The sine frequency (Hz).
+    pub frequency_hz: [f64; 2],
+}
+
+/// The draws of the attitude task (docs/attitude.md): amplitudes 30–100 % of the cap, one to
+/// [`MAX_STEPS`] steps, the first at U[1, 6] s, then gaps of U[3, 6] s, levels ±U[0.5, 1], sine
+/// frequencies over [`FREQUENCY_RANGE_HZ`].
+pub const ATTITUDE_DRAWS: AttitudeDraws = AttitudeDraws {
+    amplitude_fraction: [0.3, 1.0],
+    first_step_s: [1.0, 6.0],
+    step_gap_s: [3.0, 6.0],
+    level: [0.5, 1.0],
+    frequency_hz: FREQUENCY_RANGE_HZ,
+};
+
 /// Which task an env flies: body rates (HSVCentroid-v0) or aerodynamic angles
 /// (HSVCentroidAttitude-v0).
 #[derive(
@@ -396,27 +423,30 @@ pub fn resolve(
         x -= w;
     }
     let kind = opts.kind.unwrap_or(drawn_kind);
-    // amplitudes: a random sign, 30–100 % of the cap
+    let d = ATTITUDE_DRAWS;
+    let [a0, a1] = d.amplitude_fraction;
+    // amplitudes: a random sign, a fraction of the cap
     let mut amp: [f64; 3] = std::array::from_fn(|i| {
         let s = if rng.random::<f64>() < 0.5 { -1.0 } else { 1.0 };
-        s * uniform(&mut rng, 0.3, 1.0) * AMPLITUDE_CAPS_DEG[i]
+        s * uniform(&mut rng, a0, a1) * AMPLITUDE_CAPS_DEG[i]
     });
-    // steps: a count of one to three, the first at U[1, 6] s, then gaps of U[3, 6] s
-    let count = 1 + ((rng.random::<f64>() * 3.0) as usize).min(2);
-    let t1 = uniform(&mut rng, 1.0, 6.0);
-    let t2 = t1 + uniform(&mut rng, 3.0, 6.0);
-    let t3 = t2 + uniform(&mut rng, 3.0, 6.0);
+    // steps: a count of one to MAX_STEPS, the first step time, then the gaps
+    let count = 1 + ((rng.random::<f64>() * MAX_STEPS as f64) as usize).min(MAX_STEPS - 1);
+    let [g0, g1] = d.step_gap_s;
+    let t1 = uniform(&mut rng, d.first_step_s[0], d.first_step_s[1]);
+    let t2 = t1 + uniform(&mut rng, g0, g1);
+    let t3 = t2 + uniform(&mut rng, g0, g1);
     let mut levels = [0.0; 3];
     for (j, l) in levels.iter_mut().enumerate() {
         let s = if rng.random::<f64>() < 0.5 { -1.0 } else { 1.0 };
-        let drawn = s * uniform(&mut rng, 0.5, 1.0);
+        let drawn = s * uniform(&mut rng, d.level[0], d.level[1]);
         *l = if j < count { drawn } else { f64::NAN };
     }
     for j in count..MAX_STEPS {
         levels[j] = levels[j - 1];
     }
     let freq: [f64; 3] =
-        std::array::from_fn(|_| uniform(&mut rng, FREQUENCY_RANGE_HZ[0], FREQUENCY_RANGE_HZ[1]));
+        std::array::from_fn(|_| uniform(&mut rng, d.frequency_hz[0], d.frequency_hz[1]));
     if kind == AttitudeKind::Hold {
         amp = [0.0; 3];
     }

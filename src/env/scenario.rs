@@ -10,7 +10,11 @@
 //! Each shift component is uniform within its bound; onset t0 ∈ U[1, 6] s, ramp time ∈ U[0.5, 3] s,
 //! sine (and `random` jump) frequency ∈ U[0.1, 1] Hz. Every option that a caller leaves out is drawn
 //! from the episode generator, in a fixed order, so that a scenario is a pure function of the
-//! generator state and the explicit options.
+//! generator state and the explicit options. The ranges are data, one table per section that
+//! its resolver reads: [`SHIFT_DRAWS`], [`REFERENCE_DRAWS`] (with the distribution's own),
+//! the condition set's ([`Conditions`]), [`FAULT_BOUNDS`] and the attitude reference's
+//! ([`attitude::ATTITUDE_DRAWS`]). The explicit options are a partial scenario, one struct per
+//! section (`scenario/options.rs`).
 //!
 //! Actuator faults and the transport delay (docs/benchmark.md §3.2, docs/model.md §7.1) are drawn
 //! from a generator of their own, seeded from the episode seed (`episode_seed ^`
@@ -73,14 +77,9 @@ impl Severity {
         crate::error::parse_named("severity", "severity", name, &Self::ALL, Self::name)
     }
 
-    /// Bounds [|Δx|, |Δy|, |Δz|] of the shift (m).
+    /// Bounds [|Δx|, |Δy|, |Δz|] of the shift (m) ([`ShiftDraws::vector_bounds_m`]).
     pub fn shift_bounds_m(self) -> [f64; 3] {
-        match self {
-            Severity::Nominal => [0.0, 0.0, 0.0],
-            Severity::Mild => [0.3, 0.05, 0.05],
-            Severity::Moderate => [0.6, 0.15, 0.15],
-            Severity::Severe => [1.0, 0.3, 0.3],
-        }
+        SHIFT_DRAWS.vector_bounds_m[self as usize]
     }
 }
 
@@ -184,6 +183,54 @@ pub const FAULT_BOUNDS: FaultBounds = FaultBounds {
     effectiveness: [0.3, 0.8],
     offset_deg: [-3.0, 3.0],
     rate_factor: [0.2, 0.5],
+};
+
+/// Draw ranges of the `shift` section (docs/benchmark.md §3): every value is U(low, high) of
+/// its range, the vector's components U[−b, b] of the severity's bounds b.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShiftDraws {
+    /// Bounds b = [|Δx|, |Δy|, |Δz|] (m) per severity, in the order of [`Severity::ALL`].
+    pub vector_bounds_m: [[f64; 3]; 4],
+    /// Onset t0 (s).
+    pub onset_s: [f64; 2],
+    /// Ramp time (s).
+    pub ramp_time_s: [f64; 2],
+    /// Sine frequency and mean jump rate of `random` (Hz).
+    pub frequency_hz: [f64; 2],
+    /// The profiles that `profile_weights` weigh, in order.
+    pub profiles: [ShiftProfileKind; 4],
+}
+
+/// The shift draws of the benchmark (the table of the module doc).
+pub const SHIFT_DRAWS: ShiftDraws = ShiftDraws {
+    vector_bounds_m: [
+        [0.0, 0.0, 0.0],
+        [0.3, 0.05, 0.05],
+        [0.6, 0.15, 0.15],
+        [1.0, 0.3, 0.3],
+    ],
+    onset_s: [1.0, 6.0],
+    ramp_time_s: [0.5, 3.0],
+    frequency_hz: [0.1, 1.0],
+    profiles: [
+        ShiftProfileKind::Step,
+        ShiftProfileKind::Ramp,
+        ShiftProfileKind::Sine,
+        ShiftProfileKind::Random,
+    ],
+};
+
+/// Draw ranges of the rate task's `reference` section (docs/benchmark.md §1) beside those of
+/// the distribution (`reference_amplitude_deg_s`, `reference_frequency_hz`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceDraws {
+    /// U range of a drawn amplitude, as a fraction of the distribution's (capped) one.
+    pub amplitude_fraction: [f64; 2],
+}
+
+/// The reference draws of the benchmark.
+pub const REFERENCE_DRAWS: ReferenceDraws = ReferenceDraws {
+    amplitude_fraction: [0.3, 1.0],
 };
 
 /// Mixed into the episode seed for the generator of the fault and the delay.
@@ -335,24 +382,6 @@ fn pick<R: Rng>(rng: &mut R, weights: &[f64]) -> usize {
     weights.iter().rposition(|w| *w > 0.0).unwrap_or(0)
 }
 
-/// The shift draws of the benchmark (docs/benchmark.md §3): U ranges (low, high) of the onset
-/// (s), the ramp time (s) and the sine frequency (Hz); the vector is U[−b, b] of the severity's
-/// bounds b.
-pub const SHIFT_ONSET_RANGE_S: [f64; 2] = [1.0, 6.0];
-/// See [`SHIFT_ONSET_RANGE_S`].
-pub const SHIFT_RAMP_RANGE_S: [f64; 2] = [0.5, 3.0];
-/// See [`SHIFT_ONSET_RANGE_S`].
-pub const SHIFT_FREQUENCY_RANGE_HZ: [f64; 2] = [0.1, 1.0];
-/// The shift profiles that `profile_weights` weigh, in order.
-pub const DRAWN_SHIFT_PROFILES: [ShiftProfileKind; 4] = [
-    ShiftProfileKind::Step,
-    ShiftProfileKind::Ramp,
-    ShiftProfileKind::Sine,
-    ShiftProfileKind::Random,
-];
-/// U range of a drawn reference amplitude, as a fraction of the distribution's (capped) one.
-pub const REFERENCE_AMPLITUDE_FRACTION: [f64; 2] = [0.3, 1.0];
-
 /// Resolves `opts` against `dist`, drawing every missing value from `rng` in a fixed order (every
 /// draw is made whether or not the option is given, so that the stream does not depend on which
 /// options were given), section by section: severity, shift, reference, conditions (with the
@@ -404,21 +433,22 @@ fn resolve_severity<R: Rng + RngCore>(
 }
 
 /// The shift of the episode (docs/benchmark.md §3): none at the nominal severity, else a drawn
-/// profile with a vector within the severity's bounds and the ranges above.
+/// profile with a vector within the severity's bounds and the ranges of [`SHIFT_DRAWS`].
 fn resolve_shift<R: Rng + RngCore>(
     opts: &ScenarioOptions,
     dist: &ScenarioDistribution,
     severity: Severity,
     rng: &mut R,
 ) -> Result<ShiftSpec, SimError> {
-    let drawn_kind = DRAWN_SHIFT_PROFILES[pick(rng, &dist.profile_weights)];
+    let d = SHIFT_DRAWS;
+    let drawn_kind = d.profiles[pick(rng, &dist.profile_weights)];
     let bounds = severity.shift_bounds_m();
     let drawn_vec: [f64; 3] = std::array::from_fn(|i| uniform(rng, -bounds[i], bounds[i]));
-    let [o0, o1] = SHIFT_ONSET_RANGE_S;
+    let [o0, o1] = d.onset_s;
     let drawn_onset = uniform(rng, o0, o1);
-    let [r0, r1] = SHIFT_RAMP_RANGE_S;
+    let [r0, r1] = d.ramp_time_s;
     let drawn_ramp = uniform(rng, r0, r1);
-    let [f0, f1] = SHIFT_FREQUENCY_RANGE_HZ;
+    let [f0, f1] = d.frequency_hz;
     let drawn_freq = uniform(rng, f0, f1);
     let default_kind = if severity == Severity::Nominal {
         ShiftProfileKind::None
@@ -457,7 +487,7 @@ fn resolve_reference<R: Rng + RngCore>(
     let [f_lo, f_hi] = dist.reference_frequency_hz;
     let drawn_f: [f64; 3] = std::array::from_fn(|_| uniform(rng, f_lo, f_hi));
     let frequency = opts.reference.frequency_hz.unwrap_or(drawn_f);
-    let [a0, a1] = REFERENCE_AMPLITUDE_FRACTION;
+    let [a0, a1] = REFERENCE_DRAWS.amplitude_fraction;
     let fraction: [f64; 3] = std::array::from_fn(|_| uniform(rng, a0, a1));
     // **choice**: a drawn sine starts at ω_ref(0) = 0 (phase 0 or π, i.e. a random initial
     // direction), so that the reference is continuous with the trimmed initial state ω = 0 and
