@@ -49,7 +49,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hsv_env.config", "hsv_env.observation", "hsv_env.options", "hsv_env.registration",
      "hsv_env.simulator", "hsv_env.suites", "hsv_env.cluster"),
     # the envs and what flies in them
-    ("hsv_env.envs", "hsv_env.vector", "hsv_env.render", "hsv_env.open_loop",
+    ("hsv_env.envs", "hsv_env.envs.*", "hsv_env.vector", "hsv_env.render", "hsv_env.open_loop",
      "hsv_env.controllers", "hsv_env.inversion", "hsv_env.sb3"),
     # the learned policies and the episode runner; the statistics (and their old path)
     ("hsv_env.policies.*", "hsv_env.policies", "hsv_env.rollout", "hsv_env.analysis",

@@ -1,20 +1,21 @@
-"""The single Gymnasium environment ``HSVCentroid-v0``."""
+"""The single Gymnasium environment of the rate task, ``HSVCentroid-v0`` (and
+``HSVCentroidFaults-v0``, the same class with the fault keywords of ``hsv_env.registration``)."""
 
 from __future__ import annotations
 
 import copy
-import inspect
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from . import _core
-from .config import ENV_DEFAULTS, arguments_doc
-from .errors import InvalidInputError
-from .observation import OBS_BOUND
-from .render import render_history
+from .. import _core
+from ..config import ENV_DEFAULTS, arguments_doc
+from ..errors import InvalidInputError
+from ..observation import OBS_BOUND
+from ..render import render_history
+from ._signature import keyword_signature
 
 #: The render history keeps at most this many info dicts (the last ones: ten default episodes).
 #: Nothing else is kept per step.
@@ -268,64 +269,7 @@ class HSVCentroidEnv(gym.Env):
         return copy.deepcopy(self)
 
 
-def _signature() -> inspect.Signature:
-    """``__init__``'s signature with every keyword and its default, from the core."""
-    P = inspect.Parameter
-    params = [P("self", P.POSITIONAL_OR_KEYWORD)]
-    for name, default in ENV_DEFAULTS.items():
-        kind = P.POSITIONAL_OR_KEYWORD if name == "severity" else P.KEYWORD_ONLY
-        params.append(P(name, kind, default=default))
-    params.append(P("render_mode", P.KEYWORD_ONLY, default=None))
-    return inspect.Signature(params, return_annotation=None)
-
-
-HSVCentroidEnv.__init__.__signature__ = _signature()  # type: ignore[attr-defined]
+HSVCentroidEnv.__init__.__signature__ = keyword_signature()  # type: ignore[attr-defined]
 HSVCentroidEnv.__doc__ = (HSVCentroidEnv.__doc__ or "").replace(
     "    ## Version History", arguments_doc() + "\n\n    ## Version History"
-)
-
-
-class HSVCentroidAttitudeEnv(HSVCentroidEnv):
-    """Aerodynamic-angle tracking of the same vehicle: ``HSVCentroidAttitude-v0`` (docs/attitude.md).
-
-    The task of most hypersonic flight-control papers, one loop out from ``HSVCentroid-v0``:
-    track commanded [α_ref, β_ref, μ_ref] for 20 s at 100 Hz (``ATTITUDE_EPISODE_STEPS`` = 2000
-    steps) with the vehicle, shifts, conditions, faults, sensors, envelope and action of
-    ``HSVCentroid-v0`` (one env core, ``task="attitude"``). References, drawn per episode
-    from the episode seed: α_ref = α0 + ΔA_α ρ_α(t), β_ref = ΔA_β ρ_β(t), μ_ref = μ0 + ΔA_μ ρ_μ(t)
-    with ρ a ``step`` sequence (one to three steps, each through a first-order filter,
-    τ = 0.5 s), a ``sine`` (0.05–0.3 Hz) or ``hold``; |ΔA| ≤ 3°, 0.5°, 20°, α_ref inside
-    [−2°, 12°] with a trim at both ends. ``reset(options={"reference": {...}})`` takes
-    ``kind``, ``amplitude`` (deg), ``times`` (s), ``levels`` and ``frequency`` (Hz);
-    ``info["scenario"]`` replays the episode bit for bit.
-
-    The observation has the rate task's entries, with the angle references, their rates and
-    the measured angle errors at 3–11 (``hsv_env.observation.ATTITUDE_OBSERVATION_LAYOUT``).
-    ``info`` adds ``angle_ref`` and ``angle_error`` (true, rad; ``info["measured"]`` the
-    measured error). The reward's tracking term takes the weighted angle error w ⊙ e (deg,
-    w = 1, 4, 0.25 for α, β, μ) in the place of the rate error. ``fault_weights`` and
-    ``delay_steps`` turn on faults and delay as on ``HSVCentroid-v0``.
-    """
-
-    def __init__(
-        self,
-        severity: str = ENV_DEFAULTS["severity"],
-        *,
-        render_mode: str | None = None,
-        **kwargs: Any,
-    ) -> None:
-        task = kwargs.pop("task", "attitude")
-        if task != "attitude":
-            raise InvalidInputError(
-                f"task: HSVCentroidAttitude-v0 flies the attitude task, got {task!r} "
-                "(use HSVCentroid-v0 for body rates)"
-            )
-        super().__init__(severity, render_mode=render_mode, task="attitude", **kwargs)
-
-
-HSVCentroidAttitudeEnv.__init__.__signature__ = _signature().replace(  # type: ignore[attr-defined]
-    parameters=[
-        p.replace(default="attitude") if p.name == "task" else p
-        for p in _signature().parameters.values()
-    ]
 )
