@@ -73,9 +73,8 @@ LAZY_THIRD_PARTY = frozenset(
 )  # fmt: skip
 #: The extras' packages: a module of the package that imports one at module level is heavy.
 EXTRAS = frozenset({"torch", "stable_baselines3", "sb3_contrib", "ray", "pyarrow"})
-#: The package's own modules still imported inside a function (a ratchet: only down): the
-#: distillation's teacher (``hsv_env.train.distill`` imports the oracle per run).
-LOCAL_INTERNAL_IMPORTS = 1
+#: The package's own modules still imported inside a function (a ratchet: only down): none.
+LOCAL_INTERNAL_IMPORTS = 0
 
 
 def modules() -> dict[str, Path]:

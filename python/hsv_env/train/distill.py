@@ -43,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from ..controllers import Oracle
+
 #: The student's validation and fits run on one torch thread (docs/learned.md).
 TORCH_THREADS = 1
 #: Mixed into the run's seed for the generator of the teacher/student choices.
@@ -127,11 +129,8 @@ class Collector:
     the Rust batch) with the teacher bound to the batch, and labels what it visits."""
 
     def __init__(self, env: Any, piped: Any, venv: Any, teacher: dict[str, Any], seed: int) -> None:
-        from hsv_env.controllers import Oracle
-
         self.env, self.piped, self.venv = env, piped, venv
         self._settings = dict(teacher)
-        self._oracle_cls = Oracle
         self._bound: Any = None
         self._oracle: Any = None
         self.rng = np.random.Generator(np.random.PCG64([int(seed), CHOICE_SEED_MIX]))
@@ -144,7 +143,7 @@ class Collector:
     def _teacher(self) -> Any:
         core = self.venv._core  # the batch a reset may have rebuilt
         if core is not self._bound:
-            self._oracle = self._oracle_cls(core, **self._settings)
+            self._oracle = Oracle(core, **self._settings)
             self._bound = core
         return self._oracle
 

@@ -473,7 +473,7 @@ def _metadata(cfg: TrainConfig, model: Any, wall: float, physics: Any, pipeline:
             "python": platform.python_version(),
         },  # fmt: skip
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
-        "cpu": _cpu_model(),
+        "cpu": ev.cpu_model(),
         "command": run_command(sys.argv),
     }
 
@@ -548,10 +548,6 @@ def _run(
     if export:
         export_policy(out, export if isinstance(export, str) else "ppo")
     return meta
-
-
-def _cpu_model() -> str:
-    return ev.cpu_model()
 
 
 def run_command(argv: list[str]) -> str:
