@@ -51,6 +51,33 @@ pub fn env_config(d: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     Ok(c)
 }
 
+/// A seed: an integer in [0, 2⁶⁴ − 1], or `None`.
+pub(super) fn seed_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    match v.filter(|v| !v.is_none()) {
+        None => Ok(None),
+        Some(v) => Ok(Some(integer("seed", v, 0, u64::MAX)?)),
+    }
+}
+
+/// The arguments every constructor of `Env` and `EnvBatch` takes: the keywords (a dict) and
+/// the seed (`None`: 0).
+pub(super) fn constructor_args(
+    config: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(EnvConfig, u64)> {
+    Ok((env_config(config)?, seed_arg(seed)?.unwrap_or(0)))
+}
+
+/// The arguments of `reset` on `Env` and `EnvBatch`: the seed (`None`: keep the generator)
+/// and the nested reset options of `task`, both read before anything changes.
+pub(super) fn reset_args(
+    seed: Option<&Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyAny>>,
+    task: Task,
+) -> PyResult<(Option<u64>, ScenarioOptions)> {
+    Ok((seed_arg(seed)?, scenario_options_of(options, task)?))
+}
+
 /// Reads the nested reset options of `task` (`{key: value, section: {key: value}}`) through
 /// [`contract::reset_options_of`]; a section given as `None` is left out, errors name
 /// `section.key`.

@@ -58,12 +58,11 @@ impl PyEnvBatch {
         max_episode_steps: Option<&Bound<'_, PyAny>>,
         autoreset_mode: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let cfg = env_config(config)?;
+        let (cfg, seed) = constructor_args(config, seed)?;
         let n = match num_envs.filter(|v| !v.is_none()) {
             Some(v) => integer("num_envs", v, 1, contract::MAX_BATCH_SIZE)? as usize,
             None => 1,
         };
-        let seed = seed_arg(seed)?.unwrap_or(0);
         let steps = match max_episode_steps.filter(|v| !v.is_none()) {
             Some(v) => {
                 integer("max_episode_steps", v, 1, contract::MAX_EPISODE_STEPS_LIMIT)? as u32
@@ -111,9 +110,8 @@ impl PyEnvBatch {
         seed: Option<&Bound<'py, PyAny>>,
         options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let seed = seed_arg(seed)?;
         let mut b = self.lock()?;
-        let opts = scenario_options_of(options, batch_task(&b))?;
+        let (seed, opts) = reset_args(seed, options, batch_task(&b))?;
         guard(|| b.reset(seed, &opts))?;
         Self::observations_of(py, &b)
     }

@@ -45,8 +45,8 @@ mod args;
 mod batch;
 mod info;
 
+pub use args::set_reset_option;
 use args::*;
-pub use args::{env_config, scenario_options_of, set_reset_option};
 pub use batch::{PyEnvBatch, AUTORESET_MODES};
 use info::*;
 
@@ -93,14 +93,6 @@ impl crate::snapshot::Consistent for EnvState {
     }
 }
 
-/// A seed: an integer in [0, 2⁶⁴ − 1], or `None`.
-fn seed_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
-    match v.filter(|v| !v.is_none()) {
-        None => Ok(None),
-        Some(v) => Ok(Some(integer("seed", v, 0, u64::MAX)?)),
-    }
-}
-
 /// One HSVCentroid-v0 environment. Not thread-safe: a call while another thread uses it raises
 /// `HSVError`.
 #[pyclass(name = "Env", module = "hsv_env._core", frozen)]
@@ -130,8 +122,7 @@ impl PyEnv {
     #[new]
     #[pyo3(signature = (config=None, seed=None))]
     fn new(config: Option<&Bound<'_, PyAny>>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let cfg = env_config(config)?;
-        let seed = seed_arg(seed)?.unwrap_or(0);
+        let (cfg, seed) = constructor_args(config, seed)?;
         let env = guard(|| HsvEnv::new(cfg, seed))?;
         Ok(Self {
             state: Mutex::new(EnvState {
@@ -151,9 +142,8 @@ impl PyEnv {
         seed: Option<&Bound<'py, PyAny>>,
         options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
-        let seed = seed_arg(seed)?;
         let mut st = self.lock()?;
-        let opts = scenario_options_of(options, st.env.task())?;
+        let (seed, opts) = reset_args(seed, options, st.env.task())?;
         let mut next = st.env.clone();
         if let Some(s) = seed {
             next.seed(s);
