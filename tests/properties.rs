@@ -157,7 +157,6 @@ fn options() -> impl Strategy<Value = ScenarioOptions> {
                     onset_s: onset,
                     ramp_time_s: ramp,
                     frequency_hz: f,
-                    ..Default::default()
                 },
                 reference: ReferenceOptions {
                     kind: rk,
@@ -172,7 +171,6 @@ fn options() -> impl Strategy<Value = ScenarioOptions> {
                 uncertainty: UncertaintyOptions {
                     aero_scale: aero,
                     density_scale: rho,
-                    ..Default::default()
                 },
                 ..ScenarioOptions::default()
             },
