@@ -215,7 +215,7 @@ def test_drawn_altitudes_lie_in_bins_of_positive_weight(bins, seed):
         return
     env = _core.Env({"conditions": conditions}, seed)
     for _ in range(20):
-        h = env.reset(None, None)[1]["scenario"]["initial_altitude"]
+        h = env.reset(None, None)[1]["scenario"]["initial"]["altitude"]
         assert any(lo <= h <= hi and w > 0 for lo, hi, w in rows), (h, rows)
 
 
