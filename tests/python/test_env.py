@@ -6,6 +6,7 @@ from __future__ import annotations
 import inspect
 import pickle
 import warnings
+from types import MappingProxyType
 
 import gymnasium as gym
 import numpy as np
@@ -301,6 +302,25 @@ def test_bad_reset_options_raise_and_change_nothing(options, key):
     with pytest.raises(ValueError):  # also with a seed: the seed must not be applied either
         env.reset(seed=77, options=options)
     _assert_twins_agree(env, twin)
+
+
+def test_reset_options_cross_the_seam_nested():
+    """The core reads the nested options as given (any mapping) and returns the same form;
+    a key of the other task's section is unknown there, named as ``section.key``."""
+    env = HSVCentroidEnv()
+    opts = {"severity": "mild", "shift": {"profile": "step", "vector": [0.1, 0.0, 0.0]}}
+    _, a = env.reset(seed=4, options=opts)
+    proxy = MappingProxyType({**opts, "shift": MappingProxyType(opts["shift"])})
+    _, b = env.reset(seed=4, options=proxy)
+    assert a["scenario"] == b["scenario"] == env.scenario
+    assert a["scenario"]["shift"]["vector"] == [0.1, 0.0, 0.0]
+    assert list(a["scenario"]) == [
+        "severity", "shift", "reference", "initial", "uncertainty", "sensors", "fault",
+        "conditions", "delay", "episode_seed",
+    ]  # fmt: skip
+    with pytest.raises(InvalidInputError, match=r"reference\.times: unknown key") as e:
+        env.reset(options={"reference": {"times": [1.0, 2.0, 3.0]}})
+    assert len(str(e.value).splitlines()) == 1
 
 
 @pytest.mark.parametrize(("kwargs", "key"), BAD_KWARGS, ids=[b[1] for b in BAD_KWARGS])
