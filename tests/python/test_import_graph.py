@@ -49,7 +49,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hsv_env.config", "hsv_env.observation", "hsv_env.options", "hsv_env.registration",
      "hsv_env.simulator", "hsv_env.suites", "hsv_env.cluster"),
     # the envs and what flies in them
-    ("hsv_env.envs", "hsv_env.vector", "hsv_env.render", "hsv_env.open_loop",
+    ("hsv_env.envs", "hsv_env.envs.*", "hsv_env.vector", "hsv_env.render", "hsv_env.open_loop",
      "hsv_env.controllers", "hsv_env.inversion", "hsv_env.sb3"),
     # the learned policies and the episode runner; the statistics (and their old path)
     ("hsv_env.policies.*", "hsv_env.policies", "hsv_env.rollout", "hsv_env.analysis",
@@ -73,9 +73,8 @@ LAZY_THIRD_PARTY = frozenset(
 )  # fmt: skip
 #: The extras' packages: a module of the package that imports one at module level is heavy.
 EXTRAS = frozenset({"torch", "stable_baselines3", "sb3_contrib", "ray", "pyarrow"})
-#: The package's own modules still imported inside a function (a ratchet: only down): the
-#: distillation's teacher (``hsv_env.train.distill`` imports the oracle per run).
-LOCAL_INTERNAL_IMPORTS = 1
+#: The package's own modules still imported inside a function (a ratchet: only down): none.
+LOCAL_INTERNAL_IMPORTS = 0
 
 
 def modules() -> dict[str, Path]:

@@ -58,12 +58,11 @@ impl PyEnvBatch {
         max_episode_steps: Option<&Bound<'_, PyAny>>,
         autoreset_mode: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let cfg = env_config(config)?;
+        let (cfg, seed) = constructor_args(config, seed)?;
         let n = match num_envs.filter(|v| !v.is_none()) {
             Some(v) => integer("num_envs", v, 1, contract::MAX_BATCH_SIZE)? as usize,
             None => 1,
         };
-        let seed = seed_arg(seed)?.unwrap_or(0);
         let steps = match max_episode_steps.filter(|v| !v.is_none()) {
             Some(v) => {
                 integer("max_episode_steps", v, 1, contract::MAX_EPISODE_STEPS_LIMIT)? as u32
@@ -103,7 +102,7 @@ impl PyEnvBatch {
             .name())
     }
 
-    /// Resets every sub-env (sub-env i seeded with seed + i) with the same flat options.
+    /// Resets every sub-env (sub-env i seeded with seed + i) with the same (nested) options.
     #[pyo3(signature = (seed=None, options=None))]
     fn reset<'py>(
         &self,
@@ -111,9 +110,8 @@ impl PyEnvBatch {
         seed: Option<&Bound<'py, PyAny>>,
         options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let seed = seed_arg(seed)?;
         let mut b = self.lock()?;
-        let opts = scenario_options_of(options, batch_task(&b))?;
+        let (seed, opts) = reset_args(seed, options, batch_task(&b))?;
         guard(|| b.reset(seed, &opts))?;
         Self::observations_of(py, &b)
     }
@@ -136,7 +134,7 @@ impl PyEnvBatch {
         }
     }
 
-    /// Resets sub-env i with the flat options `options[i]` (one dict per sub-env).
+    /// Resets sub-env i with the (nested) options `options[i]` (one dict per sub-env).
     fn reset_each<'py>(
         &self,
         py: Python<'py>,
@@ -255,7 +253,7 @@ impl PyEnvBatch {
         c.into_dict(py, masks)
     }
 
-    /// The resolved scenario of sub-env i (flat dict).
+    /// The resolved scenario of sub-env i (the nested dict of `info["scenario"]`).
     fn scenario<'py>(
         &self,
         py: Python<'py>,
