@@ -267,6 +267,12 @@ impl PlannerConfig {
                 ));
             }
         }
+        self.validate_attitude()
+    }
+
+    /// The checks of the attitude task's outer-loop settings (`outer_gains`,
+    /// `outer_rate_limit_deg_s`).
+    fn validate_attitude(&self) -> Result<(), SimError> {
         if !self
             .outer_gains
             .iter()
