@@ -290,7 +290,10 @@ fn attitude_env(seed: u64, severity: Severity) -> HsvEnv {
     let mut env = HsvEnv::new(config, seed).unwrap();
     env.reset(&ScenarioOptions {
         severity: Some(severity),
-        shift_onset_s: Some(0.05),
+        shift: ShiftOptions {
+            onset_s: Some(0.05),
+            ..Default::default()
+        },
         ..Default::default()
     })
     .unwrap();
