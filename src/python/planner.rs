@@ -39,15 +39,9 @@ pub const PLANNER_KEYS: [&str; 21] = [
 ];
 
 /// The keys of [`PLANNER_KEYS`] that the planner reads on the attitude task only
-/// (docs/attitude.md): on the rate task they change no action.
-pub const PLANNER_ATTITUDE_KEYS: [&str; 6] = [
-    "outer_gains",
-    "outer_rate_limit_deg_s",
-    "turn_rates",
-    "angle_weight",
-    "angle_blocks",
-    "angle_feedback_gain",
-];
+/// (docs/attitude.md): on the rate task they change no action. They are the last six of
+/// [`PLANNER_KEYS`], so each name is written once.
+pub const PLANNER_ATTITUDE_KEYS: &[&str] = PLANNER_KEYS.split_at(PLANNER_KEYS.len() - 6).1;
 
 /// A [`PlannerConfig`] from a dict of [`PLANNER_KEYS`] (missing keys keep their defaults).
 fn planner_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig> {
